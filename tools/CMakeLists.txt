@@ -1,3 +1,5 @@
 texkit_add_tool(mkmip)
 texkit_add_tool(bump2normal)
 texkit_add_tool(mksat)
+texkit_add_tool(cube2latlong)
+texkit_add_tool(latlong2cube)

@@ -7,6 +7,7 @@
 #include <Imath/half.h>
 #include <OpenEXR/Iex.h>
 #include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfEnvmapAttribute.h>
 #include <OpenEXR/ImfFloatAttribute.h>
 #include <OpenEXR/ImfFloatVectorAttribute.h>
 #include <OpenEXR/ImfFrameBuffer.h>
@@ -139,6 +140,12 @@ ExrReader::ExrReader(const std::string& path, const std::vector<unsigned char>* 
 
 ExrReader::~ExrReader() = default;
 
+int ExrReader::envmap() const
+{
+    auto* a = file_->header().findTypedAttribute<Imf::EnvmapAttribute>("envmap");
+    return a ? int(a->value()) : -1;
+}
+
 bool ExrReader::usable(int width, int height,
                        const std::vector<std::string>& names) const
 {
@@ -194,8 +201,12 @@ ExrWriter::ExrWriter(const std::string& path, std::vector<unsigned char>* memory
         h.insert(kv.first, Imf::StringAttribute(kv.second));
     for (auto& kv : proto.metadata.strings)
         h.insert(kv.first, Imf::StringAttribute(kv.second));
-    for (auto& kv : proto.metadata.ints)
-        h.insert(kv.first, Imf::IntAttribute(kv.second));
+    for (auto& kv : proto.metadata.ints) {
+        if (kv.first == "envmap")  // OpenEXR's own type: 0 lat-long, 1 cube
+            h.insert(kv.first, Imf::EnvmapAttribute(Imf::Envmap(kv.second)));
+        else
+            h.insert(kv.first, Imf::IntAttribute(kv.second));
+    }
     for (auto& kv : proto.metadata.floats) {
         if (kv.second.size() == 1)
             h.insert(kv.first, Imf::FloatAttribute(kv.second[0]));

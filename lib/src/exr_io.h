@@ -35,6 +35,8 @@ public:
     bool usable(int width, int height, const std::vector<std::string>& channel_names) const;
     // Reads rows [y0, y1) (0 = top of the data window) into dst, interleaved
     // floats in the order of `channel_names`.
+    // The envmap attribute: 0 lat-long, 1 cube, -1 none.
+    int envmap() const;
     void read_rows(int y0, int y1, const std::vector<std::string>& channel_names,
                    int width, float* dst);
 

@@ -412,6 +412,12 @@ void RowReader::Impl::open()
         if (r->usable(h.width, h.height, h.channel_names))
             exr = std::move(r);
     }
+    if (std::strcmp(in->format_name(), "openexr") == 0) {
+        int envmap = exr ? exr->envmap()
+                         : detail::ExrReader(path, path == "-" ? &memory : nullptr).envmap();
+        if (envmap >= 0)
+            h.metadata.ints["envmap"] = envmap;
+    }
 }
 
 void RowReader::Impl::finish_band(Image& band, int first_row)
