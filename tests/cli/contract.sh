@@ -11,6 +11,8 @@ T="$TEXKIT_BIN/$TOOL"
 # valid_input FILE: an input this tool accepts.
 valid_input() {
     case $TOOL in
+    cube2latlong) make_color_exr "$1" 16 96 ;;  # a 1x6 strip of 16^2 faces
+    latlong2cube) make_color_exr "$1" 64 32 ;;
     *) make_color_exr "$1" 32 32 ;;
     esac
 }
