@@ -10,10 +10,13 @@ T="$TEXKIT_BIN/$TOOL"
 
 # valid_input FILE: an input this tool accepts.
 valid_input() {
+    make_color_exr "$1" $(valid_size)
+}
+valid_size() {  # W H of an input this tool accepts
     case $TOOL in
-    cube2latlong) make_color_exr "$1" 16 96 ;;  # a 1x6 strip of 16^2 faces
-    latlong2cube) make_color_exr "$1" 64 32 ;;
-    *) make_color_exr "$1" 32 32 ;;
+    cube2latlong) echo 16 96 ;;  # a 1x6 strip of 16^2 faces
+    latlong2cube) echo 64 32 ;;
+    *) echo 32 32 ;;
     esac
 }
 
@@ -142,7 +145,7 @@ test_memory_budget_refuses_large_input() {
 test_nan_input_is_refused_by_default() {
     # One NaN pixel pasted into an otherwise valid image.
     oiiotool --pattern constant:color=nan,nan,nan 1x1 3 -d float -o nan1.exr
-    oiiotool nan1.exr --pattern constant:color=0.5,0.5,0.5 32x32 3 -d float \
+    oiiotool nan1.exr --pattern constant:color=0.5,0.5,0.5 $(valid_size | tr ' ' x) 3 -d float \
         --paste +3+2 -o nan.exr
     snapshot
     run "$T" nan.exr -o out.exr
