@@ -24,10 +24,8 @@ find_package(OpenEXR CONFIG REQUIRED)
 # Debian's OpenColorIO CMake config computes a wrong prefix; find it directly.
 find_path(OCIO_INCLUDE_DIR OpenColorIO/OpenColorIO.h REQUIRED)
 find_library(OCIO_LIBRARY OpenColorIO REQUIRED)
-add_library(texkit_ocio INTERFACE)
-target_include_directories(texkit_ocio INTERFACE ${OCIO_INCLUDE_DIR})
-target_link_libraries(texkit_ocio INTERFACE ${OCIO_LIBRARY})
 find_package(CLI11 CONFIG REQUIRED)
+find_package(Threads REQUIRED)
 
 # Debian's OpenImageIO config lists include folders of optional packages
 # (OpenCV) that need not be installed; keep only the folders that exist.

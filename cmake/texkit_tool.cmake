@@ -7,6 +7,7 @@ function(texkit_add_tool name)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
   add_executable(${name} ${sources})
   target_link_libraries(${name} PRIVATE texkit)
+  add_dependencies(${name} texkit-oiio)  # loaded at run time
   install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   install(FILES ${PROJECT_SOURCE_DIR}/man/${name}.1
           DESTINATION ${CMAKE_INSTALL_MANDIR}/man1 OPTIONAL)

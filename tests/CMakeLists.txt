@@ -3,7 +3,9 @@ find_package(GTest REQUIRED)
 # Unit tests: one file per library header (label: unit).
 file(GLOB UNIT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
 add_executable(texkit_unit_tests ${UNIT_SOURCES})
-target_link_libraries(texkit_unit_tests PRIVATE texkit OpenEXR::OpenEXR GTest::gtest GTest::gtest_main)
+target_link_libraries(texkit_unit_tests PRIVATE texkit OpenEXR::OpenEXR
+  OpenImageIO::OpenImageIO GTest::gtest GTest::gtest_main)
+add_dependencies(texkit_unit_tests texkit-oiio)
 include(GoogleTest)
 gtest_discover_tests(texkit_unit_tests
   PROPERTIES LABELS unit ENVIRONMENT "LC_ALL=C"

@@ -6,9 +6,9 @@
 
 #include <unistd.h>
 
-#include <OpenColorIO/OpenColorIO.h>
+#include <OpenColorIO/OpenColorABI.h>  // version macros only
 #include <OpenEXR/OpenEXRConfig.h>
-#include <OpenImageIO/imageio.h>
+#include <OpenImageIO/oiioversion.h>  // the version macros only: no linking
 
 #include "texkit/color.h"
 #include "texkit/error.h"
@@ -245,11 +245,10 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body)
     }
     if (common_.show_version) {
         std::cout << name_ << " (texkit) " << version() << "\n"
-                  << "OpenImageIO " << OIIO::openimageio_version() / 10000 << "."
-                  << OIIO::openimageio_version() / 100 % 100 << "."
-                  << OIIO::openimageio_version() % 100 << ", OpenEXR "
+                  << "OpenImageIO " << OIIO_VERSION_MAJOR << "." << OIIO_VERSION_MINOR << "."
+                  << OIIO_VERSION_PATCH << ", OpenEXR "
                   << OPENEXR_VERSION_STRING << ", OpenColorIO "
-                  << OCIO_NAMESPACE::GetVersion() << "\n";
+                  << OCIO_VERSION << "\n";
         return success;
     }
     // Provenance without absolute paths: file arguments keep their base name.

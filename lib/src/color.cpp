@@ -5,10 +5,10 @@
 #include <mutex>
 #include <vector>
 
-#include <OpenImageIO/color.h>
 
 #include "texkit/error.h"
 #include "texkit/parallel.h"
+#include "plugin.h"
 
 namespace texkit {
 
@@ -36,16 +36,6 @@ std::string canonical(const std::string& n)
     if (is_srgb_name(n))
         return "sRGB";
     return n;
-}
-
-OIIO::ColorConfig& config()
-{
-    static std::unique_ptr<OIIO::ColorConfig> cfg;
-    static std::once_flag once;
-    std::call_once(once, [] {
-        cfg = std::make_unique<OIIO::ColorConfig>(g_config_path);
-    });
-    return *cfg;
 }
 
 // Applies fn to every colour (non-alpha) value.
@@ -109,11 +99,7 @@ bool known_colorspace(const std::string& name)
     std::string c = canonical(name);
     if (c == "linear" || c == "sRGB" || c == "data")
         return true;
-    auto& cfg = config();
-    for (const auto& n : cfg.getColorSpaceNames())
-        if (n == c)
-            return true;
-    return cfg.getColorSpaceNameByRole(c) != nullptr;
+    return plugin::oiio("colour space " + c).has_colorspace(g_config_path, c);
 }
 
 bool same_colorspace(const std::string& a, const std::string& b)
@@ -132,18 +118,13 @@ void convert_colorspace(Image& img, const std::string& to_name)
     } else if (from == "linear" && to == "sRGB") {
         for_colour_values(img, linear_to_srgb);
     } else {
-        auto& cfg = config();
-        auto proc = cfg.createColorProcessor(from, to);
-        if (!proc)
-            throw usage_error("cannot convert colour space '" + from + "' to '"
-                              + to + "': " + cfg.geterror());
         int nc      = img.channels;
         int ncolour = (nc >= 3) ? 3 : 1;
         if (img.alpha_channel >= 0 && img.alpha_channel < ncolour)
             ncolour = 1;
-        proc->apply(img.pixels.data(), img.width, img.height, ncolour,
-                    sizeof(float), nc * sizeof(float),
-                    std::size_t(img.width) * nc * sizeof(float));
+        plugin::oiio("colour space " + from).convert(g_config_path, from, to,
+                                                     img.pixels.data(), img.width,
+                                                     img.height, nc, ncolour);
     }
     img.colorspace = to;
 }

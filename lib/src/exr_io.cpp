@@ -1,5 +1,8 @@
 #include "exr_io.h"
 
+#include <algorithm>
+#include <cctype>
+#include <climits>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -139,6 +142,124 @@ ExrReader::ExrReader(const std::string& path, const std::vector<unsigned char>* 
 }
 
 ExrReader::~ExrReader() = default;
+
+namespace {
+
+// OIIO's channel order: by layer (unlayered first), then R, G, B, Y, A
+// (any case; red/green/blue/alpha too), then by name.
+std::vector<std::string> oiio_channel_order(std::vector<std::string> names)
+{
+    auto layer = [](const std::string& n) {
+        auto dot = n.rfind('.');
+        return dot == std::string::npos ? std::string() : n.substr(0, dot);
+    };
+    auto rank = [](const std::string& n) {
+        std::string b = n.substr(n.rfind('.') == std::string::npos ? 0 : n.rfind('.') + 1);
+        for (char& c : b)
+            c = char(std::tolower(static_cast<unsigned char>(c)));
+        if (b == "r" || b == "red") return 0;
+        if (b == "g" || b == "green") return 1;
+        if (b == "b" || b == "blue") return 2;
+        if (b == "y") return 3;
+        if (b == "a" || b == "alpha") return 4;
+        return 5;
+    };
+    std::stable_sort(names.begin(), names.end(), [&](const std::string& a, const std::string& b) {
+        std::string la = layer(a), lb = layer(b);
+        if (la != lb)
+            return la < lb;
+        int ra = rank(a), rb = rank(b);
+        if (ra != rb)
+            return ra < rb;
+        return a < b;
+    });
+    return names;
+}
+
+}  // namespace
+
+void exr_precheck(const std::vector<unsigned char>& head, const Limits& limits,
+                  const std::string& file)
+{
+    std::size_t pos = 8;  // magic and version
+    auto int32_at   = [&](std::size_t p) {
+        uint32_t v = uint32_t(head[p]) | uint32_t(head[p + 1]) << 8
+                     | uint32_t(head[p + 2]) << 16 | uint32_t(head[p + 3]) << 24;
+        return int64_t(int32_t(v));
+    };
+    auto cstring = [&](std::string& out) {
+        out.clear();
+        while (pos < head.size() && head[pos] != 0 && out.size() < 256)
+            out.push_back(char(head[pos++]));
+        if (pos >= head.size() || head[pos] != 0)
+            return false;
+        ++pos;
+        return true;
+    };
+    const int64_t max = limits.max_dimension;
+    std::string name, type;
+    for (int attrs = 0; attrs < 1000; ++attrs) {
+        if (!cstring(name) || name.empty() || !cstring(type) || pos + 4 > head.size())
+            return;
+        int64_t size = int32_at(pos);
+        pos += 4;
+        if (size < 0 || pos + std::size_t(size) > head.size())
+            return;
+        if (name == "dataWindow" && type == "box2i" && size == 16) {
+            int64_t w = int32_at(pos + 8) - int32_at(pos) + 1;
+            int64_t h = int32_at(pos + 12) - int32_at(pos + 4) + 1;
+            if (w < 1 || h < 1)
+                throw Error(file, "invalid data window (" + std::to_string(w) + "x"
+                                      + std::to_string(h) + ")");
+            if (w > max || h > max)
+                throw Error(file, "image is " + std::to_string(w) + "x" + std::to_string(h)
+                                      + ", larger than the limit of " + std::to_string(max)
+                                      + " texels per side");
+        }
+        if (name == "tiles" && type == "tiledesc" && size == 9) {
+            int64_t tw = int64_t(uint32_t(int32_at(pos))), th = int64_t(uint32_t(int32_at(pos + 4)));
+            if (tw < 1 || th < 1 || tw > max || th > max)
+                throw Error(file, "invalid tile size " + std::to_string(tw) + "x"
+                                      + std::to_string(th));
+        }
+        pos += std::size_t(size);
+    }
+}
+
+plugin::Header ExrReader::header_info() const
+{
+    const Imf::Header& h  = file_->header();
+    const Imath::Box2i dw = h.dataWindow();
+    plugin::Header info;
+    info.width       = int(std::min<int64_t>(INT32_MAX, int64_t(dw.max.x) - dw.min.x + 1));
+    info.height      = int(std::min<int64_t>(INT32_MAX, int64_t(dw.max.y) - dw.min.y + 1));
+    info.format_name = "openexr";
+    std::vector<std::string> names;
+    int type = -1;
+    bool mixed = false;
+    for (auto it = h.channels().begin(); it != h.channels().end(); ++it) {
+        names.push_back(it.name());
+        if (type >= 0 && type != int(it.channel().type))
+            mixed = true;
+        type = int(it.channel().type);
+    }
+    info.channel_names = oiio_channel_order(names);
+    info.channels      = int(names.size());
+    for (int c = 0; c < info.channels; ++c) {
+        const std::string& n = info.channel_names[std::size_t(c)];
+        if (n == "A" || n == "a" || n == "Alpha" || n == "alpha") {
+            info.alpha_channel = c;
+            break;
+        }
+    }
+    info.format = mixed || type < 0   ? DataFormat::float32
+                  : type == Imf::HALF ? DataFormat::half
+                  : type == Imf::UINT ? DataFormat::uint32
+                                      : DataFormat::float32;
+    if (auto* cs = h.findTypedAttribute<Imf::StringAttribute>("oiio:ColorSpace"))
+        info.colorspace = cs->value();
+    return info;
+}
 
 int ExrReader::envmap() const
 {

@@ -12,6 +12,7 @@
 
 #include "texkit/image.h"
 #include "texkit/io.h"
+#include "plugin.h"
 
 namespace Imf_3_1 {
 class InputFile;
@@ -22,6 +23,14 @@ class OutputFile;
 }  // namespace Imf_3_1
 
 namespace texkit::detail {
+
+// Reads the data window and tile size from the first bytes of an EXR's
+// header (texkit's own parsing) and refuses sizes over the limits before
+// OpenEXR allocates offset tables and line buffers for them (damaged files
+// claim data windows of 2^31 texels). Returns quietly when the bytes end
+// early or are not understood: OpenEXR then reports what is wrong.
+void exr_precheck(const std::vector<unsigned char>& head, const Limits& limits,
+                  const std::string& file);
 
 // Reads the rows of level 0 of a scanline or tiled EXR, top to bottom.
 class ExrReader {
@@ -35,6 +44,10 @@ public:
     bool usable(int width, int height, const std::vector<std::string>& channel_names) const;
     // Reads rows [y0, y1) (0 = top of the data window) into dst, interleaved
     // floats in the order of `channel_names`.
+    // The header as texkit sees it: channels in OIIO's order (R, G, B, A
+    // first, then the rest by name, unlayered before layered), the pixel
+    // type (float when channels differ), the oiio:ColorSpace string.
+    plugin::Header header_info() const;
     // The envmap attribute: 0 lat-long, 1 cube, -1 none.
     int envmap() const;
     void read_rows(int y0, int y1, const std::vector<std::string>& channel_names,

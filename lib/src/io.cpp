@@ -1,6 +1,7 @@
 #include "texkit/io.h"
 
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -12,10 +13,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
-
 #include "exr_io.h"
+#include "plugin.h"
 #include "texkit/error.h"
 
 namespace texkit {
@@ -172,41 +171,13 @@ std::string sniff_format(const std::vector<unsigned char>& d)
     return "";
 }
 
-DataFormat from_typedesc(OIIO::TypeDesc t)
-{
-    switch (t.basetype) {
-    case OIIO::TypeDesc::UINT8: return DataFormat::uint8;
-    case OIIO::TypeDesc::UINT16: return DataFormat::uint16;
-    case OIIO::TypeDesc::UINT32: return DataFormat::uint32;
-    case OIIO::TypeDesc::INT8: return DataFormat::int8;
-    case OIIO::TypeDesc::INT16: return DataFormat::int16;
-    case OIIO::TypeDesc::HALF: return DataFormat::half;
-    case OIIO::TypeDesc::DOUBLE: return DataFormat::float64;
-    default: return DataFormat::float32;
-    }
-}
-
-OIIO::TypeDesc to_typedesc(DataFormat f)
-{
-    switch (f) {
-    case DataFormat::uint8: return OIIO::TypeDesc::UINT8;
-    case DataFormat::uint16: return OIIO::TypeDesc::UINT16;
-    case DataFormat::uint32: return OIIO::TypeDesc::UINT32;
-    case DataFormat::int8: return OIIO::TypeDesc::INT8;
-    case DataFormat::int16: return OIIO::TypeDesc::INT16;
-    case DataFormat::half: return OIIO::TypeDesc::HALF;
-    case DataFormat::float64: return OIIO::TypeDesc::DOUBLE;
-    default: return OIIO::TypeDesc::FLOAT;
-    }
-}
-
-void check_limits(const OIIO::ImageSpec& spec, const Limits& lim,
+void check_limits(const plugin::Header& spec, const Limits& lim,
                   const std::string& file)
 {
-    if (spec.width < 1 || spec.height < 1 || spec.nchannels < 1)
+    if (spec.width < 1 || spec.height < 1 || spec.channels < 1)
         throw Error(file, "invalid image size " + std::to_string(spec.width)
                               + "x" + std::to_string(spec.height) + " with "
-                              + std::to_string(spec.nchannels) + " channels");
+                              + std::to_string(spec.channels) + " channels");
     if (spec.depth > 1)
         throw Error(file, "volume images (depth "
                               + std::to_string(spec.depth) + ") are not supported");
@@ -218,26 +189,20 @@ void check_limits(const OIIO::ImageSpec& spec, const Limits& lim,
                               + ", larger than the limit of "
                               + std::to_string(lim.max_dimension)
                               + " texels per side");
-    if (spec.nchannels > lim.max_channels)
-        throw Error(file, "image has " + std::to_string(spec.nchannels)
+    if (spec.channels > lim.max_channels)
+        throw Error(file, "image has " + std::to_string(spec.channels)
                               + " channels, more than the limit of "
                               + std::to_string(lim.max_channels));
     uint64_t bytes = uint64_t(spec.width) * uint64_t(spec.height)
-                     * uint64_t(spec.nchannels) * 4u;
+                     * uint64_t(spec.channels) * 4u;
     if (bytes > lim.max_memory)
         throw Error(file, "image is " + std::to_string(spec.width) + "x"
                               + std::to_string(spec.height) + "x"
-                              + std::to_string(spec.nchannels) + " and needs "
+                              + std::to_string(spec.channels) + " and needs "
                               + std::to_string(bytes >> 20)
                               + " MiB as float, over the memory budget of "
                               + std::to_string(lim.max_memory >> 20)
                               + " MiB; raise --max-memory");
-}
-
-std::string oiio_error(const std::string& fallback)
-{
-    std::string e = OIIO::geterror();
-    return e.empty() ? fallback : e;
 }
 
 // $SOURCE_DATE_EPOCH as "YYYY:MM:DD HH:MM:SS" UTC, else "".
@@ -300,12 +265,11 @@ template<class F> auto guarded(const std::string& file, const char* doing, F f)
 struct RowReader::Impl {
     std::string path;
     ReadOptions opts;
-    std::vector<unsigned char> memory;  // all of stdin
-    std::unique_ptr<OIIO::Filesystem::IOMemReader> proxy;
-    std::unique_ptr<OIIO::ImageInput> in;
-    std::unique_ptr<detail::ExrReader> exr;  // band-by-band EXR reading
+    std::vector<unsigned char> memory;         // all of stdin
+    std::unique_ptr<detail::ExrReader> exr;    // EXR, band by band
+    std::unique_ptr<plugin::Reader> foreign;   // other formats, through OIIO
     Image header;
-    Image whole;  // the other formats: read whole on first use
+    Image whole;  // read whole on first use (other formats; EXR for box3)
     bool whole_read = false;
     int next_row    = 0;
 
@@ -316,28 +280,18 @@ struct RowReader::Impl {
 
 void RowReader::Impl::open()
 {
-    OIIO::ImageSpec config;
-    config.attribute("oiio:UnassociatedAlpha", 1);
+    std::string format;
+    std::vector<unsigned char> head;  // the first bytes, for sniffing
     if (path == "-") {
         memory = read_all_stdin(opts.limits.max_memory);
         if (memory.empty())
             throw Error(path, "standard input is empty; expected an image");
-        std::string format = sniff_format(memory);
+        format = sniff_format(memory);
         if (format.empty())
             throw Error(path, "standard input is not an image format "
                               "texkit recognises (EXR, PNG, TIFF, JPEG, "
                               "HDR, DPX, GIF, PSD, BMP, PNM)");
-        proxy = std::make_unique<OIIO::Filesystem::IOMemReader>(memory.data(),
-                                                                memory.size());
-        void* ptr = proxy.get();
-        config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &ptr);
-        in = OIIO::ImageInput::create(format, false, &config, proxy.get());
-        if (!in || !in->supports("ioproxy"))
-            throw Error(path, "cannot read " + format + " from standard input");
-        OIIO::ImageSpec opened;
-        if (!in->open("stdin." + format, opened, config))
-            throw Error(path, "not a readable " + format + " image: "
-                                  + in->geterror());
+        head.assign(memory.begin(), memory.begin() + std::min<std::size_t>(memory.size(), 1 << 16));
     } else {
         struct stat st;
         if (stat(path.c_str(), &st) != 0)
@@ -350,42 +304,54 @@ void RowReader::Impl::open()
             throw Error(path, errno_text());
         // The content decides the format, not the name (damaged files and
         // misnamed ones are common in the wild).
-        std::vector<unsigned char> magic(16, 0);
+        head.resize(1 << 16);
         if (FILE* f = std::fopen(path.c_str(), "rb")) {
-            magic.resize(std::fread(magic.data(), 1, magic.size(), f));
+            head.resize(std::fread(head.data(), 1, head.size(), f));
             std::fclose(f);
-        }
-        std::string format = sniff_format(magic);
-        if (!format.empty()) {
-            in = OIIO::ImageInput::create(format, false, &config);
-            OIIO::ImageSpec opened;
-            if (!in || !in->open(path, opened, config))
-                throw Error(path, "not a readable " + format + " image ("
-                                      + (in ? in->geterror() : oiio_error("no reader"))
-                                      + ")");
         } else {
-            in = OIIO::ImageInput::open(path, &config);
-            if (!in)
-                throw Error(path, "not an image file texkit can read ("
-                                      + oiio_error("unknown format") + ")");
+            head.clear();
         }
+        format = sniff_format(head);
+    }
+    const std::vector<unsigned char>* mem = path == "-" ? &memory : nullptr;
+
+    plugin::Header info;
+    if (format == "openexr") {
+        // Sizes first, from texkit's own reading of the header: OpenEXR
+        // sizes its tables and buffers from them before we could check.
+        detail::exr_precheck(head, opts.limits, path);
+        exr  = std::make_unique<detail::ExrReader>(path, mem);
+        info = exr->header_info();
+        check_limits(info, opts.limits, path);
+        if (int envmap = exr->envmap(); envmap >= 0)
+            header.metadata.ints["envmap"] = envmap;
+        if (!exr->usable(info.width, info.height, info.channel_names)) {
+            exr.reset();  // subsampled channels: OIIO reads them
+            foreign = plugin::oiio(path).open(path, mem, format);
+        }
+    } else {
+        foreign = plugin::oiio(path).open(path, mem, format);
+        info    = foreign->header();
+        if (info.depth > 1)
+            throw Error(path, "volume images (depth " + std::to_string(info.depth)
+                                  + ") are not supported");
+        if (info.deep)
+            throw Error(path, "deep images are not supported");
+        check_limits(info, opts.limits, path);
     }
 
-    const OIIO::ImageSpec spec = in->spec();
-    check_limits(spec, opts.limits, path);
     Image& h        = header;
-    h.width         = spec.width;
-    h.height        = spec.height;
-    h.channels      = spec.nchannels;
-    h.source_format = from_typedesc(spec.format);
+    h.width         = info.width;
+    h.height        = info.height;
+    h.channels      = info.channels;
+    h.source_format = info.format;
     h.channel_names.clear();
-    for (int c = 0; c < spec.nchannels; ++c) {
-        std::string n = c < int(spec.channelnames.size()) ? spec.channelnames[c]
-                                                          : std::string();
-        h.channel_names.push_back(n.empty() ? default_channel_names(spec.nchannels)[c]
-                                            : n);
+    for (int c = 0; c < info.channels; ++c) {
+        std::string n = c < int(info.channel_names.size()) ? info.channel_names[c]
+                                                           : std::string();
+        h.channel_names.push_back(n.empty() ? default_channel_names(info.channels)[c] : n);
     }
-    h.alpha_channel = spec.alpha_channel;
+    h.alpha_channel = info.alpha_channel;
 
     // Colour tag: the option, else the file's, else by storage type.
     if (opts.data) {
@@ -393,7 +359,7 @@ void RowReader::Impl::open()
     } else {
         std::string tag = opts.colorspace;
         if (tag.empty()) {
-            tag = spec.get_string_attribute("oiio:ColorSpace");
+            tag = info.colorspace;
             if (!tag.empty() && !builtin_name(tag) && !known_colorspace(tag))
                 tag.clear();  // e.g. "GammaCorrected2.2": use the default
         } else if (!known_colorspace(tag)) {
@@ -404,20 +370,6 @@ void RowReader::Impl::open()
         h.colorspace = tag;
     }
     h.source_colorspace = h.colorspace;
-
-    // box3 looks across band edges: it gets the whole image.
-    if (std::strcmp(in->format_name(), "openexr") == 0
-        && opts.fixnan != FixNan::box3) {
-        auto r = std::make_unique<detail::ExrReader>(path, path == "-" ? &memory : nullptr);
-        if (r->usable(h.width, h.height, h.channel_names))
-            exr = std::move(r);
-    }
-    if (std::strcmp(in->format_name(), "openexr") == 0) {
-        int envmap = exr ? exr->envmap()
-                         : detail::ExrReader(path, path == "-" ? &memory : nullptr).envmap();
-        if (envmap >= 0)
-            h.metadata.ints["envmap"] = envmap;
-    }
 }
 
 void RowReader::Impl::finish_band(Image& band, int first_row)
@@ -430,10 +382,11 @@ void RowReader::Impl::finish_band(Image& band, int first_row)
 void RowReader::Impl::read_whole()
 {
     whole = like_for_writing(header, header.width, header.height);
-    if (!in->read_image(0, 0, 0, header.channels, OIIO::TypeFloat,
-                        whole.pixels.data()))
-        throw Error(path, "cannot read pixels: " + oiio_error(in->geterror()));
-    in->close();
+    if (exr)
+        exr->read_rows(0, header.height, header.channel_names, header.width,
+                       whole.pixels.data());
+    else
+        foreign->read(whole.pixels.data());
     finish_band(whole, 0);
     whole_read = true;
 }
@@ -460,7 +413,8 @@ Image RowReader::read_band(int rows)
         int y0 = m.next_row;
         rows   = std::max(0, std::min(rows, m.header.height - y0));
         m.next_row += rows;
-        if (m.exr) {
+        // box3 looks across band edges: it gets the whole image.
+        if (m.exr && m.opts.fixnan != FixNan::box3) {
             Image band = like_for_writing(m.header, m.header.width, rows);
             m.exr->read_rows(y0, y0 + rows, m.header.channel_names,
                              m.header.width, band.pixels.data());
@@ -499,7 +453,9 @@ std::string output_format_name(const std::string& path,
             || (slash != std::string::npos && dot < slash))
             throw usage_error("cannot tell the output format of '" + path
                               + "' without an extension; add one or use --format");
-        key = OIIO::Strutil::lower(path.substr(dot + 1));
+        key = path.substr(dot + 1);
+        for (char& c : key)
+            c = char(std::tolower(static_cast<unsigned char>(c)));
     }
     static const std::pair<const char*, const char*> table[] = {
         { "exr", "openexr" }, { "openexr", "openexr" }, { "tif", "tiff" },
@@ -589,27 +545,6 @@ void refuse_terminal(const std::string& path)
                           "redirect standard output or use -o FILE");
 }
 
-// Writes a tiled image tile by tile, in order, each edge tile padded with
-// zeros: OIIO's whole-image tiled write leaves the padding of edge tiles
-// uninitialised, so the compressed bytes changed from run to run.
-bool write_tiles_padded(OIIO::ImageOutput& out, const Image& img,
-                        const OIIO::ImageSpec& spec)
-{
-    const int tw = spec.tile_width, th = spec.tile_height, nc = img.channels;
-    std::vector<float> tile(std::size_t(tw) * th * nc);
-    for (int ty = 0; ty < img.height; ty += th)
-        for (int tx = 0; tx < img.width; tx += tw) {
-            std::fill(tile.begin(), tile.end(), 0.0f);
-            int w = std::min(tw, img.width - tx), h = std::min(th, img.height - ty);
-            for (int y = 0; y < h; ++y)
-                std::copy(img.at(tx, ty + y), img.at(tx, ty + y) + std::size_t(w) * nc,
-                          tile.begin() + std::size_t(y) * tw * nc);
-            if (!out.write_tile(tx, ty, 0, OIIO::TypeFloat, tile.data()))
-                return false;
-        }
-    return true;
-}
-
 // EXR goes through OpenEXR directly (exr_io.h), each level in one band.
 void write_exr(const std::string& target, const std::string& path,
                const std::vector<const Image*>& levels, const WriteOptions& opts,
@@ -629,85 +564,28 @@ void write_exr(const std::string& target, const std::string& path,
     w.finish({});
 }
 
-// Writes every level through one ImageOutput (to a file or a memory proxy).
-void write_levels(const std::string& target, const std::string& oiio_path,
+// Writes every level: EXR through OpenEXR, the rest through OIIO (to a
+// file, or to *memory_out for stdout).
+void write_levels(const std::string& target, const std::string& file_path,
                   const std::vector<const Image*>& levels,
                   const WriteOptions& opts,
-                  OIIO::Filesystem::IOProxy* proxy,
                   std::vector<unsigned char>* memory_out)
 {
     std::string fmt = output_format_name(target, opts.format);
     if (fmt == "openexr") {
-        write_exr(target, oiio_path, levels, opts, memory_out);
+        write_exr(target, file_path, levels, opts, memory_out);
         return;
     }
-    auto out        = OIIO::ImageOutput::create(fmt);
-    if (!out)
-        throw Error(target, "no writer for format " + fmt);
-    if (proxy && !out->supports("ioproxy"))
-        throw Error(target, "format " + fmt + " cannot be written to standard output");
-    if (proxy)
-        out->set_ioproxy(proxy);
-    bool mip = levels.size() > 1;
-    if (mip && !out->supports("mipmap") && !out->supports("multiimage"))
-        throw Error(target, "format " + fmt
-                                + " cannot store MIP levels; use .exr or .tx");
-    if ((opts.tile_width > 0) && !out->supports("tiles"))
-        throw Error(target, "format " + fmt + " cannot store tiles");
-
     DataFormat df = resolve_data_format(target, *levels[0], opts);
     std::string target_cs = stored_colorspace(opts, df);
-
-    for (std::size_t li = 0; li < levels.size(); ++li) {
-        Image converted;
-        const Image* img = &encoded(*levels[li], target_cs, converted);
-        bool data        = img->colorspace == "data";
-        OIIO::ImageSpec spec(img->width, img->height, img->channels,
-                             to_typedesc(df));
-        spec.channelnames  = img->channel_names;
-        spec.alpha_channel = img->alpha_channel;
-        if (opts.tile_width > 0) {
-            spec.tile_width  = opts.tile_width;
-            spec.tile_height = opts.tile_height > 0 ? opts.tile_height
-                                                    : opts.tile_width;
-            spec.tile_depth  = 1;
-        }
-        if (!opts.compression.empty())
-            spec.attribute("compression", opts.compression);
-        else if (fmt == "tiff")
-            spec.attribute("compression", "zip");
-        if (!data)
-            spec.attribute("oiio:ColorSpace", target_cs);
-        if (!opts.software.empty())
-            spec.attribute("Software", opts.software);
-        // OIIO stamps the wall clock unless told a date: an empty one writes
-        // none, so rebuilds give the same bytes.
-        spec.attribute("DateTime", source_date());
-        for (auto& kv : img->metadata.strings)
-            spec.attribute(kv.first, kv.second);
-        for (auto& kv : img->metadata.ints)
-            spec.attribute(kv.first, kv.second);
-        for (auto& kv : img->metadata.floats) {
-            if (kv.second.size() == 1)
-                spec.attribute(kv.first, kv.second[0]);
-            else
-                spec.attribute(kv.first,
-                               OIIO::TypeDesc(OIIO::TypeDesc::FLOAT,
-                                              int(kv.second.size())),
-                               kv.second.data());
-        }
-        auto mode = li == 0 ? OIIO::ImageOutput::Create
-                    : out->supports("mipmap") ? OIIO::ImageOutput::AppendMIPLevel
-                                              : OIIO::ImageOutput::AppendSubimage;
-        if (!out->open(oiio_path, spec, mode))
-            throw Error(target, "cannot write: " + out->geterror());
-        bool ok = spec.tile_width > 0 ? write_tiles_padded(*out, *img, spec)
-                                      : out->write_image(OIIO::TypeFloat, img->pixels.data());
-        if (!ok)
-            throw Error(target, "cannot write pixels: " + out->geterror());
-    }
-    if (!out->close())
-        throw Error(target, "cannot finish writing: " + out->geterror());
+    std::vector<Image> converted(levels.size());
+    std::vector<const Image*> stored;
+    for (std::size_t li = 0; li < levels.size(); ++li)
+        stored.push_back(&encoded(*levels[li], target_cs, converted[li]));
+    bool data = levels[0]->colorspace == "data";
+    plugin::oiio(target).write(target, file_path, stored, fmt, df, opts,
+                               data ? std::string() : target_cs, source_date(),
+                               memory_out);
 }
 
 void write_stdout(const std::vector<unsigned char>& bytes)
@@ -732,14 +610,13 @@ void write_any(const std::string& path, const std::vector<const Image*>& levels,
     guarded(path, "write", [&] {
         if (path == "-") {
             std::vector<unsigned char> bytes;
-            OIIO::Filesystem::IOVecOutput proxy(bytes);
             std::string fmt = output_format_name(path, opts.format);
-            write_levels(path, "stdout." + fmt, levels, opts, &proxy, &bytes);
+            write_levels(path, "stdout." + fmt, levels, opts, &bytes);
             write_stdout(bytes);
             return 0;
         }
         AtomicFile file(path);
-        write_levels(path, file.path(), levels, opts, nullptr, nullptr);
+        write_levels(path, file.path(), levels, opts, nullptr);
         file.commit();
         return 0;
     });
@@ -784,23 +661,8 @@ void write_table(const std::string& path, const Image& proto, DataFormat type,
             w.write_raw_band(0, 0, proto.width, proto.height, data);
             w.finish({});
         } else {
-            auto out = OIIO::ImageOutput::create("tiff");
-            OIIO::Filesystem::IOVecOutput proxy(memory);
-            if (!file)
-                out->set_ioproxy(&proxy);
-            OIIO::ImageSpec spec(proto.width, proto.height, proto.channels,
-                                 to_typedesc(type));
-            spec.channelnames = proto.channel_names;
-            spec.attribute("compression", opts.compression.empty() ? "zip"
-                                                                   : opts.compression);
-            if (!opts.software.empty())
-                spec.attribute("Software", opts.software);
-            spec.attribute("DateTime", source_date());
-            for (auto& kv : proto.metadata.strings)
-                spec.attribute(kv.first, kv.second);
-            if (!out->open(target, spec) || !out->write_image(to_typedesc(type), data)
-                || !out->close())
-                throw Error(path, "cannot write: " + out->geterror());
+            plugin::oiio(path).write_tiff_table(path, target, proto, type, data, opts,
+                                                source_date(), file ? nullptr : &memory);
         }
         if (file)
             file->commit();

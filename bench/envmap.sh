@@ -1,0 +1,50 @@
+#!/bin/sh
+# cube2latlong and latlong2cube beside exrenvmap and ffmpeg's v360 filter,
+# on the same EXR inputs in one run:
+#   cube (512^2 faces, 1x6)  -> 1024x512 lat-long
+#   2048x1024 lat-long       -> cube with 512^2 faces
+# Inputs are made from OpenEXR's Kerner lat-long photograph (shared/) when
+# present, else from a synthetic scene; float RGB, zip.
+#   sh bench/envmap.sh
+. "$(dirname "$0")/lib.sh"
+need oiiotool exrenvmap
+LL="$BENCH_TMP/latlong.exr"
+CUBE="$BENCH_TMP/cube.exr"
+SRC="$ROOT/../shared/data/openexr-images/KernerEnvLatLong.exr"
+if [ -f "$SRC" ]; then
+    oiiotool "$SRC" --ch R,G,B --resize 2048x1024 -d float -o "$LL"
+else
+    make_photo "$BENCH_TMP/sq.exr" 1024 0
+    oiiotool "$BENCH_TMP/sq.exr" --resize 2048x1024 -d float -o "$LL"
+fi
+"$TEXKIT_BIN/latlong2cube" "$LL" -o "$CUBE" --size 512
+
+echo "environment maps, median of $RUNS; machine: $(machine)"
+printf '%-58s %9s %9s\n' "command" "seconds" "peak MiB"
+row() { printf '%-58s %9s %9d\n' "$1" "$SECONDS_MEDIAN" "$((KB_MEDIAN / 1024))"; }
+
+measure floor oiiotool "$CUBE" -o "$BENCH_TMP/copy.exr"
+row "oiiotool CUBE -o OUT.exr (I/O floor)"
+measure exr exrenvmap -ci -l -w 1024 "$CUBE" "$BENCH_TMP/e.exr"
+row "exrenvmap -ci -l -w 1024 CUBE OUT.exr"; exr_s=$SECONDS_MEDIAN
+ff_s=""
+if command -v ffmpeg >/dev/null 2>&1; then
+    measure ffmpeg ffmpeg -y -loglevel error -i "$CUBE" \
+        -vf v360=input=c1x6:output=e:w=1024:h=512 -frames:v 1 "$BENCH_TMP/f.exr"
+    row "ffmpeg -i CUBE -vf v360=c1x6:e:w=1024:h=512 OUT.exr"; ff_s=$SECONDS_MEDIAN
+fi
+measure c2l "$TEXKIT_BIN/cube2latlong" --width 1024 "$CUBE" -o "$BENCH_TMP/t.exr"
+row "cube2latlong --width 1024 CUBE -o OUT.exr"; c2l_s=$SECONDS_MEDIAN
+echo "cube2latlong: $(ratio "$exr_s" "$c2l_s")x faster than exrenvmap (goal >= 4)"
+[ -n "$ff_s" ] && echo "cube2latlong: $(ratio "$ff_s" "$c2l_s")x faster than ffmpeg v360 (goal > 1)"
+echo
+measure exr2 exrenvmap -li -c -w 512 "$LL" "$BENCH_TMP/ec.exr"
+row "exrenvmap -li -c -w 512 LATLONG OUT.exr"; exr2_s=$SECONDS_MEDIAN
+if command -v ffmpeg >/dev/null 2>&1; then
+    measure ffmpeg2 ffmpeg -y -loglevel error -i "$LL" \
+        -vf v360=input=e:output=c1x6:w=512:h=3072 -frames:v 1 "$BENCH_TMP/fc.exr"
+    row "ffmpeg -i LATLONG -vf v360=e:c1x6:w=512:h=3072 OUT.exr"
+fi
+measure l2c "$TEXKIT_BIN/latlong2cube" --size 512 "$LL" -o "$BENCH_TMP/tc.exr"
+row "latlong2cube --size 512 LATLONG -o OUT.exr"; l2c_s=$SECONDS_MEDIAN
+echo "latlong2cube: $(ratio "$exr2_s" "$l2c_s")x faster than exrenvmap (goal >= 4)"

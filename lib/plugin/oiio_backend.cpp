@@ -1,0 +1,275 @@
+// libtexkit-oiio.so: every format but OpenEXR, and OpenColorIO, through
+// OpenImageIO (see lib/src/plugin.h for why this is a separate module).
+#include <algorithm>
+#include <cstring>
+#include <memory>
+#include <mutex>
+
+#include <OpenImageIO/color.h>
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/imageio.h>
+
+#include "../src/plugin.h"
+#include "texkit/error.h"
+
+namespace texkit::plugin {
+
+namespace {
+
+DataFormat from_typedesc(OIIO::TypeDesc t)
+{
+    switch (t.basetype) {
+    case OIIO::TypeDesc::UINT8: return DataFormat::uint8;
+    case OIIO::TypeDesc::UINT16: return DataFormat::uint16;
+    case OIIO::TypeDesc::UINT32: return DataFormat::uint32;
+    case OIIO::TypeDesc::INT8: return DataFormat::int8;
+    case OIIO::TypeDesc::INT16: return DataFormat::int16;
+    case OIIO::TypeDesc::HALF: return DataFormat::half;
+    case OIIO::TypeDesc::DOUBLE: return DataFormat::float64;
+    default: return DataFormat::float32;
+    }
+}
+
+OIIO::TypeDesc to_typedesc(DataFormat f)
+{
+    switch (f) {
+    case DataFormat::uint8: return OIIO::TypeDesc::UINT8;
+    case DataFormat::uint16: return OIIO::TypeDesc::UINT16;
+    case DataFormat::uint32: return OIIO::TypeDesc::UINT32;
+    case DataFormat::int8: return OIIO::TypeDesc::INT8;
+    case DataFormat::int16: return OIIO::TypeDesc::INT16;
+    case DataFormat::half: return OIIO::TypeDesc::HALF;
+    case DataFormat::float64: return OIIO::TypeDesc::DOUBLE;
+    default: return OIIO::TypeDesc::FLOAT;
+    }
+}
+
+std::string oiio_error(const std::string& fallback)
+{
+    std::string e = OIIO::geterror();
+    return e.empty() ? fallback : e;
+}
+
+class OiioReader : public Reader {
+public:
+    OiioReader(const std::string& path, const std::vector<unsigned char>* memory,
+               const std::string& format)
+        : path_(path)
+    {
+        OIIO::ImageSpec config;
+        config.attribute("oiio:UnassociatedAlpha", 1);
+        if (memory) {
+            proxy_ = std::make_unique<OIIO::Filesystem::IOMemReader>(memory->data(),
+                                                                     memory->size());
+            void* ptr = proxy_.get();
+            config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &ptr);
+            in_ = OIIO::ImageInput::create(format, false, &config, proxy_.get());
+            if (!in_ || !in_->supports("ioproxy"))
+                throw Error(path, "cannot read " + format + " from standard input");
+            OIIO::ImageSpec opened;
+            if (!in_->open("stdin." + format, opened, config))
+                throw Error(path, "not a readable " + format + " image: " + in_->geterror());
+        } else if (!format.empty()) {
+            in_ = OIIO::ImageInput::create(format, false, &config);
+            OIIO::ImageSpec opened;
+            if (!in_ || !in_->open(path, opened, config))
+                throw Error(path, "not a readable " + format + " image ("
+                                      + (in_ ? in_->geterror() : oiio_error("no reader")) + ")");
+        } else {
+            in_ = OIIO::ImageInput::open(path, &config);
+            if (!in_)
+                throw Error(path, "not an image file texkit can read ("
+                                      + oiio_error("unknown format") + ")");
+        }
+        const OIIO::ImageSpec& spec = in_->spec();
+        h_.width         = spec.width;
+        h_.height        = spec.height;
+        h_.depth         = spec.depth;
+        h_.deep          = spec.deep;
+        h_.channels      = spec.nchannels;
+        h_.channel_names = spec.channelnames;
+        h_.alpha_channel = spec.alpha_channel;
+        h_.format        = from_typedesc(spec.format);
+        h_.colorspace    = spec.get_string_attribute("oiio:ColorSpace");
+        h_.format_name   = in_->format_name();
+    }
+    const Header& header() const override { return h_; }
+    void read(float* dst) override
+    {
+        if (!in_->read_image(0, 0, 0, h_.channels, OIIO::TypeFloat, dst))
+            throw Error(path_, "cannot read pixels: " + oiio_error(in_->geterror()));
+        in_->close();
+    }
+
+private:
+    std::string path_;
+    std::unique_ptr<OIIO::Filesystem::IOMemReader> proxy_;
+    std::unique_ptr<OIIO::ImageInput> in_;
+    Header h_;
+};
+
+// Writes a tiled image tile by tile, in order, each edge tile padded with
+// zeros: OIIO's whole-image tiled write leaves the padding of edge tiles
+// uninitialised, so the compressed bytes changed from run to run.
+bool write_tiles_padded(OIIO::ImageOutput& out, const Image& img, const OIIO::ImageSpec& spec)
+{
+    const int tw = spec.tile_width, th = spec.tile_height, nc = img.channels;
+    std::vector<float> tile(std::size_t(tw) * th * nc);
+    for (int ty = 0; ty < img.height; ty += th)
+        for (int tx = 0; tx < img.width; tx += tw) {
+            std::fill(tile.begin(), tile.end(), 0.0f);
+            int w = std::min(tw, img.width - tx), h = std::min(th, img.height - ty);
+            for (int y = 0; y < h; ++y)
+                std::copy(img.at(tx, ty + y), img.at(tx, ty + y) + std::size_t(w) * nc,
+                          tile.begin() + std::size_t(y) * tw * nc);
+            if (!out.write_tile(tx, ty, 0, OIIO::TypeFloat, tile.data()))
+                return false;
+        }
+    return true;
+}
+
+void add_metadata(OIIO::ImageSpec& spec, const Metadata& md)
+{
+    for (auto& kv : md.strings)
+        spec.attribute(kv.first, kv.second);
+    for (auto& kv : md.ints)
+        spec.attribute(kv.first, kv.second);
+    for (auto& kv : md.floats) {
+        if (kv.second.size() == 1)
+            spec.attribute(kv.first, kv.second[0]);
+        else
+            spec.attribute(kv.first, OIIO::TypeDesc(OIIO::TypeDesc::FLOAT, int(kv.second.size())),
+                           kv.second.data());
+    }
+}
+
+class OiioBackend : public Backend {
+public:
+    void set_threads(int n) override { OIIO::attribute("threads", n); }
+
+    std::unique_ptr<Reader> open(const std::string& path,
+                                 const std::vector<unsigned char>* memory,
+                                 const std::string& format) override
+    {
+        return std::make_unique<OiioReader>(path, memory, format);
+    }
+
+    void write(const std::string& name, const std::string& file_path,
+               const std::vector<const Image*>& levels, const std::string& fmt,
+               DataFormat df, const WriteOptions& opts, const std::string& colorspace,
+               const std::string& date, std::vector<unsigned char>* memory) override
+    {
+        auto out = OIIO::ImageOutput::create(fmt);
+        if (!out)
+            throw Error(name, "no writer for format " + fmt);
+        OIIO::Filesystem::IOVecOutput proxy(memory ? *memory : scratch_);
+        if (memory && !out->supports("ioproxy"))
+            throw Error(name, "format " + fmt + " cannot be written to standard output");
+        if (memory)
+            out->set_ioproxy(&proxy);
+        bool mip = levels.size() > 1;
+        if (mip && !out->supports("mipmap") && !out->supports("multiimage"))
+            throw Error(name, "format " + fmt + " cannot store MIP levels; use .exr or .tx");
+        if (opts.tile_width > 0 && !out->supports("tiles"))
+            throw Error(name, "format " + fmt + " cannot store tiles");
+        const std::string path = memory ? "stdout." + fmt : file_path;
+        for (std::size_t li = 0; li < levels.size(); ++li) {
+            const Image& img = *levels[li];
+            OIIO::ImageSpec spec(img.width, img.height, img.channels, to_typedesc(df));
+            spec.channelnames  = img.channel_names;
+            spec.alpha_channel = img.alpha_channel;
+            if (opts.tile_width > 0) {
+                spec.tile_width  = opts.tile_width;
+                spec.tile_height = opts.tile_height > 0 ? opts.tile_height : opts.tile_width;
+                spec.tile_depth  = 1;
+            }
+            if (!opts.compression.empty())
+                spec.attribute("compression", opts.compression);
+            else if (fmt == "tiff")
+                spec.attribute("compression", "zip");
+            if (!colorspace.empty())
+                spec.attribute("oiio:ColorSpace", colorspace);
+            if (!opts.software.empty())
+                spec.attribute("Software", opts.software);
+            // OIIO stamps the wall clock unless told a date: an empty one
+            // writes none, so rebuilds give the same bytes.
+            spec.attribute("DateTime", date);
+            add_metadata(spec, img.metadata);
+            auto mode = li == 0 ? OIIO::ImageOutput::Create
+                        : out->supports("mipmap") ? OIIO::ImageOutput::AppendMIPLevel
+                                                  : OIIO::ImageOutput::AppendSubimage;
+            if (!out->open(path, spec, mode))
+                throw Error(name, "cannot write: " + out->geterror());
+            bool ok = spec.tile_width > 0 ? write_tiles_padded(*out, img, spec)
+                                          : out->write_image(OIIO::TypeFloat, img.pixels.data());
+            if (!ok)
+                throw Error(name, "cannot write pixels: " + out->geterror());
+        }
+        if (!out->close())
+            throw Error(name, "cannot finish writing: " + out->geterror());
+    }
+
+    void write_tiff_table(const std::string& name, const std::string& file_path,
+                          const Image& proto, DataFormat type, const void* data,
+                          const WriteOptions& opts, const std::string& date,
+                          std::vector<unsigned char>* memory) override
+    {
+        auto out = OIIO::ImageOutput::create("tiff");
+        OIIO::Filesystem::IOVecOutput proxy(memory ? *memory : scratch_);
+        if (memory)
+            out->set_ioproxy(&proxy);
+        OIIO::ImageSpec spec(proto.width, proto.height, proto.channels, to_typedesc(type));
+        spec.channelnames = proto.channel_names;
+        spec.attribute("compression", opts.compression.empty() ? "zip" : opts.compression);
+        if (!opts.software.empty())
+            spec.attribute("Software", opts.software);
+        spec.attribute("DateTime", date);
+        for (auto& kv : proto.metadata.strings)
+            spec.attribute(kv.first, kv.second);
+        const std::string path = memory ? "stdout.tif" : file_path;
+        if (!out->open(path, spec) || !out->write_image(to_typedesc(type), data) || !out->close())
+            throw Error(name, "cannot write: " + out->geterror());
+    }
+
+    bool has_colorspace(const std::string& config, const std::string& name) override
+    {
+        auto& cfg = colour_config(config);
+        for (const auto& n : cfg.getColorSpaceNames())
+            if (n == name)
+                return true;
+        return cfg.getColorSpaceNameByRole(name) != nullptr;
+    }
+
+    void convert(const std::string& config, const std::string& from, const std::string& to,
+                 float* pixels, int width, int height, int channels, int ncolour) override
+    {
+        auto& cfg = colour_config(config);
+        auto proc = cfg.createColorProcessor(from, to);
+        if (!proc)
+            throw usage_error("cannot convert colour space '" + from + "' to '" + to
+                              + "': " + cfg.geterror());
+        proc->apply(pixels, width, height, ncolour, sizeof(float), channels * sizeof(float),
+                    std::size_t(width) * channels * sizeof(float));
+    }
+
+private:
+    std::vector<unsigned char> scratch_;  // IOVecOutput needs a vector even when unused
+    std::unique_ptr<OIIO::ColorConfig> config_;
+    std::once_flag once_;
+
+    OIIO::ColorConfig& colour_config(const std::string& path)
+    {
+        std::call_once(once_, [&] { config_ = std::make_unique<OIIO::ColorConfig>(path); });
+        return *config_;
+    }
+};
+
+}  // namespace
+
+}  // namespace texkit::plugin
+
+extern "C" texkit::plugin::Backend* texkit_oiio_backend()
+{
+    static texkit::plugin::OiioBackend backend;
+    return &backend;
+}
