@@ -9,15 +9,18 @@ OUT ?= out
 MKMIP := $(TEXKIT_RUN) $(TEXKIT_BIN)/mkmip
 BUMP2NORMAL := $(TEXKIT_RUN) $(TEXKIT_BIN)/bump2normal
 MKSAT := $(TEXKIT_RUN) $(TEXKIT_BIN)/mksat
+LATLONG2CUBE := $(TEXKIT_RUN) $(TEXKIT_BIN)/latlong2cube
+CUBE2LATLONG := $(TEXKIT_RUN) $(TEXKIT_BIN)/cube2latlong
 
 # A failed step leaves no target behind.
 .DELETE_ON_ERROR:
 
 TEXTURES := $(OUT)/bricks.tx $(OUT)/photo.exr $(OUT)/bumps-normal.tx
 TABLES   := $(OUT)/bricks.sat.exr
-PREVIEWS := $(OUT)/bricks-pyramid.png $(OUT)/bumps-normal.png
+ENVMAPS  := $(OUT)/sky-cube.exr $(OUT)/sky-latlong.exr
+PREVIEWS := $(OUT)/bricks-pyramid.png $(OUT)/bumps-normal.png $(OUT)/sky-cross.png
 
-all: $(TEXTURES) $(TABLES) $(PREVIEWS)
+all: $(TEXTURES) $(TABLES) $(ENVMAPS) $(PREVIEWS)
 
 $(OUT):
 	mkdir -p $@
@@ -34,6 +37,20 @@ $(OUT)/photo-src.exr: | $(OUT)
 $(OUT)/bumps.exr: | $(OUT)
 	oiiotool --pattern noise:type=uniform:min=0:max=1:seed=7 256x256 1 --blur:wrap=periodic 15x15 \
 	  -d float -o $@
+
+# An HDR sky: blue at the zenith fading to a brown horizon, and a sun.
+$(OUT)/sky-src.exr: | $(OUT)
+	oiiotool --pattern fill:top=0.2,0.4,1.2:bottom=0.3,0.25,0.2 512x256 3 \
+	  --box:color=40,36,30:fill=1 300,60,308,68 -d half -o $@
+
+# Environment: lat-long -> OpenEXR cube map -> lat-long again, and a cross
+# of the faces to look at.
+$(OUT)/%-cube.exr: $(OUT)/%-src.exr
+	$(LATLONG2CUBE) $< -o $@
+$(OUT)/%-latlong.exr: $(OUT)/%-cube.exr
+	$(CUBE2LATLONG) $< -o $@
+$(OUT)/%-cross.png: $(OUT)/%-src.exr
+	$(LATLONG2CUBE) --layout hcross --size 64 -d uint8 $< -o $@
 
 # Colour texture -> MIP texture (tileable: periodic wrap, sharp filter).
 $(OUT)/%.tx: $(OUT)/%.png

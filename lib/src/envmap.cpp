@@ -14,6 +14,8 @@ const char* const face_names[6] = { "+X", "-X", "+Y", "-Y", "+Z", "-Z" };
 
 namespace {
 
+constexpr int max_channels = 64;  // texkit's Limits::max_channels
+
 constexpr Vec3 px{ 1, 0, 0 }, nx{ -1, 0, 0 }, py{ 0, 1, 0 }, ny{ 0, -1, 0 },
     pz{ 0, 0, 1 }, nz{ 0, 0, -1 };
 
@@ -328,27 +330,18 @@ Layout detect_layout(const Image& header, Layout forced, const std::string& file
 namespace {
 
 // Bilinear lookup at padded-texel position (x, y) (centres at +0.5), the
-// taps clamped into the image.
-inline void bilinear(const Image& img, float x, float y, float* out)
+// taps clamped into the image. NC: channels, or 0 for img.channels.
+template<int NC> inline void bilinear(const Image& img, float x, float y, float* out)
 {
-    float fx = x - 0.5f, fy = y - 0.5f;
-    float x0 = std::floor(fx), y0 = std::floor(fy);
-    float ax = fx - x0, ay = fy - y0;
-    int ix = std::max(0, std::min(img.width - 2, int(x0)));
-    int iy = std::max(0, std::min(img.height - 2, int(y0)));
-    if (int(x0) != ix)
-        ax = int(x0) < ix ? 0.0f : 1.0f;
-    if (int(y0) != iy)
-        ay = int(y0) < iy ? 0.0f : 1.0f;
-    const int nc      = img.channels;
-    const float* p00  = img.at(ix, iy);
-    const float* p01  = p00 + nc;
-    const float* p10  = p00 + std::size_t(img.width) * nc;
-    const float* p11  = p10 + nc;
-    float w00 = (1 - ax) * (1 - ay), w01 = ax * (1 - ay), w10 = (1 - ax) * ay,
-          w11 = ax * ay;
+    const int nc = NC > 0 ? NC : img.channels;
+    float fx = std::max(0.0f, x - 0.5f), fy = std::max(0.0f, y - 0.5f);
+    int ix = std::min(img.width - 2, int(fx)), iy = std::min(img.height - 2, int(fy));
+    float ax = std::min(1.0f, fx - float(ix)), ay = std::min(1.0f, fy - float(iy));
+    const float* p00 = img.at(ix, iy);
+    const float* p10 = p00 + std::size_t(img.width) * nc;
+    float w00 = (1 - ax) * (1 - ay), w01 = ax * (1 - ay), w10 = (1 - ax) * ay, w11 = ax * ay;
     for (int c = 0; c < nc; ++c)
-        out[c] = w00 * p00[c] + w01 * p01[c] + w10 * p10[c] + w11 * p11[c];
+        out[c] = w00 * p00[c] + w01 * p00[nc + c] + w10 * p10[c] + w11 * p10[nc + c];
 }
 
 // Copies a face out of a layout image (undoing a 180-degree rotation).
@@ -382,6 +375,9 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
         throw Error(file, "no image");
     proto_    = like(images[0], 0, 0);
     channels_ = images[0].channels;
+    if (channels_ < 1 || channels_ > max_channels)
+        throw Error(file, "an environment map needs 1 to " + std::to_string(max_channels)
+                              + " channels, not " + std::to_string(channels_));
     if (is_cube(layout)) {
         std::vector<Image> faces;
         if (layout == Layout::faces) {
@@ -455,14 +451,14 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
     padded_.push_back(std::move(p));
 }
 
-void Environment::sample(Vec3 d, float* out) const
+template<int NC> void Environment::sample_fixed(Vec3 d, float* out) const
 {
     if (padded_.size() == 6) {
         int f;
         float s, t;
         direction_to_face(*frame_, d, f, s, t);
-        bilinear(padded_[std::size_t(f)], gu_.position(s) + 1.5f, gv_.position(t) + 1.5f,
-                 out);
+        bilinear<NC>(padded_[std::size_t(f)], gu_.position(s) + 1.5f,
+                     gv_.position(t) + 1.5f, out);
         return;
     }
     float u, v;
@@ -474,8 +470,26 @@ void Environment::sample(Vec3 d, float* out) const
         u = (a + 1) * 0.5f;
         v = (1 - b) * 0.5f;
     }
-    bilinear(padded_[0], gu_.position(u) + 1.5f, gv_.position(v) + 1.5f, out);
+    bilinear<NC>(padded_[0], gu_.position(u) + 1.5f, gv_.position(v) + 1.5f, out);
 }
+
+void Environment::sample(Vec3 d, float* out) const { sample_fixed<0>(d, out); }
+
+namespace {
+
+// Calls body.template operator()<NC>() with NC the channel count when it is
+// 1, 3 or 4 (the common cases, unrolled), else 0.
+template<class Body> void with_channels(int nc, Body&& body)
+{
+    switch (nc) {
+    case 1: body(std::integral_constant<int, 1>()); break;
+    case 3: body(std::integral_constant<int, 3>()); break;
+    case 4: body(std::integral_constant<int, 4>()); break;
+    default: body(std::integral_constant<int, 0>()); break;
+    }
+}
+
+}  // namespace
 
 // ---- Rendering ---------------------------------------------------------------
 
@@ -503,44 +517,49 @@ Image render_latlong(const Environment& env, Convention conv, Projection proj, i
         slon[i]   = std::sin(lon);
         clon[i]   = std::cos(lon);
     }
-    parallel_for(0, h, [&](int64_t y0, int64_t y1) {
-        std::vector<float> acc(nc), s(nc);
-        std::vector<float> sl(n), cl(n), wt(n);
-        for (int64_t y = y0; y < y1; ++y) {
-            for (int j = 0; j < n; ++j) {
-                float v = gv.param(float(y) - 0.5f + (j + 0.5f) / n);
-                if (proj == Projection::equirect) {
-                    float lat = float(M_PI) * (0.5f - v);
-                    sl[j]     = std::sin(lat);
-                    cl[j]     = std::cos(lat);  // < 0 past a pole: the far side
-                    wt[j]     = std::fabs(cl[j]);  // solid angle per sub-sample
-                } else {
-                    sl[j] = std::max(-1.0f, std::min(1.0f, 1 - 2 * v));
-                    cl[j] = std::sqrt(1 - sl[j] * sl[j]);
-                    wt[j] = 1;  // equal-area
-                }
-            }
-            float* row = out.row(int(y));
-            for (int x = 0; x < w; ++x) {
-                std::fill(acc.begin(), acc.end(), 0.0f);
-                float wsum = 0;
+    with_channels(nc, [&](auto fixed) {
+        constexpr int NC = decltype(fixed)::value;
+        parallel_for(0, h, [&](int64_t y0, int64_t y1) {
+            float acc[max_channels], s[max_channels];
+            std::vector<float> sl(n), cl(n), wt(n);
+            for (int64_t y = y0; y < y1; ++y) {
                 for (int j = 0; j < n; ++j) {
-                    for (int i = 0; i < n; ++i) {
-                        std::size_t k = std::size_t(x) * n + i;
-                        env.sample({ slon[k] * cl[j], sl[j], clon[k] * cl[j] }, s.data());
-                        for (int c = 0; c < nc; ++c)
-                            acc[c] += wt[j] * s[c];
-                        wsum += wt[j];
+                    float v = gv.param(float(y) - 0.5f + (j + 0.5f) / n);
+                    if (proj == Projection::equirect) {
+                        float lat = float(M_PI) * (0.5f - v);
+                        sl[j]     = std::sin(lat);
+                        cl[j]     = std::cos(lat);     // < 0 past a pole: the far side
+                        wt[j]     = std::fabs(cl[j]);  // solid angle per sub-sample
+                    } else {
+                        sl[j] = std::max(-1.0f, std::min(1.0f, 1 - 2 * v));
+                        cl[j] = std::sqrt(1 - sl[j] * sl[j]);
+                        wt[j] = 1;  // equal-area
                     }
                 }
-                float inv = wsum > 0 ? 1 / wsum : 0;
-                if (wsum == 0)  // a pole row with one sample: take it
-                    env.sample({ 0, sl[0], 0 }, acc.data()), inv = 1;
-                for (int c = 0; c < nc; ++c)
-                    row[std::size_t(x) * nc + c] = acc[c] * inv;
+                float* row = out.row(int(y));
+                for (int x = 0; x < w; ++x) {
+                    std::fill_n(acc, nc, 0.0f);
+                    float wsum = 0;
+                    for (int j = 0; j < n; ++j) {
+                        for (int i = 0; i < n; ++i) {
+                            std::size_t k = std::size_t(x) * n + i;
+                            env.sample_fixed<NC>({ slon[k] * cl[j], sl[j], clon[k] * cl[j] }, s);
+                            for (int c = 0; c < (NC > 0 ? NC : nc); ++c)
+                                acc[c] += wt[j] * s[c];
+                            wsum += wt[j];
+                        }
+                    }
+                    float inv = wsum > 0 ? 1 / wsum : 0;
+                    if (wsum == 0) {  // a pole row with one sample: take it
+                        env.sample({ 0, sl[0], 0 }, acc);
+                        inv = 1;
+                    }
+                    for (int c = 0; c < nc; ++c)
+                        row[std::size_t(x) * nc + c] = acc[c] * inv;
+                }
             }
-        }
-    }, 1);
+        }, 1);
+    });
     return out;
 }
 
@@ -560,32 +579,35 @@ std::vector<Image> render_cube(const Environment& env, Convention conv, int n, i
     std::vector<float> pos(std::size_t(n) * m);
     for (int i = 0; i < n * m; ++i)
         pos[i] = g.param(i / m - 0.5f + (i % m + 0.5f) / m);
-    parallel_for(0, int64_t(6) * n, [&](int64_t r0, int64_t r1) {
-        std::vector<float> acc(nc), s(nc);
-        for (int64_t r = r0; r < r1; ++r) {
-            int f = int(r / n), y = int(r % n);
-            float* row = faces[std::size_t(f)].row(y);
-            for (int x = 0; x < n; ++x) {
-                std::fill(acc.begin(), acc.end(), 0.0f);
-                float wsum = 0;
-                for (int j = 0; j < m; ++j) {
-                    float t = pos[std::size_t(y) * m + j], b = 2 * t - 1;
-                    for (int i = 0; i < m; ++i) {
-                        float sx = pos[std::size_t(x) * m + i], a = 2 * sx - 1;
-                        float q  = 1 + a * a + b * b;
-                        float wt = 1 / (q * std::sqrt(q));
-                        env.sample(face_direction(cf, f, sx, t), s.data());
-                        for (int c = 0; c < nc; ++c)
-                            acc[c] += wt * s[c];
-                        wsum += wt;
+    with_channels(nc, [&](auto fixed) {
+        constexpr int NC = decltype(fixed)::value;
+        parallel_for(0, int64_t(6) * n, [&](int64_t r0, int64_t r1) {
+            float acc[max_channels], s[max_channels];
+            for (int64_t r = r0; r < r1; ++r) {
+                int f = int(r / n), y = int(r % n);
+                float* row = faces[std::size_t(f)].row(y);
+                for (int x = 0; x < n; ++x) {
+                    std::fill_n(acc, nc, 0.0f);
+                    float wsum = 0;
+                    for (int j = 0; j < m; ++j) {
+                        float t = pos[std::size_t(y) * m + j], b = 2 * t - 1;
+                        for (int i = 0; i < m; ++i) {
+                            float sx = pos[std::size_t(x) * m + i], a = 2 * sx - 1;
+                            float q  = 1 + a * a + b * b;
+                            float wt = 1 / (q * std::sqrt(q));
+                            env.sample_fixed<NC>(face_direction(cf, f, sx, t), s);
+                            for (int c = 0; c < (NC > 0 ? NC : nc); ++c)
+                                acc[c] += wt * s[c];
+                            wsum += wt;
+                        }
                     }
+                    float inv = 1 / wsum;
+                    for (int c = 0; c < nc; ++c)
+                        row[std::size_t(x) * nc + c] = acc[c] * inv;
                 }
-                float inv = 1 / wsum;
-                for (int c = 0; c < nc; ++c)
-                    row[std::size_t(x) * nc + c] = acc[c] * inv;
             }
-        }
-    }, 1);
+        }, 1);
+    });
     return faces;
 }
 

@@ -239,6 +239,9 @@ public:
 
     // Bilinear lookup in direction d (any length > 0); writes channels().
     void sample(Vec3 d, float* out) const;
+    // The same with the channel count fixed at compile time (0: any), for
+    // the inner loops.
+    template<int NC> void sample_fixed(Vec3 d, float* out) const;
 
 private:
     Layout layout_;
