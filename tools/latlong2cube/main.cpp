@@ -1,6 +1,6 @@
 // latlong2cube: latitude-longitude maps (or any environment) to cube maps.
 #include <texkit/cli.h>
-#include <texkit/envmap.h>
+#include <texkit/envmap_cli.h>
 #include <texkit/error.h>
 
 int main(int argc, char** argv)
@@ -11,8 +11,8 @@ int main(int argc, char** argv)
                            "cube2latlong reads) into a cube map, each texel the "
                            "solid-angle average of the input over it.");
     CLI::App& app = tool.app();
-    std::string layout = "vstrip", input_layout = "auto", convention = "openexr",
-                projection = "equirect";
+    std::string layout = "vstrip", input_layout = "auto";
+    env::SharedOptions shared;
     env::EnvJob job;
     app.add_option("--layout", layout,
                    "Output layout: vstrip (OpenEXR's 1x6), hstrip, 3x2, hcross, vcross; "
@@ -21,31 +21,20 @@ int main(int argc, char** argv)
     app.add_option("--input-layout", input_layout,
                    "Input layout: auto, latlong, or any cube or probe layout")
         ->type_name("L")->capture_default_str();
-    app.add_option("--convention", convention,
-                   "Cube face frame: openexr or gl (y-up, +Z forward, OpenGL faces)")
-        ->type_name("C")->capture_default_str();
     app.add_option("--size", job.face_size, "Face size N (default: input width / 4)")
         ->type_name("N")->check(CLI::Range(1, 32768));
-    app.add_option("--projection", projection,
-                   "Input lat-long projection: equirect or cylindrical (equal-area)")
-        ->type_name("P")->capture_default_str();
-    app.add_option("--samples", job.samples,
-                   "N x N samples per output texel (default: from the size ratio)")
-        ->type_name("N")->check(CLI::Range(1, 64));
+    env::add_shared_options(app, shared, job,
+                            "Input lat-long projection: equirect or cylindrical (equal-area)");
     return tool.run(argc, argv, [&] {
         job.out_layout    = env::parse_layout(layout);
         job.in_layout     = env::parse_layout(input_layout);
-        job.convention    = env::parse_convention(convention);
-        job.in_projection = env::parse_projection(projection);
+        job.convention    = env::parse_convention(shared.convention);
+        job.in_projection = env::parse_projection(shared.projection);
         if (!env::is_cube(job.out_layout))
             throw texkit::usage_error("--layout must be a cube layout (vstrip, hstrip, "
                                       "3x2, hcross, vcross, faces)");
-        job.read         = tool.read_options(false);
-        job.write        = tool.write_options();
-        env::EnvReport r = env::convert_environment(tool.input(), tool.output(), job);
-        tool.note(std::string("input layout ") + env::layout_name(r.input_layout) + ", "
-                  + std::to_string(r.out_width) + "x" + std::to_string(r.out_height)
-                  + " output, " + std::to_string(r.samples) + "x"
-                  + std::to_string(r.samples) + " samples per texel");
+        job.read  = tool.read_options(false);
+        job.write = tool.write_options();
+        tool.note(env::describe(env::convert_environment(tool.input(), tool.output(), job)));
     });
 }
