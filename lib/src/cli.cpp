@@ -150,13 +150,14 @@ void Tool::warn(const std::string& text) const
 void Tool::validate()
 {
     const CommonOptions& c = common_;
-    if (ninputs_ >= 0 && int(c.inputs.size()) != ninputs_)
+    bool no_input_ok = input_optional_ && input_optional_() && c.inputs.empty();
+    if (ninputs_ >= 0 && int(c.inputs.size()) != ninputs_ && !no_input_ok)
         throw usage_error(c.inputs.empty()
                               ? std::string("missing input file")
                               : "expected " + std::to_string(ninputs_)
                                     + " input, got "
                                     + std::to_string(c.inputs.size()));
-    if (ninputs_ < 0 && c.inputs.empty())
+    if (ninputs_ < 0 && c.inputs.empty() && !no_input_ok)
         throw usage_error("missing input file");
     if (c.output.empty() && !(output_optional_ && *output_optional_))
         throw usage_error("missing -o OUTPUT");

@@ -344,6 +344,22 @@ template<int NC> inline void bilinear(const Image& img, float x, float y, float*
         out[c] = w00 * p00[c] + w01 * p00[nc + c] + w10 * p10[c] + w11 * p10[nc + c];
 }
 
+// Solid angle of probe texel (x, y) of a w x h probe, its centre's Jacobian
+// times the texel's area (da db = 4 / (w h), a and b in [-1, 1]):
+// dw = pi sin(pi r) / r da db for the angular map, 4 da db for the mirror
+// ball; 0 outside the disc.
+double probe_texel_solid_angle(Layout l, const TexelGrid& gu, const TexelGrid& gv, int w,
+                               int h, int x, int y)
+{
+    double a = 2.0 * gu.param(x) - 1, b = 1 - 2.0 * gv.param(y);
+    double r = std::sqrt(a * a + b * b), dadb = 4.0 / (double(w) * h);
+    if (r >= 1)
+        return 0;
+    if (l == Layout::mirrorball)
+        return 4 * dadb;
+    return (r > 0 ? M_PI * std::sin(M_PI * r) / r : M_PI * M_PI) * dadb;
+}
+
 // Copies a face out of a layout image (undoing a 180-degree rotation).
 Image extract_face(const Image& img, int n, int col, int row, bool rot)
 {
@@ -439,6 +455,11 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
         }
     } else {  // probes: clamp
         density_ = layout == Layout::angular ? w / (2 * M_PI) : w / 4.0;
+        double sum = 0;
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+                sum += probe_texel_solid_angle(layout, gu_, gv_, w, h, x, y);
+        probe_scale_ = sum > 0 ? 4 * M_PI / sum : 1;
         for (int x = 0; x < w; ++x) {
             std::copy_n(img.at(x, 0), nc, p.at(x + 1, 0));
             std::copy_n(img.at(x, h - 1), nc, p.at(x + 1, h + 1));
@@ -474,6 +495,38 @@ template<int NC> void Environment::sample_fixed(Vec3 d, float* out) const
 }
 
 void Environment::sample(Vec3 d, float* out) const { sample_fixed<0>(d, out); }
+
+Environment::Texel Environment::texel(int i, int x, int y) const
+{
+    const Image& p = padded_[std::size_t(i)];
+    Texel t;
+    t.value = p.at(x + 1, y + 1);
+    // The footprint [x - 0.5, x + 0.5] on the texel grid, clipped to [0, 1].
+    auto span = [](const TexelGrid& g, int k, double& lo, double& hi) {
+        lo = std::max(0.0, (k - 0.5 + g.offset) / g.span);
+        hi = std::min(1.0, (k + 0.5 + g.offset) / g.span);
+    };
+    double u0, u1, v0, v1;
+    span(gu_, x, u0, u1);
+    span(gv_, y, v0, v1);
+    if (padded_.size() == 6) {
+        t.dir   = normalize(face_direction(*frame_, i, gu_.param(x), gv_.param(y)));
+        t.omega = face_solid_angle(2 * u0 - 1, 2 * v0 - 1, 2 * u1 - 1, 2 * v1 - 1);
+        return t;
+    }
+    if (layout_ == Layout::latlong) {
+        t.dir = normalize(latlong_direction(proj_, gu_.param(x), gv_.param(y)));
+        double band = proj_ == Projection::cylindrical
+                          ? 2 * (v1 - v0)
+                          : std::sin(M_PI * (0.5 - v0)) - std::sin(M_PI * (0.5 - v1));
+        t.omega = 2 * M_PI * (u1 - u0) * band;
+        return t;
+    }
+    float a = 2 * gu_.param(x) - 1, b = 1 - 2 * gv_.param(y);
+    t.dir   = normalize(probe_direction(*frame_, layout_, a, b));
+    t.omega = probe_scale_ * probe_texel_solid_angle(layout_, gu_, gv_, size_, height_, x, y);
+    return t;
+}
 
 namespace {
 
@@ -714,23 +767,27 @@ void write_environment(const std::string& output, std::vector<Image> images, Lay
     write_image(output, out, write);
 }
 
+Layout output_layout(const std::string& output, Layout requested)
+{
+    Layout l = requested;
+    if (has_face_pattern(output)) {
+        if (l != Layout::faces && l != Layout::vstrip)
+            throw usage_error("'" + output + "' names six face files ('%'), but the output "
+                              "layout is " + layout_name(l));
+        l = Layout::faces;  // vstrip is only the default
+    }
+    if (l == Layout::faces && !has_face_pattern(output))
+        throw usage_error("--layout faces needs an output name with '%' for +X, -X, ...");
+    if (is_probe(l) || l == Layout::automatic)
+        throw usage_error(std::string("cannot write the layout ") + layout_name(l));
+    return l;
+}
+
 EnvReport convert_environment(const std::string& input, const std::string& output,
                               const EnvJob& job)
 {
     EnvReport rep;
-    Layout out_layout = job.out_layout;
-    if (has_face_pattern(output)) {
-        if (out_layout != Layout::faces && out_layout != Layout::automatic
-            && out_layout != Layout::vstrip)
-            throw usage_error("'" + output + "' names six face files ('%'), but the output "
-                              "layout is " + layout_name(out_layout));
-        if (out_layout != Layout::latlong)
-            out_layout = Layout::faces;
-    }
-    if (out_layout == Layout::faces && !has_face_pattern(output))
-        throw usage_error("--layout faces needs an output name with '%' for +X, -X, ...");
-    if (is_probe(out_layout) || out_layout == Layout::automatic)
-        throw usage_error(std::string("cannot write the layout ") + layout_name(out_layout));
+    Layout out_layout = output_layout(output, job.out_layout);
 
     Environment env = read_environment(input, job.in_layout, job.convention,
                                        job.in_projection, job.read, &rep.input_layout);

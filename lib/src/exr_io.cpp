@@ -203,9 +203,9 @@ void exr_precheck(const std::vector<unsigned char>& head, const Limits& limits,
             return;
         int64_t size = int32_at(pos);
         pos += 4;
-        if (size < 0 || pos + std::size_t(size) > head.size())
-            return;
-        if (name == "dataWindow" && type == "box2i" && size == 16) {
+        // OpenEXR reads a box2i or tiledesc by its type, whatever the size
+        // field says (damaged files lie there), so check those first.
+        if (name == "dataWindow" && type == "box2i" && pos + 16 <= head.size()) {
             int64_t w = int32_at(pos + 8) - int32_at(pos) + 1;
             int64_t h = int32_at(pos + 12) - int32_at(pos + 4) + 1;
             if (w < 1 || h < 1)
@@ -216,12 +216,25 @@ void exr_precheck(const std::vector<unsigned char>& head, const Limits& limits,
                                       + ", larger than the limit of " + std::to_string(max)
                                       + " texels per side");
         }
-        if (name == "tiles" && type == "tiledesc" && size == 9) {
+        if (name == "tiles" && type == "tiledesc" && pos + 9 <= head.size()) {
             int64_t tw = int64_t(uint32_t(int32_at(pos))), th = int64_t(uint32_t(int32_at(pos + 4)));
             if (tw < 1 || th < 1 || tw > max || th > max)
                 throw Error(file, "invalid tile size " + std::to_string(tw) + "x"
                                       + std::to_string(th));
         }
+        if (type == "chlist") {  // also read by content: names, 16 bytes each
+            std::string ch;
+            for (int n = 0; n < 4096; ++n) {
+                if (!cstring(ch))
+                    return;
+                if (ch.empty())
+                    break;
+                pos += 16;
+            }
+            continue;
+        }
+        if (size < 0 || pos + std::size_t(size) > head.size())
+            return;
         pos += std::size_t(size);
     }
 }

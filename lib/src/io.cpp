@@ -672,6 +672,26 @@ void write_table(const std::string& path, const Image& proto, DataFormat type,
     });
 }
 
+void write_text(const std::string& path, const std::string& text)
+{
+    guarded(path, "write", [&] {
+        if (path == "-") {
+            write_stdout(std::vector<unsigned char>(text.begin(), text.end()));
+            return 0;
+        }
+        AtomicFile file(path);
+        FILE* f = std::fopen(file.path().c_str(), "wb");
+        if (!f)
+            throw Error(path, "cannot write: " + errno_text());
+        bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+        ok      = std::fclose(f) == 0 && ok;
+        if (!ok)
+            throw Error(path, "cannot write: " + errno_text());
+        file.commit();
+        return 0;
+    });
+}
+
 void write_image(const std::string& path, const Image& img,
                  const WriteOptions& opts)
 {

@@ -65,6 +65,8 @@ public:
 
     // -o may be left out when *flag is true after parsing (report modes).
     void output_optional_when(const bool* flag) { output_optional_ = flag; }
+    // The input may be left out when pred() is true after parsing.
+    void input_optional_when(std::function<bool()> pred) { input_optional_ = std::move(pred); }
 
     // A progress callback drawing a bar on stderr (empty when disabled).
     Progress progress();
@@ -85,6 +87,7 @@ private:
     bool progress_enabled_ = false;
     int progress_drawn_     = -1;
     const bool* output_optional_ = nullptr;
+    std::function<bool()> input_optional_;
 
     void validate();
 };

@@ -243,6 +243,22 @@ public:
     // the inner loops.
     template<int NC> void sample_fixed(Vec3 d, float* out) const;
 
+    // The input's texels, for integrals over the sphere: image i (of
+    // images(), six faces or one map) is w x h; texel (x, y) has a unit
+    // centre direction, a value, and the solid angle of its footprint
+    // clipped to its face or map, so that every direction is counted once
+    // and the solid angles sum to 4 pi (probes: rescaled to 4 pi; texels
+    // outside the disc have 0).
+    struct Texel {
+        Vec3 dir;
+        double omega;
+        const float* value;
+    };
+    int images() const { return int(padded_.size()); }
+    int image_width(int i) const { return padded_[std::size_t(i)].width - 2; }
+    int image_height(int i) const { return padded_[std::size_t(i)].height - 2; }
+    Texel texel(int i, int x, int y) const;
+
 private:
     Layout layout_;
     Projection proj_;
@@ -251,6 +267,7 @@ private:
     int height_   = 0;
     TexelGrid gu_{ 0.5f, 1 }, gv_{ 0.5f, 1 };
     double density_ = 1;
+    double probe_scale_ = 1;  // probes: 4 pi / the sum of the disc's solid angles
     Image proto_;
     std::vector<Image> padded_;  // six faces, or one lat-long/probe image
 };
@@ -288,6 +305,11 @@ Environment read_environment(const std::string& input, Layout forced,
 void write_environment(const std::string& output, std::vector<Image> images,
                        Layout layout, Convention conv, Projection proj,
                        const WriteOptions& write);
+
+// The layout an output is written in: `requested`, or faces when the name
+// has '%' (vstrip being only the default); throws a usage Error for a
+// combination that cannot work.
+Layout output_layout(const std::string& output, Layout requested);
 
 // cube2latlong's and latlong2cube's job.
 struct EnvJob {

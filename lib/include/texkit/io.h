@@ -115,6 +115,9 @@ private:
 void write_table(const std::string& path, const Image& proto, DataFormat type,
                  const void* data, const WriteOptions& opts);
 
+// Writes a text file atomically ("-": standard output).
+void write_text(const std::string& path, const std::string& text);
+
 // Writes one image.
 void write_image(const std::string& path, const Image& img,
                  const WriteOptions& opts = {});

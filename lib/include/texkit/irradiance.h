@@ -1,0 +1,98 @@
+// Diffuse (irradiance) environment maps: Miller & Hoffman (1984), exactly
+// and by spherical harmonics (Ramamoorthi & Hanrahan 2001).
+//
+// E(n) = integral of L(w) max(0, n.w) dw over the sphere; texkit's maps
+// hold E(n)/pi by default (what a white Lambertian surface with normal n
+// reflects: a constant environment L gives L back) or E(n) itself.
+//
+// Spherical harmonics: the real basis and normalisation of Ramamoorthi &
+// Hanrahan, Y00 = 0.282095, Y1-1 = 0.488603 y, Y10 = 0.488603 z,
+// Y11 = 0.488603 x, Y2-2 = 1.092548 xy, ..., evaluated on texkit's (x, y, z)
+// as they are (+Y up, +Z the centre of a lat-long map): the polar axis of
+// the basis is texkit's z. Index of (l, m): l*(l+1) + m.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "texkit/envmap.h"
+
+namespace texkit::env {
+
+inline int sh_count(int order) { return (order + 1) * (order + 1); }
+
+// Y_lm(d) for l = 0..order into out[sh_count(order)]; d a unit vector.
+void sh_basis(int order, Vec3 d, double* out);
+
+// The clamped-cosine kernel's SH coefficients A_l (R&H eq. 8-9): pi,
+// 2pi/3, pi/4, 0, -pi/24, ...; E_lm = A_l L_lm.
+double sh_lambert(int l);
+
+// Radiance coefficients L_lm per channel: c[index * channels + channel].
+struct ShCoefficients {
+    int order    = 2;
+    int channels = 3;
+    std::vector<double> c;
+};
+
+// L_lm = sum over the input texels of L Y_lm(dir) omega (one pass; the
+// same result for any thread count).
+ShCoefficients project_sh(const Environment& env, int order);
+
+// "l m c0 c1 ..." lines, l = 0..order, m = -l..l; and back (throws Error).
+std::string format_sh(const ShCoefficients& sh);
+ShCoefficients parse_sh(const std::string& text, const std::string& file);
+
+// The exact convolution: E(n) = sum over the input texels of
+// L omega max(0, n.w), w the texel's centre and omega its solid angle.
+// Texels are grouped in blocks with a bounding cone: a block entirely above
+// the horizon of n contributes n . (sum of L omega w), which is the same sum
+// (the cosine is linear there), one entirely below nothing, and only blocks
+// the horizon crosses are summed texel by texel. No approximation, no
+// sampling noise; the cost is about N/b^2 + sqrt(N) b per output texel.
+class ExactIrradiance {
+public:
+    explicit ExactIrradiance(const Environment& env);
+    int channels() const { return channels_; }
+    // E(n) (not divided by pi) into out[channels()], n a unit vector.
+    void irradiance(Vec3 n, double* out) const;
+
+private:
+    struct Block {
+        Vec3 centre;
+        float sin_radius;     // sin of the cone's half angle (+ margin)
+        std::size_t begin, end;  // its texels
+        std::size_t moment;      // index of 3 * channels moment sums
+    };
+    int channels_ = 0;
+    std::vector<Block> blocks_;
+    std::vector<Vec3> dirs_;
+    std::vector<double> weights_;  // L omega per texel and channel
+    std::vector<double> moments_;  // L omega w summed per block and channel
+};
+
+enum class IrradianceMethod { sh, exact };
+
+// diffuse-convolve's job.
+struct IrradianceJob {
+    ReadOptions read;
+    WriteOptions write;
+    IrradianceMethod method = IrradianceMethod::sh;
+    int order         = 2;
+    bool irradiance   = false;  // E rather than E/pi
+    Layout in_layout  = Layout::automatic;
+    Layout out_layout = Layout::latlong;
+    Convention convention = Convention::openexr;
+    int width     = 128;  // lat-long output
+    int face_size = 32;   // cube output
+    std::string sh_out;   // write the radiance coefficients here ("-": stdout)
+    std::string sh_in;    // render from these coefficients instead of an input
+};
+struct IrradianceReport {
+    Layout input_layout = Layout::automatic;
+    int texels          = 0;
+};
+IrradianceReport diffuse_convolve(const std::string& input, const std::string& output,
+                                  const IrradianceJob& job);
+
+}  // namespace texkit::env

@@ -1,0 +1,393 @@
+#include "texkit/irradiance.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <unistd.h>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "texkit/error.h"
+#include "texkit/parallel.h"
+
+namespace texkit::env {
+
+// ---- Spherical harmonics ---------------------------------------------------
+
+void sh_basis(int order, Vec3 d, double* out)
+{
+    // Real SH without the Condon-Shortley phase (R&H's signs):
+    //   Y_l0 = K_l0 P_l0(z), Y_l+-m = sqrt(2) K_lm P~_lm(z) {Re, Im}(x + iy)^m
+    // where P~_lm = P_lm / (1 - z^2)^(m/2), by the usual recurrences.
+    const double x = d.x, y = d.y, z = d.z;
+    double re = 1, im = 0;  // (x + iy)^m
+    double pmm = 1;         // P~_mm = (2m - 1)!!
+    for (int m = 0; m <= order; ++m) {
+        if (m > 0) {
+            double r = re * x - im * y;
+            im       = re * y + im * x;
+            re       = r;
+            pmm *= 2 * m - 1;
+        }
+        double p_prev = 0, p = pmm;  // P~_(l-1)m, P~_lm for l = m
+        for (int l = m; l <= order; ++l) {
+            if (l > m) {
+                double next = ((2 * l - 1) * z * p - (l + m - 1) * p_prev) / (l - m);
+                p_prev      = p;
+                p           = next;
+            }
+            // K_lm = sqrt((2l+1)/(4 pi) (l-m)!/(l+m)!)
+            double ratio = 1;
+            for (int k = l - m + 1; k <= l + m; ++k)
+                ratio /= k;
+            double k_lm = std::sqrt((2 * l + 1) / (4 * M_PI) * ratio);
+            if (m == 0) {
+                out[l * (l + 1)] = k_lm * p;
+            } else {
+                out[l * (l + 1) + m] = M_SQRT2 * k_lm * p * re;
+                out[l * (l + 1) - m] = M_SQRT2 * k_lm * p * im;
+            }
+        }
+    }
+}
+
+double sh_lambert(int l)
+{
+    if (l == 0)
+        return M_PI;
+    if (l == 1)
+        return 2 * M_PI / 3;
+    if (l % 2)
+        return 0;
+    // 2 pi (-1)^(l/2 - 1) / ((l + 2)(l - 1)) * l! / (2^l ((l/2)!)^2)
+    double binom = 1;  // l! / ((l/2)!)^2 / 2^l, built up factor by factor
+    for (int k = 1; k <= l / 2; ++k)
+        binom *= double(l / 2 + k) / k / 4;
+    double sign = (l / 2 - 1) % 2 ? -1 : 1;
+    return 2 * M_PI * sign / ((l + 2) * (l - 1)) * binom;
+}
+
+ShCoefficients project_sh(const Environment& env, int order)
+{
+    ShCoefficients sh;
+    sh.order    = order;
+    sh.channels = env.channels();
+    const int nk = sh_count(order), nc = env.channels();
+    sh.c.assign(std::size_t(nk) * nc, 0.0);
+    // Per-row partial sums, added in row order: the same bytes for any
+    // thread count.
+    for (int i = 0; i < env.images(); ++i) {
+        const int w = env.image_width(i), h = env.image_height(i);
+        std::vector<double> rows(std::size_t(h) * nk * nc, 0.0);
+        parallel_for(0, h, [&](int64_t y0, int64_t y1) {
+            std::vector<double> y_lm(nk);
+            for (int64_t y = y0; y < y1; ++y) {
+                double* acc = &rows[std::size_t(y) * nk * nc];
+                for (int x = 0; x < w; ++x) {
+                    Environment::Texel t = env.texel(i, x, int(y));
+                    if (t.omega == 0)
+                        continue;
+                    sh_basis(order, t.dir, y_lm.data());
+                    for (int k = 0; k < nk; ++k) {
+                        double b = y_lm[k] * t.omega;
+                        for (int c = 0; c < nc; ++c)
+                            acc[k * nc + c] += b * t.value[c];
+                    }
+                }
+            }
+        }, 4);
+        for (int y = 0; y < h; ++y)
+            for (std::size_t j = 0; j < sh.c.size(); ++j)
+                sh.c[j] += rows[std::size_t(y) * nk * nc + j];
+    }
+    return sh;
+}
+
+std::string format_sh(const ShCoefficients& sh)
+{
+    std::string s;
+    char buf[64];
+    for (int l = 0; l <= sh.order; ++l)
+        for (int m = -l; m <= l; ++m) {
+            std::snprintf(buf, sizeof buf, "%d %d", l, m);
+            s += buf;
+            for (int c = 0; c < sh.channels; ++c) {
+                std::snprintf(buf, sizeof buf, " %.9g",
+                              sh.c[std::size_t(l * (l + 1) + m) * sh.channels + c]);
+                s += buf;
+            }
+            s += "\n";
+        }
+    return s;
+}
+
+ShCoefficients parse_sh(const std::string& text, const std::string& file)
+{
+    std::istringstream in(text);
+    std::string line;
+    std::vector<std::vector<double>> rows;
+    int lineno = 0;
+    while (std::getline(in, line)) {
+        ++lineno;
+        if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#')
+            continue;
+        std::istringstream ls(line);
+        long l, m;
+        if (!(ls >> l >> m))
+            throw Error(file, "line " + std::to_string(lineno) + ": expected 'l m values...'");
+        std::vector<double> v;
+        double x;
+        while (ls >> x)
+            v.push_back(x);
+        if (!ls.eof() || v.empty())
+            throw Error(file, "line " + std::to_string(lineno) + ": expected numbers after l m");
+        std::size_t k = rows.size();
+        long want_l   = long(std::sqrt(double(k)));
+        long want_m   = long(k) - want_l * (want_l + 1);
+        if (l != want_l || m != want_m)
+            throw Error(file, "line " + std::to_string(lineno) + ": expected l m = "
+                                  + std::to_string(want_l) + " " + std::to_string(want_m)
+                                  + " (coefficients in order l = 0.., m = -l..l)");
+        if (!rows.empty() && v.size() != rows[0].size())
+            throw Error(file, "line " + std::to_string(lineno) + ": " + std::to_string(v.size())
+                                  + " values, the first line has "
+                                  + std::to_string(rows[0].size()));
+        if (v.size() > 64 || l > 16)
+            throw Error(file, "line " + std::to_string(lineno) + ": more than 64 values or an order above 16");
+        rows.push_back(v);
+    }
+    int order = int(std::sqrt(double(rows.size()))) - 1;
+    if (rows.empty() || sh_count(order) != int(rows.size()))
+        throw Error(file, "expected (order+1)^2 coefficient lines, got "
+                              + std::to_string(rows.size()));
+    ShCoefficients sh;
+    sh.order    = order;
+    sh.channels = int(rows[0].size());
+    for (auto& r : rows)
+        sh.c.insert(sh.c.end(), r.begin(), r.end());
+    return sh;
+}
+
+// ---- Exact convolution -------------------------------------------------------
+
+ExactIrradiance::ExactIrradiance(const Environment& env) : channels_(env.channels())
+{
+    const int nc = channels_;
+    std::size_t total = 0;
+    for (int i = 0; i < env.images(); ++i)
+        total += std::size_t(env.image_width(i)) * env.image_height(i);
+    // Blocks of b x b texels: about N/b^2 whole blocks plus the ~sqrt(N)/b
+    // the horizon crosses, b^2 texels each, per output texel; b ~ N^(1/6)
+    // balances the two.
+    const int b = std::max(4, std::min(32, int(std::lround(1.5 * std::pow(double(total), 1.0 / 6)))));
+    for (int i = 0; i < env.images(); ++i) {
+        const int w = env.image_width(i), h = env.image_height(i);
+        for (int by = 0; by < h; by += b)
+            for (int bx = 0; bx < w; bx += b) {
+                Block blk;
+                blk.begin  = dirs_.size();
+                blk.moment = moments_.size();
+                moments_.resize(moments_.size() + 3 * std::size_t(nc), 0.0);
+                double cx = 0, cy = 0, cz = 0;
+                for (int y = by; y < std::min(h, by + b); ++y)
+                    for (int x = bx; x < std::min(w, bx + b); ++x) {
+                        Environment::Texel t = env.texel(i, x, y);
+                        if (t.omega == 0)
+                            continue;
+                        dirs_.push_back(t.dir);
+                        for (int c = 0; c < nc; ++c) {
+                            double wt = t.omega * t.value[c];
+                            weights_.push_back(wt);
+                            moments_[blk.moment + 3 * c] += wt * t.dir.x;
+                            moments_[blk.moment + 3 * c + 1] += wt * t.dir.y;
+                            moments_[blk.moment + 3 * c + 2] += wt * t.dir.z;
+                        }
+                        cx += t.omega * t.dir.x;
+                        cy += t.omega * t.dir.y;
+                        cz += t.omega * t.dir.z;
+                    }
+                blk.end = dirs_.size();
+                if (blk.end == blk.begin) {
+                    moments_.resize(blk.moment);
+                    continue;
+                }
+                blk.centre = normalize({ float(cx), float(cy), float(cz) });
+                float min_cos = 1;
+                for (std::size_t k = blk.begin; k < blk.end; ++k)
+                    min_cos = std::min(min_cos, dot(dirs_[k], blk.centre));
+                min_cos        = std::max(-1.0f, std::min(1.0f, min_cos));
+                blk.sin_radius = std::sqrt(1 - min_cos * min_cos) + 1e-5f;
+                if (min_cos < 0)  // wider than a hemisphere: always texel by texel
+                    blk.sin_radius = 2;
+                blocks_.push_back(blk);
+            }
+    }
+}
+
+void ExactIrradiance::irradiance(Vec3 n, double* out) const
+{
+    const int nc = channels_;
+    for (int c = 0; c < nc; ++c)
+        out[c] = 0;
+    const double nx = n.x, ny = n.y, nz = n.z;
+    for (const Block& blk : blocks_) {
+        float t = dot(n, blk.centre);
+        if (t >= blk.sin_radius) {  // all above the horizon: linear
+            const double* m = &moments_[blk.moment];
+            for (int c = 0; c < nc; ++c)
+                out[c] += nx * m[3 * c] + ny * m[3 * c + 1] + nz * m[3 * c + 2];
+        } else if (t > -blk.sin_radius) {  // the horizon crosses it
+            for (std::size_t k = blk.begin; k < blk.end; ++k) {
+                const Vec3& d = dirs_[k];
+                double cosine = nx * d.x + ny * d.y + nz * d.z;
+                if (cosine <= 0)
+                    continue;
+                const double* wt = &weights_[k * nc];
+                for (int c = 0; c < nc; ++c)
+                    out[c] += cosine * wt[c];
+            }
+        }
+    }
+}
+
+// ---- The tool's job ----------------------------------------------------------
+
+namespace {
+
+// Images of `layout` whose texels hold f(direction of the texel centre).
+template<class F>
+std::vector<Image> evaluate_map(const Image& proto, Layout layout, Convention conv, int w,
+                                int h, F f)
+{
+    const CubeFrame& cf = cube_frame(conv);
+    std::vector<Image> out;
+    const int nc = proto.channels;
+    if (layout == Layout::latlong) {
+        out.push_back(like_for_writing(proto, w, h));
+        TexelGrid gu = texel_grid(cf.centres_on_edges, w), gv = texel_grid(cf.centres_on_edges, h);
+        Image& img = out[0];
+        parallel_for(0, h, [&](int64_t y0, int64_t y1) {
+            for (int64_t y = y0; y < y1; ++y)
+                for (int x = 0; x < w; ++x)
+                    f(normalize(latlong_direction(Projection::equirect, gu.param(x),
+                                                  gv.param(float(y)))),
+                      img.at(x, int(y)));
+        });
+        return out;
+    }
+    TexelGrid g = texel_grid(cf.centres_on_edges, w);
+    for (int face = 0; face < 6; ++face)
+        out.push_back(like_for_writing(proto, w, w));
+    parallel_for(0, int64_t(6) * w, [&](int64_t r0, int64_t r1) {
+        for (int64_t r = r0; r < r1; ++r) {
+            int face = int(r / w), y = int(r % w);
+            for (int x = 0; x < w; ++x)
+                f(normalize(face_direction(cf, face, g.param(x), g.param(y))),
+                  out[std::size_t(face)].at(x, y));
+        }
+    });
+    (void)nc;
+    return out;
+}
+
+std::string read_text_file(const std::string& path)
+{
+    std::ifstream in(path == "-" ? "/dev/stdin" : path, std::ios::binary);
+    if (!in)
+        throw Error(path, "cannot read: " + std::string(std::strerror(errno)));
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    if (ss.str().size() > (16u << 20))
+        throw Error(path, "is larger than 16 MiB; not an SH coefficient file");
+    return ss.str();
+}
+
+}  // namespace
+
+IrradianceReport diffuse_convolve(const std::string& input, const std::string& output,
+                                  const IrradianceJob& job)
+{
+    IrradianceReport rep;
+    Layout out_layout = output_layout(output, job.out_layout);
+    if (job.sh_out == "-" && output == "-")
+        throw usage_error("--sh-out - and -o - cannot both be standard output");
+    if (job.order < 0 || job.order > 16)
+        throw usage_error("--order must be 0 to 16");
+    const double scale = job.irradiance ? 1.0 : 1 / M_PI;
+    const int w = out_layout == Layout::latlong ? job.width : job.face_size;
+    const int h = out_layout == Layout::latlong ? job.width / 2 : job.face_size;
+    if (w < 1 || h < 1)
+        throw usage_error("the output size must be at least 2x1 (lat-long) or 1 (faces)");
+
+    ShCoefficients sh;
+    Image proto;
+    std::unique_ptr<ExactIrradiance> exact;
+    if (!job.sh_in.empty()) {
+        sh    = parse_sh(read_text_file(job.sh_in), job.sh_in);
+        proto = Image(0, 0, sh.channels);
+    } else {
+        Environment env = read_environment(input, job.in_layout, job.convention,
+                                           Projection::equirect, job.read, &rep.input_layout);
+        proto = env.proto();
+        for (int i = 0; i < env.images(); ++i)
+            rep.texels += env.image_width(i) * env.image_height(i);
+        if (job.method == IrradianceMethod::exact)
+            exact = std::make_unique<ExactIrradiance>(env);
+        if (job.method == IrradianceMethod::sh || !job.sh_out.empty())
+            sh = project_sh(env, job.order);
+    }
+    const int nc = proto.channels;
+    if (nc < 1 || nc > 64)
+        throw Error(job.sh_in.empty() ? input : job.sh_in, "needs 1 to 64 channels");
+    proto.alpha_channel = -1;  // every channel is convolved alike
+    if (proto.channel_names.size() != std::size_t(nc))
+        proto.channel_names = default_channel_names(nc);
+
+    std::vector<Image> images;
+    if (exact) {
+        images = evaluate_map(proto, out_layout, job.convention, w, h, [&](Vec3 n, float* px) {
+            double e[64];
+            exact->irradiance(n, e);
+            for (int c = 0; c < nc; ++c)
+                px[c] = float(e[c] * scale);
+        });
+    } else {
+        // E_lm = A_l L_lm, then the map holds scale * sum E_lm Y_lm(n).
+        const int nk = sh_count(sh.order);
+        std::vector<double> e_lm(sh.c.size());
+        for (int l = 0; l <= sh.order; ++l)
+            for (int m = -l; m <= l; ++m)
+                for (int c = 0; c < nc; ++c) {
+                    std::size_t k = std::size_t(l * (l + 1) + m) * nc + c;
+                    e_lm[k]       = sh_lambert(l) * sh.c[k] * scale;
+                }
+        images = evaluate_map(proto, out_layout, job.convention, w, h, [&](Vec3 n, float* px) {
+            double y_lm[17 * 17];
+            sh_basis(sh.order, n, y_lm);
+            for (int c = 0; c < nc; ++c) {
+                double v = 0;
+                for (int k = 0; k < nk; ++k)
+                    v += e_lm[std::size_t(k) * nc + c] * y_lm[k];
+                px[c] = float(v);
+            }
+        });
+    }
+    write_environment(output, std::move(images), out_layout, job.convention,
+                      Projection::equirect, job.write);
+    if (!job.sh_out.empty()) {
+        try {
+            write_text(job.sh_out, format_sh(sh));
+        } catch (...) {
+            if (output != "-")  // both outputs or neither
+                unlink(output.c_str());
+            throw;
+        }
+    }
+    return rep;
+}
+
+}  // namespace texkit::env

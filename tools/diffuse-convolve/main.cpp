@@ -1,0 +1,71 @@
+// diffuse-convolve: irradiance environment maps (Miller & Hoffman 1984),
+// exact or by spherical harmonics (Ramamoorthi & Hanrahan 2001).
+#include <texkit/cli.h>
+#include <texkit/error.h>
+#include <texkit/irradiance.h>
+
+int main(int argc, char** argv)
+{
+    namespace env = texkit::env;
+    texkit::cli::Tool tool("diffuse-convolve",
+                           "Convolve an environment map with the clamped cosine: the "
+                           "light a diffuse surface receives, indexed by its normal. "
+                           "Output is E/pi (a white Lambertian surface's radiance) "
+                           "unless --irradiance.");
+    CLI::App& app = tool.app();
+    std::string method = "sh", layout = "latlong", input_layout = "auto",
+                convention = "openexr";
+    env::IrradianceJob job;
+    app.add_option("--method", method,
+                   "sh (spherical harmonics up to --order; default) or exact (every "
+                   "input texel, no approximation)")
+        ->type_name("M")->capture_default_str();
+    app.add_option("--order", job.order, "SH order (default 2: nine coefficients)")
+        ->type_name("L")->check(CLI::Range(0, 16))->capture_default_str();
+    app.add_flag("--irradiance", job.irradiance, "Write E(n) itself rather than E(n)/pi");
+    app.add_option("--layout", layout,
+                   "Output layout: latlong (default) or vstrip, hstrip, 3x2, hcross, "
+                   "vcross; an output name with % writes six face files")
+        ->type_name("L")->capture_default_str();
+    app.add_option("--input-layout", input_layout,
+                   "Input layout: auto, latlong, or any cube or probe layout")
+        ->type_name("L")->capture_default_str();
+    app.add_option("--convention", convention,
+                   "Cube face frame: openexr or gl (y-up, +Z forward, OpenGL faces)")
+        ->type_name("C")->capture_default_str();
+    app.add_option("--width", job.width, "Lat-long output width W (height W/2)")
+        ->type_name("W")->check(CLI::Range(2, 65536))->capture_default_str();
+    app.add_option("--size", job.face_size, "Cube output face size")
+        ->type_name("N")->check(CLI::Range(1, 32768))->capture_default_str();
+    app.add_option("--sh-out", job.sh_out,
+                   "Also write the radiance SH coefficients L_lm, one 'l m R G B' line "
+                   "each ('-': standard output)")
+        ->type_name("FILE");
+    app.add_option("--sh-in", job.sh_in,
+                   "Render the map from such a file instead of an input image")
+        ->type_name("FILE");
+    tool.input_optional_when([&] { return !job.sh_in.empty(); });
+    return tool.run(argc, argv, [&] {
+        if (method == "sh")
+            job.method = env::IrradianceMethod::sh;
+        else if (method == "exact")
+            job.method = env::IrradianceMethod::exact;
+        else
+            throw texkit::usage_error("unknown --method '" + method + "' (use sh or exact)");
+        job.out_layout = env::parse_layout(layout);
+        job.in_layout  = env::parse_layout(input_layout);
+        job.convention = env::parse_convention(convention);
+        if (job.out_layout != env::Layout::latlong && !env::is_cube(job.out_layout))
+            throw texkit::usage_error("--layout must be latlong or a cube layout");
+        if (!job.sh_in.empty() && !tool.common().inputs.empty())
+            throw texkit::usage_error("--sh-in replaces the input image; give one or the other");
+        job.read  = tool.read_options(false);
+        job.write = tool.write_options();
+        static const std::string none;
+        env::IrradianceReport r = env::diffuse_convolve(
+            job.sh_in.empty() ? tool.input() : none, tool.output(), job);
+        if (job.sh_in.empty())
+            tool.note(std::string("input layout ") + env::layout_name(r.input_layout) + ", "
+                      + std::to_string(r.texels) + " texels, method " + method);
+    });
+}
