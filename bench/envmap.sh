@@ -4,7 +4,8 @@
 #   cube (512^2 faces, 1x6)  -> 1024x512 lat-long
 #   2048x1024 lat-long       -> cube with 512^2 faces
 # Inputs are made from OpenEXR's Kerner lat-long photograph (shared/) when
-# present, else from a synthetic scene; float RGB, zip.
+# present, else from a synthetic scene; half RGB, zip (as OpenEXR's own
+# environment maps and what exrenvmap writes).
 #   sh bench/envmap.sh
 . "$(dirname "$0")/lib.sh"
 need oiiotool exrenvmap
@@ -12,10 +13,10 @@ LL="$BENCH_TMP/latlong.exr"
 CUBE="$BENCH_TMP/cube.exr"
 SRC="$ROOT/../shared/data/openexr-images/KernerEnvLatLong.exr"
 if [ -f "$SRC" ]; then
-    oiiotool "$SRC" --ch R,G,B --resize 2048x1024 -d float -o "$LL"
+    oiiotool "$SRC" --ch R,G,B --resize 2048x1024 -d half -o "$LL"
 else
     make_photo "$BENCH_TMP/sq.exr" 1024 0
-    oiiotool "$BENCH_TMP/sq.exr" --resize 2048x1024 -d float -o "$LL"
+    oiiotool "$BENCH_TMP/sq.exr" --resize 2048x1024 -d half -o "$LL"
 fi
 "$TEXKIT_BIN/latlong2cube" "$LL" -o "$CUBE" --size 512
 

@@ -331,7 +331,7 @@ namespace {
 
 // Bilinear lookup at padded-texel position (x, y) (centres at +0.5), the
 // taps clamped into the image. NC: channels, or 0 for img.channels.
-template<int NC> inline void bilinear(const Image& img, float x, float y, float* out)
+template<int NC> [[gnu::always_inline]] inline void bilinear(const Image& img, float x, float y, float* out)
 {
     const int nc = NC > 0 ? NC : img.channels;
     float fx = std::max(0.0f, x - 0.5f), fy = std::max(0.0f, y - 0.5f);

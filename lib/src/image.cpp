@@ -71,12 +71,16 @@ Image::Image(int w, int h, int c)
 
 void* allocate_large(std::size_t bytes)
 {
+    // From 1 MiB up, whole 2 MiB huge pages: first touch of 4 KiB pages
+    // costs ~10 us each on the machines measured (a 3 MiB cube face took
+    // 8 ms to fill), a huge page about the same for 512 times the bytes.
     const std::size_t huge = std::size_t(2) << 20;
     void* p = nullptr;
-    if (bytes >= 2 * huge) {
-        if (posix_memalign(&p, huge, bytes) != 0)
+    if (bytes >= huge / 2) {
+        std::size_t rounded = (bytes + huge - 1) / huge * huge;
+        if (posix_memalign(&p, huge, rounded) != 0)
             throw std::bad_alloc();
-        madvise(p, bytes, MADV_HUGEPAGE);  // a hint: failure is harmless
+        madvise(p, rounded, MADV_HUGEPAGE);  // a hint: failure is harmless
         return p;
     }
     p = std::malloc(bytes ? bytes : 1);

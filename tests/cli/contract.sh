@@ -15,7 +15,7 @@ valid_input() {
 valid_size() {  # W H of an input this tool accepts
     case $TOOL in
     cube2latlong) echo 16 96 ;;  # a 1x6 strip of 16^2 faces
-    latlong2cube) echo 64 32 ;;
+    latlong2cube | diffuse-convolve) echo 64 32 ;;
     *) echo 32 32 ;;
     esac
 }

@@ -130,7 +130,8 @@ inline Vec3 face_direction(const CubeFrame& cf, int face, float s, float t)
 
 // The face a direction hits and where (s, t in [0, 1]). d need not be unit;
 // the zero vector gives face +X's centre.
-inline void direction_to_face(const CubeFrame& cf, Vec3 d, int& face, float& s,
+// (Always inlined: it is the inner loop of every cube lookup.)
+[[gnu::always_inline]] inline void direction_to_face(const CubeFrame& cf, Vec3 d, int& face, float& s,
                               float& t)
 {
     float ax = std::fabs(d.x), ay = std::fabs(d.y), az = std::fabs(d.z);

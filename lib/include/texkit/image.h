@@ -18,10 +18,10 @@ namespace texkit {
 
 // The allocator of pixel buffers. Growing a vector does not zero the new
 // floats (a reader or filter writes every one of them, often from several
-// threads, which then also share the page faults), and buffers of 4 MiB and
-// more are aligned for transparent huge pages, which makes first touch of a
+// threads, which then also share the page faults), and buffers of 1 MiB and
+// more are whole transparent huge pages, which makes first touch of a
 // large image about 500 times cheaper in page faults.
-// Memory for large buffers: aligned for huge pages from 4 MiB up, not zeroed.
+// Memory for large buffers: whole huge pages from 1 MiB up, not zeroed.
 void* allocate_large(std::size_t bytes);
 
 template<class T> struct PixelAllocator {

@@ -1,0 +1,105 @@
+#!/bin/sh
+# diffuse-convolve: the white furnace for both methods, units, an analytic
+# map, the SH coefficient file out and back in, cube outputs, pipes,
+# refusals, and OpenEXR's brute-force blur as a peer.
+. "$(dirname "$0")/lib.sh"
+T="$TEXKIT_BIN/diffuse-convolve"
+
+# avg FILE ROW: the mean of one row's first channel.
+row_mean() {
+    oiiotool "$1" --ch 0 --crop "$(iinfo "$1" | sed -n 's/.*: *\([0-9]*\) x.*/\1/p')x1+0+$2" \
+        --printstats | sed -n 's/^ *Stats Avg: *\([^ ]*\).*/\1/p'
+}
+near() {  # A B TOL
+    awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= t) }'
+}
+
+test_white_furnace_for_both_methods() {
+    oiiotool --pattern constant:color=0.7,0.7,0.7 256x128 3 -d float -o white.exr
+    for m in sh exact; do
+        run "$T" --method $m white.exr -o out.exr --width 32
+        assert_rc 0 "$m"
+        lo=$(oiiotool out.exr --printstats | sed -n 's/^ *Stats Min: *\([^ ]*\).*/\1/p')
+        hi=$(oiiotool out.exr --printstats | sed -n 's/^ *Stats Max: *\([^ ]*\).*/\1/p')
+        assertTrue "$m: 0.7 everywhere ($lo..$hi)" "near $lo 0.7 7e-5 && near $hi 0.7 7e-5"
+    done
+    run "$T" --irradiance white.exr -o e.exr --width 32
+    hi=$(oiiotool e.exr --printstats | sed -n 's/^ *Stats Max: *\([^ ]*\).*/\1/p')
+    assertTrue "--irradiance is pi times: $hi" "near $hi 2.19911 3e-4"
+}
+
+test_light_from_above_matches_the_closed_form() {
+    # L = 1 - v (1 at the zenith, 0 at the nadir): E/pi is 3/4 facing up and
+    # 1/4 facing down; OpenEXR's texel centres put rows 0 and 31 on the poles.
+    oiiotool --pattern fill:top=1,1,1:bottom=0,0,0 256x128 3 -d float -o grad.exr
+    for m in sh exact; do
+        "$T" --method $m grad.exr -o g.exr --width 64
+        up=$(row_mean g.exr 0) down=$(row_mean g.exr 31)
+        assertTrue "$m up $up" "near $up 0.75 2e-4"
+        assertTrue "$m down $down" "near $down 0.25 2e-4"
+    done
+}
+
+test_sh_coefficients_out_and_back_in() {
+    make_color_exr env.exr 64 32
+    run "$T" env.exr -o a.exr --sh-out sh.txt --width 32
+    assert_rc 0 "--sh-out"
+    assertEquals "nine lines" 9 "$(wc -l <sh.txt)"
+    assertEquals "l m order" "0 0;1 -1;1 0;1 1;2 -2;2 -1;2 0;2 1;2 2" \
+        "$(cut -d' ' -f1,2 sh.txt | tr '\n' ';' | sed 's/;$//')"
+    assertEquals "five fields" 5 "$(awk '{ print NF }' sh.txt | sort -u)"
+    run "$T" --sh-in sh.txt -o b.exr --width 32
+    assert_rc 0 "--sh-in"
+    assertTrue "same map from the file" "idiff -fail 1e-6 a.exr b.exr >/dev/null"
+    run "$T" env.exr -o c.exr --sh-out - --width 32
+    assertTrue "--sh-out - prints them" "cmp -s sh.txt '$CAP/out'"
+    run "$T" env.exr -o - --sh-out -
+    assert_clean_failure 2 diffuse-convolve
+    printf '0 0 1 2 3\n1 1 4 5 6\n' >bad.txt
+    snapshot
+    run "$T" --sh-in bad.txt -o x.exr
+    assert_clean_failure 1 diffuse-convolve
+    assert_stderr_contains "diffuse-convolve: bad.txt: line 2"
+}
+
+test_cube_outputs_and_inputs() {
+    make_color_exr env.exr 128 64
+    run "$T" --method exact env.exr -o c.exr --layout vstrip --size 16
+    assert_rc 0 "vstrip"
+    assertTrue "16x96: $(iinfo c.exr)" "iinfo c.exr | grep -q '16 x   96'"
+    assertTrue "OpenEXR cube" "exrheader c.exr | grep -q 'envmap.*cube'"
+    "$TEXKIT_BIN/latlong2cube" env.exr -o cube.exr --size 32
+    "$T" --method exact env.exr -o from_ll.exr --width 32
+    "$T" --method exact cube.exr -o from_cube.exr --width 32
+    assertTrue "the same irradiance from either layout" \
+        "idiff -fail 0.01 -failrelative 0.02 from_ll.exr from_cube.exr >/dev/null"
+}
+
+test_pipes_and_bad_input() {
+    make_color_exr env.exr 64 32
+    "$T" env.exr -o file.exr --width 16
+    "$T" - -o - --width 16 <env.exr >pipe.exr
+    assertTrue "pipe == file" "idiff -fail 0 -warn 0 file.exr pipe.exr >/dev/null"
+    make_color_exr odd.exr 50 30
+    snapshot
+    run "$T" odd.exr -o out.exr
+    assert_clean_failure 1 diffuse-convolve
+    assert_stderr_contains "diffuse-convolve: odd.exr: image is 50x30"
+    run "$T" --method fast odd.exr -o out.exr
+    assert_clean_failure 2 diffuse-convolve
+}
+
+test_close_to_exrenvmap_blur() {
+    have exrenvmap || startSkipping
+    oiiotool --pattern fill:top=1,1,1:bottom=0,0,0 256x128 3 -d float -o grad.exr
+    exrenvmap -b -l -w 64 grad.exr e.exr >/dev/null 2>&1
+    "$T" --method exact grad.exr -o t.exr --width 64
+    # exrenvmap weights its cube texels by sqrt(1 + a^2 + b^2) where the
+    # solid angle is (1 + a^2 + b^2)^(-3/2); on this smooth map that still
+    # keeps it within 4% of the true convolution.
+    rel=$(oiiotool t.exr e.exr --ch R,G,B --absdiff e.exr --ch R,G,B --div --printstats |
+          sed -n 's/^ *Stats Avg: *\([^ ]*\).*/\1/p')
+    assertTrue "mean relative difference $rel" "near $rel 0 0.04"
+}
+
+run_shunit2
