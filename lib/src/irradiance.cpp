@@ -71,6 +71,40 @@ double sh_lambert(int l)
     return 2 * M_PI * sign / ((l + 2) * (l - 1)) * binom;
 }
 
+double sh_phong(int l, double e)
+{
+    // 2 pi * integral over the hemisphere of P_l(cos t) (e+1)/(2 pi) cos^e t
+    // = (e + 1) * integral_0^1 P_l(t) t^e dt; Gauss-Legendre on [0, 1].
+    const int n = 96;
+    double sum = 0;
+    for (int i = 0; i < n; ++i) {
+        double z = std::cos(M_PI * (i + 0.75) / (n + 0.5)), pp = 0;
+        for (int it = 0; it < 100; ++it) {
+            double p1 = 1, p2 = 0;
+            for (int j = 1; j <= n; ++j) {
+                double p3 = p2;
+                p2        = p1;
+                p1        = ((2 * j - 1) * z * p2 - (j - 1) * p3) / j;
+            }
+            pp        = n * (z * p1 - p2) / (z * z - 1);
+            double dz = p1 / pp;
+            z -= dz;
+            if (std::fabs(dz) < 1e-15)
+                break;
+        }
+        double w = 2 / ((1 - z * z) * pp * pp);
+        double t = 0.5 * (z + 1);
+        double p0 = 1, p1 = t, pl = l == 0 ? 1 : t;
+        for (int k = 2; k <= l; ++k) {
+            pl = ((2 * k - 1) * t * p1 - (k - 1) * p0) / k;
+            p0 = p1;
+            p1 = pl;
+        }
+        sum += 0.5 * w * pl * std::pow(t, e);
+    }
+    return (e + 1) * sum;
+}
+
 ShCoefficients project_sh(const Environment& env, int order)
 {
     ShCoefficients sh;
@@ -254,6 +288,34 @@ void ExactIrradiance::irradiance(Vec3 n, double* out) const
     }
 }
 
+void ExactIrradiance::phong(Vec3 r, double e, double* out) const
+{
+    const int nc = channels_;
+    for (int c = 0; c < nc; ++c)
+        out[c] = 0;
+    // max cos within a block: cos(max(0, angle(r, centre) - radius)).
+    const double negligible = std::pow(1e-12, 1 / e);  // cos^e below 1e-12
+    for (const Block& blk : blocks_) {
+        float t = dot(r, blk.centre);
+        if (blk.sin_radius < 1) {
+            double a   = std::acos(std::max(-1.0f, std::min(1.0f, t)));
+            double rad = std::asin(std::min(1.0f, blk.sin_radius));
+            if (a - rad > M_PI / 2 || std::cos(std::max(0.0, a - rad)) < negligible)
+                continue;
+        }
+        for (std::size_t k = blk.begin; k < blk.end; ++k) {
+            const Vec3& d = dirs_[k];
+            double cosine = double(r.x) * d.x + double(r.y) * d.y + double(r.z) * d.z;
+            if (cosine <= 0)
+                continue;
+            double lobe      = std::pow(cosine, e);
+            const double* wt = &weights_[k * nc];
+            for (int c = 0; c < nc; ++c)
+                out[c] += lobe * wt[c];
+        }
+    }
+}
+
 // ---- The tool's job ----------------------------------------------------------
 
 namespace {
@@ -317,7 +379,13 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         throw usage_error("--sh-out - and -o - cannot both be standard output");
     if (job.order < 0 || job.order > 16)
         throw usage_error("--order must be 0 to 16");
-    const double scale = job.irradiance ? 1.0 : 1 / M_PI;
+    if (job.phong > 0 && job.irradiance)
+        throw usage_error("--irradiance is for the diffuse map; --phong gives the "
+                          "normalised lobe's radiance");
+    if (job.phong < 0 || job.phong > 1e6)
+        throw usage_error("--phong takes an exponent from 0 to 1e6");
+    const bool phong   = job.phong > 0;
+    const double scale = phong ? (job.phong + 1) / (2 * M_PI) : job.irradiance ? 1.0 : 1 / M_PI;
     const int w = out_layout == Layout::latlong ? job.width : job.face_size;
     const int h = out_layout == Layout::latlong ? job.width / 2 : job.face_size;
     if (w < 1 || h < 1)
@@ -351,7 +419,10 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
     if (exact) {
         images = evaluate_map(proto, out_layout, job.convention, w, h, [&](Vec3 n, float* px) {
             double e[64];
-            exact->irradiance(n, e);
+            if (phong)
+                exact->phong(n, job.phong, e);
+            else
+                exact->irradiance(n, e);
             for (int c = 0; c < nc; ++c)
                 px[c] = float(e[c] * scale);
         });
@@ -359,12 +430,14 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         // E_lm = A_l L_lm, then the map holds scale * sum E_lm Y_lm(n).
         const int nk = sh_count(sh.order);
         std::vector<double> e_lm(sh.c.size());
-        for (int l = 0; l <= sh.order; ++l)
+        for (int l = 0; l <= sh.order; ++l) {
+            const double kernel = phong ? sh_phong(l, job.phong) : sh_lambert(l) * scale;
             for (int m = -l; m <= l; ++m)
                 for (int c = 0; c < nc; ++c) {
                     std::size_t k = std::size_t(l * (l + 1) + m) * nc + c;
-                    e_lm[k]       = sh_lambert(l) * sh.c[k] * scale;
+                    e_lm[k]       = kernel * sh.c[k];  // sh_phong is normalised
                 }
+        }
         images = evaluate_map(proto, out_layout, job.convention, w, h, [&](Vec3 n, float* px) {
             double y_lm[17 * 17];
             sh_basis(sh.order, n, y_lm);

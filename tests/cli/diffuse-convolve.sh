@@ -28,6 +28,22 @@ test_white_furnace_for_both_methods() {
     assertTrue "--irradiance is pi times: $hi" "near $hi 2.19911 3e-4"
 }
 
+test_phong_keeps_a_constant_and_exponent_one_is_diffuse() {
+    oiiotool --pattern constant:color=0.7,0.7,0.7 256x128 3 -d float -o white.exr
+    run "$T" --method exact --phong 20 white.exr -o p.exr --width 32
+    assert_rc 0 "--phong 20"
+    hi=$(oiiotool p.exr --printstats | sed -n 's/^ *Stats Max: *\([^ ]*\).*/\1/p')
+    assertTrue "white stays white under the lobe: $hi" "near $hi 0.7 1e-3"
+    make_color_exr env.exr 64 32
+    for m in sh exact; do
+        "$T" --method $m env.exr -o d.exr --width 32
+        "$T" --method $m --phong 1 env.exr -o p1.exr --width 32
+        assertTrue "$m: --phong 1 is the diffuse map" "idiff -fail 1e-6 d.exr p1.exr >/dev/null"
+    done
+    run "$T" --phong 10 --irradiance env.exr -o x.exr
+    assert_rc 2 "--phong with --irradiance"
+}
+
 test_light_from_above_matches_the_closed_form() {
     # L = 1 - v (1 at the zenith, 0 at the nadir): E/pi is 3/4 facing up and
     # 1/4 facing down; OpenEXR's texel centres put rows 0 and 31 on the poles.

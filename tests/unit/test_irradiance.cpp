@@ -270,3 +270,52 @@ TEST(Irradiance, CoefficientTextRoundTripsAndRefusesBadFiles)
     EXPECT_THROW(parse_sh("hello\n", "f"), Error);
     EXPECT_THROW(parse_sh("", "f"), Error);
 }
+
+TEST(Irradiance, PhongLobeConstantsAndExponentOneIsTheDiffuseMap)
+{
+    for (int l = 0; l <= 8; ++l)
+        EXPECT_NEAR(sh_phong(l, 1), sh_lambert(l) / M_PI, 1e-12) << l;
+    EXPECT_NEAR(sh_phong(0, 37), 1, 1e-12);  // normalised: a white furnace
+    const int w = 64, h = 32;
+    Image img = texkit_test::random_image(w, h, 3, 4);
+    Environment env = latlong_env(img);
+    ExactIrradiance exact(env);
+    for (int k = 0; k < 40; ++k) {
+        Vec3 n = normalize({ std::sin(1.3f * k), std::cos(0.7f * k), std::sin(0.37f * k + 1) });
+        double d[3], p[3];
+        exact.irradiance(n, d);
+        exact.phong(n, 1, p);
+        for (int c = 0; c < 3; ++c)
+            EXPECT_NEAR(p[c], d[c], 1e-9 * d[c]);
+    }
+}
+
+TEST(Irradiance, PhongOfOneBrightTexelIsTheLobe)
+{
+    const int w = 64, h = 32;
+    Image img = constant_latlong(w, h, 0);
+    img.at(20, 9)[1] = 50;
+    Environment env = latlong_env(img);
+    Environment::Texel t = env.texel(0, 20, 9);
+    ExactIrradiance exact(env);
+    for (double e : { 8.0, 100.0 })
+        for (int k = 0; k < 100; ++k) {
+            Vec3 r = normalize(t.dir + Vec3{ 0.05f * std::sin(0.9f * k), 0.05f * std::cos(1.7f * k), 0.02f });
+            double s[3];
+            exact.phong(r, e, s);
+            EXPECT_NEAR(s[1], 50 * t.omega * std::pow(std::max(0.0f, dot(r, t.dir)), e),
+                        1e-5 * 50 * t.omega);  // float directions
+        }
+}
+
+TEST(Irradiance, PhongWhiteFurnace)
+{
+    Environment env = latlong_env(constant_latlong(512, 256, 2));
+    ExactIrradiance exact(env);
+    for (double e : { 4.0, 50.0 })
+        for (Vec3 r : { Vec3{ 0, 1, 0 }, normalize({ 1, 0.2f, -0.5f }) }) {
+            double s[3];
+            exact.phong(r, e, s);
+            EXPECT_NEAR(s[0] * (e + 1) / (2 * M_PI), 2, 2e-3) << e;
+        }
+}

@@ -23,6 +23,10 @@ int main(int argc, char** argv)
     app.add_option("--order", job.order, "SH order (default 2: nine coefficients)")
         ->type_name("L")->check(CLI::Range(0, 16))->capture_default_str();
     app.add_flag("--irradiance", job.irradiance, "Write E(n) itself rather than E(n)/pi");
+    app.add_option("--phong", job.phong,
+                   "The specular map of a normalised Phong lobe of this exponent, "
+                   "indexed by the reflection vector (1 = the diffuse map)")
+        ->type_name("EXP");
     app.add_option("--layout", layout,
                    "Output layout: latlong (default) or vstrip, hstrip, 3x2, hcross, "
                    "vcross; an output name with % writes six face files")

@@ -28,6 +28,11 @@ void sh_basis(int order, Vec3 d, double* out);
 // 2pi/3, pi/4, 0, -pi/24, ...; E_lm = A_l L_lm.
 double sh_lambert(int l);
 
+// The normalised Phong lobe (e+1)/(2 pi) max(0, r.w)^e: its coefficients
+// (e+1) * integral over [0, 1] of P_l(t) t^e dt, by Gauss-Legendre
+// quadrature. sh_phong(l, 1) = sh_lambert(l) / pi.
+double sh_phong(int l, double exponent);
+
 // Radiance coefficients L_lm per channel: c[index * channels + channel].
 struct ShCoefficients {
     int order    = 2;
@@ -56,6 +61,10 @@ public:
     int channels() const { return channels_; }
     // E(n) (not divided by pi) into out[channels()], n a unit vector.
     void irradiance(Vec3 n, double* out) const;
+    // The sum of L omega max(0, r.w)^e (not normalised) into out; blocks
+    // whose whole cone gives less than 1e-12 of the lobe's peak are
+    // skipped (a relative change below 1e-12 per texel).
+    void phong(Vec3 r, double exponent, double* out) const;
 
 private:
     struct Block {
@@ -87,6 +96,7 @@ struct IrradianceJob {
     int face_size = 32;   // cube output
     std::string sh_out;   // write the radiance coefficients here ("-": stdout)
     std::string sh_in;    // render from these coefficients instead of an input
+    double phong  = 0;    // > 0: the normalised Phong lobe of this exponent
 };
 struct IrradianceReport {
     Layout input_layout = Layout::automatic;
