@@ -11,14 +11,16 @@ BUMP2NORMAL := $(TEXKIT_RUN) $(TEXKIT_BIN)/bump2normal
 MKSAT := $(TEXKIT_RUN) $(TEXKIT_BIN)/mksat
 LATLONG2CUBE := $(TEXKIT_RUN) $(TEXKIT_BIN)/latlong2cube
 CUBE2LATLONG := $(TEXKIT_RUN) $(TEXKIT_BIN)/cube2latlong
+DIFFUSE := $(TEXKIT_RUN) $(TEXKIT_BIN)/diffuse-convolve
 
 # A failed step leaves no target behind.
 .DELETE_ON_ERROR:
 
 TEXTURES := $(OUT)/bricks.tx $(OUT)/photo.exr $(OUT)/bumps-normal.tx
 TABLES   := $(OUT)/bricks.sat.exr
-ENVMAPS  := $(OUT)/sky-cube.exr $(OUT)/sky-latlong.exr
-PREVIEWS := $(OUT)/bricks-pyramid.png $(OUT)/bumps-normal.png $(OUT)/sky-cross.png
+ENVMAPS  := $(OUT)/sky-cube.exr $(OUT)/sky-latlong.exr $(OUT)/sky-diffuse.exr $(OUT)/sky-ggx.exr
+PREVIEWS := $(OUT)/bricks-pyramid.png $(OUT)/bumps-normal.png $(OUT)/sky-cross.png \
+            $(OUT)/sky-ball.png
 
 all: $(TEXTURES) $(TABLES) $(ENVMAPS) $(PREVIEWS)
 
@@ -51,6 +53,15 @@ $(OUT)/%-latlong.exr: $(OUT)/%-cube.exr
 	$(CUBE2LATLONG) $< -o $@
 $(OUT)/%-cross.png: $(OUT)/%-src.exr
 	$(LATLONG2CUBE) --layout hcross --size 64 -d uint8 $< -o $@
+
+# Lighting: the irradiance map (E/pi) with its nine SH coefficients, a GGX
+# roughness MIP chain, and a ball shaded by both, to look at.
+$(OUT)/%-diffuse.exr: $(OUT)/%-src.exr
+	$(DIFFUSE) $< -o $@
+$(OUT)/%-ggx.exr: $(OUT)/%-src.exr
+	$(DIFFUSE) --mips --width 128 $< -o $@
+$(OUT)/%-ball.png: $(OUT)/%-src.exr
+	$(DIFFUSE) --shade sphere --shade-size 128 --ggx 0.3 --kd 0.6 --ks 0.4 -d uint8 $< -o $@
 
 # Colour texture -> MIP texture (tileable: periodic wrap, sharp filter).
 $(OUT)/%.tx: $(OUT)/%.png

@@ -8,11 +8,13 @@
 #include <unistd.h>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <sstream>
 
 #include "texkit/error.h"
 #include "texkit/parallel.h"
+#include "texkit/pyramid.h"
 
 namespace texkit::env {
 
@@ -233,6 +235,7 @@ ExactIrradiance::ExactIrradiance(const Environment& env) : channels_(env.channel
                         if (t.omega == 0)
                             continue;
                         dirs_.push_back(t.dir);
+                        omegas_.push_back(t.omega);
                         for (int c = 0; c < nc; ++c) {
                             double wt = t.omega * t.value[c];
                             weights_.push_back(wt);
@@ -316,6 +319,41 @@ void ExactIrradiance::phong(Vec3 r, double e, double* out) const
     }
 }
 
+void ExactIrradiance::ggx(Vec3 r, double alpha, double* out) const
+{
+    const int nc = channels_;
+    const double a2 = alpha * alpha;
+    // Weight of a direction at cosine c from r: c * D(h), (n.h)^2 = (1+c)/2.
+    auto weight = [&](double c) {
+        double nh2 = 0.5 * (1 + c), q = nh2 * (a2 - 1) + 1;
+        return c * a2 / (M_PI * q * q);
+    };
+    const double negligible = 1e-12 * weight(1);
+    double sum[64] = {}, wsum = 0;
+    for (const Block& blk : blocks_) {
+        float t = dot(r, blk.centre);
+        if (blk.sin_radius < 1) {
+            double a   = std::acos(std::max(-1.0f, std::min(1.0f, t)));
+            double rad = std::asin(std::min(1.0f, blk.sin_radius));
+            if (a - rad > M_PI / 2 || weight(std::cos(std::max(0.0, a - rad))) < negligible)
+                continue;
+        }
+        for (std::size_t k = blk.begin; k < blk.end; ++k) {
+            const Vec3& d = dirs_[k];
+            double cosine = double(r.x) * d.x + double(r.y) * d.y + double(r.z) * d.z;
+            if (cosine <= 0)
+                continue;
+            double w         = weight(cosine);
+            const double* wt = &weights_[k * nc];
+            for (int c = 0; c < nc; ++c)
+                sum[c] += w * wt[c];
+            wsum += w * omegas_[k];
+        }
+    }
+    for (int c = 0; c < nc; ++c)
+        out[c] = wsum > 0 ? sum[c] / wsum : 0;
+}
+
 // ---- The tool's job ----------------------------------------------------------
 
 namespace {
@@ -370,6 +408,64 @@ std::string read_text_file(const std::string& path)
 
 }  // namespace
 
+namespace {
+
+// scale * sum over l, m of kernel_l L_lm Y_lm(n), per channel.
+class ShMap {
+public:
+    ShMap(const ShCoefficients& sh, const std::vector<double>& kernel) : order_(sh.order),
+                                                                         nc_(sh.channels)
+    {
+        e_lm_.resize(sh.c.size());
+        for (int l = 0; l <= order_; ++l)
+            for (int m = -l; m <= l; ++m)
+                for (int c = 0; c < nc_; ++c) {
+                    std::size_t k = std::size_t(l * (l + 1) + m) * nc_ + c;
+                    e_lm_[k]      = kernel[std::size_t(l)] * sh.c[k];
+                }
+    }
+    void operator()(Vec3 n, double* out) const
+    {
+        double y_lm[17 * 17];
+        sh_basis(order_, n, y_lm);
+        for (int c = 0; c < nc_; ++c) {
+            double v = 0;
+            for (int k = 0; k < sh_count(order_); ++k)
+                v += e_lm_[std::size_t(k) * nc_ + c] * y_lm[k];
+            out[c] = v;
+        }
+    }
+
+private:
+    int order_, nc_;
+    std::vector<double> e_lm_;
+};
+
+using Lobe = std::function<void(Vec3, double*)>;
+
+// A unit sphere seen orthographically along -view: per pixel its normal,
+// or zero outside the disc.
+Image sphere_normals(int size)
+{
+    Image n(size, size, 3);
+    for (int y = 0; y < size; ++y)
+        for (int x = 0; x < size; ++x) {
+            double a = 2 * (x + 0.5) / size - 1, b = 1 - 2 * (y + 0.5) / size;
+            double r2 = a * a + b * b;
+            float* p  = n.at(x, y);
+            if (r2 < 1) {
+                p[0] = float(a);
+                p[1] = float(b);
+                p[2] = float(std::sqrt(1 - r2));
+            } else {
+                p[0] = p[1] = p[2] = 0;
+            }
+        }
+    return n;
+}
+
+}  // namespace
+
 IrradianceReport diffuse_convolve(const std::string& input, const std::string& output,
                                   const IrradianceJob& job)
 {
@@ -379,13 +475,23 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         throw usage_error("--sh-out - and -o - cannot both be standard output");
     if (job.order < 0 || job.order > 16)
         throw usage_error("--order must be 0 to 16");
-    if (job.phong > 0 && job.irradiance)
-        throw usage_error("--irradiance is for the diffuse map; --phong gives the "
-                          "normalised lobe's radiance");
+    const bool phong = job.phong > 0, ggx = job.ggx >= 0;
     if (job.phong < 0 || job.phong > 1e6)
         throw usage_error("--phong takes an exponent from 0 to 1e6");
-    const bool phong   = job.phong > 0;
-    const double scale = phong ? (job.phong + 1) / (2 * M_PI) : job.irradiance ? 1.0 : 1 / M_PI;
+    if (ggx && (job.ggx > 1 || job.ggx < 0.03))
+        throw usage_error("--ggx takes a roughness from 0.03 to 1");
+    if (phong && ggx)
+        throw usage_error("--phong and --ggx are two specular lobes; choose one");
+    if ((phong || ggx) && job.irradiance && job.shade.empty())
+        throw usage_error("--irradiance is for the diffuse map; the specular lobes are "
+                          "normalised radiance");
+    if (job.mips && (phong || ggx || !job.shade.empty()))
+        throw usage_error("--mips makes its own GGX roughnesses; it takes no --phong, "
+                          "--ggx or --shade");
+    if (job.mips && out_layout != Layout::latlong && out_layout != Layout::vstrip)
+        throw usage_error("--mips writes a lat-long or a vstrip MIP chain");
+    if (!job.sh_in.empty() && (ggx || job.mips))
+        throw usage_error("--ggx and --mips need an environment image, not --sh-in");
     const int w = out_layout == Layout::latlong ? job.width : job.face_size;
     const int h = out_layout == Layout::latlong ? job.width / 2 : job.face_size;
     if (w < 1 || h < 1)
@@ -393,20 +499,22 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
 
     ShCoefficients sh;
     Image proto;
+    std::unique_ptr<Environment> env;
     std::unique_ptr<ExactIrradiance> exact;
     if (!job.sh_in.empty()) {
         sh    = parse_sh(read_text_file(job.sh_in), job.sh_in);
         proto = Image(0, 0, sh.channels);
     } else {
-        Environment env = read_environment(input, job.in_layout, job.convention,
-                                           Projection::equirect, job.read, &rep.input_layout);
-        proto = env.proto();
-        for (int i = 0; i < env.images(); ++i)
-            rep.texels += env.image_width(i) * env.image_height(i);
-        if (job.method == IrradianceMethod::exact)
-            exact = std::make_unique<ExactIrradiance>(env);
+        env = std::make_unique<Environment>(read_environment(
+            input, job.in_layout, job.convention, Projection::equirect, job.read,
+            &rep.input_layout));
+        proto = env->proto();
+        for (int i = 0; i < env->images(); ++i)
+            rep.texels += env->image_width(i) * env->image_height(i);
+        if (job.method == IrradianceMethod::exact || ggx || job.mips)
+            exact = std::make_unique<ExactIrradiance>(*env);
         if (job.method == IrradianceMethod::sh || !job.sh_out.empty())
-            sh = project_sh(env, job.order);
+            sh = project_sh(*env, job.order);
     }
     const int nc = proto.channels;
     if (nc < 1 || nc > 64)
@@ -415,42 +523,166 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
     if (proto.channel_names.size() != std::size_t(nc))
         proto.channel_names = default_channel_names(nc);
 
-    std::vector<Image> images;
-    if (exact) {
-        images = evaluate_map(proto, out_layout, job.convention, w, h, [&](Vec3 n, float* px) {
-            double e[64];
-            if (phong)
-                exact->phong(n, job.phong, e);
-            else
-                exact->irradiance(n, e);
-            for (int c = 0; c < nc; ++c)
-                px[c] = float(e[c] * scale);
-        });
-    } else {
-        // E_lm = A_l L_lm, then the map holds scale * sum E_lm Y_lm(n).
-        const int nk = sh_count(sh.order);
-        std::vector<double> e_lm(sh.c.size());
+    // The lobes, each a function of a unit direction.
+    // SH for the sh method (and --sh-in); GGX is always exact.
+    const bool use_sh = job.method == IrradianceMethod::sh || !job.sh_in.empty();
+    std::unique_ptr<ShMap> sh_diffuse, sh_phong_map;
+    const double diffuse_scale = job.irradiance ? 1.0 : 1 / M_PI;
+    if (use_sh) {
+        std::vector<double> kd(std::size_t(sh.order) + 1), kp(kd.size());
         for (int l = 0; l <= sh.order; ++l) {
-            const double kernel = phong ? sh_phong(l, job.phong) : sh_lambert(l) * scale;
-            for (int m = -l; m <= l; ++m)
-                for (int c = 0; c < nc; ++c) {
-                    std::size_t k = std::size_t(l * (l + 1) + m) * nc + c;
-                    e_lm[k]       = kernel * sh.c[k];  // sh_phong is normalised
-                }
+            kd[std::size_t(l)] = sh_lambert(l) * diffuse_scale;
+            kp[std::size_t(l)] = phong ? sh_phong(l, job.phong) : 0;  // normalised
         }
-        images = evaluate_map(proto, out_layout, job.convention, w, h, [&](Vec3 n, float* px) {
-            double y_lm[17 * 17];
-            sh_basis(sh.order, n, y_lm);
-            for (int c = 0; c < nc; ++c) {
-                double v = 0;
-                for (int k = 0; k < nk; ++k)
-                    v += e_lm[std::size_t(k) * nc + c] * y_lm[k];
-                px[c] = float(v);
-            }
-        });
+        sh_diffuse   = std::make_unique<ShMap>(sh, kd);
+        sh_phong_map = std::make_unique<ShMap>(sh, kp);
     }
-    write_environment(output, std::move(images), out_layout, job.convention,
-                      Projection::equirect, job.write);
+    Lobe diffuse = [&](Vec3 n, double* out) {
+        if (use_sh) {
+            (*sh_diffuse)(n, out);
+            return;
+        }
+        exact->irradiance(n, out);
+        for (int c = 0; c < nc; ++c)
+            out[c] *= diffuse_scale;
+    };
+    Lobe specular;
+    if (phong)
+        specular = [&](Vec3 r, double* out) {
+            if (use_sh) {
+                (*sh_phong_map)(r, out);
+                return;
+            }
+            exact->phong(r, job.phong, out);
+            for (int c = 0; c < nc; ++c)
+                out[c] *= (job.phong + 1) / (2 * M_PI);
+        };
+    else if (ggx)
+        specular = [&](Vec3 r, double* out) {
+            exact->ggx(r, job.ggx * job.ggx, out);
+        };
+    auto to_floats = [&](const Lobe& lobe) {
+        return [&, lobe](Vec3 n, float* px) {
+            double v[64];
+            lobe(n, v);
+            for (int c = 0; c < nc; ++c)
+                px[c] = float(v[c]);
+        };
+    };
+
+    if (job.mips) {
+        // Level k at roughness k/(levels-1): level 0 the environment itself
+        // (area-filtered), the others the GGX prefilter of the input
+        // area-averaged to four times the level's resolution (the lobe is
+        // wider than those texels: roughness >= 1/(levels-1)).
+        std::vector<Image> levels;
+        int lw = w, lh = h;
+        std::vector<std::pair<int, int>> sizes;
+        while (true) {
+            sizes.emplace_back(lw, lh);
+            if (lw == 1 && lh == 1)
+                break;
+            lw = std::max(1, lw / 2);
+            lh = std::max(1, lh / 2);
+        }
+        const int n_levels = int(sizes.size());
+        for (int k = 0; k < n_levels; ++k) {
+            int sw = sizes[std::size_t(k)].first, sh_ = sizes[std::size_t(k)].second;
+            std::vector<Image> faces;
+            if (k == 0) {
+                if (out_layout == Layout::latlong)
+                    faces.push_back(render_latlong(*env, job.convention, Projection::equirect,
+                                                   sw, sh_, 0));
+                else
+                    faces = render_cube(*env, job.convention, sw, 0);
+            } else {
+                double rough = double(k) / (n_levels - 1);
+                int iw       = std::max(32, 4 * std::max(sw, sh_));
+                Environment small({ render_latlong(*env, job.convention, Projection::equirect,
+                                                   iw, iw / 2, 0) },
+                                  Layout::latlong, job.convention, Projection::equirect, input);
+                ExactIrradiance ex(small);
+                faces = evaluate_map(proto, out_layout, job.convention, sw, sh_,
+                                     [&](Vec3 r, float* px) {
+                                         double v[64];
+                                         ex.ggx(r, rough * rough, v);
+                                         for (int c = 0; c < nc; ++c)
+                                             px[c] = float(v[c]);
+                                     });
+            }
+            if (out_layout == Layout::latlong) {
+                levels.push_back(std::move(faces[0]));
+            } else {  // vstrip: the six faces stacked
+                Image strip = like_for_writing(proto, sw, 6 * sw);
+                for (int f = 0; f < 6; ++f)
+                    std::copy(faces[std::size_t(f)].pixels.begin(),
+                              faces[std::size_t(f)].pixels.end(), strip.row(f * sw));
+                levels.push_back(std::move(strip));
+            }
+            levels.back().metadata.strings["texkit:roughness"] = std::to_string(
+                double(k) / std::max(1, n_levels - 1));
+        }
+        if (out_layout == Layout::vstrip) {
+            // The file's chain goes on below 1x6 (1x3, 1x1): not cube maps,
+            // the area average of the level above, so the file is complete.
+            std::vector<std::pair<int, int>> all = mip_sizes(w, 6 * w);
+            for (std::size_t k = levels.size(); k < all.size(); ++k)
+                levels.push_back(resample(levels.back(), all[k].first, all[k].second,
+                                          Filter::box, { Wrap::clamp, Wrap::clamp }));
+        }
+        for (Image& l : levels)
+            l.metadata.ints.erase("envmap");
+        if (output_format_name(output, job.write.format) == "openexr")
+            levels[0].metadata.ints["envmap"] = out_layout == Layout::latlong ? 0 : 1;
+        WriteOptions wo = job.write;
+        if (wo.tile_width <= 0)
+            wo.tile_width = wo.tile_height = 64;
+        write_mipmap(output, levels, wo);
+    } else if (!job.shade.empty()) {
+        // I = kd D(N) + ks S(R), R the view vector reflected about N.
+        Image normals = job.shade == "sphere"
+                            ? sphere_normals(job.shade_size)
+                            : read_image(job.shade, [&] {
+                                  ReadOptions r = job.read;
+                                  r.data        = true;
+                                  return r;
+                              }());
+        if (normals.channels < 3)
+            throw Error(job.shade, "a normal image needs 3 channels (x, y, z)");
+        const bool unorm = is_integer(normals.source_format);  // n * 0.5 + 0.5
+        Image out        = like_for_writing(proto, normals.width, normals.height);
+        out.metadata.ints.erase("envmap");
+        Vec3 v = normalize(job.view);
+        parallel_for(0, normals.height, [&](int64_t y0, int64_t y1) {
+            double d[64], s[64];
+            for (int64_t y = y0; y < y1; ++y)
+                for (int x = 0; x < normals.width; ++x) {
+                    const float* p = normals.at(x, int(y));
+                    Vec3 n{ p[0], p[1], p[2] };
+                    if (unorm)
+                        n = { 2 * p[0] - 1, 2 * p[1] - 1, 2 * p[2] - 1 };
+                    float* o = out.at(x, int(y));
+                    if (length(n) < 0.5f) {  // background
+                        std::fill_n(o, nc, 0.0f);
+                        continue;
+                    }
+                    n = normalize(n);
+                    diffuse(n, d);
+                    if (specular) {
+                        Vec3 r = normalize(2 * dot(n, v) * n - v);
+                        specular(r, s);
+                    }
+                    for (int c = 0; c < nc; ++c)
+                        o[c] = float(job.kd * d[c] + (specular ? job.ks * s[c] : 0));
+                }
+        });
+        write_image(output, out, job.write);
+    } else {
+        std::vector<Image> images = evaluate_map(proto, out_layout, job.convention, w, h,
+                                                 to_floats(specular ? specular : diffuse));
+        write_environment(output, std::move(images), out_layout, job.convention,
+                          Projection::equirect, job.write);
+    }
     if (!job.sh_out.empty()) {
         try {
             write_text(job.sh_out, format_sh(sh));

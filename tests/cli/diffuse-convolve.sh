@@ -44,6 +44,32 @@ test_phong_keeps_a_constant_and_exponent_one_is_diffuse() {
     assert_rc 2 "--phong with --irradiance"
 }
 
+test_ggx_mips_and_shading() {
+    oiiotool --pattern constant:color=0.5,0.25,0.125 128x64 3 -d float -o c.exr
+    run "$T" --mips c.exr -o m.exr --width 64
+    assert_rc 0 "--mips"
+    assertTrue "7 levels: $(iinfo -v m.exr | grep MIP)" \
+        "iinfo -v m.exr | grep -q 'MIP-map levels: 64x32 32x16 16x8 8x4 4x2 2x1 1x1'"
+    v=$(oiiotool m.exr --printstats | sed -n 's/^ *Stats Max: *//p')
+    assertEquals "constant stays constant" "0.500000 0.250000 0.125000 (float)" "$v"
+    assertTrue "lat-long tagged" "exrheader m.exr | grep -q 'envmap.*latitude'"
+    run "$T" --mips --layout vstrip --size 16 c.exr -o mc.exr
+    assertTrue "cube chain: $(iinfo -v mc.exr | grep MIP)" \
+        "iinfo -v mc.exr | grep -q 'MIP-map levels: 16x96 8x48 4x24 2x12 1x6 1x3 1x1'"
+    # A sphere in a constant world: diffuse and specular both give the
+    # constant back, so the disc holds (kd + ks) L and the corners 0.
+    run "$T" --shade sphere --shade-size 32 --ggx 0.4 --kd 0.5 --ks 0.25 c.exr -o s.exr
+    assert_rc 0 "--shade sphere"
+    centre=$(oiiotool s.exr --crop 1x1+16+16 --printstats | sed -n 's/^ *Stats Max: *\([^ ]*\).*/\1/p')
+    corner=$(oiiotool s.exr --crop 1x1+0+0 --printstats | sed -n 's/^ *Stats Max: *\([^ ]*\).*/\1/p')
+    assertTrue "centre 0.375: $centre" "near $centre 0.375 1e-4"
+    assertEquals "corner" "0.000000" "$corner"
+    run "$T" --ggx 0.3 --phong 10 c.exr -o x.exr
+    assert_clean_failure 2 diffuse-convolve
+    run "$T" --ggx 5 c.exr -o x.exr
+    assert_clean_failure 2 diffuse-convolve
+}
+
 test_light_from_above_matches_the_closed_form() {
     # L = 1 - v (1 at the zenith, 0 at the nadir): E/pi is 3/4 facing up and
     # 1/4 facing down; OpenEXR's texel centres put rows 0 and 31 on the poles.

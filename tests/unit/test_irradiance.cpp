@@ -319,3 +319,46 @@ TEST(Irradiance, PhongWhiteFurnace)
             EXPECT_NEAR(s[0] * (e + 1) / (2 * M_PI), 2, 2e-3) << e;
         }
 }
+
+TEST(Irradiance, GgxIsANormalisedAverageThatSharpensToTheMap)
+{
+    // Against an independent computation of Karis's weights on a small map.
+    const int w = 32, h = 16;
+    Image img = texkit_test::random_image(w, h, 1, 6);
+    Environment env = latlong_env(img);
+    ExactIrradiance exact(env);
+    const double alpha = 0.3 * 0.3, a2 = alpha * alpha;
+    for (int k = 0; k < 20; ++k) {
+        Vec3 r = normalize({ std::sin(1.3f * k), std::cos(0.7f * k), std::sin(0.37f * k + 1) });
+        double num = 0, den = 0;
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                Environment::Texel t = env.texel(0, x, y);
+                double c = dot(r, t.dir);
+                if (c <= 0)
+                    continue;
+                double nh2 = (1 + c) / 2, q = nh2 * (a2 - 1) + 1;
+                double wt  = c * a2 / (M_PI * q * q) * t.omega;
+                num += wt * t.value[0];
+                den += wt;
+            }
+        double g;
+        exact.ggx(r, alpha, &g);
+        EXPECT_NEAR(g, num / den, 1e-6 * (num / den)) << k;
+    }
+    // A smooth map seen through a very narrow lobe is the map itself.
+    Image smooth(256, 128, 1);
+    for (int y = 0; y < 128; ++y)
+        for (int x = 0; x < 256; ++x)
+            smooth.at(x, y)[0] = 2 + std::sin(0.05f * x) * std::cos(0.03f * y);
+    Environment senv = latlong_env(smooth);
+    ExactIrradiance sharp(senv);
+    for (int k = 0; k < 20; ++k) {
+        Vec3 r = normalize({ std::sin(1.3f * k), 0.5f * std::cos(0.7f * k), std::sin(0.37f * k + 1) });
+        double g;
+        float direct;
+        sharp.ggx(r, 0.05 * 0.05, &g);
+        senv.sample(r, &direct);
+        EXPECT_NEAR(g, direct, 0.02 * direct) << k;
+    }
+}

@@ -1,5 +1,7 @@
 // diffuse-convolve: irradiance environment maps (Miller & Hoffman 1984),
 // exact or by spherical harmonics (Ramamoorthi & Hanrahan 2001).
+#include <cstdio>
+
 #include <texkit/cli.h>
 #include <texkit/error.h>
 #include <texkit/irradiance.h>
@@ -27,6 +29,26 @@ int main(int argc, char** argv)
                    "The specular map of a normalised Phong lobe of this exponent, "
                    "indexed by the reflection vector (1 = the diffuse map)")
         ->type_name("EXP");
+    app.add_option("--ggx", job.ggx,
+                   "The split-sum prefiltered radiance of GGX at this roughness "
+                   "(alpha = roughness^2; 0.03 to 1), indexed by the reflection vector")
+        ->type_name("R");
+    app.add_flag("--mips", job.mips,
+                 "Write a MIP chain (EXR/TIFF; lat-long or vstrip): level 0 the "
+                 "environment, level k GGX at roughness k/(levels-1)");
+    std::string view = "0,0,1";
+    app.add_option("--shade", job.shade,
+                   "Shade a normal image (or 'sphere'): I = kd D(N) + ks S(R), D the "
+                   "diffuse map, S the --phong or --ggx lobe at the reflected view")
+        ->type_name("NORMALS");
+    app.add_option("--shade-size", job.shade_size, "The size of --shade sphere")
+        ->type_name("N")->check(CLI::Range(1, 16384))->capture_default_str();
+    app.add_option("--kd", job.kd, "Diffuse weight for --shade")->type_name("K")
+        ->capture_default_str();
+    app.add_option("--ks", job.ks, "Specular weight for --shade")->type_name("K")
+        ->capture_default_str();
+    app.add_option("--view", view, "Direction towards the viewer for --shade")
+        ->type_name("X,Y,Z")->capture_default_str();
     app.add_option("--layout", layout,
                    "Output layout: latlong (default) or vstrip, hstrip, 3x2, hcross, "
                    "vcross; an output name with % writes six face files")
@@ -63,6 +85,14 @@ int main(int argc, char** argv)
             throw texkit::usage_error("--layout must be latlong or a cube layout");
         if (!job.sh_in.empty() && !tool.common().inputs.empty())
             throw texkit::usage_error("--sh-in replaces the input image; give one or the other");
+        {
+            float vx, vy, vz;
+            char tail;
+            if (std::sscanf(view.c_str(), "%f,%f,%f%c", &vx, &vy, &vz, &tail) != 3
+                || vx * vx + vy * vy + vz * vz == 0)
+                throw texkit::usage_error("--view takes a direction X,Y,Z, not '" + view + "'");
+            job.view = { vx, vy, vz };
+        }
         job.read  = tool.read_options(false);
         job.write = tool.write_options();
         static const std::string none;

@@ -65,6 +65,12 @@ public:
     // whose whole cone gives less than 1e-12 of the lobe's peak are
     // skipped (a relative change below 1e-12 per texel).
     void phong(Vec3 r, double exponent, double* out) const;
+    // Karis's split-sum prefilter with n = v = r: the average of L over
+    // directions l weighted by D_ggx(h) max(0, r.l) omega, h halfway
+    // between r and l, alpha = roughness^2 (normalised by the same sum, so
+    // a constant stays constant). Blocks below 1e-12 of the peak weight are
+    // skipped.
+    void ggx(Vec3 r, double alpha, double* out) const;
 
 private:
     struct Block {
@@ -77,6 +83,7 @@ private:
     std::vector<Block> blocks_;
     std::vector<Vec3> dirs_;
     std::vector<double> weights_;  // L omega per texel and channel
+    std::vector<double> omegas_;   // omega per texel
     std::vector<double> moments_;  // L omega w summed per block and channel
 };
 
@@ -97,6 +104,12 @@ struct IrradianceJob {
     std::string sh_out;   // write the radiance coefficients here ("-": stdout)
     std::string sh_in;    // render from these coefficients instead of an input
     double phong  = 0;    // > 0: the normalised Phong lobe of this exponent
+    double ggx    = -1;   // >= 0: the GGX prefilter of this roughness
+    bool mips     = false;  // a MIP chain, level k at roughness k/(levels-1)
+    std::string shade;    // a normal image (or "sphere") to shade
+    int shade_size = 256; // the sphere's size
+    double kd = 1, ks = 1;
+    Vec3 view{ 0, 0, 1 }; // towards the viewer, for --shade
 };
 struct IrradianceReport {
     Layout input_layout = Layout::automatic;
