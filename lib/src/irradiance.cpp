@@ -291,49 +291,21 @@ void ExactIrradiance::irradiance(Vec3 n, double* out) const
     }
 }
 
-void ExactIrradiance::phong(Vec3 r, double e, double* out) const
+// Sums weight(r.w) L omega (into sum) and weight(r.w) omega (into *wsum)
+// over the texels above the horizon of r, skipping blocks whose largest
+// possible cosine gives less than 1e-12 of weight(1) (weight grows with the
+// cosine).
+template<class Weight>
+void ExactIrradiance::lobe_sum(Vec3 r, Weight weight, double* sum, double* wsum) const
 {
     const int nc = channels_;
     for (int c = 0; c < nc; ++c)
-        out[c] = 0;
-    // max cos within a block: cos(max(0, angle(r, centre) - radius)).
-    const double negligible = std::pow(1e-12, 1 / e);  // cos^e below 1e-12
+        sum[c] = 0;
+    *wsum = 0;
+    const double negligible = 1e-12 * weight(1.0);
     for (const Block& blk : blocks_) {
-        float t = dot(r, blk.centre);
         if (blk.sin_radius < 1) {
-            double a   = std::acos(std::max(-1.0f, std::min(1.0f, t)));
-            double rad = std::asin(std::min(1.0f, blk.sin_radius));
-            if (a - rad > M_PI / 2 || std::cos(std::max(0.0, a - rad)) < negligible)
-                continue;
-        }
-        for (std::size_t k = blk.begin; k < blk.end; ++k) {
-            const Vec3& d = dirs_[k];
-            double cosine = double(r.x) * d.x + double(r.y) * d.y + double(r.z) * d.z;
-            if (cosine <= 0)
-                continue;
-            double lobe      = std::pow(cosine, e);
-            const double* wt = &weights_[k * nc];
-            for (int c = 0; c < nc; ++c)
-                out[c] += lobe * wt[c];
-        }
-    }
-}
-
-void ExactIrradiance::ggx(Vec3 r, double alpha, double* out) const
-{
-    const int nc = channels_;
-    const double a2 = alpha * alpha;
-    // Weight of a direction at cosine c from r: c * D(h), (n.h)^2 = (1+c)/2.
-    auto weight = [&](double c) {
-        double nh2 = 0.5 * (1 + c), q = nh2 * (a2 - 1) + 1;
-        return c * a2 / (M_PI * q * q);
-    };
-    const double negligible = 1e-12 * weight(1);
-    double sum[64] = {}, wsum = 0;
-    for (const Block& blk : blocks_) {
-        float t = dot(r, blk.centre);
-        if (blk.sin_radius < 1) {
-            double a   = std::acos(std::max(-1.0f, std::min(1.0f, t)));
+            double a   = std::acos(std::max(-1.0f, std::min(1.0f, dot(r, blk.centre))));
             double rad = std::asin(std::min(1.0f, blk.sin_radius));
             if (a - rad > M_PI / 2 || weight(std::cos(std::max(0.0, a - rad))) < negligible)
                 continue;
@@ -347,11 +319,28 @@ void ExactIrradiance::ggx(Vec3 r, double alpha, double* out) const
             const double* wt = &weights_[k * nc];
             for (int c = 0; c < nc; ++c)
                 sum[c] += w * wt[c];
-            wsum += w * omegas_[k];
+            *wsum += w * omegas_[k];
         }
     }
-    for (int c = 0; c < nc; ++c)
-        out[c] = wsum > 0 ? sum[c] / wsum : 0;
+}
+
+void ExactIrradiance::phong(Vec3 r, double e, double* out) const
+{
+    double wsum;
+    lobe_sum(r, [e](double c) { return std::pow(c, e); }, out, &wsum);
+}
+
+void ExactIrradiance::ggx(Vec3 r, double alpha, double* out) const
+{
+    // Weight of a direction at cosine c from r: c * D(h), (n.h)^2 = (1+c)/2.
+    const double a2 = alpha * alpha;
+    double wsum;
+    lobe_sum(r, [a2](double c) {
+        double nh2 = 0.5 * (1 + c), q = nh2 * (a2 - 1) + 1;
+        return c * a2 / (M_PI * q * q);
+    }, out, &wsum);
+    for (int c = 0; c < channels_; ++c)
+        out[c] = wsum > 0 ? out[c] / wsum : 0;
 }
 
 // ---- The tool's job ----------------------------------------------------------

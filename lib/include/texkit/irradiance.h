@@ -81,6 +81,7 @@ private:
     };
     int channels_ = 0;
     std::vector<Block> blocks_;
+    template<class Weight> void lobe_sum(Vec3 r, Weight w, double* sum, double* wsum) const;
     std::vector<Vec3> dirs_;
     std::vector<double> weights_;  // L omega per texel and channel
     std::vector<double> omegas_;   // omega per texel
