@@ -639,11 +639,23 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         if (normals.channels < 3)
             throw Error(job.shade, "a normal image needs 3 channels (x, y, z)");
         const bool unorm = is_integer(normals.source_format);  // n * 0.5 + 0.5
+        Image views;
+        if (!job.view_image.empty()) {
+            ReadOptions r = job.read;
+            r.data        = true;
+            views         = read_image(job.view_image, r);
+            if (views.width != normals.width || views.height != normals.height
+                || views.channels < 3)
+                throw Error(job.view_image, "a view image must be " + std::to_string(normals.width)
+                                                + "x" + std::to_string(normals.height)
+                                                + " with 3 channels, like the normals");
+        }
+        const bool views_unorm = !views.empty() && is_integer(views.source_format);
         Image out        = like_for_writing(proto, normals.width, normals.height);
         out.metadata.ints.erase("envmap");
-        Vec3 v = normalize(job.view);
         parallel_for(0, normals.height, [&](int64_t y0, int64_t y1) {
             double d[64], s[64];
+            Vec3 v = normalize(job.view);
             for (int64_t y = y0; y < y1; ++y)
                 for (int x = 0; x < normals.width; ++x) {
                     const float* p = normals.at(x, int(y));
@@ -657,6 +669,13 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                     }
                     n = normalize(n);
                     diffuse(n, d);
+                    if (!views.empty()) {
+                        const float* q = views.at(x, int(y));
+                        Vec3 vv{ q[0], q[1], q[2] };
+                        if (views_unorm)
+                            vv = { 2 * q[0] - 1, 2 * q[1] - 1, 2 * q[2] - 1 };
+                        v = normalize(vv);
+                    }
                     if (specular) {
                         Vec3 r = normalize(2 * dot(n, v) * n - v);
                         specular(r, s);

@@ -64,6 +64,15 @@ test_ggx_mips_and_shading() {
     corner=$(oiiotool s.exr --crop 1x1+0+0 --printstats | sed -n 's/^ *Stats Max: *\([^ ]*\).*/\1/p')
     assertTrue "centre 0.375: $centre" "near $centre 0.375 1e-4"
     assertEquals "corner" "0.000000" "$corner"
+    # Per-pixel view vectors equal to the constant give the same picture.
+    "$T" --shade sphere --shade-size 32 --ggx 0.4 --view 0.2,0.3,1 c.exr -o v1.exr
+    oiiotool --pattern constant:color=0.2,0.3,1 32x32 3 -d float -o view.exr
+    "$T" --shade sphere --shade-size 32 --ggx 0.4 --view view.exr c.exr -o v2.exr
+    assertTrue "view image == constant view" "idiff -fail 0 -warn 0 v1.exr v2.exr >/dev/null"
+    oiiotool --pattern constant:color=0,0,1 8x8 3 -d float -o small.exr
+    run "$T" --shade sphere --shade-size 32 --view small.exr c.exr -o v3.exr
+    assert_clean_failure 1 diffuse-convolve
+    assert_stderr_contains "small.exr: a view image must be 32x32"
     run "$T" --ggx 0.3 --phong 10 c.exr -o x.exr
     assert_clean_failure 2 diffuse-convolve
     run "$T" --ggx 5 c.exr -o x.exr

@@ -47,8 +47,10 @@ int main(int argc, char** argv)
         ->capture_default_str();
     app.add_option("--ks", job.ks, "Specular weight for --shade")->type_name("K")
         ->capture_default_str();
-    app.add_option("--view", view, "Direction towards the viewer for --shade")
-        ->type_name("X,Y,Z")->capture_default_str();
+    app.add_option("--view", view,
+                   "Direction towards the viewer for --shade, X,Y,Z, or an image of "
+                   "per-pixel view vectors the normals' size")
+        ->type_name("V")->capture_default_str();
     app.add_option("--layout", layout,
                    "Output layout: latlong (default) or vstrip, hstrip, 3x2, hcross, "
                    "vcross; an output name with % writes six face files")
@@ -88,10 +90,13 @@ int main(int argc, char** argv)
         {
             float vx, vy, vz;
             char tail;
-            if (std::sscanf(view.c_str(), "%f,%f,%f%c", &vx, &vy, &vz, &tail) != 3
-                || vx * vx + vy * vy + vz * vz == 0)
-                throw texkit::usage_error("--view takes a direction X,Y,Z, not '" + view + "'");
-            job.view = { vx, vy, vz };
+            if (std::sscanf(view.c_str(), "%f,%f,%f%c", &vx, &vy, &vz, &tail) == 3) {
+                if (vx * vx + vy * vy + vz * vz == 0)
+                    throw texkit::usage_error("--view needs a nonzero direction");
+                job.view = { vx, vy, vz };
+            } else {
+                job.view_image = view;  // per-pixel view vectors
+            }
         }
         job.read  = tool.read_options(false);
         job.write = tool.write_options();

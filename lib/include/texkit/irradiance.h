@@ -111,6 +111,7 @@ struct IrradianceJob {
     int shade_size = 256; // the sphere's size
     double kd = 1, ks = 1;
     Vec3 view{ 0, 0, 1 }; // towards the viewer, for --shade
+    std::string view_image;  // or per pixel, from an image the normals' size
 };
 struct IrradianceReport {
     Layout input_layout = Layout::automatic;
