@@ -21,9 +21,9 @@ endif()
 
 find_package(OpenImageIO CONFIG REQUIRED)
 find_package(OpenEXR CONFIG REQUIRED)
-# Debian's OpenColorIO CMake config computes a wrong prefix; find it directly.
+# Debian's OpenColorIO CMake config computes a wrong prefix; find its headers
+# directly (texkit uses OCIO through OpenImageIO's module).
 find_path(OCIO_INCLUDE_DIR OpenColorIO/OpenColorIO.h REQUIRED)
-find_library(OCIO_LIBRARY OpenColorIO REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 

@@ -767,6 +767,18 @@ void write_environment(const std::string& output, std::vector<Image> images, Lay
     write_image(output, out, write);
 }
 
+void check_output_budget(uint64_t texels, int channels, const Limits& limits)
+{
+    // The rendered images, plus a copy for the layout or the encoding.
+    uint64_t bytes = 2 * texels * uint64_t(std::max(1, channels)) * 4;
+    if (bytes > limits.max_memory)
+        throw usage_error("the output (" + std::to_string(texels) + " texels of "
+                          + std::to_string(channels) + " channels) needs "
+                          + std::to_string(bytes >> 20) + " MiB, over the memory budget of "
+                          + std::to_string(limits.max_memory >> 20)
+                          + " MiB; choose a smaller size or raise --max-memory");
+}
+
 Layout output_layout(const std::string& output, Layout requested)
 {
     Layout l = requested;
@@ -804,6 +816,7 @@ EnvReport convert_environment(const std::string& input, const std::string& outpu
         if (w < 2)
             throw usage_error("--width must be at least 2");
         int h = w / 2;
+        check_output_budget(uint64_t(w) * h, env.channels(), job.read.limits);
         rep.samples = job.samples > 0 ? job.samples
                                       : auto_samples(env, texel_grid(cf.centres_on_edges, w).span
                                                               / (2 * M_PI));
@@ -813,6 +826,7 @@ EnvReport convert_environment(const std::string& input, const std::string& outpu
         rep.out_height = h;
     } else {
         int n = job.face_size > 0 ? job.face_size : face;
+        check_output_budget(6 * uint64_t(n) * n, env.channels(), job.read.limits);
         rep.samples = job.samples > 0 ? job.samples
                                       : auto_samples(env, texel_grid(cf.centres_on_edges, n).span
                                                               / 2.0);

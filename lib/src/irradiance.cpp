@@ -354,7 +354,6 @@ std::vector<Image> evaluate_map(const Image& proto, Layout layout, Convention co
 {
     const CubeFrame& cf = cube_frame(conv);
     std::vector<Image> out;
-    const int nc = proto.channels;
     if (layout == Layout::latlong) {
         out.push_back(like_for_writing(proto, w, h));
         TexelGrid gu = texel_grid(cf.centres_on_edges, w), gv = texel_grid(cf.centres_on_edges, h);
@@ -379,7 +378,6 @@ std::vector<Image> evaluate_map(const Image& proto, Layout layout, Convention co
                   out[std::size_t(face)].at(x, y));
         }
     });
-    (void)nc;
     return out;
 }
 
@@ -508,6 +506,11 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
     const int nc = proto.channels;
     if (nc < 1 || nc > 64)
         throw Error(job.sh_in.empty() ? input : job.sh_in, "needs 1 to 64 channels");
+    if (!job.shade.empty() && job.shade == "sphere")
+        check_output_budget(uint64_t(job.shade_size) * job.shade_size, nc, job.read.limits);
+    else if (job.shade.empty())
+        check_output_budget(out_layout == Layout::latlong ? uint64_t(w) * h : 6 * uint64_t(w) * w,
+                            nc, job.read.limits);
     proto.alpha_channel = -1;  // every channel is convolved alike
     if (proto.channel_names.size() != std::size_t(nc))
         proto.channel_names = default_channel_names(nc);

@@ -108,6 +108,14 @@ test_wrong_sizes_are_refused_with_sizes_that_work() {
     assert_stderr_contains "twice as wide"
     run "$L2C" sq.exr -o out.exr --layout angular
     assert_clean_failure 2 latlong2cube
+    # Outputs are checked against the memory budget before allocation.
+    make_color_exr ll.exr 64 32
+    snapshot
+    run "$L2C" ll.exr -o out.exr --size 32768
+    assert_clean_failure 2 latlong2cube
+    assert_stderr_contains "memory budget"
+    run "$C2L" ll.exr -o out.exr --width 65536
+    assert_clean_failure 2 cube2latlong
 }
 
 test_constant_probes_stay_constant() {

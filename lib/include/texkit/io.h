@@ -1,10 +1,12 @@
 // Reading and writing images: files, stdin/stdout ("-"), limits, atomic
 // output.
 //
-// Reading: the format is found from the file's content (OpenImageIO);
-// "-" reads standard input whole into memory and opens it through OIIO's
-// memory reader, the format sniffed from its magic bytes. Image sizes are
-// checked against Limits after the header is read and before any pixel is.
+// Reading: the format is found from the file's magic bytes; "-" reads
+// standard input whole into memory. OpenEXR files are read through OpenEXR
+// (band by band), every other format through OpenImageIO's module (loaded
+// on first use; lib/src/plugin.h). Image sizes are checked against Limits
+// after the header is read (for EXR, texkit's own pre-check of the header's
+// sizes comes first) and before any pixel is.
 //
 // Writing: the format comes from WriteOptions::format, else the file's
 // extension; "-" writes EXR unless format says otherwise. Files are written

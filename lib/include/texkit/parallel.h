@@ -1,4 +1,5 @@
-// The one thread pool of texkit (OpenImageIO's), and its one knob.
+// The one thread pool of texkit (its own: a fixed team, a barrier per
+// job), and its one knob.
 #pragma once
 
 #include <cstdint>
