@@ -9,17 +9,10 @@
 #   sh bench/diffuse.sh
 . "$(dirname "$0")/lib.sh"
 need oiiotool exrenvmap
-SRC="$ROOT/../shared/data/openexr-images/KernerEnvLatLong.exr"
 SMALL="$BENCH_TMP/small.exr"
 BIG="$BENCH_TMP/big.exr"
-if [ -f "$SRC" ]; then
-    oiiotool "$SRC" --ch R,G,B --resize 256x128 -d float -o "$SMALL"
-    oiiotool "$SRC" --ch R,G,B --resize 4096x2048 -d float -o "$BIG"
-else
-    make_photo "$BENCH_TMP/sq.exr" 2048 0
-    oiiotool "$BENCH_TMP/sq.exr" --resize 256x128 -d float -o "$SMALL"
-    oiiotool "$BENCH_TMP/sq.exr" --resize 4096x2048 -d float -o "$BIG"
-fi
+make_latlong "$SMALL" 256 float
+make_latlong "$BIG" 4096 float
 T="$TEXKIT_BIN/diffuse-convolve"
 echo "diffuse-convolve, median of $RUNS; machine: $(machine)"
 printf '%-58s %9s %9s\n' "command" "seconds" "peak MiB"

@@ -11,13 +11,7 @@
 need oiiotool exrenvmap
 LL="$BENCH_TMP/latlong.exr"
 CUBE="$BENCH_TMP/cube.exr"
-SRC="$ROOT/../shared/data/openexr-images/KernerEnvLatLong.exr"
-if [ -f "$SRC" ]; then
-    oiiotool "$SRC" --ch R,G,B --resize 2048x1024 -d half -o "$LL"
-else
-    make_photo "$BENCH_TMP/sq.exr" 1024 0
-    oiiotool "$BENCH_TMP/sq.exr" --resize 2048x1024 -d half -o "$LL"
-fi
+make_latlong "$LL" 2048 half
 "$TEXKIT_BIN/latlong2cube" "$LL" -o "$CUBE" --size 512
 
 echo "environment maps, median of $RUNS; machine: $(machine)"

@@ -59,3 +59,15 @@ make_photo() {  # FILE SIZE [GRAIN]   GRAIN: film-grain stddev, default 0.05
             --mul -d float -o "$_out"
     fi
 }
+
+# A lat-long environment: OpenEXR's Kerner lat-long photograph when shared/
+# has it, else the synthetic photo stretched to 2:1.
+make_latlong() {  # FILE WIDTH TYPE   TYPE: half or float
+    _src="$ROOT/../shared/data/openexr-images/KernerEnvLatLong.exr"
+    if [ -f "$_src" ]; then
+        oiiotool "$_src" --ch R,G,B --resize "$2x$(($2 / 2))" -d "$3" -o "$1"
+    else
+        [ -f "$BENCH_TMP/latlong-src.exr" ] || make_photo "$BENCH_TMP/latlong-src.exr" 1024 0
+        oiiotool "$BENCH_TMP/latlong-src.exr" --resize "$2x$(($2 / 2))" -d "$3" -o "$1"
+    fi
+}

@@ -232,24 +232,20 @@ CubeLayout cube_layout(Layout l, Convention c)
             place(f, f % 3, f / 3);
         break;
     case Layout::hcross:
-        cl.cols = 4;
-        cl.rows = 3;
-        place(up, 1, 0);
-        place(left, 0, 1);
-        place(front, 1, 1);
-        place(right, 2, 1);
-        place(back, 3, 1);
-        place(down, 1, 2);
-        break;
     case Layout::vcross:
-        cl.cols = 3;
-        cl.rows = 4;
+        // The front and its four neighbours; the back continues the row
+        // (hcross) or hangs below the down face, upside down (vcross).
+        cl.cols = l == Layout::hcross ? 4 : 3;
+        cl.rows = l == Layout::hcross ? 3 : 4;
         place(up, 1, 0);
         place(left, 0, 1);
         place(front, 1, 1);
         place(right, 2, 1);
         place(down, 1, 2);
-        place(back, 1, 3, true);
+        if (l == Layout::hcross)
+            place(back, 3, 1);
+        else
+            place(back, 1, 3, true);
         break;
     default:  // vstrip, faces
         cl.cols = 1;
@@ -360,24 +356,19 @@ double probe_texel_solid_angle(Layout l, const TexelGrid& gu, const TexelGrid& g
     return (r > 0 ? M_PI * std::sin(M_PI * r) / r : M_PI * M_PI) * dadb;
 }
 
-// Copies a face out of a layout image (undoing a 180-degree rotation).
-Image extract_face(const Image& img, int n, int col, int row, bool rot)
+// The w x h block of `img` at (x0, y0), with a one-texel border left for
+// the caller (rotated 180 degrees when `rot`).
+Image padded_copy(const Image& img, int x0, int y0, int w, int h, bool rot = false)
 {
-    Image f = like_for_writing(img, n, n);
-    for (int y = 0; y < n; ++y)
-        for (int x = 0; x < n; ++x) {
-            int sx = rot ? n - 1 - x : x, sy = rot ? n - 1 - y : y;
-            std::copy_n(img.at(col * n + sx, row * n + sy), img.channels, f.at(x, y));
+    Image p = like_for_writing(img, w + 2, h + 2);
+    for (int y = 0; y < h; ++y) {
+        if (!rot) {
+            std::copy_n(img.at(x0, y0 + y), std::size_t(w) * img.channels, p.at(1, y + 1));
+            continue;
         }
-    return f;
-}
-
-// `img` with a one-texel border, the interior copied.
-Image padded_copy(const Image& img)
-{
-    Image p = like_for_writing(img, img.width + 2, img.height + 2);
-    for (int y = 0; y < img.height; ++y)
-        std::copy_n(img.row(y), std::size_t(img.width) * img.channels, p.at(1, y + 1));
+        for (int x = 0; x < w; ++x)
+            std::copy_n(img.at(x0 + w - 1 - x, y0 + h - 1 - y), img.channels, p.at(x + 1, y + 1));
+    }
     return p;
 }
 
@@ -390,28 +381,28 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
     if (images.empty())
         throw Error(file, "no image");
     proto_    = like(images[0], 0, 0);
+    proto_.metadata.ints.erase("envmap");  // the input's layout, not a render's
     channels_ = images[0].channels;
     if (channels_ < 1 || channels_ > max_channels)
         throw Error(file, "an environment map needs 1 to " + std::to_string(max_channels)
                               + " channels, not " + std::to_string(channels_));
     if (is_cube(layout)) {
-        std::vector<Image> faces;
         if (layout == Layout::faces) {
             if (images.size() != 6)
                 throw Error(file, "six face images are needed");
-            faces = std::move(images);
+            for (const Image& f : images)
+                padded_.push_back(padded_copy(f, 0, 0, f.width, f.height));
         } else {
             CubeLayout cl = cube_layout(layout, conv);
             int n         = images[0].width / cl.cols;
             for (int f = 0; f < 6; ++f)
-                faces.push_back(extract_face(images[0], n, cl.col[f], cl.row[f], cl.rot180[f]));
+                padded_.push_back(padded_copy(images[0], cl.col[f] * n, cl.row[f] * n, n, n,
+                                              cl.rot180[f]));
         }
-        size_    = faces[0].width;
+        size_    = padded_[0].width - 2;
         height_  = size_;
         gu_ = gv_ = texel_grid(frame_->centres_on_edges, size_);
         density_ = gu_.span / 2.0;
-        for (auto& f : faces)
-            padded_.push_back(padded_copy(f));
         // Each border texel: the neighbouring face's value in the direction
         // of the border texel's centre, so lookups blend across edges.
         const int n = size_;
@@ -425,10 +416,10 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
                     int g;
                     float s, t;
                     direction_to_face(*frame_, d, g, s, t);
-                    const Image& src = faces[std::size_t(g)];
+                    const Image& src = padded_[std::size_t(g)];  // its interior
                     int sx = std::max(0, std::min(n - 1, int(std::lround(gu_.position(s)))));
                     int sy = std::max(0, std::min(n - 1, int(std::lround(gv_.position(t)))));
-                    std::copy_n(src.at(sx, sy), channels_, p.at(x + 1, y + 1));
+                    std::copy_n(src.at(sx + 1, sy + 1), channels_, p.at(x + 1, y + 1));
                 }
         }
         return;
@@ -436,7 +427,7 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
     const Image& img = images[0];
     size_            = img.width;
     height_          = img.height;
-    Image p          = padded_copy(img);
+    Image p          = padded_copy(img, 0, 0, img.width, img.height);
     const int w = img.width, h = img.height, nc = channels_;
     bool edges = layout == Layout::latlong && frame_->centres_on_edges;
     gu_        = texel_grid(edges, w);
@@ -552,13 +543,24 @@ int auto_samples(const Environment& env, double out_texels_per_radian)
     return std::max(1, std::min(16, int(std::ceil(ratio - 1e-6))));
 }
 
+// Output densities: a lat-long's at its equator, a face's at its centre.
+int latlong_samples(const Environment& env, Convention conv, int w)
+{
+    return auto_samples(env, texel_grid(cube_frame(conv).centres_on_edges, w).span / (2 * M_PI));
+}
+
+int cube_samples(const Environment& env, Convention conv, int n)
+{
+    return auto_samples(env, texel_grid(cube_frame(conv).centres_on_edges, n).span / 2.0);
+}
+
 Image render_latlong(const Environment& env, Convention conv, Projection proj, int w,
                      int h, int samples)
 {
     const TexelGrid gu = texel_grid(cube_frame(conv).centres_on_edges, w);
     const TexelGrid gv = texel_grid(cube_frame(conv).centres_on_edges, h);
     if (samples <= 0)
-        samples = auto_samples(env, gu.span / (2 * M_PI));
+        samples = latlong_samples(env, conv, w);
     const int n = samples, nc = env.channels();
     Image out   = like_for_writing(env.proto(), w, h);
     // Each texel's footprint is [i - 0.5, i + 0.5] on the grid (beyond a
@@ -621,7 +623,7 @@ std::vector<Image> render_cube(const Environment& env, Convention conv, int n, i
     const CubeFrame& cf = cube_frame(conv);
     const TexelGrid g   = texel_grid(cf.centres_on_edges, n);
     if (samples <= 0)
-        samples = auto_samples(env, g.span / 2.0);
+        samples = cube_samples(env, conv, n);
     const int m = samples, nc = env.channels();
     std::vector<Image> faces;
     for (int f = 0; f < 6; ++f)
@@ -720,20 +722,45 @@ Environment read_environment(const std::string& input, Layout forced, Convention
     return Environment(std::move(images), layout, conv, proj, input);
 }
 
+static int envmap_tag(Layout layout, Convention conv, Projection proj)
+{
+    if (layout == Layout::latlong && proj == Projection::equirect)
+        return 0;  // Imf::ENVMAP_LATLONG
+    if (layout == Layout::vstrip && conv == Convention::openexr)
+        return 1;  // Imf::ENVMAP_CUBE
+    return -1;
+}
+
+void tag_envmap(Image& img, Layout layout, Convention conv, Projection proj,
+                const std::string& format)
+{
+    img.metadata.ints.erase("envmap");
+    int tag = envmap_tag(layout, conv, proj);
+    if (format == "openexr" && tag >= 0)
+        img.metadata.ints["envmap"] = tag;
+}
+
+Image cube_image(const std::vector<Image>& faces, Layout layout, Convention conv)
+{
+    CubeLayout cl = cube_layout(layout, conv);
+    const int n   = faces.at(0).width;
+    Image out     = like(faces[0], n * cl.cols, n * cl.rows);  // zeros off the faces
+    for (int f = 0; f < 6; ++f) {
+        const Image& face = faces[std::size_t(f)];
+        for (int y = 0; y < n; ++y)
+            for (int x = 0; x < n; ++x) {
+                int sx = cl.rot180[f] ? n - 1 - x : x, sy = cl.rot180[f] ? n - 1 - y : y;
+                std::copy_n(face.at(sx, sy), out.channels,
+                            out.at(cl.col[f] * n + x, cl.row[f] * n + y));
+            }
+    }
+    return out;
+}
+
 void write_environment(const std::string& output, std::vector<Image> images, Layout layout,
                        Convention conv, Projection proj, const WriteOptions& write)
 {
-    const bool exr = output_format_name(output, write.format) == "openexr";
-    if (layout == Layout::latlong) {
-        Image& img = images.at(0);
-        img.metadata.ints.erase("envmap");
-        if (exr && proj == Projection::equirect)
-            img.metadata.ints["envmap"] = 0;  // Imf::ENVMAP_LATLONG
-        write_image(output, img, write);
-        return;
-    }
-    for (Image& f : images)
-        f.metadata.ints.erase("envmap");
+    const std::string format = output_format_name(output, write.format);
     if (layout == Layout::faces) {
         if (!has_face_pattern(output))
             throw usage_error("--layout faces needs an output name with '%' for +X, -X, ...");
@@ -741,7 +768,9 @@ void write_environment(const std::string& output, std::vector<Image> images, Lay
         // wrote are removed so no partial set is left.
         for (int f = 0; f < 6; ++f) {
             try {
-                write_image(face_file(output, f), images[std::size_t(f)], write);
+                Image& face = images[std::size_t(f)];
+                tag_envmap(face, layout, conv, proj, format);
+                write_image(face_file(output, f), face, write);
             } catch (...) {
                 for (int g = 0; g < f; ++g)
                     unlink(face_file(output, g).c_str());
@@ -750,20 +779,9 @@ void write_environment(const std::string& output, std::vector<Image> images, Lay
         }
         return;
     }
-    CubeLayout cl = cube_layout(layout, conv);
-    const int n   = images.at(0).width;
-    Image out     = like(images[0], n * cl.cols, n * cl.rows);  // zeros off the faces
-    for (int f = 0; f < 6; ++f) {
-        const Image& face = images[std::size_t(f)];
-        for (int y = 0; y < n; ++y)
-            for (int x = 0; x < n; ++x) {
-                int sx = cl.rot180[f] ? n - 1 - x : x, sy = cl.rot180[f] ? n - 1 - y : y;
-                std::copy_n(face.at(sx, sy), out.channels,
-                            out.at(cl.col[f] * n + x, cl.row[f] * n + y));
-            }
-    }
-    if (exr && layout == Layout::vstrip && conv == Convention::openexr)
-        out.metadata.ints["envmap"] = 1;  // Imf::ENVMAP_CUBE
+    Image out = layout == Layout::latlong ? std::move(images.at(0))
+                                          : cube_image(images, layout, conv);
+    tag_envmap(out, layout, conv, proj, format);
     write_image(output, out, write);
 }
 
@@ -803,7 +821,6 @@ EnvReport convert_environment(const std::string& input, const std::string& outpu
 
     Environment env = read_environment(input, job.in_layout, job.convention,
                                        job.in_projection, job.read, &rep.input_layout);
-    const CubeFrame& cf = cube_frame(job.convention);
     // Default sizes keep the texel density: a lat-long 4 faces wide.
     int face = 0;
     if (is_cube(rep.input_layout))
@@ -817,9 +834,7 @@ EnvReport convert_environment(const std::string& input, const std::string& outpu
             throw usage_error("--width must be at least 2");
         int h = w / 2;
         check_output_budget(uint64_t(w) * h, env.channels(), job.read.limits);
-        rep.samples = job.samples > 0 ? job.samples
-                                      : auto_samples(env, texel_grid(cf.centres_on_edges, w).span
-                                                              / (2 * M_PI));
+        rep.samples = job.samples > 0 ? job.samples : latlong_samples(env, job.convention, w);
         images.push_back(render_latlong(env, job.convention, job.out_projection, w, h,
                                         rep.samples));
         rep.out_width  = w;
@@ -827,9 +842,7 @@ EnvReport convert_environment(const std::string& input, const std::string& outpu
     } else {
         int n = job.face_size > 0 ? job.face_size : face;
         check_output_budget(6 * uint64_t(n) * n, env.channels(), job.read.limits);
-        rep.samples = job.samples > 0 ? job.samples
-                                      : auto_samples(env, texel_grid(cf.centres_on_edges, n).span
-                                                              / 2.0);
+        rep.samples = job.samples > 0 ? job.samples : cube_samples(env, job.convention, n);
         images      = render_cube(env, job.convention, n, rep.samples);
         CubeLayout cl  = cube_layout(out_layout, job.convention);
         rep.out_width  = n * (out_layout == Layout::faces ? 1 : cl.cols);

@@ -4,13 +4,13 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
-#include <memory>
-#include <unistd.h>
 #include <cstdio>
 #include <fstream>
 #include <functional>
-#include <iostream>
+#include <memory>
 #include <sstream>
+
+#include <unistd.h>
 
 #include "texkit/error.h"
 #include "texkit/parallel.h"
@@ -25,6 +25,18 @@ void sh_basis(int order, Vec3 d, double* out)
     // Real SH without the Condon-Shortley phase (R&H's signs):
     //   Y_l0 = K_l0 P_l0(z), Y_l+-m = sqrt(2) K_lm P~_lm(z) {Re, Im}(x + iy)^m
     // where P~_lm = P_lm / (1 - z^2)^(m/2), by the usual recurrences.
+    // K_lm = sqrt((2l+1)/(4 pi) (l-m)!/(l+m)!), computed once (order <= 16).
+    static const std::vector<double> norms = [] {
+        std::vector<double> k(std::size_t(sh_count(16)));
+        for (int l = 0; l <= 16; ++l)
+            for (int m = 0; m <= l; ++m) {
+                double ratio = 1;
+                for (int f = l - m + 1; f <= l + m; ++f)
+                    ratio /= f;
+                k[std::size_t(l * (l + 1) + m)] = std::sqrt((2 * l + 1) / (4 * M_PI) * ratio);
+            }
+        return k;
+    }();
     const double x = d.x, y = d.y, z = d.z;
     double re = 1, im = 0;  // (x + iy)^m
     double pmm = 1;         // P~_mm = (2m - 1)!!
@@ -42,11 +54,7 @@ void sh_basis(int order, Vec3 d, double* out)
                 p_prev      = p;
                 p           = next;
             }
-            // K_lm = sqrt((2l+1)/(4 pi) (l-m)!/(l+m)!)
-            double ratio = 1;
-            for (int k = l - m + 1; k <= l + m; ++k)
-                ratio /= k;
-            double k_lm = std::sqrt((2 * l + 1) / (4 * M_PI) * ratio);
+            double k_lm = norms[l * (l + 1) + m];
             if (m == 0) {
                 out[l * (l + 1)] = k_lm * p;
             } else {
@@ -73,36 +81,56 @@ double sh_lambert(int l)
     return 2 * M_PI * sign / ((l + 2) * (l - 1)) * binom;
 }
 
+namespace {
+
+// Gauss-Legendre nodes and weights on [0, 1], computed once (Newton on P_n).
+struct Quadrature {
+    std::vector<double> t, w;
+};
+const Quadrature& gauss_legendre_01()
+{
+    static const Quadrature q = [] {
+        const int n = 96;
+        Quadrature r;
+        for (int i = 0; i < n; ++i) {
+            double z = std::cos(M_PI * (i + 0.75) / (n + 0.5)), pp = 0;
+            for (int it = 0; it < 100; ++it) {
+                double p1 = 1, p2 = 0;
+                for (int j = 1; j <= n; ++j) {
+                    double p3 = p2;
+                    p2        = p1;
+                    p1        = ((2 * j - 1) * z * p2 - (j - 1) * p3) / j;
+                }
+                pp        = n * (z * p1 - p2) / (z * z - 1);
+                double dz = p1 / pp;
+                z -= dz;
+                if (std::fabs(dz) < 1e-15)
+                    break;
+            }
+            r.t.push_back(0.5 * (z + 1));
+            r.w.push_back(1 / ((1 - z * z) * pp * pp));  // half of [-1, 1]'s weight
+        }
+        return r;
+    }();
+    return q;
+}
+
+}  // namespace
+
 double sh_phong(int l, double e)
 {
     // 2 pi * integral over the hemisphere of P_l(cos t) (e+1)/(2 pi) cos^e t
-    // = (e + 1) * integral_0^1 P_l(t) t^e dt; Gauss-Legendre on [0, 1].
-    const int n = 96;
+    // = (e + 1) * integral_0^1 P_l(t) t^e dt.
+    const Quadrature& q = gauss_legendre_01();
     double sum = 0;
-    for (int i = 0; i < n; ++i) {
-        double z = std::cos(M_PI * (i + 0.75) / (n + 0.5)), pp = 0;
-        for (int it = 0; it < 100; ++it) {
-            double p1 = 1, p2 = 0;
-            for (int j = 1; j <= n; ++j) {
-                double p3 = p2;
-                p2        = p1;
-                p1        = ((2 * j - 1) * z * p2 - (j - 1) * p3) / j;
-            }
-            pp        = n * (z * p1 - p2) / (z * z - 1);
-            double dz = p1 / pp;
-            z -= dz;
-            if (std::fabs(dz) < 1e-15)
-                break;
-        }
-        double w = 2 / ((1 - z * z) * pp * pp);
-        double t = 0.5 * (z + 1);
-        double p0 = 1, p1 = t, pl = l == 0 ? 1 : t;
+    for (std::size_t i = 0; i < q.t.size(); ++i) {
+        double t = q.t[i], p0 = 1, p1 = t, pl = l == 0 ? 1 : t;
         for (int k = 2; k <= l; ++k) {
             pl = ((2 * k - 1) * t * p1 - (k - 1) * p0) / k;
             p0 = p1;
             p1 = pl;
         }
-        sum += 0.5 * w * pl * std::pow(t, e);
+        sum += q.w[i] * pl * std::pow(t, e);
     }
     return (e + 1) * sum;
 }
@@ -258,6 +286,7 @@ ExactIrradiance::ExactIrradiance(const Environment& env) : channels_(env.channel
                     min_cos = std::min(min_cos, dot(dirs_[k], blk.centre));
                 min_cos        = std::max(-1.0f, std::min(1.0f, min_cos));
                 blk.sin_radius = std::sqrt(1 - min_cos * min_cos) + 1e-5f;
+                blk.radius     = std::asin(std::min(1.0f, blk.sin_radius));
                 if (min_cos < 0)  // wider than a hemisphere: always texel by texel
                     blk.sin_radius = 2;
                 blocks_.push_back(blk);
@@ -306,7 +335,7 @@ void ExactIrradiance::lobe_sum(Vec3 r, Weight weight, double* sum, double* wsum)
     for (const Block& blk : blocks_) {
         if (blk.sin_radius < 1) {
             double a   = std::acos(std::max(-1.0f, std::min(1.0f, dot(r, blk.centre))));
-            double rad = std::asin(std::min(1.0f, blk.sin_radius));
+            double rad = blk.radius;
             if (a - rad > M_PI / 2 || weight(std::cos(std::max(0.0, a - rad))) < negligible)
                 continue;
         }
@@ -381,16 +410,19 @@ std::vector<Image> evaluate_map(const Image& proto, Layout layout, Convention co
     return out;
 }
 
+// The whole file, refused past 16 MiB (read no further than that).
 std::string read_text_file(const std::string& path)
 {
+    const std::size_t cap = 16u << 20;
     std::ifstream in(path == "-" ? "/dev/stdin" : path, std::ios::binary);
     if (!in)
         throw Error(path, "cannot read: " + std::string(std::strerror(errno)));
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    if (ss.str().size() > (16u << 20))
+    std::string text(cap + 1, '\0');
+    in.read(&text[0], std::streamsize(text.size()));
+    text.resize(std::size_t(in.gcount()));
+    if (text.size() > cap)
         throw Error(path, "is larger than 16 MiB; not an SH coefficient file");
-    return ss.str();
+    return text;
 }
 
 }  // namespace
@@ -498,7 +530,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         proto = env->proto();
         for (int i = 0; i < env->images(); ++i)
             rep.texels += env->image_width(i) * env->image_height(i);
-        if (job.method == IrradianceMethod::exact || ggx || job.mips)
+        if (job.method == IrradianceMethod::exact || ggx)  // --mips builds its own per level
             exact = std::make_unique<ExactIrradiance>(*env);
         if (job.method == IrradianceMethod::sh || !job.sh_out.empty())
             sh = project_sh(*env, job.order);
@@ -568,15 +600,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         // area-averaged to four times the level's resolution (the lobe is
         // wider than those texels: roughness >= 1/(levels-1)).
         std::vector<Image> levels;
-        int lw = w, lh = h;
-        std::vector<std::pair<int, int>> sizes;
-        while (true) {
-            sizes.emplace_back(lw, lh);
-            if (lw == 1 && lh == 1)
-                break;
-            lw = std::max(1, lw / 2);
-            lh = std::max(1, lh / 2);
-        }
+        const std::vector<std::pair<int, int>> sizes = mip_sizes(w, h);
         const int n_levels = int(sizes.size());
         for (int k = 0; k < n_levels; ++k) {
             int sw = sizes[std::size_t(k)].first, sh_ = sizes[std::size_t(k)].second;
@@ -602,15 +626,9 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                                              px[c] = float(v[c]);
                                      });
             }
-            if (out_layout == Layout::latlong) {
-                levels.push_back(std::move(faces[0]));
-            } else {  // vstrip: the six faces stacked
-                Image strip = like_for_writing(proto, sw, 6 * sw);
-                for (int f = 0; f < 6; ++f)
-                    std::copy(faces[std::size_t(f)].pixels.begin(),
-                              faces[std::size_t(f)].pixels.end(), strip.row(f * sw));
-                levels.push_back(std::move(strip));
-            }
+            levels.push_back(out_layout == Layout::latlong
+                                 ? std::move(faces[0])
+                                 : cube_image(faces, Layout::vstrip, job.convention));
             levels.back().metadata.strings["texkit:roughness"] = std::to_string(
                 double(k) / std::max(1, n_levels - 1));
         }
@@ -622,10 +640,8 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                 levels.push_back(resample(levels.back(), all[k].first, all[k].second,
                                           Filter::box, { Wrap::clamp, Wrap::clamp }));
         }
-        for (Image& l : levels)
-            l.metadata.ints.erase("envmap");
-        if (output_format_name(output, job.write.format) == "openexr")
-            levels[0].metadata.ints["envmap"] = out_layout == Layout::latlong ? 0 : 1;
+        tag_envmap(levels[0], out_layout, job.convention, Projection::equirect,
+                   output_format_name(output, job.write.format));
         WriteOptions wo = job.write;
         if (wo.tile_width <= 0)
             wo.tile_width = wo.tile_height = 64;
@@ -655,7 +671,6 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         }
         const bool views_unorm = !views.empty() && is_integer(views.source_format);
         Image out        = like_for_writing(proto, normals.width, normals.height);
-        out.metadata.ints.erase("envmap");
         parallel_for(0, normals.height, [&](int64_t y0, int64_t y1) {
             double d[64], s[64];
             Vec3 v = normalize(job.view);

@@ -77,6 +77,19 @@ make_hdr_bomb() {
 }
 have() { command -v "$1" >/dev/null 2>&1; }
 
+# A smooth lat-long that differs in every direction (corner colours).
+make_latlong() {  # FILE W
+    oiiotool --pattern "fill:topleft=0.9,0.1,0.2:topright=0.1,0.8,0.3:bottomleft=0.2,0.3,0.9:bottomright=0.8,0.7,0.1" \
+        "$2x$(($2 / 2))" 3 -d float -o "$1"
+}
+
+# RMS error between two images' RGB, tone-mapped x/(1+x).
+rms() {
+    oiiotool "$1" --ch R,G,B --dup --addc 1 --div "$2" --ch R,G,B --dup --addc 1 --div \
+        --diff 2>&1 | sed -n 's/^ *RMS error = *//p'
+}
+
+
 run_shunit2() {
     # shellcheck disable=SC1090
     . "$SHUNIT2"

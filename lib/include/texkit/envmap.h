@@ -293,12 +293,23 @@ std::vector<Image> render_cube(const Environment& env, Convention conv, int n,
 // The supersampling rate render_* picks: enough samples per output texel
 // that every input texel under it is sampled (at least 1, at most 16).
 int auto_samples(const Environment& env, double out_texels_per_radian);
+// The same for a w-wide lat-long and for n x n faces of a convention.
+int latlong_samples(const Environment& env, Convention conv, int w);
+int cube_samples(const Environment& env, Convention conv, int n);
 
 // Reads INPUT (a name with '%' for six face files) as an environment:
 // layout forced or detected (reported in *detected).
 Environment read_environment(const std::string& input, Layout forced,
                              Convention conv, Projection proj,
                              const ReadOptions& read, Layout* detected = nullptr);
+
+// The six faces arranged in a one-image cube layout (zeros off the faces).
+Image cube_image(const std::vector<Image>& faces, Layout layout, Convention conv);
+
+// Sets img's EXR envmap attribute for a `format` file of this layout: 0 for
+// an equirect lat-long, 1 for OpenEXR's own vstrip, else none.
+void tag_envmap(Image& img, Layout layout, Convention conv, Projection proj,
+                const std::string& format);
 
 // Writes rendered faces (or one lat-long) to OUTPUT: one image in the
 // layout, or six files when the name has '%'. Sets the EXR envmap

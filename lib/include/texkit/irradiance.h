@@ -76,6 +76,7 @@ private:
     struct Block {
         Vec3 centre;
         float sin_radius;     // sin of the cone's half angle (+ margin)
+        float radius;         // the half angle
         std::size_t begin, end;  // its texels
         std::size_t moment;      // index of 3 * channels moment sums
     };

@@ -1,0 +1,77 @@
+#!/bin/sh
+# cube2latlong: pipes, refusals naming the sizes that work, probes, and
+# (when present) OpenEXR's own cube/lat-long pairs and exrenvmap's round
+# trip as the bar to beat.
+. "$(dirname "$0")/lib.sh"
+C2L="$TEXKIT_BIN/cube2latlong"
+L2C="$TEXKIT_BIN/latlong2cube"
+DATA="${TEXKIT_SOURCE:?}/../shared/data/openexr-images"
+
+test_pipes_give_the_same_pixels_as_files() {
+    make_latlong in.exr 64
+    "$L2C" in.exr -o c.exr && "$C2L" c.exr -o file.exr
+    "$L2C" in.exr -o - | "$C2L" - -o - >pipe.exr
+    assertTrue "pipe == files" "idiff -fail 0 -warn 0 file.exr pipe.exr >/dev/null"
+}
+
+test_wrong_sizes_are_refused_with_sizes_that_work() {
+    make_color_exr odd.exr 50 30
+    make_color_exr sq.exr 32 32
+    snapshot
+    run "$C2L" odd.exr -o out.exr
+    assert_clean_failure 1 cube2latlong
+    assert_stderr_contains "cube2latlong: odd.exr: image is 50x30"
+    assert_stderr_contains "60x30"
+    run "$C2L" sq.exr -o out.exr
+    assert_clean_failure 1 cube2latlong
+    assert_stderr_contains "--layout angular"
+    run "$C2L" sq.exr -o out.exr --layout vcross
+    assert_clean_failure 1 cube2latlong
+    assert_stderr_contains "3x4"
+    run "$L2C" odd.exr -o out.exr --input-layout latlong
+    assert_clean_failure 1 latlong2cube
+    assert_stderr_contains "twice as wide"
+    run "$L2C" sq.exr -o out.exr --layout angular
+    assert_clean_failure 2 latlong2cube
+    # Outputs are checked against the memory budget before allocation.
+    make_color_exr ll.exr 64 32
+    snapshot
+    run "$L2C" ll.exr -o out.exr --size 32768
+    assert_clean_failure 2 latlong2cube
+    assert_stderr_contains "memory budget"
+    run "$C2L" ll.exr -o out.exr --width 65536
+    assert_clean_failure 2 cube2latlong
+}
+
+test_constant_probes_stay_constant() {
+    oiiotool --pattern constant:color=0.5,0.25,0.125 64x64 3 -d float -o probe.exr
+    for p in angular mirrorball; do
+        run "$C2L" probe.exr -o ll.exr --layout $p --width 64
+        assert_rc 0 "$p"
+        v=$(oiiotool ll.exr --printstats | sed -n 's/^ *Stats \(Min\|Max\): *//p' | tr '\n' ' ')
+        assertEquals "$p constant stays constant" \
+            "0.500000 0.250000 0.125000 (float) 0.500000 0.250000 0.125000 (float) " "$v"
+    done
+}
+
+test_openexr_pairs_match_as_well_as_exrenvmap() {
+    [ -d "$DATA" ] && have exrenvmap || startSkipping
+    for scene in Orientation WavyLines KernerEnv; do
+        "$C2L" "$DATA/${scene}Cube.exr" -o t.exr --width 1024
+        exrenvmap -ci -l -w 1024 "$DATA/${scene}Cube.exr" e.exr >/dev/null
+        ours=$(rms "$DATA/${scene}LatLong.exr" t.exr)
+        theirs=$(rms "$DATA/${scene}LatLong.exr" e.exr)
+        assertTrue "$scene: texkit $ours vs exrenvmap $theirs" \
+            "awk 'BEGIN { exit !($ours <= 1.25 * $theirs) }'"
+        # Round trip lat-long -> cube -> lat-long: no worse than exrenvmap's.
+        "$L2C" "$DATA/${scene}LatLong.exr" -o c.exr && "$C2L" c.exr -o back.exr
+        exrenvmap -li -c -w 256 "$DATA/${scene}LatLong.exr" ec.exr >/dev/null
+        exrenvmap -ci -l -w 1024 ec.exr eback.exr >/dev/null
+        ours=$(rms "$DATA/${scene}LatLong.exr" back.exr)
+        theirs=$(rms "$DATA/${scene}LatLong.exr" eback.exr)
+        assertTrue "$scene round trip: texkit $ours vs exrenvmap $theirs" \
+            "awk 'BEGIN { exit !($ours <= $theirs) }'"
+    done
+}
+
+run_shunit2

@@ -1,0 +1,81 @@
+#!/bin/sh
+# latlong2cube (with cube2latlong to read its outputs back): every output
+# layout gives the same lat-long back in both conventions, round trips,
+# the envmap attribute, six-file faces, determinism.
+. "$(dirname "$0")/lib.sh"
+C2L="$TEXKIT_BIN/cube2latlong"
+L2C="$TEXKIT_BIN/latlong2cube"
+
+test_every_layout_gives_the_same_latlong_back() {
+    make_latlong in.exr 128
+    run "$L2C" in.exr -o ref.exr --size 32
+    assert_rc 0 "vstrip"
+    run "$C2L" ref.exr -o ref_ll.exr
+    assert_rc 0 "back"
+    for conv in openexr gl; do
+        run "$L2C" in.exr -o ref_$conv.exr --size 32 --convention $conv
+        "$C2L" ref_$conv.exr -o ref_ll_$conv.exr --convention $conv
+        for layout in hstrip 3x2 hcross vcross; do
+            run "$L2C" in.exr -o c_$layout.exr --size 32 --layout $layout --convention $conv
+            assert_rc 0 "$layout $conv"
+            run "$C2L" c_$layout.exr -o ll_$layout.exr --convention $conv
+            assert_rc 0 "$layout $conv back (auto-detected)"
+            assertTrue "$layout $conv: same lat-long as via vstrip" \
+                "idiff -fail 0 -warn 0 ref_ll_$conv.exr ll_$layout.exr >/dev/null"
+        done
+    done
+    # The conventions place faces differently: one's cube is not the other's.
+    assertFalse "gl and openexr cubes differ" "idiff -fail 0.01 ref_openexr.exr ref_gl.exr >/dev/null"
+}
+
+test_round_trip_stays_close() {
+    make_latlong in.exr 256
+    "$L2C" in.exr -o c.exr && "$C2L" c.exr -o back.exr
+    # Away from the pattern's own seams (the wrap column and the poles,
+    # where its colours jump), the round trip keeps the map.
+    oiiotool in.exr --crop 224x96+16+16 -o in_c.exr
+    oiiotool back.exr --crop 224x96+16+16 -o back_c.exr
+    e=$(rms in_c.exr back_c.exr)
+    assertTrue "round-trip RMS $e" "awk 'BEGIN { exit !($e < 0.003) }'"
+    assertTrue "2:1 output: $(iinfo back.exr)" "iinfo back.exr | grep -q '256 x  128'"
+}
+
+test_envmap_attribute_is_written_and_honoured() {
+    make_latlong in.exr 64
+    "$L2C" in.exr -o c.exr
+    assertTrue "cube tagged" "exrheader c.exr | grep -q 'envmap.*cube'"
+    "$C2L" c.exr -o ll.exr
+    assertTrue "lat-long tagged" "exrheader ll.exr | grep -q 'envmap.*latitude-longitude'"
+    "$L2C" in.exr -o h.exr --layout hcross
+    assertFalse "crosses are not OpenEXR cube maps" "exrheader h.exr | grep -q envmap"
+}
+
+test_six_face_files() {
+    make_latlong in.exr 64
+    run "$L2C" in.exr -o 'face_%.exr' --size 16
+    assert_rc 0 "six files"
+    for f in +X -X +Y -Y +Z -Z; do
+        assertTrue "face_$f.exr" "[ -s face_$f.exr ]"
+    done
+    "$L2C" in.exr -o strip.exr --size 16
+    "$C2L" 'face_%.exr' -o a.exr
+    "$C2L" strip.exr -o b.exr
+    assertTrue "faces == strip" "idiff -fail 0 -warn 0 a.exr b.exr >/dev/null"
+    rm face_-Z.exr
+    snapshot
+    run "$C2L" 'face_%.exr' -o x.exr
+    assert_clean_failure 1 cube2latlong
+    assert_stderr_contains "face_-Z.exr"
+}
+
+test_threads_do_not_change_bytes() {
+    make_latlong in.exr 128
+    "$L2C" in.exr -o a.exr --threads 1 && mv a.exr a1.exr
+    "$L2C" in.exr -o a.exr --threads 2
+    assertTrue "latlong2cube" "cmp -s a.exr a1.exr"
+    "$C2L" a.exr -o c.exr --threads 1 && mv c.exr c1.exr
+    "$C2L" a.exr -o c.exr --threads 2
+    assertTrue "cube2latlong" "cmp -s c.exr c1.exr"
+}
+
+run_shunit2
