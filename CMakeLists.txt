@@ -25,6 +25,8 @@ find_package(OpenEXR CONFIG REQUIRED)
 # directly (texkit uses OCIO through OpenImageIO's module).
 find_path(OCIO_INCLUDE_DIR OpenColorIO/OpenColorIO.h REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
+# texfilter's exact filter: CGAL's exact polygon intersection (with GMP).
+find_package(CGAL CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 
 # Debian's OpenImageIO config lists include folders of optional packages

@@ -1,0 +1,123 @@
+// texfilter's whole run: read, build what the filters need, render, compare,
+// write.
+#include <memory>
+
+#include "texkit/error.h"
+#include "texkit/pyramid.h"
+#include "texkit/texfilter.h"
+
+namespace texkit::tf {
+
+namespace {
+
+bool needs_pyramid(FilterKind f)
+{
+    return f == FilterKind::mip_nearest || f == FilterKind::trilinear
+           || f == FilterKind::aniso || f == FilterKind::ewa;
+}
+
+}  // namespace
+
+TexFilterReport texfilter(const std::string& texture, const std::string& output,
+                          const TexFilterJob& job)
+{
+    Image base = read_image(texture, job.read);
+    const bool have_reference = !job.reference.empty();
+    const FilterKind ref_filter =
+        have_reference ? parse_filter_kind(job.reference) : FilterKind::exact;
+
+    Image uv;
+    if (!job.uvmap.empty()) {
+        ReadOptions r = job.read;
+        r.data = true;
+        uv     = read_image(job.uvmap, r);
+    }
+    int width = job.width, height = job.height;
+    if (!job.uvmap.empty()) {
+        if ((width && width != uv.width) || (height && height != uv.height))
+            throw usage_error("--size must be the --uvmap image's size ("
+                              + std::to_string(uv.width) + "x" + std::to_string(uv.height)
+                              + ") or left out");
+        width  = uv.width;
+        height = uv.height;
+    }
+    if (!width) {
+        width  = base.width;
+        height = base.height;
+    }
+    const Limits& lim = job.read.limits;
+    const int channels = base.channels + (base.alpha_channel < 0 ? 1 : 0);
+    const uint64_t bytes = uint64_t(width) * uint64_t(height) * channels * sizeof(float);
+    if (width > lim.max_dimension || height > lim.max_dimension || bytes > lim.max_memory)
+        throw Error(output, "a " + std::to_string(width) + "x" + std::to_string(height)
+                                + " output is over the limits (--max-memory, 65536 per axis)");
+    const bool pyramid = needs_pyramid(job.render.filter)
+                         || (have_reference && needs_pyramid(ref_filter));
+    const bool tables = job.render.filter == FilterKind::box
+                        || job.render.filter == FilterKind::exact
+                        || (have_reference
+                            && (ref_filter == FilterKind::box || ref_filter == FilterKind::exact));
+    const bool area = job.render.filter == FilterKind::sat
+                      || (have_reference && ref_filter == FilterKind::sat);
+    // The tables: double per texel and channel (row sums, area table).
+    const uint64_t table_bytes = uint64_t(base.width + 1) * uint64_t(base.height + 1)
+                                 * base.channels * sizeof(double);
+    if ((tables || area) && table_bytes * ((tables ? 1 : 0) + (area ? 1 : 0)) > lim.max_memory)
+        throw Error(texture, "is too large for the box, sat and exact filters' tables under "
+                             "--max-memory");
+
+    Wrap2D wrap = job.wrap;
+    if (!job.wrap_given) {
+        Wrap w = job.have_quad ? Wrap::black : Wrap::periodic;
+        wrap   = { w, w };
+    }
+    std::unique_ptr<Warp> warp;
+    if (!job.uvmap.empty())
+        warp = std::make_unique<UVMapWarp>(uv, base.width, base.height);
+    else if (job.have_quad)
+        warp = std::make_unique<PerspectiveWarp>(
+            homography_from_quad(base.width, base.height, job.quad));
+    else
+        warp = std::make_unique<PerspectiveWarp>(
+            plane_scene(job.camera, base.width, base.height, width, height));
+
+    AreaTable from_file;
+    if (!job.sat_file.empty()) {
+        ReadOptions r = job.read;
+        r.data = true;
+        Image sat = read_image(job.sat_file, r);
+        from_file = area_table_from_sat(sat, base, job.sat_file);
+    }
+    std::vector<Image> levels;
+    if (pyramid) {
+        PyramidOptions po;
+        po.filter = Filter::box;
+        po.wrap   = wrap;
+        levels    = build_pyramid(std::move(base), po);
+    } else {
+        levels.push_back(std::move(base));
+    }
+    Texture tex(std::move(levels), wrap);
+    const AreaTable* sat = job.sat_file.empty() ? nullptr : &from_file;
+    tex.prepare(job.render.filter, sat);
+    if (have_reference)
+        tex.prepare(ref_filter, sat);
+
+    TexFilterReport report;
+    report.width  = width;
+    report.height = height;
+    Image result = render(tex, *warp, width, height, job.render, &report.result);
+    if (have_reference) {
+        RenderOptions ro = job.render;
+        ro.filter        = ref_filter;
+        Image ref        = render(tex, *warp, width, height, ro, &report.reference);
+        report.have_reference = true;
+        report.diff           = difference(result, ref);
+        if (!job.compare_file.empty())
+            write_image(job.compare_file, comparison_sheet(result, ref), job.write);
+    }
+    write_image(output, result, job.write);
+    return report;
+}
+
+}  // namespace texkit::tf

@@ -1,0 +1,164 @@
+// texfilter: a texture through a perspective warp with every classic filter,
+// measured against the exact area-weighted reference.
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include <texkit/cli.h>
+#include <texkit/error.h>
+#include <texkit/texfilter.h>
+
+namespace {
+
+// "1.5,2,3" -> numbers; exactly `count` of them or a usage error.
+std::vector<double> numbers(const std::string& option, const std::string& text,
+                            std::size_t count, const std::string& form)
+{
+    std::vector<double> v;
+    std::stringstream in(text);
+    std::string item;
+    while (std::getline(in, item, ',')) {
+        char* end = nullptr;
+        double d  = std::strtod(item.c_str(), &end);
+        if (item.empty() || *end || !std::isfinite(d))
+            throw texkit::usage_error(option + ": '" + item + "' is not a number");
+        v.push_back(d);
+    }
+    if (v.size() != count)
+        throw texkit::usage_error(option + " takes " + std::to_string(count)
+                                  + " numbers, " + form + "; got " + std::to_string(v.size()));
+    return v;
+}
+
+std::string per_pixel(const texkit::tf::RenderStats& s, int pixels)
+{
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%.3g us/pixel, %.1f reads/pixel",
+                  s.seconds * 1e6 / pixels, s.reads_per_pixel);
+    return buf;
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+    namespace tf = texkit::tf;
+    texkit::cli::Tool tool("texfilter",
+                           "Render a texture seen through a perspective warp with one "
+                           "of the classic texture filters, and measure it against the "
+                           "exact area-weighted reference.");
+    CLI::App& app = tool.app();
+    std::string quad, size, filter = "ewa", scene = "plane", camera, wrap, swrap, twrap,
+                lod = "williams", reference;
+    bool stats = false;
+    tf::TexFilterJob job;
+    app.add_option("--filter", filter,
+                   "point, bilinear, box, mip-nearest, trilinear, sat, aniso, ewa or exact")
+        ->type_name("NAME")->capture_default_str();
+    app.add_option("--quad", quad,
+                   "Where the texture's corners (0,0) (w,0) (0,h) (w,h) land in the "
+                   "output, in pixels: X0,Y0,X1,Y1,X2,Y2,X3,Y3")
+        ->type_name("POINTS");
+    app.add_option("--scene", scene,
+                   "plane: a camera over an infinite textured ground plane (the "
+                   "default warp)")
+        ->type_name("NAME")->capture_default_str();
+    app.add_option("--camera", camera,
+                   "For --scene plane: HEIGHT,TILT,FOV (height in texture widths, "
+                   "degrees below the horizon, vertical field of view; default "
+                   "0.1,20,60)")
+        ->type_name("H,T,F");
+    app.add_option("--uvmap", job.uvmap,
+                   "Per-pixel texture coordinates (u,v in [0,1], v up) from a render's "
+                   "UV pass; the output has its size")
+        ->type_name("FILE");
+    app.add_option("--size", size, "Output size (default: the texture's)")
+        ->type_name("WxH");
+    app.add_option("--wrap", wrap,
+                   "Outside the texture: black, clamp, periodic (the plane tiles to the "
+                   "horizon) or mirror; default black for --quad, periodic otherwise")
+        ->type_name("MODE");
+    app.add_option("--swrap", swrap, "Wrap mode along s (x), overrides --wrap")
+        ->type_name("MODE");
+    app.add_option("--twrap", twrap, "Wrap mode along t (y), overrides --wrap")
+        ->type_name("MODE");
+    app.add_option("--lod-convention", lod,
+                   "MIP level for mip-nearest and trilinear: williams (longer "
+                   "derivative vector), pbrt (2 x largest component) or oiio (largest "
+                   "component)")
+        ->type_name("C")->capture_default_str();
+    app.add_option("--max-aniso", job.render.max_aniso,
+                   "Largest anisotropy of aniso (probes) and ewa (ellipse clamp)")
+        ->type_name("N")->check(CLI::Range(1, 256))->capture_default_str();
+    app.add_option("--sat", job.sat_file,
+                   "For --filter sat: mksat's float table of this texture instead of "
+                   "building one")
+        ->type_name("FILE");
+    app.add_option("--reference", reference,
+                   "The filter --stats and --compare measure against (default exact)")
+        ->type_name("NAME");
+    app.add_flag("--stats", stats,
+                 "Print time and texel reads per pixel of both, and RMSE/PSNR against "
+                 "the reference");
+    app.add_option("--compare", job.compare_file,
+                   "Also write result | reference | error heat map side by side")
+        ->type_name("FILE");
+    return tool.run(argc, argv, [&] {
+        job.read  = tool.read_options(false);
+        job.write = tool.write_options();
+        job.render.filter = tf::parse_filter_kind(filter);
+        job.render.lod    = tf::parse_lod_convention(lod);
+        if (scene != "plane")
+            throw texkit::usage_error("unknown --scene '" + scene + "' (use plane)");
+        int warps = !quad.empty() + !job.uvmap.empty();
+        if (warps > 1)
+            throw texkit::usage_error("give one warp: --quad or --uvmap");
+        if (!camera.empty() && warps)
+            throw texkit::usage_error("--camera is for --scene plane, not with --quad or --uvmap");
+        if (!quad.empty()) {
+            std::vector<double> q = numbers("--quad", quad, 8, "X0,Y0,X1,Y1,X2,Y2,X3,Y3");
+            for (int k = 0; k < 4; ++k)
+                job.quad[k] = { q[2 * k], q[2 * k + 1] };
+            job.have_quad = true;
+        }
+        if (!camera.empty()) {
+            std::vector<double> c = numbers("--camera", camera, 3, "HEIGHT,TILT,FOV");
+            job.camera = { c[0], c[1], c[2] };
+        }
+        if (!size.empty()) {
+            int w = 0, h = 0;
+            char x = 0, extra = 0;
+            if (std::sscanf(size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x'
+                || w < 1 || h < 1 || w > 65536 || h > 65536)
+                throw texkit::usage_error("--size takes WxH, e.g. 256x256 (1 to 65536 each)");
+            job.width  = w;
+            job.height = h;
+        }
+        job.wrap_given = !wrap.empty() || !swrap.empty() || !twrap.empty();
+        if (job.wrap_given) {
+            texkit::Wrap both =
+                texkit::parse_wrap(wrap.empty() ? (job.have_quad ? "black" : "periodic") : wrap);
+            job.wrap.s = swrap.empty() ? both : texkit::parse_wrap(swrap);
+            job.wrap.t = twrap.empty() ? both : texkit::parse_wrap(twrap);
+        }
+        if (!job.sat_file.empty() && job.render.filter != tf::FilterKind::sat
+            && reference != "sat")
+            throw texkit::usage_error("--sat is for --filter sat");
+        job.reference = reference;
+        if ((stats || !job.compare_file.empty()) && reference.empty())
+            job.reference = "exact";
+        if (!reference.empty())
+            tf::parse_filter_kind(reference);
+        tf::TexFilterReport r = tf::texfilter(tool.input(), tool.output(), job);
+        if (stats) {
+            int pixels = r.width * r.height;
+            tool.print(filter + ": " + std::to_string(r.width) + "x" + std::to_string(r.height)
+                       + ", " + per_pixel(r.result, pixels));
+            tool.print(job.reference + " (reference): " + per_pixel(r.reference, pixels));
+            char buf[128];
+            std::snprintf(buf, sizeof buf, "%s vs %s: RMSE %.6f, PSNR %.2f dB", filter.c_str(),
+                          job.reference.c_str(), r.diff.rmse, r.diff.psnr);
+            tool.print(buf);
+        }
+    });
+}
