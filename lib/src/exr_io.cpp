@@ -280,6 +280,22 @@ int ExrReader::envmap() const
     return a ? int(a->value()) : -1;
 }
 
+std::map<std::string, std::vector<float>> ExrReader::texkit_floats() const
+{
+    std::map<std::string, std::vector<float>> out;
+    const Imf::Header& h = file_->header();
+    for (auto it = h.begin(); it != h.end(); ++it) {
+        std::string name = it.name();
+        if (name.rfind("texkit:", 0) != 0)
+            continue;
+        if (auto* f = dynamic_cast<const Imf::FloatAttribute*>(&it.attribute()))
+            out[name] = { f->value() };
+        else if (auto* v = dynamic_cast<const Imf::FloatVectorAttribute*>(&it.attribute()))
+            out[name] = v->value();
+    }
+    return out;
+}
+
 bool ExrReader::usable(int width, int height,
                        const std::vector<std::string>& names) const
 {

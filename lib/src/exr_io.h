@@ -6,6 +6,7 @@
 // hold a whole level in memory.
 #pragma once
 
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -50,6 +51,9 @@ public:
     plugin::Header header_info() const;
     // The envmap attribute: 0 lat-long, 1 cube, -1 none.
     int envmap() const;
+    // The float and float-vector attributes texkit writes ("texkit:...",
+    // such as mksat's texkit:sat_offset).
+    std::map<std::string, std::vector<float>> texkit_floats() const;
     void read_rows(int y0, int y1, const std::vector<std::string>& channel_names,
                    int width, float* dst);
 

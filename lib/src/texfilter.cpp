@@ -1,6 +1,7 @@
 #include "texkit/texfilter.h"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -242,9 +243,31 @@ Mat3 plane_scene(const Camera& cam, int tw, int th, int ow, int oh)
 
 UVMapWarp::UVMapWarp(const Image& uv, int tw, int th) : uv_(uv), sx_(tw), sy_(th)
 {
-    if (uv.channels < 2)
-        throw Error("", "the --uvmap image needs two channels (u, v); it has "
-                            + std::to_string(uv.channels));
+    // u and v by name (u/U, v/V, also as a layer's last part: uv.u), else
+    // the first two channels that are not alpha (an EXR's channels come
+    // sorted, so a UV pass with alpha reads as A, u, v).
+    auto named = [&](char lower) {
+        for (int c = 0; c < uv.channels; ++c) {
+            const std::string& n = uv.channel_names[c];
+            std::size_t dot = n.rfind('.');
+            std::string last = dot == std::string::npos ? n : n.substr(dot + 1);
+            if (last.size() == 1 && std::tolower(static_cast<unsigned char>(last[0])) == lower)
+                return c;
+        }
+        return -1;
+    };
+    u_ = named('u');
+    v_ = named('v');
+    if (u_ < 0 || v_ < 0) {
+        std::vector<int> plain;
+        for (int c = 0; c < uv.channels; ++c)
+            if (c != uv.alpha_channel)
+                plain.push_back(c);
+        if (plain.size() < 2)
+            throw Error("", "the --uvmap image needs two channels, u and v");
+        u_ = plain[0];
+        v_ = plain[1];
+    }
 }
 
 bool UVMapWarp::valid(int x, int y) const
@@ -252,15 +275,15 @@ bool UVMapWarp::valid(int x, int y) const
     if (x < 0 || y < 0 || x >= uv_.width || y >= uv_.height)
         return false;
     const float* p = uv_.at(x, y);
-    if (uv_.alpha_channel >= 2 && !(p[uv_.alpha_channel] > 0))
+    if (uv_.alpha_channel >= 0 && !(p[uv_.alpha_channel] > 0))
         return false;
-    return std::isfinite(p[0]) && std::isfinite(p[1]);
+    return std::isfinite(p[u_]) && std::isfinite(p[v_]);
 }
 
 Vec2 UVMapWarp::texel(int x, int y) const
 {
     const float* p = uv_.at(x, y);
-    return { p[0] * sx_, (1.0 - p[1]) * sy_ };
+    return { p[u_] * sx_, (1.0 - p[v_]) * sy_ };
 }
 
 Footprint UVMapWarp::footprint(int x, int y) const
@@ -486,7 +509,7 @@ AreaTable area_table_from_sat(const Image& sat, const Image& tex, const std::str
                               + " table of " + std::to_string(sat.channels)
                               + " channels; the texture is " + std::to_string(tex.width) + "x"
                               + std::to_string(tex.height) + " with "
-                              + std::to_string(tex.channels));
+                              + std::to_string(tex.channels) + " channels");
     std::vector<float> offset(sat.channels, 0.0f);
     auto it = sat.metadata.floats.find("texkit:sat_offset");
     if (it != sat.metadata.floats.end())

@@ -92,9 +92,10 @@ struct Camera {
 Mat3 plane_scene(const Camera& cam, int tex_width, int tex_height, int out_width,
                  int out_height);
 
-// Per-pixel texture coordinates from a render's UV pass: channels 0 and 1
-// are u and v in [0, 1] (v = 0 at the texture's bottom row, as renderers
-// store them); a pixel whose alpha (if any) is 0 sees nothing. Derivatives
+// Per-pixel texture coordinates from a render's UV pass: the channels named
+// u and v (else the first two that are not alpha), in [0, 1] (v = 0 at the
+// texture's bottom row, as renderers store them); a pixel whose alpha (if
+// any) is 0 sees nothing. Derivatives
 // are central differences with the neighbours (one-sided at borders); the
 // pre-image polygon joins the uv of the pixel's four corners, each the mean
 // of the pixels around that corner.
@@ -106,6 +107,7 @@ public:
 private:
     const Image& uv_;
     double sx_, sy_;
+    int u_ = 0, v_ = 1;  // the channels holding u and v
     Vec2 texel(int x, int y) const;    // the pixel's uv in texels
     bool valid(int x, int y) const;
 };

@@ -1,0 +1,168 @@
+#!/bin/sh
+# texfilter's own behaviour: every filter and warp, the horizon, the
+# statistics and comparison sheet, mksat tables, refusals.
+. "$(dirname "$0")/lib.sh"
+T="$TEXKIT_BIN/texfilter"
+FILTERS="point bilinear box mip-nearest trilinear sat aniso ewa exact"
+# The horizon scene in small: side edges meet at y = 32 of a 128^2 output.
+HORIZON=52,50,76,50,0,128,128,128
+# A mild perspective whose horizon (y = -88) is above the output.
+NEAR=4,2,28,2,0,32,32,32
+
+checker() {  # FILE SIZE SQUARE
+    oiiotool --pattern "checker:width=$3:height=$3:color1=0,0,0:color2=1,1,1" "$2x$2" 3 \
+        -d float -o "$1"
+}
+# minmax FILE: "MIN|MAX", oiiotool's per-channel Stats Min and Max lines.
+minmax() {
+    oiiotool "$1" --printstats 2>&1 | sed -n 's/^ *Stats M[a-z]*: *//p' | sed 's/ (float)//' \
+        | head -2 | paste -sd'|'
+}
+pixel() {  # FILE X Y: the pixel's values
+    oiiotool "$1" --cut "1x1+$2+$3" --printstats 2>&1 | sed -n 's/^ *Stats Max: *//p' | sed 's/ (float)//' | head -1
+}
+
+test_every_filter_renders_the_size_asked_with_coverage_alpha() {
+    checker c.exr 64 8
+    for f in $FILTERS; do
+        run "$T" c.exr --quad $NEAR --size 48x32 --filter $f -o "o-$f.exr"
+        assert_rc 0 "$f"
+        assertTrue "$f: 48x32 RGBA ($(iinfo "o-$f.exr"))" \
+            "iinfo 'o-$f.exr' | grep -q '48 x *32, 4 channel'"
+    done
+}
+
+test_a_constant_texture_stays_constant_through_every_filter() {
+    oiiotool --pattern constant:color=0.25,0.5,0.75 32x32 3 -d float -o k.exr
+    for f in $FILTERS; do
+        for w in periodic clamp mirror; do
+            run "$T" k.exr --quad $NEAR --wrap $w --filter $f -o o.exr
+            assert_rc 0 "$f $w"
+            k="0.250000 0.500000 0.750000 1.000000"
+            assertEquals "$f $w min and max" "$k|$k" "$(minmax o.exr)"
+        done
+    done
+}
+
+test_beyond_the_horizon_is_zero_with_alpha_zero() {
+    checker c.exr 256 16
+    for f in ewa exact; do
+        run "$T" c.exr --quad $HORIZON --wrap periodic --size 128x128 --filter $f -o o.exr
+        assert_rc 0 "$f"
+        assertEquals "$f: sky" "0.000000 0.000000 0.000000 0.000000" "$(pixel o.exr 64 10)"
+        assertEquals "$f: ground alpha" "1.000000" "$(pixel o.exr 64 100 | awk '{ print $4 }')"
+    done
+    # Pixels at the horizon see the tiled plane's mean, 0.5, in exact.
+    v=$(pixel o.exr 64 32 | awk '{ print $1 }')
+    assertEquals "exact at the horizon" "0.500000" "$v"
+}
+
+test_stats_rank_the_filters_against_exact() {
+    checker c.exr 256 16
+    psnr() {
+        "$T" c.exr --quad $HORIZON --wrap periodic --size 96x96 --filter "$1" --stats \
+            -o o.exr 2>&1 | sed -n 's/.* vs exact: RMSE .*, PSNR \(.*\) dB/\1/p'
+    }
+    p_point=$(psnr point)
+    p_tri=$(psnr trilinear)
+    p_ewa=$(psnr ewa)
+    assertTrue "PSNR point $p_point < trilinear $p_tri < ewa $p_ewa" \
+        "awk 'BEGIN { exit !($p_point + 5 < $p_tri && $p_tri + 3 < $p_ewa) }'"
+    run "$T" c.exr --quad $HORIZON --size 64x64 --filter ewa --stats -o o.exr
+    assert_rc 0 "--stats"
+    assert_stderr_contains "texfilter: ewa: 64x64, "
+    assert_stderr_contains "texfilter: exact (reference): "
+    assert_stderr_contains "texfilter: ewa vs exact: RMSE "
+    assertFalse "stdout empty" "[ -s '$CAP/out' ]"
+}
+
+test_compare_writes_result_reference_and_heat_map() {
+    checker c.exr 64 8
+    run "$T" c.exr --quad $NEAR --filter point --compare sheet.png --reference box -o o.exr
+    assert_rc 0 "--compare"
+    assertTrue "192x64 sheet ($(iinfo sheet.png))" "iinfo sheet.png | grep -q '192 x *64, 3 channel'"
+    # The first third is the result itself (point filter, alpha 1 here).
+    oiiotool sheet.png --cut 64x64+0+0 -o left.exr
+    oiiotool o.exr --ch R,G,B -o rgb.exr
+    assertTrue "left third is the result" "idiff -q -fail 0.004 left.exr rgb.exr"
+}
+
+test_a_mksat_table_gives_the_built_tables_result() {
+    have_mksat=$TEXKIT_BIN/mksat
+    make_color_exr c.exr 48 40
+    "$have_mksat" c.exr -o sat.exr --type float
+    run "$T" c.exr --quad $NEAR --filter sat --sat sat.exr -o from-file.exr
+    assert_rc 0 "--sat"
+    run "$T" c.exr --quad $NEAR --filter sat -o built.exr
+    assertTrue "same result" "idiff -q -fail 1e-4 from-file.exr built.exr"
+    oiiotool --pattern checker:width=8:height=8 48x40 3 -d float -o other.exr
+    snapshot
+    run "$T" other.exr --quad $NEAR --filter sat --sat sat.exr -o o.exr
+    assert_clean_failure 1 texfilter
+    assert_stderr_contains "texfilter: sat.exr: does not sum this texture"
+}
+
+test_uvmap_gives_the_map_size_and_skips_empty_pixels() {
+    checker c.exr 32 4
+    # u, v and an alpha that is 0 in the left half.
+    oiiotool --pattern fill:topleft=0,1:topright=1,1:bottomleft=0,0:bottomright=1,0 40x20 2 \
+        --pattern checker:width=20:height=20:color1=0:color2=1 40x20 1 \
+        --chappend --chnames u,v,A -d float -o uv2.exr
+    run "$T" c.exr --uvmap uv2.exr --filter ewa -o o.exr
+    assert_rc 0 "--uvmap"
+    assertTrue "40x20" "iinfo o.exr | grep -q '40 x *20'"
+    assertEquals "left half empty" "0.000000" "$(pixel o.exr 5 10 | awk '{ print $4 }')"
+    assertEquals "right half seen" "1.000000" "$(pixel o.exr 30 10 | awk '{ print $4 }')"
+    snapshot
+    run "$T" c.exr --uvmap uv2.exr --size 10x10 -o o2.exr
+    assert_clean_failure 2 texfilter
+}
+
+test_the_default_scene_and_stdout() {
+    checker c.exr 64 8
+    run "$T" c.exr --size 64x48 -o -
+    assert_rc 0 "plane scene to stdout"
+    cp "$(stdout_file)" s.exr
+    assertTrue "an EXR on stdout" "iinfo s.exr | grep -q '64 x *48, 4 channel'"
+    assertEquals "sky at the top" "0.000000 0.000000 0.000000 0.000000" "$(pixel s.exr 32 0)"
+    assertEquals "ground at the bottom" "1.000000" "$(pixel s.exr 32 47 | awk '{ print $4 }')"
+}
+
+test_same_bytes_for_any_thread_count() {
+    checker c.exr 128 8
+    for f in ewa exact box; do
+        "$T" c.exr --quad $HORIZON --wrap periodic --size 64x64 --filter $f --threads 1 -o o.exr
+        mv o.exr a.exr
+        "$T" c.exr --quad $HORIZON --wrap periodic --size 64x64 --filter $f --threads 2 -o o.exr
+        assertTrue "$f: identical" "cmp -s a.exr o.exr"
+    done
+}
+
+test_bad_arguments_exit_2() {
+    checker c.exr 16 4
+    snapshot
+    for args in "--quad 1,2,3,4,5,6" "--quad 1,2,3,4,5,6,7,x" "--quad 0,0,1,1,2,2,3,3" \
+        "--size 12" "--size 0x5" "--filter nope" "--lod-convention gl" "--wrap sideways" \
+        "--camera 1,2" "--camera 0.1,-60,30" "--quad $NEAR --camera 1,2,3" \
+        "--filter ewa --sat c.exr" "--reference nope --stats" "--scene cube"; do
+        # shellcheck disable=SC2086
+        run "$T" c.exr $args -o o.exr
+        assert_clean_failure 2 texfilter
+    done
+}
+
+test_bad_inputs_exit_1_and_leave_nothing() {
+    checker c.exr 16 4
+    printf 'not an image\n' >text.exr
+    snapshot
+    run "$T" c.exr --uvmap missing.exr -o o.exr
+    assert_clean_failure 1 texfilter
+    assert_stderr_contains "texfilter: missing.exr: "
+    run "$T" c.exr --filter sat --sat text.exr -o o.exr
+    assert_clean_failure 1 texfilter
+    assert_stderr_contains "texfilter: text.exr: "
+    run "$T" c.exr --size 60000x60000 --max-memory 64M -o o.exr
+    assert_clean_failure 1 texfilter
+}
+
+run_shunit2
