@@ -622,9 +622,8 @@ void Texture::prepare(FilterKind filter, const AreaTable* sat)
             }
         }, 16);
     }
-    if (filter == FilterKind::exact && mean_.empty()) {
+    if (mean_.empty())
         mean_ = channel_means(b);
-    }
     if (filter == FilterKind::sat && table_.sums.empty())
         table_ = sat ? *sat : area_table(b);
 }
@@ -693,6 +692,20 @@ void ellipse_axes(const Footprint& f, double& major, double& minor, Vec2& dir)
 }
 
 }  // namespace
+
+bool Texture::limit(const Footprint& f, float* out) const
+{
+    // An infinite pre-image (a pixel the horizon crosses): the limit of the
+    // mean over ever larger regions, the texture's mean when it tiles, 0
+    // when an axis is black. Clamp has no such limit; the margin polygon
+    // stands in for it.
+    if (!f.unbounded || wrap_.s == Wrap::clamp || wrap_.t == Wrap::clamp)
+        return false;
+    bool black = wrap_.s == Wrap::black || wrap_.t == Wrap::black;
+    for (int c = 0; c < channels(); ++c)
+        out[c] = black ? 0.0f : float(mean_[c]);
+    return true;
+}
 
 long Texture::point(const Footprint& f, float* out) const
 {
@@ -865,6 +878,8 @@ long Texture::ewa(const Footprint& f, int max_aniso, float* out) const
 long Texture::box(const Footprint& f, float* out) const
 {
     // Catmull: the plain mean of the texels whose centres the pre-image holds.
+    if (limit(f, out))
+        return 0;
     const Image& b = base();
     const int C = b.channels;
     double acc[64] = {};
@@ -900,6 +915,8 @@ long Texture::box(const Footprint& f, float* out) const
 long Texture::sat(const Footprint& f, float* out) const
 {
     // Crow: the mean over the pre-image's bounding rectangle.
+    if (limit(f, out))
+        return 0;
     double u0 = f.polygon[0].x, u1 = u0, v0 = f.polygon[0].y, v1 = v0;
     for (int k = 1; k < f.corners; ++k) {
         u0 = std::min(u0, f.polygon[k].x);
@@ -926,14 +943,8 @@ long Texture::exact(const Footprint& f, float* out) const
     // row's prefix sums, the ones the boundary crosses from CGAL.
     const Image& b = base();
     const int C = b.channels;
-    if (f.unbounded && wrap_.s != Wrap::clamp && wrap_.t != Wrap::clamp) {
-        // An infinite pre-image: the limit of the mean over ever larger
-        // regions, the texture's mean when it tiles, 0 when an axis is black.
-        bool black = wrap_.s == Wrap::black || wrap_.t == Wrap::black;
-        for (int c = 0; c < C; ++c)
-            out[c] = black ? 0.0f : float(mean_[c]);
+    if (limit(f, out))
         return 0;
-    }
     double area = f.corners >= 3 ? polygon_area(f.polygon, f.corners) : 0;
     if (!(area > 1e-12))
         return point(f, out);

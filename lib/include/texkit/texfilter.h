@@ -14,8 +14,9 @@
 // texture's own alpha), so pixels beyond the horizon are 0 with alpha 0
 // whatever the filter. The pre-image of a pixel the horizon crosses is
 // unbounded; its polygon is the part at least HORIZON_MARGIN pixels from
-// the horizon, and the exact filter takes the limit instead: the texture's
-// mean for periodic and mirror wraps, 0 when an axis is black.
+// the horizon, and the area filters (box, sat, exact) take the limit
+// instead: the texture's mean for periodic and mirror wraps, 0 when an axis
+// is black.
 #pragma once
 
 #include <array>
@@ -171,7 +172,8 @@ private:
     Wrap2D wrap_;
     std::vector<double> row_prefix_;  // (w+1) per row and channel: texel sums
     AreaTable table_;
-    std::vector<double> mean_;  // per channel, for unbounded exact footprints
+    std::vector<double> mean_;  // per channel, for unbounded footprints
+    bool limit(const Footprint& f, float* out) const;
     long bilinear_at(int level, double u, double v, double* acc, double weight) const;
     long trilinear_at(double lod, double u, double v, double* acc, double weight) const;
     long ewa_level(int level, const Footprint& f, double axes[4], double* acc) const;
