@@ -42,6 +42,13 @@ im_s=$SECONDS_MEDIAN
 grey "$BENCH_TMP/im.png" "$BENCH_TMP/g.exr"
 im_p=$(psnr "$BENCH_TMP/g.exr" "$BENCH_TMP/ref.exr")
 printf '%-34s %9.2f %9s %12s\n' "convert -distort Perspective (EWA)" "$im_p" "$im_s" "-"
+# The same texels as a float EXR, which texkit reads without loading
+# OpenImageIO (the PNG costs ~0.33 s of loading its module, every run).
+oiiotool "$CHECKER" -d float -o "$BENCH_TMP/checker.exr"
+measure ewa-exr "$TEXKIT_BIN/texfilter" "$BENCH_TMP/checker.exr" --quad $QUAD --wrap periodic \
+    --size 256x256 --filter ewa -o "$BENCH_TMP/ewa2.exr"
+printf '%-34s %9s %9s\n' "texfilter --filter ewa, EXR input" "" "$SECONDS_MEDIAN"
+echo "texfilter ewa from the EXR is $(ratio "$im_s" "$SECONDS_MEDIAN")x faster than ImageMagick"
 echo "texfilter ewa is $(ratio "$im_s" "$ewa_s")x faster than ImageMagick (goal >= 100)," \
     "PSNR $(awk -v a="$ewa_p" -v b="$im_p" 'BEGIN { printf "%+.2f", a - b }') dB against it" \
     "(goal >= -0.5)"

@@ -12,6 +12,7 @@ MKSAT := $(TEXKIT_RUN) $(TEXKIT_BIN)/mksat
 LATLONG2CUBE := $(TEXKIT_RUN) $(TEXKIT_BIN)/latlong2cube
 CUBE2LATLONG := $(TEXKIT_RUN) $(TEXKIT_BIN)/cube2latlong
 DIFFUSE := $(TEXKIT_RUN) $(TEXKIT_BIN)/diffuse-convolve
+TEXFILTER := $(TEXKIT_RUN) $(TEXKIT_BIN)/texfilter
 
 # A failed step leaves no target behind.
 .DELETE_ON_ERROR:
@@ -21,8 +22,9 @@ TABLES   := $(OUT)/bricks.sat.exr
 ENVMAPS  := $(OUT)/sky-cube.exr $(OUT)/sky-latlong.exr $(OUT)/sky-diffuse.exr $(OUT)/sky-ggx.exr
 PREVIEWS := $(OUT)/bricks-pyramid.png $(OUT)/bumps-normal.png $(OUT)/sky-cross.png \
             $(OUT)/sky-ball.png
+FILTERS  := $(OUT)/horizon-ewa-vs-exact.png $(OUT)/horizon-filters.png
 
-all: $(TEXTURES) $(TABLES) $(ENVMAPS) $(PREVIEWS)
+all: $(TEXTURES) $(TABLES) $(ENVMAPS) $(PREVIEWS) $(FILTERS) $(OUT)/contact-sheet.png
 
 $(OUT):
 	mkdir -p $@
@@ -88,6 +90,30 @@ $(OUT)/%.sat.exr: $(OUT)/%.png
 # The pyramid as Williams drew it, for looking at.
 $(OUT)/%-pyramid.png: $(OUT)/%.png
 	$(MKMIP) --layout williams $< -o $@
+
+# The horizon test: a tiled checkerboard receding to the horizon (y = 44 of
+# 128), EWA against the exact area-weighted reference (result | exact |
+# error), and six filters side by side (point, bilinear, trilinear; aniso,
+# ewa, exact).
+HORIZON := --quad 52,60,76,60,0,128,128,128 --wrap periodic --size 128x128
+$(OUT)/checker.exr: | $(OUT)
+	oiiotool --pattern checker:width=16:height=16:color1=0,0,0:color2=1,1,1 256x256 3 -d half -o $@
+$(OUT)/horizon-ewa-vs-exact.png: $(OUT)/checker.exr
+	$(TEXFILTER) $(HORIZON) --filter ewa --compare $@ $< -o $(OUT)/horizon-ewa.exr
+$(OUT)/horizon-%.exr: $(OUT)/checker.exr
+	$(TEXFILTER) $(HORIZON) --filter $* $< -o $@
+HORIZON_SIX := point bilinear trilinear aniso ewa exact
+$(OUT)/horizon-filters.png: $(HORIZON_SIX:%=$(OUT)/horizon-%.exr)
+	oiiotool $^ --mosaic 3x2 --ch R,G,B -d uint8 -o $@
+
+# One picture of what the pipeline made, for the README (docs/); the
+# Williams pyramid has one channel, the rest RGB.
+, := ,
+SHEET := $(OUT)/bricks-pyramid.png $(OUT)/bumps-normal.png $(OUT)/sky-cross.png \
+         $(OUT)/sky-ball.png $(OUT)/horizon-ewa-vs-exact.png $(OUT)/horizon-filters.png
+$(OUT)/contact-sheet.png: $(SHEET)
+	oiiotool $(foreach f,$^,$(f) $(if $(findstring pyramid,$(f)),--ch 0$(,)0$(,)0,--ch R$(,)G$(,)B) \
+	  --fit:pad=1 320x160) --mosaic:pad=4 3x2 -d uint8 -o $@
 
 clean:
 	rm -rf $(OUT)
