@@ -3,6 +3,9 @@ project(texkit VERSION 0.1.0 LANGUAGES CXX)
 
 option(TEXKIT_BUILD_TESTS "Build the unit and CLI tests" ON)
 option(TEXKIT_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+# The libFuzzer target tests/fuzz (clang only): everything is built with
+# -fsanitize=fuzzer-no-link,address,undefined, the target with fuzzer.
+option(TEXKIT_FUZZ "Build the libFuzzer target (needs clang++)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -13,6 +16,14 @@ endif()
 # Every binary lands in one folder so tests and samples find them together.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
+if(TEXKIT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TEXKIT_FUZZ needs clang: -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined
+                      -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 if(TEXKIT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
                       -fno-omit-frame-pointer)
@@ -50,4 +61,8 @@ add_subdirectory(bench)
 if(TEXKIT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(TEXKIT_FUZZ)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
 endif()

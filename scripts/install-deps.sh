@@ -2,8 +2,10 @@
 # Installs every Debian 12 package texkit needs to build, test and benchmark.
 # Idempotent: packages already present are left alone. Must run as root.
 set -eu
-# --bench adds the peer tools the benchmarks in bench/ run side by side.
+# --bench adds the peer tools the benchmarks in bench/ run side by side;
+# --fuzz the clang and libFuzzer that scripts/fuzz.sh builds with.
 BENCH_PACKAGES="time openexr imagemagick ffmpeg"
+FUZZ_PACKAGES="clang libclang-rt-14-dev"
 PACKAGES="
   cmake g++ make pkg-config git ca-certificates
   libopenimageio-dev openimageio-tools
@@ -14,9 +16,13 @@ PACKAGES="
   libgtest-dev shunit2
   groff-base
 "
-if [ "${1:-}" = "--bench" ]; then
-  PACKAGES="$PACKAGES $BENCH_PACKAGES"
-fi
+for opt in "$@"; do
+  case $opt in
+  --bench) PACKAGES="$PACKAGES $BENCH_PACKAGES" ;;
+  --fuzz) PACKAGES="$PACKAGES $FUZZ_PACKAGES" ;;
+  *) echo "install-deps: unknown option $opt (use --bench, --fuzz)" >&2; exit 2 ;;
+  esac
+done
 missing=""
 for p in $PACKAGES; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then

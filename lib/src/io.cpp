@@ -265,7 +265,8 @@ template<class F> auto guarded(const std::string& file, const char* doing, F f)
 struct RowReader::Impl {
     std::string path;
     ReadOptions opts;
-    std::vector<unsigned char> memory;         // all of stdin
+    std::vector<unsigned char> memory;         // all of stdin, or the bytes given
+    bool in_memory = false;                    // read from `memory`, not `path`
     std::unique_ptr<detail::ExrReader> exr;    // EXR, band by band
     std::unique_ptr<plugin::Reader> foreign;   // other formats, through OIIO
     Image header;
@@ -282,13 +283,16 @@ void RowReader::Impl::open()
 {
     std::string format;
     std::vector<unsigned char> head;  // the first bytes, for sniffing
-    if (path == "-") {
-        memory = read_all_stdin(opts.limits.max_memory);
+    if (path == "-" || in_memory) {
+        if (!in_memory)
+            memory = read_all_stdin(opts.limits.max_memory);
+        in_memory = true;
+        const char* what = path == "-" ? "standard input" : "the data";
         if (memory.empty())
-            throw Error(path, "standard input is empty; expected an image");
+            throw Error(path, std::string(what) + " is empty; expected an image");
         format = sniff_format(memory);
         if (format.empty())
-            throw Error(path, "standard input is not an image format "
+            throw Error(path, std::string(what) + " is not an image format "
                               "texkit recognises (EXR, PNG, TIFF, JPEG, "
                               "HDR, DPX, GIF, PSD, BMP, PNM)");
         head.assign(memory.begin(), memory.begin() + std::min<std::size_t>(memory.size(), 1 << 16));
@@ -313,7 +317,7 @@ void RowReader::Impl::open()
         }
         format = sniff_format(head);
     }
-    const std::vector<unsigned char>* mem = path == "-" ? &memory : nullptr;
+    const std::vector<unsigned char>* mem = in_memory ? &memory : nullptr;
 
     plugin::Header info;
     if (format == "openexr") {
@@ -433,9 +437,30 @@ Image RowReader::read_band(int rows)
     });
 }
 
+RowReader::RowReader(std::vector<unsigned char> bytes, const std::string& name,
+                     const ReadOptions& opts)
+    : impl_(std::make_unique<Impl>())
+{
+    impl_->path      = name;
+    impl_->opts      = opts;
+    impl_->memory    = std::move(bytes);
+    impl_->in_memory = true;
+    guarded(name, "read", [&] {
+        impl_->open();
+        return 0;
+    });
+}
+
 Image read_image(const std::string& path, const ReadOptions& opts)
 {
     RowReader r(path, opts);
+    return r.read_band(r.header().height);
+}
+
+Image read_image_from_memory(std::vector<unsigned char> bytes, const std::string& name,
+                             const ReadOptions& opts)
+{
+    RowReader r(std::move(bytes), name, opts);
     return r.read_band(r.header().height);
 }
 

@@ -45,6 +45,10 @@ struct ReadOptions {
 
 // Reads the first subimage, top MIP level, all channels.
 Image read_image(const std::string& path, const ReadOptions& opts = {});
+// The same from the bytes of a file held in memory; `name` is the name
+// messages use (the fuzz target reads this way).
+Image read_image_from_memory(std::vector<unsigned char> bytes, const std::string& name,
+                             const ReadOptions& opts = {});
 
 // Reads an image in bands of rows, top to bottom, so that a pipeline need
 // not hold it whole. EXR files are read band by band; other formats are
@@ -53,6 +57,9 @@ class RowReader {
 public:
     // Opens the file ("-": stdin), reads its header, checks the limits.
     RowReader(const std::string& path, const ReadOptions& opts);
+    // From a whole file's bytes in memory, named `name` in messages.
+    RowReader(std::vector<unsigned char> bytes, const std::string& name,
+              const ReadOptions& opts);
     ~RowReader();
     RowReader(const RowReader&) = delete;
     RowReader& operator=(const RowReader&) = delete;

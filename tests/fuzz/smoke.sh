@@ -1,0 +1,43 @@
+#!/bin/sh
+# smoke.sh FUZZER SOURCE: a short libFuzzer run over seeds for each of the
+# target's entry points (a selector byte, then the data): small EXRs made by
+# oiiotool, an SH text, layout sizes and option words. Fails on any crash, leak, timeout or sanitizer
+# report (libFuzzer exits non-zero and leaves a crash-* file).
+set -eu
+FUZZ=$1
+SOURCE=$2
+WORK=$(mktemp -d "${TMPDIR:-/tmp}/texkit-fuzz.XXXXXX")
+trap 'rm -rf "$WORK"' EXIT
+mkdir "$WORK/seeds"
+seed() {  # NAME SELECTOR FILE
+    { printf "\\$(printf '%03o' "$2")"; cat "$3"; } >"$WORK/seeds/$1"
+}
+oiiotool --pattern checker:width=4:height=4 16x96 3 -d half -o "$WORK/strip.exr"
+oiiotool --pattern noise 32x16 4 -d float --tile 16 16 -o "$WORK/tiled.exr"
+for f in strip tiled; do
+    seed "read-$f" 0 "$WORK/$f.exr"
+    seed "pre-$f" 1 "$WORK/$f.exr"
+done
+# The damaged-file corpus as seeds too with FUZZ_DAMAGED=1 (cli.damaged runs
+# every file through every tool already; under ASan a few of them keep
+# OpenEXR's destructors busy for 20 s, which libFuzzer counts as a hang).
+CORPUS="$SOURCE/../shared/corpus/openexr-damaged"
+if [ "${FUZZ_DAMAGED:-0}" = 1 ] && [ -d "$CORPUS" ]; then
+    for f in "$CORPUS"/*; do
+        case "$f" in *LICENSE* | *README*) continue ;; esac
+        [ "$(wc -c <"$f")" -lt 200000 ] || continue
+        seed "damaged-$(basename "$f")" 0 "$f"
+    done
+fi
+printf '\000\001\000\140\000\000\001\002\000' >"$WORK/layout"; seed layout 2 "$WORK/layout"
+printf '0 0 1 2 3\n1 -1 0.5 0.5 0.5\n1 0 1 1 1\n1 1 0 0 0\n' >"$WORK/sh"; seed sh 3 "$WORK/sh"
+printf 'in.exr\n-o\nout.exr\n--threads\n2\n--max-memory\n8G\n--number\n12' >"$WORK/opts"
+seed opts 4 "$WORK/opts"
+cd "$WORK"
+ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1 \
+    "$FUZZ" -max_total_time="${FUZZ_SECONDS:-60}" -timeout=20 -rss_limit_mb=4096 \
+    -max_len=300000 -print_final_stats=1 "$WORK/seeds" 2>"$WORK/log" || {
+    tail -60 "$WORK/log" >&2
+    exit 1
+}
+grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "$WORK/log"
