@@ -99,7 +99,7 @@ HORIZON := --quad 52,60,76,60,0,128,128,128 --wrap periodic --size 128x128
 $(OUT)/checker.exr: | $(OUT)
 	oiiotool --pattern checker:width=16:height=16:color1=0,0,0:color2=1,1,1 256x256 3 -d half -o $@
 $(OUT)/horizon-ewa-vs-exact.png: $(OUT)/checker.exr
-	$(TEXFILTER) $(HORIZON) --filter ewa --compare $@ $< -o $(OUT)/horizon-ewa.exr
+	$(TEXFILTER) $(HORIZON) --filter ewa --compare $@ $< -o $(@:.png=.exr)
 $(OUT)/horizon-%.exr: $(OUT)/checker.exr
 	$(TEXFILTER) $(HORIZON) --filter $* $< -o $@
 HORIZON_SIX := point bilinear trilinear aniso ewa exact
@@ -115,7 +115,19 @@ $(OUT)/contact-sheet.png: $(SHEET)
 	oiiotool $(foreach f,$^,$(f) $(if $(findstring pyramid,$(f)),--ch 0$(,)0$(,)0,--ch R$(,)G$(,)B) \
 	  --fit:pad=1 320x160) --mosaic:pad=4 3x2 -d uint8 -o $@
 
+# The same targets in the order their inputs allow, for fanning out over
+# machines (samples/parallel.sh): every target of a level needs only
+# targets of earlier levels.
+LEVEL1 := $(OUT)/bricks.png $(OUT)/photo-src.exr $(OUT)/bumps.exr $(OUT)/sky-src.exr \
+          $(OUT)/checker.exr
+LEVEL2 := $(TEXTURES) $(TABLES) $(PREVIEWS) $(OUT)/sky-cube.exr $(OUT)/sky-diffuse.exr \
+          $(OUT)/sky-ggx.exr $(OUT)/horizon-ewa-vs-exact.png $(HORIZON_SIX:%=$(OUT)/horizon-%.exr)
+LEVEL3 := $(OUT)/sky-latlong.exr $(OUT)/horizon-filters.png
+LEVEL4 := $(OUT)/contact-sheet.png
+print-%:
+	@echo $($*)
+
 clean:
 	rm -rf $(OUT)
 
-.PHONY: all clean
+.PHONY: all clean print-%

@@ -13,7 +13,7 @@ PACKAGES="
   libopencolorio-dev
   libcgal-dev libgmp-dev libmpfr-dev
   libcli11-dev
-  libgtest-dev shunit2
+  libgtest-dev shunit2 parallel
   groff-base
 "
 for opt in "$@"; do

@@ -36,6 +36,25 @@ test_launcher_variable_gives_the_same_bytes() {
     done
 }
 
+test_gnu_parallel_fan_out_equals_the_make_build() {
+    # samples/parallel.sh hands each level's targets to GNU parallel; -S :
+    # is the local machine standing in for a list of --sshlogin hosts.
+    have parallel || startSkipping
+    cp "$SAMPLES/Makefile" "$SAMPLES/parallel.sh" .
+    run make -j2 TEXKIT_BIN="$TEXKIT_BIN" OUT=plain
+    assert_rc 0 "make build"
+    HOSTS=: OUT=fan TEXKIT_BIN="$TEXKIT_BIN" run sh ./parallel.sh
+    assert_rc 0 "parallel build: $(tail -3 "$CAP/err")"
+    for f in bricks.tx photo.exr bumps-normal.tx bumps-normal.png bricks.sat.exr \
+             bricks-pyramid.png sky-cube.exr sky-latlong.exr sky-diffuse.exr sky-ggx.exr \
+             sky-ball.png horizon-ewa-vs-exact.png horizon-exact.exr; do
+        assertTrue "fan/$f equals plain/$f" "cmp -s plain/$f fan/$f"
+    done
+    assertTrue "the contact sheet too" "[ -s fan/contact-sheet.png ]"
+    run make -q TEXKIT_BIN="$TEXKIT_BIN" OUT=fan
+    assert_rc 0 "nothing left for make to do"
+}
+
 test_failed_step_leaves_no_target() {
     cp "$SAMPLES/Makefile" .
     mkdir -p out
