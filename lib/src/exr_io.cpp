@@ -13,6 +13,8 @@
 #include <OpenEXR/ImfEnvmapAttribute.h>
 #include <OpenEXR/ImfFloatAttribute.h>
 #include <OpenEXR/ImfFloatVectorAttribute.h>
+#include <OpenEXR/ImfTestFile.h>
+#include <OpenEXR/ImfTiledInputFile.h>
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfIO.h>
@@ -278,6 +280,49 @@ int ExrReader::envmap() const
 {
     auto* a = file_->header().findTypedAttribute<Imf::EnvmapAttribute>("envmap");
     return a ? int(a->value()) : -1;
+}
+
+std::vector<Image> read_exr_lower_levels(const std::string& path, const Image& level0,
+                                         const Limits& limits)
+{
+    std::vector<Image> levels;
+    try {
+        bool tiled = false;
+        if (!Imf::isOpenExrFile(path.c_str(), tiled) || !tiled)
+            return levels;
+        Imf::setGlobalThreadCount(io_threads());
+        Imf::TiledInputFile file(path.c_str(), Imf::globalThreadCount());
+        if (file.levelMode() != Imf::MIPMAP_LEVELS || file.numLevels() < 2)
+            return levels;
+        uint64_t bytes = 0;
+        for (int l = 1; l < file.numLevels(); ++l)
+            bytes += uint64_t(file.levelWidth(l)) * uint64_t(file.levelHeight(l))
+                     * level0.channels * sizeof(float);
+        if (bytes > limits.max_memory)
+            throw Error(path, "its MIP levels are over the memory budget; raise --max-memory");
+        for (int l = 1; l < file.numLevels(); ++l) {
+            const Imath::Box2i dw = file.dataWindowForLevel(l, l);
+            const int w = dw.max.x - dw.min.x + 1, h = dw.max.y - dw.min.y + 1;
+            Image img = like_for_writing(level0, w, h);
+            const int C = level0.channels;
+            const std::size_t xs = std::size_t(C) * sizeof(float), ys = xs * w;
+            char* origin = reinterpret_cast<char*>(img.pixels.data())
+                           - std::ptrdiff_t(dw.min.x) * std::ptrdiff_t(xs)
+                           - std::ptrdiff_t(dw.min.y) * std::ptrdiff_t(ys);
+            Imf::FrameBuffer fb;
+            for (int c = 0; c < C; ++c)
+                fb.insert(level0.channel_names[c],
+                          Imf::Slice(Imf::FLOAT, origin + c * sizeof(float), xs, ys));
+            file.setFrameBuffer(fb);
+            file.readTiles(0, file.numXTiles(l) - 1, 0, file.numYTiles(l) - 1, l, l);
+            levels.push_back(std::move(img));
+        }
+    } catch (const Error&) {
+        throw;
+    } catch (const std::exception& e) {
+        throw Error(path, std::string("cannot read its MIP levels: ") + e.what());
+    }
+    return levels;
 }
 
 std::map<std::string, std::vector<float>> ExrReader::texkit_floats() const

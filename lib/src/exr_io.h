@@ -62,6 +62,12 @@ private:
     std::unique_ptr<Imf_3_1::InputFile> file_;
 };
 
+// The levels below level 0 of a MIPMAP tiled EXR (mkmip's output), each
+// like `level0` (channels by name, in its order) at the level's size; empty
+// when the file has one level or RIPMAP levels. Throws Error.
+std::vector<Image> read_exr_lower_levels(const std::string& path, const Image& level0,
+                                         const Limits& limits);
+
 // Writes an EXR: one level (tiled or scanline) or a MIPMAP tiled file,
 // level by level, each level in bands of whole tile rows, top to bottom.
 class ExrWriter {

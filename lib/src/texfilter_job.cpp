@@ -1,6 +1,10 @@
 // texfilter's whole run: read, build what the filters need, render, compare,
 // write.
+#include <cmath>
+#include <cstdio>
 #include <memory>
+
+#include "exr_io.h"
 
 #include "texkit/error.h"
 #include "texkit/pyramid.h"
@@ -14,6 +18,37 @@ bool needs_pyramid(FilterKind f)
 {
     return f == FilterKind::mip_nearest || f == FilterKind::trilinear
            || f == FilterKind::aniso || f == FilterKind::ewa;
+}
+
+// The lower levels of a MIP-mapped EXR (mkmip's output), used as they are
+// when they are a whole chain of texkit's level sizes and level 0 needed no
+// conversion on reading; otherwise empty, and the pyramid is built.
+std::vector<Image> file_levels(const std::string& path, const Image& base,
+                               const ReadOptions& read)
+{
+    if (path == "-" || base.colorspace != base.source_colorspace)
+        return {};
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    unsigned char magic[4] = {};
+    bool exr = f && std::fread(magic, 1, 4, f) == 4 && magic[0] == 0x76 && magic[1] == 0x2f
+               && magic[2] == 0x31 && magic[3] == 0x01;
+    if (f)
+        std::fclose(f);
+    if (!exr)
+        return {};
+    std::vector<Image> lower = detail::read_exr_lower_levels(path, base, read.limits);
+    auto sizes = mip_sizes(base.width, base.height);
+    if (lower.size() + 1 != sizes.size())
+        return {};
+    for (std::size_t l = 0; l < lower.size(); ++l)
+        if (lower[l].width != sizes[l + 1].first || lower[l].height != sizes[l + 1].second)
+            return {};
+    for (const Image& img : lower)
+        for (float v : img.pixels)
+            if (!std::isfinite(v))
+                throw Error(path, "a MIP level holds NaN or Inf values; rebuild it with "
+                                  "mkmip --fixnan");
+    return lower;
 }
 
 }  // namespace
@@ -89,13 +124,17 @@ TexFilterReport texfilter(const std::string& texture, const std::string& output,
         from_file = area_table_from_sat(sat, base, job.sat_file);
     }
     std::vector<Image> levels;
-    if (pyramid) {
+    if (pyramid)
+        levels = file_levels(texture, base, job.read);
+    if (pyramid && levels.empty()) {
         PyramidOptions po;
         po.filter = Filter::box;
         po.wrap   = wrap;
         levels    = build_pyramid(std::move(base), po);
-    } else {
+    } else if (levels.empty()) {
         levels.push_back(std::move(base));
+    } else {
+        levels.insert(levels.begin(), std::move(base));
     }
     Texture tex(std::move(levels), wrap);
     const AreaTable* sat = job.sat_file.empty() ? nullptr : &from_file;

@@ -102,6 +102,19 @@ test_a_mksat_table_gives_the_built_tables_result() {
     assert_stderr_contains "texfilter: sat.exr: does not sum this texture"
 }
 
+test_mkmip_levels_are_used_as_they_are() {
+    checker c.exr 128 8
+    "$TEXKIT_BIN/mkmip" c.exr -o box.exr
+    "$TEXKIT_BIN/mkmip" --filter lanczos3 c.exr -o lanczos.exr
+    for t in c box lanczos; do
+        run "$T" $t.exr --quad $HORIZON --wrap periodic --size 64x64 --filter trilinear -o "t-$t.exr"
+        assert_rc 0 "$t"
+    done
+    # mkmip's box levels are the pyramid texfilter builds; lanczos3's are not.
+    assertTrue "box levels give the same image" "idiff -q -fail 0 t-c.exr t-box.exr"
+    assertFalse "lanczos3 levels are read" "idiff -q -fail 1e-3 t-c.exr t-lanczos.exr"
+}
+
 test_uvmap_gives_the_map_size_and_skips_empty_pixels() {
     checker c.exr 32 4
     # u, v and an alpha that is 0 in the left half.
