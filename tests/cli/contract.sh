@@ -165,6 +165,26 @@ test_same_bytes_for_any_thread_count_and_run() {
     assertTrue "a second run gives the same bytes" "cmp -s t1.exr t0.exr"
 }
 
+test_sigterm_mid_run_leaves_no_partial_output() {
+    # An input 64 times the valid size on each axis keeps the tool busy for
+    # about a second; SIGTERM comes after 0.2 s, while it reads or writes.
+    set -- $(valid_size)
+    make_color_exr big.exr $(($1 * 64)) $(($2 * 64))
+    snapshot
+    "$T" big.exr -o out.exr 2>"$CAP/err" &
+    pid=$!
+    sleep 0.2
+    kill -TERM $pid 2>/dev/null
+    wait $pid
+    rc=$?
+    if [ $rc -eq 0 ]; then
+        assertTrue "finished before the signal: a whole output" "iinfo out.exr >/dev/null"
+    else
+        assertEquals "killed by SIGTERM" 143 "$rc"
+        assertEquals "nothing left behind" "" "$(new_files)"
+    fi
+}
+
 test_eight_runs_at_once_into_one_folder() {
     valid_input in.exr
     pids=""
