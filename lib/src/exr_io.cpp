@@ -360,15 +360,28 @@ bool ExrReader::usable(int width, int height,
 void ExrReader::read_rows(int y0, int y1, const std::vector<std::string>& names,
                           int width, float* dst)
 {
+    read_rows_as(y0, y1, names, width, dst, int(Imf::FLOAT));
+}
+
+void ExrReader::read_rows(int y0, int y1, const std::vector<std::string>& names,
+                          int width, uint32_t* dst)
+{
+    read_rows_as(y0, y1, names, width, dst, int(Imf::UINT));
+}
+
+void ExrReader::read_rows_as(int y0, int y1, const std::vector<std::string>& names,
+                             int width, void* dst, int pixel_type)
+{
+    // float and uint32 are both 4 bytes.
     const Imath::Box2i dw = file_->header().dataWindow();
-    const std::size_t xs  = names.size() * sizeof(float);
+    const std::size_t xs  = names.size() * 4;
     const std::size_t ys  = xs * std::size_t(width);
     // Slices address pixel (x, y) at base + x*xs + y*ys in file coordinates.
     char* base = reinterpret_cast<char*>(dst) - std::ptrdiff_t(dw.min.x) * std::ptrdiff_t(xs)
                  - (std::ptrdiff_t(dw.min.y) + y0) * std::ptrdiff_t(ys);
     Imf::FrameBuffer fb;
     for (std::size_t c = 0; c < names.size(); ++c)
-        fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys));
+        fb.insert(names[c], Imf::Slice(Imf::PixelType(pixel_type), base + c * 4, xs, ys));
     file_->setFrameBuffer(fb);
     file_->readPixels(dw.min.y + y0, dw.min.y + y1 - 1);
 }

@@ -56,8 +56,14 @@ public:
     std::map<std::string, std::vector<float>> texkit_floats() const;
     void read_rows(int y0, int y1, const std::vector<std::string>& channel_names,
                    int width, float* dst);
+    // The same as exact 32-bit integers (uint32 tables: floats would round
+    // values over 2^24).
+    void read_rows(int y0, int y1, const std::vector<std::string>& channel_names,
+                   int width, uint32_t* dst);
 
 private:
+    void read_rows_as(int y0, int y1, const std::vector<std::string>& channel_names,
+                      int width, void* dst, int pixel_type);
     std::unique_ptr<Imf_3_1::IStream> stream_;
     std::unique_ptr<Imf_3_1::InputFile> file_;
 };

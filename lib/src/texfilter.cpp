@@ -499,17 +499,54 @@ AreaTable area_table(const Image& img)
     return t;
 }
 
-AreaTable area_table_from_sat(const Image& sat, const Image& tex, const std::string& name)
+namespace {
+
+// The table must sum this texture's values (not, say, sRGB codes of a
+// texture filtered in linear light): box means on a 4 x 4 grid.
+void check_table(const AreaTable& t, const Image& tex, const std::string& name)
 {
-    if (sat.source_format == DataFormat::uint32)
-        throw Error(name, "is a uint32 summed-area table; texfilter reads float tables "
-                          "(make one with mksat --type float)");
-    if (sat.width != tex.width || sat.height != tex.height || sat.channels < tex.channels)
-        throw Error(name, "is a " + std::to_string(sat.width) + "x" + std::to_string(sat.height)
-                              + " table of " + std::to_string(sat.channels)
+    const int W = tex.width + 1, C = tex.channels;
+    AreaTable mine = area_table(tex);
+    for (int by = 0; by < 4; ++by)
+        for (int bx = 0; bx < 4; ++bx) {
+            int x0 = bx * tex.width / 4, x1 = (bx + 1) * tex.width / 4;
+            int y0 = by * tex.height / 4, y1 = (by + 1) * tex.height / 4;
+            if (x1 <= x0 || y1 <= y0)
+                continue;
+            double area = double(x1 - x0) * (y1 - y0);
+            for (int c = 0; c < C; ++c) {
+                auto box = [&](const AreaTable& a) {
+                    auto at = [&](int x, int y) { return a.sums[(std::size_t(y) * W + x) * C + c]; };
+                    return (at(x1, y1) - at(x0, y1) - at(x1, y0) + at(x0, y0)) / area;
+                };
+                double want = box(mine), got = box(t);
+                if (!(std::fabs(want - got) <= 1e-3 * std::max(1.0, std::fabs(want))))
+                    throw Error(name, "does not sum this texture's values (a box mean is "
+                                          + std::to_string(got) + ", the texture's "
+                                          + std::to_string(want)
+                                          + "); make it with mksat from this texture, and "
+                                            "for an 8-bit or 16-bit texture give texfilter "
+                                            "--colorspace linear (mksat sums the stored "
+                                            "values)");
+            }
+        }
+}
+
+void check_table_size(int w, int h, int channels, const Image& tex, const std::string& name)
+{
+    if (w != tex.width || h != tex.height || channels < tex.channels)
+        throw Error(name, "is a " + std::to_string(w) + "x" + std::to_string(h)
+                              + " table of " + std::to_string(channels)
                               + " channels; the texture is " + std::to_string(tex.width) + "x"
                               + std::to_string(tex.height) + " with "
                               + std::to_string(tex.channels) + " channels");
+}
+
+}  // namespace
+
+AreaTable area_table_from_sat(const Image& sat, const Image& tex, const std::string& name)
+{
+    check_table_size(sat.width, sat.height, sat.channels, tex, name);
     std::vector<float> offset(sat.channels, 0.0f);
     auto it = sat.metadata.floats.find("texkit:sat_offset");
     if (it != sat.metadata.floats.end())
@@ -529,31 +566,38 @@ AreaTable area_table_from_sat(const Image& sat, const Image& tex, const std::str
                 out[x * C + c] = double(in[x * sat.channels + c])
                                  + double(x + 1) * double(y + 1) * offset[c];
     }
-    // The table must sum this texture's values (not, say, sRGB codes of a
-    // texture filtered in linear light): compare box means on a grid.
-    AreaTable mine = area_table(tex);
-    for (int by = 0; by < 4; ++by)
-        for (int bx = 0; bx < 4; ++bx) {
-            int x0 = bx * tex.width / 4, x1 = (bx + 1) * tex.width / 4;
-            int y0 = by * tex.height / 4, y1 = (by + 1) * tex.height / 4;
-            if (x1 <= x0 || y1 <= y0)
-                continue;
-            double area = double(x1 - x0) * (y1 - y0);
-            for (int c = 0; c < C; ++c) {
-                auto box = [&](const AreaTable& a) {
-                    auto at = [&](int x, int y) { return a.sums[(std::size_t(y) * W + x) * C + c]; };
-                    return (at(x1, y1) - at(x0, y1) - at(x1, y0) + at(x0, y0)) / area;
-                };
-                double want = box(mine), got = box(t);
-                if (!(std::fabs(want - got) <= 1e-3 * std::max(1.0, std::fabs(want))))
-                    throw Error(name, "does not sum this texture's values (a box mean is "
-                                          + std::to_string(got) + ", the texture's "
-                                          + std::to_string(want)
-                                          + "); make it from the same file with mksat "
-                                            "--type float, and for an 8-bit sRGB "
-                                            "texture give both tools --colorspace linear");
+    check_table(t, tex, name);
+    return t;
+}
+
+AreaTable area_table_from_uint32(const std::vector<uint32_t>& table, int w, int h,
+                                 int channels, double code_max, const Image& tex,
+                                 const std::string& name)
+{
+    check_table_size(w, h, channels, tex, name);
+    AreaTable t;
+    t.width = w;
+    t.height = h;
+    t.channels = tex.channels;
+    const int W = w + 1, C = tex.channels;
+    t.sums.assign(std::size_t(W) * (h + 1) * C, 0.0);
+    auto S = [&](int x, int y, int c) -> uint32_t {
+        return x < 0 || y < 0 ? 0u : table[(std::size_t(y) * w + x) * channels + c];
+    };
+    for (int y = 0; y < h; ++y) {
+        double* row = &t.sums[std::size_t(y + 1) * W * C];
+        const double* above = row - std::size_t(W) * C;
+        for (int c = 0; c < C; ++c) {
+            double run = 0;
+            for (int x = 0; x < w; ++x) {
+                // Wrap-around arithmetic: the code comes out exact.
+                uint32_t code = S(x, y, c) - S(x - 1, y, c) - S(x, y - 1, c) + S(x - 1, y - 1, c);
+                run += code / code_max;
+                row[(x + 1) * C + c] = above[(x + 1) * C + c] + run;
             }
         }
+    }
+    check_table(t, tex, name);
     return t;
 }
 

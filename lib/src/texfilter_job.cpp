@@ -14,6 +14,17 @@ namespace texkit::tf {
 
 namespace {
 
+bool is_exr_file(const std::string& path)
+{
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    unsigned char magic[4] = {};
+    bool exr = f && std::fread(magic, 1, 4, f) == 4 && magic[0] == 0x76 && magic[1] == 0x2f
+               && magic[2] == 0x31 && magic[3] == 0x01;
+    if (f)
+        std::fclose(f);
+    return exr;
+}
+
 bool needs_pyramid(FilterKind f)
 {
     return f == FilterKind::mip_nearest || f == FilterKind::trilinear
@@ -26,15 +37,7 @@ bool needs_pyramid(FilterKind f)
 std::vector<Image> file_levels(const std::string& path, const Image& base,
                                const ReadOptions& read)
 {
-    if (path == "-" || base.colorspace != base.source_colorspace)
-        return {};
-    std::FILE* f = std::fopen(path.c_str(), "rb");
-    unsigned char magic[4] = {};
-    bool exr = f && std::fread(magic, 1, 4, f) == 4 && magic[0] == 0x76 && magic[1] == 0x2f
-               && magic[2] == 0x31 && magic[3] == 0x01;
-    if (f)
-        std::fclose(f);
-    if (!exr)
+    if (path == "-" || base.colorspace != base.source_colorspace || !is_exr_file(path))
         return {};
     std::vector<Image> lower = detail::read_exr_lower_levels(path, base, read.limits);
     auto sizes = mip_sizes(base.width, base.height);
@@ -49,6 +52,36 @@ std::vector<Image> file_levels(const std::string& path, const Image& base,
                 throw Error(path, "a MIP level holds NaN or Inf values; rebuild it with "
                                   "mkmip --fixnan");
     return lower;
+}
+
+// mksat's table of `base`: float tables through the reader, uint32 ones
+// read exactly by OpenEXR.
+AreaTable read_sat(const std::string& path, const Image& base, const ReadOptions& opts)
+{
+    ReadOptions r = opts;
+    r.data        = true;
+    RowReader reader(path, r);
+    const Image& h = reader.header();
+    if (h.source_format != DataFormat::uint32)
+        return area_table_from_sat(reader.read_band(h.height), base, path);
+    if (base.source_format != DataFormat::uint8 && base.source_format != DataFormat::uint16)
+        throw Error(path, "is a uint32 table of 8-bit or 16-bit codes, but the texture is "
+                          "not 8-bit or 16-bit");
+    if (path == "-" || !is_exr_file(path))
+        throw Error(path, "a uint32 table must be an EXR file to be read exactly "
+                          "(mksat ... -o TABLE.exr)");
+    const uint64_t bytes = uint64_t(h.width) * uint64_t(h.height) * h.channels * 4;
+    if (bytes > opts.limits.max_memory)
+        throw Error(path, "is over the memory budget; raise --max-memory");
+    std::vector<uint32_t> values(std::size_t(h.width) * h.height * h.channels);
+    try {
+        detail::ExrReader exr(path, nullptr);
+        exr.read_rows(0, h.height, h.channel_names, h.width, values.data());
+    } catch (const std::exception& e) {
+        throw Error(path, e.what());
+    }
+    double code_max = base.source_format == DataFormat::uint8 ? 255.0 : 65535.0;
+    return area_table_from_uint32(values, h.width, h.height, h.channels, code_max, base, path);
 }
 
 }  // namespace
@@ -117,12 +150,8 @@ TexFilterReport texfilter(const std::string& texture, const std::string& output,
             plane_scene(job.camera, base.width, base.height, width, height));
 
     AreaTable from_file;
-    if (!job.sat_file.empty()) {
-        ReadOptions r = job.read;
-        r.data = true;
-        Image sat = read_image(job.sat_file, r);
-        from_file = area_table_from_sat(sat, base, job.sat_file);
-    }
+    if (!job.sat_file.empty())
+        from_file = read_sat(job.sat_file, base, job.read);
     std::vector<Image> levels;
     if (pyramid)
         levels = file_levels(texture, base, job.read);

@@ -115,6 +115,23 @@ test_mkmip_levels_are_used_as_they_are() {
     assertFalse "lanczos3 levels are read" "idiff -q -fail 1e-3 t-c.exr t-lanczos.exr"
 }
 
+test_a_uint32_table_is_read_exactly() {
+    oiiotool --pattern checker:width=8:height=8:color1=0.2,0.3,0.4:color2=0.7,0.6,0.5 48x40 3 \
+        -d uint8 -o c.png
+    "$TEXKIT_BIN/mksat" c.png -o sat.exr
+    assertTrue "a uint32 table" "iinfo sat.exr | grep -q 'uint openexr'"
+    run "$T" c.png --colorspace linear --quad $NEAR --filter sat --sat sat.exr -o from-file.exr
+    assert_rc 0 "--sat uint32"
+    run "$T" c.png --colorspace linear --quad $NEAR --filter sat -o built.exr
+    assertTrue "the same result" "idiff -q -fail 1e-6 from-file.exr built.exr"
+    # Without --colorspace linear the texture is filtered in linear light,
+    # which is not what mksat summed: refused, saying what to do.
+    snapshot
+    run "$T" c.png --quad $NEAR --filter sat --sat sat.exr -o o.exr
+    assert_clean_failure 1 texfilter
+    assert_stderr_contains "--colorspace linear"
+}
+
 test_uvmap_gives_the_map_size_and_skips_empty_pixels() {
     checker c.exr 32 4
     # u, v and an alpha that is 0 in the left half.

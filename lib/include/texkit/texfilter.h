@@ -140,6 +140,13 @@ AreaTable area_table(const Image& img);
 // has one); checked against `texture`, whose values it must sum.
 AreaTable area_table_from_sat(const Image& sat, const Image& texture,
                               const std::string& sat_name);
+// From mksat's uint32 table (8/16-bit code values summed modulo 2^32, read
+// exactly): each texel's code is recovered from the differences of four
+// entries (exact modulo 2^32), divided by `code_max` (255 or 65535) and
+// summed again in double. Checked against `texture` the same way.
+AreaTable area_table_from_uint32(const std::vector<uint32_t>& table, int width, int height,
+                                 int channels, double code_max, const Image& texture,
+                                 const std::string& sat_name);
 
 // The texture as every filter sees it: its MIP levels (level 0 first), the
 // wrap, and the tables the summed filters need (built by prepare()).
