@@ -718,8 +718,8 @@ void store(const double* acc, int channels, double scale, float* out)
         out[c] = float(acc[c] * scale);
 }
 
-// The singular values (major >= minor) of the Jacobian and the unit
-// direction of the major axis in texture space.
+}  // namespace
+
 void ellipse_axes(const Footprint& f, double& major, double& minor, Vec2& dir)
 {
     double a = f.dudx, b = f.dudy, c = f.dvdx, d = f.dvdy;
@@ -734,8 +734,6 @@ void ellipse_axes(const Footprint& f, double& major, double& minor, Vec2& dir)
     double len = std::sqrt(e.x * e.x + e.y * e.y);
     dir = len > 0 ? Vec2{ e.x / len, e.y / len } : Vec2{ 1, 0 };
 }
-
-}  // namespace
 
 bool Texture::limit(const Footprint& f, float* out) const
 {

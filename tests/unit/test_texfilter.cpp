@@ -381,6 +381,37 @@ TEST(Filters, MagnifiedIdentityAgreesWithThePlainSamplers)
     }
 }
 
+TEST(Ellipse, AxesAreTheJacobiansSingularValues)
+{
+    // J = R(30 degrees) diag(8, 2) R(-10 degrees): semi-axes 8 and 2, the
+    // major axis along 30 degrees.
+    const double a = 30 * M_PI / 180, b = -10 * M_PI / 180;
+    double r1[2][2] = { { std::cos(a), -std::sin(a) }, { std::sin(a), std::cos(a) } };
+    double r2[2][2] = { { std::cos(b), -std::sin(b) }, { std::sin(b), std::cos(b) } };
+    double d[2] = { 8, 2 }, j[2][2];
+    for (int i = 0; i < 2; ++i)
+        for (int k = 0; k < 2; ++k)
+            j[i][k] = r1[i][0] * d[0] * r2[0][k] + r1[i][1] * d[1] * r2[1][k];
+    Footprint f;
+    f.dudx = j[0][0];
+    f.dudy = j[0][1];
+    f.dvdx = j[1][0];
+    f.dvdy = j[1][1];
+    double major, minor;
+    Vec2 dir;
+    ellipse_axes(f, major, minor, dir);
+    EXPECT_NEAR(major, 8, 1e-9);
+    EXPECT_NEAR(minor, 2, 1e-9);
+    EXPECT_NEAR(std::fabs(dir.x * std::cos(a) + dir.y * std::sin(a)), 1, 1e-9);
+    // Isotropic: both axes the same, any direction.
+    Footprint iso;
+    iso.dudx = iso.dvdy = 3;
+    ellipse_axes(iso, major, minor, dir);
+    EXPECT_NEAR(major, 3, 1e-9);
+    EXPECT_NEAR(minor, 3, 1e-9);
+    EXPECT_NEAR(dir.x * dir.x + dir.y * dir.y, 1, 1e-12);
+}
+
 TEST(Filters, LevelOfDetailConventions)
 {
     Footprint f;

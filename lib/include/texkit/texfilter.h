@@ -128,6 +128,11 @@ enum class LodConvention { williams, pbrt, oiio };
 LodConvention parse_lod_convention(const std::string& name);
 double level_of_detail(const Footprint& f, LodConvention c);
 
+// The pixel's footprint ellipse, the image of the unit circle under the
+// Jacobian: its semi-axes (the singular values, major >= minor) and the unit
+// direction of the major axis in texture space.
+void ellipse_axes(const Footprint& f, double& major, double& minor, Vec2& dir);
+
 // A summed-area table of texel integrals, (w+1) x (h+1) per channel in
 // double, I(x, y) = sum over texels left of x and above y; the integral over
 // any real rectangle (wrapped) is exact for the box-reconstructed texture.
