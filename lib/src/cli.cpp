@@ -291,4 +291,19 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body)
     }
 }
 
+Wrap2D WrapOptions::resolve(Wrap fallback) const
+{
+    Wrap b = both.empty() ? fallback : parse_wrap(both);
+    return { s.empty() ? b : parse_wrap(s), t.empty() ? b : parse_wrap(t) };
+}
+
+void add_wrap_options(CLI::App& app, WrapOptions& w, const std::string& help)
+{
+    app.add_option("--wrap", w.both, help)->type_name("MODE")->capture_default_str();
+    app.add_option("--swrap", w.s, "Wrap mode along s (x), overrides --wrap")
+        ->type_name("MODE");
+    app.add_option("--twrap", w.t, "Wrap mode along t (y), overrides --wrap")
+        ->type_name("MODE");
+}
+
 }  // namespace texkit::cli

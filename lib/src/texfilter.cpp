@@ -312,6 +312,22 @@ Footprint UVMapWarp::footprint(int x, int y) const
     return f;
 }
 
+Bounds bounds(const Footprint& f)
+{
+    Bounds b;
+    if (f.corners < 1)
+        return b;
+    b.u0 = b.u1 = f.polygon[0].x;
+    b.v0 = b.v1 = f.polygon[0].y;
+    for (int k = 1; k < f.corners; ++k) {
+        b.u0 = std::min(b.u0, f.polygon[k].x);
+        b.u1 = std::max(b.u1, f.polygon[k].x);
+        b.v0 = std::min(b.v0, f.polygon[k].y);
+        b.v1 = std::max(b.v1, f.polygon[k].y);
+    }
+    return b;
+}
+
 // ----------------------------------------------------------------- names
 
 FilterKind parse_filter_kind(const std::string& n)
@@ -470,14 +486,24 @@ bool span_at(const Vec2* p, int n, double v, double& lo, double& hi)
 
 // ------------------------------------------------------------------ tables
 
-AreaTable area_table(const Image& img)
+namespace {
+
+AreaTable zero_table(int width, int height, int channels)
 {
     AreaTable t;
-    t.width = img.width;
-    t.height = img.height;
-    t.channels = img.channels;
+    t.width    = width;
+    t.height   = height;
+    t.channels = channels;
+    t.sums.assign(std::size_t(width + 1) * (height + 1) * channels, 0.0);
+    return t;
+}
+
+}  // namespace
+
+AreaTable area_table(const Image& img)
+{
+    AreaTable t = zero_table(img.width, img.height, img.channels);
     const int W = img.width + 1, C = img.channels;
-    t.sums.assign(std::size_t(W) * (img.height + 1) * C, 0.0);
     // Row prefix sums in parallel, then the columns, in a fixed order.
     parallel_for(0, img.height, [&](int64_t y0, int64_t y1) {
         for (int64_t y = y0; y < y1; ++y) {
@@ -552,12 +578,8 @@ AreaTable area_table_from_sat(const Image& sat, const Image& tex, const std::str
     if (it != sat.metadata.floats.end())
         for (int c = 0; c < sat.channels && c < int(it->second.size()); ++c)
             offset[c] = it->second[c];
-    AreaTable t;
-    t.width = tex.width;
-    t.height = tex.height;
-    t.channels = tex.channels;
+    AreaTable t = zero_table(tex.width, tex.height, tex.channels);
     const int W = tex.width + 1, C = tex.channels;
-    t.sums.assign(std::size_t(W) * (tex.height + 1) * C, 0.0);
     for (int y = 0; y < tex.height; ++y) {
         const float* in = sat.row(y);
         double* out = &t.sums[(std::size_t(y + 1) * W + 1) * C];
@@ -575,12 +597,8 @@ AreaTable area_table_from_uint32(const std::vector<uint32_t>& table, int w, int 
                                  const std::string& name)
 {
     check_table_size(w, h, channels, tex, name);
-    AreaTable t;
-    t.width = w;
-    t.height = h;
-    t.channels = tex.channels;
+    AreaTable t = zero_table(w, h, tex.channels);
     const int W = w + 1, C = tex.channels;
-    t.sums.assign(std::size_t(W) * (h + 1) * C, 0.0);
     auto S = [&](int x, int y, int c) -> uint32_t {
         return x < 0 || y < 0 ? 0u : table[(std::size_t(y) * w + x) * channels + c];
     };
@@ -927,11 +945,7 @@ long Texture::box(const Footprint& f, float* out) const
     double acc[64] = {};
     double count = 0;
     long reads = 0;
-    double vmin = f.polygon[0].y, vmax = vmin;
-    for (int k = 1; k < f.corners; ++k) {
-        vmin = std::min(vmin, f.polygon[k].y);
-        vmax = std::max(vmax, f.polygon[k].y);
-    }
+    const double vmin = bounds(f).v0, vmax = bounds(f).v1;
     if (f.corners >= 3)
         for (double j = std::ceil(vmin - 0.5); j + 0.5 <= vmax; ++j) {
             double lo, hi;
@@ -959,13 +973,8 @@ long Texture::sat(const Footprint& f, float* out) const
     // Crow: the mean over the pre-image's bounding rectangle.
     if (limit(f, out))
         return 0;
-    double u0 = f.polygon[0].x, u1 = u0, v0 = f.polygon[0].y, v1 = v0;
-    for (int k = 1; k < f.corners; ++k) {
-        u0 = std::min(u0, f.polygon[k].x);
-        u1 = std::max(u1, f.polygon[k].x);
-        v0 = std::min(v0, f.polygon[k].y);
-        v1 = std::max(v1, f.polygon[k].y);
-    }
+    const Bounds b = bounds(f);
+    const double u0 = b.u0, u1 = b.u1, v0 = b.v0, v1 = b.v1;
     double area = (u1 - u0) * (v1 - v0);
     if (f.corners < 3 || !(area > 1e-12))
         return point(f, out);
@@ -991,11 +1000,7 @@ long Texture::exact(const Footprint& f, float* out) const
     if (!(area > 1e-12))
         return point(f, out);
     ExactOverlap overlap(f.polygon, f.corners);
-    double vmin = f.polygon[0].y, vmax = vmin;
-    for (int k = 1; k < f.corners; ++k) {
-        vmin = std::min(vmin, f.polygon[k].y);
-        vmax = std::max(vmax, f.polygon[k].y);
-    }
+    const double vmin = bounds(f).v0, vmax = bounds(f).v1;
     double acc[64] = {};
     long reads = 0;
     double j0 = std::floor(vmin), j1 = std::ceil(vmax);

@@ -43,16 +43,10 @@ bool inside(const Footprint& f, double u, double v)
 // polygon's bounding box.
 double brute_exact(const Image& img, const Footprint& f, Wrap2D w, int c, int n)
 {
-    double u0 = 1e9, u1 = -1e9, v0 = 1e9, v1 = -1e9;
-    for (int k = 0; k < f.corners; ++k) {
-        u0 = std::min(u0, f.polygon[k].x);
-        u1 = std::max(u1, f.polygon[k].x);
-        v0 = std::min(v0, f.polygon[k].y);
-        v1 = std::max(v1, f.polygon[k].y);
-    }
+    const Bounds b = bounds(f);
     double sum = 0, count = 0;
-    for (double j = std::floor(v0); j < v1; ++j)
-        for (double i = std::floor(u0); i < u1; ++i)
+    for (double j = std::floor(b.v0); j < b.v1; ++j)
+        for (double i = std::floor(b.u0); i < b.u1; ++i)
             for (int b = 0; b < n; ++b)
                 for (int a = 0; a < n; ++a) {
                     double u = i + (a + 0.5) / n, v = j + (b + 0.5) / n;
@@ -250,19 +244,14 @@ TEST(SatFilter, IsTheExactMeanOverTheBoundingRectangleOnEveryWrap)
         t.prepare(FilterKind::sat);
         for (Footprint f : cases) {
             // Brute force over the bounding rectangle.
-            double u0 = 1e9, u1 = -1e9, v0 = 1e9, v1 = -1e9;
-            for (int k = 0; k < f.corners; ++k) {
-                u0 = std::min(u0, f.polygon[k].x);
-                u1 = std::max(u1, f.polygon[k].x);
-                v0 = std::min(v0, f.polygon[k].y);
-                v1 = std::max(v1, f.polygon[k].y);
-            }
-            Footprint rect = quad_footprint({ { u0, v0 }, { u1, v0 }, { u1, v1 }, { u0, v1 } });
+            const Bounds b = bounds(f);
+            Footprint rect = quad_footprint(
+                { { b.u0, b.v0 }, { b.u1, b.v0 }, { b.u1, b.v1 }, { b.u0, b.v1 } });
             float out[3];
             t.sat(f, out);
             for (int c = 0; c < 3; ++c)
                 EXPECT_NEAR(out[c], brute_exact(img, rect, w, c, 40), 2e-3)
-                    << wrap_name(w.s) << " " << u0;
+                    << wrap_name(w.s) << " " << b.u0;
         }
     }
 }
@@ -428,6 +417,8 @@ TEST(UVMapWarp, AnIdentityUvPassReproducesTheTexture)
 {
     Image img = texkit_test::random_image(10, 8, 3, 2);
     Image uv(10, 8, 2);
+    uv.channel_names = { "u", "v" };
+    uv.alpha_channel = -1;
     for (int y = 0; y < 8; ++y)
         for (int x = 0; x < 10; ++x) {
             uv.at(x, y)[0] = (x + 0.5f) / 10;

@@ -9,21 +9,19 @@ int main(int argc, char** argv)
                            "Build a pre-filtered MIP-map texture (every level down "
                            "to 1x1) that renderers and OIIO's TextureSystem read.");
     CLI::App& app = tool.app();
-    std::string filter = "box", wrap = "clamp", swrap, twrap, layout = "mip";
+    std::string filter = "box", layout = "mip";
+    texkit::cli::WrapOptions wrap;
+    wrap.both = "clamp";
     std::vector<int> tile;
     texkit::MipTextureOptions o;
     app.add_option("--filter", filter,
                    "Downsampling filter: box (exact area average), triangle, "
                    "lanczos3, kaiser, mitchell, catmull-rom")
         ->type_name("NAME")->capture_default_str();
-    app.add_option("--wrap", wrap,
-                   "Border handling of wider filters, both axes: black, clamp, "
-                   "periodic, mirror; also stored as the texture's wrap mode")
-        ->type_name("MODE")->capture_default_str();
-    app.add_option("--swrap", swrap, "Wrap mode along s (x), overrides --wrap")
-        ->type_name("MODE");
-    app.add_option("--twrap", twrap, "Wrap mode along t (y), overrides --wrap")
-        ->type_name("MODE");
+    texkit::cli::add_wrap_options(app, wrap,
+                                  "Border handling of wider filters, both axes: black, "
+                                  "clamp, periodic, mirror; also stored as the texture's "
+                                  "wrap mode");
     app.add_option("--tile", tile, "Tile size in texels (default 64 64)")
         ->type_name("W H")->expected(2);
     app.add_flag("--linear", o.linear,
@@ -51,9 +49,7 @@ int main(int argc, char** argv)
         o.read                = tool.read_options(false);
         o.write               = tool.write_options();
         o.pyramid.filter      = texkit::parse_filter(filter);
-        texkit::Wrap both     = texkit::parse_wrap(wrap);
-        o.pyramid.wrap.s      = swrap.empty() ? both : texkit::parse_wrap(swrap);
-        o.pyramid.wrap.t      = twrap.empty() ? both : texkit::parse_wrap(twrap);
+        o.pyramid.wrap        = wrap.resolve(texkit::Wrap::clamp);
         o.pyramid.progress    = tool.progress();
         if (layout != "mip" && layout != "williams")
             throw texkit::usage_error("unknown --layout '" + layout

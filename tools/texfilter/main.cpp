@@ -48,8 +48,9 @@ int main(int argc, char** argv)
                            "of the classic texture filters, and measure it against the "
                            "exact area-weighted reference.");
     CLI::App& app = tool.app();
-    std::string quad, size, filter = "ewa", scene = "plane", camera, wrap, swrap, twrap,
-                lod = "williams", reference;
+    std::string quad, size, filter = "ewa", scene = "plane", camera, lod = "williams",
+                reference;
+    texkit::cli::WrapOptions wrap;
     bool stats = false;
     tf::TexFilterJob job;
     app.add_option("--filter", filter,
@@ -74,14 +75,10 @@ int main(int argc, char** argv)
         ->type_name("FILE");
     app.add_option("--size", size, "Output size (default: the texture's)")
         ->type_name("WxH");
-    app.add_option("--wrap", wrap,
-                   "Outside the texture: black, clamp, periodic (the plane tiles to the "
-                   "horizon) or mirror; default black for --quad, periodic otherwise")
-        ->type_name("MODE");
-    app.add_option("--swrap", swrap, "Wrap mode along s (x), overrides --wrap")
-        ->type_name("MODE");
-    app.add_option("--twrap", twrap, "Wrap mode along t (y), overrides --wrap")
-        ->type_name("MODE");
+    texkit::cli::add_wrap_options(app, wrap,
+                                  "Outside the texture: black, clamp, periodic (the plane "
+                                  "tiles to the horizon) or mirror; default black for "
+                                  "--quad, periodic otherwise");
     app.add_option("--lod-convention", lod,
                    "MIP level for mip-nearest and trilinear: williams (longer "
                    "derivative vector), pbrt (2 x largest component) or oiio (largest "
@@ -134,13 +131,8 @@ int main(int argc, char** argv)
             job.width  = w;
             job.height = h;
         }
-        job.wrap_given = !wrap.empty() || !swrap.empty() || !twrap.empty();
-        if (job.wrap_given) {
-            texkit::Wrap both =
-                texkit::parse_wrap(wrap.empty() ? (job.have_quad ? "black" : "periodic") : wrap);
-            job.wrap.s = swrap.empty() ? both : texkit::parse_wrap(swrap);
-            job.wrap.t = twrap.empty() ? both : texkit::parse_wrap(twrap);
-        }
+        job.wrap_given = wrap.given();
+        job.wrap = wrap.resolve(job.have_quad ? texkit::Wrap::black : texkit::Wrap::periodic);
         if (!job.sat_file.empty() && job.render.filter != tf::FilterKind::sat
             && reference != "sat")
             throw texkit::usage_error("--sat is for --filter sat");

@@ -19,6 +19,7 @@
 
 #include "texkit/io.h"
 #include "texkit/progress.h"
+#include "texkit/wrap.h"
 
 namespace texkit::cli {
 
@@ -94,5 +95,16 @@ private:
 
 // "8G", "512M", "64K", "1000" (bytes) -> bytes; throws a usage Error.
 uint64_t parse_size(const std::string& text);
+
+// --wrap MODE (both axes) with --swrap/--twrap overriding one axis, as the
+// tools that sample outside the image declare them.
+struct WrapOptions {
+    std::string both, s, t;
+    bool given() const { return !both.empty() || !s.empty() || !t.empty(); }
+    // The modes asked for, `fallback` where none was (throws a usage Error).
+    Wrap2D resolve(Wrap fallback) const;
+};
+// `help` describes --wrap (and shows its default, if w.both has one).
+void add_wrap_options(CLI::App& app, WrapOptions& w, const std::string& help);
 
 }  // namespace texkit::cli

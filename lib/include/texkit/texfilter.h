@@ -60,6 +60,12 @@ struct Footprint {
     bool unbounded = false;
 };
 
+// The bounding rectangle of a footprint's polygon.
+struct Bounds {
+    double u0 = 0, v0 = 0, u1 = 0, v1 = 0;
+};
+Bounds bounds(const Footprint& f);
+
 // The part of an output pixel kept before the horizon, in pixels.
 constexpr double HORIZON_MARGIN = 1.0 / 16.0;
 
