@@ -105,6 +105,26 @@ test_missing_output_folder_exits_1() {
     assert_clean_failure 1 "$TOOL"
 }
 
+test_read_only_output_folder_exits_1() {
+    # Root writes anywhere, so as root the tool runs as nobody (setpriv);
+    # skipped where nobody cannot run the build (a build under /root).
+    valid_input in.exr
+    mkdir ro
+    chmod 555 ro
+    chmod 755 "$WORK"
+    chmod 644 in.exr
+    as=""
+    if [ "$(id -u)" = 0 ]; then
+        as="setpriv --reuid=65534 --regid=65534 --clear-groups"
+        $as "$T" --version >/dev/null 2>&1 || startSkipping
+    fi
+    snapshot
+    run $as "$T" in.exr -o ro/out.exr
+    assert_clean_failure 1 "$TOOL"
+    assert_stderr_contains "ro/out.exr"
+    assertEquals "nothing in the folder" "" "$(ls -A ro)"
+}
+
 test_failure_keeps_the_existing_output() {
     valid_input in.exr
     echo old >out.exr
