@@ -39,6 +39,7 @@ find_package(CLI11 CONFIG REQUIRED)
 # texfilter's exact filter: CGAL's exact polygon intersection (with GMP).
 find_package(CGAL CONFIG REQUIRED)
 find_package(Threads REQUIRED)
+find_package(PNG REQUIRED)
 
 # Debian's OpenImageIO config lists include folders of optional packages
 # (OpenCV) that need not be installed; keep only the folders that exist.

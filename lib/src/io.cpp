@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "exr_io.h"
+#include "png_io.h"
 #include "plugin.h"
 #include "texkit/error.h"
 
@@ -335,7 +336,9 @@ void RowReader::Impl::open()
             foreign = plugin::oiio(path).open(path, mem, format);
         }
     } else {
-        foreign = plugin::oiio(path).open(path, mem, format);
+        // PNG through libpng directly; the rest through OpenImageIO's module.
+        foreign = format == "png" ? detail::open_png(path, mem)
+                                  : plugin::oiio(path).open(path, mem, format);
         info    = foreign->header();
         if (info.depth > 1)
             throw Error(path, "volume images (depth " + std::to_string(info.depth)

@@ -256,3 +256,91 @@ TEST(IO, ContentDecidesTheFormatNotTheName)
     Image back = read_image(dir.file("no_extension"));
     EXPECT_EQ(back.pixels, img.pixels);
 }
+
+// texkit reads PNG through libpng itself; what it reads must be what
+// OpenImageIO reads (values, names, alpha, storage type), for every kind of
+// PNG: grey, grey+alpha, RGB, RGBA, 8 and 16 bits, palette, interlaced.
+TEST(Png, ReadsWhatOpenImageIOReads)
+{
+    texkit_test::TempDir dir;
+    struct Case {
+        const char* name;
+        int channels;
+        OIIO::TypeDesc type;
+        const char* convert;  // ImageMagick options for a second variant, or null
+    };
+    const Case cases[] = {
+        { "y8", 1, OIIO::TypeDesc::UINT8, nullptr },
+        { "ya8", 2, OIIO::TypeDesc::UINT8, nullptr },
+        { "rgb8", 3, OIIO::TypeDesc::UINT8, "-type Palette PNG8:" },
+        { "rgba8", 4, OIIO::TypeDesc::UINT8, "-interlace PNG PNG32:" },
+        { "y16", 1, OIIO::TypeDesc::UINT16, nullptr },
+        { "rgb16", 3, OIIO::TypeDesc::UINT16, "-interlace PNG PNG48:" },
+    };
+    for (const Case& c : cases) {
+        std::vector<std::string> files = { dir.file(std::string(c.name) + ".png") };
+        {
+            OIIO::ImageSpec spec(37, 23, c.channels, c.type);
+            if (c.channels == 2 || c.channels == 4)
+                spec.alpha_channel = c.channels - 1;
+            texkit::Image src = texkit_test::random_image(37, 23, c.channels, 5);
+            auto out = OIIO::ImageOutput::create(files[0]);
+            ASSERT_TRUE(out && out->open(files[0], spec));
+            ASSERT_TRUE(out->write_image(OIIO::TypeFloat, src.pixels.data()));
+            out->close();
+        }
+        if (c.convert && std::system("command -v convert >/dev/null") == 0) {
+            // A palette image needs few colours: posterise first.
+            std::string f = dir.file(std::string(c.name) + "-im.png");
+            std::string opts = c.convert;
+            std::string prefix = opts.substr(opts.rfind(' ') + 1);
+            std::string cmd = "convert '" + files[0] + "' -posterize 4 "
+                              + opts.substr(0, opts.rfind(' ')) + " '" + prefix + f + "'";
+            ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+            files.push_back(f);
+        }
+        for (const std::string& f : files) {
+            OIIO::ImageSpec config;
+            config.attribute("oiio:UnassociatedAlpha", 1);
+            auto in = OIIO::ImageInput::open(f, &config);
+            ASSERT_TRUE(in) << f;
+            const OIIO::ImageSpec spec = in->spec();
+            std::vector<float> want(std::size_t(spec.width) * spec.height * spec.nchannels);
+            ASSERT_TRUE(in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeFloat, want.data()));
+            texkit::ReadOptions o;
+            o.data = true;
+            texkit::Image got = texkit::read_image(f, o);
+            ASSERT_EQ(got.width, spec.width) << f;
+            ASSERT_EQ(got.channels, spec.nchannels) << f;
+            EXPECT_EQ(got.alpha_channel, spec.alpha_channel) << f;
+            EXPECT_EQ(got.channel_names, spec.channelnames) << f;
+            EXPECT_EQ(got.source_format, spec.format == OIIO::TypeDesc::UINT16
+                                             ? texkit::DataFormat::uint16
+                                             : texkit::DataFormat::uint8) << f;
+            for (std::size_t i = 0; i < want.size(); ++i)
+                ASSERT_EQ(got.pixels[i], want[i]) << f << " value " << i;
+        }
+    }
+}
+
+TEST(Png, TruncatedAndHugeFilesAreRefused)
+{
+    texkit_test::TempDir dir;
+    std::string f = dir.file("t.png");
+    {
+        OIIO::ImageSpec spec(64, 64, 3, OIIO::TypeDesc::UINT8);
+        texkit::Image src = texkit_test::random_image(64, 64, 3, 2);
+        auto out = OIIO::ImageOutput::create(f);
+        ASSERT_TRUE(out && out->open(f, spec));
+        out->write_image(OIIO::TypeFloat, src.pixels.data());
+        out->close();
+    }
+    std::ifstream in(f, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::string cut = dir.file("cut.png");
+    std::ofstream(cut, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+    EXPECT_THROW(texkit::read_image(cut), texkit::Error);
+    texkit::ReadOptions o;
+    o.limits.max_memory = 4096;  // 64 x 64 x 3 floats is 48 KiB
+    EXPECT_THROW(texkit::read_image(f, o), texkit::Error);
+}
