@@ -42,8 +42,7 @@ im_s=$SECONDS_MEDIAN
 grey "$BENCH_TMP/im.png" "$BENCH_TMP/g.exr"
 im_p=$(psnr "$BENCH_TMP/g.exr" "$BENCH_TMP/ref.exr")
 printf '%-34s %9.2f %9s %12s\n' "convert -distort Perspective (EWA)" "$im_p" "$im_s" "-"
-# The same texels as a float EXR, which texkit reads without loading
-# OpenImageIO (the PNG costs ~0.33 s of loading its module, every run).
+# The same texels as a float EXR (read by OpenEXR, as the PNG is by libpng).
 oiiotool "$CHECKER" -d float -o "$BENCH_TMP/checker.exr"
 measure ewa-exr "$TEXKIT_BIN/texfilter" "$BENCH_TMP/checker.exr" --quad $QUAD --wrap periodic \
     --size 256x256 --filter ewa -o "$BENCH_TMP/ewa2.exr"
