@@ -3,7 +3,8 @@
 // Why a plugin: OpenImageIO as Debian builds it links about 260 shared
 // libraries (OpenCV, GDAL, ffmpeg, OpenVDB, ...); loading and relocating
 // them costs ~0.33 s per process, before main(). texkit reads and writes
-// OpenEXR through OpenEXR directly, so an EXR-to-EXR run never needs OIIO:
+// OpenEXR through OpenEXR directly (and reads PNG through libpng), so an
+// EXR-to-EXR run never needs OIIO:
 // the tools link only OpenEXR, and this module (libtexkit-oiio.so, beside
 // the tools in ../lib/texkit) is opened with dlopen() when a file in
 // another format, or an OpenColorIO colour space, is met.

@@ -3,8 +3,8 @@
 //
 // Reading: the format is found from the file's magic bytes; "-" reads
 // standard input whole into memory. OpenEXR files are read through OpenEXR
-// (band by band), every other format through OpenImageIO's module (loaded
-// on first use; lib/src/plugin.h). Image sizes are checked against Limits
+// (band by band), PNG through libpng, every other format through
+// OpenImageIO's module (loaded on first use; lib/src/plugin.h). Image sizes are checked against Limits
 // after the header is read (for EXR, texkit's own pre-check of the header's
 // sizes comes first) and before any pixel is.
 //
