@@ -13,6 +13,13 @@ HOSTS=${HOSTS:-:}
 OUT=${OUT:-out}
 TEXKIT_BIN=${TEXKIT_BIN:-$HERE/../build/bin}
 command -v parallel >/dev/null || { echo "parallel.sh: needs GNU parallel (apt-get install parallel)" >&2; exit 1; }
+# parallel keeps its state in $PARALLEL_HOME (default ~/.parallel): a folder
+# of our own, so a CI user without a home works too.
+if [ -z "${PARALLEL_HOME:-}" ]; then
+    PARALLEL_HOME=$(mktemp -d "${TMPDIR:-/tmp}/texkit-parallel.XXXXXX")
+    export PARALLEL_HOME
+    trap 'rm -rf "$PARALLEL_HOME"' EXIT
+fi
 for level in 1 2 3 4; do
     make -s -C "$HERE" OUT="$OUT" "print-LEVEL$level" | tr ' ' '\n' | grep . |
         parallel --will-cite --halt now,fail=1 -S "$HOSTS" \
