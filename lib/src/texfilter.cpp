@@ -918,8 +918,16 @@ long Texture::ewa(const Footprint& f, int max_aniso, float* out) const
     major *= ewa_radius();
     minor *= ewa_radius();
     minor = std::max(minor, major / max_aniso);
-    double axes[4] = { dir.x * major, dir.y * major, -dir.y * minor, dir.x * minor };
+    // A footprint larger than the whole texture (by a horizon) is shrunk to
+    // it: the top level already averages everything, and the ellipse then
+    // covers at most max_aniso texels there.
     const int top = int(levels_.size()) - 1;
+    const double whole = std::max(base().width, base().height);
+    if (minor > whole) {
+        major *= whole / minor;
+        minor = whole;
+    }
+    double axes[4] = { dir.x * major, dir.y * major, -dir.y * minor, dir.x * minor };
     double lod = std::min(std::max(std::log2(std::max(minor, 1e-12)), 0.0), double(top));
     int l0 = int(std::floor(lod));
     double t = lod - l0;
