@@ -330,7 +330,6 @@ void RowReader::Impl::open()
         check_limits(info, opts.limits, path);
         if (int envmap = exr->envmap(); envmap >= 0)
             header.metadata.ints["envmap"] = envmap;
-        header.metadata.floats = exr->texkit_floats();
         if (!exr->usable(info.width, info.height, info.channel_names)) {
             exr.reset();  // subsampled channels: OIIO reads them
             foreign = plugin::oiio(path).open(path, mem, format);

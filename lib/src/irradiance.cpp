@@ -81,56 +81,53 @@ double sh_lambert(int l)
     return 2 * M_PI * sign / ((l + 2) * (l - 1)) * binom;
 }
 
-namespace {
-
-// Gauss-Legendre nodes and weights on [0, 1], computed once (Newton on P_n).
-struct Quadrature {
-    std::vector<double> t, w;
-};
-const Quadrature& gauss_legendre_01()
+Quadrature gauss_legendre(int n)
 {
-    static const Quadrature q = [] {
-        const int n = 96;
-        Quadrature r;
-        for (int i = 0; i < n; ++i) {
-            double z = std::cos(M_PI * (i + 0.75) / (n + 0.5)), pp = 0;
-            for (int it = 0; it < 100; ++it) {
-                double p1 = 1, p2 = 0;
-                for (int j = 1; j <= n; ++j) {
-                    double p3 = p2;
-                    p2        = p1;
-                    p1        = ((2 * j - 1) * z * p2 - (j - 1) * p3) / j;
-                }
-                pp        = n * (z * p1 - p2) / (z * z - 1);
-                double dz = p1 / pp;
-                z -= dz;
-                if (std::fabs(dz) < 1e-15)
-                    break;
+    Quadrature q;
+    for (int i = 0; i < n; ++i) {
+        double z = std::cos(M_PI * (i + 0.75) / (n + 0.5)), pp = 0;
+        for (int it = 0; it < 100; ++it) {
+            double p1 = 1, p2 = 0;
+            for (int j = 1; j <= n; ++j) {
+                double p3 = p2;
+                p2        = p1;
+                p1        = ((2 * j - 1) * z * p2 - (j - 1) * p3) / j;
             }
-            r.t.push_back(0.5 * (z + 1));
-            r.w.push_back(1 / ((1 - z * z) * pp * pp));  // half of [-1, 1]'s weight
+            pp        = n * (z * p1 - p2) / (z * z - 1);
+            double dz = p1 / pp;
+            z -= dz;
+            if (std::fabs(dz) < 1e-15)
+                break;
         }
-        return r;
-    }();
+        q.x.push_back(z);
+        q.w.push_back(2 / ((1 - z * z) * pp * pp));
+    }
     return q;
 }
 
-}  // namespace
+double legendre(int l, double t)
+{
+    double p0 = 1, p1 = t;
+    if (l == 0)
+        return 1;
+    for (int k = 2; k <= l; ++k) {
+        double p2 = ((2 * k - 1) * t * p1 - (k - 1) * p0) / k;
+        p0        = p1;
+        p1        = p2;
+    }
+    return p1;
+}
 
 double sh_phong(int l, double e)
 {
     // 2 pi * integral over the hemisphere of P_l(cos t) (e+1)/(2 pi) cos^e t
-    // = (e + 1) * integral_0^1 P_l(t) t^e dt.
-    const Quadrature& q = gauss_legendre_01();
+    // = (e + 1) * integral_0^1 P_l(t) t^e dt, by 96-point Gauss-Legendre
+    // mapped to [0, 1] (nodes computed once).
+    static const Quadrature q = gauss_legendre(96);
     double sum = 0;
-    for (std::size_t i = 0; i < q.t.size(); ++i) {
-        double t = q.t[i], p0 = 1, p1 = t, pl = l == 0 ? 1 : t;
-        for (int k = 2; k <= l; ++k) {
-            pl = ((2 * k - 1) * t * p1 - (k - 1) * p0) / k;
-            p0 = p1;
-            p1 = pl;
-        }
-        sum += q.w[i] * pl * std::pow(t, e);
+    for (std::size_t i = 0; i < q.x.size(); ++i) {
+        double t = 0.5 * (q.x[i] + 1);
+        sum += 0.5 * q.w[i] * legendre(l, t) * std::pow(t, e);
     }
     return (e + 1) * sum;
 }

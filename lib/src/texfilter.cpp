@@ -330,16 +330,21 @@ Bounds bounds(const Footprint& f)
 
 // ----------------------------------------------------------------- names
 
+namespace {
+
+const std::pair<const char*, FilterKind> filter_names[] = {
+    { "point", FilterKind::point },         { "bilinear", FilterKind::bilinear },
+    { "box", FilterKind::box },             { "mip-nearest", FilterKind::mip_nearest },
+    { "trilinear", FilterKind::trilinear }, { "sat", FilterKind::sat },
+    { "aniso", FilterKind::aniso },         { "ewa", FilterKind::ewa },
+    { "exact", FilterKind::exact },
+};
+
+}  // namespace
+
 FilterKind parse_filter_kind(const std::string& n)
 {
-    static const std::pair<const char*, FilterKind> names[] = {
-        { "point", FilterKind::point },       { "bilinear", FilterKind::bilinear },
-        { "box", FilterKind::box },           { "mip-nearest", FilterKind::mip_nearest },
-        { "trilinear", FilterKind::trilinear }, { "sat", FilterKind::sat },
-        { "aniso", FilterKind::aniso },       { "ewa", FilterKind::ewa },
-        { "exact", FilterKind::exact },
-    };
-    for (const auto& p : names)
+    for (const auto& p : filter_names)
         if (n == p.first)
             return p.second;
     throw usage_error("unknown filter '" + n
@@ -349,17 +354,9 @@ FilterKind parse_filter_kind(const std::string& n)
 
 const char* filter_kind_name(FilterKind f)
 {
-    switch (f) {
-    case FilterKind::point: return "point";
-    case FilterKind::bilinear: return "bilinear";
-    case FilterKind::box: return "box";
-    case FilterKind::mip_nearest: return "mip-nearest";
-    case FilterKind::trilinear: return "trilinear";
-    case FilterKind::sat: return "sat";
-    case FilterKind::aniso: return "aniso";
-    case FilterKind::ewa: return "ewa";
-    case FilterKind::exact: return "exact";
-    }
+    for (const auto& p : filter_names)
+        if (f == p.second)
+            return p.first;
     return "?";
 }
 
@@ -532,7 +529,21 @@ namespace {
 void check_table(const AreaTable& t, const Image& tex, const std::string& name)
 {
     const int W = tex.width + 1, C = tex.channels;
-    AreaTable mine = area_table(tex);
+    // The texture's own sums over the 4 x 4 boxes below, in double: box k
+    // of an axis of n texels is [k n / 4, (k + 1) n / 4).
+    auto boxes = [](int n) {
+        std::vector<int> box(n);
+        for (int k = 0; k < 4; ++k)
+            for (int i = k * n / 4; i < (k + 1) * n / 4; ++i)
+                box[i] = k;
+        return box;
+    };
+    const std::vector<int> bxs = boxes(tex.width), bys = boxes(tex.height);
+    std::vector<double> want(16 * std::size_t(C), 0.0);
+    for (int y = 0; y < tex.height; ++y)
+        for (int x = 0; x < tex.width; ++x)
+            for (int c = 0; c < C; ++c)
+                want[(bys[y] * 4 + bxs[x]) * C + c] += tex.at(x, y)[c];
     for (int by = 0; by < 4; ++by)
         for (int bx = 0; bx < 4; ++bx) {
             int x0 = bx * tex.width / 4, x1 = (bx + 1) * tex.width / 4;
@@ -541,15 +552,13 @@ void check_table(const AreaTable& t, const Image& tex, const std::string& name)
                 continue;
             double area = double(x1 - x0) * (y1 - y0);
             for (int c = 0; c < C; ++c) {
-                auto box = [&](const AreaTable& a) {
-                    auto at = [&](int x, int y) { return a.sums[(std::size_t(y) * W + x) * C + c]; };
-                    return (at(x1, y1) - at(x0, y1) - at(x1, y0) + at(x0, y0)) / area;
-                };
-                double want = box(mine), got = box(t);
-                if (!(std::fabs(want - got) <= 1e-3 * std::max(1.0, std::fabs(want))))
+                auto at = [&](int x, int y) { return t.sums[(std::size_t(y) * W + x) * C + c]; };
+                double got = (at(x1, y1) - at(x0, y1) - at(x1, y0) + at(x0, y0)) / area;
+                double mean = want[(by * 4 + bx) * C + c] / area;
+                if (!(std::fabs(mean - got) <= 1e-3 * std::max(1.0, std::fabs(mean))))
                     throw Error(name, "does not sum this texture's values (a box mean is "
                                           + std::to_string(got) + ", the texture's "
-                                          + std::to_string(want)
+                                          + std::to_string(mean)
                                           + "); make it with mksat from this texture, and "
                                             "for an 8-bit or 16-bit texture give texfilter "
                                             "--colorspace linear (mksat sums the stored "
@@ -684,7 +693,9 @@ void Texture::prepare(FilterKind filter, const AreaTable* sat)
             }
         }, 16);
     }
-    if (mean_.empty())
+    const bool area = filter == FilterKind::box || filter == FilterKind::sat
+                      || filter == FilterKind::exact;
+    if (area && mean_.empty())  // their limit for unbounded footprints
         mean_ = channel_means(b);
     if (filter == FilterKind::sat && table_.sums.empty())
         table_ = sat ? *sat : area_table(b);
@@ -953,7 +964,8 @@ long Texture::box(const Footprint& f, float* out) const
     double acc[64] = {};
     double count = 0;
     long reads = 0;
-    const double vmin = bounds(f).v0, vmax = bounds(f).v1;
+    const Bounds bb = bounds(f);
+    const double vmin = bb.v0, vmax = bb.v1;
     if (f.corners >= 3)
         for (double j = std::ceil(vmin - 0.5); j + 0.5 <= vmax; ++j) {
             double lo, hi;
@@ -1008,7 +1020,8 @@ long Texture::exact(const Footprint& f, float* out) const
     if (!(area > 1e-12))
         return point(f, out);
     ExactOverlap overlap(f.polygon, f.corners);
-    const double vmin = bounds(f).v0, vmax = bounds(f).v1;
+    const Bounds bb = bounds(f);
+    const double vmin = bb.v0, vmax = bb.v1;
     double acc[64] = {};
     long reads = 0;
     double j0 = std::floor(vmin), j1 = std::ceil(vmax);

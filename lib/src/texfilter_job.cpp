@@ -62,8 +62,13 @@ AreaTable read_sat(const std::string& path, const Image& base, const ReadOptions
     r.data        = true;
     RowReader reader(path, r);
     const Image& h = reader.header();
-    if (h.source_format != DataFormat::uint32)
-        return area_table_from_sat(reader.read_band(h.height), base, path);
+    if (h.source_format != DataFormat::uint32) {
+        Image table = reader.read_band(h.height);
+        // The subtracted means (texkit:sat_offset): only EXR carries them.
+        if (path != "-" && is_exr_file(path))
+            table.metadata.floats = detail::ExrReader(path, nullptr).texkit_floats();
+        return area_table_from_sat(table, base, path);
+    }
     if (base.source_format != DataFormat::uint8 && base.source_format != DataFormat::uint16)
         throw Error(path, "is a uint32 table of 8-bit or 16-bit codes, but the texture is "
                           "not 8-bit or 16-bit");

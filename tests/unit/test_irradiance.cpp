@@ -15,31 +15,6 @@ using namespace texkit::env;
 
 namespace {
 
-// Gauss-Legendre nodes and weights on [-1, 1] (Newton on P_n).
-void gauss_legendre(int n, std::vector<double>& x, std::vector<double>& w)
-{
-    x.resize(n);
-    w.resize(n);
-    for (int i = 0; i < n; ++i) {
-        double z = std::cos(M_PI * (i + 0.75) / (n + 0.5)), pp = 0;
-        for (int it = 0; it < 100; ++it) {
-            double p1 = 1, p2 = 0;
-            for (int j = 1; j <= n; ++j) {
-                double p3 = p2;
-                p2        = p1;
-                p1        = ((2 * j - 1) * z * p2 - (j - 1) * p3) / j;
-            }
-            pp        = n * (z * p1 - p2) / (z * z - 1);
-            double dz = p1 / pp;
-            z -= dz;
-            if (std::fabs(dz) < 1e-15)
-                break;
-        }
-        x[i] = z;
-        w[i] = 2 / ((1 - z * z) * pp * pp);
-    }
-}
-
 Image constant_latlong(int w, int h, float v)
 {
     Image img(w, h, 3);
@@ -57,8 +32,8 @@ Environment latlong_env(const Image& img, Convention c = Convention::gl)
 TEST(Irradiance, ShBasisIsOrthonormal)
 {
     const int order = 8, nk = sh_count(order);
-    std::vector<double> z, wz;
-    gauss_legendre(24, z, wz);
+    const Quadrature q = gauss_legendre(24);
+    const std::vector<double>&z = q.x, &wz = q.w;
     const int nphi = 48;  // exact for trigonometric degree < 48
     std::vector<double> gram(std::size_t(nk) * nk, 0.0), y(nk);
     for (std::size_t i = 0; i < z.size(); ++i)
@@ -95,23 +70,16 @@ TEST(Irradiance, ShBasisHasRamamoorthiHanrahansConstantsAndSigns)
 TEST(Irradiance, LambertConstantsMatchTheirIntegral)
 {
     // A_l = 2 pi * integral over [0, 1] of P_l(t) t dt.
-    std::vector<double> t, wt;
-    gauss_legendre(40, t, wt);
+    const Quadrature q = gauss_legendre(40);
     EXPECT_NEAR(sh_lambert(0), M_PI, 1e-12);
     EXPECT_NEAR(sh_lambert(1), 2 * M_PI / 3, 1e-12);
     EXPECT_NEAR(sh_lambert(2), M_PI / 4, 1e-12);
     EXPECT_NEAR(sh_lambert(4), -M_PI / 24, 1e-12);
     for (int l = 0; l <= 12; ++l) {
         double integral = 0;
-        for (std::size_t i = 0; i < t.size(); ++i) {
-            double u = 0.5 * (t[i] + 1), p0 = 1, p1 = u;  // on [0, 1]
-            double pl = l == 0 ? 1 : u;
-            for (int k = 2; k <= l; ++k) {
-                pl = ((2 * k - 1) * u * p1 - (k - 1) * p0) / k;
-                p0 = p1;
-                p1 = pl;
-            }
-            integral += 0.5 * wt[i] * pl * u;
+        for (std::size_t i = 0; i < q.x.size(); ++i) {
+            double u = 0.5 * (q.x[i] + 1);  // on [0, 1]
+            integral += 0.5 * q.w[i] * legendre(l, u) * u;
         }
         EXPECT_NEAR(sh_lambert(l), 2 * M_PI * integral, 1e-9) << l;
     }
