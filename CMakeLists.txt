@@ -40,6 +40,8 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(CGAL CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PNG REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 
 # Debian's OpenImageIO config lists include folders of optional packages
 # (OpenCV) that need not be installed; keep only the folders that exist.

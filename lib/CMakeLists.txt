@@ -1,4 +1,4 @@
-# The texkit library: OpenEXR, libpng and CGAL directly; OpenImageIO (other formats, OCIO)
+# The texkit library: OpenEXR, libpng, libdeflate (EXR ZIP chunks, src/exr_chunk.h) and CGAL directly; OpenImageIO (other formats, OCIO)
 # only through the module built below, loaded on first use (src/plugin.h).
 file(GLOB TEXKIT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(texkit STATIC ${TEXKIT_SOURCES})
@@ -9,7 +9,7 @@ target_compile_definitions(texkit PRIVATE TEXKIT_VERSION="${PROJECT_VERSION}")
 target_compile_options(texkit PRIVATE -Wall -Wextra)
 target_link_libraries(texkit
   PUBLIC CLI11::CLI11 Threads::Threads ${CMAKE_DL_LIBS}
-  PRIVATE OpenEXR::OpenEXR CGAL::CGAL PNG::PNG)
+  PRIVATE OpenEXR::OpenEXR OpenEXR::OpenEXRCore CGAL::CGAL PNG::PNG PkgConfig::DEFLATE)
 
 # lib/texkit/libtexkit-oiio.so beside bin/, in the build and install trees.
 add_library(texkit-oiio MODULE ${CMAKE_CURRENT_SOURCE_DIR}/plugin/oiio_backend.cpp)

@@ -9,7 +9,7 @@ FUZZ_PACKAGES="clang libclang-rt-14-dev"
 PACKAGES="
   cmake g++ make pkg-config git ca-certificates
   libopenimageio-dev openimageio-tools
-  libopenexr-dev libimath-dev openexr libpng-dev
+  libopenexr-dev libimath-dev openexr libpng-dev libdeflate-dev
   libopencolorio-dev
   libcgal-dev libgmp-dev libmpfr-dev
   libcli11-dev

@@ -25,6 +25,9 @@
 #include <OpenEXR/ImfThreading.h>
 #include <OpenEXR/ImfTiledOutputFile.h>
 
+#include <openexr.h>
+
+#include "exr_chunk.h"
 #include "texkit/error.h"
 #include "texkit/parallel.h"
 
@@ -388,6 +391,165 @@ void ExrReader::read_rows_as(int y0, int y1, const std::vector<std::string>& nam
 
 // ---- Writing --------------------------------------------------------------
 
+// A tiled file written through OpenEXR's core library from chunks that
+// texkit packs and compresses itself, many at once on its thread pool, then
+// hands over in file order. The header is the one built for the C++ library,
+// attribute by attribute.
+struct ExrWriter::Direct {
+    exr_context_t ctx = nullptr;
+    std::string path, error;
+    std::vector<unsigned char>* memory = nullptr;
+    bool zip      = false;
+    int zip_level = -1;
+    int tile_w = 0, tile_h = 0;
+    std::vector<std::pair<int, int>> levels;
+    std::vector<int> order;  // file channel k = interleaved channel order[k]
+    std::vector<std::vector<unsigned char>> chunks;  // one band's
+
+    ~Direct()
+    {
+        if (ctx)
+            exr_finish(&ctx);
+    }
+    void check(exr_result_t r) const
+    {
+        if (r != EXR_ERR_SUCCESS)
+            throw Error(path, "cannot write: " + (error.empty() ? std::string(exr_get_default_error_message(r)) : error));
+    }
+    static void on_error(exr_const_context_t c, exr_result_t, const char* msg)
+    {
+        void* self = nullptr;
+        if (exr_get_user_data(c, &self) == EXR_ERR_SUCCESS && self)
+            static_cast<Direct*>(self)->error = msg ? msg : "";
+    }
+    static int64_t to_memory(exr_const_context_t, void* self, const void* buf, uint64_t n,
+                             uint64_t offset, exr_stream_error_func_ptr_t)
+    {
+        auto& m = *static_cast<Direct*>(self)->memory;
+        if (offset + n > m.size())
+            m.resize(offset + n);
+        std::memcpy(m.data() + offset, buf, n);
+        return int64_t(n);
+    }
+    void open(const Imf::Header& h, const std::vector<std::string>& names, Imf::PixelType pt);
+    void write(int level, int y0, int width, int rows, int channels, int esize,
+               const unsigned char* raw);
+};
+
+void ExrWriter::Direct::open(const Imf::Header& h, const std::vector<std::string>& names,
+                             Imf::PixelType pt)
+{
+    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    init.error_handler_fn          = &on_error;
+    init.user_data                 = this;
+    if (memory)
+        init.write_fn = &to_memory;
+    check(exr_start_write(&ctx, path.c_str(), EXR_WRITE_FILE_DIRECTLY, &init));
+    // Names over 31 bytes need OpenEXR 1.7's long-name flag; set it only then.
+    bool long_names = std::any_of(names.begin(), names.end(),
+                                  [](const std::string& n) { return n.size() > 31; });
+    for (auto it = h.begin(); it != h.end(); ++it)
+        long_names = long_names || std::strlen(it.name()) > 31
+                     || std::strlen(it.attribute().typeName()) > 31;
+    check(exr_set_longname_support(ctx, long_names ? 1 : 0));
+    int part = 0;
+    check(exr_add_part(ctx, nullptr, EXR_STORAGE_TILED, &part));
+    check(exr_initialize_required_attr_simple(
+        ctx, part, levels[0].first, levels[0].second,
+        zip ? (h.compression() == Imf::ZIPS_COMPRESSION ? EXR_COMPRESSION_ZIPS
+                                                        : EXR_COMPRESSION_ZIP)
+            : EXR_COMPRESSION_NONE));
+    check(exr_set_tile_descriptor(ctx, part, uint32_t(tile_w), uint32_t(tile_h),
+                                  levels.size() > 1 ? EXR_TILE_MIPMAP_LEVELS : EXR_TILE_ONE_LEVEL,
+                                  EXR_TILE_ROUND_DOWN));
+    const exr_pixel_type_t ept = pt == Imf::HALF   ? EXR_PIXEL_HALF
+                                 : pt == Imf::UINT ? EXR_PIXEL_UINT
+                                                   : EXR_PIXEL_FLOAT;
+    for (const auto& n : names)
+        if (exr_add_channel(ctx, part, n.c_str(), ept, EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1) < 0)
+            check(EXR_ERR_INVALID_ARGUMENT);
+    const exr_attr_chlist_t* list = nullptr;
+    check(exr_get_channels(ctx, part, &list));
+    for (int k = 0; k < list->num_channels; ++k) {
+        std::string n(list->entries[k].name.str, std::size_t(list->entries[k].name.length));
+        order.push_back(int(std::find(names.begin(), names.end(), n) - names.begin()));
+    }
+    // Every other attribute, as the C++ library would have written it.
+    static const char* const built_in[] = { "channels", "compression", "dataWindow",
+                                            "displayWindow", "lineOrder", "pixelAspectRatio",
+                                            "screenWindowCenter", "screenWindowWidth", "tiles" };
+    for (auto it = h.begin(); it != h.end(); ++it) {
+        const char* n = it.name();
+        if (std::any_of(std::begin(built_in), std::end(built_in),
+                        [&](const char* b) { return std::strcmp(b, n) == 0; }))
+            continue;
+        const Imf::Attribute& a = it.attribute();
+        if (auto* v = dynamic_cast<const Imf::StringAttribute*>(&a))
+            check(exr_attr_set_string(ctx, part, n, v->value().c_str()));
+        else if (auto* i = dynamic_cast<const Imf::IntAttribute*>(&a))
+            check(exr_attr_set_int(ctx, part, n, i->value()));
+        else if (auto* f = dynamic_cast<const Imf::FloatAttribute*>(&a))
+            check(exr_attr_set_float(ctx, part, n, f->value()));
+        else if (auto* fv = dynamic_cast<const Imf::FloatVectorAttribute*>(&a))
+            check(exr_attr_set_float_vector(ctx, part, n, int32_t(fv->value().size()),
+                                            fv->value().data()));
+        else if (auto* e = dynamic_cast<const Imf::EnvmapAttribute*>(&a))
+            check(exr_attr_set_envmap(ctx, part, n, exr_envmap_t(e->value())));
+        else
+            throw Error(path, std::string("internal: no core writer for attribute ") + n);
+    }
+    check(exr_write_header(ctx));
+    int nx = 0, ny = 0;
+    check(exr_get_tile_levels(ctx, part, &nx, &ny));
+    if (nx != int(levels.size()))
+        throw Error(path, "internal: " + std::to_string(levels.size())
+                              + " levels given, the file needs " + std::to_string(nx));
+}
+
+void ExrWriter::Direct::write(int level, int y0, int width, int rows, int channels, int esize,
+                              const unsigned char* raw)
+{
+    const int level_h = levels[std::size_t(level)].second;
+    const int ntx = (width + tile_w - 1) / tile_w;
+    const int ty_end = (y0 + rows - 1) / tile_h + 1;
+    const std::size_t pixel  = std::size_t(channels) * std::size_t(esize);
+    const std::size_t stride = pixel * std::size_t(width);
+    // Tile rows in groups of at least 64 tiles: enough to share among the
+    // threads, few enough that the compressed group stays small (a whole
+    // level at once would hold a second copy of it).
+    const int group = std::max(1, (64 + ntx - 1) / ntx);
+    for (int ty0 = y0 / tile_h; ty0 < ty_end; ty0 += group) {
+        const int64_t count = int64_t(ntx) * std::min(group, ty_end - ty0);
+        chunks.resize(std::size_t(count));
+        parallel_for(0, count, [&](int64_t b, int64_t e) {
+            // One compressor per thread, kept: libdeflate's tables are large.
+            thread_local std::unique_ptr<ZipEncoder> encoder;
+            thread_local std::vector<unsigned char> packed;
+            if (zip && (!encoder || encoder->level() != ZipEncoder::effective_level(zip_level)))
+                encoder = std::make_unique<ZipEncoder>(zip_level);
+            for (int64_t i = b; i < e; ++i) {
+                const int tx = int(i % ntx), ty = ty0 + int(i / ntx);
+                const int x0 = tx * tile_w, w = std::min(tile_w, width - x0);
+                const int ya = ty * tile_h, h = std::min(tile_h, level_h - ya);
+                const unsigned char* src
+                    = raw + std::size_t(ya - y0) * stride + std::size_t(x0) * pixel;
+                auto& out = chunks[std::size_t(i)];
+                packed.resize(std::size_t(w) * std::size_t(h) * pixel);
+                pack_chunk(src, stride, w, h, esize, order, packed.data());
+                if (zip)
+                    encoder->encode(packed.data(), packed.size(), out);
+                else
+                    out = packed;
+            }
+        });
+        for (int64_t i = 0; i < count; ++i) {
+            const auto& c = chunks[std::size_t(i)];
+            check(exr_write_tile_chunk(ctx, 0, int(i % ntx), ty0 + int(i / ntx), level, level,
+                                       c.data(), c.size()));
+        }
+    }
+}
+
 ExrWriter::ExrWriter(const std::string& path, std::vector<unsigned char>* memory,
                      const std::vector<std::pair<int, int>>& levels,
                      const Image& proto, DataFormat df, const WriteOptions& opts,
@@ -424,9 +586,23 @@ ExrWriter::ExrWriter(const std::string& path, std::vector<unsigned char>* memory
     if (reserve_average)
         h.insert("oiio:AverageColor", Imf::StringAttribute(average_color_text(
                                           std::vector<double>(channels_, 0.0))));
-    if (memory)
+    const bool direct = opts.tile_width > 0
+                        && (h.compression() == Imf::NO_COMPRESSION
+                            || h.compression() == Imf::ZIP_COMPRESSION
+                            || h.compression() == Imf::ZIPS_COMPRESSION);
+    if (memory && !direct)
         stream_ = std::make_unique<MemoryOStream>(*memory);
-    if (opts.tile_width > 0) {
+    if (direct) {
+        direct_            = std::make_unique<Direct>();
+        direct_->path      = path;
+        direct_->memory    = memory;
+        direct_->zip       = h.compression() != Imf::NO_COMPRESSION;
+        direct_->zip_level = h.zipCompressionLevel();
+        direct_->tile_w    = opts.tile_width;
+        direct_->tile_h    = opts.tile_height > 0 ? opts.tile_height : opts.tile_width;
+        direct_->levels    = levels;
+        direct_->open(h, names_, pt);
+    } else if (opts.tile_width > 0) {
         int tw = opts.tile_width, th = opts.tile_height > 0 ? opts.tile_height : tw;
         h.setTileDescription(Imf::TileDescription(
             tw, th, levels.size() > 1 ? Imf::MIPMAP_LEVELS : Imf::ONE_LEVEL,
@@ -449,6 +625,8 @@ ExrWriter::~ExrWriter() = default;
 
 int ExrWriter::tile_height() const
 {
+    if (direct_)
+        return direct_->tile_h;
     return tiled_ ? int(tiled_->tileYSize()) : 0;
 }
 
@@ -483,6 +661,11 @@ void ExrWriter::write_raw_band(int level, int y0, int width, int rows, const voi
     Imf::PixelType pt   = Imf::PixelType(pixel_type_);
     std::size_t esize   = pt == Imf::HALF ? sizeof(half) : 4;
     const char* data    = static_cast<const char*>(raw);
+    if (direct_) {
+        direct_->write(level, y0, width, rows, channels_, int(esize),
+                       static_cast<const unsigned char*>(raw));
+        return;
+    }
     const std::size_t xs = std::size_t(channels_) * esize;
     const std::size_t ys = xs * std::size_t(width);
     char* base = const_cast<char*>(data) - std::ptrdiff_t(y0) * std::ptrdiff_t(ys);
@@ -542,6 +725,12 @@ bool find_string_attribute(const std::vector<unsigned char>& head,
 
 void ExrWriter::finish(const std::vector<double>& average)
 {
+    if (direct_ && direct_->ctx) {
+        exr_result_t r = exr_finish(&direct_->ctx);
+        direct_->ctx   = nullptr;
+        direct_->check(r);
+    }
+    direct_.reset();
     tiled_.reset();  // closes the file, writing the offset tables
     scan_.reset();
     stream_.reset();

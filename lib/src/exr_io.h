@@ -102,6 +102,10 @@ private:
     std::unique_ptr<Imf_3_1::OStream> stream_;
     std::unique_ptr<Imf_3_1::TiledOutputFile> tiled_;
     std::unique_ptr<Imf_3_1::OutputFile> scan_;
+    // Tiled files with no or ZIP compression: chunks encoded by texkit
+    // (exr_chunk.h) and written through OpenEXR's core library.
+    struct Direct;
+    std::unique_ptr<Direct> direct_;
     int pixel_type_;
     int channels_;
     std::vector<std::string> names_;

@@ -5,12 +5,18 @@
 #include <dirent.h>
 #include <sys/stat.h>
 
+#include <Imath/half.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfEnvmapAttribute.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfTiledInputFile.h>
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
 #include "test_util.h"
 #include "texkit/error.h"
 #include "texkit/io.h"
+#include "texkit/pyramid.h"
 
 using namespace texkit;
 using texkit_test::TempDir;
@@ -244,6 +250,134 @@ TEST(IO, ExrCarriesMetadataAndNoClock)
     ASSERT_TRUE(p);
     ASSERT_EQ(p->type().numelements() * p->nvalues(), 3);
     EXPECT_EQ(static_cast<const float*>(p->data())[2], 0.75f);
+}
+
+// Tiled EXRs with no or ZIP compression are encoded by texkit (packing,
+// predictor, libdeflate) and written through OpenEXR's core library. OpenEXR's
+// C++ reader must read back what OpenEXR's own encoder (rle) stores for the
+// same texels, and float texels exactly: every level, partial tiles at odd
+// sizes, channels in any order, half/float/uint32, incompressible chunks
+// (stored raw) and compressible ones, a channel name over 31 bytes.
+TEST(IO, TiledExrChunksReadBackThroughOpenEXR)
+{
+    TempDir dir;
+    struct Case {
+        std::string compression;
+        DataFormat df;
+        int tile_w, tile_h;
+    };
+    const Case cases[] = { { "zip", DataFormat::float32, 16, 8 },
+                           { "zip", DataFormat::half, 64, 64 },
+                           { "zips", DataFormat::float32, 5, 7 },
+                           { "zip:1", DataFormat::uint32, 16, 16 },
+                           { "zip:9", DataFormat::half, 32, 4 },
+                           { "none", DataFormat::float32, 16, 8 } };
+    const int W = 67, H = 45, C = 6;
+    const auto sizes = mip_sizes(W, H);
+    // Interleaved R G B A Z and a long name: the file sorts them by name.
+    Image proto(1, 1, C);
+    proto.channel_names = { "R", "G", "B", "A", "Z", "a.layer.name.longer.than.31.bytes.Y" };
+    proto.alpha_channel = 3;
+    proto.colorspace    = "linear";
+    std::vector<Image> levels;
+    for (std::size_t l = 0; l < sizes.size(); ++l) {
+        Image img = texkit_test::random_image(sizes[l].first, sizes[l].second, C, uint32_t(l + 3));
+        for (int y = 0; y < img.height; ++y)  // noise above, flat below
+            for (int i = 0; i < img.width * C; ++i)
+                img.row(y)[i] = y < img.height / 2 ? img.row(y)[i] : 0.5f;
+        levels.push_back(img);
+    }
+    auto write = [&](const std::string& file, const WriteOptions& o) {
+        TextureWriter w(file, sizes, like(proto, 0, 0), o);
+        for (std::size_t l = 0; l < sizes.size(); ++l) {
+            const Image& img = levels[l];
+            const int band = w.band_height() * 2;  // whole tile rows, as mkmip streams
+            for (int y0 = 0; y0 < img.height; y0 += band) {
+                Image b = like(img, img.width, std::min(band, img.height - y0));
+                std::copy(img.row(y0), img.row(y0) + b.pixels.size(), b.pixels.begin());
+                w.write_band(int(l), y0, b);
+            }
+        }
+        w.finish(std::vector<double>(C, 0.0));
+    };
+    auto read_level = [&](Imf::TiledInputFile& in, int l) {
+        const int w = in.levelWidth(l), h = in.levelHeight(l);
+        std::vector<float> back(std::size_t(w) * h * C, -1.0f);
+        Imf::FrameBuffer fb;
+        for (int c = 0; c < C; ++c)
+            fb.insert(proto.channel_names[std::size_t(c)],
+                      Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(back.data() + c),
+                                 C * sizeof(float), C * sizeof(float) * std::size_t(w)));
+        in.setFrameBuffer(fb);
+        in.readTiles(0, in.numXTiles(l) - 1, 0, in.numYTiles(l) - 1, l, l);
+        return back;
+    };
+    for (const Case& k : cases) {
+        SCOPED_TRACE(k.compression + " tile " + std::to_string(k.tile_w) + "x"
+                     + std::to_string(k.tile_h));
+        WriteOptions o;
+        o.data_format = k.df;
+        o.tile_width  = k.tile_w;
+        o.tile_height = k.tile_h;
+        o.compression = "rle";  // OpenEXR's C++ encoder
+        write(dir.file("rle.exr"), o);
+        o.compression = k.compression;
+        const std::string file = dir.file("t-" + std::to_string(&k - cases) + ".exr");
+        write(file, o);
+        Imf::TiledInputFile in(file.c_str()), ref(dir.file("rle.exr").c_str());
+        ASSERT_EQ(in.numLevels(), int(sizes.size()));
+        EXPECT_EQ(in.tileXSize(), unsigned(k.tile_w));
+        EXPECT_EQ(in.tileYSize(), unsigned(k.tile_h));
+        for (int l = 0; l < in.numLevels(); ++l) {
+            ASSERT_EQ(in.levelWidth(l), sizes[std::size_t(l)].first);
+            ASSERT_EQ(in.levelHeight(l), sizes[std::size_t(l)].second);
+            std::vector<float> back = read_level(in, l);
+            EXPECT_EQ(back, read_level(ref, l)) << "level " << l;
+            if (k.df == DataFormat::float32)
+                EXPECT_TRUE(std::equal(back.begin(), back.end(),
+                                       levels[std::size_t(l)].pixels.begin()))
+                    << "level " << l;
+        }
+    }
+    // zip compresses the flat half and stores noisy chunks as they are:
+    // well under the size of no compression.
+    struct stat zip_st {}, none_st {};
+    ASSERT_EQ(stat(dir.file("t-0.exr").c_str(), &zip_st), 0);
+    ASSERT_EQ(stat(dir.file("t-5.exr").c_str(), &none_st), 0);
+    EXPECT_LT(zip_st.st_size, none_st.st_size * 3 / 4);
+}
+
+TEST(IO, TiledExrCarriesMetadata)
+{
+    TempDir dir;
+    Image img = texkit_test::random_image(40, 20, 3);
+    img.metadata.strings["texkit:note"]  = "hello";
+    img.metadata.ints["texkit:count"]    = 7;
+    img.metadata.floats["texkit:offset"] = { 0.25f, 0.5f, 0.75f };
+    img.metadata.floats["texkit:scale"]  = { 2.0f };
+    img.metadata.ints["envmap"]          = 0;
+    WriteOptions w;
+    w.software   = "texkit test";
+    w.tile_width = w.tile_height = 16;
+    write_image(dir.file("m.exr"), img, w);
+    auto in = OIIO::ImageInput::open(dir.file("m.exr"));
+    ASSERT_TRUE(in);
+    const OIIO::ImageSpec& s = in->spec();
+    EXPECT_EQ(s.tile_width, 16);
+    EXPECT_EQ(s.get_string_attribute("compression"), "zip");
+    EXPECT_EQ(s.get_string_attribute("texkit:note"), "hello");
+    EXPECT_EQ(s.get_int_attribute("texkit:count"), 7);
+    EXPECT_EQ(s.get_float_attribute("texkit:scale"), 2.0f);
+    EXPECT_EQ(s.get_string_attribute("Software"), "texkit test");
+    EXPECT_EQ(s.get_string_attribute("DateTime"), "");
+    const OIIO::ParamValue* p = s.find_attribute("texkit:offset");
+    ASSERT_TRUE(p);
+    ASSERT_EQ(p->type().numelements() * p->nvalues(), 3);
+    EXPECT_EQ(static_cast<const float*>(p->data())[2], 0.75f);
+    Imf::TiledInputFile exr(dir.file("m.exr").c_str());
+    EXPECT_TRUE(exr.header().findTypedAttribute<Imf::EnvmapAttribute>("envmap"));
+    Image back = read_image(dir.file("m.exr"));
+    EXPECT_EQ(back.pixels, img.pixels);
 }
 
 TEST(IO, ContentDecidesTheFormatNotTheName)
