@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <functional>
 
 #include <Imath/half.h>
 #include <OpenEXR/Iex.h>
@@ -391,20 +392,21 @@ void ExrReader::read_rows_as(int y0, int y1, const std::vector<std::string>& nam
 
 // ---- Writing --------------------------------------------------------------
 
-// A tiled file written through OpenEXR's core library from chunks that
-// texkit packs and compresses itself, many at once on its thread pool, then
-// hands over in file order. The header is the one built for the C++ library,
-// attribute by attribute.
+// A file with no or ZIP compression, written through OpenEXR's core library
+// from chunks that texkit packs and compresses itself, many at once on its
+// thread pool, then hands over in file order. The header is the one built
+// for the C++ library, attribute by attribute.
 struct ExrWriter::Direct {
     exr_context_t ctx = nullptr;
     std::string path, error;
     std::vector<unsigned char>* memory = nullptr;
     bool zip      = false;
     int zip_level = -1;
-    int tile_w = 0, tile_h = 0;
+    int tile_w = 0, tile_h = 0;  // 0: a scanline file
+    int lines  = 1;              // scanlines per chunk
     std::vector<std::pair<int, int>> levels;
     std::vector<int> order;  // file channel k = interleaved channel order[k]
-    std::vector<std::vector<unsigned char>> chunks;  // one band's
+    std::vector<std::vector<unsigned char>> chunks;  // one group's, encoded
 
     ~Direct()
     {
@@ -414,7 +416,9 @@ struct ExrWriter::Direct {
     void check(exr_result_t r) const
     {
         if (r != EXR_ERR_SUCCESS)
-            throw Error(path, "cannot write: " + (error.empty() ? std::string(exr_get_default_error_message(r)) : error));
+            throw Error(path, "cannot write: "
+                                  + (error.empty() ? std::string(exr_get_default_error_message(r))
+                                                   : error));
     }
     static void on_error(exr_const_context_t c, exr_result_t, const char* msg)
     {
@@ -434,6 +438,22 @@ struct ExrWriter::Direct {
     void open(const Imf::Header& h, const std::vector<std::string>& names, Imf::PixelType pt);
     void write(int level, int y0, int width, int rows, int channels, int esize,
                const unsigned char* raw);
+
+private:
+    // Texels of one chunk: rows `stride` bytes apart.
+    struct Rect {
+        const unsigned char* src;
+        std::size_t stride;
+        int width, rows;
+    };
+    // Packs and encodes chunks [0, count) in parallel, then passes each to
+    // `put` in order.
+    void emit(int64_t count, int esize, const std::function<Rect(int64_t)>& rect,
+              const std::function<exr_result_t(int64_t, const std::vector<unsigned char>&)>& put);
+    void write_tiles(int level, int y0, int width, int rows, std::size_t pixel, int esize,
+                     const unsigned char* raw);
+    void write_scanlines(int y0, int width, int rows, std::size_t pixel, int esize,
+                         const unsigned char* raw);
 };
 
 void ExrWriter::Direct::open(const Imf::Header& h, const std::vector<std::string>& names,
@@ -453,15 +473,20 @@ void ExrWriter::Direct::open(const Imf::Header& h, const std::vector<std::string
                      || std::strlen(it.attribute().typeName()) > 31;
     check(exr_set_longname_support(ctx, long_names ? 1 : 0));
     int part = 0;
-    check(exr_add_part(ctx, nullptr, EXR_STORAGE_TILED, &part));
-    check(exr_initialize_required_attr_simple(
-        ctx, part, levels[0].first, levels[0].second,
-        zip ? (h.compression() == Imf::ZIPS_COMPRESSION ? EXR_COMPRESSION_ZIPS
-                                                        : EXR_COMPRESSION_ZIP)
-            : EXR_COMPRESSION_NONE));
-    check(exr_set_tile_descriptor(ctx, part, uint32_t(tile_w), uint32_t(tile_h),
-                                  levels.size() > 1 ? EXR_TILE_MIPMAP_LEVELS : EXR_TILE_ONE_LEVEL,
-                                  EXR_TILE_ROUND_DOWN));
+    check(exr_add_part(ctx, nullptr, tile_w > 0 ? EXR_STORAGE_TILED : EXR_STORAGE_SCANLINE,
+                       &part));
+    const exr_compression_t comp = !zip ? EXR_COMPRESSION_NONE
+                                   : h.compression() == Imf::ZIPS_COMPRESSION
+                                       ? EXR_COMPRESSION_ZIPS
+                                       : EXR_COMPRESSION_ZIP;
+    lines = comp == EXR_COMPRESSION_ZIP ? 16 : 1;
+    check(exr_initialize_required_attr_simple(ctx, part, levels[0].first, levels[0].second,
+                                              comp));
+    if (tile_w > 0)
+        check(exr_set_tile_descriptor(
+            ctx, part, uint32_t(tile_w), uint32_t(tile_h),
+            levels.size() > 1 ? EXR_TILE_MIPMAP_LEVELS : EXR_TILE_ONE_LEVEL,
+            EXR_TILE_ROUND_DOWN));
     const exr_pixel_type_t ept = pt == Imf::HALF   ? EXR_PIXEL_HALF
                                  : pt == Imf::UINT ? EXR_PIXEL_UINT
                                                    : EXR_PIXEL_FLOAT;
@@ -499,55 +524,101 @@ void ExrWriter::Direct::open(const Imf::Header& h, const std::vector<std::string
             throw Error(path, std::string("internal: no core writer for attribute ") + n);
     }
     check(exr_write_header(ctx));
-    int nx = 0, ny = 0;
-    check(exr_get_tile_levels(ctx, part, &nx, &ny));
-    if (nx != int(levels.size()))
-        throw Error(path, "internal: " + std::to_string(levels.size())
-                              + " levels given, the file needs " + std::to_string(nx));
+    if (tile_w > 0) {
+        int nx = 0, ny = 0;
+        check(exr_get_tile_levels(ctx, part, &nx, &ny));
+        if (nx != int(levels.size()))
+            throw Error(path, "internal: " + std::to_string(levels.size())
+                                  + " levels given, the file needs " + std::to_string(nx));
+    }
+}
+
+void ExrWriter::Direct::emit(
+    int64_t count, int esize, const std::function<Rect(int64_t)>& rect,
+    const std::function<exr_result_t(int64_t, const std::vector<unsigned char>&)>& put)
+{
+    chunks.resize(std::size_t(count));
+    parallel_for(0, count, [&](int64_t b, int64_t e) {
+        // One compressor per thread, kept: libdeflate's tables are large.
+        thread_local std::unique_ptr<ZipEncoder> encoder;
+        thread_local std::vector<unsigned char> packed;
+        if (zip && (!encoder || encoder->level() != ZipEncoder::effective_level(zip_level)))
+            encoder = std::make_unique<ZipEncoder>(zip_level);
+        for (int64_t i = b; i < e; ++i) {
+            const Rect r = rect(i);
+            auto& out    = chunks[std::size_t(i)];
+            packed.resize(std::size_t(r.width) * std::size_t(r.rows) * order.size()
+                          * std::size_t(esize));
+            pack_chunk(r.src, r.stride, r.width, r.rows, esize, order, packed.data());
+            if (zip)
+                encoder->encode(packed.data(), packed.size(), out);
+            else
+                out = packed;
+        }
+    });
+    for (int64_t i = 0; i < count; ++i)
+        check(put(i, chunks[std::size_t(i)]));
+}
+
+// Groups of at least 64 chunks: enough to share among the threads, few
+// enough that the encoded group stays small (a whole level or image at
+// once would hold a second copy of it).
+constexpr int64_t chunk_group = 64;
+
+void ExrWriter::Direct::write_tiles(int level, int y0, int width, int rows,
+                                    std::size_t pixel, int esize, const unsigned char* raw)
+{
+    const int level_h        = levels[std::size_t(level)].second;
+    const int ntx            = (width + tile_w - 1) / tile_w;
+    const int ty_end         = (y0 + rows - 1) / tile_h + 1;
+    const std::size_t stride = pixel * std::size_t(width);
+    const int group          = int(std::max<int64_t>(1, (chunk_group + ntx - 1) / ntx));
+    for (int ty0 = y0 / tile_h; ty0 < ty_end; ty0 += group) {
+        auto rect = [&](int64_t i) {
+            const int x0 = int(i % ntx) * tile_w, ya = (ty0 + int(i / ntx)) * tile_h;
+            return Rect{ raw + std::size_t(ya - y0) * stride + std::size_t(x0) * pixel, stride,
+                         std::min(tile_w, width - x0), std::min(tile_h, level_h - ya) };
+        };
+        auto put = [&](int64_t i, const std::vector<unsigned char>& c) {
+            return exr_write_tile_chunk(ctx, 0, int(i % ntx), ty0 + int(i / ntx), level, level,
+                                        c.data(), c.size());
+        };
+        emit(int64_t(ntx) * std::min(group, ty_end - ty0), esize, rect, put);
+    }
+}
+
+void ExrWriter::Direct::write_scanlines(int y0, int width, int rows, std::size_t pixel,
+                                        int esize, const unsigned char* raw)
+{
+    const int height = levels[0].second;
+    // Every caller writes whole images; bands would have to be whole chunks.
+    if (y0 % lines != 0 || (rows % lines != 0 && y0 + rows != height))
+        throw Error(path, "internal: scanline bands must be whole chunks of "
+                              + std::to_string(lines) + " rows");
+    const std::size_t stride = pixel * std::size_t(width);
+    const int count          = (rows + lines - 1) / lines;
+    for (int c0 = 0; c0 < count; c0 += int(chunk_group)) {
+        const int y = y0 + c0 * lines;
+        auto rect   = [&](int64_t i) {
+            const int ya = y + int(i) * lines;
+            return Rect{ raw + std::size_t(ya - y0) * stride, stride, width,
+                         std::min(lines, y0 + rows - ya) };
+        };
+        auto put = [&](int64_t i, const std::vector<unsigned char>& c) {
+            return exr_write_scanline_chunk(ctx, 0, y + int(i) * lines, c.data(), c.size());
+        };
+        emit(std::min(int(chunk_group), count - c0), esize, rect, put);
+    }
 }
 
 void ExrWriter::Direct::write(int level, int y0, int width, int rows, int channels, int esize,
                               const unsigned char* raw)
 {
-    const int level_h = levels[std::size_t(level)].second;
-    const int ntx = (width + tile_w - 1) / tile_w;
-    const int ty_end = (y0 + rows - 1) / tile_h + 1;
-    const std::size_t pixel  = std::size_t(channels) * std::size_t(esize);
-    const std::size_t stride = pixel * std::size_t(width);
-    // Tile rows in groups of at least 64 tiles: enough to share among the
-    // threads, few enough that the compressed group stays small (a whole
-    // level at once would hold a second copy of it).
-    const int group = std::max(1, (64 + ntx - 1) / ntx);
-    for (int ty0 = y0 / tile_h; ty0 < ty_end; ty0 += group) {
-        const int64_t count = int64_t(ntx) * std::min(group, ty_end - ty0);
-        chunks.resize(std::size_t(count));
-        parallel_for(0, count, [&](int64_t b, int64_t e) {
-            // One compressor per thread, kept: libdeflate's tables are large.
-            thread_local std::unique_ptr<ZipEncoder> encoder;
-            thread_local std::vector<unsigned char> packed;
-            if (zip && (!encoder || encoder->level() != ZipEncoder::effective_level(zip_level)))
-                encoder = std::make_unique<ZipEncoder>(zip_level);
-            for (int64_t i = b; i < e; ++i) {
-                const int tx = int(i % ntx), ty = ty0 + int(i / ntx);
-                const int x0 = tx * tile_w, w = std::min(tile_w, width - x0);
-                const int ya = ty * tile_h, h = std::min(tile_h, level_h - ya);
-                const unsigned char* src
-                    = raw + std::size_t(ya - y0) * stride + std::size_t(x0) * pixel;
-                auto& out = chunks[std::size_t(i)];
-                packed.resize(std::size_t(w) * std::size_t(h) * pixel);
-                pack_chunk(src, stride, w, h, esize, order, packed.data());
-                if (zip)
-                    encoder->encode(packed.data(), packed.size(), out);
-                else
-                    out = packed;
-            }
-        });
-        for (int64_t i = 0; i < count; ++i) {
-            const auto& c = chunks[std::size_t(i)];
-            check(exr_write_tile_chunk(ctx, 0, int(i % ntx), ty0 + int(i / ntx), level, level,
-                                       c.data(), c.size()));
-        }
-    }
+    const std::size_t pixel = std::size_t(channels) * std::size_t(esize);
+    if (tile_w > 0)
+        write_tiles(level, y0, width, rows, pixel, esize, raw);
+    else
+        write_scanlines(y0, width, rows, pixel, esize, raw);
 }
 
 ExrWriter::ExrWriter(const std::string& path, std::vector<unsigned char>* memory,
@@ -586,10 +657,9 @@ ExrWriter::ExrWriter(const std::string& path, std::vector<unsigned char>* memory
     if (reserve_average)
         h.insert("oiio:AverageColor", Imf::StringAttribute(average_color_text(
                                           std::vector<double>(channels_, 0.0))));
-    const bool direct = opts.tile_width > 0
-                        && (h.compression() == Imf::NO_COMPRESSION
-                            || h.compression() == Imf::ZIP_COMPRESSION
-                            || h.compression() == Imf::ZIPS_COMPRESSION);
+    const bool direct = h.compression() == Imf::NO_COMPRESSION
+                        || h.compression() == Imf::ZIP_COMPRESSION
+                        || h.compression() == Imf::ZIPS_COMPRESSION;
     if (memory && !direct)
         stream_ = std::make_unique<MemoryOStream>(*memory);
     if (direct) {
@@ -598,9 +668,11 @@ ExrWriter::ExrWriter(const std::string& path, std::vector<unsigned char>* memory
         direct_->memory    = memory;
         direct_->zip       = h.compression() != Imf::NO_COMPRESSION;
         direct_->zip_level = h.zipCompressionLevel();
-        direct_->tile_w    = opts.tile_width;
-        direct_->tile_h    = opts.tile_height > 0 ? opts.tile_height : opts.tile_width;
+        direct_->tile_w    = std::max(0, opts.tile_width);
+        direct_->tile_h    = opts.tile_height > 0 ? opts.tile_height : direct_->tile_w;
         direct_->levels    = levels;
+        if (levels.size() > 1 && direct_->tile_w == 0)
+            throw Error(path, "MIP levels need a tiled file");
         direct_->open(h, names_, pt);
     } else if (opts.tile_width > 0) {
         int tw = opts.tile_width, th = opts.tile_height > 0 ? opts.tile_height : tw;
@@ -626,7 +698,7 @@ ExrWriter::~ExrWriter() = default;
 int ExrWriter::tile_height() const
 {
     if (direct_)
-        return direct_->tile_h;
+        return direct_->tile_h;  // 0 for scanline files
     return tiled_ ? int(tiled_->tileYSize()) : 0;
 }
 

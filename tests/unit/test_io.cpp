@@ -9,6 +9,7 @@
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfEnvmapAttribute.h>
 #include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfTiledInputFile.h>
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
@@ -345,6 +346,41 @@ TEST(IO, TiledExrChunksReadBackThroughOpenEXR)
     ASSERT_EQ(stat(dir.file("t-0.exr").c_str(), &zip_st), 0);
     ASSERT_EQ(stat(dir.file("t-5.exr").c_str(), &none_st), 0);
     EXPECT_LT(zip_st.st_size, none_st.st_size * 3 / 4);
+}
+
+// The same for scanline files (ZIP: chunks of 16 rows, the last one short;
+// ZIPS and none: one row), whole images as every tool writes them.
+TEST(IO, ScanlineExrChunksReadBackThroughOpenEXR)
+{
+    TempDir dir;
+    Image img = texkit_test::random_image(37, 45, 4, 9);
+    img.channel_names = { "R", "G", "B", "A" };
+    img.alpha_channel = 3;
+    for (int y = 20; y < img.height; ++y)  // flat below row 20: compressible
+        for (int i = 0; i < img.width * 4; ++i)
+            img.row(y)[i] = 0.25f;
+    for (DataFormat df : { DataFormat::float32, DataFormat::half }) {
+        WriteOptions o;
+        o.data_format = df;
+        o.compression = "rle";  // OpenEXR's C++ encoder
+        write_image(dir.file("rle.exr"), img, o);
+        Image ref = read_image(dir.file("rle.exr"));
+        for (std::string c : { "zip", "zips", "none", "zip:2" }) {
+            o.compression = c;
+            write_image(dir.file(c + ".exr"), img, o);
+            Imf::InputFile in(dir.file(c + ".exr").c_str());
+            EXPECT_FALSE(in.header().hasTileDescription()) << c;
+            EXPECT_EQ(in.header().compression(), c == "none"   ? Imf::NO_COMPRESSION
+                                                 : c == "zips" ? Imf::ZIPS_COMPRESSION
+                                                               : Imf::ZIP_COMPRESSION);
+            Image back = read_image(dir.file(c + ".exr"));
+            EXPECT_TRUE(std::equal(back.pixels.begin(), back.pixels.end(), ref.pixels.begin()))
+                << c;
+            if (df == DataFormat::float32)
+                EXPECT_TRUE(std::equal(back.pixels.begin(), back.pixels.end(), img.pixels.begin()))
+                    << c;
+        }
+    }
 }
 
 TEST(IO, TiledExrCarriesMetadata)
