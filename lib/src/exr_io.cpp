@@ -7,6 +7,7 @@
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <stdexcept>
 
 #include <Imath/half.h>
 #include <OpenEXR/Iex.h>
@@ -413,12 +414,12 @@ struct ExrWriter::Direct {
         if (ctx)
             exr_finish(&ctx);
     }
+    // Messages without a file name: the caller names the file the user
+    // asked for (`path` is a temporary name beside it).
     void check(exr_result_t r) const
     {
         if (r != EXR_ERR_SUCCESS)
-            throw Error(path, "cannot write: "
-                                  + (error.empty() ? std::string(exr_get_default_error_message(r))
-                                                   : error));
+            throw std::runtime_error(error.empty() ? exr_get_default_error_message(r) : error);
     }
     static void on_error(exr_const_context_t c, exr_result_t, const char* msg)
     {
@@ -521,15 +522,15 @@ void ExrWriter::Direct::open(const Imf::Header& h, const std::vector<std::string
         else if (auto* e = dynamic_cast<const Imf::EnvmapAttribute*>(&a))
             check(exr_attr_set_envmap(ctx, part, n, exr_envmap_t(e->value())));
         else
-            throw Error(path, std::string("internal: no core writer for attribute ") + n);
+            throw std::logic_error(std::string("internal: no core writer for attribute ") + n);
     }
     check(exr_write_header(ctx));
     if (tile_w > 0) {
         int nx = 0, ny = 0;
         check(exr_get_tile_levels(ctx, part, &nx, &ny));
         if (nx != int(levels.size()))
-            throw Error(path, "internal: " + std::to_string(levels.size())
-                                  + " levels given, the file needs " + std::to_string(nx));
+            throw std::logic_error("internal: " + std::to_string(levels.size())
+                                   + " levels given, the file needs " + std::to_string(nx));
     }
 }
 
@@ -593,8 +594,8 @@ void ExrWriter::Direct::write_scanlines(int y0, int width, int rows, std::size_t
     const int height = levels[0].second;
     // Every caller writes whole images; bands would have to be whole chunks.
     if (y0 % lines != 0 || (rows % lines != 0 && y0 + rows != height))
-        throw Error(path, "internal: scanline bands must be whole chunks of "
-                              + std::to_string(lines) + " rows");
+        throw std::logic_error("internal: scanline bands must be whole chunks of "
+                               + std::to_string(lines) + " rows");
     const std::size_t stride = pixel * std::size_t(width);
     const int count          = (rows + lines - 1) / lines;
     for (int c0 = 0; c0 < count; c0 += int(chunk_group)) {

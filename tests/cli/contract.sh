@@ -125,6 +125,24 @@ test_read_only_output_folder_exits_1() {
     assertEquals "nothing in the folder" "" "$(ls -A ro)"
 }
 
+test_full_disk_exits_1_leaving_nothing() {
+    # A 16 KiB tmpfs fills up mid-write; needs root and a kernel that lets
+    # this container mount (skipped otherwise).
+    set -- $(valid_size)
+    make_color_exr big.exr $(($1 * 8)) $(($2 * 8))
+    mkdir full
+    if [ "$(id -u)" != 0 ] || ! mount -t tmpfs -o size=16k tmpfs full 2>/dev/null; then
+        startSkipping
+    fi
+    snapshot
+    run "$T" big.exr -o full/out.exr
+    assert_clean_failure 1 "$TOOL"
+    assert_stderr_contains "full/out.exr"
+    assert_stderr_contains "No space left"
+    assertEquals "nothing in the full folder" "" "$(ls -A full)"
+    umount full 2>/dev/null
+}
+
 test_failure_keeps_the_existing_output() {
     valid_input in.exr
     echo old >out.exr
