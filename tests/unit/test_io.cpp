@@ -230,29 +230,6 @@ TEST(IO, NaNInALaterBandIsReportedWhereItIs)
     }
 }
 
-TEST(IO, ExrCarriesMetadataAndNoClock)
-{
-    TempDir dir;
-    Image img = texkit_test::random_image(4, 4, 3);
-    img.metadata.strings["texkit:note"] = "hello";
-    img.metadata.ints["texkit:count"]   = 7;
-    img.metadata.floats["texkit:offset"] = { 0.25f, 0.5f, 0.75f };
-    WriteOptions w;
-    w.software = "texkit test";
-    write_image(dir.file("m.exr"), img, w);
-    auto in = OIIO::ImageInput::open(dir.file("m.exr"));
-    ASSERT_TRUE(in);
-    const OIIO::ImageSpec& s = in->spec();
-    EXPECT_EQ(s.get_string_attribute("texkit:note"), "hello");
-    EXPECT_EQ(s.get_int_attribute("texkit:count"), 7);
-    EXPECT_EQ(s.get_string_attribute("Software"), "texkit test");
-    EXPECT_EQ(s.get_string_attribute("DateTime"), "");
-    const OIIO::ParamValue* p = s.find_attribute("texkit:offset");
-    ASSERT_TRUE(p);
-    ASSERT_EQ(p->type().numelements() * p->nvalues(), 3);
-    EXPECT_EQ(static_cast<const float*>(p->data())[2], 0.75f);
-}
-
 // Tiled EXRs with no or ZIP compression are encoded by texkit (packing,
 // predictor, libdeflate) and written through OpenEXR's core library. OpenEXR's
 // C++ reader must read back what OpenEXR's own encoder (rle) stores for the
@@ -383,7 +360,9 @@ TEST(IO, ScanlineExrChunksReadBackThroughOpenEXR)
     }
 }
 
-TEST(IO, TiledExrCarriesMetadata)
+// Both EXR writers (texkit's chunks for zip, OpenEXR's C++ one for rle),
+// scanline and tiled, store the same attributes and no clock.
+TEST(IO, ExrCarriesMetadataAndNoClock)
 {
     TempDir dir;
     Image img = texkit_test::random_image(40, 20, 3);
@@ -392,28 +371,34 @@ TEST(IO, TiledExrCarriesMetadata)
     img.metadata.floats["texkit:offset"] = { 0.25f, 0.5f, 0.75f };
     img.metadata.floats["texkit:scale"]  = { 2.0f };
     img.metadata.ints["envmap"]          = 0;
-    WriteOptions w;
-    w.software   = "texkit test";
-    w.tile_width = w.tile_height = 16;
-    write_image(dir.file("m.exr"), img, w);
-    auto in = OIIO::ImageInput::open(dir.file("m.exr"));
-    ASSERT_TRUE(in);
-    const OIIO::ImageSpec& s = in->spec();
-    EXPECT_EQ(s.tile_width, 16);
-    EXPECT_EQ(s.get_string_attribute("compression"), "zip");
-    EXPECT_EQ(s.get_string_attribute("texkit:note"), "hello");
-    EXPECT_EQ(s.get_int_attribute("texkit:count"), 7);
-    EXPECT_EQ(s.get_float_attribute("texkit:scale"), 2.0f);
-    EXPECT_EQ(s.get_string_attribute("Software"), "texkit test");
-    EXPECT_EQ(s.get_string_attribute("DateTime"), "");
-    const OIIO::ParamValue* p = s.find_attribute("texkit:offset");
-    ASSERT_TRUE(p);
-    ASSERT_EQ(p->type().numelements() * p->nvalues(), 3);
-    EXPECT_EQ(static_cast<const float*>(p->data())[2], 0.75f);
-    Imf::TiledInputFile exr(dir.file("m.exr").c_str());
-    EXPECT_TRUE(exr.header().findTypedAttribute<Imf::EnvmapAttribute>("envmap"));
-    Image back = read_image(dir.file("m.exr"));
-    EXPECT_EQ(back.pixels, img.pixels);
+    for (std::string compression : { "zip", "rle" })
+        for (int tile : { 0, 16 }) {
+            SCOPED_TRACE(compression + " tile " + std::to_string(tile));
+            WriteOptions w;
+            w.software    = "texkit test";
+            w.compression = compression;
+            w.tile_width = w.tile_height = tile;
+            write_image(dir.file("m.exr"), img, w);
+            auto in = OIIO::ImageInput::open(dir.file("m.exr"));
+            ASSERT_TRUE(in);
+            const OIIO::ImageSpec& s = in->spec();
+            EXPECT_EQ(s.tile_width, tile);
+            EXPECT_EQ(s.get_string_attribute("compression"), compression);
+            EXPECT_EQ(s.get_string_attribute("texkit:note"), "hello");
+            EXPECT_EQ(s.get_int_attribute("texkit:count"), 7);
+            EXPECT_EQ(s.get_float_attribute("texkit:scale"), 2.0f);
+            EXPECT_EQ(s.get_string_attribute("Software"), "texkit test");
+            EXPECT_EQ(s.get_string_attribute("DateTime"), "");
+            const OIIO::ParamValue* p = s.find_attribute("texkit:offset");
+            ASSERT_TRUE(p);
+            ASSERT_EQ(p->type().numelements() * p->nvalues(), 3);
+            EXPECT_EQ(static_cast<const float*>(p->data())[2], 0.75f);
+            in->close();
+            Imf::InputFile exr(dir.file("m.exr").c_str());
+            EXPECT_TRUE(exr.header().findTypedAttribute<Imf::EnvmapAttribute>("envmap"));
+            Image back = read_image(dir.file("m.exr"));
+            EXPECT_EQ(back.pixels, img.pixels);
+        }
 }
 
 TEST(IO, ContentDecidesTheFormatNotTheName)
