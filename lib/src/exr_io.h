@@ -1,9 +1,12 @@
 // Direct OpenEXR reading and writing, used by io.cpp for .exr files.
-// OpenEXR decompresses and compresses blocks on its own thread pool when
-// many blocks go through one readPixels/writeTiles call, and reads into and
-// writes from our buffers without a whole-image copy; OIIO's generic path
-// does neither. Rows are read and written in bands, so a pipeline need not
-// hold a whole level in memory.
+// OpenEXR decompresses blocks on its own thread pool when many go through
+// one readPixels call, and reads into our buffers without a whole-image
+// copy; OIIO's generic path does neither. Files written with no or ZIP
+// compression (the default) are encoded by texkit itself on its thread pool
+// (exr_chunk.h: libdeflate, twice zlib's speed) and written through
+// OpenEXR's core library; other compressions go through OpenEXR's C++
+// writer. Rows are read and written in bands, so a pipeline need not hold a
+// whole level in memory.
 #pragma once
 
 #include <map>

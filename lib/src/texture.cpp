@@ -98,8 +98,8 @@ void make_in_memory(RowReader& reader, const std::string& output,
 }
 
 // Reads bands on a thread of its own, a few ahead of the consumer, so that
-// decompressing the input overlaps compressing the output (each already
-// parallel inside OpenEXR; together they keep every core busy). Bands come
+// decompressing the input (on OpenEXR's pool) overlaps compressing the
+// output (on texkit's); together they keep every core busy. Bands come
 // out in order, so the result does not depend on timing.
 class BandPrefetcher {
 public:
