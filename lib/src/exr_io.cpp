@@ -287,6 +287,11 @@ int ExrReader::envmap() const
     return a ? int(a->value()) : -1;
 }
 
+bool is_exr_file(const std::string& path)
+{
+    return Imf::isOpenExrFile(path.c_str());
+}
+
 std::vector<Image> read_exr_lower_levels(const std::string& path, const Image& level0,
                                          const Limits& limits)
 {

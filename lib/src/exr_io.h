@@ -71,6 +71,9 @@ private:
     std::unique_ptr<Imf_3_1::InputFile> file_;
 };
 
+// Whether the file is an OpenEXR file (by its magic number).
+bool is_exr_file(const std::string& path);
+
 // The levels below level 0 of a MIPMAP tiled EXR (mkmip's output), each
 // like `level0` (channels by name, in its order) at the level's size; empty
 // when the file has one level or RIPMAP levels. Throws Error.

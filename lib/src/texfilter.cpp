@@ -485,6 +485,17 @@ bool span_at(const Vec2* p, int n, double v, double& lo, double& hi)
 
 namespace {
 
+// out[0..width] (x C channels): the running sums of one row of texels,
+// out[0] = 0.
+void prefix_row(const float* in, int width, int C, double* out)
+{
+    for (int c = 0; c < C; ++c)
+        out[c] = 0;
+    for (int x = 0; x < width; ++x)
+        for (int c = 0; c < C; ++c)
+            out[(x + 1) * C + c] = out[x * C + c] + in[x * C + c];
+}
+
 AreaTable zero_table(int width, int height, int channels)
 {
     AreaTable t;
@@ -503,13 +514,8 @@ AreaTable area_table(const Image& img)
     const int W = img.width + 1, C = img.channels;
     // Row prefix sums in parallel, then the columns, in a fixed order.
     parallel_for(0, img.height, [&](int64_t y0, int64_t y1) {
-        for (int64_t y = y0; y < y1; ++y) {
-            double* out = &t.sums[std::size_t(y + 1) * W * C];
-            const float* in = img.row(int(y));
-            for (int x = 0; x < img.width; ++x)
-                for (int c = 0; c < C; ++c)
-                    out[(x + 1) * C + c] = out[x * C + c] + in[x * C + c];
-        }
+        for (int64_t y = y0; y < y1; ++y)
+            prefix_row(img.row(int(y)), img.width, C, &t.sums[std::size_t(y + 1) * W * C]);
     }, 16);
     parallel_for(0, int64_t(W) * C, [&](int64_t i0, int64_t i1) {
         for (int y = 1; y <= img.height; ++y) {
@@ -682,15 +688,8 @@ void Texture::prepare(FilterKind filter, const AreaTable* sat)
     if ((filter == FilterKind::box || filter == FilterKind::exact) && row_prefix_.empty()) {
         row_prefix_.resize(std::size_t(W) * b.height * C);
         parallel_for(0, b.height, [&](int64_t y0, int64_t y1) {
-            for (int64_t y = y0; y < y1; ++y) {
-                double* out = &row_prefix_[std::size_t(y) * W * C];
-                const float* in = b.row(int(y));
-                for (int c = 0; c < C; ++c)
-                    out[c] = 0;
-                for (int x = 0; x < b.width; ++x)
-                    for (int c = 0; c < C; ++c)
-                        out[(x + 1) * C + c] = out[x * C + c] + in[x * C + c];
-            }
+            for (int64_t y = y0; y < y1; ++y)
+                prefix_row(b.row(int(y)), b.width, C, &row_prefix_[std::size_t(y) * W * C]);
         }, 16);
     }
     const bool area = filter == FilterKind::box || filter == FilterKind::sat

@@ -1,7 +1,6 @@
 // texfilter's whole run: read, build what the filters need, render, compare,
 // write.
 #include <cmath>
-#include <cstdio>
 #include <memory>
 
 #include "exr_io.h"
@@ -13,17 +12,6 @@
 namespace texkit::tf {
 
 namespace {
-
-bool is_exr_file(const std::string& path)
-{
-    std::FILE* f = std::fopen(path.c_str(), "rb");
-    unsigned char magic[4] = {};
-    bool exr = f && std::fread(magic, 1, 4, f) == 4 && magic[0] == 0x76 && magic[1] == 0x2f
-               && magic[2] == 0x31 && magic[3] == 0x01;
-    if (f)
-        std::fclose(f);
-    return exr;
-}
 
 bool needs_pyramid(FilterKind f)
 {
@@ -37,8 +25,8 @@ bool needs_pyramid(FilterKind f)
 std::vector<Image> file_levels(const std::string& path, const Image& base,
                                const ReadOptions& read)
 {
-    if (path == "-" || base.colorspace != base.source_colorspace || !is_exr_file(path))
-        return {};
+    if (path == "-" || base.colorspace != base.source_colorspace)
+        return {};  // (not an EXR: no lower levels either)
     std::vector<Image> lower = detail::read_exr_lower_levels(path, base, read.limits);
     auto sizes = mip_sizes(base.width, base.height);
     if (lower.size() + 1 != sizes.size())
@@ -65,14 +53,14 @@ AreaTable read_sat(const std::string& path, const Image& base, const ReadOptions
     if (h.source_format != DataFormat::uint32) {
         Image table = reader.read_band(h.height);
         // The subtracted means (texkit:sat_offset): only EXR carries them.
-        if (path != "-" && is_exr_file(path))
+        if (path != "-" && detail::is_exr_file(path))
             table.metadata.floats = detail::ExrReader(path, nullptr).texkit_floats();
         return area_table_from_sat(table, base, path);
     }
     if (base.source_format != DataFormat::uint8 && base.source_format != DataFormat::uint16)
         throw Error(path, "is a uint32 table of 8-bit or 16-bit codes, but the texture is "
                           "not 8-bit or 16-bit");
-    if (path == "-" || !is_exr_file(path))
+    if (path == "-" || !detail::is_exr_file(path))
         throw Error(path, "a uint32 table must be an EXR file to be read exactly "
                           "(mksat ... -o TABLE.exr)");
     const uint64_t bytes = uint64_t(h.width) * uint64_t(h.height) * h.channels * 4;
@@ -139,11 +127,7 @@ TexFilterReport texfilter(const std::string& texture, const std::string& output,
         throw Error(texture, "is too large for the box, sat and exact filters' tables under "
                              "--max-memory");
 
-    Wrap2D wrap = job.wrap;
-    if (!job.wrap_given) {
-        Wrap w = job.have_quad ? Wrap::black : Wrap::periodic;
-        wrap   = { w, w };
-    }
+    const Wrap2D wrap = job.wrap;
     std::unique_ptr<Warp> warp;
     if (!job.uvmap.empty())
         warp = std::make_unique<UVMapWarp>(uv, base.width, base.height);

@@ -131,7 +131,6 @@ int main(int argc, char** argv)
             job.width  = w;
             job.height = h;
         }
-        job.wrap_given = wrap.given();
         job.wrap = wrap.resolve(job.have_quad ? texkit::Wrap::black : texkit::Wrap::periodic);
         if (!job.sat_file.empty() && job.render.filter != tf::FilterKind::sat
             && reference != "sat")

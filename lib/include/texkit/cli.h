@@ -100,7 +100,6 @@ uint64_t parse_size(const std::string& text);
 // tools that sample outside the image declare them.
 struct WrapOptions {
     std::string both, s, t;
-    bool given() const { return !both.empty() || !s.empty() || !t.empty(); }
     // The modes asked for, `fallback` where none was (throws a usage Error).
     Wrap2D resolve(Wrap fallback) const;
 };

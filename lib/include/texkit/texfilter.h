@@ -242,8 +242,8 @@ struct TexFilterJob {
     std::array<Vec2, 4> quad;
     Camera camera;                    // when neither quad nor uvmap is given
     std::string uvmap;
-    Wrap2D wrap;
-    bool wrap_given = false;          // else periodic for scenes, black for quads
+    Wrap2D wrap;                      // outside the texture (the tool's default:
+                                      // periodic for scenes, black for quads)
     RenderOptions render;
     std::string sat_file;
     std::string reference;            // filter name; "" = none
