@@ -157,22 +157,17 @@ public:
     void write(const std::string& name, const std::string& file_path,
                const std::vector<const Image*>& levels, const std::string& fmt,
                DataFormat df, const WriteOptions& opts, const std::string& colorspace,
-               const std::string& date, std::vector<unsigned char>* memory) override
+               const std::string& date) override
     {
         auto out = OIIO::ImageOutput::create(fmt);
         if (!out)
             throw Error(name, "no writer for format " + fmt);
-        OIIO::Filesystem::IOVecOutput proxy(memory ? *memory : scratch_);
-        if (memory && !out->supports("ioproxy"))
-            throw Error(name, "format " + fmt + " cannot be written to standard output");
-        if (memory)
-            out->set_ioproxy(&proxy);
         bool mip = levels.size() > 1;
         if (mip && !out->supports("mipmap") && !out->supports("multiimage"))
             throw Error(name, "format " + fmt + " cannot store MIP levels; use .exr or .tx");
         if (opts.tile_width > 0 && !out->supports("tiles"))
             throw Error(name, "format " + fmt + " cannot store tiles");
-        const std::string path = memory ? "stdout." + fmt : file_path;
+        const std::string& path = file_path;
         for (std::size_t li = 0; li < levels.size(); ++li) {
             const Image& img = *levels[li];
             OIIO::ImageSpec spec(img.width, img.height, img.channels, to_typedesc(df));
@@ -211,13 +206,9 @@ public:
 
     void write_tiff_table(const std::string& name, const std::string& file_path,
                           const Image& proto, DataFormat type, const void* data,
-                          const WriteOptions& opts, const std::string& date,
-                          std::vector<unsigned char>* memory) override
+                          const WriteOptions& opts, const std::string& date) override
     {
         auto out = OIIO::ImageOutput::create("tiff");
-        OIIO::Filesystem::IOVecOutput proxy(memory ? *memory : scratch_);
-        if (memory)
-            out->set_ioproxy(&proxy);
         OIIO::ImageSpec spec(proto.width, proto.height, proto.channels, to_typedesc(type));
         spec.channelnames = proto.channel_names;
         spec.attribute("compression", opts.compression.empty() ? "zip" : opts.compression);
@@ -226,8 +217,7 @@ public:
         spec.attribute("DateTime", date);
         for (auto& kv : proto.metadata.strings)
             spec.attribute(kv.first, kv.second);
-        const std::string path = memory ? "stdout.tif" : file_path;
-        if (!out->open(path, spec) || !out->write_image(to_typedesc(type), data) || !out->close())
+        if (!out->open(file_path, spec) || !out->write_image(to_typedesc(type), data) || !out->close())
             throw Error(name, "cannot write: " + out->geterror());
     }
 
@@ -253,7 +243,6 @@ public:
     }
 
 private:
-    std::vector<unsigned char> scratch_;  // IOVecOutput needs a vector even when unused
     std::unique_ptr<OIIO::ColorConfig> config_;
     std::once_flag once_;
 

@@ -1,9 +1,15 @@
 #include "texkit/cli.h"
 
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <iostream>
+#include <sstream>
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <OpenColorIO/OpenColorABI.h>  // version macros only
@@ -26,10 +32,46 @@ extern "C" void on_fatal_signal(int sig)
     std::raise(sig);
 }
 
+// Every signal whose default ends the process: named temporaries (only
+// where the filesystem has no unnamed files) are removed first. A signal
+// the caller ignores (nohup's SIGHUP, a shell's SIGPIPE) stays ignored: then
+// a closed pipe is an EPIPE error, exit 1.
 void install_signal_handlers()
 {
-    for (int sig : { SIGINT, SIGTERM, SIGHUP, SIGPIPE })
-        std::signal(sig, on_fatal_signal);
+    for (int sig : { SIGHUP, SIGINT, SIGQUIT, SIGTERM, SIGPIPE, SIGALRM, SIGUSR1, SIGUSR2,
+                     SIGXCPU, SIGXFSZ, SIGVTALRM, SIGPROF, SIGABRT, SIGSEGV, SIGBUS, SIGFPE,
+                     SIGILL, SIGTRAP, SIGSYS }) {
+        struct sigaction old {};
+        if (sigaction(sig, nullptr, &old) != 0 || old.sa_handler == SIG_IGN)
+            continue;
+        struct sigaction sa {};
+        sa.sa_handler = on_fatal_signal;
+        sigemptyset(&sa.sa_mask);
+        sigaction(sig, &sa, nullptr);
+    }
+}
+
+// A closed standard descriptor would be taken by the next file opened (an
+// output could land on "stdout"): hold each closed one with /dev/null,
+// opened the wrong way round so that using it fails as it would have.
+void hold_closed_std_descriptors()
+{
+    for (int fd = 0; fd <= 2; ++fd)
+        if (fcntl(fd, F_GETFD) < 0 && errno == EBADF) {
+            int n = open("/dev/null", fd == 0 ? O_WRONLY : O_RDONLY);
+            if (n >= 0 && n != fd) {
+                dup2(n, fd);
+                close(n);
+            }
+        }
+}
+
+// Whatever went to stdout must have arrived: --help into a full disk is a
+// failure.
+bool stdout_ok()
+{
+    std::cout.flush();
+    return std::fflush(stdout) == 0 && !std::ferror(stdout) && std::cout.good();
 }
 
 std::string basename_of(const std::string& s)
@@ -40,19 +82,65 @@ std::string basename_of(const std::string& s)
 
 }  // namespace
 
+double parse_number(const std::string& option, const std::string& text, double lo, double hi,
+                    bool integer)
+{
+    auto range = [&] {
+        std::ostringstream r;
+        r << (integer ? "a whole number from " : "a number from ") << lo << " to " << hi;
+        return r.str();
+    };
+    const char* b = text.c_str();
+    char* end     = nullptr;
+    errno         = 0;
+    double v      = std::strtod(b, &end);
+    bool plain = !text.empty() && !std::isspace(static_cast<unsigned char>(text[0]))
+                 && text.find_first_of("xXpP") == std::string::npos;  // no hex floats
+    if (!plain || end == b || *end != '\0' || !std::isfinite(v) || errno == ERANGE
+        || (integer && (v != std::floor(v) || text.find_first_of(".eE") != std::string::npos))
+        || v < lo || v > hi)
+        throw usage_error(option + ": '" + text + "' is not " + range());
+    return v;
+}
+
+std::vector<double> parse_numbers(const std::string& option, const std::string& text,
+                                  std::size_t count, double lo, double hi,
+                                  const std::string& form)
+{
+    std::vector<double> v;
+    std::size_t start = 0;
+    for (;;) {
+        std::size_t comma = text.find(',', start);
+        std::string item  = text.substr(start, comma == std::string::npos ? std::string::npos
+                                                                          : comma - start);
+        v.push_back(parse_number(option, item, lo, hi));
+        if (comma == std::string::npos)
+            break;
+        start = comma + 1;
+    }
+    if (v.size() != count)
+        throw usage_error(option + " takes " + std::to_string(count) + " numbers, " + form
+                          + "; got " + std::to_string(v.size()));
+    return v;
+}
+
+std::pair<int, int> parse_dimensions(const std::string& option, const std::string& text, int max)
+{
+    auto x = text.find('x');
+    if (x == std::string::npos)
+        throw usage_error(option + " takes WxH, e.g. 256x256; got '" + text + "'");
+    return { int(parse_number(option, text.substr(0, x), 1, max, true)),
+             int(parse_number(option, text.substr(x + 1), 1, max, true)) };
+}
+
 uint64_t parse_size(const std::string& text)
 {
-    if (text.empty())
-        throw usage_error("empty size");
+    // Digits, an optional fraction, an optional unit: no exponents, no hex.
     std::size_t pos = 0;
-    double value    = 0;
-    try {
-        value = std::stod(text, &pos);
-    } catch (...) {
-        throw usage_error("cannot read size '" + text + "' (e.g. 512M, 8G)");
-    }
-    std::string unit = text.substr(pos);
-    double scale     = 1;
+    while (pos < text.size() && (std::isdigit(static_cast<unsigned char>(text[pos])) || text[pos] == '.'))
+        ++pos;
+    std::string number = text.substr(0, pos), unit = text.substr(pos);
+    double scale = 1;
     if (unit == "K" || unit == "k" || unit == "KiB")
         scale = 1024.0;
     else if (unit == "M" || unit == "m" || unit == "MiB")
@@ -60,10 +148,28 @@ uint64_t parse_size(const std::string& text)
     else if (unit == "G" || unit == "g" || unit == "GiB")
         scale = 1024.0 * 1024 * 1024;
     else if (!unit.empty() && unit != "B")
+        number.clear();
+    if (number.empty() || std::count(number.begin(), number.end(), '.') > 1
+        || number == ".")
         throw usage_error("cannot read size '" + text + "' (e.g. 512M, 8G)");
-    if (!(value > 0) || value * scale > 1e18)
-        throw usage_error("size '" + text + "' is out of range");
-    return uint64_t(value * scale);
+    double bytes = std::strtod(number.c_str(), nullptr) * scale;
+    if (!(bytes >= 1) || bytes > double(1ull << 60))
+        throw usage_error("size '" + text + "' is out of range (1 byte to 1024P)");
+    return uint64_t(bytes);
+}
+
+CLI::Validator number_in(double lo, double hi, bool integer)
+{
+    return CLI::Validator(
+        [=](std::string& value) {
+            try {
+                parse_number("value", value, lo, hi, integer);
+                return std::string();
+            } catch (const Error& e) {
+                return std::string(e.what()).substr(std::string("value: ").size());
+            }
+        },
+        std::string());  // the option's own help states the range
 }
 
 Tool::Tool(std::string name, std::string description, int inputs)
@@ -86,7 +192,7 @@ Tool::Tool(std::string name, std::string description, int inputs)
     a.add_flag("-q,--quiet", common_.quiet, "Print errors only")->group(g);
     a.add_option("--threads", common_.threads,
                  "Worker threads, 0 = one per core (output is the same for any value)")
-        ->type_name("N")->check(CLI::NonNegativeNumber)->group(g);
+        ->type_name("N")->check(number_in(0, max_threads, true))->group(g);
     a.add_option("--format", common_.format,
                  "Output file format (exr, tif, tx, png, jpg, hdr, ...), "
                  "default from the extension")
@@ -171,6 +277,16 @@ void Tool::validate()
                               + "'; it would destroy it");
     if (!c.max_memory.empty())
         limits_.max_memory = parse_size(c.max_memory);
+    source_date();  // a bad SOURCE_DATE_EPOCH fails here, before any work
+    if (!c.output.empty() && !c.compression.empty()) {
+        WriteOptions w;
+        w.format      = c.format;
+        w.compression = c.compression;
+        if (c.output != "-" || !c.format.empty())
+            check_compression(c.output, w);
+    }
+    if (!c.colorconfig.empty())
+        note_input_file(c.colorconfig);
     parse_fixnan(c.fixnan);
     if (!c.data_format.empty())
         parse_data_format(c.data_format);
@@ -228,17 +344,25 @@ Progress Tool::progress()
 int Tool::run(int argc, char** argv, const std::function<void()>& body)
 {
     install_signal_handlers();
+    hold_closed_std_descriptors();
     if (argc <= 1) {
         std::string u = "usage: " + name_ + " [options] INPUT -o OUTPUT\n"
                         + "Try '" + name_ + " --help' for more information.\n";
         std::fwrite(u.data(), 1, u.size(), stderr);
         return usage;
     }
+    auto finished = [&](int code) {
+        if (!stdout_ok()) {
+            print(std::string("cannot write standard output: ") + std::strerror(errno));
+            return int(failure);
+        }
+        return code;
+    };
     try {
         app_->parse(argc, argv);
     } catch (const CLI::CallForHelp&) {
         std::cout << app_->help();
-        return success;
+        return finished(success);
     } catch (const CLI::ParseError& e) {
         print(e.what());
         print("try '" + name_ + " --help' for more information");
@@ -250,7 +374,7 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body)
                   << OIIO_VERSION_PATCH << ", OpenEXR "
                   << OPENEXR_VERSION_STRING << ", OpenColorIO "
                   << OCIO_VERSION << "\n";
-        return success;
+        return finished(success);
     }
     // Provenance without absolute paths: file arguments keep their base name.
     // Options that cannot change the output are left out, so the bytes do not
@@ -269,10 +393,14 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body)
         software_ += " " + basename_of(a);
     }
 
-    std::string file;
     try {
+        // Every output of the run appears at the end, together, or none.
+        OutputGroup outputs;
         validate();
         body();
+        if (!stdout_ok())
+            throw Error("-", std::string("cannot write standard output: ") + std::strerror(errno));
+        outputs.publish();
         return success;
     } catch (const Error& e) {
         std::string where = e.file().empty() ? "" : e.file() + ": ";

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
-#include <unistd.h>
 
 #include "texkit/error.h"
 #include "texkit/parallel.h"
@@ -764,19 +763,14 @@ void write_environment(const std::string& output, std::vector<Image> images, Lay
     if (layout == Layout::faces) {
         if (!has_face_pattern(output))
             throw usage_error("--layout faces needs an output name with '%' for +X, -X, ...");
-        // Each face is written atomically; if one fails, the ones this run
-        // wrote are removed so no partial set is left.
+        // The six faces appear together or not at all.
+        OutputGroup faces;
         for (int f = 0; f < 6; ++f) {
-            try {
-                Image& face = images[std::size_t(f)];
-                tag_envmap(face, layout, conv, proj, format);
-                write_image(face_file(output, f), face, write);
-            } catch (...) {
-                for (int g = 0; g < f; ++g)
-                    unlink(face_file(output, g).c_str());
-                throw;
-            }
+            Image& face = images[std::size_t(f)];
+            tag_envmap(face, layout, conv, proj, format);
+            write_image(face_file(output, f), face, write);
         }
+        faces.publish();
         return;
     }
     Image out = layout == Layout::latlong ? std::move(images.at(0))

@@ -59,27 +59,6 @@ private:
     uint64_t pos_ = 0;
 };
 
-class MemoryOStream : public Imf::OStream {
-public:
-    explicit MemoryOStream(std::vector<unsigned char>& d)
-        : Imf::OStream("stdout"), data_(d)
-    {
-    }
-    void write(const char c[], int n) override
-    {
-        if (pos_ + uint64_t(n) > data_.size())
-            data_.resize(pos_ + uint64_t(n));
-        std::memcpy(data_.data() + pos_, c, std::size_t(n));
-        pos_ += uint64_t(n);
-    }
-    uint64_t tellp() override { return pos_; }
-    void seekp(uint64_t pos) override { pos_ = pos; }
-
-private:
-    std::vector<unsigned char>& data_;
-    uint64_t pos_ = 0;
-};
-
 // "zip", "zip:6", "dwaa:45", ... -> header compression settings.
 void set_compression(Imf::Header& h, const std::string& spec)
 {
@@ -405,7 +384,6 @@ void ExrReader::read_rows_as(int y0, int y1, const std::vector<std::string>& nam
 struct ExrWriter::Direct {
     exr_context_t ctx = nullptr;
     std::string path, error;
-    std::vector<unsigned char>* memory = nullptr;
     bool zip      = false;
     int zip_level = -1;
     int tile_w = 0, tile_h = 0;  // 0: a scanline file
@@ -431,15 +409,6 @@ struct ExrWriter::Direct {
         void* self = nullptr;
         if (exr_get_user_data(c, &self) == EXR_ERR_SUCCESS && self)
             static_cast<Direct*>(self)->error = msg ? msg : "";
-    }
-    static int64_t to_memory(exr_const_context_t, void* self, const void* buf, uint64_t n,
-                             uint64_t offset, exr_stream_error_func_ptr_t)
-    {
-        auto& m = *static_cast<Direct*>(self)->memory;
-        if (offset + n > m.size())
-            m.resize(offset + n);
-        std::memcpy(m.data() + offset, buf, n);
-        return int64_t(n);
     }
     void open(const Imf::Header& h, const std::vector<std::string>& names, Imf::PixelType pt);
     void write(int level, int y0, int width, int rows, int channels, int esize,
@@ -468,8 +437,6 @@ void ExrWriter::Direct::open(const Imf::Header& h, const std::vector<std::string
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
     init.error_handler_fn          = &on_error;
     init.user_data                 = this;
-    if (memory)
-        init.write_fn = &to_memory;
     check(exr_start_write(&ctx, path.c_str(), EXR_WRITE_FILE_DIRECTLY, &init));
     // Names over 31 bytes need OpenEXR 1.7's long-name flag; set it only then.
     bool long_names = std::any_of(names.begin(), names.end(),
@@ -627,12 +594,12 @@ void ExrWriter::Direct::write(int level, int y0, int width, int rows, int channe
         write_scanlines(y0, width, rows, pixel, esize, raw);
 }
 
-ExrWriter::ExrWriter(const std::string& path, std::vector<unsigned char>* memory,
+ExrWriter::ExrWriter(const std::string& path,
                      const std::vector<std::pair<int, int>>& levels,
                      const Image& proto, DataFormat df, const WriteOptions& opts,
                      const std::vector<std::pair<std::string, std::string>>& attributes,
                      bool reserve_average)
-    : path_(path), memory_(memory), channels_(proto.channels),
+    : path_(path), channels_(proto.channels),
       names_(proto.channel_names), reserve_average_(reserve_average)
 {
     Imf::setGlobalThreadCount(io_threads());
@@ -666,36 +633,31 @@ ExrWriter::ExrWriter(const std::string& path, std::vector<unsigned char>* memory
     const bool direct = h.compression() == Imf::NO_COMPRESSION
                         || h.compression() == Imf::ZIP_COMPRESSION
                         || h.compression() == Imf::ZIPS_COMPRESSION;
-    if (memory && !direct)
-        stream_ = std::make_unique<MemoryOStream>(*memory);
     if (direct) {
         direct_            = std::make_unique<Direct>();
         direct_->path      = path;
-        direct_->memory    = memory;
         direct_->zip       = h.compression() != Imf::NO_COMPRESSION;
         direct_->zip_level = h.zipCompressionLevel();
         direct_->tile_w    = std::max(0, opts.tile_width);
         direct_->tile_h    = opts.tile_height > 0 ? opts.tile_height : direct_->tile_w;
         direct_->levels    = levels;
         if (levels.size() > 1 && direct_->tile_w == 0)
-            throw Error(path, "MIP levels need a tiled file");
+            throw std::logic_error("MIP levels need a tiled file");
         direct_->open(h, names_, pt);
     } else if (opts.tile_width > 0) {
         int tw = opts.tile_width, th = opts.tile_height > 0 ? opts.tile_height : tw;
         h.setTileDescription(Imf::TileDescription(
             tw, th, levels.size() > 1 ? Imf::MIPMAP_LEVELS : Imf::ONE_LEVEL,
             Imf::ROUND_DOWN));
-        tiled_ = memory ? std::make_unique<Imf::TiledOutputFile>(*stream_, h, Imf::globalThreadCount())
-                        : std::make_unique<Imf::TiledOutputFile>(path.c_str(), h, Imf::globalThreadCount());
+        tiled_ = std::make_unique<Imf::TiledOutputFile>(path.c_str(), h, Imf::globalThreadCount());
         if (tiled_->numLevels() != int(levels.size()))
-            throw Error(path, "internal: " + std::to_string(levels.size())
+            throw std::logic_error("internal: " + std::to_string(levels.size())
                                   + " levels given, the file needs "
                                   + std::to_string(tiled_->numLevels()));
     } else {
         if (levels.size() > 1)
-            throw Error(path, "MIP levels need a tiled file");
-        scan_ = memory ? std::make_unique<Imf::OutputFile>(*stream_, h, Imf::globalThreadCount())
-                       : std::make_unique<Imf::OutputFile>(path.c_str(), h, Imf::globalThreadCount());
+            throw std::logic_error("MIP levels need a tiled file");
+        scan_ = std::make_unique<Imf::OutputFile>(path.c_str(), h, Imf::globalThreadCount());
     }
 }
 
@@ -811,33 +773,22 @@ void ExrWriter::finish(const std::vector<double>& average)
     direct_.reset();
     tiled_.reset();  // closes the file, writing the offset tables
     scan_.reset();
-    stream_.reset();
     if (!reserve_average_)
         return;
     std::string text = average_color_text(average);
-    std::vector<unsigned char> head;
-    std::fstream f;
-    if (memory_) {
-        head.assign(memory_->begin(), memory_->begin() + std::min<std::size_t>(memory_->size(), 1 << 16));
-    } else {
-        f.open(path_, std::ios::in | std::ios::out | std::ios::binary);
-        head.resize(1 << 16);
-        f.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()));
-        head.resize(std::size_t(f.gcount()));
-        f.clear();
-    }
+    std::vector<unsigned char> head(1 << 16);
+    std::fstream f(path_, std::ios::in | std::ios::out | std::ios::binary);
+    f.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()));
+    head.resize(std::size_t(f.gcount()));
+    f.clear();
     std::size_t at = 0, size = 0;
     if (!find_string_attribute(head, "oiio:AverageColor", at, size) || size != text.size())
-        throw Error(path_, "internal: reserved average colour not found in the header");
-    if (memory_) {
-        std::memcpy(memory_->data() + at, text.data(), size);
-    } else {
-        f.seekp(std::streamoff(at));
-        f.write(text.data(), std::streamsize(size));
-        f.flush();
-        if (!f)
-            throw Error(path_, "cannot write the average colour");
-    }
+        throw std::runtime_error("internal: reserved average colour not found in the header");
+    f.seekp(std::streamoff(at));
+    f.write(text.data(), std::streamsize(size));
+    f.flush();
+    if (!f)
+        throw std::runtime_error("cannot write the average colour");
 }
 
 }  // namespace texkit::detail

@@ -84,12 +84,12 @@ std::vector<Image> read_exr_lower_levels(const std::string& path, const Image& l
 // level by level, each level in bands of whole tile rows, top to bottom.
 class ExrWriter {
 public:
-    // `path`: the file to create, or `memory` to encode into. `levels`: the
+    // `path`: the file to create (errors leave naming it to the caller,
+    // who knows the name the user gave). `levels`: the
     // size of each level (one entry: a plain image). `attributes`: header
     // strings. With `reserve_average`, an "oiio:AverageColor" string of
     // fixed width is reserved in the header and filled in by finish().
-    ExrWriter(const std::string& path, std::vector<unsigned char>* memory,
-              const std::vector<std::pair<int, int>>& levels, const Image& proto,
+    ExrWriter(const std::string& path, const std::vector<std::pair<int, int>>& levels, const Image& proto,
               DataFormat df, const WriteOptions& opts,
               const std::vector<std::pair<std::string, std::string>>& attributes,
               bool reserve_average);
@@ -104,8 +104,6 @@ public:
 
 private:
     std::string path_;
-    std::vector<unsigned char>* memory_;
-    std::unique_ptr<Imf_3_1::OStream> stream_;
     std::unique_ptr<Imf_3_1::TiledOutputFile> tiled_;
     std::unique_ptr<Imf_3_1::OutputFile> scan_;
     // Tiled files with no or ZIP compression: chunks encoded by texkit

@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cmath>
 #include <cstring>
 #include <ctime>
 #include <memory>
@@ -14,6 +15,7 @@
 #include <unistd.h>
 
 #include "exr_io.h"
+#include "output_file.h"
 #include "png_io.h"
 #include "plugin.h"
 #include "texkit/error.h"
@@ -22,123 +24,31 @@ namespace texkit {
 
 namespace {
 
-// ---- Temporary outputs, removable from a signal handler -------------------
-
-constexpr int max_temps = 64;
-constexpr int max_path  = 4096;
-char g_temp_paths[max_temps][max_path];
-std::atomic<bool> g_temp_used[max_temps];
-
-int register_temp(const std::string& path)
-{
-    if (path.size() >= max_path)
-        return -1;
-    for (int i = 0; i < max_temps; ++i) {
-        bool expected = false;
-        if (g_temp_used[i].compare_exchange_strong(expected, true)) {
-            std::memcpy(g_temp_paths[i], path.c_str(), path.size() + 1);
-            return i;
-        }
-    }
-    return -1;
-}
-
-void unregister_temp(int slot)
-{
-    if (slot >= 0)
-        g_temp_used[slot].store(false);
-}
-
 std::string errno_text() { return std::strerror(errno); }
-
-std::string dirname_of(const std::string& path)
-{
-    auto slash = path.rfind('/');
-    if (slash == std::string::npos)
-        return ".";
-    if (slash == 0)
-        return "/";
-    return path.substr(0, slash);
-}
-
-std::string basename_of(const std::string& path)
-{
-    auto slash = path.rfind('/');
-    return slash == std::string::npos ? path : path.substr(slash + 1);
-}
-
-// A temporary file beside `final_path`, renamed onto it by commit() and
-// removed by the destructor otherwise.
-class AtomicFile {
-public:
-    explicit AtomicFile(const std::string& final_path) : final_(final_path)
-    {
-        std::string dir = dirname_of(final_path);
-        struct stat st;
-        if (stat(dir.c_str(), &st) != 0)
-            throw Error(final_path, "cannot write: folder " + dir + ": "
-                                        + errno_text());
-        if (!S_ISDIR(st.st_mode))
-            throw Error(final_path, "cannot write: " + dir + " is not a folder");
-        std::string templ = dir + "/." + basename_of(final_path)
-                            + ".texkit-XXXXXX";
-        std::vector<char> buf(templ.begin(), templ.end());
-        buf.push_back('\0');
-        int fd = mkstemp(buf.data());
-        if (fd < 0)
-            throw Error(final_path, "cannot write in folder " + dir + ": "
-                                        + errno_text());
-        temp_ = buf.data();
-        slot_ = register_temp(temp_);
-        // mkstemp makes the file 0600; give it the usual 0666 & ~umask.
-        mode_t mask = umask(0);
-        umask(mask);
-        fchmod(fd, 0666 & ~mask);
-        close(fd);
-    }
-    AtomicFile(const AtomicFile&) = delete;
-    AtomicFile& operator=(const AtomicFile&) = delete;
-    ~AtomicFile()
-    {
-        if (!committed_)
-            unlink(temp_.c_str());
-        unregister_temp(slot_);
-    }
-    const std::string& path() const { return temp_; }
-    void commit()
-    {
-        if (rename(temp_.c_str(), final_.c_str()) != 0)
-            throw Error(final_, "cannot rename the finished output into place: "
-                                    + errno_text());
-        committed_ = true;
-    }
-
-private:
-    std::string final_, temp_;
-    int slot_       = -1;
-    bool committed_ = false;
-};
 
 // ---- Reading --------------------------------------------------------------
 
-std::vector<unsigned char> read_all_stdin(uint64_t max_bytes)
+// A whole stream (stdin, a pipe, a FIFO, a device) into memory, bounded by
+// the memory budget.
+std::vector<unsigned char> read_all(int fd, const std::string& name, uint64_t max_bytes)
 {
+    const char* what = name == "-" ? "standard input" : "the stream";
     std::vector<unsigned char> data;
     unsigned char buf[1 << 16];
     for (;;) {
-        ssize_t n = ::read(0, buf, sizeof buf);
+        ssize_t n = ::read(fd, buf, sizeof buf);
         if (n < 0) {
             if (errno == EINTR)
                 continue;
-            throw Error("-", "cannot read standard input: " + errno_text());
+            throw Error(name, std::string("cannot read ") + what + ": " + errno_text());
         }
         if (n == 0)
             break;
         data.insert(data.end(), buf, buf + n);
         if (data.size() > max_bytes)
-            throw Error("-", "standard input is larger than the memory budget ("
-                                 + std::to_string(max_bytes >> 20)
-                                 + " MiB); raise --max-memory");
+            throw Error(name, std::string(what) + " is larger than the memory budget ("
+                                  + std::to_string(max_bytes >> 20)
+                                  + " MiB); raise --max-memory");
     }
     return data;
 }
@@ -206,22 +116,20 @@ void check_limits(const plugin::Header& spec, const Limits& lim,
                               + " MiB; raise --max-memory");
 }
 
-// $SOURCE_DATE_EPOCH as "YYYY:MM:DD HH:MM:SS" UTC, else "".
-std::string source_date()
+// No codec packs more than about 1000 texels into a byte of file (deflate's
+// limit is 1032:1; even a 1-bit image at that ratio stays far below this
+// bound): a header claiming more describes data that is not there, and
+// allocating for it would only serve a damaged or hostile file.
+void check_plausible(const plugin::Header& spec, uint64_t file_size, const std::string& file)
 {
-    const char* env = std::getenv("SOURCE_DATE_EPOCH");
-    if (!env || !*env)
-        return "";
-    char* end = nullptr;
-    long long t = std::strtoll(env, &end, 10);
-    if (*end != '\0' || t < 0)
-        return "";
-    time_t tt = time_t(t);
-    struct tm tmv;
-    gmtime_r(&tt, &tmv);
-    char buf[32];
-    std::strftime(buf, sizeof buf, "%Y:%m:%d %H:%M:%S", &tmv);
-    return buf;
+    constexpr uint64_t max_ratio = 1u << 20;  // float bytes per byte of file
+    uint64_t bytes = uint64_t(spec.width) * uint64_t(spec.height) * uint64_t(spec.channels) * 4u;
+    if (file_size > 0 && bytes / max_ratio > file_size)
+        throw Error(file, "claims " + std::to_string(spec.width) + "x"
+                              + std::to_string(spec.height) + "x"
+                              + std::to_string(spec.channels) + " texels in a file of "
+                              + std::to_string(file_size)
+                              + " bytes, more than any compression holds: it is damaged");
 }
 
 bool builtin_name(const std::string& n)
@@ -231,13 +139,6 @@ bool builtin_name(const std::string& n)
 }
 
 }  // namespace
-
-void remove_temporary_outputs() noexcept
-{
-    for (int i = 0; i < max_temps; ++i)
-        if (g_temp_used[i].load())
-            unlink(g_temp_paths[i]);
-}
 
 bool same_file(const std::string& a, const std::string& b)
 {
@@ -284,10 +185,40 @@ void RowReader::Impl::open()
 {
     std::string format;
     std::vector<unsigned char> head;  // the first bytes, for sniffing
-    if (path == "-" || in_memory) {
-        if (!in_memory)
-            memory = read_all_stdin(opts.limits.max_memory);
+    uint64_t file_size = 0;
+    if (!in_memory && path != "-") {
+        note_input_file(path);
+        struct stat st;
+        if (stat(path.c_str(), &st) != 0)
+            throw Error(path, errno_text());
+        if (S_ISDIR(st.st_mode))
+            throw Error(path, "is a folder, not an image file");
+        if (access(path.c_str(), R_OK) != 0)
+            throw Error(path, errno_text());
+        if (!S_ISREG(st.st_mode)) {
+            // A pipe, FIFO or device (<(cmd), /dev/stdin): read as a stream,
+            // exactly as "-" is.
+            int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+            if (fd < 0)
+                throw Error(path, errno_text());
+            try {
+                memory = read_all(fd, path, opts.limits.max_memory);
+            } catch (...) {
+                ::close(fd);
+                throw;
+            }
+            ::close(fd);
+            in_memory = true;
+        } else if (st.st_size == 0) {
+            throw Error(path, "file is empty");
+        }
+        file_size = uint64_t(st.st_size);
+    }
+    if (path == "-" && !in_memory) {
+        memory    = read_all(0, path, opts.limits.max_memory);
         in_memory = true;
+    }
+    if (in_memory) {
         const char* what = path == "-" ? "standard input" : "the data";
         if (memory.empty())
             throw Error(path, std::string(what) + " is empty; expected an image");
@@ -297,16 +228,8 @@ void RowReader::Impl::open()
                               "texkit recognises (EXR, PNG, TIFF, JPEG, "
                               "HDR, DPX, GIF, PSD, BMP, PNM)");
         head.assign(memory.begin(), memory.begin() + std::min<std::size_t>(memory.size(), 1 << 16));
+        file_size = memory.size();
     } else {
-        struct stat st;
-        if (stat(path.c_str(), &st) != 0)
-            throw Error(path, errno_text());
-        if (S_ISDIR(st.st_mode))
-            throw Error(path, "is a folder, not an image file");
-        if (st.st_size == 0)
-            throw Error(path, "file is empty");
-        if (access(path.c_str(), R_OK) != 0)
-            throw Error(path, errno_text());
         // The content decides the format, not the name (damaged files and
         // misnamed ones are common in the wild).
         head.resize(1 << 16);
@@ -339,6 +262,9 @@ void RowReader::Impl::open()
         foreign = format == "png" ? detail::open_png(path, mem)
                                   : plugin::oiio(path).open(path, mem, format);
         info    = foreign->header();
+        if (info.format_name == "null")
+            throw Error(path, "is not an image (OpenImageIO's 'null' reader took it "
+                              "by its name); give a real image file");
         if (info.depth > 1)
             throw Error(path, "volume images (depth " + std::to_string(info.depth)
                                   + ") are not supported");
@@ -346,6 +272,7 @@ void RowReader::Impl::open()
             throw Error(path, "deep images are not supported");
         check_limits(info, opts.limits, path);
     }
+    check_plausible(info, file_size, path);
 
     Image& h        = header;
     h.width         = info.width;
@@ -473,7 +400,10 @@ std::string output_format_name(const std::string& path,
 {
     std::string key = format;
     if (key.empty()) {
-        if (path == "-")
+        // Streams (stdout, /dev/..., a FIFO) without an extension get EXR.
+        struct stat st;
+        if (path == "-" || path.rfind("/dev/", 0) == 0
+            || (stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode)))
             return "openexr";
         auto dot = path.rfind('.');
         auto slash = path.rfind('/');
@@ -566,24 +496,101 @@ const Image& encoded(const Image& img, const std::string& cs, Image& tmp)
     return tmp;
 }
 
-void refuse_terminal(const std::string& path)
+// Compressions each output format can store (OIIO's names; EXR's go to
+// OpenEXR), and the range of the level after a colon where there is one.
+struct CompressionRule {
+    const char* format;
+    const char* names;  // space-separated
+    const char* with_level;
+    double lo, hi;
+};
+const CompressionRule compression_rules[] = {
+    { "openexr", "none rle zips zip piz pxr24 b44 b44a dwaa dwab", "zip zips dwaa dwab", 0, 1e6 },
+    { "tiff", "none lzw zip packbits jpeg", "zip jpeg", 1, 100 },
+    { "png", "zip", "zip", 1, 9 },
+    { "jpeg", "jpeg", "jpeg", 1, 100 },
+    { "targa", "none rle", "", 0, 0 },
+    { "hdr", "rle", "", 0, 0 },
+};
+
+}  // namespace
+
+std::string source_date()
 {
-    if (path == "-" && isatty(1))
-        throw usage_error("refusing to write an image to a terminal; "
-                          "redirect standard output or use -o FILE");
+    const char* env = std::getenv("SOURCE_DATE_EPOCH");
+    if (!env || !*env)
+        return "";
+    // Up to the end of year 9999, the last a "YYYY" date can hold.
+    constexpr long long last = 253402300799;
+    char* end = nullptr;
+    errno       = 0;
+    long long t = std::strtoll(env, &end, 10);
+    if (*end != '\0' || errno == ERANGE || t < 0 || t > last || !std::isdigit((unsigned char)*env))
+        throw usage_error(std::string("SOURCE_DATE_EPOCH='") + env
+                          + "' is not a count of seconds from 0 to " + std::to_string(last));
+    time_t tt = time_t(t);
+    struct tm tmv {};
+    if (!gmtime_r(&tt, &tmv))
+        throw usage_error(std::string("SOURCE_DATE_EPOCH='") + env + "' is out of range");
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y:%m:%d %H:%M:%S", &tmv);
+    return buf;
 }
+
+void check_compression(const std::string& path, const WriteOptions& opts)
+{
+    if (opts.compression.empty())
+        return;
+    std::string fmt  = output_format_name(path, opts.format);
+    std::string name = opts.compression, level;
+    auto colon       = name.find(':');
+    if (colon != std::string::npos) {
+        level = name.substr(colon + 1);
+        name  = name.substr(0, colon);
+    }
+    auto has = [](const char* list, const std::string& w) {
+        std::string l = std::string(" ") + list + " ";
+        return !w.empty() && l.find(" " + w + " ") != std::string::npos;
+    };
+    for (const CompressionRule& r : compression_rules) {
+        if (fmt != r.format)
+            continue;
+        if (!has(r.names, name))
+            throw usage_error("--compression '" + opts.compression + "': " + fmt
+                              + " output can store " + r.names);
+        if (colon != std::string::npos) {
+            char* end = nullptr;
+            double v  = std::strtod(level.c_str(), &end);
+            bool zip  = name == "zip" || name == "zips";
+            double lo = fmt == "openexr" && zip ? 1 : r.lo;
+            double hi = zip ? 9 : r.hi;
+            if (!has(r.with_level, name) || level.empty() || *end || !(v >= lo && v <= hi)
+                || (zip && v != std::floor(v)))
+                throw usage_error("--compression '" + opts.compression + "': "
+                                  + (has(r.with_level, name)
+                                         ? "the level after '" + name + ":' must be "
+                                               + std::to_string(int(lo)) + " to "
+                                               + std::to_string(int(hi))
+                                         : "'" + name + "' takes no level"));
+        }
+        return;
+    }
+    throw usage_error("--compression '" + opts.compression + "': " + fmt
+                      + " output has no compression choice");
+}
+
+namespace {
 
 // EXR goes through OpenEXR directly (exr_io.h), each level in one band.
 void write_exr(const std::string& target, const std::string& path,
-               const std::vector<const Image*>& levels, const WriteOptions& opts,
-               std::vector<unsigned char>* memory_out)
+               const std::vector<const Image*>& levels, const WriteOptions& opts)
 {
     DataFormat df = resolve_data_format(target, *levels[0], opts);
     std::string target_cs = stored_colorspace(opts, df);
     std::vector<std::pair<int, int>> sizes;
     for (const Image* img : levels)
         sizes.emplace_back(img->width, img->height);
-    detail::ExrWriter w(path, memory_out, sizes, *levels[0], df, opts,
+    detail::ExrWriter w(path, sizes, *levels[0], df, opts,
                         exr_attributes(*levels[0], target_cs, opts), false);
     for (std::size_t l = 0; l < levels.size(); ++l) {
         Image tmp;
@@ -592,16 +599,14 @@ void write_exr(const std::string& target, const std::string& path,
     w.finish({});
 }
 
-// Writes every level: EXR through OpenEXR, the rest through OIIO (to a
-// file, or to *memory_out for stdout).
+// Writes every level to `file_path`: EXR through OpenEXR, the rest through
+// OIIO. `target` is the name the user gave.
 void write_levels(const std::string& target, const std::string& file_path,
-                  const std::vector<const Image*>& levels,
-                  const WriteOptions& opts,
-                  std::vector<unsigned char>* memory_out)
+                  const std::vector<const Image*>& levels, const WriteOptions& opts)
 {
     std::string fmt = output_format_name(target, opts.format);
     if (fmt == "openexr") {
-        write_exr(target, file_path, levels, opts, memory_out);
+        write_exr(target, file_path, levels, opts);
         return;
     }
     DataFormat df = resolve_data_format(target, *levels[0], opts);
@@ -612,39 +617,17 @@ void write_levels(const std::string& target, const std::string& file_path,
         stored.push_back(&encoded(*levels[li], target_cs, converted[li]));
     bool data = levels[0]->colorspace == "data";
     plugin::oiio(target).write(target, file_path, stored, fmt, df, opts,
-                               data ? std::string() : target_cs, source_date(),
-                               memory_out);
+                               data ? std::string() : target_cs, source_date());
 }
 
-void write_stdout(const std::vector<unsigned char>& bytes)
-{
-    std::size_t done = 0;
-    while (done < bytes.size()) {
-        ssize_t n = ::write(1, bytes.data() + done, bytes.size() - done);
-        if (n < 0) {
-            if (errno == EINTR)
-                continue;
-            throw Error("-", "cannot write standard output: " + errno_text());
-        }
-        done += std::size_t(n);
-    }
-}
-
-// Writes the levels atomically to a file, or fully encoded to stdout.
+// Writes the levels to an output file (which appears when complete).
 void write_any(const std::string& path, const std::vector<const Image*>& levels,
                const WriteOptions& opts)
 {
-    refuse_terminal(path);
+    check_compression(path, opts);
     guarded(path, "write", [&] {
-        if (path == "-") {
-            std::vector<unsigned char> bytes;
-            std::string fmt = output_format_name(path, opts.format);
-            write_levels(path, "stdout." + fmt, levels, opts, &bytes);
-            write_stdout(bytes);
-            return 0;
-        }
-        AtomicFile file(path);
-        write_levels(path, file.path(), levels, opts, nullptr);
+        detail::OutputFile file(path);
+        write_levels(path, file.path(), levels, opts);
         file.commit();
         return 0;
     });
@@ -672,30 +655,22 @@ void write_table(const std::string& path, const Image& proto, DataFormat type,
                           + "' is " + fmt);
     if (fmt == "openexr" && type == DataFormat::float64)
         throw usage_error("EXR has no double type; write a .tif for --type double");
-    refuse_terminal(path);
+    check_compression(path, opts);
     Image meta = like(proto, 0, 0);
     meta.width = proto.width;  // sizes only; no pixels
     meta.height = proto.height;
     guarded(path, "write", [&] {
-        std::vector<unsigned char> memory;
-        std::unique_ptr<AtomicFile> file;
-        if (path != "-")
-            file = std::make_unique<AtomicFile>(path);
-        std::string target = file ? file->path() : "stdout." + fmt;
+        detail::OutputFile file(path);
         if (fmt == "openexr") {
-            detail::ExrWriter w(target, file ? nullptr : &memory,
-                                { { proto.width, proto.height } }, meta, type, opts,
-                                exr_attributes(meta, "data", opts), false);
+            detail::ExrWriter w(file.path(), { { proto.width, proto.height } }, meta, type,
+                                opts, exr_attributes(meta, "data", opts), false);
             w.write_raw_band(0, 0, proto.width, proto.height, data);
             w.finish({});
         } else {
-            plugin::oiio(path).write_tiff_table(path, target, proto, type, data, opts,
-                                                source_date(), file ? nullptr : &memory);
+            plugin::oiio(path).write_tiff_table(path, file.path(), proto, type, data, opts,
+                                                source_date());
         }
-        if (file)
-            file->commit();
-        else
-            write_stdout(memory);
+        file.commit();
         return 0;
     });
 }
@@ -703,11 +678,7 @@ void write_table(const std::string& path, const Image& proto, DataFormat type,
 void write_text(const std::string& path, const std::string& text)
 {
     guarded(path, "write", [&] {
-        if (path == "-") {
-            write_stdout(std::vector<unsigned char>(text.begin(), text.end()));
-            return 0;
-        }
-        AtomicFile file(path);
+        detail::OutputFile file(path);
         FILE* f = std::fopen(file.path().c_str(), "wb");
         if (!f)
             throw Error(path, "cannot write: " + errno_text());
@@ -735,12 +706,10 @@ struct TextureWriter::Impl {
     DataFormat df = DataFormat::float32;
     std::vector<std::pair<int, int>> sizes;
     // EXR: streamed.
-    std::unique_ptr<AtomicFile> file;
-    std::vector<unsigned char> memory;  // for stdout
+    std::unique_ptr<detail::OutputFile> file;
     std::unique_ptr<detail::ExrWriter> exr;
     // Other formats: collected, written by finish().
     std::vector<Image> levels;
-
 };
 
 TextureWriter::TextureWriter(const std::string& path,
@@ -759,14 +728,13 @@ TextureWriter::TextureWriter(const std::string& path,
     if (m.fmt != "openexr" && m.fmt != "tiff")
         throw usage_error("a MIP-mapped texture must be EXR or TIFF; '" + path
                           + "' is " + m.fmt);
-    refuse_terminal(path);
+    check_compression(path, opts);
     guarded(path, "write", [&] {
         if (m.fmt == "openexr") {
-            if (path != "-")
-                m.file = std::make_unique<AtomicFile>(path);
-            m.exr = std::make_unique<detail::ExrWriter>(
-                m.file ? m.file->path() : path, m.file ? nullptr : &m.memory, sizes,
-                m.proto, m.df, opts, exr_attributes(m.proto, m.target_cs, opts), true);
+            m.file = std::make_unique<detail::OutputFile>(path);
+            m.exr  = std::make_unique<detail::ExrWriter>(
+                m.file->path(), sizes, m.proto, m.df, opts,
+                exr_attributes(m.proto, m.target_cs, opts), true);
         } else {
             for (auto& s : sizes)
                 m.levels.push_back(like(proto, s.first, s.second));
@@ -813,10 +781,7 @@ void TextureWriter::finish(const std::vector<double>& average)
         if (m.exr) {
             m.exr->finish(stored_avg);
             m.exr.reset();
-            if (m.file)
-                m.file->commit();
-            else
-                write_stdout(m.memory);
+            m.file->commit();
             return 0;
         }
         std::string text = detail::average_color_text(stored_avg);

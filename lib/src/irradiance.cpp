@@ -10,7 +10,6 @@
 #include <memory>
 #include <sstream>
 
-#include <unistd.h>
 
 #include "texkit/error.h"
 #include "texkit/parallel.h"
@@ -411,6 +410,7 @@ std::vector<Image> evaluate_map(const Image& proto, Layout layout, Convention co
 std::string read_text_file(const std::string& path)
 {
     const std::size_t cap = 16u << 20;
+    note_input_file(path);
     std::ifstream in(path == "-" ? "/dev/stdin" : path, std::ios::binary);
     if (!in)
         throw Error(path, "cannot read: " + std::string(std::strerror(errno)));
@@ -486,6 +486,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                                   const IrradianceJob& job)
 {
     IrradianceReport rep;
+    OutputGroup outputs;
     Layout out_layout = output_layout(output, job.out_layout);
     if (job.sh_out == "-" && output == "-")
         throw usage_error("--sh-out - and -o - cannot both be standard output");
@@ -706,15 +707,9 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         write_environment(output, std::move(images), out_layout, job.convention,
                           Projection::equirect, job.write);
     }
-    if (!job.sh_out.empty()) {
-        try {
-            write_text(job.sh_out, format_sh(sh));
-        } catch (...) {
-            if (output != "-")  // both outputs or neither
-                unlink(output.c_str());
-            throw;
-        }
-    }
+    if (!job.sh_out.empty())
+        write_text(job.sh_out, format_sh(sh));
+    outputs.publish();  // both outputs or neither
     return rep;
 }
 

@@ -50,19 +50,17 @@ public:
     virtual std::unique_ptr<Reader> open(const std::string& path,
                                          const std::vector<unsigned char>* memory,
                                          const std::string& format) = 0;
-    // Writes images (one, or MIP levels) in `fmt` to `file_path`, or to
-    // *memory when it is not null. `error_name` is the name errors use.
+    // Writes images (one, or MIP levels) in `fmt` to `file_path` (a file
+    // that may be seeked). `error_name` is the name errors use.
     // The images are in the encoding `colorspace` ("" for data).
     virtual void write(const std::string& error_name, const std::string& file_path,
                        const std::vector<const Image*>& levels, const std::string& fmt,
                        DataFormat df, const WriteOptions& opts,
-                       const std::string& colorspace, const std::string& date,
-                       std::vector<unsigned char>* memory) = 0;
+                       const std::string& colorspace, const std::string& date) = 0;
     // A table of uint32/float/double values as a TIFF.
     virtual void write_tiff_table(const std::string& error_name, const std::string& file_path,
                                   const Image& proto, DataFormat type, const void* data,
-                                  const WriteOptions& opts, const std::string& date,
-                                  std::vector<unsigned char>* memory) = 0;
+                                  const WriteOptions& opts, const std::string& date) = 0;
     // OpenColorIO through OIIO's ColorConfig (`config`: "" = $OCIO or
     // built-in).
     virtual bool has_colorspace(const std::string& config, const std::string& name) = 0;

@@ -355,7 +355,18 @@ Image williams_layout(const std::vector<Image>& levels)
     if (levels.empty())
         throw Error("", "no levels to lay out");
     const Image& l0 = levels[0];
-    Image out(2 * l0.width, 2 * l0.height, 1);
+    // Each level's 2w x 2h block starts where the one above ends. For a
+    // square power of two they fill 2W x 2H; once one side stops halving
+    // (a 2:1 map's height reaches 1) the blocks run on past it, so the
+    // picture's size is the blocks' extent.
+    int width = 0, height = 0;
+    for (int ox = 0, oy = 0, l = 0; l < int(levels.size()); ++l) {
+        width  = std::max(width, ox + 2 * levels[l].width);
+        height = std::max(height, oy + 2 * levels[l].height);
+        ox += levels[l].width;
+        oy += levels[l].height;
+    }
+    Image out(width, height, 1);
     out.colorspace    = l0.colorspace;
     out.source_format = l0.source_format;
     int ox = 0, oy = 0;  // origin of the current level's 2w x 2h block

@@ -268,6 +268,18 @@ UVMapWarp::UVMapWarp(const Image& uv, int tw, int th) : uv_(uv), sx_(tw), sy_(th
         u_ = plain[0];
         v_ = plain[1];
     }
+    // Infinite or NaN coordinates have no texel to show: refuse them
+    // rather than render them as nothing.
+    for (int y = 0; y < uv.height; ++y)
+        for (int x = 0; x < uv.width; ++x) {
+            const float* p = uv.at(x, y);
+            if (uv.alpha_channel >= 0 && !(p[uv.alpha_channel] > 0))
+                continue;
+            if (!std::isfinite(p[u_]) || !std::isfinite(p[v_]))
+                throw Error("", "the UV image has a non-finite u or v at pixel ("
+                                    + std::to_string(x) + ", " + std::to_string(y)
+                                    + "); texture coordinates must be finite");
+        }
 }
 
 bool UVMapWarp::valid(int x, int y) const
@@ -341,6 +353,46 @@ const std::pair<const char*, FilterKind> filter_names[] = {
 };
 
 }  // namespace
+
+Footprint bound_footprint(Footprint f, int width, int height, Wrap2D wrap, bool shrink)
+{
+    if (shrink && !f.unbounded && f.corners >= 3) {
+        const Bounds b = bounds(f);
+        double s = std::min({ 1.0, width / std::max(b.u1 - b.u0, 1e-300),
+                              height / std::max(b.v1 - b.v0, 1e-300) });
+        if (s < 1) {
+            for (int k = 0; k < f.corners; ++k)
+                f.polygon[k] = { f.centre.x + (f.polygon[k].x - f.centre.x) * s,
+                                 f.centre.y + (f.polygon[k].y - f.centre.y) * s };
+            f.dudx *= s;
+            f.dudy *= s;
+            f.dvdx *= s;
+            f.dvdy *= s;
+        }
+    }
+    // The shift along one axis: whole periods, or whole texels to the edge.
+    auto shift = [&](double c, double lo, double hi, int n, Wrap w) {
+        switch (w) {
+        case Wrap::periodic: return -std::floor(c / n) * n;
+        case Wrap::mirror: return -std::floor(c / (2.0 * n)) * 2.0 * n;
+        default:
+            if (f.corners >= 3 ? lo > n : c > n)
+                return -std::floor((f.corners >= 3 ? lo : c) - n);
+            if (f.corners >= 3 ? hi < 0 : c < 0)
+                return std::floor(-(f.corners >= 3 ? hi : c));
+            return 0.0;
+        }
+    };
+    const Bounds b = f.corners >= 1 ? bounds(f) : Bounds{};
+    const double du = shift(f.centre.x, b.u0, b.u1, width, wrap.s);
+    const double dv = shift(f.centre.y, b.v0, b.v1, height, wrap.t);
+    if (du != 0 || dv != 0) {
+        f.centre = { f.centre.x + du, f.centre.y + dv };
+        for (int k = 0; k < f.corners; ++k)
+            f.polygon[k] = { f.polygon[k].x + du, f.polygon[k].y + dv };
+    }
+    return f;
+}
 
 FilterKind parse_filter_kind(const std::string& n)
 {
@@ -1112,6 +1164,8 @@ Image render(const Texture& tex, const Warp& warp, int width, int height,
     while (std::gcd(stride, units) != 1)
         stride += 2;
     std::vector<uint64_t> unit_reads(units, 0);
+    const bool area_filter = o.filter == FilterKind::box || o.filter == FilterKind::sat
+                             || o.filter == FilterKind::exact;
     auto t0 = std::chrono::steady_clock::now();
     parallel_for(0, units, [&](int64_t k0, int64_t k1) {
         float v[64];
@@ -1127,6 +1181,7 @@ Image render(const Texture& tex, const Warp& warp, int width, int height,
                     std::fill(px, px + out.channels, 0.0f);
                     continue;
                 }
+                f = bound_footprint(f, b.width, b.height, tex.wrap(), area_filter);
                 switch (o.filter) {
                 case FilterKind::point: reads += tex.point(f, v); break;
                 case FilterKind::bilinear: reads += tex.bilinear(f, v); break;

@@ -130,7 +130,11 @@ TexFilterReport texfilter(const std::string& texture, const std::string& output,
     const Wrap2D wrap = job.wrap;
     std::unique_ptr<Warp> warp;
     if (!job.uvmap.empty())
-        warp = std::make_unique<UVMapWarp>(uv, base.width, base.height);
+        try {
+            warp = std::make_unique<UVMapWarp>(uv, base.width, base.height);
+        } catch (const Error& e) {
+            throw Error(job.uvmap, e.what());
+        }
     else if (job.have_quad)
         warp = std::make_unique<PerspectiveWarp>(
             homography_from_quad(base.width, base.height, job.quad));
@@ -164,6 +168,7 @@ TexFilterReport texfilter(const std::string& texture, const std::string& output,
     report.width  = width;
     report.height = height;
     Image result = render(tex, *warp, width, height, job.render, &report.result);
+    OutputGroup outputs;  // --compare and -o: both or neither
     if (have_reference) {
         RenderOptions ro = job.render;
         ro.filter        = ref_filter;
@@ -174,6 +179,7 @@ TexFilterReport texfilter(const std::string& texture, const std::string& output,
             write_image(job.compare_file, comparison_sheet(result, ref), job.write);
     }
     write_image(output, result, job.write);
+    outputs.publish();
     return report;
 }
 

@@ -75,6 +75,7 @@ void make_in_memory(RowReader& reader, const std::string& output,
     } else {
         levels = build_pyramid(std::move(src), opts.pyramid);
     }
+    OutputGroup outputs;  // the level files and the texture: all or none
     if (!opts.levels_pattern.empty()) {
         WriteOptions lo = wo;
         lo.format.clear();
@@ -85,6 +86,7 @@ void make_in_memory(RowReader& reader, const std::string& output,
     if (opts.williams) {  // a plain picture: scanlines, any format
         wo.tile_width = wo.tile_height = 0;
         write_image(output, williams_layout(levels), wo);
+        outputs.publish();
         return;
     }
     Image proto = like(levels[0], 0, 0);
@@ -95,6 +97,7 @@ void make_in_memory(RowReader& reader, const std::string& output,
     for (std::size_t l = 0; l < levels.size(); ++l)
         writer.write_band(int(l), 0, levels[l]);
     writer.finish(mean);
+    outputs.publish();
 }
 
 // Reads bands on a thread of its own, a few ahead of the consumer, so that
@@ -170,6 +173,9 @@ void make_mip_texture(const std::string& input, const std::string& output,
     ro.data        = opts.normal_map;
     RowReader reader(input, ro);
     const Image& hdr = reader.header();
+    if (opts.normal_map && hdr.channels < 3)
+        throw Error(input, "a normal map needs 3 channels (x, y, z); this image has "
+                               + std::to_string(hdr.channels));
 
     WriteOptions wo = opts.write;
     wo.colorspace   = opts.linear ? "linear" : hdr.source_colorspace;

@@ -77,6 +77,20 @@ make_hdr_bomb() {
 }
 have() { command -v "$1" >/dev/null 2>&1; }
 
+# wait_writing PID: waits (up to 8 s) until the process holds its unfinished
+# output open: an unnamed file in WORK (O_TMPFILE, shown as "WORK/#N
+# (deleted)"), or a named ".texkit-" temporary where the filesystem has none.
+wait_writing() {
+    _i=0
+    while [ $_i -lt 400 ]; do
+        ls -l "/proc/$1/fd" 2>/dev/null | grep -q -e "$WORK/#.*(deleted)" -e "$WORK/\.texkit-" && return 0
+        kill -0 "$1" 2>/dev/null || return 1
+        sleep 0.02
+        _i=$((_i + 1))
+    done
+    return 1
+}
+
 # A smooth lat-long that differs in every direction (corner colours).
 make_latlong() {  # FILE W
     oiiotool --pattern "fill:topleft=0.9,0.1,0.2:topright=0.1,0.8,0.3:bottomleft=0.2,0.3,0.9:bottomright=0.8,0.7,0.1" \

@@ -181,21 +181,112 @@ test_texture_system_reads_the_output() {
     assert_rc 0 "testtex samples it: $(stderr_text)"
 }
 
-test_sigterm_mid_run_leaves_nothing() {
+# Killed mid-write by any signal, even one no handler sees (SIGKILL), or by
+# a CPU or file-size limit: the unfinished output was never visible, so
+# nothing is left, and a later run finds nothing to clean up.
+test_every_signal_mid_run_leaves_nothing() {
     make_color_exr in.exr 3000 3000
     snapshot
-    "$T" in.exr -o out.exr --filter lanczos3 2>"$CAP/err" &
-    pid=$!
-    # Wait until the temporary output exists, then stop the run.
-    i=0
-    while [ $i -lt 400 ] && ! ls -A | grep -q '^\.out\.exr\.texkit-'; do
-        sleep 0.02; i=$((i + 1))
+    # Linux's numbers (dash's kill -l does not translate names).
+    for pair in TERM:15 INT:2 HUP:1 QUIT:3 ALRM:14 USR1:10 USR2:12 XCPU:24 ABRT:6 SEGV:11 KILL:9; do
+        sig=${pair%:*} num=${pair#*:}
+        # A background job starts with SIGINT and SIGQUIT ignored (and the
+        # tool keeps what it inherits): give it the defaults.
+        env --default-signal=INT,QUIT "$T" in.exr -o out.exr --filter lanczos3 2>"$CAP/err" &
+        pid=$!
+        wait_writing $pid || fail "SIG$sig: the run never started writing"
+        kill -s "$sig" $pid
+        wait $pid
+        rc=$?
+        assertEquals "SIG$sig: killed by it" $((128 + num)) "$rc"
+        assertEquals "SIG$sig: nothing left" "" "$(new_files)"
     done
-    kill -TERM $pid
+}
+
+test_file_size_and_cpu_limits_leave_nothing() {
+    make_color_exr in.exr 3000 3000
+    snapshot
+    # 1 MiB of file at most (ulimit -f counts 1024-byte blocks): SIGXFSZ.
+    (ulimit -f 1024; exec "$T" in.exr -o out.exr 2>"$CAP/err")
+    rc=$?
+    assertNotEquals "the file-size limit stops it" 0 "$rc"
+    assertEquals "file-size limit: nothing left" "" "$(new_files)"
+    (ulimit -t 1; exec "$T" in.exr -o out.exr --filter lanczos3 --threads 2 2>"$CAP/err")
+    rc=$?
+    if [ $rc -ne 0 ]; then
+        assertEquals "CPU limit: nothing left" "" "$(new_files)"
+    fi
+}
+
+# nohup leaves SIGHUP ignored: the run must keep it ignored and finish.
+test_an_ignored_sighup_stays_ignored() {
+    make_color_exr in.exr 2000 2000
+    (trap '' HUP; exec "$T" in.exr -o out.exr 2>"$CAP/err") &
+    pid=$!
+    wait_writing $pid
+    kill -HUP $pid 2>/dev/null
     wait $pid
     rc=$?
-    assertEquals "killed by SIGTERM" 143 "$rc"
-    assertEquals "nothing left" "" "$(new_files)"
+    assertEquals "finished despite SIGHUP" 0 "$rc"
+    assertTrue "a whole output" "iinfo out.exr >/dev/null"
+}
+
+# With SIGPIPE ignored a closed pipe is an error: exit 1, not a kill.
+test_a_closed_pipe_with_sigpipe_ignored_exits_1() {
+    make_color_exr in.exr 512 512
+    rc=$( (trap '' PIPE; "$T" in.exr -o - 2>"$CAP/err"; echo $? >"$CAP/rc") | head -c 10 >/dev/null; cat "$CAP/rc")
+    assertEquals "exit 1 on EPIPE" 1 "$rc"
+    assert_stderr_contains "Broken pipe"
+}
+
+# Renaming the output's folder mid-run: the file is held by its descriptor
+# and lands, whole, in the folder under its new name.
+test_output_folder_renamed_mid_run() {
+    make_color_exr in.exr 3000 3000
+    mkdir d
+    "$T" in.exr -o d/out.exr 2>"$CAP/err" &
+    pid=$!
+    ls -l /proc/$pid/fd >/dev/null 2>&1
+    i=0
+    while [ $i -lt 400 ] && ! ls -l "/proc/$pid/fd" 2>/dev/null | grep -q "$WORK/d/#"; do
+        sleep 0.02; i=$((i + 1))
+    done
+    mv d e
+    wait $pid
+    rc=$?
+    assertEquals "finished: $(stderr_text)" 0 "$rc"
+    assertTrue "whole, in the renamed folder" "iinfo e/out.exr >/dev/null"
+}
+
+# The --levels files and the texture appear together or not at all: a
+# level file that cannot be written leaves neither the texture nor the
+# levels before it.
+test_levels_and_texture_are_all_or_nothing() {
+    make_color_exr in.exr 64 64
+    mkdir lv
+    chmod 755 lv
+    touch lv/l3.exr && chmod 444 lv/l3.exr && chattr +i lv/l3.exr 2>/dev/null || startSkipping
+    snapshot
+    run "$T" in.exr -o out.exr --levels 'lv/l#.exr'
+    chattr -i lv/l3.exr 2>/dev/null
+    assert_clean_failure 1 mkmip
+    assertEquals "only the old file in lv" "l3.exr" "$(ls -A lv)"
+}
+
+test_williams_layout_of_wide_and_tall_images() {
+    for size in 6x1 2x1 64x32 1x64 64x1 3x17; do
+        oiiotool --pattern noise "$size" 3 -d float -o "in$size.exr"
+        run "$T" "in$size.exr" --layout williams -o "w$size.exr"
+        assert_rc 0 "williams $size"
+    done
+}
+
+test_normal_map_of_one_channel_is_refused() {
+    oiiotool --pattern constant:color=0.5 8x8 1 -d float -o one.exr
+    snapshot
+    run "$T" --normal-map one.exr -o n.exr
+    assert_clean_failure 1 mkmip
+    assert_stderr_contains "3 channels"
 }
 
 run_shunit2

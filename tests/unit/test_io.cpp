@@ -418,6 +418,12 @@ TEST(IO, ContentDecidesTheFormatNotTheName)
 TEST(Png, ReadsWhatOpenImageIOReads)
 {
     texkit_test::TempDir dir;
+    // Debian's ImageMagick by its own path (scripts/install-deps.sh installs
+    // it), checked to be ImageMagick: another `convert` may come first on PATH.
+    const char* imagemagick = "/usr/bin/convert";
+    ASSERT_EQ(std::system((std::string(imagemagick)
+                           + " -version 2>/dev/null | grep -q ImageMagick").c_str()), 0)
+        << imagemagick << " is not ImageMagick; run scripts/install-deps.sh";
     struct Case {
         const char* name;
         int channels;
@@ -444,12 +450,12 @@ TEST(Png, ReadsWhatOpenImageIOReads)
             ASSERT_TRUE(out->write_image(OIIO::TypeFloat, src.pixels.data()));
             out->close();
         }
-        if (c.convert && std::system("command -v convert >/dev/null") == 0) {
+        if (c.convert) {
             // A palette image needs few colours: posterise first.
             std::string f = dir.file(std::string(c.name) + "-im.png");
             std::string opts = c.convert;
             std::string prefix = opts.substr(opts.rfind(' ') + 1);
-            std::string cmd = "convert '" + files[0] + "' -posterize 4 "
+            std::string cmd = std::string(imagemagick) + " '" + files[0] + "' -posterize 4 "
                               + opts.substr(0, opts.rfind(' ')) + " '" + prefix + f + "'";
             ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
             files.push_back(f);

@@ -214,6 +214,41 @@ TEST(Pyramid, WilliamsLayoutPlacesPlanesInQuadrants)
     EXPECT_EQ(w.at(7, 7)[0], 0.0f);   // nothing below 1x1
 }
 
+// Every aspect ratio, square to 64:1 both ways (a 2:1 lat-long map wrote
+// past the picture once its height reached 1): each level's planes land in
+// its own block, whole and unclipped, and no two blocks overlap.
+TEST(Pyramid, WilliamsLayoutHoldsEveryLevelAtAnyAspectRatio)
+{
+    for (int a = 1; a <= 64; ++a)
+        for (bool wide : { true, false }) {
+            int w = wide ? a : 1, h = wide ? 1 : a;
+            if (a > 1 && a % 2 == 1 && a > 9)
+                continue;  // odd sizes beyond 9 add nothing the small ones miss
+            Image src = random_image(w * 3, h * 3, 3, uint32_t(a));
+            auto levels = build_pyramid(src, {});
+            Image out   = williams_layout(levels);
+            std::vector<int> owner(out.pixel_count(), -1);
+            int ox = 0, oy = 0;
+            for (std::size_t l = 0; l < levels.size(); ++l) {
+                const Image& lv = levels[l];
+                int qx[3] = { 0, lv.width, 0 }, qy[3] = { 0, 0, lv.height };
+                for (int p = 0; p < 3; ++p)
+                    for (int y = 0; y < lv.height; ++y)
+                        for (int x = 0; x < lv.width; ++x) {
+                            int X = ox + qx[p] + x, Y = oy + qy[p] + y;
+                            ASSERT_LT(X, out.width) << w * 3 << "x" << h * 3 << " level " << l;
+                            ASSERT_LT(Y, out.height) << w * 3 << "x" << h * 3 << " level " << l;
+                            int& o = owner[std::size_t(Y) * out.width + X];
+                            ASSERT_EQ(o, -1) << "blocks overlap at " << X << "," << Y;
+                            o = int(l);
+                            ASSERT_EQ(out.at(X, Y)[0], lv.at(x, y)[p]);
+                        }
+                ox += lv.width;
+                oy += lv.height;
+            }
+        }
+}
+
 TEST(Pyramid, RowResamplerEqualsResampleForEveryFilterAndWrap)
 {
     Image src = random_image(23, 19, 2, 5);

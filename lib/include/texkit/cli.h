@@ -93,8 +93,30 @@ private:
     void validate();
 };
 
-// "8G", "512M", "64K", "1000" (bytes) -> bytes; throws a usage Error.
+// The one reader of numbers on the command line: the whole text must be a
+// finite number in [lo, hi] (a whole number with `integer`); anything else
+// (NaN, infinities, trailing characters, out of range) is a usage Error
+// naming `option` and the range.
+double parse_number(const std::string& option, const std::string& text, double lo, double hi,
+                    bool integer = false);
+// "A,B,C": exactly `count` numbers, each as parse_number reads it; `form`
+// names them in the message ("X,Y,Z").
+std::vector<double> parse_numbers(const std::string& option, const std::string& text,
+                                  std::size_t count, double lo, double hi,
+                                  const std::string& form);
+// "WxH", each a whole number from 1 to `max`.
+std::pair<int, int> parse_dimensions(const std::string& option, const std::string& text,
+                                     int max = 65536);
+// "8G", "512M", "64K", "1000" (bytes) -> bytes, 1 byte to 2^60; throws a
+// usage Error.
 uint64_t parse_size(const std::string& text);
+
+// A CLI11 check that the option's value(s) are numbers as parse_number
+// reads them: app.add_option(...)->check(number_in(0, 1)).
+CLI::Validator number_in(double lo, double hi, bool integer = false);
+
+// The most worker threads --threads takes.
+constexpr int max_threads = 1024;
 
 // --wrap MODE (both axes) with --swrap/--twrap overriding one axis, as the
 // tools that sample outside the image declare them.

@@ -9,10 +9,11 @@
 // sizes comes first) and before any pixel is.
 //
 // Writing: the format comes from WriteOptions::format, else the file's
-// extension; "-" writes EXR unless format says otherwise. Files are written
-// to a temporary file beside the output and renamed into place only when
-// complete; stdout output is encoded fully in memory and written only on
-// success. On failure, nothing is left behind.
+// extension; "-" writes EXR unless format says otherwise. A file is written
+// unnamed in the output's folder and linked into place only when complete
+// (lib/src/output_file.h); standard output, devices and pipes get the
+// whole encoded file only on success, never a partial one. On failure,
+// nothing is left behind.
 #pragma once
 
 #include <cstdint>
@@ -145,11 +146,45 @@ DataFormat resolve_data_format(const std::string& path, const Image& img,
 std::string output_format_name(const std::string& path,
                                const std::string& format);
 
+// Throws a usage Error unless the output format of `path` (and
+// opts.format) can store opts.compression; the message lists what it can.
+void check_compression(const std::string& path, const WriteOptions& opts);
+
+// $SOURCE_DATE_EPOCH as "YYYY:MM:DD HH:MM:SS" UTC, "" when unset; a value
+// that is not a whole number of seconds up to year 9999 is a usage Error.
+std::string source_date();
+
 // True if both paths name the same existing file.
 bool same_file(const std::string& a, const std::string& b);
 
-// Deletes every temporary output file in progress. Async-signal-safe: the
-// CLI calls it from its SIGINT/SIGTERM handler.
+// The outputs of one run appear together or not at all. While a group is
+// open, each finished output waits; publish() puts them all in place, in
+// the order they were finished. A group destroyed unpublished (an error)
+// drops every one of them: nothing the run wrote is left. Groups nest; only
+// the outermost publishes. While a group is open every file read is
+// recorded, and an output that names one (links resolved, by device and
+// inode), or names another output of the run, is a usage Error. The tools
+// open one group around their whole run.
+class OutputGroup {
+public:
+    OutputGroup();
+    ~OutputGroup();
+    OutputGroup(const OutputGroup&) = delete;
+    OutputGroup& operator=(const OutputGroup&) = delete;
+    void publish();
+
+private:
+    bool published_ = false;
+};
+
+// Records a file that is read other than as an image (a text file, a colour
+// config), so that no output of the open group replaces it (a usage Error
+// if one already does).
+void note_input_file(const std::string& path);
+
+// Deletes the named temporary outputs in progress (only filesystems with no
+// unnamed files need them). Async-signal-safe: the CLI calls it from its
+// signal handlers.
 void remove_temporary_outputs() noexcept;
 
 }  // namespace texkit

@@ -66,6 +66,16 @@ struct Bounds {
 };
 Bounds bounds(const Footprint& f);
 
+// The same footprint, moved and sized so that no filter's work depends on
+// where the UVs put it or how large they make it: periodic and mirror
+// footprints move by whole periods next to the texture, clamp and black ones
+// lying wholly off one side move by whole texels up to that edge (the
+// texels they cover keep their values), so every filter's result is the
+// same. With `shrink`, a bounded footprint larger than the texture is
+// scaled about its centre to the texture's size (as EWA shrinks its
+// ellipse): the cost of box, sat and exact stays bounded by the texture.
+Footprint bound_footprint(Footprint f, int width, int height, Wrap2D wrap, bool shrink);
+
 // The part of an output pixel kept before the horizon, in pixels.
 constexpr double HORIZON_MARGIN = 1.0 / 16.0;
 
