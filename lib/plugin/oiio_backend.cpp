@@ -44,6 +44,31 @@ OIIO::TypeDesc to_typedesc(DataFormat f)
     }
 }
 
+// A reader's messages, one line each, repeats dropped, at most three (a
+// damaged file can make a reader say the same thing for every row).
+std::string squeeze(const std::string& text)
+{
+    std::vector<std::string> lines;
+    std::size_t start = 0, more = 0;
+    while (start < text.size()) {
+        std::size_t nl = text.find('\n', start);
+        std::string line = text.substr(start, nl == std::string::npos ? nl : nl - start);
+        start = nl == std::string::npos ? text.size() : nl + 1;
+        if (line.empty() || std::find(lines.begin(), lines.end(), line) != lines.end())
+            continue;
+        if (lines.size() < 3)
+            lines.push_back(line);
+        else
+            ++more;
+    }
+    std::string out;
+    for (const std::string& l : lines)
+        out += (out.empty() ? "" : "; ") + l;
+    if (more)
+        out += "; (" + std::to_string(more) + " more messages)";
+    return out;
+}
+
 std::string oiio_error(const std::string& fallback)
 {
     std::string e = OIIO::geterror();
@@ -96,8 +121,17 @@ public:
     const Header& header() const override { return h_; }
     void read(float* dst) override
     {
-        if (!in_->read_image(0, 0, 0, h_.channels, OIIO::TypeFloat, dst))
-            throw Error(path_, "cannot read pixels: " + oiio_error(in_->geterror()));
+        // Some readers (TIFF, SGI, DDS, PSD) report a short or damaged file
+        // only as an error message while returning success with zeros: any
+        // message means texels are missing.
+        OIIO::geterror();  // drop what the open left
+        bool ok = in_->read_image(0, 0, 0, h_.channels, OIIO::TypeFloat, dst);
+        std::string err = in_->geterror();
+        if (err.empty())
+            err = OIIO::geterror();
+        if (!ok || !err.empty())
+            throw Error(path_, "cannot read every texel: "
+                                   + (err.empty() ? std::string("the reader failed") : squeeze(err)));
         in_->close();
     }
 

@@ -783,8 +783,9 @@ void check_output_budget(uint64_t texels, int channels, const Limits& limits)
 {
     // The rendered images, plus a copy for the layout or the encoding.
     uint64_t bytes = 2 * texels * uint64_t(std::max(1, channels)) * 4;
+    // Exit 1, as an input over the budget: the input's channels decide it.
     if (bytes > limits.max_memory)
-        throw usage_error("the output (" + std::to_string(texels) + " texels of "
+        throw Error("", "the output (" + std::to_string(texels) + " texels of "
                           + std::to_string(channels) + " channels) needs "
                           + std::to_string(bytes >> 20) + " MiB, over the memory budget of "
                           + std::to_string(limits.max_memory >> 20)

@@ -164,8 +164,8 @@ std::vector<std::string> oiio_channel_order(std::vector<std::string> names)
 
 }  // namespace
 
-void exr_precheck(const std::vector<unsigned char>& head, const Limits& limits,
-                  const std::string& file)
+void exr_precheck(const std::vector<unsigned char>& head, uint64_t file_size,
+                  const Limits& limits, const std::string& file)
 {
     std::size_t pos = 8;  // magic and version
     auto int32_at   = [&](std::size_t p) {
@@ -219,7 +219,12 @@ void exr_precheck(const std::vector<unsigned char>& head, const Limits& limits,
             }
             continue;
         }
-        if (size < 0 || pos + std::size_t(size) > head.size())
+        // OpenEXR allocates an attribute's claimed size before reading it.
+        if (size < 0 || uint64_t(size) > file_size || uint64_t(size) > limits.max_memory)
+            throw Error(file, "header attribute '" + name + "' claims " + std::to_string(size)
+                                  + " bytes, more than the file ("
+                                  + std::to_string(file_size) + " bytes) or the memory budget holds");
+        if (pos + std::size_t(size) > head.size())
             return;
         pos += std::size_t(size);
     }

@@ -33,7 +33,7 @@ namespace texkit::detail {
 // OpenEXR allocates offset tables and line buffers for them (damaged files
 // claim data windows of 2^31 texels). Returns quietly when the bytes end
 // early or are not understood: OpenEXR then reports what is wrong.
-void exr_precheck(const std::vector<unsigned char>& head, const Limits& limits,
+void exr_precheck(const std::vector<unsigned char>& head, uint64_t file_size, const Limits& limits,
                   const std::string& file);
 
 // Reads the rows of level 0 of a scanline or tiled EXR, top to bottom.

@@ -18,6 +18,7 @@
 #include "output_file.h"
 #include "png_io.h"
 #include "plugin.h"
+#include "sniff.h"
 #include "texkit/error.h"
 
 namespace texkit {
@@ -53,33 +54,53 @@ std::vector<unsigned char> read_all(int fd, const std::string& name, uint64_t ma
     return data;
 }
 
-// The OIIO format of an in-memory file, from its magic bytes ("" if unknown).
-std::string sniff_format(const std::vector<unsigned char>& d)
+// The formats whose readers would spend unbounded time on a hostile file:
+// a JPEG of thousands of progressive scans, a TIFF of endless (or looping)
+// directories. Counted here, before the reader opens the file.
+void check_structure(const std::string& format, const std::string& path,
+                     const std::vector<unsigned char>* memory, uint64_t size,
+                     const Limits& limits)
 {
-    auto starts = [&](const char* magic, std::size_t n) {
-        return d.size() >= n && std::memcmp(d.data(), magic, n) == 0;
+    if (format != "jpeg" && format != "tiff")
+        return;
+    std::unique_ptr<FILE, int (*)(FILE*)> file(nullptr, &std::fclose);
+    if (!memory) {
+        file.reset(std::fopen(path.c_str(), "rb"));
+        if (!file)
+            throw Error(path, errno_text());
+    }
+    auto read = [&](uint64_t at, unsigned char* out, std::size_t n) {
+        if (memory) {
+            if (at + n > memory->size())
+                return false;
+            std::memcpy(out, memory->data() + at, n);
+            return true;
+        }
+        return fseeko(file.get(), off_t(at), SEEK_SET) == 0
+               && std::fread(out, 1, n, file.get()) == n;
     };
-    if (starts("\x76\x2f\x31\x01", 4))
-        return "openexr";
-    if (starts("\x89PNG", 4))
-        return "png";
-    if (starts("II*\0", 4) || starts("MM\0*", 4))
-        return "tiff";
-    if (starts("\xff\xd8\xff", 3))
-        return "jpeg";
-    if (starts("#?RADIANCE", 10) || starts("#?RGBE", 6))
-        return "hdr";
-    if (starts("SDPX", 4) || starts("XPDS", 4))
-        return "dpx";
-    if (starts("GIF8", 4))
-        return "gif";
-    if (starts("8BPS", 4))
-        return "psd";
-    if (starts("BM", 2))
-        return "bmp";
-    if (d.size() >= 2 && d[0] == 'P' && d[1] >= '1' && d[1] <= '6')
-        return "pnm";
-    return "";
+    if (format == "tiff") {
+        int n = detail::tiff_directories(read, size);
+        if (n < 0)
+            throw Error(path, "its TIFF directories form a loop: the file is damaged");
+        if (n > detail::max_tiff_directories)
+            throw Error(path, "has more than " + std::to_string(detail::max_tiff_directories)
+                                  + " TIFF directories; texkit reads at most that many");
+        return;
+    }
+    std::vector<unsigned char> whole;
+    if (!memory) {
+        if (size > limits.max_memory)
+            throw Error(path, "the JPEG file is larger than the memory budget; raise --max-memory");
+        whole.resize(std::size_t(size));
+        if (!read(0, whole.data(), whole.size()))
+            throw Error(path, "cannot read: " + errno_text());
+    }
+    int scans = detail::jpeg_scans(memory ? *memory : whole);
+    if (scans > detail::max_jpeg_scans)
+        throw Error(path, "is a JPEG of more than " + std::to_string(detail::max_jpeg_scans)
+                              + " scans (each costs a pass over the whole image); encoders "
+                                "write about ten: the file is damaged or hostile");
 }
 
 void check_limits(const plugin::Header& spec, const Limits& lim,
@@ -222,7 +243,7 @@ void RowReader::Impl::open()
         const char* what = path == "-" ? "standard input" : "the data";
         if (memory.empty())
             throw Error(path, std::string(what) + " is empty; expected an image");
-        format = sniff_format(memory);
+        format = detail::sniff_format(memory);
         if (format.empty())
             throw Error(path, std::string(what) + " is not an image format "
                               "texkit recognises (EXR, PNG, TIFF, JPEG, "
@@ -239,15 +260,16 @@ void RowReader::Impl::open()
         } else {
             head.clear();
         }
-        format = sniff_format(head);
+        format = detail::sniff_format(head);
     }
     const std::vector<unsigned char>* mem = in_memory ? &memory : nullptr;
+    check_structure(format, path, mem, file_size, opts.limits);
 
     plugin::Header info;
     if (format == "openexr") {
         // Sizes first, from texkit's own reading of the header: OpenEXR
         // sizes its tables and buffers from them before we could check.
-        detail::exr_precheck(head, opts.limits, path);
+        detail::exr_precheck(head, file_size, opts.limits, path);
         exr  = std::make_unique<detail::ExrReader>(path, mem);
         info = exr->header_info();
         check_limits(info, opts.limits, path);

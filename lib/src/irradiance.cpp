@@ -507,6 +507,12 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                           "--ggx or --shade");
     if (job.mips && out_layout != Layout::latlong && out_layout != Layout::vstrip)
         throw usage_error("--mips writes a lat-long or a vstrip MIP chain");
+    if (job.mips) {
+        std::string fmt = output_format_name(output, job.write.format);
+        if (fmt != "openexr" && fmt != "tiff")
+            throw usage_error("--mips writes a MIP-mapped texture: .exr, .tx or .tif (or "
+                              "--format exr|tif); '" + output + "' is " + fmt);
+    }
     if (!job.sh_in.empty() && (ggx || job.mips))
         throw usage_error("--ggx and --mips need an environment image, not --sh-in");
     const int w = out_layout == Layout::latlong ? job.width : job.face_size;

@@ -367,6 +367,9 @@ void make_normal_map(const std::string& input, const std::string& output,
     check_wrap(job.normal.wrap);
     if (job.normal.scale == 0 || !std::isfinite(job.normal.scale))
         throw usage_error("--scale must be a finite non-zero number");
+    if (job.slopes && (job.two_channel || !enc.empty()))
+        throw usage_error(std::string("--slopes writes the six float slope channels; it takes no ")
+                          + (job.two_channel ? "--two-channel" : "--encoding"));
     ReadOptions ro = job.read;
     ro.data        = true;
     Image src      = read_image(input, ro);

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <string>
 
 #include <png.h>
 
@@ -48,6 +49,41 @@ extern "C" void png_read_bytes(png_structp png, png_bytep out, png_size_t n)
         png_error(png, "the file ends early (truncated)");
 }
 
+// Every chunk's length against the bytes that follow it, before libpng
+// sees the file: libpng allocates a chunk's claimed length before reading
+// it (a 44-byte file claiming a 2 GB text chunk took 2 GB), whatever
+// png_set_chunk_malloc_max says. False with `why` set if one lies.
+bool chunks_fit(PngState* s, uint64_t file_size, std::string& why)
+{
+    uint64_t pos = 8;  // after the signature
+    unsigned char head[8];
+    auto read_at = [&](uint64_t at, unsigned char* out, std::size_t n) {
+        if (s->data) {
+            if (at + n > s->size)
+                return false;
+            std::memcpy(out, s->data + at, n);
+            return true;
+        }
+        return std::fseek(s->file, long(at), SEEK_SET) == 0 && std::fread(out, 1, n, s->file) == n;
+    };
+    while (pos + 8 <= file_size && read_at(pos, head, 8)) {
+        uint64_t length = uint64_t(head[0]) << 24 | uint64_t(head[1]) << 16
+                          | uint64_t(head[2]) << 8 | head[3];
+        std::string type(reinterpret_cast<char*>(head + 4), 4);
+        if (pos + 12 + length > file_size) {
+            why = "chunk " + type + " claims " + std::to_string(length)
+                  + " bytes, more than the file has left";
+            return false;
+        }
+        if (type == "IEND")
+            break;
+        pos += 12 + length;
+    }
+    if (s->file)
+        std::rewind(s->file);
+    return true;
+}
+
 // png_read_info with the transformations texkit wants: palettes and small
 // grey depths expanded to 8 bits, tRNS to an alpha channel, interlacing
 // undone. False with s->error set on failure.
@@ -84,6 +120,14 @@ public:
         } else if (!(s_.file = std::fopen(path.c_str(), "rb"))) {
             throw Error(path, "cannot open it");
         }
+        uint64_t file_size = s_.size;
+        if (s_.file && std::fseek(s_.file, 0, SEEK_END) == 0) {
+            file_size = uint64_t(std::ftell(s_.file));
+            std::rewind(s_.file);
+        }
+        std::string why;
+        if (!chunks_fit(&s_, file_size, why))
+            throw Error(path, "not a readable PNG: " + why);
         s_.png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &s_, png_failed, png_warned);
         if (s_.png)
             s_.info = png_create_info_struct(s_.png);

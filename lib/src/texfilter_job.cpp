@@ -3,6 +3,8 @@
 #include <cmath>
 #include <memory>
 
+#include <sys/stat.h>
+
 #include "exr_io.h"
 
 #include "texkit/error.h"
@@ -12,6 +14,14 @@
 namespace texkit::tf {
 
 namespace {
+
+// Only a regular file can be opened a second time (for its MIP levels or
+// its table's exact values); a stream ("-", a FIFO) is read once.
+bool reopenable(const std::string& path)
+{
+    struct stat st;
+    return path != "-" && stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
+}
 
 bool needs_pyramid(FilterKind f)
 {
@@ -25,7 +35,7 @@ bool needs_pyramid(FilterKind f)
 std::vector<Image> file_levels(const std::string& path, const Image& base,
                                const ReadOptions& read)
 {
-    if (path == "-" || base.colorspace != base.source_colorspace)
+    if (!reopenable(path) || base.colorspace != base.source_colorspace)
         return {};  // (not an EXR: no lower levels either)
     std::vector<Image> lower = detail::read_exr_lower_levels(path, base, read.limits);
     auto sizes = mip_sizes(base.width, base.height);
@@ -53,15 +63,15 @@ AreaTable read_sat(const std::string& path, const Image& base, const ReadOptions
     if (h.source_format != DataFormat::uint32) {
         Image table = reader.read_band(h.height);
         // The subtracted means (texkit:sat_offset): only EXR carries them.
-        if (path != "-" && detail::is_exr_file(path))
+        if (reopenable(path) && detail::is_exr_file(path))
             table.metadata.floats = detail::ExrReader(path, nullptr).texkit_floats();
         return area_table_from_sat(table, base, path);
     }
     if (base.source_format != DataFormat::uint8 && base.source_format != DataFormat::uint16)
         throw Error(path, "is a uint32 table of 8-bit or 16-bit codes, but the texture is "
                           "not 8-bit or 16-bit");
-    if (path == "-" || !detail::is_exr_file(path))
-        throw Error(path, "a uint32 table must be an EXR file to be read exactly "
+    if (!reopenable(path) || !detail::is_exr_file(path))
+        throw Error(path, "a uint32 table must be an EXR file (not a stream) to be read exactly "
                           "(mksat ... -o TABLE.exr)");
     const uint64_t bytes = uint64_t(h.width) * uint64_t(h.height) * h.channels * 4;
     if (bytes > opts.limits.max_memory)

@@ -239,4 +239,129 @@ test_eight_runs_at_once_into_one_folder() {
     done
 }
 
+# Outputs that are not regular files are streams: a device or FIFO is
+# written to, never replaced; /dev/full is a write error.
+test_device_fifo_and_stdout_outputs_stay_what_they_are() {
+    [ "$(id -u)" = 0 ] || startSkipping  # only root could replace /dev/null
+    valid_input in.exr
+    "$T" in.exr -o ref.exr 2>/dev/null
+    snapshot
+    run "$T" in.exr -o /dev/null
+    assert_rc 0 "$TOOL -o /dev/null"
+    assertTrue "/dev/null is still a device" "[ -c /dev/null ]"
+    run "$T" in.exr -o /dev/full
+    assert_rc 1 "$TOOL -o /dev/full"
+    assert_stderr_contains "No space left"
+    assertTrue "/dev/full is still a device" "[ -c /dev/full ]"
+    "$T" in.exr -o /dev/stdout >"$CAP/stdout.exr" 2>"$CAP/err"
+    assertEquals "-o /dev/stdout exits 0: $(stderr_text)" 0 $?
+    assertTrue "/dev/stdout carries the image" "idiff -fail 0 ref.exr '$CAP/stdout.exr' >/dev/null"
+    mkfifo "$CAP/fifo"
+    cat "$CAP/fifo" >"$CAP/fifo.exr" &
+    reader=$!
+    run "$T" in.exr -o "$CAP/fifo"
+    wait $reader
+    assert_rc 0 "$TOOL -o FIFO"
+    assertTrue "the FIFO is still a FIFO" "[ -p '$CAP/fifo' ]"
+    assertTrue "the FIFO carried the image" "idiff -fail 0 ref.exr '$CAP/fifo.exr' >/dev/null"
+    assertEquals "nothing new in the folder" "" "$(new_files)"
+}
+
+# A FIFO and /dev/stdin on a pipe are read as streams, like '-'.
+test_fifo_and_dev_stdin_inputs_are_streams() {
+    valid_input in.exr
+    "$T" in.exr -o ref.exr 2>/dev/null
+    mkfifo fifo.exr
+    cat in.exr >fifo.exr &
+    run "$T" fifo.exr -o a.exr
+    assert_rc 0 "$TOOL FIFO"
+    run_stdin in.exr "$T" /dev/stdin -o b.exr
+    assert_rc 0 "$TOOL /dev/stdin"
+    assertTrue "FIFO input gives the same image" "idiff -fail 0 ref.exr a.exr >/dev/null"
+    assertTrue "/dev/stdin gives the same image" "idiff -fail 0 ref.exr b.exr >/dev/null"
+}
+
+test_output_through_a_link_to_the_input_is_refused() {
+    valid_input in.exr
+    ln -s in.exr link.exr
+    before=$(cksum <in.exr)
+    snapshot
+    run "$T" in.exr -o link.exr
+    assert_clean_failure 2 "$TOOL"
+    assertEquals "input untouched" "$before" "$(cksum <in.exr)"
+    assertTrue "the link is still a link" "[ -L link.exr ]"
+}
+
+# A legal 244-byte name: the unfinished output has no name of its own.
+test_a_long_output_name_works() {
+    valid_input in.exr
+    name=$(printf 'x%.0s' $(seq 1 240)).exr
+    run "$T" in.exr -o "$name"
+    assert_rc 0 "$TOOL -o (244 bytes)"
+    assertEquals "just the input and the output" "2" "$(ls -A | wc -l)"
+}
+
+test_killed_mid_run_leaves_nothing() {
+    set -- $(valid_size)
+    make_color_exr big.exr $(($1 * 64)) $(($2 * 64))
+    snapshot
+    "$T" big.exr -o out.exr 2>"$CAP/err" &
+    pid=$!
+    if wait_writing $pid; then
+        kill -KILL $pid
+        wait $pid
+        assertEquals "killed" 137 $?
+    else
+        wait $pid  # done before we could catch it writing
+    fi
+    [ -e out.exr ] && assertTrue "a finished output is whole" "iinfo out.exr >/dev/null"
+    assertEquals "no temporary left" "" "$(new_files | grep -v '^out.exr$')"
+}
+
+test_help_and_version_into_a_full_or_closed_stdout_exit_1() {
+    for opt in --help --version; do
+        "$T" $opt >/dev/full 2>"$CAP/err"
+        assertEquals "$opt >/dev/full" 1 $?
+        "$T" $opt >&- 2>"$CAP/err"
+        assertEquals "$opt >&-" 1 $?
+        assert_stderr_contains "cannot write standard output"
+    done
+}
+
+test_source_date_epoch() {
+    valid_input in.exr
+    SOURCE_DATE_EPOCH=1700000000 "$T" in.exr -o out.exr 2>/dev/null && mv out.exr a.exr
+    SOURCE_DATE_EPOCH=1700000000 "$T" in.exr -o out.exr 2>/dev/null && mv out.exr b.exr
+    assertTrue "a date gives the same bytes every run" "cmp -s a.exr b.exr"
+    snapshot
+    for bad in 99999999999999999 -5 12abc 253402300800; do
+        SOURCE_DATE_EPOCH=$bad run "$T" in.exr -o c.exr
+        assert_clean_failure 2 "$TOOL"
+        assert_stderr_contains "SOURCE_DATE_EPOCH"
+    done
+}
+
+test_compression_the_format_cannot_store_is_a_usage_error() {
+    valid_input in.exr
+    snapshot
+    for case in "x.tif piz" "x.tif b44" "x.tif bogus" "x.png bogus" "x.exr bogus" "x.exr zip:12" "x.tif none:3"; do
+        set -- $case
+        case $TOOL in mkmip) [ "${1#*.}" = png ] && continue ;; esac  # a texture is EXR or TIFF
+        run "$T" in.exr -o "$1" --compression "$2"
+        assert_clean_failure 2 "$TOOL"
+        assert_stderr_contains "--compression"
+    done
+}
+
+test_numbers_refuse_nan_infinities_and_garbage() {
+    valid_input in.exr
+    snapshot
+    for opt in "--threads 100000" "--threads 2x" "--threads nan" "--max-memory 0x10" \
+        "--max-memory 1e-30" "--max-memory 0" "--max-memory 5Q"; do
+        # shellcheck disable=SC2086
+        run "$T" in.exr -o out.exr $opt
+        assert_clean_failure 2 "$TOOL"
+    done
+}
+
 run_shunit2

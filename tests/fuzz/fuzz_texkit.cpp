@@ -46,7 +46,7 @@ void read_exr(const std::vector<unsigned char>& bytes)
 
 void precheck(const std::vector<unsigned char>& bytes)
 {
-    texkit::detail::exr_precheck(bytes, small_limits(), "fuzz.exr");
+    texkit::detail::exr_precheck(bytes, bytes.size(), small_limits(), "fuzz.exr");
 }
 
 // An image header of the fuzzed size and envmap tag through layout

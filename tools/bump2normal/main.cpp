@@ -22,7 +22,7 @@ int main(int argc, char** argv)
         ->type_name("CH");
     app.add_option("--scale", job.normal.scale,
                    "Height units per texel: a height of 1.0 rises S texels")
-        ->type_name("S")->capture_default_str();
+        ->type_name("S")->check(texkit::cli::number_in(-1e6, 1e6))->capture_default_str();
     app.add_flag("--invert", job.normal.invert, "Depth map: higher values are lower");
     app.add_option("--kernel", kernel,
                    "Finite differences: central, sobel, scharr, prewitt, 5x5, 7x7 "

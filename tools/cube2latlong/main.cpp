@@ -19,7 +19,7 @@ int main(int argc, char** argv)
                    "with % is six face files")
         ->type_name("L")->capture_default_str();
     app.add_option("--width", job.width, "Output width W (height W/2; default 4 x face size)")
-        ->type_name("W")->check(CLI::Range(2, 65536));
+        ->type_name("W")->check(texkit::cli::number_in(2, 65536, true));
     env::add_shared_options(app, shared, job,
                             "Output projection: equirect (rows linear in latitude) or "
                             "cylindrical (equal-area)");

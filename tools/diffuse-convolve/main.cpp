@@ -1,6 +1,6 @@
 // diffuse-convolve: irradiance environment maps (Miller & Hoffman 1984),
 // exact or by spherical harmonics (Ramamoorthi & Hanrahan 2001).
-#include <cstdio>
+#include <unistd.h>
 
 #include <texkit/cli.h>
 #include <texkit/error.h>
@@ -23,16 +23,16 @@ int main(int argc, char** argv)
                    "input texel, no approximation)")
         ->type_name("M")->capture_default_str();
     app.add_option("--order", job.order, "SH order (default 2: nine coefficients)")
-        ->type_name("L")->check(CLI::Range(0, 16))->capture_default_str();
+        ->type_name("L")->check(texkit::cli::number_in(0, 16, true))->capture_default_str();
     app.add_flag("--irradiance", job.irradiance, "Write E(n) itself rather than E(n)/pi");
     app.add_option("--phong", job.phong,
                    "The specular map of a normalised Phong lobe of this exponent, "
-                   "indexed by the reflection vector (1 = the diffuse map)")
-        ->type_name("EXP");
+                   "indexed by the reflection vector (1 = the diffuse map; 0 to 1e6)")
+        ->type_name("EXP")->check(texkit::cli::number_in(0, 1e6));
     app.add_option("--ggx", job.ggx,
                    "The split-sum prefiltered radiance of GGX at this roughness "
                    "(alpha = roughness^2; 0.03 to 1), indexed by the reflection vector")
-        ->type_name("R");
+        ->type_name("R")->check(texkit::cli::number_in(0.03, 1));
     app.add_flag("--mips", job.mips,
                  "Write a MIP chain (EXR/TIFF; lat-long or vstrip): level 0 the "
                  "environment, level k GGX at roughness k/(levels-1)");
@@ -42,11 +42,11 @@ int main(int argc, char** argv)
                    "diffuse map, S the --phong or --ggx lobe at the reflected view")
         ->type_name("NORMALS");
     app.add_option("--shade-size", job.shade_size, "The size of --shade sphere")
-        ->type_name("N")->check(CLI::Range(1, 16384))->capture_default_str();
-    app.add_option("--kd", job.kd, "Diffuse weight for --shade")->type_name("K")
-        ->capture_default_str();
-    app.add_option("--ks", job.ks, "Specular weight for --shade")->type_name("K")
-        ->capture_default_str();
+        ->type_name("N")->check(texkit::cli::number_in(1, 16384, true))->capture_default_str();
+    app.add_option("--kd", job.kd, "Diffuse weight for --shade (0 to 1000)")->type_name("K")
+        ->check(texkit::cli::number_in(0, 1000))->capture_default_str();
+    app.add_option("--ks", job.ks, "Specular weight for --shade (0 to 1000)")->type_name("K")
+        ->check(texkit::cli::number_in(0, 1000))->capture_default_str();
     app.add_option("--view", view,
                    "Direction towards the viewer for --shade, X,Y,Z, or an image of "
                    "per-pixel view vectors the normals' size")
@@ -62,9 +62,9 @@ int main(int argc, char** argv)
                    "Cube face frame: openexr or gl (y-up, +Z forward, OpenGL faces)")
         ->type_name("C")->capture_default_str();
     app.add_option("--width", job.width, "Lat-long output width W (height W/2)")
-        ->type_name("W")->check(CLI::Range(2, 65536))->capture_default_str();
+        ->type_name("W")->check(texkit::cli::number_in(2, 65536, true))->capture_default_str();
     app.add_option("--size", job.face_size, "Cube output face size")
-        ->type_name("N")->check(CLI::Range(1, 32768))->capture_default_str();
+        ->type_name("N")->check(texkit::cli::number_in(1, 32768, true))->capture_default_str();
     app.add_option("--sh-out", job.sh_out,
                    "Also write the radiance SH coefficients L_lm, one 'l m R G B' line "
                    "each ('-': standard output)")
@@ -87,16 +87,16 @@ int main(int argc, char** argv)
             throw texkit::usage_error("--layout must be latlong or a cube layout");
         if (!job.sh_in.empty() && !tool.common().inputs.empty())
             throw texkit::usage_error("--sh-in replaces the input image; give one or the other");
-        {
-            float vx, vy, vz;
-            char tail;
-            if (std::sscanf(view.c_str(), "%f,%f,%f%c", &vx, &vy, &vz, &tail) == 3) {
-                if (vx * vx + vy * vy + vz * vz == 0)
-                    throw texkit::usage_error("--view needs a nonzero direction");
-                job.view = { vx, vy, vz };
-            } else {
-                job.view_image = view;  // per-pixel view vectors
-            }
+        // An image of per-pixel view vectors if such a file exists, else a
+        // direction X,Y,Z.
+        if (access(view.c_str(), F_OK) == 0) {
+            job.view_image = view;
+        } else {
+            auto v = texkit::cli::parse_numbers("--view", view, 3, -1e6, 1e6,
+                                                "X,Y,Z (or an image file of view vectors)");
+            if (v[0] * v[0] + v[1] * v[1] + v[2] * v[2] == 0)
+                throw texkit::usage_error("--view needs a nonzero direction");
+            job.view = { float(v[0]), float(v[1]), float(v[2]) };
         }
         job.read  = tool.read_options(false);
         job.write = tool.write_options();

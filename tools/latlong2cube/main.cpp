@@ -22,7 +22,7 @@ int main(int argc, char** argv)
                    "Input layout: auto, latlong, or any cube or probe layout")
         ->type_name("L")->capture_default_str();
     app.add_option("--size", job.face_size, "Face size N (default: input width / 4)")
-        ->type_name("N")->check(CLI::Range(1, 32768));
+        ->type_name("N")->check(texkit::cli::number_in(1, 32768, true));
     env::add_shared_options(app, shared, job,
                             "Input lat-long projection: equirect or cylindrical (equal-area)");
     return tool.run(argc, argv, [&] {

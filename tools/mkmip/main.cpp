@@ -22,8 +22,8 @@ int main(int argc, char** argv)
                                   "Border handling of wider filters, both axes: black, "
                                   "clamp, periodic, mirror; also stored as the texture's "
                                   "wrap mode");
-    app.add_option("--tile", tile, "Tile size in texels (default 64 64)")
-        ->type_name("W H")->expected(2);
+    app.add_option("--tile", tile, "Tile size in texels, 1 to 4096 each (default 64 64)")
+        ->type_name("W H")->expected(2)->check(texkit::cli::number_in(1, 4096, true));
     app.add_flag("--linear", o.linear,
                  "Store linear light, even for sRGB inputs (default: the input's "
                  "encoding)");

@@ -10,26 +10,6 @@
 
 namespace {
 
-// "1.5,2,3" -> numbers; exactly `count` of them or a usage error.
-std::vector<double> numbers(const std::string& option, const std::string& text,
-                            std::size_t count, const std::string& form)
-{
-    std::vector<double> v;
-    std::stringstream in(text);
-    std::string item;
-    while (std::getline(in, item, ',')) {
-        char* end = nullptr;
-        double d  = std::strtod(item.c_str(), &end);
-        if (item.empty() || *end || !std::isfinite(d))
-            throw texkit::usage_error(option + ": '" + item + "' is not a number");
-        v.push_back(d);
-    }
-    if (v.size() != count)
-        throw texkit::usage_error(option + " takes " + std::to_string(count)
-                                  + " numbers, " + form + "; got " + std::to_string(v.size()));
-    return v;
-}
-
 std::string per_pixel(const texkit::tf::RenderStats& s, int pixels)
 {
     char buf[96];
@@ -86,7 +66,7 @@ int main(int argc, char** argv)
         ->type_name("C")->capture_default_str();
     app.add_option("--max-aniso", job.render.max_aniso,
                    "Largest anisotropy of aniso (probes) and ewa (ellipse clamp)")
-        ->type_name("N")->check(CLI::Range(1, 256))->capture_default_str();
+        ->type_name("N")->check(texkit::cli::number_in(1, 256, true))->capture_default_str();
     app.add_option("--sat", job.sat_file,
                    "For --filter sat: mksat's float table of this texture instead of "
                    "building one")
@@ -113,23 +93,21 @@ int main(int argc, char** argv)
         if (!camera.empty() && warps)
             throw texkit::usage_error("--camera is for --scene plane, not with --quad or --uvmap");
         if (!quad.empty()) {
-            std::vector<double> q = numbers("--quad", quad, 8, "X0,Y0,X1,Y1,X2,Y2,X3,Y3");
+            std::vector<double> q = texkit::cli::parse_numbers("--quad", quad, 8, -1e9, 1e9,
+                                                               "X0,Y0,X1,Y1,X2,Y2,X3,Y3");
             for (int k = 0; k < 4; ++k)
                 job.quad[k] = { q[2 * k], q[2 * k + 1] };
             job.have_quad = true;
         }
         if (!camera.empty()) {
-            std::vector<double> c = numbers("--camera", camera, 3, "HEIGHT,TILT,FOV");
+            std::vector<double> c = texkit::cli::parse_numbers("--camera", camera, 3, -1e9, 1e9,
+                                                               "HEIGHT,TILT,FOV");
             job.camera = { c[0], c[1], c[2] };
         }
         if (!size.empty()) {
-            int w = 0, h = 0;
-            char x = 0, extra = 0;
-            if (std::sscanf(size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x'
-                || w < 1 || h < 1 || w > 65536 || h > 65536)
-                throw texkit::usage_error("--size takes WxH, e.g. 256x256 (1 to 65536 each)");
-            job.width  = w;
-            job.height = h;
+            auto wh    = texkit::cli::parse_dimensions("--size", size);
+            job.width  = wh.first;
+            job.height = wh.second;
         }
         job.wrap = wrap.resolve(job.have_quad ? texkit::Wrap::black : texkit::Wrap::periodic);
         if (!job.sat_file.empty() && job.render.filter != tf::FilterKind::sat

@@ -26,7 +26,7 @@ inline void add_shared_options(CLI::App& app, SharedOptions& o, EnvJob& job,
         ->type_name("P")->capture_default_str();
     app.add_option("--samples", job.samples,
                    "N x N samples per output texel (default: from the size ratio)")
-        ->type_name("N")->check(CLI::Range(1, 64));
+        ->type_name("N")->check(texkit::cli::number_in(1, 64, true));
 }
 
 // "input layout vstrip, 1024x512 output, 2x2 samples per texel"

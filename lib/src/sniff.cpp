@@ -1,0 +1,105 @@
+#include "sniff.h"
+
+#include <cstring>
+#include <set>
+
+namespace texkit::detail {
+
+std::string sniff_format(const std::vector<unsigned char>& d)
+{
+    auto starts = [&](const char* magic, std::size_t n) {
+        return d.size() >= n && std::memcmp(d.data(), magic, n) == 0;
+    };
+    if (starts("\x76\x2f\x31\x01", 4))
+        return "openexr";
+    if (starts("\x89PNG", 4))
+        return "png";
+    if (starts("II*\0", 4) || starts("MM\0*", 4) || starts("II+\0", 4) || starts("MM\0+", 4))
+        return "tiff";
+    if (starts("\xff\xd8\xff", 3))
+        return "jpeg";
+    if (starts("#?RADIANCE", 10) || starts("#?RGBE", 6))
+        return "hdr";
+    if (starts("SDPX", 4) || starts("XPDS", 4))
+        return "dpx";
+    if (starts("GIF8", 4))
+        return "gif";
+    if (starts("8BPS", 4))
+        return "psd";
+    if (starts("BM", 2))
+        return "bmp";
+    if (d.size() >= 2 && d[0] == 'P' && d[1] >= '1' && d[1] <= '6')
+        return "pnm";
+    return "";
+}
+
+int jpeg_scans(const std::vector<unsigned char>& f)
+{
+    int scans = 0;
+    std::size_t p = 2;  // after SOI
+    while (p + 4 <= f.size() && scans <= max_jpeg_scans) {
+        if (f[p] != 0xFF) {
+            ++p;  // stray bytes between segments: libjpeg skips them too
+            continue;
+        }
+        unsigned char m = f[p + 1];
+        if (m == 0xFF) {  // fill byte
+            ++p;
+            continue;
+        }
+        if (m == 0xD9)  // EOI
+            break;
+        if (m == 0x01 || (m >= 0xD0 && m <= 0xD7)) {  // no length
+            p += 2;
+            continue;
+        }
+        std::size_t len = std::size_t(f[p + 2]) << 8 | f[p + 3];
+        p += 2 + len;
+        if (m != 0xDA)
+            continue;
+        ++scans;
+        // Entropy-coded data: runs until a marker other than a stuffed
+        // 0xFF00 or a restart marker.
+        while (p + 1 < f.size()
+               && !(f[p] == 0xFF && f[p + 1] != 0 && !(f[p + 1] >= 0xD0 && f[p + 1] <= 0xD7)))
+            ++p;
+    }
+    return scans;
+}
+
+int tiff_directories(const std::function<bool(uint64_t, unsigned char*, std::size_t)>& read,
+                     uint64_t size)
+{
+    unsigned char h[16];
+    if (size < 16 || !read(0, h, 16))
+        return 0;
+    const bool le = h[0] == 'I', big = h[2] == 43 || h[3] == 43;
+    auto value = [&](const unsigned char* b, int bytes) {
+        uint64_t v = 0;
+        for (int i = 0; i < bytes; ++i)
+            v |= uint64_t(b[le ? i : bytes - 1 - i]) << (8 * i);
+        return v;
+    };
+    const int count_bytes = big ? 8 : 2, entry = big ? 20 : 12, next = big ? 8 : 4;
+    uint64_t ifd = big ? value(h + 8, 8) : value(h + 4, 4);
+    std::set<uint64_t> seen;
+    int n = 0;
+    unsigned char b[8];
+    while (ifd != 0 && n <= max_tiff_directories) {
+        if (!seen.insert(ifd).second)
+            return -1;
+        if (ifd + count_bytes > size || !read(ifd, b, std::size_t(count_bytes)))
+            break;  // the reader reports the damage
+        uint64_t entries = value(b, count_bytes);
+        ++n;
+        if (entries > size)
+            break;
+        uint64_t at = ifd + count_bytes + entries * entry;
+        if (at + next > size || !read(at, b, std::size_t(next)))
+            break;
+        ifd = value(b, next);
+    }
+    return n;
+}
+
+}  // namespace texkit::detail
