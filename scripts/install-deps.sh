@@ -4,7 +4,7 @@
 set -eu
 # --bench adds the peer tools the benchmarks in bench/ run side by side;
 # --fuzz the clang and libFuzzer that scripts/fuzz.sh builds with.
-BENCH_PACKAGES="time openexr ffmpeg"
+BENCH_PACKAGES="openexr ffmpeg"
 FUZZ_PACKAGES="clang libclang-rt-14-dev"
 PACKAGES="
   cmake g++ make pkg-config git ca-certificates
@@ -13,7 +13,7 @@ PACKAGES="
   libopencolorio-dev
   libcgal-dev libgmp-dev libmpfr-dev
   libcli11-dev
-  libgtest-dev shunit2 parallel imagemagick
+  libgtest-dev shunit2 parallel imagemagick time libnvtt-bin
   groff-base
 "
 for opt in "$@"; do

@@ -218,6 +218,12 @@ public:
                 spec.attribute("compression", "zip");
             if (!colorspace.empty())
                 spec.attribute("oiio:ColorSpace", colorspace);
+            else if (fmt == "png" || fmt == "targa")
+                // Data (normals, heights) is stored as it is: these writers
+                // would divide it by its "alpha" (a two-channel map's y is
+                // PNG's alpha, Toksvig's variance a normal map's) to make
+                // the unassociated alpha their formats hold.
+                spec.attribute("oiio:UnassociatedAlpha", 1);
             if (!opts.software.empty())
                 spec.attribute("Software", opts.software);
             // OIIO stamps the wall clock unless told a date: an empty one

@@ -302,7 +302,7 @@ Layout detect_layout(const Image& header, Layout forced, const std::string& file
             throw Error(file, "the envmap attribute says " + std::string(layout_name(l))
                                   + " but the image is " + std::to_string(w) + "x"
                                   + std::to_string(h) + ": " + p
-                                  + "; use --layout to say what it is");
+                                  + "; use --input-layout to say what it is");
         return l;
     }
     for (Layout l : { Layout::latlong, Layout::vstrip, Layout::hstrip, Layout::grid3x2,
@@ -311,7 +311,7 @@ Layout detect_layout(const Image& header, Layout forced, const std::string& file
             return l;
     if (w == h)
         throw Error(file, "a square image could be an angular map or a mirror ball; "
-                          "say which with --layout angular or --layout mirrorball");
+                          "say which with --input-layout angular or --input-layout mirrorball");
     std::string sizes;
     for (Layout l : { Layout::latlong, Layout::vstrip, Layout::hstrip, Layout::grid3x2,
                       Layout::hcross, Layout::vcross })
@@ -690,7 +690,7 @@ Environment read_environment(const std::string& input, Layout forced, Convention
     Layout layout;
     if (has_face_pattern(input)) {
         if (forced != Layout::automatic && forced != Layout::faces)
-            throw usage_error("'" + input + "' names six face files ('%'), but --layout is "
+            throw usage_error("'" + input + "' names six face files ('%'), but --input-layout is "
                               + layout_name(forced));
         for (int f = 0; f < 6; ++f) {
             std::string name = face_file(input, f);
@@ -712,7 +712,7 @@ Environment read_environment(const std::string& input, Layout forced, Convention
         layout = Layout::faces;
     } else {
         if (forced == Layout::faces)
-            throw usage_error("--layout faces needs a name with '%' for +X, -X, ... ");
+            throw usage_error("--input-layout faces needs a name with '%' for +X, -X, ... ");
         images.push_back(read_image(input, read));
         layout = detect_layout(images[0], forced, input);
     }
@@ -783,9 +783,9 @@ void check_output_budget(uint64_t texels, int channels, const Limits& limits)
 {
     // The rendered images, plus a copy for the layout or the encoding.
     uint64_t bytes = 2 * texels * uint64_t(std::max(1, channels)) * 4;
-    // Exit 1, as an input over the budget: the input's channels decide it.
+    // A usage error (exit 2): the fix is a smaller size or a larger budget.
     if (bytes > limits.max_memory)
-        throw Error("", "the output (" + std::to_string(texels) + " texels of "
+        throw usage_error("the output (" + std::to_string(texels) + " texels of "
                           + std::to_string(channels) + " channels) needs "
                           + std::to_string(bytes >> 20) + " MiB, over the memory budget of "
                           + std::to_string(limits.max_memory >> 20)

@@ -183,8 +183,23 @@ void exr_precheck(const std::vector<unsigned char>& head, uint64_t file_size,
         return true;
     };
     const int64_t max = limits.max_dimension;
+    // A multi-part file has one header per part, each ended by an empty
+    // name, the list by one more; OpenEXR reads (and sizes tables for)
+    // every part's header before texkit reads part 0.
+    const bool multipart = head.size() > 5 && (head[5] & 0x10);
+    constexpr int max_parts = 1024;
+    int parts = 1;
     std::string name, type;
-    for (int attrs = 0; attrs < 1000; ++attrs) {
+    for (int attrs = 0; attrs < 100000; ++attrs) {
+        if (pos < head.size() && head[pos] == 0 && multipart) {
+            ++pos;  // the end of a part's header
+            if (pos >= head.size() || head[pos] == 0)
+                return;  // the end of the list
+            if (++parts > max_parts)
+                throw Error(file, "has more than " + std::to_string(max_parts)
+                                      + " parts; texkit examines at most that many");
+            continue;
+        }
         if (!cstring(name) || name.empty() || !cstring(type) || pos + 4 > head.size())
             return;
         int64_t size = int32_at(pos);

@@ -205,7 +205,7 @@ struct RowReader::Impl {
 void RowReader::Impl::open()
 {
     std::string format;
-    std::vector<unsigned char> head;  // the first bytes, for sniffing
+    std::vector<unsigned char> head;  // the first 1 MiB: sniffing, and room for EXR part headers
     uint64_t file_size = 0;
     if (!in_memory && path != "-") {
         note_input_file(path);
@@ -248,12 +248,12 @@ void RowReader::Impl::open()
             throw Error(path, std::string(what) + " is not an image format "
                               "texkit recognises (EXR, PNG, TIFF, JPEG, "
                               "HDR, DPX, GIF, PSD, BMP, PNM)");
-        head.assign(memory.begin(), memory.begin() + std::min<std::size_t>(memory.size(), 1 << 16));
+        head.assign(memory.begin(), memory.begin() + std::min<std::size_t>(memory.size(), 1 << 20));
         file_size = memory.size();
     } else {
         // The content decides the format, not the name (damaged files and
         // misnamed ones are common in the wild).
-        head.resize(1 << 16);
+        head.resize(1 << 20);
         if (FILE* f = std::fopen(path.c_str(), "rb")) {
             head.resize(std::fread(head.data(), 1, head.size(), f));
             std::fclose(f);

@@ -633,8 +633,6 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
             levels.push_back(out_layout == Layout::latlong
                                  ? std::move(faces[0])
                                  : cube_image(faces, Layout::vstrip, job.convention));
-            levels.back().metadata.strings["texkit:roughness"] = std::to_string(
-                double(k) / std::max(1, n_levels - 1));
         }
         if (out_layout == Layout::vstrip) {
             // The file's chain goes on below 1x6 (1x3, 1x1): not cube maps,
@@ -644,8 +642,30 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                 levels.push_back(resample(levels.back(), all[k].first, all[k].second,
                                           Filter::box, { Wrap::clamp, Wrap::clamp }));
         }
-        tag_envmap(levels[0], out_layout, job.convention, Projection::equirect,
-                   output_format_name(output, job.write.format));
+        // Every level's roughness (the vstrip's tail below 1x6 keeps the
+        // last cube level's): in EXR, whose MIP levels share one header, as
+        // one list on it; in TIFF, each level's own in its description.
+        std::vector<float> roughness;
+        for (std::size_t k = 0; k < levels.size(); ++k)
+            roughness.push_back(float(std::min<std::size_t>(k, std::size_t(n_levels - 1)))
+                                / float(std::max(1, n_levels - 1)));
+        const std::string format = output_format_name(output, job.write.format);
+        for (std::size_t k = 0; k < levels.size(); ++k) {
+            Metadata& md = levels[k].metadata;
+            md.strings.erase("texkit:roughness");
+            md.strings["textureformat"] = out_layout == Layout::latlong ? "LatLong Environment"
+                                                                        : "Plain Texture";
+            md.strings["wrapmodes"] = out_layout == Layout::latlong ? "periodic,clamp"
+                                                                    : "clamp,clamp";
+            if (format == "tiff") {
+                char text[48];
+                std::snprintf(text, sizeof text, "texkit:roughness=%g", double(roughness[k]));
+                md.strings["ImageDescription"] = text;
+            }
+        }
+        if (format == "openexr")
+            levels[0].metadata.floats["texkit:roughness"] = roughness;
+        tag_envmap(levels[0], out_layout, job.convention, Projection::equirect, format);
         WriteOptions wo = job.write;
         if (wo.tile_width <= 0)
             wo.tile_width = wo.tile_height = 64;

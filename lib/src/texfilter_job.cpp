@@ -120,8 +120,9 @@ TexFilterReport texfilter(const std::string& texture, const std::string& output,
     const int channels = base.channels + (base.alpha_channel < 0 ? 1 : 0);
     const uint64_t bytes = uint64_t(width) * uint64_t(height) * channels * sizeof(float);
     if (width > lim.max_dimension || height > lim.max_dimension || bytes > lim.max_memory)
-        throw Error(output, "a " + std::to_string(width) + "x" + std::to_string(height)
-                                + " output is over the limits (--max-memory, 65536 per axis)");
+        throw usage_error("a " + std::to_string(width) + "x" + std::to_string(height)
+                          + " output is over the limits (--max-memory, 65536 per axis); "
+                            "choose a smaller --size or raise --max-memory");
     const bool pyramid = needs_pyramid(job.render.filter)
                          || (have_reference && needs_pyramid(ref_filter));
     const bool tables = job.render.filter == FilterKind::box

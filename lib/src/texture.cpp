@@ -57,7 +57,8 @@ void check_options(const std::string& output, const MipTextureOptions& opts)
 // What OIIO's TextureSystem and renderers look for in a texture file.
 void set_texture_metadata(Image& proto, const MipTextureOptions& opts)
 {
-    proto.metadata.strings["textureformat"] = "Plain Texture";
+    proto.metadata.strings["textureformat"] = opts.envlatl ? "LatLong Environment"
+                                                           : "Plain Texture";
     proto.metadata.strings["wrapmodes"] = std::string(wrap_name(opts.pyramid.wrap.s))
                                           + "," + wrap_name(opts.pyramid.wrap.t);
 }
@@ -166,13 +167,23 @@ private:
 }  // namespace
 
 void make_mip_texture(const std::string& input, const std::string& output,
-                      const MipTextureOptions& opts)
+                      const MipTextureOptions& asked)
 {
-    check_options(output, opts);
-    ReadOptions ro = opts.read;
-    ro.data        = opts.normal_map;
+    check_options(output, asked);
+    ReadOptions ro = asked.read;
+    ro.data        = asked.normal_map;
     RowReader reader(input, ro);
     const Image& hdr = reader.header();
+    // A lat-long map (OpenEXR's envmap attribute) becomes an environment
+    // texture, as maketx --envlatl makes one.
+    MipTextureOptions opts = asked;
+    auto envmap = hdr.metadata.ints.find("envmap");
+    if (envmap != hdr.metadata.ints.end() && envmap->second == 0 && !opts.normal_map)
+        opts.envlatl = true;
+    if (opts.envlatl && opts.normal_map)
+        throw usage_error("--envlatl is for environment maps, not --normal-map");
+    if (opts.envlatl && !opts.wrap_given)
+        opts.pyramid.wrap = { Wrap::periodic, Wrap::clamp };
     if (opts.normal_map && hdr.channels < 3)
         throw Error(input, "a normal map needs 3 channels (x, y, z); this image has "
                                + std::to_string(hdr.channels));

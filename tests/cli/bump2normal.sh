@@ -107,4 +107,46 @@ test_stdin_and_stdout() {
     assert_rc 0 "same result on stdout"
 }
 
+test_slopes_take_no_two_channel_or_encoding() {
+    make_color_exr h.exr 16 16
+    snapshot
+    run "$T" h.exr --slopes --two-channel -o s.exr
+    assert_clean_failure 2 bump2normal
+    run "$T" h.exr --slopes --encoding unorm -o s.exr
+    assert_clean_failure 2 bump2normal
+}
+
+test_check_into_a_full_stdout_exits_1() {
+    make_color_exr h.exr 16 16
+    "$T" h.exr -o n.exr 2>/dev/null
+    "$T" --check n.exr >/dev/full 2>"$CAP/err"
+    assertEquals "--check >/dev/full" 1 $?
+    assert_stderr_contains "cannot write standard output"
+}
+
+# A two-channel map holds exactly the three-channel map's x and y, in every
+# format it can be written to (PNG's two channels are grey+alpha: neither
+# may be divided by the other).
+test_two_channel_maps_hold_the_three_channel_x_and_y() {
+    oiiotool --pattern noise 64x64 1 -d uint8 -o h.png
+    for ext in png tif exr; do
+        run "$T" h.png -o "n3.$ext"
+        assert_rc 0 "three channels to .$ext"
+        run "$T" --two-channel h.png -o "n2.$ext"
+        assert_rc 0 "two channels to .$ext"
+        run oiiotool --iconfig oiio:UnassociatedAlpha 1 "n2.$ext" --chnames R,G \
+            --iconfig oiio:UnassociatedAlpha 1 "n3.$ext" --ch R,G --diff
+        assert_rc 0 "n2.$ext = the x and y of n3.$ext: $(cat "$CAP/out")"
+    done
+    # An independent reader: nvcompress's BC5 of the grey+alpha PNG keeps
+    # x (grey) in its red channel, whose mean must be the map's.
+    [ -x /usr/bin/nvcompress ] || fail "nvcompress missing: run scripts/install-deps.sh"
+    nvcompress -bc5 -nocuda n2.png n2.dds >/dev/null 2>&1
+    nvdecompress n2.dds >/dev/null 2>&1
+    want=$(oiiotool n3.png --ch R --printstats | sed -n 's/^ *Stats Avg: *\([^ ]*\).*/\1/p')
+    got=$(oiiotool n2.tga --ch R --printstats | sed -n 's/^ *Stats Avg: *\([^ ]*\).*/\1/p')
+    assertTrue "BC5 red mean $got is the map's x mean $want" \
+        "awk 'BEGIN { d = $got - $want; exit !(d < 1 && d > -1) }'"  # of 255
+}
+
 run_shunit2

@@ -364,4 +364,27 @@ test_numbers_refuse_nan_infinities_and_garbage() {
     done
 }
 
+# What --max-memory bounds (man mkmip): each image or table, so the whole
+# run peaks at about 7 times the budget plus the libraries' own. An input
+# of half the budget, in each tool's costliest mode.
+test_peak_memory_stays_within_the_documented_bound() {
+    [ -x /usr/bin/time ] || fail "/usr/bin/time missing: run scripts/install-deps.sh"
+    set -- $(valid_size)
+    k=$((1152 / $1))
+    [ "$TOOL" = cube2latlong ] && k=20  # its lat-long output is 2.7 times its input
+    [ "$1" = 64 ] && k=25
+    make_color_exr big.exr $(($1 * k)) $(($2 * k))
+    case $TOOL in
+    mkmip) extra="--layout williams" ;;
+    diffuse-convolve) extra="--method exact --width 64" ;;
+    texfilter) extra="--filter exact --size 256x256" ;;
+    *) extra="" ;;
+    esac
+    # shellcheck disable=SC2086
+    /usr/bin/time -f %M -o "$CAP/peak" "$T" big.exr -o out.exr --max-memory 32M $extra 2>"$CAP/err"
+    assertEquals "runs under a 32M budget: $(stderr_text)" 0 $?
+    peak=$(tail -n 1 "$CAP/peak")
+    assertTrue "peak ${peak} KiB is within 7 x 32 MiB + 64 MiB" "[ $peak -le $(((7 * 32 + 64) * 1024)) ]"
+}
+
 run_shunit2

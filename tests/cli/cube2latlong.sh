@@ -24,7 +24,7 @@ test_wrong_sizes_are_refused_with_sizes_that_work() {
     assert_stderr_contains "60x30"
     run "$C2L" sq.exr -o out.exr
     assert_clean_failure 1 cube2latlong
-    assert_stderr_contains "--layout angular"
+    assert_stderr_contains "--input-layout angular"
     run "$C2L" sq.exr -o out.exr --layout vcross
     assert_clean_failure 1 cube2latlong
     assert_stderr_contains "3x4"
@@ -72,6 +72,29 @@ test_openexr_pairs_match_as_well_as_exrenvmap() {
         assertTrue "$scene round trip: texkit $ours vs exrenvmap $theirs" \
             "awk 'BEGIN { exit !($ours <= $theirs) }'"
     done
+}
+
+test_an_output_naming_an_input_face_is_refused() {
+    make_latlong ll.exr 64
+    "$L2C" ll.exr -o 'f_%.exr' 2>/dev/null
+    refused_untouched cube2latlong "$C2L" 'f_%.exr' -o f_+X.exr
+    refused_untouched cube2latlong "$C2L" 'f_%.exr' -o f_-Z.exr
+}
+
+# A message that names an option must name one that works: run what the
+# square-input message suggests, in every tool that reads a probe.
+test_the_square_input_message_suggests_what_works() {
+    oiiotool --pattern constant:color=0.5,0.5,0.5 32x32 3 -d float -o sq.exr
+    for tool in cube2latlong latlong2cube diffuse-convolve; do
+        run "$TEXKIT_BIN/$tool" sq.exr -o out.exr
+        assert_rc 1 "$tool on a square input"
+        hint=$(sed -n 's/.*say which with \(--[a-z-]*\) angular.*/\1/p' "$CAP/err")
+        assertNotEquals "$tool says which option" "" "$hint"
+        run "$TEXKIT_BIN/$tool" sq.exr $hint angular -o out.exr
+        assert_rc 0 "$tool $hint angular"
+    done
+    run "$C2L" --layout angular sq.exr -o out.exr
+    assert_rc 0 "cube2latlong keeps --layout"
 }
 
 run_shunit2

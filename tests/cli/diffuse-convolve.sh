@@ -153,4 +153,72 @@ test_close_to_exrenvmap_blur() {
     assertTrue "mean relative difference $rel" "near $rel 0 0.04"
 }
 
+# No output may name an input or another output: exit 2, nothing touched.
+test_outputs_naming_inputs_or_each_other_are_refused() {
+    make_latlong ll.exr 64
+    oiiotool --pattern constant:color=0.5,0.5,1 16x16 3 -d float -o n.exr
+    refused_untouched diffuse-convolve "$T" ll.exr --sh-out ll.exr -o d.exr
+    refused_untouched diffuse-convolve "$T" ll.exr --sh-out d.exr -o d.exr
+    refused_untouched diffuse-convolve "$T" --shade n.exr ll.exr -o n.exr
+    "$T" ll.exr --sh-out ll.sh -o d.exr 2>/dev/null
+    refused_untouched diffuse-convolve "$T" --sh-in ll.sh -o ll.sh
+}
+
+# Two outputs, both or neither: a --sh-out that cannot be written leaves
+# no -o file either.
+test_sh_out_and_output_are_all_or_nothing() {
+    make_latlong ll.exr 64
+    snapshot
+    run "$T" ll.exr --sh-out no/such/folder/l.sh -o d.exr
+    assert_clean_failure 1 diffuse-convolve
+}
+
+test_mips_into_a_format_without_levels_is_a_usage_error() {
+    make_latlong ll.exr 64
+    snapshot
+    run "$T" --mips ll.exr -o x.png
+    assert_clean_failure 2 diffuse-convolve
+}
+
+test_numbers_out_of_range_are_usage_errors() {
+    make_latlong ll.exr 64
+    snapshot
+    for opt in "--ggx -1" "--ggx nan" "--ggx 2" "--phong nan" "--kd nan" "--ks inf" \
+        "--view nan,0,1" "--view 0,0,1," "--order 1.5"; do
+        # shellcheck disable=SC2086
+        run "$T" ll.exr -o d.exr $opt
+        assert_clean_failure 2 diffuse-convolve
+    done
+}
+
+test_mips_tiff_to_a_pipe_has_every_level() {
+    make_latlong ll.exr 64
+    "$T" --mips ll.exr --format tx -o - 2>"$CAP/err" | cat >pipe.tx
+    "$T" --mips ll.exr -o file.tx 2>/dev/null
+    assertEquals "levels through a pipe" "$(iinfo -v file.tx | grep -E 'MIP-map levels|subimages')" \
+        "$(iinfo -v pipe.tx | grep -E 'MIP-map levels|subimages')"
+    assertTrue "every level down to 1x1" "iinfo -v pipe.tx | grep -E 'MIP-map levels|subimages' | grep -q ' 1x1'"
+}
+
+# --mips files are MIP-mapped textures (OIIO sees levels, not subimages)
+# that record every level's roughness k/(levels-1).
+test_mips_files_are_textures_with_every_levels_roughness() {
+    make_latlong ll.exr 64
+    run "$T" --mips --width 32 ll.exr -o g.exr
+    assert_rc 0 "--mips to EXR"
+    run "$T" --mips --width 32 ll.exr -o g.tif
+    assert_rc 0 "--mips to TIFF"
+    for f in g.exr g.tif; do
+        assertTrue "$f: MIP levels" "iinfo -v $f | grep -q 'MIP-map levels: 32x16 16x8 8x4 4x2 2x1 1x1'"
+        assertTrue "$f: an environment texture" "iinfo -v $f | grep -q 'textureformat: \"LatLong Environment\"'"
+    done
+    assertEquals "EXR: the roughness of each of the 6 levels" \
+        "texkit:roughness: 0, 0.2, 0.4, 0.6, 0.8, 1" \
+        "$(iinfo -v g.exr | sed -n 's/^ *\(texkit:roughness: .*\)/\1/p')"
+    # One description per TIFF directory, level 0 first (read as bytes:
+    # OIIO shows level 0's description for every level).
+    assertEquals "TIFF: each level's roughness, in level order" "0 0.2 0.4 0.6 0.8 1" \
+        "$(grep -a -o 'texkit:roughness=[0-9.]*' g.tif | sed 's/.*=//' | tr '\n' ' ' | sed 's/ $//')"
+}
+
 run_shunit2

@@ -78,4 +78,22 @@ test_threads_do_not_change_bytes() {
     assertTrue "cube2latlong" "cmp -s c.exr c1.exr"
 }
 
+test_six_face_outputs_naming_the_input_are_refused() {
+    make_latlong ll.exr 64
+    "$L2C" ll.exr -o 'sky_%.exr' 2>/dev/null
+    cp sky_+X.exr in_+X.exr
+    refused_untouched latlong2cube "$L2C" --input-layout angular 'sky_+X.exr' -o 'sky_%.exr'
+}
+
+# Six faces, all or none: a face that cannot be written leaves no other.
+test_six_faces_are_all_or_nothing() {
+    make_latlong ll.exr 64
+    mkdir f
+    mkdir 'f/c_-Y.exr'  # a folder where one face would go
+    snapshot
+    run "$L2C" ll.exr -o 'f/c_%.exr'
+    assert_rc 1 "a face that cannot be written"
+    assertEquals "no face written" "c_-Y.exr" "$(ls -A f)"
+}
+
 run_shunit2

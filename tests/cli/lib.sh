@@ -104,6 +104,18 @@ rms() {
 }
 
 
+# refused_untouched TOOL CMD...: the run is a usage error (exit 2) that
+# leaves every file in WORK byte for byte as it was, and adds none.
+refused_untouched() {
+    _tool=$1; shift
+    snapshot
+    (cd "$WORK" && ls -A | sort | while read -r f; do [ -f "$f" ] && cksum "$f"; done) >"$CAP/sums"
+    run "$@"
+    assert_clean_failure 2 "$_tool"
+    (cd "$WORK" && ls -A | sort | while read -r f; do [ -f "$f" ] && cksum "$f"; done) >"$CAP/sums2"
+    assertTrue "every file untouched by: $*" "cmp -s '$CAP/sums' '$CAP/sums2'"
+}
+
 run_shunit2() {
     # shellcheck disable=SC1090
     . "$SHUNIT2"

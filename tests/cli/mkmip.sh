@@ -289,4 +289,37 @@ test_normal_map_of_one_channel_is_refused() {
     assert_stderr_contains "3 channels"
 }
 
+test_levels_pattern_naming_the_input_is_refused() {
+    make_color_exr lvl_0.exr 32 32
+    refused_untouched mkmip "$T" lvl_0.exr --levels 'lvl_#.exr' -o t.exr
+    assert_stderr_contains "lvl_0.exr"
+    refused_untouched mkmip "$T" lvl_0.exr --levels 'x_#.exr' -o x_2.exr
+}
+
+# A MIP TIFF through a pipe holds every level (TIFF is written with seeks:
+# it is built in memory, then streamed).
+test_tiff_texture_to_a_pipe_has_every_level() {
+    make_color_exr in.exr 300 200
+    "$T" in.exr -o file.tx 2>/dev/null
+    "$T" in.exr --format tx -o - 2>"$CAP/err" | cat >pipe.tx
+    assertEquals "levels through a pipe" "$(iinfo -v file.tx | grep 'MIP-map levels')" \
+        "$(iinfo -v pipe.tx | grep 'MIP-map levels')"
+    assertTrue "nine levels" "iinfo -v pipe.tx | grep -q 'MIP-map levels: 300x200 150x100 75x50 37x25 18x12 9x6 4x3 2x1 1x1'"
+    assertTrue "the same texels" "idiff -a -fail 0 file.tx pipe.tx >/dev/null"
+}
+
+# Per-level files hold the pyramid's texels, whatever the format (a PNG
+# level's RGB once came out divided by the variance alpha).
+test_level_files_hold_the_pyramid_texels() {
+    make_color_exr h.exr 64 64
+    "$TEXKIT_BIN/bump2normal" h.exr -d uint8 -o n.png 2>/dev/null
+    run "$T" --normal-map --variance-alpha n.png -o rn.tx --levels 'rn_#.png'
+    assert_rc 0 "mkmip --normal-map --variance-alpha --levels"
+    for l in 0 1 3 6; do
+        run oiiotool --iconfig oiio:UnassociatedAlpha 1 "rn_$l.png" -d float \
+            --iconfig oiio:UnassociatedAlpha 1 rn.tx --subimage 0 --selectmip $l --diff
+        assert_rc 0 "level $l: rn_$l.png = level $l of rn.tx"
+    done
+}
+
 run_shunit2

@@ -192,7 +192,58 @@ test_bad_inputs_exit_1_and_leave_nothing() {
     assert_clean_failure 1 texfilter
     assert_stderr_contains "texfilter: text.exr: "
     run "$T" c.exr --size 60000x60000 --max-memory 64M -o o.exr
+    assert_clean_failure 2 texfilter  # an output over the budget, as in every tool
+}
+
+# No output may name an input or another output: exit 2, nothing touched.
+test_outputs_naming_inputs_are_refused() {
+    checker c.png 32 8
+    oiiotool --pattern fill:topleft=0,0,0:topright=1,0,0:bottomleft=0,1,0:bottomright=1,1,0 \
+        16x16 3 -d float --chnames u,v,w -o uv.exr
+    "$TEXKIT_BIN/mksat" c.png -o t.sat.exr 2>/dev/null
+    refused_untouched texfilter "$T" c.png --compare c.png -o r.exr
+    refused_untouched texfilter "$T" c.png --compare r.exr -o r.exr
+    refused_untouched texfilter "$T" c.png --uvmap uv.exr -o uv.exr
+    refused_untouched texfilter "$T" c.png --filter sat --sat t.sat.exr -o t.sat.exr
+}
+
+# --compare and -o: both or neither.
+test_compare_and_output_are_all_or_nothing() {
+    checker c.png 32 8
+    snapshot
+    run "$T" c.png --size 16x16 --compare no/such/folder/cmp.png -o r.exr
     assert_clean_failure 1 texfilter
+}
+
+# UVs far outside the texture cost no more than UVs inside it; infinite
+# ones are refused.
+test_huge_uvs_are_bounded() {
+    checker c.png 32 8
+    oiiotool --pattern constant:color=1e30,1e30,0 32x32 3 -d float --chnames u,v,w -o far.exr
+    oiiotool --pattern fill:topleft=0,0,0:topright=1e4,0,0:bottomleft=0,1e4,0:bottomright=1e4,1e4,0 \
+        32x32 3 -d float --chnames u,v,w -o wide.exr
+    for f in box exact sat; do
+        for w in periodic clamp black mirror; do
+            run timeout 60 "$T" c.png --uvmap far.exr --filter $f --wrap $w -o o.exr
+            assert_rc 0 "UVs of 1e30, $f, $w"
+        done
+        run timeout 60 "$T" c.png --uvmap wide.exr --filter $f --wrap periodic -o o.exr
+        assert_rc 0 "UVs x1e4, $f"
+    done
+    oiiotool --pattern constant:color=inf,0,0 8x8 3 -d float --chnames u,v,w -o inf.exr
+    snapshot
+    run "$T" c.png --uvmap inf.exr --fixnan black -o o.exr
+    assert_rc 0 "--fixnan black turns inf to 0"
+    rm -f o.exr
+    run "$T" c.png --uvmap inf.exr -o o.exr
+    assert_clean_failure 1 texfilter
+}
+
+test_quad_with_a_trailing_comma_is_refused() {
+    checker c.png 32 8
+    snapshot
+    run "$T" c.png --quad 0,0,32,0,0,32,32,32, -o o.exr
+    assert_clean_failure 2 texfilter
 }
 
 run_shunit2

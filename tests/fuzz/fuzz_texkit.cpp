@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "../../lib/src/exr_io.h"
+#include "../../lib/src/sniff.h"
 #include "texkit/cli.h"
 #include "texkit/envmap.h"
 #include "texkit/error.h"
@@ -15,6 +16,7 @@
 #include "texkit/io.h"
 #include "texkit/irradiance.h"
 #include "texkit/pyramid.h"
+#include "texkit/texture.h"
 #include "texkit/texfilter.h"
 #include "texkit/wrap.h"
 
@@ -111,6 +113,69 @@ void options(const std::string& text)
     tool.run(int(args.size()), argv.data(), [] {});
 }
 
+// The number, list and size readers, and the name patterns, on every
+// word: each must give a value in range or a usage Error.
+void numbers(const std::string& text)
+{
+    std::size_t start = 0;
+    while (start <= text.size()) {
+        std::size_t end = text.find('\n', start);
+        std::string s   = text.substr(start, end == std::string::npos ? end : end - start);
+        start           = end == std::string::npos ? text.size() + 1 : end + 1;
+        auto quietly    = [](auto fn) {
+            try {
+                fn();
+            } catch (const texkit::Error&) {
+            }
+        };
+        quietly([&] {
+            double v = texkit::cli::parse_number("--n", s, -1e6, 1e6);
+            if (!(v >= -1e6 && v <= 1e6))
+                __builtin_trap();
+        });
+        quietly([&] { texkit::cli::parse_number("--i", s, 0, 1024, true); });
+        quietly([&] { texkit::cli::parse_numbers("--quad", s, 8, -1e9, 1e9, "X0,...,Y3"); });
+        quietly([&] { texkit::cli::parse_numbers("--view", s, 3, -1e6, 1e6, "X,Y,Z"); });
+        quietly([&] {
+            auto wh = texkit::cli::parse_dimensions("--size", s);
+            if (wh.first < 1 || wh.second < 1 || wh.first > 65536 || wh.second > 65536)
+                __builtin_trap();
+        });
+        quietly([&] {
+            if (texkit::cli::parse_size(s) < 1)
+                __builtin_trap();
+        });
+        if (s.size() < 256)
+            for (int level : { 0, 7, 16 })
+                texkit::level_file_name(s, level);
+    }
+}
+
+// PNG through texkit's own reader (libpng with texkit's chunk check), and
+// the TIFF and JPEG structure checks that run before OpenImageIO's readers.
+void read_png(const std::vector<unsigned char>& bytes)
+{
+    if (bytes.size() < 8 || bytes[0] != 0x89 || bytes[1] != 'P')
+        return;
+    texkit::ReadOptions o;
+    o.limits = small_limits();
+    texkit::read_image_from_memory(bytes, "fuzz.png", o);
+}
+
+void structure(const std::vector<unsigned char>& bytes)
+{
+    texkit::detail::jpeg_scans(bytes);
+    texkit::detail::tiff_directories(
+        [&](uint64_t at, unsigned char* out, std::size_t n) {
+            if (at > bytes.size() || n > bytes.size() - at)
+                return false;
+            std::copy(bytes.begin() + std::ptrdiff_t(at), bytes.begin() + std::ptrdiff_t(at + n),
+                      out);
+            return true;
+        },
+        bytes.size());
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size)
@@ -121,12 +186,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size)
     std::size_t n          = size - 1;
     std::vector<unsigned char> bytes(d, d + n);
     try {
-        switch (data[0] % 5) {
+        switch (data[0] % 8) {
         case 0: read_exr(bytes); break;
         case 1: precheck(bytes); break;
         case 2: layouts(d, n); break;
         case 3: texkit::env::parse_sh(std::string(bytes.begin(), bytes.end()), "fuzz.sh"); break;
         case 4: options(std::string(bytes.begin(), bytes.end())); break;
+        case 5: numbers(std::string(bytes.begin(), bytes.end())); break;
+        case 6: read_png(bytes); break;
+        case 7: structure(bytes); break;
         }
     } catch (const texkit::Error&) {
         // A clear refusal is the expected answer to most inputs.

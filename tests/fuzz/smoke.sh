@@ -1,7 +1,9 @@
 #!/bin/sh
 # smoke.sh FUZZER SOURCE: a short libFuzzer run over seeds for each of the
 # target's entry points (a selector byte, then the data): small EXRs made by
-# oiiotool, an SH text, layout sizes and option words. Fails on any crash, leak, timeout or sanitizer
+# oiiotool, an SH text, layout sizes, option words, numbers and patterns, a
+# PNG (texkit's own reader), a TIFF and a progressive JPEG (texkit's
+# structure checks). Fails on any crash, leak, timeout or sanitizer
 # report (libFuzzer exits non-zero and leaves a crash-* file).
 set -eu
 FUZZ=$1
@@ -33,6 +35,14 @@ printf '\000\001\000\140\000\000\001\002\000' >"$WORK/layout"; seed layout 2 "$W
 printf '0 0 1 2 3\n1 -1 0.5 0.5 0.5\n1 0 1 1 1\n1 1 0 0 0\n' >"$WORK/sh"; seed sh 3 "$WORK/sh"
 printf 'in.exr\n-o\nout.exr\n--threads\n2\n--max-memory\n8G\n--number\n12' >"$WORK/opts"
 seed opts 4 "$WORK/opts"
+printf '1.5\n-2e3\nnan\n0,0,1\n256x256\n8G\n512M\nlvl_#.exr\n0,0,1,0,0,1,1,1' >"$WORK/numbers"
+seed numbers 5 "$WORK/numbers"
+oiiotool --pattern noise 8x8 3 -d uint8 -o "$WORK/small.png"
+oiiotool --pattern noise 8x8 3 -d uint8 -o "$WORK/small.tif"
+oiiotool --pattern noise 16x16 3 -d uint8 --attrib jpeg:progressive 1 -o "$WORK/small.jpg"
+seed png 6 "$WORK/small.png"
+seed tif 7 "$WORK/small.tif"
+seed jpg 7 "$WORK/small.jpg"
 cd "$WORK"
 ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1 \
     "$FUZZ" -max_total_time="${FUZZ_SECONDS:-60}" -timeout=20 -rss_limit_mb=4096 \

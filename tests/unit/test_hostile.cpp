@@ -194,3 +194,23 @@ TEST(Hostile, FilesOnlyOpenImageIOsNullReaderTakesAreRefused)
     std::string e = read_error(file_with(dir, "noise.null", noise));
     EXPECT_NE(e, "");
 }
+
+TEST(Hostile, ExrPartsAreCountedBeforeOpenEXRReadsThem)
+{
+    // Version 2 with the multi-part flag, then 1100 one-attribute headers.
+    Bytes exr = { 0x76, 0x2f, 0x31, 0x01, 2, 0x10, 0, 0 };
+    for (int p = 0; p < 1100; ++p) {
+        for (char c : std::string("a\0int\0", 6))
+            exr.push_back(uint8_t(c));
+        put32(exr, 4);
+        put32(exr, uint32_t(p));
+        exr.push_back(0);  // end of this part's header
+    }
+    exr.push_back(0);  // end of the list
+    try {
+        read_image_from_memory(exr, "parts.exr");
+        FAIL() << "1100 parts were read";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("parts"), std::string::npos) << e.what();
+    }
+}

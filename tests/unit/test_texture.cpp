@@ -1,6 +1,7 @@
 #include <cstdio>
 
 #include <OpenImageIO/imageio.h>
+#include <Imath/ImathVec.h>
 #include <OpenImageIO/texture.h>
 
 #include <gtest/gtest.h>
@@ -30,7 +31,58 @@ std::vector<float> lookup(const std::string& file, float s, float t, int nc,
     return out;
 }
 
+// Looks a direction up in an environment texture through TextureSystem.
+std::vector<float> environment(const std::string& file, Imath::V3f dir, int nc)
+{
+    auto* ts = OIIO::TextureSystem::create(false);
+    OIIO::TextureOpt opt;
+    std::vector<float> out(nc, -1.0f);
+    Imath::V3f zero(0, 0, 0);
+    bool ok = ts->environment(OIIO::ustring(file), opt, dir, zero, zero, nc, out.data());
+    std::string err = ts->geterror();
+    OIIO::TextureSystem::destroy(ts);
+    EXPECT_TRUE(ok) << err;
+    return out;
+}
+
 }  // namespace
+
+// A lat-long map (envmap attribute, or --envlatl) becomes what renderers
+// look environments up in: "LatLong Environment", periodic in s, clamp in
+// t; TextureSystem finds the sky up and the ground down, both formats.
+TEST(Texture, LatLongMapsBecomeEnvironmentTextures)
+{
+    TempDir dir;
+    Image src(64, 32, 3);
+    for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 64; ++x) {
+            float* p = src.at(x, y);
+            p[0] = y < 16 ? 1.0f : 0.0f;  // red sky
+            p[2] = y < 16 ? 0.0f : 1.0f;  // blue ground
+        }
+    Image tagged = src;
+    tagged.metadata.ints["envmap"] = 0;  // OpenEXR's lat-long
+    write_image(dir.file("tagged.exr"), tagged, {});
+    write_image(dir.file("plain.exr"), src, {});
+    for (std::string ext : { ".exr", ".tx" })
+        for (bool by_flag : { false, true }) {
+            MipTextureOptions o;
+            o.envlatl = by_flag;
+            std::string out = dir.file("env" + ext);
+            make_mip_texture(dir.file(by_flag ? "plain.exr" : "tagged.exr"), out, o);
+            auto in = OIIO::ImageInput::open(out);
+            ASSERT_TRUE(in);
+            EXPECT_EQ(in->spec().get_string_attribute("textureformat"), "LatLong Environment");
+            EXPECT_EQ(in->spec().get_string_attribute("wrapmodes"), "periodic,clamp");
+            in->close();
+            auto up   = environment(out, Imath::V3f(0, 1, 0), 3);
+            auto down = environment(out, Imath::V3f(0, -1, 0), 3);
+            EXPECT_NEAR(up[0], 1.0f, 1e-3) << ext;
+            EXPECT_NEAR(up[2], 0.0f, 1e-3) << ext;
+            EXPECT_NEAR(down[0], 0.0f, 1e-3) << ext;
+            EXPECT_NEAR(down[2], 1.0f, 1e-3) << ext;
+        }
+}
 
 TEST(Texture, TextureSystemReadsWhatMkmipWrites)
 {

@@ -13,7 +13,8 @@ int main(int argc, char** argv)
     std::string layout = "auto";
     env::SharedOptions shared;
     env::EnvJob job;
-    app.add_option("--layout", layout,
+    // --layout, the older name, stays: the output here is always a lat-long.
+    app.add_option("--input-layout,--layout", layout,
                    "Input layout: auto (envmap attribute, then aspect ratio), vstrip, "
                    "hstrip, 3x2, hcross, vcross, angular, mirrorball, latlong; a name "
                    "with % is six face files")

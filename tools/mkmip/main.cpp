@@ -40,6 +40,10 @@ int main(int argc, char** argv)
                  "each level");
     app.add_flag("--variance-alpha", o.variance_alpha,
                  "With --normal-map: store Toksvig's 1 - |mean normal| in alpha");
+    app.add_flag("--envlatl", o.envlatl,
+                 "The input is a lat-long environment map (the default when its envmap "
+                 "attribute says so): write a \"LatLong Environment\" texture wrapped "
+                 "periodic in s, clamp in t");
     app.add_option("--normal-encoding", o.normal_encoding,
                    "With --normal-map: unorm (n*0.5+0.5) or snorm (n); default "
                    "unorm for integer files, snorm for float")
@@ -50,6 +54,7 @@ int main(int argc, char** argv)
         o.write               = tool.write_options();
         o.pyramid.filter      = texkit::parse_filter(filter);
         o.pyramid.wrap        = wrap.resolve(texkit::Wrap::clamp);
+        o.wrap_given          = app.count("--wrap") + app.count("--swrap") + app.count("--twrap") > 0;
         o.pyramid.progress    = tool.progress();
         if (layout != "mip" && layout != "williams")
             throw texkit::usage_error("unknown --layout '" + layout

@@ -318,7 +318,7 @@ void write_environment(const std::string& output, std::vector<Image> images,
                        Layout layout, Convention conv, Projection proj,
                        const WriteOptions& write);
 
-// Refuses (an Error: exit 1) an output of this many texels that would not fit
+// Refuses (usage Error) an output of this many texels that would not fit
 // the memory budget, before anything is allocated for it.
 void check_output_budget(uint64_t texels, int channels, const Limits& limits);
 

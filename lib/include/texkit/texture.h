@@ -22,6 +22,12 @@ struct MipTextureOptions {
     bool williams = false;
     // Also write each level to its own file, '#' replaced by the level number.
     std::string levels_pattern;
+    // A lat-long environment map (forced here, or the input's envmap
+    // attribute says so): written as OIIO's "LatLong Environment", which
+    // TextureSystem::environment() looks up, wrapped periodic in s and
+    // clamp in t unless `wrap_given`.
+    bool envlatl = false;
+    bool wrap_given = false;  // pyramid.wrap was asked for, not a default
 };
 
 // Reads `input`, builds every level, writes `output` (atomically; "-" for
