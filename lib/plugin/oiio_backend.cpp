@@ -116,6 +116,12 @@ public:
         h_.alpha_channel = spec.alpha_channel;
         h_.format        = from_typedesc(spec.format);
         h_.colorspace    = spec.get_string_attribute("oiio:ColorSpace");
+        for (const auto& p : spec.extra_attribs) {
+            std::string name = p.name().string();
+            if ((name == "wrapmodes" || name.rfind("texkit:", 0) == 0)
+                && p.type() == OIIO::TypeString)
+                h_.attributes[name] = p.get_string();
+        }
         h_.format_name   = in_->format_name();
     }
     const Header& header() const override { return h_; }

@@ -683,8 +683,9 @@ bool has_face_pattern(const std::string& name)
 
 }  // namespace
 
-Environment read_environment(const std::string& input, Layout forced, Convention conv,
-                             Projection proj, const ReadOptions& read, Layout* detected)
+Environment read_environment(const std::string& input, Layout forced, Convention& conv,
+                             Projection proj, const ReadOptions& read, Layout* detected,
+                             bool conv_from_file)
 {
     std::vector<Image> images;
     Layout layout;
@@ -718,6 +719,15 @@ Environment read_environment(const std::string& input, Layout forced, Convention
     }
     if (detected)
         *detected = layout;
+    auto recorded = images[0].source_attributes.find("texkit:convention");
+    if (conv_from_file && is_cube(layout) && recorded != images[0].source_attributes.end()) {
+        try {
+            conv = parse_convention(recorded->second);
+        } catch (const Error&) {
+            throw Error(input, "its texkit:convention '" + recorded->second
+                                   + "' is neither openexr nor gl; give --convention");
+        }
+    }
     return Environment(std::move(images), layout, conv, proj, input);
 }
 
@@ -734,6 +744,9 @@ void tag_envmap(Image& img, Layout layout, Convention conv, Projection proj,
                 const std::string& format)
 {
     img.metadata.ints.erase("envmap");
+    img.metadata.strings.erase("texkit:convention");
+    if (is_cube(layout))
+        img.metadata.strings["texkit:convention"] = convention_name(conv);
     int tag = envmap_tag(layout, conv, proj);
     if (format == "openexr" && tag >= 0)
         img.metadata.ints["envmap"] = tag;
@@ -809,13 +822,14 @@ Layout output_layout(const std::string& output, Layout requested)
 }
 
 EnvReport convert_environment(const std::string& input, const std::string& output,
-                              const EnvJob& job)
+                              const EnvJob& asked)
 {
     EnvReport rep;
-    Layout out_layout = output_layout(output, job.out_layout);
-
-    Environment env = read_environment(input, job.in_layout, job.convention,
-                                       job.in_projection, job.read, &rep.input_layout);
+    Layout out_layout = output_layout(output, asked.out_layout);
+    EnvJob job        = asked;  // the convention may come from the input
+    Environment env   = read_environment(input, job.in_layout, job.convention,
+                                         job.in_projection, job.read, &rep.input_layout,
+                                         !job.convention_given);
     // Default sizes keep the texel density: a lat-long 4 faces wide.
     int face = 0;
     if (is_cube(rep.input_layout))

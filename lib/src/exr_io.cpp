@@ -277,6 +277,13 @@ plugin::Header ExrReader::header_info() const
                                       : DataFormat::float32;
     if (auto* cs = h.findTypedAttribute<Imf::StringAttribute>("oiio:ColorSpace"))
         info.colorspace = cs->value();
+    for (auto it = file_->header().begin(); it != file_->header().end(); ++it) {
+        std::string name = it.name();
+        if (name != "wrapmodes" && name.rfind("texkit:", 0) != 0)
+            continue;
+        if (auto* s = dynamic_cast<const Imf::StringAttribute*>(&it.attribute()))
+            info.attributes[name] = s->value();
+    }
     return info;
 }
 

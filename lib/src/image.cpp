@@ -113,6 +113,7 @@ Image like_for_writing(const Image& proto, int width, int height)
     img.source_colorspace = proto.source_colorspace;
     img.source_format = proto.source_format;
     img.metadata      = proto.metadata;
+    img.source_attributes = proto.source_attributes;
     img.pixels.resize(img.value_count());
     return img;
 }

@@ -308,6 +308,7 @@ void RowReader::Impl::open()
         h.channel_names.push_back(n.empty() ? default_channel_names(info.channels)[c] : n);
     }
     h.alpha_channel = info.alpha_channel;
+    h.source_attributes = info.attributes;
 
     // Colour tag: the option, else the file's, else by storage type.
     if (opts.data) {

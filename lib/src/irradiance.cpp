@@ -483,8 +483,9 @@ Image sphere_normals(int size)
 }  // namespace
 
 IrradianceReport diffuse_convolve(const std::string& input, const std::string& output,
-                                  const IrradianceJob& job)
+                                  const IrradianceJob& asked)
 {
+    IrradianceJob job = asked;  // the convention may come from the input
     IrradianceReport rep;
     OutputGroup outputs;
     Layout out_layout = output_layout(output, job.out_layout);
@@ -530,7 +531,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
     } else {
         env = std::make_unique<Environment>(read_environment(
             input, job.in_layout, job.convention, Projection::equirect, job.read,
-            &rep.input_layout));
+            &rep.input_layout, !job.convention_given));
         proto = env->proto();
         for (int i = 0; i < env->images(); ++i)
             rep.texels += env->image_width(i) * env->image_height(i);

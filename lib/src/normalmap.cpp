@@ -378,8 +378,13 @@ void make_normal_map(const std::string& input, const std::string& output,
     wo.colorspace   = "data";
     if (wo.data_format == DataFormat::unknown)
         wo.data_format = src.source_format;
+    // The wrap the map was made with goes with it (mkmip takes it as its
+    // default), so a tileable map stays tileable down a pipe.
+    const std::string wrapmodes = std::string(wrap_name(job.normal.wrap.s)) + ","
+                                  + wrap_name(job.normal.wrap.t);
     if (job.slopes) {
         Image sl = bump_slopes(src, job.normal);
+        sl.metadata.strings["wrapmodes"] = wrapmodes;
         if (wo.data_format != DataFormat::half)
             wo.data_format = DataFormat::float32;  // slopes are signed, unbounded
         write_image(output, sl, wo);
@@ -401,6 +406,7 @@ void make_normal_map(const std::string& input, const std::string& output,
     }
     Image n = height_to_normals(src, job.normal, e == "unorm", job.two_channel);
     src     = Image();
+    n.metadata.strings["wrapmodes"] = wrapmodes;
     write_image(output, n, wo);
 }
 

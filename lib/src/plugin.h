@@ -13,6 +13,7 @@
 // needs nothing from the tools' own code; it throws texkit::Error.
 #pragma once
 
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -31,6 +32,8 @@ struct Header {
     DataFormat format = DataFormat::unknown;
     std::string colorspace;   // the file's oiio:ColorSpace, "" if none
     std::string format_name;  // "png", "tiff", ...
+    // The string attributes texkit acts on (wrapmodes, texkit:...).
+    std::map<std::string, std::string> attributes;
 };
 
 class Reader {

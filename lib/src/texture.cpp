@@ -177,6 +177,20 @@ void make_mip_texture(const std::string& input, const std::string& output,
     // A lat-long map (OpenEXR's envmap attribute) becomes an environment
     // texture, as maketx --envlatl makes one.
     MipTextureOptions opts = asked;
+    // The input's own wrap (bump2normal --wrap periodic writes it) is the
+    // default when none is asked for.
+    auto wm = hdr.source_attributes.find("wrapmodes");
+    if (!opts.wrap_given && wm != hdr.source_attributes.end()) {
+        auto comma = wm->second.find(',');
+        try {
+            Wrap s = parse_wrap(wm->second.substr(0, comma));
+            Wrap t = comma == std::string::npos ? s : parse_wrap(wm->second.substr(comma + 1));
+            opts.pyramid.wrap = { s, t };
+            opts.wrap_given   = true;
+        } catch (const Error&) {
+            // a wrap texkit does not know ("default", ...): keep its own
+        }
+    }
     auto envmap = hdr.metadata.ints.find("envmap");
     if (envmap != hdr.metadata.ints.end() && envmap->second == 0 && !opts.normal_map)
         opts.envlatl = true;

@@ -149,4 +149,15 @@ test_two_channel_maps_hold_the_three_channel_x_and_y() {
         "awk 'BEGIN { d = $got - $want; exit !(d < 1 && d > -1) }'"  # of 255
 }
 
+# The wrap a map was made with travels with it (wrapmodes), through a pipe
+# into mkmip, which takes it unless told otherwise.
+test_the_wrap_travels_through_the_pipe() {
+    oiiotool --pattern noise:type=uniform:min=0:max=1 64x64 1 --blur 5x5 -d float -o h.exr
+    "$T" --wrap periodic h.exr -o - 2>/dev/null | "$TEXKIT_BIN/mkmip" --normal-map - -o n.tx 2>"$CAP/err"
+    assertTrue "mkmip took periodic: $(iinfo -v n.tx | grep wrapmodes)" \
+        "iinfo -v n.tx | grep -q 'wrapmodes: \"periodic,periodic\"'"
+    "$T" --wrap periodic h.exr -o - 2>/dev/null | "$TEXKIT_BIN/mkmip" --normal-map --wrap clamp - -o c.tx 2>/dev/null
+    assertTrue "--wrap overrides it" "iinfo -v c.tx | grep -q 'wrapmodes: \"clamp,clamp\"'"
+}
+
 run_shunit2

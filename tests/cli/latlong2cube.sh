@@ -96,4 +96,24 @@ test_six_faces_are_all_or_nothing() {
     assertEquals "no face written" "c_-Y.exr" "$(ls -A f)"
 }
 
+# The convention is recorded in the cube (texkit:convention) and honoured on
+# reading: a gl cube reads back as gl without being told, in one file or six.
+test_the_convention_travels_with_the_cube() {
+    make_latlong ll.exr 128
+    "$L2C" --convention gl ll.exr -o kg.exr 2>/dev/null
+    "$L2C" --convention gl ll.exr -o 'kf_%.exr' 2>/dev/null
+    assertTrue "recorded" "iinfo -v kg.exr | grep -q 'texkit:convention: \"gl\"'"
+    "$C2L" --convention gl kg.exr -o told.exr 2>/dev/null
+    for in in kg.exr 'kf_%.exr'; do
+        run "$C2L" "$in" -o untold.exr
+        assert_rc 0 "cube2latlong $in"
+        assertTrue "$in without --convention reads as gl" "idiff -fail 0 told.exr untold.exr >/dev/null"
+    done
+    "$C2L" --convention openexr kg.exr -o forced.exr 2>/dev/null
+    assertFalse "--convention still overrides it" "idiff -fail 0.001 told.exr forced.exr >/dev/null"
+    "$TEXKIT_BIN/diffuse-convolve" kg.exr -o d_untold.exr 2>/dev/null
+    "$TEXKIT_BIN/diffuse-convolve" --convention gl kg.exr -o d_told.exr 2>/dev/null
+    assertTrue "diffuse-convolve honours it too" "idiff -fail 0 d_told.exr d_untold.exr >/dev/null"
+}
+
 run_shunit2

@@ -322,4 +322,33 @@ test_level_files_hold_the_pyramid_texels() {
     done
 }
 
+test_a_failed_texture_leaves_no_level_files() {
+    make_color_exr in.exr 64 64
+    snapshot
+    run "$T" in.exr --levels 'l#.exr' -o no/such/folder/out.exr
+    assert_clean_failure 1 mkmip
+}
+
+# Whatever the format, a read that does not deliver every texel is exit 1,
+# never black texels: truncated SGI (RLE), DDS (DXT1) and PSD from
+# ImageMagick, random bytes named .null.
+test_truncated_files_of_every_format_exit_1() {
+    [ -x /usr/bin/convert ] || fail "ImageMagick missing: run scripts/install-deps.sh"
+    oiiotool --pattern noise 128x128 3 -d uint8 -o src.png
+    /usr/bin/convert src.png -compress RLE full.sgi
+    /usr/bin/convert src.png -define dds:compression=dxt1 full.dds
+    /usr/bin/convert src.png -compress RLE full.psd
+    head -c 500 /dev/urandom >noise.null
+    for f in sgi dds psd; do
+        run "$T" "full.$f" -o "ok_$f.exr"
+        assert_rc 0 "the whole .$f reads"
+        head -c $(($(wc -c <"full.$f") / 2)) "full.$f" >"cut.$f"
+    done
+    snapshot
+    for f in cut.sgi cut.dds cut.psd noise.null; do
+        run "$T" "$f" -o out.exr
+        assert_clean_failure 1 mkmip
+    done
+}
+
 run_shunit2

@@ -27,6 +27,7 @@ int main(int argc, char** argv)
     return tool.run(argc, argv, [&] {
         job.in_layout      = env::parse_layout(layout);
         job.convention     = env::parse_convention(shared.convention);
+        job.convention_given = app.count("--convention") > 0;
         job.out_projection = env::parse_projection(shared.projection);
         job.out_layout     = env::Layout::latlong;
         job.read           = tool.read_options(false);

@@ -59,7 +59,8 @@ int main(int argc, char** argv)
                    "Input layout: auto, latlong, or any cube or probe layout")
         ->type_name("L")->capture_default_str();
     app.add_option("--convention", convention,
-                   "Cube face frame: openexr or gl (y-up, +Z forward, OpenGL faces)")
+                   "Cube face frame: openexr or gl (y-up, +Z forward, OpenGL faces); "
+                   "a cube input texkit wrote says its own (texkit:convention)")
         ->type_name("C")->capture_default_str();
     app.add_option("--width", job.width, "Lat-long output width W (height W/2)")
         ->type_name("W")->check(texkit::cli::number_in(2, 65536, true))->capture_default_str();
@@ -83,6 +84,7 @@ int main(int argc, char** argv)
         job.out_layout = env::parse_layout(layout);
         job.in_layout  = env::parse_layout(input_layout);
         job.convention = env::parse_convention(convention);
+        job.convention_given = app.count("--convention") > 0;
         if (job.out_layout != env::Layout::latlong && !env::is_cube(job.out_layout))
             throw texkit::usage_error("--layout must be latlong or a cube layout");
         if (!job.sh_in.empty() && !tool.common().inputs.empty())

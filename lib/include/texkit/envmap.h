@@ -298,16 +298,20 @@ int latlong_samples(const Environment& env, Convention conv, int w);
 int cube_samples(const Environment& env, Convention conv, int n);
 
 // Reads INPUT (a name with '%' for six face files) as an environment:
-// layout forced or detected (reported in *detected).
+// layout forced or detected (reported in *detected). With
+// `conv_from_file`, a cube file's texkit:convention attribute (texkit writes
+// it) replaces `conv`, and the caller's frame becomes the file's.
 Environment read_environment(const std::string& input, Layout forced,
-                             Convention conv, Projection proj,
-                             const ReadOptions& read, Layout* detected = nullptr);
+                             Convention& conv, Projection proj,
+                             const ReadOptions& read, Layout* detected = nullptr,
+                             bool conv_from_file = false);
 
 // The six faces arranged in a one-image cube layout (zeros off the faces).
 Image cube_image(const std::vector<Image>& faces, Layout layout, Convention conv);
 
 // Sets img's EXR envmap attribute for a `format` file of this layout: 0 for
-// an equirect lat-long, 1 for OpenEXR's own vstrip, else none.
+// an equirect lat-long, 1 for OpenEXR's own vstrip, else none; and, for a
+// cube, texkit:convention (openexr or gl), so a reader knows the frame.
 void tag_envmap(Image& img, Layout layout, Convention conv, Projection proj,
                 const std::string& format);
 
@@ -334,6 +338,7 @@ struct EnvJob {
     Layout in_layout       = Layout::automatic;
     Layout out_layout      = Layout::latlong;
     Convention convention  = Convention::openexr;
+    bool convention_given  = true;  // false: a cube input's own texkit:convention wins
     Projection in_projection  = Projection::equirect;
     Projection out_projection = Projection::equirect;
     int width     = 0;  // lat-long output width (0: four times the face size)

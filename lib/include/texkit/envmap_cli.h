@@ -20,7 +20,8 @@ inline void add_shared_options(CLI::App& app, SharedOptions& o, EnvJob& job,
                                const std::string& projection_help)
 {
     app.add_option("--convention", o.convention,
-                   "Cube face frame: openexr or gl (y-up, +Z forward, OpenGL faces)")
+                   "Cube face frame: openexr or gl (y-up, +Z forward, OpenGL faces); "
+                   "a cube input texkit wrote says its own (texkit:convention)")
         ->type_name("C")->capture_default_str();
     app.add_option("--projection", o.projection, projection_help)
         ->type_name("P")->capture_default_str();

@@ -84,6 +84,10 @@ struct Image {
     // How the pixels were stored in the file they came from.
     DataFormat source_format = DataFormat::unknown;
     Metadata metadata;
+    // String attributes of the file it was read from that texkit acts on
+    // (wrapmodes; texkit:convention, the cube face frame): defaults for
+    // options not given. Never written to an output.
+    std::map<std::string, std::string> source_attributes;
 
     Image() = default;
     // A width x height x channels image of zeros, channels named R,G,B,A

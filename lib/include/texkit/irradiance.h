@@ -110,6 +110,7 @@ struct IrradianceJob {
     Layout in_layout  = Layout::automatic;
     Layout out_layout = Layout::latlong;
     Convention convention = Convention::openexr;
+    bool convention_given = true;  // false: a cube input's own texkit:convention wins
     int width     = 128;  // lat-long output
     int face_size = 32;   // cube output
     std::string sh_out;   // write the radiance coefficients here ("-": stdout)
