@@ -180,10 +180,12 @@ Tool::Tool(std::string name, std::string description, int inputs)
     a.set_help_flag("-h,--help", "Print this help and exit");
     a.add_flag("--version", common_.show_version,
                "Print the texkit version and the linked library versions");
-    a.add_option("input", common_.inputs,
-                 inputs == 1 ? "Input image, - for standard input"
-                             : "Input images, - for standard input")
-        ->type_name("INPUT");
+    auto* in = a.add_option("input", common_.inputs,
+                            inputs == 1 ? "Input image, - for standard input"
+                                        : "Input images, - for standard input")
+                   ->type_name("INPUT");
+    if (inputs >= 0)  // help then shows exactly what is taken
+        in->expected(0, inputs);
     a.add_option("-o,--output", common_.output,
                  "Output file, - for standard output (EXR unless --format)")
         ->type_name("OUTPUT");

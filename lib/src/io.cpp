@@ -585,7 +585,7 @@ void check_compression(const std::string& path, const WriteOptions& opts)
             char* end = nullptr;
             double v  = std::strtod(level.c_str(), &end);
             bool zip  = name == "zip" || name == "zips";
-            double lo = fmt == "openexr" && zip ? 1 : r.lo;
+            double lo = zip ? 0 : r.lo;
             double hi = zip ? 9 : r.hi;
             if (!has(r.with_level, name) || level.empty() || *end || !(v >= lo && v <= hi)
                 || (zip && v != std::floor(v)))

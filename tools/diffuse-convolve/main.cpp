@@ -82,6 +82,9 @@ int main(int argc, char** argv)
         else
             throw texkit::usage_error("unknown --method '" + method + "' (use sh or exact)");
         job.out_layout = env::parse_layout(layout);
+        // An output name with % is six faces, as in latlong2cube.
+        if (app.count("--layout") == 0 && tool.output().find('%') != std::string::npos)
+            job.out_layout = env::Layout::faces;
         job.in_layout  = env::parse_layout(input_layout);
         job.convention = env::parse_convention(convention);
         job.convention_given = app.count("--convention") > 0;
