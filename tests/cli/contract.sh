@@ -32,6 +32,7 @@ test_help_goes_to_stdout_and_exits_0() {
     assert_rc 0 "$TOOL --help"
     assertTrue "help lists -o" "grep -q -- '--output' '$CAP/out'"
     assertFalse "nothing on stderr" "[ -s '$CAP/err' ]"
+    assertFalse "help offers one input, not a list" "grep -q 'input\\.\\.\\.' '$CAP/out'"
     run "$T" -h
     assert_rc 0 "$TOOL -h"
 }

@@ -221,4 +221,12 @@ test_mips_files_are_textures_with_every_levels_roughness() {
         "$(grep -a -o 'texkit:roughness=[0-9.]*' g.tif | sed 's/.*=//' | tr '\n' ' ' | sed 's/ $//')"
 }
 
+# As in latlong2cube, an output name with % is six faces: no --layout needed.
+test_a_percent_output_writes_six_faces() {
+    make_latlong ll.exr 64
+    run "$T" ll.exr -o 'x_%.exr' --size 8
+    assert_rc 0 "-o x_%.exr"
+    assertEquals "six faces" "6" "$(ls x_*.exr | wc -l)"
+}
+
 run_shunit2
