@@ -370,6 +370,11 @@ test_numbers_refuse_nan_infinities_and_garbage() {
 # of half the budget, in each tool's costliest mode.
 test_peak_memory_stays_within_the_documented_bound() {
     [ -x /usr/bin/time ] || fail "/usr/bin/time missing: run scripts/install-deps.sh"
+    # AddressSanitizer's shadow memory and quarantine are not the tool's.
+    if grep -q __asan_init "$T"; then
+        startSkipping
+        return 0
+    fi
     set -- $(valid_size)
     k=$((1152 / $1))
     [ "$TOOL" = cube2latlong ] && k=20  # its lat-long output is 2.7 times its input
