@@ -351,4 +351,15 @@ test_truncated_files_of_every_format_exit_1() {
     done
 }
 
+test_tile_takes_two_sizes_and_help_says_so_plainly() {
+    make_color_exr in.exr 32 32
+    assertFalse "no CLI11 leftovers in --help" "'$T' --help | grep -q -e ' x 2' -e 'INT in \['"
+    snapshot
+    run "$T" in.exr --tile 32 -o out.exr
+    assert_clean_failure 2 mkmip
+    run "$T" in.exr --tile 32 16 -o out.exr
+    assert_rc 0 "--tile 32 16"
+    assertTrue "32x16 tiles" "iinfo -v out.exr | grep -q 'tile size: 32 x 16'"
+}
+
 run_shunit2

@@ -23,7 +23,8 @@ int main(int argc, char** argv)
                                   "clamp, periodic, mirror; also stored as the texture's "
                                   "wrap mode");
     app.add_option("--tile", tile, "Tile size in texels, 1 to 4096 each (default 64 64)")
-        ->type_name("W H")->expected(2)->check(texkit::cli::number_in(1, 4096, true));
+        // expected(1, 2), checked below: CLI11 prints "W H x 2" for expected(2).
+        ->type_name("W H")->expected(1, 2)->check(texkit::cli::number_in(1, 4096, true));
     app.add_flag("--linear", o.linear,
                  "Store linear light, even for sRGB inputs (default: the input's "
                  "encoding)");
@@ -63,6 +64,8 @@ int main(int argc, char** argv)
         if (o.variance_alpha && !o.normal_map)
             throw texkit::usage_error("--variance-alpha needs --normal-map");
         if (!tile.empty()) {
+            if (tile.size() != 2)
+                throw texkit::usage_error("--tile takes two sizes, W H (1 to 4096 each)");
             if (tile[0] < 1 || tile[1] < 1 || tile[0] > 4096 || tile[1] > 4096)
                 throw texkit::usage_error("--tile sizes must be 1 to 4096");
             o.write.tile_width  = tile[0];
