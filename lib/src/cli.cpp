@@ -35,14 +35,19 @@ extern "C" void on_fatal_signal(int sig)
 // Every signal whose default ends the process: named temporaries (only
 // where the filesystem has no unnamed files) are removed first. A signal
 // the caller ignores (nohup's SIGHUP, a shell's SIGPIPE) stays ignored: then
-// a closed pipe is an EPIPE error, exit 1.
+// a closed pipe is an EPIPE error, exit 1. A handler installed before main
+// (a sanitizer's SIGSEGV, a fuzzer's SIGALRM) is kept too.
 void install_signal_handlers()
 {
     for (int sig : { SIGHUP, SIGINT, SIGQUIT, SIGTERM, SIGPIPE, SIGALRM, SIGUSR1, SIGUSR2,
                      SIGXCPU, SIGXFSZ, SIGVTALRM, SIGPROF, SIGABRT, SIGSEGV, SIGBUS, SIGFPE,
                      SIGILL, SIGTRAP, SIGSYS }) {
         struct sigaction old {};
-        if (sigaction(sig, nullptr, &old) != 0 || old.sa_handler == SIG_IGN)
+        if (sigaction(sig, nullptr, &old) != 0)
+            continue;
+        bool ours = !(old.sa_flags & SA_SIGINFO) && old.sa_handler == on_fatal_signal;
+        bool dfl  = !(old.sa_flags & SA_SIGINFO) && old.sa_handler == SIG_DFL;
+        if (!ours && !dfl)
             continue;
         struct sigaction sa {};
         sa.sa_handler = on_fatal_signal;

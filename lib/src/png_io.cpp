@@ -15,7 +15,8 @@ namespace texkit::detail {
 namespace {
 
 // Everything libpng touches is plain data: its errors longjmp back to the
-// setjmp in the function that called it, past no C++ destructor.
+// setjmp in the function that called it, past no C++ destructor (this one
+// runs when the reader goes, also when its constructor throws).
 struct PngState {
     png_structp png = nullptr;
     png_infop info  = nullptr;
@@ -23,6 +24,17 @@ struct PngState {
     const unsigned char* data = nullptr;  // the file in memory, or null
     std::size_t size = 0, pos = 0;
     char error[256] = {};
+
+    PngState() = default;
+    PngState(const PngState&) = delete;
+    PngState& operator=(const PngState&) = delete;
+    ~PngState()
+    {
+        if (png)
+            png_destroy_read_struct(&png, info ? &info : nullptr, nullptr);
+        if (file)
+            std::fclose(file);
+    }
 };
 
 extern "C" void png_failed(png_structp png, png_const_charp message)
@@ -158,12 +170,7 @@ public:
             h_.colorspace = "linear";
         h_.format_name = "png";
     }
-    ~PngReader() override
-    {
-        png_destroy_read_struct(s_.png ? &s_.png : nullptr, s_.info ? &s_.info : nullptr, nullptr);
-        if (s_.file)
-            std::fclose(s_.file);
-    }
+    ~PngReader() override = default;  // s_ frees libpng's structs and the file
     const plugin::Header& header() const override { return h_; }
 
     // The caller has checked the size against the limits.

@@ -188,7 +188,11 @@ test_every_signal_mid_run_leaves_nothing() {
     make_color_exr in.exr 3000 3000
     snapshot
     # Linux's numbers (dash's kill -l does not translate names).
-    for pair in TERM:15 INT:2 HUP:1 QUIT:3 ALRM:14 USR1:10 USR2:12 XCPU:24 ABRT:6 SEGV:11 KILL:9; do
+    signals="TERM:15 INT:2 HUP:1 QUIT:3 ALRM:14 USR1:10 USR2:12 XCPU:24 ABRT:6 SEGV:11 KILL:9"
+    # AddressSanitizer keeps SIGSEGV for its report (and the tool keeps a
+    # handler installed before main): nothing is left, but the exit differs.
+    grep -q __asan_init "$T" && signals=$(echo "$signals" | sed 's/ SEGV:11//')
+    for pair in $signals; do
         sig=${pair%:*} num=${pair#*:}
         # A background job starts with SIGINT and SIGQUIT ignored (and the
         # tool keeps what it inherits): give it the defaults.
