@@ -138,6 +138,13 @@ std::pair<int, int> parse_dimensions(const std::string& option, const std::strin
              int(parse_number(option, text.substr(x + 1), 1, max, true)) };
 }
 
+std::string number_text(double v)
+{
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return buf;
+}
+
 uint64_t parse_size(const std::string& text)
 {
     // Digits, an optional fraction, an optional unit: no exponents, no hex.
@@ -247,12 +254,22 @@ void Tool::print(const std::string& text) const
     while (flat.size() >= 2 && flat.compare(flat.size() - 2, 2, "; ") == 0)
         flat.resize(flat.size() - 2);
     std::string line = name_ + ": " + flat + "\n";
+    if (bar_open_) {  // a message under a half-drawn bar starts a line of its own
+        line      = "\n" + line;
+        bar_open_ = false;
+    }
     std::fwrite(line.data(), 1, line.size(), stderr);
 }
 void Tool::note(const std::string& text) const
 {
     if (common_.verbose && !common_.quiet)
         print(text);
+}
+Notes Tool::notes() const
+{
+    if (!common_.verbose || common_.quiet)
+        return {};
+    return [this](const std::string& text) { print(text); };
 }
 void Tool::warn(const std::string& text) const
 {
@@ -314,6 +331,7 @@ ReadOptions Tool::read_options(bool data_image) const
     r.data       = data_image;
     r.colorspace = common_.colorspace;
     r.fixnan     = parse_fixnan(common_.fixnan);
+    r.notes      = notes();
     return r;
 }
 
@@ -325,6 +343,7 @@ WriteOptions Tool::write_options() const
     if (!common_.data_format.empty())
         w.data_format = parse_data_format(common_.data_format);
     w.software = software_;
+    w.notes    = notes();
     return w;
 }
 
@@ -332,11 +351,14 @@ Progress Tool::progress()
 {
     if (!progress_enabled_)
         return {};
+    // The bar never goes back: phases that report over the same span (two
+    // files read with the same options) cannot make it jump.
     return [this](double f) {
-        int pct = int(f * 100.0 + 0.5);
-        if (pct == progress_drawn_)
+        int pct = int(std::clamp(f, 0.0, 1.0) * 100.0 + 0.5);
+        if (pct <= progress_drawn_)
             return;
         progress_drawn_ = pct;
+        bar_open_       = pct < 100;
         int filled      = pct * 30 / 100;
         std::string bar = "\r" + name_ + ": [" + std::string(filled, '#')
                           + std::string(30 - filled, ' ') + "] "

@@ -554,7 +554,7 @@ int cube_samples(const Environment& env, Convention conv, int n)
 }
 
 Image render_latlong(const Environment& env, Convention conv, Projection proj, int w,
-                     int h, int samples)
+                     int h, int samples, const Progress& progress)
 {
     const TexelGrid gu = texel_grid(cube_frame(conv).centres_on_edges, w);
     const TexelGrid gv = texel_grid(cube_frame(conv).centres_on_edges, h);
@@ -612,12 +612,13 @@ Image render_latlong(const Environment& env, Convention conv, Projection proj, i
                         row[std::size_t(x) * nc + c] = acc[c] * inv;
                 }
             }
-        }, 1);
+        }, 1, progress);
     });
     return out;
 }
 
-std::vector<Image> render_cube(const Environment& env, Convention conv, int n, int samples)
+std::vector<Image> render_cube(const Environment& env, Convention conv, int n, int samples,
+                               const Progress& progress)
 {
     const CubeFrame& cf = cube_frame(conv);
     const TexelGrid g   = texel_grid(cf.centres_on_edges, n);
@@ -660,7 +661,7 @@ std::vector<Image> render_cube(const Environment& env, Convention conv, int n, i
                         row[std::size_t(x) * nc + c] = acc[c] * inv;
                 }
             }
-        }, 1);
+        }, 1, progress);
     });
     return faces;
 }
@@ -827,6 +828,8 @@ EnvReport convert_environment(const std::string& input, const std::string& outpu
     EnvReport rep;
     Layout out_layout = output_layout(output, asked.out_layout);
     EnvJob job        = asked;  // the convention may come from the input
+    job.read.progress  = part(job.progress, 0, 0.15);
+    job.write.progress = part(job.progress, 0.85, 1);
     Environment env   = read_environment(input, job.in_layout, job.convention,
                                          job.in_projection, job.read, &rep.input_layout,
                                          !job.convention_given);
@@ -845,14 +848,15 @@ EnvReport convert_environment(const std::string& input, const std::string& outpu
         check_output_budget(uint64_t(w) * h, env.channels(), job.read.limits);
         rep.samples = job.samples > 0 ? job.samples : latlong_samples(env, job.convention, w);
         images.push_back(render_latlong(env, job.convention, job.out_projection, w, h,
-                                        rep.samples));
+                                        rep.samples, part(job.progress, 0.15, 0.85)));
         rep.out_width  = w;
         rep.out_height = h;
     } else {
         int n = job.face_size > 0 ? job.face_size : face;
         check_output_budget(6 * uint64_t(n) * n, env.channels(), job.read.limits);
         rep.samples = job.samples > 0 ? job.samples : cube_samples(env, job.convention, n);
-        images      = render_cube(env, job.convention, n, rep.samples);
+        images      = render_cube(env, job.convention, n, rep.samples,
+                                  part(job.progress, 0.15, 0.85));
         CubeLayout cl  = cube_layout(out_layout, job.convention);
         rep.out_width  = n * (out_layout == Layout::faces ? 1 : cl.cols);
         rep.out_height = n * (out_layout == Layout::faces ? 1 : cl.rows);

@@ -45,7 +45,8 @@ public:
     }
     bool read(char c[], int n) override
     {
-        if (n < 0 || pos_ + uint64_t(n) > data_.size())
+        // pos_ may be anything a damaged offset table seeked to.
+        if (n < 0 || pos_ > data_.size() || uint64_t(n) > data_.size() - pos_)
             throw Iex::InputExc("unexpected end of file");
         std::memcpy(c, data_.data() + pos_, std::size_t(n));
         pos_ += uint64_t(n);
@@ -418,6 +419,8 @@ struct ExrWriter::Direct {
     std::vector<std::pair<int, int>> levels;
     std::vector<int> order;  // file channel k = interleaved channel order[k]
     std::vector<std::vector<unsigned char>> chunks;  // one group's, encoded
+    Progress progress;          // texels written of all levels'
+    double texels_done = 0, texels_total = 1;
 
     ~Direct()
     {
@@ -556,8 +559,12 @@ void ExrWriter::Direct::emit(
                 out = packed;
         }
     });
-    for (int64_t i = 0; i < count; ++i)
+    for (int64_t i = 0; i < count; ++i) {
         check(put(i, chunks[std::size_t(i)]));
+        const Rect r = rect(i);
+        texels_done += double(r.width) * r.rows;
+    }
+    report(progress, texels_done / texels_total);
 }
 
 // Groups of at least 64 chunks: enough to share among the threads, few
@@ -668,6 +675,10 @@ ExrWriter::ExrWriter(const std::string& path,
         direct_->tile_w    = std::max(0, opts.tile_width);
         direct_->tile_h    = opts.tile_height > 0 ? opts.tile_height : direct_->tile_w;
         direct_->levels    = levels;
+        direct_->progress  = opts.progress;
+        direct_->texels_total = 0;
+        for (auto& l : levels)
+            direct_->texels_total += double(l.first) * l.second;
         if (levels.size() > 1 && direct_->tile_w == 0)
             throw std::logic_error("MIP levels need a tiled file");
         direct_->open(h, names_, pt);

@@ -199,8 +199,24 @@ struct RowReader::Impl {
 
     void open();
     void read_whole();
+    void read_exr(int y0, int y1, float* dst);
     void finish_band(Image& band, int first_row);
 };
+
+// "W x H, C channels (R,G,B)": the size part of a note.
+std::string size_text(const Image& img)
+{
+    std::string t = std::to_string(img.width) + "x" + std::to_string(img.height) + ", "
+                    + std::to_string(img.channels) + " channel"
+                    + (img.channels == 1 ? "" : "s");
+    if (!img.channel_names.empty()) {
+        t += " (";
+        for (std::size_t c = 0; c < img.channel_names.size(); ++c)
+            t += (c ? "," : "") + img.channel_names[c];
+        t += ")";
+    }
+    return t;
+}
 
 void RowReader::Impl::open()
 {
@@ -296,6 +312,7 @@ void RowReader::Impl::open()
     }
     check_plausible(info, file_size, path);
 
+    std::string colour_note = "data values (no colour conversion)";
     Image& h        = header;
     h.width         = info.width;
     h.height        = info.height;
@@ -315,18 +332,40 @@ void RowReader::Impl::open()
         h.colorspace = "data";
     } else {
         std::string tag = opts.colorspace;
+        const char* origin = "given";
         if (tag.empty()) {
-            tag = info.colorspace;
+            tag    = info.colorspace;
+            origin = "from the file";
             if (!tag.empty() && !builtin_name(tag) && !known_colorspace(tag))
                 tag.clear();  // e.g. "GammaCorrected2.2": use the default
         } else if (!known_colorspace(tag)) {
             throw usage_error("unknown colour space '" + tag + "'");
         }
-        if (tag.empty())
-            tag = is_integer(h.source_format) ? "sRGB" : "linear";
+        if (tag.empty()) {
+            tag    = is_integer(h.source_format) ? "sRGB" : "linear";
+            origin = is_integer(h.source_format) ? "taken for integer data"
+                                                 : "taken for float data";
+        }
         h.colorspace = tag;
+        colour_note  = "colour space " + tag + " (" + origin + ")";
     }
     h.source_colorspace = h.colorspace;
+    note(opts.notes, "reading " + path + ": " + size_text(h) + ", " + info.format_name
+                         + " " + data_format_name(h.source_format) + ", " + colour_note);
+}
+
+void RowReader::Impl::read_exr(int y0, int y1, float* dst)
+{
+    // In pieces only to report progress (each piece still spans many chunks
+    // for OpenEXR's threads).
+    const int piece = opts.progress ? std::max(64, header.height / 32) : y1 - y0;
+    const std::size_t row = std::size_t(header.width) * std::size_t(header.channels);
+    for (int y = y0; y < y1; y += piece) {
+        const int e = std::min(y1, y + piece);
+        exr->read_rows(y, e, header.channel_names, header.width,
+                       dst + std::size_t(y - y0) * row);
+        report(opts.progress, double(e) / header.height);
+    }
 }
 
 void RowReader::Impl::finish_band(Image& band, int first_row)
@@ -339,11 +378,12 @@ void RowReader::Impl::finish_band(Image& band, int first_row)
 void RowReader::Impl::read_whole()
 {
     whole = like_for_writing(header, header.width, header.height);
-    if (exr)
-        exr->read_rows(0, header.height, header.channel_names, header.width,
-                       whole.pixels.data());
-    else
+    if (exr) {
+        read_exr(0, header.height, whole.pixels.data());
+    } else {
         foreign->read(whole.pixels.data());
+        report(opts.progress, 1.0);
+    }
     finish_band(whole, 0);
     whole_read = true;
 }
@@ -373,8 +413,7 @@ Image RowReader::read_band(int rows)
         // box3 looks across band edges: it gets the whole image.
         if (m.exr && m.opts.fixnan != FixNan::box3) {
             Image band = like_for_writing(m.header, m.header.width, rows);
-            m.exr->read_rows(y0, y0 + rows, m.header.channel_names,
-                             m.header.width, band.pixels.data());
+            m.read_exr(y0, y0 + rows, band.pixels.data());
             m.finish_band(band, y0);
             return band;
         }
@@ -654,6 +693,15 @@ void write_any(const std::string& path, const std::vector<const Image*>& levels,
         file.commit();
         return 0;
     });
+    report(opts.progress, 1.0);
+    if (opts.notes) {
+        std::string t = "wrote " + path + ": " + size_text(*levels[0]) + ", "
+                        + output_format_name(path, opts.format) + " "
+                        + data_format_name(resolve_data_format(path, *levels[0], opts));
+        if (levels.size() > 1)
+            t += ", " + std::to_string(levels.size()) + " MIP levels";
+        note(opts.notes, t);
+    }
 }
 
 }  // namespace
@@ -696,6 +744,9 @@ void write_table(const std::string& path, const Image& proto, DataFormat type,
         file.commit();
         return 0;
     });
+    report(opts.progress, 1.0);
+    note(opts.notes, "wrote " + path + ": " + size_text(proto) + ", " + fmt + " "
+                         + data_format_name(type) + " table");
 }
 
 void write_text(const std::string& path, const std::string& text)
@@ -805,6 +856,12 @@ void TextureWriter::finish(const std::vector<double>& average)
             m.exr->finish(stored_avg);
             m.exr.reset();
             m.file->commit();
+            Image top  = m.proto;  // sizes only, for the note
+            top.width  = m.sizes[0].first;
+            top.height = m.sizes[0].second;
+            note(m.opts.notes, "wrote " + m.path + ": " + size_text(top) + ", openexr "
+                                   + data_format_name(m.df) + ", "
+                                   + std::to_string(m.sizes.size()) + " MIP levels");
             return 0;
         }
         std::string text = detail::average_color_text(stored_avg);

@@ -375,7 +375,7 @@ namespace {
 // Images of `layout` whose texels hold f(direction of the texel centre).
 template<class F>
 std::vector<Image> evaluate_map(const Image& proto, Layout layout, Convention conv, int w,
-                                int h, F f)
+                                int h, const Progress& progress, F f)
 {
     const CubeFrame& cf = cube_frame(conv);
     std::vector<Image> out;
@@ -389,7 +389,7 @@ std::vector<Image> evaluate_map(const Image& proto, Layout layout, Convention co
                     f(normalize(latlong_direction(Projection::equirect, gu.param(x),
                                                   gv.param(float(y)))),
                       img.at(x, int(y)));
-        });
+        }, 1, progress);
         return out;
     }
     TexelGrid g = texel_grid(cf.centres_on_edges, w);
@@ -402,7 +402,7 @@ std::vector<Image> evaluate_map(const Image& proto, Layout layout, Convention co
                 f(normalize(face_direction(cf, face, g.param(x), g.param(y))),
                   out[std::size_t(face)].at(x, y));
         }
-    });
+    }, 1, progress);
     return out;
 }
 
@@ -529,8 +529,10 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         sh    = parse_sh(read_text_file(job.sh_in), job.sh_in);
         proto = Image(0, 0, sh.channels);
     } else {
+        ReadOptions ro = job.read;
+        ro.progress    = part(job.progress, 0, 0.1);
         env = std::make_unique<Environment>(read_environment(
-            input, job.in_layout, job.convention, Projection::equirect, job.read,
+            input, job.in_layout, job.convention, Projection::equirect, ro,
             &rep.input_layout, !job.convention_given));
         proto = env->proto();
         for (int i = 0; i < env->images(); ++i)
@@ -607,15 +609,27 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         std::vector<Image> levels;
         const std::vector<std::pair<int, int>> sizes = mip_sizes(w, h);
         const int n_levels = int(sizes.size());
+        // Each level's share of the bar: its texels times the texels of the
+        // lat-long it integrates over (level 0: ~16 samples a texel).
+        std::vector<double> cost(std::size_t(n_levels) + 1, 0);
+        for (int k = 0; k < n_levels; ++k) {
+            double t = double(sizes[std::size_t(k)].first) * sizes[std::size_t(k)].second;
+            double iw = std::max(32, 4 * std::max(sizes[std::size_t(k)].first,
+                                                  sizes[std::size_t(k)].second));
+            cost[std::size_t(k) + 1] = cost[std::size_t(k)] + t * (k == 0 ? 16 : iw * iw / 2);
+        }
         for (int k = 0; k < n_levels; ++k) {
             int sw = sizes[std::size_t(k)].first, sh_ = sizes[std::size_t(k)].second;
+            const Progress level_progress
+                = part(job.progress, 0.1 + 0.8 * cost[std::size_t(k)] / cost.back(),
+                       0.1 + 0.8 * cost[std::size_t(k) + 1] / cost.back());
             std::vector<Image> faces;
             if (k == 0) {
                 if (out_layout == Layout::latlong)
                     faces.push_back(render_latlong(*env, job.convention, Projection::equirect,
-                                                   sw, sh_, 0));
+                                                   sw, sh_, 0, level_progress));
                 else
-                    faces = render_cube(*env, job.convention, sw, 0);
+                    faces = render_cube(*env, job.convention, sw, 0, level_progress);
             } else {
                 double rough = double(k) / (n_levels - 1);
                 int iw       = std::max(32, 4 * std::max(sw, sh_));
@@ -623,7 +637,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                                                    iw, iw / 2, 0) },
                                   Layout::latlong, job.convention, Projection::equirect, input);
                 ExactIrradiance ex(small);
-                faces = evaluate_map(proto, out_layout, job.convention, sw, sh_,
+                faces = evaluate_map(proto, out_layout, job.convention, sw, sh_, level_progress,
                                      [&](Vec3 r, float* px) {
                                          double v[64];
                                          ex.ggx(r, rough * rough, v);
@@ -668,6 +682,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
             levels[0].metadata.floats["texkit:roughness"] = roughness;
         tag_envmap(levels[0], out_layout, job.convention, Projection::equirect, format);
         WriteOptions wo = job.write;
+        wo.progress     = part(job.progress, 0.9, 1);
         if (wo.tile_width <= 0)
             wo.tile_width = wo.tile_height = 64;
         write_mipmap(output, levels, wo);
@@ -678,6 +693,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                             : read_image(job.shade, [&] {
                                   ReadOptions r = job.read;
                                   r.data        = true;
+                                  r.progress    = part(job.progress, 0.1, 0.15);
                                   return r;
                               }());
         if (normals.channels < 3)
@@ -726,14 +742,20 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                     for (int c = 0; c < nc; ++c)
                         o[c] = float(job.kd * d[c] + (specular ? job.ks * s[c] : 0));
                 }
-        });
-        write_image(output, out, job.write);
+        }, 1, part(job.progress, 0.15, 0.9));
+        WriteOptions wo = job.write;
+        wo.progress     = part(job.progress, 0.9, 1);
+        write_image(output, out, wo);
     } else {
         std::vector<Image> images = evaluate_map(proto, out_layout, job.convention, w, h,
+                                                 part(job.progress, 0.1, 0.9),
                                                  to_floats(specular ? specular : diffuse));
+        WriteOptions wo = job.write;
+        wo.progress     = part(job.progress, 0.9, 1);
         write_environment(output, std::move(images), out_layout, job.convention,
-                          Projection::equirect, job.write);
+                          Projection::equirect, wo);
     }
+    report(job.progress, 1.0);
     if (!job.sh_out.empty())
         write_text(job.sh_out, format_sh(sh));
     outputs.publish();  // both outputs or neither

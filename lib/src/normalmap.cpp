@@ -372,10 +372,12 @@ void make_normal_map(const std::string& input, const std::string& output,
                           + (job.two_channel ? "--two-channel" : "--encoding"));
     ReadOptions ro = job.read;
     ro.data        = true;
+    ro.progress    = part(job.progress, 0, 0.45);
     Image src      = read_image(input, ro);
 
     WriteOptions wo = job.write;
     wo.colorspace   = "data";
+    wo.progress     = part(job.progress, 0.5, 1);
     if (wo.data_format == DataFormat::unknown)
         wo.data_format = src.source_format;
     // The wrap the map was made with goes with it (mkmip takes it as its
@@ -387,6 +389,8 @@ void make_normal_map(const std::string& input, const std::string& output,
         sl.metadata.strings["wrapmodes"] = wrapmodes;
         if (wo.data_format != DataFormat::half)
             wo.data_format = DataFormat::float32;  // slopes are signed, unbounded
+        note(job.notes, "writing OpenImageIO's six bump-slope channels");
+        report(job.progress, 0.5);
         write_image(output, sl, wo);
         return;
     }
@@ -404,8 +408,12 @@ void make_normal_map(const std::string& input, const std::string& output,
                              ? DataFormat::int16
                              : DataFormat::int8;
     }
+    note(job.notes, "encoding normals as " + e
+                        + (e == "unorm" ? " (n * 0.5 + 0.5)" : " (n)")
+                        + (job.two_channel ? ", x and y only" : ""));
     Image n = height_to_normals(src, job.normal, e == "unorm", job.two_channel);
     src     = Image();
+    report(job.progress, 0.5);
     n.metadata.strings["wrapmodes"] = wrapmodes;
     write_image(output, n, wo);
 }

@@ -169,4 +169,21 @@ void parallel_for(int64_t begin, int64_t end,
     g_pool->run(begin, end, chunk, fn);
 }
 
+void parallel_for(int64_t begin, int64_t end,
+                  const std::function<void(int64_t, int64_t)>& fn,
+                  int64_t grain, const Progress& progress)
+{
+    // Inside another loop's task the caller is a worker: no reports there.
+    if (!progress || t_in_parallel || end <= begin) {
+        parallel_for(begin, end, fn, grain);
+        return;
+    }
+    const int64_t count = end - begin;
+    const int64_t slice = std::max<int64_t>({ grain, 1, (count + 63) / 64 });
+    for (int64_t b = begin; b < end; b += slice) {
+        parallel_for(b, std::min(end, b + slice), fn, grain);
+        progress(double(std::min(end, b + slice) - begin) / double(count));
+    }
+}
+
 }  // namespace texkit

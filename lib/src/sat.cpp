@@ -244,6 +244,7 @@ SatCheck make_sat(const std::string& input, const std::string& output,
         parse_sat_type(job.type_name);
     ReadOptions ro = job.read;
     ro.data        = true;
+    ro.progress    = part(job.progress, 0, 0.45);
     Image img      = read_image(input, ro);
 
     SatOptions o;
@@ -262,7 +263,16 @@ SatCheck make_sat(const std::string& input, const std::string& output,
                           "texkit:sat_offset attribute, which only EXR carries; "
                           "write an .exr, or use --offset none");
 
+    note(job.notes, std::string("summing into a ")
+                        + (o.type == SatType::uint32    ? "uint32"
+                           : o.type == SatType::float32 ? "float"
+                                                        : "double")
+                        + " table"
+                        + (o.offset_mean ? ", each channel's mean subtracted first" : "")
+                        + (o.squared ? ", with the tables of squares" : "")
+                        + (o.type == SatType::uint32 ? " (exact)" : ""));
     SummedAreaTable s = build_sat(img, o);
+    report(job.progress, 0.5);
     Image proto;
     proto.width         = s.width;
     proto.height        = s.height;
@@ -283,6 +293,7 @@ SatCheck make_sat(const std::string& input, const std::string& output,
     SatCheck check;
     if (job.verify_boxes > 0)
         check = verify_sat(s, img, job.verify_boxes);
+    wo.progress = part(job.progress, 0.55, 1);
     write_table(output, proto, df, data, wo);
     return check;
 }

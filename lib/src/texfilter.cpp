@@ -1201,7 +1201,7 @@ Image render(const Texture& tex, const Warp& warp, int width, int height,
             }
             unit_reads[u] = reads;
         }
-    }, 1);
+    }, 1, o.progress);
     auto t1 = std::chrono::steady_clock::now();
     if (stats) {
         uint64_t total = 0;

@@ -92,8 +92,11 @@ AreaTable read_sat(const std::string& path, const Image& base, const ReadOptions
 TexFilterReport texfilter(const std::string& texture, const std::string& output,
                           const TexFilterJob& job)
 {
-    Image base = read_image(texture, job.read);
     const bool have_reference = !job.reference.empty();
+    const double result_end   = have_reference ? 0.3 : 0.9;  // the reference is mostly exact: slow
+    ReadOptions read = job.read;
+    read.progress    = part(job.progress, 0, 0.05);
+    Image base       = read_image(texture, read);
     const FilterKind ref_filter =
         have_reference ? parse_filter_kind(job.reference) : FilterKind::exact;
 
@@ -178,18 +181,22 @@ TexFilterReport texfilter(const std::string& texture, const std::string& output,
     TexFilterReport report;
     report.width  = width;
     report.height = height;
-    Image result = render(tex, *warp, width, height, job.render, &report.result);
+    RenderOptions ro = job.render;
+    ro.progress      = part(job.progress, 0.05, result_end);
+    Image result = render(tex, *warp, width, height, ro, &report.result);
     OutputGroup outputs;  // --compare and -o: both or neither
     if (have_reference) {
-        RenderOptions ro = job.render;
-        ro.filter        = ref_filter;
+        ro.filter   = ref_filter;
+        ro.progress = part(job.progress, result_end, 0.9);
         Image ref        = render(tex, *warp, width, height, ro, &report.reference);
         report.have_reference = true;
         report.diff           = difference(result, ref);
         if (!job.compare_file.empty())
             write_image(job.compare_file, comparison_sheet(result, ref), job.write);
     }
-    write_image(output, result, job.write);
+    WriteOptions wo = job.write;
+    wo.progress     = part(job.progress, 0.9, 1);
+    write_image(output, result, wo);
     outputs.publish();
     return report;
 }

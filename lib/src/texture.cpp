@@ -210,6 +210,26 @@ void make_mip_texture(const std::string& input, const std::string& output,
         wo.tile_width  = 64;
         wo.tile_height = 64;
     }
+    if (opts.notes) {
+        const auto n = mip_sizes(hdr.width, hdr.height).size();
+        std::string t = std::to_string(n) + " levels, " + filter_name(opts.pyramid.filter)
+                        + " filter, wrap " + wrap_name(opts.pyramid.wrap.s) + ","
+                        + wrap_name(opts.pyramid.wrap.t);
+        if (opts.williams)
+            t += ", packed in Williams' layout";
+        else
+            t += ", " + std::to_string(wo.tile_width) + "x" + std::to_string(wo.tile_height)
+                 + " tiles";
+        if (opts.envlatl)
+            t += ", a LatLong Environment texture";
+        if (opts.normal_map)
+            t += std::string(", unit normals (") + (normal_encoding(opts, hdr.source_format)
+                                                        == NormalEncoding::unorm
+                                                        ? "unorm"
+                                                        : "snorm")
+                 + ")" + (opts.variance_alpha ? ", Toksvig variance in alpha" : "");
+        note(opts.notes, "making " + t);
+    }
     if (opts.williams || !opts.levels_pattern.empty()) {
         make_in_memory(reader, output, opts, wo);
         return;

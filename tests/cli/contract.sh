@@ -195,6 +195,36 @@ test_nan_input_is_refused_by_default() {
     assert_rc 0 "$TOOL --fixnan black"
 }
 
+test_progress_bar_under_a_terminal_only() {
+    # script(1) gives the tool a pseudo-terminal: stderr is one, so a bar is
+    # drawn; stdout, redirected to a file, stays empty. Not a terminal: no
+    # bar unless --progress; -q never.
+    valid_input in.exr
+    script -qec "'$T' in.exr -o out.exr >pty-stdout" pty-log </dev/null >/dev/null
+    assertTrue "a bar under a terminal" "grep -q '$TOOL: \[#*  *\] [0-9]*%' pty-log"
+    assertTrue "the bar reaches 100%" "grep -q '\] 100%' pty-log"
+    assertFalse "nothing on stdout" "[ -s pty-stdout ]"
+    "$T" in.exr -o out.exr 2>err-plain
+    assertFalse "no bar when stderr is a file" "[ -s err-plain ]"
+    "$T" --progress in.exr -o out.exr 2>err-forced
+    assertTrue "--progress draws it anyway" "grep -q '\] 100%' err-forced"
+    script -qec "'$T' -q in.exr -o out.exr" pty-quiet </dev/null >/dev/null
+    assertFalse "-q: no bar" "grep -q '%' pty-quiet"
+}
+
+test_verbose_says_what_is_read_and_written() {
+    valid_input in.exr
+    set -- $(valid_size)
+    run "$T" -v in.exr -o out.exr
+    assert_rc 0 "$TOOL -v"
+    assert_stdout_empty
+    assert_stderr_contains "$TOOL: reading in.exr: $1x$2, 3 channels (R,G,B), openexr float"
+    assert_stderr_contains "$TOOL: wrote out.exr: "
+    assertTrue "and what is done between" "[ \$(wc -l <'$CAP/err') -ge 3 ]"
+    run "$T" in.exr -o out.exr
+    assertFalse "silent without -v" "[ -s '$CAP/err' ]"
+}
+
 test_same_bytes_for_any_thread_count_and_run() {
     valid_input in.exr
     "$T" in.exr -o out.exr --threads 1 2>/dev/null && mv out.exr t1.exr

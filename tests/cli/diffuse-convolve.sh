@@ -229,4 +229,16 @@ test_a_percent_output_writes_six_faces() {
     assertEquals "six faces" "6" "$(ls x_*.exr | wc -l)"
 }
 
+test_verbose_names_the_method_really_used() {
+    make_latlong ll.exr 64
+    run "$T" -v --ggx 0.5 --width 16 ll.exr -o g.exr
+    assert_rc 0 "-v --ggx"
+    assert_stderr_contains "GGX at roughness 0.5 (exact integral)"
+    assertFalse "no SH for GGX" "grep -q 'SH' '$CAP/err'"
+    run "$T" -v ll.exr -o d.exr
+    assert_stderr_contains "irradiance by SH of order 2"
+    run "$T" -v --method exact ll.exr -o e.exr
+    assert_stderr_contains "irradiance (exact integral)"
+}
+
 run_shunit2

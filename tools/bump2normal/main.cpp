@@ -57,6 +57,8 @@ int main(int argc, char** argv)
         job.normal.convention = texkit::parse_convention(convention);
         job.read              = tool.read_options(true);
         job.write             = tool.write_options();
+        job.progress          = tool.progress();
+        job.notes             = tool.notes();
         if (check) {
             auto r = texkit::check_normal_map_file(tool.input(), job.read,
                                                    job.encoding, job.normal.wrap);
@@ -76,6 +78,9 @@ int main(int argc, char** argv)
                 std::printf("verdict not-integrable\n");
             return;
         }
+        tool.note("heights from channel " + channel + (job.normal.invert ? " (inverted)" : "")
+                  + ", " + kernel + " differences, scale " + texkit::cli::number_text(job.normal.scale)
+                  + ", wrap " + wrap + ", " + convention + " normals");
         texkit::make_normal_map(tool.input(), tool.output(), job);
     });
 }

@@ -32,6 +32,7 @@ int main(int argc, char** argv)
         job.out_layout     = env::Layout::latlong;
         job.read           = tool.read_options(false);
         job.write          = tool.write_options();
+        job.progress       = tool.progress();
         tool.note(env::describe(env::convert_environment(tool.input(), tool.output(), job)));
     });
 }

@@ -105,11 +105,27 @@ int main(int argc, char** argv)
         }
         job.read  = tool.read_options(false);
         job.write = tool.write_options();
+        job.progress = tool.progress();
+        // What is computed, and how: GGX is always the exact integral.
+        std::string what =
+            job.mips         ? "a GGX MIP chain (each level the exact integral)"
+            : job.ggx >= 0   ? "GGX at roughness " + texkit::cli::number_text(job.ggx) + " (exact integral)"
+            : job.phong > 0  ? "Phong lobe of exponent " + texkit::cli::number_text(job.phong)
+                                   + (method == "sh" && job.sh_in.empty()
+                                          ? " by SH of order " + std::to_string(job.order)
+                                          : job.sh_in.empty() ? " (exact integral)"
+                                                              : " by SH from " + job.sh_in)
+            : !job.sh_in.empty() ? "irradiance by SH from " + job.sh_in
+            : method == "sh" ? "irradiance by SH of order " + std::to_string(job.order)
+                             : "irradiance (exact integral)";
+        if (!job.shade.empty())
+            what += ", shading " + job.shade;
+        tool.note("computing " + what);
         static const std::string none;
         env::IrradianceReport r = env::diffuse_convolve(
             job.sh_in.empty() ? tool.input() : none, tool.output(), job);
         if (job.sh_in.empty())
             tool.note(std::string("input layout ") + env::layout_name(r.input_layout) + ", "
-                      + std::to_string(r.texels) + " texels, method " + method);
+                      + std::to_string(r.texels) + " texels");
     });
 }

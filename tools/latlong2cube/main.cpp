@@ -35,6 +35,7 @@ int main(int argc, char** argv)
                                       "3x2, hcross, vcross, faces)");
         job.read  = tool.read_options(false);
         job.write = tool.write_options();
+        job.progress = tool.progress();
         tool.note(env::describe(env::convert_environment(tool.input(), tool.output(), job)));
     });
 }

@@ -57,6 +57,7 @@ int main(int argc, char** argv)
         o.pyramid.wrap        = wrap.resolve(texkit::Wrap::clamp);
         o.wrap_given          = app.count("--wrap") + app.count("--swrap") + app.count("--twrap") > 0;
         o.pyramid.progress    = tool.progress();
+        o.notes               = tool.notes();
         if (layout != "mip" && layout != "williams")
             throw texkit::usage_error("unknown --layout '" + layout
                                       + "' (use mip or williams)");

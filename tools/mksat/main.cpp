@@ -29,6 +29,8 @@ int main(int argc, char** argv)
         job.read         = tool.read_options(true);
         job.write        = tool.write_options();
         job.verify_boxes = verify ? 10000 : 0;
+        job.progress     = tool.progress();
+        job.notes        = tool.notes();
         texkit::SatCheck c = texkit::make_sat(tool.input(), tool.output(), job);
         if (verify) {
             char buf[160];

@@ -118,6 +118,14 @@ int main(int argc, char** argv)
             job.reference = "exact";
         if (!reference.empty())
             tf::parse_filter_kind(reference);
+        job.progress = tool.progress();
+        tool.note("filter " + filter + " (LOD " + lod + ", max anisotropy "
+                  + std::to_string(job.render.max_aniso) + "), warp "
+                  + (job.have_quad        ? "--quad " + quad
+                     : !job.uvmap.empty() ? "--uvmap " + job.uvmap
+                                          : "plane camera " + (camera.empty() ? "0.1,20,60" : camera))
+                  + ", wrap " + texkit::wrap_name(job.wrap.s) + "," + texkit::wrap_name(job.wrap.t)
+                  + (job.reference.empty() ? "" : ", reference " + job.reference));
         tf::TexFilterReport r = tf::texfilter(tool.input(), tool.output(), job);
         if (stats) {
             int pixels = r.width * r.height;

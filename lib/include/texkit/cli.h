@@ -75,6 +75,7 @@ public:
     // Messages on stderr: "TOOL: text". note() only with --verbose; warn()
     // unless --quiet.
     void note(const std::string& text) const;
+    Notes notes() const;  // note() for the library (empty unless --verbose)
     void warn(const std::string& text) const;
     void print(const std::string& text) const;  // always
 
@@ -87,6 +88,7 @@ private:
     std::string software_;
     bool progress_enabled_ = false;
     int progress_drawn_     = -1;
+    mutable bool bar_open_  = false;  // a bar is drawn and not finished
     const bool* output_optional_ = nullptr;
     std::function<bool()> input_optional_;
 
@@ -107,6 +109,8 @@ std::vector<double> parse_numbers(const std::string& option, const std::string& 
 // "WxH", each a whole number from 1 to `max`.
 std::pair<int, int> parse_dimensions(const std::string& option, const std::string& text,
                                      int max = 65536);
+// A number as a person writes it ("%g": 0.5, 1e+06), for messages.
+std::string number_text(double v);
 // "8G", "512M", "64K", "1000" (bytes) -> bytes, 1 byte to 2^60; throws a
 // usage Error.
 uint64_t parse_size(const std::string& text);

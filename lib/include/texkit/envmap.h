@@ -285,10 +285,10 @@ std::string layout_size_problem(Layout l, int w, int h);
 // `samples` x `samples` stratified directions per texel, each weighted by
 // its solid angle (0 = choose from the size ratio).
 Image render_latlong(const Environment& env, Convention conv, Projection proj, int w,
-                     int h, int samples);
+                     int h, int samples, const Progress& progress = {});
 // The same into the six faces (size n) of a convention's cube.
 std::vector<Image> render_cube(const Environment& env, Convention conv, int n,
-                               int samples);
+                               int samples, const Progress& progress = {});
 
 // The supersampling rate render_* picks: enough samples per output texel
 // that every input texel under it is sampled (at least 1, at most 16).
@@ -344,6 +344,7 @@ struct EnvJob {
     int width     = 0;  // lat-long output width (0: four times the face size)
     int face_size = 0;  // cube output face size (0: input width / 4)
     int samples   = 0;  // 0: auto_samples
+    Progress progress;  // the whole run: reading, rendering, writing
 };
 struct EnvReport {
     Layout input_layout;

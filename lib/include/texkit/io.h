@@ -23,6 +23,7 @@
 
 #include "texkit/color.h"
 #include "texkit/image.h"
+#include "texkit/progress.h"
 
 namespace texkit {
 
@@ -42,6 +43,8 @@ struct ReadOptions {
     bool data = false;
     std::string colorspace;  // overrides the file's colour tag ("" = trust file)
     FixNan fixnan = FixNan::error;
+    Progress progress;  // read_image: the fraction of rows read
+    Notes notes;        // one line on what the file holds, once its header is read
 };
 
 // Reads the first subimage, top MIP level, all channels.
@@ -87,6 +90,8 @@ struct WriteOptions {
     int tile_width  = 0;  // 0 = scanline file
     int tile_height = 0;
     std::string software;  // provenance, stored as the "Software" attribute
+    Progress progress;  // the fraction written (EXR as its chunks go; others at the end)
+    Notes notes;        // one line on each file written: name, size, format
 };
 
 // Writes a MIP-mapped texture level by level, each level in bands of rows,

@@ -123,6 +123,7 @@ struct IrradianceJob {
     double kd = 1, ks = 1;
     Vec3 view{ 0, 0, 1 }; // towards the viewer, for --shade
     std::string view_image;  // or per pixel, from an image the normals' size
+    Progress progress;       // the whole run: reading, convolving, writing
 };
 struct IrradianceReport {
     Layout input_layout = Layout::automatic;

@@ -85,6 +85,8 @@ struct NormalMapJob {
     std::string encoding;
     bool two_channel = false;  // x, y only; the reader rebuilds z
     bool slopes      = false;  // write bump_slopes() instead
+    Progress progress;  // the whole run: reading, differencing, writing
+    Notes notes;        // the encoding chosen
 };
 void make_normal_map(const std::string& input, const std::string& output,
                      const NormalMapJob& job);

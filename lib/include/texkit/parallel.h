@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <functional>
 
+#include "texkit/progress.h"
+
 namespace texkit {
 
 // Number of worker threads for texkit's loops and for OpenImageIO/OpenEXR's
@@ -22,5 +24,12 @@ int io_threads();
 void parallel_for(int64_t begin, int64_t end,
                   const std::function<void(int64_t, int64_t)>& fn,
                   int64_t grain = 1);
+// The same, reporting progress: with a callback the range runs in about 64
+// slices, one after the other, and progress is called on the calling
+// thread after each. Which call handles which index may differ from the
+// plain form; as there, nothing else does.
+void parallel_for(int64_t begin, int64_t end,
+                  const std::function<void(int64_t, int64_t)>& fn,
+                  int64_t grain, const Progress& progress);
 
 }  // namespace texkit

@@ -71,6 +71,8 @@ struct SatJob {
     std::string offset;
     bool squared = false;
     int verify_boxes = 0;  // 0: no check
+    Progress progress;     // the whole run: reading, summing, writing
+    Notes notes;           // the table chosen
 };
 SatCheck make_sat(const std::string& input, const std::string& output,
                   const SatJob& job);

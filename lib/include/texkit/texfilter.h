@@ -221,6 +221,7 @@ struct RenderOptions {
     FilterKind filter = FilterKind::ewa;
     LodConvention lod = LodConvention::williams;
     int max_aniso = 16;
+    Progress progress;  // the fraction of pixels rendered
 };
 struct RenderStats {
     double seconds = 0;
@@ -258,6 +259,7 @@ struct TexFilterJob {
     std::string sat_file;
     std::string reference;            // filter name; "" = none
     std::string compare_file;
+    Progress progress;                // the whole run: reading, rendering, writing
 };
 struct TexFilterReport {
     RenderStats result, reference;

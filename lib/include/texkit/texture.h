@@ -28,6 +28,7 @@ struct MipTextureOptions {
     // clamp in t unless `wrap_given`.
     bool envlatl = false;
     bool wrap_given = false;  // pyramid.wrap was asked for, not a default
+    Notes notes;              // what is made: levels, filter, wrap, kind
 };
 
 // Reads `input`, builds every level, writes `output` (atomically; "-" for
