@@ -1,3 +1,3 @@
 # Microbenchmarks (run by hand; see bench/*.sh for the side-by-side ones).
 add_executable(texkit_bench_sat sat_micro.cpp)
-target_link_libraries(texkit_bench_sat PRIVATE texkit)
+target_link_libraries(texkit_bench_sat PRIVATE texkit_algo)

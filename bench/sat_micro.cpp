@@ -9,8 +9,8 @@
 #include <cstring>
 #include <vector>
 
-#include <texkit/parallel.h>
-#include <texkit/sat.h>
+#include <texkit/core/parallel.h>
+#include <texkit/algo/sat.h>
 
 namespace {
 

@@ -1,19 +1,42 @@
-# The texkit library: OpenEXR, libpng, libdeflate (EXR ZIP chunks, src/exr_chunk.h) and CGAL directly; OpenImageIO (other formats, OCIO)
-# only through the module built below, loaded on first use (src/plugin.h).
-file(GLOB TEXKIT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(texkit STATIC ${TEXKIT_SOURCES})
-target_include_directories(texkit PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-# Version macros only (oiioversion.h, OpenColorABI.h): nothing is linked.
-target_include_directories(texkit PRIVATE ${OCIO_INCLUDE_DIR})
-target_compile_definitions(texkit PRIVATE TEXKIT_VERSION="${PROJECT_VERSION}")
-target_compile_options(texkit PRIVATE -Wall -Wextra)
-target_link_libraries(texkit
-  PUBLIC CLI11::CLI11 Threads::Threads ${CMAKE_DL_LIBS}
-  PRIVATE OpenEXR::OpenEXR OpenEXR::OpenEXRCore CGAL::CGAL PNG::PNG PkgConfig::DEFLATE)
+# The texkit library, in four layers, each a target that depends only on
+# the ones below it (lib/README.md has the map):
+#   core  images, errors, the thread pool, progress, wrap and sampling, names
+#   algo  the algorithms: pyramid, sat, normal maps, environments, irradiance,
+#         texture filters (CGAL for the exact one); Images in, Images out
+#   io    files: EXR through OpenEXR (libdeflate for ZIP chunks), PNG through
+#         libpng, the rest and OpenColorIO through OpenImageIO's module
+#   app   the command line and one run per tool: options -> read -> algorithm
+#         -> write
+function(texkit_layer name)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/src/*.cpp)
+  add_library(texkit_${name} STATIC ${sources})
+  target_include_directories(texkit_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/${name}/include
+                             PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/${name}/src)
+  target_compile_options(texkit_${name} PRIVATE -Wall -Wextra)
+endfunction()
+
+texkit_layer(core)
+target_compile_definitions(texkit_core PRIVATE TEXKIT_VERSION="${PROJECT_VERSION}")
+target_link_libraries(texkit_core PUBLIC Threads::Threads)
+
+texkit_layer(algo)
+target_link_libraries(texkit_algo PUBLIC texkit_core PRIVATE CGAL::CGAL)
+
+texkit_layer(io)
+target_link_libraries(texkit_io PUBLIC texkit_core ${CMAKE_DL_LIBS}
+  PRIVATE OpenEXR::OpenEXR OpenEXR::OpenEXRCore PNG::PNG PkgConfig::DEFLATE)
+
+texkit_layer(app)
+# Version macros only (oiioversion.h, OpenColorABI.h) for --version: nothing
+# of OpenImageIO or OpenColorIO is linked.
+target_include_directories(texkit_app PRIVATE ${OCIO_INCLUDE_DIR})
+target_link_libraries(texkit_app PUBLIC texkit_algo texkit_io CLI11::CLI11
+  PRIVATE OpenEXR::OpenEXR)
 
 # lib/texkit/libtexkit-oiio.so beside bin/, in the build and install trees.
-add_library(texkit-oiio MODULE ${CMAKE_CURRENT_SOURCE_DIR}/plugin/oiio_backend.cpp)
-target_include_directories(texkit-oiio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+add_library(texkit-oiio MODULE ${CMAKE_CURRENT_SOURCE_DIR}/io/oiio/oiio_backend.cpp)
+target_include_directories(texkit-oiio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/core/include
+                           ${CMAKE_CURRENT_SOURCE_DIR}/io/include ${CMAKE_CURRENT_SOURCE_DIR}/io/src)
 target_compile_options(texkit-oiio PRIVATE -Wall -Wextra)
 target_link_libraries(texkit-oiio PRIVATE OpenImageIO::OpenImageIO
                       OpenImageIO::OpenImageIO_Util)

@@ -1,12 +1,26 @@
 find_package(GTest REQUIRED)
+include(GoogleTest)
 
-# Unit tests: one file per library header (label: unit).
-file(GLOB UNIT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
-add_executable(texkit_unit_tests ${UNIT_SOURCES})
-target_link_libraries(texkit_unit_tests PRIVATE texkit OpenEXR::OpenEXR
+# Unit tests (label: unit). The algorithm tests link the core and algorithm
+# layers alone: no OpenEXR, OpenImageIO or CLI11 (the layers' promise, kept
+# by the linker). The rest test files, the tool runs and the command line.
+file(GLOB ALGO_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/algo/*.cpp)
+add_executable(texkit_algo_tests ${ALGO_TESTS})
+target_include_directories(texkit_algo_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)
+target_link_libraries(texkit_algo_tests PRIVATE texkit_algo GTest::gtest GTest::gtest_main)
+gtest_discover_tests(texkit_algo_tests
+  PROPERTIES LABELS unit ENVIRONMENT "LC_ALL=C"
+  DISCOVERY_TIMEOUT 60)
+
+file(GLOB IO_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/io/*.cpp)
+add_executable(texkit_unit_tests ${IO_TESTS})
+# The I/O layer's private headers too: its chunk coder and header scan are
+# tested directly.
+target_include_directories(texkit_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit
+                           ${PROJECT_SOURCE_DIR}/lib/io/src)
+target_link_libraries(texkit_unit_tests PRIVATE texkit_app OpenEXR::OpenEXR
   OpenImageIO::OpenImageIO GTest::gtest GTest::gtest_main)
 add_dependencies(texkit_unit_tests texkit-oiio)
-include(GoogleTest)
 gtest_discover_tests(texkit_unit_tests
   PROPERTIES LABELS unit ENVIRONMENT "LC_ALL=C"
   DISCOVERY_TIMEOUT 60)

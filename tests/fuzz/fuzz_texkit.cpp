@@ -7,18 +7,18 @@
 #include <string>
 #include <vector>
 
-#include "../../lib/src/exr_io.h"
-#include "../../lib/src/sniff.h"
-#include "texkit/cli.h"
-#include "texkit/envmap.h"
-#include "texkit/error.h"
-#include "texkit/image.h"
-#include "texkit/io.h"
-#include "texkit/irradiance.h"
-#include "texkit/pyramid.h"
-#include "texkit/texture.h"
-#include "texkit/texfilter.h"
-#include "texkit/wrap.h"
+#include "exr_io.h"
+#include "sniff.h"
+#include "texkit/app/cli.h"
+#include "texkit/algo/envmap.h"
+#include "texkit/core/error.h"
+#include "texkit/core/image.h"
+#include "texkit/io/io.h"
+#include "texkit/algo/irradiance.h"
+#include "texkit/algo/pyramid.h"
+#include "texkit/app/mkmip.h"
+#include "texkit/algo/texfilter.h"
+#include "texkit/core/wrap.h"
 
 namespace {
 

@@ -7,7 +7,7 @@
 
 #include <unistd.h>
 
-#include "texkit/image.h"
+#include "texkit/core/image.h"
 
 namespace texkit_test {
 

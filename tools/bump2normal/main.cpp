@@ -2,9 +2,9 @@
 #include <cstdio>
 #include <utility>
 
-#include <texkit/cli.h>
-#include <texkit/error.h>
-#include <texkit/normalmap.h>
+#include <texkit/app/cli.h>
+#include <texkit/core/error.h>
+#include <texkit/app/bump2normal.h>
 
 int main(int argc, char** argv)
 {

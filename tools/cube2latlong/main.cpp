@@ -1,6 +1,6 @@
 // cube2latlong: cube maps (any layout) and probes to latitude-longitude maps.
-#include <texkit/cli.h>
-#include <texkit/envmap_cli.h>
+#include <texkit/app/cli.h>
+#include <texkit/app/envmap_options.h>
 
 int main(int argc, char** argv)
 {

@@ -2,9 +2,9 @@
 // exact or by spherical harmonics (Ramamoorthi & Hanrahan 2001).
 #include <unistd.h>
 
-#include <texkit/cli.h>
-#include <texkit/error.h>
-#include <texkit/irradiance.h>
+#include <texkit/app/cli.h>
+#include <texkit/core/error.h>
+#include <texkit/app/diffuse.h>
 
 int main(int argc, char** argv)
 {

@@ -1,7 +1,7 @@
 // latlong2cube: latitude-longitude maps (or any environment) to cube maps.
-#include <texkit/cli.h>
-#include <texkit/envmap_cli.h>
-#include <texkit/error.h>
+#include <texkit/app/cli.h>
+#include <texkit/app/envmap_options.h>
+#include <texkit/core/error.h>
 
 int main(int argc, char** argv)
 {

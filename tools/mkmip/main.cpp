@@ -1,7 +1,7 @@
 // mkmip: MIP-map pyramids (Williams 1983) as tiled multi-level EXR/TIFF.
-#include <texkit/cli.h>
-#include <texkit/error.h>
-#include <texkit/texture.h>
+#include <texkit/app/cli.h>
+#include <texkit/core/error.h>
+#include <texkit/app/mkmip.h>
 
 int main(int argc, char** argv)
 {

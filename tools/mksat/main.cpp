@@ -1,8 +1,8 @@
 // mksat: summed-area tables (Crow 1984), exact for integer data.
 #include <cstdio>
 
-#include <texkit/cli.h>
-#include <texkit/sat.h>
+#include <texkit/app/cli.h>
+#include <texkit/app/mksat.h>
 
 int main(int argc, char** argv)
 {

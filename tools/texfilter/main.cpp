@@ -4,9 +4,9 @@
 #include <cstdio>
 #include <sstream>
 
-#include <texkit/cli.h>
-#include <texkit/error.h>
-#include <texkit/texfilter.h>
+#include <texkit/app/cli.h>
+#include <texkit/core/error.h>
+#include <texkit/app/texfilter.h>
 
 namespace {
 

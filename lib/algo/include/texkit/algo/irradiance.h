@@ -1,0 +1,118 @@
+// Diffuse (irradiance) environment maps: Miller & Hoffman (1984), exactly
+// and by spherical harmonics (Ramamoorthi & Hanrahan 2001).
+//
+// E(n) = integral of L(w) max(0, n.w) dw over the sphere; texkit's maps
+// hold E(n)/pi by default (what a white Lambertian surface with normal n
+// reflects: a constant environment L gives L back) or E(n) itself.
+//
+// Spherical harmonics: the real basis and normalisation of Ramamoorthi &
+// Hanrahan, Y00 = 0.282095, Y1-1 = 0.488603 y, Y10 = 0.488603 z,
+// Y11 = 0.488603 x, Y2-2 = 1.092548 xy, ..., evaluated on texkit's (x, y, z)
+// as they are (+Y up, +Z the centre of a lat-long map): the polar axis of
+// the basis is texkit's z. Index of (l, m): l*(l+1) + m.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "texkit/algo/envmap.h"
+
+namespace texkit::env {
+
+inline int sh_count(int order) { return (order + 1) * (order + 1); }
+
+// Y_lm(d) for l = 0..order into out[sh_count(order)]; d a unit vector.
+void sh_basis(int order, Vec3 d, double* out);
+
+// The clamped-cosine kernel's SH coefficients A_l (R&H eq. 8-9): pi,
+// 2pi/3, pi/4, 0, -pi/24, ...; E_lm = A_l L_lm.
+double sh_lambert(int l);
+
+// The normalised Phong lobe (e+1)/(2 pi) max(0, r.w)^e: its coefficients
+// (e+1) * integral over [0, 1] of P_l(t) t^e dt, by Gauss-Legendre
+// quadrature. sh_phong(l, 1) = sh_lambert(l) / pi.
+double sh_phong(int l, double exponent);
+
+// Gauss-Legendre nodes and weights on [-1, 1] (Newton on P_n), exact for
+// polynomials of degree < 2n.
+struct Quadrature {
+    std::vector<double> x, w;
+};
+Quadrature gauss_legendre(int n);
+// The Legendre polynomial P_l(t), by the three-term recurrence.
+double legendre(int l, double t);
+
+// Radiance coefficients L_lm per channel: c[index * channels + channel].
+struct ShCoefficients {
+    int order    = 2;
+    int channels = 3;
+    std::vector<double> c;
+};
+
+// L_lm = sum over the input texels of L Y_lm(dir) omega (one pass; the
+// same result for any thread count).
+ShCoefficients project_sh(const Environment& env, int order);
+
+// "l m c0 c1 ..." lines, l = 0..order, m = -l..l; and back (throws Error).
+std::string format_sh(const ShCoefficients& sh);
+ShCoefficients parse_sh(const std::string& text, const std::string& file);
+
+// The exact convolution: E(n) = sum over the input texels of
+// L omega max(0, n.w), w the texel's centre and omega its solid angle.
+// Texels are grouped in blocks with a bounding cone: a block entirely above
+// the horizon of n contributes n . (sum of L omega w), which is the same sum
+// (the cosine is linear there), one entirely below nothing, and only blocks
+// the horizon crosses are summed texel by texel. No approximation, no
+// sampling noise; the cost is about N/b^2 + sqrt(N) b per output texel.
+class ExactIrradiance {
+public:
+    explicit ExactIrradiance(const Environment& env);
+    int channels() const { return channels_; }
+    // E(n) (not divided by pi) into out[channels()], n a unit vector.
+    void irradiance(Vec3 n, double* out) const;
+    // The sum of L omega max(0, r.w)^e (not normalised) into out; blocks
+    // whose whole cone gives less than 1e-12 of the lobe's peak are
+    // skipped (a relative change below 1e-12 per texel).
+    void phong(Vec3 r, double exponent, double* out) const;
+    // Karis's split-sum prefilter with n = v = r: the average of L over
+    // directions l weighted by D_ggx(h) max(0, r.l) omega, h halfway
+    // between r and l, alpha = roughness^2 (normalised by the same sum, so
+    // a constant stays constant). Blocks below 1e-12 of the peak weight are
+    // skipped.
+    void ggx(Vec3 r, double alpha, double* out) const;
+
+private:
+    struct Block {
+        Vec3 centre;
+        float sin_radius;     // sin of the cone's half angle (+ margin)
+        float radius;         // the half angle
+        std::size_t begin, end;  // its texels
+        std::size_t moment;      // index of 3 * channels moment sums
+    };
+    int channels_ = 0;
+    std::vector<Block> blocks_;
+    template<class Weight> void lobe_sum(Vec3 r, Weight w, double* sum, double* wsum) const;
+    std::vector<Vec3> dirs_;
+    std::vector<double> weights_;  // L omega per texel and channel
+    std::vector<double> omegas_;   // omega per texel
+    std::vector<double> moments_;  // L omega w summed per block and channel
+};
+
+// sum over l, m of kernel_l L_lm Y_lm(n), per channel: a lobe's convolution
+// of the environment evaluated from its SH (kernel_l: the lobe's zonal
+// coefficients, e.g. sh_lambert).
+class ShMap {
+public:
+    ShMap(const ShCoefficients& sh, const std::vector<double>& kernel);
+    void operator()(Vec3 n, double* out) const;
+
+private:
+    int order_, nc_;
+    std::vector<double> e_lm_;
+};
+
+// A unit sphere seen orthographically along -z: per pixel its normal, or
+// zero outside the disc (size x size, 3 channels).
+Image sphere_normals(int size);
+
+}  // namespace texkit::env

@@ -1,0 +1,77 @@
+// Height maps to tangent-space normal maps (Blinn 1978 bump mapping).
+//
+// A height map B(x, y) (texel units; row 0 at the top) displaces a flat
+// surface. Its gradient is taken by finite differences with a separable
+// kernel of unit gain: on a ramp B = a*x every kernel gives dB/dx = a
+// exactly (GIMP's plug-in and nvtt overstate slopes by their kernel sums;
+// texkit does not). With s the height scale, the unit normal is
+//     n = normalize(-s dB/dx, -s dB/dy_up, 1),
+// y_up pointing to the top row (OpenGL / glTF / Blender convention: +green
+// means the surface faces the top of the image). DirectX flips green.
+#pragma once
+
+#include <string>
+
+#include "texkit/core/image.h"
+#include "texkit/core/wrap.h"
+
+namespace texkit {
+
+enum class Kernel {
+    central,  // (h[x+1] - h[x-1]) / 2
+    sobel,    // central difference, smoothed [1 2 1]/4 across
+    scharr,   // central difference, smoothed [3 10 3]/16 across
+    prewitt,  // central difference, smoothed [1 1 1]/3 across
+    k5x5,     // 4th-order difference [1 -8 0 8 -1]/12, smoothed [1 4 6 4 1]/16
+    k7x7,     // 6th-order difference [-1 9 -45 0 45 -9 1]/60, smoothed binomial/64
+};
+Kernel parse_kernel(const std::string& name);  // "central", ..., "5x5", "7x7"
+
+enum class NormalConvention { opengl, directx };
+NormalConvention parse_convention(const std::string& name);
+
+enum class HeightChannel { automatic, r, g, b, a, luminance, average };
+HeightChannel parse_height_channel(const std::string& name);
+
+// The height as one channel: `automatic` takes the only channel, else
+// Rec.709 luminance of the first three (plain code values, no colour
+// conversion: a height map is data).
+Image extract_height(const Image& img, HeightChannel channel);
+
+// Per-texel gradient (dB/dx, dB/dy) of a one-channel image, y pointing
+// down the rows, in height units per texel. Wrap: clamp, periodic, mirror.
+Image height_gradient(const Image& height, Kernel kernel, Wrap2D wrap);
+
+struct HeightToNormal {
+    HeightChannel channel = HeightChannel::automatic;
+    double scale          = 1.0;  // a height of 1.0 rises `scale` texels
+    bool invert           = false;  // depth maps: higher values are lower
+    Kernel kernel         = Kernel::central;
+    Wrap2D wrap;  // clamp by default; periodic for tileable maps
+    NormalConvention convention = NormalConvention::opengl;
+};
+
+// Unit normals: 3 float channels (x, y, z) in [-1, 1], or n*0.5+0.5 with
+// `unorm`; only x and y with `two_channel`.
+Image height_to_normals(const Image& img, const HeightToNormal& opts,
+                        bool unorm = false, bool two_channel = false);
+
+// OIIO's TextureSystem bump-slopes image (maketx --bumpslopes): channels
+// h, dh/ds, dh/dt, (dh/ds)^2, (dh/dt)^2, dh/ds*dh/dt, in height units per
+// texel (t down the rows), scaled by opts.scale. With --kernel sobel and
+// clamp wrap the values equal maketx's.
+Image bump_slopes(const Image& img, const HeightToNormal& opts);
+
+// How far a unit normal map (x, y, z in [-1, 1]) is from being the normal
+// map of some height field: the slopes p = -nx/nz, q = -ny/nz (y up) of an
+// integrable field have zero curl dp/dy - dq/dx.
+struct IntegrabilityReport {
+    double mean_abs_slope    = 0;  // mean |p| + |q|
+    double mean_abs_curl     = 0;  // as given
+    double mean_abs_curl_flipped = 0;  // with green flipped
+    std::size_t texels       = 0;
+};
+IntegrabilityReport check_integrability(const Image& normals, Wrap2D wrap);
+
+
+}  // namespace texkit

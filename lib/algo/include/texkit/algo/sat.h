@@ -1,0 +1,66 @@
+// Summed-area tables (Crow 1984).
+//
+// S(x, y) is the sum of every texel (i, j) with i <= x and j <= y, per
+// channel (inclusive sums, same size as the input), so the sum over the box
+// [x0, x1] x [y0, y1] is S(x1,y1) - S(x0-1,y1) - S(x1,y0-1) + S(x0-1,y0-1),
+// a term dropped where x0 or y0 is 0.
+//
+// Precision is the point:
+//  * uint32 tables sum integer code values (0..255, 0..65535) with
+//    wrap-around arithmetic: every box sum whose true value fits in 32 bits
+//    comes out exact, even where the table itself has overflowed.
+//  * float tables subtract each channel's mean first (Hensley 2005), so the
+//    table stays near zero and box sums keep their precision on large
+//    images; a reader adds area * offset back (offsets are stored as the
+//    float-array attribute "texkit:sat_offset"). Sums are accumulated in
+//    double and rounded once.
+// The result is the same for any thread count: rows are summed in fixed
+// chunks of columns, in a fixed order.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "texkit/core/image.h"
+#include "texkit/core/progress.h"
+
+namespace texkit {
+
+enum class SatType { uint32, float32, float64 };
+SatType parse_sat_type(const std::string& name);  // "uint32", "float", "double"
+
+struct SatOptions {
+    SatType type      = SatType::float32;
+    bool offset_mean  = true;   // float types only
+    bool squared      = false;  // add the tables of squares ("sq.R", ...)
+};
+
+struct SummedAreaTable {
+    int width = 0, height = 0, channels = 0;  // channels: doubled with squares
+    SatType type = SatType::float32;
+    LargeVector<uint32_t> u32;  // the values, for the type in use
+    LargeVector<float> f32;
+    LargeVector<double> f64;
+    std::vector<double> offset;  // subtracted per table channel (0: none)
+    std::vector<std::string> channel_names;
+
+    // The sum over texels [x0, x1] x [y0, y1] (inclusive) of channel c, with
+    // the offset added back. uint32 sums are taken modulo 2^32.
+    double box_sum(int x0, int y0, int x1, int y1, int c) const;
+};
+
+// `img`: the input as read for a data image (integer inputs as code values
+// normalised to [0, 1], float inputs as they are).
+SummedAreaTable build_sat(const Image& img, const SatOptions& opts);
+
+struct SatCheck {
+    double worst_relative = 0;  // |table - reference| / |reference|
+    int boxes             = 0;
+};
+// Compares `boxes` pseudo-random box sums (fixed seed) with a direct double
+// (or exact integer) computation from img.
+SatCheck verify_sat(const SummedAreaTable& sat, const Image& img, int boxes);
+
+
+}  // namespace texkit

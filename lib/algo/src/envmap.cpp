@@ -1,0 +1,688 @@
+#include "texkit/algo/envmap.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+
+#include "texkit/core/error.h"
+#include "texkit/core/parallel.h"
+
+namespace texkit::env {
+
+const char* const face_names[6] = { "+X", "-X", "+Y", "-Y", "+Z", "-Z" };
+
+namespace {
+
+constexpr int max_channels = 64;  // texkit's Limits::max_channels
+
+constexpr Vec3 px{ 1, 0, 0 }, nx{ -1, 0, 0 }, py{ 0, 1, 0 }, ny{ 0, -1, 0 },
+    pz{ 0, 0, 1 }, nz{ 0, 0, -1 };
+
+int axis_index(Vec3 a)
+{
+    if (a.x != 0)
+        return a.x > 0 ? 0 : 1;
+    if (a.y != 0)
+        return a.y > 0 ? 2 : 3;
+    return a.z > 0 ? 4 : 5;
+}
+
+CubeFrame make_frame(const FaceFrame (&faces)[6], Vec3 front, Vec3 right, Vec3 up,
+                     bool centres_on_edges)
+{
+    CubeFrame cf;
+    for (int f = 0; f < 6; ++f) {
+        cf.face[f]                             = faces[f];
+        cf.face_of_axis[axis_index(faces[f].centre)] = f;
+    }
+    cf.front = front;
+    cf.right = right;
+    cf.up    = up;
+    cf.centres_on_edges = centres_on_edges;
+    return cf;
+}
+
+// OpenEXR's faces (CubeMap::direction and pixelPosition of ImfEnvmap.cpp,
+// read as centre, image-right, image-down); the unit tests compare them.
+const FaceFrame openexr_faces[6] = {
+    { px, pz, ny }, { nx, nz, ny }, { py, px, nz },
+    { ny, px, pz }, { pz, nx, ny }, { nz, px, ny },
+};
+// The OpenGL cube-map table (major axis, sc, tc) with gl's x = -texkit's x.
+const FaceFrame gl_faces[6] = {
+    { nx, nz, ny }, { px, pz, ny }, { py, nx, pz },
+    { ny, nx, nz }, { pz, nx, ny }, { nz, px, ny },
+};
+
+const CubeFrame openexr_frame = make_frame(openexr_faces, nz, px, py, true);
+const CubeFrame gl_frame      = make_frame(gl_faces, pz, nx, py, false);
+
+}  // namespace
+
+Convention parse_convention(const std::string& name)
+{
+    if (name == "openexr" || name == "exr")
+        return Convention::openexr;
+    if (name == "gl" || name == "opengl" || name == "cmft")
+        return Convention::gl;
+    throw usage_error("unknown convention '" + name + "' (use openexr or gl)");
+}
+
+const char* convention_name(Convention c)
+{
+    return c == Convention::gl ? "gl" : "openexr";
+}
+
+Layout parse_layout(const std::string& name)
+{
+    static const std::pair<const char*, Layout> table[] = {
+        { "auto", Layout::automatic },   { "latlong", Layout::latlong },
+        { "vstrip", Layout::vstrip },    { "hstrip", Layout::hstrip },
+        { "3x2", Layout::grid3x2 },      { "hcross", Layout::hcross },
+        { "vcross", Layout::vcross },    { "faces", Layout::faces },
+        { "angular", Layout::angular },  { "mirrorball", Layout::mirrorball },
+    };
+    for (auto& t : table)
+        if (name == t.first)
+            return t.second;
+    throw usage_error("unknown layout '" + name
+                      + "' (use latlong, vstrip, hstrip, 3x2, hcross, vcross, "
+                        "faces, angular or mirrorball)");
+}
+
+const char* layout_name(Layout l)
+{
+    switch (l) {
+    case Layout::automatic: return "auto";
+    case Layout::latlong: return "latlong";
+    case Layout::vstrip: return "vstrip";
+    case Layout::hstrip: return "hstrip";
+    case Layout::grid3x2: return "3x2";
+    case Layout::hcross: return "hcross";
+    case Layout::vcross: return "vcross";
+    case Layout::faces: return "faces";
+    case Layout::angular: return "angular";
+    case Layout::mirrorball: return "mirrorball";
+    }
+    return "auto";
+}
+
+bool is_cube(Layout l)
+{
+    return l == Layout::vstrip || l == Layout::hstrip || l == Layout::grid3x2
+           || l == Layout::hcross || l == Layout::vcross || l == Layout::faces;
+}
+
+bool is_probe(Layout l) { return l == Layout::angular || l == Layout::mirrorball; }
+
+Projection parse_projection(const std::string& name)
+{
+    if (name == "equirect" || name == "equirectangular")
+        return Projection::equirect;
+    if (name == "cylindrical")
+        return Projection::cylindrical;
+    throw usage_error("unknown projection '" + name + "' (use equirect or cylindrical)");
+}
+
+const CubeFrame& cube_frame(Convention c)
+{
+    return c == Convention::gl ? gl_frame : openexr_frame;
+}
+
+double face_solid_angle(double a0, double b0, double a1, double b1)
+{
+    // The solid angle of [0,a] x [0,b] on the plane at distance 1 is
+    // atan(ab / sqrt(a^2 + b^2 + 1)); rectangles by inclusion-exclusion.
+    auto F = [](double a, double b) {
+        return std::atan2(a * b, std::sqrt(a * a + b * b + 1));
+    };
+    return F(a1, b1) - F(a0, b1) - F(a1, b0) + F(a0, b0);
+}
+
+double latlong_texel_solid_angle(Projection p, const TexelGrid& gu, const TexelGrid& gv,
+                                 int y)
+{
+    double du = 1.0 / gu.span;
+    double v0 = std::max(0.0, (y - 0.5 + gv.offset) / gv.span);
+    double v1 = std::min(1.0, (y + 0.5 + gv.offset) / gv.span);
+    if (p == Projection::cylindrical)
+        return 2 * M_PI * du * 2 * (v1 - v0);
+    return 2 * M_PI * du * (std::sin(M_PI * (0.5 - v0)) - std::sin(M_PI * (0.5 - v1)));
+}
+
+Vec3 probe_direction(const CubeFrame& cf, Layout probe, float a, float b)
+{
+    Vec3 back = -1.0f * cf.front;
+    float r2  = a * a + b * b;
+    if (probe == Layout::mirrorball) {
+        // Normal n = a R + b U + c B; the view ray along `front` reflects
+        // to front - 2 (front . n) n = front + 2 c n.
+        float c  = std::sqrt(std::max(0.0f, 1 - r2));
+        Vec3 n   = a * cf.right + b * cf.up + c * back;
+        return cf.front + (2 * c) * n;
+    }
+    float r = std::sqrt(r2);
+    if (r == 0)
+        return back;
+    float theta = float(M_PI) * std::min(r, 1.0f);
+    float k     = std::sin(theta) / r;
+    return std::cos(theta) * back + (k * a) * cf.right + (k * b) * cf.up;
+}
+
+void direction_to_probe(const CubeFrame& cf, Layout probe, Vec3 d, float& a, float& b)
+{
+    d = normalize(d);
+    if (probe == Layout::mirrorball) {
+        // The normal halfway between the reversed view ray and d.
+        Vec3 n = d - cf.front;
+        if (dot(n, n) < 1e-12f) {  // straight ahead: the rim, any point
+            a = 1;
+            b = 0;
+            return;
+        }
+        n = normalize(n);
+        a = dot(n, cf.right);
+        b = dot(n, cf.up);
+        return;
+    }
+    float cb    = std::max(-1.0f, std::min(1.0f, -dot(d, cf.front)));
+    float theta = std::acos(cb);
+    float x = dot(d, cf.right), y = dot(d, cf.up);
+    float l = std::sqrt(x * x + y * y);
+    if (l < 1e-12f) {
+        a = theta > 1.5f ? 1.0f : 0.0f;
+        b = 0;
+        return;
+    }
+    float r = theta / float(M_PI);
+    a       = r * x / l;
+    b       = r * y / l;
+}
+
+CubeLayout cube_layout(Layout l, Convention c)
+{
+    CubeLayout cl;
+    for (int f = 0; f < 6; ++f) {
+        cl.col[f]    = 0;
+        cl.row[f]    = f;
+        cl.rot180[f] = false;
+    }
+    auto place = [&](int f, int col, int row, bool rot = false) {
+        cl.col[f]    = col;
+        cl.row[f]    = row;
+        cl.rot180[f] = rot;
+    };
+    const CubeFrame& cf = cube_frame(c);
+    auto role = [&](Vec3 v) { return cf.face_of_axis[axis_index(v)]; };
+    int front = role(cf.front), back = role(-1.0f * cf.front);
+    int right = role(cf.right), left = role(-1.0f * cf.right);
+    int up = role(cf.up), down = role(-1.0f * cf.up);
+    switch (l) {
+    case Layout::hstrip:
+        cl.cols = 6;
+        cl.rows = 1;
+        for (int f = 0; f < 6; ++f)
+            place(f, f, 0);
+        break;
+    case Layout::grid3x2:
+        cl.cols = 3;
+        cl.rows = 2;
+        for (int f = 0; f < 6; ++f)
+            place(f, f % 3, f / 3);
+        break;
+    case Layout::hcross:
+    case Layout::vcross:
+        // The front and its four neighbours; the back continues the row
+        // (hcross) or hangs below the down face, upside down (vcross).
+        cl.cols = l == Layout::hcross ? 4 : 3;
+        cl.rows = l == Layout::hcross ? 3 : 4;
+        place(up, 1, 0);
+        place(left, 0, 1);
+        place(front, 1, 1);
+        place(right, 2, 1);
+        place(down, 1, 2);
+        if (l == Layout::hcross)
+            place(back, 3, 1);
+        else
+            place(back, 1, 3, true);
+        break;
+    default:  // vstrip, faces
+        cl.cols = 1;
+        cl.rows = 6;
+        break;
+    }
+    return cl;
+}
+
+// ---- Detection ---------------------------------------------------------------
+
+std::string layout_size_problem(Layout l, int w, int h)
+{
+    auto sz = [](long a, long b) { return std::to_string(a) + "x" + std::to_string(b); };
+    if (l == Layout::latlong) {
+        if (w == 2 * h)
+            return "";
+        return "a lat-long map is twice as wide as high (" + sz(2L * h, h) + " or "
+               + sz(w, w / 2) + ")";
+    }
+    if (is_probe(l)) {
+        if (w == h)
+            return "";
+        return "a probe image is square (" + sz(h, h) + ")";
+    }
+    if (l == Layout::faces) {
+        if (w == h)
+            return "";
+        return "each face is square (" + sz(h, h) + ")";
+    }
+    CubeLayout cl = cube_layout(l, Convention::openexr);
+    if (w % cl.cols == 0 && long(w / cl.cols) * cl.rows == h)
+        return "";
+    long n = std::max(1, h / cl.rows);
+    return std::string("a ") + layout_name(l) + " cube map is " + std::to_string(cl.cols)
+           + "x" + std::to_string(cl.rows) + " square faces (" + sz(n * cl.cols, n * cl.rows)
+           + ")";
+}
+
+Layout detect_layout(const Image& header, Layout forced, const std::string& file)
+{
+    const int w = header.width, h = header.height;
+    if (forced != Layout::automatic) {
+        std::string p = layout_size_problem(forced, w, h);
+        if (!p.empty())
+            throw Error(file, "image is " + std::to_string(w) + "x" + std::to_string(h)
+                                  + ", but " + p);
+        return forced;
+    }
+    auto env = header.metadata.ints.find("envmap");
+    if (env != header.metadata.ints.end()) {
+        Layout l = env->second == 0 ? Layout::latlong : Layout::vstrip;
+        std::string p = layout_size_problem(l, w, h);
+        if (!p.empty())
+            throw Error(file, "the envmap attribute says " + std::string(layout_name(l))
+                                  + " but the image is " + std::to_string(w) + "x"
+                                  + std::to_string(h) + ": " + p
+                                  + "; use --input-layout to say what it is");
+        return l;
+    }
+    for (Layout l : { Layout::latlong, Layout::vstrip, Layout::hstrip, Layout::grid3x2,
+                      Layout::hcross, Layout::vcross })
+        if (layout_size_problem(l, w, h).empty())
+            return l;
+    if (w == h)
+        throw Error(file, "a square image could be an angular map or a mirror ball; "
+                          "say which with --input-layout angular or --input-layout mirrorball");
+    std::string sizes;
+    for (Layout l : { Layout::latlong, Layout::vstrip, Layout::hstrip, Layout::grid3x2,
+                      Layout::hcross, Layout::vcross })
+        sizes += "; " + layout_size_problem(l, w, h);
+    throw Error(file, "image is " + std::to_string(w) + "x" + std::to_string(h)
+                          + ", which fits no environment layout" + sizes);
+}
+
+// ---- Environment ------------------------------------------------------------
+
+namespace {
+
+// Bilinear lookup at padded-texel position (x, y) (centres at +0.5), the
+// taps clamped into the image. NC: channels, or 0 for img.channels.
+template<int NC> [[gnu::always_inline]] inline void bilinear(const Image& img, float x, float y, float* out)
+{
+    const int nc = NC > 0 ? NC : img.channels;
+    float fx = std::max(0.0f, x - 0.5f), fy = std::max(0.0f, y - 0.5f);
+    int ix = std::min(img.width - 2, int(fx)), iy = std::min(img.height - 2, int(fy));
+    float ax = std::min(1.0f, fx - float(ix)), ay = std::min(1.0f, fy - float(iy));
+    const float* p00 = img.at(ix, iy);
+    const float* p10 = p00 + std::size_t(img.width) * nc;
+    float w00 = (1 - ax) * (1 - ay), w01 = ax * (1 - ay), w10 = (1 - ax) * ay, w11 = ax * ay;
+    for (int c = 0; c < nc; ++c)
+        out[c] = w00 * p00[c] + w01 * p00[nc + c] + w10 * p10[c] + w11 * p10[nc + c];
+}
+
+// Solid angle of probe texel (x, y) of a w x h probe, its centre's Jacobian
+// times the texel's area (da db = 4 / (w h), a and b in [-1, 1]):
+// dw = pi sin(pi r) / r da db for the angular map, 4 da db for the mirror
+// ball; 0 outside the disc.
+double probe_texel_solid_angle(Layout l, const TexelGrid& gu, const TexelGrid& gv, int w,
+                               int h, int x, int y)
+{
+    double a = 2.0 * gu.param(x) - 1, b = 1 - 2.0 * gv.param(y);
+    double r = std::sqrt(a * a + b * b), dadb = 4.0 / (double(w) * h);
+    if (r >= 1)
+        return 0;
+    if (l == Layout::mirrorball)
+        return 4 * dadb;
+    return (r > 0 ? M_PI * std::sin(M_PI * r) / r : M_PI * M_PI) * dadb;
+}
+
+// The w x h block of `img` at (x0, y0), with a one-texel border left for
+// the caller (rotated 180 degrees when `rot`).
+Image padded_copy(const Image& img, int x0, int y0, int w, int h, bool rot = false)
+{
+    Image p = like_for_writing(img, w + 2, h + 2);
+    for (int y = 0; y < h; ++y) {
+        if (!rot) {
+            std::copy_n(img.at(x0, y0 + y), std::size_t(w) * img.channels, p.at(1, y + 1));
+            continue;
+        }
+        for (int x = 0; x < w; ++x)
+            std::copy_n(img.at(x0 + w - 1 - x, y0 + h - 1 - y), img.channels, p.at(x + 1, y + 1));
+    }
+    return p;
+}
+
+}  // namespace
+
+Environment::Environment(std::vector<Image> images, Layout layout, Convention conv,
+                         Projection proj, const std::string& file)
+    : layout_(layout), proj_(proj), frame_(&cube_frame(conv))
+{
+    if (images.empty())
+        throw Error(file, "no image");
+    proto_    = like(images[0], 0, 0);
+    proto_.metadata.ints.erase("envmap");  // the input's layout, not a render's
+    channels_ = images[0].channels;
+    if (channels_ < 1 || channels_ > max_channels)
+        throw Error(file, "an environment map needs 1 to " + std::to_string(max_channels)
+                              + " channels, not " + std::to_string(channels_));
+    if (is_cube(layout)) {
+        if (layout == Layout::faces) {
+            if (images.size() != 6)
+                throw Error(file, "six face images are needed");
+            for (const Image& f : images)
+                padded_.push_back(padded_copy(f, 0, 0, f.width, f.height));
+        } else {
+            CubeLayout cl = cube_layout(layout, conv);
+            int n         = images[0].width / cl.cols;
+            for (int f = 0; f < 6; ++f)
+                padded_.push_back(padded_copy(images[0], cl.col[f] * n, cl.row[f] * n, n, n,
+                                              cl.rot180[f]));
+        }
+        size_    = padded_[0].width - 2;
+        height_  = size_;
+        gu_ = gv_ = texel_grid(frame_->centres_on_edges, size_);
+        density_ = gu_.span / 2.0;
+        // Each border texel: the neighbouring face's value in the direction
+        // of the border texel's centre, so lookups blend across edges.
+        const int n = size_;
+        for (int f = 0; f < 6; ++f) {
+            Image& p = padded_[std::size_t(f)];
+            for (int y = -1; y <= n; ++y)
+                for (int x = -1; x <= n; ++x) {
+                    if (x >= 0 && x < n && y >= 0 && y < n)
+                        continue;
+                    Vec3 d = face_direction(*frame_, f, gu_.param(x), gv_.param(y));
+                    int g;
+                    float s, t;
+                    direction_to_face(*frame_, d, g, s, t);
+                    const Image& src = padded_[std::size_t(g)];  // its interior
+                    int sx = std::max(0, std::min(n - 1, int(std::lround(gu_.position(s)))));
+                    int sy = std::max(0, std::min(n - 1, int(std::lround(gv_.position(t)))));
+                    std::copy_n(src.at(sx + 1, sy + 1), channels_, p.at(x + 1, y + 1));
+                }
+        }
+        return;
+    }
+    const Image& img = images[0];
+    size_            = img.width;
+    height_          = img.height;
+    Image p          = padded_copy(img, 0, 0, img.width, img.height);
+    const int w = img.width, h = img.height, nc = channels_;
+    bool edges = layout == Layout::latlong && frame_->centres_on_edges;
+    gu_        = texel_grid(edges, w);
+    gv_        = texel_grid(edges, h);
+    if (layout == Layout::latlong) {
+        density_ = gu_.span / (2 * M_PI);
+        // Across a pole the neighbour of column x is column x + w/2.
+        for (int x = 0; x < w; ++x) {
+            int across = (x + w / 2) % w;
+            std::copy_n(img.at(across, 0), nc, p.at(x + 1, 0));
+            std::copy_n(img.at(across, h - 1), nc, p.at(x + 1, h + 1));
+        }
+        for (int y = 0; y < h + 2; ++y) {  // the wrap column, both sides
+            std::copy_n(p.at(w, y), nc, p.at(0, y));
+            std::copy_n(p.at(1, y), nc, p.at(w + 1, y));
+        }
+    } else {  // probes: clamp
+        density_ = layout == Layout::angular ? w / (2 * M_PI) : w / 4.0;
+        double sum = 0;
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+                sum += probe_texel_solid_angle(layout, gu_, gv_, w, h, x, y);
+        probe_scale_ = sum > 0 ? 4 * M_PI / sum : 1;
+        for (int x = 0; x < w; ++x) {
+            std::copy_n(img.at(x, 0), nc, p.at(x + 1, 0));
+            std::copy_n(img.at(x, h - 1), nc, p.at(x + 1, h + 1));
+        }
+        for (int y = 0; y < h + 2; ++y) {
+            std::copy_n(p.at(1, y), nc, p.at(0, y));
+            std::copy_n(p.at(w, y), nc, p.at(w + 1, y));
+        }
+    }
+    padded_.push_back(std::move(p));
+}
+
+template<int NC> void Environment::sample_fixed(Vec3 d, float* out) const
+{
+    if (padded_.size() == 6) {
+        int f;
+        float s, t;
+        direction_to_face(*frame_, d, f, s, t);
+        bilinear<NC>(padded_[std::size_t(f)], gu_.position(s) + 1.5f,
+                     gv_.position(t) + 1.5f, out);
+        return;
+    }
+    float u, v;
+    if (layout_ == Layout::latlong) {
+        direction_to_latlong(proj_, d, u, v);
+    } else {
+        float a, b;
+        direction_to_probe(*frame_, layout_, d, a, b);
+        u = (a + 1) * 0.5f;
+        v = (1 - b) * 0.5f;
+    }
+    bilinear<NC>(padded_[0], gu_.position(u) + 1.5f, gv_.position(v) + 1.5f, out);
+}
+
+void Environment::sample(Vec3 d, float* out) const { sample_fixed<0>(d, out); }
+
+Environment::Texel Environment::texel(int i, int x, int y) const
+{
+    const Image& p = padded_[std::size_t(i)];
+    Texel t;
+    t.value = p.at(x + 1, y + 1);
+    // The footprint [x - 0.5, x + 0.5] on the texel grid, clipped to [0, 1].
+    auto span = [](const TexelGrid& g, int k, double& lo, double& hi) {
+        lo = std::max(0.0, (k - 0.5 + g.offset) / g.span);
+        hi = std::min(1.0, (k + 0.5 + g.offset) / g.span);
+    };
+    double u0, u1, v0, v1;
+    span(gu_, x, u0, u1);
+    span(gv_, y, v0, v1);
+    if (padded_.size() == 6) {
+        t.dir   = normalize(face_direction(*frame_, i, gu_.param(x), gv_.param(y)));
+        t.omega = face_solid_angle(2 * u0 - 1, 2 * v0 - 1, 2 * u1 - 1, 2 * v1 - 1);
+        return t;
+    }
+    if (layout_ == Layout::latlong) {
+        t.dir = normalize(latlong_direction(proj_, gu_.param(x), gv_.param(y)));
+        double band = proj_ == Projection::cylindrical
+                          ? 2 * (v1 - v0)
+                          : std::sin(M_PI * (0.5 - v0)) - std::sin(M_PI * (0.5 - v1));
+        t.omega = 2 * M_PI * (u1 - u0) * band;
+        return t;
+    }
+    float a = 2 * gu_.param(x) - 1, b = 1 - 2 * gv_.param(y);
+    t.dir   = normalize(probe_direction(*frame_, layout_, a, b));
+    t.omega = probe_scale_ * probe_texel_solid_angle(layout_, gu_, gv_, size_, height_, x, y);
+    return t;
+}
+
+namespace {
+
+// Calls body.template operator()<NC>() with NC the channel count when it is
+// 1, 3 or 4 (the common cases, unrolled), else 0.
+template<class Body> void with_channels(int nc, Body&& body)
+{
+    switch (nc) {
+    case 1: body(std::integral_constant<int, 1>()); break;
+    case 3: body(std::integral_constant<int, 3>()); break;
+    case 4: body(std::integral_constant<int, 4>()); break;
+    default: body(std::integral_constant<int, 0>()); break;
+    }
+}
+
+}  // namespace
+
+// ---- Rendering ---------------------------------------------------------------
+
+int auto_samples(const Environment& env, double out_texels_per_radian)
+{
+    double ratio = env.texels_per_radian() / std::max(1e-9, out_texels_per_radian);
+    return std::max(1, std::min(16, int(std::ceil(ratio - 1e-6))));
+}
+
+// Output densities: a lat-long's at its equator, a face's at its centre.
+int latlong_samples(const Environment& env, Convention conv, int w)
+{
+    return auto_samples(env, texel_grid(cube_frame(conv).centres_on_edges, w).span / (2 * M_PI));
+}
+
+int cube_samples(const Environment& env, Convention conv, int n)
+{
+    return auto_samples(env, texel_grid(cube_frame(conv).centres_on_edges, n).span / 2.0);
+}
+
+Image render_latlong(const Environment& env, Convention conv, Projection proj, int w,
+                     int h, int samples, const Progress& progress)
+{
+    const TexelGrid gu = texel_grid(cube_frame(conv).centres_on_edges, w);
+    const TexelGrid gv = texel_grid(cube_frame(conv).centres_on_edges, h);
+    if (samples <= 0)
+        samples = latlong_samples(env, conv, w);
+    const int n = samples, nc = env.channels();
+    Image out   = like_for_writing(env.proto(), w, h);
+    // Each texel's footprint is [i - 0.5, i + 0.5] on the grid (beyond a
+    // pole it continues down the far side); sub-sample longitudes are
+    // shared by all rows.
+    std::vector<float> slon(std::size_t(w) * n), clon(std::size_t(w) * n);
+    for (int i = 0; i < w * n; ++i) {
+        float lon = float(M_PI) * (1 - 2 * gu.param(i / n - 0.5f + (i % n + 0.5f) / n));
+        slon[i]   = std::sin(lon);
+        clon[i]   = std::cos(lon);
+    }
+    with_channels(nc, [&](auto fixed) {
+        constexpr int NC = decltype(fixed)::value;
+        parallel_for(0, h, [&](int64_t y0, int64_t y1) {
+            float acc[max_channels], s[max_channels];
+            std::vector<float> sl(n), cl(n), wt(n);
+            for (int64_t y = y0; y < y1; ++y) {
+                for (int j = 0; j < n; ++j) {
+                    float v = gv.param(float(y) - 0.5f + (j + 0.5f) / n);
+                    if (proj == Projection::equirect) {
+                        float lat = float(M_PI) * (0.5f - v);
+                        sl[j]     = std::sin(lat);
+                        cl[j]     = std::cos(lat);     // < 0 past a pole: the far side
+                        wt[j]     = std::fabs(cl[j]);  // solid angle per sub-sample
+                    } else {
+                        sl[j] = std::max(-1.0f, std::min(1.0f, 1 - 2 * v));
+                        cl[j] = std::sqrt(1 - sl[j] * sl[j]);
+                        wt[j] = 1;  // equal-area
+                    }
+                }
+                float* row = out.row(int(y));
+                for (int x = 0; x < w; ++x) {
+                    std::fill_n(acc, nc, 0.0f);
+                    float wsum = 0;
+                    for (int j = 0; j < n; ++j) {
+                        for (int i = 0; i < n; ++i) {
+                            std::size_t k = std::size_t(x) * n + i;
+                            env.sample_fixed<NC>({ slon[k] * cl[j], sl[j], clon[k] * cl[j] }, s);
+                            for (int c = 0; c < (NC > 0 ? NC : nc); ++c)
+                                acc[c] += wt[j] * s[c];
+                            wsum += wt[j];
+                        }
+                    }
+                    float inv = wsum > 0 ? 1 / wsum : 0;
+                    if (wsum == 0) {  // a pole row with one sample: take it
+                        env.sample({ 0, sl[0], 0 }, acc);
+                        inv = 1;
+                    }
+                    for (int c = 0; c < nc; ++c)
+                        row[std::size_t(x) * nc + c] = acc[c] * inv;
+                }
+            }
+        }, 1, progress);
+    });
+    return out;
+}
+
+std::vector<Image> render_cube(const Environment& env, Convention conv, int n, int samples,
+                               const Progress& progress)
+{
+    const CubeFrame& cf = cube_frame(conv);
+    const TexelGrid g   = texel_grid(cf.centres_on_edges, n);
+    if (samples <= 0)
+        samples = cube_samples(env, conv, n);
+    const int m = samples, nc = env.channels();
+    std::vector<Image> faces;
+    for (int f = 0; f < 6; ++f)
+        faces.push_back(like_for_writing(env.proto(), n, n));
+    // Sub-sample positions across each texel's footprint (past the face
+    // edge for OpenEXR's edge texels), weighted by solid angle, which on the
+    // face plane is proportional to (1 + a^2 + b^2)^(-3/2).
+    std::vector<float> pos(std::size_t(n) * m);
+    for (int i = 0; i < n * m; ++i)
+        pos[i] = g.param(i / m - 0.5f + (i % m + 0.5f) / m);
+    with_channels(nc, [&](auto fixed) {
+        constexpr int NC = decltype(fixed)::value;
+        parallel_for(0, int64_t(6) * n, [&](int64_t r0, int64_t r1) {
+            float acc[max_channels], s[max_channels];
+            for (int64_t r = r0; r < r1; ++r) {
+                int f = int(r / n), y = int(r % n);
+                float* row = faces[std::size_t(f)].row(y);
+                for (int x = 0; x < n; ++x) {
+                    std::fill_n(acc, nc, 0.0f);
+                    float wsum = 0;
+                    for (int j = 0; j < m; ++j) {
+                        float t = pos[std::size_t(y) * m + j], b = 2 * t - 1;
+                        for (int i = 0; i < m; ++i) {
+                            float sx = pos[std::size_t(x) * m + i], a = 2 * sx - 1;
+                            float q  = 1 + a * a + b * b;
+                            float wt = 1 / (q * std::sqrt(q));
+                            env.sample_fixed<NC>(face_direction(cf, f, sx, t), s);
+                            for (int c = 0; c < (NC > 0 ? NC : nc); ++c)
+                                acc[c] += wt * s[c];
+                            wsum += wt;
+                        }
+                    }
+                    float inv = 1 / wsum;
+                    for (int c = 0; c < nc; ++c)
+                        row[std::size_t(x) * nc + c] = acc[c] * inv;
+                }
+            }
+        }, 1, progress);
+    });
+    return faces;
+}
+
+// ---- Reading and writing -------------------------------------------------------
+
+Image cube_image(const std::vector<Image>& faces, Layout layout, Convention conv)
+{
+    CubeLayout cl = cube_layout(layout, conv);
+    const int n   = faces.at(0).width;
+    Image out     = like(faces[0], n * cl.cols, n * cl.rows);  // zeros off the faces
+    for (int f = 0; f < 6; ++f) {
+        const Image& face = faces[std::size_t(f)];
+        for (int y = 0; y < n; ++y)
+            for (int x = 0; x < n; ++x) {
+                int sx = cl.rot180[f] ? n - 1 - x : x, sy = cl.rot180[f] ? n - 1 - y : y;
+                std::copy_n(face.at(sx, sy), out.channels,
+                            out.at(cl.col[f] * n + x, cl.row[f] * n + y));
+            }
+    }
+    return out;
+}
+
+}  // namespace texkit::env

@@ -1,0 +1,42 @@
+// mkmip's library entry point: an image file in, a MIP-mapped texture out.
+#pragma once
+
+#include <string>
+
+#include "texkit/io/io.h"
+#include "texkit/algo/pyramid.h"
+
+namespace texkit {
+
+struct MipTextureOptions {
+    ReadOptions read;    // read.data is set by the options below
+    WriteOptions write;  // tiles default to 64x64, compression to zip
+    PyramidOptions pyramid;
+    bool linear = false;  // store linear light even for sRGB inputs
+    // The input is a unit normal map: filter vectors and renormalise.
+    bool normal_map = false;
+    bool variance_alpha = false;  // with normal_map: Toksvig 1-|mean n| in alpha
+    // "" = by storage type: integer files unorm (n*0.5+0.5), float snorm.
+    std::string normal_encoding;
+    // Write Williams' packed single-image layout instead of a MIP file.
+    bool williams = false;
+    // Also write each level to its own file, '#' replaced by the level number.
+    std::string levels_pattern;
+    // A lat-long environment map (forced here, or the input's envmap
+    // attribute says so): written as OIIO's "LatLong Environment", which
+    // TextureSystem::environment() looks up, wrapped periodic in s and
+    // clamp in t unless `wrap_given`.
+    bool envlatl = false;
+    bool wrap_given = false;  // pyramid.wrap was asked for, not a default
+    Notes notes;              // what is made: levels, filter, wrap, kind
+};
+
+// Reads `input`, builds every level, writes `output` (atomically; "-" for
+// stdout). Throws Error.
+void make_mip_texture(const std::string& input, const std::string& output,
+                      const MipTextureOptions& opts);
+
+// PATTERN with every '#' replaced by `level` (no printf formatting).
+std::string level_file_name(const std::string& pattern, int level);
+
+}  // namespace texkit

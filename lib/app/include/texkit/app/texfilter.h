@@ -1,0 +1,38 @@
+// texfilter's run: a texture file through a warp with one filter, the
+// result (and a comparison sheet) out, measured against a reference filter.
+#pragma once
+
+#include <array>
+#include <string>
+
+#include "texkit/algo/texfilter.h"
+#include "texkit/io/io.h"
+
+namespace texkit::tf {
+
+struct TexFilterJob {
+    ReadOptions read;
+    WriteOptions write;
+    int width = 0, height = 0;        // 0: the texture's size
+    bool have_quad = false;
+    std::array<Vec2, 4> quad;
+    Camera camera;                    // when neither quad nor uvmap is given
+    std::string uvmap;
+    Wrap2D wrap;                      // outside the texture (the tool's default:
+                                      // periodic for scenes, black for quads)
+    RenderOptions render;
+    std::string sat_file;
+    std::string reference;            // filter name; "" = none
+    std::string compare_file;
+    Progress progress;                // the whole run: reading, rendering, writing
+};
+struct TexFilterReport {
+    RenderStats result, reference;
+    bool have_reference = false;
+    Difference diff;
+    int width = 0, height = 0;
+};
+TexFilterReport texfilter(const std::string& texture, const std::string& output,
+                          const TexFilterJob& job);
+
+}  // namespace texkit::tf

@@ -1,0 +1,320 @@
+#include "texkit/app/diffuse.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <memory>
+
+#include "texkit/algo/pyramid.h"
+#include "texkit/app/envmap.h"
+#include "texkit/core/error.h"
+#include "texkit/core/parallel.h"
+
+namespace texkit::env {
+
+namespace {
+
+// The whole file, refused past 16 MiB (read no further than that).
+std::string read_text_file(const std::string& path)
+{
+    const std::size_t cap = 16u << 20;
+    note_input_file(path);
+    std::ifstream in(path == "-" ? "/dev/stdin" : path, std::ios::binary);
+    if (!in)
+        throw Error(path, "cannot read: " + std::string(std::strerror(errno)));
+    std::string text(cap + 1, '\0');
+    in.read(&text[0], std::streamsize(text.size()));
+    text.resize(std::size_t(in.gcount()));
+    if (text.size() > cap)
+        throw Error(path, "is larger than 16 MiB; not an SH coefficient file");
+    return text;
+}
+
+using Lobe = std::function<void(Vec3, double*)>;
+
+}  // namespace
+
+IrradianceReport diffuse_convolve(const std::string& input, const std::string& output,
+                                  const IrradianceJob& asked)
+{
+    IrradianceJob job = asked;  // the convention may come from the input
+    IrradianceReport rep;
+    OutputGroup outputs;
+    Layout out_layout = output_layout(output, job.out_layout);
+    if (job.sh_out == "-" && output == "-")
+        throw usage_error("--sh-out - and -o - cannot both be standard output");
+    if (job.order < 0 || job.order > 16)
+        throw usage_error("--order must be 0 to 16");
+    const bool phong = job.phong > 0, ggx = job.ggx >= 0;
+    if (job.phong < 0 || job.phong > 1e6)
+        throw usage_error("--phong takes an exponent from 0 to 1e6");
+    if (ggx && (job.ggx > 1 || job.ggx < 0.03))
+        throw usage_error("--ggx takes a roughness from 0.03 to 1");
+    if (phong && ggx)
+        throw usage_error("--phong and --ggx are two specular lobes; choose one");
+    if ((phong || ggx) && job.irradiance && job.shade.empty())
+        throw usage_error("--irradiance is for the diffuse map; the specular lobes are "
+                          "normalised radiance");
+    if (job.mips && (phong || ggx || !job.shade.empty()))
+        throw usage_error("--mips makes its own GGX roughnesses; it takes no --phong, "
+                          "--ggx or --shade");
+    if (job.mips && out_layout != Layout::latlong && out_layout != Layout::vstrip)
+        throw usage_error("--mips writes a lat-long or a vstrip MIP chain");
+    if (job.mips) {
+        std::string fmt = output_format_name(output, job.write.format);
+        if (fmt != "openexr" && fmt != "tiff")
+            throw usage_error("--mips writes a MIP-mapped texture: .exr, .tx or .tif (or "
+                              "--format exr|tif); '" + output + "' is " + fmt);
+    }
+    if (!job.sh_in.empty() && (ggx || job.mips))
+        throw usage_error("--ggx and --mips need an environment image, not --sh-in");
+    const int w = out_layout == Layout::latlong ? job.width : job.face_size;
+    const int h = out_layout == Layout::latlong ? job.width / 2 : job.face_size;
+    if (w < 1 || h < 1)
+        throw usage_error("the output size must be at least 2x1 (lat-long) or 1 (faces)");
+
+    ShCoefficients sh;
+    Image proto;
+    std::unique_ptr<Environment> env;
+    std::unique_ptr<ExactIrradiance> exact;
+    if (!job.sh_in.empty()) {
+        sh    = parse_sh(read_text_file(job.sh_in), job.sh_in);
+        proto = Image(0, 0, sh.channels);
+    } else {
+        ReadOptions ro = job.read;
+        ro.progress    = part(job.progress, 0, 0.1);
+        env = std::make_unique<Environment>(read_environment(
+            input, job.in_layout, job.convention, Projection::equirect, ro,
+            &rep.input_layout, !job.convention_given));
+        proto = env->proto();
+        for (int i = 0; i < env->images(); ++i)
+            rep.texels += env->image_width(i) * env->image_height(i);
+        if (job.method == IrradianceMethod::exact || ggx)  // --mips builds its own per level
+            exact = std::make_unique<ExactIrradiance>(*env);
+        if (job.method == IrradianceMethod::sh || !job.sh_out.empty())
+            sh = project_sh(*env, job.order);
+    }
+    const int nc = proto.channels;
+    if (nc < 1 || nc > 64)
+        throw Error(job.sh_in.empty() ? input : job.sh_in, "needs 1 to 64 channels");
+    if (!job.shade.empty() && job.shade == "sphere")
+        check_output_budget(uint64_t(job.shade_size) * job.shade_size, nc, job.read.limits);
+    else if (job.shade.empty())
+        check_output_budget(out_layout == Layout::latlong ? uint64_t(w) * h : 6 * uint64_t(w) * w,
+                            nc, job.read.limits);
+    proto.alpha_channel = -1;  // every channel is convolved alike
+    if (proto.channel_names.size() != std::size_t(nc))
+        proto.channel_names = default_channel_names(nc);
+
+    // The lobes, each a function of a unit direction.
+    // SH for the sh method (and --sh-in); GGX is always exact.
+    const bool use_sh = job.method == IrradianceMethod::sh || !job.sh_in.empty();
+    std::unique_ptr<ShMap> sh_diffuse, sh_phong_map;
+    const double diffuse_scale = job.irradiance ? 1.0 : 1 / M_PI;
+    if (use_sh) {
+        std::vector<double> kd(std::size_t(sh.order) + 1), kp(kd.size());
+        for (int l = 0; l <= sh.order; ++l) {
+            kd[std::size_t(l)] = sh_lambert(l) * diffuse_scale;
+            kp[std::size_t(l)] = phong ? sh_phong(l, job.phong) : 0;  // normalised
+        }
+        sh_diffuse   = std::make_unique<ShMap>(sh, kd);
+        sh_phong_map = std::make_unique<ShMap>(sh, kp);
+    }
+    Lobe diffuse = [&](Vec3 n, double* out) {
+        if (use_sh) {
+            (*sh_diffuse)(n, out);
+            return;
+        }
+        exact->irradiance(n, out);
+        for (int c = 0; c < nc; ++c)
+            out[c] *= diffuse_scale;
+    };
+    Lobe specular;
+    if (phong)
+        specular = [&](Vec3 r, double* out) {
+            if (use_sh) {
+                (*sh_phong_map)(r, out);
+                return;
+            }
+            exact->phong(r, job.phong, out);
+            for (int c = 0; c < nc; ++c)
+                out[c] *= (job.phong + 1) / (2 * M_PI);
+        };
+    else if (ggx)
+        specular = [&](Vec3 r, double* out) {
+            exact->ggx(r, job.ggx * job.ggx, out);
+        };
+    auto to_floats = [&](const Lobe& lobe) {
+        return [&, lobe](Vec3 n, float* px) {
+            double v[64];
+            lobe(n, v);
+            for (int c = 0; c < nc; ++c)
+                px[c] = float(v[c]);
+        };
+    };
+
+    if (job.mips) {
+        // Level k at roughness k/(levels-1): level 0 the environment itself
+        // (area-filtered), the others the GGX prefilter of the input
+        // area-averaged to four times the level's resolution (the lobe is
+        // wider than those texels: roughness >= 1/(levels-1)).
+        std::vector<Image> levels;
+        const std::vector<std::pair<int, int>> sizes = mip_sizes(w, h);
+        const int n_levels = int(sizes.size());
+        // Each level's share of the bar: its texels times the texels of the
+        // lat-long it integrates over (level 0: ~16 samples a texel).
+        std::vector<double> cost(std::size_t(n_levels) + 1, 0);
+        for (int k = 0; k < n_levels; ++k) {
+            double t = double(sizes[std::size_t(k)].first) * sizes[std::size_t(k)].second;
+            double iw = std::max(32, 4 * std::max(sizes[std::size_t(k)].first,
+                                                  sizes[std::size_t(k)].second));
+            cost[std::size_t(k) + 1] = cost[std::size_t(k)] + t * (k == 0 ? 16 : iw * iw / 2);
+        }
+        for (int k = 0; k < n_levels; ++k) {
+            int sw = sizes[std::size_t(k)].first, sh_ = sizes[std::size_t(k)].second;
+            const Progress level_progress
+                = part(job.progress, 0.1 + 0.8 * cost[std::size_t(k)] / cost.back(),
+                       0.1 + 0.8 * cost[std::size_t(k) + 1] / cost.back());
+            std::vector<Image> faces;
+            if (k == 0) {
+                if (out_layout == Layout::latlong)
+                    faces.push_back(render_latlong(*env, job.convention, Projection::equirect,
+                                                   sw, sh_, 0, level_progress));
+                else
+                    faces = render_cube(*env, job.convention, sw, 0, level_progress);
+            } else {
+                double rough = double(k) / (n_levels - 1);
+                int iw       = std::max(32, 4 * std::max(sw, sh_));
+                Environment small({ render_latlong(*env, job.convention, Projection::equirect,
+                                                   iw, iw / 2, 0) },
+                                  Layout::latlong, job.convention, Projection::equirect, input);
+                ExactIrradiance ex(small);
+                faces = evaluate_map(proto, out_layout, job.convention, sw, sh_, level_progress,
+                                     [&](Vec3 r, float* px) {
+                                         double v[64];
+                                         ex.ggx(r, rough * rough, v);
+                                         for (int c = 0; c < nc; ++c)
+                                             px[c] = float(v[c]);
+                                     });
+            }
+            levels.push_back(out_layout == Layout::latlong
+                                 ? std::move(faces[0])
+                                 : cube_image(faces, Layout::vstrip, job.convention));
+        }
+        if (out_layout == Layout::vstrip) {
+            // The file's chain goes on below 1x6 (1x3, 1x1): not cube maps,
+            // the area average of the level above, so the file is complete.
+            std::vector<std::pair<int, int>> all = mip_sizes(w, 6 * w);
+            for (std::size_t k = levels.size(); k < all.size(); ++k)
+                levels.push_back(resample(levels.back(), all[k].first, all[k].second,
+                                          Filter::box, { Wrap::clamp, Wrap::clamp }));
+        }
+        // Every level's roughness (the vstrip's tail below 1x6 keeps the
+        // last cube level's): in EXR, whose MIP levels share one header, as
+        // one list on it; in TIFF, each level's own in its description.
+        std::vector<float> roughness;
+        for (std::size_t k = 0; k < levels.size(); ++k)
+            roughness.push_back(float(std::min<std::size_t>(k, std::size_t(n_levels - 1)))
+                                / float(std::max(1, n_levels - 1)));
+        const std::string format = output_format_name(output, job.write.format);
+        for (std::size_t k = 0; k < levels.size(); ++k) {
+            Metadata& md = levels[k].metadata;
+            md.strings.erase("texkit:roughness");
+            md.strings["textureformat"] = out_layout == Layout::latlong ? "LatLong Environment"
+                                                                        : "Plain Texture";
+            md.strings["wrapmodes"] = out_layout == Layout::latlong ? "periodic,clamp"
+                                                                    : "clamp,clamp";
+            if (format == "tiff") {
+                char text[48];
+                std::snprintf(text, sizeof text, "texkit:roughness=%g", double(roughness[k]));
+                md.strings["ImageDescription"] = text;
+            }
+        }
+        if (format == "openexr")
+            levels[0].metadata.floats["texkit:roughness"] = roughness;
+        tag_envmap(levels[0], out_layout, job.convention, Projection::equirect, format);
+        WriteOptions wo = job.write;
+        wo.progress     = part(job.progress, 0.9, 1);
+        if (wo.tile_width <= 0)
+            wo.tile_width = wo.tile_height = 64;
+        write_mipmap(output, levels, wo);
+    } else if (!job.shade.empty()) {
+        // I = kd D(N) + ks S(R), R the view vector reflected about N.
+        Image normals = job.shade == "sphere"
+                            ? sphere_normals(job.shade_size)
+                            : read_image(job.shade, [&] {
+                                  ReadOptions r = job.read;
+                                  r.data        = true;
+                                  r.progress    = part(job.progress, 0.1, 0.15);
+                                  return r;
+                              }());
+        if (normals.channels < 3)
+            throw Error(job.shade, "a normal image needs 3 channels (x, y, z)");
+        const bool unorm = is_integer(normals.source_format);  // n * 0.5 + 0.5
+        Image views;
+        if (!job.view_image.empty()) {
+            ReadOptions r = job.read;
+            r.data        = true;
+            views         = read_image(job.view_image, r);
+            if (views.width != normals.width || views.height != normals.height
+                || views.channels < 3)
+                throw Error(job.view_image, "a view image must be " + std::to_string(normals.width)
+                                                + "x" + std::to_string(normals.height)
+                                                + " with 3 channels, like the normals");
+        }
+        const bool views_unorm = !views.empty() && is_integer(views.source_format);
+        Image out        = like_for_writing(proto, normals.width, normals.height);
+        parallel_for(0, normals.height, [&](int64_t y0, int64_t y1) {
+            double d[64], s[64];
+            Vec3 v = normalize(job.view);
+            for (int64_t y = y0; y < y1; ++y)
+                for (int x = 0; x < normals.width; ++x) {
+                    const float* p = normals.at(x, int(y));
+                    Vec3 n{ p[0], p[1], p[2] };
+                    if (unorm)
+                        n = { 2 * p[0] - 1, 2 * p[1] - 1, 2 * p[2] - 1 };
+                    float* o = out.at(x, int(y));
+                    if (length(n) < 0.5f) {  // background
+                        std::fill_n(o, nc, 0.0f);
+                        continue;
+                    }
+                    n = normalize(n);
+                    diffuse(n, d);
+                    if (!views.empty()) {
+                        const float* q = views.at(x, int(y));
+                        Vec3 vv{ q[0], q[1], q[2] };
+                        if (views_unorm)
+                            vv = { 2 * q[0] - 1, 2 * q[1] - 1, 2 * q[2] - 1 };
+                        v = normalize(vv);
+                    }
+                    if (specular) {
+                        Vec3 r = normalize(2 * dot(n, v) * n - v);
+                        specular(r, s);
+                    }
+                    for (int c = 0; c < nc; ++c)
+                        o[c] = float(job.kd * d[c] + (specular ? job.ks * s[c] : 0));
+                }
+        }, 1, part(job.progress, 0.15, 0.9));
+        WriteOptions wo = job.write;
+        wo.progress     = part(job.progress, 0.9, 1);
+        write_image(output, out, wo);
+    } else {
+        std::vector<Image> images = evaluate_map(proto, out_layout, job.convention, w, h,
+                                                 part(job.progress, 0.1, 0.9),
+                                                 to_floats(specular ? specular : diffuse));
+        WriteOptions wo = job.write;
+        wo.progress     = part(job.progress, 0.9, 1);
+        write_environment(output, std::move(images), out_layout, job.convention,
+                          Projection::equirect, wo);
+    }
+    report(job.progress, 1.0);
+    if (!job.sh_out.empty())
+        write_text(job.sh_out, format_sh(sh));
+    outputs.publish();  // both outputs or neither
+    return rep;
+}
+
+}  // namespace texkit::env

@@ -1,0 +1,190 @@
+#include "texkit/app/envmap.h"
+
+#include <algorithm>
+
+#include "texkit/core/error.h"
+
+namespace texkit::env {
+
+namespace {
+
+std::string face_file(const std::string& pattern, int f)
+{
+    std::string s = pattern;
+    auto pct      = s.find('%');
+    return s.replace(pct, 1, face_names[f]);
+}
+
+bool has_face_pattern(const std::string& name)
+{
+    return name != "-" && name.find('%') != std::string::npos;
+}
+
+}  // namespace
+
+Environment read_environment(const std::string& input, Layout forced, Convention& conv,
+                             Projection proj, const ReadOptions& read, Layout* detected,
+                             bool conv_from_file)
+{
+    std::vector<Image> images;
+    Layout layout;
+    if (has_face_pattern(input)) {
+        if (forced != Layout::automatic && forced != Layout::faces)
+            throw usage_error("'" + input + "' names six face files ('%'), but --input-layout is "
+                              + layout_name(forced));
+        for (int f = 0; f < 6; ++f) {
+            std::string name = face_file(input, f);
+            images.push_back(read_image(name, read));
+            const Image& a = images.back();
+            std::string p = layout_size_problem(Layout::faces, a.width, a.height);
+            if (!p.empty())
+                throw Error(name, "image is " + std::to_string(a.width) + "x"
+                                      + std::to_string(a.height) + ", but " + p);
+            if (f > 0 && (a.width != images[0].width || a.channels != images[0].channels))
+                throw Error(name, "face is " + std::to_string(a.width) + "x"
+                                      + std::to_string(a.height) + " with "
+                                      + std::to_string(a.channels) + " channels, but "
+                                      + face_file(input, 0) + " is "
+                                      + std::to_string(images[0].width) + "x"
+                                      + std::to_string(images[0].height) + " with "
+                                      + std::to_string(images[0].channels));
+        }
+        layout = Layout::faces;
+    } else {
+        if (forced == Layout::faces)
+            throw usage_error("--input-layout faces needs a name with '%' for +X, -X, ... ");
+        images.push_back(read_image(input, read));
+        layout = detect_layout(images[0], forced, input);
+    }
+    if (detected)
+        *detected = layout;
+    auto recorded = images[0].source_attributes.find("texkit:convention");
+    if (conv_from_file && is_cube(layout) && recorded != images[0].source_attributes.end()) {
+        try {
+            conv = parse_convention(recorded->second);
+        } catch (const Error&) {
+            throw Error(input, "its texkit:convention '" + recorded->second
+                                   + "' is neither openexr nor gl; give --convention");
+        }
+    }
+    return Environment(std::move(images), layout, conv, proj, input);
+}
+
+static int envmap_tag(Layout layout, Convention conv, Projection proj)
+{
+    if (layout == Layout::latlong && proj == Projection::equirect)
+        return 0;  // Imf::ENVMAP_LATLONG
+    if (layout == Layout::vstrip && conv == Convention::openexr)
+        return 1;  // Imf::ENVMAP_CUBE
+    return -1;
+}
+
+void tag_envmap(Image& img, Layout layout, Convention conv, Projection proj,
+                const std::string& format)
+{
+    img.metadata.ints.erase("envmap");
+    img.metadata.strings.erase("texkit:convention");
+    if (is_cube(layout))
+        img.metadata.strings["texkit:convention"] = convention_name(conv);
+    int tag = envmap_tag(layout, conv, proj);
+    if (format == "openexr" && tag >= 0)
+        img.metadata.ints["envmap"] = tag;
+}
+
+void write_environment(const std::string& output, std::vector<Image> images, Layout layout,
+                       Convention conv, Projection proj, const WriteOptions& write)
+{
+    const std::string format = output_format_name(output, write.format);
+    if (layout == Layout::faces) {
+        if (!has_face_pattern(output))
+            throw usage_error("--layout faces needs an output name with '%' for +X, -X, ...");
+        // The six faces appear together or not at all.
+        OutputGroup faces;
+        for (int f = 0; f < 6; ++f) {
+            Image& face = images[std::size_t(f)];
+            tag_envmap(face, layout, conv, proj, format);
+            write_image(face_file(output, f), face, write);
+        }
+        faces.publish();
+        return;
+    }
+    Image out = layout == Layout::latlong ? std::move(images.at(0))
+                                          : cube_image(images, layout, conv);
+    tag_envmap(out, layout, conv, proj, format);
+    write_image(output, out, write);
+}
+
+void check_output_budget(uint64_t texels, int channels, const Limits& limits)
+{
+    // The rendered images, plus a copy for the layout or the encoding.
+    uint64_t bytes = 2 * texels * uint64_t(std::max(1, channels)) * 4;
+    // A usage error (exit 2): the fix is a smaller size or a larger budget.
+    if (bytes > limits.max_memory)
+        throw usage_error("the output (" + std::to_string(texels) + " texels of "
+                          + std::to_string(channels) + " channels) needs "
+                          + std::to_string(bytes >> 20) + " MiB, over the memory budget of "
+                          + std::to_string(limits.max_memory >> 20)
+                          + " MiB; choose a smaller size or raise --max-memory");
+}
+
+Layout output_layout(const std::string& output, Layout requested)
+{
+    Layout l = requested;
+    if (has_face_pattern(output)) {
+        if (l != Layout::faces && l != Layout::vstrip)
+            throw usage_error("'" + output + "' names six face files ('%'), but the output "
+                              "layout is " + layout_name(l));
+        l = Layout::faces;  // vstrip is only the default
+    }
+    if (l == Layout::faces && !has_face_pattern(output))
+        throw usage_error("--layout faces needs an output name with '%' for +X, -X, ...");
+    if (is_probe(l) || l == Layout::automatic)
+        throw usage_error(std::string("cannot write the layout ") + layout_name(l));
+    return l;
+}
+
+EnvReport convert_environment(const std::string& input, const std::string& output,
+                              const EnvJob& asked)
+{
+    EnvReport rep;
+    Layout out_layout = output_layout(output, asked.out_layout);
+    EnvJob job        = asked;  // the convention may come from the input
+    job.read.progress  = part(job.progress, 0, 0.15);
+    job.write.progress = part(job.progress, 0.85, 1);
+    Environment env   = read_environment(input, job.in_layout, job.convention,
+                                         job.in_projection, job.read, &rep.input_layout,
+                                         !job.convention_given);
+    // Default sizes keep the texel density: a lat-long 4 faces wide.
+    int face = 0;
+    if (is_cube(rep.input_layout))
+        face = env.face_size();
+    else
+        face = std::max(1, env.width() / 4);
+    std::vector<Image> images;
+    if (out_layout == Layout::latlong) {
+        int w = job.width > 0 ? job.width : 4 * face;
+        if (w < 2)
+            throw usage_error("--width must be at least 2");
+        int h = w / 2;
+        check_output_budget(uint64_t(w) * h, env.channels(), job.read.limits);
+        rep.samples = job.samples > 0 ? job.samples : latlong_samples(env, job.convention, w);
+        images.push_back(render_latlong(env, job.convention, job.out_projection, w, h,
+                                        rep.samples, part(job.progress, 0.15, 0.85)));
+        rep.out_width  = w;
+        rep.out_height = h;
+    } else {
+        int n = job.face_size > 0 ? job.face_size : face;
+        check_output_budget(6 * uint64_t(n) * n, env.channels(), job.read.limits);
+        rep.samples = job.samples > 0 ? job.samples : cube_samples(env, job.convention, n);
+        images      = render_cube(env, job.convention, n, rep.samples,
+                                  part(job.progress, 0.15, 0.85));
+        CubeLayout cl  = cube_layout(out_layout, job.convention);
+        rep.out_width  = n * (out_layout == Layout::faces ? 1 : cl.cols);
+        rep.out_height = n * (out_layout == Layout::faces ? 1 : cl.rows);
+    }
+    write_environment(output, std::move(images), out_layout, job.convention,
+                      job.out_projection, job.write);
+    return rep;
+}
+
+}  // namespace texkit::env

@@ -1,0 +1,301 @@
+#include "texkit/app/mkmip.h"
+
+#include <algorithm>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+#include "texkit/io/color.h"
+#include "texkit/core/error.h"
+
+namespace texkit {
+
+std::string level_file_name(const std::string& pattern, int level)
+{
+    std::string out;
+    for (char c : pattern) {
+        if (c == '#')
+            out += std::to_string(level);
+        else
+            out += c;
+    }
+    return out;
+}
+
+namespace {
+
+NormalEncoding normal_encoding(const MipTextureOptions& opts, DataFormat source)
+{
+    if (opts.normal_encoding == "unorm")
+        return NormalEncoding::unorm;
+    if (opts.normal_encoding == "snorm")
+        return NormalEncoding::snorm;
+    return is_integer(source) ? NormalEncoding::unorm : NormalEncoding::snorm;
+}
+
+void check_options(const std::string& output, const MipTextureOptions& opts)
+{
+    if (!opts.levels_pattern.empty()
+        && opts.levels_pattern.find('#') == std::string::npos)
+        throw usage_error("--levels pattern '" + opts.levels_pattern
+                          + "' has no '#' for the level number");
+    std::string fmt = output_format_name(output, opts.write.format);
+    if (!opts.williams && fmt != "openexr" && fmt != "tiff")
+        throw usage_error("a MIP-mapped texture must be .exr, .tx or .tif "
+                          "(or --format exr|tif); '" + output + "' is " + fmt
+                          + " (--layout williams writes any format)");
+    if (opts.normal_encoding != "" && opts.normal_encoding != "unorm"
+        && opts.normal_encoding != "snorm")
+        throw usage_error("unknown --normal-encoding '" + opts.normal_encoding
+                          + "' (use unorm or snorm)");
+    if (!opts.levels_pattern.empty())
+        output_format_name(level_file_name(opts.levels_pattern, 0), "");
+}
+
+// What OIIO's TextureSystem and renderers look for in a texture file.
+void set_texture_metadata(Image& proto, const MipTextureOptions& opts)
+{
+    proto.metadata.strings["textureformat"] = opts.envlatl ? "LatLong Environment"
+                                                           : "Plain Texture";
+    proto.metadata.strings["wrapmodes"] = std::string(wrap_name(opts.pyramid.wrap.s))
+                                          + "," + wrap_name(opts.pyramid.wrap.t);
+}
+
+// All levels in memory: for --levels and --layout williams, which need them.
+void make_in_memory(RowReader& reader, const std::string& output,
+                    const MipTextureOptions& opts, WriteOptions wo)
+{
+    Image src = reader.read_band(reader.header().height);
+    std::vector<Image> levels;
+    if (opts.normal_map) {
+        NormalEncoding enc = normal_encoding(opts, src.source_format);
+        levels = build_normal_pyramid(std::move(src), enc, opts.variance_alpha,
+                                      opts.pyramid);
+    } else {
+        levels = build_pyramid(std::move(src), opts.pyramid);
+    }
+    OutputGroup outputs;  // the level files and the texture: all or none
+    if (!opts.levels_pattern.empty()) {
+        WriteOptions lo = wo;
+        lo.format.clear();
+        lo.tile_width = lo.tile_height = 0;
+        for (std::size_t l = 0; l < levels.size(); ++l)
+            write_image(level_file_name(opts.levels_pattern, int(l)), levels[l], lo);
+    }
+    if (opts.williams) {  // a plain picture: scanlines, any format
+        wo.tile_width = wo.tile_height = 0;
+        write_image(output, williams_layout(levels), wo);
+        outputs.publish();
+        return;
+    }
+    Image proto = like(levels[0], 0, 0);
+    set_texture_metadata(proto, opts);
+    TextureWriter writer(output, mip_sizes(levels[0].width, levels[0].height),
+                         proto, wo);
+    std::vector<double> mean = channel_means(levels[0]);
+    for (std::size_t l = 0; l < levels.size(); ++l)
+        writer.write_band(int(l), 0, levels[l]);
+    writer.finish(mean);
+    outputs.publish();
+}
+
+// Reads bands on a thread of its own, a few ahead of the consumer, so that
+// decompressing the input (on OpenEXR's pool) overlaps compressing the
+// output (on texkit's); together they keep every core busy. Bands come
+// out in order, so the result does not depend on timing.
+class BandPrefetcher {
+public:
+    BandPrefetcher(RowReader& reader, int band, int height)
+        : reader_(reader), band_(band), height_(height),
+          thread_([this] { run(); })
+    {
+    }
+    ~BandPrefetcher()
+    {
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            stop_ = true;
+        }
+        changed_.notify_all();
+        thread_.join();
+    }
+    // The next band; rethrows a read error on the consumer's thread.
+    Image next()
+    {
+        std::unique_lock<std::mutex> lock(mutex_);
+        changed_.wait(lock, [&] { return !queue_.empty() || error_; });
+        if (queue_.empty())
+            std::rethrow_exception(error_);
+        Image b = std::move(queue_.front());
+        queue_.pop_front();
+        changed_.notify_all();
+        return b;
+    }
+
+private:
+    static constexpr std::size_t depth = 2;
+    void run()
+    {
+        try {
+            for (int y0 = 0; y0 < height_; y0 += band_) {
+                Image b = reader_.read_band(band_);
+                std::unique_lock<std::mutex> lock(mutex_);
+                changed_.wait(lock, [&] { return queue_.size() < depth || stop_; });
+                if (stop_)
+                    return;
+                queue_.push_back(std::move(b));
+                changed_.notify_all();
+            }
+        } catch (...) {
+            std::lock_guard<std::mutex> lock(mutex_);
+            error_ = std::current_exception();
+            changed_.notify_all();
+        }
+    }
+    RowReader& reader_;
+    int band_, height_;
+    std::mutex mutex_;
+    std::condition_variable changed_;
+    std::deque<Image> queue_;
+    std::exception_ptr error_;
+    bool stop_ = false;
+    std::thread thread_;  // last: starts once the rest is ready
+};
+
+}  // namespace
+
+void make_mip_texture(const std::string& input, const std::string& output,
+                      const MipTextureOptions& asked)
+{
+    check_options(output, asked);
+    ReadOptions ro = asked.read;
+    ro.data        = asked.normal_map;
+    RowReader reader(input, ro);
+    const Image& hdr = reader.header();
+    // A lat-long map (OpenEXR's envmap attribute) becomes an environment
+    // texture, as maketx --envlatl makes one.
+    MipTextureOptions opts = asked;
+    // The input's own wrap (bump2normal --wrap periodic writes it) is the
+    // default when none is asked for.
+    auto wm = hdr.source_attributes.find("wrapmodes");
+    if (!opts.wrap_given && wm != hdr.source_attributes.end()) {
+        auto comma = wm->second.find(',');
+        try {
+            Wrap s = parse_wrap(wm->second.substr(0, comma));
+            Wrap t = comma == std::string::npos ? s : parse_wrap(wm->second.substr(comma + 1));
+            opts.pyramid.wrap = { s, t };
+            opts.wrap_given   = true;
+        } catch (const Error&) {
+            // a wrap texkit does not know ("default", ...): keep its own
+        }
+    }
+    auto envmap = hdr.metadata.ints.find("envmap");
+    if (envmap != hdr.metadata.ints.end() && envmap->second == 0 && !opts.normal_map)
+        opts.envlatl = true;
+    if (opts.envlatl && opts.normal_map)
+        throw usage_error("--envlatl is for environment maps, not --normal-map");
+    if (opts.envlatl && !opts.wrap_given)
+        opts.pyramid.wrap = { Wrap::periodic, Wrap::clamp };
+    if (opts.normal_map && hdr.channels < 3)
+        throw Error(input, "a normal map needs 3 channels (x, y, z); this image has "
+                               + std::to_string(hdr.channels));
+
+    WriteOptions wo = opts.write;
+    wo.colorspace   = opts.linear ? "linear" : hdr.source_colorspace;
+    if (wo.data_format == DataFormat::unknown)
+        wo.data_format = hdr.source_format;
+    if (wo.tile_width <= 0) {
+        wo.tile_width  = 64;
+        wo.tile_height = 64;
+    }
+    if (opts.notes) {
+        const auto n = mip_sizes(hdr.width, hdr.height).size();
+        std::string t = std::to_string(n) + " levels, " + filter_name(opts.pyramid.filter)
+                        + " filter, wrap " + wrap_name(opts.pyramid.wrap.s) + ","
+                        + wrap_name(opts.pyramid.wrap.t);
+        if (opts.williams)
+            t += ", packed in Williams' layout";
+        else
+            t += ", " + std::to_string(wo.tile_width) + "x" + std::to_string(wo.tile_height)
+                 + " tiles";
+        if (opts.envlatl)
+            t += ", a LatLong Environment texture";
+        if (opts.normal_map)
+            t += std::string(", unit normals (") + (normal_encoding(opts, hdr.source_format)
+                                                        == NormalEncoding::unorm
+                                                        ? "unorm"
+                                                        : "snorm")
+                 + ")" + (opts.variance_alpha ? ", Toksvig variance in alpha" : "");
+        note(opts.notes, "making " + t);
+    }
+    if (opts.williams || !opts.levels_pattern.empty()) {
+        make_in_memory(reader, output, opts, wo);
+        return;
+    }
+
+    // Streaming: level 0 passes through in bands (read, written, fed to the
+    // level-1 resampler) and is never held whole; level 1 and below are
+    // small enough to keep.
+    const NormalEncoding enc = normal_encoding(opts, hdr.source_format);
+    Image proto = like(hdr, 0, 0);
+    if (!opts.normal_map)
+        proto.colorspace = "linear";  // what read_band delivers
+    Image out_proto = opts.normal_map ? normal_level(like(proto, 1, 1), enc,
+                                                     opts.variance_alpha)
+                                      : like(proto, 1, 1);
+    set_texture_metadata(out_proto, opts);
+
+    const auto sizes = mip_sizes(hdr.width, hdr.height);
+    TextureWriter writer(output, sizes, out_proto, wo);
+    const int bh   = writer.band_height();
+    // Bands of 64 rows (whole tile rows): measured, 64 to 256 rows run
+    // alike on 2 cores; 64 keeps the buffers small.
+    const int band = std::max(bh, 64 / bh * bh);
+    std::unique_ptr<RowResampler> next;
+    if (sizes.size() > 1)
+        next = std::make_unique<RowResampler>(proto, hdr.width, hdr.height,
+                                              sizes[1].first, sizes[1].second,
+                                              opts.pyramid.filter, opts.pyramid.wrap);
+    std::vector<double> sums(out_proto.channels, 0.0);
+    // Writes a band of raw level data (normal maps: renormalised first).
+    auto write = [&](int level, int y0, const Image& raw) {
+        if (opts.normal_map) {
+            Image out = normal_level(raw, enc, opts.variance_alpha);
+            if (level == 0)
+                add_channel_sums(out, sums);
+            writer.write_band(level, y0, out);
+        } else {
+            if (level == 0)
+                add_channel_sums(raw, sums);
+            writer.write_band(level, y0, raw);
+        }
+    };
+    BandPrefetcher bands(reader, band, hdr.height);
+    for (int y0 = 0; y0 < hdr.height; y0 += band) {
+        Image raw = bands.next();
+        if (opts.normal_map)
+            decode_normals(raw, enc);
+        write(0, y0, raw);
+        if (next)
+            next->add_rows(y0, raw);
+        report(opts.pyramid.progress, 0.75 * (y0 + raw.height) / hdr.height);
+    }
+    if (next) {
+        PyramidOptions po = opts.pyramid;
+        po.progress       = {};
+        std::vector<Image> rest = build_pyramid(next->finish(), po);
+        next.reset();
+        for (std::size_t l = 0; l < rest.size(); ++l) {
+            write(int(l) + 1, 0, rest[l]);
+            rest[l] = Image();
+        }
+    }
+    for (double& s : sums)
+        s /= double(hdr.pixel_count());
+    writer.finish(sums);
+    report(opts.pyramid.progress, 1.0);
+}
+
+}  // namespace texkit

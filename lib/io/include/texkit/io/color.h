@@ -1,0 +1,45 @@
+// Colour encodings and non-finite values.
+//
+// The built-in encodings "linear" and "sRGB" (IEC 61966-2-1 piecewise curve)
+// work without any OpenColorIO config. Any other name is looked up in the
+// OCIO config: --colorconfig FILE, else $OCIO, else OIIO's built-in one.
+// Alpha is never converted.
+#pragma once
+
+#include <string>
+
+#include "texkit/core/image.h"
+
+namespace texkit {
+
+// The OCIO config file to use for non-built-in colour spaces ("" = $OCIO or
+// built-in). Set once by the CLI before any conversion.
+void set_color_config(const std::string& path);
+
+// True if `name` is a colour space texkit can convert from/to.
+bool known_colorspace(const std::string& name);
+
+// True if the names denote the same encoding ("Linear" and "linear" do).
+bool same_colorspace(const std::string& a, const std::string& b);
+
+// Converts img's pixels from img.colorspace to `to` and sets img.colorspace.
+// A no-op when they are the same, or when either is "data".
+void convert_colorspace(Image& img, const std::string& to);
+
+float srgb_to_linear(float v);
+float linear_to_srgb(float v);
+
+enum class FixNan {
+    error,  // refuse the input, saying how many values and where the first is
+    black,  // replace each non-finite value by 0
+    box3,   // replace it by the mean of the finite values of its 3x3 block
+};
+FixNan parse_fixnan(const std::string& name);
+
+// Applies the policy; `file` names the input in the error for FixNan::error.
+// `first_row`: the row of the whole image that img's row 0 is (for bands).
+// Returns the number of values replaced.
+std::size_t fix_nonfinite(Image& img, FixNan policy, const std::string& file,
+                          int first_row = 0);
+
+}  // namespace texkit

@@ -1,0 +1,210 @@
+// Reading and writing images: files, stdin/stdout ("-"), limits, atomic
+// output.
+//
+// Reading: the format is found from the file's magic bytes; "-" reads
+// standard input whole into memory. OpenEXR files are read through OpenEXR
+// (band by band), PNG through libpng, every other format through
+// OpenImageIO's module (loaded on first use; lib/src/plugin.h). Image sizes are checked against Limits
+// after the header is read (for EXR, texkit's own pre-check of the header's
+// sizes comes first) and before any pixel is.
+//
+// Writing: the format comes from WriteOptions::format, else the file's
+// extension; "-" writes EXR unless format says otherwise. A file is written
+// unnamed in the output's folder and linked into place only when complete
+// (lib/src/output_file.h); standard output, devices and pipes get the
+// whole encoded file only on success, never a partial one. On failure,
+// nothing is left behind.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "texkit/io/color.h"
+#include "texkit/core/image.h"
+#include "texkit/core/progress.h"
+
+namespace texkit {
+
+struct Limits {
+    int max_dimension     = 65536;        // per axis, texels
+    uint64_t max_memory   = 8ull << 30;   // bytes for one float image
+    int max_channels      = 64;
+};
+
+struct ReadOptions {
+    Limits limits;
+    // false: a colour image. 8/16-bit inputs are taken as sRGB (float ones as
+    // linear) unless the file or `colorspace` says otherwise, and the pixels
+    // are converted to linear light.
+    // true: a data image (heights, normals, tables): plain code values,
+    // never colour-converted; Image::colorspace is "data".
+    bool data = false;
+    std::string colorspace;  // overrides the file's colour tag ("" = trust file)
+    FixNan fixnan = FixNan::error;
+    Progress progress;  // read_image: the fraction of rows read
+    Notes notes;        // one line on what the file holds, once its header is read
+};
+
+// Reads the first subimage, top MIP level, all channels.
+Image read_image(const std::string& path, const ReadOptions& opts = {});
+// The same from the bytes of a file held in memory; `name` is the name
+// messages use (the fuzz target reads this way).
+Image read_image_from_memory(std::vector<unsigned char> bytes, const std::string& name,
+                             const ReadOptions& opts = {});
+
+// Reads an image in bands of rows, top to bottom, so that a pipeline need
+// not hold it whole. EXR files are read band by band; other formats are
+// read whole on the first call and handed out in bands.
+class RowReader {
+public:
+    // Opens the file ("-": stdin), reads its header, checks the limits.
+    RowReader(const std::string& path, const ReadOptions& opts);
+    // From a whole file's bytes in memory, named `name` in messages.
+    RowReader(std::vector<unsigned char> bytes, const std::string& name,
+              const ReadOptions& opts);
+    ~RowReader();
+    RowReader(const RowReader&) = delete;
+    RowReader& operator=(const RowReader&) = delete;
+
+    // Size, channels, colour tags and storage type; no pixels.
+    const Image& header() const;
+    // The next `rows` rows as a width x rows image, converted as ReadOptions
+    // says (linear light for colour images; NaN policy applied).
+    Image read_band(int rows);
+    // The float and float-vector attributes texkit writes ("texkit:...",
+    // such as mksat's texkit:sat_offset); EXR only, else empty.
+    const std::map<std::string, std::vector<float>>& texkit_floats() const;
+    // The whole image as exact 32-bit integers, for a uint32 table (floats
+    // would round values over 2^24). Only EXR stores them: throws Error for
+    // any other file.
+    void read_uint32(uint32_t* dst);
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+// The levels below level 0 of a MIP-mapped EXR (mkmip's output), each
+// like `level0` (channels by name, in its order) at the level's size; empty
+// when the file is not an EXR, has one level or RIPMAP levels. Opens the
+// file again: a regular file only. Throws Error.
+std::vector<Image> read_lower_levels(const std::string& path, const Image& level0,
+                                     const Limits& limits);
+
+struct WriteOptions {
+    std::string format;  // "exr", "tif", "png", ... ("" = from the extension)
+    // unknown = the image's source_format if the format stores it, else float.
+    DataFormat data_format = DataFormat::unknown;
+    std::string compression;  // OIIO names: "zip", "none", "piz", "dwaa:45" ...
+    // Colour encoding to store ("" = the rule: integer outputs get the
+    // input's encoding, sRGB for linear sources; float outputs are linear).
+    std::string colorspace;
+    int tile_width  = 0;  // 0 = scanline file
+    int tile_height = 0;
+    std::string software;  // provenance, stored as the "Software" attribute
+    Progress progress;  // the fraction written (EXR as its chunks go; others at the end)
+    Notes notes;        // one line on each file written: name, size, format
+};
+
+// Writes a MIP-mapped texture level by level, each level in bands of rows,
+// top to bottom (EXR streams them to the file as they come; TIFF collects
+// them and writes at the end). The output appears, atomically, at finish().
+class TextureWriter {
+public:
+    // `sizes`: every level's size, level 0 first (mip_sizes()). `proto`:
+    // channels, names, colour space of the bands and metadata to store.
+    TextureWriter(const std::string& path,
+                  const std::vector<std::pair<int, int>>& sizes,
+                  const Image& proto, const WriteOptions& opts);
+    ~TextureWriter();
+    TextureWriter(const TextureWriter&) = delete;
+    TextureWriter& operator=(const TextureWriter&) = delete;
+
+    // Bands must be a multiple of this many rows (but a level's last band).
+    int band_height() const;
+    // Rows [y0, y0 + band.height) of `level`, in the proto's colour space;
+    // converted here to the stored encoding and data type.
+    void write_band(int level, int y0, const Image& band);
+    // Completes the file with the average colour (in the bands' colour space,
+    // stored as "oiio:AverageColor") and moves it into place.
+    void finish(const std::vector<double>& average);
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+// Writes a table whose values are not floats, as summed-area tables are:
+// `data` holds proto.width*height*channels values of `type` (uint32,
+// float32 or float64), interleaved, top row first. Names and metadata come
+// from proto. EXR (uint32, float) or TIFF (all three); atomic like
+// write_image.
+void write_table(const std::string& path, const Image& proto, DataFormat type,
+                 const void* data, const WriteOptions& opts);
+
+// Writes a text file atomically ("-": standard output).
+void write_text(const std::string& path, const std::string& text);
+
+// Writes one image.
+void write_image(const std::string& path, const Image& img,
+                 const WriteOptions& opts = {});
+
+// Writes a MIP-mapped texture: levels[0] the full resolution, each next
+// level smaller. The format must store MIP levels (EXR, TIFF).
+void write_mipmap(const std::string& path, const std::vector<Image>& levels,
+                  const WriteOptions& opts);
+
+// The data format a write with these options will really store (after the
+// format's own restrictions: EXR has no 8-bit, PNG no float ...).
+DataFormat resolve_data_format(const std::string& path, const Image& img,
+                               const WriteOptions& opts);
+
+// The OIIO format name ("openexr", "tiff", ...) for a path and --format.
+std::string output_format_name(const std::string& path,
+                               const std::string& format);
+
+// Throws a usage Error unless the output format of `path` (and
+// opts.format) can store opts.compression; the message lists what it can.
+void check_compression(const std::string& path, const WriteOptions& opts);
+
+// $SOURCE_DATE_EPOCH as "YYYY:MM:DD HH:MM:SS" UTC, "" when unset; a value
+// that is not a whole number of seconds up to year 9999 is a usage Error.
+std::string source_date();
+
+// True if both paths name the same existing file.
+bool same_file(const std::string& a, const std::string& b);
+
+// The outputs of one run appear together or not at all. While a group is
+// open, each finished output waits; publish() puts them all in place, in
+// the order they were finished. A group destroyed unpublished (an error)
+// drops every one of them: nothing the run wrote is left. Groups nest; only
+// the outermost publishes. While a group is open every file read is
+// recorded, and an output that names one (links resolved, by device and
+// inode), or names another output of the run, is a usage Error. The tools
+// open one group around their whole run.
+class OutputGroup {
+public:
+    OutputGroup();
+    ~OutputGroup();
+    OutputGroup(const OutputGroup&) = delete;
+    OutputGroup& operator=(const OutputGroup&) = delete;
+    void publish();
+
+private:
+    bool published_ = false;
+};
+
+// Records a file that is read other than as an image (a text file, a colour
+// config), so that no output of the open group replaces it (a usage Error
+// if one already does).
+void note_input_file(const std::string& path);
+
+// Deletes the named temporary outputs in progress (only filesystems with no
+// unnamed files need them). Async-signal-safe: the CLI calls it from its
+// signal handlers.
+void remove_temporary_outputs() noexcept;
+
+}  // namespace texkit

@@ -1,0 +1,428 @@
+#include "output_file.h"
+
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <mutex>
+#include <random>
+#include <vector>
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "texkit/core/error.h"
+#include "texkit/io/io.h"
+
+namespace texkit {
+
+namespace {
+
+std::string errno_text() { return std::strerror(errno); }
+
+// ---- Named temporaries, removable from a signal handler --------------------
+
+constexpr int max_temps = 64;
+constexpr int max_path  = 4096;
+char g_temp_paths[max_temps][max_path];
+std::atomic<bool> g_temp_used[max_temps];
+
+int register_temp(const std::string& path)
+{
+    if (path.size() >= max_path)
+        return -1;
+    for (int i = 0; i < max_temps; ++i) {
+        bool expected = false;
+        if (g_temp_used[i].compare_exchange_strong(expected, true)) {
+            std::memcpy(g_temp_paths[i], path.c_str(), path.size() + 1);
+            return i;
+        }
+    }
+    return -1;
+}
+
+void unregister_temp(int& slot)
+{
+    if (slot >= 0)
+        g_temp_used[slot].store(false);
+    slot = -1;
+}
+
+std::string dirname_of(const std::string& path)
+{
+    auto slash = path.rfind('/');
+    if (slash == std::string::npos)
+        return ".";
+    if (slash == 0)
+        return "/";
+    return path.substr(0, slash);
+}
+
+std::string basename_of(const std::string& path)
+{
+    auto slash = path.rfind('/');
+    return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+// A short random name in a folder: temporary names must fit where the
+// target's name (up to the filesystem's 255 bytes) already does not leave room.
+std::string temp_name()
+{
+    static const char chars[] = "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789";
+    static std::mt19937_64 rng(std::random_device{}() ^ uint64_t(getpid()));
+    std::string n = ".texkit-";
+    for (int i = 0; i < 10; ++i)
+        n += chars[rng() % (sizeof chars - 1)];
+    return n;
+}
+
+struct FileId {
+    dev_t dev = 0;
+    ino_t ino = 0;
+    bool operator==(const FileId& o) const { return dev == o.dev && ino == o.ino; }
+};
+
+bool file_id(const std::string& path, FileId& id, struct stat* out = nullptr)
+{
+    struct stat st;
+    if (stat(path.c_str(), &st) != 0)
+        return false;
+    id = { st.st_dev, st.st_ino };
+    if (out)
+        *out = st;
+    return true;
+}
+
+// What the open group knows of this run's files.
+struct Input {
+    FileId id;
+    std::string name;
+};
+struct Output {
+    FileId folder;      // the target's folder
+    std::string base;   // the target's name in it
+    bool exists = false;
+    FileId id;          // the file it replaces, if it exists
+    std::string name;   // as the user gave it
+};
+
+std::mutex g_mutex;
+int g_depth = 0;
+std::vector<Input> g_inputs;
+std::vector<Output> g_outputs;
+std::vector<std::unique_ptr<detail::OutputFile::State>> g_pending;
+
+}  // namespace
+
+struct detail::OutputFile::State {
+    std::string target;      // the user's name for it
+    bool stream    = false;  // copied to a stream at commit
+    bool stdout_fd = false;  // the stream is file descriptor 1
+    int fd         = -1;     // the file being written (unnamed, named or spool)
+    int dirfd      = -1;     // the target's folder
+    std::string base;        // the target's name in that folder
+    std::string named;       // a named temporary's name in the folder ("" if unnamed)
+    int slot       = -1;     // its entry in the signal handler's table
+    std::string path;        // /proc/self/fd/N
+
+    ~State() { discard(); }
+
+    void discard() noexcept
+    {
+        if (!named.empty() && dirfd >= 0)
+            unlinkat(dirfd, named.c_str(), 0);
+        named.clear();
+        unregister_temp(slot);
+        close_all();
+    }
+    void close_all() noexcept
+    {
+        if (fd >= 0)
+            close(fd);
+        if (dirfd >= 0)
+            close(dirfd);
+        fd = dirfd = -1;
+    }
+    void publish();
+    void copy_to_stream();
+};
+
+namespace {
+
+void write_all(int fd, const unsigned char* p, std::size_t n, const std::string& target)
+{
+    while (n > 0) {
+        ssize_t w = ::write(fd, p, n);
+        if (w < 0) {
+            if (errno == EINTR)
+                continue;
+            throw Error(target, target == "-" ? "cannot write standard output: " + errno_text()
+                                              : "cannot write: " + errno_text());
+        }
+        p += w;
+        n -= std::size_t(w);
+    }
+}
+
+}  // namespace
+
+void detail::OutputFile::State::copy_to_stream()
+{
+    int out = 1;
+    if (!stdout_fd) {
+        out = open(target.c_str(), O_WRONLY | O_NOCTTY | O_CLOEXEC);
+        if (out < 0)
+            throw Error(target, "cannot write: " + errno_text());
+        if (isatty(out)) {
+            close(out);
+            throw usage_error("refusing to write an image to a terminal ('" + target + "')");
+        }
+    }
+    unsigned char buf[1 << 16];
+    off_t at = 0;
+    try {
+        for (;;) {
+            ssize_t n = pread(fd, buf, sizeof buf, at);
+            if (n < 0 && errno == EINTR)
+                continue;
+            if (n < 0)
+                throw Error(target, "cannot read back the finished output: " + errno_text());
+            if (n == 0)
+                break;
+            write_all(out, buf, std::size_t(n), target);
+            at += n;
+        }
+    } catch (...) {
+        if (!stdout_fd)
+            close(out);
+        throw;
+    }
+    if (!stdout_fd && close(out) != 0)
+        throw Error(target, "cannot write: " + errno_text());
+}
+
+void detail::OutputFile::State::publish()
+{
+    if (stream) {
+        copy_to_stream();
+        close_all();
+        return;
+    }
+    if (!named.empty()) {
+        if (renameat(dirfd, named.c_str(), dirfd, base.c_str()) != 0)
+            throw Error(target, "cannot move the finished output into place: " + errno_text());
+        named.clear();
+        unregister_temp(slot);
+        close_all();
+        return;
+    }
+    // An unnamed file gets its name by linkat, which will not replace a
+    // file: then it is linked under a temporary name and renamed over it.
+    char proc[48];
+    std::snprintf(proc, sizeof proc, "/proc/self/fd/%d", fd);
+    if (linkat(AT_FDCWD, proc, dirfd, base.c_str(), AT_SYMLINK_FOLLOW) == 0) {
+        close_all();
+        return;
+    }
+    if (errno != EEXIST)
+        throw Error(target, "cannot put the finished output in place: " + errno_text());
+    for (int attempt = 0;; ++attempt) {
+        std::string t = temp_name();
+        slot          = register_temp(dirname_of(target) + "/" + t);
+        if (linkat(AT_FDCWD, proc, dirfd, t.c_str(), AT_SYMLINK_FOLLOW) == 0) {
+            named = t;
+            break;
+        }
+        unregister_temp(slot);
+        if (errno != EEXIST || attempt > 100)
+            throw Error(target, "cannot put the finished output in place: " + errno_text());
+    }
+    if (renameat(dirfd, named.c_str(), dirfd, base.c_str()) != 0)
+        throw Error(target, "cannot move the finished output into place: " + errno_text());
+    named.clear();
+    unregister_temp(slot);
+    close_all();
+}
+
+detail::OutputFile::OutputFile(const std::string& target) : s_(std::make_unique<State>())
+{
+    State& s = *s_;
+    s.target = target;
+    struct stat st;
+    bool exists = target != "-" && stat(target.c_str(), &st) == 0;
+    if (exists && S_ISDIR(st.st_mode))
+        throw Error(target, "cannot write: it is a folder");
+    // Streams: standard output, devices, pipes; and anything under /dev or
+    // /proc, whose entries are links to what they stand for.
+    s.stdout_fd = target == "-" || target == "/dev/stdout" || target == "/proc/self/fd/1"
+                  || target == "/dev/fd/1";
+    s.stream    = s.stdout_fd || (exists && !S_ISREG(st.st_mode))
+               || target.rfind("/dev/", 0) == 0 || target.rfind("/proc/", 0) == 0;
+    if (s.stdout_fd && isatty(1))
+        throw usage_error("refusing to write an image to a terminal; "
+                          "redirect standard output or use -o FILE");
+
+    Output out;
+    out.name = target;
+    if (!s.stream) {
+        std::string dir = dirname_of(target);
+        s.base          = basename_of(target);
+        struct stat ds;
+        if (stat(dir.c_str(), &ds) != 0)
+            throw Error(target, "cannot write: folder " + dir + ": " + errno_text());
+        if (!S_ISDIR(ds.st_mode))
+            throw Error(target, "cannot write: " + dir + " is not a folder");
+        out.folder = { ds.st_dev, ds.st_ino };
+        out.base   = s.base;
+        out.exists = exists;
+        if (exists)
+            out.id = { st.st_dev, st.st_ino };
+    } else if (exists && !s.stdout_fd) {
+        out.exists = true;
+        out.id     = { st.st_dev, st.st_ino };
+    }
+    {
+        std::lock_guard<std::mutex> lock(g_mutex);
+        if (g_depth > 0) {
+            for (const Input& in : g_inputs)
+                if (out.exists && !s.stream && in.id == out.id)
+                    throw usage_error("output '" + target + "' is the input '" + in.name
+                                      + "'; it would destroy it");
+            for (const Output& o : g_outputs) {
+                bool same = s.stream ? (o.name == target && !s.stdout_fd)
+                                     : (o.folder == out.folder && o.base == out.base)
+                                           || (o.exists && out.exists && o.id == out.id);
+                if (same)
+                    throw usage_error("output '" + target + "' is written twice by this run"
+                                      + (o.name != target ? " (also as '" + o.name + "')" : ""));
+            }
+            g_outputs.push_back(out);
+        }
+    }
+
+    if (s.stream) {
+        s.fd = memfd_create("texkit-output", MFD_CLOEXEC);
+        if (s.fd < 0)
+            throw Error(target, "cannot make a buffer for the output: " + errno_text());
+    } else {
+        std::string dir = dirname_of(target);
+        s.dirfd = open(dir.c_str(), O_PATH | O_DIRECTORY | O_CLOEXEC);
+        if (s.dirfd < 0)
+            throw Error(target, "cannot write in folder " + dir + ": " + errno_text());
+        s.fd = open(dir.c_str(), O_TMPFILE | O_RDWR | O_CLOEXEC, 0666);
+        if (s.fd < 0 && (errno == EOPNOTSUPP || errno == EISDIR || errno == EINVAL)) {
+            // No unnamed files here: a named temporary, removed on signals.
+            for (int attempt = 0; s.fd < 0; ++attempt) {
+                std::string t = temp_name();
+                s.slot        = register_temp(dir + "/" + t);
+                s.fd = openat(s.dirfd, t.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+                if (s.fd >= 0)
+                    s.named = t;
+                else
+                    unregister_temp(s.slot);
+                if (s.fd < 0 && (errno != EEXIST || attempt > 100))
+                    break;
+            }
+        }
+        if (s.fd < 0)
+            throw Error(target, "cannot write in folder " + dir + ": " + errno_text());
+    }
+    s.path = "/proc/self/fd/" + std::to_string(s.fd);
+}
+
+detail::OutputFile::~OutputFile() = default;
+
+const std::string& detail::OutputFile::path() const { return s_->path; }
+
+void detail::OutputFile::commit()
+{
+    std::unique_lock<std::mutex> lock(g_mutex);
+    if (g_depth > 0) {
+        g_pending.push_back(std::move(s_));
+        return;
+    }
+    lock.unlock();
+    std::unique_ptr<State> s = std::move(s_);
+    s->publish();
+}
+
+void note_input_file(const std::string& path)
+{
+    FileId id;
+    if (path == "-" || !file_id(path, id))
+        return;
+    std::lock_guard<std::mutex> lock(g_mutex);
+    if (g_depth == 0)
+        return;
+    for (const Output& o : g_outputs)
+        if (o.exists && o.id == id)
+            throw usage_error("output '" + o.name + "' is the input '" + path
+                              + "'; it would destroy it");
+    g_inputs.push_back({ id, path });
+}
+
+OutputGroup::OutputGroup()
+{
+    std::lock_guard<std::mutex> lock(g_mutex);
+    ++g_depth;
+}
+
+OutputGroup::~OutputGroup()
+{
+    std::vector<std::unique_ptr<detail::OutputFile::State>> drop;
+    {
+        std::lock_guard<std::mutex> lock(g_mutex);
+        if (--g_depth > 0 || published_)
+            return;
+        drop.swap(g_pending);  // each one's destructor discards it
+        g_inputs.clear();
+        g_outputs.clear();
+    }
+}
+
+void OutputGroup::publish()
+{
+    std::vector<std::unique_ptr<detail::OutputFile::State>> ready;
+    {
+        std::lock_guard<std::mutex> lock(g_mutex);
+        if (g_depth > 1)
+            return;  // the outermost group publishes
+        ready.swap(g_pending);
+        g_inputs.clear();
+        g_outputs.clear();
+        published_ = true;
+    }
+    // In the order they were finished; if one fails, the ones already in
+    // place are removed again (their folders may have been renamed since:
+    // that is why each removal goes through its folder's descriptor).
+    std::vector<std::pair<int, std::string>> placed;
+    try {
+        for (auto& s : ready) {
+            bool file = !s->stream;
+            int dir   = file ? dup(s->dirfd) : -1;
+            std::string base = s->base;
+            s->publish();
+            if (file)
+                placed.emplace_back(dir, base);
+        }
+    } catch (...) {
+        for (auto& p : placed) {
+            unlinkat(p.first, p.second.c_str(), 0);
+            close(p.first);
+        }
+        throw;
+    }
+    for (auto& p : placed)
+        close(p.first);
+}
+
+void remove_temporary_outputs() noexcept
+{
+    for (int i = 0; i < max_temps; ++i)
+        if (g_temp_used[i].load())
+            unlink(g_temp_paths[i]);
+}
+
+}  // namespace texkit

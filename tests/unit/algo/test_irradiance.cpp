@@ -1,0 +1,332 @@
+// Irradiance: the SH basis and kernel constants against quadrature and
+// closed forms; exact convolution against an independent double-precision
+// brute force, the white furnace, a single bright texel's lobe, layout
+// independence, SH against exact.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "test_util.h"
+#include "texkit/core/error.h"
+#include "texkit/algo/irradiance.h"
+
+using namespace texkit;
+using namespace texkit::env;
+
+namespace {
+
+Image constant_latlong(int w, int h, float v)
+{
+    Image img(w, h, 3);
+    std::fill(img.pixels.begin(), img.pixels.end(), v);
+    return img;
+}
+
+Environment latlong_env(const Image& img, Convention c = Convention::gl)
+{
+    return Environment({ img }, Layout::latlong, c, Projection::equirect, "t");
+}
+
+}  // namespace
+
+TEST(Irradiance, ShBasisIsOrthonormal)
+{
+    const int order = 8, nk = sh_count(order);
+    const Quadrature q = gauss_legendre(24);
+    const std::vector<double>&z = q.x, &wz = q.w;
+    const int nphi = 48;  // exact for trigonometric degree < 48
+    std::vector<double> gram(std::size_t(nk) * nk, 0.0), y(nk);
+    for (std::size_t i = 0; i < z.size(); ++i)
+        for (int j = 0; j < nphi; ++j) {
+            double phi = 2 * M_PI * j / nphi, s = std::sqrt(1 - z[i] * z[i]);
+            sh_basis(order, { float(s * std::cos(phi)), float(s * std::sin(phi)), float(z[i]) },
+                     y.data());
+            double wt = wz[i] * 2 * M_PI / nphi;
+            for (int a = 0; a < nk; ++a)
+                for (int b = 0; b < nk; ++b)
+                    gram[std::size_t(a) * nk + b] += wt * y[a] * y[b];
+        }
+    for (int a = 0; a < nk; ++a)
+        for (int b = 0; b < nk; ++b)
+            EXPECT_NEAR(gram[std::size_t(a) * nk + b], a == b ? 1.0 : 0.0, 2e-6) << a << "," << b;
+}
+
+TEST(Irradiance, ShBasisHasRamamoorthiHanrahansConstantsAndSigns)
+{
+    const float x = 0.48f, y = -0.6f, z = std::sqrt(1 - x * x - y * y);
+    double v[9];
+    sh_basis(2, { x, y, z }, v);
+    EXPECT_NEAR(v[0], 0.282095, 1e-6);
+    EXPECT_NEAR(v[1], 0.488603 * y, 1e-6);  // l=1, m=-1
+    EXPECT_NEAR(v[2], 0.488603 * z, 1e-6);
+    EXPECT_NEAR(v[3], 0.488603 * x, 1e-6);
+    EXPECT_NEAR(v[4], 1.092548 * x * y, 1e-6);
+    EXPECT_NEAR(v[5], 1.092548 * y * z, 1e-6);
+    EXPECT_NEAR(v[6], 0.315392 * (3 * z * z - 1), 1e-6);
+    EXPECT_NEAR(v[7], 1.092548 * x * z, 1e-6);
+    EXPECT_NEAR(v[8], 0.546274 * (x * x - y * y), 1e-6);
+}
+
+TEST(Irradiance, LambertConstantsMatchTheirIntegral)
+{
+    // A_l = 2 pi * integral over [0, 1] of P_l(t) t dt.
+    const Quadrature q = gauss_legendre(40);
+    EXPECT_NEAR(sh_lambert(0), M_PI, 1e-12);
+    EXPECT_NEAR(sh_lambert(1), 2 * M_PI / 3, 1e-12);
+    EXPECT_NEAR(sh_lambert(2), M_PI / 4, 1e-12);
+    EXPECT_NEAR(sh_lambert(4), -M_PI / 24, 1e-12);
+    for (int l = 0; l <= 12; ++l) {
+        double integral = 0;
+        for (std::size_t i = 0; i < q.x.size(); ++i) {
+            double u = 0.5 * (q.x[i] + 1);  // on [0, 1]
+            integral += 0.5 * q.w[i] * legendre(l, u) * u;
+        }
+        EXPECT_NEAR(sh_lambert(l), 2 * M_PI * integral, 1e-9) << l;
+    }
+}
+
+TEST(Irradiance, WhiteFurnaceForBothMethodsAndLayouts)
+{
+    for (Convention c : { Convention::openexr, Convention::gl }) {
+        // The sums approximate the cosine's integral to O(texel^2): 1e-4
+        // at these sizes.
+        Environment ll = latlong_env(constant_latlong(256, 128, 0.7f), c);
+        Image cube(64, 384, 3);
+        std::fill(cube.pixels.begin(), cube.pixels.end(), 0.7f);
+        Environment cb({ cube }, Layout::vstrip, c, Projection::equirect, "t");
+        for (const Environment* env : { &ll, &cb }) {
+            ExactIrradiance exact(*env);
+            ShCoefficients sh = project_sh(*env, 2);
+            for (Vec3 n : { Vec3{ 0, 1, 0 }, Vec3{ 0, -1, 0 }, normalize({ 1, 2, 3 }),
+                            normalize({ -0.3f, 0.1f, -1 }) }) {
+                double e[3];
+                exact.irradiance(n, e);
+                EXPECT_NEAR(e[0] / M_PI, 0.7, 0.7e-4);
+                double y[9], v = 0;
+                sh_basis(2, n, y);
+                for (int k = 0; k < 9; ++k) {
+                    int l = int(std::sqrt(double(k)));
+                    v += sh_lambert(l) * sh.c[std::size_t(k) * 3] * y[k];
+                }
+                EXPECT_NEAR(v / M_PI, 0.7, 0.7e-4);
+            }
+        }
+    }
+}
+
+TEST(Irradiance, ExactEqualsAnIndependentBruteForce)
+{
+    // A small random lat-long (area texels): E(n) recomputed here in double
+    // from the map's definition, texel by texel.
+    const int w = 32, h = 16;
+    Image img = texkit_test::random_image(w, h, 3, 9);
+    Environment env = latlong_env(img);
+    ExactIrradiance exact(env);
+    for (int k = 0; k < 50; ++k) {
+        double a = 0.37 * k, b = 0.11 * k - 2.5;
+        double n[3] = { std::cos(a) * std::cos(b), std::sin(b), std::sin(a) * std::cos(b) };
+        double ref[3] = { 0, 0, 0 };
+        for (int y = 0; y < h; ++y) {
+            double top = M_PI / 2 - M_PI * y / h, bottom = M_PI / 2 - M_PI * (y + 1) / h;
+            double lat = M_PI / 2 - M_PI * (y + 0.5) / h;
+            double omega = 2 * M_PI / w * (std::sin(top) - std::sin(bottom));
+            for (int x = 0; x < w; ++x) {
+                double lon = M_PI - 2 * M_PI * (x + 0.5) / w;
+                double d[3] = { std::sin(lon) * std::cos(lat), std::sin(lat),
+                                std::cos(lon) * std::cos(lat) };
+                double c = std::max(0.0, n[0] * d[0] + n[1] * d[1] + n[2] * d[2]);
+                for (int ch = 0; ch < 3; ++ch)
+                    ref[ch] += img.at(x, y)[ch] * omega * c;
+            }
+        }
+        double e[3];
+        exact.irradiance({ float(n[0]), float(n[1]), float(n[2]) }, e);
+        for (int ch = 0; ch < 3; ++ch)
+            EXPECT_NEAR(e[ch], ref[ch], 1e-5 * ref[ch]) << k;
+    }
+}
+
+TEST(Irradiance, OneBrightTexelGivesTheClampedCosineLobe)
+{
+    const int w = 64, h = 32;
+    Image img = constant_latlong(w, h, 0);
+    const int tx = 40, ty = 11;
+    img.at(tx, ty)[0] = 1000;
+    Environment env = latlong_env(img);
+    Environment::Texel t = env.texel(0, tx, ty);
+    ExactIrradiance exact(env);
+    for (int k = 0; k < 200; ++k) {
+        double a = 0.731 * k, b = std::asin(std::fmod(0.0173 * k, 2.0) - 1);
+        Vec3 n{ float(std::cos(a) * std::cos(b)), float(std::sin(b)),
+                float(std::sin(a) * std::cos(b)) };
+        double e[3];
+        exact.irradiance(n, e);
+        double lobe = 1000 * t.omega * std::max(0.0f, dot(n, t.dir));
+        EXPECT_NEAR(e[0], lobe, 1e-6 * 1000 * t.omega);
+        EXPECT_EQ(e[1], 0);
+    }
+}
+
+TEST(Irradiance, SameSceneAsCubeAndLatLongGivesTheSameIrradiance)
+{
+    // A smooth scene as a lat-long, and rendered into a cube.
+    const int w = 128, h = 64;
+    Image img(w, h, 3);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            float* p = img.at(x, y);
+            p[0] = 1 + std::sin(0.1f * x) * std::cos(0.2f * y);
+            p[1] = float(y) / h;
+            p[2] = x < w / 2 ? 2.0f : 0.5f;
+        }
+    Environment ll = latlong_env(img);
+    std::vector<Image> faces = render_cube(ll, Convention::gl, 48, 4);
+    Environment cb(std::move(faces), Layout::faces, Convention::gl, Projection::equirect, "t");
+    ExactIrradiance a(ll), b(cb);
+    double worst = 0;
+    for (int k = 0; k < 100; ++k) {
+        Vec3 n = normalize({ std::sin(1.3f * k), std::cos(0.7f * k), std::sin(0.37f * k + 1) });
+        double ea[3], eb[3];
+        a.irradiance(n, ea);
+        b.irradiance(n, eb);
+        for (int c = 0; c < 3; ++c)
+            worst = std::max(worst, std::fabs(ea[c] - eb[c]) / ea[c]);
+    }
+    EXPECT_LT(worst, 0.01);
+}
+
+TEST(Irradiance, ShOrderTwoIsCloseToExactOnASmoothMap)
+{
+    const int w = 128, h = 64;
+    Image img(w, h, 1);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            img.at(x, y)[0] = 1 + 0.8f * std::sin(2 * float(M_PI) * x / w) * std::sin(float(M_PI) * y / h);
+    Environment env = latlong_env(img);
+    ExactIrradiance exact(env);
+    ShCoefficients sh = project_sh(env, 2);
+    double worst = 0;
+    for (int k = 0; k < 100; ++k) {
+        Vec3 n = normalize({ std::sin(1.3f * k), std::cos(0.7f * k), std::sin(0.37f * k + 1) });
+        double e, y[9], v = 0;
+        exact.irradiance(n, &e);
+        sh_basis(2, n, y);
+        for (int i = 0; i < 9; ++i)
+            v += sh_lambert(int(std::sqrt(double(i)))) * sh.c[std::size_t(i)] * y[i];
+        worst = std::max(worst, std::fabs(v - e) / e);
+    }
+    EXPECT_LT(worst, 0.02);  // R&H: order 2 keeps ~99% of the kernel's energy
+}
+
+TEST(Irradiance, CoefficientTextRoundTripsAndRefusesBadFiles)
+{
+    ShCoefficients sh;
+    sh.order    = 2;
+    sh.channels = 3;
+    for (int i = 0; i < 27; ++i)
+        sh.c.push_back(0.1 * i - 1.3);
+    std::string text = format_sh(sh);
+    EXPECT_EQ(text.substr(0, 6), "0 0 -1");
+    ShCoefficients back = parse_sh(text, "f");
+    ASSERT_EQ(back.order, 2);
+    ASSERT_EQ(back.channels, 3);
+    for (int i = 0; i < 27; ++i)
+        EXPECT_NEAR(back.c[std::size_t(i)], sh.c[std::size_t(i)], 1e-8);
+    EXPECT_THROW(parse_sh("0 0 1 2 3\n1 1 1 2 3\n", "f"), Error);         // m out of order
+    EXPECT_THROW(parse_sh("0 0 1 2 3\n1 -1 1 2\n", "f"), Error);          // ragged
+    EXPECT_THROW(parse_sh("0 0 1 2 3\n1 -1 1 2 3\n", "f"), Error);        // incomplete order
+    EXPECT_THROW(parse_sh("hello\n", "f"), Error);
+    EXPECT_THROW(parse_sh("", "f"), Error);
+}
+
+TEST(Irradiance, PhongLobeConstantsAndExponentOneIsTheDiffuseMap)
+{
+    for (int l = 0; l <= 8; ++l)
+        EXPECT_NEAR(sh_phong(l, 1), sh_lambert(l) / M_PI, 1e-12) << l;
+    EXPECT_NEAR(sh_phong(0, 37), 1, 1e-12);  // normalised: a white furnace
+    const int w = 64, h = 32;
+    Image img = texkit_test::random_image(w, h, 3, 4);
+    Environment env = latlong_env(img);
+    ExactIrradiance exact(env);
+    for (int k = 0; k < 40; ++k) {
+        Vec3 n = normalize({ std::sin(1.3f * k), std::cos(0.7f * k), std::sin(0.37f * k + 1) });
+        double d[3], p[3];
+        exact.irradiance(n, d);
+        exact.phong(n, 1, p);
+        for (int c = 0; c < 3; ++c)
+            EXPECT_NEAR(p[c], d[c], 1e-9 * d[c]);
+    }
+}
+
+TEST(Irradiance, PhongOfOneBrightTexelIsTheLobe)
+{
+    const int w = 64, h = 32;
+    Image img = constant_latlong(w, h, 0);
+    img.at(20, 9)[1] = 50;
+    Environment env = latlong_env(img);
+    Environment::Texel t = env.texel(0, 20, 9);
+    ExactIrradiance exact(env);
+    for (double e : { 8.0, 100.0 })
+        for (int k = 0; k < 100; ++k) {
+            Vec3 r = normalize(t.dir + Vec3{ 0.05f * std::sin(0.9f * k), 0.05f * std::cos(1.7f * k), 0.02f });
+            double s[3];
+            exact.phong(r, e, s);
+            EXPECT_NEAR(s[1], 50 * t.omega * std::pow(std::max(0.0f, dot(r, t.dir)), e),
+                        1e-5 * 50 * t.omega);  // float directions
+        }
+}
+
+TEST(Irradiance, PhongWhiteFurnace)
+{
+    Environment env = latlong_env(constant_latlong(512, 256, 2));
+    ExactIrradiance exact(env);
+    for (double e : { 4.0, 50.0 })
+        for (Vec3 r : { Vec3{ 0, 1, 0 }, normalize({ 1, 0.2f, -0.5f }) }) {
+            double s[3];
+            exact.phong(r, e, s);
+            EXPECT_NEAR(s[0] * (e + 1) / (2 * M_PI), 2, 2e-3) << e;
+        }
+}
+
+TEST(Irradiance, GgxIsANormalisedAverageThatSharpensToTheMap)
+{
+    // Against an independent computation of Karis's weights on a small map.
+    const int w = 32, h = 16;
+    Image img = texkit_test::random_image(w, h, 1, 6);
+    Environment env = latlong_env(img);
+    ExactIrradiance exact(env);
+    const double alpha = 0.3 * 0.3, a2 = alpha * alpha;
+    for (int k = 0; k < 20; ++k) {
+        Vec3 r = normalize({ std::sin(1.3f * k), std::cos(0.7f * k), std::sin(0.37f * k + 1) });
+        double num = 0, den = 0;
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                Environment::Texel t = env.texel(0, x, y);
+                double c = dot(r, t.dir);
+                if (c <= 0)
+                    continue;
+                double nh2 = (1 + c) / 2, q = nh2 * (a2 - 1) + 1;
+                double wt  = c * a2 / (M_PI * q * q) * t.omega;
+                num += wt * t.value[0];
+                den += wt;
+            }
+        double g;
+        exact.ggx(r, alpha, &g);
+        EXPECT_NEAR(g, num / den, 1e-6 * (num / den)) << k;
+    }
+    // A smooth map seen through a very narrow lobe is the map itself.
+    Image smooth(256, 128, 1);
+    for (int y = 0; y < 128; ++y)
+        for (int x = 0; x < 256; ++x)
+            smooth.at(x, y)[0] = 2 + std::sin(0.05f * x) * std::cos(0.03f * y);
+    Environment senv = latlong_env(smooth);
+    ExactIrradiance sharp(senv);
+    for (int k = 0; k < 20; ++k) {
+        Vec3 r = normalize({ std::sin(1.3f * k), 0.5f * std::cos(0.7f * k), std::sin(0.37f * k + 1) });
+        double g;
+        float direct;
+        sharp.ggx(r, 0.05 * 0.05, &g);
+        senv.sample(r, &direct);
+        EXPECT_NEAR(g, direct, 0.02 * direct) << k;
+    }
+}

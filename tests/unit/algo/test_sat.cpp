@@ -1,0 +1,139 @@
+#include <array>
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "test_util.h"
+#include "texkit/core/error.h"
+#include "texkit/core/parallel.h"
+#include "texkit/algo/sat.h"
+
+using namespace texkit;
+
+namespace {
+
+// An 8/16-bit image as read: code values normalised.
+Image codes(int w, int h, int c, DataFormat f, uint32_t seed)
+{
+    Image img = texkit_test::random_image(w, h, c, seed);
+    double maxc = f == DataFormat::uint16 ? 65535.0 : 255.0;
+    for (float& v : img.pixels)
+        v = float(std::round(v * maxc) / maxc);
+    img.source_format = f;
+    img.colorspace    = "data";
+    return img;
+}
+
+double brute_box(const Image& img, int x0, int y0, int x1, int y1, int c, double scale)
+{
+    double s = 0;
+    for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x)
+            s += scale == 1.0 ? double(img.at(x, y)[c]) : std::round(img.at(x, y)[c] * scale);
+    return s;
+}
+
+}  // namespace
+
+TEST(Sat, Uint32BoxSumsAreExactEvenWhereTheTableOverflows)
+{
+    // 16-bit values near 65535 over 300x300 texels: the full sum is ~5.9e9,
+    // past 2^32, so the table wraps; box sums below 2^32 stay exact.
+    Image img = codes(300, 300, 1, DataFormat::uint16, 3);
+    for (float& v : img.pixels)
+        v = float(std::round((0.9 + 0.1 * v) * 65535.0) / 65535.0);
+    SatOptions o;
+    o.type = SatType::uint32;
+    o.offset_mean = false;
+    SummedAreaTable s = build_sat(img, o);
+    EXPECT_LT(double(s.u32.back()), brute_box(img, 0, 0, 299, 299, 0, 65535.0));
+    for (auto b : { std::array<int, 4>{ 0, 0, 0, 0 }, { 10, 20, 60, 80 },
+                    { 250, 250, 299, 299 }, { 0, 100, 299, 180 }, { 5, 0, 5, 299 } }) {
+        double want = brute_box(img, b[0], b[1], b[2], b[3], 0, 65535.0);
+        ASSERT_LT(want, 4294967296.0);
+        EXPECT_EQ(s.box_sum(b[0], b[1], b[2], b[3], 0), want);
+    }
+    EXPECT_EQ(verify_sat(s, img, 2000).worst_relative, 0.0);
+}
+
+TEST(Sat, TablesAreInclusivePrefixSums)
+{
+    Image img = codes(7, 5, 2, DataFormat::uint8, 1);
+    for (SatType t : { SatType::uint32, SatType::float32, SatType::float64 }) {
+        SatOptions o;
+        o.type        = t;
+        o.offset_mean = false;
+        SummedAreaTable s = build_sat(img, o);
+        double scale = t == SatType::uint32 ? 255.0 : 1.0;
+        for (int y = 0; y < 5; ++y)
+            for (int x = 0; x < 7; ++x)
+                for (int c = 0; c < 2; ++c)
+                    EXPECT_NEAR(s.box_sum(0, 0, x, y, c), brute_box(img, 0, 0, x, y, c, scale),
+                                1e-4);
+    }
+}
+
+TEST(Sat, MeanOffsetKeepsFloatTablesPrecise)
+{
+    // A bright 1024x1024 image: without the offset the table reaches 7e5 and
+    // a float's step there (0.06) swamps small boxes.
+    Image img = texkit_test::random_image(1024, 1024, 1, 5);
+    for (float& v : img.pixels)
+        v = 0.6f + 0.1f * v;
+    img.source_format = DataFormat::float32;
+    SatOptions with, without;
+    without.offset_mean = false;
+    SummedAreaTable a = build_sat(img, with);
+    SummedAreaTable b = build_sat(img, without);
+    double worst_a = 0, worst_b = 0;
+    for (int i = 0; i < 200; ++i) {
+        int x = 900 + i % 50, y = 900 + i / 4;
+        double want = brute_box(img, x, y, x + 3, y + 3, 0, 1.0);
+        worst_a = std::max(worst_a, std::abs(a.box_sum(x, y, x + 3, y + 3, 0) - want) / want);
+        worst_b = std::max(worst_b, std::abs(b.box_sum(x, y, x + 3, y + 3, 0) - want) / want);
+    }
+    EXPECT_LT(worst_a, 1e-4);
+    EXPECT_GT(worst_b, 10 * worst_a);
+    EXPECT_NEAR(a.offset[0], 0.65, 1e-3);
+}
+
+TEST(Sat, SquaresGiveTheBoxVariance)
+{
+    Image img = texkit_test::random_image(16, 16, 1, 2);
+    img.source_format = DataFormat::float32;
+    SatOptions o;
+    o.squared = true;
+    SummedAreaTable s = build_sat(img, o);
+    ASSERT_EQ(s.channels, 2);
+    EXPECT_EQ(s.channel_names[1], "sq.Y");
+    // Variance over a box from the two tables equals the direct one.
+    double n = 5 * 6, mean = brute_box(img, 2, 3, 6, 8, 0, 1.0) / n, var = 0;
+    for (int y = 3; y <= 8; ++y)
+        for (int x = 2; x <= 6; ++x)
+            var += std::pow(img.at(x, y)[0] - mean, 2) / n;
+    double m1 = s.box_sum(2, 3, 6, 8, 0) / n - s.offset[0];  // mean of offset values
+    double m2 = s.box_sum(2, 3, 6, 8, 1) / n;                // mean of their squares
+    EXPECT_NEAR(m2 - m1 * m1, var, 1e-5);
+}
+
+TEST(Sat, SameTableForAnyThreadCount)
+{
+    Image img = texkit_test::random_image(700, 33, 3, 7);
+    img.source_format = DataFormat::float32;
+    set_threads(1);
+    SummedAreaTable a = build_sat(img, {});
+    set_threads(2);
+    SummedAreaTable b = build_sat(img, {});
+    set_threads(0);
+    EXPECT_EQ(a.f32, b.f32);
+}
+
+TEST(Sat, Uint32NeedsIntegerInput)
+{
+    Image img = texkit_test::random_image(4, 4, 1);
+    img.source_format = DataFormat::float32;
+    SatOptions o;
+    o.type = SatType::uint32;
+    EXPECT_THROW(build_sat(img, o), Error);
+    EXPECT_THROW(parse_sat_type("int64"), Error);
+}

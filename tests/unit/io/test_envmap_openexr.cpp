@@ -1,0 +1,99 @@
+// texkit's OpenEXR convention against OpenEXR's own functions (ImfEnvmap.h):
+// the cube faces and the lat-long map, texel by texel. Here rather than
+// beside the other envmap tests because it links OpenEXR.
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include <OpenEXR/ImfEnvmap.h>
+
+#include "test_util.h"
+#include "texkit/algo/envmap.h"
+
+using namespace texkit;
+using namespace texkit::env;
+
+namespace {
+
+std::vector<Vec3> random_directions(int n, unsigned seed = 7)
+{
+    std::mt19937 rng(seed);
+    std::normal_distribution<float> g;
+    std::vector<Vec3> v;
+    while (int(v.size()) < n) {
+        Vec3 d{ g(rng), g(rng), g(rng) };
+        if (length(d) > 1e-3f)
+            v.push_back(normalize(d));
+    }
+    return v;
+}
+
+// atan2(|a x b|, a . b): accurate for small angles, where acos is not.
+float angle_between(Vec3 a, Vec3 b)
+{
+    Vec3 c{ a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x };
+    return std::atan2(length(c), dot(a, b));
+}
+
+}  // namespace
+
+TEST(Envmap, CubeFacesAreOpenExrs)
+{
+    const int n = 64;
+    Imath::Box2i dw(Imath::V2i(0, 0), Imath::V2i(n - 1, 6 * n - 1));
+    const CubeFrame& cf = cube_frame(Convention::openexr);
+    TexelGrid g         = texel_grid(true, n);
+    for (Vec3 d : random_directions(20000)) {
+        Imf::CubeMapFace f;
+        Imath::V2f pif;
+        Imf::CubeMap::faceAndPixelPosition(Imath::V3f(d.x, d.y, d.z), dw, f, pif);
+        Imath::V2f pos  = Imf::CubeMap::pixelPosition(f, dw, pif);
+        Imath::Box2i fw = Imf::CubeMap::dataWindowForFace(f, dw);
+        int face;
+        float s, t;
+        direction_to_face(cf, d, face, s, t);
+        ASSERT_EQ(face, int(f));
+        EXPECT_NEAR(g.position(s), pos.x - fw.min.x, 2e-3);
+        EXPECT_NEAR(g.position(t), pos.y - fw.min.y, 2e-3);
+    }
+    // And the other way: every texel centre's direction is OpenEXR's.
+    for (int f = 0; f < 6; ++f)
+        for (int y = 0; y < n; y += 7)
+            for (int x = 0; x < n; x += 5) {
+                Imath::Box2i fw = Imf::CubeMap::dataWindowForFace(Imf::CubeMapFace(f), dw);
+                // OpenEXR's face-local position of image texel (x, y): invert
+                // pixelPosition by trying its direction.
+                Vec3 d = face_direction(cf, f, g.param(x), g.param(y));
+                Imf::CubeMapFace ef;
+                Imath::V2f pif;
+                Imf::CubeMap::faceAndPixelPosition(Imath::V3f(d.x, d.y, d.z), dw, ef, pif);
+                Imath::V3f e = Imf::CubeMap::direction(ef, dw, pif);
+                EXPECT_LT(angle_between(d, { e.x, e.y, e.z }), 1e-5);
+                Imath::V2f pos = Imf::CubeMap::pixelPosition(ef, dw, pif);
+                if (int(ef) == f) {
+                    EXPECT_NEAR(pos.x - fw.min.x, x, 2e-3);
+                    EXPECT_NEAR(pos.y - fw.min.y, y, 2e-3);
+                }
+            }
+}
+
+TEST(Envmap, LatLongIsOpenExrs)
+{
+    const int w = 256, h = 128;
+    Imath::Box2i dw(Imath::V2i(0, 0), Imath::V2i(w - 1, h - 1));
+    TexelGrid gu = texel_grid(true, w), gv = texel_grid(true, h);
+    for (Vec3 d : random_directions(20000)) {
+        Imath::V2f pos = Imf::LatLongMap::pixelPosition(dw, Imath::V3f(d.x, d.y, d.z));
+        float u, v;
+        direction_to_latlong(Projection::equirect, d, u, v);
+        EXPECT_NEAR(gu.position(u), pos.x, 2e-3);
+        EXPECT_NEAR(gv.position(v), pos.y, 2e-3);
+    }
+    for (int y = 0; y < h; y += 3)
+        for (int x = 0; x < w; x += 5) {
+            Imath::V3f e = Imf::LatLongMap::direction(dw, Imath::V2f(x, y));
+            Vec3 d       = latlong_direction(Projection::equirect, gu.param(x), gv.param(y));
+            EXPECT_LT(angle_between(d, { e.x, e.y, e.z }), 1e-5) << x << "," << y;
+        }
+}

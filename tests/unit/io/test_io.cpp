@@ -1,0 +1,507 @@
+#include <cstdio>
+#include <cmath>
+#include <fstream>
+
+#include <dirent.h>
+#include <sys/stat.h>
+
+#include <Imath/half.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfEnvmapAttribute.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfTiledInputFile.h>
+#include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
+
+#include "test_util.h"
+#include "texkit/core/error.h"
+#include "texkit/io/io.h"
+#include "texkit/algo/pyramid.h"
+
+using namespace texkit;
+using texkit_test::TempDir;
+
+namespace {
+
+int count_files(const std::string& dir)
+{
+    int n = 0;
+    if (DIR* d = opendir(dir.c_str())) {
+        while (dirent* e = readdir(d))
+            if (std::string(e->d_name) != "." && std::string(e->d_name) != "..")
+                ++n;
+        closedir(d);
+    }
+    return n;
+}
+
+uint32_t crc32(const unsigned char* p, std::size_t n)
+{
+    uint32_t c = 0xffffffffu;
+    for (std::size_t i = 0; i < n; ++i) {
+        c ^= p[i];
+        for (int k = 0; k < 8; ++k)
+            c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+    }
+    return c ^ 0xffffffffu;
+}
+
+void put32(std::string& s, uint32_t v)
+{
+    for (int i = 3; i >= 0; --i)
+        s += char((v >> (8 * i)) & 0xff);
+}
+
+// A tiny valid-looking PNG whose header claims w x h RGB pixels.
+std::string png_bomb(uint32_t w, uint32_t h)
+{
+    std::string ihdr = "IHDR";
+    put32(ihdr, w);
+    put32(ihdr, h);
+    ihdr += std::string("\x08\x02\x00\x00\x00", 5);
+    std::string png = "\x89PNG\r\n\x1a\n";
+    put32(png, 13);
+    png += ihdr;
+    put32(png, crc32(reinterpret_cast<const unsigned char*>(ihdr.data()), ihdr.size()));
+    put32(png, 0);  // an empty IDAT: the reader stops at it, after the header
+    png += "IDAT";
+    put32(png, crc32(reinterpret_cast<const unsigned char*>("IDAT"), 4));
+    put32(png, 0);
+    png += "IEND";
+    put32(png, crc32(reinterpret_cast<const unsigned char*>("IEND"), 4));
+    return png;
+}
+
+}  // namespace
+
+TEST(IO, ExrRoundTripIsExactForFloat)
+{
+    TempDir dir;
+    Image img = texkit_test::random_image(17, 9, 4, 5);
+    write_image(dir.file("a.exr"), img, {});
+    Image back = read_image(dir.file("a.exr"));
+    ASSERT_EQ(back.width, 17);
+    ASSERT_EQ(back.height, 9);
+    ASSERT_EQ(back.channels, 4);
+    EXPECT_EQ(back.alpha_channel, 3);
+    EXPECT_EQ(back.source_format, DataFormat::float32);
+    EXPECT_EQ(back.pixels, img.pixels);
+    EXPECT_EQ(count_files(dir.path()), 1) << "no temporary file left";
+}
+
+TEST(IO, EightBitPngIsLinearisedAndReencoded)
+{
+    TempDir dir;
+    Image img(256, 1, 1);
+    img.colorspace = "linear";
+    for (int i = 0; i < 256; ++i)
+        img.pixels[i] = srgb_to_linear(i / 255.0f);
+    WriteOptions w;
+    w.data_format = DataFormat::uint8;
+    write_image(dir.file("ramp.png"), img, w);
+    Image back = read_image(dir.file("ramp.png"));
+    EXPECT_EQ(back.source_format, DataFormat::uint8);
+    EXPECT_EQ(back.source_colorspace, "sRGB");
+    for (int i = 0; i < 256; ++i)
+        EXPECT_NEAR(back.pixels[i], img.pixels[i], 1e-6) << i;
+    ReadOptions data;
+    data.data  = true;
+    Image code = read_image(dir.file("ramp.png"), data);
+    for (int i = 0; i < 256; ++i)
+        EXPECT_FLOAT_EQ(code.pixels[i], i / 255.0f);
+}
+
+TEST(IO, DecompressionBombIsRefusedBeforeAllocating)
+{
+    TempDir dir;
+    std::string png = png_bomb(200000, 200000);
+    EXPECT_LT(png.size(), 80u);
+    std::ofstream(dir.file("bomb.png"), std::ios::binary) << png;
+    try {
+        read_image(dir.file("bomb.png"));
+        FAIL() << "expected an error";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("200000x200000"), std::string::npos)
+            << e.what();
+    }
+}
+
+TEST(IO, MemoryBudgetIsChecked)
+{
+    TempDir dir;
+    write_image(dir.file("a.exr"), texkit_test::random_image(64, 64, 3), {});
+    ReadOptions r;
+    r.limits.max_memory = 64 * 64 * 3 * 4 - 1;
+    EXPECT_THROW(read_image(dir.file("a.exr"), r), Error);
+    r.limits.max_memory = 64 * 64 * 3 * 4;
+    EXPECT_NO_THROW(read_image(dir.file("a.exr"), r));
+}
+
+TEST(IO, MissingEmptyAndNonImageFilesGiveErrors)
+{
+    TempDir dir;
+    EXPECT_THROW(read_image(dir.file("missing.exr")), Error);
+    std::ofstream(dir.file("empty.exr"));
+    EXPECT_THROW(read_image(dir.file("empty.exr")), Error);
+    std::ofstream(dir.file("text.png")) << "this is not a picture\n";
+    EXPECT_THROW(read_image(dir.file("text.png")), Error);
+    EXPECT_THROW(read_image(dir.path()), Error);
+}
+
+TEST(IO, FailedWriteLeavesNothingAndKeepsTheOldFile)
+{
+    TempDir dir;
+    Image img = texkit_test::random_image(8, 8, 3);
+    EXPECT_THROW(write_image(dir.file("nofolder/a.exr"), img, {}), Error);
+    std::ofstream(dir.file("old.png")) << "old";
+    // PNG cannot hold MIP levels: the error comes after the temp file exists.
+    EXPECT_THROW(write_mipmap(dir.file("old.png"), { img, img }, {}), Error);
+    EXPECT_EQ(count_files(dir.path()), 1);
+    std::ifstream f(dir.file("old.png"));
+    std::string s;
+    f >> s;
+    EXPECT_EQ(s, "old");
+}
+
+TEST(IO, OutputFormatFromExtensionOrOption)
+{
+    EXPECT_EQ(output_format_name("a.exr", ""), "openexr");
+    EXPECT_EQ(output_format_name("a.tx", ""), "tiff");
+    EXPECT_EQ(output_format_name("-", ""), "openexr");
+    EXPECT_EQ(output_format_name("-", "png"), "png");
+    EXPECT_THROW(output_format_name("noext", ""), Error);
+    EXPECT_THROW(output_format_name("a.xyz", ""), Error);
+    Image img(1, 1, 3);
+    img.source_format = DataFormat::uint8;
+    EXPECT_EQ(resolve_data_format("a.exr", img, {}), DataFormat::half);
+    EXPECT_EQ(resolve_data_format("a.tif", img, {}), DataFormat::uint8);
+}
+
+TEST(IO, SameFileSeesThroughDifferentSpellings)
+{
+    TempDir dir;
+    std::ofstream(dir.file("a.exr")) << "x";
+    EXPECT_TRUE(same_file(dir.file("a.exr"), dir.path() + "/./a.exr"));
+    EXPECT_FALSE(same_file(dir.file("a.exr"), dir.file("b.exr")));
+}
+
+TEST(IO, RowReaderBandsConcatenateToTheWholeImage)
+{
+    TempDir dir;
+    Image img = texkit_test::random_image(31, 45, 3, 8);
+    WriteOptions tiled;
+    tiled.tile_width = tiled.tile_height = 16;
+    write_image(dir.file("a.exr"), img, {});
+    write_image(dir.file("t.exr"), img, tiled);
+    WriteOptions png;
+    png.data_format = DataFormat::uint16;
+    write_image(dir.file("a.png"), img, png);
+    for (std::string f : { "a.exr", "t.exr", "a.png" }) {
+        Image whole = read_image(dir.file(f));
+        RowReader r(dir.file(f), {});
+        EXPECT_EQ(r.header().width, 31);
+        EXPECT_EQ(r.header().height, 45);
+        EXPECT_TRUE(r.header().pixels.empty());
+        PixelVector joined;
+        for (int y = 0; y < 45; y += 10) {
+            Image b = r.read_band(10);
+            EXPECT_EQ(b.height, std::min(10, 45 - y));
+            joined.insert(joined.end(), b.pixels.begin(), b.pixels.end());
+        }
+        EXPECT_EQ(joined, whole.pixels) << f;
+    }
+}
+
+TEST(IO, NaNInALaterBandIsReportedWhereItIs)
+{
+    TempDir dir;
+    Image img = texkit_test::random_image(8, 40, 1, 2);
+    img.pixels[std::size_t(33) * 8 + 5] = std::nanf("");
+    write_image(dir.file("n.exr"), img, {});
+    RowReader r(dir.file("n.exr"), {});
+    r.read_band(16);
+    r.read_band(16);
+    try {
+        r.read_band(16);
+        FAIL() << "expected an error";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("(5, 33)"), std::string::npos) << e.what();
+    }
+}
+
+// Tiled EXRs with no or ZIP compression are encoded by texkit (packing,
+// predictor, libdeflate) and written through OpenEXR's core library. OpenEXR's
+// C++ reader must read back what OpenEXR's own encoder (rle) stores for the
+// same texels, and float texels exactly: every level, partial tiles at odd
+// sizes, channels in any order, half/float/uint32, incompressible chunks
+// (stored raw) and compressible ones, a channel name over 31 bytes.
+TEST(IO, TiledExrChunksReadBackThroughOpenEXR)
+{
+    TempDir dir;
+    struct Case {
+        std::string compression;
+        DataFormat df;
+        int tile_w, tile_h;
+    };
+    const Case cases[] = { { "zip", DataFormat::float32, 16, 8 },
+                           { "zip", DataFormat::half, 64, 64 },
+                           { "zips", DataFormat::float32, 5, 7 },
+                           { "zip:1", DataFormat::uint32, 16, 16 },
+                           { "zip:9", DataFormat::half, 32, 4 },
+                           { "none", DataFormat::float32, 16, 8 } };
+    const int W = 67, H = 45, C = 6;
+    const auto sizes = mip_sizes(W, H);
+    // Interleaved R G B A Z and a long name: the file sorts them by name.
+    Image proto(1, 1, C);
+    proto.channel_names = { "R", "G", "B", "A", "Z", "a.layer.name.longer.than.31.bytes.Y" };
+    proto.alpha_channel = 3;
+    proto.colorspace    = "linear";
+    std::vector<Image> levels;
+    for (std::size_t l = 0; l < sizes.size(); ++l) {
+        Image img = texkit_test::random_image(sizes[l].first, sizes[l].second, C, uint32_t(l + 3));
+        for (int y = 0; y < img.height; ++y)  // noise above, flat below
+            for (int i = 0; i < img.width * C; ++i)
+                img.row(y)[i] = y < img.height / 2 ? img.row(y)[i] : 0.5f;
+        levels.push_back(img);
+    }
+    auto write = [&](const std::string& file, const WriteOptions& o) {
+        TextureWriter w(file, sizes, like(proto, 0, 0), o);
+        for (std::size_t l = 0; l < sizes.size(); ++l) {
+            const Image& img = levels[l];
+            const int band = w.band_height() * 2;  // whole tile rows, as mkmip streams
+            for (int y0 = 0; y0 < img.height; y0 += band) {
+                Image b = like(img, img.width, std::min(band, img.height - y0));
+                std::copy(img.row(y0), img.row(y0) + b.pixels.size(), b.pixels.begin());
+                w.write_band(int(l), y0, b);
+            }
+        }
+        w.finish(std::vector<double>(C, 0.0));
+    };
+    auto read_level = [&](Imf::TiledInputFile& in, int l) {
+        const int w = in.levelWidth(l), h = in.levelHeight(l);
+        std::vector<float> back(std::size_t(w) * h * C, -1.0f);
+        Imf::FrameBuffer fb;
+        for (int c = 0; c < C; ++c)
+            fb.insert(proto.channel_names[std::size_t(c)],
+                      Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(back.data() + c),
+                                 C * sizeof(float), C * sizeof(float) * std::size_t(w)));
+        in.setFrameBuffer(fb);
+        in.readTiles(0, in.numXTiles(l) - 1, 0, in.numYTiles(l) - 1, l, l);
+        return back;
+    };
+    for (const Case& k : cases) {
+        SCOPED_TRACE(k.compression + " tile " + std::to_string(k.tile_w) + "x"
+                     + std::to_string(k.tile_h));
+        WriteOptions o;
+        o.data_format = k.df;
+        o.tile_width  = k.tile_w;
+        o.tile_height = k.tile_h;
+        o.compression = "rle";  // OpenEXR's C++ encoder
+        write(dir.file("rle.exr"), o);
+        o.compression = k.compression;
+        const std::string file = dir.file("t-" + std::to_string(&k - cases) + ".exr");
+        write(file, o);
+        Imf::TiledInputFile in(file.c_str()), ref(dir.file("rle.exr").c_str());
+        ASSERT_EQ(in.numLevels(), int(sizes.size()));
+        EXPECT_EQ(in.tileXSize(), unsigned(k.tile_w));
+        EXPECT_EQ(in.tileYSize(), unsigned(k.tile_h));
+        for (int l = 0; l < in.numLevels(); ++l) {
+            ASSERT_EQ(in.levelWidth(l), sizes[std::size_t(l)].first);
+            ASSERT_EQ(in.levelHeight(l), sizes[std::size_t(l)].second);
+            std::vector<float> back = read_level(in, l);
+            EXPECT_EQ(back, read_level(ref, l)) << "level " << l;
+            if (k.df == DataFormat::float32)
+                EXPECT_TRUE(std::equal(back.begin(), back.end(),
+                                       levels[std::size_t(l)].pixels.begin()))
+                    << "level " << l;
+        }
+    }
+    // zip compresses the flat half and stores noisy chunks as they are:
+    // well under the size of no compression.
+    struct stat zip_st {}, none_st {};
+    ASSERT_EQ(stat(dir.file("t-0.exr").c_str(), &zip_st), 0);
+    ASSERT_EQ(stat(dir.file("t-5.exr").c_str(), &none_st), 0);
+    EXPECT_LT(zip_st.st_size, none_st.st_size * 3 / 4);
+}
+
+// The same for scanline files (ZIP: chunks of 16 rows, the last one short;
+// ZIPS and none: one row), whole images as every tool writes them.
+TEST(IO, ScanlineExrChunksReadBackThroughOpenEXR)
+{
+    TempDir dir;
+    Image img = texkit_test::random_image(37, 45, 4, 9);
+    img.channel_names = { "R", "G", "B", "A" };
+    img.alpha_channel = 3;
+    for (int y = 20; y < img.height; ++y)  // flat below row 20: compressible
+        for (int i = 0; i < img.width * 4; ++i)
+            img.row(y)[i] = 0.25f;
+    for (DataFormat df : { DataFormat::float32, DataFormat::half }) {
+        WriteOptions o;
+        o.data_format = df;
+        o.compression = "rle";  // OpenEXR's C++ encoder
+        write_image(dir.file("rle.exr"), img, o);
+        Image ref = read_image(dir.file("rle.exr"));
+        for (std::string c : { "zip", "zips", "none", "zip:2" }) {
+            o.compression = c;
+            write_image(dir.file(c + ".exr"), img, o);
+            Imf::InputFile in(dir.file(c + ".exr").c_str());
+            EXPECT_FALSE(in.header().hasTileDescription()) << c;
+            EXPECT_EQ(in.header().compression(), c == "none"   ? Imf::NO_COMPRESSION
+                                                 : c == "zips" ? Imf::ZIPS_COMPRESSION
+                                                               : Imf::ZIP_COMPRESSION);
+            Image back = read_image(dir.file(c + ".exr"));
+            EXPECT_TRUE(std::equal(back.pixels.begin(), back.pixels.end(), ref.pixels.begin()))
+                << c;
+            if (df == DataFormat::float32)
+                EXPECT_TRUE(std::equal(back.pixels.begin(), back.pixels.end(), img.pixels.begin()))
+                    << c;
+        }
+    }
+}
+
+// Both EXR writers (texkit's chunks for zip, OpenEXR's C++ one for rle),
+// scanline and tiled, store the same attributes and no clock.
+TEST(IO, ExrCarriesMetadataAndNoClock)
+{
+    TempDir dir;
+    Image img = texkit_test::random_image(40, 20, 3);
+    img.metadata.strings["texkit:note"]  = "hello";
+    img.metadata.ints["texkit:count"]    = 7;
+    img.metadata.floats["texkit:offset"] = { 0.25f, 0.5f, 0.75f };
+    img.metadata.floats["texkit:scale"]  = { 2.0f };
+    img.metadata.ints["envmap"]          = 0;
+    for (std::string compression : { "zip", "rle" })
+        for (int tile : { 0, 16 }) {
+            SCOPED_TRACE(compression + " tile " + std::to_string(tile));
+            WriteOptions w;
+            w.software    = "texkit test";
+            w.compression = compression;
+            w.tile_width = w.tile_height = tile;
+            write_image(dir.file("m.exr"), img, w);
+            auto in = OIIO::ImageInput::open(dir.file("m.exr"));
+            ASSERT_TRUE(in);
+            const OIIO::ImageSpec& s = in->spec();
+            EXPECT_EQ(s.tile_width, tile);
+            EXPECT_EQ(s.get_string_attribute("compression"), compression);
+            EXPECT_EQ(s.get_string_attribute("texkit:note"), "hello");
+            EXPECT_EQ(s.get_int_attribute("texkit:count"), 7);
+            EXPECT_EQ(s.get_float_attribute("texkit:scale"), 2.0f);
+            EXPECT_EQ(s.get_string_attribute("Software"), "texkit test");
+            EXPECT_EQ(s.get_string_attribute("DateTime"), "");
+            const OIIO::ParamValue* p = s.find_attribute("texkit:offset");
+            ASSERT_TRUE(p);
+            ASSERT_EQ(p->type().numelements() * p->nvalues(), 3);
+            EXPECT_EQ(static_cast<const float*>(p->data())[2], 0.75f);
+            in->close();
+            Imf::InputFile exr(dir.file("m.exr").c_str());
+            EXPECT_TRUE(exr.header().findTypedAttribute<Imf::EnvmapAttribute>("envmap"));
+            Image back = read_image(dir.file("m.exr"));
+            EXPECT_EQ(back.pixels, img.pixels);
+        }
+}
+
+TEST(IO, ContentDecidesTheFormatNotTheName)
+{
+    TempDir dir;
+    Image img = texkit_test::random_image(8, 8, 3, 6);
+    write_image(dir.file("a.exr"), img, {});
+    std::rename(dir.file("a.exr").c_str(), dir.file("really-exr.png").c_str());
+    std::rename(dir.file("really-exr.png").c_str(), dir.file("no_extension").c_str());
+    Image back = read_image(dir.file("no_extension"));
+    EXPECT_EQ(back.pixels, img.pixels);
+}
+
+// texkit reads PNG through libpng itself; what it reads must be what
+// OpenImageIO reads (values, names, alpha, storage type), for every kind of
+// PNG: grey, grey+alpha, RGB, RGBA, 8 and 16 bits, palette, interlaced.
+TEST(Png, ReadsWhatOpenImageIOReads)
+{
+    texkit_test::TempDir dir;
+    // Debian's ImageMagick by its own path (scripts/install-deps.sh installs
+    // it), checked to be ImageMagick: another `convert` may come first on PATH.
+    const char* imagemagick = "/usr/bin/convert";
+    ASSERT_EQ(std::system((std::string(imagemagick)
+                           + " -version 2>/dev/null | grep -q ImageMagick").c_str()), 0)
+        << imagemagick << " is not ImageMagick; run scripts/install-deps.sh";
+    struct Case {
+        const char* name;
+        int channels;
+        OIIO::TypeDesc type;
+        const char* convert;  // ImageMagick options for a second variant, or null
+    };
+    const Case cases[] = {
+        { "y8", 1, OIIO::TypeDesc::UINT8, nullptr },
+        { "ya8", 2, OIIO::TypeDesc::UINT8, nullptr },
+        { "rgb8", 3, OIIO::TypeDesc::UINT8, "-type Palette PNG8:" },
+        { "rgba8", 4, OIIO::TypeDesc::UINT8, "-interlace PNG PNG32:" },
+        { "y16", 1, OIIO::TypeDesc::UINT16, nullptr },
+        { "rgb16", 3, OIIO::TypeDesc::UINT16, "-interlace PNG PNG48:" },
+    };
+    for (const Case& c : cases) {
+        std::vector<std::string> files = { dir.file(std::string(c.name) + ".png") };
+        {
+            OIIO::ImageSpec spec(37, 23, c.channels, c.type);
+            if (c.channels == 2 || c.channels == 4)
+                spec.alpha_channel = c.channels - 1;
+            texkit::Image src = texkit_test::random_image(37, 23, c.channels, 5);
+            auto out = OIIO::ImageOutput::create(files[0]);
+            ASSERT_TRUE(out && out->open(files[0], spec));
+            ASSERT_TRUE(out->write_image(OIIO::TypeFloat, src.pixels.data()));
+            out->close();
+        }
+        if (c.convert) {
+            // A palette image needs few colours: posterise first.
+            std::string f = dir.file(std::string(c.name) + "-im.png");
+            std::string opts = c.convert;
+            std::string prefix = opts.substr(opts.rfind(' ') + 1);
+            std::string cmd = std::string(imagemagick) + " '" + files[0] + "' -posterize 4 "
+                              + opts.substr(0, opts.rfind(' ')) + " '" + prefix + f + "'";
+            ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+            files.push_back(f);
+        }
+        for (const std::string& f : files) {
+            OIIO::ImageSpec config;
+            config.attribute("oiio:UnassociatedAlpha", 1);
+            auto in = OIIO::ImageInput::open(f, &config);
+            ASSERT_TRUE(in) << f;
+            const OIIO::ImageSpec spec = in->spec();
+            std::vector<float> want(std::size_t(spec.width) * spec.height * spec.nchannels);
+            ASSERT_TRUE(in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeFloat, want.data()));
+            texkit::ReadOptions o;
+            o.data = true;
+            texkit::Image got = texkit::read_image(f, o);
+            ASSERT_EQ(got.width, spec.width) << f;
+            ASSERT_EQ(got.channels, spec.nchannels) << f;
+            EXPECT_EQ(got.alpha_channel, spec.alpha_channel) << f;
+            EXPECT_EQ(got.channel_names, spec.channelnames) << f;
+            EXPECT_EQ(got.source_format, spec.format == OIIO::TypeDesc::UINT16
+                                             ? texkit::DataFormat::uint16
+                                             : texkit::DataFormat::uint8) << f;
+            for (std::size_t i = 0; i < want.size(); ++i)
+                ASSERT_EQ(got.pixels[i], want[i]) << f << " value " << i;
+        }
+    }
+}
+
+TEST(Png, TruncatedAndHugeFilesAreRefused)
+{
+    texkit_test::TempDir dir;
+    std::string f = dir.file("t.png");
+    {
+        OIIO::ImageSpec spec(64, 64, 3, OIIO::TypeDesc::UINT8);
+        texkit::Image src = texkit_test::random_image(64, 64, 3, 2);
+        auto out = OIIO::ImageOutput::create(f);
+        ASSERT_TRUE(out && out->open(f, spec));
+        out->write_image(OIIO::TypeFloat, src.pixels.data());
+        out->close();
+    }
+    std::ifstream in(f, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::string cut = dir.file("cut.png");
+    std::ofstream(cut, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+    EXPECT_THROW(texkit::read_image(cut), texkit::Error);
+    texkit::ReadOptions o;
+    o.limits.max_memory = 4096;  // 64 x 64 x 3 floats is 48 KiB
+    EXPECT_THROW(texkit::read_image(f, o), texkit::Error);
+}
