@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "exr_header.h"
 #include "exr_io.h"
 #include "sniff.h"
 #include "texkit/app/cli.h"
@@ -90,12 +91,12 @@ void options(const std::string& text)
             }
         };
         quietly([&] { texkit::cli::parse_size(s); });
-        quietly([&] { texkit::parse_wrap(s); });
-        quietly([&] { texkit::parse_filter(s); });
-        quietly([&] { texkit::parse_data_format(s); });
-        quietly([&] { texkit::env::parse_layout(s); });
-        quietly([&] { texkit::tf::parse_filter_kind(s); });
-        quietly([&] { texkit::tf::parse_lod_convention(s); });
+        quietly([&] { texkit::parse_named(texkit::wrap_names, s, "wrap mode"); });
+        quietly([&] { texkit::parse_named(texkit::filter_names, s, "filter"); });
+        quietly([&] { texkit::parse_named(texkit::data_format_names, s, "data format"); });
+        quietly([&] { texkit::parse_named(texkit::env::layout_names, s, "layout"); });
+        quietly([&] { texkit::parse_named(texkit::tf::filter_kind_names, s, "filter"); });
+        quietly([&] { texkit::parse_named(texkit::tf::lod_convention_names, s, "LOD convention"); });
     }
     // The shared command line: parsing and validation only (the body does
     // nothing), with no file arguments that exist.

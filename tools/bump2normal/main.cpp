@@ -50,11 +50,11 @@ int main(int argc, char** argv)
     tool.output_optional_when(&check);
 
     return tool.run(argc, argv, [&] {
-        job.normal.channel    = texkit::parse_height_channel(channel);
-        job.normal.kernel     = texkit::parse_kernel(kernel);
-        texkit::Wrap w        = texkit::parse_wrap(wrap);
+        job.normal.channel    = texkit::parse_named(texkit::height_channel_names, channel, "--channel");
+        job.normal.kernel     = texkit::parse_named(texkit::kernel_names, kernel, "--kernel");
+        texkit::Wrap w        = texkit::parse_named(texkit::wrap_names, wrap, "--wrap");
         job.normal.wrap       = { w, w };
-        job.normal.convention = texkit::parse_convention(convention);
+        job.normal.convention = texkit::parse_named(texkit::normal_convention_names, convention, "--convention");
         job.read              = tool.read_options(true);
         job.write             = tool.write_options();
         job.progress          = tool.progress();

@@ -25,10 +25,10 @@ int main(int argc, char** argv)
                             "Output projection: equirect (rows linear in latitude) or "
                             "cylindrical (equal-area)");
     return tool.run(argc, argv, [&] {
-        job.in_layout      = env::parse_layout(layout);
-        job.convention     = env::parse_convention(shared.convention);
+        job.in_layout      = texkit::parse_named(env::layout_names, layout, "--input-layout");
+        job.convention     = texkit::parse_named(env::convention_names, shared.convention, "--convention");
         job.convention_given = app.count("--convention") > 0;
-        job.out_projection = env::parse_projection(shared.projection);
+        job.out_projection = texkit::parse_named(env::projection_names, shared.projection, "--projection");
         job.out_layout     = env::Layout::latlong;
         job.read           = tool.read_options(false);
         job.write          = tool.write_options();

@@ -81,12 +81,12 @@ int main(int argc, char** argv)
             job.method = env::IrradianceMethod::exact;
         else
             throw texkit::usage_error("unknown --method '" + method + "' (use sh or exact)");
-        job.out_layout = env::parse_layout(layout);
+        job.out_layout = texkit::parse_named(env::layout_names, layout, "--layout");
         // An output name with % is six faces, as in latlong2cube.
         if (app.count("--layout") == 0 && tool.output().find('%') != std::string::npos)
             job.out_layout = env::Layout::faces;
-        job.in_layout  = env::parse_layout(input_layout);
-        job.convention = env::parse_convention(convention);
+        job.in_layout  = texkit::parse_named(env::layout_names, input_layout, "--input-layout");
+        job.convention = texkit::parse_named(env::convention_names, convention, "--convention");
         job.convention_given = app.count("--convention") > 0;
         if (job.out_layout != env::Layout::latlong && !env::is_cube(job.out_layout))
             throw texkit::usage_error("--layout must be latlong or a cube layout");
@@ -125,7 +125,7 @@ int main(int argc, char** argv)
         env::IrradianceReport r = env::diffuse_convolve(
             job.sh_in.empty() ? tool.input() : none, tool.output(), job);
         if (job.sh_in.empty())
-            tool.note(std::string("input layout ") + env::layout_name(r.input_layout) + ", "
+            tool.note(std::string("input layout ") + texkit::name_of(env::layout_names, r.input_layout) + ", "
                       + std::to_string(r.texels) + " texels");
     });
 }

@@ -26,10 +26,10 @@ int main(int argc, char** argv)
     env::add_shared_options(app, shared, job,
                             "Input lat-long projection: equirect or cylindrical (equal-area)");
     return tool.run(argc, argv, [&] {
-        job.out_layout    = env::parse_layout(layout);
-        job.in_layout     = env::parse_layout(input_layout);
-        job.convention    = env::parse_convention(shared.convention);
-        job.in_projection = env::parse_projection(shared.projection);
+        job.out_layout    = texkit::parse_named(env::layout_names, layout, "--layout");
+        job.in_layout     = texkit::parse_named(env::layout_names, input_layout, "--input-layout");
+        job.convention    = texkit::parse_named(env::convention_names, shared.convention, "--convention");
+        job.in_projection = texkit::parse_named(env::projection_names, shared.projection, "--projection");
         if (!env::is_cube(job.out_layout))
             throw texkit::usage_error("--layout must be a cube layout (vstrip, hstrip, "
                                       "3x2, hcross, vcross, faces)");

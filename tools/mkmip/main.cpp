@@ -53,7 +53,7 @@ int main(int argc, char** argv)
     return tool.run(argc, argv, [&] {
         o.read                = tool.read_options(false);
         o.write               = tool.write_options();
-        o.pyramid.filter      = texkit::parse_filter(filter);
+        o.pyramid.filter      = texkit::parse_named(texkit::filter_names, filter, "--filter");
         o.pyramid.wrap        = wrap.resolve(texkit::Wrap::clamp);
         o.wrap_given          = app.count("--wrap") + app.count("--swrap") + app.count("--twrap") > 0;
         o.pyramid.progress    = tool.progress();

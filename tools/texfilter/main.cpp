@@ -83,8 +83,8 @@ int main(int argc, char** argv)
     return tool.run(argc, argv, [&] {
         job.read  = tool.read_options(false);
         job.write = tool.write_options();
-        job.render.filter = tf::parse_filter_kind(filter);
-        job.render.lod    = tf::parse_lod_convention(lod);
+        job.render.filter = texkit::parse_named(tf::filter_kind_names, filter, "--filter");
+        job.render.lod    = texkit::parse_named(tf::lod_convention_names, lod, "--lod-convention");
         if (scene != "plane")
             throw texkit::usage_error("unknown --scene '" + scene + "' (use plane)");
         int warps = !quad.empty() + !job.uvmap.empty();
@@ -117,14 +117,14 @@ int main(int argc, char** argv)
         if ((stats || !job.compare_file.empty()) && reference.empty())
             job.reference = "exact";
         if (!reference.empty())
-            tf::parse_filter_kind(reference);
+            texkit::parse_named(tf::filter_kind_names, reference, "--reference");
         job.progress = tool.progress();
         tool.note("filter " + filter + " (LOD " + lod + ", max anisotropy "
                   + std::to_string(job.render.max_aniso) + "), warp "
                   + (job.have_quad        ? "--quad " + quad
                      : !job.uvmap.empty() ? "--uvmap " + job.uvmap
                                           : "plane camera " + (camera.empty() ? "0.1,20,60" : camera))
-                  + ", wrap " + texkit::wrap_name(job.wrap.s) + "," + texkit::wrap_name(job.wrap.t)
+                  + ", wrap " + texkit::name_of(texkit::wrap_names, job.wrap.s) + "," + texkit::name_of(texkit::wrap_names, job.wrap.t)
                   + (job.reference.empty() ? "" : ", reference " + job.reference));
         tf::TexFilterReport r = tf::texfilter(tool.input(), tool.output(), job);
         if (stats) {

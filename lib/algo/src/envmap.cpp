@@ -59,54 +59,6 @@ const CubeFrame gl_frame      = make_frame(gl_faces, pz, nx, py, false);
 
 }  // namespace
 
-Convention parse_convention(const std::string& name)
-{
-    if (name == "openexr" || name == "exr")
-        return Convention::openexr;
-    if (name == "gl" || name == "opengl" || name == "cmft")
-        return Convention::gl;
-    throw usage_error("unknown convention '" + name + "' (use openexr or gl)");
-}
-
-const char* convention_name(Convention c)
-{
-    return c == Convention::gl ? "gl" : "openexr";
-}
-
-Layout parse_layout(const std::string& name)
-{
-    static const std::pair<const char*, Layout> table[] = {
-        { "auto", Layout::automatic },   { "latlong", Layout::latlong },
-        { "vstrip", Layout::vstrip },    { "hstrip", Layout::hstrip },
-        { "3x2", Layout::grid3x2 },      { "hcross", Layout::hcross },
-        { "vcross", Layout::vcross },    { "faces", Layout::faces },
-        { "angular", Layout::angular },  { "mirrorball", Layout::mirrorball },
-    };
-    for (auto& t : table)
-        if (name == t.first)
-            return t.second;
-    throw usage_error("unknown layout '" + name
-                      + "' (use latlong, vstrip, hstrip, 3x2, hcross, vcross, "
-                        "faces, angular or mirrorball)");
-}
-
-const char* layout_name(Layout l)
-{
-    switch (l) {
-    case Layout::automatic: return "auto";
-    case Layout::latlong: return "latlong";
-    case Layout::vstrip: return "vstrip";
-    case Layout::hstrip: return "hstrip";
-    case Layout::grid3x2: return "3x2";
-    case Layout::hcross: return "hcross";
-    case Layout::vcross: return "vcross";
-    case Layout::faces: return "faces";
-    case Layout::angular: return "angular";
-    case Layout::mirrorball: return "mirrorball";
-    }
-    return "auto";
-}
-
 bool is_cube(Layout l)
 {
     return l == Layout::vstrip || l == Layout::hstrip || l == Layout::grid3x2
@@ -114,15 +66,6 @@ bool is_cube(Layout l)
 }
 
 bool is_probe(Layout l) { return l == Layout::angular || l == Layout::mirrorball; }
-
-Projection parse_projection(const std::string& name)
-{
-    if (name == "equirect" || name == "equirectangular")
-        return Projection::equirect;
-    if (name == "cylindrical")
-        return Projection::cylindrical;
-    throw usage_error("unknown projection '" + name + "' (use equirect or cylindrical)");
-}
 
 const CubeFrame& cube_frame(Convention c)
 {
@@ -279,7 +222,7 @@ std::string layout_size_problem(Layout l, int w, int h)
     if (w % cl.cols == 0 && long(w / cl.cols) * cl.rows == h)
         return "";
     long n = std::max(1, h / cl.rows);
-    return std::string("a ") + layout_name(l) + " cube map is " + std::to_string(cl.cols)
+    return std::string("a ") + name_of(layout_names, l) + " cube map is " + std::to_string(cl.cols)
            + "x" + std::to_string(cl.rows) + " square faces (" + sz(n * cl.cols, n * cl.rows)
            + ")";
 }
@@ -299,7 +242,7 @@ Layout detect_layout(const Image& header, Layout forced, const std::string& file
         Layout l = env->second == 0 ? Layout::latlong : Layout::vstrip;
         std::string p = layout_size_problem(l, w, h);
         if (!p.empty())
-            throw Error(file, "the envmap attribute says " + std::string(layout_name(l))
+            throw Error(file, "the envmap attribute says " + std::string(name_of(layout_names, l))
                                   + " but the image is " + std::to_string(w) + "x"
                                   + std::to_string(h) + ": " + p
                                   + "; use --input-layout to say what it is");

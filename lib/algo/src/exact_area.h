@@ -10,7 +10,7 @@
 
 #include <memory>
 
-#include "texkit/algo/texfilter.h"
+#include "texkit/algo/warp.h"
 
 namespace texkit::tf {
 

@@ -93,40 +93,6 @@ void check_wrap(Wrap2D w)
 
 }  // namespace
 
-Kernel parse_kernel(const std::string& n)
-{
-    if (n == "central") return Kernel::central;
-    if (n == "sobel") return Kernel::sobel;
-    if (n == "scharr") return Kernel::scharr;
-    if (n == "prewitt") return Kernel::prewitt;
-    if (n == "5x5") return Kernel::k5x5;
-    if (n == "7x7") return Kernel::k7x7;
-    throw usage_error("unknown kernel '" + n
-                      + "' (use central, sobel, scharr, prewitt, 5x5 or 7x7)");
-}
-
-NormalConvention parse_convention(const std::string& n)
-{
-    if (n == "opengl" || n == "gl")
-        return NormalConvention::opengl;
-    if (n == "directx" || n == "dx")
-        return NormalConvention::directx;
-    throw usage_error("unknown convention '" + n + "' (use opengl or directx)");
-}
-
-HeightChannel parse_height_channel(const std::string& n)
-{
-    if (n == "auto") return HeightChannel::automatic;
-    if (n == "r") return HeightChannel::r;
-    if (n == "g") return HeightChannel::g;
-    if (n == "b") return HeightChannel::b;
-    if (n == "a") return HeightChannel::a;
-    if (n == "luminance") return HeightChannel::luminance;
-    if (n == "average") return HeightChannel::average;
-    throw usage_error("unknown height channel '" + n
-                      + "' (use r, g, b, a, luminance or average)");
-}
-
 Image extract_height(const Image& img, HeightChannel ch)
 {
     const int nc = img.channels;

@@ -50,16 +50,11 @@ double bc_cubic(double x, double B, double C)
 
 struct FilterInfo {
     Filter filter;
-    const char* name;
     double radius;
 };
 const FilterInfo filters[] = {
-    { Filter::box, "box", 0.5 },
-    { Filter::triangle, "triangle", 1.0 },
-    { Filter::lanczos3, "lanczos3", 3.0 },
-    { Filter::kaiser, "kaiser", 3.0 },
-    { Filter::mitchell, "mitchell", 2.0 },
-    { Filter::catmull_rom, "catmull-rom", 2.0 },
+    { Filter::box, 0.5 },      { Filter::triangle, 1.0 }, { Filter::lanczos3, 3.0 },
+    { Filter::kaiser, 3.0 },   { Filter::mitchell, 2.0 }, { Filter::catmull_rom, 2.0 },
 };
 
 // One horizontal pass over a single row.
@@ -141,24 +136,6 @@ Resample1D identity(int n)
 }
 
 }  // namespace
-
-Filter parse_filter(const std::string& name)
-{
-    for (const auto& f : filters)
-        if (name == f.name)
-            return f.filter;
-    throw usage_error("unknown filter '" + name
-                      + "' (use box, triangle, lanczos3, kaiser, mitchell or "
-                        "catmull-rom)");
-}
-
-const char* filter_name(Filter f)
-{
-    for (const auto& i : filters)
-        if (i.filter == f)
-            return i.name;
-    return "box";
-}
 
 double filter_radius(Filter f)
 {

@@ -104,17 +104,6 @@ void build(const Image& img, int nout, double scale, const std::vector<double>& 
 
 }  // namespace
 
-SatType parse_sat_type(const std::string& n)
-{
-    if (n == "uint32")
-        return SatType::uint32;
-    if (n == "float")
-        return SatType::float32;
-    if (n == "double")
-        return SatType::float64;
-    throw usage_error("unknown --type '" + n + "' (use uint32, float or double)");
-}
-
 double SummedAreaTable::box_sum(int x0, int y0, int x1, int y1, int c) const
 {
     auto at = [&](int x, int y) -> std::size_t {
@@ -153,7 +142,7 @@ SummedAreaTable build_sat(const Image& img, const SatOptions& o)
     if (o.type == SatType::uint32) {
         if (!is_integer(img.source_format) || img.source_format == DataFormat::uint32)
             throw usage_error("--type uint32 sums 8-bit or 16-bit code values; "
-                              "this input is " + std::string(data_format_name(img.source_format))
+                              "this input is " + std::string(name_of(data_format_names, img.source_format))
                               + " (use --type float)");
         double scale = img.source_format == DataFormat::uint16 ? 65535.0 : 255.0;
         build<uint32_t>(img, s.channels, scale, off, s.u32);

@@ -41,8 +41,8 @@ void make_normal_map(const std::string& input, const std::string& output,
         wo.data_format = src.source_format;
     // The wrap the map was made with goes with it (mkmip takes it as its
     // default), so a tileable map stays tileable down a pipe.
-    const std::string wrapmodes = std::string(wrap_name(job.normal.wrap.s)) + ","
-                                  + wrap_name(job.normal.wrap.t);
+    const std::string wrapmodes = std::string(name_of(wrap_names, job.normal.wrap.s)) + ","
+                                  + name_of(wrap_names, job.normal.wrap.t);
     if (job.slopes) {
         Image sl = bump_slopes(src, job.normal);
         sl.metadata.strings["wrapmodes"] = wrapmodes;

@@ -311,9 +311,9 @@ void Tool::validate()
     }
     if (!c.colorconfig.empty())
         note_input_file(c.colorconfig);
-    parse_fixnan(c.fixnan);
+    parse_named(fixnan_names, c.fixnan, "--fixnan");
     if (!c.data_format.empty())
-        parse_data_format(c.data_format);
+        parse_named(data_format_names, c.data_format, "--data-format");
     if (!c.format.empty())
         output_format_name("", c.format);
     if (!c.colorconfig.empty() && access(c.colorconfig.c_str(), R_OK) != 0)
@@ -330,7 +330,7 @@ ReadOptions Tool::read_options(bool data_image) const
     r.limits     = limits_;
     r.data       = data_image;
     r.colorspace = common_.colorspace;
-    r.fixnan     = parse_fixnan(common_.fixnan);
+    r.fixnan     = parse_named(fixnan_names, common_.fixnan, "--fixnan");
     r.notes      = notes();
     return r;
 }
@@ -341,7 +341,7 @@ WriteOptions Tool::write_options() const
     w.format      = common_.format;
     w.compression = common_.compression;
     if (!common_.data_format.empty())
-        w.data_format = parse_data_format(common_.data_format);
+        w.data_format = parse_named(data_format_names, common_.data_format, "--data-format");
     w.software = software_;
     w.notes    = notes();
     return w;
@@ -450,8 +450,8 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body)
 
 Wrap2D WrapOptions::resolve(Wrap fallback) const
 {
-    Wrap b = both.empty() ? fallback : parse_wrap(both);
-    return { s.empty() ? b : parse_wrap(s), t.empty() ? b : parse_wrap(t) };
+    Wrap b = both.empty() ? fallback : parse_named(wrap_names, both, "--wrap");
+    return { s.empty() ? b : parse_named(wrap_names, s, "--swrap"), t.empty() ? b : parse_named(wrap_names, t, "--twrap") };
 }
 
 void add_wrap_options(CLI::App& app, WrapOptions& w, const std::string& help)

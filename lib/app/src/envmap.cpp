@@ -31,7 +31,7 @@ Environment read_environment(const std::string& input, Layout forced, Convention
     if (has_face_pattern(input)) {
         if (forced != Layout::automatic && forced != Layout::faces)
             throw usage_error("'" + input + "' names six face files ('%'), but --input-layout is "
-                              + layout_name(forced));
+                              + name_of(layout_names, forced));
         for (int f = 0; f < 6; ++f) {
             std::string name = face_file(input, f);
             images.push_back(read_image(name, read));
@@ -61,7 +61,7 @@ Environment read_environment(const std::string& input, Layout forced, Convention
     auto recorded = images[0].source_attributes.find("texkit:convention");
     if (conv_from_file && is_cube(layout) && recorded != images[0].source_attributes.end()) {
         try {
-            conv = parse_convention(recorded->second);
+            conv = parse_named(convention_names, recorded->second, "convention");
         } catch (const Error&) {
             throw Error(input, "its texkit:convention '" + recorded->second
                                    + "' is neither openexr nor gl; give --convention");
@@ -85,7 +85,7 @@ void tag_envmap(Image& img, Layout layout, Convention conv, Projection proj,
     img.metadata.ints.erase("envmap");
     img.metadata.strings.erase("texkit:convention");
     if (is_cube(layout))
-        img.metadata.strings["texkit:convention"] = convention_name(conv);
+        img.metadata.strings["texkit:convention"] = name_of(convention_names, conv);
     int tag = envmap_tag(layout, conv, proj);
     if (format == "openexr" && tag >= 0)
         img.metadata.ints["envmap"] = tag;
@@ -133,13 +133,13 @@ Layout output_layout(const std::string& output, Layout requested)
     if (has_face_pattern(output)) {
         if (l != Layout::faces && l != Layout::vstrip)
             throw usage_error("'" + output + "' names six face files ('%'), but the output "
-                              "layout is " + layout_name(l));
+                              "layout is " + name_of(layout_names, l));
         l = Layout::faces;  // vstrip is only the default
     }
     if (l == Layout::faces && !has_face_pattern(output))
         throw usage_error("--layout faces needs an output name with '%' for +X, -X, ...");
     if (is_probe(l) || l == Layout::automatic)
-        throw usage_error(std::string("cannot write the layout ") + layout_name(l));
+        throw usage_error(std::string("cannot write the layout ") + name_of(layout_names, l));
     return l;
 }
 

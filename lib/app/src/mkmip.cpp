@@ -59,8 +59,8 @@ void set_texture_metadata(Image& proto, const MipTextureOptions& opts)
 {
     proto.metadata.strings["textureformat"] = opts.envlatl ? "LatLong Environment"
                                                            : "Plain Texture";
-    proto.metadata.strings["wrapmodes"] = std::string(wrap_name(opts.pyramid.wrap.s))
-                                          + "," + wrap_name(opts.pyramid.wrap.t);
+    proto.metadata.strings["wrapmodes"] = std::string(name_of(wrap_names, opts.pyramid.wrap.s))
+                                          + "," + name_of(wrap_names, opts.pyramid.wrap.t);
 }
 
 // All levels in memory: for --levels and --layout williams, which need them.
@@ -183,8 +183,8 @@ void make_mip_texture(const std::string& input, const std::string& output,
     if (!opts.wrap_given && wm != hdr.source_attributes.end()) {
         auto comma = wm->second.find(',');
         try {
-            Wrap s = parse_wrap(wm->second.substr(0, comma));
-            Wrap t = comma == std::string::npos ? s : parse_wrap(wm->second.substr(comma + 1));
+            Wrap s = parse_named(wrap_names, wm->second.substr(0, comma), "wrap mode");
+            Wrap t = comma == std::string::npos ? s : parse_named(wrap_names, wm->second.substr(comma + 1), "wrap mode");
             opts.pyramid.wrap = { s, t };
             opts.wrap_given   = true;
         } catch (const Error&) {
@@ -212,9 +212,9 @@ void make_mip_texture(const std::string& input, const std::string& output,
     }
     if (opts.notes) {
         const auto n = mip_sizes(hdr.width, hdr.height).size();
-        std::string t = std::to_string(n) + " levels, " + filter_name(opts.pyramid.filter)
-                        + " filter, wrap " + wrap_name(opts.pyramid.wrap.s) + ","
-                        + wrap_name(opts.pyramid.wrap.t);
+        std::string t = std::to_string(n) + " levels, " + name_of(filter_names, opts.pyramid.filter)
+                        + " filter, wrap " + name_of(wrap_names, opts.pyramid.wrap.s) + ","
+                        + name_of(wrap_names, opts.pyramid.wrap.t);
         if (opts.williams)
             t += ", packed in Williams' layout";
         else

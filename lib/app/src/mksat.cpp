@@ -13,7 +13,7 @@ SatCheck make_sat(const std::string& input, const std::string& output,
     if (!job.offset.empty() && job.offset != "none" && job.offset != "mean")
         throw usage_error("unknown --offset '" + job.offset + "' (use none or mean)");
     if (!job.type_name.empty())
-        parse_sat_type(job.type_name);
+        parse_named(sat_type_names, job.type_name, "--type");
     ReadOptions ro = job.read;
     ro.data        = true;
     ro.progress    = part(job.progress, 0, 0.45);
@@ -23,7 +23,7 @@ SatCheck make_sat(const std::string& input, const std::string& output,
     bool integer_input = img.source_format == DataFormat::uint8
                          || img.source_format == DataFormat::uint16;
     o.type = job.type_name.empty() ? (integer_input ? SatType::uint32 : SatType::float32)
-                                   : parse_sat_type(job.type_name);
+                                   : parse_named(sat_type_names, job.type_name, "--type");
     o.offset_mean = job.offset.empty() ? o.type == SatType::float32 : job.offset == "mean";
     o.squared     = job.squared;
     if (o.type == SatType::float64 && fmt == "openexr")

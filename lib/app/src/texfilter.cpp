@@ -87,7 +87,7 @@ TexFilterReport texfilter(const std::string& texture, const std::string& output,
     read.progress    = part(job.progress, 0, 0.05);
     Image base       = read_image(texture, read);
     const FilterKind ref_filter =
-        have_reference ? parse_filter_kind(job.reference) : FilterKind::exact;
+        have_reference ? parse_named(filter_kind_names, job.reference, "--reference") : FilterKind::exact;
 
     Image uv;
     if (!job.uvmap.empty()) {

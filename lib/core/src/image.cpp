@@ -9,36 +9,6 @@
 
 namespace texkit {
 
-namespace {
-struct FormatName {
-    DataFormat format;
-    const char* name;
-};
-const FormatName format_names[] = {
-    { DataFormat::uint8, "uint8" },     { DataFormat::uint16, "uint16" },
-    { DataFormat::uint32, "uint32" },   { DataFormat::int8, "int8" },
-    { DataFormat::int16, "int16" },     { DataFormat::half, "half" },
-    { DataFormat::float32, "float" },   { DataFormat::float64, "double" },
-};
-}  // namespace
-
-DataFormat parse_data_format(const std::string& name)
-{
-    for (const auto& f : format_names)
-        if (name == f.name)
-            return f.format;
-    throw usage_error("unknown data format '" + name
-                      + "' (use uint8, uint16, half or float)");
-}
-
-const char* data_format_name(DataFormat f)
-{
-    for (const auto& n : format_names)
-        if (n.format == f)
-            return n.name;
-    return "unknown";
-}
-
 bool is_integer(DataFormat f)
 {
     return f == DataFormat::uint8 || f == DataFormat::uint16

@@ -6,31 +6,6 @@
 
 namespace texkit {
 
-Wrap parse_wrap(const std::string& name)
-{
-    if (name == "black")
-        return Wrap::black;
-    if (name == "clamp")
-        return Wrap::clamp;
-    if (name == "periodic" || name == "repeat")
-        return Wrap::periodic;
-    if (name == "mirror")
-        return Wrap::mirror;
-    throw usage_error("unknown wrap mode '" + name
-                      + "' (use black, clamp, periodic or mirror)");
-}
-
-const char* wrap_name(Wrap w)
-{
-    switch (w) {
-    case Wrap::black: return "black";
-    case Wrap::clamp: return "clamp";
-    case Wrap::periodic: return "periodic";
-    case Wrap::mirror: return "mirror";
-    }
-    return "black";
-}
-
 void fetch(const Image& img, int x, int y, Wrap2D wrap, float* out)
 {
     int xi = wrap_index(x, img.width, wrap.s);

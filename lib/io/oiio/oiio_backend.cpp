@@ -1,5 +1,5 @@
 // libtexkit-oiio.so: every format but OpenEXR, and OpenColorIO, through
-// OpenImageIO (see lib/src/plugin.h for why this is a separate module).
+// OpenImageIO (see lib/io/src/plugin.h for why this is a separate module).
 #include <algorithm>
 #include <cstring>
 #include <memory>
@@ -75,7 +75,7 @@ std::string oiio_error(const std::string& fallback)
     return e.empty() ? fallback : e;
 }
 
-class OiioReader : public Reader {
+class OiioReader : public codec::Reader {
 public:
     OiioReader(const std::string& path, const std::vector<unsigned char>* memory,
                const std::string& format)
@@ -124,7 +124,7 @@ public:
         }
         h_.format_name   = in_->format_name();
     }
-    const Header& header() const override { return h_; }
+    const codec::Header& header() const override { return h_; }
     void read(float* dst) override
     {
         // Some readers (TIFF, SGI, DDS, PSD) report a short or damaged file
@@ -145,7 +145,7 @@ private:
     std::string path_;
     std::unique_ptr<OIIO::Filesystem::IOMemReader> proxy_;
     std::unique_ptr<OIIO::ImageInput> in_;
-    Header h_;
+    codec::Header h_;
 };
 
 // Writes a tiled image tile by tile, in order, each edge tile padded with
@@ -187,7 +187,7 @@ class OiioBackend : public Backend {
 public:
     void set_threads(int n) override { OIIO::attribute("threads", n); }
 
-    std::unique_ptr<Reader> open(const std::string& path,
+    std::unique_ptr<codec::Reader> open(const std::string& path,
                                  const std::vector<unsigned char>* memory,
                                  const std::string& format) override
     {

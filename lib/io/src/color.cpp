@@ -129,18 +129,6 @@ void convert_colorspace(Image& img, const std::string& to_name)
     img.colorspace = to;
 }
 
-FixNan parse_fixnan(const std::string& name)
-{
-    if (name == "error")
-        return FixNan::error;
-    if (name == "black")
-        return FixNan::black;
-    if (name == "box3")
-        return FixNan::box3;
-    throw usage_error("unknown --fixnan policy '" + name
-                      + "' (use error, black or box3)");
-}
-
 std::size_t fix_nonfinite(Image& img, FixNan policy, const std::string& file,
                           int first_row)
 {

@@ -30,6 +30,7 @@
 #include <openexr.h>
 
 #include "exr_chunk.h"
+#include "exr_header.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
 
@@ -165,92 +166,11 @@ std::vector<std::string> oiio_channel_order(std::vector<std::string> names)
 
 }  // namespace
 
-void exr_precheck(const std::vector<unsigned char>& head, uint64_t file_size,
-                  const Limits& limits, const std::string& file)
-{
-    std::size_t pos = 8;  // magic and version
-    auto int32_at   = [&](std::size_t p) {
-        uint32_t v = uint32_t(head[p]) | uint32_t(head[p + 1]) << 8
-                     | uint32_t(head[p + 2]) << 16 | uint32_t(head[p + 3]) << 24;
-        return int64_t(int32_t(v));
-    };
-    auto cstring = [&](std::string& out) {
-        out.clear();
-        while (pos < head.size() && head[pos] != 0 && out.size() < 256)
-            out.push_back(char(head[pos++]));
-        if (pos >= head.size() || head[pos] != 0)
-            return false;
-        ++pos;
-        return true;
-    };
-    const int64_t max = limits.max_dimension;
-    // A multi-part file has one header per part, each ended by an empty
-    // name, the list by one more; OpenEXR reads (and sizes tables for)
-    // every part's header before texkit reads part 0.
-    const bool multipart = head.size() > 5 && (head[5] & 0x10);
-    constexpr int max_parts = 1024;
-    int parts = 1;
-    std::string name, type;
-    for (int attrs = 0; attrs < 100000; ++attrs) {
-        if (pos < head.size() && head[pos] == 0 && multipart) {
-            ++pos;  // the end of a part's header
-            if (pos >= head.size() || head[pos] == 0)
-                return;  // the end of the list
-            if (++parts > max_parts)
-                throw Error(file, "has more than " + std::to_string(max_parts)
-                                      + " parts; texkit examines at most that many");
-            continue;
-        }
-        if (!cstring(name) || name.empty() || !cstring(type) || pos + 4 > head.size())
-            return;
-        int64_t size = int32_at(pos);
-        pos += 4;
-        // OpenEXR reads a box2i or tiledesc by its type, whatever the size
-        // field says (damaged files lie there), so check those first.
-        if (name == "dataWindow" && type == "box2i" && pos + 16 <= head.size()) {
-            int64_t w = int32_at(pos + 8) - int32_at(pos) + 1;
-            int64_t h = int32_at(pos + 12) - int32_at(pos + 4) + 1;
-            if (w < 1 || h < 1)
-                throw Error(file, "invalid data window (" + std::to_string(w) + "x"
-                                      + std::to_string(h) + ")");
-            if (w > max || h > max)
-                throw Error(file, "image is " + std::to_string(w) + "x" + std::to_string(h)
-                                      + ", larger than the limit of " + std::to_string(max)
-                                      + " texels per side");
-        }
-        if (name == "tiles" && type == "tiledesc" && pos + 9 <= head.size()) {
-            int64_t tw = int64_t(uint32_t(int32_at(pos))), th = int64_t(uint32_t(int32_at(pos + 4)));
-            if (tw < 1 || th < 1 || tw > max || th > max)
-                throw Error(file, "invalid tile size " + std::to_string(tw) + "x"
-                                      + std::to_string(th));
-        }
-        if (type == "chlist") {  // also read by content: names, 16 bytes each
-            std::string ch;
-            for (int n = 0; n < 4096; ++n) {
-                if (!cstring(ch))
-                    return;
-                if (ch.empty())
-                    break;
-                pos += 16;
-            }
-            continue;
-        }
-        // OpenEXR allocates an attribute's claimed size before reading it.
-        if (size < 0 || uint64_t(size) > file_size || uint64_t(size) > limits.max_memory)
-            throw Error(file, "header attribute '" + name + "' claims " + std::to_string(size)
-                                  + " bytes, more than the file ("
-                                  + std::to_string(file_size) + " bytes) or the memory budget holds");
-        if (pos + std::size_t(size) > head.size())
-            return;
-        pos += std::size_t(size);
-    }
-}
-
-plugin::Header ExrReader::header_info() const
+codec::Header ExrReader::header_info() const
 {
     const Imf::Header& h  = file_->header();
     const Imath::Box2i dw = h.dataWindow();
-    plugin::Header info;
+    codec::Header info;
     info.width       = int(std::min<int64_t>(INT32_MAX, int64_t(dw.max.x) - dw.min.x + 1));
     info.height      = int(std::min<int64_t>(INT32_MAX, int64_t(dw.max.y) - dw.min.y + 1));
     info.format_name = "openexr";
@@ -762,44 +682,6 @@ void ExrWriter::write_raw_band(int level, int y0, int width, int rows, const voi
         scan_->writePixels(rows);
     }
 }
-
-namespace {
-
-// Finds the byte offset of a string attribute's value in an EXR header.
-// Header: magic, version, then (name\0 type\0 int32 size, value)* \0.
-bool find_string_attribute(const std::vector<unsigned char>& head,
-                           const std::string& name, std::size_t& value_at,
-                           std::size_t& size)
-{
-    std::size_t p = 8;
-    auto read_cstr = [&](std::string& out) {
-        out.clear();
-        while (p < head.size() && head[p] != 0)
-            out += char(head[p++]);
-        if (p >= head.size())
-            return false;
-        ++p;
-        return true;
-    };
-    for (;;) {
-        std::string n, t;
-        if (!read_cstr(n) || n.empty())
-            return false;
-        if (!read_cstr(t) || p + 4 > head.size())
-            return false;
-        uint32_t sz = uint32_t(head[p]) | uint32_t(head[p + 1]) << 8
-                      | uint32_t(head[p + 2]) << 16 | uint32_t(head[p + 3]) << 24;
-        p += 4;
-        if (n == name && t == "string") {
-            value_at = p;
-            size     = sz;
-            return p + sz <= head.size();
-        }
-        p += sz;
-    }
-}
-
-}  // namespace
 
 void ExrWriter::finish(const std::vector<double>& average)
 {

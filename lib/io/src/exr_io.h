@@ -15,26 +15,12 @@
 #include <vector>
 
 #include "texkit/core/image.h"
-#include "texkit/io/io.h"
-#include "plugin.h"
+#include "codec.h"
+#include "texkit/io/options.h"
 
-namespace Imf_3_1 {
-class InputFile;
-class IStream;
-class OStream;
-class TiledOutputFile;
-class OutputFile;
-}  // namespace Imf_3_1
+#include <OpenEXR/ImfForward.h>
 
 namespace texkit::detail {
-
-// Reads the data window and tile size from the first bytes of an EXR's
-// header (texkit's own parsing) and refuses sizes over the limits before
-// OpenEXR allocates offset tables and line buffers for them (damaged files
-// claim data windows of 2^31 texels). Returns quietly when the bytes end
-// early or are not understood: OpenEXR then reports what is wrong.
-void exr_precheck(const std::vector<unsigned char>& head, uint64_t file_size, const Limits& limits,
-                  const std::string& file);
 
 // Reads the rows of level 0 of a scanline or tiled EXR, top to bottom.
 class ExrReader {
@@ -51,7 +37,7 @@ public:
     // The header as texkit sees it: channels in OIIO's order (R, G, B, A
     // first, then the rest by name, unlayered before layered), the pixel
     // type (float when channels differ), the oiio:ColorSpace string.
-    plugin::Header header_info() const;
+    codec::Header header_info() const;
     // The envmap attribute: 0 lat-long, 1 cube, -1 none.
     int envmap() const;
     // The float and float-vector attributes texkit writes ("texkit:...",
@@ -67,8 +53,8 @@ public:
 private:
     void read_rows_as(int y0, int y1, const std::vector<std::string>& channel_names,
                       int width, void* dst, int pixel_type);
-    std::unique_ptr<Imf_3_1::IStream> stream_;
-    std::unique_ptr<Imf_3_1::InputFile> file_;
+    std::unique_ptr<Imf::IStream> stream_;
+    std::unique_ptr<Imf::InputFile> file_;
 };
 
 // Whether the file is an OpenEXR file (by its magic number).
@@ -104,8 +90,8 @@ public:
 
 private:
     std::string path_;
-    std::unique_ptr<Imf_3_1::TiledOutputFile> tiled_;
-    std::unique_ptr<Imf_3_1::OutputFile> scan_;
+    std::unique_ptr<Imf::TiledOutputFile> tiled_;
+    std::unique_ptr<Imf::OutputFile> scan_;
     // Tiled files with no or ZIP compression: chunks encoded by texkit
     // (exr_chunk.h) and written through OpenEXR's core library.
     struct Direct;

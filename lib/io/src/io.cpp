@@ -14,12 +14,14 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "exr_header.h"
 #include "exr_io.h"
 #include "output_file.h"
 #include "png_io.h"
 #include "plugin.h"
 #include "sniff.h"
 #include "texkit/core/error.h"
+#include "texkit/io/color.h"
 
 namespace texkit {
 
@@ -103,7 +105,7 @@ void check_structure(const std::string& format, const std::string& path,
                                 "write about ten: the file is damaged or hostile");
 }
 
-void check_limits(const plugin::Header& spec, const Limits& lim,
+void check_limits(const codec::Header& spec, const Limits& lim,
                   const std::string& file)
 {
     if (spec.width < 1 || spec.height < 1 || spec.channels < 1)
@@ -141,7 +143,7 @@ void check_limits(const plugin::Header& spec, const Limits& lim,
 // limit is 1032:1; even a 1-bit image at that ratio stays far below this
 // bound): a header claiming more describes data that is not there, and
 // allocating for it would only serve a damaged or hostile file.
-void check_plausible(const plugin::Header& spec, uint64_t file_size, const std::string& file)
+void check_plausible(const codec::Header& spec, uint64_t file_size, const std::string& file)
 {
     constexpr uint64_t max_ratio = 1u << 20;  // float bytes per byte of file
     uint64_t bytes = uint64_t(spec.width) * uint64_t(spec.height) * uint64_t(spec.channels) * 4u;
@@ -191,7 +193,7 @@ struct RowReader::Impl {
     std::vector<unsigned char> memory;         // all of stdin, or the bytes given
     bool in_memory = false;                    // read from `memory`, not `path`
     std::unique_ptr<detail::ExrReader> exr;    // EXR, band by band
-    std::unique_ptr<plugin::Reader> foreign;   // other formats, through OIIO
+    std::unique_ptr<codec::Reader> foreign;   // other formats, through OIIO
     Image header;
     Image whole;  // read whole on first use (other formats; EXR for box3)
     std::map<std::string, std::vector<float>> texkit_floats;
@@ -282,7 +284,7 @@ void RowReader::Impl::open()
     const std::vector<unsigned char>* mem = in_memory ? &memory : nullptr;
     check_structure(format, path, mem, file_size, opts.limits);
 
-    plugin::Header info;
+    codec::Header info;
     if (format == "openexr") {
         // Sizes first, from texkit's own reading of the header: OpenEXR
         // sizes its tables and buffers from them before we could check.
@@ -353,7 +355,7 @@ void RowReader::Impl::open()
     }
     h.source_colorspace = h.colorspace;
     note(opts.notes, "reading " + path + ": " + size_text(h) + ", " + info.format_name
-                         + " " + data_format_name(h.source_format) + ", " + colour_note);
+                         + " " + name_of(data_format_names, h.source_format) + ", " + colour_note);
 }
 
 void RowReader::Impl::read_exr(int y0, int y1, float* dst)
@@ -724,7 +726,7 @@ void write_any(const std::string& path, const std::vector<const Image*>& levels,
     if (opts.notes) {
         std::string t = "wrote " + path + ": " + size_text(*levels[0]) + ", "
                         + output_format_name(path, opts.format) + " "
-                        + data_format_name(resolve_data_format(path, *levels[0], opts));
+                        + name_of(data_format_names, resolve_data_format(path, *levels[0], opts));
         if (levels.size() > 1)
             t += ", " + std::to_string(levels.size()) + " MIP levels";
         note(opts.notes, t);
@@ -773,7 +775,7 @@ void write_table(const std::string& path, const Image& proto, DataFormat type,
     });
     report(opts.progress, 1.0);
     note(opts.notes, "wrote " + path + ": " + size_text(proto) + ", " + fmt + " "
-                         + data_format_name(type) + " table");
+                         + name_of(data_format_names, type) + " table");
 }
 
 void write_text(const std::string& path, const std::string& text)
@@ -887,7 +889,7 @@ void TextureWriter::finish(const std::vector<double>& average)
             top.width  = m.sizes[0].first;
             top.height = m.sizes[0].second;
             note(m.opts.notes, "wrote " + m.path + ": " + size_text(top) + ", openexr "
-                                   + data_format_name(m.df) + ", "
+                                   + name_of(data_format_names, m.df) + ", "
                                    + std::to_string(m.sizes.size()) + " MIP levels");
             return 0;
         }

@@ -14,7 +14,7 @@
 #include <unistd.h>
 
 #include "texkit/core/error.h"
-#include "texkit/io/io.h"
+#include "texkit/io/outputs.h"
 
 namespace texkit {
 

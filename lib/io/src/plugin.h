@@ -18,31 +18,11 @@
 #include <string>
 #include <vector>
 
+#include "codec.h"
 #include "texkit/core/image.h"
-#include "texkit/io/io.h"
+#include "texkit/io/options.h"
 
 namespace texkit::plugin {
-
-// What a file's header says.
-struct Header {
-    int width = 0, height = 0, depth = 1, channels = 0;
-    bool deep = false;
-    std::vector<std::string> channel_names;
-    int alpha_channel = -1;
-    DataFormat format = DataFormat::unknown;
-    std::string colorspace;   // the file's oiio:ColorSpace, "" if none
-    std::string format_name;  // "png", "tiff", ...
-    // The string attributes texkit acts on (wrapmodes, texkit:...).
-    std::map<std::string, std::string> attributes;
-};
-
-class Reader {
-public:
-    virtual ~Reader() = default;
-    virtual const Header& header() const = 0;
-    // All pixels of subimage 0, level 0 as interleaved floats.
-    virtual void read(float* dst) = 0;
-};
 
 class Backend {
 public:
@@ -50,7 +30,7 @@ public:
     virtual void set_threads(int n) = 0;
     // `memory`: the whole file (stdin), or null to open `path`. `format`:
     // OIIO's format name from the magic bytes, "" to let OIIO decide.
-    virtual std::unique_ptr<Reader> open(const std::string& path,
+    virtual std::unique_ptr<codec::Reader> open(const std::string& path,
                                          const std::vector<unsigned char>* memory,
                                          const std::string& format) = 0;
     // Writes images (one, or MIP levels) in `fmt` to `file_path` (a file

@@ -122,7 +122,7 @@ bool read_rows(PngState* s, png_bytep* rows)
     return true;
 }
 
-class PngReader : public plugin::Reader {
+class PngReader : public codec::Reader {
 public:
     PngReader(const std::string& path, const std::vector<unsigned char>* memory) : path_(path)
     {
@@ -171,7 +171,7 @@ public:
         h_.format_name = "png";
     }
     ~PngReader() override = default;  // s_ frees libpng's structs and the file
-    const plugin::Header& header() const override { return h_; }
+    const codec::Header& header() const override { return h_; }
 
     // The caller has checked the size against the limits.
     void read(float* dst) override
@@ -201,12 +201,12 @@ public:
 private:
     std::string path_;
     PngState s_;
-    plugin::Header h_;
+    codec::Header h_;
 };
 
 }  // namespace
 
-std::unique_ptr<plugin::Reader> open_png(const std::string& path,
+std::unique_ptr<codec::Reader> open_png(const std::string& path,
                                          const std::vector<unsigned char>* memory)
 {
     return std::make_unique<PngReader>(path, memory);

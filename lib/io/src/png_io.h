@@ -10,13 +10,13 @@
 #include <string>
 #include <vector>
 
-#include "plugin.h"
+#include "codec.h"
 
 namespace texkit::detail {
 
 // Reads the header now and the pixels at read(). `memory`: the whole file
 // (stdin), or null to open `path`. Throws Error naming `path`.
-std::unique_ptr<plugin::Reader> open_png(const std::string& path,
+std::unique_ptr<codec::Reader> open_png(const std::string& path,
                                          const std::vector<unsigned char>* memory);
 
 }  // namespace texkit::detail

@@ -191,19 +191,19 @@ TEST(Envmap, CrossAndStripLayoutsAreSeamless)
                     for (float q = 0; q <= 1; q += 0.125f) {
                         if (cl.row[a] == cl.row[b] && cl.col[b] == cl.col[a] + 1) {
                             EXPECT_LT(angle_between(at(a, 1, q), at(b, 0, q)), 1e-6)
-                                << layout_name(l) << " " << face_names[a] << "|"
+                                << name_of(layout_names, l) << " " << face_names[a] << "|"
                                 << face_names[b];
                             pairs += q == 0;
                         }
                         if (cl.col[a] == cl.col[b] && cl.row[b] == cl.row[a] + 1) {
                             EXPECT_LT(angle_between(at(a, q, 1), at(b, q, 0)), 1e-6)
-                                << layout_name(l) << " " << face_names[a] << "/"
+                                << name_of(layout_names, l) << " " << face_names[a] << "/"
                                 << face_names[b];
                             pairs += q == 0;
                         }
                     }
                 }
-            EXPECT_EQ(pairs, 5) << layout_name(l);  // a cross has 5 inner edges
+            EXPECT_EQ(pairs, 5) << name_of(layout_names, l);  // a cross has 5 inner edges
         }
 }
 
@@ -233,7 +233,7 @@ TEST(Envmap, SamplingIsSeamlessAcrossEdgesCornersAndPoles)
                 env.sample(d, s);
                 worst = std::max(worst, angle_between({ s[0], s[1], s[2] }, d));
             }
-            EXPECT_LT(worst, 0.5f / n) << layout_name(l) << " " << convention_name(c);
+            EXPECT_LT(worst, 0.5f / n) << name_of(layout_names, l) << " " << name_of(convention_names, c);
         }
         const int w = 128, h = 64;
         Environment env({ direction_latlong(c, Projection::equirect, w, h) }, Layout::latlong,
@@ -245,13 +245,13 @@ TEST(Envmap, SamplingIsSeamlessAcrossEdgesCornersAndPoles)
             if (std::fabs(d.y) < 0.99f)  // bilinear across a pole is coarser
                 worst = std::max(worst, angle_between({ s[0], s[1], s[2] }, d));
         }
-        EXPECT_LT(worst, 2.0f * float(M_PI) / w) << convention_name(c);
+        EXPECT_LT(worst, 2.0f * float(M_PI) / w) << name_of(convention_names, c);
         // Exactly at a pole, the texels across it average to the pole.
         for (Vec3 pole : { Vec3{ 0, 1, 0 }, Vec3{ 0, -1, 0 } }) {
             float s[3];
             env.sample(pole, s);
             EXPECT_LT(angle_between({ s[0], s[1], s[2] }, pole), 0.25f * float(M_PI) / h)
-                << convention_name(c);
+                << name_of(convention_names, c);
         }
     }
 }
@@ -329,7 +329,7 @@ TEST(Envmap, RenderingPreservesTheMean)
                 s += sa * ll.at(x, y)[0];
                 wsum += sa;
             }
-        EXPECT_NEAR(s / wsum, in_mean, 2e-3) << convention_name(c);
+        EXPECT_NEAR(s / wsum, in_mean, 2e-3) << name_of(convention_names, c);
         EXPECT_NEAR(cube_mean(render_cube(env, c, 24, 4)), in_mean, 2e-3);
     }
 }

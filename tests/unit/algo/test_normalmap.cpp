@@ -150,6 +150,6 @@ TEST(NormalMap, HeightChannelSelection)
     EXPECT_NEAR(extract_height(rgb, HeightChannel::average).pixels[1], 1 / 3.0, 1e-6);
     EXPECT_EQ(extract_height(rgb, HeightChannel::g).pixels[1], 1.0f);
     EXPECT_THROW(extract_height(rgb, HeightChannel::a), Error);
-    EXPECT_EQ(parse_kernel("5x5"), Kernel::k5x5);
-    EXPECT_THROW(parse_kernel("laplace"), Error);
+    EXPECT_EQ(parse_named(kernel_names, "5x5", "kernel"), Kernel::k5x5);
+    EXPECT_THROW(parse_named(kernel_names, "laplace", "kernel"), Error);
 }

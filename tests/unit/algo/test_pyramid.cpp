@@ -102,7 +102,7 @@ TEST(Pyramid, ConstantStaysExactlyConstantForEveryFilterAndWrap)
             auto levels = build_pyramid(constant_image(37, 21, 3, value), o);
             for (const Image& l : levels)
                 for (float v : l.pixels)
-                    ASSERT_EQ(v, value) << filter_name(f) << " " << wrap_name(w)
+                    ASSERT_EQ(v, value) << name_of(filter_names, f) << " " << name_of(wrap_names, w)
                                         << " " << l.width << "x" << l.height;
         }
 }
@@ -148,7 +148,7 @@ TEST(Pyramid, FilterKernelsHaveTheirClosedForms)
     EXPECT_DOUBLE_EQ(filter_eval(Filter::triangle, 0.25), 0.75);
     EXPECT_NEAR(filter_eval(Filter::kaiser, 0.0), 1.0, 1e-15);
     EXPECT_EQ(filter_eval(Filter::kaiser, 3.0), 0.0);
-    EXPECT_EQ(parse_filter("catmull-rom"), Filter::catmull_rom);
+    EXPECT_EQ(parse_named(filter_names, "catmull-rom", "filter"), Filter::catmull_rom);
 }
 
 TEST(Pyramid, NormalMapLevelsAreUnitWithToksvigAlpha)
@@ -269,6 +269,6 @@ TEST(Pyramid, RowResamplerEqualsResampleForEveryFilterAndWrap)
             }
             EXPECT_EQ(r.rows_ready(), 9);
             Image out = r.finish();
-            EXPECT_EQ(out.pixels, ref.pixels) << filter_name(f) << " " << wrap_name(w);
+            EXPECT_EQ(out.pixels, ref.pixels) << name_of(filter_names, f) << " " << name_of(wrap_names, w);
         }
 }

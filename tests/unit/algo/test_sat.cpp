@@ -135,5 +135,5 @@ TEST(Sat, Uint32NeedsIntegerInput)
     SatOptions o;
     o.type = SatType::uint32;
     EXPECT_THROW(build_sat(img, o), Error);
-    EXPECT_THROW(parse_sat_type("int64"), Error);
+    EXPECT_THROW(parse_named(sat_type_names, "int64", "--type"), Error);
 }

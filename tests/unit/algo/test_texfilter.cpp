@@ -187,7 +187,7 @@ TEST(ExactFilter, EqualsABruteForceAreaAverageOnEveryWrap)
             t.exact(f, out);
             for (int c = 0; c < 2; ++c)
                 EXPECT_NEAR(out[c], brute_exact(img, f, w, c, 64), 2e-3)
-                    << wrap_name(w.s) << "/" << wrap_name(w.t) << " corner0 "
+                    << name_of(wrap_names, w.s) << "/" << name_of(wrap_names, w.t) << " corner0 "
                     << f.polygon[0].x;
         }
     }
@@ -226,7 +226,7 @@ TEST(BoxFilter, AveragesTheTexelsWhoseCentresThePreImageHolds)
                 }
         float out[1];
         t.box(f, out);
-        EXPECT_NEAR(out[0], sum / n, 1e-6) << wrap_name(w.s);
+        EXPECT_NEAR(out[0], sum / n, 1e-6) << name_of(wrap_names, w.s);
     }
 }
 
@@ -251,7 +251,7 @@ TEST(SatFilter, IsTheExactMeanOverTheBoundingRectangleOnEveryWrap)
             t.sat(f, out);
             for (int c = 0; c < 3; ++c)
                 EXPECT_NEAR(out[c], brute_exact(img, rect, w, c, 40), 2e-3)
-                    << wrap_name(w.s) << " " << b.u0;
+                    << name_of(wrap_names, w.s) << " " << b.u0;
         }
     }
 }
@@ -339,9 +339,9 @@ TEST(Filters, AConstantTextureStaysConstantThroughEveryFilterAndWarp)
                     float a = px[3];
                     ASSERT_GE(a, 0.0f);
                     ASSERT_LE(a, 1.0f);
-                    ASSERT_NEAR(px[0], 0.25f * a, 2e-6) << filter_kind_name(f) << " " << p;
-                    ASSERT_NEAR(px[1], 0.5f * a, 2e-6) << filter_kind_name(f);
-                    ASSERT_NEAR(px[2], 1.0f * a, 4e-6) << filter_kind_name(f);
+                    ASSERT_NEAR(px[0], 0.25f * a, 2e-6) << name_of(filter_kind_names, f) << " " << p;
+                    ASSERT_NEAR(px[1], 0.5f * a, 2e-6) << name_of(filter_kind_names, f);
+                    ASSERT_NEAR(px[2], 1.0f * a, 4e-6) << name_of(filter_kind_names, f);
                 }
             }
     }
@@ -366,7 +366,7 @@ TEST(Filters, MagnifiedIdentityAgreesWithThePlainSamplers)
             for (int x = 0; x < 16; ++x)
                 for (int c = 0; c < 3; ++c)
                     ASSERT_NEAR(out.at(x, y)[c], img.at(x, y)[c], 1e-5)
-                        << filter_kind_name(f) << " " << x << "," << y;
+                        << name_of(filter_kind_names, f) << " " << x << "," << y;
     }
 }
 
@@ -457,7 +457,7 @@ TEST(Render, TheSameBytesForAnyThreadCount)
         set_threads(0);
         ASSERT_EQ(std::memcmp(one.pixels.data(), two.pixels.data(),
                               one.pixels.size() * sizeof(float)), 0)
-            << filter_kind_name(f);
+            << name_of(filter_kind_names, f);
     }
 }
 

@@ -38,11 +38,11 @@ TEST(Wrap, SizeOneAlwaysMapsToZero)
 
 TEST(Wrap, ParseNames)
 {
-    EXPECT_EQ(parse_wrap("periodic"), Wrap::periodic);
-    EXPECT_EQ(parse_wrap("repeat"), Wrap::periodic);
-    EXPECT_EQ(parse_wrap("mirror"), Wrap::mirror);
-    EXPECT_THROW(parse_wrap("tile"), Error);
-    EXPECT_STREQ(wrap_name(Wrap::clamp), "clamp");
+    EXPECT_EQ(parse_named(wrap_names, "periodic", "wrap mode"), Wrap::periodic);
+    EXPECT_EQ(parse_named(wrap_names, "repeat", "wrap mode"), Wrap::periodic);
+    EXPECT_EQ(parse_named(wrap_names, "mirror", "wrap mode"), Wrap::mirror);
+    EXPECT_THROW(parse_named(wrap_names, "tile", "wrap mode"), Error);
+    EXPECT_STREQ(name_of(wrap_names, Wrap::clamp), "clamp");
 }
 
 TEST(Sample, BilinearAtTexelCentresReturnsTheTexel)

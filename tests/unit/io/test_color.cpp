@@ -76,5 +76,5 @@ TEST(Color, FixNanPolicies)
     // Mean of the finite neighbours: 4 + 6*2 over 7.
     EXPECT_FLOAT_EQ(c.pixels[4], 16.0f / 7.0f);
     EXPECT_TRUE(std::isfinite(c.pixels[5]));
-    EXPECT_THROW(parse_fixnan("zero"), Error);
+    EXPECT_THROW(parse_named(fixnan_names, "zero", "--fixnan policy"), Error);
 }

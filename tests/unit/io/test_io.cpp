@@ -16,6 +16,7 @@
 
 #include "test_util.h"
 #include "texkit/core/error.h"
+#include "texkit/io/color.h"
 #include "texkit/io/io.h"
 #include "texkit/algo/pyramid.h"
 

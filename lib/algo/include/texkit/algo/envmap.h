@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "texkit/core/image.h"
+#include "texkit/core/names.h"
 #include "texkit/core/parallel.h"
 #include "texkit/core/progress.h"
 
@@ -58,8 +59,11 @@ inline Vec3 normalize(Vec3 a)
 //            orientation (left-handed labels: +X is to the right of +Z).
 //            A gl direction (x, y, z) is texkit's (-x, y, z).
 enum class Convention { openexr, gl };
-Convention parse_convention(const std::string& name);  // throws usage Error
-const char* convention_name(Convention c);
+inline constexpr Named<Convention> convention_names[] = {
+    { "openexr", Convention::openexr }, { "gl", Convention::gl },
+    { "exr", Convention::openexr },     { "opengl", Convention::gl },
+    { "cmft", Convention::gl },
+};
 
 // How an environment is laid out in an image (or six images).
 enum class Layout {
@@ -74,15 +78,23 @@ enum class Layout {
     angular,    // Debevec's angular map: radius linear in angle
     mirrorball, // a mirror sphere seen from far away
 };
-Layout parse_layout(const std::string& name);  // throws usage Error
-const char* layout_name(Layout l);
+inline constexpr Named<Layout> layout_names[] = {
+    { "auto", Layout::automatic }, { "latlong", Layout::latlong }, { "vstrip", Layout::vstrip },
+    { "hstrip", Layout::hstrip },  { "3x2", Layout::grid3x2 },     { "hcross", Layout::hcross },
+    { "vcross", Layout::vcross },  { "faces", Layout::faces },     { "angular", Layout::angular },
+    { "mirrorball", Layout::mirrorball },
+};
 bool is_cube(Layout l);
 bool is_probe(Layout l);
 
 // Lat-long projections: equirect has rows linear in latitude; cylindrical
 // is the equal-area map of Watt (1989) with rows linear in sin(latitude).
 enum class Projection { equirect, cylindrical };
-Projection parse_projection(const std::string& name);
+inline constexpr Named<Projection> projection_names[] = {
+    { "equirect", Projection::equirect },
+    { "cylindrical", Projection::cylindrical },
+    { "equirectangular", Projection::equirect },
+};
 
 // The six face names, in OpenEXR's order: "+X", "-X", "+Y", "-Y", "+Z", "-Z".
 extern const char* const face_names[6];

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "texkit/core/image.h"
+#include "texkit/core/names.h"
 #include "texkit/core/wrap.h"
 
 namespace texkit {
@@ -25,13 +26,24 @@ enum class Kernel {
     k5x5,     // 4th-order difference [1 -8 0 8 -1]/12, smoothed [1 4 6 4 1]/16
     k7x7,     // 6th-order difference [-1 9 -45 0 45 -9 1]/60, smoothed binomial/64
 };
-Kernel parse_kernel(const std::string& name);  // "central", ..., "5x5", "7x7"
+inline constexpr Named<Kernel> kernel_names[] = {
+    { "central", Kernel::central }, { "sobel", Kernel::sobel }, { "scharr", Kernel::scharr },
+    { "prewitt", Kernel::prewitt }, { "5x5", Kernel::k5x5 },    { "7x7", Kernel::k7x7 },
+};
 
 enum class NormalConvention { opengl, directx };
-NormalConvention parse_convention(const std::string& name);
+inline constexpr Named<NormalConvention> normal_convention_names[] = {
+    { "opengl", NormalConvention::opengl }, { "directx", NormalConvention::directx },
+    { "gl", NormalConvention::opengl },     { "dx", NormalConvention::directx },
+};
 
 enum class HeightChannel { automatic, r, g, b, a, luminance, average };
-HeightChannel parse_height_channel(const std::string& name);
+inline constexpr Named<HeightChannel> height_channel_names[] = {
+    { "auto", HeightChannel::automatic }, { "r", HeightChannel::r },
+    { "g", HeightChannel::g },            { "b", HeightChannel::b },
+    { "a", HeightChannel::a },            { "luminance", HeightChannel::luminance },
+    { "average", HeightChannel::average },
+};
 
 // The height as one channel: `automatic` takes the only channel, else
 // Rec.709 luminance of the first three (plain code values, no colour

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "texkit/core/image.h"
+#include "texkit/core/names.h"
 #include "texkit/core/progress.h"
 #include "texkit/core/wrap.h"
 
@@ -27,8 +28,11 @@ enum class Filter {
     catmull_rom,  // Catmull-Rom spline (B = 0, C = 1/2), radius 2
 };
 
-Filter parse_filter(const std::string& name);  // throws a usage Error
-const char* filter_name(Filter f);
+inline constexpr Named<Filter> filter_names[] = {
+    { "box", Filter::box },           { "triangle", Filter::triangle },
+    { "lanczos3", Filter::lanczos3 }, { "kaiser", Filter::kaiser },
+    { "mitchell", Filter::mitchell }, { "catmull-rom", Filter::catmull_rom },
+};
 // The filter's support radius in output texels (box: 0.5).
 double filter_radius(Filter f);
 // The continuous filter kernel at x (output texels), not normalised.

@@ -23,12 +23,15 @@
 #include <vector>
 
 #include "texkit/core/image.h"
+#include "texkit/core/names.h"
 #include "texkit/core/progress.h"
 
 namespace texkit {
 
 enum class SatType { uint32, float32, float64 };
-SatType parse_sat_type(const std::string& name);  // "uint32", "float", "double"
+inline constexpr Named<SatType> sat_type_names[] = {
+    { "uint32", SatType::uint32 }, { "float", SatType::float32 }, { "double", SatType::float64 },
+};
 
 struct SatOptions {
     SatType type      = SatType::float32;

@@ -33,7 +33,7 @@ inline void add_shared_options(CLI::App& app, SharedOptions& o, EnvJob& job,
 // "input layout vstrip, 1024x512 output, 2x2 samples per texel"
 inline std::string describe(const EnvReport& r)
 {
-    return std::string("input layout ") + layout_name(r.input_layout) + ", "
+    return std::string("input layout ") + name_of(layout_names, r.input_layout) + ", "
            + std::to_string(r.out_width) + "x" + std::to_string(r.out_height) + " output, "
            + std::to_string(r.samples) + "x" + std::to_string(r.samples) + " samples per texel";
 }

@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "texkit/core/names.h"
+
 namespace texkit {
 
 // The allocator of pixel buffers. Growing a vector does not zero the new
@@ -56,9 +58,13 @@ enum class DataFormat {
     float64,  // 64-bit float (TIFF only)
 };
 
-// "uint8", "half", ... (the names -d accepts). Throws Error for an unknown name.
-DataFormat parse_data_format(const std::string& name);
-const char* data_format_name(DataFormat f);
+// The names -d accepts.
+inline constexpr Named<DataFormat> data_format_names[] = {
+    { "uint8", DataFormat::uint8 }, { "uint16", DataFormat::uint16 },
+    { "uint32", DataFormat::uint32 }, { "int8", DataFormat::int8 },
+    { "int16", DataFormat::int16 }, { "half", DataFormat::half },
+    { "float", DataFormat::float32 }, { "double", DataFormat::float64 },
+};
 bool is_integer(DataFormat f);
 
 // Extra file attributes carried through the library; plain values only,

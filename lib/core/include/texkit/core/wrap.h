@@ -1,7 +1,7 @@
 // Wrap modes: what a texel index outside [0, n) refers to.
 #pragma once
 
-#include <string>
+#include "texkit/core/names.h"
 
 namespace texkit {
 
@@ -17,11 +17,12 @@ struct Wrap2D {
     Wrap t = Wrap::clamp;  // along y (rows)
 };
 
-// "black", "clamp", "periodic", "mirror" (also OIIO's "periodic" synonym
-// "repeat"). Throws a usage Error for anything else.
-Wrap parse_wrap(const std::string& name);
-// The name OIIO's TextureSystem uses in the "wrapmodes" attribute.
-const char* wrap_name(Wrap w);
+// The names OIIO's TextureSystem uses in the "wrapmodes" attribute (and
+// its synonym "repeat").
+inline constexpr Named<Wrap> wrap_names[] = {
+    { "black", Wrap::black },       { "clamp", Wrap::clamp },   { "periodic", Wrap::periodic },
+    { "repeat", Wrap::periodic },   { "mirror", Wrap::mirror },
+};
 
 // Maps index i to [0, n) by the wrap mode; returns -1 for black outside.
 // n must be >= 1.

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "texkit/core/image.h"
+#include "texkit/io/options.h"
 
 namespace texkit {
 
@@ -29,12 +30,6 @@ void convert_colorspace(Image& img, const std::string& to);
 float srgb_to_linear(float v);
 float linear_to_srgb(float v);
 
-enum class FixNan {
-    error,  // refuse the input, saying how many values and where the first is
-    black,  // replace each non-finite value by 0
-    box3,   // replace it by the mean of the finite values of its 3x3 block
-};
-FixNan parse_fixnan(const std::string& name);
 
 // Applies the policy; `file` names the input in the error for FixNan::error.
 // `first_row`: the row of the whole image that img's row 0 is (for bands).

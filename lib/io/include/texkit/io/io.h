@@ -22,31 +22,11 @@
 #include <string>
 #include <vector>
 
-#include "texkit/io/color.h"
 #include "texkit/core/image.h"
-#include "texkit/core/progress.h"
+#include "texkit/io/options.h"
+#include "texkit/io/outputs.h"
 
 namespace texkit {
-
-struct Limits {
-    int max_dimension     = 65536;        // per axis, texels
-    uint64_t max_memory   = 8ull << 30;   // bytes for one float image
-    int max_channels      = 64;
-};
-
-struct ReadOptions {
-    Limits limits;
-    // false: a colour image. 8/16-bit inputs are taken as sRGB (float ones as
-    // linear) unless the file or `colorspace` says otherwise, and the pixels
-    // are converted to linear light.
-    // true: a data image (heights, normals, tables): plain code values,
-    // never colour-converted; Image::colorspace is "data".
-    bool data = false;
-    std::string colorspace;  // overrides the file's colour tag ("" = trust file)
-    FixNan fixnan = FixNan::error;
-    Progress progress;  // read_image: the fraction of rows read
-    Notes notes;        // one line on what the file holds, once its header is read
-};
 
 // Reads the first subimage, top MIP level, all channels.
 Image read_image(const std::string& path, const ReadOptions& opts = {});
@@ -94,20 +74,6 @@ private:
 std::vector<Image> read_lower_levels(const std::string& path, const Image& level0,
                                      const Limits& limits);
 
-struct WriteOptions {
-    std::string format;  // "exr", "tif", "png", ... ("" = from the extension)
-    // unknown = the image's source_format if the format stores it, else float.
-    DataFormat data_format = DataFormat::unknown;
-    std::string compression;  // OIIO names: "zip", "none", "piz", "dwaa:45" ...
-    // Colour encoding to store ("" = the rule: integer outputs get the
-    // input's encoding, sRGB for linear sources; float outputs are linear).
-    std::string colorspace;
-    int tile_width  = 0;  // 0 = scanline file
-    int tile_height = 0;
-    std::string software;  // provenance, stored as the "Software" attribute
-    Progress progress;  // the fraction written (EXR as its chunks go; others at the end)
-    Notes notes;        // one line on each file written: name, size, format
-};
 
 // Writes a MIP-mapped texture level by level, each level in bands of rows,
 // top to bottom (EXR streams them to the file as they come; TIFF collects
@@ -176,35 +142,5 @@ std::string source_date();
 
 // True if both paths name the same existing file.
 bool same_file(const std::string& a, const std::string& b);
-
-// The outputs of one run appear together or not at all. While a group is
-// open, each finished output waits; publish() puts them all in place, in
-// the order they were finished. A group destroyed unpublished (an error)
-// drops every one of them: nothing the run wrote is left. Groups nest; only
-// the outermost publishes. While a group is open every file read is
-// recorded, and an output that names one (links resolved, by device and
-// inode), or names another output of the run, is a usage Error. The tools
-// open one group around their whole run.
-class OutputGroup {
-public:
-    OutputGroup();
-    ~OutputGroup();
-    OutputGroup(const OutputGroup&) = delete;
-    OutputGroup& operator=(const OutputGroup&) = delete;
-    void publish();
-
-private:
-    bool published_ = false;
-};
-
-// Records a file that is read other than as an image (a text file, a colour
-// config), so that no output of the open group replaces it (a usage Error
-// if one already does).
-void note_input_file(const std::string& path);
-
-// Deletes the named temporary outputs in progress (only filesystems with no
-// unnamed files need them). Async-signal-safe: the CLI calls it from its
-// signal handlers.
-void remove_temporary_outputs() noexcept;
 
 }  // namespace texkit

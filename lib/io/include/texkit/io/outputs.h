@@ -1,0 +1,40 @@
+// Every output of a run appears complete, together with the others, or not
+// at all; and none replaces a file the run reads (lib/io/src/output_file.h
+// has how).
+#pragma once
+
+#include <string>
+
+namespace texkit {
+
+// The outputs of one run appear together or not at all. While a group is
+// open, each finished output waits; publish() puts them all in place, in
+// the order they were finished. A group destroyed unpublished (an error)
+// drops every one of them: nothing the run wrote is left. Groups nest; only
+// the outermost publishes. While a group is open every file read is
+// recorded, and an output that names one (links resolved, by device and
+// inode), or names another output of the run, is a usage Error. The tools
+// open one group around their whole run.
+class OutputGroup {
+public:
+    OutputGroup();
+    ~OutputGroup();
+    OutputGroup(const OutputGroup&) = delete;
+    OutputGroup& operator=(const OutputGroup&) = delete;
+    void publish();
+
+private:
+    bool published_ = false;
+};
+
+// Records a file that is read other than as an image (a text file, a colour
+// config), so that no output of the open group replaces it (a usage Error
+// if one already does).
+void note_input_file(const std::string& path);
+
+// Deletes the named temporary outputs in progress (only filesystems with no
+// unnamed files need them). Async-signal-safe: the CLI calls it from its
+// signal handlers.
+void remove_temporary_outputs() noexcept;
+
+}  // namespace texkit
