@@ -18,8 +18,10 @@ add_executable(texkit_unit_tests ${IO_TESTS})
 # tested directly.
 target_include_directories(texkit_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit
                            ${PROJECT_SOURCE_DIR}/lib/io/src)
+# zlib: an independent decoder for texkit's ZIP chunks.
+find_package(ZLIB REQUIRED)
 target_link_libraries(texkit_unit_tests PRIVATE texkit_app OpenEXR::OpenEXR
-  OpenImageIO::OpenImageIO GTest::gtest GTest::gtest_main)
+  OpenImageIO::OpenImageIO ZLIB::ZLIB GTest::gtest GTest::gtest_main)
 add_dependencies(texkit_unit_tests texkit-oiio)
 gtest_discover_tests(texkit_unit_tests
   PROPERTIES LABELS unit ENVIRONMENT "LC_ALL=C"

@@ -12,8 +12,7 @@ int main(int argc, char** argv)
                            "Turn a height map into a tangent-space normal map "
                            "(or check a normal map with --check).");
     CLI::App& app = tool.app();
-    std::string channel = "auto", kernel = "central", wrap = "clamp",
-                convention = "opengl";
+    std::string channel = "auto", kernel = "central", convention = "opengl";
     texkit::NormalMapJob job;
     bool check = false;
     app.add_option("--channel", channel,
@@ -28,9 +27,9 @@ int main(int argc, char** argv)
                    "Finite differences: central, sobel, scharr, prewitt, 5x5, 7x7 "
                    "(all of unit gain)")
         ->type_name("K")->capture_default_str();
-    app.add_option("--wrap", wrap,
-                   "Borders: clamp, periodic (tileable maps) or mirror")
-        ->type_name("MODE")->capture_default_str();
+    texkit::cli::WrapOptions wrap;
+    texkit::cli::add_wrap_options(app, wrap,
+                                  "Borders: clamp (default), periodic (tileable maps) or mirror");
     app.add_option("--convention", convention,
                    "opengl (+green faces the top of the image; glTF, Blender) or "
                    "directx (green flipped)")
@@ -52,8 +51,7 @@ int main(int argc, char** argv)
     return tool.run(argc, argv, [&] {
         job.normal.channel    = texkit::parse_named(texkit::height_channel_names, channel, "--channel");
         job.normal.kernel     = texkit::parse_named(texkit::kernel_names, kernel, "--kernel");
-        texkit::Wrap w        = texkit::parse_named(texkit::wrap_names, wrap, "--wrap");
-        job.normal.wrap       = { w, w };
+        job.normal.wrap       = wrap.resolve(texkit::Wrap::clamp);
         job.normal.convention = texkit::parse_named(texkit::normal_convention_names, convention, "--convention");
         job.read              = tool.read_options(true);
         job.write             = tool.write_options();
@@ -80,7 +78,9 @@ int main(int argc, char** argv)
         }
         tool.note("heights from channel " + channel + (job.normal.invert ? " (inverted)" : "")
                   + ", " + kernel + " differences, scale " + texkit::cli::number_text(job.normal.scale)
-                  + ", wrap " + wrap + ", " + convention + " normals");
+                  + ", wrap " + texkit::name_of(texkit::wrap_names, job.normal.wrap.s) + ","
+                  + texkit::name_of(texkit::wrap_names, job.normal.wrap.t) + ", " + convention
+                  + " normals");
         texkit::make_normal_map(tool.input(), tool.output(), job);
     });
 }

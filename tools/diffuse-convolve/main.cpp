@@ -5,6 +5,7 @@
 #include <texkit/app/cli.h>
 #include <texkit/core/error.h>
 #include <texkit/app/diffuse.h>
+#include <texkit/app/envmap_options.h>
 
 int main(int argc, char** argv)
 {
@@ -58,10 +59,7 @@ int main(int argc, char** argv)
     app.add_option("--input-layout", input_layout,
                    "Input layout: auto, latlong, or any cube or probe layout")
         ->type_name("L")->capture_default_str();
-    app.add_option("--convention", convention,
-                   "Cube face frame: openexr or gl (y-up, +Z forward, OpenGL faces); "
-                   "a cube input texkit wrote says its own (texkit:convention)")
-        ->type_name("C")->capture_default_str();
+    env::add_convention_option(app, convention);
     app.add_option("--width", job.width, "Lat-long output width W (height W/2)")
         ->type_name("W")->check(texkit::cli::number_in(2, 65536, true))->capture_default_str();
     app.add_option("--size", job.face_size, "Cube output face size")

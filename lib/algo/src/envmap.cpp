@@ -1,3 +1,4 @@
+#include "texkit/core/limits.h"
 #include "texkit/algo/envmap.h"
 
 #include <algorithm>
@@ -13,7 +14,6 @@ const char* const face_names[6] = { "+X", "-X", "+Y", "-Y", "+Z", "-Z" };
 
 namespace {
 
-constexpr int max_channels = 64;  // texkit's Limits::max_channels
 
 constexpr Vec3 px{ 1, 0, 0 }, nx{ -1, 0, 0 }, py{ 0, 1, 0 }, ny{ 0, -1, 0 },
     pz{ 0, 0, 1 }, nz{ 0, 0, -1 };
@@ -245,7 +245,7 @@ Layout detect_layout(const Image& header, Layout forced, const std::string& file
             throw Error(file, "the envmap attribute says " + std::string(name_of(layout_names, l))
                                   + " but the image is " + std::to_string(w) + "x"
                                   + std::to_string(h) + ": " + p
-                                  + "; use --input-layout to say what it is");
+                                  + "; use " + option("input-layout") + " to say what it is");
         return l;
     }
     for (Layout l : { Layout::latlong, Layout::vstrip, Layout::hstrip, Layout::grid3x2,
@@ -254,7 +254,7 @@ Layout detect_layout(const Image& header, Layout forced, const std::string& file
             return l;
     if (w == h)
         throw Error(file, "a square image could be an angular map or a mirror ball; "
-                          "say which with --input-layout angular or --input-layout mirrorball");
+                          "say which with " + option("input-layout") + " angular or " + option("input-layout") + " mirrorball");
     std::string sizes;
     for (Layout l : { Layout::latlong, Layout::vstrip, Layout::hstrip, Layout::grid3x2,
                       Layout::hcross, Layout::vcross })

@@ -1,3 +1,4 @@
+#include "texkit/core/limits.h"
 #include "texkit/algo/irradiance.h"
 
 #include <algorithm>
@@ -216,7 +217,7 @@ ShCoefficients parse_sh(const std::string& text, const std::string& file)
             throw Error(file, "line " + std::to_string(lineno) + ": " + std::to_string(v.size())
                                   + " values, the first line has "
                                   + std::to_string(rows[0].size()));
-        if (v.size() > 64 || l > 16)
+        if (v.size() > std::size_t(max_channels) || l > 16)
             throw Error(file, "line " + std::to_string(lineno) + ": more than 64 values or an order above 16");
         rows.push_back(v);
     }

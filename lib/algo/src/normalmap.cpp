@@ -107,11 +107,11 @@ Image extract_height(const Image& img, HeightChannel ch)
     default: break;
     }
     if ((ch == HeightChannel::luminance || ch == HeightChannel::average) && nc < 3)
-        throw usage_error("--channel " + std::string(ch == HeightChannel::luminance
+        throw usage_error(option("channel") + " " + std::string(ch == HeightChannel::luminance
                                                          ? "luminance"
                                                          : "average")
                           + " needs 3 channels; the image has "
-                          + std::to_string(nc) + " (use --channel r)");
+                          + std::to_string(nc) + " (use " + option("channel") + " r)");
     if ((ch != HeightChannel::luminance && ch != HeightChannel::average)
         && (single < 0 || single >= nc))
         throw usage_error("the image has no such channel (it has "

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "texkit/core/limits.h"
 #include "texkit/algo/texfilter.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
@@ -16,8 +17,8 @@ Image render(const Texture& tex, const Warp& warp, int width, int height,
 {
     const Image& b = tex.base();
     const int C = b.channels;
-    if (C > 63)
-        throw Error("", "texfilter filters at most 63 channels");
+    if (C + 1 > max_channels)  // room for the coverage alpha
+        throw Error("", "filters at most " + std::to_string(max_channels - 1) + " channels");
     const bool add_alpha = b.alpha_channel < 0;
     Image out = image_for_writing(width, height, C + (add_alpha ? 1 : 0));
     out.colorspace        = b.colorspace;
@@ -40,7 +41,7 @@ Image render(const Texture& tex, const Warp& warp, int width, int height,
                              || o.filter == FilterKind::exact;
     auto t0 = std::chrono::steady_clock::now();
     parallel_for(0, units, [&](int64_t k0, int64_t k1) {
-        float v[64];
+        float v[max_channels];
         for (int64_t k = k0; k < k1; ++k) {
             int64_t u = k * stride % units;
             int y = int(u / runs_per_row), x0 = int(u % runs_per_row) * run;

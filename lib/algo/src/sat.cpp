@@ -141,9 +141,9 @@ SummedAreaTable build_sat(const Image& img, const SatOptions& o)
     std::vector<double> off(nsrc, 0.0);
     if (o.type == SatType::uint32) {
         if (!is_integer(img.source_format) || img.source_format == DataFormat::uint32)
-            throw usage_error("--type uint32 sums 8-bit or 16-bit code values; "
+            throw usage_error(option("type") + " uint32 sums 8-bit or 16-bit code values; "
                               "this input is " + std::string(name_of(data_format_names, img.source_format))
-                              + " (use --type float)");
+                              + " (use " + option("type") + " float)");
         double scale = img.source_format == DataFormat::uint16 ? 65535.0 : 255.0;
         build<uint32_t>(img, s.channels, scale, off, s.u32);
         s.offset.assign(s.channels, 0.0);
@@ -151,8 +151,8 @@ SummedAreaTable build_sat(const Image& img, const SatOptions& o)
     }
     if (o.offset_mean) {
         if (o.type == SatType::float64)
-            throw usage_error("--type double tables are written without an offset "
-                              "(use --offset none)");
+            throw usage_error(option("type") + " double tables are written without an offset "
+                              "(use " + option("offset") + " none)");
         std::vector<double> mean = channel_means(img);  // fixed order
         for (int c = 0; c < nsrc; ++c)
             off[c] = double(float(mean[c]));  // exactly what is stored

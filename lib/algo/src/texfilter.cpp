@@ -1,3 +1,4 @@
+#include "texkit/core/limits.h"
 #include "texkit/algo/texfilter.h"
 
 #include <algorithm>
@@ -211,9 +212,9 @@ void check_table(const AreaTable& t, const Image& tex, const std::string& name)
                                           + std::to_string(got) + ", the texture's "
                                           + std::to_string(mean)
                                           + "); make it with mksat from this texture, and "
-                                            "for an 8-bit or 16-bit texture give texfilter "
-                                            "--colorspace linear (mksat sums the stored "
-                                            "values)");
+                                            "for an 8-bit or 16-bit texture give "
+                                          + option("colorspace")
+                                          + " linear (mksat sums the stored values)");
             }
         }
 }
@@ -457,7 +458,7 @@ long Texture::bilinear_at(int level, double u, double v, double* acc, double wei
 
 long Texture::bilinear(const Footprint& f, float* out) const
 {
-    double acc[64] = {};
+    double acc[max_channels] = {};
     long n = bilinear_at(0, f.centre.x, f.centre.y, acc, 1);
     store(acc, channels(), 1, out);
     return n;
@@ -477,7 +478,7 @@ long Texture::trilinear_at(double lod, double u, double v, double* acc, double w
 
 long Texture::mip_nearest(const Footprint& f, LodConvention c, float* out) const
 {
-    double acc[64] = {};
+    double acc[max_channels] = {};
     const int top = int(levels_.size()) - 1;
     int level = int(std::lround(std::min(std::max(level_of_detail(f, c), 0.0), double(top))));
     long n = bilinear_at(level, f.centre.x, f.centre.y, acc, 1);
@@ -487,7 +488,7 @@ long Texture::mip_nearest(const Footprint& f, LodConvention c, float* out) const
 
 long Texture::trilinear(const Footprint& f, LodConvention c, float* out) const
 {
-    double acc[64] = {};
+    double acc[max_channels] = {};
     long n = trilinear_at(level_of_detail(f, c), f.centre.x, f.centre.y, acc, 1);
     store(acc, channels(), 1, out);
     return n;
@@ -501,7 +502,7 @@ long Texture::aniso(const Footprint& f, int max_aniso, float* out) const
     int probes = minor > 0 ? int(std::ceil(major / minor - 1e-9)) : max_aniso;
     probes = std::min(std::max(probes, 1), max_aniso);
     double lod = std::log2(std::max(major / probes, 1e-12));
-    double acc[64] = {};
+    double acc[max_channels] = {};
     long n = 0;
     for (int k = 0; k < probes; ++k) {
         double t = major * ((k + 0.5) / probes - 0.5);
@@ -532,7 +533,7 @@ long Texture::ewa_level(int level, const Footprint& f, double axes[4], double* a
     long y0 = long(std::ceil(v - ey - 0.5)), y1 = long(std::floor(v + ey - 0.5));
     const float* lut = ewa_weights();
     const int NC = img.channels;
-    double sum[65] = {};
+    double sum[max_channels + 1] = {};
     double wsum = 0;
     for (long j = y0; j <= y1; ++j) {
         int yy = wrap_index(int(j), img.height, wrap_.t);
@@ -587,7 +588,7 @@ long Texture::ewa(const Footprint& f, int max_aniso, float* out) const
     int l0 = int(std::floor(lod));
     double t = lod - l0;
     const int C = channels();
-    double a[64] = {}, b[64] = {};
+    double a[max_channels] = {}, b[max_channels] = {};
     long n = ewa_level(l0, f, axes, a);
     if (t > 0 && l0 < top) {
         n += ewa_level(l0 + 1, f, axes, b);
@@ -605,7 +606,7 @@ long Texture::box(const Footprint& f, float* out) const
         return 0;
     const Image& b = base();
     const int C = b.channels;
-    double acc[64] = {};
+    double acc[max_channels] = {};
     double count = 0;
     long reads = 0;
     const Bounds bb = bounds(f);
@@ -666,7 +667,7 @@ long Texture::exact(const Footprint& f, float* out) const
     ExactOverlap overlap(f.polygon, f.corners);
     const Bounds bb = bounds(f);
     const double vmin = bb.v0, vmax = bb.v1;
-    double acc[64] = {};
+    double acc[max_channels] = {};
     long reads = 0;
     double j0 = std::floor(vmin), j1 = std::ceil(vmax);
     if (wrap_.t == Wrap::black) {

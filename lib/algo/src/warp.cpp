@@ -72,7 +72,7 @@ Mat3 homography_from_quad(double w, double h, const std::array<Vec2, 4>& q)
     for (int k = 0; k < 4; ++k)
         if (!(std::fabs(cross(ring[k], ring[(k + 1) % 4], ring[(k + 2) % 4]))
               > 1e-9 * extent * extent))
-            throw usage_error("--quad: three of the four points are on one line");
+            throw usage_error(option("quad") + ": three of the four points are on one line");
     double sx = p0.x - p1.x + p2.x - p3.x, sy = p0.y - p1.y + p2.y - p3.y;
     double dx1 = p1.x - p2.x, dx2 = p3.x - p2.x, dy1 = p1.y - p2.y, dy2 = p3.y - p2.y;
     double den = dx1 * dy2 - dx2 * dy1;
@@ -96,7 +96,7 @@ Mat3 homography_from_quad(double w, double h, const std::array<Vec2, 4>& q)
     // texture centre (a self-crossing --quad fails here).
     for (const Vec2 t : { Vec2{ 0, 0 }, Vec2{ w, 0 }, Vec2{ 0, h }, Vec2{ w, h } })
         if (!(r.m[2][0] * t.x + r.m[2][1] * t.y + r.m[2][2] > 0))
-            throw usage_error("--quad: the four points do not form a convex "
+            throw usage_error(option("quad") + ": the four points do not form a convex "
                               "quadrilateral (list them as the images of the "
                               "corners (0,0) (w,0) (0,h) (w,h))");
     return r;
@@ -205,14 +205,14 @@ Footprint PerspectiveWarp::footprint(int x, int y) const
 Mat3 plane_scene(const Camera& cam, int tw, int th, int ow, int oh)
 {
     if (!(cam.height > 0))
-        throw usage_error("--camera: the height must be above 0");
+        throw usage_error(option("camera") + ": the height must be above 0");
     if (!(cam.fov > 0 && cam.fov < 180))
-        throw usage_error("--camera: the field of view must be between 0 and 180 degrees");
+        throw usage_error(option("camera") + ": the field of view must be between 0 and 180 degrees");
     if (!(cam.tilt > -90 && cam.tilt < 90))
-        throw usage_error("--camera: the tilt must be between -90 and 90 degrees");
+        throw usage_error(option("camera") + ": the tilt must be between -90 and 90 degrees");
     const double pi = 3.14159265358979323846;
     if (!(cam.tilt + cam.fov / 2 > 0))
-        throw usage_error("--camera: the camera looks above the horizon and sees no "
+        throw usage_error(option("camera") + ": the camera looks above the horizon and sees no "
                           "ground (tilt it down: tilt + fov/2 must be above 0)");
     double p = cam.tilt * pi / 180, f = (oh / 2.0) / std::tan(cam.fov * pi / 360);
     // Ground coordinates in texture widths: X to the right, Z forward.
@@ -257,7 +257,7 @@ UVMapWarp::UVMapWarp(const Image& uv, int tw, int th) : uv_(uv), sx_(tw), sy_(th
             if (c != uv.alpha_channel)
                 plain.push_back(c);
         if (plain.size() < 2)
-            throw Error("", "the --uvmap image needs two channels, u and v");
+            throw Error("", "the " + option("uvmap") + " image needs two channels, u and v");
         u_ = plain[0];
         v_ = plain[1];
     }

@@ -79,12 +79,6 @@ bool stdout_ok()
     return std::fflush(stdout) == 0 && !std::ferror(stdout) && std::cout.good();
 }
 
-std::string basename_of(const std::string& s)
-{
-    auto slash = s.rfind('/');
-    return slash == std::string::npos ? s : s.substr(slash + 1);
-}
-
 }  // namespace
 
 double parse_number(const std::string& option, const std::string& text, double lo, double hi,
@@ -246,7 +240,7 @@ void Tool::print(const std::string& text) const
 {
     // One line per message: library errors may carry their own newlines.
     std::string flat;
-    for (char c : text)
+    for (char c : spell_options(text))
         if (c == '\n')
             flat += "; ";
         else
@@ -419,7 +413,7 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body)
             || a == "-q" || a == "--quiet" || a == "--progress"
             || a == "--no-progress")
             continue;
-        software_ += " " + basename_of(a);
+        software_ += " " + base_name(a);
     }
 
     try {

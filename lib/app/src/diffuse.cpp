@@ -1,3 +1,4 @@
+#include "texkit/core/limits.h"
 #include "texkit/app/diffuse.h"
 
 #include <cerrno>
@@ -98,8 +99,9 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
             sh = project_sh(*env, job.order);
     }
     const int nc = proto.channels;
-    if (nc < 1 || nc > 64)
-        throw Error(job.sh_in.empty() ? input : job.sh_in, "needs 1 to 64 channels");
+    if (nc < 1 || nc > max_channels)
+        throw Error(job.sh_in.empty() ? input : job.sh_in,
+                    "needs 1 to " + std::to_string(max_channels) + " channels");
     if (!job.shade.empty() && job.shade == "sphere")
         check_output_budget(uint64_t(job.shade_size) * job.shade_size, nc, job.read.limits);
     else if (job.shade.empty())
@@ -149,7 +151,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         };
     auto to_floats = [&](const Lobe& lobe) {
         return [&, lobe](Vec3 n, float* px) {
-            double v[64];
+            double v[max_channels];
             lobe(n, v);
             for (int c = 0; c < nc; ++c)
                 px[c] = float(v[c]);
@@ -194,7 +196,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                 ExactIrradiance ex(small);
                 faces = evaluate_map(proto, out_layout, job.convention, sw, sh_, level_progress,
                                      [&](Vec3 r, float* px) {
-                                         double v[64];
+                                         double v[max_channels];
                                          ex.ggx(r, rough * rough, v);
                                          for (int c = 0; c < nc; ++c)
                                              px[c] = float(v[c]);
@@ -268,7 +270,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         const bool views_unorm = !views.empty() && is_integer(views.source_format);
         Image out        = like_for_writing(proto, normals.width, normals.height);
         parallel_for(0, normals.height, [&](int64_t y0, int64_t y1) {
-            double d[64], s[64];
+            double d[max_channels], s[max_channels];
             Vec3 v = normalize(job.view);
             for (int64_t y = y0; y < y1; ++y)
                 for (int x = 0; x < normals.width; ++x) {

@@ -154,7 +154,7 @@ std::size_t fix_nonfinite(Image& img, FixNan policy, const std::string& file,
                               + std::to_string(px % img.width) + ", "
                               + std::to_string(first_row + px / img.width)
                               + ") channel " + std::to_string(first % nc)
-                              + "; use --fixnan black or --fixnan box3 to repair");
+                              + "; use " + option("fixnan") + " black or " + option("fixnan") + " box3 to repair");
     }
     if (policy == FixNan::black) {
         for (float& v : img.pixels)

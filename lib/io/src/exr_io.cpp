@@ -236,7 +236,7 @@ std::vector<Image> read_exr_lower_levels(const std::string& path, const Image& l
             bytes += uint64_t(file.levelWidth(l)) * uint64_t(file.levelHeight(l))
                      * level0.channels * sizeof(float);
         if (bytes > limits.max_memory)
-            throw Error(path, "its MIP levels are over the memory budget; raise --max-memory");
+            throw Error(path, "its MIP levels are over the memory budget; raise " + option("max-memory"));
         for (int l = 1; l < file.numLevels(); ++l) {
             const Imath::Box2i dw = file.dataWindowForLevel(l, l);
             const int w = dw.max.x - dw.min.x + 1, h = dw.max.y - dw.min.y + 1;

@@ -1,3 +1,4 @@
+#include "texkit/core/limits.h"
 #include "texkit/io/io.h"
 
 #include <atomic>
@@ -51,7 +52,7 @@ std::vector<unsigned char> read_all(int fd, const std::string& name, uint64_t ma
         if (data.size() > max_bytes)
             throw Error(name, std::string(what) + " is larger than the memory budget ("
                                   + std::to_string(max_bytes >> 20)
-                                  + " MiB); raise --max-memory");
+                                  + " MiB); raise " + option("max-memory"));
     }
     return data;
 }
@@ -93,7 +94,7 @@ void check_structure(const std::string& format, const std::string& path,
     std::vector<unsigned char> whole;
     if (!memory) {
         if (size > limits.max_memory)
-            throw Error(path, "the JPEG file is larger than the memory budget; raise --max-memory");
+            throw Error(path, "the JPEG file is larger than the memory budget; raise " + option("max-memory"));
         whole.resize(std::size_t(size));
         if (!read(0, whole.data(), whole.size()))
             throw Error(path, "cannot read: " + errno_text());
@@ -123,10 +124,10 @@ void check_limits(const codec::Header& spec, const Limits& lim,
                               + ", larger than the limit of "
                               + std::to_string(lim.max_dimension)
                               + " texels per side");
-    if (spec.channels > lim.max_channels)
+    if (spec.channels > max_channels)
         throw Error(file, "image has " + std::to_string(spec.channels)
                               + " channels, more than the limit of "
-                              + std::to_string(lim.max_channels));
+                              + std::to_string(max_channels));
     uint64_t bytes = uint64_t(spec.width) * uint64_t(spec.height)
                      * uint64_t(spec.channels) * 4u;
     if (bytes > lim.max_memory)
@@ -136,7 +137,7 @@ void check_limits(const codec::Header& spec, const Limits& lim,
                               + std::to_string(bytes >> 20)
                               + " MiB as float, over the memory budget of "
                               + std::to_string(lim.max_memory >> 20)
-                              + " MiB; raise --max-memory");
+                              + " MiB; raise " + option("max-memory"));
 }
 
 // No codec packs more than about 1000 texels into a byte of file (deflate's
@@ -501,7 +502,7 @@ std::string output_format_name(const std::string& path,
         if (dot == std::string::npos
             || (slash != std::string::npos && dot < slash))
             throw usage_error("cannot tell the output format of '" + path
-                              + "' without an extension; add one or use --format");
+                              + "' without an extension; add one or use " + option("format"));
         key = path.substr(dot + 1);
         for (char& c : key)
             c = char(std::tolower(static_cast<unsigned char>(c)));
@@ -647,7 +648,7 @@ void check_compression(const std::string& path, const WriteOptions& opts)
         if (fmt != r.format)
             continue;
         if (!has(r.names, name))
-            throw usage_error("--compression '" + opts.compression + "': " + fmt
+            throw usage_error(option("compression") + " '" + opts.compression + "': " + fmt
                               + " output can store " + r.names);
         if (colon != std::string::npos) {
             char* end = nullptr;
@@ -657,7 +658,7 @@ void check_compression(const std::string& path, const WriteOptions& opts)
             double hi = zip ? 9 : r.hi;
             if (!has(r.with_level, name) || level.empty() || *end || !(v >= lo && v <= hi)
                 || (zip && v != std::floor(v)))
-                throw usage_error("--compression '" + opts.compression + "': "
+                throw usage_error(option("compression") + " '" + opts.compression + "': "
                                   + (has(r.with_level, name)
                                          ? "the level after '" + name + ":' must be "
                                                + std::to_string(int(lo)) + " to "
@@ -666,7 +667,7 @@ void check_compression(const std::string& path, const WriteOptions& opts)
         }
         return;
     }
-    throw usage_error("--compression '" + opts.compression + "': " + fmt
+    throw usage_error(option("compression") + " '" + opts.compression + "': " + fmt
                       + " output has no compression choice");
 }
 
@@ -754,7 +755,7 @@ void write_table(const std::string& path, const Image& proto, DataFormat type,
         throw usage_error("a table must be written as .exr or .tif; '" + path
                           + "' is " + fmt);
     if (fmt == "openexr" && type == DataFormat::float64)
-        throw usage_error("EXR has no double type; write a .tif for --type double");
+        throw usage_error("EXR has no double type; write a .tif for " + option("type") + " double");
     check_compression(path, opts);
     Image meta = like(proto, 0, 0);
     meta.width = proto.width;  // sizes only; no pixels

@@ -50,6 +50,16 @@ void unregister_temp(int& slot)
     slot = -1;
 }
 
+}  // namespace
+
+std::string base_name(const std::string& path)
+{
+    auto slash = path.rfind('/');
+    return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+namespace {
+
 std::string dirname_of(const std::string& path)
 {
     auto slash = path.rfind('/');
@@ -58,12 +68,6 @@ std::string dirname_of(const std::string& path)
     if (slash == 0)
         return "/";
     return path.substr(0, slash);
-}
-
-std::string basename_of(const std::string& path)
-{
-    auto slash = path.rfind('/');
-    return slash == std::string::npos ? path : path.substr(slash + 1);
 }
 
 // A short random name in a folder: temporary names must fit where the
@@ -268,7 +272,7 @@ detail::OutputFile::OutputFile(const std::string& target) : s_(std::make_unique<
     out.name = target;
     if (!s.stream) {
         std::string dir = dirname_of(target);
-        s.base          = basename_of(target);
+        s.base          = base_name(target);
         struct stat ds;
         if (stat(dir.c_str(), &ds) != 0)
             throw Error(target, "cannot write: folder " + dir + ": " + errno_text());

@@ -1,4 +1,4 @@
-// The command-line options cube2latlong and latlong2cube share.
+// The command-line options the environment tools share.
 #pragma once
 
 #include <string>
@@ -14,15 +14,21 @@ struct SharedOptions {
     std::string projection = "equirect";
 };
 
+// --convention, the cube face frame (every environment tool has it).
+inline void add_convention_option(CLI::App& app, std::string& convention)
+{
+    app.add_option("--convention", convention,
+                   "Cube face frame: openexr or gl (y-up, +Z forward, OpenGL faces); "
+                   "a cube input texkit wrote says its own (texkit:convention)")
+        ->type_name("C")->capture_default_str();
+}
+
 // --convention, --projection (its help says which side it is for) and
 // --samples.
 inline void add_shared_options(CLI::App& app, SharedOptions& o, EnvJob& job,
                                const std::string& projection_help)
 {
-    app.add_option("--convention", o.convention,
-                   "Cube face frame: openexr or gl (y-up, +Z forward, OpenGL faces); "
-                   "a cube input texkit wrote says its own (texkit:convention)")
-        ->type_name("C")->capture_default_str();
+    add_convention_option(app, o.convention);
     app.add_option("--projection", o.projection, projection_help)
         ->type_name("P")->capture_default_str();
     app.add_option("--samples", job.samples,

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 
+#include "texkit/core/limits.h"
 #include "texkit/core/image.h"
 #include "texkit/core/progress.h"
 #include "texkit/core/names.h"
@@ -23,7 +24,6 @@ inline constexpr Named<FixNan> fixnan_names[] = {
 struct Limits {
     int max_dimension     = 65536;        // per axis, texels
     uint64_t max_memory   = 8ull << 30;   // bytes for one float image
-    int max_channels      = 64;
 };
 
 struct ReadOptions {

@@ -37,4 +37,7 @@ void note_input_file(const std::string& path);
 // signal handlers.
 void remove_temporary_outputs() noexcept;
 
+// The part of a path after its last '/' (the whole path when it has none).
+std::string base_name(const std::string& path);
+
 }  // namespace texkit
