@@ -14,19 +14,20 @@
 
 namespace {
 
-template<class F> double median_seconds(F f, int runs = 7)
+template <class F> double median_seconds(F f, int runs = 7)
 {
     std::vector<double> t;
     for (int i = 0; i < runs; ++i) {
         auto a = std::chrono::steady_clock::now();
         f();
-        t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count());
+        t.push_back(
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count());
     }
     std::sort(t.begin(), t.end());
     return t[t.size() / 2];
 }
 
-}  // namespace
+} // namespace
 
 int main(int argc, char** argv)
 {
@@ -40,20 +41,19 @@ int main(int argc, char** argv)
     img.source_format = texkit::DataFormat::float32;
     const double n    = double(img.value_count());
     std::vector<float> dst(img.pixels.size());
-    double tcopy = median_seconds([&] {
-        std::memcpy(dst.data(), img.pixels.data(), img.pixels.size() * sizeof(float));
-    });
+    double tcopy = median_seconds(
+        [&] { std::memcpy(dst.data(), img.pixels.data(), img.pixels.size() * sizeof(float)); });
     texkit::SatOptions o;
     double tsat = median_seconds([&] { texkit::build_sat(img, o); });
     texkit::SatOptions u;
-    u.type = texkit::SatType::uint32;
+    u.type              = texkit::SatType::uint32;
     texkit::Image codes = img;
     codes.source_format = texkit::DataFormat::uint8;
-    double tu = median_seconds([&] { texkit::build_sat(codes, u); });
+    double tu           = median_seconds([&] { texkit::build_sat(codes, u); });
     std::printf("%dx%dx3, %d threads\n", size, size, texkit::threads());
     std::printf("%-32s %8.3f ns/pixel-channel\n", "memcpy of the same bytes", 1e9 * tcopy / n);
     std::printf("%-32s %8.3f ns/pixel-channel (%.1fx memcpy)\n", "build_sat float, mean offset",
                 1e9 * tsat / n, tsat / tcopy);
-    std::printf("%-32s %8.3f ns/pixel-channel (%.1fx memcpy)\n", "build_sat uint32", 1e9 * tu / n,
-                tu / tcopy);
+    std::printf("%-32s %8.3f ns/pixel-channel (%.1fx memcpy)\n", "build_sat uint32",
+                1e9 * tu / n, tu / tcopy);
 }

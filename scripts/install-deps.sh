@@ -3,9 +3,11 @@
 # Idempotent: packages already present are left alone. Must run as root.
 set -eu
 # --bench adds the peer tools the benchmarks in bench/ run side by side;
-# --fuzz the clang and libFuzzer that scripts/fuzz.sh builds with.
+# --fuzz the clang and libFuzzer that scripts/fuzz.sh builds with;
+# --format the clang-format that scripts/format.sh checks the style with.
 BENCH_PACKAGES="openexr ffmpeg"
 FUZZ_PACKAGES="clang libclang-rt-14-dev"
+FORMAT_PACKAGES="clang-format"
 PACKAGES="
   cmake g++ make pkg-config git ca-certificates
   libopenimageio-dev openimageio-tools
@@ -20,7 +22,8 @@ for opt in "$@"; do
   case $opt in
   --bench) PACKAGES="$PACKAGES $BENCH_PACKAGES" ;;
   --fuzz) PACKAGES="$PACKAGES $FUZZ_PACKAGES" ;;
-  *) echo "install-deps: unknown option $opt (use --bench, --fuzz)" >&2; exit 2 ;;
+  --format) PACKAGES="$PACKAGES $FORMAT_PACKAGES" ;;
+  *) echo "install-deps: unknown option $opt (use --bench, --fuzz, --format)" >&2; exit 2 ;;
   esac
 done
 missing=""

@@ -25,7 +25,7 @@ namespace {
 
 texkit::Limits small_limits()
 {
-    texkit::Limits l;  // keep each run small: a fuzzer's input claims anything
+    texkit::Limits l; // keep each run small: a fuzzer's input claims anything
     l.max_dimension = 4096;
     l.max_memory    = 64ull << 20;
     return l;
@@ -40,8 +40,8 @@ void read_exr(const std::vector<unsigned char>& bytes)
         || bytes[3] != 0x01)
         return;
     texkit::ReadOptions o;
-    o.limits = small_limits();
-    o.fixnan = texkit::FixNan::black;
+    o.limits          = small_limits();
+    o.fixnan          = texkit::FixNan::black;
     texkit::Image img = texkit::read_image_from_memory(bytes, "fuzz.exr", o);
     // Layout detection on what was read, as the environment tools do.
     texkit::env::detect_layout(img, texkit::env::Layout::automatic, "fuzz.exr");
@@ -96,7 +96,9 @@ void options(const std::string& text)
         quietly([&] { texkit::parse_named(texkit::data_format_names, s, "data format"); });
         quietly([&] { texkit::parse_named(texkit::env::layout_names, s, "layout"); });
         quietly([&] { texkit::parse_named(texkit::tf::filter_kind_names, s, "filter"); });
-        quietly([&] { texkit::parse_named(texkit::tf::lod_convention_names, s, "LOD convention"); });
+        quietly([&] {
+            texkit::parse_named(texkit::tf::lod_convention_names, s, "LOD convention");
+        });
     }
     // The shared command line: parsing and validation only (the body does
     // nothing), with no file arguments that exist.
@@ -170,14 +172,14 @@ void structure(const std::vector<unsigned char>& bytes)
         [&](uint64_t at, unsigned char* out, std::size_t n) {
             if (at > bytes.size() || n > bytes.size() - at)
                 return false;
-            std::copy(bytes.begin() + std::ptrdiff_t(at), bytes.begin() + std::ptrdiff_t(at + n),
-                      out);
+            std::copy(bytes.begin() + std::ptrdiff_t(at),
+                      bytes.begin() + std::ptrdiff_t(at + n), out);
             return true;
         },
         bytes.size());
 }
 
-}  // namespace
+} // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size)
 {
@@ -191,7 +193,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size)
         case 0: read_exr(bytes); break;
         case 1: precheck(bytes); break;
         case 2: layouts(d, n); break;
-        case 3: texkit::env::parse_sh(std::string(bytes.begin(), bytes.end()), "fuzz.sh"); break;
+        case 3:
+            texkit::env::parse_sh(std::string(bytes.begin(), bytes.end()), "fuzz.sh");
+            break;
         case 4: options(std::string(bytes.begin(), bytes.end())); break;
         case 5: numbers(std::string(bytes.begin(), bytes.end())); break;
         case 6: read_png(bytes); break;

@@ -17,8 +17,8 @@ public:
     TempDir()
     {
         const char* base = std::getenv("TMPDIR");
-        std::string t = std::string(base && *base ? base : "/tmp") + "/texkit-test-XXXXXX";
-        path_ = t;
+        std::string t    = std::string(base && *base ? base : "/tmp") + "/texkit-test-XXXXXX";
+        path_            = t;
         if (!mkdtemp(path_.data()))
             std::abort();
     }
@@ -52,4 +52,4 @@ inline texkit::Image constant_image(int w, int h, int c, float value)
     return img;
 }
 
-}  // namespace texkit_test
+} // namespace texkit_test

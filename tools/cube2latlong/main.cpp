@@ -9,7 +9,7 @@ int main(int argc, char** argv)
                            "Turn a cube map (or light probe) into a latitude-longitude "
                            "environment map, each texel the solid-angle average of the "
                            "input over it.");
-    CLI::App& app = tool.app();
+    CLI::App& app      = tool.app();
     std::string layout = "auto";
     env::SharedOptions shared;
     env::EnvJob job;
@@ -18,21 +18,25 @@ int main(int argc, char** argv)
                    "Input layout: auto (envmap attribute, then aspect ratio), vstrip, "
                    "hstrip, 3x2, hcross, vcross, angular, mirrorball, latlong; a name "
                    "with % is six face files")
-        ->type_name("L")->capture_default_str();
+        ->type_name("L")
+        ->capture_default_str();
     app.add_option("--width", job.width, "Output width W (height W/2; default 4 x face size)")
-        ->type_name("W")->check(texkit::cli::number_in(2, 65536, true));
+        ->type_name("W")
+        ->check(texkit::cli::number_in(2, 65536, true));
     env::add_shared_options(app, shared, job,
                             "Output projection: equirect (rows linear in latitude) or "
                             "cylindrical (equal-area)");
     return tool.run(argc, argv, [&] {
-        job.in_layout      = texkit::parse_named(env::layout_names, layout, "--input-layout");
-        job.convention     = texkit::parse_named(env::convention_names, shared.convention, "--convention");
+        job.in_layout = texkit::parse_named(env::layout_names, layout, "--input-layout");
+        job.convention =
+            texkit::parse_named(env::convention_names, shared.convention, "--convention");
         job.convention_given = app.count("--convention") > 0;
-        job.out_projection = texkit::parse_named(env::projection_names, shared.projection, "--projection");
-        job.out_layout     = env::Layout::latlong;
-        job.read           = tool.read_options(false);
-        job.write          = tool.write_options();
-        job.progress       = tool.progress();
+        job.out_projection =
+            texkit::parse_named(env::projection_names, shared.projection, "--projection");
+        job.out_layout = env::Layout::latlong;
+        job.read       = tool.read_options(false);
+        job.write      = tool.write_options();
+        job.progress   = tool.progress();
         tool.note(env::describe(env::convert_environment(tool.input(), tool.output(), job)));
     });
 }

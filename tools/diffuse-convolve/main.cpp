@@ -15,25 +15,30 @@ int main(int argc, char** argv)
                            "light a diffuse surface receives, indexed by its normal. "
                            "Output is E/pi (a white Lambertian surface's radiance) "
                            "unless --irradiance.");
-    CLI::App& app = tool.app();
+    CLI::App& app      = tool.app();
     std::string method = "sh", layout = "latlong", input_layout = "auto",
                 convention = "openexr";
     env::IrradianceJob job;
     app.add_option("--method", method,
                    "sh (spherical harmonics up to --order; default) or exact (every "
                    "input texel, no approximation)")
-        ->type_name("M")->capture_default_str();
+        ->type_name("M")
+        ->capture_default_str();
     app.add_option("--order", job.order, "SH order (default 2: nine coefficients)")
-        ->type_name("L")->check(texkit::cli::number_in(0, 16, true))->capture_default_str();
+        ->type_name("L")
+        ->check(texkit::cli::number_in(0, 16, true))
+        ->capture_default_str();
     app.add_flag("--irradiance", job.irradiance, "Write E(n) itself rather than E(n)/pi");
     app.add_option("--phong", job.phong,
                    "The specular map of a normalised Phong lobe of this exponent, "
                    "indexed by the reflection vector (1 = the diffuse map; 0 to 1e6)")
-        ->type_name("EXP")->check(texkit::cli::number_in(0, 1e6));
+        ->type_name("EXP")
+        ->check(texkit::cli::number_in(0, 1e6));
     app.add_option("--ggx", job.ggx,
                    "The split-sum prefiltered radiance of GGX at this roughness "
                    "(alpha = roughness^2; 0.03 to 1), indexed by the reflection vector")
-        ->type_name("R")->check(texkit::cli::number_in(0.03, 1));
+        ->type_name("R")
+        ->check(texkit::cli::number_in(0.03, 1));
     app.add_flag("--mips", job.mips,
                  "Write a MIP chain (EXR/TIFF; lat-long or vstrip): level 0 the "
                  "environment, level k GGX at roughness k/(levels-1)");
@@ -43,27 +48,40 @@ int main(int argc, char** argv)
                    "diffuse map, S the --phong or --ggx lobe at the reflected view")
         ->type_name("NORMALS");
     app.add_option("--shade-size", job.shade_size, "The size of --shade sphere")
-        ->type_name("N")->check(texkit::cli::number_in(1, 16384, true))->capture_default_str();
-    app.add_option("--kd", job.kd, "Diffuse weight for --shade (0 to 1000)")->type_name("K")
-        ->check(texkit::cli::number_in(0, 1000))->capture_default_str();
-    app.add_option("--ks", job.ks, "Specular weight for --shade (0 to 1000)")->type_name("K")
-        ->check(texkit::cli::number_in(0, 1000))->capture_default_str();
+        ->type_name("N")
+        ->check(texkit::cli::number_in(1, 16384, true))
+        ->capture_default_str();
+    app.add_option("--kd", job.kd, "Diffuse weight for --shade (0 to 1000)")
+        ->type_name("K")
+        ->check(texkit::cli::number_in(0, 1000))
+        ->capture_default_str();
+    app.add_option("--ks", job.ks, "Specular weight for --shade (0 to 1000)")
+        ->type_name("K")
+        ->check(texkit::cli::number_in(0, 1000))
+        ->capture_default_str();
     app.add_option("--view", view,
                    "Direction towards the viewer for --shade, X,Y,Z, or an image of "
                    "per-pixel view vectors the normals' size")
-        ->type_name("V")->capture_default_str();
+        ->type_name("V")
+        ->capture_default_str();
     app.add_option("--layout", layout,
                    "Output layout: latlong (default) or vstrip, hstrip, 3x2, hcross, "
                    "vcross; an output name with % writes six face files")
-        ->type_name("L")->capture_default_str();
+        ->type_name("L")
+        ->capture_default_str();
     app.add_option("--input-layout", input_layout,
                    "Input layout: auto, latlong, or any cube or probe layout")
-        ->type_name("L")->capture_default_str();
+        ->type_name("L")
+        ->capture_default_str();
     env::add_convention_option(app, convention);
     app.add_option("--width", job.width, "Lat-long output width W (height W/2)")
-        ->type_name("W")->check(texkit::cli::number_in(2, 65536, true))->capture_default_str();
+        ->type_name("W")
+        ->check(texkit::cli::number_in(2, 65536, true))
+        ->capture_default_str();
     app.add_option("--size", job.face_size, "Cube output face size")
-        ->type_name("N")->check(texkit::cli::number_in(1, 32768, true))->capture_default_str();
+        ->type_name("N")
+        ->check(texkit::cli::number_in(1, 32768, true))
+        ->capture_default_str();
     app.add_option("--sh-out", job.sh_out,
                    "Also write the radiance SH coefficients L_lm, one 'l m R G B' line "
                    "each ('-': standard output)")
@@ -73,12 +91,7 @@ int main(int argc, char** argv)
         ->type_name("FILE");
     tool.input_optional_when([&] { return !job.sh_in.empty(); });
     return tool.run(argc, argv, [&] {
-        if (method == "sh")
-            job.method = env::IrradianceMethod::sh;
-        else if (method == "exact")
-            job.method = env::IrradianceMethod::exact;
-        else
-            throw texkit::usage_error("unknown --method '" + method + "' (use sh or exact)");
+        job.method     = texkit::parse_named(env::irradiance_method_names, method, "--method");
         job.out_layout = texkit::parse_named(env::layout_names, layout, "--layout");
         // An output name with % is six faces, as in latlong2cube.
         if (app.count("--layout") == 0 && tool.output().find('%') != std::string::npos)
@@ -89,7 +102,8 @@ int main(int argc, char** argv)
         if (job.out_layout != env::Layout::latlong && !env::is_cube(job.out_layout))
             throw texkit::usage_error("--layout must be latlong or a cube layout");
         if (!job.sh_in.empty() && !tool.common().inputs.empty())
-            throw texkit::usage_error("--sh-in replaces the input image; give one or the other");
+            throw texkit::usage_error(
+                "--sh-in replaces the input image; give one or the other");
         // An image of per-pixel view vectors if such a file exists, else a
         // direction X,Y,Z.
         if (access(view.c_str(), F_OK) == 0) {
@@ -101,29 +115,31 @@ int main(int argc, char** argv)
                 throw texkit::usage_error("--view needs a nonzero direction");
             job.view = { float(v[0]), float(v[1]), float(v[2]) };
         }
-        job.read  = tool.read_options(false);
-        job.write = tool.write_options();
+        job.read     = tool.read_options(false);
+        job.write    = tool.write_options();
         job.progress = tool.progress();
         // What is computed, and how: GGX is always the exact integral.
         std::string what =
-            job.mips         ? "a GGX MIP chain (each level the exact integral)"
-            : job.ggx >= 0   ? "GGX at roughness " + texkit::cli::number_text(job.ggx) + " (exact integral)"
-            : job.phong > 0  ? "Phong lobe of exponent " + texkit::cli::number_text(job.phong)
-                                   + (method == "sh" && job.sh_in.empty()
-                                          ? " by SH of order " + std::to_string(job.order)
-                                          : job.sh_in.empty() ? " (exact integral)"
-                                                              : " by SH from " + job.sh_in)
+            job.mips ? "a GGX MIP chain (each level the exact integral)"
+            : job.ggx >= 0
+                ? "GGX at roughness " + texkit::cli::number_text(job.ggx) + " (exact integral)"
+            : job.phong > 0 ? "Phong lobe of exponent " + texkit::cli::number_text(job.phong)
+                                  + (method == "sh" && job.sh_in.empty()
+                                         ? " by SH of order " + std::to_string(job.order)
+                                     : job.sh_in.empty() ? " (exact integral)"
+                                                         : " by SH from " + job.sh_in)
             : !job.sh_in.empty() ? "irradiance by SH from " + job.sh_in
-            : method == "sh" ? "irradiance by SH of order " + std::to_string(job.order)
-                             : "irradiance (exact integral)";
+            : method == "sh"     ? "irradiance by SH of order " + std::to_string(job.order)
+                                 : "irradiance (exact integral)";
         if (!job.shade.empty())
             what += ", shading " + job.shade;
         tool.note("computing " + what);
         static const std::string none;
-        env::IrradianceReport r = env::diffuse_convolve(
-            job.sh_in.empty() ? tool.input() : none, tool.output(), job);
+        env::IrradianceReport r =
+            env::diffuse_convolve(job.sh_in.empty() ? tool.input() : none, tool.output(), job);
         if (job.sh_in.empty())
-            tool.note(std::string("input layout ") + texkit::name_of(env::layout_names, r.input_layout) + ", "
+            tool.note(std::string("input layout ")
+                      + texkit::name_of(env::layout_names, r.input_layout) + ", "
                       + std::to_string(r.texels) + " texels");
     });
 }

@@ -10,31 +10,36 @@ int main(int argc, char** argv)
                            "Turn a latitude-longitude environment map (or any layout "
                            "cube2latlong reads) into a cube map, each texel the "
                            "solid-angle average of the input over it.");
-    CLI::App& app = tool.app();
+    CLI::App& app      = tool.app();
     std::string layout = "vstrip", input_layout = "auto";
     env::SharedOptions shared;
     env::EnvJob job;
     app.add_option("--layout", layout,
                    "Output layout: vstrip (OpenEXR's 1x6), hstrip, 3x2, hcross, vcross; "
                    "an output name with % writes six face files")
-        ->type_name("L")->capture_default_str();
+        ->type_name("L")
+        ->capture_default_str();
     app.add_option("--input-layout", input_layout,
                    "Input layout: auto, latlong, or any cube or probe layout")
-        ->type_name("L")->capture_default_str();
+        ->type_name("L")
+        ->capture_default_str();
     app.add_option("--size", job.face_size, "Face size N (default: input width / 4)")
-        ->type_name("N")->check(texkit::cli::number_in(1, 32768, true));
+        ->type_name("N")
+        ->check(texkit::cli::number_in(1, 32768, true));
     env::add_shared_options(app, shared, job,
                             "Input lat-long projection: equirect or cylindrical (equal-area)");
     return tool.run(argc, argv, [&] {
-        job.out_layout    = texkit::parse_named(env::layout_names, layout, "--layout");
-        job.in_layout     = texkit::parse_named(env::layout_names, input_layout, "--input-layout");
-        job.convention    = texkit::parse_named(env::convention_names, shared.convention, "--convention");
-        job.in_projection = texkit::parse_named(env::projection_names, shared.projection, "--projection");
+        job.out_layout = texkit::parse_named(env::layout_names, layout, "--layout");
+        job.in_layout  = texkit::parse_named(env::layout_names, input_layout, "--input-layout");
+        job.convention =
+            texkit::parse_named(env::convention_names, shared.convention, "--convention");
+        job.in_projection =
+            texkit::parse_named(env::projection_names, shared.projection, "--projection");
         if (!env::is_cube(job.out_layout))
             throw texkit::usage_error("--layout must be a cube layout (vstrip, hstrip, "
                                       "3x2, hcross, vcross, faces)");
-        job.read  = tool.read_options(false);
-        job.write = tool.write_options();
+        job.read     = tool.read_options(false);
+        job.write    = tool.write_options();
         job.progress = tool.progress();
         tool.note(env::describe(env::convert_environment(tool.input(), tool.output(), job)));
     });

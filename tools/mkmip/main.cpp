@@ -5,33 +5,36 @@
 
 int main(int argc, char** argv)
 {
-    texkit::cli::Tool tool("mkmip",
-                           "Build a pre-filtered MIP-map texture (every level down "
-                           "to 1x1) that renderers and OIIO's TextureSystem read.");
-    CLI::App& app = tool.app();
+    texkit::cli::Tool tool("mkmip", "Build a pre-filtered MIP-map texture (every level down "
+                                    "to 1x1) that renderers and OIIO's TextureSystem read.");
+    CLI::App& app      = tool.app();
     std::string filter = "box", layout = "mip";
     texkit::cli::WrapOptions wrap;
     wrap.both = "clamp";
     std::vector<int> tile;
     texkit::MipTextureOptions o;
     app.add_option("--filter", filter,
-                   "Downsampling filter: box (exact area average), triangle, "
-                   "lanczos3, kaiser, mitchell, catmull-rom")
-        ->type_name("NAME")->capture_default_str();
+                   "Downsampling filter: " + texkit::choices(texkit::filter_names)
+                       + " (box: the exact area average)")
+        ->type_name("NAME")
+        ->capture_default_str();
     texkit::cli::add_wrap_options(app, wrap,
                                   "Border handling of wider filters, both axes: black, "
                                   "clamp, periodic, mirror; also stored as the texture's "
                                   "wrap mode");
     app.add_option("--tile", tile, "Tile size in texels, 1 to 4096 each (default 64 64)")
         // expected(1, 2), checked below: CLI11 prints "W H x 2" for expected(2).
-        ->type_name("W H")->expected(1, 2)->check(texkit::cli::number_in(1, 4096, true));
+        ->type_name("W H")
+        ->expected(1, 2)
+        ->check(texkit::cli::number_in(1, 4096, true));
     app.add_flag("--linear", o.linear,
                  "Store linear light, even for sRGB inputs (default: the input's "
                  "encoding)");
     app.add_option("--layout", layout,
                    "mip (a multi-level texture file) or williams (one image in "
                    "Williams' 1983 packed layout)")
-        ->type_name("NAME")->capture_default_str();
+        ->type_name("NAME")
+        ->capture_default_str();
     app.add_option("--levels", o.levels_pattern,
                    "Also write each level to its own file; '#' in PATTERN "
                    "becomes the level number")
@@ -51,13 +54,13 @@ int main(int argc, char** argv)
         ->type_name("ENC");
 
     return tool.run(argc, argv, [&] {
-        o.read                = tool.read_options(false);
-        o.write               = tool.write_options();
-        o.pyramid.filter      = texkit::parse_named(texkit::filter_names, filter, "--filter");
-        o.pyramid.wrap        = wrap.resolve(texkit::Wrap::clamp);
-        o.wrap_given          = app.count("--wrap") + app.count("--swrap") + app.count("--twrap") > 0;
-        o.pyramid.progress    = tool.progress();
-        o.notes               = tool.notes();
+        o.read           = tool.read_options(false);
+        o.write          = tool.write_options();
+        o.pyramid.filter = texkit::parse_named(texkit::filter_names, filter, "--filter");
+        o.pyramid.wrap   = wrap.resolve(texkit::Wrap::clamp);
+        o.wrap_given = app.count("--wrap") + app.count("--swrap") + app.count("--twrap") > 0;
+        o.pyramid.progress = tool.progress();
+        o.notes            = tool.notes();
         if (layout != "mip" && layout != "williams")
             throw texkit::usage_error("unknown --layout '" + layout
                                       + "' (use mip or williams)");

@@ -6,17 +6,17 @@
 
 int main(int argc, char** argv)
 {
-    texkit::cli::Tool tool("mksat",
-                           "Build a summed-area table: S(x,y) = the sum of all "
-                           "texels at or above-left of (x,y), per channel.");
+    texkit::cli::Tool tool("mksat", "Build a summed-area table: S(x,y) = the sum of all "
+                                    "texels at or above-left of (x,y), per channel.");
     CLI::App& app = tool.app();
     texkit::SatJob job;
     bool verify = false;
-    app.add_option("--type", job.type_name,
+    std::string type, offset;
+    app.add_option("--type", type,
                    "uint32 (exact, wrap-around; default for 8/16-bit input), "
                    "float (default for float input) or double (TIFF only)")
         ->type_name("TYPE");
-    app.add_option("--offset", job.offset,
+    app.add_option("--offset", offset,
                    "none, or mean: subtract each channel's mean first and store it "
                    "as texkit:sat_offset (default for float tables; EXR only)")
         ->type_name("MODE");
@@ -29,8 +29,15 @@ int main(int argc, char** argv)
         job.read         = tool.read_options(true);
         job.write        = tool.write_options();
         job.verify_boxes = verify ? 10000 : 0;
-        job.progress     = tool.progress();
-        job.notes        = tool.notes();
+        // Both checked before the input is read.
+        if (!type.empty())
+            job.type = texkit::parse_named(texkit::sat_type_names, type, "--type");
+        static constexpr texkit::Named<bool> offsets[] = { { "none", false },
+                                                           { "mean", true } };
+        if (!offset.empty())
+            job.offset_mean = texkit::parse_named(offsets, offset, "--offset");
+        job.progress       = tool.progress();
+        job.notes          = tool.notes();
         texkit::SatCheck c = texkit::make_sat(tool.input(), tool.output(), job);
         if (verify) {
             char buf[160];

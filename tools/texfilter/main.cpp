@@ -13,12 +13,12 @@ namespace {
 std::string per_pixel(const texkit::tf::RenderStats& s, int pixels)
 {
     char buf[96];
-    std::snprintf(buf, sizeof buf, "%.3g us/pixel, %.1f reads/pixel",
-                  s.seconds * 1e6 / pixels, s.reads_per_pixel);
+    std::snprintf(buf, sizeof buf, "%.3g us/pixel, %.1f reads/pixel", s.seconds * 1e6 / pixels,
+                  s.reads_per_pixel);
     return buf;
 }
 
-}  // namespace
+} // namespace
 
 int main(int argc, char** argv)
 {
@@ -29,13 +29,13 @@ int main(int argc, char** argv)
                            "exact area-weighted reference.");
     CLI::App& app = tool.app();
     std::string quad, size, filter = "ewa", scene = "plane", camera, lod = "williams",
-                reference;
+                            reference;
     texkit::cli::WrapOptions wrap;
     bool stats = false;
     tf::TexFilterJob job;
-    app.add_option("--filter", filter,
-                   "point, bilinear, box, mip-nearest, trilinear, sat, aniso, ewa or exact")
-        ->type_name("NAME")->capture_default_str();
+    app.add_option("--filter", filter, texkit::choices(tf::filter_kind_names))
+        ->type_name("NAME")
+        ->capture_default_str();
     app.add_option("--quad", quad,
                    "Where the texture's corners (0,0) (w,0) (0,h) (w,h) land in the "
                    "output, in pixels: X0,Y0,X1,Y1,X2,Y2,X3,Y3")
@@ -43,7 +43,8 @@ int main(int argc, char** argv)
     app.add_option("--scene", scene,
                    "plane: a camera over an infinite textured ground plane (the "
                    "default warp)")
-        ->type_name("NAME")->capture_default_str();
+        ->type_name("NAME")
+        ->capture_default_str();
     app.add_option("--camera", camera,
                    "For --scene plane: HEIGHT,TILT,FOV (height in texture widths, "
                    "degrees below the horizon, vertical field of view; default "
@@ -53,8 +54,7 @@ int main(int argc, char** argv)
                    "Per-pixel texture coordinates (u,v in [0,1], v up) from a render's "
                    "UV pass; the output has its size")
         ->type_name("FILE");
-    app.add_option("--size", size, "Output size (default: the texture's)")
-        ->type_name("WxH");
+    app.add_option("--size", size, "Output size (default: the texture's)")->type_name("WxH");
     texkit::cli::add_wrap_options(app, wrap,
                                   "Outside the texture: black, clamp, periodic (the plane "
                                   "tiles to the horizon) or mirror; default black for "
@@ -63,10 +63,13 @@ int main(int argc, char** argv)
                    "MIP level for mip-nearest and trilinear: williams (longer "
                    "derivative vector), pbrt (2 x largest component) or oiio (largest "
                    "component)")
-        ->type_name("C")->capture_default_str();
+        ->type_name("C")
+        ->capture_default_str();
     app.add_option("--max-aniso", job.render.max_aniso,
                    "Largest anisotropy of aniso (probes) and ewa (ellipse clamp)")
-        ->type_name("N")->check(texkit::cli::number_in(1, 256, true))->capture_default_str();
+        ->type_name("N")
+        ->check(texkit::cli::number_in(1, 256, true))
+        ->capture_default_str();
     app.add_option("--sat", job.sat_file,
                    "For --filter sat: mksat's float table of this texture instead of "
                    "building one")
@@ -81,17 +84,18 @@ int main(int argc, char** argv)
                    "Also write result | reference | error heat map side by side")
         ->type_name("FILE");
     return tool.run(argc, argv, [&] {
-        job.read  = tool.read_options(false);
-        job.write = tool.write_options();
+        job.read          = tool.read_options(false);
+        job.write         = tool.write_options();
         job.render.filter = texkit::parse_named(tf::filter_kind_names, filter, "--filter");
-        job.render.lod    = texkit::parse_named(tf::lod_convention_names, lod, "--lod-convention");
+        job.render.lod = texkit::parse_named(tf::lod_convention_names, lod, "--lod-convention");
         if (scene != "plane")
             throw texkit::usage_error("unknown --scene '" + scene + "' (use plane)");
         int warps = !quad.empty() + !job.uvmap.empty();
         if (warps > 1)
             throw texkit::usage_error("give one warp: --quad or --uvmap");
         if (!camera.empty() && warps)
-            throw texkit::usage_error("--camera is for --scene plane, not with --quad or --uvmap");
+            throw texkit::usage_error(
+                "--camera is for --scene plane, not with --quad or --uvmap");
         if (!quad.empty()) {
             std::vector<double> q = texkit::cli::parse_numbers("--quad", quad, 8, -1e9, 1e9,
                                                                "X0,Y0,X1,Y1,X2,Y2,X3,Y3");
@@ -100,8 +104,8 @@ int main(int argc, char** argv)
             job.have_quad = true;
         }
         if (!camera.empty()) {
-            std::vector<double> c = texkit::cli::parse_numbers("--camera", camera, 3, -1e9, 1e9,
-                                                               "HEIGHT,TILT,FOV");
+            std::vector<double> c =
+                texkit::cli::parse_numbers("--camera", camera, 3, -1e9, 1e9, "HEIGHT,TILT,FOV");
             job.camera = { c[0], c[1], c[2] };
         }
         if (!size.empty()) {
@@ -121,10 +125,12 @@ int main(int argc, char** argv)
         job.progress = tool.progress();
         tool.note("filter " + filter + " (LOD " + lod + ", max anisotropy "
                   + std::to_string(job.render.max_aniso) + "), warp "
-                  + (job.have_quad        ? "--quad " + quad
-                     : !job.uvmap.empty() ? "--uvmap " + job.uvmap
-                                          : "plane camera " + (camera.empty() ? "0.1,20,60" : camera))
-                  + ", wrap " + texkit::name_of(texkit::wrap_names, job.wrap.s) + "," + texkit::name_of(texkit::wrap_names, job.wrap.t)
+                  + (job.have_quad ? "--quad " + quad
+                     : !job.uvmap.empty()
+                         ? "--uvmap " + job.uvmap
+                         : "plane camera " + (camera.empty() ? "0.1,20,60" : camera))
+                  + ", wrap " + texkit::name_of(texkit::wrap_names, job.wrap.s) + ","
+                  + texkit::name_of(texkit::wrap_names, job.wrap.t)
                   + (job.reference.empty() ? "" : ", reference " + job.reference));
         tf::TexFilterReport r = tf::texfilter(tool.input(), tool.output(), job);
         if (stats) {

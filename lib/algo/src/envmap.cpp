@@ -1,10 +1,10 @@
-#include "texkit/core/limits.h"
 #include "texkit/algo/envmap.h"
 
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
 
+#include "texkit/core/limits.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
 
@@ -14,9 +14,8 @@ const char* const face_names[6] = { "+X", "-X", "+Y", "-Y", "+Z", "-Z" };
 
 namespace {
 
-
-constexpr Vec3 px{ 1, 0, 0 }, nx{ -1, 0, 0 }, py{ 0, 1, 0 }, ny{ 0, -1, 0 },
-    pz{ 0, 0, 1 }, nz{ 0, 0, -1 };
+constexpr Vec3 px { 1, 0, 0 }, nx { -1, 0, 0 }, py { 0, 1, 0 }, ny { 0, -1, 0 }, pz { 0, 0, 1 },
+    nz { 0, 0, -1 };
 
 int axis_index(Vec3 a)
 {
@@ -32,12 +31,12 @@ CubeFrame make_frame(const FaceFrame (&faces)[6], Vec3 front, Vec3 right, Vec3 u
 {
     CubeFrame cf;
     for (int f = 0; f < 6; ++f) {
-        cf.face[f]                             = faces[f];
+        cf.face[f]                                   = faces[f];
         cf.face_of_axis[axis_index(faces[f].centre)] = f;
     }
-    cf.front = front;
-    cf.right = right;
-    cf.up    = up;
+    cf.front            = front;
+    cf.right            = right;
+    cf.up               = up;
     cf.centres_on_edges = centres_on_edges;
     return cf;
 }
@@ -57,7 +56,7 @@ const FaceFrame gl_faces[6] = {
 const CubeFrame openexr_frame = make_frame(openexr_faces, nz, px, py, true);
 const CubeFrame gl_frame      = make_frame(gl_faces, pz, nx, py, false);
 
-}  // namespace
+} // namespace
 
 bool is_cube(Layout l)
 {
@@ -65,7 +64,10 @@ bool is_cube(Layout l)
            || l == Layout::hcross || l == Layout::vcross || l == Layout::faces;
 }
 
-bool is_probe(Layout l) { return l == Layout::angular || l == Layout::mirrorball; }
+bool is_probe(Layout l)
+{
+    return l == Layout::angular || l == Layout::mirrorball;
+}
 
 const CubeFrame& cube_frame(Convention c)
 {
@@ -76,14 +78,11 @@ double face_solid_angle(double a0, double b0, double a1, double b1)
 {
     // The solid angle of [0,a] x [0,b] on the plane at distance 1 is
     // atan(ab / sqrt(a^2 + b^2 + 1)); rectangles by inclusion-exclusion.
-    auto F = [](double a, double b) {
-        return std::atan2(a * b, std::sqrt(a * a + b * b + 1));
-    };
+    auto F = [](double a, double b) { return std::atan2(a * b, std::sqrt(a * a + b * b + 1)); };
     return F(a1, b1) - F(a0, b1) - F(a1, b0) + F(a0, b0);
 }
 
-double latlong_texel_solid_angle(Projection p, const TexelGrid& gu, const TexelGrid& gv,
-                                 int y)
+double latlong_texel_solid_angle(Projection p, const TexelGrid& gu, const TexelGrid& gv, int y)
 {
     double du = 1.0 / gu.span;
     double v0 = std::max(0.0, (y - 0.5 + gv.offset) / gv.span);
@@ -100,8 +99,8 @@ Vec3 probe_direction(const CubeFrame& cf, Layout probe, float a, float b)
     if (probe == Layout::mirrorball) {
         // Normal n = a R + b U + c B; the view ray along `front` reflects
         // to front - 2 (front . n) n = front + 2 c n.
-        float c  = std::sqrt(std::max(0.0f, 1 - r2));
-        Vec3 n   = a * cf.right + b * cf.up + c * back;
+        float c = std::sqrt(std::max(0.0f, 1 - r2));
+        Vec3 n  = a * cf.right + b * cf.up + c * back;
         return cf.front + (2 * c) * n;
     }
     float r = std::sqrt(r2);
@@ -118,7 +117,7 @@ void direction_to_probe(const CubeFrame& cf, Layout probe, Vec3 d, float& a, flo
     if (probe == Layout::mirrorball) {
         // The normal halfway between the reversed view ray and d.
         Vec3 n = d - cf.front;
-        if (dot(n, n) < 1e-12f) {  // straight ahead: the rim, any point
+        if (dot(n, n) < 1e-12f) { // straight ahead: the rim, any point
             a = 1;
             b = 0;
             return;
@@ -156,7 +155,7 @@ CubeLayout cube_layout(Layout l, Convention c)
         cl.rot180[f] = rot;
     };
     const CubeFrame& cf = cube_frame(c);
-    auto role = [&](Vec3 v) { return cf.face_of_axis[axis_index(v)]; };
+    auto role           = [&](Vec3 v) { return cf.face_of_axis[axis_index(v)]; };
     int front = role(cf.front), back = role(-1.0f * cf.front);
     int right = role(cf.right), left = role(-1.0f * cf.right);
     int up = role(cf.up), down = role(-1.0f * cf.up);
@@ -189,7 +188,7 @@ CubeLayout cube_layout(Layout l, Convention c)
         else
             place(back, 1, 3, true);
         break;
-    default:  // vstrip, faces
+    default: // vstrip, faces
         cl.cols = 1;
         cl.rows = 6;
         break;
@@ -222,9 +221,9 @@ std::string layout_size_problem(Layout l, int w, int h)
     if (w % cl.cols == 0 && long(w / cl.cols) * cl.rows == h)
         return "";
     long n = std::max(1, h / cl.rows);
-    return std::string("a ") + name_of(layout_names, l) + " cube map is " + std::to_string(cl.cols)
-           + "x" + std::to_string(cl.rows) + " square faces (" + sz(n * cl.cols, n * cl.rows)
-           + ")";
+    return std::string("a ") + name_of(layout_names, l) + " cube map is "
+           + std::to_string(cl.cols) + "x" + std::to_string(cl.rows) + " square faces ("
+           + sz(n * cl.cols, n * cl.rows) + ")";
 }
 
 Layout detect_layout(const Image& header, Layout forced, const std::string& file)
@@ -239,12 +238,12 @@ Layout detect_layout(const Image& header, Layout forced, const std::string& file
     }
     auto env = header.metadata.ints.find("envmap");
     if (env != header.metadata.ints.end()) {
-        Layout l = env->second == 0 ? Layout::latlong : Layout::vstrip;
+        Layout l      = env->second == 0 ? Layout::latlong : Layout::vstrip;
         std::string p = layout_size_problem(l, w, h);
         if (!p.empty())
-            throw Error(file, "the envmap attribute says " + std::string(name_of(layout_names, l))
-                                  + " but the image is " + std::to_string(w) + "x"
-                                  + std::to_string(h) + ": " + p
+            throw Error(file, "the envmap attribute says "
+                                  + std::string(name_of(layout_names, l)) + " but the image is "
+                                  + std::to_string(w) + "x" + std::to_string(h) + ": " + p
                                   + "; use " + option("input-layout") + " to say what it is");
         return l;
     }
@@ -254,7 +253,9 @@ Layout detect_layout(const Image& header, Layout forced, const std::string& file
             return l;
     if (w == h)
         throw Error(file, "a square image could be an angular map or a mirror ball; "
-                          "say which with " + option("input-layout") + " angular or " + option("input-layout") + " mirrorball");
+                          "say which with "
+                              + option("input-layout") + " angular or " + option("input-layout")
+                              + " mirrorball");
     std::string sizes;
     for (Layout l : { Layout::latlong, Layout::vstrip, Layout::hstrip, Layout::grid3x2,
                       Layout::hcross, Layout::vcross })
@@ -269,7 +270,8 @@ namespace {
 
 // Bilinear lookup at padded-texel position (x, y) (centres at +0.5), the
 // taps clamped into the image. NC: channels, or 0 for img.channels.
-template<int NC> [[gnu::always_inline]] inline void bilinear(const Image& img, float x, float y, float* out)
+template <int NC>
+[[gnu::always_inline]] inline void bilinear(const Image& img, float x, float y, float* out)
 {
     const int nc = NC > 0 ? NC : img.channels;
     float fx = std::max(0.0f, x - 0.5f), fy = std::max(0.0f, y - 0.5f);
@@ -286,8 +288,8 @@ template<int NC> [[gnu::always_inline]] inline void bilinear(const Image& img, f
 // times the texel's area (da db = 4 / (w h), a and b in [-1, 1]):
 // dw = pi sin(pi r) / r da db for the angular map, 4 da db for the mirror
 // ball; 0 outside the disc.
-double probe_texel_solid_angle(Layout l, const TexelGrid& gu, const TexelGrid& gv, int w,
-                               int h, int x, int y)
+double probe_texel_solid_angle(Layout l, const TexelGrid& gu, const TexelGrid& gv, int w, int h,
+                               int x, int y)
 {
     double a = 2.0 * gu.param(x) - 1, b = 1 - 2.0 * gv.param(y);
     double r = std::sqrt(a * a + b * b), dadb = 4.0 / (double(w) * h);
@@ -309,12 +311,13 @@ Image padded_copy(const Image& img, int x0, int y0, int w, int h, bool rot = fal
             continue;
         }
         for (int x = 0; x < w; ++x)
-            std::copy_n(img.at(x0 + w - 1 - x, y0 + h - 1 - y), img.channels, p.at(x + 1, y + 1));
+            std::copy_n(img.at(x0 + w - 1 - x, y0 + h - 1 - y), img.channels,
+                        p.at(x + 1, y + 1));
     }
     return p;
 }
 
-}  // namespace
+} // namespace
 
 Environment::Environment(std::vector<Image> images, Layout layout, Convention conv,
                          Projection proj, const std::string& file)
@@ -322,8 +325,8 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
 {
     if (images.empty())
         throw Error(file, "no image");
-    proto_    = like(images[0], 0, 0);
-    proto_.metadata.ints.erase("envmap");  // the input's layout, not a render's
+    proto_ = like(images[0], 0, 0);
+    proto_.metadata.ints.erase("envmap"); // the input's layout, not a render's
     channels_ = images[0].channels;
     if (channels_ < 1 || channels_ > max_channels)
         throw Error(file, "an environment map needs 1 to " + std::to_string(max_channels)
@@ -338,13 +341,13 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
             CubeLayout cl = cube_layout(layout, conv);
             int n         = images[0].width / cl.cols;
             for (int f = 0; f < 6; ++f)
-                padded_.push_back(padded_copy(images[0], cl.col[f] * n, cl.row[f] * n, n, n,
-                                              cl.rot180[f]));
+                padded_.push_back(
+                    padded_copy(images[0], cl.col[f] * n, cl.row[f] * n, n, n, cl.rot180[f]));
         }
-        size_    = padded_[0].width - 2;
-        height_  = size_;
+        size_   = padded_[0].width - 2;
+        height_ = size_;
         gu_ = gv_ = texel_grid(frame_->centres_on_edges, size_);
-        density_ = gu_.span / 2.0;
+        density_  = gu_.span / 2.0;
         // Each border texel: the neighbouring face's value in the direction
         // of the border texel's centre, so lookups blend across edges.
         const int n = size_;
@@ -358,7 +361,7 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
                     int g;
                     float s, t;
                     direction_to_face(*frame_, d, g, s, t);
-                    const Image& src = padded_[std::size_t(g)];  // its interior
+                    const Image& src = padded_[std::size_t(g)]; // its interior
                     int sx = std::max(0, std::min(n - 1, int(std::lround(gu_.position(s)))));
                     int sy = std::max(0, std::min(n - 1, int(std::lround(gv_.position(t)))));
                     std::copy_n(src.at(sx + 1, sy + 1), channels_, p.at(x + 1, y + 1));
@@ -382,12 +385,12 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
             std::copy_n(img.at(across, 0), nc, p.at(x + 1, 0));
             std::copy_n(img.at(across, h - 1), nc, p.at(x + 1, h + 1));
         }
-        for (int y = 0; y < h + 2; ++y) {  // the wrap column, both sides
+        for (int y = 0; y < h + 2; ++y) { // the wrap column, both sides
             std::copy_n(p.at(w, y), nc, p.at(0, y));
             std::copy_n(p.at(1, y), nc, p.at(w + 1, y));
         }
-    } else {  // probes: clamp
-        density_ = layout == Layout::angular ? w / (2 * M_PI) : w / 4.0;
+    } else { // probes: clamp
+        density_   = layout == Layout::angular ? w / (2 * M_PI) : w / 4.0;
         double sum = 0;
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x)
@@ -405,14 +408,14 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
     padded_.push_back(std::move(p));
 }
 
-template<int NC> void Environment::sample_fixed(Vec3 d, float* out) const
+template <int NC> void Environment::sample_fixed(Vec3 d, float* out) const
 {
     if (padded_.size() == 6) {
         int f;
         float s, t;
         direction_to_face(*frame_, d, f, s, t);
-        bilinear<NC>(padded_[std::size_t(f)], gu_.position(s) + 1.5f,
-                     gv_.position(t) + 1.5f, out);
+        bilinear<NC>(padded_[std::size_t(f)], gu_.position(s) + 1.5f, gv_.position(t) + 1.5f,
+                     out);
         return;
     }
     float u, v;
@@ -427,7 +430,10 @@ template<int NC> void Environment::sample_fixed(Vec3 d, float* out) const
     bilinear<NC>(padded_[0], gu_.position(u) + 1.5f, gv_.position(v) + 1.5f, out);
 }
 
-void Environment::sample(Vec3 d, float* out) const { sample_fixed<0>(d, out); }
+void Environment::sample(Vec3 d, float* out) const
+{
+    sample_fixed<0>(d, out);
+}
 
 Environment::Texel Environment::texel(int i, int x, int y) const
 {
@@ -448,11 +454,11 @@ Environment::Texel Environment::texel(int i, int x, int y) const
         return t;
     }
     if (layout_ == Layout::latlong) {
-        t.dir = normalize(latlong_direction(proj_, gu_.param(x), gv_.param(y)));
+        t.dir       = normalize(latlong_direction(proj_, gu_.param(x), gv_.param(y)));
         double band = proj_ == Projection::cylindrical
                           ? 2 * (v1 - v0)
                           : std::sin(M_PI * (0.5 - v0)) - std::sin(M_PI * (0.5 - v1));
-        t.omega = 2 * M_PI * (u1 - u0) * band;
+        t.omega     = 2 * M_PI * (u1 - u0) * band;
         return t;
     }
     float a = 2 * gu_.param(x) - 1, b = 1 - 2 * gv_.param(y);
@@ -465,7 +471,7 @@ namespace {
 
 // Calls body.template operator()<NC>() with NC the channel count when it is
 // 1, 3 or 4 (the common cases, unrolled), else 0.
-template<class Body> void with_channels(int nc, Body&& body)
+template <class Body> void with_channels(int nc, Body&& body)
 {
     switch (nc) {
     case 1: body(std::integral_constant<int, 1>()); break;
@@ -475,7 +481,7 @@ template<class Body> void with_channels(int nc, Body&& body)
     }
 }
 
-}  // namespace
+} // namespace
 
 // ---- Rendering ---------------------------------------------------------------
 
@@ -488,7 +494,8 @@ int auto_samples(const Environment& env, double out_texels_per_radian)
 // Output densities: a lat-long's at its equator, a face's at its centre.
 int latlong_samples(const Environment& env, Convention conv, int w)
 {
-    return auto_samples(env, texel_grid(cube_frame(conv).centres_on_edges, w).span / (2 * M_PI));
+    return auto_samples(env,
+                        texel_grid(cube_frame(conv).centres_on_edges, w).span / (2 * M_PI));
 }
 
 int cube_samples(const Environment& env, Convention conv, int n)
@@ -496,15 +503,15 @@ int cube_samples(const Environment& env, Convention conv, int n)
     return auto_samples(env, texel_grid(cube_frame(conv).centres_on_edges, n).span / 2.0);
 }
 
-Image render_latlong(const Environment& env, Convention conv, Projection proj, int w,
-                     int h, int samples, const Progress& progress)
+Image render_latlong(const Environment& env, Convention conv, Projection proj, int w, int h,
+                     int samples, const Progress& progress)
 {
     const TexelGrid gu = texel_grid(cube_frame(conv).centres_on_edges, w);
     const TexelGrid gv = texel_grid(cube_frame(conv).centres_on_edges, h);
     if (samples <= 0)
         samples = latlong_samples(env, conv, w);
     const int n = samples, nc = env.channels();
-    Image out   = like_for_writing(env.proto(), w, h);
+    Image out = like_for_writing(env.proto(), w, h);
     // Each texel's footprint is [i - 0.5, i + 0.5] on the grid (beyond a
     // pole it continues down the far side); sub-sample longitudes are
     // shared by all rows.
@@ -516,46 +523,51 @@ Image render_latlong(const Environment& env, Convention conv, Projection proj, i
     }
     with_channels(nc, [&](auto fixed) {
         constexpr int NC = decltype(fixed)::value;
-        parallel_for(0, h, [&](int64_t y0, int64_t y1) {
-            float acc[max_channels], s[max_channels];
-            std::vector<float> sl(n), cl(n), wt(n);
-            for (int64_t y = y0; y < y1; ++y) {
-                for (int j = 0; j < n; ++j) {
-                    float v = gv.param(float(y) - 0.5f + (j + 0.5f) / n);
-                    if (proj == Projection::equirect) {
-                        float lat = float(M_PI) * (0.5f - v);
-                        sl[j]     = std::sin(lat);
-                        cl[j]     = std::cos(lat);     // < 0 past a pole: the far side
-                        wt[j]     = std::fabs(cl[j]);  // solid angle per sub-sample
-                    } else {
-                        sl[j] = std::max(-1.0f, std::min(1.0f, 1 - 2 * v));
-                        cl[j] = std::sqrt(1 - sl[j] * sl[j]);
-                        wt[j] = 1;  // equal-area
-                    }
-                }
-                float* row = out.row(int(y));
-                for (int x = 0; x < w; ++x) {
-                    std::fill_n(acc, nc, 0.0f);
-                    float wsum = 0;
+        parallel_for(
+            0, h,
+            [&](int64_t y0, int64_t y1) {
+                float acc[max_channels], s[max_channels];
+                std::vector<float> sl(n), cl(n), wt(n);
+                for (int64_t y = y0; y < y1; ++y) {
                     for (int j = 0; j < n; ++j) {
-                        for (int i = 0; i < n; ++i) {
-                            std::size_t k = std::size_t(x) * n + i;
-                            env.sample_fixed<NC>({ slon[k] * cl[j], sl[j], clon[k] * cl[j] }, s);
-                            for (int c = 0; c < (NC > 0 ? NC : nc); ++c)
-                                acc[c] += wt[j] * s[c];
-                            wsum += wt[j];
+                        float v = gv.param(float(y) - 0.5f + (j + 0.5f) / n);
+                        if (proj == Projection::equirect) {
+                            float lat = float(M_PI) * (0.5f - v);
+                            sl[j]     = std::sin(lat);
+                            cl[j]     = std::cos(lat);    // < 0 past a pole: the far side
+                            wt[j]     = std::fabs(cl[j]); // solid angle per sub-sample
+                        } else {
+                            sl[j] = std::max(-1.0f, std::min(1.0f, 1 - 2 * v));
+                            cl[j] = std::sqrt(1 - sl[j] * sl[j]);
+                            wt[j] = 1; // equal-area
                         }
                     }
-                    float inv = wsum > 0 ? 1 / wsum : 0;
-                    if (wsum == 0) {  // a pole row with one sample: take it
-                        env.sample({ 0, sl[0], 0 }, acc);
-                        inv = 1;
+                    float* row = out.row(int(y));
+                    for (int x = 0; x < w; ++x) {
+                        std::fill_n(acc, nc, 0.0f);
+                        float wsum = 0;
+                        for (int j = 0; j < n; ++j) {
+                            for (int i = 0; i < n; ++i) {
+                                std::size_t k = std::size_t(x) * n + i;
+                                env.sample_fixed<NC>({ slon[k] * cl[j], sl[j],
+                                                       clon[k] * cl[j] },
+                                                     s);
+                                for (int c = 0; c < (NC > 0 ? NC : nc); ++c)
+                                    acc[c] += wt[j] * s[c];
+                                wsum += wt[j];
+                            }
+                        }
+                        float inv = wsum > 0 ? 1 / wsum : 0;
+                        if (wsum == 0) { // a pole row with one sample: take it
+                            env.sample({ 0, sl[0], 0 }, acc);
+                            inv = 1;
+                        }
+                        for (int c = 0; c < nc; ++c)
+                            row[std::size_t(x) * nc + c] = acc[c] * inv;
                     }
-                    for (int c = 0; c < nc; ++c)
-                        row[std::size_t(x) * nc + c] = acc[c] * inv;
                 }
-            }
-        }, 1, progress);
+            },
+            1, progress);
     });
     return out;
 }
@@ -579,32 +591,35 @@ std::vector<Image> render_cube(const Environment& env, Convention conv, int n, i
         pos[i] = g.param(i / m - 0.5f + (i % m + 0.5f) / m);
     with_channels(nc, [&](auto fixed) {
         constexpr int NC = decltype(fixed)::value;
-        parallel_for(0, int64_t(6) * n, [&](int64_t r0, int64_t r1) {
-            float acc[max_channels], s[max_channels];
-            for (int64_t r = r0; r < r1; ++r) {
-                int f = int(r / n), y = int(r % n);
-                float* row = faces[std::size_t(f)].row(y);
-                for (int x = 0; x < n; ++x) {
-                    std::fill_n(acc, nc, 0.0f);
-                    float wsum = 0;
-                    for (int j = 0; j < m; ++j) {
-                        float t = pos[std::size_t(y) * m + j], b = 2 * t - 1;
-                        for (int i = 0; i < m; ++i) {
-                            float sx = pos[std::size_t(x) * m + i], a = 2 * sx - 1;
-                            float q  = 1 + a * a + b * b;
-                            float wt = 1 / (q * std::sqrt(q));
-                            env.sample_fixed<NC>(face_direction(cf, f, sx, t), s);
-                            for (int c = 0; c < (NC > 0 ? NC : nc); ++c)
-                                acc[c] += wt * s[c];
-                            wsum += wt;
+        parallel_for(
+            0, int64_t(6) * n,
+            [&](int64_t r0, int64_t r1) {
+                float acc[max_channels], s[max_channels];
+                for (int64_t r = r0; r < r1; ++r) {
+                    int f = int(r / n), y = int(r % n);
+                    float* row = faces[std::size_t(f)].row(y);
+                    for (int x = 0; x < n; ++x) {
+                        std::fill_n(acc, nc, 0.0f);
+                        float wsum = 0;
+                        for (int j = 0; j < m; ++j) {
+                            float t = pos[std::size_t(y) * m + j], b = 2 * t - 1;
+                            for (int i = 0; i < m; ++i) {
+                                float sx = pos[std::size_t(x) * m + i], a = 2 * sx - 1;
+                                float q  = 1 + a * a + b * b;
+                                float wt = 1 / (q * std::sqrt(q));
+                                env.sample_fixed<NC>(face_direction(cf, f, sx, t), s);
+                                for (int c = 0; c < (NC > 0 ? NC : nc); ++c)
+                                    acc[c] += wt * s[c];
+                                wsum += wt;
+                            }
                         }
+                        float inv = 1 / wsum;
+                        for (int c = 0; c < nc; ++c)
+                            row[std::size_t(x) * nc + c] = acc[c] * inv;
                     }
-                    float inv = 1 / wsum;
-                    for (int c = 0; c < nc; ++c)
-                        row[std::size_t(x) * nc + c] = acc[c] * inv;
                 }
-            }
-        }, 1, progress);
+            },
+            1, progress);
     });
     return faces;
 }
@@ -615,7 +630,7 @@ Image cube_image(const std::vector<Image>& faces, Layout layout, Convention conv
 {
     CubeLayout cl = cube_layout(layout, conv);
     const int n   = faces.at(0).width;
-    Image out     = like(faces[0], n * cl.cols, n * cl.rows);  // zeros off the faces
+    Image out     = like(faces[0], n * cl.cols, n * cl.rows); // zeros off the faces
     for (int f = 0; f < 6; ++f) {
         const Image& face = faces[std::size_t(f)];
         for (int y = 0; y < n; ++y)
@@ -628,4 +643,4 @@ Image cube_image(const std::vector<Image>& faces, Layout layout, Convention conv
     return out;
 }
 
-}  // namespace texkit::env
+} // namespace texkit::env

@@ -10,7 +10,7 @@ namespace texkit::tf {
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 
 struct ExactOverlap::Impl {
-    std::vector<K::Triangle_2> fan;  // the polygon as triangles from corner 0
+    std::vector<K::Triangle_2> fan; // the polygon as triangles from corner 0
 };
 
 ExactOverlap::ExactOverlap(const Vec2* p, int n) : impl_(new Impl)
@@ -18,7 +18,7 @@ ExactOverlap::ExactOverlap(const Vec2* p, int n) : impl_(new Impl)
     K::Point_2 p0(p[0].x, p[0].y);
     for (int k = 1; k + 1 < n; ++k) {
         K::Triangle_2 t(p0, K::Point_2(p[k].x, p[k].y), K::Point_2(p[k + 1].x, p[k + 1].y));
-        if (!t.is_degenerate())  // exact predicate: zero-area triangles add nothing
+        if (!t.is_degenerate()) // exact predicate: zero-area triangles add nothing
             impl_->fan.push_back(t);
     }
 }
@@ -39,7 +39,7 @@ double polygon_area(const std::vector<K::Point_2>& pts)
     return (twice < 0 ? -twice : twice) * 0.5;
 }
 
-}  // namespace
+} // namespace
 
 double ExactOverlap::texel(long i, long j) const
 {
@@ -55,9 +55,9 @@ double ExactOverlap::texel(long i, long j) const
             area += a < 0 ? -a : a;
         } else if (const auto* pts = boost::get<std::vector<K::Point_2>>(&*hit)) {
             area += polygon_area(*pts);
-        }  // a point or a segment has no area
+        } // a point or a segment has no area
     }
     return area;
 }
 
-}  // namespace texkit::tf
+} // namespace texkit::tf

@@ -19,7 +19,7 @@ public:
     // A convex polygon of n >= 3 corners (either orientation).
     ExactOverlap(const Vec2* polygon, int n);
     ~ExactOverlap();
-    ExactOverlap(const ExactOverlap&) = delete;
+    ExactOverlap(const ExactOverlap&)            = delete;
     ExactOverlap& operator=(const ExactOverlap&) = delete;
 
     // The area of the polygon inside [i, i+1] x [j, j+1].
@@ -30,4 +30,4 @@ private:
     std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace texkit::tf
+} // namespace texkit::tf

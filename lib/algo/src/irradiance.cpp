@@ -1,4 +1,3 @@
-#include "texkit/core/limits.h"
 #include "texkit/algo/irradiance.h"
 
 #include <algorithm>
@@ -11,7 +10,7 @@
 #include <memory>
 #include <sstream>
 
-
+#include "texkit/core/limits.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
 #include "texkit/algo/pyramid.h"
@@ -38,8 +37,8 @@ void sh_basis(int order, Vec3 d, double* out)
         return k;
     }();
     const double x = d.x, y = d.y, z = d.z;
-    double re = 1, im = 0;  // (x + iy)^m
-    double pmm = 1;         // P~_mm = (2m - 1)!!
+    double re = 1, im = 0; // (x + iy)^m
+    double pmm = 1;        // P~_mm = (2m - 1)!!
     for (int m = 0; m <= order; ++m) {
         if (m > 0) {
             double r = re * x - im * y;
@@ -47,7 +46,7 @@ void sh_basis(int order, Vec3 d, double* out)
             re       = r;
             pmm *= 2 * m - 1;
         }
-        double p_prev = 0, p = pmm;  // P~_(l-1)m, P~_lm for l = m
+        double p_prev = 0, p = pmm; // P~_(l-1)m, P~_lm for l = m
         for (int l = m; l <= order; ++l) {
             if (l > m) {
                 double next = ((2 * l - 1) * z * p - (l + m - 1) * p_prev) / (l - m);
@@ -74,7 +73,7 @@ double sh_lambert(int l)
     if (l % 2)
         return 0;
     // 2 pi (-1)^(l/2 - 1) / ((l + 2)(l - 1)) * l! / (2^l ((l/2)!)^2)
-    double binom = 1;  // l! / ((l/2)!)^2 / 2^l, built up factor by factor
+    double binom = 1; // l! / ((l/2)!)^2 / 2^l, built up factor by factor
     for (int k = 1; k <= l / 2; ++k)
         binom *= double(l / 2 + k) / k / 4;
     double sign = (l / 2 - 1) % 2 ? -1 : 1;
@@ -124,7 +123,7 @@ double sh_phong(int l, double e)
     // = (e + 1) * integral_0^1 P_l(t) t^e dt, by 96-point Gauss-Legendre
     // mapped to [0, 1] (nodes computed once).
     static const Quadrature q = gauss_legendre(96);
-    double sum = 0;
+    double sum                = 0;
     for (std::size_t i = 0; i < q.x.size(); ++i) {
         double t = 0.5 * (q.x[i] + 1);
         sum += 0.5 * q.w[i] * legendre(l, t) * std::pow(t, e);
@@ -135,8 +134,8 @@ double sh_phong(int l, double e)
 ShCoefficients project_sh(const Environment& env, int order)
 {
     ShCoefficients sh;
-    sh.order    = order;
-    sh.channels = env.channels();
+    sh.order     = order;
+    sh.channels  = env.channels();
     const int nk = sh_count(order), nc = env.channels();
     sh.c.assign(std::size_t(nk) * nc, 0.0);
     // Per-row partial sums, added in row order: the same bytes for any
@@ -144,23 +143,26 @@ ShCoefficients project_sh(const Environment& env, int order)
     for (int i = 0; i < env.images(); ++i) {
         const int w = env.image_width(i), h = env.image_height(i);
         std::vector<double> rows(std::size_t(h) * nk * nc, 0.0);
-        parallel_for(0, h, [&](int64_t y0, int64_t y1) {
-            std::vector<double> y_lm(nk);
-            for (int64_t y = y0; y < y1; ++y) {
-                double* acc = &rows[std::size_t(y) * nk * nc];
-                for (int x = 0; x < w; ++x) {
-                    Environment::Texel t = env.texel(i, x, int(y));
-                    if (t.omega == 0)
-                        continue;
-                    sh_basis(order, t.dir, y_lm.data());
-                    for (int k = 0; k < nk; ++k) {
-                        double b = y_lm[k] * t.omega;
-                        for (int c = 0; c < nc; ++c)
-                            acc[k * nc + c] += b * t.value[c];
+        parallel_for(
+            0, h,
+            [&](int64_t y0, int64_t y1) {
+                std::vector<double> y_lm(nk);
+                for (int64_t y = y0; y < y1; ++y) {
+                    double* acc = &rows[std::size_t(y) * nk * nc];
+                    for (int x = 0; x < w; ++x) {
+                        Environment::Texel t = env.texel(i, x, int(y));
+                        if (t.omega == 0)
+                            continue;
+                        sh_basis(order, t.dir, y_lm.data());
+                        for (int k = 0; k < nk; ++k) {
+                            double b = y_lm[k] * t.omega;
+                            for (int c = 0; c < nc; ++c)
+                                acc[k * nc + c] += b * t.value[c];
+                        }
                     }
                 }
-            }
-        }, 4);
+            },
+            4);
         for (int y = 0; y < h; ++y)
             for (std::size_t j = 0; j < sh.c.size(); ++j)
                 sh.c[j] += rows[std::size_t(y) * nk * nc + j];
@@ -205,7 +207,8 @@ ShCoefficients parse_sh(const std::string& text, const std::string& file)
         while (ls >> x)
             v.push_back(x);
         if (!ls.eof() || v.empty())
-            throw Error(file, "line " + std::to_string(lineno) + ": expected numbers after l m");
+            throw Error(file,
+                        "line " + std::to_string(lineno) + ": expected numbers after l m");
         std::size_t k = rows.size();
         long want_l   = long(std::sqrt(double(k)));
         long want_m   = long(k) - want_l * (want_l + 1);
@@ -218,7 +221,8 @@ ShCoefficients parse_sh(const std::string& text, const std::string& file)
                                   + " values, the first line has "
                                   + std::to_string(rows[0].size()));
         if (v.size() > std::size_t(max_channels) || l > 16)
-            throw Error(file, "line " + std::to_string(lineno) + ": more than 64 values or an order above 16");
+            throw Error(file, "line " + std::to_string(lineno)
+                                  + ": more than 64 values or an order above 16");
         rows.push_back(v);
     }
     int order = int(std::sqrt(double(rows.size()))) - 1;
@@ -237,14 +241,15 @@ ShCoefficients parse_sh(const std::string& text, const std::string& file)
 
 ExactIrradiance::ExactIrradiance(const Environment& env) : channels_(env.channels())
 {
-    const int nc = channels_;
+    const int nc      = channels_;
     std::size_t total = 0;
     for (int i = 0; i < env.images(); ++i)
         total += std::size_t(env.image_width(i)) * env.image_height(i);
     // Blocks of b x b texels: about N/b^2 whole blocks plus the ~sqrt(N)/b
     // the horizon crosses, b^2 texels each, per output texel; b ~ N^(1/6)
     // balances the two.
-    const int b = std::max(4, std::min(32, int(std::lround(1.5 * std::pow(double(total), 1.0 / 6)))));
+    const int b =
+        std::max(4, std::min(32, int(std::lround(1.5 * std::pow(double(total), 1.0 / 6)))));
     for (int i = 0; i < env.images(); ++i) {
         const int w = env.image_width(i), h = env.image_height(i);
         for (int by = 0; by < h; by += b)
@@ -277,14 +282,14 @@ ExactIrradiance::ExactIrradiance(const Environment& env) : channels_(env.channel
                     moments_.resize(blk.moment);
                     continue;
                 }
-                blk.centre = normalize({ float(cx), float(cy), float(cz) });
+                blk.centre    = normalize({ float(cx), float(cy), float(cz) });
                 float min_cos = 1;
                 for (std::size_t k = blk.begin; k < blk.end; ++k)
                     min_cos = std::min(min_cos, dot(dirs_[k], blk.centre));
                 min_cos        = std::max(-1.0f, std::min(1.0f, min_cos));
                 blk.sin_radius = std::sqrt(1 - min_cos * min_cos) + 1e-5f;
                 blk.radius     = std::asin(std::min(1.0f, blk.sin_radius));
-                if (min_cos < 0)  // wider than a hemisphere: always texel by texel
+                if (min_cos < 0) // wider than a hemisphere: always texel by texel
                     blk.sin_radius = 2;
                 blocks_.push_back(blk);
             }
@@ -299,11 +304,11 @@ void ExactIrradiance::irradiance(Vec3 n, double* out) const
     const double nx = n.x, ny = n.y, nz = n.z;
     for (const Block& blk : blocks_) {
         float t = dot(n, blk.centre);
-        if (t >= blk.sin_radius) {  // all above the horizon: linear
+        if (t >= blk.sin_radius) { // all above the horizon: linear
             const double* m = &moments_[blk.moment];
             for (int c = 0; c < nc; ++c)
                 out[c] += nx * m[3 * c] + ny * m[3 * c + 1] + nz * m[3 * c + 2];
-        } else if (t > -blk.sin_radius) {  // the horizon crosses it
+        } else if (t > -blk.sin_radius) { // the horizon crosses it
             for (std::size_t k = blk.begin; k < blk.end; ++k) {
                 const Vec3& d = dirs_[k];
                 double cosine = nx * d.x + ny * d.y + nz * d.z;
@@ -321,13 +326,13 @@ void ExactIrradiance::irradiance(Vec3 n, double* out) const
 // over the texels above the horizon of r, skipping blocks whose largest
 // possible cosine gives less than 1e-12 of weight(1) (weight grows with the
 // cosine).
-template<class Weight>
+template <class Weight>
 void ExactIrradiance::lobe_sum(Vec3 r, Weight weight, double* sum, double* wsum) const
 {
     const int nc = channels_;
     for (int c = 0; c < nc; ++c)
         sum[c] = 0;
-    *wsum = 0;
+    *wsum                   = 0;
     const double negligible = 1e-12 * weight(1.0);
     for (const Block& blk : blocks_) {
         if (blk.sin_radius < 1) {
@@ -353,7 +358,8 @@ void ExactIrradiance::lobe_sum(Vec3 r, Weight weight, double* sum, double* wsum)
 void ExactIrradiance::phong(Vec3 r, double e, double* out) const
 {
     double wsum;
-    lobe_sum(r, [e](double c) { return std::pow(c, e); }, out, &wsum);
+    lobe_sum(
+        r, [e](double c) { return std::pow(c, e); }, out, &wsum);
 }
 
 void ExactIrradiance::ggx(Vec3 r, double alpha, double* out) const
@@ -361,10 +367,13 @@ void ExactIrradiance::ggx(Vec3 r, double alpha, double* out) const
     // Weight of a direction at cosine c from r: c * D(h), (n.h)^2 = (1+c)/2.
     const double a2 = alpha * alpha;
     double wsum;
-    lobe_sum(r, [a2](double c) {
-        double nh2 = 0.5 * (1 + c), q = nh2 * (a2 - 1) + 1;
-        return c * a2 / (M_PI * q * q);
-    }, out, &wsum);
+    lobe_sum(
+        r,
+        [a2](double c) {
+            double nh2 = 0.5 * (1 + c), q = nh2 * (a2 - 1) + 1;
+            return c * a2 / (M_PI * q * q);
+        },
+        out, &wsum);
     for (int c = 0; c < channels_; ++c)
         out[c] = wsum > 0 ? out[c] / wsum : 0;
 }
@@ -414,4 +423,4 @@ Image sphere_normals(int size)
     return n;
 }
 
-}  // namespace texkit::env
+} // namespace texkit::env

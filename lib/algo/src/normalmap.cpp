@@ -52,35 +52,41 @@ std::vector<double> convolve(const std::vector<double>& src, int w, int h,
     std::vector<double> dst(src.size());
     if (axis == 0) {
         std::vector<int> xi = wrapped(w, r, wrap);
-        parallel_for(0, h, [&](int64_t y0, int64_t y1) {
-            for (int64_t y = y0; y < y1; ++y) {
-                const double* row = &src[std::size_t(y) * w];
-                double* out       = &dst[std::size_t(y) * w];
-                for (int x = 0; x < w; ++x) {
-                    const int* ix = &xi[std::size_t(x) * (2 * r + 1)];
-                    double s      = 0;
-                    for (int k = 0; k <= 2 * r; ++k)
-                        s += taps[k] * row[ix[k]];
-                    out[x] = s;
+        parallel_for(
+            0, h,
+            [&](int64_t y0, int64_t y1) {
+                for (int64_t y = y0; y < y1; ++y) {
+                    const double* row = &src[std::size_t(y) * w];
+                    double* out       = &dst[std::size_t(y) * w];
+                    for (int x = 0; x < w; ++x) {
+                        const int* ix = &xi[std::size_t(x) * (2 * r + 1)];
+                        double s      = 0;
+                        for (int k = 0; k <= 2 * r; ++k)
+                            s += taps[k] * row[ix[k]];
+                        out[x] = s;
+                    }
                 }
-            }
-        }, 8);
+            },
+            8);
     } else {
         std::vector<int> yi = wrapped(h, r, wrap);
-        parallel_for(0, h, [&](int64_t y0, int64_t y1) {
-            for (int64_t y = y0; y < y1; ++y) {
-                double* out   = &dst[std::size_t(y) * w];
-                const int* iy = &yi[std::size_t(y) * (2 * r + 1)];
-                for (int x = 0; x < w; ++x)
-                    out[x] = 0;
-                for (int k = 0; k <= 2 * r; ++k) {
-                    const double* row = &src[std::size_t(iy[k]) * w];
-                    const double t    = taps[k];
+        parallel_for(
+            0, h,
+            [&](int64_t y0, int64_t y1) {
+                for (int64_t y = y0; y < y1; ++y) {
+                    double* out   = &dst[std::size_t(y) * w];
+                    const int* iy = &yi[std::size_t(y) * (2 * r + 1)];
                     for (int x = 0; x < w; ++x)
-                        out[x] += t * row[x];
+                        out[x] = 0;
+                    for (int k = 0; k <= 2 * r; ++k) {
+                        const double* row = &src[std::size_t(iy[k]) * w];
+                        const double t    = taps[k];
+                        for (int x = 0; x < w; ++x)
+                            out[x] += t * row[x];
+                    }
                 }
-            }
-        }, 8);
+            },
+            8);
     }
     return dst;
 }
@@ -91,7 +97,7 @@ void check_wrap(Wrap2D w)
         throw usage_error("height maps wrap by clamp, periodic or mirror, not black");
 }
 
-}  // namespace
+} // namespace
 
 Image extract_height(const Image& img, HeightChannel ch)
 {
@@ -107,32 +113,34 @@ Image extract_height(const Image& img, HeightChannel ch)
     default: break;
     }
     if ((ch == HeightChannel::luminance || ch == HeightChannel::average) && nc < 3)
-        throw usage_error(option("channel") + " " + std::string(ch == HeightChannel::luminance
-                                                         ? "luminance"
-                                                         : "average")
-                          + " needs 3 channels; the image has "
-                          + std::to_string(nc) + " (use " + option("channel") + " r)");
+        throw usage_error(
+            option("channel") + " "
+            + std::string(ch == HeightChannel::luminance ? "luminance" : "average")
+            + " needs 3 channels; the image has " + std::to_string(nc) + " (use "
+            + option("channel") + " r)");
     if ((ch != HeightChannel::luminance && ch != HeightChannel::average)
         && (single < 0 || single >= nc))
-        throw usage_error("the image has no such channel (it has "
-                          + std::to_string(nc) + ")");
+        throw usage_error("the image has no such channel (it has " + std::to_string(nc) + ")");
     Image h(img.width, img.height, 1);
     h.colorspace    = "data";
     h.source_format = img.source_format;
-    parallel_for(0, img.height, [&](int64_t y0, int64_t y1) {
-        for (int64_t y = y0; y < y1; ++y)
-            for (int x = 0; x < img.width; ++x) {
-                const float* p = img.at(x, int(y));
-                float v;
-                if (ch == HeightChannel::luminance)
-                    v = float(0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]);
-                else if (ch == HeightChannel::average)
-                    v = float((double(p[0]) + p[1] + p[2]) / 3.0);
-                else
-                    v = p[single];
-                *h.at(x, int(y)) = v;
-            }
-    }, 16);
+    parallel_for(
+        0, img.height,
+        [&](int64_t y0, int64_t y1) {
+            for (int64_t y = y0; y < y1; ++y)
+                for (int x = 0; x < img.width; ++x) {
+                    const float* p = img.at(x, int(y));
+                    float v;
+                    if (ch == HeightChannel::luminance)
+                        v = float(0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]);
+                    else if (ch == HeightChannel::average)
+                        v = float((double(p[0]) + p[1] + p[2]) / 3.0);
+                    else
+                        v = p[single];
+                    *h.at(x, int(y)) = v;
+                }
+        },
+        16);
     return h;
 }
 
@@ -146,8 +154,7 @@ public:
         : h_(height), k_(kernel_taps(kernel)),
           r_(int(std::max(k_.diff.size(), k_.smooth.size()) / 2)),
           xi_(wrapped(height.width, r_, wrap.s)), yi_(wrapped(height.height, r_, wrap.t))
-    {
-    }
+    {}
     // dx, dy: width floats each, for row y (dy down the rows).
     void row(int y, std::vector<double>& dx, std::vector<double>& dy) const
     {
@@ -163,7 +170,7 @@ public:
             if (ws == 0.0 && wd == 0.0)
                 continue;
             const float* row = h_.row(iy[j + r_]);
-            if (ws != 0.0) {  // dx += ws * (row convolved with diff along x)
+            if (ws != 0.0) { // dx += ws * (row convolved with diff along x)
                 for (int x = 0; x < w; ++x) {
                     const int* ix = &xi_[std::size_t(x) * n];
                     double s      = 0;
@@ -172,7 +179,7 @@ public:
                     dx[x] += ws * s;
                 }
             }
-            if (wd != 0.0) {  // dy += wd * (row smoothed along x)
+            if (wd != 0.0) { // dy += wd * (row smoothed along x)
                 for (int x = 0; x < w; ++x) {
                     const int* ix = &xi_[std::size_t(x) * n];
                     double s      = 0;
@@ -200,33 +207,35 @@ const Image& height_of(const Image& img, HeightChannel ch, Image& storage)
     return storage;
 }
 
-}  // namespace
+} // namespace
 
 Image height_gradient(const Image& height, Kernel kernel, Wrap2D wrap)
 {
     check_wrap(wrap);
     RowGradient grad(height, kernel, wrap);
-    const int w = height.width;
-    Image g     = image_for_writing(w, height.height, 2);
+    const int w     = height.width;
+    Image g         = image_for_writing(w, height.height, 2);
     g.channel_names = { "dhdx", "dhdy" };
     g.alpha_channel = -1;
     g.colorspace    = "data";
-    parallel_for(0, height.height, [&](int64_t y0, int64_t y1) {
-        std::vector<double> dx(w), dy(w);
-        for (int64_t y = y0; y < y1; ++y) {
-            grad.row(int(y), dx, dy);
-            float* out = g.row(int(y));
-            for (int x = 0; x < w; ++x) {
-                out[2 * x]     = float(dx[x]);
-                out[2 * x + 1] = float(dy[x]);
+    parallel_for(
+        0, height.height,
+        [&](int64_t y0, int64_t y1) {
+            std::vector<double> dx(w), dy(w);
+            for (int64_t y = y0; y < y1; ++y) {
+                grad.row(int(y), dx, dy);
+                float* out = g.row(int(y));
+                for (int x = 0; x < w; ++x) {
+                    out[2 * x]     = float(dx[x]);
+                    out[2 * x + 1] = float(dy[x]);
+                }
             }
-        }
-    }, 8);
+        },
+        8);
     return g;
 }
 
-Image height_to_normals(const Image& img, const HeightToNormal& o, bool unorm,
-                        bool two_channel)
+Image height_to_normals(const Image& img, const HeightToNormal& o, bool unorm, bool two_channel)
 {
     check_wrap(o.wrap);
     Image storage;
@@ -234,31 +243,34 @@ Image height_to_normals(const Image& img, const HeightToNormal& o, bool unorm,
     RowGradient grad(height, o.kernel, o.wrap);
     const double s = o.invert ? -o.scale : o.scale;
     // y down the rows: dB/dy_up = -dB/dy_down, so OpenGL's n_y = +s dB/dy_down.
-    const double gy  = o.convention == NormalConvention::opengl ? 1.0 : -1.0;
-    const int nc     = two_channel ? 2 : 3;
-    const double a   = unorm ? 0.5 : 1.0, b = unorm ? 0.5 : 0.0;
-    Image n          = image_for_writing(img.width, img.height, nc);
-    n.channel_names  = two_channel ? std::vector<std::string>{ "R", "G" }
-                                   : std::vector<std::string>{ "R", "G", "B" };
-    n.alpha_channel  = -1;
-    n.colorspace     = "data";
-    n.source_format  = img.source_format;
-    const int w      = img.width;
-    parallel_for(0, img.height, [&](int64_t y0, int64_t y1) {
-        std::vector<double> dx(w), dy(w);
-        for (int64_t y = y0; y < y1; ++y) {
-            grad.row(int(y), dx, dy);
-            float* out = n.row(int(y));
-            for (int x = 0; x < w; ++x) {
-                double nx = -s * dx[x], ny = gy * s * dy[x];
-                double inv = 1.0 / std::sqrt(nx * nx + ny * ny + 1.0);
-                out[x * nc]     = float(a * nx * inv + b);
-                out[x * nc + 1] = float(a * ny * inv + b);
-                if (!two_channel)
-                    out[x * nc + 2] = float(a * inv + b);
+    const double gy = o.convention == NormalConvention::opengl ? 1.0 : -1.0;
+    const int nc    = two_channel ? 2 : 3;
+    const double a = unorm ? 0.5 : 1.0, b = unorm ? 0.5 : 0.0;
+    Image n         = image_for_writing(img.width, img.height, nc);
+    n.channel_names = two_channel ? std::vector<std::string> { "R", "G" }
+                                  : std::vector<std::string> { "R", "G", "B" };
+    n.alpha_channel = -1;
+    n.colorspace    = "data";
+    n.source_format = img.source_format;
+    const int w     = img.width;
+    parallel_for(
+        0, img.height,
+        [&](int64_t y0, int64_t y1) {
+            std::vector<double> dx(w), dy(w);
+            for (int64_t y = y0; y < y1; ++y) {
+                grad.row(int(y), dx, dy);
+                float* out = n.row(int(y));
+                for (int x = 0; x < w; ++x) {
+                    double nx = -s * dx[x], ny = gy * s * dy[x];
+                    double inv      = 1.0 / std::sqrt(nx * nx + ny * ny + 1.0);
+                    out[x * nc]     = float(a * nx * inv + b);
+                    out[x * nc + 1] = float(a * ny * inv + b);
+                    if (!two_channel)
+                        out[x * nc + 2] = float(a * inv + b);
+                }
             }
-        }
-    }, 8);
+        },
+        8);
     return n;
 }
 
@@ -267,7 +279,7 @@ Image bump_slopes(const Image& img, const HeightToNormal& o)
     Image storage;
     const Image& height = height_of(img, o.channel, storage);
     Image g             = height_gradient(height, o.kernel, o.wrap);
-    const double s = o.invert ? -o.scale : o.scale;
+    const double s      = o.invert ? -o.scale : o.scale;
     Image out(img.width, img.height, 6);
     // maketx's names: EXR stores channels sorted by name, and these sort in
     // order.
@@ -278,13 +290,13 @@ Image bump_slopes(const Image& img, const HeightToNormal& o)
     for (std::size_t i = 0; i < out.pixel_count(); ++i) {
         double h  = s * height.pixels[i];
         double ds = s * g.pixels[2 * i], dt = s * g.pixels[2 * i + 1];
-        float* p  = &out.pixels[6 * i];
-        p[0] = float(h);
-        p[1] = float(ds);
-        p[2] = float(dt);
-        p[3] = float(ds * ds);
-        p[4] = float(dt * dt);
-        p[5] = float(ds * dt);
+        float* p = &out.pixels[6 * i];
+        p[0]     = float(h);
+        p[1]     = float(ds);
+        p[2]     = float(dt);
+        p[3]     = float(ds * ds);
+        p[4]     = float(dt * dt);
+        p[5]     = float(ds * dt);
     }
     return out;
 }
@@ -301,14 +313,14 @@ IntegrabilityReport check_integrability(const Image& n, Wrap2D wrap)
     std::size_t valid = 0;
     for (std::size_t i = 0; i < n.pixel_count(); ++i) {
         const float* v = &n.pixels[i * n.channels];
-        double z = v[2] > 1e-3f ? v[2] : 1e-3;
-        p[i]     = -v[0] / z;
-        q[i]     = v[1] / z;  // OpenGL: n_y = +s dB/dy_down
+        double z       = v[2] > 1e-3f ? v[2] : 1e-3;
+        p[i]           = -v[0] / z;
+        q[i]           = v[1] / z; // OpenGL: n_y = +s dB/dy_down
         ++valid;
     }
     const std::vector<double> d = { -0.5, 0, 0.5 };
-    std::vector<double> dpdy = convolve(p, w, h, d, 1, wrap.t);
-    std::vector<double> dqdx = convolve(q, w, h, d, 0, wrap.s);
+    std::vector<double> dpdy    = convolve(p, w, h, d, 1, wrap.t);
+    std::vector<double> dqdx    = convolve(q, w, h, d, 0, wrap.s);
     IntegrabilityReport r;
     r.texels = valid;
     for (std::size_t i = 0; i < p.size(); ++i) {
@@ -324,4 +336,4 @@ IntegrabilityReport check_integrability(const Image& n, Wrap2D wrap)
     return r;
 }
 
-}  // namespace texkit
+} // namespace texkit

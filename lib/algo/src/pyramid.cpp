@@ -38,12 +38,11 @@ double bc_cubic(double x, double B, double C)
 {
     x = std::abs(x);
     if (x < 1.0)
-        return ((12 - 9 * B - 6 * C) * x * x * x + (-18 + 12 * B + 6 * C) * x * x
-                + (6 - 2 * B))
+        return ((12 - 9 * B - 6 * C) * x * x * x + (-18 + 12 * B + 6 * C) * x * x + (6 - 2 * B))
                / 6.0;
     if (x < 2.0)
-        return ((-B - 6 * C) * x * x * x + (6 * B + 30 * C) * x * x
-                + (-12 * B - 48 * C) * x + (8 * B + 24 * C))
+        return ((-B - 6 * C) * x * x * x + (6 * B + 30 * C) * x * x + (-12 * B - 48 * C) * x
+                + (8 * B + 24 * C))
                / 6.0;
     return 0.0;
 }
@@ -53,13 +52,12 @@ struct FilterInfo {
     double radius;
 };
 const FilterInfo filters[] = {
-    { Filter::box, 0.5 },      { Filter::triangle, 1.0 }, { Filter::lanczos3, 3.0 },
-    { Filter::kaiser, 3.0 },   { Filter::mitchell, 2.0 }, { Filter::catmull_rom, 2.0 },
+    { Filter::box, 0.5 },    { Filter::triangle, 1.0 }, { Filter::lanczos3, 3.0 },
+    { Filter::kaiser, 3.0 }, { Filter::mitchell, 2.0 }, { Filter::catmull_rom, 2.0 },
 };
 
 // One horizontal pass over a single row.
-void filter_row(const float* in, float* out, const Resample1D& r, int nc,
-                double* acc)
+void filter_row(const float* in, float* out, const Resample1D& r, int nc, double* acc)
 {
     for (int i = 0; i < r.out_size; ++i) {
         for (int c = 0; c < nc; ++c)
@@ -81,43 +79,45 @@ void filter_row(const float* in, float* out, const Resample1D& r, int nc,
 // vertically. Memory is a few rows per thread instead of a whole
 // intermediate image; the horizontal work repeated where neighbouring
 // blocks share input rows is small (blocks are tall, filters short).
-Image resample_separable(const Image& src, const Resample1D& rx,
-                         const Resample1D& ry)
+Image resample_separable(const Image& src, const Resample1D& rx, const Resample1D& ry)
 {
     Image dst            = like_for_writing(src, rx.out_size, ry.out_size);
     const int nc         = src.channels;
     const std::size_t rn = std::size_t(rx.out_size) * nc;
     const bool same_x    = rx.in_size == rx.out_size;
-    parallel_for(0, ry.out_size, [&](int64_t y0, int64_t y1) {
-        // Input rows this block touches.
-        int lo = src.height, hi = -1;
-        for (int64_t y = y0; y < y1; ++y)
-            for (int k = 0; k < ry.count[y]; ++k) {
-                lo = std::min(lo, ry.index[ry.offset[y] + k]);
-                hi = std::max(hi, ry.index[ry.offset[y] + k]);
-            }
-        std::vector<float> rows(same_x ? 0 : std::size_t(hi - lo + 1) * rn);
-        std::vector<double> acc(std::max<std::size_t>(rn, nc));
-        if (!same_x)
-            for (int j = lo; j <= hi; ++j)
-                filter_row(src.row(j), rows.data() + std::size_t(j - lo) * rn, rx,
-                           nc, acc.data());
-        for (int64_t y = y0; y < y1; ++y) {
-            std::fill(acc.begin(), acc.begin() + rn, 0.0);
-            int o = ry.offset[y];
-            for (int k = 0; k < ry.count[y]; ++k) {
-                double w = ry.weight[o + k];
-                int j    = ry.index[o + k];
-                const float* in = same_x ? src.row(j)
-                                         : rows.data() + std::size_t(j - lo) * rn;
+    parallel_for(
+        0, ry.out_size,
+        [&](int64_t y0, int64_t y1) {
+            // Input rows this block touches.
+            int lo = src.height, hi = -1;
+            for (int64_t y = y0; y < y1; ++y)
+                for (int k = 0; k < ry.count[y]; ++k) {
+                    lo = std::min(lo, ry.index[ry.offset[y] + k]);
+                    hi = std::max(hi, ry.index[ry.offset[y] + k]);
+                }
+            std::vector<float> rows(same_x ? 0 : std::size_t(hi - lo + 1) * rn);
+            std::vector<double> acc(std::max<std::size_t>(rn, nc));
+            if (!same_x)
+                for (int j = lo; j <= hi; ++j)
+                    filter_row(src.row(j), rows.data() + std::size_t(j - lo) * rn, rx, nc,
+                               acc.data());
+            for (int64_t y = y0; y < y1; ++y) {
+                std::fill(acc.begin(), acc.begin() + rn, 0.0);
+                int o = ry.offset[y];
+                for (int k = 0; k < ry.count[y]; ++k) {
+                    double w = ry.weight[o + k];
+                    int j    = ry.index[o + k];
+                    const float* in =
+                        same_x ? src.row(j) : rows.data() + std::size_t(j - lo) * rn;
+                    for (std::size_t v = 0; v < rn; ++v)
+                        acc[v] += w * in[v];
+                }
+                float* out = dst.row(int(y));
                 for (std::size_t v = 0; v < rn; ++v)
-                    acc[v] += w * in[v];
+                    out[v] = float(acc[v]);
             }
-            float* out = dst.row(int(y));
-            for (std::size_t v = 0; v < rn; ++v)
-                out[v] = float(acc[v]);
-        }
-    }, 8);
+        },
+        8);
     return dst;
 }
 
@@ -135,7 +135,7 @@ Resample1D identity(int n)
     return r;
 }
 
-}  // namespace
+} // namespace
 
 double filter_radius(Filter f)
 {
@@ -157,8 +157,7 @@ double filter_eval(Filter f, double x)
             return 0.0;
         const double alpha = 4.0;
         double t           = ax / 3.0;
-        return sinc(x) * bessel_i0(alpha * std::sqrt(1.0 - t * t))
-               / bessel_i0(alpha);
+        return sinc(x) * bessel_i0(alpha * std::sqrt(1.0 - t * t)) / bessel_i0(alpha);
     }
     case Filter::mitchell: return bc_cubic(x, 1.0 / 3.0, 1.0 / 3.0);
     case Filter::catmull_rom: return bc_cubic(x, 0.0, 0.5);
@@ -177,9 +176,9 @@ Resample1D make_resample(int n, int m, Filter f, Wrap wrap)
         // Exact area weights in integer units of 1/m input texels: output i
         // covers [i*n, (i+1)*n), input j covers [j*m, (j+1)*m).
         for (int i = 0; i < m; ++i) {
-            r.offset[i]  = int(r.index.size());
-            int64_t lo   = int64_t(i) * n, hi = int64_t(i + 1) * n;
-            int64_t jlo  = lo / m, jhi = (hi - 1) / m;
+            r.offset[i] = int(r.index.size());
+            int64_t lo = int64_t(i) * n, hi = int64_t(i + 1) * n;
+            int64_t jlo = lo / m, jhi = (hi - 1) / m;
             for (int64_t j = jlo; j <= jhi; ++j) {
                 int64_t overlap = std::min(hi, (j + 1) * m) - std::max(lo, j * m);
                 if (overlap <= 0)
@@ -192,20 +191,20 @@ Resample1D make_resample(int n, int m, Filter f, Wrap wrap)
         return r;
     }
     double ratio  = double(n) / double(m);
-    double scale  = std::max(1.0, ratio);  // widen the kernel when shrinking
+    double scale  = std::max(1.0, ratio); // widen the kernel when shrinking
     double radius = filter_radius(f) * scale;
     for (int i = 0; i < m; ++i) {
-        r.offset[i]   = int(r.index.size());
-        double centre = (i + 0.5) * ratio;  // in input texel units
-        int jlo       = int(std::ceil(centre - radius - 0.5));
-        int jhi       = int(std::floor(centre + radius - 0.5));
-        double total  = 0.0;
+        r.offset[i]       = int(r.index.size());
+        double centre     = (i + 0.5) * ratio; // in input texel units
+        int jlo           = int(std::ceil(centre - radius - 0.5));
+        int jhi           = int(std::floor(centre + radius - 0.5));
+        double total      = 0.0;
         std::size_t first = r.weight.size();
         for (int j = jlo; j <= jhi; ++j) {
             double w = filter_eval(f, (j + 0.5 - centre) / scale);
             if (w == 0.0)
                 continue;
-            total += w;  // black taps count here, so the border darkens
+            total += w; // black taps count here, so the border darkens
             int idx = wrap_index(j, n, wrap);
             if (idx < 0)
                 continue;
@@ -224,10 +223,10 @@ Image resample(const Image& img, int width, int height, Filter f, Wrap2D wrap)
     if (width == img.width && height == img.height)
         return img;
     // An axis whose size does not change is copied exactly, never filtered.
-    Resample1D rx = width == img.width ? identity(width)
-                                       : make_resample(img.width, width, f, wrap.s);
-    Resample1D ry = height == img.height ? identity(height)
-                                         : make_resample(img.height, height, f, wrap.t);
+    Resample1D rx =
+        width == img.width ? identity(width) : make_resample(img.width, width, f, wrap.s);
+    Resample1D ry =
+        height == img.height ? identity(height) : make_resample(img.height, height, f, wrap.t);
     return resample_separable(img, rx, ry);
 }
 
@@ -254,8 +253,8 @@ std::vector<Image> build_pyramid(Image level0, const PyramidOptions& opts)
     for (auto& s : sizes)
         total += double(s.first) * s.second;
     for (std::size_t l = 1; l < sizes.size(); ++l) {
-        levels.push_back(resample(levels[l - 1], sizes[l].first,
-                                  sizes[l].second, opts.filter, opts.wrap));
+        levels.push_back(
+            resample(levels[l - 1], sizes[l].first, sizes[l].second, opts.filter, opts.wrap));
         done += double(sizes[l - 1].first) * sizes[l - 1].second;
         report(opts.progress, done / total);
     }
@@ -278,10 +277,10 @@ void decode_normals(Image& img, NormalEncoding enc)
 
 Image normal_level(const Image& r, NormalEncoding enc, bool variance_alpha)
 {
-    const int nc = r.channels;
-    int alpha = r.alpha_channel >= 3 ? r.alpha_channel : -1;
+    const int nc   = r.channels;
+    int alpha      = r.alpha_channel >= 3 ? r.alpha_channel : -1;
     bool add_alpha = variance_alpha && alpha < 0;
-    Image o = like_for_writing(r, r.width, r.height);
+    Image o        = like_for_writing(r, r.width, r.height);
     if (add_alpha) {
         o.channels = nc + 1;
         o.channel_names.push_back("A");
@@ -289,31 +288,33 @@ Image normal_level(const Image& r, NormalEncoding enc, bool variance_alpha)
         o.pixels.assign(o.value_count(), 0.0f);
         alpha = nc;
     }
-    parallel_for(0, r.height, [&](int64_t y0, int64_t y1) {
-        for (int64_t y = y0; y < y1; ++y)
-            for (int x = 0; x < r.width; ++x) {
-                const float* p = r.at(x, int(y));
-                float* q       = o.at(x, int(y));
-                for (int c = 3; c < nc; ++c)
-                    q[c] = p[c];
-                double len = std::sqrt(double(p[0]) * p[0] + double(p[1]) * p[1]
-                                       + double(p[2]) * p[2]);
-                double n[3] = { 0.0, 0.0, 1.0 };
-                if (len > 0)
+    parallel_for(
+        0, r.height,
+        [&](int64_t y0, int64_t y1) {
+            for (int64_t y = y0; y < y1; ++y)
+                for (int x = 0; x < r.width; ++x) {
+                    const float* p = r.at(x, int(y));
+                    float* q       = o.at(x, int(y));
+                    for (int c = 3; c < nc; ++c)
+                        q[c] = p[c];
+                    double len  = std::sqrt(double(p[0]) * p[0] + double(p[1]) * p[1]
+                                            + double(p[2]) * p[2]);
+                    double n[3] = { 0.0, 0.0, 1.0 };
+                    if (len > 0)
+                        for (int c = 0; c < 3; ++c)
+                            n[c] = p[c] / len;
                     for (int c = 0; c < 3; ++c)
-                        n[c] = p[c] / len;
-                for (int c = 0; c < 3; ++c)
-                    q[c] = enc == NormalEncoding::unorm ? float(n[c] * 0.5 + 0.5)
-                                                        : float(n[c]);
-                if (variance_alpha)
-                    q[alpha] = float(std::clamp(1.0 - len, 0.0, 1.0));
-            }
-    }, 4);
+                        q[c] = enc == NormalEncoding::unorm ? float(n[c] * 0.5 + 0.5)
+                                                            : float(n[c]);
+                    if (variance_alpha)
+                        q[alpha] = float(std::clamp(1.0 - len, 0.0, 1.0));
+                }
+        },
+        4);
     return o;
 }
 
-std::vector<Image> build_normal_pyramid(Image level0, NormalEncoding enc,
-                                        bool variance_alpha,
+std::vector<Image> build_normal_pyramid(Image level0, NormalEncoding enc, bool variance_alpha,
                                         const PyramidOptions& opts)
 {
     decode_normals(level0, enc);
@@ -322,7 +323,7 @@ std::vector<Image> build_normal_pyramid(Image level0, NormalEncoding enc,
     out.reserve(raw.size());
     for (Image& r : raw) {
         out.push_back(normal_level(r, enc, variance_alpha));
-        r = Image();  // free the unnormalised level as soon as it is used
+        r = Image(); // free the unnormalised level as soon as it is used
     }
     return out;
 }
@@ -346,7 +347,7 @@ Image williams_layout(const std::vector<Image>& levels)
     Image out(width, height, 1);
     out.colorspace    = l0.colorspace;
     out.source_format = l0.source_format;
-    int ox = 0, oy = 0;  // origin of the current level's 2w x 2h block
+    int ox = 0, oy = 0; // origin of the current level's 2w x 2h block
     for (const Image& l : levels) {
         int planes[3] = { 0, std::min(1, l.channels - 1), std::min(2, l.channels - 1) };
         if (l.channels < 3)
@@ -366,15 +367,18 @@ void add_channel_sums(const Image& img, std::vector<double>& sums)
 {
     const int nc = img.channels;
     std::vector<double> rows(std::size_t(img.height) * nc, 0.0);
-    parallel_for(0, img.height, [&](int64_t y0, int64_t y1) {
-        for (int64_t y = y0; y < y1; ++y) {
-            const float* p = img.row(int(y));
-            double* r      = &rows[std::size_t(y) * nc];
-            for (int x = 0; x < img.width; ++x)
-                for (int c = 0; c < nc; ++c)
-                    r[c] += p[std::size_t(x) * nc + c];
-        }
-    }, 16);
+    parallel_for(
+        0, img.height,
+        [&](int64_t y0, int64_t y1) {
+            for (int64_t y = y0; y < y1; ++y) {
+                const float* p = img.row(int(y));
+                double* r      = &rows[std::size_t(y) * nc];
+                for (int x = 0; x < img.width; ++x)
+                    for (int c = 0; c < nc; ++c)
+                        r[c] += p[std::size_t(x) * nc + c];
+            }
+        },
+        16);
     for (int y = 0; y < img.height; ++y)
         for (int c = 0; c < nc; ++c)
             sums[c] += rows[std::size_t(y) * nc + c];
@@ -389,8 +393,8 @@ std::vector<double> channel_means(const Image& img)
     return mean;
 }
 
-RowResampler::RowResampler(const Image& proto, int in_w, int in_h, int out_w,
-                           int out_h, Filter f, Wrap2D wrap)
+RowResampler::RowResampler(const Image& proto, int in_w, int in_h, int out_w, int out_h,
+                           Filter f, Wrap2D wrap)
     : rx_(in_w == out_w ? identity(in_w) : make_resample(in_w, out_w, f, wrap.s)),
       ry_(in_h == out_h ? identity(in_h) : make_resample(in_h, out_h, f, wrap.t)),
       same_x_(in_w == out_w), out_(like_for_writing(proto, out_w, out_h)), cache_(in_h),
@@ -409,48 +413,54 @@ void RowResampler::add_rows(int y0, const Image& band)
     const int nc         = band.channels;
     const std::size_t rn = std::size_t(rx_.out_size) * nc;
     // Filter the new rows along x (only those some output needs).
-    parallel_for(0, band.height, [&](int64_t b, int64_t e) {
-        std::vector<double> acc(nc);
-        for (int64_t i = b; i < e; ++i) {
-            int j = y0 + int(i);
-            if (users_[j] == 0)
-                continue;
-            cache_[j].resize(rn);
-            if (same_x_)
-                std::copy(band.row(int(i)), band.row(int(i)) + rn, cache_[j].begin());
-            else
-                filter_row(band.row(int(i)), cache_[j].data(), rx_, nc, acc.data());
-        }
-    }, 4);
+    parallel_for(
+        0, band.height,
+        [&](int64_t b, int64_t e) {
+            std::vector<double> acc(nc);
+            for (int64_t i = b; i < e; ++i) {
+                int j = y0 + int(i);
+                if (users_[j] == 0)
+                    continue;
+                cache_[j].resize(rn);
+                if (same_x_)
+                    std::copy(band.row(int(i)), band.row(int(i)) + rn, cache_[j].begin());
+                else
+                    filter_row(band.row(int(i)), cache_[j].data(), rx_, nc, acc.data());
+            }
+        },
+        4);
     arrived_ = y0 + band.height;
     // Every output row whose input rows have all arrived.
     std::vector<int> ready;
     for (int y = 0; y < ry_.out_size; ++y)
         if (!done_[y] && need_max_[y] < arrived_)
             ready.push_back(y);
-    parallel_for(0, int64_t(ready.size()), [&](int64_t b, int64_t e) {
-        std::vector<double> acc(rn);
-        for (int64_t i = b; i < e; ++i) {
-            int y = ready[i];
-            std::fill(acc.begin(), acc.end(), 0.0);
-            int o = ry_.offset[y];
-            for (int k = 0; k < ry_.count[y]; ++k) {
-                double w        = ry_.weight[o + k];
-                const float* in = cache_[ry_.index[o + k]].data();
+    parallel_for(
+        0, int64_t(ready.size()),
+        [&](int64_t b, int64_t e) {
+            std::vector<double> acc(rn);
+            for (int64_t i = b; i < e; ++i) {
+                int y = ready[i];
+                std::fill(acc.begin(), acc.end(), 0.0);
+                int o = ry_.offset[y];
+                for (int k = 0; k < ry_.count[y]; ++k) {
+                    double w        = ry_.weight[o + k];
+                    const float* in = cache_[ry_.index[o + k]].data();
+                    for (std::size_t v = 0; v < rn; ++v)
+                        acc[v] += w * in[v];
+                }
+                float* out = out_.row(y);
                 for (std::size_t v = 0; v < rn; ++v)
-                    acc[v] += w * in[v];
+                    out[v] = float(acc[v]);
             }
-            float* out = out_.row(y);
-            for (std::size_t v = 0; v < rn; ++v)
-                out[v] = float(acc[v]);
-        }
-    }, 2);
+        },
+        2);
     for (int y : ready) {
         done_[y] = 1;
         for (int k = 0; k < ry_.count[y]; ++k) {
             int j = ry_.index[ry_.offset[y] + k];
             if (--users_[j] == 0)
-                PixelVector().swap(cache_[j]);  // free it
+                PixelVector().swap(cache_[j]); // free it
         }
     }
     while (ready_top_ < ry_.out_size && done_[ready_top_])
@@ -465,4 +475,4 @@ Image RowResampler::finish()
     return std::move(out_);
 }
 
-}  // namespace texkit
+} // namespace texkit

@@ -1,4 +1,3 @@
-#include "texkit/core/limits.h"
 #include "texkit/algo/texfilter.h"
 
 #include <algorithm>
@@ -9,6 +8,7 @@
 #include <numeric>
 
 #include "exact_area.h"
+#include "texkit/core/limits.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
 #include "texkit/algo/pyramid.h"
@@ -16,22 +16,22 @@
 
 namespace texkit::tf {
 
-
 double level_of_detail(const Footprint& f, LodConvention c)
 {
     double width;
     switch (c) {
     case LodConvention::williams:
-        width = std::sqrt(std::max(f.dudx * f.dudx + f.dvdx * f.dvdx,
-                                   f.dudy * f.dudy + f.dvdy * f.dvdy));
+        width = std::sqrt(
+            std::max(f.dudx * f.dudx + f.dvdx * f.dvdx, f.dudy * f.dudy + f.dvdy * f.dvdy));
         break;
     case LodConvention::pbrt:
-        width = 2 * std::max({ std::fabs(f.dudx), std::fabs(f.dvdx), std::fabs(f.dudy),
-                               std::fabs(f.dvdy) });
+        width = 2
+                * std::max({ std::fabs(f.dudx), std::fabs(f.dvdx), std::fabs(f.dudy),
+                             std::fabs(f.dvdy) });
         break;
     default:
-        width = std::max({ std::fabs(f.dudx), std::fabs(f.dvdx), std::fabs(f.dudy),
-                           std::fabs(f.dvdy) });
+        width = std::max(
+            { std::fabs(f.dudx), std::fabs(f.dvdx), std::fabs(f.dudy), std::fabs(f.dvdy) });
         break;
     }
     return std::log2(std::max(width, 1e-12));
@@ -49,7 +49,7 @@ struct Terms {
     double coef[3], pos[3];
     void add(double c, double p)
     {
-        coef[count] = c;
+        coef[count]  = c;
         pos[count++] = p;
     }
 };
@@ -65,9 +65,9 @@ Terms wrap_terms(double x, int n, Wrap w)
     case Wrap::black: t.add(1, x < 0 ? 0 : n); break;
     case Wrap::clamp:
         if (x < 0)
-            t.add(x, 1);  // x * texel 0 = x * P(1)
+            t.add(x, 1); // x * texel 0 = x * P(1)
         else {
-            t.add(1 + (x - n), n);  // P(n) + (x - n) (P(n) - P(n-1))
+            t.add(1 + (x - n), n); // P(n) + (x - n) (P(n) - P(n-1))
             t.add(-(x - n), n - 1);
         }
         break;
@@ -117,7 +117,7 @@ bool span_at(const Vec2* p, int n, double v, double& lo, double& hi)
                 hi = std::max({ hi, a.x, b.x });
                 continue;
             }
-            x = a.x + (v - a.y) / (b.y - a.y) * (b.x - a.x);
+            x  = a.x + (v - a.y) / (b.y - a.y) * (b.x - a.x);
             lo = std::min(lo, x);
             hi = std::max(hi, x);
         }
@@ -125,160 +125,7 @@ bool span_at(const Vec2* p, int n, double v, double& lo, double& hi)
     return lo <= hi;
 }
 
-}  // namespace
-
-// ------------------------------------------------------------------ tables
-
-namespace {
-
-// out[0..width] (x C channels): the running sums of one row of texels,
-// out[0] = 0.
-void prefix_row(const float* in, int width, int C, double* out)
-{
-    for (int c = 0; c < C; ++c)
-        out[c] = 0;
-    for (int x = 0; x < width; ++x)
-        for (int c = 0; c < C; ++c)
-            out[(x + 1) * C + c] = out[x * C + c] + in[x * C + c];
-}
-
-AreaTable zero_table(int width, int height, int channels)
-{
-    AreaTable t;
-    t.width    = width;
-    t.height   = height;
-    t.channels = channels;
-    t.sums.assign(std::size_t(width + 1) * (height + 1) * channels, 0.0);
-    return t;
-}
-
-}  // namespace
-
-AreaTable area_table(const Image& img)
-{
-    AreaTable t = zero_table(img.width, img.height, img.channels);
-    const int W = img.width + 1, C = img.channels;
-    // Row prefix sums in parallel, then the columns, in a fixed order.
-    parallel_for(0, img.height, [&](int64_t y0, int64_t y1) {
-        for (int64_t y = y0; y < y1; ++y)
-            prefix_row(img.row(int(y)), img.width, C, &t.sums[std::size_t(y + 1) * W * C]);
-    }, 16);
-    parallel_for(0, int64_t(W) * C, [&](int64_t i0, int64_t i1) {
-        for (int y = 1; y <= img.height; ++y) {
-            double* row = &t.sums[std::size_t(y) * W * C];
-            const double* above = row - std::size_t(W) * C;
-            for (int64_t i = i0; i < i1; ++i)
-                row[i] += above[i];
-        }
-    }, 256);
-    return t;
-}
-
-namespace {
-
-// The table must sum this texture's values (not, say, sRGB codes of a
-// texture filtered in linear light): box means on a 4 x 4 grid.
-void check_table(const AreaTable& t, const Image& tex, const std::string& name)
-{
-    const int W = tex.width + 1, C = tex.channels;
-    // The texture's own sums over the 4 x 4 boxes below, in double: box k
-    // of an axis of n texels is [k n / 4, (k + 1) n / 4).
-    auto boxes = [](int n) {
-        std::vector<int> box(n);
-        for (int k = 0; k < 4; ++k)
-            for (int i = k * n / 4; i < (k + 1) * n / 4; ++i)
-                box[i] = k;
-        return box;
-    };
-    const std::vector<int> bxs = boxes(tex.width), bys = boxes(tex.height);
-    std::vector<double> want(16 * std::size_t(C), 0.0);
-    for (int y = 0; y < tex.height; ++y)
-        for (int x = 0; x < tex.width; ++x)
-            for (int c = 0; c < C; ++c)
-                want[(bys[y] * 4 + bxs[x]) * C + c] += tex.at(x, y)[c];
-    for (int by = 0; by < 4; ++by)
-        for (int bx = 0; bx < 4; ++bx) {
-            int x0 = bx * tex.width / 4, x1 = (bx + 1) * tex.width / 4;
-            int y0 = by * tex.height / 4, y1 = (by + 1) * tex.height / 4;
-            if (x1 <= x0 || y1 <= y0)
-                continue;
-            double area = double(x1 - x0) * (y1 - y0);
-            for (int c = 0; c < C; ++c) {
-                auto at = [&](int x, int y) { return t.sums[(std::size_t(y) * W + x) * C + c]; };
-                double got = (at(x1, y1) - at(x0, y1) - at(x1, y0) + at(x0, y0)) / area;
-                double mean = want[(by * 4 + bx) * C + c] / area;
-                if (!(std::fabs(mean - got) <= 1e-3 * std::max(1.0, std::fabs(mean))))
-                    throw Error(name, "does not sum this texture's values (a box mean is "
-                                          + std::to_string(got) + ", the texture's "
-                                          + std::to_string(mean)
-                                          + "); make it with mksat from this texture, and "
-                                            "for an 8-bit or 16-bit texture give "
-                                          + option("colorspace")
-                                          + " linear (mksat sums the stored values)");
-            }
-        }
-}
-
-void check_table_size(int w, int h, int channels, const Image& tex, const std::string& name)
-{
-    if (w != tex.width || h != tex.height || channels < tex.channels)
-        throw Error(name, "is a " + std::to_string(w) + "x" + std::to_string(h)
-                              + " table of " + std::to_string(channels)
-                              + " channels; the texture is " + std::to_string(tex.width) + "x"
-                              + std::to_string(tex.height) + " with "
-                              + std::to_string(tex.channels) + " channels");
-}
-
-}  // namespace
-
-AreaTable area_table_from_sat(const Image& sat, const Image& tex, const std::string& name)
-{
-    check_table_size(sat.width, sat.height, sat.channels, tex, name);
-    std::vector<float> offset(sat.channels, 0.0f);
-    auto it = sat.metadata.floats.find("texkit:sat_offset");
-    if (it != sat.metadata.floats.end())
-        for (int c = 0; c < sat.channels && c < int(it->second.size()); ++c)
-            offset[c] = it->second[c];
-    AreaTable t = zero_table(tex.width, tex.height, tex.channels);
-    const int W = tex.width + 1, C = tex.channels;
-    for (int y = 0; y < tex.height; ++y) {
-        const float* in = sat.row(y);
-        double* out = &t.sums[(std::size_t(y + 1) * W + 1) * C];
-        for (int x = 0; x < tex.width; ++x)
-            for (int c = 0; c < C; ++c)
-                out[x * C + c] = double(in[x * sat.channels + c])
-                                 + double(x + 1) * double(y + 1) * offset[c];
-    }
-    check_table(t, tex, name);
-    return t;
-}
-
-AreaTable area_table_from_uint32(const std::vector<uint32_t>& table, int w, int h,
-                                 int channels, double code_max, const Image& tex,
-                                 const std::string& name)
-{
-    check_table_size(w, h, channels, tex, name);
-    AreaTable t = zero_table(w, h, tex.channels);
-    const int W = w + 1, C = tex.channels;
-    auto S = [&](int x, int y, int c) -> uint32_t {
-        return x < 0 || y < 0 ? 0u : table[(std::size_t(y) * w + x) * channels + c];
-    };
-    for (int y = 0; y < h; ++y) {
-        double* row = &t.sums[std::size_t(y + 1) * W * C];
-        const double* above = row - std::size_t(W) * C;
-        for (int c = 0; c < C; ++c) {
-            double run = 0;
-            for (int x = 0; x < w; ++x) {
-                // Wrap-around arithmetic: the code comes out exact.
-                uint32_t code = S(x, y, c) - S(x - 1, y, c) - S(x, y - 1, c) + S(x - 1, y - 1, c);
-                run += code / code_max;
-                row[(x + 1) * C + c] = above[(x + 1) * C + c] + run;
-            }
-        }
-    }
-    check_table(t, tex, name);
-    return t;
-}
+} // namespace
 
 // ----------------------------------------------------------------- texture
 
@@ -296,7 +143,7 @@ const EwaTable& ewa_table()
         t.weights.resize(EWA_TABLE_SIZE);
         const double alpha = 2;
         for (int i = 0; i < EWA_TABLE_SIZE; ++i) {
-            double r2 = double(i) / (EWA_TABLE_SIZE - 1);
+            double r2    = double(i) / (EWA_TABLE_SIZE - 1);
             t.weights[i] = float(std::exp(-alpha * r2) - std::exp(-alpha));
         }
         // The radius (in pixels) at which the weights have the second moment
@@ -315,10 +162,16 @@ const EwaTable& ewa_table()
     return table;
 }
 
-}  // namespace
+} // namespace
 
-const float* ewa_weights() { return ewa_table().weights.data(); }
-double ewa_radius() { return ewa_table().radius; }
+const float* ewa_weights()
+{
+    return ewa_table().weights.data();
+}
+double ewa_radius()
+{
+    return ewa_table().radius;
+}
 
 Texture::Texture(std::vector<Image> levels, Wrap2D wrap)
     : levels_(std::move(levels)), wrap_(wrap)
@@ -333,14 +186,17 @@ void Texture::prepare(FilterKind filter, const AreaTable* sat)
     const int C = b.channels, W = b.width + 1;
     if ((filter == FilterKind::box || filter == FilterKind::exact) && row_prefix_.empty()) {
         row_prefix_.resize(std::size_t(W) * b.height * C);
-        parallel_for(0, b.height, [&](int64_t y0, int64_t y1) {
-            for (int64_t y = y0; y < y1; ++y)
-                prefix_row(b.row(int(y)), b.width, C, &row_prefix_[std::size_t(y) * W * C]);
-        }, 16);
+        parallel_for(
+            0, b.height,
+            [&](int64_t y0, int64_t y1) {
+                for (int64_t y = y0; y < y1; ++y)
+                    prefix_row(b.row(int(y)), b.width, C, &row_prefix_[std::size_t(y) * W * C]);
+            },
+            16);
     }
-    const bool area = filter == FilterKind::box || filter == FilterKind::sat
-                      || filter == FilterKind::exact;
-    if (area && mean_.empty())  // their limit for unbounded footprints
+    const bool area =
+        filter == FilterKind::box || filter == FilterKind::sat || filter == FilterKind::exact;
+    if (area && mean_.empty()) // their limit for unbounded footprints
         mean_ = channel_means(b);
     if (filter == FilterKind::sat && table_.sums.empty())
         table_ = sat ? *sat : area_table(b);
@@ -348,11 +204,11 @@ void Texture::prepare(FilterKind filter, const AreaTable* sat)
 
 double Texture::row_integral(int row, double x, int c) const
 {
-    const Image& b = base();
-    const int C = b.channels;
+    const Image& b  = base();
+    const int C     = b.channels;
     const double* p = &row_prefix_[std::size_t(row) * (b.width + 1) * C + c];
-    Terms t = wrap_terms(x, b.width, wrap_.s);
-    double s = 0;
+    Terms t         = wrap_terms(x, b.width, wrap_.s);
+    double s        = 0;
     for (int k = 0; k < t.count; ++k)
         s += t.coef[k] * prefix_at(p, b.width, t.pos[k], C);
     return s;
@@ -367,15 +223,15 @@ double Texture::table_integral(double x, double y, int c) const
     for (int j = 0; j < ty.count; ++j) {
         // Bilinear in the table is exact: the integral of box texels is
         // bilinear inside each texel.
-        double py = ty.pos[j];
-        int y0 = std::min(int(py), table_.height - 1);
-        double fy = py - y0;
+        double py        = ty.pos[j];
+        int y0           = std::min(int(py), table_.height - 1);
+        double fy        = py - y0;
         const double* r0 = &table_.sums[std::size_t(y0) * W * C + c];
         const double* r1 = r0 + std::size_t(W) * C;
         for (int i = 0; i < tx.count; ++i) {
-            double px = tx.pos[i];
-            int x0 = std::min(int(px), table_.width - 1);
-            double fx = px - x0;
+            double px  = tx.pos[i];
+            int x0     = std::min(int(px), table_.width - 1);
+            double fx  = px - x0;
             double top = r0[x0 * C] + fx * (r0[(x0 + 1) * C] - r0[x0 * C]);
             double bot = r1[x0 * C] + fx * (r1[(x0 + 1) * C] - r1[x0 * C]);
             s += ty.coef[j] * tx.coef[i] * (top + fy * (bot - top));
@@ -392,21 +248,21 @@ void store(const double* acc, int channels, double scale, float* out)
         out[c] = float(acc[c] * scale);
 }
 
-}  // namespace
+} // namespace
 
 void ellipse_axes(const Footprint& f, double& major, double& minor, Vec2& dir)
 {
     double a = f.dudx, b = f.dudy, c = f.dvdx, d = f.dvdy;
-    double p = a * a + b * b, q = a * c + b * d, r = c * c + d * d;  // J J^T
+    double p = a * a + b * b, q = a * c + b * d, r = c * c + d * d; // J J^T
     double tr = p + r, det = (a * d - b * c) * (a * d - b * c);
     double disc = std::sqrt(std::max(0.0, tr * tr / 4 - det));
     double l1 = tr / 2 + disc, l2 = std::max(0.0, tr / 2 - disc);
-    major = std::sqrt(l1);
-    minor = std::sqrt(l2);
+    major   = std::sqrt(l1);
+    minor   = std::sqrt(l2);
     Vec2 e1 = { q, l1 - p }, e2 = { l1 - r, q };
-    Vec2 e = (e1.x * e1.x + e1.y * e1.y) > (e2.x * e2.x + e2.y * e2.y) ? e1 : e2;
+    Vec2 e     = (e1.x * e1.x + e1.y * e1.y) > (e2.x * e2.x + e2.y * e2.y) ? e1 : e2;
     double len = std::sqrt(e.x * e.x + e.y * e.y);
-    dir = len > 0 ? Vec2{ e.x / len, e.y / len } : Vec2{ 1, 0 };
+    dir        = len > 0 ? Vec2 { e.x / len, e.y / len } : Vec2 { 1, 0 };
 }
 
 bool Texture::limit(const Footprint& f, float* out) const
@@ -432,11 +288,12 @@ long Texture::point(const Footprint& f, float* out) const
 long Texture::bilinear_at(int level, double u, double v, double* acc, double weight) const
 {
     const Image& img = levels_[level];
-    const Image& b = base();
+    const Image& b   = base();
     double x = u * img.width / b.width - 0.5, y = v * img.height / b.height - 0.5;
     double x0 = std::floor(x), y0 = std::floor(y);
     double ax = x - x0, ay = y - y0;
-    int ix = int(std::max(std::min(x0, 1e9), -1e9)), iy = int(std::max(std::min(y0, 1e9), -1e9));
+    int ix             = int(std::max(std::min(x0, 1e9), -1e9)),
+        iy             = int(std::max(std::min(y0, 1e9), -1e9));
     const double wx[2] = { 1 - ax, ax }, wy[2] = { 1 - ay, ay };
     const int C = img.channels;
     for (int j = 0; j < 2; ++j) {
@@ -448,7 +305,7 @@ long Texture::bilinear_at(int level, double u, double v, double* acc, double wei
             if (xx < 0)
                 continue;
             const float* p = img.at(xx, yy);
-            double w = weight * wx[i] * wy[j];
+            double w       = weight * wx[i] * wy[j];
             for (int c = 0; c < C; ++c)
                 acc[c] += w * p[c];
         }
@@ -459,7 +316,7 @@ long Texture::bilinear_at(int level, double u, double v, double* acc, double wei
 long Texture::bilinear(const Footprint& f, float* out) const
 {
     double acc[max_channels] = {};
-    long n = bilinear_at(0, f.centre.x, f.centre.y, acc, 1);
+    long n                   = bilinear_at(0, f.centre.x, f.centre.y, acc, 1);
     store(acc, channels(), 1, out);
     return n;
 }
@@ -467,10 +324,10 @@ long Texture::bilinear(const Footprint& f, float* out) const
 long Texture::trilinear_at(double lod, double u, double v, double* acc, double weight) const
 {
     const int top = int(levels_.size()) - 1;
-    lod = std::min(std::max(lod, 0.0), double(top));
-    int l0 = int(std::floor(lod));
-    double t = lod - l0;
-    long n = bilinear_at(l0, u, v, acc, weight * (1 - t));
+    lod           = std::min(std::max(lod, 0.0), double(top));
+    int l0        = int(std::floor(lod));
+    double t      = lod - l0;
+    long n        = bilinear_at(l0, u, v, acc, weight * (1 - t));
     if (t > 0 && l0 < top)
         n += bilinear_at(l0 + 1, u, v, acc, weight * t);
     return n;
@@ -479,9 +336,9 @@ long Texture::trilinear_at(double lod, double u, double v, double* acc, double w
 long Texture::mip_nearest(const Footprint& f, LodConvention c, float* out) const
 {
     double acc[max_channels] = {};
-    const int top = int(levels_.size()) - 1;
+    const int top            = int(levels_.size()) - 1;
     int level = int(std::lround(std::min(std::max(level_of_detail(f, c), 0.0), double(top))));
-    long n = bilinear_at(level, f.centre.x, f.centre.y, acc, 1);
+    long n    = bilinear_at(level, f.centre.x, f.centre.y, acc, 1);
     store(acc, channels(), 1, out);
     return n;
 }
@@ -499,11 +356,11 @@ long Texture::aniso(const Footprint& f, int max_aniso, float* out) const
     double major, minor;
     Vec2 dir;
     ellipse_axes(f, major, minor, dir);
-    int probes = minor > 0 ? int(std::ceil(major / minor - 1e-9)) : max_aniso;
-    probes = std::min(std::max(probes, 1), max_aniso);
-    double lod = std::log2(std::max(major / probes, 1e-12));
+    int probes               = minor > 0 ? int(std::ceil(major / minor - 1e-9)) : max_aniso;
+    probes                   = std::min(std::max(probes, 1), max_aniso);
+    double lod               = std::log2(std::max(major / probes, 1e-12));
     double acc[max_channels] = {};
-    long n = 0;
+    long n                   = 0;
     for (int k = 0; k < probes; ++k) {
         double t = major * ((k + 0.5) / probes - 0.5);
         n += trilinear_at(lod, f.centre.x + t * dir.x, f.centre.y + t * dir.y, acc,
@@ -516,7 +373,7 @@ long Texture::aniso(const Footprint& f, int max_aniso, float* out) const
 long Texture::ewa_level(int level, const Footprint& f, double axes[4], double* acc) const
 {
     const Image& img = levels_[level];
-    const Image& b = base();
+    const Image& b   = base();
     const double sx = double(img.width) / b.width, sy = double(img.height) / b.height;
     // The ellipse whose semi-axes are the (clamped) derivative axes, in this
     // level's texels, widened by a unit reconstruction filter (Heckbert).
@@ -531,12 +388,12 @@ long Texture::ewa_level(int level, const Footprint& f, double axes[4], double* a
     double u = f.centre.x * sx, v = f.centre.y * sy;
     long x0 = long(std::ceil(u - ex - 0.5)), x1 = long(std::floor(u + ex - 0.5));
     long y0 = long(std::ceil(v - ey - 0.5)), y1 = long(std::floor(v + ey - 0.5));
-    const float* lut = ewa_weights();
-    const int NC = img.channels;
+    const float* lut             = ewa_weights();
+    const int NC                 = img.channels;
     double sum[max_channels + 1] = {};
-    double wsum = 0;
+    double wsum                  = 0;
     for (long j = y0; j <= y1; ++j) {
-        int yy = wrap_index(int(j), img.height, wrap_.t);
+        int yy    = wrap_index(int(j), img.height, wrap_.t);
         double dy = j + 0.5 - v;
         for (long i = x0; i <= x1; ++i) {
             double dx = i + 0.5 - u;
@@ -547,7 +404,7 @@ long Texture::ewa_level(int level, const Footprint& f, double axes[4], double* a
             wsum += w;
             int xx = wrap_index(int(i), img.width, wrap_.s);
             if (xx < 0 || yy < 0)
-                continue;  // black outside: weight counted, value 0
+                continue; // black outside: weight counted, value 0
             const float* p = img.at(xx, yy);
             for (int c = 0; c < NC; ++c)
                 sum[c] += w * p[c];
@@ -577,17 +434,17 @@ long Texture::ewa(const Footprint& f, int max_aniso, float* out) const
     // A footprint larger than the whole texture (by a horizon) is shrunk to
     // it: the top level already averages everything, and the ellipse then
     // covers at most max_aniso texels there.
-    const int top = int(levels_.size()) - 1;
+    const int top      = int(levels_.size()) - 1;
     const double whole = std::max(base().width, base().height);
     if (minor > whole) {
         major *= whole / minor;
         minor = whole;
     }
     double axes[4] = { dir.x * major, dir.y * major, -dir.y * minor, dir.x * minor };
-    double lod = std::min(std::max(std::log2(std::max(minor, 1e-12)), 0.0), double(top));
-    int l0 = int(std::floor(lod));
-    double t = lod - l0;
-    const int C = channels();
+    double lod     = std::min(std::max(std::log2(std::max(minor, 1e-12)), 0.0), double(top));
+    int l0         = int(std::floor(lod));
+    double t       = lod - l0;
+    const int C    = channels();
     double a[max_channels] = {}, b[max_channels] = {};
     long n = ewa_level(l0, f, axes, a);
     if (t > 0 && l0 < top) {
@@ -604,12 +461,12 @@ long Texture::box(const Footprint& f, float* out) const
     // Catmull: the plain mean of the texels whose centres the pre-image holds.
     if (limit(f, out))
         return 0;
-    const Image& b = base();
-    const int C = b.channels;
+    const Image& b           = base();
+    const int C              = b.channels;
     double acc[max_channels] = {};
-    double count = 0;
-    long reads = 0;
-    const Bounds bb = bounds(f);
+    double count             = 0;
+    long reads               = 0;
+    const Bounds bb          = bounds(f);
     const double vmin = bb.v0, vmax = bb.v1;
     if (f.corners >= 3)
         for (double j = std::ceil(vmin - 0.5); j + 0.5 <= vmax; ++j) {
@@ -638,7 +495,7 @@ long Texture::sat(const Footprint& f, float* out) const
     // Crow: the mean over the pre-image's bounding rectangle.
     if (limit(f, out))
         return 0;
-    const Bounds b = bounds(f);
+    const Bounds b  = bounds(f);
     const double u0 = b.u0, u1 = b.u1, v0 = b.v0, v1 = b.v1;
     double area = (u1 - u0) * (v1 - v0);
     if (f.corners < 3 || !(area > 1e-12))
@@ -658,17 +515,17 @@ long Texture::exact(const Footprint& f, float* out) const
     // inside the pre-image. Row by row: texels wholly inside come from the
     // row's prefix sums, the ones the boundary crosses from CGAL.
     const Image& b = base();
-    const int C = b.channels;
+    const int C    = b.channels;
     if (limit(f, out))
         return 0;
     double area = f.corners >= 3 ? polygon_area(f.polygon, f.corners) : 0;
     if (!(area > 1e-12))
         return point(f, out);
     ExactOverlap overlap(f.polygon, f.corners);
-    const Bounds bb = bounds(f);
+    const Bounds bb   = bounds(f);
     const double vmin = bb.v0, vmax = bb.v1;
     double acc[max_channels] = {};
-    long reads = 0;
+    long reads               = 0;
     double j0 = std::floor(vmin), j1 = std::ceil(vmax);
     if (wrap_.t == Wrap::black) {
         j0 = std::max(j0, 0.0);
@@ -692,7 +549,7 @@ long Texture::exact(const Footprint& f, float* out) const
                 umin = std::min(umin, f.polygon[k].x);
                 umax = std::max(umax, f.polygon[k].x);
             }
-        double full0 = 0, full1 = 0;  // whole columns [full0, full1)
+        double full0 = 0, full1 = 0; // whole columns [full0, full1)
         if (j >= vmin && j + 1 <= vmax && has_t && has_b) {
             full0 = std::ceil(std::max(lo_t, lo_b));
             full1 = std::floor(std::min(hi_t, hi_b));
@@ -731,4 +588,4 @@ long Texture::exact(const Footprint& f, float* out) const
     return reads;
 }
 
-}  // namespace texkit::tf
+} // namespace texkit::tf

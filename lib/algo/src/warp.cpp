@@ -34,11 +34,11 @@ Mat3 multiply(const Mat3& a, const Mat3& b)
 Mat3 inverse(const Mat3& a)
 {
     const auto& m = a.m;
-    double c00 = m[1][1] * m[2][2] - m[1][2] * m[2][1];
-    double c01 = m[1][2] * m[2][0] - m[1][0] * m[2][2];
-    double c02 = m[1][0] * m[2][1] - m[1][1] * m[2][0];
-    double det = m[0][0] * c00 + m[0][1] * c01 + m[0][2] * c02;
-    double scale = 0;
+    double c00    = m[1][1] * m[2][2] - m[1][2] * m[2][1];
+    double c01    = m[1][2] * m[2][0] - m[1][0] * m[2][2];
+    double c02    = m[1][0] * m[2][1] - m[1][1] * m[2][0];
+    double det    = m[0][0] * c00 + m[0][1] * c01 + m[0][2] * c02;
+    double scale  = 0;
     for (const auto& row : m)
         for (double v : row)
             scale = std::max(scale, std::fabs(v));
@@ -76,8 +76,8 @@ Mat3 homography_from_quad(double w, double h, const std::array<Vec2, 4>& q)
     double sx = p0.x - p1.x + p2.x - p3.x, sy = p0.y - p1.y + p2.y - p3.y;
     double dx1 = p1.x - p2.x, dx2 = p3.x - p2.x, dy1 = p1.y - p2.y, dy2 = p3.y - p2.y;
     double den = dx1 * dy2 - dx2 * dy1;
-    double g = (sx * dy2 - dx2 * sy) / den;
-    double hh = (dx1 * sy - sx * dy1) / den;
+    double g   = (sx * dy2 - dx2 * sy) / den;
+    double hh  = (dx1 * sy - sx * dy1) / den;
     Mat3 unit;
     unit.m[0][0] = p1.x - p0.x + g * p1.x;
     unit.m[0][1] = p3.x - p0.x + hh * p3.x;
@@ -88,17 +88,18 @@ Mat3 homography_from_quad(double w, double h, const std::array<Vec2, 4>& q)
     unit.m[2][0] = g;
     unit.m[2][1] = hh;
     unit.m[2][2] = 1;
-    Mat3 texels;  // texel position -> unit square
+    Mat3 texels; // texel position -> unit square
     texels.m[0][0] = 1 / w;
     texels.m[1][1] = 1 / h;
-    Mat3 r = multiply(unit, texels);
+    Mat3 r         = multiply(unit, texels);
     // The quad's own corners must be in front of the camera: W > 0 at the
     // texture centre (a self-crossing --quad fails here).
-    for (const Vec2 t : { Vec2{ 0, 0 }, Vec2{ w, 0 }, Vec2{ 0, h }, Vec2{ w, h } })
+    for (const Vec2 t : { Vec2 { 0, 0 }, Vec2 { w, 0 }, Vec2 { 0, h }, Vec2 { w, h } })
         if (!(r.m[2][0] * t.x + r.m[2][1] * t.y + r.m[2][2] > 0))
-            throw usage_error(option("quad") + ": the four points do not form a convex "
-                              "quadrilateral (list them as the images of the "
-                              "corners (0,0) (w,0) (0,h) (w,h))");
+            throw usage_error(option("quad")
+                              + ": the four points do not form a convex "
+                                "quadrilateral (list them as the images of the "
+                                "corners (0,0) (w,0) (0,h) (w,h))");
     return r;
 }
 
@@ -147,7 +148,7 @@ Vec2 polygon_centroid(const Vec2* p, int n)
     return { cx / (3 * twice), cy / (3 * twice) };
 }
 
-}  // namespace
+} // namespace
 
 PerspectiveWarp::PerspectiveWarp(const Mat3& h) : to_texture_(inverse(h))
 {
@@ -175,12 +176,14 @@ Footprint PerspectiveWarp::at(Vec2 s) const
 
 Footprint PerspectiveWarp::footprint(int x, int y) const
 {
-    const auto& g = to_texture_.m;
-    const Vec2 square[4] = { { double(x), double(y) }, { x + 1.0, double(y) },
-                             { x + 1.0, y + 1.0 }, { double(x), y + 1.0 } };
+    const auto& g        = to_texture_.m;
+    const Vec2 square[4] = { { double(x), double(y) },
+                             { x + 1.0, double(y) },
+                             { x + 1.0, y + 1.0 },
+                             { double(x), y + 1.0 } };
     Vec2 front[6], kept[6];
-    const double a = g[2][0], b = g[2][1], c = g[2][2];  // q, > 0 in front
-    int nf = clip_half_plane(square, 4, a, b, c, front);
+    const double a = g[2][0], b = g[2][1], c = g[2][2]; // q, > 0 in front
+    int nf          = clip_half_plane(square, 4, a, b, c, front);
     double coverage = nf >= 3 ? polygon_area(front, nf) : 0;
     if (!(coverage > 1e-9))
         return Footprint();
@@ -192,11 +195,11 @@ Footprint PerspectiveWarp::footprint(int x, int y) const
     if (whole)
         std::copy(square, square + 4, kept);
     bool has_kept = n >= 3 && polygon_area(kept, n) > 1e-12;
-    Footprint f = at(whole ? Vec2{ x + 0.5, y + 0.5 }
-                           : polygon_centroid(has_kept ? kept : front, has_kept ? n : nf));
-    f.coverage  = std::min(coverage, 1.0);
-    f.unbounded = !whole;
-    f.corners   = has_kept ? n : 0;
+    Footprint f   = at(whole ? Vec2 { x + 0.5, y + 0.5 }
+                             : polygon_centroid(has_kept ? kept : front, has_kept ? n : nf));
+    f.coverage    = std::min(coverage, 1.0);
+    f.unbounded   = !whole;
+    f.corners     = has_kept ? n : 0;
     for (int k = 0; k < f.corners; ++k)
         f.polygon[k] = to_texture_.apply(kept[k]);
     return f;
@@ -207,13 +210,15 @@ Mat3 plane_scene(const Camera& cam, int tw, int th, int ow, int oh)
     if (!(cam.height > 0))
         throw usage_error(option("camera") + ": the height must be above 0");
     if (!(cam.fov > 0 && cam.fov < 180))
-        throw usage_error(option("camera") + ": the field of view must be between 0 and 180 degrees");
+        throw usage_error(option("camera")
+                          + ": the field of view must be between 0 and 180 degrees");
     if (!(cam.tilt > -90 && cam.tilt < 90))
         throw usage_error(option("camera") + ": the tilt must be between -90 and 90 degrees");
     const double pi = 3.14159265358979323846;
     if (!(cam.tilt + cam.fov / 2 > 0))
-        throw usage_error(option("camera") + ": the camera looks above the horizon and sees no "
-                          "ground (tilt it down: tilt + fov/2 must be above 0)");
+        throw usage_error(option("camera")
+                          + ": the camera looks above the horizon and sees no "
+                            "ground (tilt it down: tilt + fov/2 must be above 0)");
     double p = cam.tilt * pi / 180, f = (oh / 2.0) / std::tan(cam.fov * pi / 360);
     // Ground coordinates in texture widths: X to the right, Z forward.
     // X = s/w - 1/2, Z = (h - t)/w, each a row (ds, dt, 1) of coefficients.
@@ -242,8 +247,8 @@ UVMapWarp::UVMapWarp(const Image& uv, int tw, int th) : uv_(uv), sx_(tw), sy_(th
     auto named = [&](char lower) {
         for (int c = 0; c < uv.channels; ++c) {
             const std::string& n = uv.channel_names[c];
-            std::size_t dot = n.rfind('.');
-            std::string last = dot == std::string::npos ? n : n.substr(dot + 1);
+            std::size_t dot      = n.rfind('.');
+            std::string last     = dot == std::string::npos ? n : n.substr(dot + 1);
             if (last.size() == 1 && std::tolower(static_cast<unsigned char>(last[0])) == lower)
                 return c;
         }
@@ -296,13 +301,13 @@ Footprint UVMapWarp::footprint(int x, int y) const
     Footprint f;
     if (!valid(x, y))
         return f;
-    Vec2 c = texel(x, y);
+    Vec2 c          = texel(x, y);
     auto derivative = [&](int dx, int dy, double& du, double& dv) {
         bool a = valid(x - dx, y - dy), b = valid(x + dx, y + dy);
         Vec2 lo = a ? texel(x - dx, y - dy) : c, hi = b ? texel(x + dx, y + dy) : c;
         double span = (a ? 1 : 0) + (b ? 1 : 0);
-        du = span > 0 ? (hi.x - lo.x) / span : 0;
-        dv = span > 0 ? (hi.y - lo.y) / span : 0;
+        du          = span > 0 ? (hi.x - lo.x) / span : 0;
+        dv          = span > 0 ? (hi.y - lo.y) / span : 0;
     };
     derivative(1, 0, f.dudx, f.dvdx);
     derivative(0, 1, f.dudy, f.dvdy);
@@ -337,8 +342,8 @@ Footprint bound_footprint(Footprint f, int width, int height, Wrap2D wrap, bool 
 {
     if (shrink && !f.unbounded && f.corners >= 3) {
         const Bounds b = bounds(f);
-        double s = std::min({ 1.0, width / std::max(b.u1 - b.u0, 1e-300),
-                              height / std::max(b.v1 - b.v0, 1e-300) });
+        double s       = std::min({ 1.0, width / std::max(b.u1 - b.u0, 1e-300),
+                                    height / std::max(b.v1 - b.v0, 1e-300) });
         if (s < 1) {
             for (int k = 0; k < f.corners; ++k)
                 f.polygon[k] = { f.centre.x + (f.polygon[k].x - f.centre.x) * s,
@@ -362,7 +367,7 @@ Footprint bound_footprint(Footprint f, int width, int height, Wrap2D wrap, bool 
             return 0.0;
         }
     };
-    const Bounds b = f.corners >= 1 ? bounds(f) : Bounds{};
+    const Bounds b  = f.corners >= 1 ? bounds(f) : Bounds {};
     const double du = shift(f.centre.x, b.u0, b.u1, width, wrap.s);
     const double dv = shift(f.centre.y, b.v0, b.v1, height, wrap.t);
     if (du != 0 || dv != 0) {
@@ -373,4 +378,4 @@ Footprint bound_footprint(Footprint f, int width, int height, Wrap2D wrap, bool 
     return f;
 }
 
-}  // namespace texkit::tf
+} // namespace texkit::tf

@@ -15,7 +15,7 @@ void check_wrap(Wrap2D w)
         throw usage_error("bump2normal wraps by clamp, periodic or mirror, not black");
 }
 
-}  // namespace
+} // namespace
 
 void make_normal_map(const std::string& input, const std::string& output,
                      const NormalMapJob& job)
@@ -27,8 +27,9 @@ void make_normal_map(const std::string& input, const std::string& output,
     if (job.normal.scale == 0 || !std::isfinite(job.normal.scale))
         throw usage_error("--scale must be a finite non-zero number");
     if (job.slopes && (job.two_channel || !enc.empty()))
-        throw usage_error(std::string("--slopes writes the six float slope channels; it takes no ")
-                          + (job.two_channel ? "--two-channel" : "--encoding"));
+        throw usage_error(
+            std::string("--slopes writes the six float slope channels; it takes no ")
+            + (job.two_channel ? "--two-channel" : "--encoding"));
     ReadOptions ro = job.read;
     ro.data        = true;
     ro.progress    = part(job.progress, 0, 0.45);
@@ -44,10 +45,10 @@ void make_normal_map(const std::string& input, const std::string& output,
     const std::string wrapmodes = std::string(name_of(wrap_names, job.normal.wrap.s)) + ","
                                   + name_of(wrap_names, job.normal.wrap.t);
     if (job.slopes) {
-        Image sl = bump_slopes(src, job.normal);
+        Image sl                         = bump_slopes(src, job.normal);
         sl.metadata.strings["wrapmodes"] = wrapmodes;
         if (wo.data_format != DataFormat::half)
-            wo.data_format = DataFormat::float32;  // slopes are signed, unbounded
+            wo.data_format = DataFormat::float32; // slopes are signed, unbounded
         note(job.notes, "writing OpenImageIO's six bump-slope channels");
         report(job.progress, 0.5);
         write_image(output, sl, wo);
@@ -67,8 +68,7 @@ void make_normal_map(const std::string& input, const std::string& output,
                              ? DataFormat::int16
                              : DataFormat::int8;
     }
-    note(job.notes, "encoding normals as " + e
-                        + (e == "unorm" ? " (n * 0.5 + 0.5)" : " (n)")
+    note(job.notes, "encoding normals as " + e + (e == "unorm" ? " (n * 0.5 + 0.5)" : " (n)")
                         + (job.two_channel ? ", x and y only" : ""));
     Image n = height_to_normals(src, job.normal, e == "unorm", job.two_channel);
     src     = Image();
@@ -77,8 +77,7 @@ void make_normal_map(const std::string& input, const std::string& output,
     write_image(output, n, wo);
 }
 
-IntegrabilityReport check_normal_map_file(const std::string& input,
-                                          const ReadOptions& read,
+IntegrabilityReport check_normal_map_file(const std::string& input, const ReadOptions& read,
                                           const std::string& encoding, Wrap2D wrap)
 {
     ReadOptions ro = read;
@@ -92,4 +91,4 @@ IntegrabilityReport check_normal_map_file(const std::string& input,
     return check_integrability(n, wrap);
 }
 
-}  // namespace texkit
+} // namespace texkit

@@ -12,9 +12,9 @@
 #include <fcntl.h>
 #include <unistd.h>
 
-#include <OpenColorIO/OpenColorABI.h>  // version macros only
+#include <OpenColorIO/OpenColorABI.h> // version macros only
 #include <OpenEXR/OpenEXRConfig.h>
-#include <OpenImageIO/oiioversion.h>  // the version macros only: no linking
+#include <OpenImageIO/oiioversion.h> // the version macros only: no linking
 
 #include "texkit/io/color.h"
 #include "texkit/core/error.h"
@@ -79,7 +79,7 @@ bool stdout_ok()
     return std::fflush(stdout) == 0 && !std::ferror(stdout) && std::cout.good();
 }
 
-}  // namespace
+} // namespace
 
 double parse_number(const std::string& option, const std::string& text, double lo, double hi,
                     bool integer)
@@ -93,8 +93,8 @@ double parse_number(const std::string& option, const std::string& text, double l
     char* end     = nullptr;
     errno         = 0;
     double v      = std::strtod(b, &end);
-    bool plain = !text.empty() && !std::isspace(static_cast<unsigned char>(text[0]))
-                 && text.find_first_of("xXpP") == std::string::npos;  // no hex floats
+    bool plain    = !text.empty() && !std::isspace(static_cast<unsigned char>(text[0]))
+                 && text.find_first_of("xXpP") == std::string::npos; // no hex floats
     if (!plain || end == b || *end != '\0' || !std::isfinite(v) || errno == ERANGE
         || (integer && (v != std::floor(v) || text.find_first_of(".eE") != std::string::npos))
         || v < lo || v > hi)
@@ -110,8 +110,8 @@ std::vector<double> parse_numbers(const std::string& option, const std::string& 
     std::size_t start = 0;
     for (;;) {
         std::size_t comma = text.find(',', start);
-        std::string item  = text.substr(start, comma == std::string::npos ? std::string::npos
-                                                                          : comma - start);
+        std::string item =
+            text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
         v.push_back(parse_number(option, item, lo, hi));
         if (comma == std::string::npos)
             break;
@@ -123,7 +123,8 @@ std::vector<double> parse_numbers(const std::string& option, const std::string& 
     return v;
 }
 
-std::pair<int, int> parse_dimensions(const std::string& option, const std::string& text, int max)
+std::pair<int, int> parse_dimensions(const std::string& option, const std::string& text,
+                                     int max)
 {
     auto x = text.find('x');
     if (x == std::string::npos)
@@ -143,7 +144,8 @@ uint64_t parse_size(const std::string& text)
 {
     // Digits, an optional fraction, an optional unit: no exponents, no hex.
     std::size_t pos = 0;
-    while (pos < text.size() && (std::isdigit(static_cast<unsigned char>(text[pos])) || text[pos] == '.'))
+    while (pos < text.size()
+           && (std::isdigit(static_cast<unsigned char>(text[pos])) || text[pos] == '.'))
         ++pos;
     std::string number = text.substr(0, pos), unit = text.substr(pos);
     double scale = 1;
@@ -155,8 +157,7 @@ uint64_t parse_size(const std::string& text)
         scale = 1024.0 * 1024 * 1024;
     else if (!unit.empty() && unit != "B")
         number.clear();
-    if (number.empty() || std::count(number.begin(), number.end(), '.') > 1
-        || number == ".")
+    if (number.empty() || std::count(number.begin(), number.end(), '.') > 1 || number == ".")
         throw usage_error("cannot read size '" + text + "' (e.g. 512M, 8G)");
     double bytes = std::strtod(number.c_str(), nullptr) * scale;
     if (!(bytes >= 1) || bytes > double(1ull << 60))
@@ -175,7 +176,7 @@ CLI::Validator number_in(double lo, double hi, bool integer)
                 return std::string(e.what()).substr(std::string("value: ").size());
             }
         },
-        std::string());  // the option's own help states the range
+        std::string()); // the option's own help states the range
 }
 
 Tool::Tool(std::string name, std::string description, int inputs)
@@ -190,7 +191,7 @@ Tool::Tool(std::string name, std::string description, int inputs)
                             inputs == 1 ? "Input image, - for standard input"
                                         : "Input images, - for standard input")
                    ->type_name("INPUT");
-    if (inputs >= 0)  // help then shows exactly what is taken
+    if (inputs >= 0) // help then shows exactly what is taken
         in->expected(0, inputs);
     a.add_option("-o,--output", common_.output,
                  "Output file, - for standard output (EXR unless --format)")
@@ -200,38 +201,46 @@ Tool::Tool(std::string name, std::string description, int inputs)
     a.add_flag("-q,--quiet", common_.quiet, "Print errors only")->group(g);
     a.add_option("--threads", common_.threads,
                  "Worker threads, 0 = one per core (output is the same for any value)")
-        ->type_name("N")->check(number_in(0, max_threads, true))->group(g);
+        ->type_name("N")
+        ->check(number_in(0, max_threads, true))
+        ->group(g);
     a.add_option("--format", common_.format,
                  "Output file format (exr, tif, tx, png, jpg, hdr, ...), "
                  "default from the extension")
-        ->type_name("FMT")->group(g);
+        ->type_name("FMT")
+        ->group(g);
     a.add_option("-d,--data-format", common_.data_format,
                  "Stored data type: uint8, uint16, half or float "
                  "(default: the input's)")
-        ->type_name("TYPE")->group(g);
+        ->type_name("TYPE")
+        ->group(g);
     a.add_option("--compression", common_.compression,
                  "Output compression (none, zip, piz, dwaa:45, ...; default zip "
                  "for EXR and TIFF)")
-        ->type_name("NAME")->group(g);
+        ->type_name("NAME")
+        ->group(g);
     a.add_option("--colorspace", common_.colorspace,
                  "Colour space of the input, overriding its tag "
                  "(sRGB, linear, or an OCIO name)")
-        ->type_name("NAME")->group(g);
+        ->type_name("NAME")
+        ->group(g);
     a.add_option("--colorconfig", common_.colorconfig,
                  "OpenColorIO config file (default: $OCIO, else built-in)")
-        ->type_name("FILE")->group(g);
+        ->type_name("FILE")
+        ->group(g);
     a.add_option("--fixnan", common_.fixnan,
                  "NaN/Inf input values: error (refuse), black, or box3 "
                  "(3x3 mean of finite neighbours)")
-        ->type_name("POLICY")->group(g);
+        ->type_name("POLICY")
+        ->group(g);
     a.add_option("--max-memory", common_.max_memory,
                  "Memory budget for one image, e.g. 512M, 8G (default 8G)")
-        ->type_name("SIZE")->group(g);
+        ->type_name("SIZE")
+        ->group(g);
     a.add_flag("--progress", common_.progress,
                "Show a progress bar on stderr (default when stderr is a terminal)")
         ->group(g);
-    a.add_flag("--no-progress", common_.no_progress, "Never show a progress bar")
-        ->group(g);
+    a.add_flag("--no-progress", common_.no_progress, "Never show a progress bar")->group(g);
 }
 
 Tool::~Tool() = default;
@@ -248,7 +257,7 @@ void Tool::print(const std::string& text) const
     while (flat.size() >= 2 && flat.compare(flat.size() - 2, 2, "; ") == 0)
         flat.resize(flat.size() - 2);
     std::string line = name_ + ": " + flat + "\n";
-    if (bar_open_) {  // a message under a half-drawn bar starts a line of its own
+    if (bar_open_) { // a message under a half-drawn bar starts a line of its own
         line      = "\n" + line;
         bar_open_ = false;
     }
@@ -274,12 +283,11 @@ void Tool::warn(const std::string& text) const
 void Tool::validate()
 {
     const CommonOptions& c = common_;
-    bool no_input_ok = input_optional_ && input_optional_() && c.inputs.empty();
+    bool no_input_ok       = input_optional_ && input_optional_() && c.inputs.empty();
     if (ninputs_ >= 0 && int(c.inputs.size()) != ninputs_ && !no_input_ok)
         throw usage_error(c.inputs.empty()
                               ? std::string("missing input file")
-                              : "expected " + std::to_string(ninputs_)
-                                    + " input, got "
+                              : "expected " + std::to_string(ninputs_) + " input, got "
                                     + std::to_string(c.inputs.size()));
     if (ninputs_ < 0 && c.inputs.empty() && !no_input_ok)
         throw usage_error("missing input file");
@@ -287,15 +295,13 @@ void Tool::validate()
         throw usage_error("missing -o OUTPUT");
     for (const auto& in : c.inputs)
         if (in == c.output && in != "-")
-            throw usage_error("output '" + c.output
-                              + "' is the input; it would destroy it");
+            throw usage_error("output '" + c.output + "' is the input; it would destroy it");
         else if (same_file(in, c.output))
-            throw usage_error("output '" + c.output
-                              + "' is the same file as input '" + in
+            throw usage_error("output '" + c.output + "' is the same file as input '" + in
                               + "'; it would destroy it");
     if (!c.max_memory.empty())
         limits_.max_memory = parse_size(c.max_memory);
-    source_date();  // a bad SOURCE_DATE_EPOCH fails here, before any work
+    source_date(); // a bad SOURCE_DATE_EPOCH fails here, before any work
     if (!c.output.empty() && !c.compression.empty()) {
         WriteOptions w;
         w.format      = c.format;
@@ -314,8 +320,7 @@ void Tool::validate()
         throw usage_error("cannot read --colorconfig '" + c.colorconfig + "'");
     set_threads(c.threads);
     set_color_config(c.colorconfig);
-    progress_enabled_ = !c.no_progress && !c.quiet
-                        && (c.progress || isatty(2));
+    progress_enabled_ = !c.no_progress && !c.quiet && (c.progress || isatty(2));
 }
 
 ReadOptions Tool::read_options(bool data_image) const
@@ -355,8 +360,7 @@ Progress Tool::progress()
         bar_open_       = pct < 100;
         int filled      = pct * 30 / 100;
         std::string bar = "\r" + name_ + ": [" + std::string(filled, '#')
-                          + std::string(30 - filled, ' ') + "] "
-                          + std::to_string(pct) + "%";
+                          + std::string(30 - filled, ' ') + "] " + std::to_string(pct) + "%";
         if (pct >= 100)
             bar += "\n";
         std::fwrite(bar.data(), 1, bar.size(), stderr);
@@ -369,8 +373,8 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body)
     install_signal_handlers();
     hold_closed_std_descriptors();
     if (argc <= 1) {
-        std::string u = "usage: " + name_ + " [options] INPUT -o OUTPUT\n"
-                        + "Try '" + name_ + " --help' for more information.\n";
+        std::string u = "usage: " + name_ + " [options] INPUT -o OUTPUT\n" + "Try '" + name_
+                        + " --help' for more information.\n";
         std::fwrite(u.data(), 1, u.size(), stderr);
         return usage;
     }
@@ -394,9 +398,8 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body)
     if (common_.show_version) {
         std::cout << name_ << " (texkit) " << version() << "\n"
                   << "OpenImageIO " << OIIO_VERSION_MAJOR << "." << OIIO_VERSION_MINOR << "."
-                  << OIIO_VERSION_PATCH << ", OpenEXR "
-                  << OPENEXR_VERSION_STRING << ", OpenColorIO "
-                  << OCIO_VERSION << "\n";
+                  << OIIO_VERSION_PATCH << ", OpenEXR " << OPENEXR_VERSION_STRING
+                  << ", OpenColorIO " << OCIO_VERSION << "\n";
         return finished(success);
     }
     // Provenance without absolute paths: file arguments keep their base name.
@@ -409,9 +412,8 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body)
             ++i;
             continue;
         }
-        if (a.rfind("--threads=", 0) == 0 || a == "-v" || a == "--verbose"
-            || a == "-q" || a == "--quiet" || a == "--progress"
-            || a == "--no-progress")
+        if (a.rfind("--threads=", 0) == 0 || a == "-v" || a == "--verbose" || a == "-q"
+            || a == "--quiet" || a == "--progress" || a == "--no-progress")
             continue;
         software_ += " " + base_name(a);
     }
@@ -422,7 +424,8 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body)
         validate();
         body();
         if (!stdout_ok())
-            throw Error("-", std::string("cannot write standard output: ") + std::strerror(errno));
+            throw Error("-",
+                        std::string("cannot write standard output: ") + std::strerror(errno));
         outputs.publish();
         return success;
     } catch (const Error& e) {
@@ -445,7 +448,8 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body)
 Wrap2D WrapOptions::resolve(Wrap fallback) const
 {
     Wrap b = both.empty() ? fallback : parse_named(wrap_names, both, "--wrap");
-    return { s.empty() ? b : parse_named(wrap_names, s, "--swrap"), t.empty() ? b : parse_named(wrap_names, t, "--twrap") };
+    return { s.empty() ? b : parse_named(wrap_names, s, "--swrap"),
+             t.empty() ? b : parse_named(wrap_names, t, "--twrap") };
 }
 
 void add_wrap_options(CLI::App& app, WrapOptions& w, const std::string& help)
@@ -457,4 +461,4 @@ void add_wrap_options(CLI::App& app, WrapOptions& w, const std::string& help)
         ->type_name("MODE");
 }
 
-}  // namespace texkit::cli
+} // namespace texkit::cli

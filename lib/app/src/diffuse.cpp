@@ -1,4 +1,3 @@
-#include "texkit/core/limits.h"
 #include "texkit/app/diffuse.h"
 
 #include <cerrno>
@@ -11,6 +10,7 @@
 
 #include "texkit/algo/pyramid.h"
 #include "texkit/app/envmap.h"
+#include "texkit/core/limits.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
 
@@ -36,12 +36,12 @@ std::string read_text_file(const std::string& path)
 
 using Lobe = std::function<void(Vec3, double*)>;
 
-}  // namespace
+} // namespace
 
 IrradianceReport diffuse_convolve(const std::string& input, const std::string& output,
                                   const IrradianceJob& asked)
 {
-    IrradianceJob job = asked;  // the convention may come from the input
+    IrradianceJob job = asked; // the convention may come from the input
     IrradianceReport rep;
     OutputGroup outputs;
     Layout out_layout = output_layout(output, job.out_layout);
@@ -68,7 +68,8 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         std::string fmt = output_format_name(output, job.write.format);
         if (fmt != "openexr" && fmt != "tiff")
             throw usage_error("--mips writes a MIP-mapped texture: .exr, .tx or .tif (or "
-                              "--format exr|tif); '" + output + "' is " + fmt);
+                              "--format exr|tif); '"
+                              + output + "' is " + fmt);
     }
     if (!job.sh_in.empty() && (ggx || job.mips))
         throw usage_error("--ggx and --mips need an environment image, not --sh-in");
@@ -87,13 +88,13 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
     } else {
         ReadOptions ro = job.read;
         ro.progress    = part(job.progress, 0, 0.1);
-        env = std::make_unique<Environment>(read_environment(
-            input, job.in_layout, job.convention, Projection::equirect, ro,
-            &rep.input_layout, !job.convention_given));
+        env            = std::make_unique<Environment>(
+            read_environment(input, job.in_layout, job.convention, Projection::equirect, ro,
+                                        &rep.input_layout, !job.convention_given));
         proto = env->proto();
         for (int i = 0; i < env->images(); ++i)
             rep.texels += env->image_width(i) * env->image_height(i);
-        if (job.method == IrradianceMethod::exact || ggx)  // --mips builds its own per level
+        if (job.method == IrradianceMethod::exact || ggx) // --mips builds its own per level
             exact = std::make_unique<ExactIrradiance>(*env);
         if (job.method == IrradianceMethod::sh || !job.sh_out.empty())
             sh = project_sh(*env, job.order);
@@ -105,9 +106,10 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
     if (!job.shade.empty() && job.shade == "sphere")
         check_output_budget(uint64_t(job.shade_size) * job.shade_size, nc, job.read.limits);
     else if (job.shade.empty())
-        check_output_budget(out_layout == Layout::latlong ? uint64_t(w) * h : 6 * uint64_t(w) * w,
+        check_output_budget(out_layout == Layout::latlong ? uint64_t(w) * h
+                                                          : 6 * uint64_t(w) * w,
                             nc, job.read.limits);
-    proto.alpha_channel = -1;  // every channel is convolved alike
+    proto.alpha_channel = -1; // every channel is convolved alike
     if (proto.channel_names.size() != std::size_t(nc))
         proto.channel_names = default_channel_names(nc);
 
@@ -120,7 +122,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         std::vector<double> kd(std::size_t(sh.order) + 1), kp(kd.size());
         for (int l = 0; l <= sh.order; ++l) {
             kd[std::size_t(l)] = sh_lambert(l) * diffuse_scale;
-            kp[std::size_t(l)] = phong ? sh_phong(l, job.phong) : 0;  // normalised
+            kp[std::size_t(l)] = phong ? sh_phong(l, job.phong) : 0; // normalised
         }
         sh_diffuse   = std::make_unique<ShMap>(sh, kd);
         sh_phong_map = std::make_unique<ShMap>(sh, kp);
@@ -146,9 +148,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                 out[c] *= (job.phong + 1) / (2 * M_PI);
         };
     else if (ggx)
-        specular = [&](Vec3 r, double* out) {
-            exact->ggx(r, job.ggx * job.ggx, out);
-        };
+        specular = [&](Vec3 r, double* out) { exact->ggx(r, job.ggx * job.ggx, out); };
     auto to_floats = [&](const Lobe& lobe) {
         return [&, lobe](Vec3 n, float* px) {
             double v[max_channels];
@@ -165,21 +165,22 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         // wider than those texels: roughness >= 1/(levels-1)).
         std::vector<Image> levels;
         const std::vector<std::pair<int, int>> sizes = mip_sizes(w, h);
-        const int n_levels = int(sizes.size());
+        const int n_levels                           = int(sizes.size());
         // Each level's share of the bar: its texels times the texels of the
         // lat-long it integrates over (level 0: ~16 samples a texel).
         std::vector<double> cost(std::size_t(n_levels) + 1, 0);
         for (int k = 0; k < n_levels; ++k) {
-            double t = double(sizes[std::size_t(k)].first) * sizes[std::size_t(k)].second;
-            double iw = std::max(32, 4 * std::max(sizes[std::size_t(k)].first,
-                                                  sizes[std::size_t(k)].second));
+            double t  = double(sizes[std::size_t(k)].first) * sizes[std::size_t(k)].second;
+            double iw = std::max(32, 4
+                                         * std::max(sizes[std::size_t(k)].first,
+                                                    sizes[std::size_t(k)].second));
             cost[std::size_t(k) + 1] = cost[std::size_t(k)] + t * (k == 0 ? 16 : iw * iw / 2);
         }
         for (int k = 0; k < n_levels; ++k) {
             int sw = sizes[std::size_t(k)].first, sh_ = sizes[std::size_t(k)].second;
-            const Progress level_progress
-                = part(job.progress, 0.1 + 0.8 * cost[std::size_t(k)] / cost.back(),
-                       0.1 + 0.8 * cost[std::size_t(k) + 1] / cost.back());
+            const Progress level_progress =
+                part(job.progress, 0.1 + 0.8 * cost[std::size_t(k)] / cost.back(),
+                     0.1 + 0.8 * cost[std::size_t(k) + 1] / cost.back());
             std::vector<Image> faces;
             if (k == 0) {
                 if (out_layout == Layout::latlong)
@@ -225,10 +226,10 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         for (std::size_t k = 0; k < levels.size(); ++k) {
             Metadata& md = levels[k].metadata;
             md.strings.erase("texkit:roughness");
-            md.strings["textureformat"] = out_layout == Layout::latlong ? "LatLong Environment"
-                                                                        : "Plain Texture";
-            md.strings["wrapmodes"] = out_layout == Layout::latlong ? "periodic,clamp"
-                                                                    : "clamp,clamp";
+            md.strings["textureformat"] =
+                out_layout == Layout::latlong ? "LatLong Environment" : "Plain Texture";
+            md.strings["wrapmodes"] =
+                out_layout == Layout::latlong ? "periodic,clamp" : "clamp,clamp";
             if (format == "tiff") {
                 char text[48];
                 std::snprintf(text, sizeof text, "texkit:roughness=%g", double(roughness[k]));
@@ -245,17 +246,16 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         write_mipmap(output, levels, wo);
     } else if (!job.shade.empty()) {
         // I = kd D(N) + ks S(R), R the view vector reflected about N.
-        Image normals = job.shade == "sphere"
-                            ? sphere_normals(job.shade_size)
-                            : read_image(job.shade, [&] {
-                                  ReadOptions r = job.read;
-                                  r.data        = true;
-                                  r.progress    = part(job.progress, 0.1, 0.15);
-                                  return r;
-                              }());
+        Image normals =
+            job.shade == "sphere" ? sphere_normals(job.shade_size) : read_image(job.shade, [&] {
+                ReadOptions r = job.read;
+                r.data        = true;
+                r.progress    = part(job.progress, 0.1, 0.15);
+                return r;
+            }());
         if (normals.channels < 3)
             throw Error(job.shade, "a normal image needs 3 channels (x, y, z)");
-        const bool unorm = is_integer(normals.source_format);  // n * 0.5 + 0.5
+        const bool unorm = is_integer(normals.source_format); // n * 0.5 + 0.5
         Image views;
         if (!job.view_image.empty()) {
             ReadOptions r = job.read;
@@ -263,50 +263,54 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
             views         = read_image(job.view_image, r);
             if (views.width != normals.width || views.height != normals.height
                 || views.channels < 3)
-                throw Error(job.view_image, "a view image must be " + std::to_string(normals.width)
-                                                + "x" + std::to_string(normals.height)
+                throw Error(job.view_image, "a view image must be "
+                                                + std::to_string(normals.width) + "x"
+                                                + std::to_string(normals.height)
                                                 + " with 3 channels, like the normals");
         }
         const bool views_unorm = !views.empty() && is_integer(views.source_format);
-        Image out        = like_for_writing(proto, normals.width, normals.height);
-        parallel_for(0, normals.height, [&](int64_t y0, int64_t y1) {
-            double d[max_channels], s[max_channels];
-            Vec3 v = normalize(job.view);
-            for (int64_t y = y0; y < y1; ++y)
-                for (int x = 0; x < normals.width; ++x) {
-                    const float* p = normals.at(x, int(y));
-                    Vec3 n{ p[0], p[1], p[2] };
-                    if (unorm)
-                        n = { 2 * p[0] - 1, 2 * p[1] - 1, 2 * p[2] - 1 };
-                    float* o = out.at(x, int(y));
-                    if (length(n) < 0.5f) {  // background
-                        std::fill_n(o, nc, 0.0f);
-                        continue;
+        Image out              = like_for_writing(proto, normals.width, normals.height);
+        parallel_for(
+            0, normals.height,
+            [&](int64_t y0, int64_t y1) {
+                double d[max_channels], s[max_channels];
+                Vec3 v = normalize(job.view);
+                for (int64_t y = y0; y < y1; ++y)
+                    for (int x = 0; x < normals.width; ++x) {
+                        const float* p = normals.at(x, int(y));
+                        Vec3 n { p[0], p[1], p[2] };
+                        if (unorm)
+                            n = { 2 * p[0] - 1, 2 * p[1] - 1, 2 * p[2] - 1 };
+                        float* o = out.at(x, int(y));
+                        if (length(n) < 0.5f) { // background
+                            std::fill_n(o, nc, 0.0f);
+                            continue;
+                        }
+                        n = normalize(n);
+                        diffuse(n, d);
+                        if (!views.empty()) {
+                            const float* q = views.at(x, int(y));
+                            Vec3 vv { q[0], q[1], q[2] };
+                            if (views_unorm)
+                                vv = { 2 * q[0] - 1, 2 * q[1] - 1, 2 * q[2] - 1 };
+                            v = normalize(vv);
+                        }
+                        if (specular) {
+                            Vec3 r = normalize(2 * dot(n, v) * n - v);
+                            specular(r, s);
+                        }
+                        for (int c = 0; c < nc; ++c)
+                            o[c] = float(job.kd * d[c] + (specular ? job.ks * s[c] : 0));
                     }
-                    n = normalize(n);
-                    diffuse(n, d);
-                    if (!views.empty()) {
-                        const float* q = views.at(x, int(y));
-                        Vec3 vv{ q[0], q[1], q[2] };
-                        if (views_unorm)
-                            vv = { 2 * q[0] - 1, 2 * q[1] - 1, 2 * q[2] - 1 };
-                        v = normalize(vv);
-                    }
-                    if (specular) {
-                        Vec3 r = normalize(2 * dot(n, v) * n - v);
-                        specular(r, s);
-                    }
-                    for (int c = 0; c < nc; ++c)
-                        o[c] = float(job.kd * d[c] + (specular ? job.ks * s[c] : 0));
-                }
-        }, 1, part(job.progress, 0.15, 0.9));
+            },
+            1, part(job.progress, 0.15, 0.9));
         WriteOptions wo = job.write;
         wo.progress     = part(job.progress, 0.9, 1);
         write_image(output, out, wo);
     } else {
-        std::vector<Image> images = evaluate_map(proto, out_layout, job.convention, w, h,
-                                                 part(job.progress, 0.1, 0.9),
-                                                 to_floats(specular ? specular : diffuse));
+        std::vector<Image> images =
+            evaluate_map(proto, out_layout, job.convention, w, h, part(job.progress, 0.1, 0.9),
+                         to_floats(specular ? specular : diffuse));
         WriteOptions wo = job.write;
         wo.progress     = part(job.progress, 0.9, 1);
         write_environment(output, std::move(images), out_layout, job.convention,
@@ -315,8 +319,8 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
     report(job.progress, 1.0);
     if (!job.sh_out.empty())
         write_text(job.sh_out, format_sh(sh));
-    outputs.publish();  // both outputs or neither
+    outputs.publish(); // both outputs or neither
     return rep;
 }
 
-}  // namespace texkit::env
+} // namespace texkit::env

@@ -20,7 +20,7 @@ bool has_face_pattern(const std::string& name)
     return name != "-" && name.find('%') != std::string::npos;
 }
 
-}  // namespace
+} // namespace
 
 Environment read_environment(const std::string& input, Layout forced, Convention& conv,
                              Projection proj, const ReadOptions& read, Layout* detected,
@@ -30,13 +30,14 @@ Environment read_environment(const std::string& input, Layout forced, Convention
     Layout layout;
     if (has_face_pattern(input)) {
         if (forced != Layout::automatic && forced != Layout::faces)
-            throw usage_error("'" + input + "' names six face files ('%'), but --input-layout is "
+            throw usage_error("'" + input
+                              + "' names six face files ('%'), but --input-layout is "
                               + name_of(layout_names, forced));
         for (int f = 0; f < 6; ++f) {
             std::string name = face_file(input, f);
             images.push_back(read_image(name, read));
             const Image& a = images.back();
-            std::string p = layout_size_problem(Layout::faces, a.width, a.height);
+            std::string p  = layout_size_problem(Layout::faces, a.width, a.height);
             if (!p.empty())
                 throw Error(name, "image is " + std::to_string(a.width) + "x"
                                       + std::to_string(a.height) + ", but " + p);
@@ -73,9 +74,9 @@ Environment read_environment(const std::string& input, Layout forced, Convention
 static int envmap_tag(Layout layout, Convention conv, Projection proj)
 {
     if (layout == Layout::latlong && proj == Projection::equirect)
-        return 0;  // Imf::ENVMAP_LATLONG
+        return 0; // Imf::ENVMAP_LATLONG
     if (layout == Layout::vstrip && conv == Convention::openexr)
-        return 1;  // Imf::ENVMAP_CUBE
+        return 1; // Imf::ENVMAP_CUBE
     return -1;
 }
 
@@ -108,8 +109,8 @@ void write_environment(const std::string& output, std::vector<Image> images, Lay
         faces.publish();
         return;
     }
-    Image out = layout == Layout::latlong ? std::move(images.at(0))
-                                          : cube_image(images, layout, conv);
+    Image out =
+        layout == Layout::latlong ? std::move(images.at(0)) : cube_image(images, layout, conv);
     tag_envmap(out, layout, conv, proj, format);
     write_image(output, out, write);
 }
@@ -132,9 +133,11 @@ Layout output_layout(const std::string& output, Layout requested)
     Layout l = requested;
     if (has_face_pattern(output)) {
         if (l != Layout::faces && l != Layout::vstrip)
-            throw usage_error("'" + output + "' names six face files ('%'), but the output "
-                              "layout is " + name_of(layout_names, l));
-        l = Layout::faces;  // vstrip is only the default
+            throw usage_error("'" + output
+                              + "' names six face files ('%'), but the output "
+                                "layout is "
+                              + name_of(layout_names, l));
+        l = Layout::faces; // vstrip is only the default
     }
     if (l == Layout::faces && !has_face_pattern(output))
         throw usage_error("--layout faces needs an output name with '%' for +X, -X, ...");
@@ -147,13 +150,12 @@ EnvReport convert_environment(const std::string& input, const std::string& outpu
                               const EnvJob& asked)
 {
     EnvReport rep;
-    Layout out_layout = output_layout(output, asked.out_layout);
-    EnvJob job        = asked;  // the convention may come from the input
+    Layout out_layout  = output_layout(output, asked.out_layout);
+    EnvJob job         = asked; // the convention may come from the input
     job.read.progress  = part(job.progress, 0, 0.15);
     job.write.progress = part(job.progress, 0.85, 1);
-    Environment env   = read_environment(input, job.in_layout, job.convention,
-                                         job.in_projection, job.read, &rep.input_layout,
-                                         !job.convention_given);
+    Environment env = read_environment(input, job.in_layout, job.convention, job.in_projection,
+                                       job.read, &rep.input_layout, !job.convention_given);
     // Default sizes keep the texel density: a lat-long 4 faces wide.
     int face = 0;
     if (is_cube(rep.input_layout))
@@ -176,15 +178,15 @@ EnvReport convert_environment(const std::string& input, const std::string& outpu
         int n = job.face_size > 0 ? job.face_size : face;
         check_output_budget(6 * uint64_t(n) * n, env.channels(), job.read.limits);
         rep.samples = job.samples > 0 ? job.samples : cube_samples(env, job.convention, n);
-        images      = render_cube(env, job.convention, n, rep.samples,
-                                  part(job.progress, 0.15, 0.85));
+        images =
+            render_cube(env, job.convention, n, rep.samples, part(job.progress, 0.15, 0.85));
         CubeLayout cl  = cube_layout(out_layout, job.convention);
         rep.out_width  = n * (out_layout == Layout::faces ? 1 : cl.cols);
         rep.out_height = n * (out_layout == Layout::faces ? 1 : cl.rows);
     }
-    write_environment(output, std::move(images), out_layout, job.convention,
-                      job.out_projection, job.write);
+    write_environment(output, std::move(images), out_layout, job.convention, job.out_projection,
+                      job.write);
     return rep;
 }
 
-}  // namespace texkit::env
+} // namespace texkit::env

@@ -37,15 +37,14 @@ NormalEncoding normal_encoding(const MipTextureOptions& opts, DataFormat source)
 
 void check_options(const std::string& output, const MipTextureOptions& opts)
 {
-    if (!opts.levels_pattern.empty()
-        && opts.levels_pattern.find('#') == std::string::npos)
+    if (!opts.levels_pattern.empty() && opts.levels_pattern.find('#') == std::string::npos)
         throw usage_error("--levels pattern '" + opts.levels_pattern
                           + "' has no '#' for the level number");
     std::string fmt = output_format_name(output, opts.write.format);
     if (!opts.williams && fmt != "openexr" && fmt != "tiff")
         throw usage_error("a MIP-mapped texture must be .exr, .tx or .tif "
-                          "(or --format exr|tif); '" + output + "' is " + fmt
-                          + " (--layout williams writes any format)");
+                          "(or --format exr|tif); '"
+                          + output + "' is " + fmt + " (--layout williams writes any format)");
     if (opts.normal_encoding != "" && opts.normal_encoding != "unorm"
         && opts.normal_encoding != "snorm")
         throw usage_error("unknown --normal-encoding '" + opts.normal_encoding
@@ -57,26 +56,25 @@ void check_options(const std::string& output, const MipTextureOptions& opts)
 // What OIIO's TextureSystem and renderers look for in a texture file.
 void set_texture_metadata(Image& proto, const MipTextureOptions& opts)
 {
-    proto.metadata.strings["textureformat"] = opts.envlatl ? "LatLong Environment"
-                                                           : "Plain Texture";
+    proto.metadata.strings["textureformat"] =
+        opts.envlatl ? "LatLong Environment" : "Plain Texture";
     proto.metadata.strings["wrapmodes"] = std::string(name_of(wrap_names, opts.pyramid.wrap.s))
                                           + "," + name_of(wrap_names, opts.pyramid.wrap.t);
 }
 
 // All levels in memory: for --levels and --layout williams, which need them.
-void make_in_memory(RowReader& reader, const std::string& output,
-                    const MipTextureOptions& opts, WriteOptions wo)
+void make_in_memory(RowReader& reader, const std::string& output, const MipTextureOptions& opts,
+                    WriteOptions wo)
 {
     Image src = reader.read_band(reader.header().height);
     std::vector<Image> levels;
     if (opts.normal_map) {
         NormalEncoding enc = normal_encoding(opts, src.source_format);
-        levels = build_normal_pyramid(std::move(src), enc, opts.variance_alpha,
-                                      opts.pyramid);
+        levels = build_normal_pyramid(std::move(src), enc, opts.variance_alpha, opts.pyramid);
     } else {
         levels = build_pyramid(std::move(src), opts.pyramid);
     }
-    OutputGroup outputs;  // the level files and the texture: all or none
+    OutputGroup outputs; // the level files and the texture: all or none
     if (!opts.levels_pattern.empty()) {
         WriteOptions lo = wo;
         lo.format.clear();
@@ -84,7 +82,7 @@ void make_in_memory(RowReader& reader, const std::string& output,
         for (std::size_t l = 0; l < levels.size(); ++l)
             write_image(level_file_name(opts.levels_pattern, int(l)), levels[l], lo);
     }
-    if (opts.williams) {  // a plain picture: scanlines, any format
+    if (opts.williams) { // a plain picture: scanlines, any format
         wo.tile_width = wo.tile_height = 0;
         write_image(output, williams_layout(levels), wo);
         outputs.publish();
@@ -92,8 +90,7 @@ void make_in_memory(RowReader& reader, const std::string& output,
     }
     Image proto = like(levels[0], 0, 0);
     set_texture_metadata(proto, opts);
-    TextureWriter writer(output, mip_sizes(levels[0].width, levels[0].height),
-                         proto, wo);
+    TextureWriter writer(output, mip_sizes(levels[0].width, levels[0].height), proto, wo);
     std::vector<double> mean = channel_means(levels[0]);
     for (std::size_t l = 0; l < levels.size(); ++l)
         writer.write_band(int(l), 0, levels[l]);
@@ -108,10 +105,8 @@ void make_in_memory(RowReader& reader, const std::string& output,
 class BandPrefetcher {
 public:
     BandPrefetcher(RowReader& reader, int band, int height)
-        : reader_(reader), band_(band), height_(height),
-          thread_([this] { run(); })
-    {
-    }
+        : reader_(reader), band_(band), height_(height), thread_([this] { run(); })
+    {}
     ~BandPrefetcher()
     {
         {
@@ -161,10 +156,10 @@ private:
     std::deque<Image> queue_;
     std::exception_ptr error_;
     bool stop_ = false;
-    std::thread thread_;  // last: starts once the rest is ready
+    std::thread thread_; // last: starts once the rest is ready
 };
 
-}  // namespace
+} // namespace
 
 void make_mip_texture(const std::string& input, const std::string& output,
                       const MipTextureOptions& asked)
@@ -184,7 +179,9 @@ void make_mip_texture(const std::string& input, const std::string& output,
         auto comma = wm->second.find(',');
         try {
             Wrap s = parse_named(wrap_names, wm->second.substr(0, comma), "wrap mode");
-            Wrap t = comma == std::string::npos ? s : parse_named(wrap_names, wm->second.substr(comma + 1), "wrap mode");
+            Wrap t = comma == std::string::npos
+                         ? s
+                         : parse_named(wrap_names, wm->second.substr(comma + 1), "wrap mode");
             opts.pyramid.wrap = { s, t };
             opts.wrap_given   = true;
         } catch (const Error&) {
@@ -211,9 +208,10 @@ void make_mip_texture(const std::string& input, const std::string& output,
         wo.tile_height = 64;
     }
     if (opts.notes) {
-        const auto n = mip_sizes(hdr.width, hdr.height).size();
-        std::string t = std::to_string(n) + " levels, " + name_of(filter_names, opts.pyramid.filter)
-                        + " filter, wrap " + name_of(wrap_names, opts.pyramid.wrap.s) + ","
+        const auto n  = mip_sizes(hdr.width, hdr.height).size();
+        std::string t = std::to_string(n) + " levels, "
+                        + name_of(filter_names, opts.pyramid.filter) + " filter, wrap "
+                        + name_of(wrap_names, opts.pyramid.wrap.s) + ","
                         + name_of(wrap_names, opts.pyramid.wrap.t);
         if (opts.williams)
             t += ", packed in Williams' layout";
@@ -223,10 +221,9 @@ void make_mip_texture(const std::string& input, const std::string& output,
         if (opts.envlatl)
             t += ", a LatLong Environment texture";
         if (opts.normal_map)
-            t += std::string(", unit normals (") + (normal_encoding(opts, hdr.source_format)
-                                                        == NormalEncoding::unorm
-                                                        ? "unorm"
-                                                        : "snorm")
+            t += std::string(", unit normals (")
+                 + (normal_encoding(opts, hdr.source_format) == NormalEncoding::unorm ? "unorm"
+                                                                                      : "snorm")
                  + ")" + (opts.variance_alpha ? ", Toksvig variance in alpha" : "");
         note(opts.notes, "making " + t);
     }
@@ -239,25 +236,25 @@ void make_mip_texture(const std::string& input, const std::string& output,
     // level-1 resampler) and is never held whole; level 1 and below are
     // small enough to keep.
     const NormalEncoding enc = normal_encoding(opts, hdr.source_format);
-    Image proto = like(hdr, 0, 0);
+    Image proto              = like(hdr, 0, 0);
     if (!opts.normal_map)
-        proto.colorspace = "linear";  // what read_band delivers
-    Image out_proto = opts.normal_map ? normal_level(like(proto, 1, 1), enc,
-                                                     opts.variance_alpha)
-                                      : like(proto, 1, 1);
+        proto.colorspace = "linear"; // what read_band delivers
+    Image out_proto = opts.normal_map
+                          ? normal_level(like(proto, 1, 1), enc, opts.variance_alpha)
+                          : like(proto, 1, 1);
     set_texture_metadata(out_proto, opts);
 
     const auto sizes = mip_sizes(hdr.width, hdr.height);
     TextureWriter writer(output, sizes, out_proto, wo);
-    const int bh   = writer.band_height();
+    const int bh = writer.band_height();
     // Bands of 64 rows (whole tile rows): measured, 64 to 256 rows run
     // alike on 2 cores; 64 keeps the buffers small.
     const int band = std::max(bh, 64 / bh * bh);
     std::unique_ptr<RowResampler> next;
     if (sizes.size() > 1)
-        next = std::make_unique<RowResampler>(proto, hdr.width, hdr.height,
-                                              sizes[1].first, sizes[1].second,
-                                              opts.pyramid.filter, opts.pyramid.wrap);
+        next = std::make_unique<RowResampler>(proto, hdr.width, hdr.height, sizes[1].first,
+                                              sizes[1].second, opts.pyramid.filter,
+                                              opts.pyramid.wrap);
     std::vector<double> sums(out_proto.channels, 0.0);
     // Writes a band of raw level data (normal maps: renormalised first).
     auto write = [&](int level, int y0, const Image& raw) {
@@ -283,8 +280,8 @@ void make_mip_texture(const std::string& input, const std::string& output,
         report(opts.pyramid.progress, 0.75 * (y0 + raw.height) / hdr.height);
     }
     if (next) {
-        PyramidOptions po = opts.pyramid;
-        po.progress       = {};
+        PyramidOptions po       = opts.pyramid;
+        po.progress             = {};
         std::vector<Image> rest = build_pyramid(next->finish(), po);
         next.reset();
         for (std::size_t l = 0; l < rest.size(); ++l) {
@@ -298,4 +295,4 @@ void make_mip_texture(const std::string& input, const std::string& output,
     report(opts.pyramid.progress, 1.0);
 }
 
-}  // namespace texkit
+} // namespace texkit

@@ -24,8 +24,8 @@ bool reopenable(const std::string& path)
 
 bool needs_pyramid(FilterKind f)
 {
-    return f == FilterKind::mip_nearest || f == FilterKind::trilinear
-           || f == FilterKind::aniso || f == FilterKind::ewa;
+    return f == FilterKind::mip_nearest || f == FilterKind::trilinear || f == FilterKind::aniso
+           || f == FilterKind::ewa;
 }
 
 // The lower levels of a MIP-mapped EXR (mkmip's output), used as they are
@@ -35,9 +35,9 @@ std::vector<Image> file_levels(const std::string& path, const Image& base,
                                const ReadOptions& read)
 {
     if (!reopenable(path) || base.colorspace != base.source_colorspace)
-        return {};  // (not an EXR: no lower levels either)
+        return {}; // (not an EXR: no lower levels either)
     std::vector<Image> lower = read_lower_levels(path, base, read.limits);
-    auto sizes = mip_sizes(base.width, base.height);
+    auto sizes               = mip_sizes(base.width, base.height);
     if (lower.size() + 1 != sizes.size())
         return {};
     for (std::size_t l = 0; l < lower.size(); ++l)
@@ -76,24 +76,25 @@ AreaTable read_sat(const std::string& path, const Image& base, const ReadOptions
     return area_table_from_uint32(values, h.width, h.height, h.channels, code_max, base, path);
 }
 
-}  // namespace
+} // namespace
 
 TexFilterReport texfilter(const std::string& texture, const std::string& output,
                           const TexFilterJob& job)
 {
     const bool have_reference = !job.reference.empty();
-    const double result_end   = have_reference ? 0.3 : 0.9;  // the reference is mostly exact: slow
-    ReadOptions read = job.read;
-    read.progress    = part(job.progress, 0, 0.05);
-    Image base       = read_image(texture, read);
+    const double result_end = have_reference ? 0.3 : 0.9; // the reference is mostly exact: slow
+    ReadOptions read        = job.read;
+    read.progress           = part(job.progress, 0, 0.05);
+    Image base              = read_image(texture, read);
     const FilterKind ref_filter =
-        have_reference ? parse_named(filter_kind_names, job.reference, "--reference") : FilterKind::exact;
+        have_reference ? parse_named(filter_kind_names, job.reference, "--reference")
+                       : FilterKind::exact;
 
     Image uv;
     if (!job.uvmap.empty()) {
         ReadOptions r = job.read;
-        r.data = true;
-        uv     = read_image(job.uvmap, r);
+        r.data        = true;
+        uv            = read_image(job.uvmap, r);
     }
     int width = job.width, height = job.height;
     if (!job.uvmap.empty()) {
@@ -108,24 +109,24 @@ TexFilterReport texfilter(const std::string& texture, const std::string& output,
         width  = base.width;
         height = base.height;
     }
-    const Limits& lim = job.read.limits;
-    const int channels = base.channels + (base.alpha_channel < 0 ? 1 : 0);
+    const Limits& lim    = job.read.limits;
+    const int channels   = base.channels + (base.alpha_channel < 0 ? 1 : 0);
     const uint64_t bytes = uint64_t(width) * uint64_t(height) * channels * sizeof(float);
     if (width > lim.max_dimension || height > lim.max_dimension || bytes > lim.max_memory)
         throw usage_error("a " + std::to_string(width) + "x" + std::to_string(height)
                           + " output is over the limits (--max-memory, 65536 per axis); "
                             "choose a smaller --size or raise --max-memory");
-    const bool pyramid = needs_pyramid(job.render.filter)
-                         || (have_reference && needs_pyramid(ref_filter));
-    const bool tables = job.render.filter == FilterKind::box
-                        || job.render.filter == FilterKind::exact
-                        || (have_reference
-                            && (ref_filter == FilterKind::box || ref_filter == FilterKind::exact));
+    const bool pyramid =
+        needs_pyramid(job.render.filter) || (have_reference && needs_pyramid(ref_filter));
+    const bool tables =
+        job.render.filter == FilterKind::box || job.render.filter == FilterKind::exact
+        || (have_reference
+            && (ref_filter == FilterKind::box || ref_filter == FilterKind::exact));
     const bool area = job.render.filter == FilterKind::sat
                       || (have_reference && ref_filter == FilterKind::sat);
     // The tables: double per texel and channel (row sums, area table).
-    const uint64_t table_bytes = uint64_t(base.width + 1) * uint64_t(base.height + 1)
-                                 * base.channels * sizeof(double);
+    const uint64_t table_bytes =
+        uint64_t(base.width + 1) * uint64_t(base.height + 1) * base.channels * sizeof(double);
     if ((tables || area) && table_bytes * ((tables ? 1 : 0) + (area ? 1 : 0)) > lim.max_memory)
         throw Error(texture, "is too large for the box, sat and exact filters' tables under "
                              "--max-memory");
@@ -168,16 +169,16 @@ TexFilterReport texfilter(const std::string& texture, const std::string& output,
         tex.prepare(ref_filter, sat);
 
     TexFilterReport report;
-    report.width  = width;
-    report.height = height;
+    report.width     = width;
+    report.height    = height;
     RenderOptions ro = job.render;
     ro.progress      = part(job.progress, 0.05, result_end);
-    Image result = render(tex, *warp, width, height, ro, &report.result);
-    OutputGroup outputs;  // --compare and -o: both or neither
+    Image result     = render(tex, *warp, width, height, ro, &report.result);
+    OutputGroup outputs; // --compare and -o: both or neither
     if (have_reference) {
-        ro.filter   = ref_filter;
-        ro.progress = part(job.progress, result_end, 0.9);
-        Image ref        = render(tex, *warp, width, height, ro, &report.reference);
+        ro.filter             = ref_filter;
+        ro.progress           = part(job.progress, result_end, 0.9);
+        Image ref             = render(tex, *warp, width, height, ro, &report.reference);
         report.have_reference = true;
         report.diff           = difference(result, ref);
         if (!job.compare_file.empty())
@@ -190,4 +191,4 @@ TexFilterReport texfilter(const std::string& texture, const std::string& output,
     return report;
 }
 
-}  // namespace texkit::tf
+} // namespace texkit::tf

@@ -11,9 +11,8 @@ namespace texkit {
 
 bool is_integer(DataFormat f)
 {
-    return f == DataFormat::uint8 || f == DataFormat::uint16
-           || f == DataFormat::uint32 || f == DataFormat::int8
-           || f == DataFormat::int16;
+    return f == DataFormat::uint8 || f == DataFormat::uint16 || f == DataFormat::uint32
+           || f == DataFormat::int8 || f == DataFormat::int16;
 }
 
 std::vector<std::string> default_channel_names(int channels)
@@ -30,14 +29,12 @@ std::vector<std::string> default_channel_names(int channels)
 }
 
 Image::Image(int w, int h, int c)
-    : width(w)
-    , height(h)
-    , channels(c)
-    , pixels(std::size_t(w) * std::size_t(h) * std::size_t(c), 0.0f)
-    , channel_names(default_channel_names(c))
-    , alpha_channel(c == 2 ? 1 : c == 4 ? 3 : -1)
-{
-}
+    : width(w), height(h), channels(c),
+      pixels(std::size_t(w) * std::size_t(h) * std::size_t(c), 0.0f),
+      channel_names(default_channel_names(c)), alpha_channel(c == 2   ? 1
+                                                             : c == 4 ? 3
+                                                                      : -1)
+{}
 
 void* allocate_large(std::size_t bytes)
 {
@@ -45,12 +42,12 @@ void* allocate_large(std::size_t bytes)
     // costs ~10 us each on the machines measured (a 3 MiB cube face took
     // 8 ms to fill), a huge page about the same for 512 times the bytes.
     const std::size_t huge = std::size_t(2) << 20;
-    void* p = nullptr;
+    void* p                = nullptr;
     if (bytes >= huge / 2) {
         std::size_t rounded = (bytes + huge - 1) / huge * huge;
         if (posix_memalign(&p, huge, rounded) != 0)
             throw std::bad_alloc();
-        madvise(p, rounded, MADV_HUGEPAGE);  // a hint: failure is harmless
+        madvise(p, rounded, MADV_HUGEPAGE); // a hint: failure is harmless
         return p;
     }
     p = std::malloc(bytes ? bytes : 1);
@@ -74,15 +71,15 @@ Image image_for_writing(int width, int height, int channels)
 Image like_for_writing(const Image& proto, int width, int height)
 {
     Image img;
-    img.width         = width;
-    img.height        = height;
-    img.channels      = proto.channels;
-    img.channel_names = proto.channel_names;
-    img.alpha_channel = proto.alpha_channel;
-    img.colorspace    = proto.colorspace;
+    img.width             = width;
+    img.height            = height;
+    img.channels          = proto.channels;
+    img.channel_names     = proto.channel_names;
+    img.alpha_channel     = proto.alpha_channel;
+    img.colorspace        = proto.colorspace;
     img.source_colorspace = proto.source_colorspace;
-    img.source_format = proto.source_format;
-    img.metadata      = proto.metadata;
+    img.source_format     = proto.source_format;
+    img.metadata          = proto.metadata;
     img.source_attributes = proto.source_attributes;
     img.pixels.resize(img.value_count());
     return img;
@@ -90,13 +87,13 @@ Image like_for_writing(const Image& proto, int width, int height)
 
 Image like(const Image& proto, int width, int height)
 {
-    Image img = like_for_writing(proto, width, height);
-    float* p  = img.pixels.data();
+    Image img             = like_for_writing(proto, width, height);
+    float* p              = img.pixels.data();
     const std::size_t row = std::size_t(width) * proto.channels;
-    parallel_for(0, height, [&](int64_t y0, int64_t y1) {
-        std::fill(p + y0 * row, p + y1 * row, 0.0f);
-    }, 16);
+    parallel_for(
+        0, height, [&](int64_t y0, int64_t y1) { std::fill(p + y0 * row, p + y1 * row, 0.0f); },
+        16);
     return img;
 }
 
-}  // namespace texkit
+} // namespace texkit

@@ -12,7 +12,7 @@ namespace texkit {
 
 namespace {
 
-int g_threads = 0;  // 0 = hardware concurrency
+int g_threads                   = 0; // 0 = hardware concurrency
 thread_local bool t_in_parallel = false;
 
 // A fixed team of threads - 1 workers; the caller of parallel_for is the
@@ -64,7 +64,7 @@ private:
     std::condition_variable wake_, finished_;
     const std::function<void(int64_t, int64_t)>* fn_ = nullptr;
     int64_t end_ = 0, chunk_ = 1;
-    std::atomic<int64_t> next_{ 0 };
+    std::atomic<int64_t> next_ { 0 };
     int remaining_       = 0;
     uint64_t generation_ = 0;
     bool stop_           = false;
@@ -85,7 +85,7 @@ private:
             std::lock_guard<std::mutex> lk(m_);
             if (!error_)
                 error_ = std::current_exception();
-            next_ = end;  // the others stop at their next chunk
+            next_ = end; // the others stop at their next chunk
         }
         t_in_parallel = false;
     }
@@ -114,14 +114,14 @@ private:
     }
 };
 
-std::mutex g_pool_mutex;  // held for the duration of a job
+std::mutex g_pool_mutex; // held for the duration of a job
 std::unique_ptr<Pool> g_pool;
 
-}  // namespace
+} // namespace
 
 void set_threads(int n)
 {
-    g_threads = std::max(0, n);  // the OIIO module reads it when it loads
+    g_threads = std::max(0, n); // the OIIO module reads it when it loads
 }
 
 int threads()
@@ -139,13 +139,12 @@ int io_threads()
     return 2 * threads();
 }
 
-void parallel_for(int64_t begin, int64_t end,
-                  const std::function<void(int64_t, int64_t)>& fn,
+void parallel_for(int64_t begin, int64_t end, const std::function<void(int64_t, int64_t)>& fn,
                   int64_t grain)
 {
     if (end <= begin)
         return;
-    int n = threads();
+    int n         = threads();
     int64_t count = end - begin;
     if (n <= 1 || count <= grain || t_in_parallel) {
         fn(begin, end);
@@ -165,8 +164,7 @@ void parallel_for(int64_t begin, int64_t end,
     g_pool->run(begin, end, chunk, fn);
 }
 
-void parallel_for(int64_t begin, int64_t end,
-                  const std::function<void(int64_t, int64_t)>& fn,
+void parallel_for(int64_t begin, int64_t end, const std::function<void(int64_t, int64_t)>& fn,
                   int64_t grain, const Progress& progress)
 {
     // Inside another loop's task the caller is a worker: no reports there.
@@ -182,4 +180,4 @@ void parallel_for(int64_t begin, int64_t end,
     }
 }
 
-}  // namespace texkit
+} // namespace texkit

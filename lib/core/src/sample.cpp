@@ -20,17 +20,14 @@ void fetch(const Image& img, int x, int y, Wrap2D wrap, float* out)
         out[c] = p[c];
 }
 
-void sample_bilinear(const Image& img, double x, double y, Wrap2D wrap,
-                     float* out)
+void sample_bilinear(const Image& img, double x, double y, Wrap2D wrap, float* out)
 {
     double fx = x - 0.5, fy = y - 0.5;
     double x0 = std::floor(fx), y0 = std::floor(fy);
     float ax = float(fx - x0), ay = float(fy - y0);
     int ix = int(x0), iy = int(y0);
-    int xs[2] = { wrap_index(ix, img.width, wrap.s),
-                  wrap_index(ix + 1, img.width, wrap.s) };
-    int ys[2] = { wrap_index(iy, img.height, wrap.t),
-                  wrap_index(iy + 1, img.height, wrap.t) };
+    int xs[2] = { wrap_index(ix, img.width, wrap.s), wrap_index(ix + 1, img.width, wrap.s) };
+    int ys[2] = { wrap_index(iy, img.height, wrap.t), wrap_index(iy + 1, img.height, wrap.t) };
     float wx[2] = { 1.0f - ax, ax }, wy[2] = { 1.0f - ay, ay };
     for (int c = 0; c < img.channels; ++c)
         out[c] = 0.0f;
@@ -48,4 +45,4 @@ void sample_bilinear(const Image& img, double x, double y, Wrap2D wrap,
     }
 }
 
-}  // namespace texkit
+} // namespace texkit

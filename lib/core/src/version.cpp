@@ -2,6 +2,9 @@
 
 namespace texkit {
 
-const char* version() { return TEXKIT_VERSION; }
+const char* version()
+{
+    return TEXKIT_VERSION;
+}
 
-}  // namespace texkit
+} // namespace texkit

@@ -51,9 +51,9 @@ std::string squeeze(const std::string& text)
     std::vector<std::string> lines;
     std::size_t start = 0, more = 0;
     while (start < text.size()) {
-        std::size_t nl = text.find('\n', start);
+        std::size_t nl   = text.find('\n', start);
         std::string line = text.substr(start, nl == std::string::npos ? nl : nl - start);
-        start = nl == std::string::npos ? text.size() : nl + 1;
+        start            = nl == std::string::npos ? text.size() : nl + 1;
         if (line.empty() || std::find(lines.begin(), lines.end(), line) != lines.end())
             continue;
         if (lines.size() < 3)
@@ -84,8 +84,8 @@ public:
         OIIO::ImageSpec config;
         config.attribute("oiio:UnassociatedAlpha", 1);
         if (memory) {
-            proxy_ = std::make_unique<OIIO::Filesystem::IOMemReader>(memory->data(),
-                                                                     memory->size());
+            proxy_ =
+                std::make_unique<OIIO::Filesystem::IOMemReader>(memory->data(), memory->size());
             void* ptr = proxy_.get();
             config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &ptr);
             in_ = OIIO::ImageInput::create(format, false, &config, proxy_.get());
@@ -99,7 +99,8 @@ public:
             OIIO::ImageSpec opened;
             if (!in_ || !in_->open(path, opened, config))
                 throw Error(path, "not a readable " + format + " image ("
-                                      + (in_ ? in_->geterror() : oiio_error("no reader")) + ")");
+                                      + (in_ ? in_->geterror() : oiio_error("no reader"))
+                                      + ")");
         } else {
             in_ = OIIO::ImageInput::open(path, &config);
             if (!in_)
@@ -107,22 +108,22 @@ public:
                                       + oiio_error("unknown format") + ")");
         }
         const OIIO::ImageSpec& spec = in_->spec();
-        h_.width         = spec.width;
-        h_.height        = spec.height;
-        h_.depth         = spec.depth;
-        h_.deep          = spec.deep;
-        h_.channels      = spec.nchannels;
-        h_.channel_names = spec.channelnames;
-        h_.alpha_channel = spec.alpha_channel;
-        h_.format        = from_typedesc(spec.format);
-        h_.colorspace    = spec.get_string_attribute("oiio:ColorSpace");
+        h_.width                    = spec.width;
+        h_.height                   = spec.height;
+        h_.depth                    = spec.depth;
+        h_.deep                     = spec.deep;
+        h_.channels                 = spec.nchannels;
+        h_.channel_names            = spec.channelnames;
+        h_.alpha_channel            = spec.alpha_channel;
+        h_.format                   = from_typedesc(spec.format);
+        h_.colorspace               = spec.get_string_attribute("oiio:ColorSpace");
         for (const auto& p : spec.extra_attribs) {
             std::string name = p.name().string();
             if ((name == "wrapmodes" || name.rfind("texkit:", 0) == 0)
                 && p.type() == OIIO::TypeString)
                 h_.attributes[name] = p.get_string();
         }
-        h_.format_name   = in_->format_name();
+        h_.format_name = in_->format_name();
     }
     const codec::Header& header() const override { return h_; }
     void read(float* dst) override
@@ -130,14 +131,15 @@ public:
         // Some readers (TIFF, SGI, DDS, PSD) report a short or damaged file
         // only as an error message while returning success with zeros: any
         // message means texels are missing.
-        OIIO::geterror();  // drop what the open left
-        bool ok = in_->read_image(0, 0, 0, h_.channels, OIIO::TypeFloat, dst);
+        OIIO::geterror(); // drop what the open left
+        bool ok         = in_->read_image(0, 0, 0, h_.channels, OIIO::TypeFloat, dst);
         std::string err = in_->geterror();
         if (err.empty())
             err = OIIO::geterror();
         if (!ok || !err.empty())
-            throw Error(path_, "cannot read every texel: "
-                                   + (err.empty() ? std::string("the reader failed") : squeeze(err)));
+            throw Error(path_,
+                        "cannot read every texel: "
+                            + (err.empty() ? std::string("the reader failed") : squeeze(err)));
         in_->close();
     }
 
@@ -178,7 +180,8 @@ void add_metadata(OIIO::ImageSpec& spec, const Metadata& md)
         if (kv.second.size() == 1)
             spec.attribute(kv.first, kv.second[0]);
         else
-            spec.attribute(kv.first, OIIO::TypeDesc(OIIO::TypeDesc::FLOAT, int(kv.second.size())),
+            spec.attribute(kv.first,
+                           OIIO::TypeDesc(OIIO::TypeDesc::FLOAT, int(kv.second.size())),
                            kv.second.data());
     }
 }
@@ -188,15 +191,15 @@ public:
     void set_threads(int n) override { OIIO::attribute("threads", n); }
 
     std::unique_ptr<codec::Reader> open(const std::string& path,
-                                 const std::vector<unsigned char>* memory,
-                                 const std::string& format) override
+                                        const std::vector<unsigned char>* memory,
+                                        const std::string& format) override
     {
         return std::make_unique<OiioReader>(path, memory, format);
     }
 
     void write(const std::string& name, const std::string& file_path,
-               const std::vector<const Image*>& levels, const std::string& fmt,
-               DataFormat df, const WriteOptions& opts, const std::string& colorspace,
+               const std::vector<const Image*>& levels, const std::string& fmt, DataFormat df,
+               const WriteOptions& opts, const std::string& colorspace,
                const std::string& date) override
     {
         auto out = OIIO::ImageOutput::create(fmt);
@@ -236,13 +239,14 @@ public:
             // writes none, so rebuilds give the same bytes.
             spec.attribute("DateTime", date);
             add_metadata(spec, img.metadata);
-            auto mode = li == 0 ? OIIO::ImageOutput::Create
+            auto mode = li == 0                   ? OIIO::ImageOutput::Create
                         : out->supports("mipmap") ? OIIO::ImageOutput::AppendMIPLevel
                                                   : OIIO::ImageOutput::AppendSubimage;
             if (!out->open(path, spec, mode))
                 throw Error(name, "cannot write: " + out->geterror());
-            bool ok = spec.tile_width > 0 ? write_tiles_padded(*out, img, spec)
-                                          : out->write_image(OIIO::TypeFloat, img.pixels.data());
+            bool ok = spec.tile_width > 0
+                          ? write_tiles_padded(*out, img, spec)
+                          : out->write_image(OIIO::TypeFloat, img.pixels.data());
             if (!ok)
                 throw Error(name, "cannot write pixels: " + out->geterror());
         }
@@ -263,7 +267,8 @@ public:
         spec.attribute("DateTime", date);
         for (auto& kv : proto.metadata.strings)
             spec.attribute(kv.first, kv.second);
-        if (!out->open(file_path, spec) || !out->write_image(to_typedesc(type), data) || !out->close())
+        if (!out->open(file_path, spec) || !out->write_image(to_typedesc(type), data)
+            || !out->close())
             throw Error(name, "cannot write: " + out->geterror());
     }
 
@@ -299,9 +304,9 @@ private:
     }
 };
 
-}  // namespace
+} // namespace
 
-}  // namespace texkit::plugin
+} // namespace texkit::plugin
 
 extern "C" texkit::plugin::Backend* texkit_oiio_backend()
 {

@@ -18,18 +18,18 @@ struct Header {
     std::vector<std::string> channel_names;
     int alpha_channel = -1;
     DataFormat format = DataFormat::unknown;
-    std::string colorspace;   // the file's oiio:ColorSpace, "" if none
-    std::string format_name;  // "png", "tiff", ...
+    std::string colorspace;  // the file's oiio:ColorSpace, "" if none
+    std::string format_name; // "png", "tiff", ...
     // The string attributes texkit acts on (wrapmodes, texkit:...).
     std::map<std::string, std::string> attributes;
 };
 
 class Reader {
 public:
-    virtual ~Reader() = default;
+    virtual ~Reader()                    = default;
     virtual const Header& header() const = 0;
     // All pixels of subimage 0, level 0 as interleaved floats.
     virtual void read(float* dst) = 0;
 };
 
-}  // namespace texkit::codec
+} // namespace texkit::codec

@@ -5,7 +5,6 @@
 #include <mutex>
 #include <vector>
 
-
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
 #include "plugin.h"
@@ -19,15 +18,14 @@ std::string g_config_path;
 // Names files and configs use for the two built-in encodings.
 bool is_linear_name(const std::string& n)
 {
-    return n == "linear" || n == "Linear" || n == "scene_linear"
-           || n == "lin_srgb" || n == "lin_rec709" || n == "Utility - Linear - sRGB"
+    return n == "linear" || n == "Linear" || n == "scene_linear" || n == "lin_srgb"
+           || n == "lin_rec709" || n == "Utility - Linear - sRGB"
            || n == "Linear Rec.709 (sRGB)";
 }
 bool is_srgb_name(const std::string& n)
 {
-    return n == "sRGB" || n == "srgb" || n == "srgb_texture"
-           || n == "sRGB - Texture" || n == "Utility - sRGB - Texture"
-           || n == "sRGB Encoded Rec.709 (sRGB)";
+    return n == "sRGB" || n == "srgb" || n == "srgb_texture" || n == "sRGB - Texture"
+           || n == "Utility - sRGB - Texture" || n == "sRGB Encoded Rec.709 (sRGB)";
 }
 std::string canonical(const std::string& n)
 {
@@ -39,19 +37,22 @@ std::string canonical(const std::string& n)
 }
 
 // Applies fn to every colour (non-alpha) value.
-template<class Fn> void for_colour_values(Image& img, Fn fn)
+template <class Fn> void for_colour_values(Image& img, Fn fn)
 {
-    int nc = img.channels;
+    int nc    = img.channels;
     int alpha = img.alpha_channel;
-    parallel_for(0, img.height, [&](int64_t y0, int64_t y1) {
-        for (int64_t y = y0; y < y1; ++y) {
-            float* p = img.row(int(y));
-            for (int x = 0; x < img.width; ++x, p += nc)
-                for (int c = 0; c < nc; ++c)
-                    if (c != alpha)
-                        p[c] = fn(p[c]);
-        }
-    }, 16);
+    parallel_for(
+        0, img.height,
+        [&](int64_t y0, int64_t y1) {
+            for (int64_t y = y0; y < y1; ++y) {
+                float* p = img.row(int(y));
+                for (int x = 0; x < img.width; ++x, p += nc)
+                    for (int c = 0; c < nc; ++c)
+                        if (c != alpha)
+                            p[c] = fn(p[c]);
+            }
+        },
+        16);
 }
 
 // sRGB -> linear through a table when the values are exact 8/16-bit codes.
@@ -76,9 +77,12 @@ void decode_srgb(Image& img)
     });
 }
 
-}  // namespace
+} // namespace
 
-void set_color_config(const std::string& path) { g_config_path = path; }
+void set_color_config(const std::string& path)
+{
+    g_config_path = path;
+}
 
 float srgb_to_linear(float v)
 {
@@ -122,18 +126,17 @@ void convert_colorspace(Image& img, const std::string& to_name)
         int ncolour = (nc >= 3) ? 3 : 1;
         if (img.alpha_channel >= 0 && img.alpha_channel < ncolour)
             ncolour = 1;
-        plugin::oiio("colour space " + from).convert(g_config_path, from, to,
-                                                     img.pixels.data(), img.width,
-                                                     img.height, nc, ncolour);
+        plugin::oiio("colour space " + from)
+            .convert(g_config_path, from, to, img.pixels.data(), img.width, img.height, nc,
+                     ncolour);
     }
     img.colorspace = to;
 }
 
-std::size_t fix_nonfinite(Image& img, FixNan policy, const std::string& file,
-                          int first_row)
+std::size_t fix_nonfinite(Image& img, FixNan policy, const std::string& file, int first_row)
 {
     // Count first (in a fixed order, so the "first at" position is stable).
-    std::size_t bad = 0;
+    std::size_t bad   = 0;
     std::size_t first = 0;
     for (std::size_t i = 0; i < img.pixels.size(); ++i)
         if (!std::isfinite(img.pixels[i])) {
@@ -146,15 +149,13 @@ std::size_t fix_nonfinite(Image& img, FixNan policy, const std::string& file,
     int nc = img.channels;
     if (policy == FixNan::error) {
         std::size_t px = first / nc;
-        throw Error(file, std::to_string(bad) + " NaN/Inf value"
-                              + (bad == 1 ? "" : "s") + " in rows "
-                              + std::to_string(first_row) + "-"
+        throw Error(file, std::to_string(bad) + " NaN/Inf value" + (bad == 1 ? "" : "s")
+                              + " in rows " + std::to_string(first_row) + "-"
                               + std::to_string(first_row + img.height - 1)
-                              + ", the first at pixel ("
-                              + std::to_string(px % img.width) + ", "
-                              + std::to_string(first_row + px / img.width)
-                              + ") channel " + std::to_string(first % nc)
-                              + "; use " + option("fixnan") + " black or " + option("fixnan") + " box3 to repair");
+                              + ", the first at pixel (" + std::to_string(px % img.width) + ", "
+                              + std::to_string(first_row + px / img.width) + ") channel "
+                              + std::to_string(first % nc) + "; use " + option("fixnan")
+                              + " black or " + option("fixnan") + " box3 to repair");
     }
     if (policy == FixNan::black) {
         for (float& v : img.pixels)
@@ -170,7 +171,7 @@ std::size_t fix_nonfinite(Image& img, FixNan policy, const std::string& file,
         std::size_t px = i / nc;
         int c = int(i % nc), x = int(px % img.width), y = int(px / img.width);
         double sum = 0.0;
-        int n = 0;
+        int n      = 0;
         for (int dy = -1; dy <= 1; ++dy)
             for (int dx = -1; dx <= 1; ++dx) {
                 int xx = x + dx, yy = y + dy;
@@ -187,4 +188,4 @@ std::size_t fix_nonfinite(Image& img, FixNan policy, const std::string& file,
     return bad;
 }
 
-}  // namespace texkit
+} // namespace texkit

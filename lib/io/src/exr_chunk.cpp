@@ -16,7 +16,7 @@ void pack_chunk(const unsigned char* src, std::size_t src_stride, int width, int
         const unsigned char* row = src + std::size_t(y) * src_stride;
         for (std::size_t k = 0; k < C; ++k) {
             const unsigned char* s = row + std::size_t(order[k]) * std::size_t(esize);
-            if (esize == 4) {  // x86 and ARM are little-endian, as EXR is
+            if (esize == 4) { // x86 and ARM are little-endian, as EXR is
                 for (int x = 0; x < width; ++x, s += pixel, dst += 4)
                     std::memcpy(dst, s, 4);
             } else {
@@ -28,8 +28,7 @@ void pack_chunk(const unsigned char* src, std::size_t src_stride, int width, int
 }
 
 ZipEncoder::ZipEncoder(int level)
-    : level_(effective_level(level)),
-      compressor_(libdeflate_alloc_compressor(level_))
+    : level_(effective_level(level)), compressor_(libdeflate_alloc_compressor(level_))
 {
     if (!compressor_)
         throw std::bad_alloc();
@@ -74,4 +73,4 @@ void ZipEncoder::encode(const unsigned char* packed, std::size_t n,
     out.resize(size);
 }
 
-}  // namespace texkit::detail
+} // namespace texkit::detail

@@ -47,4 +47,4 @@ private:
     std::vector<unsigned char> scratch_;
 };
 
-}  // namespace texkit::detail
+} // namespace texkit::detail

@@ -18,16 +18,16 @@ namespace texkit::detail {
 // One attribute as the file states it.
 struct ExrAttribute {
     std::string name, type;
-    int64_t size          = 0;  // the size field, as claimed (may lie)
-    std::size_t value_at  = 0;  // offset of the value in the bytes
-    int part              = 0;  // 0 in a single-part file
+    int64_t size         = 0; // the size field, as claimed (may lie)
+    std::size_t value_at = 0; // offset of the value in the bytes
+    int part             = 0; // 0 in a single-part file
 };
 
 enum class ExrScanEnd {
-    header_end,      // every part's attribute list read to its end
-    bytes_end,       // the bytes ended, or stopped making sense, first
-    too_many_parts,  // more than max_parts part headers
-    stopped,         // visit returned false
+    header_end,     // every part's attribute list read to its end
+    bytes_end,      // the bytes ended, or stopped making sense, first
+    too_many_parts, // more than max_parts part headers
+    stopped,        // visit returned false
 };
 
 // Walks the attributes of `head` (the file's first bytes, from the magic
@@ -58,4 +58,4 @@ void exr_precheck(const std::vector<unsigned char>& head, uint64_t file_size,
 bool find_string_attribute(const std::vector<unsigned char>& head, const std::string& name,
                            std::size_t& value_at, std::size_t& size);
 
-}  // namespace texkit::detail
+} // namespace texkit::detail

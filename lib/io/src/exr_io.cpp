@@ -42,8 +42,7 @@ class MemoryIStream : public Imf::IStream {
 public:
     explicit MemoryIStream(const std::vector<unsigned char>& d)
         : Imf::IStream("stdin"), data_(d)
-    {
-    }
+    {}
     bool read(char c[], int n) override
     {
         // pos_ may be anything a damaged offset table seeked to.
@@ -72,7 +71,7 @@ void set_compression(Imf::Header& h, const std::string& spec)
         name  = name.substr(0, colon);
     }
     static const std::pair<const char*, Imf::Compression> table[] = {
-        { "none", Imf::NO_COMPRESSION }, { "rle", Imf::RLE_COMPRESSION },
+        { "none", Imf::NO_COMPRESSION },   { "rle", Imf::RLE_COMPRESSION },
         { "zips", Imf::ZIPS_COMPRESSION }, { "zip", Imf::ZIP_COMPRESSION },
         { "piz", Imf::PIZ_COMPRESSION },   { "pxr24", Imf::PXR24_COMPRESSION },
         { "b44", Imf::B44_COMPRESSION },   { "b44a", Imf::B44A_COMPRESSION },
@@ -98,9 +97,9 @@ void set_compression(Imf::Header& h, const std::string& spec)
                         "dwaa or dwab)");
 }
 
-const int average_digits_width = 15;  // "+1.23456789e-01"
+const int average_digits_width = 15; // "+1.23456789e-01"
 
-}  // namespace
+} // namespace
 
 std::string average_color_text(const std::vector<double>& v)
 {
@@ -109,7 +108,7 @@ std::string average_color_text(const std::vector<double>& v)
     for (std::size_t i = 0; i < v.size(); ++i) {
         std::snprintf(buf, sizeof buf, "%+.8e", v[i]);
         std::string t = buf;
-        if (t.size() != std::size_t(average_digits_width))  // nan, inf, e+100
+        if (t.size() != std::size_t(average_digits_width)) // nan, inf, e+100
             t = "+0.00000000e+00";
         s += (i ? "," : "") + t;
     }
@@ -145,26 +144,32 @@ std::vector<std::string> oiio_channel_order(std::vector<std::string> names)
         std::string b = n.substr(n.rfind('.') == std::string::npos ? 0 : n.rfind('.') + 1);
         for (char& c : b)
             c = char(std::tolower(static_cast<unsigned char>(c)));
-        if (b == "r" || b == "red") return 0;
-        if (b == "g" || b == "green") return 1;
-        if (b == "b" || b == "blue") return 2;
-        if (b == "y") return 3;
-        if (b == "a" || b == "alpha") return 4;
+        if (b == "r" || b == "red")
+            return 0;
+        if (b == "g" || b == "green")
+            return 1;
+        if (b == "b" || b == "blue")
+            return 2;
+        if (b == "y")
+            return 3;
+        if (b == "a" || b == "alpha")
+            return 4;
         return 5;
     };
-    std::stable_sort(names.begin(), names.end(), [&](const std::string& a, const std::string& b) {
-        std::string la = layer(a), lb = layer(b);
-        if (la != lb)
-            return la < lb;
-        int ra = rank(a), rb = rank(b);
-        if (ra != rb)
-            return ra < rb;
-        return a < b;
-    });
+    std::stable_sort(names.begin(), names.end(),
+                     [&](const std::string& a, const std::string& b) {
+                         std::string la = layer(a), lb = layer(b);
+                         if (la != lb)
+                             return la < lb;
+                         int ra = rank(a), rb = rank(b);
+                         if (ra != rb)
+                             return ra < rb;
+                         return a < b;
+                     });
     return names;
 }
 
-}  // namespace
+} // namespace
 
 codec::Header ExrReader::header_info() const
 {
@@ -175,7 +180,7 @@ codec::Header ExrReader::header_info() const
     info.height      = int(std::min<int64_t>(INT32_MAX, int64_t(dw.max.y) - dw.min.y + 1));
     info.format_name = "openexr";
     std::vector<std::string> names;
-    int type = -1;
+    int type   = -1;
     bool mixed = false;
     for (auto it = h.channels().begin(); it != h.channels().end(); ++it) {
         names.push_back(it.name());
@@ -236,12 +241,13 @@ std::vector<Image> read_exr_lower_levels(const std::string& path, const Image& l
             bytes += uint64_t(file.levelWidth(l)) * uint64_t(file.levelHeight(l))
                      * level0.channels * sizeof(float);
         if (bytes > limits.max_memory)
-            throw Error(path, "its MIP levels are over the memory budget; raise " + option("max-memory"));
+            throw Error(path, "its MIP levels are over the memory budget; raise "
+                                  + option("max-memory"));
         for (int l = 1; l < file.numLevels(); ++l) {
             const Imath::Box2i dw = file.dataWindowForLevel(l, l);
             const int w = dw.max.x - dw.min.x + 1, h = dw.max.y - dw.min.y + 1;
-            Image img = like_for_writing(level0, w, h);
-            const int C = level0.channels;
+            Image img            = like_for_writing(level0, w, h);
+            const int C          = level0.channels;
             const std::size_t xs = std::size_t(C) * sizeof(float), ys = xs * w;
             char* origin = reinterpret_cast<char*>(img.pixels.data())
                            - std::ptrdiff_t(dw.min.x) * std::ptrdiff_t(xs)
@@ -278,13 +284,11 @@ std::map<std::string, std::vector<float>> ExrReader::texkit_floats() const
     return out;
 }
 
-bool ExrReader::usable(int width, int height,
-                       const std::vector<std::string>& names) const
+bool ExrReader::usable(int width, int height, const std::vector<std::string>& names) const
 {
     const Imf::Header& h  = file_->header();
     const Imath::Box2i dw = h.dataWindow();
-    if (int64_t(dw.max.x) - dw.min.x + 1 != width
-        || int64_t(dw.max.y) - dw.min.y + 1 != height)
+    if (int64_t(dw.max.x) - dw.min.x + 1 != width || int64_t(dw.max.y) - dw.min.y + 1 != height)
         return false;
     for (const auto& n : names) {
         const Imf::Channel* ch = h.channels().findChannel(n);
@@ -294,20 +298,20 @@ bool ExrReader::usable(int width, int height,
     return true;
 }
 
-void ExrReader::read_rows(int y0, int y1, const std::vector<std::string>& names,
-                          int width, float* dst)
+void ExrReader::read_rows(int y0, int y1, const std::vector<std::string>& names, int width,
+                          float* dst)
 {
     read_rows_as(y0, y1, names, width, dst, int(Imf::FLOAT));
 }
 
-void ExrReader::read_rows(int y0, int y1, const std::vector<std::string>& names,
-                          int width, uint32_t* dst)
+void ExrReader::read_rows(int y0, int y1, const std::vector<std::string>& names, int width,
+                          uint32_t* dst)
 {
     read_rows_as(y0, y1, names, width, dst, int(Imf::UINT));
 }
 
-void ExrReader::read_rows_as(int y0, int y1, const std::vector<std::string>& names,
-                             int width, void* dst, int pixel_type)
+void ExrReader::read_rows_as(int y0, int y1, const std::vector<std::string>& names, int width,
+                             void* dst, int pixel_type)
 {
     // float and uint32 are both 4 bytes.
     const Imath::Box2i dw = file_->header().dataWindow();
@@ -334,12 +338,12 @@ struct ExrWriter::Direct {
     std::string path, error;
     bool zip      = false;
     int zip_level = -1;
-    int tile_w = 0, tile_h = 0;  // 0: a scanline file
-    int lines  = 1;              // scanlines per chunk
+    int tile_w = 0, tile_h = 0; // 0: a scanline file
+    int lines = 1;              // scanlines per chunk
     std::vector<std::pair<int, int>> levels;
-    std::vector<int> order;  // file channel k = interleaved channel order[k]
-    std::vector<std::vector<unsigned char>> chunks;  // one group's, encoded
-    Progress progress;          // texels written of all levels'
+    std::vector<int> order; // file channel k = interleaved channel order[k]
+    std::vector<std::vector<unsigned char>> chunks; // one group's, encoded
+    Progress progress;                              // texels written of all levels'
     double texels_done = 0, texels_total = 1;
 
     ~Direct()
@@ -373,8 +377,9 @@ private:
     };
     // Packs and encodes chunks [0, count) in parallel, then passes each to
     // `put` in order.
-    void emit(int64_t count, int esize, const std::function<Rect(int64_t)>& rect,
-              const std::function<exr_result_t(int64_t, const std::vector<unsigned char>&)>& put);
+    void emit(
+        int64_t count, int esize, const std::function<Rect(int64_t)>& rect,
+        const std::function<exr_result_t(int64_t, const std::vector<unsigned char>&)>& put);
     void write_tiles(int level, int y0, int width, int rows, std::size_t pixel, int esize,
                      const unsigned char* raw);
     void write_scanlines(int y0, int width, int rows, std::size_t pixel, int esize,
@@ -402,14 +407,14 @@ void ExrWriter::Direct::open(const Imf::Header& h, const std::vector<std::string
                                    : h.compression() == Imf::ZIPS_COMPRESSION
                                        ? EXR_COMPRESSION_ZIPS
                                        : EXR_COMPRESSION_ZIP;
-    lines = comp == EXR_COMPRESSION_ZIP ? 16 : 1;
+    lines                        = comp == EXR_COMPRESSION_ZIP ? 16 : 1;
     check(exr_initialize_required_attr_simple(ctx, part, levels[0].first, levels[0].second,
                                               comp));
     if (tile_w > 0)
-        check(exr_set_tile_descriptor(
-            ctx, part, uint32_t(tile_w), uint32_t(tile_h),
-            levels.size() > 1 ? EXR_TILE_MIPMAP_LEVELS : EXR_TILE_ONE_LEVEL,
-            EXR_TILE_ROUND_DOWN));
+        check(exr_set_tile_descriptor(ctx, part, uint32_t(tile_w), uint32_t(tile_h),
+                                      levels.size() > 1 ? EXR_TILE_MIPMAP_LEVELS
+                                                        : EXR_TILE_ONE_LEVEL,
+                                      EXR_TILE_ROUND_DOWN));
     const exr_pixel_type_t ept = pt == Imf::HALF   ? EXR_PIXEL_HALF
                                  : pt == Imf::UINT ? EXR_PIXEL_UINT
                                                    : EXR_PIXEL_FLOAT;
@@ -423,9 +428,11 @@ void ExrWriter::Direct::open(const Imf::Header& h, const std::vector<std::string
         order.push_back(int(std::find(names.begin(), names.end(), n) - names.begin()));
     }
     // Every other attribute, as the C++ library would have written it.
-    static const char* const built_in[] = { "channels", "compression", "dataWindow",
-                                            "displayWindow", "lineOrder", "pixelAspectRatio",
-                                            "screenWindowCenter", "screenWindowWidth", "tiles" };
+    static const char* const built_in[] = {
+        "channels",           "compression",       "dataWindow",
+        "displayWindow",      "lineOrder",         "pixelAspectRatio",
+        "screenWindowCenter", "screenWindowWidth", "tiles"
+    };
     for (auto it = h.begin(); it != h.end(); ++it) {
         const char* n = it.name();
         if (std::any_of(std::begin(built_in), std::end(built_in),
@@ -492,8 +499,8 @@ void ExrWriter::Direct::emit(
 // once would hold a second copy of it).
 constexpr int64_t chunk_group = 64;
 
-void ExrWriter::Direct::write_tiles(int level, int y0, int width, int rows,
-                                    std::size_t pixel, int esize, const unsigned char* raw)
+void ExrWriter::Direct::write_tiles(int level, int y0, int width, int rows, std::size_t pixel,
+                                    int esize, const unsigned char* raw)
 {
     const int level_h        = levels[std::size_t(level)].second;
     const int ntx            = (width + tile_w - 1) / tile_w;
@@ -503,8 +510,8 @@ void ExrWriter::Direct::write_tiles(int level, int y0, int width, int rows,
     for (int ty0 = y0 / tile_h; ty0 < ty_end; ty0 += group) {
         auto rect = [&](int64_t i) {
             const int x0 = int(i % ntx) * tile_w, ya = (ty0 + int(i / ntx)) * tile_h;
-            return Rect{ raw + std::size_t(ya - y0) * stride + std::size_t(x0) * pixel, stride,
-                         std::min(tile_w, width - x0), std::min(tile_h, level_h - ya) };
+            return Rect { raw + std::size_t(ya - y0) * stride + std::size_t(x0) * pixel, stride,
+                          std::min(tile_w, width - x0), std::min(tile_h, level_h - ya) };
         };
         auto put = [&](int64_t i, const std::vector<unsigned char>& c) {
             return exr_write_tile_chunk(ctx, 0, int(i % ntx), ty0 + int(i / ntx), level, level,
@@ -528,8 +535,8 @@ void ExrWriter::Direct::write_scanlines(int y0, int width, int rows, std::size_t
         const int y = y0 + c0 * lines;
         auto rect   = [&](int64_t i) {
             const int ya = y + int(i) * lines;
-            return Rect{ raw + std::size_t(ya - y0) * stride, stride, width,
-                         std::min(lines, y0 + rows - ya) };
+            return Rect { raw + std::size_t(ya - y0) * stride, stride, width,
+                          std::min(lines, y0 + rows - ya) };
         };
         auto put = [&](int64_t i, const std::vector<unsigned char>& c) {
             return exr_write_scanline_chunk(ctx, 0, y + int(i) * lines, c.data(), c.size());
@@ -548,13 +555,12 @@ void ExrWriter::Direct::write(int level, int y0, int width, int rows, int channe
         write_scanlines(y0, width, rows, pixel, esize, raw);
 }
 
-ExrWriter::ExrWriter(const std::string& path,
-                     const std::vector<std::pair<int, int>>& levels,
+ExrWriter::ExrWriter(const std::string& path, const std::vector<std::pair<int, int>>& levels,
                      const Image& proto, DataFormat df, const WriteOptions& opts,
                      const std::vector<std::pair<std::string, std::string>>& attributes,
                      bool reserve_average)
-    : path_(path), channels_(proto.channels),
-      names_(proto.channel_names), reserve_average_(reserve_average)
+    : path_(path), channels_(proto.channels), names_(proto.channel_names),
+      reserve_average_(reserve_average)
 {
     Imf::setGlobalThreadCount(io_threads());
     Imf::Header h(levels[0].first, levels[0].second);
@@ -562,7 +568,7 @@ ExrWriter::ExrWriter(const std::string& path,
     Imf::PixelType pt = df == DataFormat::half     ? Imf::HALF
                         : df == DataFormat::uint32 ? Imf::UINT
                                                    : Imf::FLOAT;
-    pixel_type_ = int(pt);
+    pixel_type_       = int(pt);
     for (const auto& n : names_)
         h.channels().insert(n, Imf::Channel(pt));
     for (auto& kv : attributes)
@@ -570,7 +576,7 @@ ExrWriter::ExrWriter(const std::string& path,
     for (auto& kv : proto.metadata.strings)
         h.insert(kv.first, Imf::StringAttribute(kv.second));
     for (auto& kv : proto.metadata.ints) {
-        if (kv.first == "envmap")  // OpenEXR's own type: 0 lat-long, 1 cube
+        if (kv.first == "envmap") // OpenEXR's own type: 0 lat-long, 1 cube
             h.insert(kv.first, Imf::EnvmapAttribute(Imf::Envmap(kv.second)));
         else
             h.insert(kv.first, Imf::IntAttribute(kv.second));
@@ -582,20 +588,20 @@ ExrWriter::ExrWriter(const std::string& path,
             h.insert(kv.first, Imf::FloatVectorAttribute(kv.second));
     }
     if (reserve_average)
-        h.insert("oiio:AverageColor", Imf::StringAttribute(average_color_text(
-                                          std::vector<double>(channels_, 0.0))));
+        h.insert("oiio:AverageColor",
+                 Imf::StringAttribute(average_color_text(std::vector<double>(channels_, 0.0))));
     const bool direct = h.compression() == Imf::NO_COMPRESSION
                         || h.compression() == Imf::ZIP_COMPRESSION
                         || h.compression() == Imf::ZIPS_COMPRESSION;
     if (direct) {
-        direct_            = std::make_unique<Direct>();
-        direct_->path      = path;
-        direct_->zip       = h.compression() != Imf::NO_COMPRESSION;
-        direct_->zip_level = h.zipCompressionLevel();
-        direct_->tile_w    = std::max(0, opts.tile_width);
-        direct_->tile_h    = opts.tile_height > 0 ? opts.tile_height : direct_->tile_w;
-        direct_->levels    = levels;
-        direct_->progress  = opts.progress;
+        direct_               = std::make_unique<Direct>();
+        direct_->path         = path;
+        direct_->zip          = h.compression() != Imf::NO_COMPRESSION;
+        direct_->zip_level    = h.zipCompressionLevel();
+        direct_->tile_w       = std::max(0, opts.tile_width);
+        direct_->tile_h       = opts.tile_height > 0 ? opts.tile_height : direct_->tile_w;
+        direct_->levels       = levels;
+        direct_->progress     = opts.progress;
         direct_->texels_total = 0;
         for (auto& l : levels)
             direct_->texels_total += double(l.first) * l.second;
@@ -604,14 +610,16 @@ ExrWriter::ExrWriter(const std::string& path,
         direct_->open(h, names_, pt);
     } else if (opts.tile_width > 0) {
         int tw = opts.tile_width, th = opts.tile_height > 0 ? opts.tile_height : tw;
-        h.setTileDescription(Imf::TileDescription(
-            tw, th, levels.size() > 1 ? Imf::MIPMAP_LEVELS : Imf::ONE_LEVEL,
-            Imf::ROUND_DOWN));
-        tiled_ = std::make_unique<Imf::TiledOutputFile>(path.c_str(), h, Imf::globalThreadCount());
+        h.setTileDescription(
+            Imf::TileDescription(tw, th,
+                                 levels.size() > 1 ? Imf::MIPMAP_LEVELS : Imf::ONE_LEVEL,
+                                 Imf::ROUND_DOWN));
+        tiled_ =
+            std::make_unique<Imf::TiledOutputFile>(path.c_str(), h, Imf::globalThreadCount());
         if (tiled_->numLevels() != int(levels.size()))
             throw std::logic_error("internal: " + std::to_string(levels.size())
-                                  + " levels given, the file needs "
-                                  + std::to_string(tiled_->numLevels()));
+                                   + " levels given, the file needs "
+                                   + std::to_string(tiled_->numLevels()));
     } else {
         if (levels.size() > 1)
             throw std::logic_error("MIP levels need a tiled file");
@@ -624,7 +632,7 @@ ExrWriter::~ExrWriter() = default;
 int ExrWriter::tile_height() const
 {
     if (direct_)
-        return direct_->tile_h;  // 0 for scanline files
+        return direct_->tile_h; // 0 for scanline files
     return tiled_ ? int(tiled_->tileYSize()) : 0;
 }
 
@@ -634,20 +642,23 @@ void ExrWriter::write_band(int level, int y0, const Image& band)
     const std::size_t n = band.value_count();
     std::vector<half> h;
     std::vector<uint32_t> u;
-    const char* data = reinterpret_cast<const char*>(band.pixels.data());
+    const char* data  = reinterpret_cast<const char*>(band.pixels.data());
     Imf::PixelType pt = Imf::PixelType(pixel_type_);
     if (pt == Imf::HALF) {
         h.resize(n);
-        parallel_for(0, int64_t(n), [&](int64_t b, int64_t e) {
-            for (int64_t i = b; i < e; ++i)
-                h[i] = half(band.pixels[i]);
-        }, 65536);
+        parallel_for(
+            0, int64_t(n),
+            [&](int64_t b, int64_t e) {
+                for (int64_t i = b; i < e; ++i)
+                    h[i] = half(band.pixels[i]);
+            },
+            65536);
         data = reinterpret_cast<const char*>(h.data());
     } else if (pt == Imf::UINT) {
         u.resize(n);
         for (std::size_t i = 0; i < n; ++i) {
             float v = band.pixels[i];
-            u[i] = !(v > 0.0f) ? 0u : v >= 4294967295.0f ? 4294967295u : uint32_t(v + 0.5f);
+            u[i]    = !(v > 0.0f) ? 0u : v >= 4294967295.0f ? 4294967295u : uint32_t(v + 0.5f);
         }
         data = reinterpret_cast<const char*>(u.data());
     }
@@ -656,9 +667,9 @@ void ExrWriter::write_band(int level, int y0, const Image& band)
 
 void ExrWriter::write_raw_band(int level, int y0, int width, int rows, const void* raw)
 {
-    Imf::PixelType pt   = Imf::PixelType(pixel_type_);
-    std::size_t esize   = pt == Imf::HALF ? sizeof(half) : 4;
-    const char* data    = static_cast<const char*>(raw);
+    Imf::PixelType pt = Imf::PixelType(pixel_type_);
+    std::size_t esize = pt == Imf::HALF ? sizeof(half) : 4;
+    const char* data  = static_cast<const char*>(raw);
     if (direct_) {
         direct_->write(level, y0, width, rows, channels_, int(esize),
                        static_cast<const unsigned char*>(raw));
@@ -666,7 +677,7 @@ void ExrWriter::write_raw_band(int level, int y0, int width, int rows, const voi
     }
     const std::size_t xs = std::size_t(channels_) * esize;
     const std::size_t ys = xs * std::size_t(width);
-    char* base = const_cast<char*>(data) - std::ptrdiff_t(y0) * std::ptrdiff_t(ys);
+    char* base           = const_cast<char*>(data) - std::ptrdiff_t(y0) * std::ptrdiff_t(ys);
     Imf::FrameBuffer fb;
     for (int c = 0; c < channels_; ++c)
         fb.insert(names_[c], Imf::Slice(pt, base + c * esize, xs, ys));
@@ -691,7 +702,7 @@ void ExrWriter::finish(const std::vector<double>& average)
         direct_->check(r);
     }
     direct_.reset();
-    tiled_.reset();  // closes the file, writing the offset tables
+    tiled_.reset(); // closes the file, writing the offset tables
     scan_.reset();
     if (!reserve_average_)
         return;
@@ -711,4 +722,4 @@ void ExrWriter::finish(const std::vector<double>& average)
         throw std::runtime_error("cannot write the average colour");
 }
 
-}  // namespace texkit::detail
+} // namespace texkit::detail

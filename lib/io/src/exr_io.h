@@ -43,16 +43,16 @@ public:
     // The float and float-vector attributes texkit writes ("texkit:...",
     // such as mksat's texkit:sat_offset).
     std::map<std::string, std::vector<float>> texkit_floats() const;
-    void read_rows(int y0, int y1, const std::vector<std::string>& channel_names,
-                   int width, float* dst);
+    void read_rows(int y0, int y1, const std::vector<std::string>& channel_names, int width,
+                   float* dst);
     // The same as exact 32-bit integers (uint32 tables: floats would round
     // values over 2^24).
-    void read_rows(int y0, int y1, const std::vector<std::string>& channel_names,
-                   int width, uint32_t* dst);
+    void read_rows(int y0, int y1, const std::vector<std::string>& channel_names, int width,
+                   uint32_t* dst);
 
 private:
-    void read_rows_as(int y0, int y1, const std::vector<std::string>& channel_names,
-                      int width, void* dst, int pixel_type);
+    void read_rows_as(int y0, int y1, const std::vector<std::string>& channel_names, int width,
+                      void* dst, int pixel_type);
     std::unique_ptr<Imf::IStream> stream_;
     std::unique_ptr<Imf::InputFile> file_;
 };
@@ -75,12 +75,12 @@ public:
     // size of each level (one entry: a plain image). `attributes`: header
     // strings. With `reserve_average`, an "oiio:AverageColor" string of
     // fixed width is reserved in the header and filled in by finish().
-    ExrWriter(const std::string& path, const std::vector<std::pair<int, int>>& levels, const Image& proto,
-              DataFormat df, const WriteOptions& opts,
+    ExrWriter(const std::string& path, const std::vector<std::pair<int, int>>& levels,
+              const Image& proto, DataFormat df, const WriteOptions& opts,
               const std::vector<std::pair<std::string, std::string>>& attributes,
               bool reserve_average);
     ~ExrWriter();
-    int tile_height() const;  // 0 for scanline files
+    int tile_height() const; // 0 for scanline files
     // Rows [y0, y0 + band.height) of `level`; pixel values as they are stored.
     void write_band(int level, int y0, const Image& band);
     // The same from values already of the file's pixel type (uint32, float).
@@ -105,4 +105,4 @@ private:
 // The fixed-width text of an average colour ("+1.00000000e+00,...").
 std::string average_color_text(const std::vector<double>& v);
 
-}  // namespace texkit::detail
+} // namespace texkit::detail

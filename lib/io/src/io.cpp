@@ -1,4 +1,3 @@
-#include "texkit/core/limits.h"
 #include "texkit/io/io.h"
 
 #include <atomic>
@@ -21,6 +20,7 @@
 #include "png_io.h"
 #include "plugin.h"
 #include "sniff.h"
+#include "texkit/core/limits.h"
 #include "texkit/core/error.h"
 #include "texkit/io/color.h"
 
@@ -28,7 +28,10 @@ namespace texkit {
 
 namespace {
 
-std::string errno_text() { return std::strerror(errno); }
+std::string errno_text()
+{
+    return std::strerror(errno);
+}
 
 // ---- Reading --------------------------------------------------------------
 
@@ -51,8 +54,8 @@ std::vector<unsigned char> read_all(int fd, const std::string& name, uint64_t ma
         data.insert(data.end(), buf, buf + n);
         if (data.size() > max_bytes)
             throw Error(name, std::string(what) + " is larger than the memory budget ("
-                                  + std::to_string(max_bytes >> 20)
-                                  + " MiB); raise " + option("max-memory"));
+                                  + std::to_string(max_bytes >> 20) + " MiB); raise "
+                                  + option("max-memory"));
     }
     return data;
 }
@@ -94,7 +97,8 @@ void check_structure(const std::string& format, const std::string& path,
     std::vector<unsigned char> whole;
     if (!memory) {
         if (size > limits.max_memory)
-            throw Error(path, "the JPEG file is larger than the memory budget; raise " + option("max-memory"));
+            throw Error(path, "the JPEG file is larger than the memory budget; raise "
+                                  + option("max-memory"));
         whole.resize(std::size_t(size));
         if (!read(0, whole.data(), whole.size()))
             throw Error(path, "cannot read: " + errno_text());
@@ -106,38 +110,35 @@ void check_structure(const std::string& format, const std::string& path,
                                 "write about ten: the file is damaged or hostile");
 }
 
-void check_limits(const codec::Header& spec, const Limits& lim,
-                  const std::string& file)
+void check_limits(const codec::Header& spec, const Limits& lim, const std::string& file)
 {
     if (spec.width < 1 || spec.height < 1 || spec.channels < 1)
-        throw Error(file, "invalid image size " + std::to_string(spec.width)
-                              + "x" + std::to_string(spec.height) + " with "
+        throw Error(file, "invalid image size " + std::to_string(spec.width) + "x"
+                              + std::to_string(spec.height) + " with "
                               + std::to_string(spec.channels) + " channels");
     if (spec.depth > 1)
-        throw Error(file, "volume images (depth "
-                              + std::to_string(spec.depth) + ") are not supported");
+        throw Error(file, "volume images (depth " + std::to_string(spec.depth)
+                              + ") are not supported");
     if (spec.deep)
         throw Error(file, "deep images are not supported");
     if (spec.width > lim.max_dimension || spec.height > lim.max_dimension)
         throw Error(file, "image is " + std::to_string(spec.width) + "x"
-                              + std::to_string(spec.height)
-                              + ", larger than the limit of "
-                              + std::to_string(lim.max_dimension)
-                              + " texels per side");
+                              + std::to_string(spec.height) + ", larger than the limit of "
+                              + std::to_string(lim.max_dimension) + " texels per side");
     if (spec.channels > max_channels)
         throw Error(file, "image has " + std::to_string(spec.channels)
                               + " channels, more than the limit of "
                               + std::to_string(max_channels));
-    uint64_t bytes = uint64_t(spec.width) * uint64_t(spec.height)
-                     * uint64_t(spec.channels) * 4u;
+    uint64_t bytes =
+        uint64_t(spec.width) * uint64_t(spec.height) * uint64_t(spec.channels) * 4u;
     if (bytes > lim.max_memory)
         throw Error(file, "image is " + std::to_string(spec.width) + "x"
                               + std::to_string(spec.height) + "x"
                               + std::to_string(spec.channels) + " and needs "
                               + std::to_string(bytes >> 20)
                               + " MiB as float, over the memory budget of "
-                              + std::to_string(lim.max_memory >> 20)
-                              + " MiB; raise " + option("max-memory"));
+                              + std::to_string(lim.max_memory >> 20) + " MiB; raise "
+                              + option("max-memory"));
 }
 
 // No codec packs more than about 1000 texels into a byte of file (deflate's
@@ -146,8 +147,9 @@ void check_limits(const codec::Header& spec, const Limits& lim,
 // allocating for it would only serve a damaged or hostile file.
 void check_plausible(const codec::Header& spec, uint64_t file_size, const std::string& file)
 {
-    constexpr uint64_t max_ratio = 1u << 20;  // float bytes per byte of file
-    uint64_t bytes = uint64_t(spec.width) * uint64_t(spec.height) * uint64_t(spec.channels) * 4u;
+    constexpr uint64_t max_ratio = 1u << 20; // float bytes per byte of file
+    uint64_t bytes =
+        uint64_t(spec.width) * uint64_t(spec.height) * uint64_t(spec.channels) * 4u;
     if (file_size > 0 && bytes / max_ratio > file_size)
         throw Error(file, "claims " + std::to_string(spec.width) + "x"
                               + std::to_string(spec.height) + "x"
@@ -158,11 +160,10 @@ void check_plausible(const codec::Header& spec, uint64_t file_size, const std::s
 
 bool builtin_name(const std::string& n)
 {
-    return n == "linear" || n == "Linear" || n == "sRGB" || n == "srgb"
-           || n == "scene_linear";
+    return n == "linear" || n == "Linear" || n == "sRGB" || n == "srgb" || n == "scene_linear";
 }
 
-}  // namespace
+} // namespace
 
 bool same_file(const std::string& a, const std::string& b)
 {
@@ -175,7 +176,7 @@ bool same_file(const std::string& a, const std::string& b)
 }
 
 // Runs f, turning library and system exceptions into an Error about `file`.
-template<class F> auto guarded(const std::string& file, const char* doing, F f)
+template <class F> auto guarded(const std::string& file, const char* doing, F f)
 {
     try {
         return f();
@@ -191,12 +192,12 @@ template<class F> auto guarded(const std::string& file, const char* doing, F f)
 struct RowReader::Impl {
     std::string path;
     ReadOptions opts;
-    std::vector<unsigned char> memory;         // all of stdin, or the bytes given
-    bool in_memory = false;                    // read from `memory`, not `path`
-    std::unique_ptr<detail::ExrReader> exr;    // EXR, band by band
-    std::unique_ptr<codec::Reader> foreign;   // other formats, through OIIO
+    std::vector<unsigned char> memory;      // all of stdin, or the bytes given
+    bool in_memory = false;                 // read from `memory`, not `path`
+    std::unique_ptr<detail::ExrReader> exr; // EXR, band by band
+    std::unique_ptr<codec::Reader> foreign; // other formats, through OIIO
     Image header;
-    Image whole;  // read whole on first use (other formats; EXR for box3)
+    Image whole; // read whole on first use (other formats; EXR for box3)
     std::map<std::string, std::vector<float>> texkit_floats;
     bool whole_read = false;
     int next_row    = 0;
@@ -225,7 +226,7 @@ std::string size_text(const Image& img)
 void RowReader::Impl::open()
 {
     std::string format;
-    std::vector<unsigned char> head;  // the first 1 MiB: sniffing, and room for EXR part headers
+    std::vector<unsigned char> head; // the first 1 MiB: sniffing, and room for EXR part headers
     uint64_t file_size = 0;
     if (!in_memory && path != "-") {
         note_input_file(path);
@@ -265,10 +266,12 @@ void RowReader::Impl::open()
             throw Error(path, std::string(what) + " is empty; expected an image");
         format = detail::sniff_format(memory);
         if (format.empty())
-            throw Error(path, std::string(what) + " is not an image format "
-                              "texkit recognises (EXR, PNG, TIFF, JPEG, "
-                              "HDR, DPX, GIF, PSD, BMP, PNM)");
-        head.assign(memory.begin(), memory.begin() + std::min<std::size_t>(memory.size(), 1 << 20));
+            throw Error(path, std::string(what)
+                                  + " is not an image format "
+                                    "texkit recognises (EXR, PNG, TIFF, JPEG, "
+                                    "HDR, DPX, GIF, PSD, BMP, PNM)");
+        head.assign(memory.begin(),
+                    memory.begin() + std::min<std::size_t>(memory.size(), 1 << 20));
         file_size = memory.size();
     } else {
         // The content decides the format, not the name (damaged files and
@@ -297,7 +300,7 @@ void RowReader::Impl::open()
             header.metadata.ints["envmap"] = envmap;
         texkit_floats = exr->texkit_floats();
         if (!exr->usable(info.width, info.height, info.channel_names)) {
-            exr.reset();  // subsampled channels: OIIO reads them
+            exr.reset(); // subsampled channels: OIIO reads them
             foreign = plugin::oiio(path).open(path, mem, format);
         }
     } else {
@@ -318,52 +321,52 @@ void RowReader::Impl::open()
     check_plausible(info, file_size, path);
 
     std::string colour_note = "data values (no colour conversion)";
-    Image& h        = header;
-    h.width         = info.width;
-    h.height        = info.height;
-    h.channels      = info.channels;
-    h.source_format = info.format;
+    Image& h                = header;
+    h.width                 = info.width;
+    h.height                = info.height;
+    h.channels              = info.channels;
+    h.source_format         = info.format;
     h.channel_names.clear();
     for (int c = 0; c < info.channels; ++c) {
-        std::string n = c < int(info.channel_names.size()) ? info.channel_names[c]
-                                                           : std::string();
+        std::string n =
+            c < int(info.channel_names.size()) ? info.channel_names[c] : std::string();
         h.channel_names.push_back(n.empty() ? default_channel_names(info.channels)[c] : n);
     }
-    h.alpha_channel = info.alpha_channel;
+    h.alpha_channel     = info.alpha_channel;
     h.source_attributes = info.attributes;
 
     // Colour tag: the option, else the file's, else by storage type.
     if (opts.data) {
         h.colorspace = "data";
     } else {
-        std::string tag = opts.colorspace;
+        std::string tag    = opts.colorspace;
         const char* origin = "given";
         if (tag.empty()) {
             tag    = info.colorspace;
             origin = "from the file";
             if (!tag.empty() && !builtin_name(tag) && !known_colorspace(tag))
-                tag.clear();  // e.g. "GammaCorrected2.2": use the default
+                tag.clear(); // e.g. "GammaCorrected2.2": use the default
         } else if (!known_colorspace(tag)) {
             throw usage_error("unknown colour space '" + tag + "'");
         }
         if (tag.empty()) {
-            tag    = is_integer(h.source_format) ? "sRGB" : "linear";
-            origin = is_integer(h.source_format) ? "taken for integer data"
-                                                 : "taken for float data";
+            tag = is_integer(h.source_format) ? "sRGB" : "linear";
+            origin =
+                is_integer(h.source_format) ? "taken for integer data" : "taken for float data";
         }
         h.colorspace = tag;
         colour_note  = "colour space " + tag + " (" + origin + ")";
     }
     h.source_colorspace = h.colorspace;
-    note(opts.notes, "reading " + path + ": " + size_text(h) + ", " + info.format_name
-                         + " " + name_of(data_format_names, h.source_format) + ", " + colour_note);
+    note(opts.notes, "reading " + path + ": " + size_text(h) + ", " + info.format_name + " "
+                         + name_of(data_format_names, h.source_format) + ", " + colour_note);
 }
 
 void RowReader::Impl::read_exr(int y0, int y1, float* dst)
 {
     // In pieces only to report progress (each piece still spans many chunks
     // for OpenEXR's threads).
-    const int piece = opts.progress ? std::max(64, header.height / 32) : y1 - y0;
+    const int piece       = opts.progress ? std::max(64, header.height / 32) : y1 - y0;
     const std::size_t row = std::size_t(header.width) * std::size_t(header.channels);
     for (int y = y0; y < y1; y += piece) {
         const int e = std::min(y1, y + piece);
@@ -406,7 +409,10 @@ RowReader::RowReader(const std::string& path, const ReadOptions& opts)
 
 RowReader::~RowReader() = default;
 
-const Image& RowReader::header() const { return impl_->header; }
+const Image& RowReader::header() const
+{
+    return impl_->header;
+}
 
 Image RowReader::read_band(int rows)
 {
@@ -427,8 +433,7 @@ Image RowReader::read_band(int rows)
         if (y0 == 0 && rows == m.header.height)
             return std::move(m.whole);
         Image band = like_for_writing(m.whole, m.header.width, rows);
-        std::copy(m.whole.row(y0), m.whole.row(y0) + band.value_count(),
-                  band.pixels.begin());
+        std::copy(m.whole.row(y0), m.whole.row(y0) + band.value_count(), band.pixels.begin());
         return band;
     });
 }
@@ -455,7 +460,8 @@ std::vector<Image> read_lower_levels(const std::string& path, const Image& level
 {
     if (!detail::is_exr_file(path))
         return {};
-    return guarded(path, "read", [&] { return detail::read_exr_lower_levels(path, level0, limits); });
+    return guarded(path, "read",
+                   [&] { return detail::read_exr_lower_levels(path, level0, limits); });
 }
 
 RowReader::RowReader(std::vector<unsigned char> bytes, const std::string& name,
@@ -487,8 +493,7 @@ Image read_image_from_memory(std::vector<unsigned char> bytes, const std::string
 
 // ---- Writing --------------------------------------------------------------
 
-std::string output_format_name(const std::string& path,
-                               const std::string& format)
+std::string output_format_name(const std::string& path, const std::string& format)
 {
     std::string key = format;
     if (key.empty()) {
@@ -497,10 +502,9 @@ std::string output_format_name(const std::string& path,
         if (path == "-" || path.rfind("/dev/", 0) == 0
             || (stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode)))
             return "openexr";
-        auto dot = path.rfind('.');
+        auto dot   = path.rfind('.');
         auto slash = path.rfind('/');
-        if (dot == std::string::npos
-            || (slash != std::string::npos && dot < slash))
+        if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
             throw usage_error("cannot tell the output format of '" + path
                               + "' without an extension; add one or use " + option("format"));
         key = path.substr(dot + 1);
@@ -508,12 +512,11 @@ std::string output_format_name(const std::string& path,
             c = char(std::tolower(static_cast<unsigned char>(c)));
     }
     static const std::pair<const char*, const char*> table[] = {
-        { "exr", "openexr" }, { "openexr", "openexr" }, { "tif", "tiff" },
-        { "tiff", "tiff" },   { "tx", "tiff" },         { "tex", "tiff" },
-        { "png", "png" },     { "jpg", "jpeg" },        { "jpeg", "jpeg" },
-        { "hdr", "hdr" },     { "rgbe", "hdr" },        { "tga", "targa" },
-        { "targa", "targa" }, { "bmp", "bmp" },         { "ppm", "pnm" },
-        { "pgm", "pnm" },     { "pnm", "pnm" },         { "dpx", "dpx" },
+        { "exr", "openexr" }, { "openexr", "openexr" }, { "tif", "tiff" }, { "tiff", "tiff" },
+        { "tx", "tiff" },     { "tex", "tiff" },        { "png", "png" },  { "jpg", "jpeg" },
+        { "jpeg", "jpeg" },   { "hdr", "hdr" },         { "rgbe", "hdr" }, { "tga", "targa" },
+        { "targa", "targa" }, { "bmp", "bmp" },         { "ppm", "pnm" },  { "pgm", "pnm" },
+        { "pnm", "pnm" },     { "dpx", "dpx" },
     };
     for (auto& t : table)
         if (key == t.first)
@@ -532,8 +535,8 @@ DataFormat resolve_data_format(const std::string& path, const Image& img,
     if (want == DataFormat::unknown)
         want = DataFormat::float32;
     if (fmt == "openexr") {
-        if (want == DataFormat::uint8 || want == DataFormat::uint16
-            || want == DataFormat::int8 || want == DataFormat::int16)
+        if (want == DataFormat::uint8 || want == DataFormat::uint16 || want == DataFormat::int8
+            || want == DataFormat::int16)
             return DataFormat::half;
         if (want == DataFormat::float64)
             return DataFormat::float32;
@@ -542,22 +545,20 @@ DataFormat resolve_data_format(const std::string& path, const Image& img,
     if (fmt == "tiff")
         return want;
     if (fmt == "png" || fmt == "pnm")
-        return want == DataFormat::uint16 ? DataFormat::uint16
-                                          : DataFormat::uint8;
+        return want == DataFormat::uint16 ? DataFormat::uint16 : DataFormat::uint8;
     if (fmt == "hdr")
         return DataFormat::float32;
     if (fmt == "dpx")
-        return want == DataFormat::uint8 ? DataFormat::uint8
-                                         : DataFormat::uint16;
-    return DataFormat::uint8;  // jpeg, targa, bmp
+        return want == DataFormat::uint8 ? DataFormat::uint8 : DataFormat::uint16;
+    return DataFormat::uint8; // jpeg, targa, bmp
 }
 
 namespace {
 
 // The header strings of an EXR that texkit writes.
-std::vector<std::pair<std::string, std::string>>
-exr_attributes(const Image& proto, const std::string& target_cs,
-               const WriteOptions& opts)
+std::vector<std::pair<std::string, std::string>> exr_attributes(const Image& proto,
+                                                                const std::string& target_cs,
+                                                                const WriteOptions& opts)
 {
     std::vector<std::pair<std::string, std::string>> attrs;
     if (proto.colorspace != "data")
@@ -565,7 +566,7 @@ exr_attributes(const Image& proto, const std::string& target_cs,
     if (!opts.software.empty())
         attrs.emplace_back("Software", opts.software);
     if (!source_date().empty())
-        attrs.emplace_back("capDate", source_date());  // OIIO's "DateTime"
+        attrs.emplace_back("capDate", source_date()); // OIIO's "DateTime"
     return attrs;
 }
 
@@ -592,12 +593,13 @@ const Image& encoded(const Image& img, const std::string& cs, Image& tmp)
 // OpenEXR), and the range of the level after a colon where there is one.
 struct CompressionRule {
     const char* format;
-    const char* names;  // space-separated
+    const char* names; // space-separated
     const char* with_level;
     double lo, hi;
 };
 const CompressionRule compression_rules[] = {
-    { "openexr", "none rle zips zip piz pxr24 b44 b44a dwaa dwab", "zip zips dwaa dwab", 0, 1e6 },
+    { "openexr", "none rle zips zip piz pxr24 b44 b44a dwaa dwab", "zip zips dwaa dwab", 0,
+      1e6 },
     { "tiff", "none lzw zip packbits jpeg", "zip jpeg", 1, 100 },
     { "png", "zip", "zip", 1, 9 },
     { "jpeg", "jpeg", "jpeg", 1, 100 },
@@ -605,7 +607,7 @@ const CompressionRule compression_rules[] = {
     { "hdr", "rle", "", 0, 0 },
 };
 
-}  // namespace
+} // namespace
 
 std::string source_date()
 {
@@ -614,10 +616,11 @@ std::string source_date()
         return "";
     // Up to the end of year 9999, the last a "YYYY" date can hold.
     constexpr long long last = 253402300799;
-    char* end = nullptr;
-    errno       = 0;
-    long long t = std::strtoll(env, &end, 10);
-    if (*end != '\0' || errno == ERANGE || t < 0 || t > last || !std::isdigit((unsigned char)*env))
+    char* end                = nullptr;
+    errno                    = 0;
+    long long t              = std::strtoll(env, &end, 10);
+    if (*end != '\0' || errno == ERANGE || t < 0 || t > last
+        || !std::isdigit((unsigned char)*env))
         throw usage_error(std::string("SOURCE_DATE_EPOCH='") + env
                           + "' is not a count of seconds from 0 to " + std::to_string(last));
     time_t tt = time_t(t);
@@ -677,7 +680,7 @@ namespace {
 void write_exr(const std::string& target, const std::string& path,
                const std::vector<const Image*>& levels, const WriteOptions& opts)
 {
-    DataFormat df = resolve_data_format(target, *levels[0], opts);
+    DataFormat df         = resolve_data_format(target, *levels[0], opts);
     std::string target_cs = stored_colorspace(opts, df);
     std::vector<std::pair<int, int>> sizes;
     for (const Image* img : levels)
@@ -701,7 +704,7 @@ void write_levels(const std::string& target, const std::string& file_path,
         write_exr(target, file_path, levels, opts);
         return;
     }
-    DataFormat df = resolve_data_format(target, *levels[0], opts);
+    DataFormat df         = resolve_data_format(target, *levels[0], opts);
     std::string target_cs = stored_colorspace(opts, df);
     std::vector<Image> converted(levels.size());
     std::vector<const Image*> stored;
@@ -725,16 +728,17 @@ void write_any(const std::string& path, const std::vector<const Image*>& levels,
     });
     report(opts.progress, 1.0);
     if (opts.notes) {
-        std::string t = "wrote " + path + ": " + size_text(*levels[0]) + ", "
-                        + output_format_name(path, opts.format) + " "
-                        + name_of(data_format_names, resolve_data_format(path, *levels[0], opts));
+        std::string t =
+            "wrote " + path + ": " + size_text(*levels[0]) + ", "
+            + output_format_name(path, opts.format) + " "
+            + name_of(data_format_names, resolve_data_format(path, *levels[0], opts));
         if (levels.size() > 1)
             t += ", " + std::to_string(levels.size()) + " MIP levels";
         note(opts.notes, t);
     }
 }
 
-}  // namespace
+} // namespace
 
 void write_mipmap(const std::string& path, const std::vector<Image>& levels,
                   const WriteOptions& opts)
@@ -747,18 +751,18 @@ void write_mipmap(const std::string& path, const std::vector<Image>& levels,
     write_any(path, ptrs, opts);
 }
 
-void write_table(const std::string& path, const Image& proto, DataFormat type,
-                 const void* data, const WriteOptions& opts)
+void write_table(const std::string& path, const Image& proto, DataFormat type, const void* data,
+                 const WriteOptions& opts)
 {
     std::string fmt = output_format_name(path, opts.format);
     if (fmt != "openexr" && fmt != "tiff")
-        throw usage_error("a table must be written as .exr or .tif; '" + path
-                          + "' is " + fmt);
+        throw usage_error("a table must be written as .exr or .tif; '" + path + "' is " + fmt);
     if (fmt == "openexr" && type == DataFormat::float64)
-        throw usage_error("EXR has no double type; write a .tif for " + option("type") + " double");
+        throw usage_error("EXR has no double type; write a .tif for " + option("type")
+                          + " double");
     check_compression(path, opts);
-    Image meta = like(proto, 0, 0);
-    meta.width = proto.width;  // sizes only; no pixels
+    Image meta  = like(proto, 0, 0);
+    meta.width  = proto.width; // sizes only; no pixels
     meta.height = proto.height;
     guarded(path, "write", [&] {
         detail::OutputFile file(path);
@@ -795,8 +799,7 @@ void write_text(const std::string& path, const std::string& text)
     });
 }
 
-void write_image(const std::string& path, const Image& img,
-                 const WriteOptions& opts)
+void write_image(const std::string& path, const Image& img, const WriteOptions& opts)
 {
     write_any(path, { &img }, opts);
 }
@@ -817,28 +820,29 @@ struct TextureWriter::Impl {
 };
 
 TextureWriter::TextureWriter(const std::string& path,
-                             const std::vector<std::pair<int, int>>& sizes,
-                             const Image& proto, const WriteOptions& opts)
+                             const std::vector<std::pair<int, int>>& sizes, const Image& proto,
+                             const WriteOptions& opts)
     : impl_(std::make_unique<Impl>())
 {
-    Impl& m    = *impl_;
-    m.path     = path;
-    m.opts     = opts;
-    m.sizes    = sizes;
-    m.proto    = like(proto, 0, 0);
-    m.fmt      = output_format_name(path, opts.format);
-    m.df       = resolve_data_format(path, proto, opts);
+    Impl& m     = *impl_;
+    m.path      = path;
+    m.opts      = opts;
+    m.sizes     = sizes;
+    m.proto     = like(proto, 0, 0);
+    m.fmt       = output_format_name(path, opts.format);
+    m.df        = resolve_data_format(path, proto, opts);
     m.target_cs = stored_colorspace(opts, m.df);
     if (m.fmt != "openexr" && m.fmt != "tiff")
-        throw usage_error("a MIP-mapped texture must be EXR or TIFF; '" + path
-                          + "' is " + m.fmt);
+        throw usage_error("a MIP-mapped texture must be EXR or TIFF; '" + path + "' is "
+                          + m.fmt);
     check_compression(path, opts);
     guarded(path, "write", [&] {
         if (m.fmt == "openexr") {
             m.file = std::make_unique<detail::OutputFile>(path);
-            m.exr  = std::make_unique<detail::ExrWriter>(
-                m.file->path(), sizes, m.proto, m.df, opts,
-                exr_attributes(m.proto, m.target_cs, opts), true);
+            m.exr =
+                std::make_unique<detail::ExrWriter>(m.file->path(), sizes, m.proto, m.df, opts,
+                                                    exr_attributes(m.proto, m.target_cs, opts),
+                                                    true);
         } else {
             for (auto& s : sizes)
                 m.levels.push_back(like(proto, s.first, s.second));
@@ -861,7 +865,7 @@ void TextureWriter::write_band(int level, int y0, const Image& band)
         if (m.exr) {
             Image tmp;
             m.exr->write_band(level, y0, encoded(band, m.target_cs, tmp));
-        } else {  // converted by write_mipmap at the end
+        } else { // converted by write_mipmap at the end
             Image& l = m.levels.at(std::size_t(level));
             std::copy(band.pixels.begin(), band.pixels.end(), l.row(y0));
         }
@@ -886,7 +890,7 @@ void TextureWriter::finish(const std::vector<double>& average)
             m.exr->finish(stored_avg);
             m.exr.reset();
             m.file->commit();
-            Image top  = m.proto;  // sizes only, for the note
+            Image top  = m.proto; // sizes only, for the note
             top.width  = m.sizes[0].first;
             top.height = m.sizes[0].second;
             note(m.opts.notes, "wrote " + m.path + ": " + size_text(top) + ", openexr "
@@ -908,4 +912,4 @@ void TextureWriter::finish(const std::vector<double>& average)
     });
 }
 
-}  // namespace texkit
+} // namespace texkit

@@ -20,7 +20,10 @@ namespace texkit {
 
 namespace {
 
-std::string errno_text() { return std::strerror(errno); }
+std::string errno_text()
+{
+    return std::strerror(errno);
+}
 
 // ---- Named temporaries, removable from a signal handler --------------------
 
@@ -50,7 +53,7 @@ void unregister_temp(int& slot)
     slot = -1;
 }
 
-}  // namespace
+} // namespace
 
 std::string base_name(const std::string& path)
 {
@@ -74,8 +77,9 @@ std::string dirname_of(const std::string& path)
 // target's name (up to the filesystem's 255 bytes) already does not leave room.
 std::string temp_name()
 {
-    static const char chars[] = "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789";
-    static std::mt19937_64 rng(std::random_device{}() ^ uint64_t(getpid()));
+    static const char chars[] =
+        "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789";
+    static std::mt19937_64 rng(std::random_device {}() ^ uint64_t(getpid()));
     std::string n = ".texkit-";
     for (int i = 0; i < 10; ++i)
         n += chars[rng() % (sizeof chars - 1)];
@@ -105,11 +109,11 @@ struct Input {
     std::string name;
 };
 struct Output {
-    FileId folder;      // the target's folder
-    std::string base;   // the target's name in it
+    FileId folder;    // the target's folder
+    std::string base; // the target's name in it
     bool exists = false;
-    FileId id;          // the file it replaces, if it exists
-    std::string name;   // as the user gave it
+    FileId id;        // the file it replaces, if it exists
+    std::string name; // as the user gave it
 };
 
 std::mutex g_mutex;
@@ -118,18 +122,18 @@ std::vector<Input> g_inputs;
 std::vector<Output> g_outputs;
 std::vector<std::unique_ptr<detail::OutputFile::State>> g_pending;
 
-}  // namespace
+} // namespace
 
 struct detail::OutputFile::State {
-    std::string target;      // the user's name for it
-    bool stream    = false;  // copied to a stream at commit
-    bool stdout_fd = false;  // the stream is file descriptor 1
-    int fd         = -1;     // the file being written (unnamed, named or spool)
-    int dirfd      = -1;     // the target's folder
-    std::string base;        // the target's name in that folder
-    std::string named;       // a named temporary's name in the folder ("" if unnamed)
-    int slot       = -1;     // its entry in the signal handler's table
-    std::string path;        // /proc/self/fd/N
+    std::string target;     // the user's name for it
+    bool stream    = false; // copied to a stream at commit
+    bool stdout_fd = false; // the stream is file descriptor 1
+    int fd         = -1;    // the file being written (unnamed, named or spool)
+    int dirfd      = -1;    // the target's folder
+    std::string base;       // the target's name in that folder
+    std::string named;      // a named temporary's name in the folder ("" if unnamed)
+    int slot = -1;          // its entry in the signal handler's table
+    std::string path;       // /proc/self/fd/N
 
     ~State() { discard(); }
 
@@ -170,7 +174,7 @@ void write_all(int fd, const unsigned char* p, std::size_t n, const std::string&
     }
 }
 
-}  // namespace
+} // namespace
 
 void detail::OutputFile::State::copy_to_stream()
 {
@@ -262,8 +266,8 @@ detail::OutputFile::OutputFile(const std::string& target) : s_(std::make_unique<
     // /proc, whose entries are links to what they stand for.
     s.stdout_fd = target == "-" || target == "/dev/stdout" || target == "/proc/self/fd/1"
                   || target == "/dev/fd/1";
-    s.stream    = s.stdout_fd || (exists && !S_ISREG(st.st_mode))
-               || target.rfind("/dev/", 0) == 0 || target.rfind("/proc/", 0) == 0;
+    s.stream = s.stdout_fd || (exists && !S_ISREG(st.st_mode)) || target.rfind("/dev/", 0) == 0
+               || target.rfind("/proc/", 0) == 0;
     if (s.stdout_fd && isatty(1))
         throw usage_error("refusing to write an image to a terminal; "
                           "redirect standard output or use -o FILE");
@@ -299,8 +303,9 @@ detail::OutputFile::OutputFile(const std::string& target) : s_(std::make_unique<
                                      : (o.folder == out.folder && o.base == out.base)
                                            || (o.exists && out.exists && o.id == out.id);
                 if (same)
-                    throw usage_error("output '" + target + "' is written twice by this run"
-                                      + (o.name != target ? " (also as '" + o.name + "')" : ""));
+                    throw usage_error(
+                        "output '" + target + "' is written twice by this run"
+                        + (o.name != target ? " (also as '" + o.name + "')" : ""));
             }
             g_outputs.push_back(out);
         }
@@ -312,7 +317,7 @@ detail::OutputFile::OutputFile(const std::string& target) : s_(std::make_unique<
             throw Error(target, "cannot make a buffer for the output: " + errno_text());
     } else {
         std::string dir = dirname_of(target);
-        s.dirfd = open(dir.c_str(), O_PATH | O_DIRECTORY | O_CLOEXEC);
+        s.dirfd         = open(dir.c_str(), O_PATH | O_DIRECTORY | O_CLOEXEC);
         if (s.dirfd < 0)
             throw Error(target, "cannot write in folder " + dir + ": " + errno_text());
         s.fd = open(dir.c_str(), O_TMPFILE | O_RDWR | O_CLOEXEC, 0666);
@@ -338,7 +343,10 @@ detail::OutputFile::OutputFile(const std::string& target) : s_(std::make_unique<
 
 detail::OutputFile::~OutputFile() = default;
 
-const std::string& detail::OutputFile::path() const { return s_->path; }
+const std::string& detail::OutputFile::path() const
+{
+    return s_->path;
+}
 
 void detail::OutputFile::commit()
 {
@@ -380,7 +388,7 @@ OutputGroup::~OutputGroup()
         std::lock_guard<std::mutex> lock(g_mutex);
         if (--g_depth > 0 || published_)
             return;
-        drop.swap(g_pending);  // each one's destructor discards it
+        drop.swap(g_pending); // each one's destructor discards it
         g_inputs.clear();
         g_outputs.clear();
     }
@@ -392,7 +400,7 @@ void OutputGroup::publish()
     {
         std::lock_guard<std::mutex> lock(g_mutex);
         if (g_depth > 1)
-            return;  // the outermost group publishes
+            return; // the outermost group publishes
         ready.swap(g_pending);
         g_inputs.clear();
         g_outputs.clear();
@@ -404,8 +412,8 @@ void OutputGroup::publish()
     std::vector<std::pair<int, std::string>> placed;
     try {
         for (auto& s : ready) {
-            bool file = !s->stream;
-            int dir   = file ? dup(s->dirfd) : -1;
+            bool file        = !s->stream;
+            int dir          = file ? dup(s->dirfd) : -1;
             std::string base = s->base;
             s->publish();
             if (file)
@@ -429,4 +437,4 @@ void remove_temporary_outputs() noexcept
             unlink(g_temp_paths[i]);
 }
 
-}  // namespace texkit
+} // namespace texkit

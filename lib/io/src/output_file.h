@@ -27,8 +27,8 @@ public:
     // reads, not another output of this run) and opens the file to write.
     // Throws Error (usage errors for the identity checks).
     explicit OutputFile(const std::string& target);
-    ~OutputFile();  // discards the output unless committed
-    OutputFile(const OutputFile&) = delete;
+    ~OutputFile(); // discards the output unless committed
+    OutputFile(const OutputFile&)            = delete;
     OutputFile& operator=(const OutputFile&) = delete;
 
     // A name writers open the file by ("/proc/self/fd/N").
@@ -43,4 +43,4 @@ private:
     std::unique_ptr<State> s_;
 };
 
-}  // namespace texkit::detail
+} // namespace texkit::detail

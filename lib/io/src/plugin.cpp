@@ -48,7 +48,7 @@ void load()
     g_backend->set_threads(threads());
 }
 
-}  // namespace
+} // namespace
 
 Backend& oiio(const std::string& why)
 {
@@ -60,4 +60,4 @@ Backend& oiio(const std::string& why)
     return *g_backend;
 }
 
-}  // namespace texkit::plugin
+} // namespace texkit::plugin

@@ -26,20 +26,20 @@ namespace texkit::plugin {
 
 class Backend {
 public:
-    virtual ~Backend() = default;
+    virtual ~Backend()              = default;
     virtual void set_threads(int n) = 0;
     // `memory`: the whole file (stdin), or null to open `path`. `format`:
     // OIIO's format name from the magic bytes, "" to let OIIO decide.
     virtual std::unique_ptr<codec::Reader> open(const std::string& path,
-                                         const std::vector<unsigned char>* memory,
-                                         const std::string& format) = 0;
+                                                const std::vector<unsigned char>* memory,
+                                                const std::string& format) = 0;
     // Writes images (one, or MIP levels) in `fmt` to `file_path` (a file
     // that may be seeked). `error_name` is the name errors use.
     // The images are in the encoding `colorspace` ("" for data).
     virtual void write(const std::string& error_name, const std::string& file_path,
                        const std::vector<const Image*>& levels, const std::string& fmt,
-                       DataFormat df, const WriteOptions& opts,
-                       const std::string& colorspace, const std::string& date) = 0;
+                       DataFormat df, const WriteOptions& opts, const std::string& colorspace,
+                       const std::string& date) = 0;
     // A table of uint32/float/double values as a TIFF.
     virtual void write_tiff_table(const std::string& error_name, const std::string& file_path,
                                   const Image& proto, DataFormat type, const void* data,
@@ -57,7 +57,7 @@ public:
 // file or feature that needs it) when the module cannot be loaded.
 Backend& oiio(const std::string& why);
 
-}  // namespace texkit::plugin
+} // namespace texkit::plugin
 
 // The module's one entry point.
 extern "C" texkit::plugin::Backend* texkit_oiio_backend();

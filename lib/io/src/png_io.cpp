@@ -18,15 +18,15 @@ namespace {
 // setjmp in the function that called it, past no C++ destructor (this one
 // runs when the reader goes, also when its constructor throws).
 struct PngState {
-    png_structp png = nullptr;
-    png_infop info  = nullptr;
-    std::FILE* file = nullptr;
-    const unsigned char* data = nullptr;  // the file in memory, or null
+    png_structp png           = nullptr;
+    png_infop info            = nullptr;
+    std::FILE* file           = nullptr;
+    const unsigned char* data = nullptr; // the file in memory, or null
     std::size_t size = 0, pos = 0;
     char error[256] = {};
 
-    PngState() = default;
-    PngState(const PngState&) = delete;
+    PngState()                           = default;
+    PngState(const PngState&)            = delete;
     PngState& operator=(const PngState&) = delete;
     ~PngState()
     {
@@ -48,7 +48,7 @@ extern "C" void png_warned(png_structp, png_const_charp) {}
 
 extern "C" void png_read_bytes(png_structp png, png_bytep out, png_size_t n)
 {
-    auto* s = static_cast<PngState*>(png_get_io_ptr(png));
+    auto* s         = static_cast<PngState*>(png_get_io_ptr(png));
     std::size_t got = 0;
     if (s->data) {
         got = std::min(n, s->size - s->pos);
@@ -67,7 +67,7 @@ extern "C" void png_read_bytes(png_structp png, png_bytep out, png_size_t n)
 // png_set_chunk_malloc_max says. False with `why` set if one lies.
 bool chunks_fit(PngState* s, uint64_t file_size, std::string& why)
 {
-    uint64_t pos = 8;  // after the signature
+    uint64_t pos = 8; // after the signature
     unsigned char head[8];
     auto read_at = [&](uint64_t at, unsigned char* out, std::size_t n) {
         if (s->data) {
@@ -76,7 +76,8 @@ bool chunks_fit(PngState* s, uint64_t file_size, std::string& why)
             std::memcpy(out, s->data + at, n);
             return true;
         }
-        return std::fseek(s->file, long(at), SEEK_SET) == 0 && std::fread(out, 1, n, s->file) == n;
+        return std::fseek(s->file, long(at), SEEK_SET) == 0
+               && std::fread(out, 1, n, s->file) == n;
     };
     while (pos + 8 <= file_size && read_at(pos, head, 8)) {
         uint64_t length = uint64_t(head[0]) << 24 | uint64_t(head[1]) << 16
@@ -104,7 +105,7 @@ bool read_header(PngState* s)
     if (setjmp(png_jmpbuf(s->png)))
         return false;
     png_set_read_fn(s->png, s, png_read_bytes);
-    png_set_user_limits(s->png, 0x7fffffff, 0x7fffffff);  // texkit's own limits apply
+    png_set_user_limits(s->png, 0x7fffffff, 0x7fffffff); // texkit's own limits apply
     png_set_chunk_malloc_max(s->png, 64u << 20);
     png_read_info(s->png, s->info);
     png_set_expand(s->png);
@@ -153,16 +154,16 @@ public:
         int channels  = png_get_channels(s_.png, s_.info);
         if (w > 0x7fffffffu || h > 0x7fffffffu || channels < 1 || channels > 4)
             throw Error(path, "not a readable PNG: unsupported size or channels");
-        h_.width    = int(w);
-        h_.height   = int(h);
-        h_.channels = channels;
-        h_.format   = depth == 16 ? DataFormat::uint16 : DataFormat::uint8;
+        h_.width                       = int(w);
+        h_.height                      = int(h);
+        h_.channels                    = channels;
+        h_.format                      = depth == 16 ? DataFormat::uint16 : DataFormat::uint8;
         static const char* names[4][4] = {
             { "Y" }, { "Y", "A" }, { "R", "G", "B" }, { "R", "G", "B", "A" }
         };
         for (int c = 0; c < channels; ++c)
             h_.channel_names.push_back(names[channels - 1][c]);
-        h_.alpha_channel = channels == 2 ? 1 : channels == 4 ? 3 : -1;
+        h_.alpha_channel      = channels == 2 ? 1 : channels == 4 ? 3 : -1;
         png_fixed_point gamma = 0;
         if (png_get_valid(s_.png, s_.info, PNG_INFO_sRGB))
             h_.colorspace = "sRGB";
@@ -170,7 +171,7 @@ public:
             h_.colorspace = "linear";
         h_.format_name = "png";
     }
-    ~PngReader() override = default;  // s_ frees libpng's structs and the file
+    ~PngReader() override = default; // s_ frees libpng's structs and the file
     const codec::Header& header() const override { return h_; }
 
     // The caller has checked the size against the limits.
@@ -184,11 +185,11 @@ public:
             rows[y] = bytes.data() + row_bytes * y;
         if (!read_rows(&s_, rows.data()))
             throw Error(path_, std::string("not a readable PNG: ") + s_.error);
-        const bool wide = h_.format == DataFormat::uint16;
+        const bool wide   = h_.format == DataFormat::uint16;
         const float scale = wide ? 1.0f / 65535.0f : 1.0f / 255.0f;
         for (int y = 0; y < h_.height; ++y) {
             const unsigned char* in = rows[y];
-            float* out = dst + values * y;
+            float* out              = dst + values * y;
             if (wide)
                 for (std::size_t i = 0; i < values; ++i)
                     out[i] = float(in[2 * i] << 8 | in[2 * i + 1]) * scale;
@@ -204,12 +205,12 @@ private:
     codec::Header h_;
 };
 
-}  // namespace
+} // namespace
 
 std::unique_ptr<codec::Reader> open_png(const std::string& path,
-                                         const std::vector<unsigned char>* memory)
+                                        const std::vector<unsigned char>* memory)
 {
     return std::make_unique<PngReader>(path, memory);
 }
 
-}  // namespace texkit::detail
+} // namespace texkit::detail

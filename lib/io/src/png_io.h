@@ -17,6 +17,6 @@ namespace texkit::detail {
 // Reads the header now and the pixels at read(). `memory`: the whole file
 // (stdin), or null to open `path`. Throws Error naming `path`.
 std::unique_ptr<codec::Reader> open_png(const std::string& path,
-                                         const std::vector<unsigned char>* memory);
+                                        const std::vector<unsigned char>* memory);
 
-}  // namespace texkit::detail
+} // namespace texkit::detail

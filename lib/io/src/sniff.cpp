@@ -35,21 +35,21 @@ std::string sniff_format(const std::vector<unsigned char>& d)
 
 int jpeg_scans(const std::vector<unsigned char>& f)
 {
-    int scans = 0;
-    std::size_t p = 2;  // after SOI
+    int scans     = 0;
+    std::size_t p = 2; // after SOI
     while (p + 4 <= f.size() && scans <= max_jpeg_scans) {
         if (f[p] != 0xFF) {
-            ++p;  // stray bytes between segments: libjpeg skips them too
+            ++p; // stray bytes between segments: libjpeg skips them too
             continue;
         }
         unsigned char m = f[p + 1];
-        if (m == 0xFF) {  // fill byte
+        if (m == 0xFF) { // fill byte
             ++p;
             continue;
         }
-        if (m == 0xD9)  // EOI
+        if (m == 0xD9) // EOI
             break;
-        if (m == 0x01 || (m >= 0xD0 && m <= 0xD7)) {  // no length
+        if (m == 0x01 || (m >= 0xD0 && m <= 0xD7)) { // no length
             p += 2;
             continue;
         }
@@ -89,7 +89,7 @@ int tiff_directories(const std::function<bool(uint64_t, unsigned char*, std::siz
         if (!seen.insert(ifd).second)
             return -1;
         if (ifd + count_bytes > size || !read(ifd, b, std::size_t(count_bytes)))
-            break;  // the reader reports the damage
+            break; // the reader reports the damage
         uint64_t entries = value(b, count_bytes);
         ++n;
         if (entries > size)
@@ -102,4 +102,4 @@ int tiff_directories(const std::function<bool(uint64_t, unsigned char*, std::siz
     return n;
 }
 
-}  // namespace texkit::detail
+} // namespace texkit::detail

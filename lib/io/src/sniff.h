@@ -29,4 +29,4 @@ int jpeg_scans(const std::vector<unsigned char>& file);
 int tiff_directories(const std::function<bool(uint64_t, unsigned char*, std::size_t)>& read,
                      uint64_t size);
 
-}  // namespace texkit::detail
+} // namespace texkit::detail

@@ -5,38 +5,21 @@
 
 #include <gtest/gtest.h>
 
+#include "test_directions.h"
 #include "test_util.h"
 #include "texkit/algo/envmap.h"
 #include "texkit/core/error.h"
 
 using namespace texkit;
 using namespace texkit::env;
+using texkit_test::angle_between;
+using texkit_test::random_directions;
 
 namespace {
 
-std::vector<Vec3> random_directions(int n, unsigned seed = 7)
-{
-    std::mt19937 rng(seed);
-    std::normal_distribution<float> g;
-    std::vector<Vec3> v;
-    while (int(v.size()) < n) {
-        Vec3 d{ g(rng), g(rng), g(rng) };
-        if (length(d) > 1e-3f)
-            v.push_back(normalize(d));
-    }
-    return v;
-}
-
-// atan2(|a x b|, a . b): accurate for small angles, where acos is not.
-float angle_between(Vec3 a, Vec3 b)
-{
-    Vec3 c{ a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x };
-    return std::atan2(length(c), dot(a, b));
-}
-
 const Convention conventions[] = { Convention::openexr, Convention::gl };
-const Layout cube_layouts[]    = { Layout::vstrip, Layout::hstrip, Layout::grid3x2,
-                                   Layout::hcross, Layout::vcross };
+const Layout cube_layouts[] = { Layout::vstrip, Layout::hstrip, Layout::grid3x2, Layout::hcross,
+                                Layout::vcross };
 
 // An n-face cube map in `layout` whose texels hold their own direction.
 Image direction_cube(Layout layout, Convention conv, int n)
@@ -70,7 +53,7 @@ Image direction_latlong(Convention conv, Projection proj, int w, int h)
     return img;
 }
 
-}  // namespace
+} // namespace
 
 TEST(Envmap, GlFacesFollowTheOpenGlTable)
 {
@@ -78,7 +61,7 @@ TEST(Envmap, GlFacesFollowTheOpenGlTable)
     // +Z: sc = rx, tc = -ry, in gl's frame, where x is texkit's -x.
     const CubeFrame& cf = cube_frame(Convention::gl);
     for (Vec3 t : random_directions(5000)) {
-        Vec3 g{ -t.x, t.y, t.z };  // the same direction in gl's frame
+        Vec3 g { -t.x, t.y, t.z }; // the same direction in gl's frame
         float ax = std::fabs(g.x), ay = std::fabs(g.y), az = std::fabs(g.z);
         int face;
         float sc, tc, ma;
@@ -127,8 +110,7 @@ TEST(Envmap, RoundTripsForEveryConventionAndProbe)
         // The probe centre looks back at the viewer; right is the viewer's.
         Vec3 centre = probe_direction(cf, Layout::angular, 0, 0);
         EXPECT_LT(angle_between(centre, -1.0f * cf.front), 1e-6);
-        EXPECT_LT(angle_between(probe_direction(cf, Layout::angular, 0.5f, 0), cf.right),
-                  1e-6);
+        EXPECT_LT(angle_between(probe_direction(cf, Layout::angular, 0.5f, 0), cf.right), 1e-6);
         EXPECT_LT(angle_between(probe_direction(cf, Layout::mirrorball, 0, 0), centre), 1e-6);
     }
     for (Projection p : { Projection::equirect, Projection::cylindrical })
@@ -149,8 +131,9 @@ TEST(Envmap, TexelSolidAnglesCoverTheSphere)
             for (int x = 0; x < n; ++x) {
                 // Footprint [x - 0.5, x + 0.5] on the grid, in face-plane units.
                 auto plane = [&](float px) { return 2.0 * g.param(px) - 1; };
-                sum += 6 * face_solid_angle(plane(x - 0.5f), plane(y - 0.5f), plane(x + 0.5f),
-                                            plane(y + 0.5f));
+                sum += 6
+                       * face_solid_angle(plane(x - 0.5f), plane(y - 0.5f), plane(x + 0.5f),
+                                          plane(y + 0.5f));
             }
         // Area texels tile the sphere; OpenEXR's edge texels straddle the
         // cube's edges, so the faces' footprints overlap by half a texel.
@@ -163,7 +146,7 @@ TEST(Envmap, TexelSolidAnglesCoverTheSphere)
     for (Projection p : { Projection::equirect, Projection::cylindrical })
         for (bool edges : { false, true }) {
             TexelGrid gu = texel_grid(edges, w), gv = texel_grid(edges, h);
-            double sum   = 0;
+            double sum = 0;
             for (int y = 0; y < h; ++y)
                 sum += w * latlong_texel_solid_angle(p, gu, gv, y);
             // OpenEXR's first and last columns are the same meridian.
@@ -180,7 +163,7 @@ TEST(Envmap, CrossAndStripLayoutsAreSeamless)
         for (Layout l : { Layout::hcross, Layout::vcross }) {
             const CubeFrame& cf = cube_frame(c);
             CubeLayout cl       = cube_layout(l, c);
-            auto at = [&](int f, float sx, float ty) {  // displayed coordinates
+            auto at             = [&](int f, float sx, float ty) { // displayed coordinates
                 if (cl.rot180[f])
                     sx = 1 - sx, ty = 1 - ty;
                 return face_direction(cf, f, sx, ty);
@@ -203,7 +186,7 @@ TEST(Envmap, CrossAndStripLayoutsAreSeamless)
                         }
                     }
                 }
-            EXPECT_EQ(pairs, 5) << name_of(layout_names, l);  // a cross has 5 inner edges
+            EXPECT_EQ(pairs, 5) << name_of(layout_names, l); // a cross has 5 inner edges
         }
 }
 
@@ -216,12 +199,12 @@ TEST(Envmap, SamplingIsSeamlessAcrossEdgesCornersAndPoles)
     for (float a : { -1.0f, 1.0f })
         for (float b : { -1.0f, 1.0f })
             for (float e : { 1.0f, 0.999f }) {
-                dirs.push_back(normalize({ a, b, e }));  // corners
+                dirs.push_back(normalize({ a, b, e })); // corners
                 dirs.push_back(normalize({ a * e, b, 0.3f }));
             }
     dirs.push_back({ 0, 1, 0 });
     dirs.push_back({ 0, -1, 0 });
-    dirs.push_back(normalize({ 1e-4f, 0.2f, -1 }));  // the wrap column
+    dirs.push_back(normalize({ 1e-4f, 0.2f, -1 })); // the wrap column
     dirs.push_back(normalize({ -1e-4f, 0.2f, -1 }));
     for (Convention c : conventions) {
         for (Layout l : cube_layouts) {
@@ -233,7 +216,8 @@ TEST(Envmap, SamplingIsSeamlessAcrossEdgesCornersAndPoles)
                 env.sample(d, s);
                 worst = std::max(worst, angle_between({ s[0], s[1], s[2] }, d));
             }
-            EXPECT_LT(worst, 0.5f / n) << name_of(layout_names, l) << " " << name_of(convention_names, c);
+            EXPECT_LT(worst, 0.5f / n)
+                << name_of(layout_names, l) << " " << name_of(convention_names, c);
         }
         const int w = 128, h = 64;
         Environment env({ direction_latlong(c, Projection::equirect, w, h) }, Layout::latlong,
@@ -242,12 +226,12 @@ TEST(Envmap, SamplingIsSeamlessAcrossEdgesCornersAndPoles)
         for (Vec3 d : dirs) {
             float s[3];
             env.sample(d, s);
-            if (std::fabs(d.y) < 0.99f)  // bilinear across a pole is coarser
+            if (std::fabs(d.y) < 0.99f) // bilinear across a pole is coarser
                 worst = std::max(worst, angle_between({ s[0], s[1], s[2] }, d));
         }
         EXPECT_LT(worst, 2.0f * float(M_PI) / w) << name_of(convention_names, c);
         // Exactly at a pole, the texels across it average to the pole.
-        for (Vec3 pole : { Vec3{ 0, 1, 0 }, Vec3{ 0, -1, 0 } }) {
+        for (Vec3 pole : { Vec3 { 0, 1, 0 }, Vec3 { 0, -1, 0 } }) {
             float s[3];
             env.sample(pole, s);
             EXPECT_LT(angle_between({ s[0], s[1], s[2] }, pole), 0.25f * float(M_PI) / h)
@@ -282,7 +266,7 @@ TEST(Envmap, ConstantStaysConstantAndRenderedDirectionsAreRight)
         for (int y = 1; y < h - 1; ++y)
             for (int x = 0; x < w; ++x) {
                 const float* p = ll.at(x, y);
-                Vec3 want      = latlong_direction(Projection::equirect, gu.param(x), gv.param(y));
+                Vec3 want = latlong_direction(Projection::equirect, gu.param(x), gv.param(y));
                 EXPECT_LT(angle_between({ p[0], p[1], p[2] }, want), 0.02f) << x << "," << y;
             }
     }
@@ -297,10 +281,10 @@ TEST(Envmap, RenderingPreservesTheMean)
         Image cube  = texkit_test::random_image(n, 6 * n, 1, 5);
         Environment env({ cube }, Layout::vstrip, c, Projection::equirect, "t");
         auto cube_mean = [&](const std::vector<Image>& faces) {
-            int m        = faces[0].width;
-            TexelGrid g  = texel_grid(cube_frame(c).centres_on_edges, m);
+            int m       = faces[0].width;
+            TexelGrid g = texel_grid(cube_frame(c).centres_on_edges, m);
             double s = 0, wsum = 0;
-            auto plane   = [&](float px) { return 2.0 * g.param(px) - 1; };
+            auto plane = [&](float px) { return 2.0 * g.param(px) - 1; };
             for (int f = 0; f < 6; ++f)
                 for (int y = 0; y < m; ++y)
                     for (int x = 0; x < m; ++x) {
@@ -324,7 +308,7 @@ TEST(Envmap, RenderingPreservesTheMean)
         TexelGrid gu = texel_grid(edges, w), gv = texel_grid(edges, h);
         double s = 0, wsum = 0;
         for (int y = 0; y < h; ++y)
-            for (int x = 0; x < (edges ? w - 1 : w); ++x) {  // the wrap column once
+            for (int x = 0; x < (edges ? w - 1 : w); ++x) { // the wrap column once
                 double sa = latlong_texel_solid_angle(Projection::equirect, gu, gv, y);
                 s += sa * ll.at(x, y)[0];
                 wsum += sa;
@@ -348,8 +332,8 @@ TEST(Envmap, DetectsLayoutsAndNamesSizesThatWork)
     EXPECT_EQ(detect_layout(header(192, 128), Layout::automatic, "f"), Layout::grid3x2);
     EXPECT_EQ(detect_layout(header(256, 192), Layout::automatic, "f"), Layout::hcross);
     EXPECT_EQ(detect_layout(header(192, 256), Layout::automatic, "f"), Layout::vcross);
-    Image tagged = header(64, 384);
-    tagged.metadata.ints["envmap"] = 0;  // says lat-long, but is 1:6
+    Image tagged                   = header(64, 384);
+    tagged.metadata.ints["envmap"] = 0; // says lat-long, but is 1:6
     EXPECT_THROW(detect_layout(tagged, Layout::automatic, "f"), Error);
     try {
         detect_layout(header(64, 64), Layout::automatic, "f");
@@ -362,8 +346,8 @@ TEST(Envmap, DetectsLayoutsAndNamesSizesThatWork)
         FAIL();
     } catch (const Error& e) {
         std::string m = e.what();
-        EXPECT_NE(m.find("600x300"), std::string::npos) << m;  // lat-long
-        EXPECT_NE(m.find("50x300"), std::string::npos) << m;   // vstrip
+        EXPECT_NE(m.find("600x300"), std::string::npos) << m; // lat-long
+        EXPECT_NE(m.find("50x300"), std::string::npos) << m;  // vstrip
     }
     EXPECT_THROW(detect_layout(header(64, 380), Layout::vstrip, "f"), Error);
     EXPECT_EQ(detect_layout(header(64, 64), Layout::mirrorball, "f"), Layout::mirrorball);

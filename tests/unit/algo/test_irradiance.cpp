@@ -27,14 +27,14 @@ Environment latlong_env(const Image& img, Convention c = Convention::gl)
     return Environment({ img }, Layout::latlong, c, Projection::equirect, "t");
 }
 
-}  // namespace
+} // namespace
 
 TEST(Irradiance, ShBasisIsOrthonormal)
 {
     const int order = 8, nk = sh_count(order);
-    const Quadrature q = gauss_legendre(24);
+    const Quadrature q          = gauss_legendre(24);
     const std::vector<double>&z = q.x, &wz = q.w;
-    const int nphi = 48;  // exact for trigonometric degree < 48
+    const int nphi = 48; // exact for trigonometric degree < 48
     std::vector<double> gram(std::size_t(nk) * nk, 0.0), y(nk);
     for (std::size_t i = 0; i < z.size(); ++i)
         for (int j = 0; j < nphi; ++j) {
@@ -48,7 +48,8 @@ TEST(Irradiance, ShBasisIsOrthonormal)
         }
     for (int a = 0; a < nk; ++a)
         for (int b = 0; b < nk; ++b)
-            EXPECT_NEAR(gram[std::size_t(a) * nk + b], a == b ? 1.0 : 0.0, 2e-6) << a << "," << b;
+            EXPECT_NEAR(gram[std::size_t(a) * nk + b], a == b ? 1.0 : 0.0, 2e-6)
+                << a << "," << b;
 }
 
 TEST(Irradiance, ShBasisHasRamamoorthiHanrahansConstantsAndSigns)
@@ -57,7 +58,7 @@ TEST(Irradiance, ShBasisHasRamamoorthiHanrahansConstantsAndSigns)
     double v[9];
     sh_basis(2, { x, y, z }, v);
     EXPECT_NEAR(v[0], 0.282095, 1e-6);
-    EXPECT_NEAR(v[1], 0.488603 * y, 1e-6);  // l=1, m=-1
+    EXPECT_NEAR(v[1], 0.488603 * y, 1e-6); // l=1, m=-1
     EXPECT_NEAR(v[2], 0.488603 * z, 1e-6);
     EXPECT_NEAR(v[3], 0.488603 * x, 1e-6);
     EXPECT_NEAR(v[4], 1.092548 * x * y, 1e-6);
@@ -78,7 +79,7 @@ TEST(Irradiance, LambertConstantsMatchTheirIntegral)
     for (int l = 0; l <= 12; ++l) {
         double integral = 0;
         for (std::size_t i = 0; i < q.x.size(); ++i) {
-            double u = 0.5 * (q.x[i] + 1);  // on [0, 1]
+            double u = 0.5 * (q.x[i] + 1); // on [0, 1]
             integral += 0.5 * q.w[i] * legendre(l, u) * u;
         }
         EXPECT_NEAR(sh_lambert(l), 2 * M_PI * integral, 1e-9) << l;
@@ -97,7 +98,7 @@ TEST(Irradiance, WhiteFurnaceForBothMethodsAndLayouts)
         for (const Environment* env : { &ll, &cb }) {
             ExactIrradiance exact(*env);
             ShCoefficients sh = project_sh(*env, 2);
-            for (Vec3 n : { Vec3{ 0, 1, 0 }, Vec3{ 0, -1, 0 }, normalize({ 1, 2, 3 }),
+            for (Vec3 n : { Vec3 { 0, 1, 0 }, Vec3 { 0, -1, 0 }, normalize({ 1, 2, 3 }),
                             normalize({ -0.3f, 0.1f, -1 }) }) {
                 double e[3];
                 exact.irradiance(n, e);
@@ -119,22 +120,22 @@ TEST(Irradiance, ExactEqualsAnIndependentBruteForce)
     // A small random lat-long (area texels): E(n) recomputed here in double
     // from the map's definition, texel by texel.
     const int w = 32, h = 16;
-    Image img = texkit_test::random_image(w, h, 3, 9);
+    Image img       = texkit_test::random_image(w, h, 3, 9);
     Environment env = latlong_env(img);
     ExactIrradiance exact(env);
     for (int k = 0; k < 50; ++k) {
         double a = 0.37 * k, b = 0.11 * k - 2.5;
-        double n[3] = { std::cos(a) * std::cos(b), std::sin(b), std::sin(a) * std::cos(b) };
+        double n[3]   = { std::cos(a) * std::cos(b), std::sin(b), std::sin(a) * std::cos(b) };
         double ref[3] = { 0, 0, 0 };
         for (int y = 0; y < h; ++y) {
             double top = M_PI / 2 - M_PI * y / h, bottom = M_PI / 2 - M_PI * (y + 1) / h;
-            double lat = M_PI / 2 - M_PI * (y + 0.5) / h;
+            double lat   = M_PI / 2 - M_PI * (y + 0.5) / h;
             double omega = 2 * M_PI / w * (std::sin(top) - std::sin(bottom));
             for (int x = 0; x < w; ++x) {
-                double lon = M_PI - 2 * M_PI * (x + 0.5) / w;
+                double lon  = M_PI - 2 * M_PI * (x + 0.5) / w;
                 double d[3] = { std::sin(lon) * std::cos(lat), std::sin(lat),
                                 std::cos(lon) * std::cos(lat) };
-                double c = std::max(0.0, n[0] * d[0] + n[1] * d[1] + n[2] * d[2]);
+                double c    = std::max(0.0, n[0] * d[0] + n[1] * d[1] + n[2] * d[2]);
                 for (int ch = 0; ch < 3; ++ch)
                     ref[ch] += img.at(x, y)[ch] * omega * c;
             }
@@ -149,16 +150,16 @@ TEST(Irradiance, ExactEqualsAnIndependentBruteForce)
 TEST(Irradiance, OneBrightTexelGivesTheClampedCosineLobe)
 {
     const int w = 64, h = 32;
-    Image img = constant_latlong(w, h, 0);
+    Image img    = constant_latlong(w, h, 0);
     const int tx = 40, ty = 11;
-    img.at(tx, ty)[0] = 1000;
-    Environment env = latlong_env(img);
+    img.at(tx, ty)[0]    = 1000;
+    Environment env      = latlong_env(img);
     Environment::Texel t = env.texel(0, tx, ty);
     ExactIrradiance exact(env);
     for (int k = 0; k < 200; ++k) {
         double a = 0.731 * k, b = std::asin(std::fmod(0.0173 * k, 2.0) - 1);
-        Vec3 n{ float(std::cos(a) * std::cos(b)), float(std::sin(b)),
-                float(std::sin(a) * std::cos(b)) };
+        Vec3 n { float(std::cos(a) * std::cos(b)), float(std::sin(b)),
+                 float(std::sin(a) * std::cos(b)) };
         double e[3];
         exact.irradiance(n, e);
         double lobe = 1000 * t.omega * std::max(0.0f, dot(n, t.dir));
@@ -175,11 +176,11 @@ TEST(Irradiance, SameSceneAsCubeAndLatLongGivesTheSameIrradiance)
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             float* p = img.at(x, y);
-            p[0] = 1 + std::sin(0.1f * x) * std::cos(0.2f * y);
-            p[1] = float(y) / h;
-            p[2] = x < w / 2 ? 2.0f : 0.5f;
+            p[0]     = 1 + std::sin(0.1f * x) * std::cos(0.2f * y);
+            p[1]     = float(y) / h;
+            p[2]     = x < w / 2 ? 2.0f : 0.5f;
         }
-    Environment ll = latlong_env(img);
+    Environment ll           = latlong_env(img);
     std::vector<Image> faces = render_cube(ll, Convention::gl, 48, 4);
     Environment cb(std::move(faces), Layout::faces, Convention::gl, Projection::equirect, "t");
     ExactIrradiance a(ll), b(cb);
@@ -201,11 +202,12 @@ TEST(Irradiance, ShOrderTwoIsCloseToExactOnASmoothMap)
     Image img(w, h, 1);
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x)
-            img.at(x, y)[0] = 1 + 0.8f * std::sin(2 * float(M_PI) * x / w) * std::sin(float(M_PI) * y / h);
+            img.at(x, y)[0] =
+                1 + 0.8f * std::sin(2 * float(M_PI) * x / w) * std::sin(float(M_PI) * y / h);
     Environment env = latlong_env(img);
     ExactIrradiance exact(env);
     ShCoefficients sh = project_sh(env, 2);
-    double worst = 0;
+    double worst      = 0;
     for (int k = 0; k < 100; ++k) {
         Vec3 n = normalize({ std::sin(1.3f * k), std::cos(0.7f * k), std::sin(0.37f * k + 1) });
         double e, y[9], v = 0;
@@ -215,7 +217,7 @@ TEST(Irradiance, ShOrderTwoIsCloseToExactOnASmoothMap)
             v += sh_lambert(int(std::sqrt(double(i)))) * sh.c[std::size_t(i)] * y[i];
         worst = std::max(worst, std::fabs(v - e) / e);
     }
-    EXPECT_LT(worst, 0.02);  // R&H: order 2 keeps ~99% of the kernel's energy
+    EXPECT_LT(worst, 0.02); // R&H: order 2 keeps ~99% of the kernel's energy
 }
 
 TEST(Irradiance, CoefficientTextRoundTripsAndRefusesBadFiles)
@@ -232,9 +234,9 @@ TEST(Irradiance, CoefficientTextRoundTripsAndRefusesBadFiles)
     ASSERT_EQ(back.channels, 3);
     for (int i = 0; i < 27; ++i)
         EXPECT_NEAR(back.c[std::size_t(i)], sh.c[std::size_t(i)], 1e-8);
-    EXPECT_THROW(parse_sh("0 0 1 2 3\n1 1 1 2 3\n", "f"), Error);         // m out of order
-    EXPECT_THROW(parse_sh("0 0 1 2 3\n1 -1 1 2\n", "f"), Error);          // ragged
-    EXPECT_THROW(parse_sh("0 0 1 2 3\n1 -1 1 2 3\n", "f"), Error);        // incomplete order
+    EXPECT_THROW(parse_sh("0 0 1 2 3\n1 1 1 2 3\n", "f"), Error);  // m out of order
+    EXPECT_THROW(parse_sh("0 0 1 2 3\n1 -1 1 2\n", "f"), Error);   // ragged
+    EXPECT_THROW(parse_sh("0 0 1 2 3\n1 -1 1 2 3\n", "f"), Error); // incomplete order
     EXPECT_THROW(parse_sh("hello\n", "f"), Error);
     EXPECT_THROW(parse_sh("", "f"), Error);
 }
@@ -243,9 +245,9 @@ TEST(Irradiance, PhongLobeConstantsAndExponentOneIsTheDiffuseMap)
 {
     for (int l = 0; l <= 8; ++l)
         EXPECT_NEAR(sh_phong(l, 1), sh_lambert(l) / M_PI, 1e-12) << l;
-    EXPECT_NEAR(sh_phong(0, 37), 1, 1e-12);  // normalised: a white furnace
+    EXPECT_NEAR(sh_phong(0, 37), 1, 1e-12); // normalised: a white furnace
     const int w = 64, h = 32;
-    Image img = texkit_test::random_image(w, h, 3, 4);
+    Image img       = texkit_test::random_image(w, h, 3, 4);
     Environment env = latlong_env(img);
     ExactIrradiance exact(env);
     for (int k = 0; k < 40; ++k) {
@@ -261,18 +263,19 @@ TEST(Irradiance, PhongLobeConstantsAndExponentOneIsTheDiffuseMap)
 TEST(Irradiance, PhongOfOneBrightTexelIsTheLobe)
 {
     const int w = 64, h = 32;
-    Image img = constant_latlong(w, h, 0);
-    img.at(20, 9)[1] = 50;
-    Environment env = latlong_env(img);
+    Image img            = constant_latlong(w, h, 0);
+    img.at(20, 9)[1]     = 50;
+    Environment env      = latlong_env(img);
     Environment::Texel t = env.texel(0, 20, 9);
     ExactIrradiance exact(env);
     for (double e : { 8.0, 100.0 })
         for (int k = 0; k < 100; ++k) {
-            Vec3 r = normalize(t.dir + Vec3{ 0.05f * std::sin(0.9f * k), 0.05f * std::cos(1.7f * k), 0.02f });
+            Vec3 r = normalize(
+                t.dir + Vec3 { 0.05f * std::sin(0.9f * k), 0.05f * std::cos(1.7f * k), 0.02f });
             double s[3];
             exact.phong(r, e, s);
             EXPECT_NEAR(s[1], 50 * t.omega * std::pow(std::max(0.0f, dot(r, t.dir)), e),
-                        1e-5 * 50 * t.omega);  // float directions
+                        1e-5 * 50 * t.omega); // float directions
         }
 }
 
@@ -281,7 +284,7 @@ TEST(Irradiance, PhongWhiteFurnace)
     Environment env = latlong_env(constant_latlong(512, 256, 2));
     ExactIrradiance exact(env);
     for (double e : { 4.0, 50.0 })
-        for (Vec3 r : { Vec3{ 0, 1, 0 }, normalize({ 1, 0.2f, -0.5f }) }) {
+        for (Vec3 r : { Vec3 { 0, 1, 0 }, normalize({ 1, 0.2f, -0.5f }) }) {
             double s[3];
             exact.phong(r, e, s);
             EXPECT_NEAR(s[0] * (e + 1) / (2 * M_PI), 2, 2e-3) << e;
@@ -292,7 +295,7 @@ TEST(Irradiance, GgxIsANormalisedAverageThatSharpensToTheMap)
 {
     // Against an independent computation of Karis's weights on a small map.
     const int w = 32, h = 16;
-    Image img = texkit_test::random_image(w, h, 1, 6);
+    Image img       = texkit_test::random_image(w, h, 1, 6);
     Environment env = latlong_env(img);
     ExactIrradiance exact(env);
     const double alpha = 0.3 * 0.3, a2 = alpha * alpha;
@@ -302,11 +305,11 @@ TEST(Irradiance, GgxIsANormalisedAverageThatSharpensToTheMap)
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x) {
                 Environment::Texel t = env.texel(0, x, y);
-                double c = dot(r, t.dir);
+                double c             = dot(r, t.dir);
                 if (c <= 0)
                     continue;
                 double nh2 = (1 + c) / 2, q = nh2 * (a2 - 1) + 1;
-                double wt  = c * a2 / (M_PI * q * q) * t.omega;
+                double wt = c * a2 / (M_PI * q * q) * t.omega;
                 num += wt * t.value[0];
                 den += wt;
             }
@@ -322,7 +325,8 @@ TEST(Irradiance, GgxIsANormalisedAverageThatSharpensToTheMap)
     Environment senv = latlong_env(smooth);
     ExactIrradiance sharp(senv);
     for (int k = 0; k < 20; ++k) {
-        Vec3 r = normalize({ std::sin(1.3f * k), 0.5f * std::cos(0.7f * k), std::sin(0.37f * k + 1) });
+        Vec3 r = normalize(
+            { std::sin(1.3f * k), 0.5f * std::cos(0.7f * k), std::sin(0.37f * k + 1) });
         double g;
         float direct;
         sharp.ggx(r, 0.05 * 0.05, &g);

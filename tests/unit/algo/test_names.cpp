@@ -45,5 +45,5 @@ TEST(Names, OptionMarkersAreSpelledByTheFrontEnd)
     std::string m = "raise " + option("max-memory") + " or give " + option("fixnan") + " black";
     EXPECT_EQ(spell_options(m), "raise --max-memory or give --fixnan black");
     EXPECT_EQ(spell_options(m, ""), "raise max-memory or give fixnan black");
-    EXPECT_EQ(spell_options("a {b} c {opt:"), "a {b} c {opt:");  // not markers: kept
+    EXPECT_EQ(spell_options("a {b} c {opt:"), "a {b} c {opt:"); // not markers: kept
 }

@@ -24,7 +24,7 @@ Image field(int w, int h, double (*f)(double x, double y))
 
 const double pi = 3.14159265358979323846;
 
-}  // namespace
+} // namespace
 
 TEST(NormalMap, EveryKernelHasUnitGainOnARamp)
 {
@@ -52,10 +52,10 @@ TEST(NormalMap, SineMatchesTheDiscreteClosedForm)
             HeightToNormal o;
             o.kernel     = k;
             o.scale      = s;
-            o.wrap       = { Wrap::periodic, Wrap::periodic };  // P divides 64
+            o.wrap       = { Wrap::periodic, Wrap::periodic }; // P divides 64
             o.convention = conv;
-            Image nx = height_to_normals(hx, o);
-            Image ny = height_to_normals(hy, o);
+            Image nx     = height_to_normals(hx, o);
+            Image ny     = height_to_normals(hy, o);
             for (int i = 0; i < 64; ++i) {
                 double d   = -s * A * std::cos(2 * pi * i / P) * std::sin(2 * pi / P);
                 double len = std::sqrt(1 + d * d);
@@ -74,8 +74,8 @@ TEST(NormalMap, PlaneGivesConstantNormals)
 {
     Image plane = field(20, 20, [](double x, double y) { return 0.3 * x + 0.1 * y + 2; });
     HeightToNormal o;
-    o.kernel = Kernel::k7x7;
-    Image n  = height_to_normals(plane, o);
+    o.kernel   = Kernel::k7x7;
+    Image n    = height_to_normals(plane, o);
     double len = std::sqrt(0.09 + 0.01 + 1);
     for (int y = 3; y < 17; ++y)
         for (int x = 3; x < 17; ++x) {
@@ -101,14 +101,14 @@ TEST(NormalMap, HeightFallingTowardTheTopMakesOpenGLGreenPositive)
 
 TEST(NormalMap, WrapModesAtTheBorder)
 {
-    Image h = field(8, 1, [](double x, double) { return x * x; });
+    Image h  = field(8, 1, [](double x, double) { return x * x; });
     Image gc = height_gradient(h, Kernel::central, { Wrap::clamp, Wrap::clamp });
-    EXPECT_FLOAT_EQ(gc.at(0, 0)[0], 0.5f);  // (h1 - h0) / 2
+    EXPECT_FLOAT_EQ(gc.at(0, 0)[0], 0.5f); // (h1 - h0) / 2
     Image gm = height_gradient(h, Kernel::central, { Wrap::mirror, Wrap::mirror });
-    EXPECT_FLOAT_EQ(gm.at(0, 0)[0], 0.5f);  // mirror repeats the edge: same
+    EXPECT_FLOAT_EQ(gm.at(0, 0)[0], 0.5f); // mirror repeats the edge: same
     Image gp = height_gradient(h, Kernel::central, { Wrap::periodic, Wrap::periodic });
-    EXPECT_FLOAT_EQ(gp.at(0, 0)[0], (1.0f - 49.0f) / 2);  // (h1 - h7) / 2
-    EXPECT_FLOAT_EQ(gp.at(7, 0)[0], (0.0f - 36.0f) / 2);  // (h0 - h6) / 2
+    EXPECT_FLOAT_EQ(gp.at(0, 0)[0], (1.0f - 49.0f) / 2); // (h1 - h7) / 2
+    EXPECT_FLOAT_EQ(gp.at(7, 0)[0], (0.0f - 36.0f) / 2); // (h0 - h6) / 2
     EXPECT_THROW(height_gradient(h, Kernel::central, { Wrap::black, Wrap::black }), Error);
 }
 

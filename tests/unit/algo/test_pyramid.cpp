@@ -11,9 +11,8 @@ using texkit_test::random_image;
 
 namespace {
 
-const Filter all_filters[] = { Filter::box,      Filter::triangle,
-                               Filter::lanczos3, Filter::kaiser,
-                               Filter::mitchell, Filter::catmull_rom };
+const Filter all_filters[] = { Filter::box,    Filter::triangle, Filter::lanczos3,
+                               Filter::kaiser, Filter::mitchell, Filter::catmull_rom };
 
 // Independent reference for the exact box: integrate the piecewise-constant
 // source over each output texel's footprint, one small area at a time.
@@ -32,18 +31,18 @@ double box_reference(const Image& src, int w, int h, int x, int y, int c)
     return sum / (sx * sy);
 }
 
-}  // namespace
+} // namespace
 
 TEST(Pyramid, MipSizesFloorLikeMaketx)
 {
-    auto s = mip_sizes(1000, 1000);
+    auto s                  = mip_sizes(1000, 1000);
     std::vector<int> expect = { 1000, 500, 250, 125, 62, 31, 15, 7, 3, 1 };
     ASSERT_EQ(s.size(), expect.size());
     for (std::size_t i = 0; i < s.size(); ++i) {
         EXPECT_EQ(s[i].first, expect[i]);
         EXPECT_EQ(s[i].second, expect[i]);
     }
-    auto r = mip_sizes(8, 2);  // rectangular: both axes halve until 1
+    auto r = mip_sizes(8, 2); // rectangular: both axes halve until 1
     std::vector<std::pair<int, int>> er = { { 8, 2 }, { 4, 1 }, { 2, 1 }, { 1, 1 } };
     EXPECT_EQ(r, er);
 }
@@ -79,9 +78,9 @@ TEST(Pyramid, BoxMatchesAreaIntegralOnOddSizes)
 
 TEST(Pyramid, BoxKeepsTheMeanInEveryLevel)
 {
-    Image src = random_image(125, 77, 3, 3);
+    Image src              = random_image(125, 77, 3, 3);
     std::vector<double> m0 = channel_means(src);
-    auto levels = build_pyramid(src, {});
+    auto levels            = build_pyramid(src, {});
     ASSERT_EQ(levels.back().width, 1);
     ASSERT_EQ(levels.back().height, 1);
     for (const Image& l : levels) {
@@ -97,23 +96,24 @@ TEST(Pyramid, ConstantStaysExactlyConstantForEveryFilterAndWrap)
     for (Filter f : all_filters)
         for (Wrap w : { Wrap::clamp, Wrap::periodic, Wrap::mirror }) {
             PyramidOptions o;
-            o.filter = f;
-            o.wrap   = { w, w };
+            o.filter    = f;
+            o.wrap      = { w, w };
             auto levels = build_pyramid(constant_image(37, 21, 3, value), o);
             for (const Image& l : levels)
                 for (float v : l.pixels)
-                    ASSERT_EQ(v, value) << name_of(filter_names, f) << " " << name_of(wrap_names, w)
-                                        << " " << l.width << "x" << l.height;
+                    ASSERT_EQ(v, value)
+                        << name_of(filter_names, f) << " " << name_of(wrap_names, w) << " "
+                        << l.width << "x" << l.height;
         }
 }
 
 TEST(Pyramid, BlackWrapDarkensOnlyTheBorder)
 {
     PyramidOptions o;
-    o.filter = Filter::triangle;
-    o.wrap   = { Wrap::black, Wrap::black };
-    auto levels = build_pyramid(constant_image(16, 16, 1, 1.0f), o);
-    const Image& l1 = levels[1];  // 8x8
+    o.filter        = Filter::triangle;
+    o.wrap          = { Wrap::black, Wrap::black };
+    auto levels     = build_pyramid(constant_image(16, 16, 1, 1.0f), o);
+    const Image& l1 = levels[1]; // 8x8
     EXPECT_LT(l1.at(0, 0)[0], 1.0f);
     EXPECT_NEAR(l1.at(4, 4)[0], 1.0f, 1e-6);
     // The triangle at 2:1 has taps 1/8 3/8 3/8 1/8: the edge loses 1/8 per axis.
@@ -129,7 +129,7 @@ TEST(Pyramid, PeriodicWrapTreatsTheImageAsATile)
     for (int y = 0; y < 8; ++y)
         for (int x = 0; x < 16; ++x)
             shifted.at((x + 2) % 16, y)[0] = src.at(x, y)[0];
-    Wrap2D p{ Wrap::periodic, Wrap::periodic };
+    Wrap2D p { Wrap::periodic, Wrap::periodic };
     Image a = resample(src, 8, 4, Filter::lanczos3, p);
     Image b = resample(shifted, 8, 4, Filter::lanczos3, p);
     for (int y = 0; y < 4; ++y)
@@ -157,14 +157,14 @@ TEST(Pyramid, NormalMapLevelsAreUnitWithToksvigAlpha)
     // (0, 0, cos 45) with length 0.7071, so level 1 is (0,0,1) and alpha
     // 1 - 0.7071.
     Image n(8, 8, 3);
-    n.colorspace = "data";
+    n.colorspace  = "data";
     const float s = std::sqrt(0.5f);
     for (int y = 0; y < 8; ++y)
         for (int x = 0; x < 8; ++x) {
             float* p = n.at(x, y);
-            p[0] = (x % 2) ? s : -s;
-            p[1] = 0;
-            p[2] = s;
+            p[0]     = (x % 2) ? s : -s;
+            p[1]     = 0;
+            p[2]     = s;
         }
     auto levels = build_normal_pyramid(n, NormalEncoding::snorm, true, {});
     ASSERT_EQ(levels[0].channels, 4);
@@ -181,7 +181,7 @@ TEST(Pyramid, NormalMapUnormRoundTripsAFlatMap)
 {
     Image n = constant_image(4, 4, 3, 0.5f);
     for (std::size_t p = 0; p < n.pixel_count(); ++p)
-        n.pixels[p * 3 + 2] = 1.0f;  // (0.5, 0.5, 1) = +z
+        n.pixels[p * 3 + 2] = 1.0f; // (0.5, 0.5, 1) = +z
     auto levels = build_normal_pyramid(n, NormalEncoding::unorm, false, {});
     for (const Image& l : levels)
         for (std::size_t p = 0; p < l.pixel_count(); ++p) {
@@ -204,14 +204,14 @@ TEST(Pyramid, WilliamsLayoutPlacesPlanesInQuadrants)
     ASSERT_EQ(w.width, 8);
     ASSERT_EQ(w.height, 8);
     ASSERT_EQ(w.channels, 1);
-    EXPECT_EQ(w.at(1, 1)[0], 0.25f);  // R top-left
-    EXPECT_EQ(w.at(5, 1)[0], 0.5f);   // G top-right
-    EXPECT_EQ(w.at(1, 5)[0], 0.75f);  // B bottom-left
-    EXPECT_EQ(w.at(4, 4)[0], 0.25f);  // level 1 R, in the bottom-right
-    EXPECT_EQ(w.at(6, 4)[0], 0.5f);   // level 1 G
-    EXPECT_EQ(w.at(4, 6)[0], 0.75f);  // level 1 B
-    EXPECT_EQ(w.at(6, 6)[0], 0.25f);  // level 2 (1x1) R
-    EXPECT_EQ(w.at(7, 7)[0], 0.0f);   // nothing below 1x1
+    EXPECT_EQ(w.at(1, 1)[0], 0.25f); // R top-left
+    EXPECT_EQ(w.at(5, 1)[0], 0.5f);  // G top-right
+    EXPECT_EQ(w.at(1, 5)[0], 0.75f); // B bottom-left
+    EXPECT_EQ(w.at(4, 4)[0], 0.25f); // level 1 R, in the bottom-right
+    EXPECT_EQ(w.at(6, 4)[0], 0.5f);  // level 1 G
+    EXPECT_EQ(w.at(4, 6)[0], 0.75f); // level 1 B
+    EXPECT_EQ(w.at(6, 6)[0], 0.25f); // level 2 (1x1) R
+    EXPECT_EQ(w.at(7, 7)[0], 0.0f);  // nothing below 1x1
 }
 
 // Every aspect ratio, square to 64:1 both ways (a 2:1 lat-long map wrote
@@ -223,8 +223,8 @@ TEST(Pyramid, WilliamsLayoutHoldsEveryLevelAtAnyAspectRatio)
         for (bool wide : { true, false }) {
             int w = wide ? a : 1, h = wide ? 1 : a;
             if (a > 1 && a % 2 == 1 && a > 9)
-                continue;  // odd sizes beyond 9 add nothing the small ones miss
-            Image src = random_image(w * 3, h * 3, 3, uint32_t(a));
+                continue; // odd sizes beyond 9 add nothing the small ones miss
+            Image src   = random_image(w * 3, h * 3, 3, uint32_t(a));
             auto levels = build_pyramid(src, {});
             Image out   = williams_layout(levels);
             std::vector<int> owner(out.pixel_count(), -1);
@@ -254,14 +254,13 @@ TEST(Pyramid, RowResamplerEqualsResampleForEveryFilterAndWrap)
     Image src = random_image(23, 19, 2, 5);
     for (Filter f : all_filters)
         for (Wrap w : { Wrap::black, Wrap::clamp, Wrap::periodic, Wrap::mirror }) {
-            Wrap2D wrap{ w, w };
+            Wrap2D wrap { w, w };
             Image ref = resample(src, 11, 9, f, wrap);
             RowResampler r(src, 23, 19, 11, 9, f, wrap);
-            for (int y0 = 0; y0 < 19; y0 += 7) {  // bands of 7 rows
+            for (int y0 = 0; y0 < 19; y0 += 7) { // bands of 7 rows
                 int rows = std::min(7, 19 - y0);
                 Image band(23, rows, 2);
-                std::copy(src.row(y0), src.row(y0) + band.value_count(),
-                          band.pixels.begin());
+                std::copy(src.row(y0), src.row(y0) + band.value_count(), band.pixels.begin());
                 r.add_rows(y0, band);
                 for (int y = 0; y < r.rows_ready(); ++y)
                     for (int x = 0; x < 11; ++x)
@@ -269,6 +268,7 @@ TEST(Pyramid, RowResamplerEqualsResampleForEveryFilterAndWrap)
             }
             EXPECT_EQ(r.rows_ready(), 9);
             Image out = r.finish();
-            EXPECT_EQ(out.pixels, ref.pixels) << name_of(filter_names, f) << " " << name_of(wrap_names, w);
+            EXPECT_EQ(out.pixels, ref.pixels)
+                << name_of(filter_names, f) << " " << name_of(wrap_names, w);
         }
 }

@@ -15,7 +15,7 @@ namespace {
 // An 8/16-bit image as read: code values normalised.
 Image codes(int w, int h, int c, DataFormat f, uint32_t seed)
 {
-    Image img = texkit_test::random_image(w, h, c, seed);
+    Image img   = texkit_test::random_image(w, h, c, seed);
     double maxc = f == DataFormat::uint16 ? 65535.0 : 255.0;
     for (float& v : img.pixels)
         v = float(std::round(v * maxc) / maxc);
@@ -33,7 +33,7 @@ double brute_box(const Image& img, int x0, int y0, int x1, int y1, int c, double
     return s;
 }
 
-}  // namespace
+} // namespace
 
 TEST(Sat, Uint32BoxSumsAreExactEvenWhereTheTableOverflows)
 {
@@ -43,12 +43,15 @@ TEST(Sat, Uint32BoxSumsAreExactEvenWhereTheTableOverflows)
     for (float& v : img.pixels)
         v = float(std::round((0.9 + 0.1 * v) * 65535.0) / 65535.0);
     SatOptions o;
-    o.type = SatType::uint32;
-    o.offset_mean = false;
+    o.type            = SatType::uint32;
+    o.offset_mean     = false;
     SummedAreaTable s = build_sat(img, o);
     EXPECT_LT(double(s.u32.back()), brute_box(img, 0, 0, 299, 299, 0, 65535.0));
-    for (auto b : { std::array<int, 4>{ 0, 0, 0, 0 }, { 10, 20, 60, 80 },
-                    { 250, 250, 299, 299 }, { 0, 100, 299, 180 }, { 5, 0, 5, 299 } }) {
+    for (auto b : { std::array<int, 4> { 0, 0, 0, 0 },
+                    { 10, 20, 60, 80 },
+                    { 250, 250, 299, 299 },
+                    { 0, 100, 299, 180 },
+                    { 5, 0, 5, 299 } }) {
         double want = brute_box(img, b[0], b[1], b[2], b[3], 0, 65535.0);
         ASSERT_LT(want, 4294967296.0);
         EXPECT_EQ(s.box_sum(b[0], b[1], b[2], b[3], 0), want);
@@ -61,10 +64,10 @@ TEST(Sat, TablesAreInclusivePrefixSums)
     Image img = codes(7, 5, 2, DataFormat::uint8, 1);
     for (SatType t : { SatType::uint32, SatType::float32, SatType::float64 }) {
         SatOptions o;
-        o.type        = t;
-        o.offset_mean = false;
+        o.type            = t;
+        o.offset_mean     = false;
         SummedAreaTable s = build_sat(img, o);
-        double scale = t == SatType::uint32 ? 255.0 : 1.0;
+        double scale      = t == SatType::uint32 ? 255.0 : 1.0;
         for (int y = 0; y < 5; ++y)
             for (int x = 0; x < 7; ++x)
                 for (int c = 0; c < 2; ++c)
@@ -83,8 +86,8 @@ TEST(Sat, MeanOffsetKeepsFloatTablesPrecise)
     img.source_format = DataFormat::float32;
     SatOptions with, without;
     without.offset_mean = false;
-    SummedAreaTable a = build_sat(img, with);
-    SummedAreaTable b = build_sat(img, without);
+    SummedAreaTable a   = build_sat(img, with);
+    SummedAreaTable b   = build_sat(img, without);
     double worst_a = 0, worst_b = 0;
     for (int i = 0; i < 200; ++i) {
         int x = 900 + i % 50, y = 900 + i / 4;
@@ -99,10 +102,10 @@ TEST(Sat, MeanOffsetKeepsFloatTablesPrecise)
 
 TEST(Sat, SquaresGiveTheBoxVariance)
 {
-    Image img = texkit_test::random_image(16, 16, 1, 2);
+    Image img         = texkit_test::random_image(16, 16, 1, 2);
     img.source_format = DataFormat::float32;
     SatOptions o;
-    o.squared = true;
+    o.squared         = true;
     SummedAreaTable s = build_sat(img, o);
     ASSERT_EQ(s.channels, 2);
     EXPECT_EQ(s.channel_names[1], "sq.Y");
@@ -111,14 +114,14 @@ TEST(Sat, SquaresGiveTheBoxVariance)
     for (int y = 3; y <= 8; ++y)
         for (int x = 2; x <= 6; ++x)
             var += std::pow(img.at(x, y)[0] - mean, 2) / n;
-    double m1 = s.box_sum(2, 3, 6, 8, 0) / n - s.offset[0];  // mean of offset values
-    double m2 = s.box_sum(2, 3, 6, 8, 1) / n;                // mean of their squares
+    double m1 = s.box_sum(2, 3, 6, 8, 0) / n - s.offset[0]; // mean of offset values
+    double m2 = s.box_sum(2, 3, 6, 8, 1) / n;               // mean of their squares
     EXPECT_NEAR(m2 - m1 * m1, var, 1e-5);
 }
 
 TEST(Sat, SameTableForAnyThreadCount)
 {
-    Image img = texkit_test::random_image(700, 33, 3, 7);
+    Image img         = texkit_test::random_image(700, 33, 3, 7);
     img.source_format = DataFormat::float32;
     set_threads(1);
     SummedAreaTable a = build_sat(img, {});
@@ -130,7 +133,7 @@ TEST(Sat, SameTableForAnyThreadCount)
 
 TEST(Sat, Uint32NeedsIntegerInput)
 {
-    Image img = texkit_test::random_image(4, 4, 1);
+    Image img         = texkit_test::random_image(4, 4, 1);
     img.source_format = DataFormat::float32;
     SatOptions o;
     o.type = SatType::uint32;

@@ -30,7 +30,7 @@ bool inside(const Footprint& f, double u, double v)
     for (int k = 0; k < f.corners; ++k) {
         Vec2 a = f.polygon[k], b = f.polygon[(k + 1) % f.corners];
         double cr = (b.x - a.x) * (v - a.y) - (b.y - a.y) * (u - a.x);
-        int s = cr > 0 ? 1 : cr < 0 ? -1 : 0;
+        int s     = cr > 0 ? 1 : cr < 0 ? -1 : 0;
         if (s && sign && s != sign)
             return false;
         if (s)
@@ -74,16 +74,18 @@ Footprint quad_footprint(std::initializer_list<Vec2> pts)
     return f;
 }
 
-const Wrap2D all_wraps[] = { { Wrap::black, Wrap::black }, { Wrap::clamp, Wrap::clamp },
-                             { Wrap::periodic, Wrap::periodic }, { Wrap::mirror, Wrap::mirror },
+const Wrap2D all_wraps[] = { { Wrap::black, Wrap::black },
+                             { Wrap::clamp, Wrap::clamp },
+                             { Wrap::periodic, Wrap::periodic },
+                             { Wrap::mirror, Wrap::mirror },
                              { Wrap::periodic, Wrap::black } };
 
-}  // namespace
+} // namespace
 
 TEST(Homography, SendsTheTextureCornersToTheQuad)
 {
     std::array<Vec2, 4> q = { { { 10, 20 }, { 200, 35 }, { -5, 150 }, { 260, 240 } } };
-    Mat3 h = homography_from_quad(64, 32, q);
+    Mat3 h                = homography_from_quad(64, 32, q);
     const Vec2 corners[4] = { { 0, 0 }, { 64, 0 }, { 0, 32 }, { 64, 32 } };
     for (int k = 0; k < 4; ++k) {
         Vec2 p = h.apply(corners[k]);
@@ -92,7 +94,7 @@ TEST(Homography, SendsTheTextureCornersToTheQuad)
     }
     // A projective map is fixed by four points: it sends the texture centre
     // where the diagonals of the quad cross.
-    Vec2 c = h.apply({ 32, 16 });
+    Vec2 c     = h.apply({ 32, 16 });
     auto cross = [](Vec2 a, Vec2 b, Vec2 p) {
         return (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
     };
@@ -109,15 +111,15 @@ TEST(Homography, RefusesDegenerateQuads)
     std::array<Vec2, 4> line = { { { 0, 0 }, { 1, 1 }, { 2, 2 }, { 3, 3 } } };
     EXPECT_THROW(homography_from_quad(8, 8, line), Error);
     std::array<Vec2, 4> crossed = { { { 0, 0 }, { 10, 0 }, { 10, 10 }, { 0, 10 } } };
-    EXPECT_THROW(homography_from_quad(8, 8, crossed), Error);  // (0,h) and (w,h) swapped
+    EXPECT_THROW(homography_from_quad(8, 8, crossed), Error); // (0,h) and (w,h) swapped
 }
 
 TEST(PerspectiveWarp, PreImagesAreTheMappedPixelCornersAndTheJacobianIsRight)
 {
     std::array<Vec2, 4> q = { { { 40, 30 }, { 90, 30 }, { 0, 100 }, { 128, 100 } } };
-    Mat3 h = homography_from_quad(256, 256, q);
+    Mat3 h                = homography_from_quad(256, 256, q);
     PerspectiveWarp warp(h);
-    Mat3 g = inverse(h);
+    Mat3 g      = inverse(h);
     Footprint f = warp.footprint(60, 70);
     ASSERT_EQ(f.corners, 4);
     EXPECT_EQ(f.coverage, 1.0);
@@ -144,7 +146,7 @@ TEST(PerspectiveWarp, PixelsBeyondTheHorizonSeeNothingAndCrossingOnesArePartial)
     PerspectiveWarp warp(homography_from_quad(512, 512, q));
     EXPECT_EQ(warp.footprint(128, 10).coverage, 0.0);
     EXPECT_EQ(warp.footprint(128, 63).coverage, 0.0);
-    Footprint at = warp.footprint(128, 64);  // the edge y = 64 is the horizon
+    Footprint at = warp.footprint(128, 64); // the edge y = 64 is the horizon
     EXPECT_TRUE(at.unbounded);
     EXPECT_NEAR(at.coverage, 1.0, 1e-9);
     Footprint below = warp.footprint(128, 66);
@@ -154,7 +156,7 @@ TEST(PerspectiveWarp, PixelsBeyondTheHorizonSeeNothingAndCrossingOnesArePartial)
 
 TEST(PlaneScene, TheHorizonIsWhereTheTiltSaysAndTheTextureIsBelowIt)
 {
-    Camera cam;  // tilt 20, fov 60: horizon at 0.5 - 0.5 tan(20)/tan(30) of the height
+    Camera cam; // tilt 20, fov 60: horizon at 0.5 - 0.5 tan(20)/tan(30) of the height
     Mat3 m = plane_scene(cam, 512, 512, 200, 200);
     PerspectiveWarp warp(m);
     double horizon = 100 - 100 * std::tan(20 * M_PI / 180) / std::tan(30 * M_PI / 180);
@@ -165,7 +167,7 @@ TEST(PlaneScene, TheHorizonIsWhereTheTiltSaysAndTheTextureIsBelowIt)
     Vec2 p = m.apply({ 256, 512 });
     EXPECT_NEAR(p.x, 100, 1e-9);
     EXPECT_GT(p.y, 200);
-    Camera up{ 0.1, -40, 60 };
+    Camera up { 0.1, -40, 60 };
     EXPECT_THROW(plane_scene(up, 8, 8, 8, 8), Error);
 }
 
@@ -187,17 +189,17 @@ TEST(ExactFilter, EqualsABruteForceAreaAverageOnEveryWrap)
             t.exact(f, out);
             for (int c = 0; c < 2; ++c)
                 EXPECT_NEAR(out[c], brute_exact(img, f, w, c, 64), 2e-3)
-                    << name_of(wrap_names, w.s) << "/" << name_of(wrap_names, w.t) << " corner0 "
-                    << f.polygon[0].x;
+                    << name_of(wrap_names, w.s) << "/" << name_of(wrap_names, w.t)
+                    << " corner0 " << f.polygon[0].x;
         }
     }
 }
 
 TEST(ExactFilter, UnboundedFootprintsTakeTheLimit)
 {
-    Image img = texkit_test::random_image(8, 8, 1, 9);
-    Footprint f  = quad_footprint({ { 0, 0 }, { 1, 0 }, { 1, 1 } });
-    f.unbounded  = true;
+    Image img   = texkit_test::random_image(8, 8, 1, 9);
+    Footprint f = quad_footprint({ { 0, 0 }, { 1, 0 }, { 1, 1 } });
+    f.unbounded = true;
     float out[1];
     Texture tiled({ img }, { Wrap::periodic, Wrap::periodic });
     tiled.prepare(FilterKind::exact);
@@ -211,13 +213,13 @@ TEST(ExactFilter, UnboundedFootprintsTakeTheLimit)
 
 TEST(BoxFilter, AveragesTheTexelsWhoseCentresThePreImageHolds)
 {
-    Image img = texkit_test::random_image(9, 6, 1, 4);
+    Image img   = texkit_test::random_image(9, 6, 1, 4);
     Footprint f = quad_footprint({ { 0.7, 0.2 }, { 7.1, 1.4 }, { 8.3, 5.2 }, { 1.2, 4.1 } });
     for (Wrap2D w : all_wraps) {
         Texture t({ img }, w);
         t.prepare(FilterKind::box);
         double sum = 0;
-        int n = 0;
+        int n      = 0;
         for (int j = -2; j < 10; ++j)
             for (int i = -2; i < 12; ++i)
                 if (inside(f, i + 0.5, j + 0.5)) {
@@ -258,19 +260,20 @@ TEST(SatFilter, IsTheExactMeanOverTheBoundingRectangleOnEveryWrap)
 
 TEST(SatFilter, ReadsMksatsOffsetFloatTableAndRefusesAnotherTexturesTable)
 {
-    Image img = texkit_test::random_image(300, 200, 3, 6);
+    Image img         = texkit_test::random_image(300, 200, 3, 6);
     img.source_format = DataFormat::float32;
-    SatOptions so;  // float, mean offset
+    SatOptions so; // float, mean offset
     SummedAreaTable s = build_sat(img, so);
     Image table(img.width, img.height, 3);
     for (std::size_t i = 0; i < table.pixels.size(); ++i)
         table.pixels[i] = s.f32[i];
     table.metadata.floats["texkit:sat_offset"] = { float(s.offset[0]), float(s.offset[1]),
                                                    float(s.offset[2]) };
-    AreaTable from_file = area_table_from_sat(table, img, "t.exr");
-    AreaTable built     = area_table(img);
+    AreaTable from_file                        = area_table_from_sat(table, img, "t.exr");
+    AreaTable built                            = area_table(img);
     // Box means agree to float precision of an offset table.
-    Footprint f = quad_footprint({ { 12.5, 7.25 }, { 251.5, 7.25 }, { 251.5, 180 }, { 12.5, 180 } });
+    Footprint f =
+        quad_footprint({ { 12.5, 7.25 }, { 251.5, 7.25 }, { 251.5, 180 }, { 12.5, 180 } });
     Texture a({ img }, {}), b({ img }, {});
     a.prepare(FilterKind::sat, &from_file);
     b.prepare(FilterKind::sat, &built);
@@ -315,9 +318,11 @@ TEST(Filters, AConstantTextureStaysConstantThroughEveryFilterAndWarp)
         img.pixels[p * 3 + 1] = 0.5f;
         img.pixels[p * 3 + 2] = 1.0f;
     }
-    const FilterKind filters[] = { FilterKind::point, FilterKind::bilinear, FilterKind::box,
-                                   FilterKind::mip_nearest, FilterKind::trilinear, FilterKind::sat,
-                                   FilterKind::aniso, FilterKind::ewa, FilterKind::exact };
+    const FilterKind filters[] = { FilterKind::point,     FilterKind::bilinear,
+                                   FilterKind::box,       FilterKind::mip_nearest,
+                                   FilterKind::trilinear, FilterKind::sat,
+                                   FilterKind::aniso,     FilterKind::ewa,
+                                   FilterKind::exact };
     for (Wrap w : { Wrap::clamp, Wrap::periodic, Wrap::mirror }) {
         PyramidOptions po;
         po.wrap = { w, w };
@@ -336,10 +341,11 @@ TEST(Filters, AConstantTextureStaysConstantThroughEveryFilterAndWarp)
                 ASSERT_EQ(out.channels, 4);
                 for (std::size_t p = 0; p < out.pixel_count(); ++p) {
                     const float* px = &out.pixels[p * 4];
-                    float a = px[3];
+                    float a         = px[3];
                     ASSERT_GE(a, 0.0f);
                     ASSERT_LE(a, 1.0f);
-                    ASSERT_NEAR(px[0], 0.25f * a, 2e-6) << name_of(filter_kind_names, f) << " " << p;
+                    ASSERT_NEAR(px[0], 0.25f * a, 2e-6)
+                        << name_of(filter_kind_names, f) << " " << p;
                     ASSERT_NEAR(px[1], 0.5f * a, 2e-6) << name_of(filter_kind_names, f);
                     ASSERT_NEAR(px[2], 1.0f * a, 4e-6) << name_of(filter_kind_names, f);
                 }
@@ -351,13 +357,13 @@ TEST(Filters, MagnifiedIdentityAgreesWithThePlainSamplers)
 {
     // The identity warp: every pixel is one texel, and every filter but the
     // blurring EWA gives the texel back.
-    Image img = texkit_test::random_image(16, 12, 3, 8);
+    Image img             = texkit_test::random_image(16, 12, 3, 8);
     std::array<Vec2, 4> q = { { { 0, 0 }, { 16, 0 }, { 0, 12 }, { 16, 12 } } };
     PerspectiveWarp warp(homography_from_quad(16, 12, q));
     Texture tex(build_pyramid(img, {}), {});
-    for (FilterKind f : { FilterKind::point, FilterKind::bilinear, FilterKind::box,
-                          FilterKind::trilinear, FilterKind::sat, FilterKind::aniso,
-                          FilterKind::exact }) {
+    for (FilterKind f :
+         { FilterKind::point, FilterKind::bilinear, FilterKind::box, FilterKind::trilinear,
+           FilterKind::sat, FilterKind::aniso, FilterKind::exact }) {
         tex.prepare(f);
         RenderOptions ro;
         ro.filter = f;
@@ -377,7 +383,7 @@ TEST(Ellipse, AxesAreTheJacobiansSingularValues)
     const double a = 30 * M_PI / 180, b = -10 * M_PI / 180;
     double r1[2][2] = { { std::cos(a), -std::sin(a) }, { std::sin(a), std::cos(a) } };
     double r2[2][2] = { { std::cos(b), -std::sin(b) }, { std::sin(b), std::cos(b) } };
-    double d[2] = { 8, 2 }, j[2][2];
+    double d[2]     = { 8, 2 }, j[2][2];
     for (int i = 0; i < 2; ++i)
         for (int k = 0; k < 2; ++k)
             j[i][k] = r1[i][0] * d[0] * r2[0][k] + r1[i][1] * d[1] * r2[1][k];
@@ -405,7 +411,7 @@ TEST(Filters, LevelOfDetailConventions)
 {
     Footprint f;
     f.dudx = 3;
-    f.dvdx = 4;  // |dP/dx| = 5
+    f.dvdx = 4; // |dP/dx| = 5
     f.dudy = 1;
     f.dvdy = 0;
     EXPECT_NEAR(level_of_detail(f, LodConvention::williams), std::log2(5.0), 1e-12);
@@ -422,7 +428,7 @@ TEST(UVMapWarp, AnIdentityUvPassReproducesTheTexture)
     for (int y = 0; y < 8; ++y)
         for (int x = 0; x < 10; ++x) {
             uv.at(x, y)[0] = (x + 0.5f) / 10;
-            uv.at(x, y)[1] = 1 - (y + 0.5f) / 8;  // v up
+            uv.at(x, y)[1] = 1 - (y + 0.5f) / 8; // v up
         }
     UVMapWarp warp(uv, 10, 8);
     Footprint f = warp.footprint(3, 4);
@@ -456,17 +462,18 @@ TEST(Render, TheSameBytesForAnyThreadCount)
         Image two = render(tex, warp, 48, 48, ro);
         set_threads(0);
         ASSERT_EQ(std::memcmp(one.pixels.data(), two.pixels.data(),
-                              one.pixels.size() * sizeof(float)), 0)
+                              one.pixels.size() * sizeof(float)),
+                  0)
             << name_of(filter_kind_names, f);
     }
 }
 
 TEST(Difference, PsnrOfAKnownError)
 {
-    Image a(4, 4, 2), b(4, 4, 2);  // Y + alpha
+    Image a(4, 4, 2), b(4, 4, 2); // Y + alpha
     for (std::size_t p = 0; p < a.pixel_count(); ++p) {
         b.pixels[p * 2]     = 0.1f;
-        b.pixels[p * 2 + 1] = 0.9f;  // alpha is left out
+        b.pixels[p * 2 + 1] = 0.9f; // alpha is left out
     }
     Difference d = difference(a, b);
     EXPECT_NEAR(d.rmse, 0.1, 1e-7);

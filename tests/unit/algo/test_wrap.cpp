@@ -17,7 +17,7 @@ TEST(Wrap, InsideIsIdentityForEveryMode)
 TEST(Wrap, OutsideFollowsTheMode)
 {
     // n = 4: ... indices -5..8
-    const int n = 4;
+    const int n           = 4;
     int expect_clamp[]    = { 0, 0, 0, 0, 0, 0, 1, 2, 3, 3, 3, 3, 3, 3 };
     int expect_periodic[] = { 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0 };
     int expect_mirror[]   = { 3, 3, 2, 1, 0, 0, 1, 2, 3, 3, 2, 1, 0, 0 };
@@ -62,8 +62,7 @@ TEST(Sample, BilinearMidpointIsTheMeanOfFourTexels)
     Image img = texkit_test::random_image(4, 4, 1);
     float out;
     sample_bilinear(img, 2.0, 2.0, {}, &out);
-    float mean = (img.at(1, 1)[0] + img.at(2, 1)[0] + img.at(1, 2)[0]
-                  + img.at(2, 2)[0]) / 4;
+    float mean = (img.at(1, 1)[0] + img.at(2, 1)[0] + img.at(1, 2)[0] + img.at(2, 2)[0]) / 4;
     EXPECT_NEAR(out, mean, 1e-6);
 }
 
@@ -71,10 +70,10 @@ TEST(Sample, PeriodicWrapsAcrossTheEdge)
 {
     Image img = texkit_test::random_image(4, 3, 1);
     float out;
-    Wrap2D periodic{ Wrap::periodic, Wrap::periodic };
-    sample_bilinear(img, 4.0, 0.5, periodic, &out);  // between x=3 and x=0
+    Wrap2D periodic { Wrap::periodic, Wrap::periodic };
+    sample_bilinear(img, 4.0, 0.5, periodic, &out); // between x=3 and x=0
     EXPECT_NEAR(out, 0.5f * (img.at(3, 0)[0] + img.at(0, 0)[0]), 1e-6);
-    Wrap2D black{ Wrap::black, Wrap::black };
+    Wrap2D black { Wrap::black, Wrap::black };
     sample_bilinear(img, 4.0, 0.5, black, &out);
     EXPECT_NEAR(out, 0.5f * img.at(3, 0)[0], 1e-6);
     fetch(img, -1, 0, black, &out);

@@ -34,7 +34,7 @@ TEST(Color, ConvertLeavesAlphaAndDataAlone)
     convert_colorspace(img, "linear");
     EXPECT_EQ(img.colorspace, "linear");
     EXPECT_NEAR(img.pixels[0], 0.21404114f, 1e-6);
-    EXPECT_EQ(img.pixels[3], 0.5f);  // alpha untouched
+    EXPECT_EQ(img.pixels[3], 0.5f); // alpha untouched
     Image data(1, 1, 3);
     data.colorspace = "data";
     data.pixels     = { 0.5f, 0.5f, 0.5f };
@@ -56,10 +56,10 @@ TEST(Color, EightBitTableMatchesTheCurve)
 
 TEST(Color, FixNanPolicies)
 {
-    Image img = texkit_test::constant_image(3, 3, 1, 2.0f);
+    Image img     = texkit_test::constant_image(3, 3, 1, 2.0f);
     img.pixels[4] = std::nanf("");
     img.pixels[0] = 4.0f;
-    Image a = img;
+    Image a       = img;
     try {
         fix_nonfinite(a, FixNan::error, "in.exr");
         FAIL() << "expected an error";
@@ -70,7 +70,7 @@ TEST(Color, FixNanPolicies)
     Image b = img;
     EXPECT_EQ(fix_nonfinite(b, FixNan::black, ""), 1u);
     EXPECT_EQ(b.pixels[4], 0.0f);
-    Image c = img;
+    Image c     = img;
     c.pixels[5] = INFINITY;
     EXPECT_EQ(fix_nonfinite(c, FixNan::box3, ""), 2u);
     // Mean of the finite neighbours: 4 + 6*2 over 7.

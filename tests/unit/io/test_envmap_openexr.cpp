@@ -8,35 +8,14 @@
 
 #include <OpenEXR/ImfEnvmap.h>
 
+#include "test_directions.h"
 #include "test_util.h"
 #include "texkit/algo/envmap.h"
 
 using namespace texkit;
 using namespace texkit::env;
-
-namespace {
-
-std::vector<Vec3> random_directions(int n, unsigned seed = 7)
-{
-    std::mt19937 rng(seed);
-    std::normal_distribution<float> g;
-    std::vector<Vec3> v;
-    while (int(v.size()) < n) {
-        Vec3 d{ g(rng), g(rng), g(rng) };
-        if (length(d) > 1e-3f)
-            v.push_back(normalize(d));
-    }
-    return v;
-}
-
-// atan2(|a x b|, a . b): accurate for small angles, where acos is not.
-float angle_between(Vec3 a, Vec3 b)
-{
-    Vec3 c{ a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x };
-    return std::atan2(length(c), dot(a, b));
-}
-
-}  // namespace
+using texkit_test::angle_between;
+using texkit_test::random_directions;
 
 TEST(Envmap, CubeFacesAreOpenExrs)
 {

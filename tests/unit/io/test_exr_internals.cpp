@@ -31,7 +31,7 @@ std::vector<unsigned char> file_bytes(const std::string& path)
 std::vector<unsigned char> zip_decode(const std::vector<unsigned char>& enc, std::size_t n)
 {
     if (enc.size() == n)
-        return enc;  // stored as packed
+        return enc; // stored as packed
     std::vector<unsigned char> t(n), out(n);
     uLongf len = uLongf(n);
     EXPECT_EQ(uncompress(t.data(), &len, enc.data(), uLong(enc.size())), Z_OK);
@@ -44,7 +44,7 @@ std::vector<unsigned char> zip_decode(const std::vector<unsigned char>& enc, std
     return out;
 }
 
-}  // namespace
+} // namespace
 
 TEST(ExrChunk, RowsAreLaidOutChannelByChannelInTheFilesOrder)
 {
@@ -59,8 +59,10 @@ TEST(ExrChunk, RowsAreLaidOutChannelByChannelInTheFilesOrder)
     std::vector<unsigned char> dst(src.size());
     // The file stores channel 1 first.
     pack_chunk(src.data(), 8, 2, 2, 2, { 1, 0 }, dst.data());
-    const unsigned char want[] = { 1, 0xA0, 5, 0xA0, 0, 0xA0, 4, 0xA0,  // row 0: ch1 x0 x1, ch0
-                                   17, 0xA0, 21, 0xA0, 16, 0xA0, 20, 0xA0 };
+    const unsigned char want[] = { 1,  0xA0, 5,  0xA0,
+                                   0,  0xA0, 4,  0xA0, // row 0: ch1 x0 x1, ch0
+                                   17, 0xA0, 21, 0xA0,
+                                   16, 0xA0, 20, 0xA0 };
     ASSERT_EQ(dst.size(), sizeof want);
     EXPECT_EQ(0, std::memcmp(dst.data(), want, sizeof want));
 }
@@ -86,17 +88,17 @@ TEST(ExrChunk, ZipChunksDecodeBackWithZlibAndNoiseIsStored)
 TEST(ExrHeader, TheScanSeesWhatTexkitWrote)
 {
     TempDir dir;
-    Image img = texkit_test::random_image(37, 11, 3);
+    Image img                           = texkit_test::random_image(37, 11, 3);
     img.metadata.strings["texkit:test"] = "hello header";
     write_image(dir.file("a.exr"), img, {});
     auto head = file_bytes(dir.file("a.exr"));
     int64_t w = 0, h = 0;
     bool channels = false;
-    auto end = scan_exr_header(head, [&](const ExrAttribute& a) {
+    auto end      = scan_exr_header(head, [&](const ExrAttribute& a) {
         if (a.name == "dataWindow" && a.type == "box2i") {
             const unsigned char* v = head.data() + a.value_at;
-            w = int64_t(exr_int32(v + 8)) - exr_int32(v) + 1;
-            h = int64_t(exr_int32(v + 12)) - exr_int32(v + 4) + 1;
+            w                      = int64_t(exr_int32(v + 8)) - exr_int32(v) + 1;
+            h                      = int64_t(exr_int32(v + 12)) - exr_int32(v + 4) + 1;
         }
         channels |= a.name == "channels" && a.type == "chlist";
         return true;
@@ -107,9 +109,10 @@ TEST(ExrHeader, TheScanSeesWhatTexkitWrote)
     EXPECT_TRUE(channels);
     std::size_t at = 0, size = 0;
     ASSERT_TRUE(find_string_attribute(head, "texkit:test", at, size));
-    EXPECT_EQ(std::string(head.begin() + long(at), head.begin() + long(at + size)), "hello header");
+    EXPECT_EQ(std::string(head.begin() + long(at), head.begin() + long(at + size)),
+              "hello header");
     EXPECT_FALSE(find_string_attribute(head, "texkit:absent", at, size));
-    EXPECT_NO_THROW(exr_precheck(head, head.size(), Limits{}, "a.exr"));
+    EXPECT_NO_THROW(exr_precheck(head, head.size(), Limits {}, "a.exr"));
 }
 
 TEST(ExrHeader, ThePrecheckRefusesWhatOpenExrWouldAllocate)
@@ -121,8 +124,8 @@ TEST(ExrHeader, ThePrecheckRefusesWhatOpenExrWouldAllocate)
             h[5] = 0x10;
         return h;
     };
-    auto attr = [](std::vector<unsigned char>& h, const std::string& name, const std::string& type,
-                   int32_t size, const std::vector<int32_t>& ints) {
+    auto attr = [](std::vector<unsigned char>& h, const std::string& name,
+                   const std::string& type, int32_t size, const std::vector<int32_t>& ints) {
         h.insert(h.end(), name.begin(), name.end());
         h.push_back(0);
         h.insert(h.end(), type.begin(), type.end());

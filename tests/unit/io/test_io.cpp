@@ -65,7 +65,7 @@ std::string png_bomb(uint32_t w, uint32_t h)
     put32(png, 13);
     png += ihdr;
     put32(png, crc32(reinterpret_cast<const unsigned char*>(ihdr.data()), ihdr.size()));
-    put32(png, 0);  // an empty IDAT: the reader stops at it, after the header
+    put32(png, 0); // an empty IDAT: the reader stops at it, after the header
     png += "IDAT";
     put32(png, crc32(reinterpret_cast<const unsigned char*>("IDAT"), 4));
     put32(png, 0);
@@ -74,7 +74,7 @@ std::string png_bomb(uint32_t w, uint32_t h)
     return png;
 }
 
-}  // namespace
+} // namespace
 
 TEST(IO, ExrRoundTripIsExactForFloat)
 {
@@ -123,8 +123,7 @@ TEST(IO, DecompressionBombIsRefusedBeforeAllocating)
         read_image(dir.file("bomb.png"));
         FAIL() << "expected an error";
     } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("200000x200000"), std::string::npos)
-            << e.what();
+        EXPECT_NE(std::string(e.what()).find("200000x200000"), std::string::npos) << e.what();
     }
 }
 
@@ -217,7 +216,7 @@ TEST(IO, RowReaderBandsConcatenateToTheWholeImage)
 TEST(IO, NaNInALaterBandIsReportedWhereItIs)
 {
     TempDir dir;
-    Image img = texkit_test::random_image(8, 40, 1, 2);
+    Image img                           = texkit_test::random_image(8, 40, 1, 2);
     img.pixels[std::size_t(33) * 8 + 5] = std::nanf("");
     write_image(dir.file("n.exr"), img, {});
     RowReader r(dir.file("n.exr"), {});
@@ -245,12 +244,11 @@ TEST(IO, TiledExrChunksReadBackThroughOpenEXR)
         DataFormat df;
         int tile_w, tile_h;
     };
-    const Case cases[] = { { "zip", DataFormat::float32, 16, 8 },
-                           { "zip", DataFormat::half, 64, 64 },
-                           { "zips", DataFormat::float32, 5, 7 },
-                           { "zip:1", DataFormat::uint32, 16, 16 },
-                           { "zip:9", DataFormat::half, 32, 4 },
-                           { "none", DataFormat::float32, 16, 8 } };
+    const Case cases[] = {
+        { "zip", DataFormat::float32, 16, 8 }, { "zip", DataFormat::half, 64, 64 },
+        { "zips", DataFormat::float32, 5, 7 }, { "zip:1", DataFormat::uint32, 16, 16 },
+        { "zip:9", DataFormat::half, 32, 4 },  { "none", DataFormat::float32, 16, 8 }
+    };
     const int W = 67, H = 45, C = 6;
     const auto sizes = mip_sizes(W, H);
     // Interleaved R G B A Z and a long name: the file sorts them by name.
@@ -260,8 +258,9 @@ TEST(IO, TiledExrChunksReadBackThroughOpenEXR)
     proto.colorspace    = "linear";
     std::vector<Image> levels;
     for (std::size_t l = 0; l < sizes.size(); ++l) {
-        Image img = texkit_test::random_image(sizes[l].first, sizes[l].second, C, uint32_t(l + 3));
-        for (int y = 0; y < img.height; ++y)  // noise above, flat below
+        Image img =
+            texkit_test::random_image(sizes[l].first, sizes[l].second, C, uint32_t(l + 3));
+        for (int y = 0; y < img.height; ++y) // noise above, flat below
             for (int i = 0; i < img.width * C; ++i)
                 img.row(y)[i] = y < img.height / 2 ? img.row(y)[i] : 0.5f;
         levels.push_back(img);
@@ -270,7 +269,7 @@ TEST(IO, TiledExrChunksReadBackThroughOpenEXR)
         TextureWriter w(file, sizes, like(proto, 0, 0), o);
         for (std::size_t l = 0; l < sizes.size(); ++l) {
             const Image& img = levels[l];
-            const int band = w.band_height() * 2;  // whole tile rows, as mkmip streams
+            const int band   = w.band_height() * 2; // whole tile rows, as mkmip streams
             for (int y0 = 0; y0 < img.height; y0 += band) {
                 Image b = like(img, img.width, std::min(band, img.height - y0));
                 std::copy(img.row(y0), img.row(y0) + b.pixels.size(), b.pixels.begin());
@@ -298,9 +297,9 @@ TEST(IO, TiledExrChunksReadBackThroughOpenEXR)
         o.data_format = k.df;
         o.tile_width  = k.tile_w;
         o.tile_height = k.tile_h;
-        o.compression = "rle";  // OpenEXR's C++ encoder
+        o.compression = "rle"; // OpenEXR's C++ encoder
         write(dir.file("rle.exr"), o);
-        o.compression = k.compression;
+        o.compression          = k.compression;
         const std::string file = dir.file("t-" + std::to_string(&k - cases) + ".exr");
         write(file, o);
         Imf::TiledInputFile in(file.c_str()), ref(dir.file("rle.exr").c_str());
@@ -313,14 +312,15 @@ TEST(IO, TiledExrChunksReadBackThroughOpenEXR)
             std::vector<float> back = read_level(in, l);
             EXPECT_EQ(back, read_level(ref, l)) << "level " << l;
             if (k.df == DataFormat::float32)
-                EXPECT_TRUE(std::equal(back.begin(), back.end(),
-                                       levels[std::size_t(l)].pixels.begin()))
+                EXPECT_TRUE(
+                    std::equal(back.begin(), back.end(), levels[std::size_t(l)].pixels.begin()))
                     << "level " << l;
         }
     }
     // zip compresses the flat half and stores noisy chunks as they are:
     // well under the size of no compression.
-    struct stat zip_st {}, none_st {};
+    struct stat zip_st {
+    }, none_st {};
     ASSERT_EQ(stat(dir.file("t-0.exr").c_str(), &zip_st), 0);
     ASSERT_EQ(stat(dir.file("t-5.exr").c_str(), &none_st), 0);
     EXPECT_LT(zip_st.st_size, none_st.st_size * 3 / 4);
@@ -331,16 +331,16 @@ TEST(IO, TiledExrChunksReadBackThroughOpenEXR)
 TEST(IO, ScanlineExrChunksReadBackThroughOpenEXR)
 {
     TempDir dir;
-    Image img = texkit_test::random_image(37, 45, 4, 9);
+    Image img         = texkit_test::random_image(37, 45, 4, 9);
     img.channel_names = { "R", "G", "B", "A" };
     img.alpha_channel = 3;
-    for (int y = 20; y < img.height; ++y)  // flat below row 20: compressible
+    for (int y = 20; y < img.height; ++y) // flat below row 20: compressible
         for (int i = 0; i < img.width * 4; ++i)
             img.row(y)[i] = 0.25f;
     for (DataFormat df : { DataFormat::float32, DataFormat::half }) {
         WriteOptions o;
         o.data_format = df;
-        o.compression = "rle";  // OpenEXR's C++ encoder
+        o.compression = "rle"; // OpenEXR's C++ encoder
         write_image(dir.file("rle.exr"), img, o);
         Image ref = read_image(dir.file("rle.exr"));
         for (std::string c : { "zip", "zips", "none", "zip:2" }) {
@@ -355,7 +355,8 @@ TEST(IO, ScanlineExrChunksReadBackThroughOpenEXR)
             EXPECT_TRUE(std::equal(back.pixels.begin(), back.pixels.end(), ref.pixels.begin()))
                 << c;
             if (df == DataFormat::float32)
-                EXPECT_TRUE(std::equal(back.pixels.begin(), back.pixels.end(), img.pixels.begin()))
+                EXPECT_TRUE(
+                    std::equal(back.pixels.begin(), back.pixels.end(), img.pixels.begin()))
                     << c;
         }
     }
@@ -366,7 +367,7 @@ TEST(IO, ScanlineExrChunksReadBackThroughOpenEXR)
 TEST(IO, ExrCarriesMetadataAndNoClock)
 {
     TempDir dir;
-    Image img = texkit_test::random_image(40, 20, 3);
+    Image img                            = texkit_test::random_image(40, 20, 3);
     img.metadata.strings["texkit:note"]  = "hello";
     img.metadata.ints["texkit:count"]    = 7;
     img.metadata.floats["texkit:offset"] = { 0.25f, 0.5f, 0.75f };
@@ -422,14 +423,16 @@ TEST(Png, ReadsWhatOpenImageIOReads)
     // Debian's ImageMagick by its own path (scripts/install-deps.sh installs
     // it), checked to be ImageMagick: another `convert` may come first on PATH.
     const char* imagemagick = "/usr/bin/convert";
-    ASSERT_EQ(std::system((std::string(imagemagick)
-                           + " -version 2>/dev/null | grep -q ImageMagick").c_str()), 0)
+    ASSERT_EQ(std::system(
+                  (std::string(imagemagick) + " -version 2>/dev/null | grep -q ImageMagick")
+                      .c_str()),
+              0)
         << imagemagick << " is not ImageMagick; run scripts/install-deps.sh";
     struct Case {
         const char* name;
         int channels;
         OIIO::TypeDesc type;
-        const char* convert;  // ImageMagick options for a second variant, or null
+        const char* convert; // ImageMagick options for a second variant, or null
     };
     const Case cases[] = {
         { "y8", 1, OIIO::TypeDesc::UINT8, nullptr },
@@ -446,17 +449,17 @@ TEST(Png, ReadsWhatOpenImageIOReads)
             if (c.channels == 2 || c.channels == 4)
                 spec.alpha_channel = c.channels - 1;
             texkit::Image src = texkit_test::random_image(37, 23, c.channels, 5);
-            auto out = OIIO::ImageOutput::create(files[0]);
+            auto out          = OIIO::ImageOutput::create(files[0]);
             ASSERT_TRUE(out && out->open(files[0], spec));
             ASSERT_TRUE(out->write_image(OIIO::TypeFloat, src.pixels.data()));
             out->close();
         }
         if (c.convert) {
             // A palette image needs few colours: posterise first.
-            std::string f = dir.file(std::string(c.name) + "-im.png");
-            std::string opts = c.convert;
+            std::string f      = dir.file(std::string(c.name) + "-im.png");
+            std::string opts   = c.convert;
             std::string prefix = opts.substr(opts.rfind(' ') + 1);
-            std::string cmd = std::string(imagemagick) + " '" + files[0] + "' -posterize 4 "
+            std::string cmd    = std::string(imagemagick) + " '" + files[0] + "' -posterize 4 "
                               + opts.substr(0, opts.rfind(' ')) + " '" + prefix + f + "'";
             ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
             files.push_back(f);
@@ -470,7 +473,7 @@ TEST(Png, ReadsWhatOpenImageIOReads)
             std::vector<float> want(std::size_t(spec.width) * spec.height * spec.nchannels);
             ASSERT_TRUE(in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeFloat, want.data()));
             texkit::ReadOptions o;
-            o.data = true;
+            o.data            = true;
             texkit::Image got = texkit::read_image(f, o);
             ASSERT_EQ(got.width, spec.width) << f;
             ASSERT_EQ(got.channels, spec.nchannels) << f;
@@ -478,7 +481,8 @@ TEST(Png, ReadsWhatOpenImageIOReads)
             EXPECT_EQ(got.channel_names, spec.channelnames) << f;
             EXPECT_EQ(got.source_format, spec.format == OIIO::TypeDesc::UINT16
                                              ? texkit::DataFormat::uint16
-                                             : texkit::DataFormat::uint8) << f;
+                                             : texkit::DataFormat::uint8)
+                << f;
             for (std::size_t i = 0; i < want.size(); ++i)
                 ASSERT_EQ(got.pixels[i], want[i]) << f << " value " << i;
         }
@@ -492,7 +496,7 @@ TEST(Png, TruncatedAndHugeFilesAreRefused)
     {
         OIIO::ImageSpec spec(64, 64, 3, OIIO::TypeDesc::UINT8);
         texkit::Image src = texkit_test::random_image(64, 64, 3, 2);
-        auto out = OIIO::ImageOutput::create(f);
+        auto out          = OIIO::ImageOutput::create(f);
         ASSERT_TRUE(out && out->open(f, spec));
         out->write_image(OIIO::TypeFloat, src.pixels.data());
         out->close();
@@ -503,6 +507,6 @@ TEST(Png, TruncatedAndHugeFilesAreRefused)
     std::ofstream(cut, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
     EXPECT_THROW(texkit::read_image(cut), texkit::Error);
     texkit::ReadOptions o;
-    o.limits.max_memory = 4096;  // 64 x 64 x 3 floats is 48 KiB
+    o.limits.max_memory = 4096; // 64 x 64 x 3 floats is 48 KiB
     EXPECT_THROW(texkit::read_image(f, o), texkit::Error);
 }

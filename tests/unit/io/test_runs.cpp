@@ -31,7 +31,7 @@ double worst(const Image& img, float want)
     return w;
 }
 
-}  // namespace
+} // namespace
 
 TEST(Runs, MksatTableSumsItsInput)
 {
@@ -50,7 +50,7 @@ TEST(Runs, MksatTableSumsItsInput)
     Image table = reader.read_band(reader.header().height);
     auto offset = reader.texkit_floats().at("texkit:sat_offset");
     ASSERT_EQ(offset.size(), 2u);
-    Image in = read_image(dir.file("in.exr"), ro);  // as stored (float)
+    Image in = read_image(dir.file("in.exr"), ro); // as stored (float)
     for (int c = 0; c < 2; ++c) {
         double sum = 0;
         for (std::size_t p = 0; p < in.pixel_count(); ++p)
@@ -68,8 +68,8 @@ TEST(Runs, Bump2normalMakesFlatHeightsFlatNormals)
     job.normal.scale = 4;
     make_normal_map(dir.file("h.exr"), dir.file("n.exr"), job);
     ReadOptions ro;
-    ro.data  = true;
-    Image n  = read_image(dir.file("n.exr"), ro);
+    ro.data = true;
+    Image n = read_image(dir.file("n.exr"), ro);
     ASSERT_EQ(n.channels, 3);
     for (std::size_t p = 0; p < n.pixel_count(); ++p) {
         EXPECT_FLOAT_EQ(n.pixels[p * 3 + 0], 0.0f);
@@ -83,15 +83,15 @@ TEST(Runs, AConstantEnvironmentStaysConstantThroughALayoutChange)
     TempDir dir;
     write_image(dir.file("ll.exr"), texkit_test::constant_image(64, 32, 3, 0.25f), {});
     env::EnvJob job;
-    job.out_layout = env::Layout::vstrip;
+    job.out_layout   = env::Layout::vstrip;
     env::EnvReport r = env::convert_environment(dir.file("ll.exr"), dir.file("cube.exr"), job);
     EXPECT_EQ(r.input_layout, env::Layout::latlong);
     EXPECT_EQ(r.out_width, 16);
     EXPECT_EQ(r.out_height, 96);
     Image cube = read_image(dir.file("cube.exr"));
-    EXPECT_LT(worst(cube, 0.25f), 1e-3);  // half-float storage
+    EXPECT_LT(worst(cube, 0.25f), 1e-3); // half-float storage
     // And back: the convention and layout travel with the file.
-    job            = env::EnvJob();
+    job                  = env::EnvJob();
     job.convention_given = false;
     r = env::convert_environment(dir.file("cube.exr"), dir.file("back.exr"), job);
     EXPECT_EQ(r.input_layout, env::Layout::vstrip);
@@ -102,7 +102,8 @@ TEST(Runs, AWhiteEnvironmentLightsAWhiteSurfaceWhite)
 {
     TempDir dir;
     write_image(dir.file("white.exr"), texkit_test::constant_image(64, 32, 3, 1.0f), {});
-    for (env::IrradianceMethod m : { env::IrradianceMethod::sh, env::IrradianceMethod::exact }) {
+    for (env::IrradianceMethod m :
+         { env::IrradianceMethod::sh, env::IrradianceMethod::exact }) {
         env::IrradianceJob job;
         job.method = m;
         job.width  = 32;
@@ -118,9 +119,9 @@ TEST(Runs, AConstantTextureStaysConstantThroughEveryFilter)
     write_image(dir.file("t.exr"), texkit_test::constant_image(32, 32, 3, 0.5f), {});
     for (const auto& f : tf::filter_kind_names) {
         tf::TexFilterJob job;
-        job.have_quad     = true;  // the texture onto the whole output
-        job.quad          = { tf::Vec2{ 0, 0 }, tf::Vec2{ 32, 0 }, tf::Vec2{ 0, 32 },
-                              tf::Vec2{ 32, 32 } };
+        job.have_quad     = true; // the texture onto the whole output
+        job.quad          = { tf::Vec2 { 0, 0 }, tf::Vec2 { 32, 0 }, tf::Vec2 { 0, 32 },
+                              tf::Vec2 { 32, 32 } };
         job.wrap          = { Wrap::clamp, Wrap::clamp };
         job.render.filter = f.value;
         tf::texfilter(dir.file("t.exr"), dir.file("out.exr"), job);

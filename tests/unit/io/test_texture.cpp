@@ -17,14 +17,12 @@ using texkit_test::TempDir;
 namespace {
 
 // Samples a texture through OIIO's TextureSystem at (s, t), width 0.
-std::vector<float> lookup(const std::string& file, float s, float t, int nc,
-                          float width = 0.0f)
+std::vector<float> lookup(const std::string& file, float s, float t, int nc, float width = 0.0f)
 {
     auto* ts = OIIO::TextureSystem::create(false);
     OIIO::TextureOpt opt;
     std::vector<float> out(nc, -1.0f);
-    bool ok = ts->texture(OIIO::ustring(file), opt, s, t, width, 0, 0, width,
-                          nc, out.data());
+    bool ok = ts->texture(OIIO::ustring(file), opt, s, t, width, 0, 0, width, nc, out.data());
     std::string err = ts->geterror();
     OIIO::TextureSystem::destroy(ts);
     EXPECT_TRUE(ok) << err;
@@ -45,7 +43,7 @@ std::vector<float> environment(const std::string& file, Imath::V3f dir, int nc)
     return out;
 }
 
-}  // namespace
+} // namespace
 
 // A lat-long map (envmap attribute, or --envlatl) becomes what renderers
 // look environments up in: "LatLong Environment", periodic in s, clamp in
@@ -57,17 +55,17 @@ TEST(Texture, LatLongMapsBecomeEnvironmentTextures)
     for (int y = 0; y < 32; ++y)
         for (int x = 0; x < 64; ++x) {
             float* p = src.at(x, y);
-            p[0] = y < 16 ? 1.0f : 0.0f;  // red sky
-            p[2] = y < 16 ? 0.0f : 1.0f;  // blue ground
+            p[0]     = y < 16 ? 1.0f : 0.0f; // red sky
+            p[2]     = y < 16 ? 0.0f : 1.0f; // blue ground
         }
-    Image tagged = src;
-    tagged.metadata.ints["envmap"] = 0;  // OpenEXR's lat-long
+    Image tagged                   = src;
+    tagged.metadata.ints["envmap"] = 0; // OpenEXR's lat-long
     write_image(dir.file("tagged.exr"), tagged, {});
     write_image(dir.file("plain.exr"), src, {});
     for (std::string ext : { ".exr", ".tx" })
         for (bool by_flag : { false, true }) {
             MipTextureOptions o;
-            o.envlatl = by_flag;
+            o.envlatl       = by_flag;
             std::string out = dir.file("env" + ext);
             make_mip_texture(dir.file(by_flag ? "plain.exr" : "tagged.exr"), out, o);
             auto in = OIIO::ImageInput::open(out);
@@ -99,7 +97,7 @@ TEST(Texture, TextureSystemReadsWhatMkmipWrites)
         int levels = 0;
         while (in->seek_subimage(0, levels))
             ++levels;
-        EXPECT_EQ(levels, 7) << ext;  // 100x60 50x30 25x15 12x7 6x3 3x1 1x1
+        EXPECT_EQ(levels, 7) << ext; // 100x60 50x30 25x15 12x7 6x3 3x1 1x1
         in->close();
         // Point and wide (blurred, high MIP level) lookups all give 0.25.
         for (float w : { 0.0f, 0.1f, 1.0f }) {
@@ -131,7 +129,7 @@ std::vector<std::vector<float>> read_levels(const std::string& file)
     return levels;
 }
 
-}  // namespace
+} // namespace
 
 TEST(Texture, StreamingPipelineEqualsTheInMemoryOne)
 {
@@ -144,10 +142,10 @@ TEST(Texture, StreamingPipelineEqualsTheInMemoryOne)
     for (std::string ext : { ".exr", ".tx" })
         for (bool normal : { false, true }) {
             MipTextureOptions a;
-            a.pyramid.filter = Filter::lanczos3;
-            a.pyramid.wrap   = { Wrap::periodic, Wrap::mirror };
-            a.normal_map     = normal;
-            a.variance_alpha = normal;
+            a.pyramid.filter    = Filter::lanczos3;
+            a.pyramid.wrap      = { Wrap::periodic, Wrap::mirror };
+            a.normal_map        = normal;
+            a.variance_alpha    = normal;
             MipTextureOptions b = a;
             b.levels_pattern    = dir.file("l#.exr");
             make_mip_texture(dir.file("src.exr"), dir.file("a" + ext), a);
@@ -167,9 +165,9 @@ TEST(Texture, AverageColourIsTheMeanOfLevelZero)
     Image src = texkit_test::random_image(64, 32, 3, 4);
     write_image(dir.file("src.exr"), src, {});
     make_mip_texture(dir.file("src.exr"), dir.file("t.exr"), {});
-    auto in = OIIO::ImageInput::open(dir.file("t.exr"));
+    auto in         = OIIO::ImageInput::open(dir.file("t.exr"));
     std::string avg = in->spec().get_string_attribute("oiio:AverageColor");
-    auto mean = channel_means(src);
+    auto mean       = channel_means(src);
     float v[3];
     ASSERT_EQ(std::sscanf(avg.c_str(), "%f,%f,%f", &v[0], &v[1], &v[2]), 3) << avg;
     for (int c = 0; c < 3; ++c)

@@ -1,7 +1,19 @@
-// texkit — the core library behind the texkit command-line tools.
+// texkit — the library behind the texkit command-line tools.
 //
-// Common principles (they hold for every header in texkit/ unless it says
-// otherwise):
+// Four layers, one CMake target each, each using only the ones before it:
+//   texkit/core/  Image, Error, the thread pool, progress and notes, wrap and
+//                 sampling, enum name tables, the channel cap. No files.
+//   texkit/algo/  the algorithms (pyramid, sat, normal maps, environments,
+//                 irradiance, texture filters): Images and plain parameter
+//                 structs in, Images out. No files, no command line.
+//   texkit/io/    files: read_image / RowReader, write_image / TextureWriter,
+//                 atomic all-or-nothing outputs, colour spaces (OCIO).
+//   texkit/app/   the command line (cli.h) and one run per tool: options ->
+//                 read -> algorithm -> write. Only here are flags known; the
+//                 layers below name a parameter with option("name") and the
+//                 CLI spells it "--name".
+//
+// Common principles (they hold for every header unless it says otherwise):
 //
 //  * Pixels are float, row-major, channels interleaved, top row first
 //    (row 0 is the top of the picture, as in every file format texkit reads).
@@ -16,13 +28,15 @@
 //    which carries the file it concerns, a message, and whether it is a
 //    usage error (exit 2) or a runtime failure (exit 1). The library never
 //    prints, never exits, and never leaves a partial output file behind.
-//  * Sizes are checked before anything is allocated (io.h Limits).
+//  * Sizes are checked before anything is allocated (io/options.h Limits;
+//    channels: core/limits.h).
 //  * Threads: every parallel loop goes through parallel.h, one pool, one
 //    knob (set_threads). Results never depend on the thread count: each
 //    output element is computed by exactly one task, and reductions are
 //    done in a fixed order.
-//  * Long operations take an optional Progress callback (progress.h) and
-//    call it from the calling thread only.
+//  * Long operations take an optional Progress callback (core/progress.h)
+//    and call it from the calling thread only; reads and writes take Notes
+//    (what a file holds, what was written), printed under --verbose.
 #pragma once
 
 namespace texkit {
@@ -30,4 +44,4 @@ namespace texkit {
 // The texkit version, "MAJOR.MINOR.PATCH".
 const char* version();
 
-}  // namespace texkit
+} // namespace texkit

@@ -39,15 +39,30 @@ namespace texkit::env {
 struct Vec3 {
     float x = 0, y = 0, z = 0;
 };
-inline Vec3 operator+(Vec3 a, Vec3 b) { return { a.x + b.x, a.y + b.y, a.z + b.z }; }
-inline Vec3 operator-(Vec3 a, Vec3 b) { return { a.x - b.x, a.y - b.y, a.z - b.z }; }
-inline Vec3 operator*(float s, Vec3 a) { return { s * a.x, s * a.y, s * a.z }; }
-inline float dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-inline float length(Vec3 a) { return std::sqrt(dot(a, a)); }
+inline Vec3 operator+(Vec3 a, Vec3 b)
+{
+    return { a.x + b.x, a.y + b.y, a.z + b.z };
+}
+inline Vec3 operator-(Vec3 a, Vec3 b)
+{
+    return { a.x - b.x, a.y - b.y, a.z - b.z };
+}
+inline Vec3 operator*(float s, Vec3 a)
+{
+    return { s * a.x, s * a.y, s * a.z };
+}
+inline float dot(Vec3 a, Vec3 b)
+{
+    return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+inline float length(Vec3 a)
+{
+    return std::sqrt(dot(a, a));
+}
 inline Vec3 normalize(Vec3 a)
 {
     float l = length(a);
-    return l > 0 ? (1.0f / l) * a : Vec3{ 0, 0, 1 };
+    return l > 0 ? (1.0f / l) * a : Vec3 { 0, 0, 1 };
 }
 
 // Which frame and face orientation a cube map (and a probe) is in. Lat-long
@@ -79,10 +94,11 @@ enum class Layout {
     mirrorball, // a mirror sphere seen from far away
 };
 inline constexpr Named<Layout> layout_names[] = {
-    { "auto", Layout::automatic }, { "latlong", Layout::latlong }, { "vstrip", Layout::vstrip },
-    { "hstrip", Layout::hstrip },  { "3x2", Layout::grid3x2 },     { "hcross", Layout::hcross },
-    { "vcross", Layout::vcross },  { "faces", Layout::faces },     { "angular", Layout::angular },
-    { "mirrorball", Layout::mirrorball },
+    { "auto", Layout::automatic },  { "latlong", Layout::latlong },
+    { "vstrip", Layout::vstrip },   { "hstrip", Layout::hstrip },
+    { "3x2", Layout::grid3x2 },     { "hcross", Layout::hcross },
+    { "vcross", Layout::vcross },   { "faces", Layout::faces },
+    { "angular", Layout::angular }, { "mirrorball", Layout::mirrorball },
 };
 bool is_cube(Layout l);
 bool is_probe(Layout l);
@@ -111,7 +127,7 @@ struct FaceFrame {
 // The faces of a convention, indexed by that convention's face labels.
 struct CubeFrame {
     FaceFrame face[6];
-    int face_of_axis[6];  // texkit axis +X,-X,+Y,-Y,+Z,-Z -> face index
+    int face_of_axis[6]; // texkit axis +X,-X,+Y,-Y,+Z,-Z -> face index
     // The view of the crosses and probes: front (centre of a cross), the
     // viewer's right and up.
     Vec3 front, right, up;
@@ -131,7 +147,7 @@ inline TexelGrid texel_grid(bool centres_on_edges, int n)
 {
     if (!centres_on_edges)
         return { 0.5f, float(n) };
-    return n > 1 ? TexelGrid{ 0.0f, float(n - 1) } : TexelGrid{ 0.5f, 1.0f };
+    return n > 1 ? TexelGrid { 0.0f, float(n - 1) } : TexelGrid { 0.5f, 1.0f };
 }
 const CubeFrame& cube_frame(Convention c);
 
@@ -144,8 +160,8 @@ inline Vec3 face_direction(const CubeFrame& cf, int face, float s, float t)
 // The face a direction hits and where (s, t in [0, 1]). d need not be unit;
 // the zero vector gives face +X's centre.
 // (Always inlined: it is the inner loop of every cube lookup.)
-[[gnu::always_inline]] inline void direction_to_face(const CubeFrame& cf, Vec3 d, int& face, float& s,
-                              float& t)
+[[gnu::always_inline]] inline void direction_to_face(const CubeFrame& cf, Vec3 d, int& face,
+                                                     float& s, float& t)
 {
     float ax = std::fabs(d.x), ay = std::fabs(d.y), az = std::fabs(d.z);
     int axis;
@@ -166,9 +182,9 @@ inline Vec3 face_direction(const CubeFrame& cf, int face, float s, float t)
         return;
     }
     const FaceFrame& f = cf.face[face];
-    float inv = 0.5f / m;
-    s = dot(d, f.right) * inv + 0.5f;
-    t = dot(d, f.down) * inv + 0.5f;
+    float inv          = 0.5f / m;
+    s                  = dot(d, f.right) * inv + 0.5f;
+    t                  = dot(d, f.down) * inv + 0.5f;
 }
 
 // Solid angle of the part of a face between face-plane coordinates
@@ -183,8 +199,8 @@ inline Vec3 latlong_direction(Projection p, float u, float v)
     float sl, cl;
     if (p == Projection::equirect) {
         float lat = float(M_PI) * (0.5f - v);
-        sl = std::sin(lat);
-        cl = std::cos(lat);
+        sl        = std::sin(lat);
+        cl        = std::cos(lat);
     } else {
         sl = 1 - 2 * v;
         cl = std::sqrt(std::max(0.0f, 1 - sl * sl));
@@ -205,8 +221,7 @@ inline void direction_to_latlong(Projection p, Vec3 d, float& u, float& v)
 
 // Solid angle of a texel of lat-long row y (h rows, w columns), its
 // footprint the texel's extent on the grid (clipped at the poles).
-double latlong_texel_solid_angle(Projection p, const TexelGrid& gu,
-                                 const TexelGrid& gv, int y);
+double latlong_texel_solid_angle(Projection p, const TexelGrid& gu, const TexelGrid& gv, int y);
 
 // ---- Probes ---------------------------------------------------------------
 
@@ -216,8 +231,7 @@ double latlong_texel_solid_angle(Projection p, const TexelGrid& gu,
 // angular: the angle from the centre direction is pi * radius (Debevec).
 // mirrorball: the reflection of the view direction in a mirror sphere.
 Vec3 probe_direction(const CubeFrame& cf, Layout probe, float a, float b);
-void direction_to_probe(const CubeFrame& cf, Layout probe, Vec3 d, float& a,
-                        float& b);
+void direction_to_probe(const CubeFrame& cf, Layout probe, Vec3 d, float& a, float& b);
 
 // ---- Layouts of cube maps in one image ------------------------------------
 
@@ -239,23 +253,23 @@ class Environment {
 public:
     // `images`: one image (or six for Layout::faces), already in linear
     // light. `layout` must not be automatic.
-    Environment(std::vector<Image> images, Layout layout, Convention conv,
-                Projection proj, const std::string& file);
+    Environment(std::vector<Image> images, Layout layout, Convention conv, Projection proj,
+                const std::string& file);
 
     int channels() const { return channels_; }
     Layout layout() const { return layout_; }
     // Texels per radian near the densest part of the input (for choosing
     // supersampling rates).
     double texels_per_radian() const { return density_; }
-    const Image& proto() const { return proto_; }  // names, colour space
-    int face_size() const { return size_; }  // cube inputs
-    int width() const { return size_; }      // lat-long and probe inputs
+    const Image& proto() const { return proto_; } // names, colour space
+    int face_size() const { return size_; }       // cube inputs
+    int width() const { return size_; }           // lat-long and probe inputs
 
     // Bilinear lookup in direction d (any length > 0); writes channels().
     void sample(Vec3 d, float* out) const;
     // The same with the channel count fixed at compile time (0: any), for
     // the inner loops.
-    template<int NC> void sample_fixed(Vec3 d, float* out) const;
+    template <int NC> void sample_fixed(Vec3 d, float* out) const;
 
     // The input's texels, for integrals over the sphere: image i (of
     // images(), six faces or one map) is w x h; texel (x, y) has a unit
@@ -277,13 +291,13 @@ private:
     Layout layout_;
     Projection proj_;
     const CubeFrame* frame_;
-    int channels_ = 0, size_ = 0;  // size_: face size, or lat-long/probe width
-    int height_   = 0;
-    TexelGrid gu_{ 0.5f, 1 }, gv_{ 0.5f, 1 };
-    double density_ = 1;
-    double probe_scale_ = 1;  // probes: 4 pi / the sum of the disc's solid angles
+    int channels_ = 0, size_ = 0; // size_: face size, or lat-long/probe width
+    int height_ = 0;
+    TexelGrid gu_ { 0.5f, 1 }, gv_ { 0.5f, 1 };
+    double density_     = 1;
+    double probe_scale_ = 1; // probes: 4 pi / the sum of the disc's solid angles
     Image proto_;
-    std::vector<Image> padded_;  // six faces, or one lat-long/probe image
+    std::vector<Image> padded_; // six faces, or one lat-long/probe image
 };
 
 // Picks the layout of an input: the forced one, else the EXR envmap
@@ -297,11 +311,11 @@ std::string layout_size_problem(Layout l, int w, int h);
 // Renders the environment into a lat-long map w x h by averaging
 // `samples` x `samples` stratified directions per texel, each weighted by
 // its solid angle (0 = choose from the size ratio).
-Image render_latlong(const Environment& env, Convention conv, Projection proj, int w,
-                     int h, int samples, const Progress& progress = {});
+Image render_latlong(const Environment& env, Convention conv, Projection proj, int w, int h,
+                     int samples, const Progress& progress = {});
 // The same into the six faces (size n) of a convention's cube.
-std::vector<Image> render_cube(const Environment& env, Convention conv, int n,
-                               int samples, const Progress& progress = {});
+std::vector<Image> render_cube(const Environment& env, Convention conv, int n, int samples,
+                               const Progress& progress = {});
 
 // The supersampling rate render_* picks: enough samples per output texel
 // that every input texel under it is sampled (at least 1, at most 16).
@@ -315,7 +329,7 @@ Image cube_image(const std::vector<Image>& faces, Layout layout, Convention conv
 
 // Images of `layout` (latlong, else the six w x w faces) whose texels hold
 // f(unit direction of the texel centre, texel).
-template<class F>
+template <class F>
 std::vector<Image> evaluate_map(const Image& proto, Layout layout, Convention conv, int w,
                                 int h, const Progress& progress, F f)
 {
@@ -323,29 +337,36 @@ std::vector<Image> evaluate_map(const Image& proto, Layout layout, Convention co
     std::vector<Image> out;
     if (layout == Layout::latlong) {
         out.push_back(like_for_writing(proto, w, h));
-        TexelGrid gu = texel_grid(cf.centres_on_edges, w), gv = texel_grid(cf.centres_on_edges, h);
-        Image& img = out[0];
-        parallel_for(0, h, [&](int64_t y0, int64_t y1) {
-            for (int64_t y = y0; y < y1; ++y)
-                for (int x = 0; x < w; ++x)
-                    f(normalize(latlong_direction(Projection::equirect, gu.param(x),
-                                                  gv.param(float(y)))),
-                      img.at(x, int(y)));
-        }, 1, progress);
+        TexelGrid gu = texel_grid(cf.centres_on_edges, w),
+                  gv = texel_grid(cf.centres_on_edges, h);
+        Image& img   = out[0];
+        parallel_for(
+            0, h,
+            [&](int64_t y0, int64_t y1) {
+                for (int64_t y = y0; y < y1; ++y)
+                    for (int x = 0; x < w; ++x)
+                        f(normalize(latlong_direction(Projection::equirect, gu.param(x),
+                                                      gv.param(float(y)))),
+                          img.at(x, int(y)));
+            },
+            1, progress);
         return out;
     }
     TexelGrid g = texel_grid(cf.centres_on_edges, w);
     for (int face = 0; face < 6; ++face)
         out.push_back(like_for_writing(proto, w, w));
-    parallel_for(0, int64_t(6) * w, [&](int64_t r0, int64_t r1) {
-        for (int64_t r = r0; r < r1; ++r) {
-            int face = int(r / w), y = int(r % w);
-            for (int x = 0; x < w; ++x)
-                f(normalize(face_direction(cf, face, g.param(x), g.param(y))),
-                  out[std::size_t(face)].at(x, y));
-        }
-    }, 1, progress);
+    parallel_for(
+        0, int64_t(6) * w,
+        [&](int64_t r0, int64_t r1) {
+            for (int64_t r = r0; r < r1; ++r) {
+                int face = int(r / w), y = int(r % w);
+                for (int x = 0; x < w; ++x)
+                    f(normalize(face_direction(cf, face, g.param(x), g.param(y))),
+                      out[std::size_t(face)].at(x, y));
+            }
+        },
+        1, progress);
     return out;
 }
 
-}  // namespace texkit::env
+} // namespace texkit::env

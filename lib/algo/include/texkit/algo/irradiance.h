@@ -19,7 +19,10 @@
 
 namespace texkit::env {
 
-inline int sh_count(int order) { return (order + 1) * (order + 1); }
+inline int sh_count(int order)
+{
+    return (order + 1) * (order + 1);
+}
 
 // Y_lm(d) for l = 0..order into out[sh_count(order)]; d a unit vector.
 void sh_basis(int order, Vec3 d, double* out);
@@ -84,18 +87,18 @@ public:
 private:
     struct Block {
         Vec3 centre;
-        float sin_radius;     // sin of the cone's half angle (+ margin)
-        float radius;         // the half angle
-        std::size_t begin, end;  // its texels
-        std::size_t moment;      // index of 3 * channels moment sums
+        float sin_radius;       // sin of the cone's half angle (+ margin)
+        float radius;           // the half angle
+        std::size_t begin, end; // its texels
+        std::size_t moment;     // index of 3 * channels moment sums
     };
     int channels_ = 0;
     std::vector<Block> blocks_;
-    template<class Weight> void lobe_sum(Vec3 r, Weight w, double* sum, double* wsum) const;
+    template <class Weight> void lobe_sum(Vec3 r, Weight w, double* sum, double* wsum) const;
     std::vector<Vec3> dirs_;
-    std::vector<double> weights_;  // L omega per texel and channel
-    std::vector<double> omegas_;   // omega per texel
-    std::vector<double> moments_;  // L omega w summed per block and channel
+    std::vector<double> weights_; // L omega per texel and channel
+    std::vector<double> omegas_;  // omega per texel
+    std::vector<double> moments_; // L omega w summed per block and channel
 };
 
 // sum over l, m of kernel_l L_lm Y_lm(n), per channel: a lobe's convolution
@@ -115,4 +118,4 @@ private:
 // zero outside the disc (size x size, 3 channels).
 Image sphere_normals(int size);
 
-}  // namespace texkit::env
+} // namespace texkit::env

@@ -19,12 +19,12 @@
 namespace texkit {
 
 enum class Kernel {
-    central,  // (h[x+1] - h[x-1]) / 2
-    sobel,    // central difference, smoothed [1 2 1]/4 across
-    scharr,   // central difference, smoothed [3 10 3]/16 across
-    prewitt,  // central difference, smoothed [1 1 1]/3 across
-    k5x5,     // 4th-order difference [1 -8 0 8 -1]/12, smoothed [1 4 6 4 1]/16
-    k7x7,     // 6th-order difference [-1 9 -45 0 45 -9 1]/60, smoothed binomial/64
+    central, // (h[x+1] - h[x-1]) / 2
+    sobel,   // central difference, smoothed [1 2 1]/4 across
+    scharr,  // central difference, smoothed [3 10 3]/16 across
+    prewitt, // central difference, smoothed [1 1 1]/3 across
+    k5x5,    // 4th-order difference [1 -8 0 8 -1]/12, smoothed [1 4 6 4 1]/16
+    k7x7,    // 6th-order difference [-1 9 -45 0 45 -9 1]/60, smoothed binomial/64
 };
 inline constexpr Named<Kernel> kernel_names[] = {
     { "central", Kernel::central }, { "sobel", Kernel::sobel }, { "scharr", Kernel::scharr },
@@ -33,15 +33,20 @@ inline constexpr Named<Kernel> kernel_names[] = {
 
 enum class NormalConvention { opengl, directx };
 inline constexpr Named<NormalConvention> normal_convention_names[] = {
-    { "opengl", NormalConvention::opengl }, { "directx", NormalConvention::directx },
-    { "gl", NormalConvention::opengl },     { "dx", NormalConvention::directx },
+    { "opengl", NormalConvention::opengl },
+    { "directx", NormalConvention::directx },
+    { "gl", NormalConvention::opengl },
+    { "dx", NormalConvention::directx },
 };
 
 enum class HeightChannel { automatic, r, g, b, a, luminance, average };
 inline constexpr Named<HeightChannel> height_channel_names[] = {
-    { "auto", HeightChannel::automatic }, { "r", HeightChannel::r },
-    { "g", HeightChannel::g },            { "b", HeightChannel::b },
-    { "a", HeightChannel::a },            { "luminance", HeightChannel::luminance },
+    { "auto", HeightChannel::automatic },
+    { "r", HeightChannel::r },
+    { "g", HeightChannel::g },
+    { "b", HeightChannel::b },
+    { "a", HeightChannel::a },
+    { "luminance", HeightChannel::luminance },
     { "average", HeightChannel::average },
 };
 
@@ -56,17 +61,17 @@ Image height_gradient(const Image& height, Kernel kernel, Wrap2D wrap);
 
 struct HeightToNormal {
     HeightChannel channel = HeightChannel::automatic;
-    double scale          = 1.0;  // a height of 1.0 rises `scale` texels
-    bool invert           = false;  // depth maps: higher values are lower
+    double scale          = 1.0;   // a height of 1.0 rises `scale` texels
+    bool invert           = false; // depth maps: higher values are lower
     Kernel kernel         = Kernel::central;
-    Wrap2D wrap;  // clamp by default; periodic for tileable maps
+    Wrap2D wrap; // clamp by default; periodic for tileable maps
     NormalConvention convention = NormalConvention::opengl;
 };
 
 // Unit normals: 3 float channels (x, y, z) in [-1, 1], or n*0.5+0.5 with
 // `unorm`; only x and y with `two_channel`.
-Image height_to_normals(const Image& img, const HeightToNormal& opts,
-                        bool unorm = false, bool two_channel = false);
+Image height_to_normals(const Image& img, const HeightToNormal& opts, bool unorm = false,
+                        bool two_channel = false);
 
 // OIIO's TextureSystem bump-slopes image (maketx --bumpslopes): channels
 // h, dh/ds, dh/dt, (dh/ds)^2, (dh/dt)^2, dh/ds*dh/dt, in height units per
@@ -78,12 +83,11 @@ Image bump_slopes(const Image& img, const HeightToNormal& opts);
 // map of some height field: the slopes p = -nx/nz, q = -ny/nz (y up) of an
 // integrable field have zero curl dp/dy - dq/dx.
 struct IntegrabilityReport {
-    double mean_abs_slope    = 0;  // mean |p| + |q|
-    double mean_abs_curl     = 0;  // as given
-    double mean_abs_curl_flipped = 0;  // with green flipped
-    std::size_t texels       = 0;
+    double mean_abs_slope        = 0; // mean |p| + |q|
+    double mean_abs_curl         = 0; // as given
+    double mean_abs_curl_flipped = 0; // with green flipped
+    std::size_t texels           = 0;
 };
 IntegrabilityReport check_integrability(const Image& normals, Wrap2D wrap);
 
-
-}  // namespace texkit
+} // namespace texkit

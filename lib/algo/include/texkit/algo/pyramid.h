@@ -20,12 +20,12 @@
 namespace texkit {
 
 enum class Filter {
-    box,          // exact area average; odd sizes use fractional area weights
-    triangle,     // tent, radius 1 output texel
-    lanczos3,     // sinc windowed by sinc, radius 3; sharp, slight ringing
-    kaiser,       // sinc windowed by Kaiser (alpha 4), radius 3
-    mitchell,     // Mitchell-Netravali B = C = 1/3, radius 2
-    catmull_rom,  // Catmull-Rom spline (B = 0, C = 1/2), radius 2
+    box,         // exact area average; odd sizes use fractional area weights
+    triangle,    // tent, radius 1 output texel
+    lanczos3,    // sinc windowed by sinc, radius 3; sharp, slight ringing
+    kaiser,      // sinc windowed by Kaiser (alpha 4), radius 3
+    mitchell,    // Mitchell-Netravali B = C = 1/3, radius 2
+    catmull_rom, // Catmull-Rom spline (B = 0, C = 1/2), radius 2
 };
 
 inline constexpr Named<Filter> filter_names[] = {
@@ -57,8 +57,8 @@ Image resample(const Image& img, int width, int height, Filter f, Wrap2D wrap);
 // pipeline never needs the whole input. Gives the same result as resample().
 class RowResampler {
 public:
-    RowResampler(const Image& proto, int in_width, int in_height, int out_width,
-                 int out_height, Filter f, Wrap2D wrap);
+    RowResampler(const Image& proto, int in_width, int in_height, int out_width, int out_height,
+                 Filter f, Wrap2D wrap);
     // Rows [y0, y0 + band.height) of the input; bands in order.
     void add_rows(int y0, const Image& band);
     // How many rows from the top of the result are complete, and the result
@@ -72,9 +72,9 @@ private:
     Resample1D rx_, ry_;
     bool same_x_;
     Image out_;
-    std::vector<PixelVector> cache_;  // filtered input rows still needed
-    std::vector<int> users_;          // pending uses of each input row
-    std::vector<int> need_max_;       // the last input row each output needs
+    std::vector<PixelVector> cache_; // filtered input rows still needed
+    std::vector<int> users_;         // pending uses of each input row
+    std::vector<int> need_max_;      // the last input row each output needs
     std::vector<char> done_;
     int arrived_   = 0;
     int ready_top_ = 0;
@@ -85,7 +85,7 @@ std::vector<std::pair<int, int>> mip_sizes(int width, int height);
 
 struct PyramidOptions {
     Filter filter = Filter::box;
-    Wrap2D wrap;  // border handling of the wider filters
+    Wrap2D wrap; // border handling of the wider filters
     Progress progress;
 };
 
@@ -94,8 +94,8 @@ std::vector<Image> build_pyramid(Image level0, const PyramidOptions& opts);
 
 // How a normal map stores its unit vectors.
 enum class NormalEncoding {
-    unorm,  // rgb = n * 0.5 + 0.5 (integer files)
-    snorm,  // rgb = n, in [-1, 1] (float files)
+    unorm, // rgb = n * 0.5 + 0.5 (integer files)
+    snorm, // rgb = n, in [-1, 1] (float files)
 };
 
 // A pyramid of a unit normal map (xyz in channels 0-2): the vectors are
@@ -104,8 +104,7 @@ enum class NormalEncoding {
 // is renormalised. With variance_alpha, the alpha channel (added if absent)
 // holds Toksvig's 1 - |mean normal|: 0 where the normals agree, growing
 // where detail was averaged away. Output uses the same encoding as input.
-std::vector<Image> build_normal_pyramid(Image level0, NormalEncoding enc,
-                                        bool variance_alpha,
+std::vector<Image> build_normal_pyramid(Image level0, NormalEncoding enc, bool variance_alpha,
                                         const PyramidOptions& opts);
 
 // Decodes normals stored with `enc` to vectors in [-1, 1] (channels 0-2).
@@ -126,4 +125,4 @@ std::vector<double> channel_means(const Image& img);
 // sums first, then rows in order: the same total for any thread count.
 void add_channel_sums(const Image& img, std::vector<double>& sums);
 
-}  // namespace texkit
+} // namespace texkit

@@ -30,22 +30,24 @@ namespace texkit {
 
 enum class SatType { uint32, float32, float64 };
 inline constexpr Named<SatType> sat_type_names[] = {
-    { "uint32", SatType::uint32 }, { "float", SatType::float32 }, { "double", SatType::float64 },
+    { "uint32", SatType::uint32 },
+    { "float", SatType::float32 },
+    { "double", SatType::float64 },
 };
 
 struct SatOptions {
-    SatType type      = SatType::float32;
-    bool offset_mean  = true;   // float types only
-    bool squared      = false;  // add the tables of squares ("sq.R", ...)
+    SatType type     = SatType::float32;
+    bool offset_mean = true;  // float types only
+    bool squared     = false; // add the tables of squares ("sq.R", ...)
 };
 
 struct SummedAreaTable {
-    int width = 0, height = 0, channels = 0;  // channels: doubled with squares
+    int width = 0, height = 0, channels = 0; // channels: doubled with squares
     SatType type = SatType::float32;
-    LargeVector<uint32_t> u32;  // the values, for the type in use
+    LargeVector<uint32_t> u32; // the values, for the type in use
     LargeVector<float> f32;
     LargeVector<double> f64;
-    std::vector<double> offset;  // subtracted per table channel (0: none)
+    std::vector<double> offset; // subtracted per table channel (0: none)
     std::vector<std::string> channel_names;
 
     // The sum over texels [x0, x1] x [y0, y1] (inclusive) of channel c, with
@@ -58,12 +60,11 @@ struct SummedAreaTable {
 SummedAreaTable build_sat(const Image& img, const SatOptions& opts);
 
 struct SatCheck {
-    double worst_relative = 0;  // |table - reference| / |reference|
+    double worst_relative = 0; // |table - reference| / |reference|
     int boxes             = 0;
 };
 // Compares `boxes` pseudo-random box sums (fixed seed) with a direct double
 // (or exact integer) computation from img.
 SatCheck verify_sat(const SummedAreaTable& sat, const Image& img, int boxes);
 
-
-}  // namespace texkit
+} // namespace texkit

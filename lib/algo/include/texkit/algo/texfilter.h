@@ -11,6 +11,7 @@
 #include "texkit/core/image.h"
 #include "texkit/core/names.h"
 #include "texkit/core/progress.h"
+#include "texkit/algo/area_table.h"
 #include "texkit/algo/warp.h"
 #include "texkit/core/wrap.h"
 
@@ -18,10 +19,14 @@ namespace texkit::tf {
 
 enum class FilterKind { point, bilinear, box, mip_nearest, trilinear, sat, aniso, ewa, exact };
 inline constexpr Named<FilterKind> filter_kind_names[] = {
-    { "point", FilterKind::point },         { "bilinear", FilterKind::bilinear },
-    { "box", FilterKind::box },             { "mip-nearest", FilterKind::mip_nearest },
-    { "trilinear", FilterKind::trilinear }, { "sat", FilterKind::sat },
-    { "aniso", FilterKind::aniso },         { "ewa", FilterKind::ewa },
+    { "point", FilterKind::point },
+    { "bilinear", FilterKind::bilinear },
+    { "box", FilterKind::box },
+    { "mip-nearest", FilterKind::mip_nearest },
+    { "trilinear", FilterKind::trilinear },
+    { "sat", FilterKind::sat },
+    { "aniso", FilterKind::aniso },
+    { "ewa", FilterKind::ewa },
     { "exact", FilterKind::exact },
 };
 
@@ -48,23 +53,6 @@ void ellipse_axes(const Footprint& f, double& major, double& minor, Vec2& dir);
 // A summed-area table of texel integrals, (w+1) x (h+1) per channel in
 // double, I(x, y) = sum over texels left of x and above y; the integral over
 // any real rectangle (wrapped) is exact for the box-reconstructed texture.
-struct AreaTable {
-    int width = 0, height = 0, channels = 0;
-    std::vector<double> sums;  // ((y * (width + 1)) + x) * channels + c
-};
-AreaTable area_table(const Image& img);
-// From mksat's output (float or double table, with texkit:sat_offset if it
-// has one); checked against `texture`, whose values it must sum.
-AreaTable area_table_from_sat(const Image& sat, const Image& texture,
-                              const std::string& sat_name);
-// From mksat's uint32 table (8/16-bit code values summed modulo 2^32, read
-// exactly): each texel's code is recovered from the differences of four
-// entries (exact modulo 2^32), divided by `code_max` (255 or 65535) and
-// summed again in double. Checked against `texture` the same way.
-AreaTable area_table_from_uint32(const std::vector<uint32_t>& table, int width, int height,
-                                 int channels, double code_max, const Image& texture,
-                                 const std::string& sat_name);
-
 // The texture as every filter sees it: its MIP levels (level 0 first), the
 // wrap, and the tables the summed filters need (built by prepare()).
 class Texture {
@@ -94,14 +82,14 @@ public:
 private:
     std::vector<Image> levels_;
     Wrap2D wrap_;
-    std::vector<double> row_prefix_;  // (w+1) per row and channel: texel sums
+    std::vector<double> row_prefix_; // (w+1) per row and channel: texel sums
     AreaTable table_;
-    std::vector<double> mean_;  // per channel, for unbounded footprints
+    std::vector<double> mean_; // per channel, for unbounded footprints
     bool limit(const Footprint& f, float* out) const;
     long bilinear_at(int level, double u, double v, double* acc, double weight) const;
     long trilinear_at(double lod, double u, double v, double* acc, double weight) const;
     long ewa_level(int level, const Footprint& f, double axes[4], double* acc) const;
-    double row_integral(int row, double x, int c) const;   // wrapped, texel units
+    double row_integral(int row, double x, int c) const; // wrapped, texel units
     double table_integral(double x, double y, int c) const;
 };
 
@@ -116,12 +104,12 @@ double ewa_radius();
 struct RenderOptions {
     FilterKind filter = FilterKind::ewa;
     LodConvention lod = LodConvention::williams;
-    int max_aniso = 16;
-    Progress progress;  // the fraction of pixels rendered
+    int max_aniso     = 16;
+    Progress progress; // the fraction of pixels rendered
 };
 struct RenderStats {
-    double seconds = 0;
-    double reads_per_pixel = 0;  // texel or table values read
+    double seconds         = 0;
+    double reads_per_pixel = 0; // texel or table values read
 };
 
 // The texture through the warp: width x height, the texture's channels plus
@@ -140,4 +128,4 @@ Difference difference(const Image& a, const Image& b);
 // yellow, white at 0, 1/12, 1/6 and 1/4 and above) side by side.
 Image comparison_sheet(const Image& result, const Image& reference);
 
-}  // namespace texkit::tf
+} // namespace texkit::tf

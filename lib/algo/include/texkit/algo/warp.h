@@ -34,9 +34,9 @@ struct Vec2 {
 // A 3x3 projective matrix acting on column vectors (x, y, 1).
 struct Mat3 {
     double m[3][3] = { { 1, 0, 0 }, { 0, 1, 0 }, { 0, 0, 1 } };
-    Vec2 apply(Vec2 p) const;  // with the division by the third component
+    Vec2 apply(Vec2 p) const; // with the division by the third component
 };
-Mat3 inverse(const Mat3& a);  // throws Error when singular
+Mat3 inverse(const Mat3& a); // throws Error when singular
 Mat3 multiply(const Mat3& a, const Mat3& b);
 
 // The projective map that sends the texture corners (0,0), (w,0), (0,h),
@@ -46,12 +46,12 @@ Mat3 homography_from_quad(double w, double h, const std::array<Vec2, 4>& q);
 
 // The pixel's pre-image.
 struct Footprint {
-    Vec2 centre;                    // pre-image of the sample point (texels)
-    double dudx = 0, dvdx = 0;      // d(texel)/d(output pixel)
+    Vec2 centre;               // pre-image of the sample point (texels)
+    double dudx = 0, dvdx = 0; // d(texel)/d(output pixel)
     double dudy = 0, dvdy = 0;
-    int corners = 0;                // pre-image polygon, convex, at most 6
+    int corners = 0; // pre-image polygon, convex, at most 6
     Vec2 polygon[6];
-    double coverage = 0;            // 0: nothing of the texture in this pixel
+    double coverage = 0; // 0: nothing of the texture in this pixel
     // The pixel reaches the horizon: its whole pre-image is unbounded (the
     // polygon is then the part at least HORIZON_MARGIN pixels from it).
     bool unbounded = false;
@@ -78,7 +78,7 @@ constexpr double HORIZON_MARGIN = 1.0 / 16.0;
 
 class Warp {
 public:
-    virtual ~Warp() = default;
+    virtual ~Warp()                                 = default;
     virtual Footprint footprint(int x, int y) const = 0;
 };
 
@@ -121,12 +121,12 @@ public:
 private:
     const Image& uv_;
     double sx_, sy_;
-    int u_ = 0, v_ = 1;  // the channels holding u and v
-    Vec2 texel(int x, int y) const;    // the pixel's uv in texels
+    int u_ = 0, v_ = 1;             // the channels holding u and v
+    Vec2 texel(int x, int y) const; // the pixel's uv in texels
     bool valid(int x, int y) const;
 };
 
 // The area of a polygon of n corners (either orientation).
 double polygon_area(const Vec2* p, int n);
 
-}  // namespace texkit::tf
+} // namespace texkit::tf

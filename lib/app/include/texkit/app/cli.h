@@ -39,8 +39,8 @@ struct CommonOptions {
     std::string colorconfig;
     std::string fixnan = "error";
     std::string max_memory;
-    bool progress    = false;
-    bool no_progress = false;
+    bool progress     = false;
+    bool no_progress  = false;
     bool show_version = false;
 };
 
@@ -75,9 +75,9 @@ public:
     // Messages on stderr: "TOOL: text". note() only with --verbose; warn()
     // unless --quiet.
     void note(const std::string& text) const;
-    Notes notes() const;  // note() for the library (empty unless --verbose)
+    Notes notes() const; // note() for the library (empty unless --verbose)
     void warn(const std::string& text) const;
-    void print(const std::string& text) const;  // always
+    void print(const std::string& text) const; // always
 
 private:
     std::string name_;
@@ -86,9 +86,9 @@ private:
     CommonOptions common_;
     Limits limits_;
     std::string software_;
-    bool progress_enabled_ = false;
-    int progress_drawn_     = -1;
-    mutable bool bar_open_  = false;  // a bar is drawn and not finished
+    bool progress_enabled_       = false;
+    int progress_drawn_          = -1;
+    mutable bool bar_open_       = false; // a bar is drawn and not finished
     const bool* output_optional_ = nullptr;
     std::function<bool()> input_optional_;
 
@@ -132,4 +132,4 @@ struct WrapOptions {
 // `help` describes --wrap (and shows its default, if w.both has one).
 void add_wrap_options(CLI::App& app, WrapOptions& w, const std::string& help);
 
-}  // namespace texkit::cli
+} // namespace texkit::cli

@@ -10,31 +10,35 @@
 namespace texkit::env {
 
 enum class IrradianceMethod { sh, exact };
+inline constexpr Named<IrradianceMethod> irradiance_method_names[] = {
+    { "sh", IrradianceMethod::sh },
+    { "exact", IrradianceMethod::exact },
+};
 
 // diffuse-convolve's job.
 struct IrradianceJob {
     ReadOptions read;
     WriteOptions write;
     IrradianceMethod method = IrradianceMethod::sh;
-    int order         = 2;
-    bool irradiance   = false;  // E rather than E/pi
-    Layout in_layout  = Layout::automatic;
-    Layout out_layout = Layout::latlong;
-    Convention convention = Convention::openexr;
-    bool convention_given = true;  // false: a cube input's own texkit:convention wins
-    int width     = 128;  // lat-long output
-    int face_size = 32;   // cube output
-    std::string sh_out;   // write the radiance coefficients here ("-": stdout)
-    std::string sh_in;    // render from these coefficients instead of an input
-    double phong  = 0;    // > 0: the normalised Phong lobe of this exponent
-    double ggx    = -1;   // >= 0: the GGX prefilter of this roughness
-    bool mips     = false;  // a MIP chain, level k at roughness k/(levels-1)
-    std::string shade;    // a normal image (or "sphere") to shade
-    int shade_size = 256; // the sphere's size
+    int order               = 2;
+    bool irradiance         = false; // E rather than E/pi
+    Layout in_layout        = Layout::automatic;
+    Layout out_layout       = Layout::latlong;
+    Convention convention   = Convention::openexr;
+    bool convention_given   = true; // false: a cube input's own texkit:convention wins
+    int width               = 128;  // lat-long output
+    int face_size           = 32;   // cube output
+    std::string sh_out;             // write the radiance coefficients here ("-": stdout)
+    std::string sh_in;              // render from these coefficients instead of an input
+    double phong = 0;               // > 0: the normalised Phong lobe of this exponent
+    double ggx   = -1;              // >= 0: the GGX prefilter of this roughness
+    bool mips    = false;           // a MIP chain, level k at roughness k/(levels-1)
+    std::string shade;              // a normal image (or "sphere") to shade
+    int shade_size = 256;           // the sphere's size
     double kd = 1, ks = 1;
-    Vec3 view{ 0, 0, 1 }; // towards the viewer, for --shade
-    std::string view_image;  // or per pixel, from an image the normals' size
-    Progress progress;       // the whole run: reading, convolving, writing
+    Vec3 view { 0, 0, 1 };  // towards the viewer, for --shade
+    std::string view_image; // or per pixel, from an image the normals' size
+    Progress progress;      // the whole run: reading, convolving, writing
 };
 struct IrradianceReport {
     Layout input_layout = Layout::automatic;
@@ -43,4 +47,4 @@ struct IrradianceReport {
 IrradianceReport diffuse_convolve(const std::string& input, const std::string& output,
                                   const IrradianceJob& job);
 
-}  // namespace texkit::env
+} // namespace texkit::env

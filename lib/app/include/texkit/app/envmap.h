@@ -14,11 +14,9 @@ namespace texkit::env {
 // layout forced or detected (reported in *detected). With
 // `conv_from_file`, a cube file's texkit:convention attribute (texkit writes
 // it) replaces `conv`, and the caller's frame becomes the file's.
-Environment read_environment(const std::string& input, Layout forced,
-                             Convention& conv, Projection proj,
-                             const ReadOptions& read, Layout* detected = nullptr,
-                             bool conv_from_file = false);
-
+Environment read_environment(const std::string& input, Layout forced, Convention& conv,
+                             Projection proj, const ReadOptions& read,
+                             Layout* detected = nullptr, bool conv_from_file = false);
 
 // Sets img's EXR envmap attribute for a `format` file of this layout: 0 for
 // an equirect lat-long, 1 for OpenEXR's own vstrip, else none; and, for a
@@ -29,9 +27,8 @@ void tag_envmap(Image& img, Layout layout, Convention conv, Projection proj,
 // Writes rendered faces (or one lat-long) to OUTPUT: one image in the
 // layout, or six files when the name has '%'. Sets the EXR envmap
 // attribute for OpenEXR's own layouts (lat-long equirect, vstrip).
-void write_environment(const std::string& output, std::vector<Image> images,
-                       Layout layout, Convention conv, Projection proj,
-                       const WriteOptions& write);
+void write_environment(const std::string& output, std::vector<Image> images, Layout layout,
+                       Convention conv, Projection proj, const WriteOptions& write);
 
 // Refuses (usage Error) an output of this many texels that would not fit
 // the memory budget, before anything is allocated for it.
@@ -46,23 +43,23 @@ Layout output_layout(const std::string& output, Layout requested);
 struct EnvJob {
     ReadOptions read;
     WriteOptions write;
-    Layout in_layout       = Layout::automatic;
-    Layout out_layout      = Layout::latlong;
-    Convention convention  = Convention::openexr;
-    bool convention_given  = true;  // false: a cube input's own texkit:convention wins
+    Layout in_layout          = Layout::automatic;
+    Layout out_layout         = Layout::latlong;
+    Convention convention     = Convention::openexr;
+    bool convention_given     = true; // false: a cube input's own texkit:convention wins
     Projection in_projection  = Projection::equirect;
     Projection out_projection = Projection::equirect;
-    int width     = 0;  // lat-long output width (0: four times the face size)
-    int face_size = 0;  // cube output face size (0: input width / 4)
-    int samples   = 0;  // 0: auto_samples
-    Progress progress;  // the whole run: reading, rendering, writing
+    int width                 = 0; // lat-long output width (0: four times the face size)
+    int face_size             = 0; // cube output face size (0: input width / 4)
+    int samples               = 0; // 0: auto_samples
+    Progress progress;             // the whole run: reading, rendering, writing
 };
 struct EnvReport {
     Layout input_layout;
-    int samples = 0;
+    int samples   = 0;
     int out_width = 0, out_height = 0;
 };
 EnvReport convert_environment(const std::string& input, const std::string& output,
                               const EnvJob& job);
 
-}  // namespace texkit::env
+} // namespace texkit::env

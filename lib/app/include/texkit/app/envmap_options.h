@@ -20,7 +20,8 @@ inline void add_convention_option(CLI::App& app, std::string& convention)
     app.add_option("--convention", convention,
                    "Cube face frame: openexr or gl (y-up, +Z forward, OpenGL faces); "
                    "a cube input texkit wrote says its own (texkit:convention)")
-        ->type_name("C")->capture_default_str();
+        ->type_name("C")
+        ->capture_default_str();
 }
 
 // --convention, --projection (its help says which side it is for) and
@@ -30,10 +31,12 @@ inline void add_shared_options(CLI::App& app, SharedOptions& o, EnvJob& job,
 {
     add_convention_option(app, o.convention);
     app.add_option("--projection", o.projection, projection_help)
-        ->type_name("P")->capture_default_str();
+        ->type_name("P")
+        ->capture_default_str();
     app.add_option("--samples", job.samples,
                    "N x N samples per output texel (default: from the size ratio)")
-        ->type_name("N")->check(texkit::cli::number_in(1, 64, true));
+        ->type_name("N")
+        ->check(texkit::cli::number_in(1, 64, true));
 }
 
 // "input layout vstrip, 1024x512 output, 2x2 samples per texel"
@@ -44,4 +47,4 @@ inline std::string describe(const EnvReport& r)
            + std::to_string(r.samples) + "x" + std::to_string(r.samples) + " samples per texel";
 }
 
-}  // namespace texkit::env
+} // namespace texkit::env

@@ -9,13 +9,13 @@
 namespace texkit {
 
 struct MipTextureOptions {
-    ReadOptions read;    // read.data is set by the options below
-    WriteOptions write;  // tiles default to 64x64, compression to zip
+    ReadOptions read;   // read.data is set by the options below
+    WriteOptions write; // tiles default to 64x64, compression to zip
     PyramidOptions pyramid;
-    bool linear = false;  // store linear light even for sRGB inputs
+    bool linear = false; // store linear light even for sRGB inputs
     // The input is a unit normal map: filter vectors and renormalise.
-    bool normal_map = false;
-    bool variance_alpha = false;  // with normal_map: Toksvig 1-|mean n| in alpha
+    bool normal_map     = false;
+    bool variance_alpha = false; // with normal_map: Toksvig 1-|mean n| in alpha
     // "" = by storage type: integer files unorm (n*0.5+0.5), float snorm.
     std::string normal_encoding;
     // Write Williams' packed single-image layout instead of a MIP file.
@@ -26,9 +26,9 @@ struct MipTextureOptions {
     // attribute says so): written as OIIO's "LatLong Environment", which
     // TextureSystem::environment() looks up, wrapped periodic in s and
     // clamp in t unless `wrap_given`.
-    bool envlatl = false;
-    bool wrap_given = false;  // pyramid.wrap was asked for, not a default
-    Notes notes;              // what is made: levels, filter, wrap, kind
+    bool envlatl    = false;
+    bool wrap_given = false; // pyramid.wrap was asked for, not a default
+    Notes notes;             // what is made: levels, filter, wrap, kind
 };
 
 // Reads `input`, builds every level, writes `output` (atomically; "-" for
@@ -39,4 +39,4 @@ void make_mip_texture(const std::string& input, const std::string& output,
 // PATTERN with every '#' replaced by `level` (no printf formatting).
 std::string level_file_name(const std::string& pattern, int level);
 
-}  // namespace texkit
+} // namespace texkit

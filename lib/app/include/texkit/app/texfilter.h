@@ -13,18 +13,18 @@ namespace texkit::tf {
 struct TexFilterJob {
     ReadOptions read;
     WriteOptions write;
-    int width = 0, height = 0;        // 0: the texture's size
+    int width = 0, height = 0; // 0: the texture's size
     bool have_quad = false;
     std::array<Vec2, 4> quad;
-    Camera camera;                    // when neither quad nor uvmap is given
+    Camera camera; // when neither quad nor uvmap is given
     std::string uvmap;
-    Wrap2D wrap;                      // outside the texture (the tool's default:
-                                      // periodic for scenes, black for quads)
+    Wrap2D wrap; // outside the texture (the tool's default:
+                 // periodic for scenes, black for quads)
     RenderOptions render;
     std::string sat_file;
-    std::string reference;            // filter name; "" = none
+    std::string reference; // filter name; "" = none
     std::string compare_file;
-    Progress progress;                // the whole run: reading, rendering, writing
+    Progress progress; // the whole run: reading, rendering, writing
 };
 struct TexFilterReport {
     RenderStats result, reference;
@@ -35,4 +35,4 @@ struct TexFilterReport {
 TexFilterReport texfilter(const std::string& texture, const std::string& output,
                           const TexFilterJob& job);
 
-}  // namespace texkit::tf
+} // namespace texkit::tf

@@ -26,43 +26,43 @@ namespace texkit {
 // Memory for large buffers: whole huge pages from 1 MiB up, not zeroed.
 void* allocate_large(std::size_t bytes);
 
-template<class T> struct PixelAllocator {
+template <class T> struct PixelAllocator {
     using value_type = T;
     PixelAllocator() = default;
-    template<class U> PixelAllocator(const PixelAllocator<U>&) noexcept {}
+    template <class U> PixelAllocator(const PixelAllocator<U>&) noexcept {}
     T* allocate(std::size_t n) { return static_cast<T*>(allocate_large(n * sizeof(T))); }
     void deallocate(T* p, std::size_t) noexcept { std::free(p); }
-    template<class U> void construct(U* p) noexcept { ::new (static_cast<void*>(p)) U; }
-    template<class U, class... A> void construct(U* p, A&&... a)
+    template <class U> void construct(U* p) noexcept { ::new (static_cast<void*>(p)) U; }
+    template <class U, class... A> void construct(U* p, A&&... a)
     {
         ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
     }
-    template<class U> bool operator==(const PixelAllocator<U>&) const { return true; }
-    template<class U> bool operator!=(const PixelAllocator<U>&) const { return false; }
+    template <class U> bool operator==(const PixelAllocator<U>&) const { return true; }
+    template <class U> bool operator!=(const PixelAllocator<U>&) const { return false; }
 };
 using PixelVector = std::vector<float, PixelAllocator<float>>;
 // Any large array filled by its producer (tables, scratch buffers).
-template<class T> using LargeVector = std::vector<T, PixelAllocator<T>>;
+template <class T> using LargeVector = std::vector<T, PixelAllocator<T>>;
 
 // How pixel values are (or will be) stored in a file. In memory they are
 // always float; integer formats hold code values normalised to [0, 1].
 enum class DataFormat {
-    unknown,  // not known / not chosen: "use the default"
-    uint8,    // 8-bit unsigned normalised
-    uint16,   // 16-bit unsigned normalised
-    uint32,   // 32-bit unsigned integer code values (summed-area tables)
-    int8,     // 8-bit signed normalised, [-1, 1] (TIFF only: snorm normals)
-    int16,    // 16-bit signed normalised, [-1, 1] (TIFF only)
-    half,     // 16-bit float
-    float32,  // 32-bit float
-    float64,  // 64-bit float (TIFF only)
+    unknown, // not known / not chosen: "use the default"
+    uint8,   // 8-bit unsigned normalised
+    uint16,  // 16-bit unsigned normalised
+    uint32,  // 32-bit unsigned integer code values (summed-area tables)
+    int8,    // 8-bit signed normalised, [-1, 1] (TIFF only: snorm normals)
+    int16,   // 16-bit signed normalised, [-1, 1] (TIFF only)
+    half,    // 16-bit float
+    float32, // 32-bit float
+    float64, // 64-bit float (TIFF only)
 };
 
 // The names -d accepts.
 inline constexpr Named<DataFormat> data_format_names[] = {
-    { "uint8", DataFormat::uint8 }, { "uint16", DataFormat::uint16 },
+    { "uint8", DataFormat::uint8 },   { "uint16", DataFormat::uint16 },
     { "uint32", DataFormat::uint32 }, { "int8", DataFormat::int8 },
-    { "int16", DataFormat::int16 }, { "half", DataFormat::half },
+    { "int16", DataFormat::int16 },   { "half", DataFormat::half },
     { "float", DataFormat::float32 }, { "double", DataFormat::float64 },
 };
 bool is_integer(DataFormat f);
@@ -72,16 +72,16 @@ bool is_integer(DataFormat f);
 struct Metadata {
     std::map<std::string, std::string> strings;
     std::map<std::string, int> ints;
-    std::map<std::string, std::vector<float>> floats;  // float or float array
+    std::map<std::string, std::vector<float>> floats; // float or float array
 };
 
 struct Image {
-    int width = 0;
-    int height = 0;
+    int width    = 0;
+    int height   = 0;
     int channels = 0;
-    PixelVector pixels;                      // width*height*channels floats
-    std::vector<std::string> channel_names;  // one per channel: "R", "G", ...
-    int alpha_channel = -1;                  // index of alpha, -1 if none
+    PixelVector pixels;                     // width*height*channels floats
+    std::vector<std::string> channel_names; // one per channel: "R", "G", ...
+    int alpha_channel = -1;                 // index of alpha, -1 if none
     // The colour encoding the pixels are in: "linear" or "sRGB" for the
     // built-in encodings, else an OpenColorIO colour-space name.
     std::string colorspace = "linear";
@@ -100,23 +100,14 @@ struct Image {
     // (or Y for one channel), alpha set for 2 and 4 channels.
     Image(int width, int height, int channels);
 
-    std::size_t pixel_count() const
-    {
-        return std::size_t(width) * std::size_t(height);
-    }
+    std::size_t pixel_count() const { return std::size_t(width) * std::size_t(height); }
     std::size_t value_count() const { return pixel_count() * channels; }
     bool empty() const { return pixels.empty(); }
 
     float* row(int y) { return pixels.data() + std::size_t(y) * width * channels; }
-    const float* row(int y) const
-    {
-        return pixels.data() + std::size_t(y) * width * channels;
-    }
+    const float* row(int y) const { return pixels.data() + std::size_t(y) * width * channels; }
     float* at(int x, int y) { return row(y) + std::size_t(x) * channels; }
-    const float* at(int x, int y) const
-    {
-        return row(y) + std::size_t(x) * channels;
-    }
+    const float* at(int x, int y) const { return row(y) + std::size_t(x) * channels; }
 };
 
 // Default channel names for n channels: Y, YA, RGB, RGBA, then RGBA + c4...
@@ -134,4 +125,4 @@ Image like(const Image& proto, int width, int height);
 // every one of them.
 Image like_for_writing(const Image& proto, int width, int height);
 
-}  // namespace texkit
+} // namespace texkit

@@ -7,4 +7,4 @@ namespace texkit {
 
 constexpr int max_channels = 64;
 
-}  // namespace texkit
+} // namespace texkit

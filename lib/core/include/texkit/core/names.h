@@ -16,12 +16,12 @@
 
 namespace texkit {
 
-template<class E> struct Named {
+template <class E> struct Named {
     const char* name;
     E value;
 };
 
-template<class E, std::size_t N>
+template <class E, std::size_t N>
 std::optional<E> find_named(const Named<E> (&table)[N], const std::string& text)
 {
     for (const Named<E>& n : table)
@@ -30,7 +30,7 @@ std::optional<E> find_named(const Named<E> (&table)[N], const std::string& text)
     return std::nullopt;
 }
 
-template<class E, std::size_t N> const char* name_of(const Named<E> (&table)[N], E value)
+template <class E, std::size_t N> const char* name_of(const Named<E> (&table)[N], E value)
 {
     for (const Named<E>& n : table)
         if (n.value == value)
@@ -39,7 +39,7 @@ template<class E, std::size_t N> const char* name_of(const Named<E> (&table)[N],
 }
 
 // "a, b or c": every value's name, aliases left out.
-template<class E, std::size_t N> std::string choices(const Named<E> (&table)[N])
+template <class E, std::size_t N> std::string choices(const Named<E> (&table)[N])
 {
     std::string out;
     std::size_t listed = 0, count = 0;
@@ -48,7 +48,7 @@ template<class E, std::size_t N> std::string choices(const Named<E> (&table)[N])
             ++count;
     for (std::size_t i = 0; i < N; ++i) {
         if (name_of(table, table[i].value) != table[i].name)
-            continue;  // an alias
+            continue; // an alias
         out += listed == 0 ? "" : listed + 1 == count ? " or " : ", ";
         out += table[i].name;
         ++listed;
@@ -58,7 +58,7 @@ template<class E, std::size_t N> std::string choices(const Named<E> (&table)[N])
 
 // The value named `text`; a usage Error "unknown WHAT 'text' (use a, b or
 // c)" otherwise. `what` names the thing asked for: "wrap mode", "--wrap".
-template<class E, std::size_t N>
+template <class E, std::size_t N>
 E parse_named(const Named<E> (&table)[N], const std::string& text, const std::string& what)
 {
     if (auto v = find_named(table, text))
@@ -66,4 +66,4 @@ E parse_named(const Named<E> (&table)[N], const std::string& text, const std::st
     throw usage_error("unknown " + what + " '" + text + "' (use " + choices(table) + ")");
 }
 
-}  // namespace texkit
+} // namespace texkit

@@ -12,7 +12,7 @@ namespace texkit {
 // Number of worker threads for texkit's loops and for OpenImageIO/OpenEXR's
 // own (de)compression threads. 0 = one per core (the default).
 void set_threads(int n);
-int threads();  // the effective count (>= 1)
+int threads(); // the effective count (>= 1)
 // Threads for OpenEXR's block (de)compression pool: 2 * threads(). Output
 // bytes do not depend on it.
 int io_threads();
@@ -21,15 +21,13 @@ int io_threads();
 // Each index is handled by exactly one call, so writing to per-index outputs
 // gives results independent of the thread count. `grain` is the smallest
 // range worth a task.
-void parallel_for(int64_t begin, int64_t end,
-                  const std::function<void(int64_t, int64_t)>& fn,
+void parallel_for(int64_t begin, int64_t end, const std::function<void(int64_t, int64_t)>& fn,
                   int64_t grain = 1);
 // The same, reporting progress: with a callback the range runs in about 64
 // slices, one after the other, and progress is called on the calling
 // thread after each. Which call handles which index may differ from the
 // plain form; as there, nothing else does.
-void parallel_for(int64_t begin, int64_t end,
-                  const std::function<void(int64_t, int64_t)>& fn,
+void parallel_for(int64_t begin, int64_t end, const std::function<void(int64_t, int64_t)>& fn,
                   int64_t grain, const Progress& progress);
 
-}  // namespace texkit
+} // namespace texkit

@@ -34,4 +34,4 @@ inline Progress part(const Progress& p, double from, double to)
     return [p, from, to](double f) { p(from + (to - from) * std::clamp(f, 0.0, 1.0)); };
 }
 
-}  // namespace texkit
+} // namespace texkit

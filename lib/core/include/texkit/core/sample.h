@@ -12,7 +12,6 @@ void fetch(const Image& img, int x, int y, Wrap2D wrap, float* out);
 
 // Bilinear sample at texel-space position (x, y) (texel centres at +0.5),
 // wrapping the four taps by `wrap`. Writes img.channels floats to out.
-void sample_bilinear(const Image& img, double x, double y, Wrap2D wrap,
-                     float* out);
+void sample_bilinear(const Image& img, double x, double y, Wrap2D wrap, float* out);
 
-}  // namespace texkit
+} // namespace texkit

@@ -6,22 +6,22 @@
 namespace texkit {
 
 enum class Wrap {
-    black,     // outside is zero (transparent black)
-    clamp,     // outside repeats the edge texel
-    periodic,  // the image tiles the plane
-    mirror,    // the image is reflected at each edge: ... 1 0 | 0 1 ... n-1 | n-1 ...
+    black,    // outside is zero (transparent black)
+    clamp,    // outside repeats the edge texel
+    periodic, // the image tiles the plane
+    mirror,   // the image is reflected at each edge: ... 1 0 | 0 1 ... n-1 | n-1 ...
 };
 
 struct Wrap2D {
-    Wrap s = Wrap::clamp;  // along x (columns)
-    Wrap t = Wrap::clamp;  // along y (rows)
+    Wrap s = Wrap::clamp; // along x (columns)
+    Wrap t = Wrap::clamp; // along y (rows)
 };
 
 // The names OIIO's TextureSystem uses in the "wrapmodes" attribute (and
 // its synonym "repeat").
 inline constexpr Named<Wrap> wrap_names[] = {
-    { "black", Wrap::black },       { "clamp", Wrap::clamp },   { "periodic", Wrap::periodic },
-    { "repeat", Wrap::periodic },   { "mirror", Wrap::mirror },
+    { "black", Wrap::black },     { "clamp", Wrap::clamp },   { "periodic", Wrap::periodic },
+    { "repeat", Wrap::periodic }, { "mirror", Wrap::mirror },
 };
 
 // Maps index i to [0, n) by the wrap mode; returns -1 for black outside.
@@ -48,4 +48,4 @@ inline int wrap_index(int i, int n, Wrap w)
     return -1;
 }
 
-}  // namespace texkit
+} // namespace texkit

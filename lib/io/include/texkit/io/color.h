@@ -30,11 +30,10 @@ void convert_colorspace(Image& img, const std::string& to);
 float srgb_to_linear(float v);
 float linear_to_srgb(float v);
 
-
 // Applies the policy; `file` names the input in the error for FixNan::error.
 // `first_row`: the row of the whole image that img's row 0 is (for bands).
 // Returns the number of values replaced.
 std::size_t fix_nonfinite(Image& img, FixNan policy, const std::string& file,
                           int first_row = 0);
 
-}  // namespace texkit
+} // namespace texkit

@@ -4,14 +4,14 @@
 // Reading: the format is found from the file's magic bytes; "-" reads
 // standard input whole into memory. OpenEXR files are read through OpenEXR
 // (band by band), PNG through libpng, every other format through
-// OpenImageIO's module (loaded on first use; lib/src/plugin.h). Image sizes are checked against Limits
-// after the header is read (for EXR, texkit's own pre-check of the header's
+// OpenImageIO's module (loaded on first use; lib/io/src/plugin.h). Image sizes are checked
+// against Limits after the header is read (for EXR, texkit's own pre-check of the header's
 // sizes comes first) and before any pixel is.
 //
 // Writing: the format comes from WriteOptions::format, else the file's
 // extension; "-" writes EXR unless format says otherwise. A file is written
 // unnamed in the output's folder and linked into place only when complete
-// (lib/src/output_file.h); standard output, devices and pipes get the
+// (lib/io/src/output_file.h); standard output, devices and pipes get the
 // whole encoded file only on success, never a partial one. On failure,
 // nothing is left behind.
 #pragma once
@@ -46,7 +46,7 @@ public:
     RowReader(std::vector<unsigned char> bytes, const std::string& name,
               const ReadOptions& opts);
     ~RowReader();
-    RowReader(const RowReader&) = delete;
+    RowReader(const RowReader&)            = delete;
     RowReader& operator=(const RowReader&) = delete;
 
     // Size, channels, colour tags and storage type; no pixels.
@@ -74,7 +74,6 @@ private:
 std::vector<Image> read_lower_levels(const std::string& path, const Image& level0,
                                      const Limits& limits);
 
-
 // Writes a MIP-mapped texture level by level, each level in bands of rows,
 // top to bottom (EXR streams them to the file as they come; TIFF collects
 // them and writes at the end). The output appears, atomically, at finish().
@@ -82,11 +81,10 @@ class TextureWriter {
 public:
     // `sizes`: every level's size, level 0 first (mip_sizes()). `proto`:
     // channels, names, colour space of the bands and metadata to store.
-    TextureWriter(const std::string& path,
-                  const std::vector<std::pair<int, int>>& sizes,
+    TextureWriter(const std::string& path, const std::vector<std::pair<int, int>>& sizes,
                   const Image& proto, const WriteOptions& opts);
     ~TextureWriter();
-    TextureWriter(const TextureWriter&) = delete;
+    TextureWriter(const TextureWriter&)            = delete;
     TextureWriter& operator=(const TextureWriter&) = delete;
 
     // Bands must be a multiple of this many rows (but a level's last band).
@@ -108,15 +106,14 @@ private:
 // float32 or float64), interleaved, top row first. Names and metadata come
 // from proto. EXR (uint32, float) or TIFF (all three); atomic like
 // write_image.
-void write_table(const std::string& path, const Image& proto, DataFormat type,
-                 const void* data, const WriteOptions& opts);
+void write_table(const std::string& path, const Image& proto, DataFormat type, const void* data,
+                 const WriteOptions& opts);
 
 // Writes a text file atomically ("-": standard output).
 void write_text(const std::string& path, const std::string& text);
 
 // Writes one image.
-void write_image(const std::string& path, const Image& img,
-                 const WriteOptions& opts = {});
+void write_image(const std::string& path, const Image& img, const WriteOptions& opts = {});
 
 // Writes a MIP-mapped texture: levels[0] the full resolution, each next
 // level smaller. The format must store MIP levels (EXR, TIFF).
@@ -129,8 +126,7 @@ DataFormat resolve_data_format(const std::string& path, const Image& img,
                                const WriteOptions& opts);
 
 // The OIIO format name ("openexr", "tiff", ...) for a path and --format.
-std::string output_format_name(const std::string& path,
-                               const std::string& format);
+std::string output_format_name(const std::string& path, const std::string& format);
 
 // Throws a usage Error unless the output format of `path` (and
 // opts.format) can store opts.compression; the message lists what it can.
@@ -143,4 +139,4 @@ std::string source_date();
 // True if both paths name the same existing file.
 bool same_file(const std::string& a, const std::string& b);
 
-}  // namespace texkit
+} // namespace texkit

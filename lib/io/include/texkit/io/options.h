@@ -13,17 +13,19 @@
 namespace texkit {
 
 enum class FixNan {
-    error,  // refuse the input, saying how many values and where the first is
-    black,  // replace each non-finite value by 0
-    box3,   // replace it by the mean of the finite values of its 3x3 block
+    error, // refuse the input, saying how many values and where the first is
+    black, // replace each non-finite value by 0
+    box3,  // replace it by the mean of the finite values of its 3x3 block
 };
 inline constexpr Named<FixNan> fixnan_names[] = {
-    { "error", FixNan::error }, { "black", FixNan::black }, { "box3", FixNan::box3 },
+    { "error", FixNan::error },
+    { "black", FixNan::black },
+    { "box3", FixNan::box3 },
 };
 
 struct Limits {
-    int max_dimension     = 65536;        // per axis, texels
-    uint64_t max_memory   = 8ull << 30;   // bytes for one float image
+    int max_dimension   = 65536;      // per axis, texels
+    uint64_t max_memory = 8ull << 30; // bytes for one float image
 };
 
 struct ReadOptions {
@@ -34,25 +36,25 @@ struct ReadOptions {
     // true: a data image (heights, normals, tables): plain code values,
     // never colour-converted; Image::colorspace is "data".
     bool data = false;
-    std::string colorspace;  // overrides the file's colour tag ("" = trust file)
+    std::string colorspace; // overrides the file's colour tag ("" = trust file)
     FixNan fixnan = FixNan::error;
-    Progress progress;  // read_image: the fraction of rows read
-    Notes notes;        // one line on what the file holds, once its header is read
+    Progress progress; // read_image: the fraction of rows read
+    Notes notes;       // one line on what the file holds, once its header is read
 };
 
 struct WriteOptions {
-    std::string format;  // "exr", "tif", "png", ... ("" = from the extension)
+    std::string format; // "exr", "tif", "png", ... ("" = from the extension)
     // unknown = the image's source_format if the format stores it, else float.
     DataFormat data_format = DataFormat::unknown;
-    std::string compression;  // OIIO names: "zip", "none", "piz", "dwaa:45" ...
+    std::string compression; // OIIO names: "zip", "none", "piz", "dwaa:45" ...
     // Colour encoding to store ("" = the rule: integer outputs get the
     // input's encoding, sRGB for linear sources; float outputs are linear).
     std::string colorspace;
-    int tile_width  = 0;  // 0 = scanline file
+    int tile_width  = 0; // 0 = scanline file
     int tile_height = 0;
-    std::string software;  // provenance, stored as the "Software" attribute
-    Progress progress;  // the fraction written (EXR as its chunks go; others at the end)
-    Notes notes;        // one line on each file written: name, size, format
+    std::string software; // provenance, stored as the "Software" attribute
+    Progress progress;    // the fraction written (EXR as its chunks go; others at the end)
+    Notes notes;          // one line on each file written: name, size, format
 };
 
-}  // namespace texkit
+} // namespace texkit

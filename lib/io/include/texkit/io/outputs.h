@@ -19,7 +19,7 @@ class OutputGroup {
 public:
     OutputGroup();
     ~OutputGroup();
-    OutputGroup(const OutputGroup&) = delete;
+    OutputGroup(const OutputGroup&)            = delete;
     OutputGroup& operator=(const OutputGroup&) = delete;
     void publish();
 
@@ -40,4 +40,4 @@ void remove_temporary_outputs() noexcept;
 // The part of a path after its last '/' (the whole path when it has none).
 std::string base_name(const std::string& path);
 
-}  // namespace texkit
+} // namespace texkit
