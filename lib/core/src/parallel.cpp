@@ -131,14 +131,6 @@ int threads()
     return std::max(1u, std::thread::hardware_concurrency());
 }
 
-int io_threads()
-{
-    // Twice the workers: while some wait on file reads and in-order writes,
-    // the others keep (de)compressing. Measured on 2 cores: reading a 4K
-    // float zip EXR takes 0.65 s with 4 threads, 0.91 s with 2.
-    return 2 * threads();
-}
-
 void parallel_for(int64_t begin, int64_t end, const std::function<void(int64_t, int64_t)>& fn,
                   int64_t grain)
 {

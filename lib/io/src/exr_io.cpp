@@ -38,6 +38,15 @@ namespace texkit::detail {
 
 namespace {
 
+// Threads for OpenEXR's block (de)compression pool: twice the workers, so
+// that while some wait on file reads and in-order writes the others keep
+// (de)compressing (on 2 cores a 4K float zip EXR reads in 0.65 s with 4
+// threads, 0.91 s with 2). Output bytes do not depend on it.
+int io_threads()
+{
+    return 2 * threads();
+}
+
 class MemoryIStream : public Imf::IStream {
 public:
     explicit MemoryIStream(const std::vector<unsigned char>& d)

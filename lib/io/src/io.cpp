@@ -208,10 +208,13 @@ struct RowReader::Impl {
     void finish_band(Image& band, int first_row);
 };
 
-// "W x H, C channels (R,G,B)": the size part of a note.
-std::string size_text(const Image& img)
+namespace {
+
+// "W x H, C channels (R,G,B)": the size part of a note; `img` gives the
+// channels.
+std::string size_text(int width, int height, const Image& img)
 {
-    std::string t = std::to_string(img.width) + "x" + std::to_string(img.height) + ", "
+    std::string t = std::to_string(width) + "x" + std::to_string(height) + ", "
                     + std::to_string(img.channels) + " channel"
                     + (img.channels == 1 ? "" : "s");
     if (!img.channel_names.empty()) {
@@ -222,6 +225,23 @@ std::string size_text(const Image& img)
     }
     return t;
 }
+
+// "wrote PATH: W x H, C channels (R,G,B), FORMAT TYPE[, N MIP levels]":
+// the note on each output.
+void note_written(const Notes& notes, const std::string& path, int width, int height,
+                  const Image& img, const std::string& fmt, DataFormat df, std::size_t levels,
+                  const char* kind = "")
+{
+    if (!notes)
+        return;
+    std::string t = "wrote " + path + ": " + size_text(width, height, img) + ", " + fmt + " "
+                    + name_of(data_format_names, df) + kind;
+    if (levels > 1)
+        t += ", " + std::to_string(levels) + " MIP levels";
+    note(notes, t);
+}
+
+} // namespace
 
 void RowReader::Impl::open()
 {
@@ -358,8 +378,9 @@ void RowReader::Impl::open()
         colour_note  = "colour space " + tag + " (" + origin + ")";
     }
     h.source_colorspace = h.colorspace;
-    note(opts.notes, "reading " + path + ": " + size_text(h) + ", " + info.format_name + " "
-                         + name_of(data_format_names, h.source_format) + ", " + colour_note);
+    note(opts.notes, "reading " + path + ": " + size_text(h.width, h.height, h) + ", "
+                         + info.format_name + " " + name_of(data_format_names, h.source_format)
+                         + ", " + colour_note);
 }
 
 void RowReader::Impl::read_exr(int y0, int y1, float* dst)
@@ -727,15 +748,10 @@ void write_any(const std::string& path, const std::vector<const Image*>& levels,
         return 0;
     });
     report(opts.progress, 1.0);
-    if (opts.notes) {
-        std::string t =
-            "wrote " + path + ": " + size_text(*levels[0]) + ", "
-            + output_format_name(path, opts.format) + " "
-            + name_of(data_format_names, resolve_data_format(path, *levels[0], opts));
-        if (levels.size() > 1)
-            t += ", " + std::to_string(levels.size()) + " MIP levels";
-        note(opts.notes, t);
-    }
+    if (opts.notes)
+        note_written(opts.notes, path, levels[0]->width, levels[0]->height, *levels[0],
+                     output_format_name(path, opts.format),
+                     resolve_data_format(path, *levels[0], opts), levels.size());
 }
 
 } // namespace
@@ -779,8 +795,7 @@ void write_table(const std::string& path, const Image& proto, DataFormat type, c
         return 0;
     });
     report(opts.progress, 1.0);
-    note(opts.notes, "wrote " + path + ": " + size_text(proto) + ", " + fmt + " "
-                         + name_of(data_format_names, type) + " table");
+    note_written(opts.notes, path, proto.width, proto.height, proto, fmt, type, 1, " table");
 }
 
 void write_text(const std::string& path, const std::string& text)
@@ -890,12 +905,8 @@ void TextureWriter::finish(const std::vector<double>& average)
             m.exr->finish(stored_avg);
             m.exr.reset();
             m.file->commit();
-            Image top  = m.proto; // sizes only, for the note
-            top.width  = m.sizes[0].first;
-            top.height = m.sizes[0].second;
-            note(m.opts.notes, "wrote " + m.path + ": " + size_text(top) + ", openexr "
-                                   + name_of(data_format_names, m.df) + ", "
-                                   + std::to_string(m.sizes.size()) + " MIP levels");
+            note_written(m.opts.notes, m.path, m.sizes[0].first, m.sizes[0].second, m.proto,
+                         m.fmt, m.df, m.sizes.size());
             return 0;
         }
         std::string text = detail::average_color_text(stored_avg);

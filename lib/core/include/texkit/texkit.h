@@ -1,17 +1,18 @@
 // texkit — the library behind the texkit command-line tools.
 //
-// Four layers, one CMake target each, each using only the ones before it:
-//   texkit/core/  Image, Error, the thread pool, progress and notes, wrap and
-//                 sampling, enum name tables, the channel cap. No files.
-//   texkit/algo/  the algorithms (pyramid, sat, normal maps, environments,
-//                 irradiance, texture filters): Images and plain parameter
-//                 structs in, Images out. No files, no command line.
-//   texkit/io/    files: read_image / RowReader, write_image / TextureWriter,
-//                 atomic all-or-nothing outputs, colour spaces (OCIO).
-//   texkit/app/   the command line (cli.h) and one run per tool: options ->
-//                 read -> algorithm -> write. Only here are flags known; the
-//                 layers below name a parameter with option("name") and the
-//                 CLI spells it "--name".
+// Four layers (lib/<layer>/), one CMake target each, each using only the
+// ones before it:
+//   core/  Image, Error, the thread pool, progress and notes, wrap and
+//          sampling, enum name tables, the channel cap. No files.
+//   algo/  the algorithms (pyramid, sat, normal maps, environments,
+//          irradiance, texture filters): Images and plain parameter structs
+//          in, Images out. No files, no command line.
+//   io/    files: read_image / RowReader, write_image / TextureWriter,
+//          atomic all-or-nothing outputs, colour spaces (OCIO).
+//   app/   the shared command line and one run per tool: options -> read ->
+//          algorithm -> write. Only here are flags known; the layers below
+//          name a parameter with option("name") and the CLI spells it
+//          "--name".
 //
 // Common principles (they hold for every header unless it says otherwise):
 //

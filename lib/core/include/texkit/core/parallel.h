@@ -9,13 +9,10 @@
 
 namespace texkit {
 
-// Number of worker threads for texkit's loops and for OpenImageIO/OpenEXR's
-// own (de)compression threads. 0 = one per core (the default).
+// Number of worker threads for texkit's loops (the file layer sizes its
+// codecs' pools from it). 0 = one per core (the default).
 void set_threads(int n);
 int threads(); // the effective count (>= 1)
-// Threads for OpenEXR's block (de)compression pool: 2 * threads(). Output
-// bytes do not depend on it.
-int io_threads();
 
 // Calls fn(b, e) on disjoint sub-ranges covering [begin, end), in parallel.
 // Each index is handled by exactly one call, so writing to per-index outputs
