@@ -42,6 +42,11 @@ find_package(Threads REQUIRED)
 find_package(PNG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
+# GPU block encoders: BC1/BC3/BC4/BC5 (libsquish), ASTC (Arm's astcenc).
+# (Debian's libsquish.pc has an empty prefix: find the files themselves.)
+find_path(SQUISH_INCLUDE_DIR squish.h REQUIRED)
+find_library(SQUISH_LIBRARY squish REQUIRED)
+find_package(astcenc CONFIG REQUIRED)
 
 # Debian's OpenImageIO config lists include folders of optional packages
 # (OpenCV) that need not be installed; keep only the folders that exist.

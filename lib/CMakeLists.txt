@@ -4,7 +4,9 @@
 #   algo  the algorithms: pyramid, sat, normal maps, environments, irradiance,
 #         texture filters (CGAL for the exact one); Images in, Images out
 #   io    files: EXR through OpenEXR (libdeflate for ZIP chunks), PNG through
-#         libpng, the rest and OpenColorIO through OpenImageIO's module
+#         libpng, KTX2 and DDS (GPU blocks by libsquish and astcenc, the
+#         formats' packing in algo), the rest and OpenColorIO through
+#         OpenImageIO's module
 #   app   the command line and one run per tool: options -> read -> algorithm
 #         -> write
 function(texkit_layer name)
@@ -23,8 +25,10 @@ texkit_layer(algo)
 target_link_libraries(texkit_algo PUBLIC texkit_core PRIVATE CGAL::CGAL)
 
 texkit_layer(io)
-target_link_libraries(texkit_io PUBLIC texkit_core ${CMAKE_DL_LIBS}
-  PRIVATE OpenEXR::OpenEXR OpenEXR::OpenEXRCore PNG::PNG PkgConfig::DEFLATE)
+target_link_libraries(texkit_io PUBLIC texkit_core texkit_algo ${CMAKE_DL_LIBS}
+  PRIVATE OpenEXR::OpenEXR OpenEXR::OpenEXRCore PNG::PNG PkgConfig::DEFLATE
+  ${SQUISH_LIBRARY} astcenc::astcenc)
+target_include_directories(texkit_io PRIVATE ${SQUISH_INCLUDE_DIR})
 
 texkit_layer(app)
 # Version macros only (oiioversion.h, OpenColorABI.h) for --version: nothing

@@ -14,6 +14,7 @@ PACKAGES="
   libopenexr-dev libimath-dev openexr libpng-dev libdeflate-dev
   libopencolorio-dev
   libcgal-dev libgmp-dev libmpfr-dev
+  libsquish-dev libastcenc-dev astcenc
   libcli11-dev
   libgtest-dev shunit2 parallel imagemagick time libnvtt-bin
   groff-base
@@ -26,14 +27,26 @@ for opt in "$@"; do
   *) echo "install-deps: unknown option $opt (use --bench, --fuzz, --format)" >&2; exit 2 ;;
   esac
 done
+# tests/node: ktx-parse, at the version its package-lock.json pins.
+node_packages() {
+  if [ ! -d "$(dirname "$0")/../tests/node/node_modules/ktx-parse" ]; then
+    echo "install-deps: npm ci in tests/node (ktx-parse)"
+    (cd "$(dirname "$0")/../tests/node" && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
+  fi
+}
 missing=""
 for p in $PACKAGES; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
     missing="$missing $p"
   fi
 done
+# Node.js and npm run the tests' independent KTX2 reader (ktx-parse); a
+# machine with its own Node.js keeps it.
+command -v node >/dev/null 2>&1 || missing="$missing nodejs"
+command -v npm >/dev/null 2>&1 || missing="$missing npm"
 if [ -z "$missing" ]; then
   echo "install-deps: all packages present"
+  node_packages
   exit 0
 fi
 if [ "$(id -u)" != 0 ]; then
@@ -45,3 +58,4 @@ export DEBIAN_FRONTEND=noninteractive
 apt-get update -qq
 # shellcheck disable=SC2086
 apt-get install -y -qq --no-install-recommends $missing >/dev/null
+node_packages

@@ -1,5 +1,7 @@
 #include "texkit/app/cli.h"
 
+#include "texkit/io/gpu.h"
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -205,7 +207,7 @@ Tool::Tool(std::string name, std::string description, int inputs)
         ->check(number_in(0, max_threads, true))
         ->group(g);
     a.add_option("--format", common_.format,
-                 "Output file format (exr, tif, tx, png, jpg, hdr, ...), "
+                 "Output file format (exr, tif, tx, png, jpg, hdr, ktx2, dds, ...), "
                  "default from the extension")
         ->type_name("FMT")
         ->group(g);
@@ -218,6 +220,16 @@ Tool::Tool(std::string name, std::string description, int inputs)
                  "Output compression (none, zip, piz, dwaa:45, ...; default zip "
                  "for EXR and TIFF)")
         ->type_name("NAME")
+        ->group(g);
+    a.add_option("--gpu-format", common_.gpu_format,
+                 "GPU texel format of a .ktx2 or .dds output: bc1, bc3, bc4, bc5, "
+                 "astc-6x6, rgba8, rgba16f, rgb9e5, ... (default: by what the image "
+                 "holds; -v says which)")
+        ->type_name("NAME")
+        ->group(g);
+    a.add_option("--quality", common_.quality,
+                 "GPU block encoders' effort: fast, normal or best (default normal)")
+        ->type_name("LEVEL")
         ->group(g);
     a.add_option("--colorspace", common_.colorspace,
                  "Colour space of the input, overriding its tag "
@@ -316,6 +328,15 @@ void Tool::validate()
         parse_named(data_format_names, c.data_format, "--data-format");
     if (!c.format.empty())
         output_format_name("", c.format);
+    parse_named(gpu_quality_names, c.quality, "--quality");
+    if (!c.gpu_format.empty()) {
+        gpu_format(c.gpu_format);
+        if (!c.output.empty() && (c.output != "-" || !c.format.empty())
+            && !is_gpu_container(c.output, c.format))
+            throw usage_error("--gpu-format is for .ktx2 and .dds outputs (or --format "
+                              "ktx2|dds); '"
+                              + c.output + "' is " + output_format_name(c.output, c.format));
+    }
     if (!c.colorconfig.empty() && access(c.colorconfig.c_str(), R_OK) != 0)
         throw usage_error("cannot read --colorconfig '" + c.colorconfig + "'");
     set_threads(c.threads);
@@ -339,6 +360,8 @@ WriteOptions Tool::write_options() const
     WriteOptions w;
     w.format      = common_.format;
     w.compression = common_.compression;
+    w.gpu_format  = common_.gpu_format;
+    w.gpu_quality = parse_named(gpu_quality_names, common_.quality, "--quality");
     if (!common_.data_format.empty())
         w.data_format = parse_named(data_format_names, common_.data_format, "--data-format");
     w.software = software_;

@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "texkit/io/color.h"
+#include "texkit/io/gpu.h"
 #include "texkit/core/error.h"
 
 namespace texkit {
@@ -26,13 +27,19 @@ std::string level_file_name(const std::string& pattern, int level)
 
 namespace {
 
-NormalEncoding normal_encoding(const MipTextureOptions& opts, DataFormat source)
+bool gpu_output(const MipTextureOptions& opts, const std::string& output)
+{
+    return is_gpu_container(output, opts.write.format);
+}
+
+// GPU formats hold normals as unsigned values (BC5, RG8: x * 0.5 + 0.5).
+NormalEncoding normal_encoding(const MipTextureOptions& opts, DataFormat source, bool gpu)
 {
     if (opts.normal_encoding == "unorm")
         return NormalEncoding::unorm;
     if (opts.normal_encoding == "snorm")
         return NormalEncoding::snorm;
-    return is_integer(source) ? NormalEncoding::unorm : NormalEncoding::snorm;
+    return gpu || is_integer(source) ? NormalEncoding::unorm : NormalEncoding::snorm;
 }
 
 void check_options(const std::string& output, const MipTextureOptions& opts)
@@ -41,10 +48,17 @@ void check_options(const std::string& output, const MipTextureOptions& opts)
         throw usage_error("--levels pattern '" + opts.levels_pattern
                           + "' has no '#' for the level number");
     std::string fmt = output_format_name(output, opts.write.format);
-    if (!opts.williams && fmt != "openexr" && fmt != "tiff")
-        throw usage_error("a MIP-mapped texture must be .exr, .tx or .tif "
-                          "(or --format exr|tif); '"
+    const bool gpu  = is_gpu_container(output, opts.write.format);
+    if (!opts.williams && fmt != "openexr" && fmt != "tiff" && !gpu)
+        throw usage_error("a MIP-mapped texture must be .exr, .tx, .tif, .ktx2 or .dds "
+                          "(or --format exr|tif|ktx2|dds); '"
                           + output + "' is " + fmt + " (--layout williams writes any format)");
+    if (opts.williams && gpu)
+        throw usage_error("--layout williams writes a picture, not a GPU texture; '" + output
+                          + "' is " + fmt);
+    if (gpu && opts.normal_map && opts.normal_encoding == "snorm")
+        throw usage_error("GPU formats hold normals as unorm (x * 0.5 + 0.5); leave out "
+                          "--normal-encoding snorm for a .ktx2 or .dds");
     if (opts.normal_encoding != "" && opts.normal_encoding != "unorm"
         && opts.normal_encoding != "snorm")
         throw usage_error("unknown --normal-encoding '" + opts.normal_encoding
@@ -69,7 +83,7 @@ void make_in_memory(RowReader& reader, const std::string& output, const MipTextu
     Image src = reader.read_band(reader.header().height);
     std::vector<Image> levels;
     if (opts.normal_map) {
-        NormalEncoding enc = normal_encoding(opts, src.source_format);
+        NormalEncoding enc = normal_encoding(opts, src.source_format, gpu_output(opts, output));
         levels = build_normal_pyramid(std::move(src), enc, opts.variance_alpha, opts.pyramid);
     } else {
         levels = build_pyramid(std::move(src), opts.pyramid);
@@ -201,6 +215,8 @@ void make_mip_texture(const std::string& input, const std::string& output,
 
     WriteOptions wo = opts.write;
     wo.colorspace   = opts.linear ? "linear" : hdr.source_colorspace;
+    wo.normal_map   = opts.normal_map;
+    const bool gpu  = gpu_output(opts, output);
     if (wo.data_format == DataFormat::unknown)
         wo.data_format = hdr.source_format;
     if (wo.tile_width <= 0) {
@@ -222,8 +238,9 @@ void make_mip_texture(const std::string& input, const std::string& output,
             t += ", a LatLong Environment texture";
         if (opts.normal_map)
             t += std::string(", unit normals (")
-                 + (normal_encoding(opts, hdr.source_format) == NormalEncoding::unorm ? "unorm"
-                                                                                      : "snorm")
+                 + (normal_encoding(opts, hdr.source_format, gpu) == NormalEncoding::unorm
+                        ? "unorm"
+                        : "snorm")
                  + ")" + (opts.variance_alpha ? ", Toksvig variance in alpha" : "");
         note(opts.notes, "making " + t);
     }
@@ -235,7 +252,7 @@ void make_mip_texture(const std::string& input, const std::string& output,
     // Streaming: level 0 passes through in bands (read, written, fed to the
     // level-1 resampler) and is never held whole; level 1 and below are
     // small enough to keep.
-    const NormalEncoding enc = normal_encoding(opts, hdr.source_format);
+    const NormalEncoding enc = normal_encoding(opts, hdr.source_format, gpu);
     Image proto              = like(hdr, 0, 0);
     if (!opts.normal_map)
         proto.colorspace = "linear"; // what read_band delivers

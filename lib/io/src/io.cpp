@@ -23,6 +23,7 @@
 #include "texkit/core/limits.h"
 #include "texkit/core/error.h"
 #include "texkit/io/color.h"
+#include "texkit/io/gpu.h"
 
 namespace texkit {
 
@@ -533,17 +534,17 @@ std::string output_format_name(const std::string& path, const std::string& forma
             c = char(std::tolower(static_cast<unsigned char>(c)));
     }
     static const std::pair<const char*, const char*> table[] = {
-        { "exr", "openexr" }, { "openexr", "openexr" }, { "tif", "tiff" }, { "tiff", "tiff" },
-        { "tx", "tiff" },     { "tex", "tiff" },        { "png", "png" },  { "jpg", "jpeg" },
-        { "jpeg", "jpeg" },   { "hdr", "hdr" },         { "rgbe", "hdr" }, { "tga", "targa" },
-        { "targa", "targa" }, { "bmp", "bmp" },         { "ppm", "pnm" },  { "pgm", "pnm" },
-        { "pnm", "pnm" },     { "dpx", "dpx" },
+        { "exr", "openexr" }, { "openexr", "openexr" }, { "tif", "tiff" },  { "tiff", "tiff" },
+        { "tx", "tiff" },     { "tex", "tiff" },        { "png", "png" },   { "jpg", "jpeg" },
+        { "jpeg", "jpeg" },   { "hdr", "hdr" },         { "rgbe", "hdr" },  { "tga", "targa" },
+        { "targa", "targa" }, { "bmp", "bmp" },         { "ppm", "pnm" },   { "pgm", "pnm" },
+        { "pnm", "pnm" },     { "dpx", "dpx" },         { "ktx2", "ktx2" }, { "dds", "dds" },
     };
     for (auto& t : table)
         if (key == t.first)
             return t.second;
     throw usage_error("unknown output format '" + key
-                      + "' (use exr, tif, tx, png, jpg, hdr, tga, bmp, ppm or dpx)");
+                      + "' (use exr, tif, tx, png, jpg, hdr, tga, bmp, ppm, dpx, ktx2 or dds)");
 }
 
 DataFormat resolve_data_format(const std::string& path, const Image& img,
@@ -736,11 +737,32 @@ void write_levels(const std::string& target, const std::string& file_path,
                                data ? std::string() : target_cs, source_date());
 }
 
+// KTX2 and DDS (texkit/io/gpu.h): the levels in linear light (or data),
+// encoded to the GPU format.
+void write_gpu_levels(const std::string& path, const std::vector<const Image*>& levels,
+                      const WriteOptions& opts)
+{
+    std::vector<std::vector<Image>> linear(levels.size());
+    for (std::size_t l = 0; l < levels.size(); ++l) {
+        Image tmp;
+        const Image& lin = encoded(*levels[l], "linear", tmp);
+        linear[l].push_back(&lin == &tmp ? std::move(tmp) : lin);
+    }
+    guarded(path, "write", [&] {
+        write_gpu_texture(path, linear, opts);
+        return 0;
+    });
+}
+
 // Writes the levels to an output file (which appears when complete).
 void write_any(const std::string& path, const std::vector<const Image*>& levels,
                const WriteOptions& opts)
 {
     check_compression(path, opts);
+    if (is_gpu_container(path, opts.format)) {
+        write_gpu_levels(path, levels, opts);
+        return;
+    }
     guarded(path, "write", [&] {
         detail::OutputFile file(path);
         write_levels(path, file.path(), levels, opts);
@@ -847,9 +869,9 @@ TextureWriter::TextureWriter(const std::string& path,
     m.fmt       = output_format_name(path, opts.format);
     m.df        = resolve_data_format(path, proto, opts);
     m.target_cs = stored_colorspace(opts, m.df);
-    if (m.fmt != "openexr" && m.fmt != "tiff")
-        throw usage_error("a MIP-mapped texture must be EXR or TIFF; '" + path + "' is "
-                          + m.fmt);
+    if (m.fmt != "openexr" && m.fmt != "tiff" && m.fmt != "ktx2" && m.fmt != "dds")
+        throw usage_error("a MIP-mapped texture must be EXR, TIFF, KTX2 or DDS; '" + path
+                          + "' is " + m.fmt);
     check_compression(path, opts);
     guarded(path, "write", [&] {
         if (m.fmt == "openexr") {

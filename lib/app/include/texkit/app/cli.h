@@ -35,6 +35,8 @@ struct CommonOptions {
     std::string format;
     std::string data_format;
     std::string compression;
+    std::string gpu_format;
+    std::string quality = "normal";
     std::string colorspace;
     std::string colorconfig;
     std::string fixnan = "error";

@@ -23,6 +23,16 @@ inline constexpr Named<FixNan> fixnan_names[] = {
     { "box3", FixNan::box3 },
 };
 
+// How hard a GPU block encoder works: each encoder's effort levels
+// (libsquish's range / cluster / iterative cluster fit; astcenc's fast,
+// medium and thorough presets).
+enum class GpuQuality { fast, normal, best };
+inline constexpr Named<GpuQuality> gpu_quality_names[] = {
+    { "fast", GpuQuality::fast },
+    { "normal", GpuQuality::normal },
+    { "best", GpuQuality::best },
+};
+
 struct Limits {
     int max_dimension   = 65536;      // per axis, texels
     uint64_t max_memory = 8ull << 30; // bytes for one float image
@@ -53,8 +63,14 @@ struct WriteOptions {
     int tile_width  = 0; // 0 = scanline file
     int tile_height = 0;
     std::string software; // provenance, stored as the "Software" attribute
-    Progress progress;    // the fraction written (EXR as its chunks go; others at the end)
-    Notes notes;          // one line on each file written: name, size, format
+    // KTX2 and DDS outputs (texkit/io/gpu.h): the GPU format by name ("" =
+    // the default for what the image holds), the encoders' effort, and
+    // whether the image is a normal map (x, y, z in [0, 1]: BC5 by default).
+    std::string gpu_format;
+    GpuQuality gpu_quality = GpuQuality::normal;
+    bool normal_map        = false;
+    Progress progress; // the fraction written (EXR as its chunks go; others at the end)
+    Notes notes;       // one line on each file written: name, size, format
 };
 
 } // namespace texkit

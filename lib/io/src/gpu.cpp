@@ -1,0 +1,282 @@
+#include "texkit/io/gpu.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <thread>
+
+#include <astcenc.h>
+#include <squish.h>
+
+#include "gpu_container.h"
+#include "output_file.h"
+#include "texkit/core/error.h"
+#include "texkit/core/parallel.h"
+#include "texkit/io/io.h"
+#include "texkit/texkit.h"
+
+namespace texkit {
+
+namespace {
+
+std::string container_of(const std::string& path, const std::string& format)
+{
+    std::string key = format;
+    if (key.empty()) {
+        auto dot   = path.rfind('.');
+        auto slash = path.rfind('/');
+        if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
+            return "";
+        key = path.substr(dot + 1);
+        for (char& c : key)
+            c = char(std::tolower(static_cast<unsigned char>(c)));
+    }
+    return key == "ktx2" || key == "dds" ? key : "";
+}
+
+bool outside_unit_range(const Image& img)
+{
+    for (float v : img.pixels)
+        if (v < 0.0f || v > 1.0f)
+            return true;
+    return false;
+}
+
+bool has_alpha_below_one(const Image& img)
+{
+    if (img.alpha_channel < 0)
+        return false;
+    for (std::size_t i = 0; i < img.pixel_count(); ++i)
+        if (img.pixels[i * std::size_t(img.channels) + std::size_t(img.alpha_channel)] < 1.0f)
+            return true;
+    return false;
+}
+
+// A block's 16 texels as RGBA8 with a mask of those inside the level
+// (libsquish leaves the others out of its fit).
+int gather_rgba8(const std::vector<float>& t, int w, int h, int bx, int by, uint8_t* rgba)
+{
+    int mask = 0;
+    for (int y = 0; y < 4; ++y)
+        for (int x = 0; x < 4; ++x) {
+            int i  = 4 * y + x;
+            int sx = std::min(4 * bx + x, w - 1), sy = std::min(4 * by + y, h - 1);
+            if (4 * bx + x < w && 4 * by + y < h)
+                mask |= 1 << i;
+            const float* p = &t[(std::size_t(sy) * std::size_t(w) + std::size_t(sx)) * 4];
+            for (int k = 0; k < 4; ++k) {
+                float v         = std::isnan(p[k]) ? 0.0f : std::clamp(p[k], 0.0f, 1.0f);
+                rgba[4 * i + k] = uint8_t(std::nearbyint(v * 255.0f));
+            }
+        }
+    return mask;
+}
+
+void encode_squish(const std::vector<float>& t, int w, int h, const GpuFormat& f, GpuQuality q,
+                   uint8_t* out)
+{
+    int flags = f.codec == GpuCodec::bc1   ? squish::kDxt1
+                : f.codec == GpuCodec::bc3 ? squish::kDxt5
+                : f.codec == GpuCodec::bc4 ? squish::kBc4
+                                           : squish::kBc5;
+    if (f.codec == GpuCodec::bc1 || f.codec == GpuCodec::bc3)
+        flags |= q == GpuQuality::fast   ? squish::kColourRangeFit
+                 : q == GpuQuality::best ? squish::kColourIterativeClusterFit
+                                         : squish::kColourClusterFit;
+    const int bw = blocks_across(f, w), bh = blocks_down(f, h);
+    parallel_for(
+        0, int64_t(bw) * bh,
+        [&](int64_t b, int64_t e) {
+            uint8_t rgba[64];
+            for (int64_t i = b; i < e; ++i) {
+                int bx = int(i % bw), by = int(i / bw);
+                int mask = gather_rgba8(t, w, h, bx, by, rgba);
+                squish::CompressMasked(rgba, mask, out + i * f.block_bytes, flags);
+            }
+        },
+        16);
+}
+
+void encode_astc(const std::vector<float>& t, int w, int h, const GpuFormat& f, GpuQuality q,
+                 uint8_t* out, std::size_t out_len)
+{
+    astcenc_profile profile = f.hdr ? ASTCENC_PRF_HDR : f.srgb ? ASTCENC_PRF_LDR_SRGB
+                                                               : ASTCENC_PRF_LDR;
+    float preset = q == GpuQuality::fast   ? ASTCENC_PRE_FAST
+                   : q == GpuQuality::best ? ASTCENC_PRE_THOROUGH
+                                           : ASTCENC_PRE_MEDIUM;
+    astcenc_config config;
+    astcenc_error err = astcenc_config_init(profile, unsigned(f.block_w), unsigned(f.block_h), 1,
+                                            preset, 0, &config);
+    if (err != ASTCENC_SUCCESS)
+        throw Error("", std::string("astcenc: ") + astcenc_get_error_string(err));
+    const unsigned n = unsigned(std::max(1, threads()));
+    astcenc_context* ctx = nullptr;
+    err                  = astcenc_context_alloc(&config, n, &ctx);
+    if (err != ASTCENC_SUCCESS)
+        throw Error("", std::string("astcenc: ") + astcenc_get_error_string(err));
+    // LDR data as 8-bit code values, as the astcenc command reads a PNG;
+    // HDR as floats.
+    std::vector<uint8_t> u8;
+    std::vector<float> f32;
+    void* slice = nullptr;
+    astcenc_image img{ unsigned(w), unsigned(h), 1, ASTCENC_TYPE_U8, &slice };
+    if (f.hdr) {
+        f32 = t;
+        for (float& v : f32)
+            v = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
+        img.data_type = ASTCENC_TYPE_F32;
+        slice         = f32.data();
+    } else {
+        u8.resize(t.size());
+        for (std::size_t i = 0; i < t.size(); ++i) {
+            float v = std::isnan(t[i]) ? 0.0f : std::clamp(t[i], 0.0f, 1.0f);
+            u8[i]   = uint8_t(std::nearbyint(v * 255.0f));
+        }
+        slice = u8.data();
+    }
+    const astcenc_swizzle swz{ ASTCENC_SWZ_R, ASTCENC_SWZ_G, ASTCENC_SWZ_B, ASTCENC_SWZ_A };
+    // Each of astcenc's threads takes blocks as they come; the blocks'
+    // bytes do not depend on which thread encoded them.
+    std::vector<astcenc_error> errs(n, ASTCENC_SUCCESS);
+    std::vector<std::thread> team;
+    for (unsigned i = 1; i < n; ++i)
+        team.emplace_back([&, i] { errs[i] = astcenc_compress_image(ctx, &img, &swz, out, out_len, i); });
+    errs[0] = astcenc_compress_image(ctx, &img, &swz, out, out_len, 0);
+    for (auto& th : team)
+        th.join();
+    astcenc_context_free(ctx);
+    for (astcenc_error e : errs)
+        if (e != ASTCENC_SUCCESS)
+            throw Error("", std::string("astcenc: ") + astcenc_get_error_string(e));
+}
+
+} // namespace
+
+bool is_gpu_container(const std::string& path, const std::string& format)
+{
+    return !container_of(path, format).empty();
+}
+
+const GpuFormat& choose_gpu_format(const Image& level0, const WriteOptions& opts,
+                                   std::string* why)
+{
+    const bool data = level0.colorspace == "data";
+    if (!opts.gpu_format.empty()) {
+        const GpuFormat& f = gpu_format(opts.gpu_format);
+        if (opts.normal_map && (f.hdr || f.srgb || f.components == 1))
+            throw usage_error(option("gpu-format") + " " + f.name
+                              + " cannot hold a normal map's x and y in [0, 1]; use bc5, rg8, "
+                                "rgba8, bc1, bc3 or astc-WxH");
+        if (data && f.srgb)
+            throw usage_error(option("gpu-format") + " " + f.name
+                              + " would store data (heights, normals, tables) with the sRGB "
+                                "curve; use the format without -srgb");
+        if (why)
+            *why = f.name + " (asked for)";
+        return f;
+    }
+    const bool hdr = outside_unit_range(level0);
+    const char* name;
+    std::string reason;
+    if (opts.normal_map) {
+        name   = "bc5";
+        reason = "a normal map: x and y in BC5, z rebuilt by the shader";
+    } else if (hdr) {
+        name   = level0.channels == 1 ? "r16f" : level0.channels == 2 ? "rg16f" : "rgba16f";
+        reason = "values outside [0, 1] (HDR or signed data) kept as half floats";
+    } else if (level0.channels == 1) {
+        name   = "bc4";
+        reason = "one channel (height, roughness, mask) in BC4";
+    } else if (data) {
+        name   = level0.channels == 2 ? "bc5" : "rgba8";
+        reason = "data in [0, 1], stored linear";
+    } else if (has_alpha_below_one(level0)) {
+        name   = "bc3-srgb";
+        reason = "colour with alpha: sRGB BC3";
+    } else {
+        name   = "bc1-srgb";
+        reason = "colour without alpha: sRGB BC1";
+    }
+    if (why)
+        *why = std::string(name) + " (" + reason + ")";
+    return gpu_format(name);
+}
+
+void check_gpu_container(const std::string& path, const WriteOptions& opts, const GpuFormat& f)
+{
+    if (container_of(path, opts.format) == "dds" && f.dxgi_format == 0)
+        throw usage_error("DDS cannot hold " + f.name
+                          + " (no DDS reader takes ASTC); write a .ktx2 for it");
+}
+
+std::vector<uint8_t> encode_gpu_level(const Image& level, const GpuFormat& f, GpuQuality q)
+{
+    const int w = level.width, h = level.height;
+    const std::vector<float> t = gpu_texels(level, f);
+    std::vector<uint8_t> out(std::size_t(gpu_level_bytes(f, w, h)));
+    switch (f.codec) {
+    case GpuCodec::raw:
+        parallel_for(
+            0, h,
+            [&](int64_t y0, int64_t y1) {
+                for (int64_t y = y0; y < y1; ++y)
+                    pack_texels(f, &t[std::size_t(y) * std::size_t(w) * 4], std::size_t(w),
+                                &out[std::size_t(y) * std::size_t(w) * std::size_t(f.block_bytes)]);
+            },
+            16);
+        break;
+    case GpuCodec::astc: encode_astc(t, w, h, f, q, out.data(), out.size()); break;
+    default: encode_squish(t, w, h, f, q, out.data()); break;
+    }
+    return out;
+}
+
+void write_gpu_texture(const std::string& path, const std::vector<std::vector<Image>>& levels,
+                       const WriteOptions& opts)
+{
+    if (levels.empty() || levels[0].empty())
+        throw Error(path, "nothing to write");
+    const Image& top = levels[0][0];
+    std::string why;
+    const GpuFormat& f = choose_gpu_format(top, opts, &why);
+    check_gpu_container(path, opts, f);
+    detail::GpuTexture t;
+    t.format = &f;
+    t.width  = top.width;
+    t.height = top.height;
+    t.faces  = int(levels[0].size());
+    t.keys   = { { "KTXorientation", "rd" }, { "KTXwriter", std::string("texkit ") + version() } };
+    const double total = double(levels.size());
+    for (std::size_t l = 0; l < levels.size(); ++l) {
+        std::vector<std::vector<uint8_t>> faces;
+        for (const Image& face : levels[l])
+            faces.push_back(encode_gpu_level(face, f, opts.gpu_quality));
+        t.levels.push_back(std::move(faces));
+        report(opts.progress, 0.95 * double(l + 1) / total);
+    }
+    const bool ktx2 = container_of(path, opts.format) == "ktx2";
+    std::vector<uint8_t> bytes = ktx2 ? detail::ktx2_bytes(t) : detail::dds_bytes(t);
+    detail::OutputFile file(path);
+    FILE* out = std::fopen(file.path().c_str(), "wb");
+    if (!out)
+        throw Error(path, std::string("cannot write: ") + std::strerror(errno));
+    bool ok = std::fwrite(bytes.data(), 1, bytes.size(), out) == bytes.size();
+    ok      = std::fclose(out) == 0 && ok;
+    if (!ok)
+        throw Error(path, std::string("cannot write: ") + std::strerror(errno));
+    file.commit();
+    report(opts.progress, 1.0);
+    if (opts.notes) {
+        std::string n = "wrote " + path + ": " + std::to_string(t.width) + "x"
+                        + std::to_string(t.height) + (t.faces == 6 ? " cube map" : "") + ", "
+                        + (ktx2 ? "KTX2 " : "DDS ") + f.name + ", "
+                        + std::to_string(levels.size()) + " MIP level"
+                        + (levels.size() == 1 ? "" : "s") + "; format " + why;
+        note(opts.notes, n);
+    }
+}
+
+} // namespace texkit

@@ -1,0 +1,284 @@
+#include "gpu_container.h"
+
+#include <algorithm>
+#include <cstring>
+#include <numeric>
+
+#include "texkit/core/error.h"
+
+namespace texkit::detail {
+
+namespace {
+
+struct Bytes {
+    std::vector<uint8_t> v;
+    void u8(uint32_t x) { v.push_back(uint8_t(x)); }
+    void u32(uint32_t x)
+    {
+        for (int i = 0; i < 4; ++i)
+            v.push_back(uint8_t(x >> (8 * i)));
+    }
+    void u64(uint64_t x)
+    {
+        u32(uint32_t(x));
+        u32(uint32_t(x >> 32));
+    }
+    void put_u32(std::size_t at, uint32_t x)
+    {
+        for (int i = 0; i < 4; ++i)
+            v[at + std::size_t(i)] = uint8_t(x >> (8 * i));
+    }
+    void put_u64(std::size_t at, uint64_t x)
+    {
+        put_u32(at, uint32_t(x));
+        put_u32(at + 4, uint32_t(x >> 32));
+    }
+    void pad_to(std::size_t align)
+    {
+        while (v.size() % align)
+            v.push_back(0);
+    }
+    void append(const std::vector<uint8_t>& b) { v.insert(v.end(), b.begin(), b.end()); }
+};
+
+// Khronos Data Format Specification 1.3 values.
+constexpr uint32_t model_rgbsda = 1, model_bc1a = 128, model_bc3 = 130, model_bc4 = 131,
+                   model_bc5 = 132, model_astc = 162;
+constexpr uint32_t primaries_bt709 = 1, transfer_linear = 1, transfer_srgb = 2;
+constexpr uint32_t flag_linear = 0x10, flag_exponent = 0x20, flag_signed = 0x40,
+                   flag_float = 0x80;
+constexpr uint32_t channel_alpha = 15;
+constexpr uint32_t one_f = 0x3F800000u, minus_one_f = 0xBF800000u;
+
+struct Sample {
+    uint32_t offset, bits, channel, lower, upper;
+};
+
+std::vector<Sample> dfd_samples(const GpuFormat& f, uint32_t& model)
+{
+    std::vector<Sample> s;
+    switch (f.codec) {
+    case GpuCodec::raw: {
+        model = model_rgbsda;
+        if (f.raw == RawLayout::rgb9e5) { // as dfdutils: mantissa and exponent per channel
+            for (uint32_t c = 0; c < 3; ++c) {
+                s.push_back({ 9 * c, 9, c, 0, 8448 });
+                s.push_back({ 27, 5, c | flag_exponent, 15, 31 });
+            }
+            break;
+        }
+        if (f.raw == RawLayout::r11g11b10f) {
+            const uint32_t bits[3] = { 11, 11, 10 }, at[3] = { 0, 11, 22 };
+            for (uint32_t c = 0; c < 3; ++c)
+                s.push_back({ at[c], bits[c], c | flag_float, 0, one_f });
+            break;
+        }
+        const uint32_t bytes = uint32_t(f.block_bytes / f.components);
+        for (uint32_t c = 0; c < uint32_t(f.components); ++c) {
+            uint32_t ch = c == 3 ? channel_alpha : c;
+            if (f.raw == RawLayout::unorm8) {
+                if (f.srgb && ch == channel_alpha)
+                    ch |= flag_linear;
+                s.push_back({ 8 * c * bytes, 8 * bytes, ch, 0, (1u << (8 * bytes)) - 1 });
+            } else {
+                s.push_back({ 8 * c * bytes, 8 * bytes, ch | flag_float | flag_signed,
+                              minus_one_f, one_f });
+            }
+        }
+        break;
+    }
+    case GpuCodec::bc1:
+        model = model_bc1a;
+        s.push_back({ 0, 64, 0, 0, 0xFFFFFFFFu });
+        break;
+    case GpuCodec::bc3:
+        model = model_bc3;
+        s.push_back({ 0, 64, channel_alpha | (f.srgb ? flag_linear : 0), 0, 0xFFFFFFFFu });
+        s.push_back({ 64, 64, 0, 0, 0xFFFFFFFFu });
+        break;
+    case GpuCodec::bc4:
+        model = model_bc4;
+        s.push_back({ 0, 64, 0, 0, 0xFFFFFFFFu });
+        break;
+    case GpuCodec::bc5:
+        model = model_bc5;
+        s.push_back({ 0, 64, 0, 0, 0xFFFFFFFFu });
+        s.push_back({ 64, 64, 1, 0, 0xFFFFFFFFu });
+        break;
+    case GpuCodec::astc:
+        model = model_astc;
+        if (f.hdr)
+            s.push_back({ 0, 128, flag_float | flag_signed, minus_one_f, one_f });
+        else
+            s.push_back({ 0, 128, 0, 0, 0xFFFFFFFFu });
+        break;
+    }
+    return s;
+}
+
+uint64_t lcm4(uint64_t n) { return std::lcm(n, uint64_t(4)); }
+
+} // namespace
+
+std::vector<uint32_t> ktx2_dfd(const GpuFormat& f)
+{
+    uint32_t model                 = 0;
+    const std::vector<Sample> smps = dfd_samples(f, model);
+    const uint32_t block_size      = 24 + 16 * uint32_t(smps.size());
+    std::vector<uint32_t> d;
+    d.push_back(4 + block_size); // dfdTotalSize
+    d.push_back(0);              // vendor Khronos, descriptor type basic
+    d.push_back(2 | block_size << 16); // version 2 (KDFS 1.3), block size
+    d.push_back(model | primaries_bt709 << 8
+                | (f.srgb ? transfer_srgb : transfer_linear) << 16); // flags: straight alpha
+    d.push_back(uint32_t(f.block_w - 1) | uint32_t(f.block_h - 1) << 8);
+    d.push_back(uint32_t(f.block_bytes)); // bytesPlane0
+    d.push_back(0);
+    for (const Sample& s : smps) {
+        d.push_back(s.offset | (s.bits - 1) << 16 | s.channel << 24);
+        d.push_back(0); // sample position 0,0,0,0
+        d.push_back(s.lower);
+        d.push_back(s.upper);
+    }
+    return d;
+}
+
+std::vector<uint8_t> ktx2_bytes(const GpuTexture& t)
+{
+    const GpuFormat& f   = *t.format;
+    const uint32_t count = uint32_t(t.levels.size());
+    Bytes b;
+    static const uint8_t id[12] = { 0xAB, 'K', 'T', 'X', ' ', '2', '0', 0xBB, '\r', '\n', 0x1A, '\n' };
+    b.v.assign(id, id + 12);
+    b.u32(f.vk_format);
+    b.u32(uint32_t(f.type_size));
+    b.u32(uint32_t(t.width));
+    b.u32(uint32_t(t.height));
+    b.u32(0); // pixelDepth: 2D
+    b.u32(0); // layerCount: not an array
+    b.u32(uint32_t(t.faces));
+    b.u32(count);
+    b.u32(0); // no supercompression
+    const std::size_t index_at = b.v.size();
+    b.v.resize(index_at + 32 + 24 * std::size_t(count)); // index and level index, filled below
+    const std::size_t dfd_at = b.v.size();
+    for (uint32_t w : ktx2_dfd(f))
+        b.u32(w);
+    const std::size_t dfd_len = b.v.size() - dfd_at;
+    const std::size_t kvd_at  = b.v.size();
+    auto keys                 = t.keys;
+    std::sort(keys.begin(), keys.end());
+    for (const auto& kv : keys) {
+        b.u32(uint32_t(kv.first.size() + 1 + kv.second.size() + 1));
+        b.v.insert(b.v.end(), kv.first.begin(), kv.first.end());
+        b.u8(0);
+        b.v.insert(b.v.end(), kv.second.begin(), kv.second.end());
+        b.u8(0);
+        b.pad_to(4);
+    }
+    const std::size_t kvd_len = b.v.size() - kvd_at;
+    b.put_u32(index_at, uint32_t(dfd_at));
+    b.put_u32(index_at + 4, uint32_t(dfd_len));
+    b.put_u32(index_at + 8, keys.empty() ? 0 : uint32_t(kvd_at));
+    b.put_u32(index_at + 12, uint32_t(kvd_len));
+    // sgdByteOffset, sgdByteLength stay 0.
+    const std::size_t align = std::size_t(lcm4(uint64_t(f.block_bytes)));
+    for (uint32_t l = count; l-- > 0;) { // smallest level first
+        b.pad_to(align);
+        const std::size_t at = b.v.size();
+        for (const auto& face : t.levels[l])
+            b.append(face);
+        const uint64_t len = b.v.size() - at;
+        const std::size_t entry = index_at + 32 + 24 * std::size_t(l);
+        b.put_u64(entry, at);
+        b.put_u64(entry + 8, len);
+        b.put_u64(entry + 16, len); // uncompressedByteLength
+    }
+    return std::move(b.v);
+}
+
+std::vector<uint8_t> dds_bytes(const GpuTexture& t)
+{
+    const GpuFormat& f = *t.format;
+    if (f.dxgi_format == 0)
+        throw usage_error("DDS cannot hold " + f.name + "; write a .ktx2");
+    // Formats every DDS reader knows from the legacy header (OpenImageIO
+    // 2.4's reader takes the DX10 header only for BC4, BC5, BC6H and BC7).
+    uint32_t fourcc = 0;
+    uint32_t masks[4] = {}, mask_flags = 0, mask_bits = 0;
+    switch (f.codec) {
+    case GpuCodec::bc1: fourcc = f.srgb ? 0 : 0x31545844u; break; // "DXT1"
+    case GpuCodec::bc3: fourcc = f.srgb ? 0 : 0x35545844u; break; // "DXT5"
+    case GpuCodec::bc4: fourcc = 0x31495441u; break;              // "ATI1"
+    case GpuCodec::bc5: fourcc = 0x32495441u; break;              // "ATI2"
+    default:
+        if (f.name == "rgba8") {
+            mask_flags = 0x40 | 0x1; // RGB with alpha
+            mask_bits  = 32;
+            masks[0]   = 0x000000FFu;
+            masks[1]   = 0x0000FF00u;
+            masks[2]   = 0x00FF0000u;
+            masks[3]   = 0xFF000000u;
+        } else if (f.name == "r8") {
+            mask_flags = 0x20000; // luminance
+            mask_bits  = 8;
+            masks[0]   = 0xFFu;
+        }
+        break;
+    }
+    const bool rgba_masks = mask_flags != 0;
+    const bool dx10       = fourcc == 0 && !rgba_masks;
+    const bool compressed = f.codec != GpuCodec::raw;
+    const uint32_t levels = uint32_t(t.levels.size());
+    Bytes b;
+    b.u32(0x20534444u); // "DDS "
+    b.u32(124);
+    uint32_t flags = 0x1 | 0x2 | 0x4 | 0x1000 | 0x20000; // caps, height, width, pixel format, mips
+    flags |= compressed ? 0x80000 : 0x8;                 // linear size : pitch
+    b.u32(flags);
+    b.u32(uint32_t(t.height));
+    b.u32(uint32_t(t.width));
+    b.u32(compressed ? uint32_t(t.levels[0][0].size())
+                     : uint32_t(t.width) * uint32_t(f.block_bytes));
+    b.u32(0); // depth
+    b.u32(levels);
+    for (int i = 0; i < 11; ++i)
+        b.u32(0);
+    // DDS_PIXELFORMAT
+    b.u32(32);
+    if (rgba_masks) {
+        b.u32(mask_flags);
+        b.u32(0);
+        b.u32(mask_bits);
+        for (uint32_t m : masks)
+            b.u32(m);
+    } else {
+        b.u32(0x4); // FourCC
+        b.u32(dx10 ? 0x30315844u : fourcc); // "DX10"
+        for (int i = 0; i < 5; ++i)
+            b.u32(0);
+    }
+    uint32_t caps = 0x1000; // texture
+    if (levels > 1)
+        caps |= 0x8 | 0x400000; // complex, mipmap
+    if (t.faces == 6)
+        caps |= 0x8;
+    b.u32(caps);
+    b.u32(t.faces == 6 ? 0x200u | 0xFC00u : 0u); // cube map with all six faces
+    b.u32(0);
+    b.u32(0);
+    b.u32(0);
+    if (dx10) {
+        b.u32(f.dxgi_format);
+        b.u32(3);                         // TEXTURE2D
+        b.u32(t.faces == 6 ? 0x4u : 0u); // TEXTURECUBE
+        b.u32(1);                         // array size
+        b.u32(0);                         // alpha mode unknown
+    }
+    for (int face = 0; face < t.faces; ++face)
+        for (uint32_t l = 0; l < levels; ++l)
+            b.append(t.levels[l][std::size_t(face)]);
+    return std::move(b.v);
+}
+
+} // namespace texkit::detail

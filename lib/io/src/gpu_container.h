@@ -1,0 +1,33 @@
+// The bytes of KTX2 and DDS files, from encoded levels.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "texkit/algo/gpu_format.h"
+
+namespace texkit::detail {
+
+struct GpuTexture {
+    const GpuFormat* format = nullptr;
+    int width = 0, height = 0;
+    int faces = 1; // 1, or 6 for a cube map
+    // levels[l][face]: each level's blocks, level 0 the largest.
+    std::vector<std::vector<std::vector<uint8_t>>> levels;
+    // KTX2 key/value data (sorted here by key); DDS has no place for it.
+    std::vector<std::pair<std::string, std::string>> keys;
+};
+
+// KTX 2.0: header, level index, data format descriptor, key/values, then
+// the levels, smallest first, each aligned to lcm(block bytes, 4).
+std::vector<uint8_t> ktx2_bytes(const GpuTexture& t);
+// The KTX2 data format descriptor of a format (dfdTotalSize first).
+std::vector<uint32_t> ktx2_dfd(const GpuFormat& f);
+// DDS: "DDS ", the 124-byte header, the DX10 header unless the legacy one
+// names the format (DXT1, DXT5, ATI1, ATI2, 32-bit RGBA masks); then each
+// face's levels, largest first. Throws Error for a format DDS cannot hold.
+std::vector<uint8_t> dds_bytes(const GpuTexture& t);
+
+} // namespace texkit::detail
