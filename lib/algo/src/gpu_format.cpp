@@ -17,8 +17,8 @@ constexpr int astc_sizes[][2] = { { 4, 4 },  { 5, 4 },   { 5, 5 },   { 6, 5 },  
 
 std::vector<GpuFormat> make_formats()
 {
-    using C = GpuCodec;
-    using R = RawLayout;
+    using C                  = GpuCodec;
+    using R                  = RawLayout;
     std::vector<GpuFormat> v = {
         // name, codec, raw, components, block, bytes, srgb, hdr, vk, dxgi, typeSize
         { "rgba8", C::raw, R::unorm8, 4, 1, 1, 4, false, false, 37, 28, 1 },
@@ -44,8 +44,8 @@ std::vector<GpuFormat> make_formats()
     for (int i = 0; i < 14; ++i) {
         int w = astc_sizes[i][0], h = astc_sizes[i][1];
         std::string n = "astc-" + std::to_string(w) + "x" + std::to_string(h);
-        v.push_back({ n, C::astc, R::none, 4, w, h, 16, false, false, uint32_t(157 + 2 * i), 0,
-                      1 });
+        v.push_back(
+            { n, C::astc, R::none, 4, w, h, 16, false, false, uint32_t(157 + 2 * i), 0, 1 });
         v.push_back({ n + "-srgb", C::astc, R::none, 4, w, h, 16, true, false,
                       uint32_t(158 + 2 * i), 0, 1 });
         v.push_back({ n + "-hdr", C::astc, R::none, 4, w, h, 16, false, true,
@@ -105,8 +105,8 @@ uint32_t pack_rgb9e5(const float* rgb)
     if (maxc <= 0.0f)
         return 0;
     int e;
-    std::frexp(maxc, &e);                     // floor(log2(maxc)) = e - 1
-    int shared = std::max(-16, e - 1) + 1 + 15;
+    std::frexp(maxc, &e); // floor(log2(maxc)) = e - 1
+    int shared   = std::max(-16, e - 1) + 1 + 15;
     double scale = std::ldexp(1.0, -(shared - 15 - 9));
     if (std::floor(maxc * scale + 0.5) == 512.0) {
         ++shared;
@@ -169,8 +169,8 @@ void bc1_colours(const uint8_t* b, bool four, float* rgba)
         }
     }
     pal[2][3] = pal[3][3] = 255.0f;
-    uint32_t idx = uint32_t(b[4]) | uint32_t(b[5]) << 8 | uint32_t(b[6]) << 16
-                   | uint32_t(b[7]) << 24;
+    uint32_t idx =
+        uint32_t(b[4]) | uint32_t(b[5]) << 8 | uint32_t(b[6]) << 16 | uint32_t(b[7]) << 24;
     for (int t = 0; t < 16; ++t)
         for (int k = 0; k < 4; ++k)
             rgba[4 * t + k] = pal[(idx >> (2 * t)) & 3][k] / 255.0f;
@@ -190,8 +190,9 @@ std::string gpu_format_choices()
     for (const GpuFormat& f : gpu_formats())
         if (f.codec != GpuCodec::astc)
             out += f.name + " ";
-    return out + "astc-WxH[-srgb|-hdr] (4x4, 5x4, 5x5, 6x5, 6x6, 8x5, 8x6, 8x8, 10x5, 10x6, "
-                 "10x8, 10x10, 12x10, 12x12)";
+    return out
+           + "astc-WxH[-srgb|-hdr] (4x4, 5x4, 5x5, 6x5, 6x6, 8x5, 8x6, 8x8, 10x5, 10x6, "
+             "10x8, 10x10, 12x10, 12x12)";
 }
 
 const GpuFormat& gpu_format(const std::string& name)
@@ -203,8 +204,14 @@ const GpuFormat& gpu_format(const std::string& name)
                       + gpu_format_choices() + ")");
 }
 
-int blocks_across(const GpuFormat& f, int width) { return (width + f.block_w - 1) / f.block_w; }
-int blocks_down(const GpuFormat& f, int height) { return (height + f.block_h - 1) / f.block_h; }
+int blocks_across(const GpuFormat& f, int width)
+{
+    return (width + f.block_w - 1) / f.block_w;
+}
+int blocks_down(const GpuFormat& f, int height)
+{
+    return (height + f.block_h - 1) / f.block_h;
+}
 
 uint64_t gpu_level_bytes(const GpuFormat& f, int width, int height)
 {
@@ -216,7 +223,7 @@ std::vector<float> gpu_texels(const Image& img, const GpuFormat& f)
 {
     if (img.channels < 1 || img.channels > 4)
         throw Error("", "a GPU format holds 1 to 4 channels; this image has "
-                    + std::to_string(img.channels));
+                            + std::to_string(img.channels));
     const std::size_t n = img.pixel_count();
     std::vector<float> out(n * 4);
     const int ch          = img.channels;
@@ -258,7 +265,7 @@ uint16_t float_to_half(float v)
         return uint16_t(sign | uint32_t(std::nearbyint(std::ldexp(a, 24))));
     }
     // Normal: drop 13 mantissa bits, rounding to nearest even.
-    uint32_t h = ((abs - 0x38000000u) >> 13);
+    uint32_t h    = ((abs - 0x38000000u) >> 13);
     uint32_t rest = abs & 0x1fffu;
     if (rest > 0x1000u || (rest == 0x1000u && (h & 1u)))
         ++h;

@@ -102,17 +102,18 @@ void encode_squish(const std::vector<float>& t, int w, int h, const GpuFormat& f
 void encode_astc(const std::vector<float>& t, int w, int h, const GpuFormat& f, GpuQuality q,
                  uint8_t* out, std::size_t out_len)
 {
-    astcenc_profile profile = f.hdr ? ASTCENC_PRF_HDR : f.srgb ? ASTCENC_PRF_LDR_SRGB
-                                                               : ASTCENC_PRF_LDR;
-    float preset = q == GpuQuality::fast   ? ASTCENC_PRE_FAST
-                   : q == GpuQuality::best ? ASTCENC_PRE_THOROUGH
-                                           : ASTCENC_PRE_MEDIUM;
+    astcenc_profile profile = f.hdr    ? ASTCENC_PRF_HDR
+                              : f.srgb ? ASTCENC_PRF_LDR_SRGB
+                                       : ASTCENC_PRF_LDR;
+    float preset            = q == GpuQuality::fast   ? ASTCENC_PRE_FAST
+                              : q == GpuQuality::best ? ASTCENC_PRE_THOROUGH
+                                                      : ASTCENC_PRE_MEDIUM;
     astcenc_config config;
-    astcenc_error err = astcenc_config_init(profile, unsigned(f.block_w), unsigned(f.block_h), 1,
-                                            preset, 0, &config);
+    astcenc_error err = astcenc_config_init(profile, unsigned(f.block_w), unsigned(f.block_h),
+                                            1, preset, 0, &config);
     if (err != ASTCENC_SUCCESS)
         throw Error("", std::string("astcenc: ") + astcenc_get_error_string(err));
-    const unsigned n = unsigned(std::max(1, threads()));
+    const unsigned n     = unsigned(std::max(1, threads()));
     astcenc_context* ctx = nullptr;
     err                  = astcenc_context_alloc(&config, n, &ctx);
     if (err != ASTCENC_SUCCESS)
@@ -122,7 +123,7 @@ void encode_astc(const std::vector<float>& t, int w, int h, const GpuFormat& f, 
     std::vector<uint8_t> u8;
     std::vector<float> f32;
     void* slice = nullptr;
-    astcenc_image img{ unsigned(w), unsigned(h), 1, ASTCENC_TYPE_U8, &slice };
+    astcenc_image img { unsigned(w), unsigned(h), 1, ASTCENC_TYPE_U8, &slice };
     if (f.hdr) {
         f32 = t;
         for (float& v : f32)
@@ -137,13 +138,14 @@ void encode_astc(const std::vector<float>& t, int w, int h, const GpuFormat& f, 
         }
         slice = u8.data();
     }
-    const astcenc_swizzle swz{ ASTCENC_SWZ_R, ASTCENC_SWZ_G, ASTCENC_SWZ_B, ASTCENC_SWZ_A };
+    const astcenc_swizzle swz { ASTCENC_SWZ_R, ASTCENC_SWZ_G, ASTCENC_SWZ_B, ASTCENC_SWZ_A };
     // Each of astcenc's threads takes blocks as they come; the blocks'
     // bytes do not depend on which thread encoded them.
     std::vector<astcenc_error> errs(n, ASTCENC_SUCCESS);
     std::vector<std::thread> team;
     for (unsigned i = 1; i < n; ++i)
-        team.emplace_back([&, i] { errs[i] = astcenc_compress_image(ctx, &img, &swz, out, out_len, i); });
+        team.emplace_back(
+            [&, i] { errs[i] = astcenc_compress_image(ctx, &img, &swz, out, out_len, i); });
     errs[0] = astcenc_compress_image(ctx, &img, &swz, out, out_len, 0);
     for (auto& th : team)
         th.join();
@@ -223,8 +225,9 @@ std::vector<uint8_t> encode_gpu_level(const Image& level, const GpuFormat& f, Gp
             0, h,
             [&](int64_t y0, int64_t y1) {
                 for (int64_t y = y0; y < y1; ++y)
-                    pack_texels(f, &t[std::size_t(y) * std::size_t(w) * 4], std::size_t(w),
-                                &out[std::size_t(y) * std::size_t(w) * std::size_t(f.block_bytes)]);
+                    pack_texels(
+                        f, &t[std::size_t(y) * std::size_t(w) * 4], std::size_t(w),
+                        &out[std::size_t(y) * std::size_t(w) * std::size_t(f.block_bytes)]);
             },
             16);
         break;
@@ -244,11 +247,12 @@ void write_gpu_texture(const std::string& path, const std::vector<std::vector<Im
     const GpuFormat& f = choose_gpu_format(top, opts, &why);
     check_gpu_container(path, opts, f);
     detail::GpuTexture t;
-    t.format = &f;
-    t.width  = top.width;
-    t.height = top.height;
-    t.faces  = int(levels[0].size());
-    t.keys   = { { "KTXorientation", "rd" }, { "KTXwriter", std::string("texkit ") + version() } };
+    t.format           = &f;
+    t.width            = top.width;
+    t.height           = top.height;
+    t.faces            = int(levels[0].size());
+    t.keys             = { { "KTXorientation", "rd" },
+                           { "KTXwriter", std::string("texkit ") + version() } };
     const double total = double(levels.size());
     for (std::size_t l = 0; l < levels.size(); ++l) {
         std::vector<std::vector<uint8_t>> faces;
@@ -257,7 +261,7 @@ void write_gpu_texture(const std::string& path, const std::vector<std::vector<Im
         t.levels.push_back(std::move(faces));
         report(opts.progress, 0.95 * double(l + 1) / total);
     }
-    const bool ktx2 = container_of(path, opts.format) == "ktx2";
+    const bool ktx2            = container_of(path, opts.format) == "ktx2";
     std::vector<uint8_t> bytes = ktx2 ? detail::ktx2_bytes(t) : detail::dds_bytes(t);
     detail::OutputFile file(path);
     FILE* out = std::fopen(file.path().c_str(), "wb");

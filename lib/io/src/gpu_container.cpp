@@ -46,7 +46,7 @@ constexpr uint32_t model_rgbsda = 1, model_bc1a = 128, model_bc3 = 130, model_bc
                    model_bc5 = 132, model_astc = 162;
 constexpr uint32_t primaries_bt709 = 1, transfer_linear = 1, transfer_srgb = 2;
 constexpr uint32_t flag_linear = 0x10, flag_exponent = 0x20, flag_signed = 0x40,
-                   flag_float = 0x80;
+                   flag_float    = 0x80;
 constexpr uint32_t channel_alpha = 15;
 constexpr uint32_t one_f = 0x3F800000u, minus_one_f = 0xBF800000u;
 
@@ -116,7 +116,10 @@ std::vector<Sample> dfd_samples(const GpuFormat& f, uint32_t& model)
     return s;
 }
 
-uint64_t lcm4(uint64_t n) { return std::lcm(n, uint64_t(4)); }
+uint64_t lcm4(uint64_t n)
+{
+    return std::lcm(n, uint64_t(4));
+}
 
 } // namespace
 
@@ -126,8 +129,8 @@ std::vector<uint32_t> ktx2_dfd(const GpuFormat& f)
     const std::vector<Sample> smps = dfd_samples(f, model);
     const uint32_t block_size      = 24 + 16 * uint32_t(smps.size());
     std::vector<uint32_t> d;
-    d.push_back(4 + block_size); // dfdTotalSize
-    d.push_back(0);              // vendor Khronos, descriptor type basic
+    d.push_back(4 + block_size);       // dfdTotalSize
+    d.push_back(0);                    // vendor Khronos, descriptor type basic
     d.push_back(2 | block_size << 16); // version 2 (KDFS 1.3), block size
     d.push_back(model | primaries_bt709 << 8
                 | (f.srgb ? transfer_srgb : transfer_linear) << 16); // flags: straight alpha
@@ -148,7 +151,8 @@ std::vector<uint8_t> ktx2_bytes(const GpuTexture& t)
     const GpuFormat& f   = *t.format;
     const uint32_t count = uint32_t(t.levels.size());
     Bytes b;
-    static const uint8_t id[12] = { 0xAB, 'K', 'T', 'X', ' ', '2', '0', 0xBB, '\r', '\n', 0x1A, '\n' };
+    static const uint8_t id[12] = { 0xAB, 'K',  'T',  'X',  ' ',  '2',
+                                    '0',  0xBB, '\r', '\n', 0x1A, '\n' };
     b.v.assign(id, id + 12);
     b.u32(f.vk_format);
     b.u32(uint32_t(f.type_size));
@@ -188,7 +192,7 @@ std::vector<uint8_t> ktx2_bytes(const GpuTexture& t)
         const std::size_t at = b.v.size();
         for (const auto& face : t.levels[l])
             b.append(face);
-        const uint64_t len = b.v.size() - at;
+        const uint64_t len      = b.v.size() - at;
         const std::size_t entry = index_at + 32 + 24 * std::size_t(l);
         b.put_u64(entry, at);
         b.put_u64(entry + 8, len);
@@ -204,7 +208,7 @@ std::vector<uint8_t> dds_bytes(const GpuTexture& t)
         throw usage_error("DDS cannot hold " + f.name + "; write a .ktx2");
     // Formats every DDS reader knows from the legacy header (OpenImageIO
     // 2.4's reader takes the DX10 header only for BC4, BC5, BC6H and BC7).
-    uint32_t fourcc = 0;
+    uint32_t fourcc   = 0;
     uint32_t masks[4] = {}, mask_flags = 0, mask_bits = 0;
     switch (f.codec) {
     case GpuCodec::bc1: fourcc = f.srgb ? 0 : 0x31545844u; break; // "DXT1"
@@ -233,8 +237,9 @@ std::vector<uint8_t> dds_bytes(const GpuTexture& t)
     Bytes b;
     b.u32(0x20534444u); // "DDS "
     b.u32(124);
-    uint32_t flags = 0x1 | 0x2 | 0x4 | 0x1000 | 0x20000; // caps, height, width, pixel format, mips
-    flags |= compressed ? 0x80000 : 0x8;                 // linear size : pitch
+    uint32_t flags =
+        0x1 | 0x2 | 0x4 | 0x1000 | 0x20000; // caps, height, width, pixel format, mips
+    flags |= compressed ? 0x80000 : 0x8;    // linear size : pitch
     b.u32(flags);
     b.u32(uint32_t(t.height));
     b.u32(uint32_t(t.width));
@@ -253,7 +258,7 @@ std::vector<uint8_t> dds_bytes(const GpuTexture& t)
         for (uint32_t m : masks)
             b.u32(m);
     } else {
-        b.u32(0x4); // FourCC
+        b.u32(0x4);                         // FourCC
         b.u32(dx10 ? 0x30315844u : fourcc); // "DX10"
         for (int i = 0; i < 5; ++i)
             b.u32(0);
@@ -270,10 +275,10 @@ std::vector<uint8_t> dds_bytes(const GpuTexture& t)
     b.u32(0);
     if (dx10) {
         b.u32(f.dxgi_format);
-        b.u32(3);                         // TEXTURE2D
+        b.u32(3);                        // TEXTURE2D
         b.u32(t.faces == 6 ? 0x4u : 0u); // TEXTURECUBE
-        b.u32(1);                         // array size
-        b.u32(0);                         // alpha mode unknown
+        b.u32(1);                        // array size
+        b.u32(0);                        // alpha mode unknown
     }
     for (int face = 0; face < t.faces; ++face)
         for (uint32_t l = 0; l < levels; ++l)

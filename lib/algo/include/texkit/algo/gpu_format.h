@@ -40,12 +40,12 @@ struct GpuFormat {
     std::string name; // --gpu-format's name: "bc1-srgb", "astc-6x6-hdr", ...
     GpuCodec codec;
     RawLayout raw;
-    int components;  // channels stored: 1 (R), 2 (RG), 3 (RGB) or 4 (RGBA)
-    int block_w;     // texels a block covers (1x1 for raw formats)
+    int components; // channels stored: 1 (R), 2 (RG), 3 (RGB) or 4 (RGBA)
+    int block_w;    // texels a block covers (1x1 for raw formats)
     int block_h;
-    int block_bytes; // bytes a block (a texel for raw formats) takes
-    bool srgb;       // colour stored with the sRGB transfer (alpha linear)
-    bool hdr;        // holds values over 1 (float formats, ASTC HDR)
+    int block_bytes;      // bytes a block (a texel for raw formats) takes
+    bool srgb;            // colour stored with the sRGB transfer (alpha linear)
+    bool hdr;             // holds values over 1 (float formats, ASTC HDR)
     uint32_t vk_format;   // VkFormat, for KTX2
     uint32_t dxgi_format; // DXGI_FORMAT for DDS; 0 = DDS cannot hold it
     int type_size;        // KTX2 typeSize: bytes of the unit of endianness
