@@ -12,6 +12,7 @@
 #include "texkit/app/envmap.h"
 #include "texkit/core/limits.h"
 #include "texkit/core/error.h"
+#include "texkit/io/gpu.h"
 #include "texkit/core/parallel.h"
 
 namespace texkit::env {
@@ -35,6 +36,51 @@ std::string read_text_file(const std::string& path)
 }
 
 using Lobe = std::function<void(Vec3, double*)>;
+
+// --mips into EXR or TIFF: the lat-long or vstrip levels, each level's
+// roughness recorded, the vstrip's chain completed below 1x6.
+void write_roughness_chain(const std::string& output, std::vector<Image> levels,
+                           Layout out_layout, int n_levels, const IrradianceJob& job)
+{
+    const int w = levels[0].width;
+    if (out_layout == Layout::vstrip) {
+        // The file's chain goes on below 1x6 (1x3, 1x1): not cube maps,
+        // the area average of the level above, so the file is complete.
+        std::vector<std::pair<int, int>> all = mip_sizes(w, 6 * w);
+        for (std::size_t k = levels.size(); k < all.size(); ++k)
+            levels.push_back(resample(levels.back(), all[k].first, all[k].second, Filter::box,
+                                      { Wrap::clamp, Wrap::clamp }));
+    }
+    // Every level's roughness (the vstrip's tail below 1x6 keeps the
+    // last cube level's): in EXR, whose MIP levels share one header, as
+    // one list on it; in TIFF, each level's own in its description.
+    std::vector<float> roughness;
+    for (std::size_t k = 0; k < levels.size(); ++k)
+        roughness.push_back(float(std::min<std::size_t>(k, std::size_t(n_levels - 1)))
+                            / float(std::max(1, n_levels - 1)));
+    const std::string format = output_format_name(output, job.write.format);
+    for (std::size_t k = 0; k < levels.size(); ++k) {
+        Metadata& md = levels[k].metadata;
+        md.strings.erase("texkit:roughness");
+        md.strings["textureformat"] =
+            out_layout == Layout::latlong ? "LatLong Environment" : "Plain Texture";
+        md.strings["wrapmodes"] =
+            out_layout == Layout::latlong ? "periodic,clamp" : "clamp,clamp";
+        if (format == "tiff") {
+            char text[48];
+            std::snprintf(text, sizeof text, "texkit:roughness=%g", double(roughness[k]));
+            md.strings["ImageDescription"] = text;
+        }
+    }
+    if (format == "openexr")
+        levels[0].metadata.floats["texkit:roughness"] = roughness;
+    tag_envmap(levels[0], out_layout, job.convention, Projection::equirect, format);
+    WriteOptions wo = job.write;
+    wo.progress     = part(job.progress, 0.9, 1);
+    if (wo.tile_width <= 0)
+        wo.tile_width = wo.tile_height = 64;
+    write_mipmap(output, levels, wo);
+}
 
 } // namespace
 
@@ -64,11 +110,12 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                           "--ggx or --shade");
     if (job.mips && out_layout != Layout::latlong && out_layout != Layout::vstrip)
         throw usage_error("--mips writes a lat-long or a vstrip MIP chain");
+    const bool gpu = is_gpu_container(output, job.write.format);
     if (job.mips) {
         std::string fmt = output_format_name(output, job.write.format);
-        if (fmt != "openexr" && fmt != "tiff")
-            throw usage_error("--mips writes a MIP-mapped texture: .exr, .tx or .tif (or "
-                              "--format exr|tif); '"
+        if (fmt != "openexr" && fmt != "tiff" && !gpu)
+            throw usage_error("--mips writes a MIP-mapped texture: .exr, .tx, .tif, .ktx2 or "
+                              ".dds (or --format exr|tif|ktx2|dds); '"
                               + output + "' is " + fmt);
     }
     if (!job.sh_in.empty() && (ggx || job.mips))
@@ -99,6 +146,9 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         if (job.method == IrradianceMethod::sh || !job.sh_out.empty())
             sh = project_sh(*env, job.order);
     }
+    // A KTX2/DDS cube map's faces are in the GPU's frame.
+    const Convention out_conv =
+        output_convention(output, out_layout, job.write, job.convention);
     const int nc = proto.channels;
     if (nc < 1 || nc > max_channels)
         throw Error(job.sh_in.empty() ? input : job.sh_in,
@@ -164,6 +214,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         // area-averaged to four times the level's resolution (the lobe is
         // wider than those texels: roughness >= 1/(levels-1)).
         std::vector<Image> levels;
+        std::vector<std::vector<Image>> gpu_levels; // [level][face]
         const std::vector<std::pair<int, int>> sizes = mip_sizes(w, h);
         const int n_levels                           = int(sizes.size());
         // Each level's share of the bar: its texels times the texels of the
@@ -187,7 +238,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                     faces.push_back(render_latlong(*env, job.convention, Projection::equirect,
                                                    sw, sh_, 0, level_progress));
                 else
-                    faces = render_cube(*env, job.convention, sw, 0, level_progress);
+                    faces = render_cube(*env, out_conv, sw, 0, level_progress);
             } else {
                 double rough = double(k) / (n_levels - 1);
                 int iw       = std::max(32, 4 * std::max(sw, sh_));
@@ -195,7 +246,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                                                    iw, iw / 2, 0) },
                                   Layout::latlong, job.convention, Projection::equirect, input);
                 ExactIrradiance ex(small);
-                faces = evaluate_map(proto, out_layout, job.convention, sw, sh_, level_progress,
+                faces = evaluate_map(proto, out_layout, out_conv, sw, sh_, level_progress,
                                      [&](Vec3 r, float* px) {
                                          double v[max_channels];
                                          ex.ggx(r, rough * rough, v);
@@ -203,47 +254,20 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                                              px[c] = float(v[c]);
                                      });
             }
+            if (gpu && out_layout != Layout::latlong) {
+                gpu_levels.push_back(std::move(faces));
+                continue;
+            }
             levels.push_back(out_layout == Layout::latlong
                                  ? std::move(faces[0])
                                  : cube_image(faces, Layout::vstrip, job.convention));
         }
-        if (out_layout == Layout::vstrip) {
-            // The file's chain goes on below 1x6 (1x3, 1x1): not cube maps,
-            // the area average of the level above, so the file is complete.
-            std::vector<std::pair<int, int>> all = mip_sizes(w, 6 * w);
-            for (std::size_t k = levels.size(); k < all.size(); ++k)
-                levels.push_back(resample(levels.back(), all[k].first, all[k].second,
-                                          Filter::box, { Wrap::clamp, Wrap::clamp }));
-        }
-        // Every level's roughness (the vstrip's tail below 1x6 keeps the
-        // last cube level's): in EXR, whose MIP levels share one header, as
-        // one list on it; in TIFF, each level's own in its description.
-        std::vector<float> roughness;
-        for (std::size_t k = 0; k < levels.size(); ++k)
-            roughness.push_back(float(std::min<std::size_t>(k, std::size_t(n_levels - 1)))
-                                / float(std::max(1, n_levels - 1)));
-        const std::string format = output_format_name(output, job.write.format);
-        for (std::size_t k = 0; k < levels.size(); ++k) {
-            Metadata& md = levels[k].metadata;
-            md.strings.erase("texkit:roughness");
-            md.strings["textureformat"] =
-                out_layout == Layout::latlong ? "LatLong Environment" : "Plain Texture";
-            md.strings["wrapmodes"] =
-                out_layout == Layout::latlong ? "periodic,clamp" : "clamp,clamp";
-            if (format == "tiff") {
-                char text[48];
-                std::snprintf(text, sizeof text, "texkit:roughness=%g", double(roughness[k]));
-                md.strings["ImageDescription"] = text;
-            }
-        }
-        if (format == "openexr")
-            levels[0].metadata.floats["texkit:roughness"] = roughness;
-        tag_envmap(levels[0], out_layout, job.convention, Projection::equirect, format);
         WriteOptions wo = job.write;
         wo.progress     = part(job.progress, 0.9, 1);
-        if (wo.tile_width <= 0)
-            wo.tile_width = wo.tile_height = 64;
-        write_mipmap(output, levels, wo);
+        if (!gpu_levels.empty()) // a cube map, the roughness chain as its MIP levels
+            write_gpu_texture(output, gpu_levels, wo);
+        else
+            write_roughness_chain(output, std::move(levels), out_layout, n_levels, job);
     } else if (!job.shade.empty()) {
         // I = kd D(N) + ks S(R), R the view vector reflected about N.
         Image normals =
@@ -309,12 +333,12 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         write_image(output, out, wo);
     } else {
         std::vector<Image> images =
-            evaluate_map(proto, out_layout, job.convention, w, h, part(job.progress, 0.1, 0.9),
+            evaluate_map(proto, out_layout, out_conv, w, h, part(job.progress, 0.1, 0.9),
                          to_floats(specular ? specular : diffuse));
         WriteOptions wo = job.write;
         wo.progress     = part(job.progress, 0.9, 1);
-        write_environment(output, std::move(images), out_layout, job.convention,
-                          Projection::equirect, wo);
+        write_environment(output, std::move(images), out_layout, out_conv, Projection::equirect,
+                          wo);
     }
     report(job.progress, 1.0);
     if (!job.sh_out.empty())

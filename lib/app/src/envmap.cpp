@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "texkit/core/error.h"
+#include "texkit/io/gpu.h"
 
 namespace texkit::env {
 
@@ -92,10 +93,26 @@ void tag_envmap(Image& img, Layout layout, Convention conv, Projection proj,
         img.metadata.ints["envmap"] = tag;
 }
 
+Convention output_convention(const std::string& output, Layout layout,
+                             const WriteOptions& write, Convention conv)
+{
+    if (layout != Layout::latlong && layout != Layout::faces
+        && is_gpu_container(output, write.format))
+        return Convention::gl; // a GPU cube map's faces are in the GPU's frame
+    return conv;
+}
+
 void write_environment(const std::string& output, std::vector<Image> images, Layout layout,
                        Convention conv, Projection proj, const WriteOptions& write)
 {
     const std::string format = output_format_name(output, write.format);
+    if (layout != Layout::latlong && layout != Layout::faces
+        && is_gpu_container(output, write.format)) {
+        if (conv != Convention::gl || images.size() != 6)
+            throw Error(output, "internal: a GPU cube map needs six faces in the gl frame");
+        write_gpu_texture(output, { std::move(images) }, write);
+        return;
+    }
     if (layout == Layout::faces) {
         if (!has_face_pattern(output))
             throw usage_error("--layout faces needs an output name with '%' for +X, -X, ...");
@@ -163,6 +180,7 @@ EnvReport convert_environment(const std::string& input, const std::string& outpu
     else
         face = std::max(1, env.width() / 4);
     std::vector<Image> images;
+    Convention out_conv = job.convention;
     if (out_layout == Layout::latlong) {
         int w = job.width > 0 ? job.width : 4 * face;
         if (w < 2)
@@ -177,14 +195,14 @@ EnvReport convert_environment(const std::string& input, const std::string& outpu
     } else {
         int n = job.face_size > 0 ? job.face_size : face;
         check_output_budget(6 * uint64_t(n) * n, env.channels(), job.read.limits);
-        rep.samples = job.samples > 0 ? job.samples : cube_samples(env, job.convention, n);
-        images =
-            render_cube(env, job.convention, n, rep.samples, part(job.progress, 0.15, 0.85));
+        out_conv    = output_convention(output, out_layout, job.write, job.convention);
+        rep.samples = job.samples > 0 ? job.samples : cube_samples(env, out_conv, n);
+        images = render_cube(env, out_conv, n, rep.samples, part(job.progress, 0.15, 0.85));
         CubeLayout cl  = cube_layout(out_layout, job.convention);
         rep.out_width  = n * (out_layout == Layout::faces ? 1 : cl.cols);
         rep.out_height = n * (out_layout == Layout::faces ? 1 : cl.rows);
     }
-    write_environment(output, std::move(images), out_layout, job.convention, job.out_projection,
+    write_environment(output, std::move(images), out_layout, out_conv, job.out_projection,
                       job.write);
     return rep;
 }

@@ -231,6 +231,8 @@ void make_mip_texture(const std::string& input, const std::string& output,
                         + name_of(wrap_names, opts.pyramid.wrap.t);
         if (opts.williams)
             t += ", packed in Williams' layout";
+        else if (gpu)
+            t += ", for a GPU texture";
         else
             t += ", " + std::to_string(wo.tile_width) + "x" + std::to_string(wo.tile_height)
                  + " tiles";

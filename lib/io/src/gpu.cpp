@@ -180,7 +180,12 @@ const GpuFormat& choose_gpu_format(const Image& level0, const WriteOptions& opts
             *why = f.name + " (asked for)";
         return f;
     }
-    const bool hdr = outside_unit_range(level0);
+    // Float colour (an HDR photo, an environment) stays HDR whatever its
+    // range; data only when it leaves [0, 1].
+    const bool float_source = level0.source_format == DataFormat::half
+                              || level0.source_format == DataFormat::float32
+                              || level0.source_format == DataFormat::float64;
+    const bool hdr = (float_source && !data) || outside_unit_range(level0);
     const char* name;
     std::string reason;
     if (opts.normal_map) {
@@ -188,7 +193,8 @@ const GpuFormat& choose_gpu_format(const Image& level0, const WriteOptions& opts
         reason = "a normal map: x and y in BC5, z rebuilt by the shader";
     } else if (hdr) {
         name   = level0.channels == 1 ? "r16f" : level0.channels == 2 ? "rg16f" : "rgba16f";
-        reason = "values outside [0, 1] (HDR or signed data) kept as half floats";
+        reason = data ? "data outside [0, 1] kept as half floats"
+                      : "float (HDR) colour kept as half floats";
     } else if (level0.channels == 1) {
         name   = "bc4";
         reason = "one channel (height, roughness, mask) in BC4";

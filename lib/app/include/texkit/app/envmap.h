@@ -24,9 +24,16 @@ Environment read_environment(const std::string& input, Layout forced, Convention
 void tag_envmap(Image& img, Layout layout, Convention conv, Projection proj,
                 const std::string& format);
 
+// The frame an output's cube faces are rendered in: gl for a KTX2 or DDS
+// cube map (the GPU's own), else `conv`.
+Convention output_convention(const std::string& output, Layout layout,
+                             const WriteOptions& write, Convention conv);
+
 // Writes rendered faces (or one lat-long) to OUTPUT: one image in the
 // layout, or six files when the name has '%'. Sets the EXR envmap
-// attribute for OpenEXR's own layouts (lat-long equirect, vstrip).
+// attribute for OpenEXR's own layouts (lat-long equirect, vstrip). A KTX2
+// or DDS output of a cube layout is a cube map: six faces, which must be
+// in the gl frame (output_convention).
 void write_environment(const std::string& output, std::vector<Image> images, Layout layout,
                        Convention conv, Projection proj, const WriteOptions& write);
 
