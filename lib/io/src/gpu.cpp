@@ -93,6 +93,9 @@ void encode_squish(const std::vector<float>& t, int w, int h, const GpuFormat& f
             for (int64_t i = b; i < e; ++i) {
                 int bx = int(i % bw), by = int(i / bw);
                 int mask = gather_rgba8(t, w, h, bx, by, rgba);
+                if (f.codec == GpuCodec::bc1) // opaque: libsquish makes alpha < 128 black
+                    for (int k = 3; k < 64; k += 4)
+                        rgba[k] = 255;
                 squish::CompressMasked(rgba, mask, out + i * f.block_bytes, flags);
             }
         },

@@ -1,0 +1,369 @@
+// GPU textures: the block encoders (libsquish, astcenc) decoded back, the
+// KTX2 and DDS headers field by field, and DDS files read back by
+// OpenImageIO's DDS reader against texkit's own decoder.
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+
+#include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
+
+#include "gpu_container.h"
+#include "texkit/core/parallel.h"
+#include "texkit/io/gpu.h"
+#include "test_util.h"
+
+using namespace texkit;
+using texkit_test::TempDir;
+
+namespace {
+
+// Decodes a BC level to RGBA floats, w*h*4.
+std::vector<float> decode_level(const GpuFormat& f, const std::vector<uint8_t>& blocks, int w,
+                                int h)
+{
+    std::vector<float> out(std::size_t(w) * h * 4);
+    const int bw = blocks_across(f, w), bh = blocks_down(f, h);
+    float px[64];
+    for (int by = 0; by < bh; ++by)
+        for (int bx = 0; bx < bw; ++bx) {
+            decode_bc_block(f, &blocks[std::size_t(by * bw + bx) * std::size_t(f.block_bytes)],
+                            px);
+            for (int y = 0; y < 4; ++y)
+                for (int x = 0; x < 4; ++x) {
+                    int X = 4 * bx + x, Y = 4 * by + y;
+                    if (X < w && Y < h)
+                        std::memcpy(&out[(std::size_t(Y) * w + X) * 4], &px[4 * (4 * y + x)],
+                                    16);
+                }
+        }
+    return out;
+}
+
+// PSNR of the decoded components against the stored texels.
+double psnr(const std::vector<float>& a, const std::vector<float>& b, int components)
+{
+    double se = 0;
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < a.size(); i += 4)
+        for (int k = 0; k < components; ++k, ++n)
+            se += (a[i + std::size_t(k)] - b[i + std::size_t(k)])
+                  * (a[i + std::size_t(k)] - b[i + std::size_t(k)]);
+    return 10 * std::log10(double(n) / std::max(se, 1e-30));
+}
+
+// A smooth colour field with some grain, like a photo's texture.
+Image photo_like(int w, int h)
+{
+    Image img  = texkit_test::random_image(w, h, 4, 3);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            float* p = img.at(x, y);
+            float u = float(x) / float(w), v = float(y) / float(h);
+            p[0]     = 0.5f + 0.4f * std::sin(6 * u) * std::cos(4 * v) + 0.04f * (p[0] - 0.5f);
+            p[1]     = 0.5f + 0.3f * std::cos(5 * u + 2 * v) + 0.04f * (p[1] - 0.5f);
+            p[2]     = 0.4f + 0.3f * u * v + 0.04f * (p[2] - 0.5f);
+            p[3]     = 0.2f + 0.6f * v;
+        }
+    return img;
+}
+
+std::vector<uint8_t> file_bytes(const std::string& path)
+{
+    std::ifstream f(path, std::ios::binary);
+    return { std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>() };
+}
+
+uint32_t u32(const std::vector<uint8_t>& b, std::size_t at)
+{
+    return uint32_t(b[at]) | uint32_t(b[at + 1]) << 8 | uint32_t(b[at + 2]) << 16
+           | uint32_t(b[at + 3]) << 24;
+}
+uint64_t u64(const std::vector<uint8_t>& b, std::size_t at)
+{
+    return u32(b, at) | uint64_t(u32(b, at + 4)) << 32;
+}
+
+} // namespace
+
+TEST(GpuEncode, ConstantAndTwoColourBlocksComeBackExactly)
+{
+    // Colours exact in 5:6:5 and 8 bits: (255, 0, 255), (0, 255, 0), and
+    // one-channel values 77/255, 200/255.
+    for (const char* name : { "bc1", "bc3", "bc4", "bc5" }) {
+        const GpuFormat& f = gpu_format(name);
+        for (GpuQuality q : { GpuQuality::fast, GpuQuality::normal, GpuQuality::best }) {
+            Image img(8, 4, 4);
+            for (int y = 0; y < 4; ++y)
+                for (int x = 0; x < 8; ++x) {
+                    float* p   = img.at(x, y);
+                    bool other = x >= 4 && (x + y) % 2; // block 1: two colours
+                    p[0]       = other ? 0.0f : 1.0f;
+                    p[1]       = other ? 1.0f : (f.components <= 2 ? 77 / 255.0f : 0.0f);
+                    p[2]       = other ? 0.0f : 1.0f;
+                    p[3]       = other ? 200 / 255.0f : 77 / 255.0f;
+                }
+            const auto blocks = encode_gpu_level(img, f, q);
+            ASSERT_EQ(blocks.size(), 2u * f.block_bytes);
+            const auto back = decode_level(f, blocks, 8, 4);
+            const auto want = gpu_texels(img, f);
+            for (std::size_t i = 0; i < back.size(); ++i) {
+                int k = int(i % 4);
+                if (k >= f.components && !(k == 3 && f.components == 4))
+                    continue;
+                ASSERT_EQ(back[i], want[i]) << name << " texel " << i / 4 << " component " << k;
+            }
+        }
+    }
+}
+
+TEST(GpuEncode, PhotoLikeTexturesStayAbovePsnrFloors)
+{
+    const Image img = photo_like(128, 96);
+    // Floors 3-4 dB under what libsquish gives here (BC1 39.1, BC3 40.4,
+    // BC4 50.9, BC5 51.1 dB): they catch a broken gather, index order or
+    // alpha (an opaque BC1 with alpha under 0.5 gave 9 dB).
+    const std::pair<const char*, double> floors[] = {
+        { "bc1", 36 }, { "bc3", 37 }, { "bc4", 47 }, { "bc5", 47 }
+    };
+    for (auto [name, floor] : floors) {
+        const GpuFormat& f = gpu_format(name);
+        auto blocks        = encode_gpu_level(img, f, GpuQuality::normal);
+        double p = psnr(decode_level(f, blocks, img.width, img.height), gpu_texels(img, f),
+                        f.components);
+        EXPECT_GT(p, floor) << name;
+        // A better effort is never worse on the same texels.
+        auto best = encode_gpu_level(img, f, GpuQuality::best);
+        auto fast = encode_gpu_level(img, f, GpuQuality::fast);
+        double pb = psnr(decode_level(f, best, img.width, img.height), gpu_texels(img, f),
+                         f.components);
+        double pf = psnr(decode_level(f, fast, img.width, img.height), gpu_texels(img, f),
+                         f.components);
+        EXPECT_GE(pb + 0.05, p) << name;
+        EXPECT_GE(p + 0.05, pf) << name;
+    }
+}
+
+TEST(GpuEncode, SameBytesForAnyThreadCount)
+{
+    const Image img = photo_like(70, 45); // partial blocks on both edges
+    for (const char* name : { "bc1-srgb", "bc3", "bc5", "astc-6x6", "astc-5x4-hdr", "rgb9e5" }) {
+        set_threads(1);
+        auto one = encode_gpu_level(img, gpu_format(name), GpuQuality::fast);
+        set_threads(2);
+        auto two = encode_gpu_level(img, gpu_format(name), GpuQuality::fast);
+        set_threads(0);
+        EXPECT_EQ(one, two) << name;
+    }
+}
+
+TEST(GpuEncode, DefaultsFollowWhatTheImageHolds)
+{
+    WriteOptions o;
+    Image colour = photo_like(8, 8);
+    for (float* p = colour.pixels.data(); p < colour.pixels.data() + colour.pixels.size(); p += 4)
+        p[3] = 1.0f;
+    colour.source_format = DataFormat::uint8;
+    EXPECT_EQ(choose_gpu_format(colour, o).name, "bc1-srgb");
+    colour.pixels[3] = 0.5f; // some alpha
+    EXPECT_EQ(choose_gpu_format(colour, o).name, "bc3-srgb");
+    colour.source_format = DataFormat::half; // HDR
+    EXPECT_EQ(choose_gpu_format(colour, o).name, "rgba16f");
+    Image height(8, 8, 1);
+    height.colorspace = "data";
+    EXPECT_EQ(choose_gpu_format(height, o).name, "bc4");
+    height.pixels[5] = 3.0f; // outside [0, 1]
+    EXPECT_EQ(choose_gpu_format(height, o).name, "r16f");
+    Image normals(8, 8, 3);
+    normals.colorspace = "data";
+    o.normal_map       = true;
+    std::string why;
+    EXPECT_EQ(choose_gpu_format(normals, o, &why).name, "bc5");
+    EXPECT_NE(why.find("normal map"), std::string::npos);
+    // Asked formats that cannot hold what the image is: usage errors.
+    o.gpu_format = "rgba16f";
+    EXPECT_THROW(choose_gpu_format(normals, o), Error);
+    o.gpu_format = "bc1-srgb";
+    EXPECT_THROW(choose_gpu_format(normals, o), Error);
+    o.normal_map = false;
+    EXPECT_THROW(choose_gpu_format(height, o), Error); // sRGB data
+}
+
+TEST(Ktx2, HeaderLevelIndexAndDfdFieldByField)
+{
+    // 13x7 BC1 with four levels (13x7, 6x3, 3x1, 1x1): 4x2, 2x1, 1x1, 1x1 blocks.
+    detail::GpuTexture t;
+    t.format = &gpu_format("bc1");
+    t.width  = 13;
+    t.height = 7;
+    t.faces  = 1;
+    const int blocks[4] = { 8, 2, 1, 1 };
+    for (int l = 0; l < 4; ++l)
+        t.levels.push_back({ std::vector<uint8_t>(std::size_t(blocks[l]) * 8, uint8_t(l + 1)) });
+    t.keys = { { "KTXwriter", "texkit" }, { "KTXorientation", "rd" } };
+    const auto b = detail::ktx2_bytes(t);
+    const uint8_t id[12] = { 0xAB, 'K', 'T', 'X', ' ', '2', '0', 0xBB, '\r', '\n', 0x1A, '\n' };
+    ASSERT_EQ(std::memcmp(b.data(), id, 12), 0);
+    EXPECT_EQ(u32(b, 12), 131u); // VK_FORMAT_BC1_RGB_UNORM_BLOCK
+    EXPECT_EQ(u32(b, 16), 1u);   // typeSize
+    EXPECT_EQ(u32(b, 20), 13u);
+    EXPECT_EQ(u32(b, 24), 7u);
+    EXPECT_EQ(u32(b, 28), 0u); // depth
+    EXPECT_EQ(u32(b, 32), 0u); // layers
+    EXPECT_EQ(u32(b, 36), 1u); // faces
+    EXPECT_EQ(u32(b, 40), 4u); // levels
+    EXPECT_EQ(u32(b, 44), 0u); // supercompression
+    // The index: the DFD right after the level index (80 + 4 * 24).
+    EXPECT_EQ(u32(b, 48), 176u);
+    EXPECT_EQ(u32(b, 52), 44u); // dfdByteLength: 4 + 24 + 16
+    // Key/values sorted by key, each padded to 4 bytes.
+    EXPECT_EQ(u32(b, 56), 220u);
+    // "KTXorientation\0rd\0" (18 bytes) and "KTXwriter\0texkit\0" (17), each
+    // after its 4-byte length and padded to 24.
+    EXPECT_EQ(u32(b, 60), 48u);
+    EXPECT_EQ(std::string(reinterpret_cast<const char*>(&b[224])), "KTXorientation");
+    EXPECT_EQ(u64(b, 64), 0u); // no supercompression global data
+    EXPECT_EQ(u64(b, 72), 0u);
+    // The DFD of BC1 as the Khronos Data Format Specification gives it.
+    const uint32_t dfd[11] = { 44, 0, 2 | 40u << 16, 128 | 1u << 8 | 1u << 16, 3 | 3u << 8, 8,
+                               0,  63u << 16, 0, 0, 0xFFFFFFFFu };
+    for (int i = 0; i < 11; ++i)
+        EXPECT_EQ(u32(b, 176 + 4 * std::size_t(i)), dfd[i]) << "DFD word " << i;
+    // Levels: smallest first in the file, each 8-aligned, level 0 last.
+    uint64_t end = 268;
+    for (int l = 3; l >= 0; --l) {
+        uint64_t off = u64(b, 80 + 24 * std::size_t(l)), len = u64(b, 88 + 24 * std::size_t(l));
+        EXPECT_EQ(off % 8, 0u);
+        EXPECT_GE(off, end);
+        EXPECT_EQ(len, uint64_t(blocks[l]) * 8);
+        EXPECT_EQ(u64(b, 96 + 24 * std::size_t(l)), len);
+        EXPECT_EQ(b[off], l + 1);
+        end = off + len;
+    }
+    EXPECT_EQ(end, b.size());
+}
+
+TEST(Ktx2, DfdOfUncompressedAndSharedExponentFormats)
+{
+    // R8G8B8A8_SRGB: four 8-bit samples, alpha (15) marked linear.
+    auto d = detail::ktx2_dfd(gpu_format("rgba8-srgb"));
+    ASSERT_EQ(d.size(), 1 + 6 + 16u);
+    EXPECT_EQ(d[0], 92u);
+    EXPECT_EQ(d[3], 1 | 1u << 8 | 2u << 16); // RGBSDA, BT.709, sRGB
+    EXPECT_EQ(d[5], 4u);
+    for (uint32_t c = 0; c < 4; ++c) {
+        EXPECT_EQ(d[7 + 4 * c], (8 * c) | 7u << 16 | (c == 3 ? 0x1Fu : c) << 24);
+        EXPECT_EQ(d[9 + 4 * c], 0u);
+        EXPECT_EQ(d[10 + 4 * c], 255u);
+    }
+    // R16G16B16A16_SFLOAT: float and signed, -1.0 .. 1.0.
+    d = detail::ktx2_dfd(gpu_format("rgba16f"));
+    EXPECT_EQ(d[3] >> 16 & 0xFF, 1u); // linear
+    EXPECT_EQ(d[7], 15u << 16 | 0xC0u << 24);
+    EXPECT_EQ(d[9], 0xBF800000u);
+    EXPECT_EQ(d[10], 0x3F800000u);
+    // E5B9G9R9: six samples, exponents at bit 27 with bounds 15 .. 31.
+    d = detail::ktx2_dfd(gpu_format("rgb9e5"));
+    ASSERT_EQ(d.size(), 1 + 6 + 24u);
+    EXPECT_EQ(d[7], 0 | 8u << 16);
+    EXPECT_EQ(d[10], 8448u);
+    EXPECT_EQ(d[11], 27 | 4u << 16 | 0x20u << 24);
+    EXPECT_EQ(d[13], 15u);
+    EXPECT_EQ(d[14], 31u);
+    // ASTC 6x6: one 128-bit sample, block 6x6, 16 bytes.
+    d = detail::ktx2_dfd(gpu_format("astc-6x6-srgb"));
+    EXPECT_EQ(d[3], 162 | 1u << 8 | 2u << 16);
+    EXPECT_EQ(d[4], 5 | 5u << 8);
+    EXPECT_EQ(d[5], 16u);
+    EXPECT_EQ(d[7], 127u << 16);
+}
+
+TEST(Dds, HeadersLegacyWhereTheyCanAndDx10Otherwise)
+{
+    detail::GpuTexture t;
+    t.format = &gpu_format("bc1");
+    t.width  = 8;
+    t.height = 8;
+    t.levels = { { std::vector<uint8_t>(32, 1) },
+                 { std::vector<uint8_t>(8, 2) },
+                 { std::vector<uint8_t>(8, 3) },
+                 { std::vector<uint8_t>(8, 4) } };
+    auto b = detail::dds_bytes(t);
+    EXPECT_EQ(u32(b, 0), 0x20534444u); // "DDS "
+    EXPECT_EQ(u32(b, 4), 124u);
+    EXPECT_EQ(u32(b, 8), 0x1u | 0x2 | 0x4 | 0x1000 | 0x20000 | 0x80000);
+    EXPECT_EQ(u32(b, 12), 8u);
+    EXPECT_EQ(u32(b, 16), 8u);
+    EXPECT_EQ(u32(b, 20), 32u); // level 0's bytes
+    EXPECT_EQ(u32(b, 28), 4u);  // MIP levels
+    EXPECT_EQ(u32(b, 76), 32u);
+    EXPECT_EQ(u32(b, 80), 0x4u);
+    EXPECT_EQ(u32(b, 84), 0x31545844u); // "DXT1"
+    EXPECT_EQ(u32(b, 108), 0x1000u | 0x8 | 0x400000);
+    EXPECT_EQ(b.size(), 128u + 32 + 3 * 8);
+    EXPECT_EQ(b[128 + 32], 2);
+    // sRGB BC1 needs the DX10 header; a cube map lists its six faces.
+    t.format = &gpu_format("bc1-srgb");
+    t.faces  = 6;
+    for (auto& level : t.levels)
+        level.resize(6, level[0]);
+    b = detail::dds_bytes(t);
+    EXPECT_EQ(u32(b, 84), 0x30315844u); // "DX10"
+    EXPECT_EQ(u32(b, 112), 0x200u | 0xFC00u);
+    EXPECT_EQ(u32(b, 128), 72u); // DXGI_FORMAT_BC1_UNORM_SRGB
+    EXPECT_EQ(u32(b, 132), 3u);  // TEXTURE2D
+    EXPECT_EQ(u32(b, 136), 4u);  // TEXTURECUBE
+    EXPECT_EQ(u32(b, 140), 1u);
+    EXPECT_EQ(b.size(), 148u + 6 * (32 + 3 * 8));
+    // Face 1 starts after face 0's whole chain.
+    EXPECT_EQ(b[148 + 32 + 3 * 8], 1);
+    t.format = &gpu_format("astc-4x4");
+    EXPECT_THROW(detail::dds_bytes(t), Error);
+}
+
+TEST(Dds, OpenImageIOReadsEveryLevelAsTexkitDecodesIt)
+{
+    TempDir dir;
+    const Image img = photo_like(40, 24);
+    for (const char* name : { "bc1", "bc3", "bc4", "bc5", "rgba8", "r8" }) {
+        const GpuFormat& f = gpu_format(name);
+        std::vector<std::vector<Image>> levels;
+        for (auto s : { std::pair{ 40, 24 }, { 20, 12 }, { 10, 6 }, { 5, 3 }, { 2, 1 }, { 1, 1 } }) {
+            Image l = photo_like(s.first, s.second);
+            levels.push_back({ l });
+        }
+        const std::string path = dir.file(std::string(name) + ".dds");
+        WriteOptions o;
+        o.gpu_format = name;
+        write_gpu_texture(path, levels, o);
+        auto in = OIIO::ImageInput::open(path);
+        ASSERT_TRUE(in) << name << ": " << OIIO::geterror();
+        for (std::size_t l = 0; l < levels.size(); ++l) {
+            ASSERT_TRUE(in->seek_subimage(0, int(l))) << name << " level " << l;
+            const OIIO::ImageSpec& spec = in->spec();
+            const Image& src            = levels[l][0];
+            ASSERT_EQ(spec.width, src.width);
+            ASSERT_EQ(spec.height, src.height);
+            std::vector<float> oiio(std::size_t(spec.width) * spec.height * spec.nchannels);
+            ASSERT_TRUE(in->read_image(0, int(l), 0, spec.nchannels, OIIO::TypeDesc::FLOAT,
+                                       oiio.data()));
+            // texkit's view of the same file's blocks. OpenImageIO 2.4
+            // decodes BC1-BC3 with its own copy of squish, whose
+            // interpolated colours differ from the exact thirds by up to
+            // 1.33 code values (the D3D specification allows that).
+            auto blocks = encode_gpu_level(src, f, GpuQuality::normal);
+            std::vector<float> mine(std::size_t(src.width) * src.height * 4);
+            if (f.codec == GpuCodec::raw)
+                unpack_texels(f, blocks.data(), mine.size() / 4, mine.data());
+            else
+                mine = decode_level(f, blocks, src.width, src.height);
+            const int comps = f.components == 4 ? 4 : f.components;
+            for (std::size_t i = 0; i < mine.size() / 4; ++i)
+                for (int k = 0; k < comps && k < spec.nchannels; ++k)
+                    ASSERT_NEAR(oiio[i * std::size_t(spec.nchannels) + std::size_t(k)],
+                                mine[4 * i + std::size_t(k)], 2.0 / 255 + 1e-6)
+                        << name << " level " << l << " texel " << i << " component " << k;
+        }
+    }
+}
