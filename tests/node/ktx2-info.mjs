@@ -1,5 +1,5 @@
 // Reads a KTX2 file with ktx-parse (an independent reader) and prints what
-// it holds as JSON, for the CLI tests:
+// it holds, a "name value" line each, for the CLI tests:
 //   node ktx2-info.mjs FILE              header, levels, DFD, key/values
 //   node ktx2-info.mjs FILE L F OUT      also writes level L, face F's bytes to OUT
 // "rewritten" says whether ktx-parse's own writer gives back the same bytes.
@@ -14,21 +14,23 @@ const keys = {};
 for (const [k, v] of Object.entries(c.keyValue))
   keys[k] = typeof v === 'string' ? v : new TextDecoder().decode(v).replace(/\0$/, '');
 const rewritten = Buffer.from(write(c, { keepWriter: true })).equals(Buffer.from(bytes));
-console.log(JSON.stringify({
+// One "name value" line each, for grep in the shell tests.
+const lines = {
   vkFormat: c.vkFormat, typeSize: c.typeSize,
   width: c.pixelWidth, height: c.pixelHeight, depth: c.pixelDepth,
-  layers: c.layerCount, faces: c.faceCount, levelCount: c.levels.length,
+  layers: c.layerCount, faces: c.faceCount, levels: c.levels.length,
   supercompression: c.supercompressionScheme,
-  levelBytes: c.levels.map((l) => l.levelData.byteLength),
+  levelBytes: c.levels.map((l) => l.levelData.byteLength).join(','),
   colorModel: dfd.colorModel, colorPrimaries: dfd.colorPrimaries,
   transferFunction: dfd.transferFunction, flags: dfd.flags,
-  texelBlockDimension: dfd.texelBlockDimension, bytesPlane: dfd.bytesPlane,
-  samples: dfd.samples.map((s) => ({
-    bitOffset: s.bitOffset, bitLength: s.bitLength, channelType: s.channelType,
-    lower: s.sampleLower, upper: s.sampleUpper,
-  })),
-  keys, rewritten,
-}));
+  texelBlockDimension: dfd.texelBlockDimension.join(','),
+  bytesPlane0: dfd.bytesPlane[0],
+  samples: dfd.samples.map((s) =>
+    [s.bitOffset, s.bitLength, s.channelType, s.sampleLower, s.sampleUpper].join(':')).join(' '),
+  rewritten,
+};
+for (const [k, v] of Object.entries(keys)) lines[k] = v;
+for (const [k, v] of Object.entries(lines)) console.log(`${k} ${v}`);
 if (out) {
   const data = c.levels[Number(level)].levelData;
   const n = data.byteLength / c.faceCount;

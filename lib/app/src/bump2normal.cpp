@@ -1,5 +1,7 @@
 #include "texkit/app/bump2normal.h"
 
+#include "texkit/io/gpu.h"
+
 #include <cmath>
 
 #include "texkit/algo/pyramid.h"
@@ -37,7 +39,11 @@ void make_normal_map(const std::string& input, const std::string& output,
 
     WriteOptions wo = job.write;
     wo.colorspace   = "data";
-    wo.progress     = part(job.progress, 0.5, 1);
+    wo.normal_map   = !job.slopes;
+    if (job.slopes && is_gpu_container(output, wo.format))
+        throw usage_error("--slopes writes six float channels, more than a GPU format holds; "
+                          "write an .exr");
+    wo.progress = part(job.progress, 0.5, 1);
     if (wo.data_format == DataFormat::unknown)
         wo.data_format = src.source_format;
     // The wrap the map was made with goes with it (mkmip takes it as its

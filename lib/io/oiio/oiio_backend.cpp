@@ -124,6 +124,10 @@ public:
                 h_.attributes[name] = p.get_string();
         }
         h_.format_name = in_->format_name();
+        // OpenImageIO hands a DDS cube map over as a vertical strip of its
+        // six faces in the GPU's order and frame: texkit's gl vstrip.
+        if (h_.format_name == "dds" && spec.find_attribute("dds:CubeMapSides"))
+            h_.attributes["texkit:convention"] = "gl";
     }
     const codec::Header& header() const override { return h_; }
     void read(float* dst) override

@@ -71,7 +71,8 @@ TEST(GpuFormat, PackedFloatsMatchTheirSpecifications)
     uint8_t b[4];
     float in[4] = { 1.0f, 0.5f, 2.0f, 1.0f }, out[4];
     pack_texels(f, in, 1, b);
-    uint32_t v = uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24;
+    uint32_t v =
+        uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24;
     // 11-bit: exponent 15 for 1.0, 14 for 0.5; 10-bit: 16 for 2.0.
     EXPECT_EQ(v & 2047u, 15u << 6);
     EXPECT_EQ((v >> 11) & 2047u, 14u << 6);
@@ -89,7 +90,7 @@ TEST(GpuFormat, PackedFloatsMatchTheirSpecifications)
     EXPECT_EQ(out[2], 64512.0f); // 10-bit: (2 - 2^-5) 2^15
 
     const GpuFormat& e = gpu_format("rgb9e5");
-    float ones[4] = { 1.0f, 1.0f, 1.0f, 1.0f };
+    float ones[4]      = { 1.0f, 1.0f, 1.0f, 1.0f };
     pack_texels(e, ones, 1, b);
     v = uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24;
     // EXT_texture_shared_exponent: 1.0 has shared exponent 16, mantissas 256.
@@ -113,7 +114,7 @@ TEST(GpuFormat, PackedFloatsMatchTheirSpecifications)
 TEST(GpuFormat, Unorm8RoundsAndClamps)
 {
     const GpuFormat& f = gpu_format("rgba8");
-    float in[8] = { 0.0f, 1.0f, 0.5f, 2.0f, -1.0f, 127.4f / 255, 127.6f / 255, NAN };
+    float in[8]        = { 0.0f, 1.0f, 0.5f, 2.0f, -1.0f, 127.4f / 255, 127.6f / 255, NAN };
     uint8_t b[8];
     pack_texels(f, in, 2, b);
     const uint8_t want[8] = { 0, 255, 128, 255, 0, 127, 128, 0 };
@@ -125,7 +126,7 @@ TEST(GpuFormat, TexelsFollowTheChannelsAndTheTransfer)
 {
     Image grey(1, 1, 1);
     grey.pixels[0] = 0.5f;
-    auto t = gpu_texels(grey, gpu_format("rgba8"));
+    auto t         = gpu_texels(grey, gpu_format("rgba8"));
     EXPECT_EQ(t[0], 0.5f);
     EXPECT_EQ(t[1], 0.5f);
     EXPECT_EQ(t[2], 0.5f);
@@ -150,10 +151,10 @@ TEST(GpuFormat, Bc1AndBc4BlocksDecodeAsTheSpecificationSays)
     const uint8_t bc1[8] = { 0x00, 0xF8, 0x1F, 0x00, 0xE4, 0x00, 0x00, 0x00 };
     float px[64];
     decode_bc_block(gpu_format("bc1"), bc1, px);
-    EXPECT_EQ(px[0], 1.0f);                       // c0 red
-    EXPECT_EQ(px[4 + 2], 1.0f);                   // c1 blue
-    EXPECT_NEAR(px[8 + 0], 2.0f / 3.0f, 1e-6);    // 2/3 c0 + 1/3 c1
-    EXPECT_NEAR(px[12 + 2], 2.0f / 3.0f, 1e-6);   // 1/3 c0 + 2/3 c1
+    EXPECT_EQ(px[0], 1.0f);                     // c0 red
+    EXPECT_EQ(px[4 + 2], 1.0f);                 // c1 blue
+    EXPECT_NEAR(px[8 + 0], 2.0f / 3.0f, 1e-6);  // 2/3 c0 + 1/3 c1
+    EXPECT_NEAR(px[12 + 2], 2.0f / 3.0f, 1e-6); // 1/3 c0 + 2/3 c1
     EXPECT_EQ(px[60], 1.0f);
     // c0 <= c1: three colours and black.
     const uint8_t bc1b[8] = { 0x1F, 0x00, 0x00, 0xF8, 0xC0, 0x00, 0x00, 0x00 };

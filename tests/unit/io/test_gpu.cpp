@@ -44,7 +44,7 @@ std::vector<float> decode_level(const GpuFormat& f, const std::vector<uint8_t>& 
 // PSNR of the decoded components against the stored texels.
 double psnr(const std::vector<float>& a, const std::vector<float>& b, int components)
 {
-    double se = 0;
+    double se     = 0;
     std::size_t n = 0;
     for (std::size_t i = 0; i < a.size(); i += 4)
         for (int k = 0; k < components; ++k, ++n)
@@ -56,15 +56,15 @@ double psnr(const std::vector<float>& a, const std::vector<float>& b, int compon
 // A smooth colour field with some grain, like a photo's texture.
 Image photo_like(int w, int h)
 {
-    Image img  = texkit_test::random_image(w, h, 4, 3);
+    Image img = texkit_test::random_image(w, h, 4, 3);
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             float* p = img.at(x, y);
             float u = float(x) / float(w), v = float(y) / float(h);
-            p[0]     = 0.5f + 0.4f * std::sin(6 * u) * std::cos(4 * v) + 0.04f * (p[0] - 0.5f);
-            p[1]     = 0.5f + 0.3f * std::cos(5 * u + 2 * v) + 0.04f * (p[1] - 0.5f);
-            p[2]     = 0.4f + 0.3f * u * v + 0.04f * (p[2] - 0.5f);
-            p[3]     = 0.2f + 0.6f * v;
+            p[0] = 0.5f + 0.4f * std::sin(6 * u) * std::cos(4 * v) + 0.04f * (p[0] - 0.5f);
+            p[1] = 0.5f + 0.3f * std::cos(5 * u + 2 * v) + 0.04f * (p[1] - 0.5f);
+            p[2] = 0.4f + 0.3f * u * v + 0.04f * (p[2] - 0.5f);
+            p[3] = 0.2f + 0.6f * v;
         }
     return img;
 }
@@ -148,7 +148,8 @@ TEST(GpuEncode, PhotoLikeTexturesStayAbovePsnrFloors)
 TEST(GpuEncode, SameBytesForAnyThreadCount)
 {
     const Image img = photo_like(70, 45); // partial blocks on both edges
-    for (const char* name : { "bc1-srgb", "bc3", "bc5", "astc-6x6", "astc-5x4-hdr", "rgb9e5" }) {
+    for (const char* name :
+         { "bc1-srgb", "bc3", "bc5", "astc-6x6", "astc-5x4-hdr", "rgb9e5" }) {
         set_threads(1);
         auto one = encode_gpu_level(img, gpu_format(name), GpuQuality::fast);
         set_threads(2);
@@ -162,7 +163,8 @@ TEST(GpuEncode, DefaultsFollowWhatTheImageHolds)
 {
     WriteOptions o;
     Image colour = photo_like(8, 8);
-    for (float* p = colour.pixels.data(); p < colour.pixels.data() + colour.pixels.size(); p += 4)
+    for (float* p = colour.pixels.data(); p < colour.pixels.data() + colour.pixels.size();
+         p += 4)
         p[3] = 1.0f;
     colour.source_format = DataFormat::uint8;
     EXPECT_EQ(choose_gpu_format(colour, o).name, "bc1-srgb");
@@ -194,15 +196,16 @@ TEST(Ktx2, HeaderLevelIndexAndDfdFieldByField)
 {
     // 13x7 BC1 with four levels (13x7, 6x3, 3x1, 1x1): 4x2, 2x1, 1x1, 1x1 blocks.
     detail::GpuTexture t;
-    t.format = &gpu_format("bc1");
-    t.width  = 13;
-    t.height = 7;
-    t.faces  = 1;
+    t.format            = &gpu_format("bc1");
+    t.width             = 13;
+    t.height            = 7;
+    t.faces             = 1;
     const int blocks[4] = { 8, 2, 1, 1 };
     for (int l = 0; l < 4; ++l)
-        t.levels.push_back({ std::vector<uint8_t>(std::size_t(blocks[l]) * 8, uint8_t(l + 1)) });
-    t.keys = { { "KTXwriter", "texkit" }, { "KTXorientation", "rd" } };
-    const auto b = detail::ktx2_bytes(t);
+        t.levels.push_back(
+            { std::vector<uint8_t>(std::size_t(blocks[l]) * 8, uint8_t(l + 1)) });
+    t.keys               = { { "KTXwriter", "texkit" }, { "KTXorientation", "rd" } };
+    const auto b         = detail::ktx2_bytes(t);
     const uint8_t id[12] = { 0xAB, 'K', 'T', 'X', ' ', '2', '0', 0xBB, '\r', '\n', 0x1A, '\n' };
     ASSERT_EQ(std::memcmp(b.data(), id, 12), 0);
     EXPECT_EQ(u32(b, 12), 131u); // VK_FORMAT_BC1_RGB_UNORM_BLOCK
@@ -226,8 +229,10 @@ TEST(Ktx2, HeaderLevelIndexAndDfdFieldByField)
     EXPECT_EQ(u64(b, 64), 0u); // no supercompression global data
     EXPECT_EQ(u64(b, 72), 0u);
     // The DFD of BC1 as the Khronos Data Format Specification gives it.
-    const uint32_t dfd[11] = { 44, 0, 2 | 40u << 16, 128 | 1u << 8 | 1u << 16, 3 | 3u << 8, 8,
-                               0,  63u << 16, 0, 0, 0xFFFFFFFFu };
+    const uint32_t dfd[11] = {
+        44, 0, 2 | 40u << 16, 128 | 1u << 8 | 1u << 16, 3 | 3u << 8, 8, 0, 63u << 16,
+        0,  0, 0xFFFFFFFFu
+    };
     for (int i = 0; i < 11; ++i)
         EXPECT_EQ(u32(b, 176 + 4 * std::size_t(i)), dfd[i]) << "DFD word " << i;
     // Levels: smallest first in the file, each 8-aligned, level 0 last.
@@ -289,7 +294,7 @@ TEST(Dds, HeadersLegacyWhereTheyCanAndDx10Otherwise)
                  { std::vector<uint8_t>(8, 2) },
                  { std::vector<uint8_t>(8, 3) },
                  { std::vector<uint8_t>(8, 4) } };
-    auto b = detail::dds_bytes(t);
+    auto b   = detail::dds_bytes(t);
     EXPECT_EQ(u32(b, 0), 0x20534444u); // "DDS "
     EXPECT_EQ(u32(b, 4), 124u);
     EXPECT_EQ(u32(b, 8), 0x1u | 0x2 | 0x4 | 0x1000 | 0x20000 | 0x80000);
@@ -329,7 +334,8 @@ TEST(Dds, OpenImageIOReadsEveryLevelAsTexkitDecodesIt)
     for (const char* name : { "bc1", "bc3", "bc4", "bc5", "rgba8", "r8" }) {
         const GpuFormat& f = gpu_format(name);
         std::vector<std::vector<Image>> levels;
-        for (auto s : { std::pair{ 40, 24 }, { 20, 12 }, { 10, 6 }, { 5, 3 }, { 2, 1 }, { 1, 1 } }) {
+        for (auto s :
+             { std::pair { 40, 24 }, { 20, 12 }, { 10, 6 }, { 5, 3 }, { 2, 1 }, { 1, 1 } }) {
             Image l = photo_like(s.first, s.second);
             levels.push_back({ l });
         }

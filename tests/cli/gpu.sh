@@ -1,0 +1,167 @@
+#!/bin/sh
+# KTX2 and DDS from every tool, read back by independent readers: ktx-parse
+# (npm, tests/node) for KTX2, OpenImageIO's DDS reader for DDS; the cube
+# faces against the OpenGL specification's table; ASTC against the astcenc
+# command at the same settings.
+. "$(dirname "$0")/lib.sh"
+B="$TEXKIT_BIN"
+NODE_DIR="$TEXKIT_SOURCE/tests/node"
+
+# ktx2 FILE [LEVEL FACE OUT]: what ktx-parse reads, a "name value" line each.
+ktx2() {
+    node "$NODE_DIR/ktx2-info.mjs" "$@" >"$CAP/ktx2" 2>"$CAP/ktx2err" || {
+        fail "ktx-parse cannot read $1: $(cat "$CAP/ktx2err")"
+        return 1
+    }
+}
+# ktx2_is NAME VALUE: a line of the last ktx2 call.
+ktx2_is() {
+    assertEquals "$1" "$2" "$(sed -n "s/^$1 //p" "$CAP/ktx2")"
+}
+
+oneTimeSetUp() {
+    [ -d "$NODE_DIR/node_modules/ktx-parse" ] \
+        || { echo "tests/node has no ktx-parse: run scripts/install-deps.sh" >&2; exit 1; }
+}
+
+test_mkmip_writes_the_whole_chain_both_ways() {
+    make_color_png in.png 64 32
+    run "$B/mkmip" in.png -o t.ktx2 -v
+    assert_rc 0 "mkmip .ktx2"
+    assert_stderr_contains "bc1-srgb (colour without alpha: sRGB BC1)"
+    ktx2 t.ktx2 || return
+    ktx2_is vkFormat 132
+    ktx2_is width 64
+    ktx2_is height 32
+    ktx2_is faces 1
+    ktx2_is levels 7
+    ktx2_is levelBytes 1024,256,64,16,8,8,8
+    ktx2_is transferFunction 2
+    ktx2_is KTXorientation rd
+    ktx2_is KTXwriter "texkit $("$B/mkmip" --version | sed -n '1s/.* //p')"
+    # ktx-parse's own writer gives back the very bytes: layout, alignment
+    # and padding as the specification has them.
+    ktx2_is rewritten true
+    # DDS: linear BC1 has the legacy header OpenImageIO 2.4 reads (its
+    # reader takes DX10 headers for BC4, BC5, BC6H and BC7 only).
+    run "$B/mkmip" in.png --gpu-format bc1 -o t.dds
+    assert_rc 0 "mkmip .dds"
+    info=$(iinfo -v t.dds 2>&1)
+    assertContains "OIIO reads the DDS: $info" "$info" "64x32 32x16 16x8 8x4 4x2 2x1 1x1"
+    assertContains "$info" "DXT1"
+    # The same job's KTX2 and DDS hold the same blocks.
+    run "$B/mkmip" in.png --gpu-format bc1 -o t1.ktx2
+    ktx2 t1.ktx2 0 0 level0.bin || return
+    tail -c +129 t.dds | head -c 1024 >dds0.bin
+    assertTrue "level 0 blocks equal" "cmp -s level0.bin dds0.bin"
+}
+
+test_srgb_transfer_exactly_for_srgb_formats() {
+    make_color_png in.png 16 16
+    for f in rgba8 rgba8-srgb bc1 bc1-srgb bc3 bc3-srgb astc-4x4 astc-4x4-srgb rgba16f r11g11b10f; do
+        run "$B/mkmip" in.png --gpu-format "$f" -o "$f.ktx2"
+        assert_rc 0 "$f"
+        ktx2 "$f.ktx2" || return
+        case $f in
+        *-srgb) ktx2_is transferFunction 2 ;;
+        *) ktx2_is transferFunction 1 ;;
+        esac
+        ktx2_is rewritten true
+    done
+}
+
+test_every_tool_writes_ktx2_and_dds() {
+    make_latlong ll.exr 64
+    make_color_png h.png 32 32
+    run "$B/bump2normal" h.png -o n.ktx2 -v
+    assert_rc 0 "bump2normal"
+    assert_stderr_contains "bc5 (a normal map"
+    ktx2 n.ktx2 && ktx2_is vkFormat 141
+    run "$B/bump2normal" h.png -o n.dds
+    assertContains "$(iinfo n.dds 2>&1)" "2 channel"
+    run "$B/latlong2cube" ll.exr --size 16 -o c.ktx2
+    assert_rc 0 "latlong2cube"
+    ktx2 c.ktx2 && ktx2_is faces 6 && ktx2_is vkFormat 97 # float input: rgba16f
+    run "$B/latlong2cube" ll.exr --size 16 --gpu-format bc1 -o c.dds
+    assert_rc 0 "latlong2cube .dds"
+    assertContains "$(iinfo -v c.dds 2>&1)" "dds:CubeMapSides"
+    run "$B/diffuse-convolve" ll.exr --mips --layout vstrip --size 16 -o s.ktx2
+    assert_rc 0 "diffuse-convolve --mips"
+    ktx2 s.ktx2 && ktx2_is faces 6 && ktx2_is levels 5 && ktx2_is width 16
+    run "$B/diffuse-convolve" ll.exr --layout vstrip --size 8 -o irr.dds
+    assert_rc 0 "diffuse-convolve irradiance cube"
+    run "$B/diffuse-convolve" ll.exr --width 32 -o irr.ktx2
+    ktx2 irr.ktx2 && ktx2_is faces 1 && ktx2_is width 32
+    run "$B/texfilter" h.png --size 32x32 -o f.ktx2
+    assert_rc 0 "texfilter"
+    ktx2 f.ktx2 && ktx2_is faces 1
+    # Writing to a pipe: the same bytes as the file.
+    run "$B/mkmip" h.png --format ktx2 -o -
+    assert_rc 0 "mkmip to stdout"
+    "$B/mkmip" h.png -o h.ktx2
+    assertTrue "stdout holds the file's bytes" "cmp -s '$(stdout_file)' h.ktx2"
+}
+
+test_cube_faces_are_the_gpus_in_order_and_frame() {
+    # A lat-long whose texels are their own directions, made by the test;
+    # every face texel must be the direction OpenGL's table gives it.
+    node "$NODE_DIR/cube-directions.mjs" latlong dir.pfm 256
+    for conv in gl openexr; do
+        run "$B/latlong2cube" dir.pfm --colorspace linear --convention "$conv" --size 16 \
+            --gpu-format rgba32f -o "c_$conv.ktx2"
+        assert_rc 0 "latlong2cube --convention $conv"
+        for f in 0 1 2 3 4 5; do
+            ktx2 "c_$conv.ktx2" 0 $f face.bin || return
+            e=$(node "$NODE_DIR/cube-directions.mjs" check face.bin $f 16)
+            # A swapped or flipped face is off by about 1.
+            assertTrue "$conv face $f: largest error $e" "awk 'BEGIN { exit !($e < 0.02) }'"
+        done
+    done
+    # A DDS cube reads back (OpenImageIO gives a gl vstrip; texkit takes
+    # its frame from the file): the lat-long's own directions again.
+    run "$B/latlong2cube" dir.pfm --colorspace linear --size 32 --gpu-format rgba8 -o c8.dds
+    run "$B/cube2latlong" c8.dds --colorspace linear --width 128 -o back.exr
+    assert_rc 0 "cube2latlong of a DDS cube"
+    oiiotool -i:ch=R,G,B dir.pfm --iscolorspace linear --resize 128x64 -o ref.exr
+    e=$(oiiotool back.exr --ch R,G,B ref.exr --diff 2>&1 | sed -n 's/^ *Mean error = *//p')
+    assertTrue "DDS cube back to a lat-long: mean error $e" "awk 'BEGIN { exit !($e < 0.005) }'"
+    # DDS: the same faces, each after the one before.
+    run "$B/latlong2cube" dir.pfm --colorspace linear --convention gl --size 16 \
+        --gpu-format rgba32f -o c.dds
+    ktx2 c_gl.ktx2 0 3 face3.bin || return
+    tail -c +$((149 + 3 * 4096)) c.dds | head -c 4096 >dds3.bin
+    assertTrue "DDS face -Y equals KTX2's" "cmp -s face3.bin dds3.bin"
+}
+
+test_astc_equals_the_astcenc_command() {
+    have astcenc || fail "astcenc missing: run scripts/install-deps.sh"
+    oiiotool --pattern noise:type=uniform:min=0:max=1 40x24 3 -d uint8 --addc 0 -o in.png
+    for size in 4x4 6x6 12x12; do
+        run "$B/mkmip" in.png --gpu-format "astc-$size-srgb" --quality normal -o a.ktx2
+        assert_rc 0 "astc-$size-srgb"
+        ktx2 a.ktx2 0 0 mine.bin || return
+        astcenc -cs in.png ref.astc "$size" -medium -silent >/dev/null
+        tail -c +17 ref.astc >ref.bin # after the 16-byte .astc header
+        assertTrue "astc $size: same blocks as astcenc -cs -medium" "cmp -s mine.bin ref.bin"
+    done
+}
+
+test_what_a_container_or_format_cannot_hold_is_a_usage_error() {
+    make_color_png in.png 16 16
+    make_color_exr h.exr 16 16
+    refused_untouched mkmip "$B/mkmip" in.png --gpu-format astc-6x6 -o a.dds
+    assert_stderr_contains "DDS cannot hold astc-6x6"
+    refused_untouched mkmip "$B/mkmip" in.png --gpu-format bc9 -o a.ktx2
+    assert_stderr_contains "bc1 bc1-srgb"
+    refused_untouched mkmip "$B/mkmip" in.png --gpu-format bc1 -o a.exr
+    assert_stderr_contains "--gpu-format is for .ktx2 and .dds"
+    refused_untouched bump2normal "$B/bump2normal" h.exr --gpu-format rgba16f -o n.ktx2
+    assert_stderr_contains "cannot hold a normal map"
+    refused_untouched bump2normal "$B/bump2normal" h.exr --slopes -o s.ktx2
+    refused_untouched mkmip "$B/mkmip" h.exr --normal-map --gpu-format bc1-srgb -o n.ktx2
+    refused_untouched mksat "$B/mksat" in.png -o s.ktx2
+    refused_untouched mkmip "$B/mkmip" in.png --layout williams -o w.ktx2
+    refused_untouched mkmip "$B/mkmip" in.png --quality great -o w.ktx2
+}
+
+run_shunit2
