@@ -20,8 +20,9 @@ target_include_directories(texkit_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                            ${PROJECT_SOURCE_DIR}/lib/io/src)
 # zlib: an independent decoder for texkit's ZIP chunks.
 find_package(ZLIB REQUIRED)
+# libsquish: the peer texkit's BC1 encoder is held against.
 target_link_libraries(texkit_unit_tests PRIVATE texkit_app OpenEXR::OpenEXR
-  OpenImageIO::OpenImageIO ZLIB::ZLIB GTest::gtest GTest::gtest_main)
+  OpenImageIO::OpenImageIO ZLIB::ZLIB ${SQUISH_LIBRARY} GTest::gtest GTest::gtest_main)
 add_dependencies(texkit_unit_tests texkit-oiio)
 gtest_discover_tests(texkit_unit_tests
   PROPERTIES LABELS unit ENVIRONMENT "LC_ALL=C"

@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "texkit/core/error.h"
+#include "texkit/core/parallel.h"
 
 namespace texkit {
 
@@ -219,33 +220,38 @@ uint64_t gpu_level_bytes(const GpuFormat& f, int width, int height)
            * uint64_t(f.block_bytes);
 }
 
-std::vector<float> gpu_texels(const Image& img, const GpuFormat& f)
+LargeVector<float> gpu_texels(const Image& img, const GpuFormat& f)
 {
     if (img.channels < 1 || img.channels > 4)
         throw Error("", "a GPU format holds 1 to 4 channels; this image has "
                             + std::to_string(img.channels));
     const std::size_t n = img.pixel_count();
-    std::vector<float> out(n * 4);
+    LargeVector<float> out(n * 4); // every value written below
     const int ch          = img.channels;
     const bool grey_alpha = ch == 2 && img.alpha_channel == 1 && f.components >= 3;
-    for (std::size_t i = 0; i < n; ++i) {
-        const float* p = img.pixels.data() + i * std::size_t(ch);
-        float* o       = out.data() + 4 * i;
-        if (ch == 1 || grey_alpha) {
-            o[0] = p[0];
-            o[1] = f.components >= 3 ? p[0] : 0.0f;
-            o[2] = f.components >= 3 ? p[0] : 0.0f;
-            o[3] = grey_alpha ? p[1] : 1.0f;
-        } else {
-            o[0] = p[0];
-            o[1] = p[1];
-            o[2] = ch >= 3 ? p[2] : 0.0f;
-            o[3] = ch == 4 ? p[3] : 1.0f;
-        }
-        if (f.srgb)
-            for (int k = 0; k < 3; ++k)
-                o[k] = srgb_encode(o[k]);
-    }
+    parallel_for(
+        0, int64_t(n),
+        [&](int64_t b, int64_t e) {
+            for (std::size_t i = std::size_t(b); i < std::size_t(e); ++i) {
+                const float* p = img.pixels.data() + i * std::size_t(ch);
+                float* o       = out.data() + 4 * i;
+                if (ch == 1 || grey_alpha) {
+                    o[0] = p[0];
+                    o[1] = f.components >= 3 ? p[0] : 0.0f;
+                    o[2] = f.components >= 3 ? p[0] : 0.0f;
+                    o[3] = grey_alpha ? p[1] : 1.0f;
+                } else {
+                    o[0] = p[0];
+                    o[1] = p[1];
+                    o[2] = ch >= 3 ? p[2] : 0.0f;
+                    o[3] = ch == 4 ? p[3] : 1.0f;
+                }
+                if (f.srgb)
+                    for (int k = 0; k < 3; ++k)
+                        o[k] = srgb_encode(o[k]);
+            }
+        },
+        4096);
     return out;
 }
 

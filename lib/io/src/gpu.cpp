@@ -11,6 +11,7 @@
 #include <squish.h>
 
 #include "gpu_container.h"
+#include "texkit/algo/bc_encode.h"
 #include "output_file.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
@@ -56,7 +57,7 @@ bool has_alpha_below_one(const Image& img)
 
 // A block's 16 texels as RGBA8 with a mask of those inside the level
 // (libsquish leaves the others out of its fit).
-int gather_rgba8(const std::vector<float>& t, int w, int h, int bx, int by, uint8_t* rgba)
+int gather_rgba8(const LargeVector<float>& t, int w, int h, int bx, int by, uint8_t* rgba)
 {
     int mask = 0;
     for (int y = 0; y < 4; ++y)
@@ -74,35 +75,77 @@ int gather_rgba8(const std::vector<float>& t, int w, int h, int bx, int by, uint
     return mask;
 }
 
-void encode_squish(const std::vector<float>& t, int w, int h, const GpuFormat& f, GpuQuality q,
-                   uint8_t* out)
+// Squared error of a BC1 colour block against 16 RGB texels (0 to 255).
+float bc1_error(const uint8_t* block, const float* rgb)
 {
-    int flags = f.codec == GpuCodec::bc1   ? squish::kDxt1
-                : f.codec == GpuCodec::bc3 ? squish::kDxt5
-                : f.codec == GpuCodec::bc4 ? squish::kBc4
-                                           : squish::kBc5;
-    if (f.codec == GpuCodec::bc1 || f.codec == GpuCodec::bc3)
-        flags |= q == GpuQuality::fast   ? squish::kColourRangeFit
-                 : q == GpuQuality::best ? squish::kColourIterativeClusterFit
-                                         : squish::kColourClusterFit;
+    float px[64];
+    decode_bc_block(gpu_format("bc1"), block, px);
+    float e = 0;
+    for (int k = 0; k < 16; ++k)
+        for (int c = 0; c < 3; ++c) {
+            float d = px[4 * k + c] * 255.0f - rgb[3 * k + c];
+            e += d * d;
+        }
+    return e;
+}
+
+// BC1/BC3/BC4/BC5. texkit's own encoders (texkit/algo/bc_encode.h) for
+// fast and normal; best adds libsquish's iterative cluster fit for the
+// colour blocks and keeps whichever decodes closer.
+void encode_bc(const LargeVector<float>& t, int w, int h, const GpuFormat& f, GpuQuality q,
+               uint8_t* out)
+{
+    const int refinements = q == GpuQuality::fast ? 1 : q == GpuQuality::normal ? 4 : 8;
     const int bw = blocks_across(f, w), bh = blocks_down(f, h);
     parallel_for(
         0, int64_t(bw) * bh,
         [&](int64_t b, int64_t e) {
-            uint8_t rgba[64];
+            uint8_t rgba8[64];
+            float px[64], rgb[48], chan[16];
             for (int64_t i = b; i < e; ++i) {
-                int bx = int(i % bw), by = int(i / bw);
-                int mask = gather_rgba8(t, w, h, bx, by, rgba);
-                if (f.codec == GpuCodec::bc1) // opaque: libsquish makes alpha < 128 black
-                    for (int k = 3; k < 64; k += 4)
-                        rgba[k] = 255;
-                squish::CompressMasked(rgba, mask, out + i * f.block_bytes, flags);
+                const int bx = int(i % bw), by = int(i / bw);
+                const int mask = gather_rgba8(t, w, h, bx, by, rgba8);
+                for (int k = 0; k < 64; ++k)
+                    px[k] = float(rgba8[k]);
+                uint8_t* dst = out + i * f.block_bytes;
+                auto channel = [&](int c) {
+                    for (int k = 0; k < 16; ++k)
+                        chan[k] = px[4 * k + c];
+                    return chan;
+                };
+                if (f.codec == GpuCodec::bc4 || f.codec == GpuCodec::bc5) {
+                    encode_bc4_block(channel(0), refinements, dst);
+                    if (f.codec == GpuCodec::bc5)
+                        encode_bc4_block(channel(1), refinements, dst + 8);
+                    continue;
+                }
+                uint8_t* colour = f.codec == GpuCodec::bc3 ? dst + 8 : dst;
+                if (f.codec == GpuCodec::bc3)
+                    encode_bc4_block(channel(3), refinements, dst);
+                for (int k = 0; k < 16; ++k)
+                    for (int c = 0; c < 3; ++c)
+                        rgb[3 * k + c] = px[4 * k + c];
+                encode_bc1_block(rgb, refinements, colour);
+                if (q != GpuQuality::best)
+                    continue;
+                // libsquish's iterative cluster fit (opaque: alpha 255, so
+                // its BC1 never makes a texel transparent black).
+                for (int k = 3; k < 64; k += 4)
+                    rgba8[k] = 255;
+                uint8_t other[8];
+                squish::CompressMasked(rgba8, mask, other,
+                                       squish::kDxt1 | squish::kColourIterativeClusterFit);
+                if (f.codec == GpuCodec::bc3
+                    && (other[0] | other[1] << 8) <= (other[2] | other[3] << 8))
+                    continue; // a three-colour block, which BC3 cannot hold
+                if (bc1_error(other, rgb) < bc1_error(colour, rgb))
+                    std::memcpy(colour, other, 8);
             }
         },
         16);
 }
 
-void encode_astc(const std::vector<float>& t, int w, int h, const GpuFormat& f, GpuQuality q,
+void encode_astc(const LargeVector<float>& t, int w, int h, const GpuFormat& f, GpuQuality q,
                  uint8_t* out, std::size_t out_len)
 {
     astcenc_profile profile = f.hdr    ? ASTCENC_PRF_HDR
@@ -128,7 +171,7 @@ void encode_astc(const std::vector<float>& t, int w, int h, const GpuFormat& f, 
     void* slice = nullptr;
     astcenc_image img { unsigned(w), unsigned(h), 1, ASTCENC_TYPE_U8, &slice };
     if (f.hdr) {
-        f32 = t;
+        f32.assign(t.begin(), t.end());
         for (float& v : f32)
             v = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
         img.data_type = ASTCENC_TYPE_F32;
@@ -226,7 +269,7 @@ void check_gpu_container(const std::string& path, const WriteOptions& opts, cons
 std::vector<uint8_t> encode_gpu_level(const Image& level, const GpuFormat& f, GpuQuality q)
 {
     const int w = level.width, h = level.height;
-    const std::vector<float> t = gpu_texels(level, f);
+    const LargeVector<float> t = gpu_texels(level, f);
     std::vector<uint8_t> out(std::size_t(gpu_level_bytes(f, w, h)));
     switch (f.codec) {
     case GpuCodec::raw:
@@ -241,7 +284,7 @@ std::vector<uint8_t> encode_gpu_level(const Image& level, const GpuFormat& f, Gp
             16);
         break;
     case GpuCodec::astc: encode_astc(t, w, h, f, q, out.data(), out.size()); break;
-    default: encode_squish(t, w, h, f, q, out.data()); break;
+    default: encode_bc(t, w, h, f, q, out.data()); break;
     }
     return out;
 }
@@ -249,9 +292,20 @@ std::vector<uint8_t> encode_gpu_level(const Image& level, const GpuFormat& f, Gp
 void write_gpu_texture(const std::string& path, const std::vector<std::vector<Image>>& levels,
                        const WriteOptions& opts)
 {
+    std::vector<std::vector<const Image*>> ptrs(levels.size());
+    for (std::size_t l = 0; l < levels.size(); ++l)
+        for (const Image& face : levels[l])
+            ptrs[l].push_back(&face);
+    write_gpu_texture(path, ptrs, opts);
+}
+
+void write_gpu_texture(const std::string& path,
+                       const std::vector<std::vector<const Image*>>& levels,
+                       const WriteOptions& opts)
+{
     if (levels.empty() || levels[0].empty())
         throw Error(path, "nothing to write");
-    const Image& top = levels[0][0];
+    const Image& top = *levels[0][0];
     std::string why;
     const GpuFormat& f = choose_gpu_format(top, opts, &why);
     check_gpu_container(path, opts, f);
@@ -265,8 +319,8 @@ void write_gpu_texture(const std::string& path, const std::vector<std::vector<Im
     const double total = double(levels.size());
     for (std::size_t l = 0; l < levels.size(); ++l) {
         std::vector<std::vector<uint8_t>> faces;
-        for (const Image& face : levels[l])
-            faces.push_back(encode_gpu_level(face, f, opts.gpu_quality));
+        for (const Image* face : levels[l])
+            faces.push_back(encode_gpu_level(*face, f, opts.gpu_quality));
         t.levels.push_back(std::move(faces));
         report(opts.progress, 0.95 * double(l + 1) / total);
     }

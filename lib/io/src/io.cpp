@@ -742,12 +742,10 @@ void write_levels(const std::string& target, const std::string& file_path,
 void write_gpu_levels(const std::string& path, const std::vector<const Image*>& levels,
                       const WriteOptions& opts)
 {
-    std::vector<std::vector<Image>> linear(levels.size());
-    for (std::size_t l = 0; l < levels.size(); ++l) {
-        Image tmp;
-        const Image& lin = encoded(*levels[l], "linear", tmp);
-        linear[l].push_back(&lin == &tmp ? std::move(tmp) : lin);
-    }
+    std::vector<Image> converted(levels.size()); // only where not linear already
+    std::vector<std::vector<const Image*>> linear(levels.size());
+    for (std::size_t l = 0; l < levels.size(); ++l)
+        linear[l].push_back(&encoded(*levels[l], "linear", converted[l]));
     guarded(path, "write", [&] {
         write_gpu_texture(path, linear, opts);
         return 0;
@@ -882,7 +880,8 @@ TextureWriter::TextureWriter(const std::string& path,
                                                     true);
         } else {
             for (auto& s : sizes)
-                m.levels.push_back(like(proto, s.first, s.second));
+                m.levels.push_back(like_for_writing(proto, s.first,
+                                                    s.second)); // every row comes in write_band
         }
         return 0;
     });

@@ -1,12 +1,14 @@
 // GPU textures: the block encoders (libsquish, astcenc) decoded back, the
 // KTX2 and DDS headers field by field, and DDS files read back by
 // OpenImageIO's DDS reader against texkit's own decoder.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <iterator>
 
 #include <OpenImageIO/imageio.h>
+#include <squish.h>
 #include <gtest/gtest.h>
 
 #include "gpu_container.h"
@@ -42,7 +44,7 @@ std::vector<float> decode_level(const GpuFormat& f, const std::vector<uint8_t>& 
 }
 
 // PSNR of the decoded components against the stored texels.
-double psnr(const std::vector<float>& a, const std::vector<float>& b, int components)
+template <class A, class B> double psnr(const A& a, const B& b, int components)
 {
     double se     = 0;
     std::size_t n = 0;
@@ -121,9 +123,10 @@ TEST(GpuEncode, ConstantAndTwoColourBlocksComeBackExactly)
 TEST(GpuEncode, PhotoLikeTexturesStayAbovePsnrFloors)
 {
     const Image img = photo_like(128, 96);
-    // Floors 3-4 dB under what libsquish gives here (BC1 39.1, BC3 40.4,
-    // BC4 50.9, BC5 51.1 dB): they catch a broken gather, index order or
-    // alpha (an opaque BC1 with alpha under 0.5 gave 9 dB).
+    // Floors 3-5 dB under what the encoders give here at normal effort
+    // (BC1 39.1, BC3 40.4, BC4 51.8, BC5 52.1 dB): they catch a broken
+    // gather, index order or alpha (an opaque BC1 with alpha under 0.5
+    // once gave 9 dB).
     const std::pair<const char*, double> floors[] = {
         { "bc1", 36 }, { "bc3", 37 }, { "bc4", 47 }, { "bc5", 47 }
     };
@@ -143,6 +146,32 @@ TEST(GpuEncode, PhotoLikeTexturesStayAbovePsnrFloors)
         EXPECT_GE(pb + 0.05, p) << name;
         EXPECT_GE(p + 0.05, pf) << name;
     }
+    // texkit's BC1 at normal effort against libsquish's cluster fit (the
+    // encoder texkit first used) on the same texels.
+    const GpuFormat& bc1 = gpu_format("bc1");
+    const auto texels    = gpu_texels(img, bc1);
+    std::vector<uint8_t> squished(gpu_level_bytes(bc1, img.width, img.height));
+    const int bw = blocks_across(bc1, img.width);
+    for (int by = 0; by < blocks_down(bc1, img.height); ++by)
+        for (int bx = 0; bx < bw; ++bx) {
+            uint8_t rgba[64];
+            for (int t = 0; t < 16; ++t)
+                for (int k = 0; k < 4; ++k) {
+                    float v =
+                        texels[((std::size_t(4 * by + t / 4) * img.width) + 4 * bx + t % 4) * 4
+                               + k];
+                    rgba[4 * t + k] =
+                        k == 3 ? 255 : uint8_t(std::lround(std::clamp(v, 0.0f, 1.0f) * 255));
+                }
+            squish::CompressMasked(rgba, 0xFFFF, &squished[std::size_t(by * bw + bx) * 8],
+                                   squish::kDxt1 | squish::kColourClusterFit);
+        }
+    const double p_squish = psnr(decode_level(bc1, squished, img.width, img.height), texels, 3);
+    const auto mine       = encode_gpu_level(img, bc1, GpuQuality::normal);
+    const double p_mine   = psnr(decode_level(bc1, mine, img.width, img.height), texels, 3);
+    // Here both give 39.13 dB; on OpenEXR's Kerner photo texkit's is 0.8 dB
+    // better (README).
+    EXPECT_GE(p_mine, p_squish - 0.1);
 }
 
 TEST(GpuEncode, SameBytesForAnyThreadCount)

@@ -69,7 +69,7 @@ uint64_t gpu_level_bytes(const GpuFormat& f, int width, int height);
 // formats: grey); two are R,G for RG formats, grey and alpha for RGBA ones
 // when the second is alpha; a missing alpha is 1. sRGB formats get the
 // sRGB transfer on R, G, B. Throws Error when `img` has over 4 channels.
-std::vector<float> gpu_texels(const Image& img, const GpuFormat& f);
+LargeVector<float> gpu_texels(const Image& img, const GpuFormat& f);
 
 // Packs n texels (4 floats each, stored encoding) of a raw format: unorm8
 // rounds to nearest and clamps; floats round to nearest even; the packed

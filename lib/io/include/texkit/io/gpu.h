@@ -46,5 +46,9 @@ std::vector<uint8_t> encode_gpu_level(const Image& level, const GpuFormat& f, Gp
 // Atomic, like write_image; "-" writes to standard output.
 void write_gpu_texture(const std::string& path, const std::vector<std::vector<Image>>& levels,
                        const WriteOptions& opts);
+// The same from images held elsewhere.
+void write_gpu_texture(const std::string& path,
+                       const std::vector<std::vector<const Image*>>& levels,
+                       const WriteOptions& opts);
 
 } // namespace texkit
