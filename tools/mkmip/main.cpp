@@ -44,6 +44,8 @@ int main(int argc, char** argv)
                  "each level");
     app.add_flag("--variance-alpha", o.variance_alpha,
                  "With --normal-map: store Toksvig's 1 - |mean normal| in alpha");
+    app.add_flag("--nomipmap", o.nomipmap,
+                 "Level 0 alone, no smaller levels (as maketx --nomipmap)");
     app.add_flag("--envlatl", o.envlatl,
                  "The input is a lat-long environment map (the default when its envmap "
                  "attribute says so): write a \"LatLong Environment\" texture wrapped "

@@ -344,3 +344,234 @@ void encode_bc4_block(const float values[16], int refinements, uint8_t out[8])
 }
 
 } // namespace texkit
+
+namespace texkit {
+
+namespace {
+
+constexpr int bc7_weights4[16] = { 0, 4, 9, 13, 17, 21, 26, 30, 34, 38, 43, 47, 51, 55, 60, 64 };
+
+struct Bc7Ends {
+    int e[2][4]; // 8-bit endpoint values as decoded: (7-bit << 1) | p
+};
+
+// An 8-bit end from its 7 bits and p-bit.
+int bc7_value(float v, int p)
+{
+    int q = std::clamp(int(std::lround((v - p) / 2.0f)), 0, 127);
+    return q << 1 | p;
+}
+
+float bc7_assign(const float* px, const Bc7Ends& ends, uint8_t* idx)
+{
+    float pal[16][4];
+    for (int k = 0; k < 16; ++k)
+        for (int c = 0; c < 4; ++c)
+            pal[k][c] = float(((64 - bc7_weights4[k]) * ends.e[0][c]
+                               + bc7_weights4[k] * ends.e[1][c] + 32) >> 6);
+    float d[4], dd = 0;
+    for (int c = 0; c < 4; ++c) {
+        d[c] = float(ends.e[1][c] - ends.e[0][c]);
+        dd += d[c] * d[c];
+    }
+    const float scale = dd > 0 ? 15.0f / dd : 0.0f;
+    float total       = 0;
+    for (int i = 0; i < 16; ++i) {
+        const float* p = px + 4 * i;
+        float t        = 0;
+        for (int c = 0; c < 4; ++c)
+            t += (p[c] - ends.e[0][c]) * d[c];
+        // The weights are nearly even: the nearest is one of the two steps
+        // around the projection.
+        int k0 = std::clamp(int(t * scale), 0, 14);
+        float e0 = 0, e1 = 0;
+        for (int c = 0; c < 4; ++c) {
+            float a = p[c] - pal[k0][c], b = p[c] - pal[k0 + 1][c];
+            e0 += a * a, e1 += b * b;
+        }
+        const bool up = e1 < e0;
+        idx[i]        = uint8_t(k0 + up);
+        total += up ? e1 : e0;
+    }
+    return total;
+}
+
+// Quantises float ends to 7 bits and p-bits, trying the four p-bit pairs.
+float bc7_quantise(const float* px, const float e0[4], const float e1[4], Bc7Ends& out,
+                   uint8_t* idx)
+{
+    float best = 1e30f;
+    uint8_t tmp[16];
+    for (int p0 = 0; p0 < 2; ++p0)
+        for (int p1 = 0; p1 < 2; ++p1) {
+            Bc7Ends e;
+            for (int c = 0; c < 4; ++c) {
+                e.e[0][c] = bc7_value(e0[c], p0);
+                e.e[1][c] = bc7_value(e1[c], p1);
+            }
+            float err = bc7_assign(px, e, tmp);
+            if (err < best) {
+                best = err, out = e;
+                std::memcpy(idx, tmp, 16);
+            }
+        }
+    return best;
+}
+
+void put_bits(uint8_t* out, int& at, uint32_t value, int bits)
+{
+    for (int b = 0; b < bits; ++b, ++at)
+        if (value >> b & 1)
+            out[at >> 3] |= uint8_t(1 << (at & 7));
+}
+
+uint32_t get_bits(const uint8_t* in, int& at, int bits)
+{
+    uint32_t v = 0;
+    for (int b = 0; b < bits; ++b, ++at)
+        v |= uint32_t(in[at >> 3] >> (at & 7) & 1) << b;
+    return v;
+}
+
+} // namespace
+
+void encode_bc7_block(const float rgba[64], int refinements, uint8_t out[16])
+{
+    float mean[4] = {}, lo[4] = { 255, 255, 255, 255 }, hi[4] = {};
+    for (int i = 0; i < 16; ++i)
+        for (int c = 0; c < 4; ++c) {
+            float v = rgba[4 * i + c];
+            mean[c] += v / 16.0f;
+            lo[c] = std::min(lo[c], v);
+            hi[c] = std::max(hi[c], v);
+        }
+    // Principal axis in RGBA (power iteration on the covariance).
+    float cov[4][4] = {};
+    for (int i = 0; i < 16; ++i)
+        for (int a = 0; a < 4; ++a)
+            for (int b = 0; b < 4; ++b)
+                cov[a][b] += (rgba[4 * i + a] - mean[a]) * (rgba[4 * i + b] - mean[b]);
+    float axis[4];
+    for (int c = 0; c < 4; ++c)
+        axis[c] = hi[c] - lo[c];
+    for (int it = 0; it < 8; ++it) {
+        float n[4] = {}, m = 0;
+        for (int a = 0; a < 4; ++a) {
+            for (int b = 0; b < 4; ++b)
+                n[a] += cov[a][b] * axis[b];
+            m = std::max(m, std::abs(n[a]));
+        }
+        if (m <= 0)
+            break;
+        for (int c = 0; c < 4; ++c)
+            axis[c] = n[c] / m;
+    }
+    float l2 = 0;
+    for (float a : axis)
+        l2 += a * a;
+    float tmin = 0, tmax = 0;
+    if (l2 > 0) {
+        tmin = 1e30f, tmax = -1e30f;
+        for (int i = 0; i < 16; ++i) {
+            float t = 0;
+            for (int c = 0; c < 4; ++c)
+                t += (rgba[4 * i + c] - mean[c]) * axis[c];
+            tmin = std::min(tmin, t / l2), tmax = std::max(tmax, t / l2);
+        }
+    }
+    float e0[4], e1[4];
+    for (int c = 0; c < 4; ++c) {
+        e0[c] = mean[c] + tmin * axis[c];
+        e1[c] = mean[c] + tmax * axis[c];
+    }
+    Bc7Ends best;
+    uint8_t best_idx[16], idx[16];
+    float best_err = bc7_quantise(rgba, e0, e1, best, best_idx);
+    std::memcpy(idx, best_idx, 16);
+    for (int it = 0; it < (refinements + 1) / 2 && best_err > 0; ++it) {
+        // Least squares for the two ends given the texels' weights.
+        float aa = 0, ab = 0, bb = 0, av[4] = {}, bv[4] = {};
+        for (int i = 0; i < 16; ++i) {
+            float b = bc7_weights4[idx[i]] / 64.0f, a = 1 - b;
+            aa += a * a, ab += a * b, bb += b * b;
+            for (int c = 0; c < 4; ++c)
+                av[c] += a * rgba[4 * i + c], bv[c] += b * rgba[4 * i + c];
+        }
+        float det = aa * bb - ab * ab;
+        if (std::abs(det) < 1e-6f)
+            break;
+        for (int c = 0; c < 4; ++c) {
+            e0[c] = (bb * av[c] - ab * bv[c]) / det;
+            e1[c] = (aa * bv[c] - ab * av[c]) / det;
+        }
+        Bc7Ends e;
+        float err = bc7_quantise(rgba, e0, e1, e, idx);
+        if (err >= best_err)
+            break;
+        best_err = err, best = e;
+        std::memcpy(best_idx, idx, 16);
+    }
+    // Step each end's 7-bit channels by one while that lowers the error
+    // (alpha only where it varies).
+    const int channels = lo[3] == hi[3] ? 3 : 4;
+    for (int pass = 0; pass < (refinements + 1) / 2 && best_err > 0; ++pass) {
+        bool better = false;
+        for (int end = 0; end < 2; ++end)
+            for (int c = 0; c < channels; ++c)
+                for (int step : { -2, 2 }) {
+                    Bc7Ends e = best;
+                    int v     = e.e[end][c] + step;
+                    if (v < 0 || v > 255)
+                        continue;
+                    e.e[end][c] = v;
+                    float err   = bc7_assign(rgba, e, idx);
+                    if (err < best_err) {
+                        best_err = err, best = e, better = true;
+                        std::memcpy(best_idx, idx, 16);
+                    }
+                }
+        if (!better)
+            break;
+    }
+    // Texel 0's index is stored in 3 bits: its top bit must be 0, else the
+    // ends swap and every index reverses.
+    if (best_idx[0] & 8) {
+        std::swap(best.e[0], best.e[1]);
+        for (uint8_t& k : best_idx)
+            k = uint8_t(15 - k);
+    }
+    std::memset(out, 0, 16);
+    int at = 0;
+    put_bits(out, at, 1u << 6, 7); // mode 6
+    for (int c = 0; c < 4; ++c)
+        for (int end = 0; end < 2; ++end)
+            put_bits(out, at, uint32_t(best.e[end][c] >> 1), 7);
+    put_bits(out, at, uint32_t(best.e[0][0] & 1), 1);
+    put_bits(out, at, uint32_t(best.e[1][0] & 1), 1);
+    for (int i = 0; i < 16; ++i)
+        put_bits(out, at, best_idx[i], i == 0 ? 3 : 4);
+}
+
+bool decode_bc7_mode6(const uint8_t block[16], uint8_t rgba[64])
+{
+    if ((block[0] & 0x7F) != 0x40)
+        return false;
+    int at = 7, e[2][4];
+    for (int c = 0; c < 4; ++c)
+        for (int end = 0; end < 2; ++end)
+            e[end][c] = int(get_bits(block, at, 7)) << 1;
+    for (int end = 0; end < 2; ++end) {
+        int p = int(get_bits(block, at, 1));
+        for (int c = 0; c < 4; ++c)
+            e[end][c] |= p;
+    }
+    for (int i = 0; i < 16; ++i) {
+        int k = int(get_bits(block, at, i == 0 ? 3 : 4));
+        for (int c = 0; c < 4; ++c)
+            rgba[4 * i + c] =
+                uint8_t(((64 - bc7_weights4[k]) * e[0][c] + bc7_weights4[k] * e[1][c] + 32) >> 6);
+    }
+    return true;
+}
+
+} // namespace texkit

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "texkit/algo/bc_encode.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
 
@@ -38,6 +39,8 @@ std::vector<GpuFormat> make_formats()
         { "bc3-srgb", C::bc3, R::none, 4, 4, 4, 16, true, false, 138, 78, 1 },
         { "bc4", C::bc4, R::none, 1, 4, 4, 8, false, false, 139, 80, 1 },
         { "bc5", C::bc5, R::none, 2, 4, 4, 16, false, false, 141, 83, 1 },
+        { "bc7", C::bc7, R::none, 4, 4, 4, 16, false, false, 145, 98, 1 },
+        { "bc7-srgb", C::bc7, R::none, 4, 4, 4, 16, true, false, 146, 99, 1 },
     };
     // ASTC: VK_FORMAT_ASTC_WxH_UNORM_BLOCK = 157 + 2i, _SRGB_ = 158 + 2i,
     // _SFLOAT_ = 1000066000 + i. No DDS reader takes ASTC, so none is
@@ -393,7 +396,15 @@ void decode_bc_block(const GpuFormat& f, const uint8_t* block, float rgba[64])
             rgba[4 * t + 3] = 1.0f;
         }
         break;
-    default: throw Error("", "texkit decodes BC1, BC3, BC4 and BC5 blocks, not " + f.name);
+    case GpuCodec::bc7: {
+        uint8_t px[64];
+        if (!decode_bc7_mode6(block, px))
+            throw Error("", "texkit decodes BC7 blocks of mode 6 only");
+        for (int i = 0; i < 64; ++i)
+            rgba[i] = px[i] / 255.0f;
+        break;
+    }
+    default: throw Error("", "texkit decodes BC1, BC3, BC4, BC5 and BC7 blocks, not " + f.name);
     }
 }
 

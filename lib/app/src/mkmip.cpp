@@ -65,6 +65,9 @@ void check_options(const std::string& output, const MipTextureOptions& opts)
                           + "' (use unorm or snorm)");
     if (!opts.levels_pattern.empty())
         output_format_name(level_file_name(opts.levels_pattern, 0), "");
+    if (opts.nomipmap && (opts.williams || !opts.levels_pattern.empty()))
+        throw usage_error("--nomipmap writes level 0 alone; it takes no --layout williams or "
+                          "--levels");
 }
 
 // What OIIO's TextureSystem and renderers look for in a texture file.
@@ -224,8 +227,8 @@ void make_mip_texture(const std::string& input, const std::string& output,
         wo.tile_height = 64;
     }
     if (opts.notes) {
-        const auto n  = mip_sizes(hdr.width, hdr.height).size();
-        std::string t = std::to_string(n) + " levels, "
+        const auto n  = opts.nomipmap ? 1 : mip_sizes(hdr.width, hdr.height).size();
+        std::string t = std::to_string(n) + (n == 1 ? " level, " : " levels, ")
                         + name_of(filter_names, opts.pyramid.filter) + " filter, wrap "
                         + name_of(wrap_names, opts.pyramid.wrap.s) + ","
                         + name_of(wrap_names, opts.pyramid.wrap.t);
@@ -263,7 +266,9 @@ void make_mip_texture(const std::string& input, const std::string& output,
                           : like(proto, 1, 1);
     set_texture_metadata(out_proto, opts);
 
-    const auto sizes = mip_sizes(hdr.width, hdr.height);
+    auto sizes = mip_sizes(hdr.width, hdr.height);
+    if (opts.nomipmap)
+        sizes.resize(1);
     TextureWriter writer(output, sizes, out_proto, wo);
     const int bh = writer.band_height();
     // Bands of 64 rows (whole tile rows): measured, 64 to 256 rows run

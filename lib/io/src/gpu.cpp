@@ -113,6 +113,10 @@ void encode_bc(const LargeVector<float>& t, int w, int h, const GpuFormat& f, Gp
                         chan[k] = px[4 * k + c];
                     return chan;
                 };
+                if (f.codec == GpuCodec::bc7) {
+                    encode_bc7_block(px, refinements, dst);
+                    continue;
+                }
                 if (f.codec == GpuCodec::bc4 || f.codec == GpuCodec::bc5) {
                     encode_bc4_block(channel(0), refinements, dst);
                     if (f.codec == GpuCodec::bc5)
@@ -247,12 +251,10 @@ const GpuFormat& choose_gpu_format(const Image& level0, const WriteOptions& opts
     } else if (data) {
         name   = level0.channels == 2 ? "bc5" : "rgba8";
         reason = "data in [0, 1], stored linear";
-    } else if (has_alpha_below_one(level0)) {
-        name   = "bc3-srgb";
-        reason = "colour with alpha: sRGB BC3";
     } else {
-        name   = "bc1-srgb";
-        reason = "colour without alpha: sRGB BC1";
+        name   = "bc7-srgb";
+        reason = has_alpha_below_one(level0) ? "colour with alpha: sRGB BC7"
+                                             : "colour: sRGB BC7 (bc1-srgb is half the size)";
     }
     if (why)
         *why = std::string(name) + " (" + reason + ")";

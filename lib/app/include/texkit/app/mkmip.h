@@ -28,6 +28,7 @@ struct MipTextureOptions {
     // clamp in t unless `wrap_given`.
     bool envlatl    = false;
     bool wrap_given = false; // pyramid.wrap was asked for, not a default
+    bool nomipmap   = false; // level 0 alone (maketx --nomipmap)
     Notes notes;             // what is made: levels, filter, wrap, kind
 };
 

@@ -1,0 +1,104 @@
+#!/bin/sh
+# GPU block compression side by side, on real files: texkit's mkmip against
+# nvcompress (nvtt 2.0.8, -nocuda) for BC1/BC3/BC5 and against astcenc for
+# BC7 and ASTC; PSNR of each file's level 0 as OpenImageIO (DDS) or astcenc
+# (ASTC) decodes it, against the source texels.
+#   sh bench/gpu.sh            (RUNS=5 for steadier medians)
+# Inputs: OpenEXR's Kerner photo (../shared) as an 8-bit sRGB 2048x1024,
+# colobot's game textures and a face of Blender's "sunset" studio HDRI
+# (Debian's colobot-common-textures and blender-data, unpacked here with
+# apt-get download when not installed).
+. "$(dirname "$0")/lib.sh"
+need nvcompress astcenc oiiotool
+M="$TEXKIT_BIN/mkmip"
+T=$BENCH_TMP
+
+# The two Debian data packages' files, installed or unpacked here.
+data_file() { # PACKAGE PATH
+    if [ -f "$2" ]; then echo "$2"; return; fi
+    if [ ! -d "$T/pkg-$1" ]; then
+        (cd "$T" && apt-get download "$1" >/dev/null 2>&1) \
+            || { echo "bench: cannot get $1 (apt-get download)" >&2; exit 1; }
+        dpkg-deb -x "$T"/"$1"_*.deb "$T/pkg-$1"
+    fi
+    echo "$T/pkg-$1$2"
+}
+KERNER="$ROOT/../shared/data/openexr-images/KernerEnvLatLong.exr"
+[ -f "$KERNER" ] || { echo "bench: $KERNER missing" >&2; exit 1; }
+oiiotool "$KERNER" --ch R,G,B --resize 2048x1024 --tocolorspace sRGB -d uint8 -o "$T/photo.png"
+cp "$(data_file colobot-common-textures /usr/share/games/colobot/textures/back01.png)" "$T/backdrop.png"
+cp "$(data_file colobot-common-textures /usr/share/games/colobot/textures/interface/intro1.png)" "$T/intro.png"
+SUNSET=$(data_file blender-data /usr/share/blender/datafiles/studiolights/world/sunset.exr)
+"$TEXKIT_BIN/latlong2cube" "$SUNSET" --size 512 -o "$T/sun_%.exr"
+oiiotool "$T/sun_+Z.exr" --ch R,G,B --clamp:min=0:max=1 --tocolorspace sRGB -d uint8 -o "$T/sky.png"
+# A normal map from the photo's luminance, for BC5.
+oiiotool "$T/photo.png" --chsum:weight=0.2126,0.7152,0.0722 -d uint8 -o "$T/height.png"
+"$TEXKIT_BIN/bump2normal" "$T/height.png" --scale 4 -o "$T/normal.png"
+
+# psnr SOURCE DECODED CHANNELS: OpenImageIO's PSNR over those channels.
+psnr() {
+    oiiotool -i:ch="$3" "$1" -i:ch="$3" "$2" --diff 2>&1 | sed -n 's/^ *Peak SNR = *//p' | awk '{ printf "%.2f", $1 }'
+}
+# level0 DDS EXR: the DDS's level 0 as OpenImageIO decodes it (an EXR keeps
+# the channels' names and values; a PNG would take two channels as grey
+# and alpha).
+level0() { oiiotool "$1" --selectmip 0 -o "$2" >/dev/null 2>&1; }
+
+echo "GPU block compression, median of $RUNS; machine: $(machine)"
+echo "texkit: mkmip --gpu-format F --colorspace linear (code values as they are, as the peers take them)"
+printf '%-9s %-10s %26s %26s %8s %8s\n' format input "texkit s / dB" "peer s / dB" speed "dB diff"
+row() { # FORMAT INPUT TK_S TK_DB PEER PEER_S PEER_DB
+    printf '%-9s %-10s %12s / %-11s %12s / %-11s %7sx %+8.2f  (%s)\n' "$1" "$2" "$3" "$4" "$6" "$7" \
+        "$(ratio "$6" "$3")" "$(awk -v a="$4" -v b="$7" 'BEGIN { print a - b }')" "$5"
+}
+
+# BC1, BC3, BC5 against nvcompress, both making the whole MIP chain.
+for job in "bc1 photo R,G,B" "bc1 sky R,G,B" "bc1 backdrop R,G,B" "bc3 intro R,G,B,A" "bc5 normal R,G"; do
+    set -- $job
+    f=$1 in=$2 ch=$3
+    measure "mkmip $f" "$M" "$T/$in.png" --colorspace linear --gpu-format "$f" -o "$T/tk.dds"
+    tk_s=$SECONDS_MEDIAN
+    level0 "$T/tk.dds" "$T/tk.exr"
+    tk_db=$(psnr "$T/$in.png" "$T/tk.exr" "$ch")
+    measure "nvcompress $f" nvcompress -"$f" -nocuda "$T/$in.png" "$T/nv.dds"
+    nv_s=$SECONDS_MEDIAN
+    level0 "$T/nv.dds" "$T/nv.exr"
+    nv_db=$(psnr "$T/$in.png" "$T/nv.exr" "$ch")
+    row "$f" "$in" "$tk_s" "$tk_db" "nvcompress -$f -nocuda, MIP chains" "$nv_s" "$nv_db"
+    eval "goal_${f}_$in='$(ratio "$nv_s" "$tk_s")x the speed, $(awk -v a="$tk_db" -v b="$nv_db" 'BEGIN { printf "%+.2f", a - b }') dB'"
+done
+
+# BC7 against ASTC 4x4 (the same 8 bits a texel) at astcenc -medium;
+# both level 0 alone (mkmip --nomipmap).
+for in in photo sky backdrop; do
+    measure "mkmip bc7" "$M" "$T/$in.png" --colorspace linear --gpu-format bc7 --nomipmap -o "$T/tk.dds"
+    tk_s=$SECONDS_MEDIAN
+    level0 "$T/tk.dds" "$T/tk.exr"
+    tk_db=$(psnr "$T/$in.png" "$T/tk.exr" R,G,B)
+    measure "astcenc 4x4" astcenc -cl "$T/$in.png" "$T/a.astc" 4x4 -medium -silent
+    a_s=$SECONDS_MEDIAN
+    astcenc -dl "$T/a.astc" "$T/a.png" -silent >/dev/null
+    a_db=$(psnr "$T/$in.png" "$T/a.png" R,G,B)
+    row bc7 "$in" "$tk_s" "$tk_db" "astcenc -cl 4x4 -medium" "$a_s" "$a_db"
+done
+
+# ASTC 6x6 through libastcenc against the astcenc command: the same blocks.
+measure "mkmip astc" "$M" "$T/photo.png" --colorspace linear --gpu-format astc-6x6 --nomipmap -o "$T/tk.ktx2"
+tk_s=$SECONDS_MEDIAN
+measure "astcenc 6x6" astcenc -cl "$T/photo.png" "$T/a.astc" 6x6 -medium -silent
+a_s=$SECONDS_MEDIAN
+node "$ROOT/tests/node/ktx2-info.mjs" "$T/tk.ktx2" 0 0 "$T/tk.blocks" >/dev/null
+tail -c +17 "$T/a.astc" >"$T/a.blocks"
+same=$(cmp -s "$T/tk.blocks" "$T/a.blocks" && echo "same blocks" || echo "DIFFERENT blocks")
+printf '%-9s %-10s %12s s %28s s   %s\n' astc-6x6 photo "$tk_s" "$a_s (astcenc -cl 6x6 -medium)" "$same"
+
+# The MIP chain's cost against level 0 alone.
+measure "bc7 chain" "$M" "$T/photo.png" --colorspace linear --gpu-format bc7 -o "$T/chain.dds"
+chain_s=$SECONDS_MEDIAN
+measure "bc7 level 0" "$M" "$T/photo.png" --colorspace linear --gpu-format bc7 --nomipmap -o "$T/l0.dds"
+l0_s=$SECONDS_MEDIAN
+echo
+echo "BC7 MIP chain ${chain_s} s, level 0 alone ${l0_s} s: $(ratio "$chain_s" "$l0_s")x (goal <= 1.5)"
+echo "bc1 photo: ${goal_bc1_photo} nvcompress's (goal >= 2x, >= +0 dB)"
+echo "bc1 sky: ${goal_bc1_sky} (goal >= 2x, >= +0 dB); bc3 intro: ${goal_bc3_intro}; bc5 normal: ${goal_bc5_normal}"
+echo "astc-6x6 through libastcenc: $same as the astcenc command"
