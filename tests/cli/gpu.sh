@@ -28,14 +28,14 @@ test_mkmip_writes_the_whole_chain_both_ways() {
     make_color_png in.png 64 32
     run "$B/mkmip" in.png -o t.ktx2 -v
     assert_rc 0 "mkmip .ktx2"
-    assert_stderr_contains "bc1-srgb (colour without alpha: sRGB BC1)"
+    assert_stderr_contains "bc7-srgb (colour: sRGB BC7"
     ktx2 t.ktx2 || return
-    ktx2_is vkFormat 132
+    ktx2_is vkFormat 146
     ktx2_is width 64
     ktx2_is height 32
     ktx2_is faces 1
     ktx2_is levels 7
-    ktx2_is levelBytes 1024,256,64,16,8,8,8
+    ktx2_is levelBytes 2048,512,128,32,16,16,16
     ktx2_is transferFunction 2
     ktx2_is KTXorientation rd
     ktx2_is KTXwriter "texkit $("$B/mkmip" --version | sed -n '1s/.* //p')"
@@ -58,7 +58,8 @@ test_mkmip_writes_the_whole_chain_both_ways() {
 
 test_srgb_transfer_exactly_for_srgb_formats() {
     make_color_png in.png 16 16
-    for f in rgba8 rgba8-srgb bc1 bc1-srgb bc3 bc3-srgb astc-4x4 astc-4x4-srgb rgba16f r11g11b10f; do
+    for f in rgba8 rgba8-srgb bc1 bc1-srgb bc3 bc3-srgb bc7 bc7-srgb astc-4x4 astc-4x4-srgb \
+        rgba16f r11g11b10f; do
         run "$B/mkmip" in.png --gpu-format "$f" -o "$f.ktx2"
         assert_rc 0 "$f"
         ktx2 "$f.ktx2" || return

@@ -9,8 +9,14 @@ namespace texkit {
 
 namespace {
 
-int expand5(int v) { return (v << 3) | (v >> 2); }
-int expand6(int v) { return (v << 2) | (v >> 4); }
+int expand5(int v)
+{
+    return (v << 3) | (v >> 2);
+}
+int expand6(int v)
+{
+    return (v << 2) | (v >> 4);
+}
 
 // For every 8-bit value, the (high, low) pair of 5- or 6-bit endpoints whose
 // 2/3 : 1/3 mix is nearest to it: constant blocks then use index 2.
@@ -28,7 +34,8 @@ struct SingleColour {
                     double e  = std::abs((2 * ea + eb) / 3 - v);
                     // Ties go to the pair with the smaller endpoint spread
                     // (a == b when it is exact).
-                    if (e < best - 1e-9 || (e < best + 1e-9 && std::abs(a - b) < std::abs(hi[v] - lo[v]))) {
+                    if (e < best - 1e-9
+                        || (e < best + 1e-9 && std::abs(a - b) < std::abs(hi[v] - lo[v]))) {
                         best  = e;
                         hi[v] = uint8_t(a);
                         lo[v] = uint8_t(b);
@@ -52,14 +59,28 @@ const SingleColour& single6()
 struct Vec {
     float r, g, b;
 };
-Vec operator-(Vec a, Vec b) { return { a.r - b.r, a.g - b.g, a.b - b.b }; }
-Vec operator+(Vec a, Vec b) { return { a.r + b.r, a.g + b.g, a.b + b.b }; }
-Vec operator*(float s, Vec a) { return { s * a.r, s * a.g, s * a.b }; }
-float dot(Vec a, Vec b) { return a.r * b.r + a.g * b.g + a.b * b.b; }
+Vec operator-(Vec a, Vec b)
+{
+    return { a.r - b.r, a.g - b.g, a.b - b.b };
+}
+Vec operator+(Vec a, Vec b)
+{
+    return { a.r + b.r, a.g + b.g, a.b + b.b };
+}
+Vec operator*(float s, Vec a)
+{
+    return { s * a.r, s * a.g, s * a.b };
+}
+float dot(Vec a, Vec b)
+{
+    return a.r * b.r + a.g * b.g + a.b * b.b;
+}
 
 uint16_t pack565(Vec c)
 {
-    auto q = [](float v, int max) { return std::clamp(int(std::lround(v * max / 255.0f)), 0, max); };
+    auto q = [](float v, int max) {
+        return std::clamp(int(std::lround(v * max / 255.0f)), 0, max);
+    };
     return uint16_t(q(c.r, 31) << 11 | q(c.g, 63) << 5 | q(c.b, 31));
 }
 Vec unpack565(uint16_t c)
@@ -79,10 +100,10 @@ float assign4(const Vec* px, uint16_t c0, uint16_t c1, uint8_t* idx)
     // The four colours lie evenly on the segment p0 -> p1, so the nearest
     // is the one nearest the texel's projection on it.
     static const uint8_t at_step[4] = { 0, 2, 3, 1 }; // palette index of step 0..3
-    const Vec d    = p[1] - p[0];
-    const float dd = dot(d, d);
-    const float s  = dd > 0 ? 3.0f / dd : 0.0f;
-    float total    = 0;
+    const Vec d                     = p[1] - p[0];
+    const float dd                  = dot(d, d);
+    const float s                   = dd > 0 ? 3.0f / dd : 0.0f;
+    float total                     = 0;
     for (int i = 0; i < 16; ++i) {
         int step = std::clamp(int(dot(px[i] - p[0], d) * s + 0.5f), 0, 3);
         idx[i]   = at_step[step];
@@ -132,15 +153,15 @@ float bc4_assign(const float* v, int r0, int r1, uint8_t* idx)
     bc4_palette(r0, r1, pal);
     // The interpolated values are evenly spaced from r1 to r0: the nearest
     // is found by rounding; the six-value mode also weighs its 0 and 255.
-    const bool eight = r0 > r1;
-    const int steps  = eight ? 7 : 5;
+    const bool eight  = r0 > r1;
+    const int steps   = eight ? 7 : 5;
     const float span  = float(r0 - r1);
     const float scale = span != 0 ? steps / span : 0.0f;
     float total       = 0;
     for (int i = 0; i < 16; ++i) {
         int step = std::clamp(int((v[i] - r1) * scale + 0.5f), 0, steps);
         int k    = span == 0 ? 0 : step == steps ? 0 : step == 0 ? 1 : (eight ? 8 : 6) - step;
-        float e = (v[i] - pal[k]) * (v[i] - pal[k]);
+        float e  = (v[i] - pal[k]) * (v[i] - pal[k]);
         if (!eight)
             for (int f = 6; f < 8; ++f) {
                 float ef = (v[i] - pal[f]) * (v[i] - pal[f]);
@@ -170,7 +191,7 @@ float bc4_weight(int r0, int r1, int k)
 void encode_bc1_block(const float rgb[48], int refinements, uint8_t out[8])
 {
     Vec px[16];
-    Vec lo{ 255, 255, 255 }, hi{ 0, 0, 0 }, mean{ 0, 0, 0 };
+    Vec lo { 255, 255, 255 }, hi { 0, 0, 0 }, mean { 0, 0, 0 };
     for (int i = 0; i < 16; ++i) {
         px[i] = { rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2] };
         lo    = { std::min(lo.r, px[i].r), std::min(lo.g, px[i].g), std::min(lo.b, px[i].b) };
@@ -180,9 +201,9 @@ void encode_bc1_block(const float rgb[48], int refinements, uint8_t out[8])
     uint8_t idx[16], best_idx[16];
     if (hi.r - lo.r < 0.5f && hi.g - lo.g < 0.5f && hi.b - lo.b < 0.5f) {
         // One colour: the best pair for each channel, every texel index 2.
-        int r = std::clamp(int(std::lround(mean.r)), 0, 255);
-        int g = std::clamp(int(std::lround(mean.g)), 0, 255);
-        int b = std::clamp(int(std::lround(mean.b)), 0, 255);
+        int r       = std::clamp(int(std::lround(mean.r)), 0, 255);
+        int g       = std::clamp(int(std::lround(mean.g)), 0, 255);
+        int b       = std::clamp(int(std::lround(mean.b)), 0, 255);
         uint16_t c0 = uint16_t(single5().hi[r] << 11 | single6().hi[g] << 5 | single5().hi[b]);
         uint16_t c1 = uint16_t(single5().lo[r] << 11 | single6().lo[g] << 5 | single5().lo[b]);
         std::fill_n(idx, 16, uint8_t(c0 == c1 ? 0 : 2));
@@ -198,9 +219,9 @@ void encode_bc1_block(const float rgb[48], int refinements, uint8_t out[8])
     }
     Vec axis = hi - lo;
     for (int it = 0; it < 8; ++it) {
-        Vec n = { cov[0] * axis.r + cov[1] * axis.g + cov[2] * axis.b,
-                  cov[1] * axis.r + cov[3] * axis.g + cov[4] * axis.b,
-                  cov[2] * axis.r + cov[4] * axis.g + cov[5] * axis.b };
+        Vec n   = { cov[0] * axis.r + cov[1] * axis.g + cov[2] * axis.b,
+                    cov[1] * axis.r + cov[3] * axis.g + cov[4] * axis.b,
+                    cov[2] * axis.r + cov[4] * axis.g + cov[5] * axis.b };
         float m = std::max({ std::abs(n.r), std::abs(n.g), std::abs(n.b) });
         if (m <= 0)
             break;
@@ -223,7 +244,7 @@ void encode_bc1_block(const float rgb[48], int refinements, uint8_t out[8])
     static const float w0[4] = { 1.0f, 0.0f, 2.0f / 3.0f, 1.0f / 3.0f };
     for (int it = 0; it < refinements; ++it) {
         float aa = 0, ab = 0, bb = 0;
-        Vec ac{ 0, 0, 0 }, bc{ 0, 0, 0 };
+        Vec ac { 0, 0, 0 }, bc { 0, 0, 0 };
         for (int i = 0; i < 16; ++i) {
             float a = w0[idx[i]], b = 1 - a;
             aa += a * a, ab += a * b, bb += b * b;
@@ -233,10 +254,10 @@ void encode_bc1_block(const float rgb[48], int refinements, uint8_t out[8])
         float det = aa * bb - ab * ab;
         if (std::abs(det) < 1e-6f)
             break;
-        e0 = (1 / det) * (bb * ac - ab * bc);
-        e1 = (1 / det) * (aa * bc - ab * ac);
+        e0          = (1 / det) * (bb * ac - ab * bc);
+        e1          = (1 / det) * (aa * bc - ab * ac);
         uint16_t c0 = pack565(e0), c1 = pack565(e1);
-        float err   = assign4(px, c0, c1, idx);
+        float err = assign4(px, c0, c1, idx);
         if (err < best_err) {
             best_err = err, best0 = c0, best1 = c1;
             std::memcpy(best_idx, idx, 16);
@@ -251,13 +272,13 @@ void encode_bc1_block(const float rgb[48], int refinements, uint8_t out[8])
         for (int end = 0; end < 2; ++end)
             for (int ch = 0; ch < 3; ++ch)
                 for (int step : { -1, 1 }) {
-                    uint16_t c[2] = { best0, best1 };
+                    uint16_t c[2]   = { best0, best1 };
                     const int shift = ch == 0 ? 11 : ch == 1 ? 5 : 0;
                     const int max   = ch == 1 ? 63 : 31;
                     const int v     = (c[end] >> shift & max) + step;
                     if (v < 0 || v > max)
                         continue;
-                    c[end] = uint16_t((c[end] & ~(max << shift)) | v << shift);
+                    c[end]    = uint16_t((c[end] & ~(max << shift)) | v << shift);
                     float err = assign4(px, c[0], c[1], idx);
                     if (err < best_err) {
                         best_err = err, best0 = c[0], best1 = c[1];
@@ -281,7 +302,7 @@ void encode_bc4_block(const float values[16], int refinements, uint8_t out[8])
     uint8_t idx[16], best_idx[16];
     int best0 = r_hi, best1 = r_lo;
     float best_err = 1e30f;
-    auto consider = [&](int r0, int r1) {
+    auto consider  = [&](int r0, int r1) {
         float e = bc4_assign(values, r0, r1, idx);
         if (e < best_err) {
             best_err = e, best0 = r0, best1 = r1;
@@ -349,7 +370,9 @@ namespace texkit {
 
 namespace {
 
-constexpr int bc7_weights4[16] = { 0, 4, 9, 13, 17, 21, 26, 30, 34, 38, 43, 47, 51, 55, 60, 64 };
+constexpr int bc7_weights4[16] = {
+    0, 4, 9, 13, 17, 21, 26, 30, 34, 38, 43, 47, 51, 55, 60, 64
+};
 
 struct Bc7Ends {
     int e[2][4]; // 8-bit endpoint values as decoded: (7-bit << 1) | p
@@ -367,8 +390,9 @@ float bc7_assign(const float* px, const Bc7Ends& ends, uint8_t* idx)
     float pal[16][4];
     for (int k = 0; k < 16; ++k)
         for (int c = 0; c < 4; ++c)
-            pal[k][c] = float(((64 - bc7_weights4[k]) * ends.e[0][c]
-                               + bc7_weights4[k] * ends.e[1][c] + 32) >> 6);
+            pal[k][c] = float(
+                ((64 - bc7_weights4[k]) * ends.e[0][c] + bc7_weights4[k] * ends.e[1][c] + 32)
+                >> 6);
     float d[4], dd = 0;
     for (int c = 0; c < 4; ++c) {
         d[c] = float(ends.e[1][c] - ends.e[0][c]);
@@ -383,7 +407,7 @@ float bc7_assign(const float* px, const Bc7Ends& ends, uint8_t* idx)
             t += (p[c] - ends.e[0][c]) * d[c];
         // The weights are nearly even: the nearest is one of the two steps
         // around the projection.
-        int k0 = std::clamp(int(t * scale), 0, 14);
+        int k0   = std::clamp(int(t * scale), 0, 14);
         float e0 = 0, e1 = 0;
         for (int c = 0; c < 4; ++c) {
             float a = p[c] - pal[k0][c], b = p[c] - pal[k0 + 1][c];
@@ -435,7 +459,10 @@ uint32_t get_bits(const uint8_t* in, int& at, int bits)
 
 } // namespace
 
-void encode_bc7_block(const float rgba[64], int refinements, uint8_t out[16])
+namespace {
+
+// BC7 mode 6 for the block; returns its squared error.
+float encode_bc7_mode6(const float rgba[64], int refinements, uint8_t out[16])
 {
     float mean[4] = {}, lo[4] = { 255, 255, 255, 255 }, hi[4] = {};
     for (int i = 0; i < 16; ++i)
@@ -550,12 +577,303 @@ void encode_bc7_block(const float rgba[64], int refinements, uint8_t out[16])
     put_bits(out, at, uint32_t(best.e[1][0] & 1), 1);
     for (int i = 0; i < 16; ++i)
         put_bits(out, at, best_idx[i], i == 0 ? 3 : 4);
+    return best_err;
+}
+
+// BC7 mode 1: two subsets (the partitions of the BC7 specification, bit i
+// set when texel i is in the second), each an RGB line of 6-bit ends with a
+// p-bit shared by its two ends, 3-bit indices.
+constexpr uint16_t bc7_partitions2[64] = {
+    0xCCCC, 0x8888, 0xEEEE, 0xECC8, 0xC880, 0xFEEC, 0xFEC8, 0xEC80, 0xC800, 0xFFEC, 0xFE80,
+    0xE800, 0xFFE8, 0xFF00, 0xFFF0, 0xF000, 0xF710, 0x008E, 0x7100, 0x08CE, 0x008C, 0x7310,
+    0x3100, 0x8CCE, 0x088C, 0x3110, 0x6666, 0x366C, 0x17E8, 0x0FF0, 0x718E, 0x399C, 0xAAAA,
+    0xF0F0, 0x5A5A, 0x33CC, 0x3C3C, 0x55AA, 0x9696, 0xA55A, 0x73CE, 0x13C8, 0x324C, 0x3BDC,
+    0x6996, 0xC33C, 0x9966, 0x0660, 0x0272, 0x04E4, 0x4E40, 0x2720, 0xC936, 0x936C, 0x39C6,
+    0x639C, 0x9336, 0x9CC6, 0x817E, 0xE718, 0xCCF0, 0x0FCC, 0x7744, 0xEE22
+};
+// The second subset's anchor texel (its index is stored a bit short).
+constexpr uint8_t bc7_anchors2[64] = { 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15,
+                                       15, 15, 15, 15, 2,  8,  2,  2,  8,  8,  15, 2,  8,
+                                       2,  2,  8,  8,  2,  2,  15, 15, 6,  8,  2,  8,  15,
+                                       15, 2,  8,  2,  2,  2,  15, 15, 6,  6,  2,  6,  8,
+                                       15, 15, 2,  2,  15, 15, 15, 15, 15, 2,  2,  15 };
+constexpr int bc7_weights3[8]      = { 0, 9, 18, 27, 37, 46, 55, 64 };
+
+int expand7(int v)
+{
+    return (v << 1) | (v >> 6);
+}
+
+// One subset of mode 1: its texels, ends (6-bit values and the p-bit) and
+// indices.
+struct Bc7Subset {
+    int n = 0;
+    int texel[16];
+    int q[2][3] = {}; // 6-bit ends
+    int p       = 0;
+    uint8_t idx[16]; // per texel of the block
+    float err = 0;
+};
+
+float subset_assign(const float* px, Bc7Subset& s, const int q[2][3], int p, uint8_t* idx)
+{
+    float e[2][3], pal[8][3];
+    for (int end = 0; end < 2; ++end)
+        for (int c = 0; c < 3; ++c)
+            e[end][c] = float(expand7(q[end][c] << 1 | p));
+    for (int k = 0; k < 8; ++k)
+        for (int c = 0; c < 3; ++c)
+            pal[k][c] = float(
+                (int(64 - bc7_weights3[k]) * int(e[0][c]) + bc7_weights3[k] * int(e[1][c]) + 32)
+                >> 6);
+    float d[3], dd = 0;
+    for (int c = 0; c < 3; ++c)
+        d[c] = e[1][c] - e[0][c], dd += d[c] * d[c];
+    const float scale = dd > 0 ? 7.0f / dd : 0.0f;
+    float total       = 0;
+    for (int j = 0; j < s.n; ++j) {
+        const int i    = s.texel[j];
+        const float* c = px + 4 * i;
+        float t        = 0;
+        for (int k = 0; k < 3; ++k)
+            t += (c[k] - e[0][k]) * d[k];
+        int k0   = std::clamp(int(t * scale), 0, 6);
+        float e0 = 0, e1 = 0;
+        for (int k = 0; k < 3; ++k) {
+            float a = c[k] - pal[k0][k], b = c[k] - pal[k0 + 1][k];
+            e0 += a * a, e1 += b * b;
+        }
+        idx[i] = uint8_t(k0 + (e1 < e0));
+        total += std::min(e0, e1);
+    }
+    return total;
+}
+
+// Fits one subset: principal axis, then refits; keeps the best ends.
+void fit_subset(const float* px, Bc7Subset& s, int refinements)
+{
+    float mean[3] = {}, cov[3][3] = {};
+    for (int j = 0; j < s.n; ++j)
+        for (int c = 0; c < 3; ++c)
+            mean[c] += px[4 * s.texel[j] + c] / float(s.n);
+    for (int j = 0; j < s.n; ++j)
+        for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b)
+                cov[a][b] +=
+                    (px[4 * s.texel[j] + a] - mean[a]) * (px[4 * s.texel[j] + b] - mean[b]);
+    float axis[3] = { 1, 1, 1 };
+    for (int it = 0; it < 6; ++it) {
+        float n[3] = {}, m = 0;
+        for (int a = 0; a < 3; ++a) {
+            for (int b = 0; b < 3; ++b)
+                n[a] += cov[a][b] * axis[b];
+            m = std::max(m, std::abs(n[a]));
+        }
+        if (m <= 0)
+            break;
+        for (int c = 0; c < 3; ++c)
+            axis[c] = n[c] / m;
+    }
+    float l2   = axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2];
+    float tmin = 0, tmax = 0;
+    for (int j = 0; j < s.n; ++j) {
+        float t = 0;
+        for (int c = 0; c < 3; ++c)
+            t += (px[4 * s.texel[j] + c] - mean[c]) * axis[c];
+        tmin = std::min(tmin, t / l2), tmax = std::max(tmax, t / l2);
+    }
+    float ends[2][3];
+    for (int c = 0; c < 3; ++c) {
+        ends[0][c] = mean[c] + tmin * axis[c];
+        ends[1][c] = mean[c] + tmax * axis[c];
+    }
+    s.err = 1e30f;
+    uint8_t idx[16];
+    for (int it = 0; it <= refinements; ++it) {
+        // Quantise (both p-bits), keep the better.
+        bool improved = false;
+        for (int p = 0; p < 2; ++p) {
+            int q[2][3];
+            for (int end = 0; end < 2; ++end)
+                for (int c = 0; c < 3; ++c)
+                    q[end][c] = std::clamp(int(std::lround((ends[end][c] * 127.0f / 255.0f - p)
+                                                           / 2.0f)),
+                                           0, 63);
+            float err = subset_assign(px, s, q, p, idx);
+            if (err < s.err) {
+                s.err = err, s.p = p, improved = true;
+                std::memcpy(s.q, q, sizeof q);
+                for (int j = 0; j < s.n; ++j)
+                    s.idx[s.texel[j]] = idx[s.texel[j]];
+            }
+        }
+        if (!improved || it == refinements)
+            break;
+        float aa = 0, ab = 0, bb = 0, av[3] = {}, bv[3] = {};
+        for (int j = 0; j < s.n; ++j) {
+            const int i = s.texel[j];
+            float b = bc7_weights3[s.idx[i]] / 64.0f, a = 1 - b;
+            aa += a * a, ab += a * b, bb += b * b;
+            for (int c = 0; c < 3; ++c)
+                av[c] += a * px[4 * i + c], bv[c] += b * px[4 * i + c];
+        }
+        float det = aa * bb - ab * ab;
+        if (std::abs(det) < 1e-6f)
+            break;
+        for (int c = 0; c < 3; ++c) {
+            ends[0][c] = (bb * av[c] - ab * bv[c]) / det;
+            ends[1][c] = (aa * bv[c] - ab * av[c]) / det;
+        }
+    }
+}
+
+// An estimate of a partition's error: what is left off each subset's
+// principal line (the covariance's trace less its largest eigenvalue).
+float partition_estimate(const float* px, uint16_t mask)
+{
+    float total = 0;
+    for (int sub = 0; sub < 2; ++sub) {
+        float sum[3] = {}, sq[6] = {};
+        int n = 0;
+        for (int i = 0; i < 16; ++i) {
+            if (((mask >> i) & 1) != sub)
+                continue;
+            const float* c = px + 4 * i;
+            ++n;
+            for (int k = 0; k < 3; ++k)
+                sum[k] += c[k];
+            sq[0] += c[0] * c[0], sq[1] += c[0] * c[1], sq[2] += c[0] * c[2];
+            sq[3] += c[1] * c[1], sq[4] += c[1] * c[2], sq[5] += c[2] * c[2];
+        }
+        if (n < 2)
+            continue;
+        const float inv = 1.0f / float(n);
+        float cov[6]    = { sq[0] - sum[0] * sum[0] * inv, sq[1] - sum[0] * sum[1] * inv,
+                            sq[2] - sum[0] * sum[2] * inv, sq[3] - sum[1] * sum[1] * inv,
+                            sq[4] - sum[1] * sum[2] * inv, sq[5] - sum[2] * sum[2] * inv };
+        float v[3] = { 1, 1, 1 }, lambda = 0;
+        for (int it = 0; it < 4; ++it) {
+            float w[3] = { cov[0] * v[0] + cov[1] * v[1] + cov[2] * v[2],
+                           cov[1] * v[0] + cov[3] * v[1] + cov[4] * v[2],
+                           cov[2] * v[0] + cov[4] * v[1] + cov[5] * v[2] };
+            float l    = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+            if (l <= 0)
+                break;
+            lambda = l / std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+            for (int k = 0; k < 3; ++k)
+                v[k] = w[k] / l;
+        }
+        total += cov[0] + cov[3] + cov[5] - lambda;
+    }
+    return total;
+}
+
+// BC7 mode 1 for an opaque block, trying the `tries` partitions with the
+// lowest estimates; returns its squared error (alpha is 255 exactly).
+float encode_bc7_mode1(const float rgba[64], int refinements, int tries, uint8_t out[16])
+{
+    std::pair<float, int> est[64];
+    for (int p = 0; p < 64; ++p)
+        est[p] = { partition_estimate(rgba, bc7_partitions2[p]), p };
+    std::partial_sort(est, est + tries, est + 64);
+    float best_err = 1e30f;
+    int best_part  = 0;
+    Bc7Subset best[2];
+    for (int t = 0; t < tries; ++t) {
+        const int part = est[t].second;
+        Bc7Subset s[2];
+        for (int i = 0; i < 16; ++i) {
+            Bc7Subset& sub     = s[(bc7_partitions2[part] >> i) & 1];
+            sub.texel[sub.n++] = i;
+        }
+        float err = 0;
+        for (Bc7Subset& sub : s) {
+            fit_subset(rgba, sub, refinements);
+            err += sub.err;
+        }
+        if (err < best_err) {
+            best_err = err, best_part = part;
+            best[0] = s[0], best[1] = s[1];
+        }
+    }
+    // Each subset's anchor index has its top bit 0: else swap its ends.
+    uint8_t idx[16];
+    for (int sub = 0; sub < 2; ++sub) {
+        Bc7Subset& s     = best[sub];
+        const int anchor = sub == 0 ? 0 : bc7_anchors2[best_part];
+        const bool flip  = s.idx[anchor] & 4;
+        if (flip)
+            for (int c = 0; c < 3; ++c)
+                std::swap(s.q[0][c], s.q[1][c]);
+        for (int j = 0; j < s.n; ++j)
+            idx[s.texel[j]] = uint8_t(flip ? 7 - s.idx[s.texel[j]] : s.idx[s.texel[j]]);
+    }
+    std::memset(out, 0, 16);
+    int at = 0;
+    put_bits(out, at, 2, 2); // mode 1
+    put_bits(out, at, uint32_t(best_part), 6);
+    for (int c = 0; c < 3; ++c)
+        for (int sub = 0; sub < 2; ++sub)
+            for (int end = 0; end < 2; ++end)
+                put_bits(out, at, uint32_t(best[sub].q[end][c]), 6);
+    put_bits(out, at, uint32_t(best[0].p), 1);
+    put_bits(out, at, uint32_t(best[1].p), 1);
+    for (int i = 0; i < 16; ++i)
+        put_bits(out, at, idx[i], i == 0 || i == bc7_anchors2[best_part] ? 2 : 3);
+    return best_err;
+}
+
+} // namespace
+
+void encode_bc7_block(const float rgba[64], int refinements, uint8_t out[16])
+{
+    float err   = encode_bc7_mode6(rgba, refinements, out);
+    bool opaque = true;
+    for (int i = 0; i < 16; ++i)
+        opaque = opaque && rgba[4 * i + 3] == 255.0f;
+    // Two subsets where one line leaves more than a code value or so a
+    // texel (smooth blocks keep mode 6's 4-bit indices).
+    if (!opaque || err <= 16 * 2.0f)
+        return;
+    uint8_t two[16];
+    if (encode_bc7_mode1(rgba, refinements, refinements >= 4 ? 4 : 1, two) < err)
+        std::memcpy(out, two, 16);
+}
+
+bool decode_bc7_mode6(const uint8_t block[16], uint8_t rgba[64]); // below
+
+bool decode_bc7_block(const uint8_t block[16], uint8_t rgba[64])
+{
+    if ((block[0] & 0x7F) == 0x40)
+        return decode_bc7_mode6(block, rgba);
+    if ((block[0] & 3) != 2)
+        return false; // texkit writes modes 6 and 1
+    int at         = 2;
+    const int part = int(get_bits(block, at, 6));
+    int q[2][2][3];
+    for (int c = 0; c < 3; ++c)
+        for (int sub = 0; sub < 2; ++sub)
+            for (int end = 0; end < 2; ++end)
+                q[sub][end][c] = int(get_bits(block, at, 6));
+    int p[2];
+    p[0] = int(get_bits(block, at, 1));
+    p[1] = int(get_bits(block, at, 1));
+    for (int i = 0; i < 16; ++i) {
+        const int sub = (bc7_partitions2[part] >> i) & 1;
+        const int k   = int(get_bits(block, at, i == 0 || i == bc7_anchors2[part] ? 2 : 3));
+        for (int c = 0; c < 3; ++c) {
+            int e0 = expand7(q[sub][0][c] << 1 | p[sub]),
+                e1 = expand7(q[sub][1][c] << 1 | p[sub]);
+            rgba[4 * i + c] =
+                uint8_t(((64 - bc7_weights3[k]) * e0 + bc7_weights3[k] * e1 + 32) >> 6);
+        }
+        rgba[4 * i + 3] = 255;
+    }
+    return true;
 }
 
 bool decode_bc7_mode6(const uint8_t block[16], uint8_t rgba[64])
 {
-    if ((block[0] & 0x7F) != 0x40)
-        return false;
     int at = 7, e[2][4];
     for (int c = 0; c < 4; ++c)
         for (int end = 0; end < 2; ++end)
@@ -568,8 +886,8 @@ bool decode_bc7_mode6(const uint8_t block[16], uint8_t rgba[64])
     for (int i = 0; i < 16; ++i) {
         int k = int(get_bits(block, at, i == 0 ? 3 : 4));
         for (int c = 0; c < 4; ++c)
-            rgba[4 * i + c] =
-                uint8_t(((64 - bc7_weights4[k]) * e[0][c] + bc7_weights4[k] * e[1][c] + 32) >> 6);
+            rgba[4 * i + c] = uint8_t(
+                ((64 - bc7_weights4[k]) * e[0][c] + bc7_weights4[k] * e[1][c] + 32) >> 6);
     }
     return true;
 }

@@ -398,8 +398,8 @@ void decode_bc_block(const GpuFormat& f, const uint8_t* block, float rgba[64])
         break;
     case GpuCodec::bc7: {
         uint8_t px[64];
-        if (!decode_bc7_mode6(block, px))
-            throw Error("", "texkit decodes BC7 blocks of mode 6 only");
+        if (!decode_bc7_block(block, px))
+            throw Error("", "texkit decodes BC7 blocks of modes 6 and 1 only");
         for (int i = 0; i < 64; ++i)
             rgba[i] = px[i] / 255.0f;
         break;

@@ -93,7 +93,7 @@ TEST(GpuEncode, ConstantAndTwoColourBlocksComeBackExactly)
 {
     // Colours exact in 5:6:5 and 8 bits: (255, 0, 255), (0, 255, 0), and
     // one-channel values 77/255, 200/255.
-    for (const char* name : { "bc1", "bc3", "bc4", "bc5" }) {
+    for (const char* name : { "bc1", "bc3", "bc4", "bc5", "bc7" }) {
         const GpuFormat& f = gpu_format(name);
         for (GpuQuality q : { GpuQuality::fast, GpuQuality::normal, GpuQuality::best }) {
             Image img(8, 4, 4);
@@ -114,7 +114,14 @@ TEST(GpuEncode, ConstantAndTwoColourBlocksComeBackExactly)
                 int k = int(i % 4);
                 if (k >= f.components && !(k == 3 && f.components == 4))
                     continue;
-                ASSERT_EQ(back[i], want[i]) << name << " texel " << i / 4 << " component " << k;
+                // BC7's ends share a p-bit across their channels, so a colour
+                // with odd and even code values comes back within one.
+                if (f.codec == GpuCodec::bc7)
+                    ASSERT_NEAR(back[i], want[i], 1.0 / 255 + 1e-6)
+                        << name << " texel " << i / 4 << " component " << k;
+                else
+                    ASSERT_EQ(back[i], want[i])
+                        << name << " texel " << i / 4 << " component " << k;
             }
         }
     }
@@ -124,11 +131,12 @@ TEST(GpuEncode, PhotoLikeTexturesStayAbovePsnrFloors)
 {
     const Image img = photo_like(128, 96);
     // Floors 3-5 dB under what the encoders give here at normal effort
-    // (BC1 39.1, BC3 40.4, BC4 51.8, BC5 52.1 dB): they catch a broken
+    // (BC1 39.1, BC3 40.4, BC4 51.8, BC5 52.1, BC7 41.4 dB, the alpha
+    // varying, so BC7 mode 6 alone): they catch a broken
     // gather, index order or alpha (an opaque BC1 with alpha under 0.5
     // once gave 9 dB).
     const std::pair<const char*, double> floors[] = {
-        { "bc1", 36 }, { "bc3", 37 }, { "bc4", 47 }, { "bc5", 47 }
+        { "bc1", 36 }, { "bc3", 37 }, { "bc4", 47 }, { "bc5", 47 }, { "bc7", 38 }
     };
     for (auto [name, floor] : floors) {
         const GpuFormat& f = gpu_format(name);
@@ -196,9 +204,12 @@ TEST(GpuEncode, DefaultsFollowWhatTheImageHolds)
          p += 4)
         p[3] = 1.0f;
     colour.source_format = DataFormat::uint8;
-    EXPECT_EQ(choose_gpu_format(colour, o).name, "bc1-srgb");
+    std::string why;
+    EXPECT_EQ(choose_gpu_format(colour, o, &why).name, "bc7-srgb");
+    EXPECT_NE(why.find("bc1-srgb is half the size"), std::string::npos);
     colour.pixels[3] = 0.5f; // some alpha
-    EXPECT_EQ(choose_gpu_format(colour, o).name, "bc3-srgb");
+    EXPECT_EQ(choose_gpu_format(colour, o, &why).name, "bc7-srgb");
+    EXPECT_NE(why.find("with alpha"), std::string::npos);
     colour.source_format = DataFormat::half; // HDR
     EXPECT_EQ(choose_gpu_format(colour, o).name, "rgba16f");
     Image height(8, 8, 1);
@@ -209,7 +220,6 @@ TEST(GpuEncode, DefaultsFollowWhatTheImageHolds)
     Image normals(8, 8, 3);
     normals.colorspace = "data";
     o.normal_map       = true;
-    std::string why;
     EXPECT_EQ(choose_gpu_format(normals, o, &why).name, "bc5");
     EXPECT_NE(why.find("normal map"), std::string::npos);
     // Asked formats that cannot hold what the image is: usage errors.
@@ -360,7 +370,7 @@ TEST(Dds, OpenImageIOReadsEveryLevelAsTexkitDecodesIt)
 {
     TempDir dir;
     const Image img = photo_like(40, 24);
-    for (const char* name : { "bc1", "bc3", "bc4", "bc5", "rgba8", "r8" }) {
+    for (const char* name : { "bc1", "bc3", "bc4", "bc5", "bc7", "rgba8", "r8" }) {
         const GpuFormat& f = gpu_format(name);
         std::vector<std::vector<Image>> levels;
         for (auto s :

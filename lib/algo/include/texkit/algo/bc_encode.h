@@ -20,13 +20,17 @@ namespace texkit {
 void encode_bc1_block(const float rgb[48], int refinements, uint8_t out[8]);
 void encode_bc4_block(const float values[16], int refinements, uint8_t out[8]);
 
-// BC7 in its mode 6: one subset, RGBA endpoints of 7 bits and a p-bit
-// each, 4-bit indices. The principal axis of the RGBA texels, then
-// least-squares refits as for BC1, each end's p-bit chosen by the error.
+// BC7 in two of its modes. Mode 6: one subset, RGBA ends of 7 bits and a
+// p-bit each, 4-bit indices (the principal axis of the RGBA texels, then
+// least-squares refits and steps of the ends as for BC1, each end's p-bit
+// chosen by the error). Mode 1, for opaque blocks that one line does not
+// fit: two subsets on one of the format's 64 partitions (the ones whose
+// subsets lie closest to their own lines), RGB ends of 6 bits and a shared
+// p-bit, 3-bit indices. The block takes whichever decodes closer.
 // 16 texels of RGBA code values (0 to 255); `out` gets the 16-byte block.
 void encode_bc7_block(const float rgba[64], int refinements, uint8_t out[16]);
-// Decodes a BC7 block of mode 6 (the one texkit writes) to 16 RGBA code
+// Decodes a BC7 block of mode 6 or 1 (those texkit writes) to 16 RGBA code
 // values (0 to 255); false for any other mode.
-bool decode_bc7_mode6(const uint8_t block[16], uint8_t rgba[64]);
+bool decode_bc7_block(const uint8_t block[16], uint8_t rgba[64]);
 
 } // namespace texkit
