@@ -103,6 +103,21 @@ test_every_tool_writes_ktx2_and_dds() {
     assertTrue "stdout holds the file's bytes" "cmp -s '$(stdout_file)' h.ktx2"
 }
 
+test_float_normals_down_a_pipe_become_unit_unorm_normals() {
+    # bump2normal's float output is snorm (n); GPU formats hold n * 0.5 + 0.5.
+    make_color_png h.png 64 32
+    "$B/bump2normal" h.png --scale 4 -o - | "$B/mkmip" --normal-map - --gpu-format rgba8 -o n.ktx2
+    for level in 0 1 3; do
+        ktx2 n.ktx2 $level 0 l.bin || return
+        e=$(node -e "const b = require('fs').readFileSync('l.bin'); let m = 0;
+            for (let i = 0; i < b.length; i += 4) {
+                const v = [0, 1, 2].map((k) => b[i + k] / 255 * 2 - 1);
+                m = Math.max(m, Math.abs(Math.hypot(...v) - 1)); }
+            console.log(m.toFixed(4))")
+        assertTrue "level $level: | |n| - 1 | up to $e" "awk 'BEGIN { exit !($e < 0.01) }'"
+    done
+}
+
 test_cube_faces_are_the_gpus_in_order_and_frame() {
     # A lat-long whose texels are their own directions, made by the test;
     # every face texel must be the direction OpenGL's table gives it.

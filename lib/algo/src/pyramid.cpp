@@ -314,7 +314,8 @@ Image normal_level(const Image& r, NormalEncoding enc, bool variance_alpha)
     return o;
 }
 
-std::vector<Image> build_normal_pyramid(Image level0, NormalEncoding enc, bool variance_alpha,
+std::vector<Image> build_normal_pyramid(Image level0, NormalEncoding enc,
+                                        NormalEncoding out_enc, bool variance_alpha,
                                         const PyramidOptions& opts)
 {
     decode_normals(level0, enc);
@@ -322,7 +323,7 @@ std::vector<Image> build_normal_pyramid(Image level0, NormalEncoding enc, bool v
     std::vector<Image> out;
     out.reserve(raw.size());
     for (Image& r : raw) {
-        out.push_back(normal_level(r, enc, variance_alpha));
+        out.push_back(normal_level(r, out_enc, variance_alpha));
         r = Image(); // free the unnormalised level as soon as it is used
     }
     return out;

@@ -32,14 +32,21 @@ bool gpu_output(const MipTextureOptions& opts, const std::string& output)
     return is_gpu_container(output, opts.write.format);
 }
 
-// GPU formats hold normals as unsigned values (BC5, RG8: x * 0.5 + 0.5).
-NormalEncoding normal_encoding(const MipTextureOptions& opts, DataFormat source, bool gpu)
+// The input file's normal encoding: asked, else by its data type.
+NormalEncoding normal_encoding(const MipTextureOptions& opts, DataFormat source)
 {
     if (opts.normal_encoding == "unorm")
         return NormalEncoding::unorm;
     if (opts.normal_encoding == "snorm")
         return NormalEncoding::snorm;
-    return gpu || is_integer(source) ? NormalEncoding::unorm : NormalEncoding::snorm;
+    return is_integer(source) ? NormalEncoding::unorm : NormalEncoding::snorm;
+}
+
+// The levels' encoding: the input's, but GPU formats hold normals as
+// unsigned values (BC5, RG8: x * 0.5 + 0.5).
+NormalEncoding output_normal_encoding(NormalEncoding in, bool gpu)
+{
+    return gpu ? NormalEncoding::unorm : in;
 }
 
 void check_options(const std::string& output, const MipTextureOptions& opts)
@@ -56,9 +63,6 @@ void check_options(const std::string& output, const MipTextureOptions& opts)
     if (opts.williams && gpu)
         throw usage_error("--layout williams writes a picture, not a GPU texture; '" + output
                           + "' is " + fmt);
-    if (gpu && opts.normal_map && opts.normal_encoding == "snorm")
-        throw usage_error("GPU formats hold normals as unorm (x * 0.5 + 0.5); leave out "
-                          "--normal-encoding snorm for a .ktx2 or .dds");
     if (opts.normal_encoding != "" && opts.normal_encoding != "unorm"
         && opts.normal_encoding != "snorm")
         throw usage_error("unknown --normal-encoding '" + opts.normal_encoding
@@ -86,8 +90,10 @@ void make_in_memory(RowReader& reader, const std::string& output, const MipTextu
     Image src = reader.read_band(reader.header().height);
     std::vector<Image> levels;
     if (opts.normal_map) {
-        NormalEncoding enc = normal_encoding(opts, src.source_format, gpu_output(opts, output));
-        levels = build_normal_pyramid(std::move(src), enc, opts.variance_alpha, opts.pyramid);
+        NormalEncoding enc = normal_encoding(opts, src.source_format);
+        levels             = build_normal_pyramid(std::move(src), enc,
+                                                  output_normal_encoding(enc, gpu_output(opts, output)),
+                                                  opts.variance_alpha, opts.pyramid);
     } else {
         levels = build_pyramid(std::move(src), opts.pyramid);
     }
@@ -243,7 +249,8 @@ void make_mip_texture(const std::string& input, const std::string& output,
             t += ", a LatLong Environment texture";
         if (opts.normal_map)
             t += std::string(", unit normals (")
-                 + (normal_encoding(opts, hdr.source_format, gpu) == NormalEncoding::unorm
+                 + (output_normal_encoding(normal_encoding(opts, hdr.source_format), gpu)
+                            == NormalEncoding::unorm
                         ? "unorm"
                         : "snorm")
                  + ")" + (opts.variance_alpha ? ", Toksvig variance in alpha" : "");
@@ -257,8 +264,9 @@ void make_mip_texture(const std::string& input, const std::string& output,
     // Streaming: level 0 passes through in bands (read, written, fed to the
     // level-1 resampler) and is never held whole; level 1 and below are
     // small enough to keep.
-    const NormalEncoding enc = normal_encoding(opts, hdr.source_format, gpu);
-    Image proto              = like(hdr, 0, 0);
+    const NormalEncoding in_enc = normal_encoding(opts, hdr.source_format);
+    const NormalEncoding enc    = output_normal_encoding(in_enc, gpu);
+    Image proto                 = like(hdr, 0, 0);
     if (!opts.normal_map)
         proto.colorspace = "linear"; // what read_band delivers
     Image out_proto = opts.normal_map
@@ -297,7 +305,7 @@ void make_mip_texture(const std::string& input, const std::string& output,
     for (int y0 = 0; y0 < hdr.height; y0 += band) {
         Image raw = bands.next();
         if (opts.normal_map)
-            decode_normals(raw, enc);
+            decode_normals(raw, in_enc);
         write(0, y0, raw);
         if (next)
             next->add_rows(y0, raw);

@@ -103,9 +103,15 @@ enum class NormalEncoding {
 // level's mean is the mean over its footprint in level 0), then each level
 // is renormalised. With variance_alpha, the alpha channel (added if absent)
 // holds Toksvig's 1 - |mean normal|: 0 where the normals agree, growing
-// where detail was averaged away. Output uses the same encoding as input.
-std::vector<Image> build_normal_pyramid(Image level0, NormalEncoding enc, bool variance_alpha,
-                                        const PyramidOptions& opts);
+// where detail was averaged away. The levels are stored `out` (a GPU
+// format's unorm), or as the input was.
+std::vector<Image> build_normal_pyramid(Image level0, NormalEncoding in, NormalEncoding out,
+                                        bool variance_alpha, const PyramidOptions& opts);
+inline std::vector<Image> build_normal_pyramid(Image level0, NormalEncoding enc,
+                                               bool variance_alpha, const PyramidOptions& opts)
+{
+    return build_normal_pyramid(std::move(level0), enc, enc, variance_alpha, opts);
+}
 
 // Decodes normals stored with `enc` to vectors in [-1, 1] (channels 0-2).
 void decode_normals(Image& img, NormalEncoding enc);
