@@ -22,19 +22,15 @@ namespace texkit {
 
 namespace {
 
+// "ktx2" or "dds" for a GPU output, else "" (output_format_name's table).
 std::string container_of(const std::string& path, const std::string& format)
 {
-    std::string key = format;
-    if (key.empty()) {
-        auto dot   = path.rfind('.');
-        auto slash = path.rfind('/');
-        if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
-            return "";
-        key = path.substr(dot + 1);
-        for (char& c : key)
-            c = char(std::tolower(static_cast<unsigned char>(c)));
+    try {
+        std::string f = output_format_name(path, format);
+        return f == "ktx2" || f == "dds" ? f : "";
+    } catch (const Error&) {
+        return ""; // no extension: not a GPU container (the write says why)
     }
-    return key == "ktx2" || key == "dds" ? key : "";
 }
 
 bool outside_unit_range(const Image& img)
