@@ -225,10 +225,16 @@ uint64_t gpu_level_bytes(const GpuFormat& f, int width, int height)
 
 LargeVector<float> gpu_texels(const Image& img, const GpuFormat& f)
 {
+    return gpu_texels(img, f, 0, img.height);
+}
+
+LargeVector<float> gpu_texels(const Image& img, const GpuFormat& f, int y0, int y1)
+{
     if (img.channels < 1 || img.channels > 4)
         throw Error("", "a GPU format holds 1 to 4 channels; this image has "
                             + std::to_string(img.channels));
-    const std::size_t n = img.pixel_count();
+    const std::size_t first = std::size_t(y0) * std::size_t(img.width);
+    const std::size_t n     = std::size_t(y1 - y0) * std::size_t(img.width);
     LargeVector<float> out(n * 4); // every value written below
     const int ch          = img.channels;
     const bool grey_alpha = ch == 2 && img.alpha_channel == 1 && f.components >= 3;
@@ -236,7 +242,7 @@ LargeVector<float> gpu_texels(const Image& img, const GpuFormat& f)
         0, int64_t(n),
         [&](int64_t b, int64_t e) {
             for (std::size_t i = std::size_t(b); i < std::size_t(e); ++i) {
-                const float* p = img.pixels.data() + i * std::size_t(ch);
+                const float* p = img.pixels.data() + (first + i) * std::size_t(ch);
                 float* o       = out.data() + 4 * i;
                 if (ch == 1 || grey_alpha) {
                     o[0] = p[0];

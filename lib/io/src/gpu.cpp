@@ -267,22 +267,34 @@ void check_gpu_container(const std::string& path, const WriteOptions& opts, cons
 std::vector<uint8_t> encode_gpu_level(const Image& level, const GpuFormat& f, GpuQuality q)
 {
     const int w = level.width, h = level.height;
-    const LargeVector<float> t = gpu_texels(level, f);
     std::vector<uint8_t> out(std::size_t(gpu_level_bytes(f, w, h)));
-    switch (f.codec) {
-    case GpuCodec::raw:
-        parallel_for(
-            0, h,
-            [&](int64_t y0, int64_t y1) {
-                for (int64_t y = y0; y < y1; ++y)
-                    pack_texels(
-                        f, &t[std::size_t(y) * std::size_t(w) * 4], std::size_t(w),
-                        &out[std::size_t(y) * std::size_t(w) * std::size_t(f.block_bytes)]);
-            },
-            16);
-        break;
-    case GpuCodec::astc: encode_astc(t, w, h, f, q, out.data(), out.size()); break;
-    default: encode_bc(t, w, h, f, q, out.data()); break;
+    if (f.codec == GpuCodec::astc) { // astcenc takes the whole level
+        encode_astc(gpu_texels(level, f), w, h, f, q, out.data(), out.size());
+        return out;
+    }
+    // Bands of 64 rows (whole block rows): the texels in the format's
+    // encoding, 16 bytes each, are never held for the whole level.
+    const int band = 64;
+    for (int y0 = 0; y0 < h; y0 += band) {
+        const int y1               = std::min(h, y0 + band);
+        const LargeVector<float> t = gpu_texels(level, f, y0, y1);
+        if (f.codec == GpuCodec::raw) {
+            uint8_t* dst = &out[std::size_t(y0) * std::size_t(w) * std::size_t(f.block_bytes)];
+            parallel_for(
+                0, y1 - y0,
+                [&](int64_t r0, int64_t r1) {
+                    for (int64_t r = r0; r < r1; ++r)
+                        pack_texels(f, &t[std::size_t(r) * std::size_t(w) * 4], std::size_t(w),
+                                    dst
+                                        + std::size_t(r) * std::size_t(w)
+                                              * std::size_t(f.block_bytes));
+                },
+                4);
+        } else {
+            encode_bc(t, w, y1 - y0, f, q,
+                      &out[std::size_t(y0 / 4) * std::size_t(blocks_across(f, w))
+                           * std::size_t(f.block_bytes)]);
+        }
     }
     return out;
 }

@@ -71,6 +71,8 @@ uint64_t gpu_level_bytes(const GpuFormat& f, int width, int height);
 // when the second is alpha; a missing alpha is 1. sRGB formats get the
 // sRGB transfer on R, G, B. Throws Error when `img` has over 4 channels.
 LargeVector<float> gpu_texels(const Image& img, const GpuFormat& f);
+// The same for rows [y0, y1) only.
+LargeVector<float> gpu_texels(const Image& img, const GpuFormat& f, int y0, int y1);
 
 // Packs n texels (4 floats each, stored encoding) of a raw format: unorm8
 // rounds to nearest and clamps; floats round to nearest even; the packed
