@@ -1,7 +1,7 @@
 #!/bin/sh
 # GPU block compression side by side, on real files: texkit's mkmip against
 # nvcompress (nvtt 2.0.8, -nocuda) for BC1/BC3/BC5 and against astcenc for
-# BC7 and ASTC; PSNR of each file's level 0 as OpenImageIO (DDS) or astcenc
+# BC7, BC6H and ASTC; PSNR of each file's level 0 as OpenImageIO (DDS) or astcenc
 # (ASTC) decodes it, against the source texels.
 #   sh bench/gpu.sh            (RUNS=5 for steadier medians)
 # Inputs: OpenEXR's Kerner photo (../shared) as an 8-bit sRGB 2048x1024,
@@ -80,6 +80,27 @@ for in in photo sky backdrop; do
     astcenc -dl "$T/a.astc" "$T/a.png" -silent >/dev/null
     a_db=$(psnr "$T/$in.png" "$T/a.png" R,G,B)
     row bc7 "$in" "$tk_s" "$tk_db" "astcenc -cl 4x4 -medium" "$a_s" "$a_db"
+done
+
+# BC6H against ASTC 4x4 HDR (astcenc -ch -medium), level 0 alone, on two
+# of Blender's HDRIs as float EXR (uncompressed: astcenc's EXR reader takes
+# no ZIP); PSNR on x/(1+x), texel by texel.
+tonemapped_psnr() {
+    oiiotool "$1" --ch R,G,B --dup --addc 1 --div "$2" --ch R,G,B --dup --addc 1 --div --diff 2>&1 \
+        | sed -n 's/^ *Peak SNR = *//p' | awk '{ printf "%.2f", $1 }'
+}
+for hdri in sunset forest; do
+    oiiotool "$(data_file blender-data /usr/share/blender/datafiles/studiolights/world/$hdri.exr)" \
+        --ch R,G,B -d float --compression none -o "$T/$hdri.exr"
+    measure "mkmip bc6h" "$M" "$T/$hdri.exr" --gpu-format bc6h --nomipmap -o "$T/tk.dds"
+    tk_s=$SECONDS_MEDIAN
+    level0 "$T/tk.dds" "$T/tk.exr"
+    tk_db=$(tonemapped_psnr "$T/$hdri.exr" "$T/tk.exr")
+    measure "astcenc hdr" astcenc -ch "$T/$hdri.exr" "$T/a.astc" 4x4 -medium -silent
+    a_s=$SECONDS_MEDIAN
+    astcenc -dh "$T/a.astc" "$T/a.exr" -silent >/dev/null
+    a_db=$(tonemapped_psnr "$T/$hdri.exr" "$T/a.exr")
+    row bc6h "$hdri" "$tk_s" "$tk_db" "astcenc -ch 4x4 -medium, x/(1+x)" "$a_s" "$a_db"
 done
 
 # ASTC 6x6 through libastcenc against the astcenc command: the same blocks.

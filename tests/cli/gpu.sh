@@ -82,7 +82,7 @@ test_every_tool_writes_ktx2_and_dds() {
     assertContains "$(iinfo n.dds 2>&1)" "2 channel"
     run "$B/latlong2cube" ll.exr --size 16 -o c.ktx2
     assert_rc 0 "latlong2cube"
-    ktx2 c.ktx2 && ktx2_is faces 6 && ktx2_is vkFormat 97 # float input: rgba16f
+    ktx2 c.ktx2 && ktx2_is faces 6 && ktx2_is vkFormat 143 # float colour: BC6H
     run "$B/latlong2cube" ll.exr --size 16 --gpu-format bc1 -o c.dds
     assert_rc 0 "latlong2cube .dds"
     assertContains "$(iinfo -v c.dds 2>&1)" "dds:CubeMapSides"

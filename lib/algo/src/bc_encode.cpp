@@ -1,5 +1,7 @@
 #include "texkit/algo/bc_encode.h"
 
+#include "texkit/algo/gpu_format.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -888,6 +890,230 @@ bool decode_bc7_mode6(const uint8_t block[16], uint8_t rgba[64])
         for (int c = 0; c < 4; ++c)
             rgba[4 * i + c] = uint8_t(
                 ((64 - bc7_weights4[k]) * e[0][c] + bc7_weights4[k] * e[1][c] + 32) >> 6);
+    }
+    return true;
+}
+
+} // namespace texkit
+
+namespace texkit {
+
+namespace {
+
+// BC6H's steps from a 10-bit end to the 16-bit value it interpolates, and
+// from the interpolated value to the half float's bits (D3D's rules).
+int bc6h_unquantize(int e, bool is_signed)
+{
+    if (!is_signed) {
+        if (e == 0)
+            return 0;
+        if (e == 1023)
+            return 0xFFFF;
+        return ((e << 16) + 0x8000) >> 10;
+    }
+    const bool neg = e < 0;
+    int m          = neg ? -e : e;
+    if (m == 0)
+        m = 0;
+    else if (m >= 511)
+        m = 0x7FFF;
+    else
+        m = ((m << 15) + 0x4000) >> 9;
+    return neg ? -m : m;
+}
+
+uint16_t bc6h_finish(int v, bool is_signed)
+{
+    if (!is_signed)
+        return uint16_t((v * 31) >> 6);
+    return v < 0 ? uint16_t(0x8000 | (((-v) * 31) >> 5)) : uint16_t((v * 31) >> 5);
+}
+
+// A texel channel in the interpolation's domain: the value whose finish
+// gives the half float's bits.
+float bc6h_target(float v, bool is_signed)
+{
+    if (!std::isfinite(v))
+        v = 0;
+    if (!is_signed)
+        v = std::max(v, 0.0f);
+    v                   = std::clamp(v, -65504.0f, 65504.0f);
+    const uint16_t h    = float_to_half(v);
+    const float mag     = float(h & 0x7FFF);
+    const bool negative = (h & 0x8000) != 0;
+    if (!is_signed)
+        return mag * 64.0f / 31.0f;
+    return (negative ? -mag : mag) * 32.0f / 31.0f;
+}
+
+struct Bc6hEnds {
+    int e[2][3];
+};
+
+float bc6h_assign(const float* u, const Bc6hEnds& ends, bool is_signed, uint8_t* idx)
+{
+    float pal[16][3];
+    int un[2][3];
+    for (int end = 0; end < 2; ++end)
+        for (int c = 0; c < 3; ++c)
+            un[end][c] = bc6h_unquantize(ends.e[end][c], is_signed);
+    for (int k = 0; k < 16; ++k)
+        for (int c = 0; c < 3; ++c)
+            pal[k][c] = float(
+                ((64 - bc7_weights4[k]) * un[0][c] + bc7_weights4[k] * un[1][c] + 32) >> 6);
+    float d[3], dd = 0;
+    for (int c = 0; c < 3; ++c)
+        d[c] = pal[15][c] - pal[0][c], dd += d[c] * d[c];
+    const float scale = dd > 0 ? 15.0f / dd : 0.0f;
+    float total       = 0;
+    for (int i = 0; i < 16; ++i) {
+        const float* p = u + 3 * i;
+        float t        = 0;
+        for (int c = 0; c < 3; ++c)
+            t += (p[c] - pal[0][c]) * d[c];
+        int k0   = std::clamp(int(t * scale), 0, 14);
+        float e0 = 0, e1 = 0;
+        for (int c = 0; c < 3; ++c) {
+            float a = p[c] - pal[k0][c], b = p[c] - pal[k0 + 1][c];
+            e0 += a * a, e1 += b * b;
+        }
+        idx[i] = uint8_t(k0 + (e1 < e0));
+        total += std::min(e0, e1);
+    }
+    return total;
+}
+
+int bc6h_quantize(float u, bool is_signed)
+{
+    // Inverse of unquantize, near enough: the ends are then stepped.
+    return is_signed ? std::clamp(int(std::lround(u / 64.0f)), -511, 511)
+                     : std::clamp(int(std::lround(u / 64.0f)), 0, 1023);
+}
+
+} // namespace
+
+void encode_bc6h_block(const float rgb[48], bool is_signed, int refinements, uint8_t out[16])
+{
+    float u[48], mean[3] = {};
+    for (int i = 0; i < 48; ++i)
+        u[i] = bc6h_target(rgb[i], is_signed);
+    for (int i = 0; i < 16; ++i)
+        for (int c = 0; c < 3; ++c)
+            mean[c] += u[3 * i + c] / 16.0f;
+    float cov[3][3] = {};
+    for (int i = 0; i < 16; ++i)
+        for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b)
+                cov[a][b] += (u[3 * i + a] - mean[a]) * (u[3 * i + b] - mean[b]);
+    float axis[3] = { 1, 1, 1 };
+    for (int it = 0; it < 8; ++it) {
+        float n[3] = {}, m = 0;
+        for (int a = 0; a < 3; ++a) {
+            for (int b = 0; b < 3; ++b)
+                n[a] += cov[a][b] * axis[b];
+            m = std::max(m, std::abs(n[a]));
+        }
+        if (m <= 0)
+            break;
+        for (int c = 0; c < 3; ++c)
+            axis[c] = n[c] / m;
+    }
+    const float l2 = axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2];
+    float tmin = 0, tmax = 0;
+    for (int i = 0; i < 16; ++i) {
+        float t = 0;
+        for (int c = 0; c < 3; ++c)
+            t += (u[3 * i + c] - mean[c]) * axis[c];
+        tmin = std::min(tmin, t / l2), tmax = std::max(tmax, t / l2);
+    }
+    float ends[2][3];
+    for (int c = 0; c < 3; ++c) {
+        ends[0][c] = mean[c] + tmin * axis[c];
+        ends[1][c] = mean[c] + tmax * axis[c];
+    }
+    Bc6hEnds best;
+    uint8_t best_idx[16], idx[16];
+    float best_err = 1e30f;
+    for (int it = 0; it <= refinements; ++it) {
+        Bc6hEnds e;
+        for (int end = 0; end < 2; ++end)
+            for (int c = 0; c < 3; ++c)
+                e.e[end][c] = bc6h_quantize(ends[end][c], is_signed);
+        float err = bc6h_assign(u, e, is_signed, idx);
+        if (err >= best_err)
+            break;
+        best_err = err, best = e;
+        std::memcpy(best_idx, idx, 16);
+        if (it == refinements)
+            break;
+        float aa = 0, ab = 0, bb = 0, av[3] = {}, bv[3] = {};
+        for (int i = 0; i < 16; ++i) {
+            float b = bc7_weights4[idx[i]] / 64.0f, a = 1 - b;
+            aa += a * a, ab += a * b, bb += b * b;
+            for (int c = 0; c < 3; ++c)
+                av[c] += a * u[3 * i + c], bv[c] += b * u[3 * i + c];
+        }
+        const float det = aa * bb - ab * ab;
+        if (std::abs(det) < 1e-6f)
+            break;
+        for (int c = 0; c < 3; ++c) {
+            ends[0][c] = (bb * av[c] - ab * bv[c]) / det;
+            ends[1][c] = (aa * bv[c] - ab * av[c]) / det;
+        }
+    }
+    const int lo = is_signed ? -511 : 0, hi = is_signed ? 511 : 1023;
+    for (int pass = 0; pass < (refinements + 1) / 2 && best_err > 0; ++pass) {
+        bool better = false;
+        for (int end = 0; end < 2; ++end)
+            for (int c = 0; c < 3; ++c)
+                for (int step : { -1, 1 }) {
+                    Bc6hEnds e = best;
+                    int v      = e.e[end][c] + step;
+                    if (v < lo || v > hi)
+                        continue;
+                    e.e[end][c] = v;
+                    float err   = bc6h_assign(u, e, is_signed, idx);
+                    if (err < best_err) {
+                        best_err = err, best = e, better = true;
+                        std::memcpy(best_idx, idx, 16);
+                    }
+                }
+        if (!better)
+            break;
+    }
+    if (best_idx[0] & 8) { // texel 0's index is stored in 3 bits
+        std::swap(best.e[0], best.e[1]);
+        for (uint8_t& k : best_idx)
+            k = uint8_t(15 - k);
+    }
+    std::memset(out, 0, 16);
+    int at = 0;
+    put_bits(out, at, 0x03, 5); // mode 11
+    for (int end = 0; end < 2; ++end)
+        for (int c = 0; c < 3; ++c)
+            put_bits(out, at, uint32_t(best.e[end][c]) & 1023u, 10);
+    for (int i = 0; i < 16; ++i)
+        put_bits(out, at, best_idx[i], i == 0 ? 3 : 4);
+}
+
+bool decode_bc6h_block(const uint8_t block[16], bool is_signed, float rgb[48])
+{
+    if ((block[0] & 0x1F) != 0x03)
+        return false;
+    int at = 5, un[2][3];
+    for (int end = 0; end < 2; ++end)
+        for (int c = 0; c < 3; ++c) {
+            int e = int(get_bits(block, at, 10));
+            if (is_signed && (e & 512))
+                e -= 1024; // sign-extend
+            un[end][c] = bc6h_unquantize(e, is_signed);
+        }
+    for (int i = 0; i < 16; ++i) {
+        const int k = int(get_bits(block, at, i == 0 ? 3 : 4));
+        for (int c = 0; c < 3; ++c) {
+            int v = ((64 - bc7_weights4[k]) * un[0][c] + bc7_weights4[k] * un[1][c] + 32) >> 6;
+            rgb[3 * i + c] = half_to_float(bc6h_finish(v, is_signed));
+        }
     }
     return true;
 }

@@ -41,6 +41,8 @@ std::vector<GpuFormat> make_formats()
         { "bc5", C::bc5, R::none, 2, 4, 4, 16, false, false, 141, 83, 1 },
         { "bc7", C::bc7, R::none, 4, 4, 4, 16, false, false, 145, 98, 1 },
         { "bc7-srgb", C::bc7, R::none, 4, 4, 4, 16, true, false, 146, 99, 1 },
+        { "bc6h", C::bc6h, R::none, 3, 4, 4, 16, false, true, 143, 95, 1 },
+        { "bc6h-signed", C::bc6h, R::none, 3, 4, 4, 16, false, true, 144, 96, 1 },
     };
     // ASTC: VK_FORMAT_ASTC_WxH_UNORM_BLOCK = 157 + 2i, _SRGB_ = 158 + 2i,
     // _SFLOAT_ = 1000066000 + i. No DDS reader takes ASTC, so none is
@@ -410,7 +412,20 @@ void decode_bc_block(const GpuFormat& f, const uint8_t* block, float rgba[64])
             rgba[i] = px[i] / 255.0f;
         break;
     }
-    default: throw Error("", "texkit decodes BC1, BC3, BC4, BC5 and BC7 blocks, not " + f.name);
+    case GpuCodec::bc6h: {
+        float px[48];
+        if (!decode_bc6h_block(block, f.name == "bc6h-signed", px))
+            throw Error("", "texkit decodes BC6H blocks of mode 11 only");
+        for (int t = 0; t < 16; ++t) {
+            for (int c = 0; c < 3; ++c)
+                rgba[4 * t + c] = px[3 * t + c];
+            rgba[4 * t + 3] = 1.0f;
+        }
+        break;
+    }
+    default:
+        throw Error("",
+                    "texkit decodes BC1, BC3, BC4, BC5, BC6H and BC7 blocks, not " + f.name);
     }
 }
 

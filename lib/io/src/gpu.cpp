@@ -109,6 +109,18 @@ void encode_bc(const LargeVector<float>& t, int w, int h, const GpuFormat& f, Gp
                         chan[k] = px[4 * k + c];
                     return chan;
                 };
+                if (f.codec == GpuCodec::bc6h) { // the floats as they are
+                    for (int k = 0; k < 16; ++k) {
+                        const int X = std::min(4 * bx + k % 4, w - 1);
+                        const int Y = std::min(4 * by + k / 4, h - 1);
+                        for (int c = 0; c < 3; ++c)
+                            rgb[3 * k + c] =
+                                t[(std::size_t(Y) * std::size_t(w) + std::size_t(X)) * 4
+                                  + std::size_t(c)];
+                    }
+                    encode_bc6h_block(rgb, f.name == "bc6h-signed", refinements, dst);
+                    continue;
+                }
                 if (f.codec == GpuCodec::bc7) {
                     encode_bc7_block(px, refinements, dst);
                     continue;
@@ -237,10 +249,20 @@ const GpuFormat& choose_gpu_format(const Image& level0, const WriteOptions& opts
     if (opts.normal_map) {
         name   = "bc5";
         reason = "a normal map: x and y in BC5, z rebuilt by the shader";
+    } else if (hdr && !data && level0.channels >= 3 && !has_alpha_below_one(level0)) {
+        name   = "bc6h";
+        reason = "float (HDR) colour in BC6H";
+        for (std::size_t i = 0; i < level0.pixels.size(); ++i)
+            if (level0.pixels[i] < 0.0f
+                && int(i % std::size_t(level0.channels)) != level0.alpha_channel) {
+                name   = "bc6h-signed";
+                reason = "float (HDR) colour with negative values in signed BC6H";
+                break;
+            }
     } else if (hdr) {
         name   = level0.channels == 1 ? "r16f" : level0.channels == 2 ? "rg16f" : "rgba16f";
         reason = data ? "data outside [0, 1] kept as half floats"
-                      : "float (HDR) colour kept as half floats";
+                      : "float (HDR) colour with alpha kept as half floats";
     } else if (level0.channels == 1) {
         name   = "bc4";
         reason = "one channel (height, roughness, mask) in BC4";

@@ -43,7 +43,7 @@ struct Bytes {
 
 // Khronos Data Format Specification 1.3 values.
 constexpr uint32_t model_rgbsda = 1, model_bc1a = 128, model_bc3 = 130, model_bc4 = 131,
-                   model_bc5 = 132, model_bc7 = 134, model_astc = 162;
+                   model_bc5 = 132, model_bc6h = 133, model_bc7 = 134, model_astc = 162;
 constexpr uint32_t primaries_bt709 = 1, transfer_linear = 1, transfer_srgb = 2;
 constexpr uint32_t flag_linear = 0x10, flag_exponent = 0x20, flag_signed = 0x40,
                    flag_float    = 0x80;
@@ -104,6 +104,13 @@ std::vector<Sample> dfd_samples(const GpuFormat& f, uint32_t& model)
         model = model_bc5;
         s.push_back({ 0, 64, 0, 0, 0xFFFFFFFFu });
         s.push_back({ 64, 64, 1, 0, 0xFFFFFFFFu });
+        break;
+    case GpuCodec::bc6h: // dfdutils: UFLOAT 0.0 .. 1.0, SFLOAT -1.0 .. 1.0
+        model = model_bc6h;
+        if (f.name == "bc6h-signed")
+            s.push_back({ 0, 128, flag_float | flag_signed, minus_one_f, one_f });
+        else
+            s.push_back({ 0, 128, flag_float, 0, one_f });
         break;
     case GpuCodec::bc7:
         model = model_bc7;

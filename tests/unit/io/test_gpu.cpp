@@ -210,8 +210,12 @@ TEST(GpuEncode, DefaultsFollowWhatTheImageHolds)
     colour.pixels[3] = 0.5f; // some alpha
     EXPECT_EQ(choose_gpu_format(colour, o, &why).name, "bc7-srgb");
     EXPECT_NE(why.find("with alpha"), std::string::npos);
-    colour.source_format = DataFormat::half; // HDR
+    colour.source_format = DataFormat::half; // HDR with alpha: half floats
     EXPECT_EQ(choose_gpu_format(colour, o).name, "rgba16f");
+    colour.pixels[3] = 1.0f; // HDR, opaque: BC6H, signed if a value is negative
+    EXPECT_EQ(choose_gpu_format(colour, o).name, "bc6h");
+    colour.pixels[0] = -0.25f;
+    EXPECT_EQ(choose_gpu_format(colour, o).name, "bc6h-signed");
     Image height(8, 8, 1);
     height.colorspace = "data";
     EXPECT_EQ(choose_gpu_format(height, o).name, "bc4");
@@ -229,6 +233,46 @@ TEST(GpuEncode, DefaultsFollowWhatTheImageHolds)
     EXPECT_THROW(choose_gpu_format(normals, o), Error);
     o.normal_map = false;
     EXPECT_THROW(choose_gpu_format(height, o), Error); // sRGB data
+}
+
+TEST(GpuEncode, Bc6hFollowsTheSpecificationsSteps)
+{
+    // Mode 11 with every end 512: unquantised ((512 << 16) + 0x8000) >> 10
+    // = 32800, finished (32800 * 31) >> 6 = 15887 = half 0x3E0F.
+    uint8_t block[16] = {};
+    int at            = 0;
+    auto put          = [&](uint32_t v, int bits) {
+        for (int b = 0; b < bits; ++b, ++at)
+            if (v >> b & 1)
+                block[at >> 3] |= uint8_t(1 << (at & 7));
+    };
+    put(0x03, 5);
+    for (int k = 0; k < 6; ++k)
+        put(512, 10);
+    float px[64];
+    decode_bc_block(gpu_format("bc6h"), block, px);
+    for (int t = 0; t < 16; ++t)
+        ASSERT_EQ(px[4 * t], half_to_float(0x3E0F));
+    // Encoded: HDR constants come back within BC6H's step (2^-5 relative),
+    // signed ones keep their sign, unsigned ones lose it.
+    for (float v : { 0.001f, 0.5f, 3.0f, 100.0f, 30000.0f }) {
+        Image img(4, 4, 3);
+        for (std::size_t i = 0; i < img.pixels.size(); ++i)
+            img.pixels[i] = i % 3 == 1 ? -v : v;
+        const auto u =
+            decode_level(gpu_format("bc6h"),
+                         encode_gpu_level(img, gpu_format("bc6h"), GpuQuality::normal), 4, 4);
+        const auto s =
+            decode_level(gpu_format("bc6h-signed"),
+                         encode_gpu_level(img, gpu_format("bc6h-signed"), GpuQuality::normal),
+                         4, 4);
+        for (int t = 0; t < 16; ++t) {
+            EXPECT_NEAR(u[4 * t], v, v / 32) << v;
+            EXPECT_EQ(u[4 * t + 1], 0.0f) << v;
+            EXPECT_NEAR(s[4 * t], v, v / 32) << v;
+            EXPECT_NEAR(s[4 * t + 1], -v, v / 32) << v;
+        }
+    }
 }
 
 TEST(Ktx2, HeaderLevelIndexAndDfdFieldByField)
@@ -370,7 +414,7 @@ TEST(Dds, OpenImageIOReadsEveryLevelAsTexkitDecodesIt)
 {
     TempDir dir;
     const Image img = photo_like(40, 24);
-    for (const char* name : { "bc1", "bc3", "bc4", "bc5", "bc7", "rgba8", "r8" }) {
+    for (const char* name : { "bc1", "bc3", "bc4", "bc5", "bc6h", "bc7", "rgba8", "r8" }) {
         const GpuFormat& f = gpu_format(name);
         std::vector<std::vector<Image>> levels;
         for (auto s :
