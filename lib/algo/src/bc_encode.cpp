@@ -134,8 +134,9 @@ void write_bc1(uint16_t c0, uint16_t c1, const uint8_t* idx, uint8_t* out)
         out[4 + k] = uint8_t(bits >> (8 * k));
 }
 
-// BC4's palette for ends r0, r1 (either mode), as the decoder builds it.
-void bc4_palette(int r0, int r1, float* pal)
+} // namespace
+
+void bc4_palette(int r0, int r1, float pal[8])
 {
     pal[0] = float(r0), pal[1] = float(r1);
     if (r0 > r1) {
@@ -148,6 +149,8 @@ void bc4_palette(int r0, int r1, float* pal)
         pal[7] = 255.0f;
     }
 }
+
+namespace {
 
 float bc4_assign(const float* v, int r0, int r1, uint8_t* idx)
 {
@@ -387,6 +390,111 @@ int bc7_value(float v, int p)
     return q << 1 | p;
 }
 
+// The line through the listed texels (all 16 when `texels` is null), C
+// channels each, `stride` floats apart: their mean, the principal axis
+// (power iteration on the covariance, starting from `axis`) and, as its
+// ends, the texels' extreme projections on it.
+template <int C>
+void fit_line(const float* px, int stride, const int* texels, int count, float (&axis)[C],
+              int iterations, float (&ends)[2][C])
+{
+    auto texel    = [&](int j) { return px + stride * (texels ? texels[j] : j); };
+    float mean[C] = {}, cov[C][C] = {};
+    for (int j = 0; j < count; ++j)
+        for (int c = 0; c < C; ++c)
+            mean[c] += texel(j)[c] / float(count);
+    for (int j = 0; j < count; ++j)
+        for (int a = 0; a < C; ++a)
+            for (int b = 0; b < C; ++b)
+                cov[a][b] += (texel(j)[a] - mean[a]) * (texel(j)[b] - mean[b]);
+    for (int it = 0; it < iterations; ++it) {
+        float n[C] = {}, m = 0;
+        for (int a = 0; a < C; ++a) {
+            for (int b = 0; b < C; ++b)
+                n[a] += cov[a][b] * axis[b];
+            m = std::max(m, std::abs(n[a]));
+        }
+        if (m <= 0)
+            break;
+        for (int c = 0; c < C; ++c)
+            axis[c] = n[c] / m;
+    }
+    float l2 = 0;
+    for (float a : axis)
+        l2 += a * a;
+    float tmin = 0, tmax = 0;
+    if (l2 > 0)
+        for (int j = 0; j < count; ++j) {
+            float t = 0;
+            for (int c = 0; c < C; ++c)
+                t += (texel(j)[c] - mean[c]) * axis[c];
+            tmin = std::min(tmin, t / l2), tmax = std::max(tmax, t / l2);
+        }
+    for (int c = 0; c < C; ++c) {
+        ends[0][c] = mean[c] + tmin * axis[c];
+        ends[1][c] = mean[c] + tmax * axis[c];
+    }
+}
+
+// Least squares for a line's two ends given each listed texel's palette
+// index (its weight of the second end: weights64[index] / 64); false when
+// the weights cannot tell the ends apart.
+template <int C>
+bool refit_ends(const float* px, int stride, const int* texels, int count, const int* weights64,
+                const uint8_t* idx, float (&ends)[2][C])
+{
+    float aa = 0, ab = 0, bb = 0, av[C] = {}, bv[C] = {};
+    for (int j = 0; j < count; ++j) {
+        const int i    = texels ? texels[j] : j;
+        const float* p = px + stride * i;
+        float b = weights64[idx[i]] / 64.0f, a = 1 - b;
+        aa += a * a, ab += a * b, bb += b * b;
+        for (int c = 0; c < C; ++c)
+            av[c] += a * p[c], bv[c] += b * p[c];
+    }
+    const float det = aa * bb - ab * ab;
+    if (std::abs(det) < 1e-6f)
+        return false;
+    for (int c = 0; c < C; ++c) {
+        ends[0][c] = (bb * av[c] - ab * bv[c]) / det;
+        ends[1][c] = (aa * bv[c] - ab * av[c]) / det;
+    }
+    return true;
+}
+
+// For each listed texel, the nearest of a palette of N colours along one
+// line (pal[0] and pal[N-1] its ends, nearly evenly spaced between: the
+// nearest is one of the two steps around the texel's projection). Fills
+// the texels' indices; returns their squared error.
+template <int C, int N>
+float nearest_on_line(const float (&pal)[N][C], const float* px, int stride, const int* texels,
+                      int count, uint8_t* idx)
+{
+    float d[C], dd = 0;
+    for (int c = 0; c < C; ++c) {
+        d[c] = pal[N - 1][c] - pal[0][c];
+        dd += d[c] * d[c];
+    }
+    const float scale = dd > 0 ? float(N - 1) / dd : 0.0f;
+    float total       = 0;
+    for (int j = 0; j < count; ++j) {
+        const int i    = texels ? texels[j] : j;
+        const float* p = px + stride * i;
+        float t        = 0;
+        for (int c = 0; c < C; ++c)
+            t += (p[c] - pal[0][c]) * d[c];
+        const int k0 = std::clamp(int(t * scale), 0, N - 2);
+        float e0 = 0, e1 = 0;
+        for (int c = 0; c < C; ++c) {
+            float a = p[c] - pal[k0][c], b = p[c] - pal[k0 + 1][c];
+            e0 += a * a, e1 += b * b;
+        }
+        idx[i] = uint8_t(k0 + (e1 < e0));
+        total += std::min(e0, e1);
+    }
+    return total;
+}
+
 float bc7_assign(const float* px, const Bc7Ends& ends, uint8_t* idx)
 {
     float pal[16][4];
@@ -395,31 +503,7 @@ float bc7_assign(const float* px, const Bc7Ends& ends, uint8_t* idx)
             pal[k][c] = float(
                 ((64 - bc7_weights4[k]) * ends.e[0][c] + bc7_weights4[k] * ends.e[1][c] + 32)
                 >> 6);
-    float d[4], dd = 0;
-    for (int c = 0; c < 4; ++c) {
-        d[c] = float(ends.e[1][c] - ends.e[0][c]);
-        dd += d[c] * d[c];
-    }
-    const float scale = dd > 0 ? 15.0f / dd : 0.0f;
-    float total       = 0;
-    for (int i = 0; i < 16; ++i) {
-        const float* p = px + 4 * i;
-        float t        = 0;
-        for (int c = 0; c < 4; ++c)
-            t += (p[c] - ends.e[0][c]) * d[c];
-        // The weights are nearly even: the nearest is one of the two steps
-        // around the projection.
-        int k0   = std::clamp(int(t * scale), 0, 14);
-        float e0 = 0, e1 = 0;
-        for (int c = 0; c < 4; ++c) {
-            float a = p[c] - pal[k0][c], b = p[c] - pal[k0 + 1][c];
-            e0 += a * a, e1 += b * b;
-        }
-        const bool up = e1 < e0;
-        idx[i]        = uint8_t(k0 + up);
-        total += up ? e1 : e0;
-    }
-    return total;
+    return nearest_on_line(pal, px, 4, nullptr, 16, idx);
 }
 
 // Quantises float ends to 7 bits and p-bits, trying the four p-bit pairs.
@@ -466,75 +550,25 @@ namespace {
 // BC7 mode 6 for the block; returns its squared error.
 float encode_bc7_mode6(const float rgba[64], int refinements, uint8_t out[16])
 {
-    float mean[4] = {}, lo[4] = { 255, 255, 255, 255 }, hi[4] = {};
+    float lo[4] = { 255, 255, 255, 255 }, hi[4] = {};
     for (int i = 0; i < 16; ++i)
         for (int c = 0; c < 4; ++c) {
-            float v = rgba[4 * i + c];
-            mean[c] += v / 16.0f;
-            lo[c] = std::min(lo[c], v);
-            hi[c] = std::max(hi[c], v);
+            lo[c] = std::min(lo[c], rgba[4 * i + c]);
+            hi[c] = std::max(hi[c], rgba[4 * i + c]);
         }
-    // Principal axis in RGBA (power iteration on the covariance).
-    float cov[4][4] = {};
-    for (int i = 0; i < 16; ++i)
-        for (int a = 0; a < 4; ++a)
-            for (int b = 0; b < 4; ++b)
-                cov[a][b] += (rgba[4 * i + a] - mean[a]) * (rgba[4 * i + b] - mean[b]);
-    float axis[4];
+    float axis[4], ends[2][4];
     for (int c = 0; c < 4; ++c)
         axis[c] = hi[c] - lo[c];
-    for (int it = 0; it < 8; ++it) {
-        float n[4] = {}, m = 0;
-        for (int a = 0; a < 4; ++a) {
-            for (int b = 0; b < 4; ++b)
-                n[a] += cov[a][b] * axis[b];
-            m = std::max(m, std::abs(n[a]));
-        }
-        if (m <= 0)
-            break;
-        for (int c = 0; c < 4; ++c)
-            axis[c] = n[c] / m;
-    }
-    float l2 = 0;
-    for (float a : axis)
-        l2 += a * a;
-    float tmin = 0, tmax = 0;
-    if (l2 > 0) {
-        tmin = 1e30f, tmax = -1e30f;
-        for (int i = 0; i < 16; ++i) {
-            float t = 0;
-            for (int c = 0; c < 4; ++c)
-                t += (rgba[4 * i + c] - mean[c]) * axis[c];
-            tmin = std::min(tmin, t / l2), tmax = std::max(tmax, t / l2);
-        }
-    }
-    float e0[4], e1[4];
-    for (int c = 0; c < 4; ++c) {
-        e0[c] = mean[c] + tmin * axis[c];
-        e1[c] = mean[c] + tmax * axis[c];
-    }
+    fit_line(rgba, 4, nullptr, 16, axis, 8, ends);
     Bc7Ends best;
     uint8_t best_idx[16], idx[16];
-    float best_err = bc7_quantise(rgba, e0, e1, best, best_idx);
+    float best_err = bc7_quantise(rgba, ends[0], ends[1], best, best_idx);
     std::memcpy(idx, best_idx, 16);
     for (int it = 0; it < (refinements + 1) / 2 && best_err > 0; ++it) {
-        // Least squares for the two ends given the texels' weights.
-        float aa = 0, ab = 0, bb = 0, av[4] = {}, bv[4] = {};
-        for (int i = 0; i < 16; ++i) {
-            float b = bc7_weights4[idx[i]] / 64.0f, a = 1 - b;
-            aa += a * a, ab += a * b, bb += b * b;
-            for (int c = 0; c < 4; ++c)
-                av[c] += a * rgba[4 * i + c], bv[c] += b * rgba[4 * i + c];
-        }
-        float det = aa * bb - ab * ab;
-        if (std::abs(det) < 1e-6f)
+        if (!refit_ends(rgba, 4, nullptr, 16, bc7_weights4, idx, ends))
             break;
-        for (int c = 0; c < 4; ++c) {
-            e0[c] = (bb * av[c] - ab * bv[c]) / det;
-            e1[c] = (aa * bv[c] - ab * av[c]) / det;
-        }
         Bc7Ends e;
-        float err = bc7_quantise(rgba, e0, e1, e, idx);
+        float err = bc7_quantise(rgba, ends[0], ends[1], e, idx);
         if (err >= best_err)
             break;
         best_err = err, best = e;
@@ -619,76 +653,23 @@ struct Bc7Subset {
 
 float subset_assign(const float* px, Bc7Subset& s, const int q[2][3], int p, uint8_t* idx)
 {
-    float e[2][3], pal[8][3];
+    int e[2][3];
+    float pal[8][3];
     for (int end = 0; end < 2; ++end)
         for (int c = 0; c < 3; ++c)
-            e[end][c] = float(expand7(q[end][c] << 1 | p));
+            e[end][c] = expand7(q[end][c] << 1 | p);
     for (int k = 0; k < 8; ++k)
         for (int c = 0; c < 3; ++c)
-            pal[k][c] = float(
-                (int(64 - bc7_weights3[k]) * int(e[0][c]) + bc7_weights3[k] * int(e[1][c]) + 32)
-                >> 6);
-    float d[3], dd = 0;
-    for (int c = 0; c < 3; ++c)
-        d[c] = e[1][c] - e[0][c], dd += d[c] * d[c];
-    const float scale = dd > 0 ? 7.0f / dd : 0.0f;
-    float total       = 0;
-    for (int j = 0; j < s.n; ++j) {
-        const int i    = s.texel[j];
-        const float* c = px + 4 * i;
-        float t        = 0;
-        for (int k = 0; k < 3; ++k)
-            t += (c[k] - e[0][k]) * d[k];
-        int k0   = std::clamp(int(t * scale), 0, 6);
-        float e0 = 0, e1 = 0;
-        for (int k = 0; k < 3; ++k) {
-            float a = c[k] - pal[k0][k], b = c[k] - pal[k0 + 1][k];
-            e0 += a * a, e1 += b * b;
-        }
-        idx[i] = uint8_t(k0 + (e1 < e0));
-        total += std::min(e0, e1);
-    }
-    return total;
+            pal[k][c] =
+                float(((64 - bc7_weights3[k]) * e[0][c] + bc7_weights3[k] * e[1][c] + 32) >> 6);
+    return nearest_on_line(pal, px, 4, s.texel, s.n, idx);
 }
 
 // Fits one subset: principal axis, then refits; keeps the best ends.
 void fit_subset(const float* px, Bc7Subset& s, int refinements)
 {
-    float mean[3] = {}, cov[3][3] = {};
-    for (int j = 0; j < s.n; ++j)
-        for (int c = 0; c < 3; ++c)
-            mean[c] += px[4 * s.texel[j] + c] / float(s.n);
-    for (int j = 0; j < s.n; ++j)
-        for (int a = 0; a < 3; ++a)
-            for (int b = 0; b < 3; ++b)
-                cov[a][b] +=
-                    (px[4 * s.texel[j] + a] - mean[a]) * (px[4 * s.texel[j] + b] - mean[b]);
-    float axis[3] = { 1, 1, 1 };
-    for (int it = 0; it < 6; ++it) {
-        float n[3] = {}, m = 0;
-        for (int a = 0; a < 3; ++a) {
-            for (int b = 0; b < 3; ++b)
-                n[a] += cov[a][b] * axis[b];
-            m = std::max(m, std::abs(n[a]));
-        }
-        if (m <= 0)
-            break;
-        for (int c = 0; c < 3; ++c)
-            axis[c] = n[c] / m;
-    }
-    float l2   = axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2];
-    float tmin = 0, tmax = 0;
-    for (int j = 0; j < s.n; ++j) {
-        float t = 0;
-        for (int c = 0; c < 3; ++c)
-            t += (px[4 * s.texel[j] + c] - mean[c]) * axis[c];
-        tmin = std::min(tmin, t / l2), tmax = std::max(tmax, t / l2);
-    }
-    float ends[2][3];
-    for (int c = 0; c < 3; ++c) {
-        ends[0][c] = mean[c] + tmin * axis[c];
-        ends[1][c] = mean[c] + tmax * axis[c];
-    }
+    float axis[3] = { 1, 1, 1 }, ends[2][3];
+    fit_line(px, 4, s.texel, s.n, axis, 6, ends);
     s.err = 1e30f;
     uint8_t idx[16];
     for (int it = 0; it <= refinements; ++it) {
@@ -709,23 +690,9 @@ void fit_subset(const float* px, Bc7Subset& s, int refinements)
                     s.idx[s.texel[j]] = idx[s.texel[j]];
             }
         }
-        if (!improved || it == refinements)
+        if (!improved || it == refinements
+            || !refit_ends(px, 4, s.texel, s.n, bc7_weights3, s.idx, ends))
             break;
-        float aa = 0, ab = 0, bb = 0, av[3] = {}, bv[3] = {};
-        for (int j = 0; j < s.n; ++j) {
-            const int i = s.texel[j];
-            float b = bc7_weights3[s.idx[i]] / 64.0f, a = 1 - b;
-            aa += a * a, ab += a * b, bb += b * b;
-            for (int c = 0; c < 3; ++c)
-                av[c] += a * px[4 * i + c], bv[c] += b * px[4 * i + c];
-        }
-        float det = aa * bb - ab * ab;
-        if (std::abs(det) < 1e-6f)
-            break;
-        for (int c = 0; c < 3; ++c) {
-            ends[0][c] = (bb * av[c] - ab * bv[c]) / det;
-            ends[1][c] = (aa * bv[c] - ab * av[c]) / det;
-        }
     }
 }
 
@@ -961,26 +928,7 @@ float bc6h_assign(const float* u, const Bc6hEnds& ends, bool is_signed, uint8_t*
         for (int c = 0; c < 3; ++c)
             pal[k][c] = float(
                 ((64 - bc7_weights4[k]) * un[0][c] + bc7_weights4[k] * un[1][c] + 32) >> 6);
-    float d[3], dd = 0;
-    for (int c = 0; c < 3; ++c)
-        d[c] = pal[15][c] - pal[0][c], dd += d[c] * d[c];
-    const float scale = dd > 0 ? 15.0f / dd : 0.0f;
-    float total       = 0;
-    for (int i = 0; i < 16; ++i) {
-        const float* p = u + 3 * i;
-        float t        = 0;
-        for (int c = 0; c < 3; ++c)
-            t += (p[c] - pal[0][c]) * d[c];
-        int k0   = std::clamp(int(t * scale), 0, 14);
-        float e0 = 0, e1 = 0;
-        for (int c = 0; c < 3; ++c) {
-            float a = p[c] - pal[k0][c], b = p[c] - pal[k0 + 1][c];
-            e0 += a * a, e1 += b * b;
-        }
-        idx[i] = uint8_t(k0 + (e1 < e0));
-        total += std::min(e0, e1);
-    }
-    return total;
+    return nearest_on_line(pal, u, 3, nullptr, 16, idx);
 }
 
 int bc6h_quantize(float u, bool is_signed)
@@ -994,43 +942,11 @@ int bc6h_quantize(float u, bool is_signed)
 
 void encode_bc6h_block(const float rgb[48], bool is_signed, int refinements, uint8_t out[16])
 {
-    float u[48], mean[3] = {};
+    float u[48];
     for (int i = 0; i < 48; ++i)
         u[i] = bc6h_target(rgb[i], is_signed);
-    for (int i = 0; i < 16; ++i)
-        for (int c = 0; c < 3; ++c)
-            mean[c] += u[3 * i + c] / 16.0f;
-    float cov[3][3] = {};
-    for (int i = 0; i < 16; ++i)
-        for (int a = 0; a < 3; ++a)
-            for (int b = 0; b < 3; ++b)
-                cov[a][b] += (u[3 * i + a] - mean[a]) * (u[3 * i + b] - mean[b]);
-    float axis[3] = { 1, 1, 1 };
-    for (int it = 0; it < 8; ++it) {
-        float n[3] = {}, m = 0;
-        for (int a = 0; a < 3; ++a) {
-            for (int b = 0; b < 3; ++b)
-                n[a] += cov[a][b] * axis[b];
-            m = std::max(m, std::abs(n[a]));
-        }
-        if (m <= 0)
-            break;
-        for (int c = 0; c < 3; ++c)
-            axis[c] = n[c] / m;
-    }
-    const float l2 = axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2];
-    float tmin = 0, tmax = 0;
-    for (int i = 0; i < 16; ++i) {
-        float t = 0;
-        for (int c = 0; c < 3; ++c)
-            t += (u[3 * i + c] - mean[c]) * axis[c];
-        tmin = std::min(tmin, t / l2), tmax = std::max(tmax, t / l2);
-    }
-    float ends[2][3];
-    for (int c = 0; c < 3; ++c) {
-        ends[0][c] = mean[c] + tmin * axis[c];
-        ends[1][c] = mean[c] + tmax * axis[c];
-    }
+    float axis[3] = { 1, 1, 1 }, ends[2][3];
+    fit_line(u, 3, nullptr, 16, axis, 8, ends);
     Bc6hEnds best;
     uint8_t best_idx[16], idx[16];
     float best_err = 1e30f;
@@ -1044,22 +960,8 @@ void encode_bc6h_block(const float rgb[48], bool is_signed, int refinements, uin
             break;
         best_err = err, best = e;
         std::memcpy(best_idx, idx, 16);
-        if (it == refinements)
+        if (it == refinements || !refit_ends(u, 3, nullptr, 16, bc7_weights4, idx, ends))
             break;
-        float aa = 0, ab = 0, bb = 0, av[3] = {}, bv[3] = {};
-        for (int i = 0; i < 16; ++i) {
-            float b = bc7_weights4[idx[i]] / 64.0f, a = 1 - b;
-            aa += a * a, ab += a * b, bb += b * b;
-            for (int c = 0; c < 3; ++c)
-                av[c] += a * u[3 * i + c], bv[c] += b * u[3 * i + c];
-        }
-        const float det = aa * bb - ab * ab;
-        if (std::abs(det) < 1e-6f)
-            break;
-        for (int c = 0; c < 3; ++c) {
-            ends[0][c] = (bb * av[c] - ab * bv[c]) / det;
-            ends[1][c] = (aa * bv[c] - ab * av[c]) / det;
-        }
     }
     const int lo = is_signed ? -511 : 0, hi = is_signed ? 511 : 1023;
     for (int pass = 0; pass < (refinements + 1) / 2 && best_err > 0; ++pass) {

@@ -135,22 +135,13 @@ void unpack_rgb9e5(uint32_t v, float* rgb)
 // values, else four and the two ends 0 and 1).
 void bc4_values(const uint8_t* b, float* out)
 {
-    float r0 = b[0] / 255.0f, r1 = b[1] / 255.0f;
     uint64_t bits = 0;
     for (int i = 0; i < 6; ++i)
         bits |= uint64_t(b[2 + i]) << (8 * i);
-    float pal[8] = { r0, r1 };
-    if (b[0] > b[1]) {
-        for (int i = 1; i < 7; ++i)
-            pal[i + 1] = (float(7 - i) * r0 + float(i) * r1) / 7.0f;
-    } else {
-        for (int i = 1; i < 5; ++i)
-            pal[i + 1] = (float(5 - i) * r0 + float(i) * r1) / 5.0f;
-        pal[6] = 0.0f;
-        pal[7] = 1.0f;
-    }
+    float pal[8];
+    bc4_palette(b[0], b[1], pal);
     for (int t = 0; t < 16; ++t)
-        out[t] = pal[(bits >> (3 * t)) & 7];
+        out[t] = pal[(bits >> (3 * t)) & 7] / 255.0f;
 }
 
 // A BC1 colour block; `four` forces four colours (BC3's colour block).

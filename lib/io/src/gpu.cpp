@@ -75,7 +75,8 @@ int gather_rgba8(const LargeVector<float>& t, int w, int h, int bx, int by, uint
 float bc1_error(const uint8_t* block, const float* rgb)
 {
     float px[64];
-    decode_bc_block(gpu_format("bc1"), block, px);
+    static const GpuFormat& bc1 = gpu_format("bc1"); // not a name search per block
+    decode_bc_block(bc1, block, px);
     float e = 0;
     for (int k = 0; k < 16; ++k)
         for (int c = 0; c < 3; ++c) {

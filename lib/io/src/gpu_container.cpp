@@ -56,6 +56,10 @@ struct Sample {
 
 std::vector<Sample> dfd_samples(const GpuFormat& f, uint32_t& model)
 {
+    // A compressed block's sample: its bits, the whole unsigned range.
+    auto whole = [](uint32_t offset, uint32_t bits, uint32_t channel) {
+        return Sample { offset, bits, channel, 0, 0xFFFFFFFFu };
+    };
     std::vector<Sample> s;
     switch (f.codec) {
     case GpuCodec::raw: {
@@ -89,21 +93,21 @@ std::vector<Sample> dfd_samples(const GpuFormat& f, uint32_t& model)
     }
     case GpuCodec::bc1:
         model = model_bc1a;
-        s.push_back({ 0, 64, 0, 0, 0xFFFFFFFFu });
+        s.push_back(whole(0, 64, 0));
         break;
     case GpuCodec::bc3:
         model = model_bc3;
-        s.push_back({ 0, 64, channel_alpha | (f.srgb ? flag_linear : 0), 0, 0xFFFFFFFFu });
-        s.push_back({ 64, 64, 0, 0, 0xFFFFFFFFu });
+        s.push_back(whole(0, 64, channel_alpha | (f.srgb ? flag_linear : 0)));
+        s.push_back(whole(64, 64, 0));
         break;
     case GpuCodec::bc4:
         model = model_bc4;
-        s.push_back({ 0, 64, 0, 0, 0xFFFFFFFFu });
+        s.push_back(whole(0, 64, 0));
         break;
     case GpuCodec::bc5:
         model = model_bc5;
-        s.push_back({ 0, 64, 0, 0, 0xFFFFFFFFu });
-        s.push_back({ 64, 64, 1, 0, 0xFFFFFFFFu });
+        s.push_back(whole(0, 64, 0));
+        s.push_back(whole(64, 64, 1));
         break;
     case GpuCodec::bc6h: // dfdutils: UFLOAT 0.0 .. 1.0, SFLOAT -1.0 .. 1.0
         model = model_bc6h;
@@ -114,14 +118,14 @@ std::vector<Sample> dfd_samples(const GpuFormat& f, uint32_t& model)
         break;
     case GpuCodec::bc7:
         model = model_bc7;
-        s.push_back({ 0, 128, 0, 0, 0xFFFFFFFFu });
+        s.push_back(whole(0, 128, 0));
         break;
     case GpuCodec::astc:
         model = model_astc;
         if (f.hdr)
             s.push_back({ 0, 128, flag_float | flag_signed, minus_one_f, one_f });
         else
-            s.push_back({ 0, 128, 0, 0, 0xFFFFFFFFu });
+            s.push_back(whole(0, 128, 0));
         break;
     }
     return s;

@@ -19,6 +19,9 @@ namespace texkit {
 // floats (0 to 255); `out` gets the 8-byte block.
 void encode_bc1_block(const float rgb[48], int refinements, uint8_t out[8]);
 void encode_bc4_block(const float values[16], int refinements, uint8_t out[8]);
+// A BC4 block's eight values for ends r0, r1 (code values 0 to 255), as
+// the decoder makes them: r0 > r1 gives six between; else four and 0, 255.
+void bc4_palette(int r0, int r1, float pal[8]);
 
 // BC7 in two of its modes. Mode 6: one subset, RGBA ends of 7 bits and a
 // p-bit each, 4-bit indices (the principal axis of the RGBA texels, then
