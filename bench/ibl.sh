@@ -64,3 +64,21 @@ for level in 1 2 3 4 5 6; do
 done
 echo "GGX accuracy: worst level's mean $worst% off the exact integral (goal <= 0.5%)"
 echo "GGX chain: ${goal_in1k_256}x cmgen's speed at 256 (1K in), ${goal_in1k_512}x at 512, ${goal_in4k_256}x / ${goal_in4k_512}x from 4K (goal >= 2)"
+
+# The DFG lookup table beside cmgen --ibl-dfg (1024 Hammersley samples a
+# texel, half floats); texkit's table is a noise-free quadrature.
+echo
+printf '%-24s %5s %10s %10s %8s %12s %12s\n' "DFG table" size "texkit s" "cmgen s" speed "mean diff" "max diff"
+for m in "" -multiscatter; do
+    for size in 128 256; do
+        measure texkit "$T" --dfg "filament$m" --size "$size" -o "$D/dfg_tk.exr"
+        tk_s=$SECONDS_MEDIAN
+        measure cmgen cmgen --quiet --size="$size" --ibl-dfg="$D/dfg_cm.exr" ${m:+--ibl-dfg$m}
+        cm_s=$SECONDS_MEDIAN
+        oiiotool "$D/dfg_cm.exr" --ch R,G -d float -o "$D/dfg_cm_rg.exr"
+        d=$(oiiotool "$D/dfg_tk.exr" "$D/dfg_cm_rg.exr" --diff 2>&1 |
+            awk '/Mean error/ { a = $4 } /Max error/ { m = $4 } END { printf "%.5f %.5f", a, m }')
+        printf '%-24s %5s %10s %10s %7sx %12s %12s\n' "filament$m" "$size" "$tk_s" "$cm_s" \
+            "$(ratio "$cm_s" "$tk_s")" "$(echo "$d" | cut -d' ' -f1)" "$(echo "$d" | cut -d' ' -f2)"
+    done
+done

@@ -238,6 +238,52 @@ test_min_size_stops_the_roughness_levels() {
     refused_untouched diffuse-convolve "$T" --min-size 4 ll.exr -o x.exr
 }
 
+test_dfg_tables_in_every_container() {
+    # The numbers are the unit tests' (Dfg.*, against two independent
+    # integrations); here what each file holds and the usage rules.
+    for m in karis filament filament-multiscatter; do
+        run "$T" --dfg $m --size 16 -o $m.exr
+        assert_rc 0 "--dfg $m"
+        assertTrue "$m: 16x16, R and G" "iinfo -v $m.exr | grep -q '16 x *16, 2 channel, float'"
+        assertTrue "$m: named" "iinfo -v $m.exr | grep -q 'texkit:dfg: \"$m\"'"
+    done
+    # Schlick-Smith and Filament's height-correlated V differ; the
+    # multiscatter table's second channel is the whole albedo, its first
+    # Filament's bias.
+    assertFalse "karis is not filament" "oiiotool karis.exr filament.exr --diff >/dev/null 2>&1"
+    oiiotool filament.exr --ch G -o bias.exr
+    oiiotool filament-multiscatter.exr --ch R -o ms_bias.exr
+    assertTrue "multiscatter R = filament G" "oiiotool bias.exr ms_bias.exr --fail 1e-6 --diff >/dev/null"
+    # 16-bit PNG: R, G and B = 0, the same numbers to 1/65535.
+    run "$T" --dfg filament --size 16 -o f.png
+    assert_rc 0 "--dfg to PNG"
+    assertTrue "16-bit RGB" "iinfo -v f.png | grep -q '3 channel, uint16'"
+    oiiotool f.png --ch R,G -d float -o f_rg.exr
+    assertTrue "PNG = EXR to 16 bits" "oiiotool f_rg.exr filament.exr --fail 1e-5 --diff >/dev/null"
+    run "$T" --dfg filament --size 16 -o f.ktx2
+    assert_rc 0 "--dfg to KTX2"
+    node "$TEXKIT_SOURCE/tests/node/ktx2-info.mjs" f.ktx2 >info 2>&1
+    assertEquals "rg16f (VK_FORMAT_R16G16_SFLOAT)" "vkFormat 83" "$(grep '^vkFormat ' info)"
+    make_latlong ll.exr 16
+    refused_untouched diffuse-convolve "$T" --dfg filament ll.exr -o x.exr
+    refused_untouched diffuse-convolve "$T" --dfg beckmann -o x.exr
+    refused_untouched diffuse-convolve "$T" --dfg karis --ggx 0.5 -o x.exr
+}
+
+test_dfg_is_close_to_cmgens() {
+    command -v cmgen >/dev/null || startSkipping
+    # cmgen sums 1024 Hammersley samples per texel into half floats: its
+    # tables are within a few 1e-4 on average (up to 0.014 at grazing n.v,
+    # where 1024 samples are too few; texkit agrees there with 4M samples).
+    for m in "" -multiscatter; do
+        cmgen --quiet --size=32 --ibl-dfg=cm.exr ${m:+--ibl-dfg$m} >/dev/null 2>&1
+        oiiotool cm.exr --ch R,G -d float -o cm_rg.exr
+        run "$T" --dfg filament$m --size 32 -o tk.exr
+        mean=$(oiiotool tk.exr cm_rg.exr --diff 2>&1 | sed -n 's/^ *Mean error = *//p')
+        assertTrue "filament$m: mean difference $mean" "near $mean 0 1.5e-3"
+    done
+}
+
 # As in latlong2cube, an output name with % is six faces: no --layout needed.
 test_a_percent_output_writes_six_faces() {
     make_latlong ll.exr 64

@@ -92,7 +92,8 @@ int main(int argc, char** argv)
         ->type_name("W")
         ->check(texkit::cli::number_in(2, 65536, true))
         ->capture_default_str();
-    app.add_option("--size", job.face_size, "Cube output face size")
+    app.add_option("--size", job.face_size,
+                   "Cube output face size (--dfg: the table's, default 128)")
         ->type_name("N")
         ->check(texkit::cli::number_in(1, 32768, true))
         ->capture_default_str();
@@ -103,8 +104,32 @@ int main(int argc, char** argv)
     app.add_option("--sh-in", job.sh_in,
                    "Render the map from such a file instead of an input image")
         ->type_name("FILE");
-    tool.input_optional_when([&] { return !job.sh_in.empty(); });
+    std::string dfg;
+    app.add_option("--dfg", dfg,
+                   "Write the split-sum DFG table instead (no input): karis (Schlick-Smith "
+                   "G), filament or filament-multiscatter (cmgen --ibl-dfg's); --size N "
+                   "(default 128)")
+        ->type_name("MODEL");
+    tool.input_optional_when([&] { return !job.sh_in.empty() || !dfg.empty(); });
     return tool.run(argc, argv, [&] {
+        if (!dfg.empty()) {
+            if (!tool.common().inputs.empty() || !job.sh_in.empty())
+                throw texkit::usage_error("--dfg takes no input: the table depends on the "
+                                          "BRDF alone");
+            for (const char* other : { "--ggx", "--phong", "--mips", "--shade", "--sh-out",
+                                       "--width", "--layout", "--irradiance", "--method" })
+                if (app.count(other) > 0)
+                    throw texkit::usage_error(std::string("--dfg writes a table alone; ")
+                                              + other + " is for environment maps");
+            const auto model = texkit::parse_named(env::dfg_model_names, dfg, "--dfg");
+            const int size   = app.count("--size") > 0 ? job.face_size : 128;
+            tool.note("computing the " + dfg + " DFG table, " + std::to_string(size) + "x"
+                      + std::to_string(size));
+            texkit::WriteOptions wo = tool.write_options();
+            wo.progress             = tool.progress();
+            env::write_dfg_table(tool.output(), model, size, wo);
+            return;
+        }
         job.method     = texkit::parse_named(env::irradiance_method_names, method, "--method");
         job.out_layout = texkit::parse_named(env::layout_names, layout, "--layout");
         // An output name with % is six faces, as in latlong2cube.

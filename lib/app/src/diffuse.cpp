@@ -363,4 +363,30 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
     return rep;
 }
 
+void write_dfg_table(const std::string& output, DfgModel model, int size, WriteOptions write)
+{
+    if (size < 1 || size > 4096)
+        throw usage_error("--dfg takes a --size from 1 to 4096");
+    const std::string format = output_format_name(output, write.format);
+    const bool gpu           = is_gpu_container(output, write.format);
+    if (gpu && write.gpu_format.empty())
+        write.gpu_format = "rg16f";
+    if (format == "png" && write.data_format == DataFormat::unknown)
+        write.data_format = DataFormat::uint16;
+    report(write.progress, 0.0);
+    Image table = dfg_table(model, size);
+    if (format == "png" || format == "jpeg" || format == "bmp" || format == "targa") {
+        Image rgb(size, size, 3);
+        rgb.colorspace = "data";
+        for (int y = 0; y < size; ++y)
+            for (int x = 0; x < size; ++x) {
+                rgb.at(x, y)[0] = table.at(x, y)[0];
+                rgb.at(x, y)[1] = table.at(x, y)[1];
+            }
+        table = std::move(rgb);
+    }
+    table.metadata.strings["texkit:dfg"] = name_of(dfg_model_names, model);
+    write_image(output, table, write);
+}
+
 } // namespace texkit::env

@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "texkit/algo/dfg.h"
 #include "texkit/algo/irradiance.h"
 #include "texkit/io/io.h"
 
@@ -50,5 +51,11 @@ struct IrradianceReport {
 };
 IrradianceReport diffuse_convolve(const std::string& input, const std::string& output,
                                   const IrradianceJob& job);
+
+// --dfg: the split-sum's DFG table (texkit/algo/dfg.h), size x size, to
+// EXR (R, G; float unless --data-format), PNG (16-bit RGB, B = 0: PNG has
+// no two-channel colour), KTX2/DDS (rg16f unless --gpu-format) or any
+// other image file.
+void write_dfg_table(const std::string& output, DfgModel model, int size, WriteOptions write);
 
 } // namespace texkit::env
