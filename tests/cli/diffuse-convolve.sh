@@ -238,6 +238,49 @@ test_min_size_stops_the_roughness_levels() {
     refused_untouched diffuse-convolve "$T" --min-size 4 ll.exr -o x.exr
 }
 
+test_roughness_mappings_are_the_consumers() {
+    # Values from each consumer's formula (the unit tests check them
+    # against its shader's inverse); recorded in the file, every level.
+    make_latlong ll.exr 64
+    run "$T" --mips --layout vstrip --size 16 --roughness-mapping filament ll.exr -o f.exr
+    assert_rc 0 "filament"
+    assertEquals "texkit:roughness: 0, 0.133975, 0.292893, 0.5, 1, 1, 1" \
+        "$(iinfo -v f.exr | sed -n 's/^ *\(texkit:roughness: .*\)/\1/p')"
+    run "$T" --mips --layout vstrip --size 32 --min-size 4 --roughness-mapping unreal ll.exr -o u.ktx2
+    assert_rc 0 "unreal to KTX2"
+    node "$TEXKIT_SOURCE/tests/node/ktx2-info.mjs" u.ktx2 >info 2>&1
+    assertEquals "2^((1 - log2 face) / 1.2)" "texkit:roughness 0 0.176777 0.31498 0.561231" \
+        "$(grep '^texkit:roughness ' info)"
+    run "$T" --mips --layout vstrip --size 32 --roughness-mapping threejs ll.exr -o t.exr
+    assert_rc 0 "threejs"
+    assertEquals "roughnessToMip's knots" \
+        "texkit:roughness: 0, 0.21, 0.305, 0.4, 0.533333, 0.666667, 0.666667, 0.666667" \
+        "$(iinfo -v t.exr | sed -n 's/^ *\(texkit:roughness: .*\)/\1/p')"
+    # Set by face sizes: not for a lat-long; and only with --mips.
+    refused_untouched diffuse-convolve "$T" --mips --roughness-mapping unreal ll.exr -o x.exr
+    refused_untouched diffuse-convolve "$T" --ggx 0.5 --roughness-mapping filament ll.exr -o x.exr
+    refused_untouched diffuse-convolve "$T" --mips --roughness-mapping ue4 ll.exr -o x.exr
+}
+
+test_filament_mapping_is_what_cmgen_prints() {
+    command -v cmgen >/dev/null || startSkipping
+    # cmgen --ibl-ld prints each level's perceptual roughness; its chain of
+    # 64^2 faces stops at 16^2, as --min-size 16 does.
+    oiiotool --pattern constant:color=1,1,1 64x32 3 -d float --compression none -o w.exr
+    mkdir cm
+    cm=$(cmgen --size=64 --ibl-ld=cm w.exr 2>&1 | sed -n 's/.*roughness (perceptual) = \([0-9.]*\).*/\1/p' | tr '\n' ' ')
+    run "$T" --mips --layout vstrip --size 64 --min-size 16 --roughness-mapping filament w.exr -o f.exr
+    assert_rc 0 "filament"
+    tk=$(iinfo -v f.exr | sed -n 's/^ *texkit:roughness: *//p' | tr -d ',' | cut -d' ' -f1-3)
+    assertEquals "three levels" "3" "$(echo "$cm" | wc -w)"
+    i=1
+    for r in $cm; do
+        assertTrue "level $i: cmgen $r, texkit $(echo "$tk" | cut -d' ' -f$i)" \
+            "near $r $(echo "$tk" | cut -d' ' -f$i) 5e-4"
+        i=$((i + 1))
+    done
+}
+
 test_dfg_tables_in_every_container() {
     # The numbers are the unit tests' (Dfg.*, against two independent
     # integrations); here what each file holds and the usage rules.

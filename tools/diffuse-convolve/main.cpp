@@ -53,9 +53,16 @@ int main(int argc, char** argv)
         ->type_name("N")
         ->check(texkit::cli::number_in(1, 32768, true))
         ->capture_default_str();
+    std::string roughness_mapping = "linear";
+    app.add_option("--roughness-mapping", roughness_mapping,
+                   "--mips: the roughness of each level as the consumer reads it: linear "
+                   "(k/(levels-1); glTF Sample Viewer), filament (cmgen), threejs (PMREM) or "
+                   "unreal (reflection captures); the last two for cube maps")
+        ->type_name("M")
+        ->capture_default_str();
     app.add_flag("--mips", job.mips,
                  "Write a MIP chain (EXR/TIFF; lat-long or vstrip): level 0 the "
-                 "environment, level k GGX at roughness k/(levels-1)");
+                 "environment, level k GGX at the roughness --roughness-mapping gives it");
     std::string view = "0,0,1";
     app.add_option("--shade", job.shade,
                    "Shade a normal image (or 'sphere'): I = kd D(N) + ks S(R), D the "
@@ -130,8 +137,10 @@ int main(int argc, char** argv)
             env::write_dfg_table(tool.output(), model, size, wo);
             return;
         }
-        job.method     = texkit::parse_named(env::irradiance_method_names, method, "--method");
-        job.out_layout = texkit::parse_named(env::layout_names, layout, "--layout");
+        job.method = texkit::parse_named(env::irradiance_method_names, method, "--method");
+        job.roughness_mapping = texkit::parse_named(env::roughness_mapping_names,
+                                                    roughness_mapping, "--roughness-mapping");
+        job.out_layout        = texkit::parse_named(env::layout_names, layout, "--layout");
         // An output name with % is six faces, as in latlong2cube.
         if (app.count("--layout") == 0 && tool.output().find('%') != std::string::npos)
             job.out_layout = env::Layout::faces;

@@ -22,16 +22,16 @@ Terms integrand(DfgModel model, double nov, double noh, double voh, double nol, 
     double g;
     if (model == DfgModel::karis) {
         // D G F / (4 n.l n.v) n.l 4 v.h / (D n.h), G Schlick-Smith k = alpha/2.
-        const double k  = alpha / 2;
-        auto g1         = [k](double x) { return x / (x * (1 - k) + k); };
-        g               = g1(nol) * g1(nov) * voh / (nov * noh);
+        const double k = alpha / 2;
+        auto g1        = [k](double x) { return x / (x * (1 - k) + k); };
+        g              = g1(nol) * g1(nov) * voh / (nov * noh);
     } else {
         // D V F n.l 4 v.h / (D n.h), V height-correlated Smith (Heitz 2014).
         const double a2 = alpha * alpha;
         const double v  = 0.5
                          / (nov * std::sqrt(nol * nol * (1 - a2) + a2)
                             + nol * std::sqrt(nov * nov * (1 - a2) + a2));
-        g               = 4 * v * nol * voh / noh;
+        g = 4 * v * nol * voh / noh;
     }
     if (model == DfgModel::filament_multiscatter)
         return { g * fc, g };
@@ -87,15 +87,14 @@ std::array<double, 2> dfg_terms(DfgModel model, double nov, double alpha)
     // past (pi/2 + theta_v)/2; between, for cos(phi) > c*. In tau, u =
     // sin^2 tau and tan theta_h = alpha tan tau: smooth where u is not.
     const double tau_full = std::atan(std::tan((M_PI / 2 - theta_v) / 2) / alpha);
-    const double tau_none = std::atan(std::tan(std::min((M_PI / 2 + theta_v) / 2,
-                                                        M_PI / 2 - 1e-12))
-                                      / alpha);
+    const double tau_none =
+        std::atan(std::tan(std::min((M_PI / 2 + theta_v) / 2, M_PI / 2 - 1e-12)) / alpha);
     // The sharpest turn near n.l = 0: Schlick-Smith's G1 rises over n.l ~ k,
     // the height-correlated V n.l over n.l ~ n.v.
     const double feature = model == DfgModel::karis ? std::min(nov, alpha / 2) : nov;
     double sum_a = 0, sum_b = 0;
-    auto at_tau  = [&](double tau, double wt) {
-        wt *= std::sin(2 * tau);                // du
+    auto at_tau = [&](double tau, double wt) {
+        wt *= std::sin(2 * tau);                  // du
         const double t   = alpha * std::tan(tau); // tan theta_h
         const double noh = 1 / std::sqrt(1 + t * t), sin_h = t * noh;
         // phi in [0, phi_max], twice (v lies in the xz plane).

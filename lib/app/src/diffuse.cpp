@@ -42,7 +42,8 @@ using Lobe = std::function<void(Vec3, double*)>;
 // (--min-size, and a vstrip's 1x3 and 1x1 below 1x6): not prefiltered
 // levels, the area average of the level above, so the file is complete.
 void write_roughness_chain(const std::string& output, std::vector<Image> levels,
-                           Layout out_layout, int n_levels, const IrradianceJob& job)
+                           Layout out_layout, std::vector<float> roughness,
+                           const IrradianceJob& job)
 {
     const int w = levels[0].width;
     const std::vector<std::pair<int, int>> all =
@@ -53,10 +54,8 @@ void write_roughness_chain(const std::string& output, std::vector<Image> levels,
     // Every level's roughness (the vstrip's tail below 1x6 keeps the
     // last cube level's): in EXR, whose MIP levels share one header, as
     // one list on it; in TIFF, each level's own in its description.
-    std::vector<float> roughness;
-    for (std::size_t k = 0; k < levels.size(); ++k)
-        roughness.push_back(float(std::min<std::size_t>(k, std::size_t(n_levels - 1)))
-                            / float(std::max(1, n_levels - 1)));
+    while (roughness.size() < levels.size())
+        roughness.push_back(roughness.back());
     const std::string format = output_format_name(output, job.write.format);
     for (std::size_t k = 0; k < levels.size(); ++k) {
         Metadata& md = levels[k].metadata;
@@ -109,6 +108,15 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                           "--ggx or --shade");
     if (!job.mips && job.min_size != 1)
         throw usage_error("--min-size is the smallest level of --mips");
+    if (!job.mips && job.roughness_mapping != RoughnessMapping::linear)
+        throw usage_error("--roughness-mapping sets the levels of --mips");
+    if (out_layout == Layout::latlong
+        && (job.roughness_mapping == RoughnessMapping::threejs
+            || job.roughness_mapping == RoughnessMapping::unreal))
+        throw usage_error(std::string("--roughness-mapping ")
+                          + name_of(roughness_mapping_names, job.roughness_mapping)
+                          + " is set by cube face sizes: use --layout vstrip (a cube map "
+                            "in .ktx2/.dds)");
     if (job.mips && out_layout != Layout::latlong && out_layout != Layout::vstrip)
         throw usage_error("--mips writes a lat-long or a vstrip MIP chain");
     const bool gpu = is_gpu_container(output, job.write.format);
@@ -231,8 +239,8 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
     };
 
     if (job.mips) {
-        // Level k at roughness k/(levels-1): level 0 the environment itself
-        // (area-filtered), the others its GGX prefilter.
+        // Level 0 the environment itself (area-filtered), level k its GGX
+        // prefilter at the roughness the consumer's mapping gives it.
         std::vector<Image> levels;
         std::vector<std::vector<Image>> gpu_levels; // [level][face]
         // Down to --min-size on the shorter side (a lat-long's height, a
@@ -242,6 +250,10 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                && std::min(sizes.back().first, sizes.back().second) < job.min_size)
             sizes.pop_back();
         const int n_levels = int(sizes.size());
+        std::vector<float> roughness;
+        for (int k = 0; k < n_levels; ++k)
+            roughness.push_back(float(level_roughness(job.roughness_mapping, k, n_levels,
+                                                      sizes[std::size_t(k)].first)));
         // Each level's share of the bar: its texels times what each costs
         // (level 0: ~16 samples; GGX: about a thousand nodes of the tree,
         // or half the input's texels summed one by one).
@@ -268,7 +280,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                     faces = render_cube(*env, out_conv, sw, 0, level_progress);
             } else {
                 faces = evaluate_map(proto, out_layout, out_conv, sw, sh_, level_progress,
-                                     to_floats(ggx_lobe(double(k) / (n_levels - 1))));
+                                     to_floats(ggx_lobe(roughness[std::size_t(k)])));
             }
             if (gpu && out_layout != Layout::latlong) {
                 gpu_levels.push_back(std::move(faces));
@@ -280,10 +292,18 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         }
         WriteOptions wo = job.write;
         wo.progress     = part(job.progress, 0.9, 1);
-        if (!gpu_levels.empty()) // a cube map, the roughness chain as its MIP levels
+        if (!gpu_levels.empty()) { // a cube map, the roughness chain as its MIP levels
+            std::string list;      // KTX2 keeps it as a key ("0 0.293 1")
+            for (float r : roughness) {
+                char text[24];
+                std::snprintf(text, sizeof text, "%s%g", list.empty() ? "" : " ", double(r));
+                list += text;
+            }
+            gpu_levels[0][0].metadata.strings["texkit:roughness"] = list;
             write_gpu_texture(output, gpu_levels, wo);
-        else
-            write_roughness_chain(output, std::move(levels), out_layout, n_levels, job);
+        } else {
+            write_roughness_chain(output, std::move(levels), out_layout, roughness, job);
+        }
     } else if (!job.shade.empty()) {
         // I = kd D(N) + ks S(R), R the view vector reflected about N.
         Image normals =

@@ -343,12 +343,17 @@ void write_gpu_texture(const std::string& path,
     const GpuFormat& f = choose_gpu_format(top, opts, &why);
     check_gpu_container(path, opts, f);
     detail::GpuTexture t;
-    t.format           = &f;
-    t.width            = top.width;
-    t.height           = top.height;
-    t.faces            = int(levels[0].size());
-    t.keys             = { { "KTXorientation", "rd" },
-                           { "KTXwriter", std::string("texkit ") + version() } };
+    t.format = &f;
+    t.width  = top.width;
+    t.height = top.height;
+    t.faces  = int(levels[0].size());
+    t.keys   = { { "KTXorientation", "rd" },
+                 { "KTXwriter", std::string("texkit ") + version() } };
+    // texkit's own attributes of the top level (texkit:roughness, ...) as
+    // KTX2 key/values (DDS has none).
+    for (const auto& [key, value] : top.metadata.strings)
+        if (key.rfind("texkit:", 0) == 0)
+            t.keys.push_back({ key, value });
     const double total = double(levels.size());
     for (std::size_t l = 0; l < levels.size(); ++l) {
         std::vector<std::vector<uint8_t>> faces;

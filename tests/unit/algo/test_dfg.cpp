@@ -51,16 +51,16 @@ void brdf_terms(DfgModel m, double nov, double nol, double noh, double voh, doub
 // Monte Carlo over h ~ D n.h with 65536 Hammersley points.
 std::array<double, 2> importance_sampled(DfgModel m, double nov, double alpha)
 {
-    const int n = 1 << 16;
-    double s[2] = { 0, 0 };
+    const int n     = 1 << 16;
+    double s[2]     = { 0, 0 };
     const double sv = std::sqrt(1 - nov * nov);
     for (int i = 0; i < n; ++i) {
-        uint32_t bits = uint32_t(i);
-        bits          = (bits << 16) | (bits >> 16);
-        bits          = ((bits & 0x55555555u) << 1) | ((bits & 0xAAAAAAAAu) >> 1);
-        bits          = ((bits & 0x33333333u) << 2) | ((bits & 0xCCCCCCCCu) >> 2);
-        bits          = ((bits & 0x0F0F0F0Fu) << 4) | ((bits & 0xF0F0F0F0u) >> 4);
-        bits          = ((bits & 0x00FF00FFu) << 8) | ((bits & 0xFF00FF00u) >> 8);
+        uint32_t bits   = uint32_t(i);
+        bits            = (bits << 16) | (bits >> 16);
+        bits            = ((bits & 0x55555555u) << 1) | ((bits & 0xAAAAAAAAu) >> 1);
+        bits            = ((bits & 0x33333333u) << 2) | ((bits & 0xCCCCCCCCu) >> 2);
+        bits            = ((bits & 0x0F0F0F0Fu) << 4) | ((bits & 0xF0F0F0F0u) >> 4);
+        bits            = ((bits & 0x00FF00FFu) << 8) | ((bits & 0xFF00FF00u) >> 8);
         const double u1 = (i + 0.5) / n, u2 = (bits + 0.5) / 4294967296.0;
         const double phi = 2 * M_PI * u1;
         const double c2  = (1 - u2) / (1 + (alpha * alpha - 1) * u2);
@@ -173,8 +173,8 @@ TEST(Dfg, TableRowsAreTheConsumersRoughness)
         ASSERT_EQ(t.channels, 2);
         for (int y : { 0, 7, 15 })
             for (int x : { 0, 9, 15 }) {
-                const double r = m == DfgModel::karis ? (n - y - 0.5) / n
-                                                      : std::min(1.0, (n - y + 0.5) / n);
+                const double r =
+                    m == DfgModel::karis ? (n - y - 0.5) / n : std::min(1.0, (n - y + 0.5) / n);
                 const auto want = dfg_terms(m, (x + 0.5) / n, r * r);
                 EXPECT_FLOAT_EQ(t.at(x, y)[0], float(want[0]));
                 EXPECT_FLOAT_EQ(t.at(x, y)[1], float(want[1]));

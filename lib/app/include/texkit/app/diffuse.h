@@ -6,6 +6,7 @@
 
 #include "texkit/algo/dfg.h"
 #include "texkit/algo/irradiance.h"
+#include "texkit/algo/roughness.h"
 #include "texkit/io/io.h"
 
 namespace texkit::env {
@@ -33,8 +34,10 @@ struct IrradianceJob {
     std::string sh_in;              // render from these coefficients instead of an input
     double phong = 0;               // > 0: the normalised Phong lobe of this exponent
     double ggx   = -1;              // >= 0: the GGX prefilter of this roughness
-    bool mips    = false;           // a MIP chain, level k at roughness k/(levels-1)
+    bool mips    = false;           // a MIP chain of GGX levels
     int min_size = 1;               // --mips: the smallest level (its shorter side)
+    // --mips: which roughness each level holds (texkit/algo/roughness.h).
+    RoughnessMapping roughness_mapping = RoughnessMapping::linear;
     // GGX (--ggx, --mips) unless method is exact: within this relative
     // bound of the texel-by-texel integral (LobeTree).
     double tolerance = 1e-2;
