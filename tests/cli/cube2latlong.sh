@@ -97,4 +97,19 @@ test_the_square_input_message_suggests_what_works() {
     assert_rc 0 "cube2latlong keeps --layout"
 }
 
+test_rotate_90_shifts_a_latlong_by_a_quarter() {
+    # gl lat-longs have texel-centred columns: a quarter turn moves every
+    # column by W/4 (the centre, +Z, to +X at a quarter of the width).
+    oiiotool --pattern checker:width=8:height=8:color1=1,0.2,0.1:color2=0.1,0.5,1 64x32 3 \
+        --pattern fill:top=2,1,0:bottom=0,1,2 64x32 3 --add -d float -o in.exr
+    run "$C2L" --convention gl --input-layout latlong --rotate 90 in.exr -o r.exr
+    assert_rc 0 "--rotate 90"
+    oiiotool r.exr --cut 48x32+0+0 -o r_left.exr
+    oiiotool in.exr --cut 48x32+16+0 -o in_right.exr
+    oiiotool r.exr --cut 16x32+48+0 -o r_right.exr
+    oiiotool in.exr --cut 16x32+0+0 -o in_left.exr
+    assertTrue "columns 16.. to 0.." "oiiotool r_left.exr in_right.exr --fail 1e-5 --diff >/dev/null"
+    assertTrue "and round the seam" "oiiotool r_right.exr in_left.exr --fail 1e-5 --diff >/dev/null"
+}
+
 run_shunit2

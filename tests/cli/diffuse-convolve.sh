@@ -281,6 +281,19 @@ test_filament_mapping_is_what_cmgen_prints() {
     done
 }
 
+test_rotate_and_exposure_act_on_the_input() {
+    # The exact irradiance of a turned map is the turned irradiance; +1 EV
+    # doubles it.
+    oiiotool --pattern checker:width=8:height=8:color1=1,0.2,0.1:color2=0.1,0.5,1 64x32 3 \
+        --pattern fill:top=2,1,0:bottom=0,1,2 64x32 3 --add -d float -o in.exr
+    "$T" --method exact --size 8 in.exr -o 'a_%.exr'
+    run "$T" --method exact --size 8 --rotate 90 --exposure 1 in.exr -o 'r_%.exr'
+    assert_rc 0 "--rotate 90 --exposure 1"
+    oiiotool a_+Z.exr --mulc 2 -o want.exr
+    assertTrue "+X <- 2 x +Z" "oiiotool r_+X.exr want.exr --fail 1e-5 --diff >/dev/null"
+    refused_untouched diffuse-convolve "$T" --sh-in in.exr --rotate 90 -o x.exr
+}
+
 test_dfg_tables_in_every_container() {
     # The numbers are the unit tests' (Dfg.*, against two independent
     # integrations); here what each file holds and the usage rules.

@@ -116,4 +116,36 @@ test_the_convention_travels_with_the_cube() {
     assertTrue "diffuse-convolve honours it too" "idiff -fail 0 d_told.exr d_untold.exr >/dev/null"
 }
 
+# same A B: the images agree to 1e-5 (rotated lookups round in the last bit).
+same() { oiiotool "$1" "$2" --fail 1e-5 --diff >/dev/null 2>&1; }
+
+test_rotate_90_permutes_the_faces_and_exposure_doubles() {
+    oiiotool --pattern checker:width=8:height=8:color1=1,0.2,0.1:color2=0.1,0.5,1 64x32 3 \
+        --pattern fill:top=2,1,0:bottom=0,1,2 64x32 3 --add -d float -o in.exr
+    "$L2C" in.exr --size 16 -o 'a_%.exr'
+    run "$L2C" in.exr --size 16 --rotate 90 -o 'r_%.exr'
+    assert_rc 0 "--rotate 90"
+    # +Z turns to +X, +X to -Z, -Z to -X, -X to +Z; the top face turns in
+    # its plane (a quarter turn clockwise as the file shows it).
+    assertTrue "+X <- +Z" "same r_+X.exr a_+Z.exr"
+    assertTrue "-Z <- +X" "same r_-Z.exr a_+X.exr"
+    assertTrue "-X <- -Z" "same r_-X.exr a_-Z.exr"
+    assertTrue "+Z <- -X" "same r_+Z.exr a_-X.exr"
+    oiiotool a_+Y.exr --rotate90 -o top.exr
+    assertTrue "+Y turned in its plane" "same r_+Y.exr top.exr"
+    assertFalse "and not left as it was" "same r_+Y.exr a_+Y.exr"
+    # 360 is no turn; -90 undoes 90.
+    "$L2C" in.exr --size 16 --rotate 360 -o 'f_%.exr'
+    assertTrue "360" "same f_+Z.exr a_+Z.exr && same f_-Y.exr a_-Y.exr"
+    "$L2C" in.exr --size 16 --rotate -90 -o 'm_%.exr'
+    assertTrue "-90: +Z <- +X" "same m_+Z.exr a_+X.exr"
+    run "$L2C" in.exr --size 16 --exposure 1 -o e1.exr
+    assert_rc 0 "--exposure 1"
+    "$L2C" in.exr --size 16 -o e0.exr
+    oiiotool e0.exr --mulc 2 -o twice.exr
+    assertTrue "+1 EV doubles every texel, exactly" "oiiotool e1.exr twice.exr --fail 0 --diff >/dev/null"
+    refused_untouched latlong2cube "$L2C" in.exr --exposure 100 -o x.exr
+    refused_untouched latlong2cube "$L2C" in.exr --rotate north -o x.exr
+}
+
 run_shunit2

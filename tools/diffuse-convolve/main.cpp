@@ -95,6 +95,7 @@ int main(int argc, char** argv)
         ->type_name("L")
         ->capture_default_str();
     env::add_convention_option(app, convention);
+    env::add_rotate_exposure_options(app, job.rotate, job.exposure);
     app.add_option("--width", job.width, "Lat-long output width W (height W/2)")
         ->type_name("W")
         ->check(texkit::cli::number_in(2, 65536, true))
@@ -123,8 +124,9 @@ int main(int argc, char** argv)
             if (!tool.common().inputs.empty() || !job.sh_in.empty())
                 throw texkit::usage_error("--dfg takes no input: the table depends on the "
                                           "BRDF alone");
-            for (const char* other : { "--ggx", "--phong", "--mips", "--shade", "--sh-out",
-                                       "--width", "--layout", "--irradiance", "--method" })
+            for (const char* other :
+                 { "--ggx", "--phong", "--mips", "--shade", "--sh-out", "--width", "--layout",
+                   "--irradiance", "--method", "--rotate", "--exposure" })
                 if (app.count(other) > 0)
                     throw texkit::usage_error(std::string("--dfg writes a table alone; ")
                                               + other + " is for environment maps");
@@ -152,6 +154,9 @@ int main(int argc, char** argv)
         if (!job.sh_in.empty() && !tool.common().inputs.empty())
             throw texkit::usage_error(
                 "--sh-in replaces the input image; give one or the other");
+        if (!job.sh_in.empty() && (app.count("--rotate") > 0 || app.count("--exposure") > 0))
+            throw texkit::usage_error("--rotate and --exposure act on an input image, not on "
+                                      "--sh-in coefficients");
         // An image of per-pixel view vectors if such a file exists, else a
         // direction X,Y,Z.
         if (access(view.c_str(), F_OK) == 0) {

@@ -408,8 +408,36 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
     padded_.push_back(std::move(p));
 }
 
+void Environment::rotate_about_up(double degrees)
+{
+    const double turns = degrees / 360;
+    const double k     = std::round(degrees / 90);
+    if (std::fabs(degrees - 90 * k) < 1e-9) { // exact quarter turns
+        static const float c[4] = { 1, 0, -1, 0 }, s[4] = { 0, 1, 0, -1 };
+        const int q = int(((long long)k % 4 + 4) % 4);
+        rot_cos_    = c[q];
+        rot_sin_    = s[q];
+    } else {
+        rot_cos_ = float(std::cos(2 * M_PI * turns));
+        rot_sin_ = float(std::sin(2 * M_PI * turns));
+    }
+    rotated_ = !(rot_cos_ == 1 && rot_sin_ == 0);
+}
+
+void Environment::expose(double ev)
+{
+    const float scale = float(std::exp2(ev));
+    if (scale == 1)
+        return;
+    for (Image& img : padded_)
+        for (float& v : img.pixels)
+            v *= scale;
+}
+
 template <int NC> void Environment::sample_fixed(Vec3 d, float* out) const
 {
+    if (rotated_) // look up where the direction was before the turn: R^-1 d
+        d = { rot_cos_ * d.x - rot_sin_ * d.z, d.y, rot_sin_ * d.x + rot_cos_ * d.z };
     if (padded_.size() == 6) {
         int f;
         float s, t;
@@ -448,6 +476,16 @@ Environment::Texel Environment::texel(int i, int x, int y) const
     double u0, u1, v0, v1;
     span(gu_, x, u0, u1);
     span(gv_, y, v0, v1);
+    t = texel_unrotated(i, x, y, u0, u1, v0, v1, t);
+    if (rotated_) // R d
+        t.dir = { rot_cos_ * t.dir.x + rot_sin_ * t.dir.z, t.dir.y,
+                  -rot_sin_ * t.dir.x + rot_cos_ * t.dir.z };
+    return t;
+}
+
+Environment::Texel Environment::texel_unrotated(int i, int x, int y, double u0, double u1,
+                                                double v0, double v1, Texel t) const
+{
     if (padded_.size() == 6) {
         t.dir   = normalize(face_direction(*frame_, i, gu_.param(x), gv_.param(y)));
         t.omega = face_solid_angle(2 * u0 - 1, 2 * v0 - 1, 2 * u1 - 1, 2 * v1 - 1);

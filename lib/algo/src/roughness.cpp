@@ -33,12 +33,9 @@ double level_roughness(RoughnessMapping mapping, int k, int n, int face_size)
     const double t = n > 1 ? std::min(1.0, double(k) / (n - 1)) : 1.0;
     const double m = std::log2(double(std::max(1, face_size)));
     switch (mapping) {
-    case RoughnessMapping::linear:
-        return t;
-    case RoughnessMapping::filament:
-        return 1 - std::sqrt(1 - t);
-    case RoughnessMapping::unreal:
-        return std::min(1.0, std::exp2((1 - m) / 1.2));
+    case RoughnessMapping::linear: return t;
+    case RoughnessMapping::filament: return 1 - std::sqrt(1 - t);
+    case RoughnessMapping::unreal: return std::min(1.0, std::exp2((1 - m) / 1.2));
     case RoughnessMapping::threejs: {
         // roughnessToMip decreases from +inf (r -> 0) to -2 (r = 1), with a
         // step down from 4.07 to 4 at r = 0.21: bisect, keeping the end
@@ -47,7 +44,7 @@ double level_roughness(RoughnessMapping mapping, int k, int n, int face_size)
             return 1;
         double lo = 1e-6, hi = 1;
         for (int it = 0; it < 60; ++it) {
-            const double mid = 0.5 * (lo + hi);
+            const double mid                              = 0.5 * (lo + hi);
             (threejs_roughness_to_mip(mid) > m ? lo : hi) = mid;
         }
         return hi;
@@ -59,12 +56,9 @@ double level_roughness(RoughnessMapping mapping, int k, int n, int face_size)
 double consumer_level(RoughnessMapping mapping, double r, int n)
 {
     switch (mapping) {
-    case RoughnessMapping::linear:
-        return r * (n - 1);
-    case RoughnessMapping::filament:
-        return (n - 1) * r * (2 - r);
-    case RoughnessMapping::threejs:
-        return threejs_roughness_to_mip(r);
+    case RoughnessMapping::linear: return r * (n - 1);
+    case RoughnessMapping::filament: return (n - 1) * r * (2 - r);
+    case RoughnessMapping::threejs: return threejs_roughness_to_mip(r);
     case RoughnessMapping::unreal: // ComputeReflectionCaptureMipFromRoughness: a mip index
         return (n - 1) - (1 - 1.2 * std::log2(std::max(r, 0.001)));
     }

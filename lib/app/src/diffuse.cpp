@@ -155,6 +155,8 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         env            = std::make_unique<Environment>(
             read_environment(input, job.in_layout, job.convention, Projection::equirect, ro,
                                         &rep.input_layout, !job.convention_given));
+        env->rotate_about_up(job.rotate);
+        env->expose(job.exposure);
         proto = env->proto();
         for (int i = 0; i < env->images(); ++i)
             rep.texels += env->image_width(i) * env->image_height(i);

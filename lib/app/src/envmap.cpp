@@ -173,6 +173,8 @@ EnvReport convert_environment(const std::string& input, const std::string& outpu
     job.write.progress = part(job.progress, 0.85, 1);
     Environment env = read_environment(input, job.in_layout, job.convention, job.in_projection,
                                        job.read, &rep.input_layout, !job.convention_given);
+    env.rotate_about_up(job.rotate);
+    env.expose(job.exposure);
     // Default sizes keep the texel density: a lat-long 4 faces wide.
     int face = 0;
     if (is_cube(rep.input_layout))

@@ -14,17 +14,20 @@ TEST(RoughnessMapping, ValuesFromEachConsumersFormula)
     // linear: k / (n - 1).
     EXPECT_DOUBLE_EQ(level_roughness(RoughnessMapping::linear, 2, 5, 64), 0.5);
     // Filament: cmgen prints level 1 of 3 at perceptual roughness 0.293.
-    EXPECT_NEAR(level_roughness(RoughnessMapping::filament, 1, 3, 32), 1 - std::sqrt(0.5), 1e-12);
+    EXPECT_NEAR(level_roughness(RoughnessMapping::filament, 1, 3, 32), 1 - std::sqrt(0.5),
+                1e-12);
     EXPECT_NEAR(level_roughness(RoughnessMapping::filament, 1, 3, 32), 0.293, 5e-4);
     EXPECT_DOUBLE_EQ(level_roughness(RoughnessMapping::filament, 4, 5, 16), 1.0);
     // Unreal: 2^((1 - log2 size) / 1.2): 128 -> 2^-5, 16 -> 2^(-3 / 1.2).
     EXPECT_NEAR(level_roughness(RoughnessMapping::unreal, 1, 8, 128), 0.03125, 1e-12);
-    EXPECT_NEAR(level_roughness(RoughnessMapping::unreal, 4, 8, 16), std::exp2(-3 / 1.2), 1e-12);
+    EXPECT_NEAR(level_roughness(RoughnessMapping::unreal, 4, 8, 16), std::exp2(-3 / 1.2),
+                1e-12);
     EXPECT_DOUBLE_EQ(level_roughness(RoughnessMapping::unreal, 7, 8, 2), 1.0);
     EXPECT_DOUBLE_EQ(level_roughness(RoughnessMapping::unreal, 8, 9, 1), 1.0); // 1.78, capped
     // three.js: faces of 32 -> 2^-2.5 / 1.16; 16 -> 0.21; 8 -> 0.305; 4 -> 0.4;
     // 2 (m = 1) -> 0.8 - 2 (0.4 / 3); 1 (m = 0) -> 0.8 - 0.4 / 3.
-    EXPECT_NEAR(level_roughness(RoughnessMapping::threejs, 1, 4, 32), std::exp2(-2.5) / 1.16, 1e-9);
+    EXPECT_NEAR(level_roughness(RoughnessMapping::threejs, 1, 4, 32), std::exp2(-2.5) / 1.16,
+                1e-9);
     EXPECT_NEAR(level_roughness(RoughnessMapping::threejs, 1, 4, 16), 0.21, 1e-9);
     EXPECT_NEAR(level_roughness(RoughnessMapping::threejs, 2, 4, 8), 0.305, 1e-9);
     EXPECT_NEAR(level_roughness(RoughnessMapping::threejs, 3, 4, 4), 0.4, 1e-9);

@@ -265,6 +265,14 @@ public:
     int face_size() const { return size_; }       // cube inputs
     int width() const { return size_; }           // lat-long and probe inputs
 
+    // Turns the environment about the up axis (+Y) by `degrees`,
+    // counter-clockwise seen from above: what was in direction d is then in
+    // R d (the lat-long's centre, +Z, moves to +X). Multiples of 90 are
+    // exact. Applies to sample() and texel() alike.
+    void rotate_about_up(double degrees);
+    // Multiplies every texel by 2^ev (a power of two: exact in float).
+    void expose(double ev);
+
     // Bilinear lookup in direction d (any length > 0); writes channels().
     void sample(Vec3 d, float* out) const;
     // The same with the channel count fixed at compile time (0: any), for
@@ -288,6 +296,8 @@ public:
     Texel texel(int i, int x, int y) const;
 
 private:
+    Texel texel_unrotated(int i, int x, int y, double u0, double u1, double v0, double v1,
+                          Texel t) const;
     Layout layout_;
     Projection proj_;
     const CubeFrame* frame_;
@@ -296,6 +306,8 @@ private:
     TexelGrid gu_ { 0.5f, 1 }, gv_ { 0.5f, 1 };
     double density_     = 1;
     double probe_scale_ = 1; // probes: 4 pi / the sum of the disc's solid angles
+    bool rotated_       = false;
+    float rot_cos_ = 1, rot_sin_ = 0; // rotate_about_up
     Image proto_;
     std::vector<Image> padded_; // six faces, or one lat-long/probe image
 };

@@ -44,6 +44,8 @@ struct IrradianceJob {
     std::string shade;    // a normal image (or "sphere") to shade
     int shade_size = 256; // the sphere's size
     double kd = 1, ks = 1;
+    double rotate   = 0;    // the input turned about +Y, degrees
+    double exposure = 0;    // and scaled by 2^exposure
     Vec3 view { 0, 0, 1 };  // towards the viewer, for --shade
     std::string view_image; // or per pixel, from an image the normals' size
     Progress progress;      // the whole run: reading, convolving, writing

@@ -24,8 +24,24 @@ inline void add_convention_option(CLI::App& app, std::string& convention)
         ->capture_default_str();
 }
 
-// --convention, --projection (its help says which side it is for) and
-// --samples.
+// --rotate and --exposure: the input turned about the up axis and scaled,
+// before anything is made of it.
+inline void add_rotate_exposure_options(CLI::App& app, double& rotate, double& exposure)
+{
+    app.add_option("--rotate", rotate,
+                   "Turn the environment about the up axis (+Y) by DEGREES, "
+                   "counter-clockwise seen from above (90: the lat-long's centre, +Z, "
+                   "moves to +X)")
+        ->type_name("DEGREES")
+        ->check(texkit::cli::number_in(-36000, 36000));
+    app.add_option("--exposure", exposure,
+                   "Scale the environment by 2^EV (+1 doubles every texel)")
+        ->type_name("EV")
+        ->check(texkit::cli::number_in(-64, 64));
+}
+
+// --convention, --projection (its help says which side it is for),
+// --samples, --rotate and --exposure.
 inline void add_shared_options(CLI::App& app, SharedOptions& o, EnvJob& job,
                                const std::string& projection_help)
 {
@@ -37,6 +53,7 @@ inline void add_shared_options(CLI::App& app, SharedOptions& o, EnvJob& job,
                    "N x N samples per output texel (default: from the size ratio)")
         ->type_name("N")
         ->check(texkit::cli::number_in(1, 64, true));
+    add_rotate_exposure_options(app, job.rotate, job.exposure);
 }
 
 // "input layout vstrip, 1024x512 output, 2x2 samples per texel"
