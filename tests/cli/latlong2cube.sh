@@ -148,4 +148,24 @@ test_rotate_90_permutes_the_faces_and_exposure_doubles() {
     refused_untouched latlong2cube "$L2C" in.exr --rotate north -o x.exr
 }
 
+test_face_names_users_meet() {
+    make_latlong in.exr 64
+    "$L2C" in.exr --size 8 -o 'a_%.exr'
+    "$C2L" 'a_%.exr' -o back.exr
+    for n in px posx right; do
+        mkdir -p $n && run "$L2C" in.exr --size 8 --face-names $n -o "$n/f_%.exr"
+        assert_rc 0 "--face-names $n"
+        assertEquals "$n: six files" "6" "$(ls $n | wc -l)"
+        # Read back without naming them: the six files are found.
+        run "$C2L" "$n/f_%.exr" -o "$n.exr"
+        assert_rc 0 "read $n back"
+        assertTrue "$n: the same faces" "oiiotool $n.exr back.exr --fail 0 --diff >/dev/null"
+    done
+    assertTrue "px nx py ny pz nz" "[ -f px/f_px.exr ] && [ -f px/f_nz.exr ]"
+    assertTrue "posx ... negz" "[ -f posx/f_posx.exr ] && [ -f posx/f_negz.exr ]"
+    assertTrue "right ... back" "[ -f right/f_right.exr ] && [ -f right/f_back.exr ] && [ -f right/f_top.exr ]"
+    assertTrue "+Z is front" "oiiotool right/f_front.exr a_+Z.exr --fail 0 --diff >/dev/null"
+    refused_untouched latlong2cube "$L2C" in.exr --face-names north -o 'x_%.exr'
+}
+
 run_shunit2

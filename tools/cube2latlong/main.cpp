@@ -34,9 +34,10 @@ int main(int argc, char** argv)
         job.out_projection =
             texkit::parse_named(env::projection_names, shared.projection, "--projection");
         job.out_layout = env::Layout::latlong;
-        job.read       = tool.read_options(false);
-        job.write      = tool.write_options();
-        job.progress   = tool.progress();
+        env::set_face_names(shared.face_names, job.in_face_names, job.out_face_names);
+        job.read     = tool.read_options(false);
+        job.write    = tool.write_options();
+        job.progress = tool.progress();
         tool.note(env::describe(env::convert_environment(tool.input(), tool.output(), job)));
     });
 }

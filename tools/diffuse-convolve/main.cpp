@@ -96,6 +96,8 @@ int main(int argc, char** argv)
         ->capture_default_str();
     env::add_convention_option(app, convention);
     env::add_rotate_exposure_options(app, job.rotate, job.exposure);
+    std::string face_names;
+    env::add_face_names_option(app, face_names);
     app.add_option("--width", job.width, "Lat-long output width W (height W/2)")
         ->type_name("W")
         ->check(texkit::cli::number_in(2, 65536, true))
@@ -168,6 +170,7 @@ int main(int argc, char** argv)
                 throw texkit::usage_error("--view needs a nonzero direction");
             job.view = { float(v[0]), float(v[1]), float(v[2]) };
         }
+        env::set_face_names(face_names, job.in_face_names, job.out_face_names);
         job.read     = tool.read_options(false);
         job.write    = tool.write_options();
         job.progress = tool.progress();

@@ -38,6 +38,7 @@ int main(int argc, char** argv)
         if (!env::is_cube(job.out_layout))
             throw texkit::usage_error("--layout must be a cube layout (vstrip, hstrip, "
                                       "3x2, hcross, vcross, faces)");
+        env::set_face_names(shared.face_names, job.in_face_names, job.out_face_names);
         job.read     = tool.read_options(false);
         job.write    = tool.write_options();
         job.progress = tool.progress();

@@ -154,7 +154,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         ro.progress    = part(job.progress, 0, 0.1);
         env            = std::make_unique<Environment>(
             read_environment(input, job.in_layout, job.convention, Projection::equirect, ro,
-                                        &rep.input_layout, !job.convention_given));
+                                        &rep.input_layout, !job.convention_given, job.in_face_names));
         env->rotate_about_up(job.rotate);
         env->expose(job.exposure);
         proto = env->proto();
@@ -376,7 +376,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         WriteOptions wo = job.write;
         wo.progress     = part(job.progress, 0.9, 1);
         write_environment(output, std::move(images), out_layout, out_conv, Projection::equirect,
-                          wo);
+                          wo, job.out_face_names);
     }
     report(job.progress, 1.0);
     if (!job.sh_out.empty())

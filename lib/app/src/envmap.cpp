@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include <unistd.h>
+
 #include "texkit/core/error.h"
 #include "texkit/io/gpu.h"
 
@@ -9,23 +11,37 @@ namespace texkit::env {
 
 namespace {
 
-std::string face_file(const std::string& pattern, int f)
-{
-    std::string s = pattern;
-    auto pct      = s.find('%');
-    return s.replace(pct, 1, face_names[f]);
-}
-
 bool has_face_pattern(const std::string& name)
 {
     return name != "-" && name.find('%') != std::string::npos;
 }
 
+bool exists(const std::string& path)
+{
+    return access(path.c_str(), F_OK) == 0;
+}
+
 } // namespace
+
+std::string face_file(const std::string& pattern, int f, FaceNames names)
+{
+    static const char* const sets[4][6] = {
+        { "+X", "-X", "+Y", "-Y", "+Z", "-Z" },
+        { "px", "nx", "py", "ny", "pz", "nz" },
+        { "posx", "negx", "posy", "negy", "posz", "negz" },
+        { "right", "left", "top", "bottom", "front", "back" },
+    };
+    const int set = names == FaceNames::short_axes  ? 1
+                    : names == FaceNames::long_axes ? 2
+                    : names == FaceNames::sides     ? 3
+                                                    : 0;
+    std::string s = pattern;
+    return s.replace(s.find('%'), 1, sets[set][f]);
+}
 
 Environment read_environment(const std::string& input, Layout forced, Convention& conv,
                              Projection proj, const ReadOptions& read, Layout* detected,
-                             bool conv_from_file)
+                             bool conv_from_file, FaceNames names)
 {
     std::vector<Image> images;
     Layout layout;
@@ -34,8 +50,21 @@ Environment read_environment(const std::string& input, Layout forced, Convention
             throw usage_error("'" + input
                               + "' names six face files ('%'), but --input-layout is "
                               + name_of(layout_names, forced));
+        if (names == FaceNames::automatic) { // the first naming whose six files exist
+            names = FaceNames::signed_axes;
+            for (FaceNames n : { FaceNames::signed_axes, FaceNames::short_axes,
+                                 FaceNames::long_axes, FaceNames::sides }) {
+                bool all = true;
+                for (int f = 0; f < 6 && all; ++f)
+                    all = exists(face_file(input, f, n));
+                if (all) {
+                    names = n;
+                    break;
+                }
+            }
+        }
         for (int f = 0; f < 6; ++f) {
-            std::string name = face_file(input, f);
+            std::string name = face_file(input, f, names);
             images.push_back(read_image(name, read));
             const Image& a = images.back();
             std::string p  = layout_size_problem(Layout::faces, a.width, a.height);
@@ -46,7 +75,7 @@ Environment read_environment(const std::string& input, Layout forced, Convention
                 throw Error(name, "face is " + std::to_string(a.width) + "x"
                                       + std::to_string(a.height) + " with "
                                       + std::to_string(a.channels) + " channels, but "
-                                      + face_file(input, 0) + " is "
+                                      + face_file(input, 0, names) + " is "
                                       + std::to_string(images[0].width) + "x"
                                       + std::to_string(images[0].height) + " with "
                                       + std::to_string(images[0].channels));
@@ -103,7 +132,8 @@ Convention output_convention(const std::string& output, Layout layout,
 }
 
 void write_environment(const std::string& output, std::vector<Image> images, Layout layout,
-                       Convention conv, Projection proj, const WriteOptions& write)
+                       Convention conv, Projection proj, const WriteOptions& write,
+                       FaceNames names)
 {
     const std::string format = output_format_name(output, write.format);
     if (layout != Layout::latlong && layout != Layout::faces
@@ -121,7 +151,7 @@ void write_environment(const std::string& output, std::vector<Image> images, Lay
         for (int f = 0; f < 6; ++f) {
             Image& face = images[std::size_t(f)];
             tag_envmap(face, layout, conv, proj, format);
-            write_image(face_file(output, f), face, write);
+            write_image(face_file(output, f, names), face, write);
         }
         faces.publish();
         return;
@@ -171,8 +201,9 @@ EnvReport convert_environment(const std::string& input, const std::string& outpu
     EnvJob job         = asked; // the convention may come from the input
     job.read.progress  = part(job.progress, 0, 0.15);
     job.write.progress = part(job.progress, 0.85, 1);
-    Environment env = read_environment(input, job.in_layout, job.convention, job.in_projection,
-                                       job.read, &rep.input_layout, !job.convention_given);
+    Environment env =
+        read_environment(input, job.in_layout, job.convention, job.in_projection, job.read,
+                         &rep.input_layout, !job.convention_given, job.in_face_names);
     env.rotate_about_up(job.rotate);
     env.expose(job.exposure);
     // Default sizes keep the texel density: a lat-long 4 faces wide.
@@ -205,7 +236,7 @@ EnvReport convert_environment(const std::string& input, const std::string& outpu
         rep.out_height = n * (out_layout == Layout::faces ? 1 : cl.rows);
     }
     write_environment(output, std::move(images), out_layout, out_conv, job.out_projection,
-                      job.write);
+                      job.write, job.out_face_names);
     return rep;
 }
 

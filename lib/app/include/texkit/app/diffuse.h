@@ -7,6 +7,7 @@
 #include "texkit/algo/dfg.h"
 #include "texkit/algo/irradiance.h"
 #include "texkit/algo/roughness.h"
+#include "texkit/app/envmap.h"
 #include "texkit/io/io.h"
 
 namespace texkit::env {
@@ -44,8 +45,10 @@ struct IrradianceJob {
     std::string shade;    // a normal image (or "sphere") to shade
     int shade_size = 256; // the sphere's size
     double kd = 1, ks = 1;
-    double rotate   = 0;    // the input turned about +Y, degrees
-    double exposure = 0;    // and scaled by 2^exposure
+    double rotate            = 0;                    // the input turned about +Y, degrees
+    double exposure          = 0;                    // and scaled by 2^exposure
+    FaceNames in_face_names  = FaceNames::automatic; // six-file input and output names
+    FaceNames out_face_names = FaceNames::signed_axes;
     Vec3 view { 0, 0, 1 };  // towards the viewer, for --shade
     std::string view_image; // or per pixel, from an image the normals' size
     Progress progress;      // the whole run: reading, convolving, writing

@@ -10,13 +10,28 @@
 
 namespace texkit::env {
 
+// What '%' stands for in six-face file names, +X -X +Y -Y +Z -Z in order.
+enum class FaceNames { automatic, signed_axes, short_axes, long_axes, sides };
+inline constexpr Named<FaceNames> face_names_names[] = {
+    { "auto", FaceNames::automatic }, // input: the first set whose files exist
+    { "+X", FaceNames::signed_axes }, // +X -X +Y -Y +Z -Z (OpenEXR's, texkit's)
+    { "px", FaceNames::short_axes },  // px nx py ny pz nz (three.js, cmgen)
+    { "posx", FaceNames::long_axes }, // posx negx posy negy posz negz
+    { "right", FaceNames::sides },    // right left top bottom front back
+};
+// Face f's file: the pattern with its '%' replaced by that name.
+std::string face_file(const std::string& pattern, int f, FaceNames names);
+
 // Reads INPUT (a name with '%' for six face files) as an environment:
 // layout forced or detected (reported in *detected). With
 // `conv_from_file`, a cube file's texkit:convention attribute (texkit writes
 // it) replaces `conv`, and the caller's frame becomes the file's.
+// Six face files are named by `names` (automatic: the first naming whose
+// six files all exist).
 Environment read_environment(const std::string& input, Layout forced, Convention& conv,
                              Projection proj, const ReadOptions& read,
-                             Layout* detected = nullptr, bool conv_from_file = false);
+                             Layout* detected = nullptr, bool conv_from_file = false,
+                             FaceNames names = FaceNames::automatic);
 
 // Sets img's EXR envmap attribute for a `format` file of this layout: 0 for
 // an equirect lat-long, 1 for OpenEXR's own vstrip, else none; and, for a
@@ -35,7 +50,8 @@ Convention output_convention(const std::string& output, Layout layout,
 // or DDS output of a cube layout is a cube map: six faces, which must be
 // in the gl frame (output_convention).
 void write_environment(const std::string& output, std::vector<Image> images, Layout layout,
-                       Convention conv, Projection proj, const WriteOptions& write);
+                       Convention conv, Projection proj, const WriteOptions& write,
+                       FaceNames names = FaceNames::signed_axes);
 
 // Refuses (usage Error) an output of this many texels that would not fit
 // the memory budget, before anything is allocated for it.
@@ -61,7 +77,9 @@ struct EnvJob {
     int samples               = 0; // 0: auto_samples
     double rotate             = 0; // degrees about +Y (Environment::rotate_about_up)
     double exposure           = 0; // EV: every texel times 2^exposure
-    Progress progress;             // the whole run: reading, rendering, writing
+    FaceNames in_face_names   = FaceNames::automatic;   // six input files
+    FaceNames out_face_names  = FaceNames::signed_axes; // six output files
+    Progress progress; // the whole run: reading, rendering, writing
 };
 struct EnvReport {
     Layout input_layout;

@@ -12,6 +12,7 @@ namespace texkit::env {
 struct SharedOptions {
     std::string convention = "openexr";
     std::string projection = "equirect";
+    std::string face_names; // "" = find the inputs', +X for outputs
 };
 
 // --convention, the cube face frame (every environment tool has it).
@@ -40,6 +41,26 @@ inline void add_rotate_exposure_options(CLI::App& app, double& rotate, double& e
         ->check(texkit::cli::number_in(-64, 64));
 }
 
+// --face-names: what '%' stands for in six-face file names.
+inline void add_face_names_option(CLI::App& app, std::string& names)
+{
+    app.add_option("--face-names", names,
+                   "Six face files' names for '%': +X (+X -X +Y -Y +Z -Z), px (px nx py ny "
+                   "pz nz: three.js, cmgen), posx (posx negx ... negz) or right (right "
+                   "left top bottom front back); inputs find theirs by default")
+        ->type_name("N");
+}
+// The names for inputs and for outputs: as given, else found (inputs)
+// and +X (outputs).
+inline void set_face_names(const std::string& given, FaceNames& in, FaceNames& out)
+{
+    if (given.empty())
+        return;
+    in = out = parse_named(face_names_names, given, "--face-names");
+    if (out == FaceNames::automatic)
+        out = FaceNames::signed_axes;
+}
+
 // --convention, --projection (its help says which side it is for),
 // --samples, --rotate and --exposure.
 inline void add_shared_options(CLI::App& app, SharedOptions& o, EnvJob& job,
@@ -54,6 +75,7 @@ inline void add_shared_options(CLI::App& app, SharedOptions& o, EnvJob& job,
         ->type_name("N")
         ->check(texkit::cli::number_in(1, 64, true));
     add_rotate_exposure_options(app, job.rotate, job.exposure);
+    add_face_names_option(app, o.face_names);
 }
 
 // "input layout vstrip, 1024x512 output, 2x2 samples per texel"
