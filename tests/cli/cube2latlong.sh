@@ -31,7 +31,7 @@ test_wrong_sizes_are_refused_with_sizes_that_work() {
     run "$L2C" odd.exr -o out.exr --input-layout latlong
     assert_clean_failure 1 latlong2cube
     assert_stderr_contains "twice as wide"
-    run "$L2C" sq.exr -o out.exr --layout angular
+    run "$L2C" sq.exr -o out.exr --layout latlong
     assert_clean_failure 2 latlong2cube
     # Outputs are checked against the memory budget before allocation.
     make_color_exr ll.exr 64 32

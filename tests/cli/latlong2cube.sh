@@ -168,4 +168,25 @@ test_face_names_users_meet() {
     refused_untouched latlong2cube "$L2C" in.exr --face-names north -o 'x_%.exr'
 }
 
+test_a_latlong_becomes_a_light_probe() {
+    oiiotool --pattern constant:color=0.7,0.5,0.3 64x32 3 -d float -o c.exr
+    # A smooth map, periodic in longitude (a mirror ball squeezes everything
+    # behind it into its rim).
+    oiiotool --pattern "fill:top=0.9,0.1,0.2:bottom=0.2,0.3,0.9" 128x64 3 -d float -o s.exr
+    for p in mirrorball angular; do
+        run "$L2C" c.exr --layout $p -o c_$p.exr
+        assert_rc 0 "--layout $p"
+        assertTrue "$p: input width / 2" "iinfo c_$p.exr | grep -q '32 x *32'"
+        lo=$(oiiotool c_$p.exr --printstats | sed -n 's/^ *Stats Min: *\([^ ]*\).*/\1/p')
+        hi=$(oiiotool c_$p.exr --printstats | sed -n 's/^ *Stats Max: *\([^ ]*\).*/\1/p')
+        assertTrue "$p: a constant stays constant, rim and all ($lo..$hi)" \
+            "[ $lo = 0.700000 ] && [ $hi = 0.700000 ]"
+        "$L2C" s.exr --layout $p --size 256 -o s_$p.exr
+        "$C2L" --input-layout $p s_$p.exr --width 128 -o back_$p.exr
+        e=$(oiiotool back_$p.exr s.exr --diff 2>&1 | sed -n 's/^ *RMS error = *//p')
+        assertTrue "$p: the round trip's RMS $e" \
+            "awk -v e=$e 'BEGIN { exit !(e < 2e-3) }'"
+    done
+}
+
 run_shunit2

@@ -16,14 +16,17 @@ int main(int argc, char** argv)
     env::EnvJob job;
     app.add_option("--layout", layout,
                    "Output layout: vstrip (OpenEXR's 1x6), hstrip, 3x2, hcross, vcross; "
-                   "an output name with % writes six face files")
+                   "an output name with % writes six face files; or a light probe: "
+                   "mirrorball, angular")
         ->type_name("L")
         ->capture_default_str();
     app.add_option("--input-layout", input_layout,
                    "Input layout: auto, latlong, or any cube or probe layout")
         ->type_name("L")
         ->capture_default_str();
-    app.add_option("--size", job.face_size, "Face size N (default: input width / 4)")
+    app.add_option("--size", job.face_size,
+                   "Face size N (default: input width / 4); a probe's N x N (default: input "
+                   "width / 2)")
         ->type_name("N")
         ->check(texkit::cli::number_in(1, 32768, true));
     env::add_shared_options(app, shared, job,
@@ -35,9 +38,10 @@ int main(int argc, char** argv)
             texkit::parse_named(env::convention_names, shared.convention, "--convention");
         job.in_projection =
             texkit::parse_named(env::projection_names, shared.projection, "--projection");
-        if (!env::is_cube(job.out_layout))
+        if (!env::is_cube(job.out_layout) && !env::is_probe(job.out_layout))
             throw texkit::usage_error("--layout must be a cube layout (vstrip, hstrip, "
-                                      "3x2, hcross, vcross, faces)");
+                                      "3x2, hcross, vcross, faces) or a probe (mirrorball, "
+                                      "angular)");
         env::set_face_names(shared.face_names, job.in_face_names, job.out_face_names);
         job.read     = tool.read_options(false);
         job.write    = tool.write_options();

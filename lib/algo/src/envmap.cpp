@@ -541,6 +541,62 @@ int cube_samples(const Environment& env, Convention conv, int n)
     return auto_samples(env, texel_grid(cube_frame(conv).centres_on_edges, n).span / 2.0);
 }
 
+int probe_samples(const Environment& env, Layout probe, int size)
+{
+    return auto_samples(env, probe == Layout::angular ? size / (2 * M_PI) : size / 4.0);
+}
+
+Image render_probe(const Environment& env, Convention conv, Layout probe, int size, int samples,
+                   const Progress& progress)
+{
+    const CubeFrame& cf = cube_frame(conv);
+    const TexelGrid g   = texel_grid(false, size); // as probes are read
+    if (samples <= 0)
+        samples = probe_samples(env, probe, size);
+    const int n = samples, nc = env.channels();
+    Image out = like_for_writing(env.proto(), size, size);
+    parallel_for(
+        0, size,
+        [&](int64_t y0, int64_t y1) {
+            float acc[max_channels], s[max_channels];
+            for (int64_t y = y0; y < y1; ++y)
+                for (int x = 0; x < size; ++x) {
+                    std::fill_n(acc, nc, 0.0f);
+                    double wsum = 0;
+                    for (int j = 0; j < n; ++j)
+                        for (int i = 0; i < n; ++i) {
+                            const float a = 2 * g.param(x - 0.5f + (i + 0.5f) / n) - 1;
+                            const float b = 1 - 2 * g.param(float(y) - 0.5f + (j + 0.5f) / n);
+                            const float r = std::sqrt(a * a + b * b);
+                            if (r >= 1)
+                                continue;
+                            const float w =
+                                probe == Layout::mirrorball
+                                    ? 4.0f
+                                    : (r > 0 ? float(M_PI) * std::sin(float(M_PI) * r) / r
+                                             : float(M_PI * M_PI));
+                            env.sample(probe_direction(cf, probe, a, b), s);
+                            for (int c = 0; c < nc; ++c)
+                                acc[c] += w * s[c];
+                            wsum += w;
+                        }
+                    float* o = out.at(x, int(y));
+                    if (wsum == 0) { // outside the disc: the nearest rim point's value, so
+                        // that bilinear lookups at the rim stay the disc's own
+                        const float a = 2 * g.param(float(x)) - 1,
+                                    b = 1 - 2 * g.param(float(y));
+                        const float k = 0.9999f / std::max(1e-6f, std::sqrt(a * a + b * b));
+                        env.sample(probe_direction(cf, probe, k * a, k * b), acc);
+                        wsum = 1;
+                    }
+                    for (int c = 0; c < nc; ++c)
+                        o[c] = float(acc[c] / wsum);
+                }
+        },
+        1, progress);
+    return out;
+}
+
 Image render_latlong(const Environment& env, Convention conv, Projection proj, int w, int h,
                      int samples, const Progress& progress)
 {

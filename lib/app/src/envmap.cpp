@@ -136,8 +136,7 @@ void write_environment(const std::string& output, std::vector<Image> images, Lay
                        FaceNames names)
 {
     const std::string format = output_format_name(output, write.format);
-    if (layout != Layout::latlong && layout != Layout::faces
-        && is_gpu_container(output, write.format)) {
+    if (is_cube(layout) && layout != Layout::faces && is_gpu_container(output, write.format)) {
         if (conv != Convention::gl || images.size() != 6)
             throw Error(output, "internal: a GPU cube map needs six faces in the gl frame");
         write_gpu_texture(output, { std::move(images) }, write);
@@ -156,8 +155,9 @@ void write_environment(const std::string& output, std::vector<Image> images, Lay
         faces.publish();
         return;
     }
-    Image out =
-        layout == Layout::latlong ? std::move(images.at(0)) : cube_image(images, layout, conv);
+    Image out = layout == Layout::latlong || is_probe(layout)
+                    ? std::move(images.at(0))
+                    : cube_image(images, layout, conv);
     tag_envmap(out, layout, conv, proj, format);
     write_image(output, out, write);
 }
@@ -188,7 +188,7 @@ Layout output_layout(const std::string& output, Layout requested)
     }
     if (l == Layout::faces && !has_face_pattern(output))
         throw usage_error("--layout faces needs an output name with '%' for +X, -X, ...");
-    if (is_probe(l) || l == Layout::automatic)
+    if (l == Layout::automatic)
         throw usage_error(std::string("cannot write the layout ") + name_of(layout_names, l));
     return l;
 }
@@ -225,6 +225,14 @@ EnvReport convert_environment(const std::string& input, const std::string& outpu
                                         rep.samples, part(job.progress, 0.15, 0.85)));
         rep.out_width  = w;
         rep.out_height = h;
+    } else if (is_probe(out_layout)) {
+        // A probe of the input's density: twice a face across by default.
+        int n = job.face_size > 0 ? job.face_size : 2 * face;
+        check_output_budget(uint64_t(n) * n, env.channels(), job.read.limits);
+        rep.samples = job.samples > 0 ? job.samples : probe_samples(env, out_layout, n);
+        images.push_back(render_probe(env, job.convention, out_layout, n, rep.samples,
+                                      part(job.progress, 0.15, 0.85)));
+        rep.out_width = rep.out_height = n;
     } else {
         int n = job.face_size > 0 ? job.face_size : face;
         check_output_budget(6 * uint64_t(n) * n, env.channels(), job.read.limits);

@@ -329,6 +329,19 @@ Image render_latlong(const Environment& env, Convention conv, Projection proj, i
 std::vector<Image> render_cube(const Environment& env, Convention conv, int n, int samples,
                                const Progress& progress = {});
 
+// The same into a size x size light probe (Layout::mirrorball or angular,
+// facing the convention's front), each texel the solid-angle average over
+// its part of the disc: sub-samples weighted by the probe's own dw/dA
+// (4 for a mirror ball, which is equal-area; pi sin(pi r)/r for an angular
+// map). A texel wholly outside the disc holds the value of the rim point
+// nearest it, so that bilinear lookups at the rim (where the mirror ball
+// squeezes everything behind it) stay the disc's own.
+Image render_probe(const Environment& env, Convention conv, Layout probe, int size, int samples,
+                   const Progress& progress = {});
+// Its automatic rate (the probe's density: a mirror ball's size/4, an
+// angular map's size/(2 pi) texels per radian, at its centre).
+int probe_samples(const Environment& env, Layout probe, int size);
+
 // The supersampling rate render_* picks: enough samples per output texel
 // that every input texel under it is sampled (at least 1, at most 16).
 int auto_samples(const Environment& env, double out_texels_per_radian);
