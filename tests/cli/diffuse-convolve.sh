@@ -294,6 +294,47 @@ test_rotate_and_exposure_act_on_the_input() {
     refused_untouched diffuse-convolve "$T" --sh-in in.exr --rotate 90 -o x.exr
 }
 
+test_sh_in_threejs_form_is_what_threejs_evaluates() {
+    # A dim sky with a bright patch off the centre: three.js's own
+    # SphericalHarmonics3.getIrradianceAt on the LightProbe JSON, in the
+    # direction three.js shows each texel at, against texkit's SH map.
+    oiiotool --pattern constant:color=5,3,1 4x4 3 --pattern constant:color=0.1,0.2,0.3 64x32 3 \
+        --paste +10+9 -d float -o sky.exr
+    run "$T" sky.exr --irradiance --width 16 -o e.exr --sh-out p.json --sh-format threejs
+    assert_rc 0 "--sh-format threejs"
+    assertTrue "a LightProbe" "grep -q '\"type\": \"LightProbe\"' p.json"
+    node "$TEXKIT_SOURCE/tests/node/threejs-irradiance.mjs" p.json 16 8 >js.txt
+    oiiotool --dumpdata e.exr | sed -n 's/^ *Pixel (\([0-9]*\), \([0-9]*\)): \(.*\)/\1 \2 \3/p' >tk.txt
+    worst=$(paste js.txt tk.txt | awk '{ for (c = 3; c <= 5; c++) { d = $c - $(c + 5); if (d < 0) d = -d
+        r = d / $(c + 5); if (r > m) m = r } } END { print m + 0, NR }')
+    assertEquals "every texel" "128" "$(echo "$worst" | cut -d' ' -f2)"
+    assertTrue "three.js agrees to 1e-5: $worst" "near $(echo "$worst" | cut -d' ' -f1) 0 1e-5"
+    refused_untouched diffuse-convolve "$T" sky.exr --order 3 --sh-out q.json --sh-format threejs -o x.exr
+    refused_untouched diffuse-convolve "$T" sky.exr --sh-format filament -o x.exr
+}
+
+test_sh_in_filament_form_is_cmgens() {
+    # White furnace: E/pi = 0.7, so c0 = 0.7 and the rest 0, as Filament's
+    # shader sums them.
+    oiiotool --pattern constant:color=0.7,0.7,0.7 64x32 3 -d float --compression none -o w.exr
+    run "$T" w.exr --sh-out f.txt --sh-format filament -o e.exr
+    assert_rc 0 "--sh-format filament"
+    assertEquals "nine lines" "9" "$(grep -c 'irradiance, pre-scaled base' f.txt)"
+    c0=$(sed -n '1s/^( *\([-0-9.]*\),.*/\1/p' f.txt)
+    assertTrue "c0 = 0.7: $c0" "near $c0 0.7 1e-6"
+    command -v cmgen >/dev/null || startSkipping
+    # The same numbers as cmgen --sh-shader (without its ringing window),
+    # to cmgen's own resampling error, on the sky with a patch.
+    oiiotool --pattern constant:color=5,3,1 16x16 3 --pattern constant:color=0.1,0.2,0.3 256x128 3 \
+        --paste +40+36 -d float --compression none -o sky.exr
+    "$T" sky.exr --sh-out tk.txt --sh-format filament -o e.exr
+    cmgen --sh=3 --sh-shader --sh-window=no sky.exr 2>&1 | tr '\r' '\n' | grep 'pre-scaled base' >cm.txt
+    assertEquals "cmgen printed nine" "9" "$(wc -l <cm.txt)"
+    worst=$(paste -d' ' tk.txt cm.txt | tr -d '(),;' | awk '{ for (c = 1; c <= 3; c++) { d = $c - $(c + 8)
+        if (d < 0) d = -d; if (d > m) m = d } } END { print m + 0 }')
+    assertTrue "within 0.01 of cmgen: $worst" "near $worst 0 0.01"
+}
+
 test_dfg_tables_in_every_container() {
     # The numbers are the unit tests' (Dfg.*, against two independent
     # integrations); here what each file holds and the usage rules.

@@ -111,6 +111,13 @@ int main(int argc, char** argv)
                    "Also write the radiance SH coefficients L_lm, one 'l m R G B' line "
                    "each ('-': standard output)")
         ->type_name("FILE");
+    std::string sh_format = "texkit";
+    app.add_option(
+           "--sh-format", sh_format,
+           "--sh-out's form: texkit ('l m R G B' lines of L_lm), filament (the "
+           "pre-scaled irradiance cmgen prints for shaders) or threejs (a LightProbe's JSON)")
+        ->type_name("F")
+        ->capture_default_str();
     app.add_option("--sh-in", job.sh_in,
                    "Render the map from such a file instead of an input image")
         ->type_name("FILE");
@@ -141,7 +148,8 @@ int main(int argc, char** argv)
             env::write_dfg_table(tool.output(), model, size, wo);
             return;
         }
-        job.method = texkit::parse_named(env::irradiance_method_names, method, "--method");
+        job.method  = texkit::parse_named(env::irradiance_method_names, method, "--method");
+        job.sh_form = texkit::parse_named(env::sh_form_names, sh_format, "--sh-format");
         job.roughness_mapping = texkit::parse_named(env::roughness_mapping_names,
                                                     roughness_mapping, "--roughness-mapping");
         job.out_layout        = texkit::parse_named(env::layout_names, layout, "--layout");

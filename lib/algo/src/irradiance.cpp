@@ -189,6 +189,62 @@ std::string format_sh(const ShCoefficients& sh)
     return s;
 }
 
+std::string format_sh(const ShCoefficients& sh, ShForm form)
+{
+    if (form == ShForm::texkit)
+        return format_sh(sh);
+    if (sh.order != 2 || sh.channels != 3 || sh.c.size() != 27)
+        throw Error(name_of(sh_form_names, form), "takes the nine coefficients of --order 2 "
+                                                  "of an RGB environment");
+    auto c = [&](int i, int ch) { return sh.c[std::size_t(i) * 3 + std::size_t(ch)]; };
+    std::string s;
+    char buf[160];
+    if (form == ShForm::filament) {
+        // K_lm of the R&H basis times A_l / pi: 1, 2/3, 1/4 for l = 0, 1, 2.
+        static const double k[9] = { 0.282094791773878, 0.488602511902920, 0.488602511902920,
+                                     0.488602511902920, 1.092548430592079, 1.092548430592079,
+                                     0.315391565252520, 1.092548430592079, 0.546274215296040 };
+        static const double a[9] = {
+            1, 2.0 / 3, 2.0 / 3, 2.0 / 3, 0.25, 0.25, 0.25, 0.25, 0.25
+        };
+        static const char* names[9] = { "L00",  "L1-1", "L10", "L11", "L2-2",
+                                        "L2-1", "L20",  "L21", "L22" };
+        for (int i = 0; i < 9; ++i) {
+            const double f = k[i] * a[i];
+            std::snprintf(buf, sizeof buf,
+                          "(%18.15f, %18.15f, %18.15f); // %s, irradiance, pre-scaled base\n",
+                          f * c(i, 0), f * c(i, 1), f * c(i, 2), names[i]);
+            s += buf;
+        }
+        return s;
+    }
+    // three.js: L'(d) = L(M^-1 d) with M d = (z, y, -x), so L'_i = integral of
+    // L(d) Y_i(M d): Y(M d) in texkit's basis, term by term (y -> y, z -> -x,
+    // x -> z, xy -> yz, yz -> -xy, xz -> -xz; 3z^2 - 1 -> 3x^2 - 1 =
+    // -(3z^2 - 1)/2 + 3(x^2 - y^2)/2, x^2 - y^2 -> z^2 - y^2 = (3z^2 - 1)/2 +
+    // (x^2 - y^2)/2, with K20 / K22 = 1 / sqrt(3)).
+    const double h = std::sqrt(3.0) / 2;
+    s              = "{\"type\": \"LightProbe\", \"intensity\": 1, \"sh\": [";
+    for (int i = 0; i < 9; ++i)
+        for (int ch = 0; ch < 3; ++ch) {
+            double v = 0;
+            switch (i) {
+            case 0: v = c(0, ch); break;
+            case 1: v = c(1, ch); break;
+            case 2: v = -c(3, ch); break;
+            case 3: v = c(2, ch); break;
+            case 4: v = c(5, ch); break;
+            case 5: v = -c(4, ch); break;
+            case 6: v = -0.5 * c(6, ch) + h * c(8, ch); break;
+            case 7: v = -c(7, ch); break;
+            case 8: v = h * c(6, ch) + 0.5 * c(8, ch); break;
+            }
+            std::snprintf(buf, sizeof buf, "%s%.9g", i + ch == 0 ? "" : ", ", v);
+            s += buf;
+        }
+    return s + "]}\n";
+}
+
 ShCoefficients parse_sh(const std::string& text, const std::string& file)
 {
     std::istringstream in(text);

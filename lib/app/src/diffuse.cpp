@@ -93,6 +93,9 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         throw usage_error("--sh-out - and -o - cannot both be standard output");
     if (job.order < 0 || job.order > 16)
         throw usage_error("--order must be 0 to 16");
+    if (job.sh_form != ShForm::texkit && (job.sh_out.empty() || job.order != 2))
+        throw usage_error("--sh-format " + std::string(name_of(sh_form_names, job.sh_form))
+                          + " is a form of --sh-out's nine coefficients (--order 2)");
     const bool phong = job.phong > 0, ggx = job.ggx >= 0;
     if (job.phong < 0 || job.phong > 1e6)
         throw usage_error("--phong takes an exponent from 0 to 1e6");
@@ -380,7 +383,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
     }
     report(job.progress, 1.0);
     if (!job.sh_out.empty())
-        write_text(job.sh_out, format_sh(sh));
+        write_text(job.sh_out, format_sh(sh, job.sh_form));
     outputs.publish(); // both outputs or neither
     return rep;
 }

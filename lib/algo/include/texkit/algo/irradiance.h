@@ -59,6 +59,26 @@ ShCoefficients project_sh(const Environment& env, int order);
 
 // "l m c0 c1 ..." lines, l = 0..order, m = -l..l; and back (throws Error).
 std::string format_sh(const ShCoefficients& sh);
+
+// The nine coefficients (order 2, 3 channels) as a consumer loads them:
+//   filament  what cmgen --sh-shader prints, "( r, g, b); // L00,
+//             irradiance, pre-scaled base" lines: c = (A_l / pi) K_lm L_lm,
+//             so that E(n)/pi = c0 + c1 y + c2 z + c3 x + c4 yx + c5 yz +
+//             c6 (3z^2 - 1) + c7 zx + c8 (x^2 - y^2) (Filament's shader,
+//             libs/ibl/src/CubemapSH.cpp), on texkit's axes (cmgen's frame
+//             for the same lat-long, measured).
+//   threejs   a LightProbe's JSON, {"type": "LightProbe", "intensity": 1,
+//             "sh": [27 numbers]}: SphericalHarmonics3's coefficients, the
+//             radiance L_lm in the same real basis, on three.js's world
+//             axes for an equirectangular HDRI (equirectUv: the image's
+//             centre is +X there): (x, y, z)_three = (z, y, -x)_texkit.
+enum class ShForm { texkit, filament, threejs };
+inline constexpr Named<ShForm> sh_form_names[] = {
+    { "texkit", ShForm::texkit },
+    { "filament", ShForm::filament },
+    { "threejs", ShForm::threejs },
+};
+std::string format_sh(const ShCoefficients& sh, ShForm form);
 ShCoefficients parse_sh(const std::string& text, const std::string& file);
 
 // The exact convolution: E(n) = sum over the input texels of

@@ -28,15 +28,16 @@ struct IrradianceJob {
     Layout in_layout        = Layout::automatic;
     Layout out_layout       = Layout::latlong;
     Convention convention   = Convention::openexr;
-    bool convention_given   = true; // false: a cube input's own texkit:convention wins
-    int width               = 128;  // lat-long output
-    int face_size           = 32;   // cube output
-    std::string sh_out;             // write the radiance coefficients here ("-": stdout)
-    std::string sh_in;              // render from these coefficients instead of an input
-    double phong = 0;               // > 0: the normalised Phong lobe of this exponent
-    double ggx   = -1;              // >= 0: the GGX prefilter of this roughness
-    bool mips    = false;           // a MIP chain of GGX levels
-    int min_size = 1;               // --mips: the smallest level (its shorter side)
+    bool convention_given   = true;  // false: a cube input's own texkit:convention wins
+    int width               = 128;   // lat-long output
+    int face_size           = 32;    // cube output
+    std::string sh_out;              // write the radiance coefficients here ("-": stdout)
+    ShForm sh_form = ShForm::texkit; // ... in this consumer's form
+    std::string sh_in;               // render from these coefficients instead of an input
+    double phong = 0;                // > 0: the normalised Phong lobe of this exponent
+    double ggx   = -1;               // >= 0: the GGX prefilter of this roughness
+    bool mips    = false;            // a MIP chain of GGX levels
+    int min_size = 1;                // --mips: the smallest level (its shorter side)
     // --mips: which roughness each level holds (texkit/algo/roughness.h).
     RoughnessMapping roughness_mapping = RoughnessMapping::linear;
     // GGX (--ggx, --mips) unless method is exact: within this relative
