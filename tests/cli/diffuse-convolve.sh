@@ -335,6 +335,49 @@ test_sh_in_filament_form_is_cmgens() {
     assertTrue "within 0.01 of cmgen: $worst" "near $worst 0 0.01"
 }
 
+test_bundle_is_the_whole_set_and_a_white_furnace() {
+    oiiotool --pattern constant:color=0.5,0.5,0.5 64x32 3 -d float -o white.exr
+    run "$T" --bundle b --size 16 --min-size 4 --roughness-mapping filament \
+        --gpu-format rgba32f white.exr
+    assert_rc 0 "--bundle"
+    assertEquals "the set" "dfg.ktx2 irradiance.ktx2 sh.txt sh_filament.txt sh_threejs.json skybox.ktx2 specular.ktx2" \
+        "$(ls b | tr '\n' ' ' | sed 's/ $//')"
+    # Every texel of every level of every cube: 0.5 (alpha 1); the exact
+    # irradiance to its quadrature of the cosine (6e-4 on a 64x32 input).
+    for f in skybox irradiance specular; do
+        tol=5e-5
+        [ $f = irradiance ] && tol=1e-3
+        node "$TEXKIT_SOURCE/tests/node/ktx2-info.mjs" b/$f.ktx2 >info 2>&1
+        levels=$(sed -n 's/^levels //p' info)
+        assertEquals "$f: six faces" "faces 6" "$(grep '^faces ' info)"
+        l=0
+        while [ $l -lt "$levels" ]; do
+            for face in 0 1 2 3 4 5; do
+                node "$TEXKIT_SOURCE/tests/node/ktx2-info.mjs" b/$f.ktx2 $l $face texels >/dev/null
+                bad=$(od -An -v -f texels | tr -s ' ' '\n' | sed '/^$/d' |
+                    awk -v t=$tol 'NR % 4 != 0 && ($1 < 0.5 - t || $1 > 0.5 + t) { n++ } END { print n + 0 }')
+                assertEquals "$f level $l face $face: texels off 0.5" "0" "$bad"
+            done
+            l=$((l + 1))
+        done
+    done
+    node "$TEXKIT_SOURCE/tests/node/ktx2-info.mjs" b/specular.ktx2 >info 2>&1
+    assertEquals "cmgen's roughness" "texkit:roughness 0 0.292893 1" "$(grep '^texkit:roughness ' info)"
+    c0=$(sed -n '1s/^( *\([-0-9.]*\),.*/\1/p' b/sh_filament.txt)
+    assertTrue "Filament's c0 = E/pi = 0.5: $c0" "near $c0 0.5 1e-5"
+    node "$TEXKIT_SOURCE/tests/node/ktx2-info.mjs" b/dfg.ktx2 >info 2>&1
+    assertEquals "DFG rg16f" "vkFormat 83" "$(grep '^vkFormat ' info)"
+    # A failed run leaves no folder it made, and no file in one it did not.
+    snapshot
+    run "$T" --bundle nb missing.exr
+    assert_clean_failure 1 diffuse-convolve
+    mkdir keep
+    run "$T" --bundle keep missing.exr
+    assertEquals "the folder stays, empty" "" "$(ls keep)"
+    refused_untouched diffuse-convolve "$T" --bundle b2 --ggx 0.5 white.exr
+    refused_untouched diffuse-convolve "$T" --bundle b2 white.exr -o x.exr
+}
+
 test_dfg_tables_in_every_container() {
     # The numbers are the unit tests' (Dfg.*, against two independent
     # integrations); here what each file holds and the usage rules.

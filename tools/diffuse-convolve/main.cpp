@@ -127,9 +127,27 @@ int main(int argc, char** argv)
                    "G), filament or filament-multiscatter (cmgen --ibl-dfg's); --size N "
                    "(default 128)")
         ->type_name("MODEL");
+    std::string bundle;
+    static bool bundling = false;
+    app.add_option("--bundle", bundle,
+                   "Write a real-time renderer's whole set into folder DIR: skybox, GGX "
+                   "chain, irradiance cube, DFG table (KTX2) and the SH in every form")
+        ->type_name("DIR")
+        ->each([](const std::string&) { bundling = true; });
+    tool.output_optional_when(&bundling);
     tool.input_optional_when([&] { return !job.sh_in.empty() || !dfg.empty(); });
     return tool.run(argc, argv, [&] {
-        if (!dfg.empty()) {
+        if (!bundle.empty()) {
+            if (!tool.output().empty())
+                throw texkit::usage_error("--bundle writes into its folder; it takes no -o");
+            for (const char* other :
+                 { "--ggx", "--phong", "--mips", "--shade", "--sh-out", "--sh-in", "--width",
+                   "--layout", "--irradiance", "--method", "--sh-format" })
+                if (app.count(other) > 0)
+                    throw texkit::usage_error(std::string("--bundle chooses its outputs; ")
+                                              + other + " is for one map");
+        }
+        if (!dfg.empty() && bundle.empty()) {
             if (!tool.common().inputs.empty() || !job.sh_in.empty())
                 throw texkit::usage_error("--dfg takes no input: the table depends on the "
                                           "BRDF alone");
@@ -182,6 +200,20 @@ int main(int argc, char** argv)
         job.read     = tool.read_options(false);
         job.write    = tool.write_options();
         job.progress = tool.progress();
+        if (!bundle.empty()) {
+            // cmgen --deploy's sizes unless told: 256^2 faces, levels to 16^2.
+            if (app.count("--size") == 0)
+                job.face_size = 256;
+            if (app.count("--min-size") == 0)
+                job.min_size = 16;
+            const auto model = dfg.empty()
+                                   ? env::DfgModel::filament
+                                   : texkit::parse_named(env::dfg_model_names, dfg, "--dfg");
+            tool.note("writing the " + std::to_string(job.face_size) + "^2 bundle into "
+                      + bundle);
+            env::write_bundle(tool.input(), bundle, job, model);
+            return;
+        }
         // What is computed, and how.
         const std::string ggx_how = job.method == env::IrradianceMethod::exact
                                         ? "the exact integral"

@@ -1,6 +1,8 @@
 #include "texkit/app/diffuse.h"
 
 #include <cerrno>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -169,7 +171,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
             tree = std::make_unique<LobeTree>(*env);
         // SH for --sh-out, and for the diffuse or Phong map of --method sh
         // (not for a GGX map or chain alone).
-        if (!job.sh_out.empty()
+        if (!job.sh_out.empty() || !job.more_sh_out.empty()
             || (job.method == IrradianceMethod::sh && !job.mips
                 && (!ggx || !job.shade.empty())))
             sh = project_sh(*env, job.order);
@@ -384,8 +386,74 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
     report(job.progress, 1.0);
     if (!job.sh_out.empty())
         write_text(job.sh_out, format_sh(sh, job.sh_form));
+    for (const auto& [path, form] : job.more_sh_out)
+        write_text(path, format_sh(sh, form));
     outputs.publish(); // both outputs or neither
     return rep;
+}
+
+void write_bundle(const std::string& input, const std::string& dir, const IrradianceJob& job,
+                  DfgModel dfg)
+{
+    if (dir.empty() || dir == "-")
+        throw usage_error("--bundle takes a folder");
+    if (job.order != 2)
+        throw usage_error("--bundle writes the nine coefficients of --order 2");
+    // The folder first: the outputs are made in it (and it stays, empty,
+    // only if it was there before).
+    const bool made = mkdir(dir.c_str(), 0777) == 0;
+    if (!made && errno != EEXIST)
+        throw Error(dir, std::string("cannot make the folder: ") + std::strerror(errno));
+    struct RemoveIfFailed {
+        const std::string& dir;
+        bool armed;
+        ~RemoveIfFailed()
+        {
+            if (armed)
+                rmdir(dir.c_str()); // only if empty: nothing of a failed run is in it
+        }
+    } cleanup { dir, made };
+    const std::string at = dir + "/";
+    OutputGroup outputs; // every file or none
+    const auto step = [&](double a, double b) { return part(job.progress, a, b); };
+    // The skybox: the environment as a cube map.
+    EnvJob sky;
+    sky.read             = job.read;
+    sky.write            = job.write;
+    sky.in_layout        = job.in_layout;
+    sky.out_layout       = Layout::vstrip;
+    sky.convention       = job.convention;
+    sky.convention_given = job.convention_given;
+    sky.face_size        = job.face_size;
+    sky.rotate           = job.rotate;
+    sky.exposure         = job.exposure;
+    sky.in_face_names    = job.in_face_names;
+    sky.progress         = step(0, 0.1);
+    convert_environment(input, at + "skybox.ktx2", sky);
+    // The specular chain.
+    IrradianceJob spec = job;
+    spec.mips          = true;
+    spec.out_layout    = Layout::vstrip;
+    spec.progress      = step(0.1, 0.85);
+    diffuse_convolve(input, at + "specular.ktx2", spec);
+    // The irradiance: a small exact cube and its SH in every form.
+    IrradianceJob diffuse     = job;
+    diffuse.method            = IrradianceMethod::exact;
+    diffuse.out_layout        = Layout::vstrip;
+    diffuse.face_size         = 32;
+    diffuse.min_size          = 1;
+    diffuse.roughness_mapping = RoughnessMapping::linear;
+    diffuse.more_sh_out       = { { at + "sh.txt", ShForm::texkit },
+                                  { at + "sh_filament.txt", ShForm::filament },
+                                  { at + "sh_threejs.json", ShForm::threejs } };
+    diffuse.progress          = step(0.85, 0.97);
+    diffuse_convolve(input, at + "irradiance.ktx2", diffuse);
+    WriteOptions wo = job.write;
+    wo.gpu_format.clear(); // rg16f, whatever the maps' format
+    wo.progress = step(0.97, 1);
+    write_dfg_table(at + "dfg.ktx2", dfg, 128, wo);
+    outputs.publish();
+    cleanup.armed = false;
 }
 
 void write_dfg_table(const std::string& output, DfgModel model, int size, WriteOptions write)

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "texkit/algo/dfg.h"
 #include "texkit/algo/irradiance.h"
@@ -33,11 +35,13 @@ struct IrradianceJob {
     int face_size           = 32;    // cube output
     std::string sh_out;              // write the radiance coefficients here ("-": stdout)
     ShForm sh_form = ShForm::texkit; // ... in this consumer's form
-    std::string sh_in;               // render from these coefficients instead of an input
-    double phong = 0;                // > 0: the normalised Phong lobe of this exponent
-    double ggx   = -1;               // >= 0: the GGX prefilter of this roughness
-    bool mips    = false;            // a MIP chain of GGX levels
-    int min_size = 1;                // --mips: the smallest level (its shorter side)
+    // More coefficient files, each in its form (--bundle).
+    std::vector<std::pair<std::string, ShForm>> more_sh_out;
+    std::string sh_in;    // render from these coefficients instead of an input
+    double phong = 0;     // > 0: the normalised Phong lobe of this exponent
+    double ggx   = -1;    // >= 0: the GGX prefilter of this roughness
+    bool mips    = false; // a MIP chain of GGX levels
+    int min_size = 1;     // --mips: the smallest level (its shorter side)
     // --mips: which roughness each level holds (texkit/algo/roughness.h).
     RoughnessMapping roughness_mapping = RoughnessMapping::linear;
     // GGX (--ggx, --mips) unless method is exact: within this relative
@@ -60,6 +64,16 @@ struct IrradianceReport {
 };
 IrradianceReport diffuse_convolve(const std::string& input, const std::string& output,
                                   const IrradianceJob& job);
+
+// --bundle: a real-time renderer's whole set from one environment, into
+// the folder `dir` (made if missing): skybox.ktx2 (the environment as a
+// cube, faces job.face_size), specular.ktx2 (the GGX chain, --mips with
+// job's mapping, down to job.min_size), irradiance.ktx2 (E/pi, exact, 32^2
+// faces), dfg.ktx2 (the DFG table of `dfg`, 128^2), and the nine
+// coefficients as sh.txt (texkit's), sh_filament.txt and sh_threejs.json.
+// All of them or none.
+void write_bundle(const std::string& input, const std::string& dir, const IrradianceJob& job,
+                  DfgModel dfg);
 
 // --dfg: the split-sum's DFG table (texkit/algo/dfg.h), size x size, to
 // EXR (R, G; float unless --data-format), PNG (16-bit RGB, B = 0: PNG has
