@@ -82,3 +82,17 @@ for m in "" -multiscatter; do
             "$(ratio "$cm_s" "$tk_s")" "$(echo "$d" | cut -d' ' -f1)" "$(echo "$d" | cut -d' ' -f2)"
     done
 done
+
+# One command for the whole set: texkit --bundle beside cmgen --deploy
+# (skybox, specular chain, SH; texkit also the irradiance cube and DFG).
+echo
+printf '%-10s %5s %14s %14s %8s\n' "bundle" face "texkit s" "cmgen s" speed
+for input in in1k in4k; do
+    rm -rf "$D/tk_bundle" "$D/cm_deploy"
+    measure texkit "$T" --bundle "$D/tk_bundle" --size 256 --roughness-mapping filament \
+        "$D/$input.exr"
+    tk_s=$SECONDS_MEDIAN
+    measure cmgen cmgen --quiet --size=256 --deploy="$D/cm_deploy" "$D/$input.exr"
+    cm_s=$SECONDS_MEDIAN
+    printf '%-10s %5s %14s %14s %7sx\n' "$input" 256 "$tk_s" "$cm_s" "$(ratio "$cm_s" "$tk_s")"
+done
