@@ -85,7 +85,7 @@ void write_roughness_chain(const std::string& output, std::vector<Image> levels,
 } // namespace
 
 IrradianceReport diffuse_convolve(const std::string& input, const std::string& output,
-                                  const IrradianceJob& asked)
+                                  const IrradianceJob& asked, const Environment* shared)
 {
     IrradianceJob job = asked; // the convention may come from the input
     IrradianceReport rep;
@@ -141,7 +141,8 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
 
     ShCoefficients sh;
     Image proto;
-    std::unique_ptr<Environment> env;
+    std::unique_ptr<Environment> env_read;
+    const Environment* env = shared; // --bundle reads the input once
     // GGX (--ggx, --mips) from the tree of texels within job.tolerance, or
     // texel by texel with --method exact; exact irradiance and Phong texel
     // by texel (by blocks where the cosine is linear).
@@ -155,13 +156,18 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         sh    = parse_sh(read_text_file(job.sh_in), job.sh_in);
         proto = Image(0, 0, sh.channels);
     } else {
-        ReadOptions ro = job.read;
-        ro.progress    = part(job.progress, 0, 0.1);
-        env            = std::make_unique<Environment>(
-            read_environment(input, job.in_layout, job.convention, Projection::equirect, ro,
-                                        &rep.input_layout, !job.convention_given, job.in_face_names));
-        env->rotate_about_up(job.rotate);
-        env->expose(job.exposure);
+        if (!env) {
+            ReadOptions ro = job.read;
+            ro.progress    = part(job.progress, 0, 0.1);
+            env_read       = std::make_unique<Environment>(
+                read_environment(input, job.in_layout, job.convention, Projection::equirect, ro,
+                                       &rep.input_layout, !job.convention_given, job.in_face_names));
+            env_read->rotate_about_up(job.rotate);
+            env_read->expose(job.exposure);
+            env = env_read.get();
+        } else {
+            rep.input_layout = env->layout();
+        }
         proto = env->proto();
         for (int i = 0; i < env->images(); ++i)
             rep.texels += env->image_width(i) * env->image_height(i);
@@ -416,28 +422,33 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
     const std::string at = dir + "/";
     OutputGroup outputs; // every file or none
     const auto step = [&](double a, double b) { return part(job.progress, a, b); };
+    // The input, read once for the three maps (turned and exposed once).
+    Convention conv = job.convention;
+    ReadOptions ro  = job.read;
+    ro.progress     = step(0, 0.05);
+    Environment env = read_environment(input, job.in_layout, conv, Projection::equirect, ro,
+                                       nullptr, !job.convention_given, job.in_face_names);
+    env.rotate_about_up(job.rotate);
+    env.expose(job.exposure);
     // The skybox: the environment as a cube map.
     EnvJob sky;
-    sky.read             = job.read;
-    sky.write            = job.write;
-    sky.in_layout        = job.in_layout;
-    sky.out_layout       = Layout::vstrip;
-    sky.convention       = job.convention;
-    sky.convention_given = job.convention_given;
-    sky.face_size        = job.face_size;
-    sky.rotate           = job.rotate;
-    sky.exposure         = job.exposure;
-    sky.in_face_names    = job.in_face_names;
-    sky.progress         = step(0, 0.1);
-    convert_environment(input, at + "skybox.ktx2", sky);
+    sky.read       = job.read;
+    sky.write      = job.write;
+    sky.out_layout = Layout::vstrip;
+    sky.convention = conv;
+    sky.face_size  = job.face_size;
+    sky.progress   = step(0.05, 0.1);
+    convert_environment(input, at + "skybox.ktx2", sky, &env);
     // The specular chain.
     IrradianceJob spec = job;
+    spec.convention    = conv;
     spec.mips          = true;
     spec.out_layout    = Layout::vstrip;
     spec.progress      = step(0.1, 0.85);
-    diffuse_convolve(input, at + "specular.ktx2", spec);
+    diffuse_convolve(input, at + "specular.ktx2", spec, &env);
     // The irradiance: a small exact cube and its SH in every form.
-    IrradianceJob diffuse     = job;
+    IrradianceJob diffuse     = spec;
+    diffuse.mips              = false;
     diffuse.method            = IrradianceMethod::exact;
     diffuse.out_layout        = Layout::vstrip;
     diffuse.face_size         = 32;
@@ -447,7 +458,7 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
                                   { at + "sh_filament.txt", ShForm::filament },
                                   { at + "sh_threejs.json", ShForm::threejs } };
     diffuse.progress          = step(0.85, 0.97);
-    diffuse_convolve(input, at + "irradiance.ktx2", diffuse);
+    diffuse_convolve(input, at + "irradiance.ktx2", diffuse, &env);
     WriteOptions wo = job.write;
     wo.gpu_format.clear(); // rg16f, whatever the maps' format
     wo.progress = step(0.97, 1);

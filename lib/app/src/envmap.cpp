@@ -1,6 +1,7 @@
 #include "texkit/app/envmap.h"
 
 #include <algorithm>
+#include <memory>
 
 #include <unistd.h>
 
@@ -194,18 +195,24 @@ Layout output_layout(const std::string& output, Layout requested)
 }
 
 EnvReport convert_environment(const std::string& input, const std::string& output,
-                              const EnvJob& asked)
+                              const EnvJob& asked, const Environment* shared)
 {
     EnvReport rep;
     Layout out_layout  = output_layout(output, asked.out_layout);
     EnvJob job         = asked; // the convention may come from the input
     job.read.progress  = part(job.progress, 0, 0.15);
     job.write.progress = part(job.progress, 0.85, 1);
-    Environment env =
-        read_environment(input, job.in_layout, job.convention, job.in_projection, job.read,
-                         &rep.input_layout, !job.convention_given, job.in_face_names);
-    env.rotate_about_up(job.rotate);
-    env.expose(job.exposure);
+    std::unique_ptr<Environment> env_read;
+    if (!shared) {
+        env_read = std::make_unique<Environment>(
+            read_environment(input, job.in_layout, job.convention, job.in_projection, job.read,
+                             &rep.input_layout, !job.convention_given, job.in_face_names));
+        env_read->rotate_about_up(job.rotate);
+        env_read->expose(job.exposure);
+    } else {
+        rep.input_layout = shared->layout();
+    }
+    const Environment& env = shared ? *shared : *env_read;
     // Default sizes keep the texel density: a lat-long 4 faces wide.
     int face = 0;
     if (is_cube(rep.input_layout))

@@ -62,8 +62,11 @@ struct IrradianceReport {
     Layout input_layout = Layout::automatic;
     int texels          = 0;
 };
+// `shared`: an environment already read (and turned and exposed) instead
+// of reading `input` (which then only names it).
 IrradianceReport diffuse_convolve(const std::string& input, const std::string& output,
-                                  const IrradianceJob& job);
+                                  const IrradianceJob& job,
+                                  const Environment* shared = nullptr);
 
 // --bundle: a real-time renderer's whole set from one environment, into
 // the folder `dir` (made if missing): skybox.ktx2 (the environment as a

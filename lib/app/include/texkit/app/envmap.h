@@ -86,7 +86,9 @@ struct EnvReport {
     int samples   = 0;
     int out_width = 0, out_height = 0;
 };
+// `shared`: an environment already read (and turned and exposed) instead
+// of reading `input`.
 EnvReport convert_environment(const std::string& input, const std::string& output,
-                              const EnvJob& job);
+                              const EnvJob& job, const Environment* shared = nullptr);
 
 } // namespace texkit::env
