@@ -322,6 +322,17 @@ test_sh_in_filament_form_is_cmgens() {
     assertEquals "nine lines" "9" "$(grep -c 'irradiance, pre-scaled base' f.txt)"
     c0=$(sed -n '1s/^( *\([-0-9.]*\),.*/\1/p' f.txt)
     assertTrue "c0 = 0.7: $c0" "near $c0 0.7 1e-6"
+    # cmgen's window at cutoff 4 scales band 1 by (sin(pi/4) / (pi/4))^4
+    # = 0.65704 and band 2 by (sin(pi/2) / (pi/2))^4 = 0.16423.
+    oiiotool --pattern constant:color=5,3,1 8x8 3 --pattern constant:color=0.1,0.2,0.3 64x32 3 \
+        --paste +20+9 -d float -o patch.exr
+    "$T" patch.exr --sh-out raw.txt -o e.exr
+    "$T" patch.exr --sh-out win.txt --sh-window 4 -o e.exr
+    r1=$(paste -d' ' raw.txt win.txt | awk '$1 == 1 && $2 == -1 { print $8 / $3 }')
+    r2=$(paste -d' ' raw.txt win.txt | awk '$1 == 2 && $2 == 0 { print $8 / $3 }')
+    assertTrue "band 1 x 0.65704: $r1" "near $r1 0.65704 1e-4"
+    assertTrue "band 2 x 0.16423: $r2" "near $r2 0.16423 1e-4"
+    refused_untouched diffuse-convolve "$T" --sh-in raw.txt --sh-window 4 -o x.exr
     command -v cmgen >/dev/null || startSkipping
     # The same numbers as cmgen --sh-shader (without its ringing window),
     # to cmgen's own resampling error, on the sky with a patch.
@@ -333,6 +344,11 @@ test_sh_in_filament_form_is_cmgens() {
     worst=$(paste -d' ' tk.txt cm.txt | tr -d '(),;' | awk '{ for (c = 1; c <= 3; c++) { d = $c - $(c + 8)
         if (d < 0) d = -d; if (d > m) m = d } } END { print m + 0 }')
     assertTrue "within 0.01 of cmgen: $worst" "near $worst 0 0.01"
+    "$T" sky.exr --sh-out tk.txt --sh-format filament --sh-window 4 -o e.exr
+    cmgen --sh=3 --sh-shader --sh-window=4 sky.exr 2>&1 | tr '\r' '\n' | grep 'pre-scaled base' >cm.txt
+    worst=$(paste -d' ' tk.txt cm.txt | tr -d '(),;' | awk '{ for (c = 1; c <= 3; c++) { d = $c - $(c + 8)
+        if (d < 0) d = -d; if (d > m) m = d } } END { print m + 0 }')
+    assertTrue "windowed at 4, within 0.01 of cmgen's: $worst" "near $worst 0 0.01"
 }
 
 test_bundle_is_the_whole_set_and_a_white_furnace() {

@@ -118,6 +118,12 @@ int main(int argc, char** argv)
            "pre-scaled irradiance cmgen prints for shaders) or threejs (a LightProbe's JSON)")
         ->type_name("F")
         ->capture_default_str();
+    std::string sh_window = "no";
+    app.add_option("--sh-window", sh_window,
+                   "cmgen's SH ringing window: no (default) or its cutoff W in bands (band "
+                   "l times sinc(l/W)^4, none from W on)")
+        ->type_name("W")
+        ->capture_default_str();
     app.add_option("--sh-in", job.sh_in,
                    "Render the map from such a file instead of an input image")
         ->type_name("FILE");
@@ -168,6 +174,10 @@ int main(int argc, char** argv)
         }
         job.method  = texkit::parse_named(env::irradiance_method_names, method, "--method");
         job.sh_form = texkit::parse_named(env::sh_form_names, sh_format, "--sh-format");
+        if (sh_window != "no")
+            job.sh_window =
+                texkit::cli::parse_numbers("--sh-window", sh_window, 1, 0.5, 64,
+                                           "no or a cutoff in bands (0.5 to 64)")[0];
         job.roughness_mapping = texkit::parse_named(env::roughness_mapping_names,
                                                     roughness_mapping, "--roughness-mapping");
         job.out_layout        = texkit::parse_named(env::layout_names, layout, "--layout");
@@ -182,6 +192,9 @@ int main(int argc, char** argv)
         if (!job.sh_in.empty() && !tool.common().inputs.empty())
             throw texkit::usage_error(
                 "--sh-in replaces the input image; give one or the other");
+        if (!job.sh_in.empty() && app.count("--sh-window") > 0)
+            throw texkit::usage_error("--sh-window acts on the coefficients of an input image, "
+                                      "not on --sh-in's");
         if (!job.sh_in.empty() && (app.count("--rotate") > 0 || app.count("--exposure") > 0))
             throw texkit::usage_error("--rotate and --exposure act on an input image, not on "
                                       "--sh-in coefficients");

@@ -189,6 +189,20 @@ std::string format_sh(const ShCoefficients& sh)
     return s;
 }
 
+void window_sh(ShCoefficients& sh, double cutoff)
+{
+    for (int l = 1; l <= sh.order; ++l) {
+        double w = 0;
+        if (l < cutoff) {
+            const double x = M_PI * l / cutoff;
+            w              = std::pow(std::sin(x) / x, 4);
+        }
+        for (int i = l * l; i < (l + 1) * (l + 1); ++i)
+            for (int c = 0; c < sh.channels; ++c)
+                sh.c[std::size_t(i) * sh.channels + c] *= w;
+    }
+}
+
 std::string format_sh(const ShCoefficients& sh, ShForm form)
 {
     if (form == ShForm::texkit)

@@ -57,6 +57,11 @@ struct ShCoefficients {
 // same result for any thread count).
 ShCoefficients project_sh(const Environment& env, int order);
 
+// cmgen's ringing window (Filament's tools/cmgen, sincWindow, after
+// Sloan's "Deringing Spherical Harmonics"): band l times
+// (sin(pi l / w) / (pi l / w))^4, 0 from band w on; w in bands.
+void window_sh(ShCoefficients& sh, double cutoff);
+
 // "l m c0 c1 ..." lines, l = 0..order, m = -l..l; and back (throws Error).
 std::string format_sh(const ShCoefficients& sh);
 

@@ -30,11 +30,12 @@ struct IrradianceJob {
     Layout in_layout        = Layout::automatic;
     Layout out_layout       = Layout::latlong;
     Convention convention   = Convention::openexr;
-    bool convention_given   = true;  // false: a cube input's own texkit:convention wins
-    int width               = 128;   // lat-long output
-    int face_size           = 32;    // cube output
-    std::string sh_out;              // write the radiance coefficients here ("-": stdout)
-    ShForm sh_form = ShForm::texkit; // ... in this consumer's form
+    bool convention_given   = true;    // false: a cube input's own texkit:convention wins
+    int width               = 128;     // lat-long output
+    int face_size           = 32;      // cube output
+    std::string sh_out;                // write the radiance coefficients here ("-": stdout)
+    ShForm sh_form   = ShForm::texkit; // ... in this consumer's form
+    double sh_window = 0;              // > 0: cmgen's ringing window at this cutoff (bands)
     // More coefficient files, each in its form (--bundle).
     std::vector<std::pair<std::string, ShForm>> more_sh_out;
     std::string sh_in;    // render from these coefficients instead of an input
