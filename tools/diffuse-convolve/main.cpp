@@ -142,27 +142,28 @@ int main(int argc, char** argv)
         ->each([](const std::string&) { bundling = true; });
     tool.output_optional_when(&bundling);
     tool.input_optional_when([&] { return !job.sh_in.empty() || !dfg.empty(); });
+    // A usage error naming the first of `others` that was given.
+    auto refuse = [&](const char* why, const char* for_what,
+                      std::initializer_list<const char*> others) {
+        for (const char* other : others)
+            if (app.count(other) > 0)
+                throw texkit::usage_error(std::string(why) + other + for_what);
+    };
     return tool.run(argc, argv, [&] {
         if (!bundle.empty()) {
             if (!tool.output().empty())
                 throw texkit::usage_error("--bundle writes into its folder; it takes no -o");
-            for (const char* other :
-                 { "--ggx", "--phong", "--mips", "--shade", "--sh-out", "--sh-in", "--width",
-                   "--layout", "--irradiance", "--method", "--sh-format" })
-                if (app.count(other) > 0)
-                    throw texkit::usage_error(std::string("--bundle chooses its outputs; ")
-                                              + other + " is for one map");
+            refuse("--bundle chooses its outputs; ", " is for one map",
+                   { "--ggx", "--phong", "--mips", "--shade", "--sh-out", "--sh-in", "--width",
+                     "--layout", "--irradiance", "--method", "--sh-format" });
         }
         if (!dfg.empty() && bundle.empty()) {
             if (!tool.common().inputs.empty() || !job.sh_in.empty())
                 throw texkit::usage_error("--dfg takes no input: the table depends on the "
                                           "BRDF alone");
-            for (const char* other :
-                 { "--ggx", "--phong", "--mips", "--shade", "--sh-out", "--width", "--layout",
-                   "--irradiance", "--method", "--rotate", "--exposure" })
-                if (app.count(other) > 0)
-                    throw texkit::usage_error(std::string("--dfg writes a table alone; ")
-                                              + other + " is for environment maps");
+            refuse("--dfg writes a table alone; ", " is for environment maps",
+                   { "--ggx", "--phong", "--mips", "--shade", "--sh-out", "--width", "--layout",
+                     "--irradiance", "--method", "--rotate", "--exposure" });
             const auto model = texkit::parse_named(env::dfg_model_names, dfg, "--dfg");
             const int size   = app.count("--size") > 0 ? job.face_size : 128;
             tool.note("computing the " + dfg + " DFG table, " + std::to_string(size) + "x"

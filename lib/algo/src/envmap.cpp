@@ -284,20 +284,24 @@ template <int NC>
         out[c] = w00 * p00[c] + w01 * p00[nc + c] + w10 * p10[c] + w11 * p10[nc + c];
 }
 
-// Solid angle of probe texel (x, y) of a w x h probe, its centre's Jacobian
-// times the texel's area (da db = 4 / (w h), a and b in [-1, 1]):
-// dw = pi sin(pi r) / r da db for the angular map, 4 da db for the mirror
-// ball; 0 outside the disc.
+// A probe's solid angle per unit disc area at radius r < 1 (a and b in
+// [-1, 1]): pi sin(pi r) / r for the angular map, 4 for the mirror ball
+// (equal-area).
+double probe_dw_da(Layout l, double r)
+{
+    if (l == Layout::mirrorball)
+        return 4;
+    return r > 0 ? M_PI * std::sin(M_PI * r) / r : M_PI * M_PI;
+}
+
+// Solid angle of probe texel (x, y) of a w x h probe, its centre's dw/dA
+// times the texel's area (da db = 4 / (w h)); 0 outside the disc.
 double probe_texel_solid_angle(Layout l, const TexelGrid& gu, const TexelGrid& gv, int w, int h,
                                int x, int y)
 {
     double a = 2.0 * gu.param(x) - 1, b = 1 - 2.0 * gv.param(y);
     double r = std::sqrt(a * a + b * b), dadb = 4.0 / (double(w) * h);
-    if (r >= 1)
-        return 0;
-    if (l == Layout::mirrorball)
-        return 4 * dadb;
-    return (r > 0 ? M_PI * std::sin(M_PI * r) / r : M_PI * M_PI) * dadb;
+    return r >= 1 ? 0 : probe_dw_da(l, r) * dadb;
 }
 
 // The w x h block of `img` at (x0, y0), with a one-texel border left for
@@ -570,11 +574,7 @@ Image render_probe(const Environment& env, Convention conv, Layout probe, int si
                             const float r = std::sqrt(a * a + b * b);
                             if (r >= 1)
                                 continue;
-                            const float w =
-                                probe == Layout::mirrorball
-                                    ? 4.0f
-                                    : (r > 0 ? float(M_PI) * std::sin(float(M_PI) * r) / r
-                                             : float(M_PI * M_PI));
+                            const float w = float(probe_dw_da(probe, r));
                             env.sample(probe_direction(cf, probe, a, b), s);
                             for (int c = 0; c < nc; ++c)
                                 acc[c] += w * s[c];

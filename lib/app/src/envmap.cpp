@@ -26,18 +26,17 @@ bool exists(const std::string& path)
 
 std::string face_file(const std::string& pattern, int f, FaceNames names)
 {
-    static const char* const sets[4][6] = {
-        { "+X", "-X", "+Y", "-Y", "+Z", "-Z" },
+    static const char* const others[3][6] = {
         { "px", "nx", "py", "ny", "pz", "nz" },
         { "posx", "negx", "posy", "negy", "posz", "negz" },
         { "right", "left", "top", "bottom", "front", "back" },
     };
-    const int set = names == FaceNames::short_axes  ? 1
-                    : names == FaceNames::long_axes ? 2
-                    : names == FaceNames::sides     ? 3
-                                                    : 0;
-    std::string s = pattern;
-    return s.replace(s.find('%'), 1, sets[set][f]);
+    const char* name = names == FaceNames::short_axes  ? others[0][f]
+                       : names == FaceNames::long_axes ? others[1][f]
+                       : names == FaceNames::sides     ? others[2][f]
+                                                       : face_names[f]; // +X -X ...
+    std::string s    = pattern;
+    return s.replace(s.find('%'), 1, name);
 }
 
 Environment read_environment(const std::string& input, Layout forced, Convention& conv,
