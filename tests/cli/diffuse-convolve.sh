@@ -322,6 +322,11 @@ test_sh_in_filament_form_is_cmgens() {
     assertEquals "nine lines" "9" "$(grep -c 'irradiance, pre-scaled base' f.txt)"
     c0=$(sed -n '1s/^( *\([-0-9.]*\),.*/\1/p' f.txt)
     assertTrue "c0 = 0.7: $c0" "near $c0 0.7 1e-6"
+    # An HDRI with alpha: the forms take R, G and B.
+    oiiotool --pattern constant:color=0.7,0.7,0.7,1 64x32 4 -d float -o w4.exr
+    run "$T" w4.exr --sh-out f4.txt --sh-format filament -o e4.exr
+    assert_rc 0 "--sh-format filament of RGBA"
+    assertTrue "the same nine as RGB" "cmp -s f.txt f4.txt"
     # cmgen's window at cutoff 4 scales band 1 by (sin(pi/4) / (pi/4))^4
     # = 0.65704 and band 2 by (sin(pi/2) / (pi/2))^4 = 0.16423.
     oiiotool --pattern constant:color=5,3,1 8x8 3 --pattern constant:color=0.1,0.2,0.3 64x32 3 \

@@ -207,10 +207,13 @@ std::string format_sh(const ShCoefficients& sh, ShForm form)
 {
     if (form == ShForm::texkit)
         return format_sh(sh);
-    if (sh.order != 2 || sh.channels != 3 || sh.c.size() != 27)
+    // R, G and B (an alpha channel, HDRIs often have one, is left out).
+    if (sh.order != 2 || sh.channels < 3)
         throw Error(name_of(sh_form_names, form), "takes the nine coefficients of --order 2 "
                                                   "of an RGB environment");
-    auto c = [&](int i, int ch) { return sh.c[std::size_t(i) * 3 + std::size_t(ch)]; };
+    auto c = [&](int i, int ch) {
+        return sh.c[std::size_t(i) * std::size_t(sh.channels) + std::size_t(ch)];
+    };
     std::string s;
     char buf[160];
     if (form == ShForm::filament) {

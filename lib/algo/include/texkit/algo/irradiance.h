@@ -65,7 +65,8 @@ void window_sh(ShCoefficients& sh, double cutoff);
 // "l m c0 c1 ..." lines, l = 0..order, m = -l..l; and back (throws Error).
 std::string format_sh(const ShCoefficients& sh);
 
-// The nine coefficients (order 2, 3 channels) as a consumer loads them:
+// The nine coefficients (order 2; R, G, B: the first three channels) as a
+// consumer loads them:
 //   filament  what cmgen --sh-shader prints, "( r, g, b); // L00,
 //             irradiance, pre-scaled base" lines: c = (A_l / pi) K_lm L_lm,
 //             so that E(n)/pi = c0 + c1 y + c2 z + c3 x + c4 yx + c5 yz +
