@@ -467,41 +467,6 @@ void ExactIrradiance::ggx(Vec3 r, double alpha, double* out) const
 
 namespace {
 
-// GGX's weight c D(h) with n = v = r, as ExactIrradiance::ggx: D = a2 /
-// (pi q^2), q = (n.h)^2 (a2 - 1) + 1 and (n.h)^2 = (1 + c) / 2, so
-// q = A + B c with B <= 0; w = k c / q^2. Its derivatives in c:
-// w' = k (A - B c) / q^3, w'' = -k B (4A - 2B c) / q^4,
-// w''' = 2 k B^2 (9A - 3B c) / q^5 and w'''' = -2 k B^3 (48A - 12B c) / q^6,
-// which is >= 0 and grows on [0, 1].
-struct GgxWeight {
-    double k, A, B;
-    explicit GgxWeight(double alpha)
-        : k(alpha * alpha / M_PI), A((alpha * alpha + 1) / 2), B((alpha * alpha - 1) / 2)
-    {}
-    double operator()(double c) const
-    {
-        if (c <= 0)
-            return 0;
-        const double q = A + B * c;
-        return k * c / (q * q);
-    }
-    // w and its first three derivatives at c in (0, 1].
-    void derivatives(double c, double (&d)[4]) const
-    {
-        const double iq = 1 / (A + B * c), iq2 = iq * iq;
-        d[0] = k * c * iq2;
-        d[1] = k * (A - B * c) * iq2 * iq;
-        d[2] = -k * B * (4 * A - 2 * B * c) * iq2 * iq2;
-        d[3] = 2 * k * B * B * (9 * A - 3 * B * c) * iq2 * iq2 * iq;
-    }
-    // The largest fourth derivative on an interval of (0, 1] up to cmax.
-    double fourth_max(double cmax) const
-    {
-        const double q = A + B * cmax, q3 = q * q * q;
-        return -2 * k * B * B * B * (48 * A - 12 * B * cmax) / (q3 * q3);
-    }
-};
-
 thread_local std::size_t lobe_visits = 0;
 
 // The second and third moments' components: xx xy xz yy yz zz and
@@ -530,7 +495,8 @@ struct Sums {
     }
     // Moments about another centre (d: that centre less this one), by the
     // parallel-axis rule: with e = x - that centre, x - this = e + d.
-    void add_shifted(const float* from, double dx, double dy, double dz)
+    // `n`: 20, or 10 for sums without the third moments.
+    void add_shifted(const float* from, double dx, double dy, double dz, int n = 20)
     {
         const double d[3] = { dx, dy, dz };
         const double m0   = from[0];
@@ -543,16 +509,16 @@ struct Sums {
             const int i = pairs[p][0], j = pairs[p][1];
             m[4 + p] += S(i, j) + l[i] * d[j] + d[i] * l[j] + m0 * d[i] * d[j];
         }
-        for (int t = 0; t < 10; ++t) {
+        for (int t = 0; t < 10 && n == 20; ++t) {
             const int i = triples[t][0], j = triples[t][1], k = triples[t][2];
             m[10 + t] += from[10 + t] + d[i] * S(j, k) + d[j] * S(i, k) + d[k] * S(i, j)
                          + d[i] * d[j] * l[k] + d[i] * d[k] * l[j] + d[j] * d[k] * l[i]
                          + m0 * d[i] * d[j] * d[k];
         }
     }
-    void store(float* to) const
+    void store(float* to, int n = 20) const
     {
-        for (int i = 0; i < 20; ++i)
+        for (int i = 0; i < n; ++i)
             to[i] = float(m[i]);
     }
 };
@@ -590,7 +556,7 @@ LobeTree::LobeTree(const Environment& env)
         if (nd.end > nd.begin) {
             roots_.push_back(root);
             omega_total_ += nd.omega.m[0];
-            mass_total_ += nd.mass;
+            mass_total_ += nd.mass[0];
         }
     }
 }
@@ -662,8 +628,8 @@ void LobeTree::build(const Environment& env, int image, int id, int x0, int y0, 
     // children's): no allocation per node.
     thread_local std::vector<Sums> sums;
     sums.assign(std::size_t(nc), Sums {});
-    Sums om;
-    double mass = 0, peak = 0, min_cos = 1;
+    Sums om, ms;
+    double min_cos = 1;
     if (first < 0) {
         for (uint32_t k = begin; k < end; ++k) {
             const float* t  = &texels_[k * ts];
@@ -672,7 +638,7 @@ void LobeTree::build(const Environment& env, int image, int id, int x0, int y0, 
             for (int c = 0; c < nc; ++c)
                 sums[std::size_t(c)].add(t[5 + c], dx, dy, dz);
             om.add(t[3], dx, dy, dz);
-            mass += t[4], peak = std::max(peak, double(t[4]) / t[3]);
+            ms.add(t[4], dx, dy, dz);
             min_cos = std::min(min_cos, double(dot(o, { t[0], t[1], t[2] })));
         }
         rad = std::acos(std::clamp(min_cos, -1.0, 1.0));
@@ -689,7 +655,7 @@ void LobeTree::build(const Environment& env, int image, int id, int x0, int y0, 
                     radiance_[std::size_t(child) * std::size_t(nc) + std::size_t(ch)].m, dx, dy,
                     dz);
             om.add_shifted(c.omega.m, dx, dy, dz);
-            mass += c.mass, peak = std::max(peak, double(c.peak));
+            ms.add_shifted(c.mass, dx, dy, dz, 10);
             rad = std::max(rad, std::acos(std::clamp(double(dot(o, c.centre)), -1.0, 1.0))
                                     + radius[std::size_t(child)]);
         }
@@ -698,7 +664,7 @@ void LobeTree::build(const Environment& env, int image, int id, int x0, int y0, 
         sums[std::size_t(c)].store(
             radiance_[std::size_t(id) * std::size_t(nc) + std::size_t(c)].m);
     om.store(nd.omega.m);
-    nd.mass = float(mass), nd.peak = float(peak);
+    ms.store(nd.mass, 10);
     rad                     = std::min(M_PI, rad + 1e-5); // a margin for the float directions
     radius[std::size_t(id)] = float(rad);
     nd.cos_r                = float(std::cos(rad));
@@ -772,7 +738,7 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         if (cmin <= 0) { // the horizon crosses it: left out, at most this much
             const double top = w(cmax);
             o.den = o.mass = 0;
-            o.e_sum = float(top * nd.mass), o.e_den = float(top * nd.omega.m[0]);
+            o.e_sum = float(top * nd.mass[0]), o.e_den = float(top * nd.omega.m[0]);
             return true;
         }
         double wd[4], q[20];
@@ -783,16 +749,19 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         };
         const double far = std::max(cmax - ca, ca - cmin);
         const double gap = std::max({ 0.0, rest(cmin), rest(cmax) });
-        const double k4  = w.fourth_max(cmax) / 24 * far * far;
+        const double k4  = w.remainder_factor(ca, cmax) * far * far;
         taylor_weights(wd, q);
-        const float* m     = nd.omega.m;
-        const double den   = integrate(m, q);
-        const double along = m[4] * mono[4] + m[5] * mono[5] + m[6] * mono[6] + m[7] * mono[7]
-                             + m[8] * mono[8] + m[9] * mono[9];
-        o.den   = float(den);
-        o.e_den = float(std::min(gap * m[0], k4 * along));
-        o.mass  = float(den * nd.mass / m[0]); // at the node's mean radiance
-        o.e_sum = float(std::min(gap * nd.mass, k4 * along * nd.peak));
+        const float* m   = nd.omega.m;
+        const double den = integrate(m, q);
+        auto along       = [&](const float* mm) { // the sum of m (c - c0)^2
+            return mm[4] * mono[4] + mm[5] * mono[5] + mm[6] * mono[6] + mm[7] * mono[7]
+                   + mm[8] * mono[8] + mm[9] * mono[9];
+        };
+        const float* ms = nd.mass;
+        o.den           = float(den);
+        o.e_den         = float(std::min(gap * m[0], k4 * along(m)));
+        o.mass          = float(den * ms[0] / m[0]); // at the node's mean radiance
+        o.e_sum         = float(std::min(gap * ms[0], k4 * along(ms)));
         return true;
     };
     // The nodes that may be split, by the binary exponent of their bounds'

@@ -361,6 +361,52 @@ Vec3 test_direction(int k)
 
 } // namespace
 
+TEST(LobeTree, GgxRemainderBoundHoldsAndIsTheChordsBound)
+{
+    // The tree's error bound rests on 0 <= w(c) - T(c) <= K (c - c0)^4 for c
+    // in (0, cmax], T the cubic Taylor polynomial about c0 and K
+    // remainder_factor(c0, cmax). Checked on a grid of lobes, centres and
+    // cosines, with the derivatives against central differences. A K of
+    // w''''(c0) / 24 alone (no chord term) fails here.
+    for (double alpha : { 0.01, 0.0625, 0.25, 0.5, 0.9 }) {
+        const GgxWeight w(alpha);
+        double worst_use = 0; // the largest R / (K x^4): how tight
+        for (int i = 1; i <= 40; ++i) {
+            const double c0 = i / 40.0;
+            double d[4];
+            w.derivatives(c0, d);
+            // A step well inside the weight's own scale, q / |B|.
+            const double h = 1e-4 * std::min(c0, (w.A + w.B * c0) / -w.B);
+            auto diff      = [&](int n) {
+                double dl[4], dr[4];
+                w.derivatives(c0 - h, dl), w.derivatives(c0 + h, dr);
+                return (dr[n] - dl[n]) / (2 * h);
+            };
+            if (c0 < 1) {
+                for (int n = 0; n < 3; ++n)
+                    EXPECT_NEAR(diff(n), d[n + 1], 1e-6 * std::abs(d[n + 1]))
+                        << alpha << " " << c0 << " " << n;
+                EXPECT_NEAR(diff(3), w.fourth(c0), 1e-6 * w.fourth(c0)) << alpha << " " << c0;
+            }
+            for (int j = i; j <= 40; ++j) {
+                const double cmax = j / 40.0, K = w.remainder_factor(c0, cmax);
+                for (int k = 1; k <= 80; ++k) {
+                    const double c = cmax * k / 80, x = c - c0;
+                    const double rest =
+                        w(c) - (d[0] + x * (d[1] + x * (d[2] / 2 + x * d[3] / 6)));
+                    const double bound = K * x * x * x * x;
+                    ASSERT_GE(rest, -1e-9 * w(c)) << alpha << " " << c0 << " " << c;
+                    ASSERT_LE(rest, bound + 1e-9 * w(c))
+                        << alpha << " " << c0 << " " << cmax << " " << c;
+                    if (bound > 1e-6 * w(c))
+                        worst_use = std::max(worst_use, rest / bound);
+                }
+            }
+        }
+        EXPECT_GT(worst_use, 0.5) << alpha; // a bound, and not a loose one
+    }
+}
+
 TEST(LobeTree, WhiteFurnaceAtEveryTolerance)
 {
     // A constant environment comes back exactly: the radiance and the

@@ -128,23 +128,74 @@ private:
     std::vector<double> moments_; // L omega w summed per block and channel
 };
 
+// GGX's weight c D(h) with n = v = r, as ExactIrradiance::ggx: D = a2 /
+// (pi q^2), q = (n.h)^2 (a2 - 1) + 1 and (n.h)^2 = (1 + c) / 2, so
+// q = A + B c with B <= 0; w = k c / q^2. Its derivatives in c:
+// w' = k (A - B c) / q^3, w'' = -k B (4A - 2B c) / q^4,
+// w''' = 2 k B^2 (9A - 3B c) / q^5 and w'''' = -2 k B^3 (48A - 12B c) / q^6,
+// which is >= 0 and grows on [0, 1].
+struct GgxWeight { // (public for its tests)
+    double k, A, B;
+    explicit GgxWeight(double alpha)
+        : k(alpha * alpha / M_PI), A((alpha * alpha + 1) / 2), B((alpha * alpha - 1) / 2)
+    {}
+    double operator()(double c) const
+    {
+        if (c <= 0)
+            return 0;
+        const double q = A + B * c;
+        return k * c / (q * q);
+    }
+    // w and its first three derivatives at c in (0, 1].
+    void derivatives(double c, double (&d)[4]) const
+    {
+        const double iq = 1 / (A + B * c), iq2 = iq * iq;
+        d[0] = k * c * iq2;
+        d[1] = k * (A - B * c) * iq2 * iq;
+        d[2] = -k * B * (4 * A - 2 * B * c) * iq2 * iq2;
+        d[3] = 2 * k * B * B * (9 * A - 3 * B * c) * iq2 * iq2 * iq;
+    }
+    // w'''' at c in (0, 1].
+    double fourth(double c) const
+    {
+        const double q = A + B * c, q3 = q * q * q;
+        return -2 * k * B * B * B * (48 * A - 12 * B * c) / (q3 * q3);
+    }
+    // A bound on the cubic Taylor remainder about c0, over x = c - c0 <= cmax - c0:
+    // R(x) <= K x^4 with K from here. Every derivative of w is > 0 on (0, 1]
+    // (w^(n) = k (-B)^(n-1) n! ((n+1)A - q) / q^(n+2)), so w'''' grows and is
+    // convex: in R(x) = x^4 int_0^1 w''''(c0 + t x) (1-t)^3 / 6 dt it is at most
+    // w''''(c0) below c0 and under its chord above, whose t-term integrates to
+    // 1/120: K = w''''(c0) / 24 + (w''''(cmax) - w''''(c0)) / 120, up to five
+    // times less than max w'''' / 24.
+    double remainder_factor(double c0, double cmax) const
+    {
+        const double f0 = fourth(c0);
+        return f0 / 24 + (fourth(cmax) - f0) / 120;
+    }
+};
+
 // ExactIrradiance::ggx within a stated bound, at a cost set by the lobe
 // rather than by the input's size: a tree of the input's texels (each
 // image's quadtree, down to blocks of at most 4x4) holds per node its
 // moments about its centre up to the third, of L omega per channel and of
 // omega (each node is the input's own area average at that scale, with its
-// exact solid angle and spread), its mass (omega * sum |L|) and brightest
-// texel, and a cone bounding its texels' directions. Over a node wholly above the horizon GGX's
-// weight w(c), c = r.l, is replaced by its cubic Taylor polynomial about the node's centre,
-// which those moments integrate exactly; w'''' >= 0 grows with c, so the remainder is >= 0,
-// grows away from the centre, and over the node is at most the smaller of its value at the
-// cone's extreme cosines times the node's mass and max w'''' / 24 * (the widest |c - c0|)^2 *
-// the node's second moment along r (of omega; of the radiance at most that times its brightest
-// texel). A node the horizon crosses is left out, at most w(its largest cosine) times its mass.
-// Nodes are split, largest bound first, until the bounds are within `tolerance` of the weight
-// sum and of the radiance sum (or of 1e-3 of the environment's mean radiance if that is
-// larger): the result is within about 2 * tolerance (relative) of the texel-by-texel sum; 0
-// gives that sum itself.
+// exact solid angle and spread), its mass (omega * sum |L|) with its moments
+// up to the second, and a cone bounding its texels' directions. Over a node
+// wholly above the horizon GGX's weight w(c), c = r.l, is replaced by its
+// cubic Taylor polynomial about the node's centre c0, which those moments
+// integrate exactly. Every derivative of w is positive, so the remainder is
+// >= 0, grows away from c0, and is at most K (c - c0)^4 with K = w''''(c0) /
+// 24 + (w''''(cmax) - w''''(c0)) / 120 (w'''' convex: under its chord above
+// c0); over the node at most the smaller of its value at the cone's extreme
+// cosines times the node's sum of m, and K (the widest |c - c0|)^2 times the
+// node's sum of m (c - c0)^2 (of omega, and of the mass for the radiance). A
+// node the horizon crosses is left out, at most w(its largest cosine) times
+// its mass. Nodes are split, largest bound first, until the bounds are
+// within `tolerance` of the weight sum and of the radiance sum (or of 1e-3
+// of the environment's mean radiance if that is larger): the result is
+// within about 2 * tolerance (relative) of the texel-by-texel sum; 0 gives
+// that sum itself.
 class LobeTree {
 public:
     explicit LobeTree(const Environment& env);
@@ -171,7 +222,7 @@ private:
         int first = -1, children = 0; // its children; first -1: a leaf
         uint32_t begin = 0, end = 0;  // its texels (none: begin == end)
         Moments omega;                // of omega
-        float mass, peak;             // sum of omega * sum |L|; largest sum |L| of a texel
+        float mass[10];               // of omega * sum |L|, up to the second moments
     };
     template <class Weight>
     void lobe(Vec3 r, const Weight& w, double tolerance, double* sum, double* wsum) const;
