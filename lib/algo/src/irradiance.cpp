@@ -700,12 +700,20 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         for (int i = 10; i < 20; ++i)
             q[i] = k[3] * mono[i];
     };
+    // The sum of mom[i] q[i] in pairs (SSE2's two doubles a step).
     auto integrate = [](const float* mom, const double(&q)[20]) {
-        double s[4] = {}; // four running sums: no chain of 20 dependent adds
-        for (int i = 0; i < 20; i += 4)
-            for (int j = 0; j < 4; ++j)
-                s[j] += double(mom[i + j]) * q[i + j];
-        return (s[0] + s[1]) + (s[2] + s[3]);
+        typedef double v2d __attribute__((vector_size(16)));
+        typedef float v2f __attribute__((vector_size(8), aligned(4)));
+        v2d s0 = {}, s1 = {};
+        for (int i = 0; i < 20; i += 4) {
+            v2f a, b;
+            v2d qa, qb;
+            __builtin_memcpy(&a, mom + i, 8), __builtin_memcpy(&b, mom + i + 2, 8);
+            __builtin_memcpy(&qa, q + i, 16), __builtin_memcpy(&qb, q + i + 2, 16);
+            s0 += __builtin_convertvector(a, v2d) * qa;
+            s1 += __builtin_convertvector(b, v2d) * qb;
+        }
+        return (s0[0] + s1[0]) + (s0[1] + s1[1]);
     };
     // A node under consideration: its approximations of the weight and
     // mass sums and the bounds of their errors (the radiance is summed
@@ -741,15 +749,10 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
             o.e_sum = float(top * nd.mass[0]), o.e_den = float(top * nd.omega.m[0]);
             return true;
         }
-        double wd[4], q[20];
-        w.derivatives(ca, wd);
-        auto rest = [&](double c) {
-            const double x = c - ca;
-            return w(c) - (wd[0] + x * (wd[1] + x * (wd[2] / 2 + x * wd[3] / 6)));
-        };
+        double wd[4], q[20], gap, K;
+        w.taylor_and_remainder(ca, cmin, cmax, wd, &gap, &K);
         const double far = std::max(cmax - ca, ca - cmin);
-        const double gap = std::max({ 0.0, rest(cmin), rest(cmax) });
-        const double k4  = w.remainder_factor(ca, cmax) * far * far;
+        const double k4  = K * far * far;
         taylor_weights(wd, q);
         const float* m   = nd.omega.m;
         const double den = integrate(m, q);
@@ -772,9 +775,9 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
     thread_local std::vector<int> open[n_buckets];
     int top     = -1; // no bucket above this is occupied
     auto bucket = [](float share) {
-        int e;
-        std::frexp(share, &e);
-        return std::clamp(e + 120, 0, n_buckets - 1);
+        uint32_t bits; // share >= 0: its binary exponent, as frexp's, from its bits
+        std::memcpy(&bits, &share, 4);
+        return std::clamp(int(bits >> 23) - 126 + 120, 0, n_buckets - 1);
     };
     thread_local std::vector<Open> records; // every node looked at
     thread_local std::vector<int> kept;     // those kept whole, and at the end all

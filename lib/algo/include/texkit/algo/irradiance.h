@@ -12,6 +12,7 @@
 // the basis is texkit's z. Index of (l, m): l*(l+1) + m.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -172,6 +173,28 @@ struct GgxWeight { // (public for its tests)
     {
         const double f0 = fourth(c0);
         return f0 / 24 + (fourth(cmax) - f0) / 120;
+    }
+    // What the tree needs at a node, with three divisions: the derivatives
+    // at c0 (as derivatives()), the larger remainder at cmin and cmax (0 <
+    // cmin <= c0 <= cmax) and remainder_factor(c0, cmax).
+    void taylor_and_remainder(double c0, double cmin, double cmax, double (&d)[4], double* gap,
+                              double* K) const
+    {
+        const double i0 = 1 / (A + B * c0), i1 = 1 / (A + B * cmin), i2 = 1 / (A + B * cmax);
+        const double i02 = i0 * i0, i03 = i02 * i0;
+        d[0]      = k * c0 * i02;
+        d[1]      = k * (A - B * c0) * i03;
+        d[2]      = -k * B * (4 * A - 2 * B * c0) * i02 * i02;
+        d[3]      = 2 * k * B * B * (9 * A - 3 * B * c0) * i02 * i03;
+        auto rest = [&](double c, double iq) {
+            const double x = c - c0;
+            return k * c * iq * iq - (d[0] + x * (d[1] + x * (d[2] / 2 + x * d[3] / 6)));
+        };
+        *gap             = std::max({ 0.0, rest(cmin, i1), rest(cmax, i2) });
+        const double i23 = i2 * i2 * i2;
+        const double f0  = -2 * k * B * B * B * (48 * A - 12 * B * c0) * i03 * i03;
+        const double f2  = -2 * k * B * B * B * (48 * A - 12 * B * cmax) * i23 * i23;
+        *K               = f0 / 24 + (f2 - f0) / 120;
     }
 };
 
