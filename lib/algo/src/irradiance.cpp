@@ -530,30 +530,104 @@ std::size_t LobeTree::last_visits()
     return lobe_visits;
 }
 
-LobeTree::LobeTree(const Environment& env)
-    : channels_(env.channels()), texel_stride_(5 + std::size_t(env.channels()))
+namespace {
+
+// The quadtree's split of [x0, x1) x [y0, y1): the halves of each side
+// longer than 4 (a leaf when neither is); returns how many rectangles.
+int split_rect(int x0, int y0, int x1, int y1, int (&rects)[4][4])
 {
-    // Room for every texel and node: leaves of 4x4 (at most 16 texels;
-    // fewer on odd edges) under nodes of up to 4 children.
-    std::size_t texels = 0, leaves = 0;
+    const int xm = x1 - x0 > 4 ? (x0 + x1 + 1) / 2 : x1;
+    const int ym = y1 - y0 > 4 ? (y0 + y1 + 1) / 2 : y1;
+    int n        = 0;
+    for (const auto& q : { std::array { x0, y0, xm, ym }, std::array { xm, y0, x1, ym },
+                           std::array { x0, ym, xm, y1 }, std::array { xm, ym, x1, y1 } })
+        if (q[2] > q[0] && q[3] > q[1])
+            std::copy(q.begin(), q.end(), rects[n++]);
+    return n;
+}
+
+bool is_leaf(int x0, int y0, int x1, int y1)
+{
+    return x1 - x0 <= 4 && y1 - y0 <= 4;
+}
+
+// The nodes of the quadtree over a rectangle.
+std::size_t count_nodes(int x0, int y0, int x1, int y1)
+{
+    if (is_leaf(x0, y0, x1, y1))
+        return 1;
+    int rects[4][4];
+    const int n       = split_rect(x0, y0, x1, y1, rects);
+    std::size_t total = 1;
+    for (int k = 0; k < n; ++k)
+        total += count_nodes(rects[k][0], rects[k][1], rects[k][2], rects[k][3]);
+    return total;
+}
+
+} // namespace
+
+LobeTree::LobeTree(const Environment& env) : env_(&env), channels_(env.channels())
+{
+    // Each image's quadtree. The nodes above subtrees of at most 2^16
+    // texels come first (children side by side, as everywhere); then each
+    // subtree's nodes but its root, in a stretch of their own, built in
+    // parallel; then the nodes above, children before parents. Where each
+    // node goes depends on the images' sizes only: the same tree for any
+    // thread count.
+    struct Task {
+        int image, root, x0, y0, x1, y1;
+        std::size_t first; // where its nodes below the root go
+    };
+    std::vector<Task> tasks;
+    std::vector<Node> top;
+    Node blank {};
+    blank.first = -1; // (a subtree's root until plan splits it)
+    std::function<void(int, int, int, int, int, int)> plan = [&](int i, int id, int x0, int y0,
+                                                                 int x1, int y1) {
+        if (int64_t(x1 - x0) * (y1 - y0) <= 65536 || is_leaf(x0, y0, x1, y1)) {
+            tasks.push_back({ i, id, x0, y0, x1, y1, count_nodes(x0, y0, x1, y1) - 1 });
+            return;
+        }
+        int rects[4][4];
+        const int n                   = split_rect(x0, y0, x1, y1, rects);
+        const int first               = int(top.size());
+        top[std::size_t(id)].first    = first;
+        top[std::size_t(id)].children = n;
+        top.resize(top.size() + std::size_t(n), blank);
+        for (int k = 0; k < n; ++k)
+            plan(i, first + k, rects[k][0], rects[k][1], rects[k][2], rects[k][3]);
+    };
+    std::vector<int> roots;
     for (int i = 0; i < env.images(); ++i) {
-        texels += std::size_t(env.image_width(i)) * std::size_t(env.image_height(i));
-        leaves += std::size_t((env.image_width(i) + 3) / 4 + 1)
-                  * std::size_t((env.image_height(i) + 3) / 4 + 1);
+        roots.push_back(int(top.size()));
+        top.push_back(blank);
+        plan(i, roots.back(), 0, 0, env.image_width(i), env.image_height(i));
     }
-    texels_.reserve(texels * texel_stride_);
-    nodes_.reserve(2 * leaves + 8);
-    radiance_.reserve((2 * leaves + 8) * std::size_t(channels_));
-    std::vector<float> radius; // per node, while building
-    radius.reserve(2 * leaves + 8);
-    for (int i = 0; i < env.images(); ++i) {
-        const int root = int(nodes_.size());
-        nodes_.emplace_back();
-        radiance_.resize(radiance_.size() + std::size_t(channels_));
-        radius.push_back(0);
-        build(env, i, root, 0, 0, env.image_width(i), env.image_height(i), radius);
+    std::size_t total = top.size();
+    for (Task& t : tasks) {
+        const std::size_t below = t.first;
+        t.first                 = total;
+        total += below;
+    }
+    // Not zeroed here: every node is written by its task or below (the
+    // pages are first touched by the threads that fill them).
+    nodes_.reset(new Node[total]);
+    radiance_.reset(new Moments[total * std::size_t(channels_)]);
+    std::unique_ptr<float[]> radius(new float[total]);
+    std::copy(top.begin(), top.end(), nodes_.get());
+    parallel_for(0, int64_t(tasks.size()), [&](int64_t b, int64_t e) {
+        for (int64_t k = b; k < e; ++k) {
+            const Task& t    = tasks[std::size_t(k)];
+            std::size_t next = t.first;
+            build(t.image, t.root, t.x0, t.y0, t.x1, t.y1, next, radius.get());
+        }
+    });
+    for (std::size_t id = top.size(); id-- > 0;)
+        if (top[id].first >= 0) // above the subtrees (the rest are their roots)
+            finish(int(id), nullptr, 0, radius.get());
+    for (int root : roots) {
         const Node& nd = nodes_[std::size_t(root)];
-        if (nd.end > nd.begin) {
+        if (nd.count > 0) {
             roots_.push_back(root);
             omega_total_ += nd.omega.m[0];
             mass_total_ += nd.mass[0];
@@ -561,78 +635,103 @@ LobeTree::LobeTree(const Environment& env)
     }
 }
 
-// Node `id` (allocated): texels [x0, x1) x [y0, y1) of image i, a leaf when
-// at most 4x4, else the halves of each side longer than 4, allocated side
-// by side. A node with no texels keeps begin == end.
-void LobeTree::build(const Environment& env, int image, int id, int x0, int y0, int x1, int y1,
-                     std::vector<float>& radius)
+int LobeTree::leaf_texels(int image, int x0, int y0, int x1, int y1, float* out) const
+{
+    const int nc = channels_;
+    int n        = 0;
+    for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) {
+            const Environment::Texel t = env_->texel(image, x, y);
+            if (t.omega == 0)
+                continue;
+            double mass = 0;
+            for (int c = 0; c < nc; ++c)
+                mass += std::abs(t.omega * t.value[c]);
+            float* o = out + std::size_t(n++) * std::size_t(5 + nc);
+            o[0] = t.dir.x, o[1] = t.dir.y, o[2] = t.dir.z;
+            o[3] = float(t.omega), o[4] = float(mass);
+            for (int c = 0; c < nc; ++c)
+                o[5 + c] = float(t.omega * t.value[c]);
+        }
+    return n;
+}
+
+// Node `id` (allocated): texels [x0, x1) x [y0, y1) of the image, a leaf
+// when at most 4x4, else split_rect's parts, allocated side by side from
+// `next` on.
+void LobeTree::build(int image, int id, int x0, int y0, int x1, int y1, std::size_t& next,
+                     float* radius)
+{
+    Node& nd = nodes_[std::size_t(id)];
+    if (is_leaf(x0, y0, x1, y1)) {
+        thread_local std::vector<float> texels;
+        texels.resize(16 * std::size_t(5 + channels_));
+        const int n = leaf_texels(image, x0, y0, x1, y1, texels.data());
+        nd.first = -1, nd.children = 0;
+        nd.x0 = x0, nd.y0 = y0, nd.w = uint8_t(x1 - x0), nd.h = uint8_t(y1 - y0);
+        nd.image = uint8_t(image);
+        finish(id, texels.data(), n, radius);
+        return;
+    }
+    int rects[4][4];
+    const int n     = split_rect(x0, y0, x1, y1, rects);
+    const int first = int(next);
+    next += std::size_t(n);
+    nd.first = first, nd.children = n;
+    nd.x0 = nd.y0 = 0, nd.w = nd.h = nd.image = 0;
+    for (int k = 0; k < n; ++k)
+        build(image, first + k, rects[k][0], rects[k][1], rects[k][2], rects[k][3], next,
+              radius);
+    finish(id, nullptr, 0, radius);
+}
+
+// Node id's centre, cone and moments: of a leaf from its texels (n of them,
+// as leaf_texels writes them), else from its children's.
+void LobeTree::finish(int id, const float* texels, int n, float* radius)
 {
     const int nc         = channels_;
-    const std::size_t ts = texel_stride_;
-    const uint32_t begin = uint32_t(texels_.size() / ts);
+    const std::size_t ts = 5 + std::size_t(nc);
+    Node nd              = nodes_[std::size_t(id)];
+    const int first = nd.first, children = nd.children;
     double cx = 0, cy = 0, cz = 0, rad = 0;
-    int first = -1, children = 0;
-    if (x1 - x0 <= 4 && y1 - y0 <= 4) {
-        for (int y = y0; y < y1; ++y)
-            for (int x = x0; x < x1; ++x) {
-                const Environment::Texel t = env.texel(image, x, y);
-                if (t.omega == 0)
-                    continue;
-                double mass = 0;
-                for (int c = 0; c < nc; ++c)
-                    mass += std::abs(t.omega * t.value[c]);
-                texels_.insert(texels_.end(),
-                               { t.dir.x, t.dir.y, t.dir.z, float(t.omega), float(mass) });
-                for (int c = 0; c < nc; ++c)
-                    texels_.push_back(float(t.omega * t.value[c]));
-                cx += t.omega * t.dir.x, cy += t.omega * t.dir.y, cz += t.omega * t.dir.z;
-            }
+    Vec3 fallback {};
+    if (first < 0) {
+        for (int k = 0; k < n; ++k) {
+            const float* t = texels + std::size_t(k) * ts;
+            cx += double(t[3]) * t[0], cy += double(t[3]) * t[1], cz += double(t[3]) * t[2];
+        }
+        nd.count = uint32_t(n);
+        if (n > 0)
+            fallback = { texels[0], texels[1], texels[2] };
     } else {
-        const int xm = x1 - x0 > 4 ? (x0 + x1 + 1) / 2 : x1;
-        const int ym = y1 - y0 > 4 ? (y0 + y1 + 1) / 2 : y1;
-        int rects[4][4], n = 0;
-        for (const auto& q : { std::array { x0, y0, xm, ym }, std::array { xm, y0, x1, ym },
-                               std::array { x0, ym, xm, y1 }, std::array { xm, ym, x1, y1 } })
-            if (q[2] > q[0] && q[3] > q[1])
-                std::copy(q.begin(), q.end(), rects[n++]);
-        first = int(nodes_.size());
-        nodes_.resize(nodes_.size() + std::size_t(n));
-        radiance_.resize(radiance_.size() + std::size_t(n) * std::size_t(nc));
-        radius.resize(radius.size() + std::size_t(n), 0.0f);
-        for (int k = 0; k < n; ++k)
-            build(env, image, first + k, rects[k][0], rects[k][1], rects[k][2], rects[k][3],
-                  radius);
-        children = n;
-        for (int k = 0; k < n; ++k) { // the children's sums of omega d
+        nd.count = 0;
+        for (int k = children - 1; k >= 0; --k) { // the children's sums of omega d
             const Node& c = nodes_[std::size_t(first + k)];
-            if (c.end == c.begin)
+            if (c.count == 0)
                 continue;
             cx += double(c.omega.m[1]) + double(c.omega.m[0]) * c.centre.x;
             cy += double(c.omega.m[2]) + double(c.omega.m[0]) * c.centre.y;
             cz += double(c.omega.m[3]) + double(c.omega.m[0]) * c.centre.z;
+            nd.count += c.count;
+            fallback = c.centre;
         }
     }
-    const uint32_t end = uint32_t(texels_.size() / ts);
-    Node nd;
-    nd.first = first, nd.children = children, nd.begin = begin, nd.end = end;
-    if (end == begin) {
+    if (nd.count == 0) {
         nodes_[std::size_t(id)] = nd;
         return;
     }
     const double len = std::sqrt(cx * cx + cy * cy + cz * cz);
-    nd.centre        = len > 0 ? Vec3 { float(cx / len), float(cy / len), float(cz / len) }
-                               : Vec3 { texels_[begin * ts], texels_[begin * ts + 1],
-                                 texels_[begin * ts + 2] };
-    const Vec3 o     = nd.centre;
+    nd.centre = len > 0 ? Vec3 { float(cx / len), float(cy / len), float(cz / len) } : fallback;
+    const Vec3 o = nd.centre;
     // One scratch for every node (a node's sums are made after its
     // children's): no allocation per node.
     thread_local std::vector<Sums> sums;
     sums.assign(std::size_t(nc), Sums {});
     Sums om, ms;
-    double min_cos = 1;
     if (first < 0) {
-        for (uint32_t k = begin; k < end; ++k) {
-            const float* t  = &texels_[k * ts];
+        double min_cos = 1;
+        for (int k = 0; k < n; ++k) {
+            const float* t  = texels + std::size_t(k) * ts;
             const double dx = double(t[0]) - o.x, dy = double(t[1]) - o.y,
                          dz = double(t[2]) - o.z;
             for (int c = 0; c < nc; ++c)
@@ -646,7 +745,7 @@ void LobeTree::build(const Environment& env, int image, int id, int x0, int y0, 
         for (int k = 0; k < children; ++k) {
             const int child = first + k;
             const Node& c   = nodes_[std::size_t(child)];
-            if (c.end == c.begin)
+            if (c.count == 0)
                 continue;
             const double dx = double(c.centre.x) - o.x, dy = double(c.centre.y) - o.y,
                          dz = double(c.centre.z) - o.z;
@@ -786,7 +885,7 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
     double den = 0, mass = 0, err_sum = 0, err_den = 0;
     auto consider = [&](int id) {
         Open o;
-        if (nodes_[std::size_t(id)].end == nodes_[std::size_t(id)].begin || !evaluate(id, o))
+        if (nodes_[std::size_t(id)].count == 0 || !evaluate(id, o))
             return;
         den += o.den, mass += o.mass, err_sum += o.e_sum, err_den += o.e_den;
         const float share = float(o.e_sum * inv_mass + o.e_den * inv_omega);
@@ -821,8 +920,12 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
                 consider(nd.first + k);
             continue;
         }
-        for (uint32_t k = nd.begin; k < nd.end; ++k) {
-            const float* t = &texels_[std::size_t(k) * texel_stride_];
+        thread_local std::vector<float> texels; // a leaf's, read again
+        texels.resize(16 * std::size_t(5 + nc));
+        const int n =
+            leaf_texels(nd.image, nd.x0, nd.y0, nd.x0 + nd.w, nd.y0 + nd.h, texels.data());
+        for (int k = 0; k < n; ++k) {
+            const float* t = &texels[std::size_t(k) * std::size_t(5 + nc)];
             const double c = rx * t[0] + ry * t[1] + rz * t[2];
             if (c <= 0)
                 continue;
@@ -832,7 +935,7 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
             den += wv * t[3];
             mass += wv * t[4];
         }
-        lobe_visits += nd.end - nd.begin;
+        lobe_visits += std::size_t(n);
     }
     // The radiance over the nodes kept (those the horizon crosses add 0).
     for (int b = 0; b <= top; ++b) {
