@@ -324,60 +324,86 @@ ExactIrradiance::ExactIrradiance(const Environment& env) : channels_(env.channel
     // balances the two.
     const int b =
         std::max(4, std::min(32, int(std::lround(1.5 * std::pow(double(total), 1.0 / 6)))));
-    // Room for every texel and block up front (growing them copied
-    // hundreds of MB for a 4K input).
-    dirs_.reserve(total);
-    omegas_.reserve(total);
-    weights_.reserve(total * std::size_t(nc));
-    std::size_t n_blocks = 0;
-    for (int i = 0; i < env.images(); ++i)
-        n_blocks += std::size_t((env.image_width(i) + b - 1) / b)
-                    * std::size_t((env.image_height(i) + b - 1) / b);
-    blocks_.reserve(n_blocks);
-    moments_.reserve(n_blocks * 3 * std::size_t(nc));
+    // Every texel has its slot, placed by the images' sizes alone, so the
+    // blocks fill in parallel (a texel without solid angle, outside a
+    // probe's disc, holds zeros and no direction: it adds nothing).
+    struct Plan {
+        int image, x0, y0, x1, y1;
+        std::size_t begin;
+    };
+    std::vector<Plan> plan;
+    std::size_t at = 0;
     for (int i = 0; i < env.images(); ++i) {
         const int w = env.image_width(i), h = env.image_height(i);
         for (int by = 0; by < h; by += b)
             for (int bx = 0; bx < w; bx += b) {
-                Block blk;
-                blk.begin  = dirs_.size();
-                blk.moment = moments_.size();
-                moments_.resize(moments_.size() + 3 * std::size_t(nc), 0.0);
-                double cx = 0, cy = 0, cz = 0;
-                for (int y = by; y < std::min(h, by + b); ++y)
-                    for (int x = bx; x < std::min(w, bx + b); ++x) {
-                        Environment::Texel t = env.texel(i, x, y);
-                        if (t.omega == 0)
-                            continue;
-                        dirs_.push_back(t.dir);
-                        omegas_.push_back(t.omega);
-                        for (int c = 0; c < nc; ++c) {
-                            double wt = t.omega * t.value[c];
-                            weights_.push_back(wt);
-                            moments_[blk.moment + 3 * c] += wt * t.dir.x;
-                            moments_[blk.moment + 3 * c + 1] += wt * t.dir.y;
-                            moments_[blk.moment + 3 * c + 2] += wt * t.dir.z;
-                        }
-                        cx += t.omega * t.dir.x;
-                        cy += t.omega * t.dir.y;
-                        cz += t.omega * t.dir.z;
-                    }
-                blk.end = dirs_.size();
-                if (blk.end == blk.begin) {
-                    moments_.resize(blk.moment);
-                    continue;
-                }
-                blk.centre    = normalize({ float(cx), float(cy), float(cz) });
-                float min_cos = 1;
-                for (std::size_t k = blk.begin; k < blk.end; ++k)
-                    min_cos = std::min(min_cos, dot(dirs_[k], blk.centre));
-                min_cos        = std::max(-1.0f, std::min(1.0f, min_cos));
-                blk.sin_radius = std::sqrt(1 - min_cos * min_cos) + 1e-5f;
-                blk.radius     = std::asin(std::min(1.0f, blk.sin_radius));
-                if (min_cos < 0) // wider than a hemisphere: always texel by texel
-                    blk.sin_radius = 2;
-                blocks_.push_back(blk);
+                plan.push_back({ i, bx, by, std::min(w, bx + b), std::min(h, by + b), at });
+                at += std::size_t(plan.back().x1 - bx) * std::size_t(plan.back().y1 - by);
             }
+    }
+    // (Not zeroed here: each slot is written by its block's task.)
+    dirs_.reset(new float[3 * total]);
+    omegas_.reset(new double[total]);
+    weights_.reset(new double[total * std::size_t(nc)]);
+    std::vector<Block> all(plan.size());
+    std::vector<double> moments(plan.size() * 3 * std::size_t(nc), 0.0);
+    std::vector<char> used(plan.size(), 0);
+    parallel_for(0, int64_t(plan.size()), [&](int64_t k0, int64_t k1) {
+        for (int64_t k = k0; k < k1; ++k) {
+            const Plan& p = plan[std::size_t(k)];
+            Block& blk    = all[std::size_t(k)];
+            double* m     = &moments[std::size_t(k) * 3 * std::size_t(nc)];
+            blk.begin     = p.begin;
+            std::size_t j = p.begin;
+            double cx = 0, cy = 0, cz = 0;
+            for (int y = p.y0; y < p.y1; ++y)
+                for (int x = p.x0; x < p.x1; ++x, ++j) {
+                    Environment::Texel t = env.texel(p.image, x, y);
+                    if (t.omega == 0) {
+                        std::fill_n(&dirs_[3 * j], 3, 0.0f);
+                        omegas_[j] = 0;
+                        std::fill_n(&weights_[j * std::size_t(nc)], nc, 0.0);
+                        continue;
+                    }
+                    used[std::size_t(k)] = 1;
+                    dirs_[3 * j] = t.dir.x, dirs_[3 * j + 1] = t.dir.y,
+                              dirs_[3 * j + 2] = t.dir.z;
+                    omegas_[j]                 = t.omega;
+                    for (int c = 0; c < nc; ++c) {
+                        double wt                                      = t.omega * t.value[c];
+                        weights_[j * std::size_t(nc) + std::size_t(c)] = wt;
+                        m[3 * c] += wt * t.dir.x;
+                        m[3 * c + 1] += wt * t.dir.y;
+                        m[3 * c + 2] += wt * t.dir.z;
+                    }
+                    cx += t.omega * t.dir.x;
+                    cy += t.omega * t.dir.y;
+                    cz += t.omega * t.dir.z;
+                }
+            blk.end = j;
+            if (!used[std::size_t(k)])
+                continue;
+            blk.centre    = normalize({ float(cx), float(cy), float(cz) });
+            float min_cos = 1;
+            for (std::size_t i = blk.begin; i < blk.end; ++i)
+                if (omegas_[i] != 0)
+                    min_cos = std::min(min_cos, dot(direction(i), blk.centre));
+            min_cos        = std::max(-1.0f, std::min(1.0f, min_cos));
+            blk.sin_radius = std::sqrt(1 - min_cos * min_cos) + 1e-5f;
+            blk.radius     = std::asin(std::min(1.0f, blk.sin_radius));
+            if (min_cos < 0) // wider than a hemisphere: always texel by texel
+                blk.sin_radius = 2;
+        }
+    });
+    for (std::size_t k = 0; k < plan.size(); ++k) {
+        if (!used[k])
+            continue;
+        Block blk  = all[k];
+        blk.moment = moments_.size();
+        moments_.insert(moments_.end(),
+                        moments.begin() + std::ptrdiff_t(k * 3 * std::size_t(nc)),
+                        moments.begin() + std::ptrdiff_t((k + 1) * 3 * std::size_t(nc)));
+        blocks_.push_back(blk);
     }
 }
 
@@ -395,7 +421,7 @@ void ExactIrradiance::irradiance(Vec3 n, double* out) const
                 out[c] += nx * m[3 * c] + ny * m[3 * c + 1] + nz * m[3 * c + 2];
         } else if (t > -blk.sin_radius) { // the horizon crosses it
             for (std::size_t k = blk.begin; k < blk.end; ++k) {
-                const Vec3& d = dirs_[k];
+                const Vec3 d  = direction(k);
                 double cosine = nx * d.x + ny * d.y + nz * d.z;
                 if (cosine <= 0)
                     continue;
@@ -427,7 +453,7 @@ void ExactIrradiance::lobe_sum(Vec3 r, Weight weight, double* sum, double* wsum)
                 continue;
         }
         for (std::size_t k = blk.begin; k < blk.end; ++k) {
-            const Vec3& d = dirs_[k];
+            const Vec3 d  = direction(k);
             double cosine = double(r.x) * d.x + double(r.y) * d.y + double(r.z) * d.z;
             if (cosine <= 0)
                 continue;

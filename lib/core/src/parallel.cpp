@@ -165,7 +165,10 @@ void parallel_for(int64_t begin, int64_t end, const std::function<void(int64_t, 
         return;
     }
     const int64_t count = end - begin;
-    const int64_t slice = std::max<int64_t>({ grain, 1, (count + 63) / 64 });
+    // A slice gives every thread a grain at least (a 32-row map in 64
+    // slices of one row each ran on one thread).
+    const int64_t slice =
+        std::max<int64_t>({ std::max<int64_t>(grain, 1) * threads(), (count + 63) / 64 });
     for (int64_t b = begin; b < end; b += slice) {
         parallel_for(b, std::min(end, b + slice), fn, grain);
         progress(double(std::min(end, b + slice) - begin) / double(count));

@@ -124,10 +124,14 @@ private:
     int channels_ = 0;
     std::vector<Block> blocks_;
     template <class Weight> void lobe_sum(Vec3 r, Weight w, double* sum, double* wsum) const;
-    std::vector<Vec3> dirs_;
-    std::vector<double> weights_; // L omega per texel and channel
-    std::vector<double> omegas_;  // omega per texel
-    std::vector<double> moments_; // L omega w summed per block and channel
+    Vec3 direction(std::size_t k) const
+    {
+        return { dirs_[3 * k], dirs_[3 * k + 1], dirs_[3 * k + 2] };
+    }
+    std::unique_ptr<float[]> dirs_;     // xyz per texel
+    std::unique_ptr<double[]> weights_; // L omega per texel and channel
+    std::unique_ptr<double[]> omegas_;  // omega per texel
+    std::vector<double> moments_;       // L omega w summed per block and channel
 };
 
 // GGX's weight c D(h) with n = v = r, as ExactIrradiance::ggx: D = a2 /
