@@ -13,6 +13,11 @@ row_mean() {
 near() {  # A B TOL
     awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= t) }'
 }
+# largest_difference A B: of two files of nine "(r, g, b); // ..." lines.
+largest_difference() {
+    paste -d' ' "$1" "$2" | tr -d '(),;' | awk '{ for (c = 1; c <= 3; c++) { d = $c - $(c + 8)
+        if (d < 0) d = -d; if (d > m) m = d } } END { print m + 0 }'
+}
 
 test_white_furnace_for_both_methods() {
     oiiotool --pattern constant:color=0.7,0.7,0.7 256x128 3 -d float -o white.exr
@@ -346,14 +351,29 @@ test_sh_in_filament_form_is_cmgens() {
     "$T" sky.exr --sh-out tk.txt --sh-format filament -o e.exr
     cmgen --sh=3 --sh-shader --sh-window=no sky.exr 2>&1 | tr '\r' '\n' | grep 'pre-scaled base' >cm.txt
     assertEquals "cmgen printed nine" "9" "$(wc -l <cm.txt)"
-    worst=$(paste -d' ' tk.txt cm.txt | tr -d '(),;' | awk '{ for (c = 1; c <= 3; c++) { d = $c - $(c + 8)
-        if (d < 0) d = -d; if (d > m) m = d } } END { print m + 0 }')
+    worst=$(largest_difference tk.txt cm.txt)
     assertTrue "within 0.01 of cmgen: $worst" "near $worst 0 0.01"
     "$T" sky.exr --sh-out tk.txt --sh-format filament --sh-window 4 -o e.exr
     cmgen --sh=3 --sh-shader --sh-window=4 sky.exr 2>&1 | tr '\r' '\n' | grep 'pre-scaled base' >cm.txt
-    worst=$(paste -d' ' tk.txt cm.txt | tr -d '(),;' | awk '{ for (c = 1; c <= 3; c++) { d = $c - $(c + 8)
-        if (d < 0) d = -d; if (d > m) m = d } } END { print m + 0 }')
+    worst=$(largest_difference tk.txt cm.txt)
     assertTrue "windowed at 4, within 0.01 of cmgen's: $worst" "near $worst 0 0.01"
+    # cmgen's default window, its own choice of cutoff: a sun on black as a
+    # gl cross both read texel for texel (no resampling: unwindowed, the
+    # nine agree to 1e-4), where the search picks about 3.3 bands.
+    oiiotool --pattern constant:color=1000,1000,1000 2x2 3 --pattern constant:color=0,0,0 256x128 3 \
+        --paste +100+30 -d float -o sun.exr
+    "$TEXKIT_BIN/latlong2cube" sun.exr --layout hcross --convention gl --size 64 -o sunx.exr
+    oiiotool sunx.exr --ch R,G,B -d float --compression none -o sunx_raw.exr
+    run "$T" sunx_raw.exr --convention gl --sh-out tk.txt --sh-format filament --sh-window auto \
+        -o e.exr -v
+    assert_rc 0 "--sh-window auto"
+    assertContains "says its cutoff" "$(stderr_text)" "cutoff 3."
+    cmgen --sh=3 --sh-shader sunx_raw.exr 2>&1 | tr '\r' '\n' | grep 'pre-scaled base' >cm.txt
+    worst=$(largest_difference tk.txt cm.txt)
+    assertTrue "auto: within 1e-4 of cmgen's default: $worst" "near $worst 0 1e-4"
+    "$T" sunx_raw.exr --convention gl --sh-out tk4.txt --sh-format filament --sh-window 4 -o e.exr
+    worst=$(largest_difference tk4.txt cm.txt)
+    assertFalse "and a cutoff of 4 is not it: $worst" "near $worst 0 1e-3"
 }
 
 test_bundle_is_the_whole_set_and_a_white_furnace() {

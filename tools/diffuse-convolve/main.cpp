@@ -1,5 +1,6 @@
 // diffuse-convolve: irradiance environment maps (Miller & Hoffman 1984),
 // exact or by spherical harmonics (Ramamoorthi & Hanrahan 2001).
+#include <cstdio>
 #include <unistd.h>
 
 #include <texkit/app/cli.h>
@@ -120,8 +121,9 @@ int main(int argc, char** argv)
         ->capture_default_str();
     std::string sh_window = "no";
     app.add_option("--sh-window", sh_window,
-                   "cmgen's SH ringing window: no (default) or its cutoff W in bands (band "
-                   "l times sinc(l/W)^4, none from W on)")
+                   "cmgen's SH ringing window: no (default), its cutoff W in bands (band "
+                   "l times sinc(l/W)^4, none from W on) or auto (cmgen's default: the widest "
+                   "W, 3 to 13, leaving no negative irradiance)")
         ->type_name("W")
         ->capture_default_str();
     app.add_option("--sh-in", job.sh_in,
@@ -175,10 +177,12 @@ int main(int argc, char** argv)
         }
         job.method  = texkit::parse_named(env::irradiance_method_names, method, "--method");
         job.sh_form = texkit::parse_named(env::sh_form_names, sh_format, "--sh-format");
-        if (sh_window != "no")
+        if (sh_window == "auto")
+            job.sh_window_auto = true;
+        else if (sh_window != "no")
             job.sh_window =
                 texkit::cli::parse_numbers("--sh-window", sh_window, 1, 0.5, 64,
-                                           "no or a cutoff in bands (0.5 to 64)")[0];
+                                           "no, auto or a cutoff in bands (0.5 to 64)")[0];
         job.roughness_mapping = texkit::parse_named(env::roughness_mapping_names,
                                                     roughness_mapping, "--roughness-mapping");
         job.out_layout        = texkit::parse_named(env::layout_names, layout, "--layout");
@@ -255,5 +259,11 @@ int main(int argc, char** argv)
             tool.note(std::string("input layout ")
                       + texkit::name_of(env::layout_names, r.input_layout) + ", "
                       + std::to_string(r.texels) + " texels");
+        if (r.sh_window > 0) {
+            char text[64];
+            std::snprintf(text, sizeof text, "SH ringing window: cutoff %.2f bands (auto)",
+                          r.sh_window);
+            tool.note(text);
+        }
     });
 }

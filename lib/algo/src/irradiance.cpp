@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <sstream>
 
@@ -201,6 +202,84 @@ void window_sh(ShCoefficients& sh, double cutoff)
             for (int c = 0; c < sh.channels; ++c)
                 sh.c[std::size_t(i) * sh.channels + c] *= w;
     }
+}
+
+namespace {
+
+// The smallest value over the sphere of the irradiance sum_l A_l w_l
+// sum_m L_lm Y_lm of one channel (order 2), w_l the window at `cutoff`:
+// the best of a Fibonacci lattice of 4096 directions (3 degrees apart; the
+// function, of degree 2, has at most two basins) refined by a pattern
+// search on the sphere down to steps of 1e-9 radians.
+double windowed_irradiance_min(const ShCoefficients& sh, int channel, double cutoff)
+{
+    double e[9];
+    for (int l = 0; l <= 2; ++l) {
+        double w = l == 0 ? 1 : 0;
+        if (l > 0 && l < cutoff) {
+            const double x = M_PI * l / cutoff;
+            w              = std::pow(std::sin(x) / x, 4);
+        }
+        for (int i = l * l; i < (l + 1) * (l + 1); ++i)
+            e[i] = sh_lambert(l) * w
+                   * sh.c[std::size_t(i) * std::size_t(sh.channels) + std::size_t(channel)];
+    }
+    auto f = [&](double theta, double phi) {
+        const Vec3 d { float(std::sin(theta) * std::cos(phi)),
+                       float(std::sin(theta) * std::sin(phi)), float(std::cos(theta)) };
+        double y[9];
+        sh_basis(2, d, y);
+        double v = 0;
+        for (int i = 0; i < 9; ++i)
+            v += e[i] * y[i];
+        return v;
+    };
+    constexpr int n = 4096;
+    double best = std::numeric_limits<double>::infinity(), bt = 0, bp = 0;
+    const double gold = M_PI * (3 - std::sqrt(5.0));
+    for (int k = 0; k < n; ++k) {
+        const double z = 1 - (2 * k + 1.0) / n, theta = std::acos(z), phi = gold * k;
+        const double v = f(theta, phi);
+        if (v < best)
+            best = v, bt = theta, bp = phi;
+    }
+    for (double step = 0.05; step > 1e-9;) {
+        bool moved = false;
+        for (const auto& [dt, dp] :
+             { std::pair { 1.0, 0.0 }, { -1.0, 0.0 }, { 0.0, 1.0 }, { 0.0, -1.0 } }) {
+            const double t = bt + dt * step, p = bp + dp * step / std::max(0.05, std::sin(bt));
+            const double v = f(t, p);
+            if (v < best) {
+                best = v, bt = t, bp = p, moved = true;
+                break;
+            }
+        }
+        if (!moved)
+            step /= 2;
+    }
+    return best;
+}
+
+} // namespace
+
+double auto_sh_window(const ShCoefficients& sh)
+{
+    if (sh.order != 2)
+        throw Error("--sh-window auto", "needs --order 2 (cmgen's search is for three bands)");
+    // As cmgen's windowSH with cutoff 0: per colour channel, a bisection
+    // between 3 and 13 bands (16 steps at most, to 0.1 of a band) for the
+    // widest cutoff whose windowed irradiance is nowhere negative; the
+    // narrowest over the channels.
+    double cutoff = 13;
+    for (int c = 0; c < std::min(3, sh.channels); ++c) {
+        double lo = 3, hi = cutoff;
+        for (int i = 0; i < 16 && lo + 0.1 < hi; ++i) {
+            const double mid                                    = 0.5 * (lo + hi);
+            (windowed_irradiance_min(sh, c, mid) < 0 ? hi : lo) = mid;
+        }
+        cutoff = std::min(cutoff, lo);
+    }
+    return cutoff;
 }
 
 std::string format_sh(const ShCoefficients& sh, ShForm form)

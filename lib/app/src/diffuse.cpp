@@ -181,8 +181,12 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
             || (job.method == IrradianceMethod::sh && !job.mips
                 && (!ggx || !job.shade.empty())))
             sh = project_sh(*env, job.order);
-        if (job.sh_window > 0 && !sh.c.empty())
+        if (job.sh_window_auto && !sh.c.empty()) {
+            rep.sh_window = auto_sh_window(sh);
+            window_sh(sh, rep.sh_window);
+        } else if (job.sh_window > 0 && !sh.c.empty()) {
             window_sh(sh, job.sh_window);
+        }
     }
     // A KTX2/DDS cube map's faces are in the GPU's frame.
     const Convention out_conv =

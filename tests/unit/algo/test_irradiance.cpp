@@ -3,6 +3,7 @@
 // brute force, the white furnace, a single bright texel's lobe, layout
 // independence, SH against exact.
 #include <cmath>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -239,6 +240,81 @@ TEST(Irradiance, CoefficientTextRoundTripsAndRefusesBadFiles)
     EXPECT_THROW(parse_sh("0 0 1 2 3\n1 -1 1 2 3\n", "f"), Error); // incomplete order
     EXPECT_THROW(parse_sh("hello\n", "f"), Error);
     EXPECT_THROW(parse_sh("", "f"), Error);
+}
+
+TEST(Irradiance, AutoShWindowIsTheWidestWithoutNegativeIrradiance)
+{
+    // The smallest irradiance of order-2 SH windowed at w, over 40000
+    // random directions (an independent search from auto_sh_window's).
+    auto smallest = [](const ShCoefficients& sh, double w) {
+        ShCoefficients s = sh;
+        window_sh(s, w);
+        std::mt19937 rng(7);
+        std::normal_distribution<float> g;
+        double lowest = 1e300;
+        for (int k = 0; k < 40000; ++k) {
+            const Vec3 d = normalize({ g(rng), g(rng), g(rng) });
+            double y[9], e = 0;
+            sh_basis(2, d, y);
+            for (int i = 0; i < 9; ++i)
+                e += sh_lambert(i == 0 ? 0 : i < 4 ? 1 : 2) * s.c[std::size_t(i)] * y[i];
+            lowest = std::min(lowest, e);
+        }
+        return lowest;
+    };
+    // A sun alone (L = 100 delta(d - s)): unwindowed order 2 rings below 0.
+    ShCoefficients sun;
+    sun.channels = 1;
+    sun.c.resize(9);
+    double y[9];
+    sh_basis(2, normalize({ 0.3f, 0.8f, -0.5f }), y);
+    for (int i = 0; i < 9; ++i)
+        sun.c[std::size_t(i)] = 100 * y[i];
+    ASSERT_LT(smallest(sun, 1e9), 0);
+    const double w = auto_sh_window(sun);
+    EXPECT_GE(smallest(sun, w), -1e-9 * 100) << w;
+    EXPECT_LT(smallest(sun, w + 0.5), 0) << w;
+    // The sun's irradiance is zonal about it: by the addition theorem
+    // 100/(4 pi) sum_l (2l+1) A_l w_l P_l(t), t the cosine to the sun, a
+    // quadratic in t whose least value on [-1, 1] is in closed form. The
+    // widest cutoff keeping it >= 0, by bisection on that: cmgen's search
+    // ends within 0.1 of a band below it.
+    auto zonal_min = [](double cutoff) {
+        auto win = [&](int l) {
+            const double x = M_PI * l / cutoff;
+            return l < cutoff ? std::pow(std::sin(x) / x, 4) : 0.0;
+        };
+        const double a = 5 * (M_PI / 4) * win(2) * 1.5, b = 3 * (2 * M_PI / 3) * win(1),
+                     c = M_PI - 5 * (M_PI / 4) * win(2) * 0.5;
+        auto f         = [&](double t) { return c + t * (b + t * a); };
+        double lowest  = std::min(f(-1), f(1));
+        if (a > 0 && std::abs(b / (2 * a)) <= 1)
+            lowest = std::min(lowest, f(-b / (2 * a)));
+        return lowest;
+    };
+    double lo = 1, hi = 13;
+    for (int i = 0; i < 60; ++i)
+        (zonal_min(0.5 * (lo + hi)) < 0 ? hi : lo) = 0.5 * (lo + hi);
+    EXPECT_LE(w, lo + 1e-9);
+    EXPECT_GE(w, lo - 0.1) << "the widest is " << lo;
+    // A sky already nowhere negative keeps (nearly) all of its bands: the
+    // bisection ends within 0.1 of 13.
+    ShCoefficients sky = sun;
+    sky.c[0] += 100; // a bright uniform sky under the sun
+    EXPECT_GE(auto_sh_window(sky), 12.9);
+    // Three channels: the narrowest of the three cutoffs (each channel's
+    // bisection starts below the cutoff so far, as cmgen's does: the same
+    // boundary to its 0.1 of a band).
+    ShCoefficients rgb;
+    rgb.channels = 3;
+    for (int i = 0; i < 9; ++i)
+        rgb.c.insert(rgb.c.end(),
+                     { sky.c[std::size_t(i)], sun.c[std::size_t(i)], sky.c[std::size_t(i)] });
+    EXPECT_NEAR(auto_sh_window(rgb), w, 0.1);
+    ShCoefficients third;
+    third.order = 3;
+    third.c.resize(16 * 3);
+    EXPECT_THROW(auto_sh_window(third), Error);
 }
 
 TEST(Irradiance, PhongLobeConstantsAndExponentOneIsTheDiffuseMap)

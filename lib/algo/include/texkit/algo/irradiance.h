@@ -63,6 +63,11 @@ ShCoefficients project_sh(const Environment& env, int order);
 // Sloan's "Deringing Spherical Harmonics"): band l times
 // (sin(pi l / w) / (pi l / w))^4, 0 from band w on; w in bands.
 void window_sh(ShCoefficients& sh, double cutoff);
+// cmgen's automatic cutoff (its default, --sh-window auto): the widest
+// window, from 3 to 13 bands, under which the irradiance of each colour
+// channel is nowhere negative (the narrowest over R, G, B), as cmgen's
+// bisection finds it. Order 2 only (throws Error otherwise).
+double auto_sh_window(const ShCoefficients& sh);
 
 // "l m c0 c1 ..." lines, l = 0..order, m = -l..l; and back (throws Error).
 std::string format_sh(const ShCoefficients& sh);

@@ -30,12 +30,13 @@ struct IrradianceJob {
     Layout in_layout        = Layout::automatic;
     Layout out_layout       = Layout::latlong;
     Convention convention   = Convention::openexr;
-    bool convention_given   = true;    // false: a cube input's own texkit:convention wins
-    int width               = 128;     // lat-long output
-    int face_size           = 32;      // cube output
-    std::string sh_out;                // write the radiance coefficients here ("-": stdout)
-    ShForm sh_form   = ShForm::texkit; // ... in this consumer's form
-    double sh_window = 0;              // > 0: cmgen's ringing window at this cutoff (bands)
+    bool convention_given   = true;       // false: a cube input's own texkit:convention wins
+    int width               = 128;        // lat-long output
+    int face_size           = 32;         // cube output
+    std::string sh_out;                   // write the radiance coefficients here ("-": stdout)
+    ShForm sh_form      = ShForm::texkit; // ... in this consumer's form
+    double sh_window    = 0;              // > 0: cmgen's ringing window at this cutoff (bands)
+    bool sh_window_auto = false;          // cmgen's own choice of the cutoff (auto_sh_window)
     // More coefficient files, each in its form (--bundle).
     std::vector<std::pair<std::string, ShForm>> more_sh_out;
     std::string sh_in;    // render from these coefficients instead of an input
@@ -62,6 +63,7 @@ struct IrradianceJob {
 struct IrradianceReport {
     Layout input_layout = Layout::automatic;
     int texels          = 0;
+    double sh_window    = 0; // the cutoff --sh-window auto chose
 };
 // `shared`: an environment already read (and turned and exposed) instead
 // of reading `input` (which then only names it).
