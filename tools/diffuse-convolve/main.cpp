@@ -180,9 +180,13 @@ int main(int argc, char** argv)
         if (sh_window == "auto")
             job.sh_window_auto = true;
         else if (sh_window != "no")
-            job.sh_window =
-                texkit::cli::parse_numbers("--sh-window", sh_window, 1, 0.5, 64,
-                                           "no, auto or a cutoff in bands (0.5 to 64)")[0];
+            try {
+                job.sh_window = texkit::cli::parse_number("--sh-window", sh_window, 0.5, 64);
+            } catch (const texkit::Error&) {
+                throw texkit::usage_error(
+                    "--sh-window: '" + sh_window
+                    + "' is not no, auto or a cutoff from 0.5 to 64 bands");
+            }
         job.roughness_mapping = texkit::parse_named(env::roughness_mapping_names,
                                                     roughness_mapping, "--roughness-mapping");
         job.out_layout        = texkit::parse_named(env::layout_names, layout, "--layout");
