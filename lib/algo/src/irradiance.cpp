@@ -681,7 +681,8 @@ LobeTree::LobeTree(const Environment& env) : env_(&env), channels_(env.channels(
     // thread count.
     struct Task {
         int image, root, x0, y0, x1, y1;
-        std::size_t first; // where its nodes below the root go
+        std::size_t first;       // where its nodes below the root go
+        std::size_t texel_first; // and its texels' directions
     };
     std::vector<Task> tasks;
     std::vector<Node> top;
@@ -690,7 +691,7 @@ LobeTree::LobeTree(const Environment& env) : env_(&env), channels_(env.channels(
     std::function<void(int, int, int, int, int, int)> plan = [&](int i, int id, int x0, int y0,
                                                                  int x1, int y1) {
         if (int64_t(x1 - x0) * (y1 - y0) <= 65536 || is_leaf(x0, y0, x1, y1)) {
-            tasks.push_back({ i, id, x0, y0, x1, y1, count_nodes(x0, y0, x1, y1) - 1 });
+            tasks.push_back({ i, id, x0, y0, x1, y1, count_nodes(x0, y0, x1, y1) - 1, 0 });
             return;
         }
         int rects[4][4];
@@ -708,12 +709,15 @@ LobeTree::LobeTree(const Environment& env) : env_(&env), channels_(env.channels(
         top.push_back(blank);
         plan(i, roots.back(), 0, 0, env.image_width(i), env.image_height(i));
     }
-    std::size_t total = top.size();
+    std::size_t total = top.size(), texels = 0;
     for (Task& t : tasks) {
         const std::size_t below = t.first;
         t.first                 = total;
         total += below;
+        t.texel_first = texels;
+        texels += std::size_t(t.x1 - t.x0) * std::size_t(t.y1 - t.y0);
     }
+    geometry_.reset(new float[4 * texels]);
     // Not zeroed here: every node is written by its task or below (the
     // pages are first touched by the threads that fill them).
     nodes_.reset(new Node[total]);
@@ -723,8 +727,8 @@ LobeTree::LobeTree(const Environment& env) : env_(&env), channels_(env.channels(
     parallel_for(0, int64_t(tasks.size()), [&](int64_t b, int64_t e) {
         for (int64_t k = b; k < e; ++k) {
             const Task& t    = tasks[std::size_t(k)];
-            std::size_t next = t.first;
-            build(t.image, t.root, t.x0, t.y0, t.x1, t.y1, next, radius.get());
+            std::size_t next = t.first, texel = t.texel_first;
+            build(t.image, t.root, t.x0, t.y0, t.x1, t.y1, next, texel, radius.get());
         }
     });
     for (std::size_t id = top.size(); id-- > 0;)
@@ -740,24 +744,23 @@ LobeTree::LobeTree(const Environment& env) : env_(&env), channels_(env.channels(
     }
 }
 
-int LobeTree::leaf_texels(int image, int x0, int y0, int x1, int y1, float* out) const
+int LobeTree::leaf_texels(const Node& nd, float* out) const
 {
     const int nc = channels_;
     int n        = 0;
-    for (int y = y0; y < y1; ++y)
-        for (int x = x0; x < x1; ++x) {
-            const Environment::Texel t = env_->texel(image, x, y);
-            if (t.omega == 0)
-                continue;
-            double mass = 0;
-            for (int c = 0; c < nc; ++c)
-                mass += std::abs(t.omega * t.value[c]);
-            float* o = out + std::size_t(n++) * std::size_t(5 + nc);
-            o[0] = t.dir.x, o[1] = t.dir.y, o[2] = t.dir.z;
-            o[3] = float(t.omega), o[4] = float(mass);
-            for (int c = 0; c < nc; ++c)
-                o[5 + c] = float(t.omega * t.value[c]);
-        }
+    for (int k = 0; k < nd.w * nd.h; ++k) {
+        const float* g = &geometry_[4 * (std::size_t(nd.texel_at) + std::size_t(k))];
+        if (g[3] == 0)
+            continue;
+        const float* v = env_->value(nd.image, nd.x0 + k % nd.w, nd.y0 + k / nd.w);
+        double mass    = 0;
+        for (int c = 0; c < nc; ++c)
+            mass += std::abs(double(g[3]) * v[c]);
+        float* o = out + std::size_t(n++) * std::size_t(5 + nc);
+        o[0] = g[0], o[1] = g[1], o[2] = g[2], o[3] = g[3], o[4] = float(mass);
+        for (int c = 0; c < nc; ++c)
+            o[5 + c] = float(double(g[3]) * v[c]);
+    }
     return n;
 }
 
@@ -765,17 +768,23 @@ int LobeTree::leaf_texels(int image, int x0, int y0, int x1, int y1, float* out)
 // when at most 4x4, else split_rect's parts, allocated side by side from
 // `next` on.
 void LobeTree::build(int image, int id, int x0, int y0, int x1, int y1, std::size_t& next,
-                     float* radius)
+                     std::size_t& texel, float* radius)
 {
     Node& nd = nodes_[std::size_t(id)];
     if (is_leaf(x0, y0, x1, y1)) {
-        thread_local std::vector<float> texels;
-        texels.resize(16 * std::size_t(5 + channels_));
-        const int n = leaf_texels(image, x0, y0, x1, y1, texels.data());
         nd.first = -1, nd.children = 0;
         nd.x0 = x0, nd.y0 = y0, nd.w = uint8_t(x1 - x0), nd.h = uint8_t(y1 - y0);
-        nd.image = uint8_t(image);
-        finish(id, texels.data(), n, radius);
+        nd.image    = uint8_t(image);
+        nd.texel_at = texel;
+        for (int y = y0; y < y1; ++y) // (trigonometry: once, not per split)
+            for (int x = x0; x < x1; ++x, ++texel) {
+                const Environment::Texel t = env_->texel(image, x, y);
+                float* g                   = &geometry_[4 * texel];
+                g[0] = t.dir.x, g[1] = t.dir.y, g[2] = t.dir.z, g[3] = float(t.omega);
+            }
+        thread_local std::vector<float> texels;
+        texels.resize(16 * std::size_t(5 + channels_));
+        finish(id, texels.data(), leaf_texels(nd, texels.data()), radius);
         return;
     }
     int rects[4][4];
@@ -785,7 +794,7 @@ void LobeTree::build(int image, int id, int x0, int y0, int x1, int y1, std::siz
     nd.first = first, nd.children = n;
     nd.x0 = nd.y0 = 0, nd.w = nd.h = nd.image = 0;
     for (int k = 0; k < n; ++k)
-        build(image, first + k, rects[k][0], rects[k][1], rects[k][2], rects[k][3], next,
+        build(image, first + k, rects[k][0], rects[k][1], rects[k][2], rects[k][3], next, texel,
               radius);
     finish(id, nullptr, 0, radius);
 }
@@ -1027,8 +1036,7 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         }
         thread_local std::vector<float> texels; // a leaf's, read again
         texels.resize(16 * std::size_t(5 + nc));
-        const int n =
-            leaf_texels(nd.image, nd.x0, nd.y0, nd.x0 + nd.w, nd.y0 + nd.h, texels.data());
+        const int n = leaf_texels(nd, texels.data());
         for (int k = 0; k < n; ++k) {
             const float* t = &texels[std::size_t(k) * std::size_t(5 + nc)];
             const double c = rx * t[0] + ry * t[1] + rz * t[2];

@@ -294,6 +294,11 @@ public:
     int image_width(int i) const { return padded_[std::size_t(i)].width - 2; }
     int image_height(int i) const { return padded_[std::size_t(i)].height - 2; }
     Texel texel(int i, int x, int y) const;
+    // Its value alone (no direction or solid angle worked out).
+    const float* value(int i, int x, int y) const
+    {
+        return padded_[std::size_t(i)].at(x + 1, y + 1);
+    }
 
 private:
     Texel texel_unrotated(int i, int x, int y, double u0, double u1, double v0, double v1,

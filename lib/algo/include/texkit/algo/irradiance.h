@@ -252,27 +252,29 @@ private:
     // node's split reads one stretch of memory (the search's cost is in
     // memory reads once the tree outgrows the caches).
     struct Node {
-        Vec3 centre;         // its texels' mean direction, by solid angle
-        float cos_r, sin_r;  // the cone of its texels' directions
-        int first, children; // its children; first -1: a leaf
-        uint32_t count;      // its texels with a solid angle (0: an empty node)
-        int x0, y0;          // a leaf's texels: [x0, x0 + w) x [y0, y0 + h) of image
-        uint8_t w, h, image;
-        Moments omega;  // of omega
-        float mass[10]; // of omega * sum |L|, up to the second moments
+        Vec3 centre;          // its texels' mean direction, by solid angle
+        float cos_r, sin_r;   // the cone of its texels' directions
+        int first, children;  // its children; first -1: a leaf
+        uint32_t count;       // its texels with a solid angle (0: an empty node)
+        int x0, y0;           // a leaf's texels: [x0, x0 + w) x [y0, y0 + h) of image,
+        uint8_t w, h, image;  // their directions and solid angles from
+        std::size_t texel_at; // geometry_[4 * texel_at] on, row by row
+        Moments omega;        // of omega
+        float mass[10];       // of omega * sum |L|, up to the second moments
     };
     template <class Weight>
     void lobe(Vec3 r, const Weight& w, double tolerance, double* sum, double* wsum) const;
     void build(int image, int id, int x0, int y0, int x1, int y1, std::size_t& next,
-               float* radius);
+               std::size_t& texel, float* radius);
     void finish(int id, const float* texels, int n, float* radius);
     // A leaf's texels with a solid angle, each direction (3), omega, mass and
     // L omega per channel; returns how many.
-    int leaf_texels(int image, int x0, int y0, int x1, int y1, float* out) const;
+    int leaf_texels(const Node& nd, float* out) const;
     const Environment* env_;
     int channels_ = 0;
     std::unique_ptr<Node[]> nodes_;
     std::unique_ptr<Moments[]> radiance_; // of L omega, per node and channel
+    std::unique_ptr<float[]> geometry_;   // per texel, by leaves: direction, omega
     std::vector<int> roots_;
     double mass_total_ = 0, omega_total_ = 0;
 };
