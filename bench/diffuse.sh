@@ -2,7 +2,8 @@
 # diffuse-convolve beside OpenEXR's brute-force blur (exrenvmap -b, E/pi
 # units), in one run:
 #   256x128 lat-long in, 64x32 out: --method exact and --method sh
-#   4096x2048 lat-long in: --method sh beside just reading the input
+#   4096x2048 lat-long in: --method sh and --method exact (64x32 out)
+#   beside just reading the input
 # and the accuracy figures: SH against exact, both against exrenvmap.
 # Input: OpenEXR's Kerner lat-long photograph (shared/) when present, else a
 # synthetic scene; float RGB, zip.
@@ -40,3 +41,6 @@ row "oiiotool BIG --printstats (reads every pixel)"; read_s=$SECONDS_MEDIAN
 measure shbig "$T" --width 128 "$BIG" -o "$BENCH_TMP/sb.exr"
 row "diffuse-convolve --method sh (4096x2048 in)"; sh_s=$SECONDS_MEDIAN
 echo "sh on 4096x2048: $(ratio "$sh_s" "$read_s")x the time of reading it (goal <= 1)"
+measure exactbig "$T" --method exact --width 64 "$BIG" -o "$BENCH_TMP/xb.exr"
+row "diffuse-convolve --method exact --width 64 (4096x2048 in)"; xb_s=$SECONDS_MEDIAN
+echo "exact on 4096x2048 to 64x32: $(ratio "$xb_s" "$read_s")x the time of reading it (goal <= 2)"

@@ -21,18 +21,25 @@ fi
 oiiotool "$FOREST" --ch R,G,B -d float --compression none -o "$D/in1k.exr"
 oiiotool "$FOREST" --ch R,G,B --resize 4096x2048 -d float --compression none -o "$D/in4k.exr"
 
+# texkit at its default levels (roughness k/(n-1)) and at cmgen's own
+# (--roughness-mapping filament: level 1 narrower, the like-for-like job).
 echo "GGX prefiltered chains, median of $RUNS; machine: $(machine)"
-printf '%-10s %5s %14s %14s %8s\n' input face "texkit s" "cmgen s" speed
+printf '%-10s %5s %12s %12s %10s %8s %8s\n' input face "linear s" "filament s" "cmgen s" \
+    "linear" "filament"
 for input in in1k in4k; do
     for size in 256 512; do
         measure texkit "$T" --mips --layout vstrip --size "$size" --min-size 16 \
             "$D/$input.exr" -o "$D/tk.exr"
         tk_s=$SECONDS_MEDIAN
+        measure texkit "$T" --mips --layout vstrip --size "$size" --min-size 16 \
+            --roughness-mapping filament "$D/$input.exr" -o "$D/tk.exr"
+        tf_s=$SECONDS_MEDIAN
         mkdir -p "$D/cm"
         measure cmgen cmgen --quiet --size="$size" --ibl-ld="$D/cm" "$D/$input.exr"
         cm_s=$SECONDS_MEDIAN
-        printf '%-10s %5s %14s %14s %7sx\n' "$input" "$size" "$tk_s" "$cm_s" "$(ratio "$cm_s" "$tk_s")"
-        eval "goal_${input}_$size=$(ratio "$cm_s" "$tk_s")"
+        printf '%-10s %5s %12s %12s %10s %7sx %7sx\n' "$input" "$size" "$tk_s" "$tf_s" "$cm_s" \
+            "$(ratio "$cm_s" "$tk_s")" "$(ratio "$cm_s" "$tf_s")"
+        eval "goal_${input}_$size=$(ratio "$cm_s" "$tf_s")"
     done
 done
 
@@ -63,7 +70,7 @@ for level in 1 2 3 4 5 6; do
     worst=$(echo "$e" | awk -v w="$worst" '{ print ($1 > w ? $1 : w) }')
 done
 echo "GGX accuracy: worst level's mean $worst% off the exact integral (goal <= 0.5%)"
-echo "GGX chain: ${goal_in1k_256}x cmgen's speed at 256 (1K in), ${goal_in1k_512}x at 512, ${goal_in4k_256}x / ${goal_in4k_512}x from 4K (goal >= 2)"
+echo "GGX chain at cmgen's levels: ${goal_in1k_256}x cmgen's speed at 256 (1K in), ${goal_in1k_512}x at 512, ${goal_in4k_256}x / ${goal_in4k_512}x from 4K (goal >= 2)"
 
 # The DFG lookup table beside cmgen --ibl-dfg (1024 Hammersley samples a
 # texel, half floats); texkit's table is a noise-free quadrature.

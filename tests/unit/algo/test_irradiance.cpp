@@ -466,6 +466,18 @@ TEST(LobeTree, GgxRemainderBoundHoldsAndIsTheChordsBound)
             }
             for (int j = i; j <= 40; ++j) {
                 const double cmax = j / 40.0, K = w.remainder_factor(c0, cmax);
+                // The tree's fused form gives the same numbers.
+                double fd[4], gap, fK;
+                w.taylor_and_remainder(c0, c0 / 2, cmax, fd, &gap, &fK);
+                ASSERT_NEAR(fK, K, 1e-12 * K);
+                for (int n = 0; n < 4; ++n)
+                    ASSERT_NEAR(fd[n], d[n], 1e-12 * std::abs(d[n]));
+                const double x1 = c0 / 2 - c0, x2 = cmax - c0;
+                auto rest_at = [&](double c, double x) {
+                    return w(c) - (d[0] + x * (d[1] + x * (d[2] / 2 + x * d[3] / 6)));
+                };
+                ASSERT_NEAR(gap, std::max({ 0.0, rest_at(c0 / 2, x1), rest_at(cmax, x2) }),
+                            1e-9 * w(cmax));
                 for (int k = 1; k <= 80; ++k) {
                     const double c = cmax * k / 80, x = c - c0;
                     const double rest =
