@@ -343,6 +343,12 @@ test_sh_in_filament_form_is_cmgens() {
     assertTrue "band 1 x 0.65704: $r1" "near $r1 0.65704 1e-4"
     assertTrue "band 2 x 0.16423: $r2" "near $r2 0.16423 1e-4"
     refused_untouched diffuse-convolve "$T" --sh-in raw.txt --sh-window 4 -o x.exr
+    refused_untouched diffuse-convolve "$T" patch.exr --sh-out x.txt --sh-window bogus -o x.exr
+    assert_stderr_contains "no, auto or a cutoff"
+    snapshot
+    run "$T" patch.exr --order 3 --sh-out x.txt --sh-window auto -o x.exr
+    assert_clean_failure 1 diffuse-convolve
+    assert_stderr_contains "needs --order 2"
     command -v cmgen >/dev/null || startSkipping
     # The same numbers as cmgen --sh-shader (without its ringing window),
     # to cmgen's own resampling error, on the sky with a patch.
