@@ -190,14 +190,20 @@ std::string format_sh(const ShCoefficients& sh)
     return s;
 }
 
+double sh_window_factor(int l, double cutoff)
+{
+    if (l == 0)
+        return 1;
+    if (l >= cutoff)
+        return 0;
+    const double x = M_PI * l / cutoff;
+    return std::pow(std::sin(x) / x, 4);
+}
+
 void window_sh(ShCoefficients& sh, double cutoff)
 {
     for (int l = 1; l <= sh.order; ++l) {
-        double w = 0;
-        if (l < cutoff) {
-            const double x = M_PI * l / cutoff;
-            w              = std::pow(std::sin(x) / x, 4);
-        }
+        const double w = sh_window_factor(l, cutoff);
         for (int i = l * l; i < (l + 1) * (l + 1); ++i)
             for (int c = 0; c < sh.channels; ++c)
                 sh.c[std::size_t(i) * sh.channels + c] *= w;
@@ -214,16 +220,10 @@ namespace {
 double windowed_irradiance_min(const ShCoefficients& sh, int channel, double cutoff)
 {
     double e[9];
-    for (int l = 0; l <= 2; ++l) {
-        double w = l == 0 ? 1 : 0;
-        if (l > 0 && l < cutoff) {
-            const double x = M_PI * l / cutoff;
-            w              = std::pow(std::sin(x) / x, 4);
-        }
+    for (int l = 0; l <= 2; ++l)
         for (int i = l * l; i < (l + 1) * (l + 1); ++i)
-            e[i] = sh_lambert(l) * w
+            e[i] = sh_lambert(l) * sh_window_factor(l, cutoff)
                    * sh.c[std::size_t(i) * std::size_t(sh.channels) + std::size_t(channel)];
-    }
     auto f = [&](double theta, double phi) {
         const Vec3 d { float(std::sin(theta) * std::cos(phi)),
                        float(std::sin(theta) * std::sin(phi)), float(std::cos(theta)) };

@@ -63,6 +63,7 @@ ShCoefficients project_sh(const Environment& env, int order);
 // Sloan's "Deringing Spherical Harmonics"): band l times
 // (sin(pi l / w) / (pi l / w))^4, 0 from band w on; w in bands.
 void window_sh(ShCoefficients& sh, double cutoff);
+double sh_window_factor(int l, double cutoff); // that factor for band l
 // cmgen's automatic cutoff (its default, --sh-window auto): the widest
 // window, from 3 to 13 bands, under which the irradiance of each colour
 // channel is nowhere negative (the narrowest over R, G, B), as cmgen's
@@ -158,20 +159,9 @@ struct GgxWeight { // (public for its tests)
         return k * c / (q * q);
     }
     // w and its first three derivatives at c in (0, 1].
-    void derivatives(double c, double (&d)[4]) const
-    {
-        const double iq = 1 / (A + B * c), iq2 = iq * iq;
-        d[0] = k * c * iq2;
-        d[1] = k * (A - B * c) * iq2 * iq;
-        d[2] = -k * B * (4 * A - 2 * B * c) * iq2 * iq2;
-        d[3] = 2 * k * B * B * (9 * A - 3 * B * c) * iq2 * iq2 * iq;
-    }
+    void derivatives(double c, double (&d)[4]) const { derivatives(c, 1 / (A + B * c), d); }
     // w'''' at c in (0, 1].
-    double fourth(double c) const
-    {
-        const double q = A + B * c, q3 = q * q * q;
-        return -2 * k * B * B * B * (48 * A - 12 * B * c) / (q3 * q3);
-    }
+    double fourth(double c) const { return fourth(c, 1 / (A + B * c)); }
     // A bound on the cubic Taylor remainder about c0, over x = c - c0 <= cmax - c0:
     // R(x) <= K x^4 with K from here. Every derivative of w is > 0 on (0, 1]
     // (w^(n) = k (-B)^(n-1) n! ((n+1)A - q) / q^(n+2)), so w'''' grows and is
@@ -181,8 +171,7 @@ struct GgxWeight { // (public for its tests)
     // times less than max w'''' / 24.
     double remainder_factor(double c0, double cmax) const
     {
-        const double f0 = fourth(c0);
-        return f0 / 24 + (fourth(cmax) - f0) / 120;
+        return chord_factor(fourth(c0), fourth(cmax));
     }
     // What the tree needs at a node, with three divisions: the derivatives
     // at c0 (as derivatives()), the larger remainder at cmin and cmax (0 <
@@ -191,21 +180,31 @@ struct GgxWeight { // (public for its tests)
                               double* K) const
     {
         const double i0 = 1 / (A + B * c0), i1 = 1 / (A + B * cmin), i2 = 1 / (A + B * cmax);
-        const double i02 = i0 * i0, i03 = i02 * i0;
-        d[0]      = k * c0 * i02;
-        d[1]      = k * (A - B * c0) * i03;
-        d[2]      = -k * B * (4 * A - 2 * B * c0) * i02 * i02;
-        d[3]      = 2 * k * B * B * (9 * A - 3 * B * c0) * i02 * i03;
+        derivatives(c0, i0, d);
         auto rest = [&](double c, double iq) {
             const double x = c - c0;
             return k * c * iq * iq - (d[0] + x * (d[1] + x * (d[2] / 2 + x * d[3] / 6)));
         };
-        *gap             = std::max({ 0.0, rest(cmin, i1), rest(cmax, i2) });
-        const double i23 = i2 * i2 * i2;
-        const double f0  = -2 * k * B * B * B * (48 * A - 12 * B * c0) * i03 * i03;
-        const double f2  = -2 * k * B * B * B * (48 * A - 12 * B * cmax) * i23 * i23;
-        *K               = f0 / 24 + (f2 - f0) / 120;
+        *gap = std::max({ 0.0, rest(cmin, i1), rest(cmax, i2) });
+        *K   = chord_factor(fourth(c0, i0), fourth(cmax, i2));
     }
+
+private:
+    // The same with iq = 1 / q(c) given (one division shared).
+    void derivatives(double c, double iq, double (&d)[4]) const
+    {
+        const double iq2 = iq * iq;
+        d[0]             = k * c * iq2;
+        d[1]             = k * (A - B * c) * iq2 * iq;
+        d[2]             = -k * B * (4 * A - 2 * B * c) * iq2 * iq2;
+        d[3]             = 2 * k * B * B * (9 * A - 3 * B * c) * iq2 * iq2 * iq;
+    }
+    double fourth(double c, double iq) const
+    {
+        const double iq3 = iq * iq * iq;
+        return -2 * k * B * B * B * (48 * A - 12 * B * c) * iq3 * iq3;
+    }
+    static double chord_factor(double f0, double fmax) { return f0 / 24 + (fmax - f0) / 120; }
 };
 
 // ExactIrradiance::ggx within a stated bound, at a cost set by the lobe
