@@ -74,6 +74,42 @@ test_openexr_pairs_match_as_well_as_exrenvmap() {
     done
 }
 
+test_sharp_filters_beat_exrenvmaps_round_trip_by_a_decibel() {
+    [ -d "$DATA" ] && have exrenvmap || startSkipping
+    # Kerner's 1024x512 lat-long -> 512^2 cube -> lat-long, RMS on x/(1+x):
+    # 1 dB closer to the original is an RMS 10^(-1/20) = 0.891 times.
+    LL="$DATA/KernerEnvLatLong.exr"
+    exrenvmap -li -c -w 512 "$LL" ec.exr >/dev/null
+    exrenvmap -ci -l -w 1024 ec.exr eback.exr >/dev/null
+    theirs=$(rms "$LL" eback.exr)
+    "$L2C" "$LL" -o c.exr --size 512 && "$C2L" c.exr -o back.exr --width 1024
+    area=$(rms "$LL" back.exr)
+    for f in bicubic lanczos3; do
+        run "$L2C" "$LL" -o c.exr --size 512 --filter $f
+        assert_rc 0 "$f to cube"
+        run "$C2L" c.exr -o back.exr --width 1024 --filter $f
+        assert_rc 0 "$f back"
+        ours=$(rms "$LL" back.exr)
+        assertTrue "$f round trip: texkit $ours vs exrenvmap $theirs (area $area)" \
+            "awk 'BEGIN { exit !($ours <= 0.891 * $theirs && $ours < $area) }'"
+    done
+}
+
+test_sharp_filters_do_not_ring_next_to_a_sun() {
+    # A 4x4 sun of 1000 in a sky of 1, there and back through a cube with
+    # each kernel: nothing under 5% below the sky nor over 5% above the sun.
+    oiiotool --pattern constant:color=1,1,1 256x128 3 \
+        --fill:color=1000,1000,1000 4x4+100+40 -d float -o sun.exr
+    for f in bilinear bicubic lanczos3; do
+        "$L2C" sun.exr -o c.exr --size 96 --filter $f && "$C2L" c.exr -o back.exr --filter $f
+        lo=$(oiiotool back.exr --printstats | sed -n 's/^ *Stats Min: *//p' | awk '{ print $1 }')
+        hi=$(oiiotool back.exr --printstats | sed -n 's/^ *Stats Max: *//p' | awk '{ print $1 }')
+        assertTrue "$f: min $lo max $hi" "awk 'BEGIN { exit !($lo >= 0.95 && $hi <= 1050 && $hi > 100) }'"
+    done
+    refused_untouched cube2latlong "$C2L" c.exr -o x.exr --filter sinc
+    assert_stderr_contains "lanczos3"
+}
+
 test_an_output_naming_an_input_face_is_refused() {
     make_latlong ll.exr 64
     "$L2C" ll.exr -o 'f_%.exr' 2>/dev/null

@@ -76,6 +76,15 @@ test_threads_do_not_change_bytes() {
     "$C2L" a.exr -o c.exr --threads 1 && mv c.exr c1.exr
     "$C2L" a.exr -o c.exr --threads 2
     assertTrue "cube2latlong" "cmp -s c.exr c1.exr"
+    # The kernel filters' bands of rows fall where the threads split them.
+    for f in bicubic lanczos3; do
+        "$L2C" in.exr -o k.exr --size 40 --filter $f --threads 1 && mv k.exr k1.exr
+        "$L2C" in.exr -o k.exr --size 40 --filter $f --threads 2
+        assertTrue "latlong2cube --filter $f" "cmp -s k.exr k1.exr"
+        "$C2L" a.exr -o k.exr --width 100 --filter $f --threads 1 && mv k.exr k1.exr
+        "$C2L" a.exr -o k.exr --width 100 --filter $f --threads 2
+        assertTrue "cube2latlong --filter $f" "cmp -s k.exr k1.exr"
+    done
 }
 
 test_six_face_outputs_naming_the_input_are_refused() {

@@ -28,16 +28,14 @@ int main(int argc, char** argv)
                             "cylindrical (equal-area)");
     return tool.run(argc, argv, [&] {
         job.in_layout = texkit::parse_named(env::layout_names, layout, "--input-layout");
-        job.convention =
-            texkit::parse_named(env::convention_names, shared.convention, "--convention");
+        env::parse_shared_options(shared, job);
         job.convention_given = app.count("--convention") > 0;
         job.out_projection =
             texkit::parse_named(env::projection_names, shared.projection, "--projection");
         job.out_layout = env::Layout::latlong;
-        env::set_face_names(shared.face_names, job.in_face_names, job.out_face_names);
-        job.read     = tool.read_options(false);
-        job.write    = tool.write_options();
-        job.progress = tool.progress();
+        job.read       = tool.read_options(false);
+        job.write      = tool.write_options();
+        job.progress   = tool.progress();
         tool.note(env::describe(env::convert_environment(tool.input(), tool.output(), job)));
     });
 }

@@ -34,15 +34,13 @@ int main(int argc, char** argv)
     return tool.run(argc, argv, [&] {
         job.out_layout = texkit::parse_named(env::layout_names, layout, "--layout");
         job.in_layout  = texkit::parse_named(env::layout_names, input_layout, "--input-layout");
-        job.convention =
-            texkit::parse_named(env::convention_names, shared.convention, "--convention");
+        env::parse_shared_options(shared, job);
         job.in_projection =
             texkit::parse_named(env::projection_names, shared.projection, "--projection");
         if (!env::is_cube(job.out_layout) && !env::is_probe(job.out_layout))
             throw texkit::usage_error("--layout must be a cube layout (vstrip, hstrip, "
                                       "3x2, hcross, vcross, faces) or a probe (mirrorball, "
                                       "angular)");
-        env::set_face_names(shared.face_names, job.in_face_names, job.out_face_names);
         job.read     = tool.read_options(false);
         job.write    = tool.write_options();
         job.progress = tool.progress();

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 
 #include "texkit/core/limits.h"
 #include "texkit/core/error.h"
@@ -268,16 +269,19 @@ Layout detect_layout(const Image& header, Layout forced, const std::string& file
 
 namespace {
 
-// Bilinear lookup at padded-texel position (x, y) (centres at +0.5), the
-// taps clamped into the image. NC: channels, or 0 for img.channels.
+constexpr int B = Environment::border;
+
+// Bilinear lookup in a padded image at (x, y), x - 1.5 being the position
+// on the texel grid (texel i's centre at i), the taps clamped to the
+// grid and its first border texels. NC: channels, or 0 for img.channels.
 template <int NC>
 [[gnu::always_inline]] inline void bilinear(const Image& img, float x, float y, float* out)
 {
     const int nc = NC > 0 ? NC : img.channels;
     float fx = std::max(0.0f, x - 0.5f), fy = std::max(0.0f, y - 0.5f);
-    int ix = std::min(img.width - 2, int(fx)), iy = std::min(img.height - 2, int(fy));
+    int ix = std::min(img.width - 2 * B, int(fx)), iy = std::min(img.height - 2 * B, int(fy));
     float ax = std::min(1.0f, fx - float(ix)), ay = std::min(1.0f, fy - float(iy));
-    const float* p00 = img.at(ix, iy);
+    const float* p00 = img.at(ix + B - 1, iy + B - 1);
     const float* p10 = p00 + std::size_t(img.width) * nc;
     float w00 = (1 - ax) * (1 - ay), w01 = ax * (1 - ay), w10 = (1 - ax) * ay, w11 = ax * ay;
     for (int c = 0; c < nc; ++c)
@@ -304,19 +308,19 @@ double probe_texel_solid_angle(Layout l, const TexelGrid& gu, const TexelGrid& g
     return r >= 1 ? 0 : probe_dw_da(l, r) * dadb;
 }
 
-// The w x h block of `img` at (x0, y0), with a one-texel border left for
+// The w x h block of `img` at (x0, y0), with a border of B texels left for
 // the caller (rotated 180 degrees when `rot`).
 Image padded_copy(const Image& img, int x0, int y0, int w, int h, bool rot = false)
 {
-    Image p = like_for_writing(img, w + 2, h + 2);
+    Image p = like_for_writing(img, w + 2 * B, h + 2 * B);
     for (int y = 0; y < h; ++y) {
         if (!rot) {
-            std::copy_n(img.at(x0, y0 + y), std::size_t(w) * img.channels, p.at(1, y + 1));
+            std::copy_n(img.at(x0, y0 + y), std::size_t(w) * img.channels, p.at(B, y + B));
             continue;
         }
         for (int x = 0; x < w; ++x)
             std::copy_n(img.at(x0 + w - 1 - x, y0 + h - 1 - y), img.channels,
-                        p.at(x + 1, y + 1));
+                        p.at(x + B, y + B));
     }
     return p;
 }
@@ -348,7 +352,7 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
                 padded_.push_back(
                     padded_copy(images[0], cl.col[f] * n, cl.row[f] * n, n, n, cl.rot180[f]));
         }
-        size_   = padded_[0].width - 2;
+        size_   = padded_[0].width - 2 * B;
         height_ = size_;
         gu_ = gv_ = texel_grid(frame_->centres_on_edges, size_);
         density_  = gu_.span / 2.0;
@@ -357,8 +361,8 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
         const int n = size_;
         for (int f = 0; f < 6; ++f) {
             Image& p = padded_[std::size_t(f)];
-            for (int y = -1; y <= n; ++y)
-                for (int x = -1; x <= n; ++x) {
+            for (int y = -B; y < n + B; ++y)
+                for (int x = -B; x < n + B; ++x) {
                     if (x >= 0 && x < n && y >= 0 && y < n)
                         continue;
                     Vec3 d = face_direction(*frame_, f, gu_.param(x), gv_.param(y));
@@ -368,7 +372,7 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
                     const Image& src = padded_[std::size_t(g)]; // its interior
                     int sx = std::max(0, std::min(n - 1, int(std::lround(gu_.position(s)))));
                     int sy = std::max(0, std::min(n - 1, int(std::lround(gv_.position(t)))));
-                    std::copy_n(src.at(sx + 1, sy + 1), channels_, p.at(x + 1, y + 1));
+                    std::copy_n(src.at(sx + B, sy + B), channels_, p.at(x + B, y + B));
                 }
         }
         return;
@@ -383,16 +387,24 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
     gv_        = texel_grid(edges, h);
     if (layout == Layout::latlong) {
         density_ = gu_.span / (2 * M_PI);
-        // Across a pole the neighbour of column x is column x + w/2.
-        for (int x = 0; x < w; ++x) {
-            int across = (x + w / 2) % w;
-            std::copy_n(img.at(across, 0), nc, p.at(x + 1, 0));
-            std::copy_n(img.at(across, h - 1), nc, p.at(x + 1, h + 1));
-        }
-        for (int y = 0; y < h + 2; ++y) { // the wrap column, both sides
-            std::copy_n(p.at(w, y), nc, p.at(0, y));
-            std::copy_n(p.at(1, y), nc, p.at(w + 1, y));
-        }
+        // Across a pole the neighbour of column x is column x + w/2, rows
+        // mirrored: about the pole row itself when centres lie on the
+        // edges, about the map's edge otherwise. Likewise the wrap: with
+        // centres on the edges the first and last columns are one meridian.
+        const int e = edges ? 1 : 0;
+        auto row    = [&](int k) { return std::max(0, std::min(h - 1, k)); };
+        for (int k = 1; k <= B; ++k)
+            for (int x = 0; x < w; ++x) {
+                int across = (x + w / 2) % w;
+                std::copy_n(img.at(across, row(k - 1 + e)), nc, p.at(x + B, B - k));
+                std::copy_n(img.at(across, row(h - k - e)), nc, p.at(x + B, h - 1 + k + B));
+            }
+        auto col = [&](int k) { return std::max(0, std::min(w - 1, k)); };
+        for (int y = 0; y < h + 2 * B; ++y) // the wrap columns, both sides
+            for (int k = 1; k <= B; ++k) {
+                std::copy_n(p.at(col(w - k - e) + B, y), nc, p.at(B - k, y));
+                std::copy_n(p.at(col(k - 1 + e) + B, y), nc, p.at(w - 1 + k + B, y));
+            }
     } else { // probes: clamp
         density_   = layout == Layout::angular ? w / (2 * M_PI) : w / 4.0;
         double sum = 0;
@@ -400,14 +412,16 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
             for (int x = 0; x < w; ++x)
                 sum += probe_texel_solid_angle(layout, gu_, gv_, w, h, x, y);
         probe_scale_ = sum > 0 ? 4 * M_PI / sum : 1;
-        for (int x = 0; x < w; ++x) {
-            std::copy_n(img.at(x, 0), nc, p.at(x + 1, 0));
-            std::copy_n(img.at(x, h - 1), nc, p.at(x + 1, h + 1));
-        }
-        for (int y = 0; y < h + 2; ++y) {
-            std::copy_n(p.at(1, y), nc, p.at(0, y));
-            std::copy_n(p.at(w, y), nc, p.at(w + 1, y));
-        }
+        for (int k = 1; k <= B; ++k)
+            for (int x = 0; x < w; ++x) {
+                std::copy_n(img.at(x, 0), nc, p.at(x + B, B - k));
+                std::copy_n(img.at(x, h - 1), nc, p.at(x + B, h - 1 + k + B));
+            }
+        for (int y = 0; y < h + 2 * B; ++y)
+            for (int k = 1; k <= B; ++k) {
+                std::copy_n(p.at(B, y), nc, p.at(B - k, y));
+                std::copy_n(p.at(w - 1 + B, y), nc, p.at(w - 1 + k + B, y));
+            }
     }
     padded_.push_back(std::move(p));
 }
@@ -438,28 +452,34 @@ void Environment::expose(double ev)
             v *= scale;
 }
 
-template <int NC> void Environment::sample_fixed(Vec3 d, float* out) const
+[[gnu::always_inline]] inline void Environment::locate(Vec3 d, int& image, float& x,
+                                                       float& y) const
 {
-    if (rotated_) // look up where the direction was before the turn: R^-1 d
-        d = { rot_cos_ * d.x - rot_sin_ * d.z, d.y, rot_sin_ * d.x + rot_cos_ * d.z };
-    if (padded_.size() == 6) {
-        int f;
-        float s, t;
-        direction_to_face(*frame_, d, f, s, t);
-        bilinear<NC>(padded_[std::size_t(f)], gu_.position(s) + 1.5f, gv_.position(t) + 1.5f,
-                     out);
-        return;
-    }
     float u, v;
-    if (layout_ == Layout::latlong) {
+    if (padded_.size() == 6) {
+        direction_to_face(*frame_, d, image, u, v);
+    } else if (layout_ == Layout::latlong) {
+        image = 0;
         direction_to_latlong(proj_, d, u, v);
     } else {
+        image = 0;
         float a, b;
         direction_to_probe(*frame_, layout_, d, a, b);
         u = (a + 1) * 0.5f;
         v = (1 - b) * 0.5f;
     }
-    bilinear<NC>(padded_[0], gu_.position(u) + 1.5f, gv_.position(v) + 1.5f, out);
+    x = gu_.position(u);
+    y = gv_.position(v);
+}
+
+template <int NC> void Environment::sample_fixed(Vec3 d, float* out) const
+{
+    if (rotated_) // look up where the direction was before the turn: R^-1 d
+        d = { rot_cos_ * d.x - rot_sin_ * d.z, d.y, rot_sin_ * d.x + rot_cos_ * d.z };
+    int i;
+    float x, y;
+    locate(d, i, x, y);
+    bilinear<NC>(padded_[std::size_t(i)], x + 1.5f, y + 1.5f, out);
 }
 
 void Environment::sample(Vec3 d, float* out) const
@@ -467,11 +487,92 @@ void Environment::sample(Vec3 d, float* out) const
     sample_fixed<0>(d, out);
 }
 
+int kernel_radius(Resampling r)
+{
+    switch (r) {
+    case Resampling::area: return 0;
+    case Resampling::bilinear: return 1;
+    case Resampling::bicubic: return 2;
+    case Resampling::lanczos3: return 3;
+    }
+    return 0;
+}
+
+float kernel_weight(Resampling r, float x)
+{
+    const float a = std::fabs(x);
+    switch (r) {
+    case Resampling::area: return a <= 0.5f ? 1.0f : 0.0f;
+    case Resampling::bilinear: return std::max(0.0f, 1 - a);
+    case Resampling::bicubic: // Catmull-Rom (Keys' a = -0.5)
+        if (a < 1)
+            return (1.5f * a - 2.5f) * a * a + 1;
+        if (a < 2)
+            return ((-0.5f * a + 2.5f) * a - 4) * a + 2;
+        return 0;
+    case Resampling::lanczos3: {
+        if (a < 1e-6f)
+            return 1;
+        if (a >= 3)
+            return 0;
+        const double px = M_PI * a;
+        return float(3 * std::sin(px) * std::sin(px / 3) / (px * px));
+    }
+    }
+    return 0;
+}
+
+void Environment::interpolate(Resampling kernel, Vec3 d, float* out) const
+{
+    const int r = kernel_radius(kernel);
+    if (r <= 1) {
+        sample(d, out);
+        return;
+    }
+    if (rotated_)
+        d = { rot_cos_ * d.x - rot_sin_ * d.z, d.y, rot_sin_ * d.x + rot_cos_ * d.z };
+    int i;
+    float x, y;
+    locate(d, i, x, y);
+    const Image& img = padded_[std::size_t(i)];
+    // Taps i0 - r + 1 ... i0 + r around the position, in padded texels.
+    const int x0 = int(std::floor(x)), y0 = int(std::floor(y)), n = 2 * r;
+    float wx[2 * B], wy[2 * B], sx = 0, sy = 0;
+    for (int k = 0; k < n; ++k) {
+        wx[k] = kernel_weight(kernel, x - float(x0 - r + 1 + k));
+        wy[k] = kernel_weight(kernel, y - float(y0 - r + 1 + k));
+        sx += wx[k];
+        sy += wy[k];
+    }
+    auto at = [&](int tx, int ty) {
+        return img.at(std::max(0, std::min(img.width - 1, tx + B)),
+                      std::max(0, std::min(img.height - 1, ty + B)));
+    };
+    const int nc             = channels_;
+    double acc[max_channels] = {};
+    for (int ky = 0; ky < n; ++ky)
+        for (int kx = 0; kx < n; ++kx) {
+            const float* p = at(x0 - r + 1 + kx, y0 - r + 1 + ky);
+            const double w = double(wx[kx]) * wy[ky];
+            for (int c = 0; c < nc; ++c)
+                acc[c] += w * p[c];
+        }
+    // Clamped to the four texels around the position: no ringing.
+    const float *a = at(x0, y0), *b = at(x0 + 1, y0), *c2 = at(x0, y0 + 1),
+                *e    = at(x0 + 1, y0 + 1);
+    const double norm = 1.0 / (double(sx) * sy);
+    for (int c = 0; c < nc; ++c) {
+        float lo = std::min(std::min(a[c], b[c]), std::min(c2[c], e[c]));
+        float hi = std::max(std::max(a[c], b[c]), std::max(c2[c], e[c]));
+        out[c]   = std::max(lo, std::min(hi, float(acc[c] * norm)));
+    }
+}
+
 Environment::Texel Environment::texel(int i, int x, int y) const
 {
     const Image& p = padded_[std::size_t(i)];
     Texel t;
-    t.value = p.at(x + 1, y + 1);
+    t.value = p.at(x + B, y + B);
     // The footprint [x - 0.5, x + 0.5] on the texel grid, clipped to [0, 1].
     auto span = [](const TexelGrid& g, int k, double& lo, double& hi) {
         lo = std::max(0.0, (k - 0.5 + g.offset) / g.span);
@@ -527,6 +628,133 @@ template <class Body> void with_channels(int nc, Body&& body)
 
 // ---- Rendering ---------------------------------------------------------------
 
+namespace {
+
+// Renders `images` (each w x h, texel centres at gx.param(x), gy.param(y))
+// with a kernel filter (not area): dir(i, u, v) is the direction at grid
+// parameters (u, v) of image i. With m == 1 the kernel interpolates the
+// input at each texel's centre. Otherwise it is stretched over the output's
+// texels: S = 2 r m bilinear lookups along each axis, (k + 0.5) / m - r
+// texels from the centre, weighted by the kernel; the result is clamped to
+// the range of the lookups inside the texel's own footprint. Neighbouring
+// texels share their lookups (the offsets lie on one lattice of spacing
+// 1/m), so each band of rows looks the lattice up once and filters it in
+// two separable passes: m^2 lookups a texel instead of S^2.
+template <class Dir>
+void render_kernel(const Environment& env, Resampling filter, int m, std::vector<Image>& images,
+                   const TexelGrid& gx, const TexelGrid& gy, const Progress& progress, Dir dir)
+{
+    const int w = images.at(0).width, h = images[0].height, nc = env.channels();
+    if (m == 1) {
+        parallel_for(
+            0, int64_t(images.size()) * h,
+            [&](int64_t r0, int64_t r1) {
+                for (int64_t row = r0; row < r1; ++row) {
+                    const int i = int(row / h), y = int(row % h);
+                    float* o = images[std::size_t(i)].row(y);
+                    for (int x = 0; x < w; ++x, o += nc)
+                        env.interpolate(filter, dir(i, gx.param(float(x)), gy.param(float(y))),
+                                        o);
+                }
+            },
+            1, progress);
+        return;
+    }
+    const int r = kernel_radius(filter), S = 2 * r * m;
+    std::vector<float> weight(static_cast<std::size_t>(S));
+    std::vector<char> inside(static_cast<std::size_t>(S));
+    double wsum = 0;
+    for (int k = 0; k < S; ++k) {
+        const float o = (k + 0.5f) / float(m) - float(r);
+        weight[k]     = kernel_weight(filter, o);
+        inside[k]     = std::fabs(o) < 0.5f;
+        wsum += weight[k];
+    }
+    const double norm = 1 / (wsum * wsum);
+    // Lattice column j (row j) lies at grid position (j + 0.5) / m - r.
+    const int cols = (w - 1) * m + S;
+    std::vector<float> pu(static_cast<std::size_t>(cols)),
+        pv(static_cast<std::size_t>((h - 1) * m + S));
+    for (std::size_t j = 0; j < pu.size(); ++j)
+        pu[j] = gx.param((float(j) + 0.5f) / float(m) - float(r));
+    for (std::size_t j = 0; j < pv.size(); ++j)
+        pv[j] = gy.param((float(j) + 0.5f) / float(m) - float(r));
+    // A band of output rows and a tile of columns at a time, so that the
+    // buffers stay small (about 16 MiB a thread) for any size and rate.
+    constexpr int band  = 16;
+    const int band_rows = (band - 1) * m + S;
+    const int tile =
+        int(std::max<int64_t>(1, std::min<int64_t>(w, (int64_t(16) << 20)
+                                                          / (int64_t(band_rows) * nc * 16))));
+    with_channels(nc, [&](auto fixed) {
+        constexpr int NC = decltype(fixed)::value;
+        parallel_for(
+            0, int64_t(images.size()) * h,
+            [&](int64_t r0, int64_t r1) {
+                // Per band and tile: the lattice rows it needs, filtered
+                // across (sum, and the footprint's min and max), then down.
+                std::vector<float> look(std::size_t((tile - 1) * m + S) * nc);
+                std::vector<double> across(std::size_t(band_rows) * tile * nc);
+                std::vector<float> lo(across.size()), hi(across.size());
+                for (int64_t b0 = r0; b0 < r1;) {
+                    const int i = int(b0 / h), y0 = int(b0 % h);
+                    const int y1    = int(std::min<int64_t>({ r1 - b0 + y0, h, y0 + band }));
+                    const int lrows = (y1 - y0 - 1) * m + S;
+                    for (int x0 = 0; x0 < w; x0 += tile) {
+                        const int tw = std::min(tile, w - x0), lcols = (tw - 1) * m + S;
+                        std::fill_n(across.begin(), std::size_t(lrows) * tw * nc, 0.0);
+                        std::fill_n(lo.begin(), std::size_t(lrows) * tw * nc,
+                                    std::numeric_limits<float>::infinity());
+                        std::fill_n(hi.begin(), std::size_t(lrows) * tw * nc,
+                                    -std::numeric_limits<float>::infinity());
+                        for (int lr = 0; lr < lrows; ++lr) {
+                            const float v = pv[std::size_t(y0) * m + lr];
+                            for (int j = 0; j < lcols; ++j)
+                                env.sample_fixed<NC>(dir(i, pu[std::size_t(x0) * m + j], v),
+                                                     &look[std::size_t(j) * nc]);
+                            for (int x = 0; x < tw; ++x) {
+                                const std::size_t o = (std::size_t(lr) * tw + x) * nc;
+                                for (int k = 0; k < S; ++k) {
+                                    const float* sv = &look[(std::size_t(x) * m + k) * nc];
+                                    for (int c = 0; c < nc; ++c)
+                                        across[o + c] += double(weight[k]) * sv[c];
+                                    if (inside[k])
+                                        for (int c = 0; c < nc; ++c) {
+                                            lo[o + c] = std::min(lo[o + c], sv[c]);
+                                            hi[o + c] = std::max(hi[o + c], sv[c]);
+                                        }
+                                }
+                            }
+                        }
+                        for (int y = y0; y < y1; ++y) {
+                            float* out = images[std::size_t(i)].at(x0, y);
+                            for (int x = 0; x < tw; ++x)
+                                for (int c = 0; c < nc; ++c) {
+                                    double acc = 0;
+                                    float l = std::numeric_limits<float>::infinity(), u = -l;
+                                    for (int k = 0; k < S; ++k) {
+                                        const std::size_t o =
+                                            (std::size_t((y - y0) * m + k) * tw + x) * nc + c;
+                                        acc += double(weight[k]) * across[o];
+                                        if (inside[k]) {
+                                            l = std::min(l, lo[o]);
+                                            u = std::max(u, hi[o]);
+                                        }
+                                    }
+                                    out[std::size_t(x) * nc + c] =
+                                        std::max(l, std::min(u, float(acc * norm)));
+                                }
+                        }
+                    }
+                    b0 += y1 - y0;
+                }
+            },
+            1, progress);
+    });
+}
+
+} // namespace
+
 int auto_samples(const Environment& env, double out_texels_per_radian)
 {
     double ratio = env.texels_per_radian() / std::max(1e-9, out_texels_per_radian);
@@ -551,13 +779,26 @@ int probe_samples(const Environment& env, Layout probe, int size)
 }
 
 Image render_probe(const Environment& env, Convention conv, Layout probe, int size, int samples,
-                   const Progress& progress)
+                   const Progress& progress, Resampling filter)
 {
     const CubeFrame& cf = cube_frame(conv);
     const TexelGrid g   = texel_grid(false, size); // as probes are read
     if (samples <= 0)
         samples = probe_samples(env, probe, size);
     const int n = samples, nc = env.channels();
+    if (filter != Resampling::area) {
+        // Outside the disc, the nearest rim point (as below).
+        std::vector<Image> out { like_for_writing(env.proto(), size, size) };
+        render_kernel(env, filter, n, out, g, g, progress, [&](int, float u, float v) {
+            float a = 2 * u - 1, b = 1 - 2 * v, rr = std::sqrt(a * a + b * b);
+            if (rr >= 0.9999f) {
+                a *= 0.9999f / rr;
+                b *= 0.9999f / rr;
+            }
+            return probe_direction(cf, probe, a, b);
+        });
+        return std::move(out[0]);
+    }
     Image out = like_for_writing(env.proto(), size, size);
     parallel_for(
         0, size,
@@ -598,13 +839,19 @@ Image render_probe(const Environment& env, Convention conv, Layout probe, int si
 }
 
 Image render_latlong(const Environment& env, Convention conv, Projection proj, int w, int h,
-                     int samples, const Progress& progress)
+                     int samples, const Progress& progress, Resampling filter)
 {
     const TexelGrid gu = texel_grid(cube_frame(conv).centres_on_edges, w);
     const TexelGrid gv = texel_grid(cube_frame(conv).centres_on_edges, h);
     if (samples <= 0)
         samples = latlong_samples(env, conv, w);
     const int n = samples, nc = env.channels();
+    if (filter != Resampling::area) { // past a pole the rows continue down the far side
+        std::vector<Image> out { like_for_writing(env.proto(), w, h) };
+        render_kernel(env, filter, n, out, gu, gv, progress,
+                      [&](int, float u, float v) { return latlong_direction(proj, u, v); });
+        return std::move(out[0]);
+    }
     Image out = like_for_writing(env.proto(), w, h);
     // Each texel's footprint is [i - 0.5, i + 0.5] on the grid (beyond a
     // pole it continues down the far side); sub-sample longitudes are
@@ -667,7 +914,7 @@ Image render_latlong(const Environment& env, Convention conv, Projection proj, i
 }
 
 std::vector<Image> render_cube(const Environment& env, Convention conv, int n, int samples,
-                               const Progress& progress)
+                               const Progress& progress, Resampling filter)
 {
     const CubeFrame& cf = cube_frame(conv);
     const TexelGrid g   = texel_grid(cf.centres_on_edges, n);
@@ -677,6 +924,11 @@ std::vector<Image> render_cube(const Environment& env, Convention conv, int n, i
     std::vector<Image> faces;
     for (int f = 0; f < 6; ++f)
         faces.push_back(like_for_writing(env.proto(), n, n));
+    if (filter != Resampling::area) { // past an edge, on into the neighbouring face
+        render_kernel(env, filter, m, faces, g, g, progress,
+                      [&](int f, float s, float t) { return face_direction(cf, f, s, t); });
+        return faces;
+    }
     // Sub-sample positions across each texel's footprint (past the face
     // edge for OpenEXR's edge texels), weighted by solid angle, which on the
     // face plane is proportional to (1 + a^2 + b^2)^(-3/2).

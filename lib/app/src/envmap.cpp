@@ -228,7 +228,8 @@ EnvReport convert_environment(const std::string& input, const std::string& outpu
         check_output_budget(uint64_t(w) * h, env.channels(), job.read.limits);
         rep.samples = job.samples > 0 ? job.samples : latlong_samples(env, job.convention, w);
         images.push_back(render_latlong(env, job.convention, job.out_projection, w, h,
-                                        rep.samples, part(job.progress, 0.15, 0.85)));
+                                        rep.samples, part(job.progress, 0.15, 0.85),
+                                        job.filter));
         rep.out_width  = w;
         rep.out_height = h;
     } else if (is_probe(out_layout)) {
@@ -237,14 +238,15 @@ EnvReport convert_environment(const std::string& input, const std::string& outpu
         check_output_budget(uint64_t(n) * n, env.channels(), job.read.limits);
         rep.samples = job.samples > 0 ? job.samples : probe_samples(env, out_layout, n);
         images.push_back(render_probe(env, job.convention, out_layout, n, rep.samples,
-                                      part(job.progress, 0.15, 0.85)));
+                                      part(job.progress, 0.15, 0.85), job.filter));
         rep.out_width = rep.out_height = n;
     } else {
         int n = job.face_size > 0 ? job.face_size : face;
         check_output_budget(6 * uint64_t(n) * n, env.channels(), job.read.limits);
         out_conv    = output_convention(output, out_layout, job.write, job.convention);
         rep.samples = job.samples > 0 ? job.samples : cube_samples(env, out_conv, n);
-        images = render_cube(env, out_conv, n, rep.samples, part(job.progress, 0.15, 0.85));
+        images      = render_cube(env, out_conv, n, rep.samples, part(job.progress, 0.15, 0.85),
+                                  job.filter);
         CubeLayout cl  = cube_layout(out_layout, job.convention);
         rep.out_width  = n * (out_layout == Layout::faces ? 1 : cl.cols);
         rep.out_height = n * (out_layout == Layout::faces ? 1 : cl.rows);

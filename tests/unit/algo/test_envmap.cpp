@@ -318,6 +318,95 @@ TEST(Envmap, RenderingPreservesTheMean)
     }
 }
 
+const Resampling kernels[] = { Resampling::bilinear, Resampling::bicubic,
+                               Resampling::lanczos3 };
+
+TEST(Envmap, KernelFiltersKeepAConstantAndReturnTheInputOnItsOwnGrid)
+{
+    for (Convention c : conventions)
+        for (Resampling k : kernels) {
+            const std::string what =
+                std::string(name_of(resampling_names, k)) + " " + name_of(convention_names, c);
+            // A constant stays constant, interpolated (1 sample) or with the
+            // kernel stretched over the output's texels (3), into every output.
+            Image flat(16, 96, 3);
+            for (std::size_t i = 0; i < flat.pixels.size(); ++i)
+                flat.pixels[i] = 0.25f + 0.25f * float(i % 3);
+            Environment env({ flat }, Layout::vstrip, c, Projection::equirect, "t");
+            for (int m : { 1, 3 }) {
+                std::vector<Image> out = render_cube(env, c, 8, m, {}, k);
+                out.push_back(render_latlong(env, c, Projection::equirect, 64, 32, m, {}, k));
+                out.push_back(render_probe(env, c, Layout::mirrorball, 20, m, {}, k));
+                out.push_back(render_probe(env, c, Layout::angular, 20, m, {}, k));
+                for (const Image& img : out)
+                    for (std::size_t i = 0; i < img.pixels.size(); ++i)
+                        ASSERT_NEAR(img.pixels[i], 0.25f + 0.25f * float(i % 3), 1e-6)
+                            << what << " samples " << m;
+            }
+            // Interpolating at the input's own texel centres gives its
+            // texels back (a kernel is 1 at 0 and 0 at the other integers):
+            // a random cube to a cube of its size, a lat-long to itself.
+            // (openexr's edge texels are shared with the neighbouring face or
+            // column, which holds another random value: left out.)
+            const int edge = cube_frame(c).centres_on_edges ? 1 : 0;
+            const int n    = 12;
+            Image cube     = texkit_test::random_image(n, 6 * n, 3, 7);
+            Environment e({ cube }, Layout::vstrip, c, Projection::equirect, "t");
+            std::vector<Image> faces = render_cube(e, c, n, 1, {}, k);
+            float worst              = 0;
+            for (int f = 0; f < 6; ++f)
+                for (int y = edge; y < n - edge; ++y)
+                    for (int x = edge; x < n - edge; ++x)
+                        for (int ch = 0; ch < 3; ++ch)
+                            worst = std::max(worst, std::fabs(faces[std::size_t(f)].at(x, y)[ch]
+                                                              - cube.at(x, f * n + y)[ch]));
+            EXPECT_LT(worst, 1e-4f) << what << " cube";
+            Image ll = texkit_test::random_image(64, 32, 3, 8);
+            Environment el({ ll }, Layout::latlong, c, Projection::equirect, "t");
+            Image back = render_latlong(el, c, Projection::equirect, 64, 32, 1, {}, k);
+            worst      = 0;
+            for (int y = edge; y < 32 - edge; ++y)
+                for (int x = edge; x < 64 - edge; ++x)
+                    for (int ch = 0; ch < 3; ++ch)
+                        worst = std::max(worst, std::fabs(back.at(x, y)[ch] - ll.at(x, y)[ch]));
+            EXPECT_LT(worst, 1e-4f) << what << " lat-long";
+        }
+}
+
+TEST(Envmap, KernelFiltersDoNotRingAroundASun)
+{
+    // A sun of 1000 in a sky of 1: unclamped, Catmull-Rom's and Lanczos'
+    // negative lobes would put texels next to it far below the sky (and
+    // above the sun where the lobes add up). Clamped, every texel stays
+    // within [1, 1000], interpolated or stretched.
+    for (Convention c : conventions) {
+        const int w = 128, h = 64;
+        Image ll(w, h, 1);
+        std::fill(ll.pixels.begin(), ll.pixels.end(), 1.0f);
+        for (int y = 20; y < 23; ++y)
+            for (int x = 40; x < 43; ++x)
+                ll.at(x, y)[0] = 1000;
+        Environment env({ ll }, Layout::latlong, c, Projection::equirect, "t");
+        for (Resampling k : kernels)
+            for (int m : { 1, 2 }) {
+                std::vector<Image> out = render_cube(env, c, m == 1 ? 40 : 16, m, {}, k);
+                out.push_back(render_latlong(env, c, Projection::equirect, m == 1 ? 300 : 64,
+                                             m == 1 ? 150 : 32, m, {}, k));
+                float lo = 1e30f, hi = -1e30f;
+                for (const Image& img : out)
+                    for (float v : img.pixels) {
+                        lo = std::min(lo, v);
+                        hi = std::max(hi, v);
+                    }
+                // (float rounding of the weighted sums aside)
+                EXPECT_GE(lo, 1 - 1e-5f) << name_of(resampling_names, k) << " samples " << m;
+                EXPECT_LE(hi, 1000 * (1 + 1e-5f))
+                    << name_of(resampling_names, k) << " samples " << m;
+                EXPECT_GT(hi, 10.0f) << "the sun is there";
+            }
+    }
+}
+
 TEST(Envmap, DetectsLayoutsAndNamesSizesThatWork)
 {
     auto header = [](int w, int h) {

@@ -246,6 +246,28 @@ CubeLayout cube_layout(Layout l, Convention c);
 
 // ---- Environments: read, detect, sample, render ----------------------------
 
+// How a conversion resamples (cube2latlong, latlong2cube --filter).
+//   area:     each output texel the solid-angle average of the input over
+//             its footprint (bilinear lookups, `samples` x `samples` of them).
+//   bilinear, bicubic (Catmull-Rom), lanczos3: a reconstruction kernel.
+//             Where the output is at least as dense as the input (one
+//             sample per texel) the kernel interpolates the input's texels
+//             at the texel centre; where it is coarser, the kernel is
+//             stretched over the output's texels (`samples` bilinear
+//             lookups per output texel along each axis of its support).
+//             Either way the result is clamped to the range of the values
+//             at the texel's centre (the four input texels around it, or
+//             its own footprint's samples), so a sun rings nowhere.
+enum class Resampling { area, bilinear, bicubic, lanczos3 };
+inline constexpr Named<Resampling> resampling_names[] = {
+    { "area", Resampling::area },           { "bilinear", Resampling::bilinear },
+    { "bicubic", Resampling::bicubic },     { "lanczos3", Resampling::lanczos3 },
+    { "catmull-rom", Resampling::bicubic },
+};
+// The kernel's radius in texels (area: 0) and its value at x.
+int kernel_radius(Resampling r);
+float kernel_weight(Resampling r, float x);
+
 // An environment ready to be sampled in any direction: faces padded with a
 // border from their neighbours, or a lat-long padded across the poles and
 // the wrap column, so bilinear lookups are seamless everywhere.
@@ -278,6 +300,10 @@ public:
     // The same with the channel count fixed at compile time (0: any), for
     // the inner loops.
     template <int NC> void sample_fixed(Vec3 d, float* out) const;
+    // The input's texels around direction d weighted by a kernel
+    // (Resampling; area and bilinear: bilinear), clamped to the range of
+    // the four texels around d.
+    void interpolate(Resampling kernel, Vec3 d, float* out) const;
 
     // The input's texels, for integrals over the sphere: image i (of
     // images(), six faces or one map) is w x h; texel (x, y) has a unit
@@ -291,16 +317,22 @@ public:
         const float* value;
     };
     int images() const { return int(padded_.size()); }
-    int image_width(int i) const { return padded_[std::size_t(i)].width - 2; }
-    int image_height(int i) const { return padded_[std::size_t(i)].height - 2; }
+    int image_width(int i) const { return padded_[std::size_t(i)].width - 2 * border; }
+    int image_height(int i) const { return padded_[std::size_t(i)].height - 2 * border; }
     Texel texel(int i, int x, int y) const;
     // Its value alone (no direction or solid angle worked out).
     const float* value(int i, int x, int y) const
     {
-        return padded_[std::size_t(i)].at(x + 1, y + 1);
+        return padded_[std::size_t(i)].at(x + border, y + border);
     }
 
+    // Texels of padding on each side of every image: lanczos3's reach.
+    static constexpr int border = 3;
+
 private:
+    // Where direction d (unrotated already) falls: the image and the
+    // position on its texel grid (texel (x, y)'s centre at x, y).
+    void locate(Vec3 d, int& image, float& x, float& y) const;
     Texel texel_unrotated(int i, int x, int y, double u0, double u1, double v0, double v1,
                           Texel t) const;
     Layout layout_;
@@ -328,11 +360,14 @@ std::string layout_size_problem(Layout l, int w, int h);
 // Renders the environment into a lat-long map w x h by averaging
 // `samples` x `samples` stratified directions per texel, each weighted by
 // its solid angle (0 = choose from the size ratio).
+// `filter` other than area: that kernel instead (see Resampling).
 Image render_latlong(const Environment& env, Convention conv, Projection proj, int w, int h,
-                     int samples, const Progress& progress = {});
+                     int samples, const Progress& progress = {},
+                     Resampling filter = Resampling::area);
 // The same into the six faces (size n) of a convention's cube.
 std::vector<Image> render_cube(const Environment& env, Convention conv, int n, int samples,
-                               const Progress& progress = {});
+                               const Progress& progress = {},
+                               Resampling filter        = Resampling::area);
 
 // The same into a size x size light probe (Layout::mirrorball or angular,
 // facing the convention's front), each texel the solid-angle average over
@@ -342,7 +377,7 @@ std::vector<Image> render_cube(const Environment& env, Convention conv, int n, i
 // nearest it, so that bilinear lookups at the rim (where the mirror ball
 // squeezes everything behind it) stay the disc's own.
 Image render_probe(const Environment& env, Convention conv, Layout probe, int size, int samples,
-                   const Progress& progress = {});
+                   const Progress& progress = {}, Resampling filter = Resampling::area);
 // Its automatic rate (the probe's density: a mirror ball's size/4, an
 // angular map's size/(2 pi) texels per radian, at its centre).
 int probe_samples(const Environment& env, Layout probe, int size);

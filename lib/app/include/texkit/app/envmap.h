@@ -75,6 +75,7 @@ struct EnvJob {
     int width                 = 0; // lat-long output width (0: four times the face size)
     int face_size             = 0; // cube output face size (0: input width / 4)
     int samples               = 0; // 0: auto_samples
+    Resampling filter         = Resampling::area;
     double rotate             = 0; // degrees about +Y (Environment::rotate_about_up)
     double exposure           = 0; // EV: every texel times 2^exposure
     FaceNames in_face_names   = FaceNames::automatic;   // six input files

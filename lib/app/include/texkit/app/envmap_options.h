@@ -13,6 +13,7 @@ struct SharedOptions {
     std::string convention = "openexr";
     std::string projection = "equirect";
     std::string face_names; // "" = find the inputs', +X for outputs
+    std::string filter = "area";
 };
 
 // --convention, the cube face frame (every environment tool has it).
@@ -62,7 +63,7 @@ inline void set_face_names(const std::string& given, FaceNames& in, FaceNames& o
 }
 
 // --convention, --projection (its help says which side it is for),
-// --samples, --rotate and --exposure.
+// --filter, --samples, --rotate and --exposure.
 inline void add_shared_options(CLI::App& app, SharedOptions& o, EnvJob& job,
                                const std::string& projection_help)
 {
@@ -70,12 +71,28 @@ inline void add_shared_options(CLI::App& app, SharedOptions& o, EnvJob& job,
     app.add_option("--projection", o.projection, projection_help)
         ->type_name("P")
         ->capture_default_str();
+    app.add_option("--filter", o.filter,
+                   "Resampling: area (each texel the solid-angle average over it), or the "
+                   "sharper bilinear, bicubic (Catmull-Rom) or lanczos3 kernels, clamped "
+                   "so that nothing rings")
+        ->type_name("F")
+        ->capture_default_str();
     app.add_option("--samples", job.samples,
-                   "N x N samples per output texel (default: from the size ratio)")
+                   "N x N samples per output texel (default: from the size ratio; with a "
+                   "kernel filter, per output texel of its support)")
         ->type_name("N")
         ->check(texkit::cli::number_in(1, 64, true));
     add_rotate_exposure_options(app, job.rotate, job.exposure);
     add_face_names_option(app, o.face_names);
+}
+
+// The options every conversion parses the same way: --convention,
+// --filter, --face-names.
+inline void parse_shared_options(const SharedOptions& o, EnvJob& job)
+{
+    job.convention = parse_named(convention_names, o.convention, "--convention");
+    job.filter     = parse_named(resampling_names, o.filter, "--filter");
+    set_face_names(o.face_names, job.in_face_names, job.out_face_names);
 }
 
 // "input layout vstrip, 1024x512 output, 2x2 samples per texel"
