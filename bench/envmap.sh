@@ -30,6 +30,8 @@ if command -v ffmpeg >/dev/null 2>&1; then
 fi
 measure c2l "$TEXKIT_BIN/cube2latlong" --width 1024 "$CUBE" -o "$BENCH_TMP/t.exr"
 row "cube2latlong --width 1024 CUBE -o OUT.exr"; c2l_s=$SECONDS_MEDIAN
+measure c2lk "$TEXKIT_BIN/cube2latlong" --filter lanczos3 --width 1024 "$CUBE" -o "$BENCH_TMP/t.exr"
+row "cube2latlong --filter lanczos3 --width 1024 CUBE -o OUT"
 echo "cube2latlong: $(ratio "$exr_s" "$c2l_s")x faster than exrenvmap (goal >= 4)"
 [ -n "$ff_s" ] && echo "cube2latlong: $(ratio "$ff_s" "$c2l_s")x faster than ffmpeg v360 (goal > 1)"
 echo
@@ -42,4 +44,25 @@ if command -v ffmpeg >/dev/null 2>&1; then
 fi
 measure l2c "$TEXKIT_BIN/latlong2cube" --size 512 "$LL" -o "$BENCH_TMP/tc.exr"
 row "latlong2cube --size 512 LATLONG -o OUT.exr"; l2c_s=$SECONDS_MEDIAN
+measure l2ck "$TEXKIT_BIN/latlong2cube" --filter lanczos3 --size 512 "$LL" -o "$BENCH_TMP/tc.exr"
+row "latlong2cube --filter lanczos3 --size 512 LATLONG -o OUT"
 echo "latlong2cube: $(ratio "$exr2_s" "$l2c_s")x faster than exrenvmap (goal >= 4)"
+
+# What a round trip keeps: the 1024x512 lat-long -> 512^2 cube -> back,
+# PSNR on x/(1+x) against it, exrenvmap beside each --filter (goal for the
+# sharp filters: at least 1 dB over exrenvmap).
+tonemapped_psnr() {
+    oiiotool "$1" --ch R,G,B --dup --addc 1 --div "$2" --ch R,G,B --dup --addc 1 --div --diff 2>&1 \
+        | sed -n 's/^ *Peak SNR = *//p' | awk '{ printf "%.2f", $1 }'
+}
+echo
+SMALL="$BENCH_TMP/ll1k.exr"
+make_latlong "$SMALL" 1024 float
+exrenvmap -li -c -w 512 "$SMALL" "$BENCH_TMP/rc.exr" >/dev/null
+exrenvmap -ci -l -w 1024 "$BENCH_TMP/rc.exr" "$BENCH_TMP/rb.exr" >/dev/null
+echo "round trip, PSNR dB: exrenvmap $(tonemapped_psnr "$SMALL" "$BENCH_TMP/rb.exr")"
+for f in area bilinear bicubic lanczos3; do
+    "$TEXKIT_BIN/latlong2cube" --filter $f --size 512 "$SMALL" -o "$BENCH_TMP/rc.exr"
+    "$TEXKIT_BIN/cube2latlong" --filter $f --width 1024 "$BENCH_TMP/rc.exr" -o "$BENCH_TMP/rb.exr"
+    echo "round trip, PSNR dB: --filter $f $(tonemapped_psnr "$SMALL" "$BENCH_TMP/rb.exr")"
+done
