@@ -318,6 +318,23 @@ test_sh_in_threejs_form_is_what_threejs_evaluates() {
     refused_untouched diffuse-convolve "$T" sky.exr --sh-format filament -o x.exr
 }
 
+test_sh_in_gltf_form_is_what_babylon_evaluates() {
+    # The same sky through Babylon.js's glTF loader and its shader's SH sum
+    # (EXT_lights_image_based irradianceCoefficients, on the gl cube's
+    # axes), against texkit's E/pi map. The patch is off the centre, so a
+    # sign or an axis wrong shows.
+    oiiotool --pattern constant:color=5,3,1 4x4 3 --pattern constant:color=0.1,0.2,0.3 64x32 3 \
+        --paste +10+9 -d float -o sky.exr
+    run "$T" sky.exr --width 16 -o e.exr --sh-out g.json --sh-format gltf
+    assert_rc 0 "--sh-format gltf"
+    node "$TEXKIT_SOURCE/tests/node/babylon-irradiance.mjs" g.json 16 8 >js.txt
+    oiiotool --dumpdata e.exr | sed -n 's/^ *Pixel (\([0-9]*\), \([0-9]*\)): \(.*\)/\1 \2 \3/p' >tk.txt
+    worst=$(paste js.txt tk.txt | awk '{ for (c = 3; c <= 5; c++) { d = $c - $(c + 5); if (d < 0) d = -d
+        r = d / $(c + 5); if (r > m) m = r } } END { print m + 0, NR }')
+    assertEquals "every texel" "128" "$(echo "$worst" | cut -d' ' -f2)"
+    assertTrue "Babylon.js agrees to 1e-5: $worst" "near $(echo "$worst" | cut -d' ' -f1) 0 1e-5"
+}
+
 test_sh_in_filament_form_is_cmgens() {
     # White furnace: E/pi = 0.7, so c0 = 0.7 and the rest 0, as Filament's
     # shader sums them.

@@ -116,7 +116,8 @@ int main(int argc, char** argv)
     app.add_option(
            "--sh-format", sh_format,
            "--sh-out's form: texkit ('l m R G B' lines of L_lm), filament (the "
-           "pre-scaled irradiance cmgen prints for shaders) or threejs (a LightProbe's JSON)")
+           "pre-scaled irradiance cmgen prints for shaders), threejs (a LightProbe's JSON) or "
+           "gltf (EXT_lights_image_based irradianceCoefficients)")
         ->type_name("F")
         ->capture_default_str();
     std::string sh_window = "no";

@@ -314,6 +314,20 @@ std::string format_sh(const ShCoefficients& sh, ShForm form)
         }
         return s;
     }
+    if (form == ShForm::gltf) {
+        // Babylon's Y_i(d_gl), d_gl = (-x, y, z), against texkit's Y_i(d):
+        // the same magnitudes, the sign of Babylon's phase times the sign
+        // x takes: -y, z, x, -xy, -yz, 3z^2 - 1, xz, x^2 - y^2.
+        static const double sign[9] = { 1, -1, 1, 1, -1, -1, 1, 1, 1 };
+        s                           = "[";
+        for (int i = 0; i < 9; ++i) {
+            const double f = sign[i] * sh_lambert(i == 0 ? 0 : i < 4 ? 1 : 2);
+            std::snprintf(buf, sizeof buf, "%s[%.9g, %.9g, %.9g]", i == 0 ? "" : ", ",
+                          f * c(i, 0), f * c(i, 1), f * c(i, 2));
+            s += buf;
+        }
+        return s + "]\n";
+    }
     // three.js: L'(d) = L(M^-1 d) with M d = (z, y, -x), so L'_i = integral of
     // L(d) Y_i(M d): Y(M d) in texkit's basis, term by term (y -> y, z -> -x,
     // x -> z, xy -> yz, yz -> -xy, xz -> -xz; 3z^2 - 1 -> 3x^2 - 1 =

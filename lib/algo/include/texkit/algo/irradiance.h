@@ -86,11 +86,20 @@ std::string format_sh(const ShCoefficients& sh);
 //             radiance L_lm in the same real basis, on three.js's world
 //             axes for an equirectangular HDRI (equirectUv: the image's
 //             centre is +X there): (x, y, z)_three = (z, y, -x)_texkit.
-enum class ShForm { texkit, filament, threejs };
+//   gltf      glTF EXT_lights_image_based's irradianceCoefficients, a JSON
+//             9 x 3 array as Babylon.js loads it (its glTF loader and
+//             Maths/sphericalPolynomial): the irradiance E_lm = A_l L_lm
+//             (A_l = pi, 2 pi / 3, pi / 4) in Babylon's basis (the
+//             Condon-Shortley phase: minus signs on m = -1 and 1 of band 1,
+//             and m = -1 and 1 of band 2), on the axes of the OpenGL cube
+//             map the extension's images are (the gl convention):
+//             (x, y, z)_gl = (-x, y, z)_texkit.
+enum class ShForm { texkit, filament, threejs, gltf };
 inline constexpr Named<ShForm> sh_form_names[] = {
     { "texkit", ShForm::texkit },
     { "filament", ShForm::filament },
     { "threejs", ShForm::threejs },
+    { "gltf", ShForm::gltf },
 };
 std::string format_sh(const ShCoefficients& sh, ShForm form);
 ShCoefficients parse_sh(const std::string& text, const std::string& file);
