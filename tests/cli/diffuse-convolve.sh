@@ -18,6 +18,28 @@ largest_difference() {
     paste -d' ' "$1" "$2" | tr -d '(),;' | awk '{ for (c = 1; c <= 3; c++) { d = $c - $(c + 8)
         if (d < 0) d = -d; if (d > m) m = d } } END { print m + 0 }'
 }
+# rgbd_texels PNG: "x y r g b" of an RGBD PNG decoded (rgb^2.2 / D, the
+# bytes as OpenImageIO reads them, alpha unassociated), y turned back top to
+# bottom (EXT_lights_image_based's flip); rows in order.
+rgbd_texels() {
+    oiiotool --iconfig oiio:UnassociatedAlpha 1 --dumpdata "$1" |
+        sed -n 's/^ *Pixel (\([0-9]*\), \([0-9]*\)): \([0-9]*\) \([0-9]*\) \([0-9]*\) \([0-9]*\) .*/\1 \2 \3 \4 \5 \6/p' |
+        awk '{ if ($2 + 1 > h) h = $2 + 1; l[NR] = $0 } END { for (i = 1; i <= NR; i++) {
+            split(l[i], f, " "); d = f[6] / 255
+            printf "%d %d %.9g %.9g %.9g\n", f[1], h - 1 - f[2], (f[3] / 255) ^ 2.2 / d,
+                (f[4] / 255) ^ 2.2 / d, (f[5] / 255) ^ 2.2 / d } }' | sort -k2,2n -k1,1n
+}
+# exr_texels EXR: "x y r g b" of its first three channels, rows in order.
+exr_texels() {
+    oiiotool --dumpdata "$1" | sed -n 's/^ *Pixel (\([0-9]*\), \([0-9]*\)): \([^ ]*\) \([^ ]*\) \([^ ]*\).*/\1 \2 \3 \4 \5/p'
+}
+# worst_relative A B: the largest |a - b| / max(b's r, g, b) over the
+# texels of two "x y r g b" files, and how many texels.
+worst_relative() {
+    paste "$1" "$2" | awk '{ m = $8; if ($9 > m) m = $9; if ($10 > m) m = $10
+        for (c = 3; c <= 5; c++) { d = $c - $(c + 5); if (d < 0) d = -d; if (d / m > w) w = d / m } }
+        END { print w + 0, NR }'
+}
 
 test_white_furnace_for_both_methods() {
     oiiotool --pattern constant:color=0.7,0.7,0.7 256x128 3 -d float -o white.exr
@@ -75,6 +97,7 @@ test_ggx_mips_and_shading() {
     "$T" --shade sphere --shade-size 32 --ggx 0.4 --view view.exr c.exr -o v2.exr
     assertTrue "view image == constant view" "idiff -fail 0 -warn 0 v1.exr v2.exr >/dev/null"
     oiiotool --pattern constant:color=0,0,1 8x8 3 -d float -o small.exr
+    snapshot
     run "$T" --shade sphere --shade-size 32 --view small.exr c.exr -o v3.exr
     assert_clean_failure 1 diffuse-convolve
     assert_stderr_contains "small.exr: a view image must be 32x32"
@@ -109,6 +132,7 @@ test_sh_coefficients_out_and_back_in() {
     assertTrue "same map from the file" "idiff -fail 1e-6 a.exr b.exr >/dev/null"
     run "$T" env.exr -o c.exr --sh-out - --width 32
     assertTrue "--sh-out - prints them" "cmp -s sh.txt '$CAP/out'"
+    snapshot
     run "$T" env.exr -o - --sh-out -
     assert_clean_failure 2 diffuse-convolve
     printf '0 0 1 2 3\n1 1 4 5 6\n' >bad.txt
@@ -404,8 +428,14 @@ test_bundle_is_the_whole_set_and_a_white_furnace() {
     run "$T" --bundle b --size 16 --min-size 4 --roughness-mapping filament \
         --gpu-format rgba32f white.exr
     assert_rc 0 "--bundle"
-    assertEquals "the set" "dfg.ktx2 irradiance.ktx2 sh.txt sh_filament.txt sh_threejs.json skybox.ktx2 specular.ktx2" \
-        "$(ls b | tr '\n' ' ' | sed 's/ $//')"
+    assertEquals "the set" "dfg.ktx2 ibl.gltf irradiance.ktx2 sh.txt sh_filament.txt sh_threejs.json skybox.ktx2 specular.ktx2" \
+        "$(ls b | grep -v '^specular_[0-2]_[pn][xyz].png$' | tr '\n' ' ' | sed 's/ $//')"
+    assertEquals "the glTF light's images: 3 levels x 6 faces" "18" "$(ls b/specular_*.png | wc -l)"
+    # Its RGBD images too: 0.5 everywhere, to the encoding's step (1e-3).
+    for png in b/specular_*.png; do
+        bad=$(rgbd_texels "$png" | awk '$3 < 0.499 || $3 > 0.501 || $5 < 0.499 || $5 > 0.501 { n++ } END { print n + 0 }')
+        assertEquals "$png: texels off 0.5" "0" "$bad"
+    done
     # Every texel of every level of every cube: 0.5 (alpha 1); the exact
     # irradiance to its quadrature of the cosine (6e-4 on a 64x32 input).
     for f in skybox irradiance specular; do
@@ -440,6 +470,48 @@ test_bundle_is_the_whole_set_and_a_white_furnace() {
     assertEquals "the folder stays, empty" "" "$(ls keep)"
     refused_untouched diffuse-convolve "$T" --bundle b2 --ggx 0.5 white.exr
     refused_untouched diffuse-convolve "$T" --bundle b2 white.exr -o x.exr
+}
+
+test_bundle_gltf_light_is_what_babylon_loads() {
+    # A dim sky with a patch of 40 (past RGBD's 1 in alpha) off the centre.
+    oiiotool --pattern constant:color=40,24,8 4x4 3 --pattern constant:color=0.1,0.2,0.3 64x32 3 \
+        --paste +10+9 -d float -o sky.exr
+    run "$T" --bundle b --size 16 --min-size 4 --roughness-mapping filament sky.exr
+    assert_rc 0 "--bundle"
+    # Khronos's validator: a valid glTF whose images are valid PNGs.
+    node "$TEXKIT_SOURCE/tests/node/gltf-validate.mjs" b/ibl.gltf >report
+    assertEquals "validator: $(cat report)" "errors 0 warnings 0" "$(head -1 report | cut -d' ' -f1-4)"
+    assertTrue "EXT_lights_image_based used" "grep -q 'UNSUPPORTED_EXTENSION /extensionsUsed/0' report"
+    # The coefficients, through Babylon.js's loader and shader, are texkit's
+    # SH irradiance (E/pi) everywhere.
+    "$T" sky.exr --width 16 -o e.exr
+    node "$TEXKIT_SOURCE/tests/node/babylon-irradiance.mjs" b/ibl.gltf 16 8 >js.txt
+    exr_texels e.exr >tk.txt
+    worst=$(worst_relative js.txt tk.txt)
+    assertTrue "Babylon.js's irradiance: $worst" "near $(echo "$worst" | cut -d' ' -f1) 0 1e-5"
+    # Level 0: the environment on the gl cube, face by face in the
+    # extension's order, flipped; level 1 the GGX at the spec's even
+    # roughness 0.5 (not Filament's 0.29 of specular.ktx2); to RGBD's step
+    # (1.1 / 255 / the brightest channel's gamma value: 0.8% on this sky).
+    # (The lat-long read as gl places texels as latlong2cube --convention gl
+    # does.)
+    rm -r b
+    "$T" --bundle b --size 16 --min-size 4 --roughness-mapping filament --convention gl sky.exr
+    "$TEXKIT_BIN/latlong2cube" sky.exr --convention gl --size 16 --face-names px -o 'sky_%.exr'
+    "$T" sky.exr --ggx 0.5 --layout vstrip --convention gl --size 8 --face-names px -o 'g_%.exr'
+    for face in px nx py ny pz nz; do
+        exr_texels sky_$face.exr >want.txt
+        rgbd_texels b/specular_0_$face.png >got.txt
+        worst=$(worst_relative got.txt want.txt)
+        assertEquals "level 0 $face: every texel" "256" "$(echo "$worst" | cut -d' ' -f2)"
+        assertTrue "level 0 $face: $worst" "near $(echo "$worst" | cut -d' ' -f1) 0 0.01"
+        exr_texels g_$face.exr >want.txt
+        rgbd_texels b/specular_1_$face.png >got.txt
+        worst=$(worst_relative got.txt want.txt)
+        assertTrue "level 1 $face: $worst" "near $(echo "$worst" | cut -d' ' -f1) 0 0.01"
+    done
+    refused_untouched diffuse-convolve "$T" --bundle b3 --size 24 sky.exr
+    assert_stderr_contains "power of two"
 }
 
 test_dfg_tables_in_every_container() {

@@ -11,11 +11,13 @@
 #include <memory>
 
 #include "texkit/algo/pyramid.h"
+#include "texkit/algo/rgbd.h"
 #include "texkit/app/envmap.h"
 #include "texkit/core/limits.h"
 #include "texkit/core/error.h"
 #include "texkit/io/gpu.h"
 #include "texkit/core/parallel.h"
+#include "texkit/texkit.h"
 
 namespace texkit::env {
 
@@ -319,8 +321,11 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                 list += text;
             }
             gpu_levels[0][0].metadata.strings["texkit:roughness"] = list;
-            write_gpu_texture(output, gpu_levels, wo);
-        } else {
+            if (job.keep_levels)
+                *job.keep_levels = gpu_levels;
+            if (!job.keep_only)
+                write_gpu_texture(output, gpu_levels, wo);
+        } else if (!job.keep_only) {
             write_roughness_chain(output, std::move(levels), out_layout, roughness, job);
         }
     } else if (!job.shade.empty()) {
@@ -396,6 +401,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                           wo, job.out_face_names);
     }
     report(job.progress, 1.0);
+    rep.sh = sh;
     if (!job.sh_out.empty())
         write_text(job.sh_out, format_sh(sh, job.sh_form));
     for (const auto& [path, form] : job.more_sh_out)
@@ -404,6 +410,68 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
     return rep;
 }
 
+namespace {
+
+// A glTF EXT_lights_image_based light in `at`: `chain` ([level][face], gl
+// frame, roughness level / (levels - 1)) as RGBD PNGs, each face flipped
+// top to bottom (the spec's turn to glTF's texture space; Babylon.js
+// uploads them with invertY), and ibl.gltf naming them with the
+// coefficients.
+void write_gltf_light(const std::string& at, const std::vector<std::vector<Image>>& chain,
+                      const ShCoefficients& sh, const std::string& name,
+                      const WriteOptions& write)
+{
+    static const char* const faces[6] = { "px", "nx", "py", "ny", "pz", "nz" };
+    WriteOptions wo                   = write;
+    wo.format.clear();
+    wo.compression.clear();
+    wo.colorspace.clear();
+    wo.gpu_format.clear();
+    wo.data_format = DataFormat::uint8;
+    wo.progress    = {};
+    std::string images, levels;
+    int index = 0;
+    for (std::size_t k = 0; k < chain.size(); ++k) {
+        levels += std::string(k ? ", " : "") + "[";
+        for (int f = 0; f < 6; ++f) {
+            const Image& face = chain[k][std::size_t(f)];
+            Image flipped     = like(face, face.width, face.height);
+            for (int y = 0; y < face.height; ++y)
+                std::copy_n(face.row(face.height - 1 - y),
+                            std::size_t(face.width) * face.channels, flipped.row(y));
+            const std::string file = "specular_" + std::to_string(k) + "_" + faces[f] + ".png";
+            write_image(at + file, rgbd_encode(flipped), wo);
+            images += std::string(index ? ",\n    " : "") + "{\"uri\": \"" + file
+                      + "\", \"mimeType\": \"image/png\"}";
+            levels += std::string(f ? ", " : "") + std::to_string(index++);
+        }
+        levels += "]";
+    }
+    std::string coefficients = format_sh(sh, ShForm::gltf);
+    coefficients.pop_back(); // its newline
+    std::string quoted;      // the input's name as a JSON string
+    for (char c : name)
+        if (c == '"' || c == '\\')
+            quoted += std::string("\\") + c;
+        else if (static_cast<unsigned char>(c) >= 0x20)
+            quoted += c;
+    write_text(at + "ibl.gltf",
+               std::string("{\n  \"asset\": {\"version\": \"2.0\", \"generator\": \"texkit ")
+                   + version() + "\"},\n"
+                   + "  \"extensionsUsed\": [\"EXT_lights_image_based\"],\n"
+                   + "  \"extensions\": {\"EXT_lights_image_based\": {\"lights\": [{\n"
+                   + "    \"name\": \"" + quoted + "\",\n"
+                   + "    \"intensity\": 1,\n    \"rotation\": [0, 0, 0, 1],\n"
+                   + "    \"irradianceCoefficients\": " + coefficients + ",\n"
+                   + "    \"specularImageSize\": " + std::to_string(chain.at(0).at(0).width)
+                   + ",\n    \"specularImages\": [" + levels + "]\n  }]}},\n"
+                   + "  \"images\": [\n    " + images + "\n  ],\n" + "  \"scene\": 0,\n"
+                   + "  \"scenes\": [{\"extensions\": {\"EXT_lights_image_based\": "
+                     "{\"light\": 0}}}]\n}\n");
+}
+
+} // namespace
+
 void write_bundle(const std::string& input, const std::string& dir, const IrradianceJob& job,
                   DfgModel dfg)
 {
@@ -411,6 +479,9 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
         throw usage_error("--bundle takes a folder");
     if (job.order != 2)
         throw usage_error("--bundle writes the nine coefficients of --order 2");
+    if (job.face_size < 1 || (job.face_size & (job.face_size - 1)) != 0)
+        throw usage_error("--bundle's glTF light (EXT_lights_image_based) takes faces of a "
+                          "power of two: --size 128, 256, 512 ...");
     // The folder first: the outputs are made in it (and it stays, empty,
     // only if it was there before).
     const bool made = mkdir(dir.c_str(), 0777) == 0;
@@ -451,23 +522,36 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
     spec.mips          = true;
     spec.out_layout    = Layout::vstrip;
     spec.progress      = step(0.1, 0.85);
+    std::vector<std::vector<Image>> chain; // for the glTF light, at even roughnesses
+    spec.keep_levels = &chain;
+    if (spec.roughness_mapping != RoughnessMapping::linear)
+        spec.progress = step(0.1, 0.5);
     diffuse_convolve(input, at + "specular.ktx2", spec, &env);
+    if (spec.roughness_mapping != RoughnessMapping::linear) {
+        IrradianceJob even     = spec;
+        even.roughness_mapping = RoughnessMapping::linear;
+        even.keep_only         = true;
+        even.progress          = step(0.5, 0.85);
+        diffuse_convolve(input, at + "specular.ktx2", even, &env);
+    }
     // The irradiance: a small exact cube and its SH in every form.
-    IrradianceJob diffuse     = spec;
-    diffuse.mips              = false;
-    diffuse.method            = IrradianceMethod::exact;
-    diffuse.out_layout        = Layout::vstrip;
-    diffuse.face_size         = 32;
-    diffuse.min_size          = 1;
-    diffuse.roughness_mapping = RoughnessMapping::linear;
-    diffuse.more_sh_out       = { { at + "sh.txt", ShForm::texkit },
-                                  { at + "sh_filament.txt", ShForm::filament },
-                                  { at + "sh_threejs.json", ShForm::threejs } };
-    diffuse.progress          = step(0.85, 0.97);
-    diffuse_convolve(input, at + "irradiance.ktx2", diffuse, &env);
+    IrradianceJob diffuse      = spec;
+    diffuse.mips               = false;
+    diffuse.method             = IrradianceMethod::exact;
+    diffuse.out_layout         = Layout::vstrip;
+    diffuse.face_size          = 32;
+    diffuse.min_size           = 1;
+    diffuse.roughness_mapping  = RoughnessMapping::linear;
+    diffuse.more_sh_out        = { { at + "sh.txt", ShForm::texkit },
+                                   { at + "sh_filament.txt", ShForm::filament },
+                                   { at + "sh_threejs.json", ShForm::threejs } };
+    diffuse.progress           = step(0.85, 0.95);
+    diffuse.keep_levels        = nullptr;
+    const IrradianceReport irr = diffuse_convolve(input, at + "irradiance.ktx2", diffuse, &env);
+    write_gltf_light(at, chain, irr.sh, base_name(input), job.write);
     WriteOptions wo = job.write;
     wo.gpu_format.clear(); // rg16f, whatever the maps' format
-    wo.progress = step(0.97, 1);
+    wo.progress = step(0.95, 1);
     write_dfg_table(at + "dfg.ktx2", dfg, 128, wo);
     outputs.publish();
     cleanup.armed = false;

@@ -59,11 +59,17 @@ struct IrradianceJob {
     Vec3 view { 0, 0, 1 };  // towards the viewer, for --shade
     std::string view_image; // or per pixel, from an image the normals' size
     Progress progress;      // the whole run: reading, convolving, writing
+    // --mips to a GPU cube map (--bundle): the chain's faces [level][face],
+    // in the gl frame, are also kept here; with keep_only, nothing is
+    // written.
+    std::vector<std::vector<Image>>* keep_levels = nullptr;
+    bool keep_only                               = false;
 };
 struct IrradianceReport {
     Layout input_layout = Layout::automatic;
     int texels          = 0;
     double sh_window    = 0; // the cutoff --sh-window auto chose
+    ShCoefficients sh;       // the coefficients projected (windowed), if any
 };
 // `shared`: an environment already read (and turned and exposed) instead
 // of reading `input` (which then only names it).
@@ -76,8 +82,11 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
 // cube, faces job.face_size), specular.ktx2 (the GGX chain, --mips with
 // job's mapping, down to job.min_size), irradiance.ktx2 (E/pi, exact, 32^2
 // faces), dfg.ktx2 (the DFG table of `dfg`, 128^2), and the nine
-// coefficients as sh.txt (texkit's), sh_filament.txt and sh_threejs.json.
-// All of them or none.
+// coefficients as sh.txt (texkit's), sh_filament.txt and sh_threejs.json;
+// and ibl.gltf, a glTF EXT_lights_image_based light: the chain at the
+// spec's even roughnesses (linear; made again if job's mapping is another)
+// as RGBD PNGs specular_<level>_<face>.png, and the coefficients. All of
+// them or none.
 void write_bundle(const std::string& input, const std::string& dir, const IrradianceJob& job,
                   DfgModel dfg);
 
