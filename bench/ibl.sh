@@ -91,15 +91,20 @@ for m in "" -multiscatter; do
 done
 
 # One command for the whole set: texkit --bundle beside cmgen --deploy
-# (skybox, specular chain, SH; texkit also the irradiance cube and DFG).
+# (skybox, specular chain, SH; texkit also the irradiance cube and DFG),
+# at cmgen's levels without texkit's glTF light (like for like), and the
+# whole bundle at the default (linear) levels with its glTF light.
 echo
-printf '%-10s %5s %14s %14s %8s\n' "bundle" face "texkit s" "cmgen s" speed
+printf '%-10s %5s %14s %14s %8s %16s\n' "bundle" face "texkit s" "cmgen s" speed "with glTF s"
 for input in in1k in4k; do
     rm -rf "$D/tk_bundle" "$D/cm_deploy"
     measure texkit "$T" --bundle "$D/tk_bundle" --size 256 --roughness-mapping filament \
-        "$D/$input.exr"
+        --no-gltf "$D/$input.exr"
     tk_s=$SECONDS_MEDIAN
     measure cmgen cmgen --quiet --size=256 --deploy="$D/cm_deploy" "$D/$input.exr"
     cm_s=$SECONDS_MEDIAN
-    printf '%-10s %5s %14s %14s %7sx\n' "$input" 256 "$tk_s" "$cm_s" "$(ratio "$cm_s" "$tk_s")"
+    rm -rf "$D/tk_bundle"
+    measure gltf "$T" --bundle "$D/tk_bundle" --size 256 "$D/$input.exr"
+    printf '%-10s %5s %14s %14s %7sx %16s\n' "$input" 256 "$tk_s" "$cm_s" "$(ratio "$cm_s" "$tk_s")" \
+        "$SECONDS_MEDIAN"
 done

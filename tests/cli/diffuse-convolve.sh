@@ -512,6 +512,12 @@ test_bundle_gltf_light_is_what_babylon_loads() {
     done
     refused_untouched diffuse-convolve "$T" --bundle b3 --size 24 sky.exr
     assert_stderr_contains "power of two"
+    # --no-gltf: the rest, at any size.
+    run "$T" --bundle b4 --size 24 --min-size 6 --no-gltf sky.exr
+    assert_rc 0 "--no-gltf"
+    assertEquals "no glTF light" "dfg.ktx2 irradiance.ktx2 sh.txt sh_filament.txt sh_threejs.json skybox.ktx2 specular.ktx2" \
+        "$(ls b4 | tr '\n' ' ' | sed 's/ $//')"
+    refused_untouched diffuse-convolve "$T" --no-gltf sky.exr -o x.exr
 }
 
 test_dfg_tables_in_every_container() {

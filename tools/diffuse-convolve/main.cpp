@@ -140,9 +140,14 @@ int main(int argc, char** argv)
     static bool bundling = false;
     app.add_option("--bundle", bundle,
                    "Write a real-time renderer's whole set into folder DIR: skybox, GGX "
-                   "chain, irradiance cube, DFG table (KTX2) and the SH in every form")
+                   "chain, irradiance cube, DFG table (KTX2), the SH in every form and a "
+                   "glTF EXT_lights_image_based light")
         ->type_name("DIR")
         ->each([](const std::string&) { bundling = true; });
+    bool no_gltf = false;
+    app.add_flag("--no-gltf", no_gltf,
+                 "--bundle without its glTF light (ibl.gltf and its PNGs; with a "
+                 "--roughness-mapping other than linear they cost a second chain)");
     tool.output_optional_when(&bundling);
     tool.input_optional_when([&] { return !job.sh_in.empty() || !dfg.empty(); });
     // A usage error naming the first of `others` that was given.
@@ -160,6 +165,8 @@ int main(int argc, char** argv)
                    { "--ggx", "--phong", "--mips", "--shade", "--sh-out", "--sh-in", "--width",
                      "--layout", "--irradiance", "--method", "--sh-format" });
         }
+        if (no_gltf && bundle.empty())
+            throw texkit::usage_error("--no-gltf leaves the glTF light out of --bundle");
         if (!dfg.empty() && bundle.empty()) {
             if (!tool.common().inputs.empty() || !job.sh_in.empty())
                 throw texkit::usage_error("--dfg takes no input: the table depends on the "
@@ -234,7 +241,7 @@ int main(int argc, char** argv)
                                    : texkit::parse_named(env::dfg_model_names, dfg, "--dfg");
             tool.note("writing the " + std::to_string(job.face_size) + "^2 bundle into "
                       + bundle);
-            env::write_bundle(tool.input(), bundle, job, model);
+            env::write_bundle(tool.input(), bundle, job, model, !no_gltf);
             return;
         }
         // What is computed, and how.

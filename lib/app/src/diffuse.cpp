@@ -473,15 +473,15 @@ void write_gltf_light(const std::string& at, const std::vector<std::vector<Image
 } // namespace
 
 void write_bundle(const std::string& input, const std::string& dir, const IrradianceJob& job,
-                  DfgModel dfg)
+                  DfgModel dfg, bool gltf)
 {
     if (dir.empty() || dir == "-")
         throw usage_error("--bundle takes a folder");
     if (job.order != 2)
         throw usage_error("--bundle writes the nine coefficients of --order 2");
-    if (job.face_size < 1 || (job.face_size & (job.face_size - 1)) != 0)
+    if (gltf && (job.face_size < 1 || (job.face_size & (job.face_size - 1)) != 0))
         throw usage_error("--bundle's glTF light (EXT_lights_image_based) takes faces of a "
-                          "power of two: --size 128, 256, 512 ...");
+                          "power of two: --size 128, 256, 512 ... (or --no-gltf)");
     // The folder first: the outputs are made in it (and it stays, empty,
     // only if it was there before).
     const bool made = mkdir(dir.c_str(), 0777) == 0;
@@ -523,11 +523,12 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
     spec.out_layout    = Layout::vstrip;
     spec.progress      = step(0.1, 0.85);
     std::vector<std::vector<Image>> chain; // for the glTF light, at even roughnesses
-    spec.keep_levels = &chain;
-    if (spec.roughness_mapping != RoughnessMapping::linear)
+    const bool again = gltf && spec.roughness_mapping != RoughnessMapping::linear;
+    spec.keep_levels = gltf ? &chain : nullptr;
+    if (again)
         spec.progress = step(0.1, 0.5);
     diffuse_convolve(input, at + "specular.ktx2", spec, &env);
-    if (spec.roughness_mapping != RoughnessMapping::linear) {
+    if (again) {
         IrradianceJob even     = spec;
         even.roughness_mapping = RoughnessMapping::linear;
         even.keep_only         = true;
@@ -548,7 +549,8 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
     diffuse.progress           = step(0.85, 0.95);
     diffuse.keep_levels        = nullptr;
     const IrradianceReport irr = diffuse_convolve(input, at + "irradiance.ktx2", diffuse, &env);
-    write_gltf_light(at, chain, irr.sh, base_name(input), job.write);
+    if (gltf)
+        write_gltf_light(at, chain, irr.sh, base_name(input), job.write);
     WriteOptions wo = job.write;
     wo.gpu_format.clear(); // rg16f, whatever the maps' format
     wo.progress = step(0.95, 1);

@@ -85,10 +85,10 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
 // coefficients as sh.txt (texkit's), sh_filament.txt and sh_threejs.json;
 // and ibl.gltf, a glTF EXT_lights_image_based light: the chain at the
 // spec's even roughnesses (linear; made again if job's mapping is another)
-// as RGBD PNGs specular_<level>_<face>.png, and the coefficients. All of
-// them or none.
+// as RGBD PNGs specular_<level>_<face>.png, and the coefficients (unless
+// !gltf). All of them or none.
 void write_bundle(const std::string& input, const std::string& dir, const IrradianceJob& job,
-                  DfgModel dfg);
+                  DfgModel dfg, bool gltf = true);
 
 // --dfg: the split-sum's DFG table (texkit/algo/dfg.h), size x size, to
 // EXR (R, G; float unless --data-format), PNG (16-bit RGB, B = 0: PNG has
