@@ -408,57 +408,74 @@ ShCoefficients parse_sh(const std::string& text, const std::string& file)
 
 ExactIrradiance::ExactIrradiance(const Environment& env) : channels_(env.channels())
 {
-    const int nc      = channels_;
-    std::size_t total = 0;
-    for (int i = 0; i < env.images(); ++i)
-        total += std::size_t(env.image_width(i)) * env.image_height(i);
-    // Blocks of b x b texels: about N/b^2 whole blocks plus the ~sqrt(N)/b
-    // the horizon crosses, b^2 texels each, per output texel; b ~ N^(1/6)
-    // balances the two.
-    const int b =
-        std::max(4, std::min(32, int(std::lround(1.5 * std::pow(double(total), 1.0 / 6)))));
-    // Every texel has its slot, placed by the images' sizes alone, so the
-    // blocks fill in parallel (a texel without solid angle, outside a
-    // probe's disc, holds zeros and no direction: it adds nothing).
-    struct Plan {
+    const int nc = channels_;
+    // The nodes, each image's quadtree split depth first: a node's texels
+    // are one stretch of the slots, placed by the images' sizes alone (so
+    // the leaves fill in parallel, the same for any thread count).
+    struct Rect {
         int image, x0, y0, x1, y1;
-        std::size_t begin;
     };
-    std::vector<Plan> plan;
+    std::vector<Rect> rects;
+    std::vector<int> leaves;
     std::size_t at = 0;
+    auto split     = [&](auto&& self, int id) -> void {
+        const Rect r = rects[std::size_t(id)];
+        const int w = r.x1 - r.x0, h = r.y1 - r.y0;
+        blocks_[std::size_t(id)].begin = at;
+        if (w <= leaf && h <= leaf) {
+            at += std::size_t(w) * std::size_t(h);
+            blocks_[std::size_t(id)].end = at;
+            leaves.push_back(id);
+            return;
+        }
+        const int xs[3] = { r.x0, w > leaf ? r.x0 + w / 2 : r.x1, r.x1 };
+        const int ys[3] = { r.y0, h > leaf ? r.y0 + h / 2 : r.y1, r.y1 };
+        const int first = int(blocks_.size());
+        for (int j = 0; j < 2; ++j)
+            for (int i = 0; i < 2; ++i)
+                if (xs[i] < xs[i + 1] && ys[j] < ys[j + 1]) {
+                    rects.push_back({ r.image, xs[i], ys[j], xs[i + 1], ys[j + 1] });
+                    blocks_.emplace_back();
+                }
+        const int children                = int(blocks_.size()) - first;
+        blocks_[std::size_t(id)].first    = first;
+        blocks_[std::size_t(id)].children = children;
+        for (int k = first; k < first + children; ++k) // (blocks_ grows meanwhile)
+            self(self, k);
+        blocks_[std::size_t(id)].end = at;
+    };
     for (int i = 0; i < env.images(); ++i) {
-        const int w = env.image_width(i), h = env.image_height(i);
-        for (int by = 0; by < h; by += b)
-            for (int bx = 0; bx < w; bx += b) {
-                plan.push_back({ i, bx, by, std::min(w, bx + b), std::min(h, by + b), at });
-                at += std::size_t(plan.back().x1 - bx) * std::size_t(plan.back().y1 - by);
-            }
+        roots_.push_back(int(blocks_.size()));
+        rects.push_back({ i, 0, 0, env.image_width(i), env.image_height(i) });
+        blocks_.emplace_back();
+        split(split, roots_.back());
     }
-    // (Not zeroed here: each slot is written by its block's task.)
+    const std::size_t total = at, nodes = blocks_.size();
+    // (Not zeroed here: each slot is written by its leaf's task.)
     dirs_.reset(new float[3 * total]);
     omegas_.reset(new double[total]);
     weights_.reset(new double[total * std::size_t(nc)]);
-    std::vector<Block> all(plan.size());
-    std::vector<double> moments(plan.size() * 3 * std::size_t(nc), 0.0);
-    std::vector<char> used(plan.size(), 0);
-    parallel_for(0, int64_t(plan.size()), [&](int64_t k0, int64_t k1) {
+    moments_.assign(nodes * 3 * std::size_t(nc), 0.0);
+    std::vector<double> csum(nodes * 3, 0.0); // omega w, for the centres
+    // The leaves, their texels and sums; a leaf's cone from its texels.
+    parallel_for(0, int64_t(leaves.size()), [&](int64_t k0, int64_t k1) {
         for (int64_t k = k0; k < k1; ++k) {
-            const Plan& p = plan[std::size_t(k)];
-            Block& blk    = all[std::size_t(k)];
-            double* m     = &moments[std::size_t(k) * 3 * std::size_t(nc)];
-            blk.begin     = p.begin;
-            std::size_t j = p.begin;
-            double cx = 0, cy = 0, cz = 0;
+            const int id  = leaves[std::size_t(k)];
+            const Rect& p = rects[std::size_t(id)];
+            Block& blk    = blocks_[std::size_t(id)];
+            double* m     = &moments_[std::size_t(id) * 3 * std::size_t(nc)];
+            double* cs    = &csum[std::size_t(id) * 3];
+            std::size_t j = blk.begin;
             for (int y = p.y0; y < p.y1; ++y)
                 for (int x = p.x0; x < p.x1; ++x, ++j) {
                     Environment::Texel t = env.texel(p.image, x, y);
-                    if (t.omega == 0) {
+                    if (t.omega == 0) { // (outside a probe's disc: adds nothing)
                         std::fill_n(&dirs_[3 * j], 3, 0.0f);
                         omegas_[j] = 0;
                         std::fill_n(&weights_[j * std::size_t(nc)], nc, 0.0);
                         continue;
                     }
-                    used[std::size_t(k)] = 1;
+                    blk.empty    = false;
                     dirs_[3 * j] = t.dir.x, dirs_[3 * j + 1] = t.dir.y,
                               dirs_[3 * j + 2] = t.dir.z;
                     omegas_[j]                 = t.omega;
@@ -469,14 +486,13 @@ ExactIrradiance::ExactIrradiance(const Environment& env) : channels_(env.channel
                         m[3 * c + 1] += wt * t.dir.y;
                         m[3 * c + 2] += wt * t.dir.z;
                     }
-                    cx += t.omega * t.dir.x;
-                    cy += t.omega * t.dir.y;
-                    cz += t.omega * t.dir.z;
+                    cs[0] += t.omega * t.dir.x;
+                    cs[1] += t.omega * t.dir.y;
+                    cs[2] += t.omega * t.dir.z;
                 }
-            blk.end = j;
-            if (!used[std::size_t(k)])
+            if (blk.empty)
                 continue;
-            blk.centre    = normalize({ float(cx), float(cy), float(cz) });
+            blk.centre    = normalize({ float(cs[0]), float(cs[1]), float(cs[2]) });
             float min_cos = 1;
             for (std::size_t i = blk.begin; i < blk.end; ++i)
                 if (omegas_[i] != 0)
@@ -484,50 +500,110 @@ ExactIrradiance::ExactIrradiance(const Environment& env) : channels_(env.channel
             min_cos        = std::max(-1.0f, std::min(1.0f, min_cos));
             blk.sin_radius = std::sqrt(1 - min_cos * min_cos) + 1e-5f;
             blk.radius     = std::asin(std::min(1.0f, blk.sin_radius));
-            if (min_cos < 0) // wider than a hemisphere: always texel by texel
+            if (min_cos < 0) // wider than a hemisphere: never wholly above or below
                 blk.sin_radius = 2;
         }
     });
-    for (std::size_t k = 0; k < plan.size(); ++k) {
-        if (!used[k])
+    // The other nodes from their children (which come after them): the
+    // sums added up, the cone around the children's cones.
+    for (std::size_t id = nodes; id-- > 0;) {
+        Block& blk = blocks_[id];
+        if (blk.first < 0)
             continue;
-        Block blk  = all[k];
-        blk.moment = moments_.size();
-        moments_.insert(moments_.end(),
-                        moments.begin() + std::ptrdiff_t(k * 3 * std::size_t(nc)),
-                        moments.begin() + std::ptrdiff_t((k + 1) * 3 * std::size_t(nc)));
-        blocks_.push_back(blk);
+        double* m  = &moments_[id * 3 * std::size_t(nc)];
+        double* cs = &csum[id * 3];
+        for (int k = blk.first; k < blk.first + blk.children; ++k) {
+            if (blocks_[std::size_t(k)].empty)
+                continue;
+            blk.empty = false;
+            for (int i = 0; i < 3 * nc; ++i)
+                m[i] += moments_[std::size_t(k) * 3 * std::size_t(nc) + std::size_t(i)];
+            for (int i = 0; i < 3; ++i)
+                cs[i] += csum[std::size_t(k) * 3 + std::size_t(i)];
+        }
+        if (blk.empty)
+            continue;
+        blk.centre = normalize({ float(cs[0]), float(cs[1]), float(cs[2]) });
+        double rad = 0;
+        for (int k = blk.first; k < blk.first + blk.children; ++k) {
+            const Block& child = blocks_[std::size_t(k)];
+            if (!child.empty)
+                rad = std::max(rad, std::acos(std::clamp(double(dot(blk.centre, child.centre)),
+                                                         -1.0, 1.0))
+                                        + child.radius + 1e-6);
+        }
+        blk.radius     = float(std::min(M_PI, rad));
+        blk.sin_radius = rad >= M_PI / 2 ? 2.0f : float(std::sin(rad)) + 1e-5f;
     }
 }
 
-void ExactIrradiance::irradiance(Vec3 n, double* out) const
+namespace {
+
+// irradiance's walk with the channel count fixed (NC > 0) or not (0), the
+// sums kept in locals (out may alias nothing, but the compiler cannot know).
+template <int NC, class Blocks, class Dir>
+void irradiance_walk(const Blocks& blocks, const std::vector<int>& roots, const double* moments,
+                     const double* weights, Dir direction, int nc_any, Vec3 n, double* out)
 {
-    const int nc = channels_;
-    for (int c = 0; c < nc; ++c)
-        out[c] = 0;
+    const int nc             = NC > 0 ? NC : nc_any;
+    double acc[max_channels] = {};
     const double nx = n.x, ny = n.y, nz = n.z;
-    for (const Block& blk : blocks_) {
-        float t = dot(n, blk.centre);
-        if (t >= blk.sin_radius) { // all above the horizon: linear
-            const double* m = &moments_[blk.moment];
+    int stack[256], sp = 0; // (depth <= 32 levels, at most 4 children each)
+    for (int root : roots)
+        stack[sp++] = root;
+    while (sp > 0) {
+        const int id  = stack[--sp];
+        const auto& b = blocks[std::size_t(id)];
+        if (b.empty)
+            continue;
+        const float t = dot(n, b.centre);
+        if (t >= b.sin_radius) { // all above the horizon: linear
+            const double* m = &moments[std::size_t(id) * 3 * std::size_t(nc)];
             for (int c = 0; c < nc; ++c)
-                out[c] += nx * m[3 * c] + ny * m[3 * c + 1] + nz * m[3 * c + 2];
-        } else if (t > -blk.sin_radius) { // the horizon crosses it
-            for (std::size_t k = blk.begin; k < blk.end; ++k) {
-                const Vec3 d  = direction(k);
-                double cosine = nx * d.x + ny * d.y + nz * d.z;
+                acc[c] += nx * m[3 * c] + ny * m[3 * c + 1] + nz * m[3 * c + 2];
+        } else if (t > -b.sin_radius) { // the horizon crosses it
+            if (b.first >= 0) {
+                for (int k = b.first; k < b.first + b.children; ++k)
+                    stack[sp++] = k;
+                continue;
+            }
+            for (std::size_t k = b.begin; k < b.end; ++k) {
+                const Vec3 d        = direction(k);
+                const double cosine = nx * d.x + ny * d.y + nz * d.z;
                 if (cosine <= 0)
                     continue;
-                const double* wt = &weights_[k * nc];
+                const double* wt = &weights[k * std::size_t(nc)];
                 for (int c = 0; c < nc; ++c)
-                    out[c] += cosine * wt[c];
+                    acc[c] += cosine * wt[c];
             }
         }
+    }
+    std::copy_n(acc, nc, out);
+}
+
+} // namespace
+
+void ExactIrradiance::irradiance(Vec3 n, double* out) const
+{
+    auto dir = [this](std::size_t k) { return direction(k); };
+    switch (channels_) {
+    case 1:
+        irradiance_walk<1>(blocks_, roots_, moments_.data(), weights_.get(), dir, 1, n, out);
+        break;
+    case 3:
+        irradiance_walk<3>(blocks_, roots_, moments_.data(), weights_.get(), dir, 3, n, out);
+        break;
+    case 4:
+        irradiance_walk<4>(blocks_, roots_, moments_.data(), weights_.get(), dir, 4, n, out);
+        break;
+    default:
+        irradiance_walk<0>(blocks_, roots_, moments_.data(), weights_.get(), dir, channels_, n,
+                           out);
     }
 }
 
 // Sums weight(r.w) L omega (into sum) and weight(r.w) omega (into *wsum)
-// over the texels above the horizon of r, skipping blocks whose largest
+// over the texels above the horizon of r, skipping nodes whose largest
 // possible cosine gives less than 1e-12 of weight(1) (weight grows with the
 // cosine).
 template <class Weight>
@@ -538,12 +614,23 @@ void ExactIrradiance::lobe_sum(Vec3 r, Weight weight, double* sum, double* wsum)
         sum[c] = 0;
     *wsum                   = 0;
     const double negligible = 1e-12 * weight(1.0);
-    for (const Block& blk : blocks_) {
+    int stack[256], sp = 0;
+    for (int root : roots_)
+        stack[sp++] = root;
+    while (sp > 0) {
+        const Block& blk = blocks_[std::size_t(stack[--sp])];
+        if (blk.empty)
+            continue;
         if (blk.sin_radius < 1) {
             double a   = std::acos(std::max(-1.0f, std::min(1.0f, dot(r, blk.centre))));
             double rad = blk.radius;
             if (a - rad > M_PI / 2 || weight(std::cos(std::max(0.0, a - rad))) < negligible)
                 continue;
+        }
+        if (blk.first >= 0) {
+            for (int k = blk.first; k < blk.first + blk.children; ++k)
+                stack[sp++] = k;
+            continue;
         }
         for (std::size_t k = blk.begin; k < blk.end; ++k) {
             const Vec3 d  = direction(k);

@@ -148,6 +148,52 @@ TEST(Irradiance, ExactEqualsAnIndependentBruteForce)
     }
 }
 
+TEST(Irradiance, ExactTreeEqualsTheTexelSumOnLargerMaps)
+{
+    // Maps deep enough for several levels of the quadtree (and a probe,
+    // whose texels outside the disc weigh nothing): E(n) against the plain
+    // sum over Environment::texel, to rounding. A node's cone too narrow
+    // would count texels below the horizon linearly (negative cosines):
+    // errors of 1e-4 of the total and more.
+    Image ll    = texkit_test::random_image(256, 128, 3, 21);
+    Image cube  = texkit_test::random_image(40, 240, 3, 22);
+    Image probe = texkit_test::random_image(96, 96, 3, 23);
+    std::vector<Environment> envs;
+    envs.push_back(latlong_env(ll));
+    envs.emplace_back(std::vector<Image> { cube }, Layout::vstrip, Convention::gl,
+                      Projection::equirect, "t");
+    envs.emplace_back(std::vector<Image> { probe }, Layout::angular, Convention::openexr,
+                      Projection::equirect, "t");
+    for (const Environment& env : envs) {
+        ExactIrradiance exact(env);
+        double total = 0;
+        for (int i = 0; i < env.images(); ++i)
+            for (int y = 0; y < env.image_height(i); ++y)
+                for (int x = 0; x < env.image_width(i); ++x)
+                    total += env.texel(i, x, y).omega * env.texel(i, x, y).value[0];
+        double worst = 0;
+        for (int k = 0; k < 120; ++k) {
+            const double a = 0.537 * k, b = std::asin(std::fmod(0.0191 * k, 2.0) - 1);
+            const Vec3 n { float(std::cos(a) * std::cos(b)), float(std::sin(b)),
+                           float(std::sin(a) * std::cos(b)) };
+            double ref = 0;
+            for (int i = 0; i < env.images(); ++i)
+                for (int y = 0; y < env.image_height(i); ++y)
+                    for (int x = 0; x < env.image_width(i); ++x) {
+                        const Environment::Texel t = env.texel(i, x, y);
+                        const double c = double(n.x) * t.dir.x + double(n.y) * t.dir.y
+                                         + double(n.z) * t.dir.z;
+                        if (c > 0)
+                            ref += t.omega * t.value[0] * c;
+                    }
+            double e[3];
+            exact.irradiance(n, e);
+            worst = std::max(worst, std::fabs(e[0] - ref) / total);
+        }
+        EXPECT_LT(worst, 1e-9) << name_of(layout_names, env.layout());
+    }
+}
+
 TEST(Irradiance, OneBrightTexelGivesTheClampedCosineLobe)
 {
     const int w = 64, h = 32;

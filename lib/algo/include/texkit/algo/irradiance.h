@@ -129,15 +129,28 @@ public:
     void ggx(Vec3 r, double alpha, double* out) const;
 
 private:
+    // A quadtree over each image's texels: a node is a rectangle of them
+    // (its four quarters its children, down to leaves of at most
+    // leaf x leaf), with the cone of their directions and the sums of
+    // L omega w. A node wholly above the horizon adds its sums (the cosine
+    // is linear there), one wholly below nothing, and only the leaves the
+    // horizon crosses are summed texel by texel: per output direction
+    // about (the horizon's length in texels) x leaf texels and a few times
+    // as many nodes, not N.
+    static constexpr int leaf = 8;
     struct Block {
         Vec3 centre;
-        float sin_radius;       // sin of the cone's half angle (+ margin)
+        float sin_radius;       // sin of the cone's half angle (+ margin); 2: wider than
+                                // a hemisphere
         float radius;           // the half angle
         std::size_t begin, end; // its texels
-        std::size_t moment;     // index of 3 * channels moment sums
+        int first    = -1;      // its children, [first, first + children); -1: a leaf
+        int children = 0;
+        bool empty   = true; // no texel with a solid angle
     };
     int channels_ = 0;
-    std::vector<Block> blocks_;
+    std::vector<Block> blocks_; // the nodes; children after their parent
+    std::vector<int> roots_;    // one per image
     template <class Weight> void lobe_sum(Vec3 r, Weight w, double* sum, double* wsum) const;
     Vec3 direction(std::size_t k) const
     {
@@ -146,7 +159,7 @@ private:
     std::unique_ptr<float[]> dirs_;     // xyz per texel
     std::unique_ptr<double[]> weights_; // L omega per texel and channel
     std::unique_ptr<double[]> omegas_;  // omega per texel
-    std::vector<double> moments_;       // L omega w summed per block and channel
+    std::vector<double> moments_;       // L omega w: 3 per node and channel
 };
 
 // GGX's weight c D(h) with n = v = r, as ExactIrradiance::ggx: D = a2 /
