@@ -33,6 +33,12 @@ rgbd_texels() {
 exr_texels() {
     oiiotool --dumpdata "$1" | sed -n 's/^ *Pixel (\([0-9]*\), \([0-9]*\)): \([^ ]*\) \([^ ]*\) \([^ ]*\).*/\1 \2 \3 \4 \5/p'
 }
+# worst_per_channel A B: the largest |a - b| / b, channel by channel, over
+# the texels of two "x y r g b" files, and how many texels.
+worst_per_channel() {
+    paste "$1" "$2" | awk '{ for (c = 3; c <= 5; c++) { d = $c - $(c + 5); if (d < 0) d = -d
+        r = d / $(c + 5); if (r > m) m = r } } END { print m + 0, NR }'
+}
 # worst_relative A B: the largest |a - b| / max(b's r, g, b) over the
 # texels of two "x y r g b" files, and how many texels.
 worst_relative() {
@@ -333,9 +339,8 @@ test_sh_in_threejs_form_is_what_threejs_evaluates() {
     assert_rc 0 "--sh-format threejs"
     assertTrue "a LightProbe" "grep -q '\"type\": \"LightProbe\"' p.json"
     node "$TEXKIT_SOURCE/tests/node/threejs-irradiance.mjs" p.json 16 8 >js.txt
-    oiiotool --dumpdata e.exr | sed -n 's/^ *Pixel (\([0-9]*\), \([0-9]*\)): \(.*\)/\1 \2 \3/p' >tk.txt
-    worst=$(paste js.txt tk.txt | awk '{ for (c = 3; c <= 5; c++) { d = $c - $(c + 5); if (d < 0) d = -d
-        r = d / $(c + 5); if (r > m) m = r } } END { print m + 0, NR }')
+    exr_texels e.exr >tk.txt
+    worst=$(worst_per_channel js.txt tk.txt)
     assertEquals "every texel" "128" "$(echo "$worst" | cut -d' ' -f2)"
     assertTrue "three.js agrees to 1e-5: $worst" "near $(echo "$worst" | cut -d' ' -f1) 0 1e-5"
     refused_untouched diffuse-convolve "$T" sky.exr --order 3 --sh-out q.json --sh-format threejs -o x.exr
@@ -352,9 +357,8 @@ test_sh_in_gltf_form_is_what_babylon_evaluates() {
     run "$T" sky.exr --width 16 -o e.exr --sh-out g.json --sh-format gltf
     assert_rc 0 "--sh-format gltf"
     node "$TEXKIT_SOURCE/tests/node/babylon-irradiance.mjs" g.json 16 8 >js.txt
-    oiiotool --dumpdata e.exr | sed -n 's/^ *Pixel (\([0-9]*\), \([0-9]*\)): \(.*\)/\1 \2 \3/p' >tk.txt
-    worst=$(paste js.txt tk.txt | awk '{ for (c = 3; c <= 5; c++) { d = $c - $(c + 5); if (d < 0) d = -d
-        r = d / $(c + 5); if (r > m) m = r } } END { print m + 0, NR }')
+    exr_texels e.exr >tk.txt
+    worst=$(worst_per_channel js.txt tk.txt)
     assertEquals "every texel" "128" "$(echo "$worst" | cut -d' ' -f2)"
     assertTrue "Babylon.js agrees to 1e-5: $worst" "near $(echo "$worst" | cut -d' ' -f1) 0 1e-5"
 }
