@@ -474,11 +474,9 @@ void Environment::expose(double ev)
 
 template <int NC> void Environment::sample_fixed(Vec3 d, float* out) const
 {
-    if (rotated_) // look up where the direction was before the turn: R^-1 d
-        d = { rot_cos_ * d.x - rot_sin_ * d.z, d.y, rot_sin_ * d.x + rot_cos_ * d.z };
     int i;
     float x, y;
-    locate(d, i, x, y);
+    locate(unrotated(d), i, x, y);
     bilinear<NC>(padded_[std::size_t(i)], x + 1.5f, y + 1.5f, out);
 }
 
@@ -529,11 +527,9 @@ void Environment::interpolate(Resampling kernel, Vec3 d, float* out) const
         sample(d, out);
         return;
     }
-    if (rotated_)
-        d = { rot_cos_ * d.x - rot_sin_ * d.z, d.y, rot_sin_ * d.x + rot_cos_ * d.z };
     int i;
     float x, y;
-    locate(d, i, x, y);
+    locate(unrotated(d), i, x, y);
     const Image& img = padded_[std::size_t(i)];
     // Taps i0 - r + 1 ... i0 + r around the position, in padded texels.
     const int x0 = int(std::floor(x)), y0 = int(std::floor(y)), n = 2 * r;
@@ -609,22 +605,6 @@ Environment::Texel Environment::texel_unrotated(int i, int x, int y, double u0, 
     t.omega = probe_scale_ * probe_texel_solid_angle(layout_, gu_, gv_, size_, height_, x, y);
     return t;
 }
-
-namespace {
-
-// Calls body.template operator()<NC>() with NC the channel count when it is
-// 1, 3 or 4 (the common cases, unrolled), else 0.
-template <class Body> void with_channels(int nc, Body&& body)
-{
-    switch (nc) {
-    case 1: body(std::integral_constant<int, 1>()); break;
-    case 3: body(std::integral_constant<int, 3>()); break;
-    case 4: body(std::integral_constant<int, 4>()); break;
-    default: body(std::integral_constant<int, 0>()); break;
-    }
-}
-
-} // namespace
 
 // ---- Rendering ---------------------------------------------------------------
 

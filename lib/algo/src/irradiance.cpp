@@ -537,42 +537,38 @@ ExactIrradiance::ExactIrradiance(const Environment& env) : channels_(env.channel
     }
 }
 
-namespace {
-
-// irradiance's walk with the channel count fixed (NC > 0) or not (0), the
-// sums kept in locals (out may alias nothing, but the compiler cannot know).
-template <int NC, class Blocks, class Dir>
-void irradiance_walk(const Blocks& blocks, const std::vector<int>& roots, const double* moments,
-                     const double* weights, Dir direction, int nc_any, Vec3 n, double* out)
+// The sums are kept in locals: out may alias nothing, but the compiler
+// cannot know.
+template <int NC> void ExactIrradiance::irradiance_fixed(Vec3 n, double* out) const
 {
-    const int nc             = NC > 0 ? NC : nc_any;
+    const int nc             = NC > 0 ? NC : channels_;
     double acc[max_channels] = {};
     const double nx = n.x, ny = n.y, nz = n.z;
     int stack[256], sp = 0; // (depth <= 32 levels, at most 4 children each)
-    for (int root : roots)
+    for (int root : roots_)
         stack[sp++] = root;
     while (sp > 0) {
-        const int id  = stack[--sp];
-        const auto& b = blocks[std::size_t(id)];
-        if (b.empty)
+        const int id     = stack[--sp];
+        const Block& blk = blocks_[std::size_t(id)];
+        if (blk.empty)
             continue;
-        const float t = dot(n, b.centre);
-        if (t >= b.sin_radius) { // all above the horizon: linear
-            const double* m = &moments[std::size_t(id) * 3 * std::size_t(nc)];
+        const float t = dot(n, blk.centre);
+        if (t >= blk.sin_radius) { // all above the horizon: linear
+            const double* m = &moments_[std::size_t(id) * 3 * std::size_t(nc)];
             for (int c = 0; c < nc; ++c)
                 acc[c] += nx * m[3 * c] + ny * m[3 * c + 1] + nz * m[3 * c + 2];
-        } else if (t > -b.sin_radius) { // the horizon crosses it
-            if (b.first >= 0) {
-                for (int k = b.first; k < b.first + b.children; ++k)
+        } else if (t > -blk.sin_radius) { // the horizon crosses it
+            if (blk.first >= 0) {
+                for (int k = blk.first; k < blk.first + blk.children; ++k)
                     stack[sp++] = k;
                 continue;
             }
-            for (std::size_t k = b.begin; k < b.end; ++k) {
+            for (std::size_t k = blk.begin; k < blk.end; ++k) {
                 const Vec3 d        = direction(k);
                 const double cosine = nx * d.x + ny * d.y + nz * d.z;
                 if (cosine <= 0)
                     continue;
-                const double* wt = &weights[k * std::size_t(nc)];
+                const double* wt = &weights_[k * std::size_t(nc)];
                 for (int c = 0; c < nc; ++c)
                     acc[c] += cosine * wt[c];
             }
@@ -581,25 +577,10 @@ void irradiance_walk(const Blocks& blocks, const std::vector<int>& roots, const 
     std::copy_n(acc, nc, out);
 }
 
-} // namespace
-
 void ExactIrradiance::irradiance(Vec3 n, double* out) const
 {
-    auto dir = [this](std::size_t k) { return direction(k); };
-    switch (channels_) {
-    case 1:
-        irradiance_walk<1>(blocks_, roots_, moments_.data(), weights_.get(), dir, 1, n, out);
-        break;
-    case 3:
-        irradiance_walk<3>(blocks_, roots_, moments_.data(), weights_.get(), dir, 3, n, out);
-        break;
-    case 4:
-        irradiance_walk<4>(blocks_, roots_, moments_.data(), weights_.get(), dir, 4, n, out);
-        break;
-    default:
-        irradiance_walk<0>(blocks_, roots_, moments_.data(), weights_.get(), dir, channels_, n,
-                           out);
-    }
+    with_channels(channels_,
+                  [&](auto fixed) { irradiance_fixed<decltype(fixed)::value>(n, out); });
 }
 
 // Sums weight(r.w) L omega (into sum) and weight(r.w) omega (into *wsum)

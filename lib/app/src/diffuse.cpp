@@ -321,10 +321,13 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                 list += text;
             }
             gpu_levels[0][0].metadata.strings["texkit:roughness"] = list;
-            if (job.keep_levels)
-                *job.keep_levels = gpu_levels;
-            if (!job.keep_only)
+            if (job.keep_only) {
+                *job.keep_levels = std::move(gpu_levels);
+            } else {
+                if (job.keep_levels)
+                    *job.keep_levels = gpu_levels;
                 write_gpu_texture(output, gpu_levels, wo);
+            }
         } else if (!job.keep_only) {
             write_roughness_chain(output, std::move(levels), out_layout, roughness, job);
         }
@@ -421,8 +424,7 @@ void write_gltf_light(const std::string& at, const std::vector<std::vector<Image
                       const ShCoefficients& sh, const std::string& name,
                       const WriteOptions& write)
 {
-    static const char* const faces[6] = { "px", "nx", "py", "ny", "pz", "nz" };
-    WriteOptions wo                   = write;
+    WriteOptions wo = write;
     wo.format.clear();
     wo.compression.clear();
     wo.colorspace.clear();
@@ -439,7 +441,8 @@ void write_gltf_light(const std::string& at, const std::vector<std::vector<Image
             for (int y = 0; y < face.height; ++y)
                 std::copy_n(face.row(face.height - 1 - y),
                             std::size_t(face.width) * face.channels, flipped.row(y));
-            const std::string file = "specular_" + std::to_string(k) + "_" + faces[f] + ".png";
+            const std::string file = // specular_0_px.png ... (three.js's face names)
+                face_file("specular_" + std::to_string(k) + "_%.png", f, FaceNames::short_axes);
             write_image(at + file, rgbd_encode(flipped), wo);
             images += std::string(index ? ",\n    " : "") + "{\"uri\": \"" + file
                       + "\", \"mimeType\": \"image/png\"}";

@@ -27,6 +27,7 @@
 
 #include <cmath>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "texkit/core/image.h"
@@ -333,6 +334,13 @@ private:
     // Where direction d (unrotated already) falls: the image and the
     // position on its texel grid (texel (x, y)'s centre at x, y).
     void locate(Vec3 d, int& image, float& x, float& y) const;
+    // Where d was before rotate_about_up's turn: R^-1 d.
+    Vec3 unrotated(Vec3 d) const
+    {
+        if (!rotated_)
+            return d;
+        return { rot_cos_ * d.x - rot_sin_ * d.z, d.y, rot_sin_ * d.x + rot_cos_ * d.z };
+    }
     Texel texel_unrotated(int i, int x, int y, double u0, double u1, double v0, double v1,
                           Texel t) const;
     Layout layout_;
@@ -348,6 +356,19 @@ private:
     Image proto_;
     std::vector<Image> padded_; // six faces, or one lat-long/probe image
 };
+
+// Calls body(std::integral_constant<int, NC>()) with NC the channel count
+// when it is 1, 3 or 4 (the common cases, unrolled in the inner loops),
+// else 0 (any count, read at run time).
+template <class Body> void with_channels(int nc, Body&& body)
+{
+    switch (nc) {
+    case 1: body(std::integral_constant<int, 1>()); break;
+    case 3: body(std::integral_constant<int, 3>()); break;
+    case 4: body(std::integral_constant<int, 4>()); break;
+    default: body(std::integral_constant<int, 0>()); break;
+    }
+}
 
 // Picks the layout of an input: the forced one, else the EXR envmap
 // attribute, else the aspect ratio. Throws an Error naming the sizes that

@@ -152,6 +152,8 @@ private:
     std::vector<Block> blocks_; // the nodes; children after their parent
     std::vector<int> roots_;    // one per image
     template <class Weight> void lobe_sum(Vec3 r, Weight w, double* sum, double* wsum) const;
+    // irradiance with the channel count fixed (NC > 0) or not (0).
+    template <int NC> void irradiance_fixed(Vec3 n, double* out) const;
     Vec3 direction(std::size_t k) const
     {
         return { dirs_[3 * k], dirs_[3 * k + 1], dirs_[3 * k + 2] };
