@@ -984,10 +984,10 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
     };
     // The cubic Taylor polynomial T of the weight about a node's centre
     // integrated over the node: sum of mom[i] * q[i], q[i] the monomial
-    // times T's coefficient of its degree.
-    auto taylor_weights = [&](const double(&wd)[4], double(&q)[20]) {
-        const double k[4] = { wd[0], wd[1], wd[2] / 2, wd[3] / 6 };
-        q[0]              = k[0];
+    // times T's coefficient of its degree (k: w's derivatives over the
+    // factorials).
+    auto taylor_weights = [&](const double(&k)[4], double(&q)[20]) {
+        q[0] = k[0];
         for (int i = 1; i < 4; ++i)
             q[i] = k[1] * mono[i];
         for (int i = 4; i < 10; ++i)
@@ -1011,56 +1011,72 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         return (s0[0] + s1[0]) + (s0[1] + s1[1]);
     };
     // A node under consideration: its approximations of the weight and
-    // mass sums and the bounds of their errors (the radiance is summed
-    // only over the nodes kept, at the end).
+    // mass sums and the bounds of their errors, and T's coefficients (the
+    // radiance is summed only over the nodes kept, at the end).
     struct Open {
         int node;
         float den, mass, e_den, e_sum;
+        double k[4];
     };
     const double inv_mass  = mass_total_ > 0 ? 1 / mass_total_ : 0;
     const double inv_omega = omega_total_ > 0 ? 1 / omega_total_ : 0;
-    auto centre_cosine     = [&](const Node& nd) {
-        return std::clamp(rx * nd.centre.x + ry * nd.centre.y + rz * nd.centre.z, -1.0, 1.0);
-    };
     // The remainder w - T is w''''(x) (c - c0)^4 / 24 for some x between c
     // and c0: >= 0, growing away from c0, so at most its value at the
     // extreme cosines, and at most max w'''' (c - c0)^4 / 24: over the node,
     // at most the smaller of that value times the node's sum of m and
     // max w'''' / 24 * (its widest |c - c0|)^2 * its sum of m (c - c0)^2.
-    // false: wholly below the horizon.
-    auto evaluate = [&](int id, Open& o) {
-        ++lobe_visits;
-        const Node& nd    = nodes_[std::size_t(id)];
-        const double ca   = centre_cosine(nd);
-        const double sa   = std::sqrt(1 - ca * ca);
-        const double cmax = ca >= nd.cos_r ? 1.0 : ca * nd.cos_r + sa * nd.sin_r;
-        if (cmax <= 0)
-            return false;
-        const double cmin = ca <= -nd.cos_r ? -1.0 : ca * nd.cos_r - sa * nd.sin_r;
-        o.node            = id;
-        if (cmin <= 0) { // the horizon crosses it: left out, at most this much
-            const double top = w(cmax);
-            o.den = o.mass = 0;
-            o.e_sum = float(top * nd.mass[0]), o.e_den = float(top * nd.omega.m[0]);
-            return true;
+    // Up to four nodes at once (a split's children): one node's bounds are
+    // a chain of dependent roots and divisions, and four of them side by
+    // side in loops of fixed length run in parallel. ok[l] false: an empty
+    // node, or one wholly below the horizon.
+    auto evaluate = [&](const int* ids, int n, Open* o, bool* ok) {
+        const Node* nd[4];
+        double ca[4], cmax[4], cmin[4], wd[4][4], gap[4], K[4], top[4];
+        for (int l = 0; l < 4; ++l) {
+            nd[l] = &nodes_[std::size_t(ids[std::min(l, n - 1)])];
+            ca[l] =
+                std::clamp(rx * nd[l]->centre.x + ry * nd[l]->centre.y + rz * nd[l]->centre.z,
+                           -1.0, 1.0);
         }
-        double wd[4], q[20], gap, K;
-        w.taylor_and_remainder(ca, cmin, cmax, wd, &gap, &K);
-        const double far = std::max(cmax - ca, ca - cmin);
-        const double k4  = K * far * far;
-        taylor_weights(wd, q);
-        const float* m   = nd.omega.m;
-        const double den = integrate(m, q);
-        auto along       = [&](const float* mm) { // the sum of m (c - c0)^2
+        for (int l = 0; l < 4; ++l) {
+            const double cr = nd[l]->cos_r, sr = nd[l]->sin_r;
+            const double sa = std::sqrt(1 - ca[l] * ca[l]);
+            cmax[l]         = ca[l] >= cr ? 1.0 : ca[l] * cr + sa * sr;
+            cmin[l]         = ca[l] <= -cr ? -1.0 : ca[l] * cr - sa * sr;
+        }
+        // (For every lane, used or not: the weight is finite on [-1, 1].)
+        for (int l = 0; l < 4; ++l)
+            w.taylor_and_remainder(ca[l], cmin[l], cmax[l], wd[l], &gap[l], &K[l], &top[l]);
+        auto along = [&](const float* mm) { // the sum of m (c - c0)^2
             return mm[4] * mono[4] + mm[5] * mono[5] + mm[6] * mono[6] + mm[7] * mono[7]
                    + mm[8] * mono[8] + mm[9] * mono[9];
         };
-        const float* ms = nd.mass;
-        o.den           = float(den);
-        o.e_den         = float(std::min(gap * m[0], k4 * along(m)));
-        o.mass          = float(den * ms[0] / m[0]); // at the node's mean radiance
-        o.e_sum         = float(std::min(gap * ms[0], k4 * along(ms)));
-        return true;
+        for (int l = 0; l < n; ++l) {
+            ok[l] = nd[l]->count > 0 && cmax[l] > 0;
+            if (!ok[l])
+                continue;
+            Open& x = o[l];
+            x.node  = ids[l];
+            if (cmin[l] <= 0) { // the horizon crosses it: left out, at most this much
+                x.den = x.mass = 0;
+                x.e_sum        = float(top[l] * nd[l]->mass[0]);
+                x.e_den        = float(top[l] * nd[l]->omega.m[0]);
+                continue;
+            }
+            const double far = std::max(cmax[l] - ca[l], ca[l] - cmin[l]);
+            const double k4  = K[l] * far * far;
+            x.k[0] = wd[l][0], x.k[1] = wd[l][1], x.k[2] = wd[l][2] / 2, x.k[3] = wd[l][3] / 6;
+            double q[20];
+            taylor_weights(x.k, q);
+            const float* m   = nd[l]->omega.m;
+            const double den = integrate(m, q);
+            const float* ms  = nd[l]->mass;
+            x.den            = float(den);
+            x.e_den          = float(std::min(gap[l] * m[0], k4 * along(m)));
+            x.mass           = float(den * ms[0] / m[0]); // at the node's mean radiance
+            x.e_sum          = float(std::min(gap[l] * ms[0], k4 * along(ms)));
+        }
+        lobe_visits += std::size_t(n);
     };
     // The nodes that may be split, by the binary exponent of their bounds'
     // share of the sphere's totals, each bucket a stack: the next split is
@@ -1079,26 +1095,32 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
     records.clear(), kept.clear();
     std::fill_n(sum, nc, 0.0);
     double den = 0, mass = 0, err_sum = 0, err_den = 0;
-    auto consider = [&](int id) {
-        Open o;
-        if (nodes_[std::size_t(id)].count == 0 || !evaluate(id, o))
-            return;
-        den += o.den, mass += o.mass, err_sum += o.e_sum, err_den += o.e_den;
-        const float share = float(o.e_sum * inv_mass + o.e_den * inv_omega);
-        records.push_back(o);
-        if (share > 0) {
-            const Node& nd = nodes_[std::size_t(id)];
-            if (nd.first >= 0) // likely to be split: its children's memory
-                __builtin_prefetch(&nodes_[std::size_t(nd.first)]);
-            const int b = bucket(share);
-            open[b].push_back(int(records.size()) - 1);
-            top = std::max(top, b);
-        } else {
-            kept.push_back(int(records.size()) - 1); // exact as it is
+    // Up to four nodes (the roots, or a split's children) evaluated and
+    // filed.
+    auto consider = [&](const int* ids, int n) {
+        Open o[4];
+        bool ok[4];
+        evaluate(ids, n, o, ok);
+        for (int l = 0; l < n; ++l) {
+            if (!ok[l])
+                continue;
+            den += o[l].den, mass += o[l].mass, err_sum += o[l].e_sum, err_den += o[l].e_den;
+            const float share = float(o[l].e_sum * inv_mass + o[l].e_den * inv_omega);
+            records.push_back(o[l]);
+            if (share > 0) {
+                const Node& nd = nodes_[std::size_t(o[l].node)];
+                if (nd.first >= 0) // likely to be split: its children's memory
+                    __builtin_prefetch(&nodes_[std::size_t(nd.first)]);
+                const int b = bucket(share);
+                open[b].push_back(int(records.size()) - 1);
+                top = std::max(top, b);
+            } else {
+                kept.push_back(int(records.size()) - 1); // exact as it is
+            }
         }
     };
-    for (int root : roots_)
-        consider(root);
+    for (std::size_t i = 0; i < roots_.size(); i += 4)
+        consider(&roots_[i], int(std::min<std::size_t>(4, roots_.size() - i)));
     const double mean = omega_total_ > 0 ? mass_total_ / omega_total_ : 0;
     for (;;) {
         while (top >= 0 && open[top].empty())
@@ -1112,25 +1134,31 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         den -= o.den, mass -= o.mass, err_sum -= o.e_sum, err_den -= o.e_den;
         const Node& nd = nodes_[std::size_t(o.node)];
         if (nd.first >= 0) {
-            for (int k = 0; k < nd.children; ++k)
-                consider(nd.first + k);
+            const int ids[4] = { nd.first, nd.first + 1, nd.first + 2, nd.first + 3 };
+            consider(ids, nd.children);
             continue;
         }
-        thread_local std::vector<float> texels; // a leaf's, read again
-        texels.resize(16 * std::size_t(5 + nc));
-        const int n = leaf_texels(nd, texels.data());
-        for (int k = 0; k < n; ++k) {
-            const float* t = &texels[std::size_t(k) * std::size_t(5 + nc)];
-            const double c = rx * t[0] + ry * t[1] + rz * t[2];
-            if (c <= 0)
-                continue;
-            const double wv = w(c);
-            for (int ch = 0; ch < nc; ++ch)
-                sum[ch] += wv * t[5 + ch];
-            den += wv * t[3];
-            mass += wv * t[4];
-        }
-        lobe_visits += std::size_t(n);
+        // A leaf: its texels one by one, as leaf_texels gives them.
+        const float* g = &geometry_[4 * nd.texel_at];
+        for (int y = 0; y < nd.h; ++y)
+            for (int x = 0; x < nd.w; ++x, g += 4) {
+                if (g[3] == 0)
+                    continue;
+                ++lobe_visits;
+                const double c = rx * g[0] + ry * g[1] + rz * g[2];
+                if (c <= 0)
+                    continue;
+                const float* v  = env_->value(nd.image, nd.x0 + x, nd.y0 + y);
+                const double wv = w(c);
+                double m        = 0;
+                for (int ch = 0; ch < nc; ++ch) {
+                    const double lw = double(g[3]) * v[ch];
+                    sum[ch] += wv * float(lw);
+                    m += std::abs(lw);
+                }
+                den += wv * g[3];
+                mass += wv * float(m);
+            }
     }
     // The radiance over the nodes kept (those the horizon crosses add 0).
     for (int b = 0; b <= top; ++b) {
@@ -1141,10 +1169,8 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         const Open& o = records[std::size_t(at)];
         if (o.den == 0)
             continue;
-        const Node& nd = nodes_[std::size_t(o.node)];
-        double wd[4], q[20];
-        w.derivatives(centre_cosine(nd), wd);
-        taylor_weights(wd, q);
+        double q[20];
+        taylor_weights(o.k, q);
         const Moments* rm = &radiance_[std::size_t(o.node) * std::size_t(nc)];
         for (int c = 0; c < nc; ++c)
             sum[c] += integrate(rm[c].m, q);

@@ -513,9 +513,10 @@ TEST(LobeTree, GgxRemainderBoundHoldsAndIsTheChordsBound)
             for (int j = i; j <= 40; ++j) {
                 const double cmax = j / 40.0, K = w.remainder_factor(c0, cmax);
                 // The tree's fused form gives the same numbers.
-                double fd[4], gap, fK;
-                w.taylor_and_remainder(c0, c0 / 2, cmax, fd, &gap, &fK);
+                double fd[4], gap, fK, at_max;
+                w.taylor_and_remainder(c0, c0 / 2, cmax, fd, &gap, &fK, &at_max);
                 ASSERT_NEAR(fK, K, 1e-12 * K);
+                ASSERT_NEAR(at_max, w(cmax), 1e-12 * w(cmax));
                 for (int n = 0; n < 4; ++n)
                     ASSERT_NEAR(fd[n], d[n], 1e-12 * std::abs(d[n]));
                 const double x1 = c0 / 2 - c0, x2 = cmax - c0;
