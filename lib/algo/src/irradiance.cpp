@@ -719,12 +719,19 @@ std::size_t LobeTree::last_visits()
 
 namespace {
 
+// A leaf's largest side. 8x8 rather than 4x4: a quarter of the nodes (a
+// 4096x2048 input's tree 0.5 GB -> 0.25 GB, built faster), for about the
+// same search (a leaf is split texel by texel only near a narrow lobe's
+// peak); 16x16 doubled the search on a 1024x512 input.
+constexpr int leaf_side = 8;
+
 // The quadtree's split of [x0, x1) x [y0, y1): the halves of each side
-// longer than 4 (a leaf when neither is); returns how many rectangles.
+// longer than leaf_side (a leaf when neither is); returns how many
+// rectangles.
 int split_rect(int x0, int y0, int x1, int y1, int (&rects)[4][4])
 {
-    const int xm = x1 - x0 > 4 ? (x0 + x1 + 1) / 2 : x1;
-    const int ym = y1 - y0 > 4 ? (y0 + y1 + 1) / 2 : y1;
+    const int xm = x1 - x0 > leaf_side ? (x0 + x1 + 1) / 2 : x1;
+    const int ym = y1 - y0 > leaf_side ? (y0 + y1 + 1) / 2 : y1;
     int n        = 0;
     for (const auto& q : { std::array { x0, y0, xm, ym }, std::array { xm, y0, x1, ym },
                            std::array { x0, ym, xm, y1 }, std::array { xm, ym, x1, y1 } })
@@ -735,7 +742,7 @@ int split_rect(int x0, int y0, int x1, int y1, int (&rects)[4][4])
 
 bool is_leaf(int x0, int y0, int x1, int y1)
 {
-    return x1 - x0 <= 4 && y1 - y0 <= 4;
+    return x1 - x0 <= leaf_side && y1 - y0 <= leaf_side;
 }
 
 // The nodes of the quadtree over a rectangle.
@@ -847,7 +854,7 @@ int LobeTree::leaf_texels(const Node& nd, float* out) const
 }
 
 // Node `id` (allocated): texels [x0, x1) x [y0, y1) of the image, a leaf
-// when at most 4x4, else split_rect's parts, allocated side by side from
+// when at most leaf_side square, else split_rect's parts, allocated side by side from
 // `next` on.
 void LobeTree::build(int image, int id, int x0, int y0, int x1, int y1, std::size_t& next,
                      std::size_t& texel, float* radius)
@@ -865,7 +872,7 @@ void LobeTree::build(int image, int id, int x0, int y0, int x1, int y1, std::siz
                 g[0] = t.dir.x, g[1] = t.dir.y, g[2] = t.dir.z, g[3] = float(t.omega);
             }
         thread_local std::vector<float> texels;
-        texels.resize(16 * std::size_t(5 + channels_));
+        texels.resize(leaf_side * leaf_side * std::size_t(5 + channels_));
         finish(id, texels.data(), leaf_texels(nd, texels.data()), radius);
         return;
     }

@@ -236,7 +236,7 @@ private:
 
 // ExactIrradiance::ggx within a stated bound, at a cost set by the lobe
 // rather than by the input's size: a tree of the input's texels (each
-// image's quadtree, down to blocks of at most 4x4) holds per node its
+// image's quadtree, down to blocks of at most 8x8) holds per node its
 // moments about its centre up to the third, of L omega per channel and of
 // omega (each node is the input's own area average at that scale, with its
 // exact solid angle and spread), its mass (omega * sum |L|) with its moments
