@@ -602,6 +602,32 @@ test_ggx_is_within_its_tolerance_of_the_exact_integral() {
     assertTrue "--tolerance 0 is the texel sum: $max" "awk 'BEGIN { exit !($max <= 1e-5) }'"
 }
 
+test_method_tree_is_within_its_tolerance_of_exact_irradiance() {
+    # The same sky and sun: --method tree's irradiance against --method
+    # exact's within --tolerance (relative to the summed channels; the sun
+    # makes the horizon's nodes matter), a white map white, --phong refused.
+    oiiotool --pattern "fill:top=0.2,0.4,0.9:bottom=0.3,0.25,0.2" 128x64 3 -d float -o sky0.exr
+    oiiotool --pattern constant:color=1000,900,700 3x3 3 -d float -o sun.exr
+    oiiotool sun.exr sky0.exr --paste +40+16 -o sky.exr
+    "$T" --method exact --width 32 sky.exr -o exact.exr || fail "exact"
+    for tol in 0.01 0.001 0; do
+        "$T" --method tree --tolerance $tol --width 32 sky.exr -o tree.exr || fail "tree"
+        # |tree - exact| / (exact's r + g + b), the largest over texels and channels
+        worst=$(oiiotool tree.exr exact.exr --sub --abs exact.exr --chsum --ch 0,0,0 --div \
+            --printstats 2>&1 | sed -n 's/.*Stats Max: *//p' | tr ' ' '\n' | sort -g | tail -1)
+        bound=$(awk -v t=$tol 'BEGIN { print (t > 0 ? t : 1e-6) }')
+        assertTrue "tolerance $tol: worst $worst" "awk 'BEGIN { exit !($worst <= $bound) }'"
+    done
+    oiiotool --pattern constant:color=0.7,0.7,0.7 256x128 3 -d float -o white.exr
+    "$T" --method tree white.exr -o w.exr --width 32 || fail "white"
+    lo=$(oiiotool w.exr --printstats | sed -n 's/^ *Stats Min: *\([^ ]*\).*/\1/p')
+    assertTrue "white stays white: $lo" "awk 'BEGIN { exit !($lo > 0.7 * 0.99) }'"
+    snapshot
+    run "$T" --method tree --phong 10 sky.exr -o p.exr
+    assert_clean_failure 2 diffuse-convolve
+    assert_stderr_contains "--method tree is for irradiance and GGX"
+}
+
 test_verbose_names_the_method_really_used() {
     make_latlong ll.exr 64
     run "$T" -v --ggx 0.5 --width 16 ll.exr -o g.exr

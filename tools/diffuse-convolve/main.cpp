@@ -21,9 +21,10 @@ int main(int argc, char** argv)
                 convention = "openexr";
     env::IrradianceJob job;
     app.add_option("--method", method,
-                   "sh (spherical harmonics up to --order; default) or exact (every "
+                   "sh (spherical harmonics up to --order; default), exact (every "
                    "input texel, no approximation; for --ggx and --mips, which are "
-                   "otherwise within --tolerance of it)")
+                   "otherwise within --tolerance of it) or tree (irradiance within "
+                   "--tolerance of exact, from the tree GGX uses: faster on large inputs)")
         ->type_name("M")
         ->capture_default_str();
     app.add_option("--order", job.order, "SH order (default 2: nine coefficients)")
@@ -42,8 +43,8 @@ int main(int argc, char** argv)
         ->type_name("R")
         ->check(texkit::cli::number_in(0.03, 1));
     app.add_option("--tolerance", job.tolerance,
-                   "--ggx and --mips: the relative error allowed against the texel-by-texel "
-                   "integral (0 to 0.1; 0 is that integral)")
+                   "--ggx, --mips and --method tree: the relative error allowed against the "
+                   "texel-by-texel integral (0 to 0.1; 0 is that integral)")
         ->type_name("T")
         ->check(texkit::cli::number_in(0, 0.1))
         ->capture_default_str();
@@ -260,6 +261,7 @@ int main(int argc, char** argv)
                                                          : " by SH from " + job.sh_in)
             : !job.sh_in.empty() ? "irradiance by SH from " + job.sh_in
             : method == "sh"     ? "irradiance by SH of order " + std::to_string(job.order)
+            : method == "tree"   ? "irradiance (" + ggx_how + ")"
                                  : "irradiance (exact integral)";
         if (!job.shade.empty())
             what += ", shading " + job.shade;

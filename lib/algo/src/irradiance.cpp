@@ -656,20 +656,47 @@ namespace {
 
 thread_local std::size_t lobe_visits = 0;
 
-// The second and third moments' components: xx xy xz yy yz zz and
-// xxx xxy xxz xyy xyz xzz yyy yyz yzz zzz.
+// The second, third and fourth moments' components: xx xy xz yy yz zz,
+// xxx xxy xxz xyy xyz xzz yyy yyz yzz zzz, and xxxx xxxy ... zzzz.
 constexpr int pairs[6][2]    = { { 0, 0 }, { 0, 1 }, { 0, 2 }, { 1, 1 }, { 1, 2 }, { 2, 2 } };
 constexpr int triples[10][3] = { { 0, 0, 0 }, { 0, 0, 1 }, { 0, 0, 2 }, { 0, 1, 1 },
                                  { 0, 1, 2 }, { 0, 2, 2 }, { 1, 1, 1 }, { 1, 1, 2 },
                                  { 1, 2, 2 }, { 2, 2, 2 } };
+constexpr int quads[15][4]   = { { 0, 0, 0, 0 }, { 0, 0, 0, 1 }, { 0, 0, 0, 2 }, { 0, 0, 1, 1 },
+                                 { 0, 0, 1, 2 }, { 0, 0, 2, 2 }, { 0, 1, 1, 1 }, { 0, 1, 1, 2 },
+                                 { 0, 1, 2, 2 }, { 0, 2, 2, 2 }, { 1, 1, 1, 1 }, { 1, 1, 1, 2 },
+                                 { 1, 1, 2, 2 }, { 1, 2, 2, 2 }, { 2, 2, 2, 2 } };
 // Where each pair (i, j) sits among the second moments.
 constexpr int pair_at[3][3] = { { 0, 1, 2 }, { 1, 3, 4 }, { 2, 4, 5 } };
 
-// Moments being summed, in double: m, m (d - c), m (d - c)(d - c)^T and
-// the third, as in LobeTree::Moments.
+// Where the moment of the (ascending) indices idx[0..n) sits in a
+// Sums' m: 0, 1 + i, 4 + pair, 10 + triple, 20 + quad.
+int moment_at(const int* idx, int n)
+{
+    switch (n) {
+    case 0: return 0;
+    case 1: return 1 + idx[0];
+    case 2: return 4 + pair_at[idx[0]][idx[1]];
+    case 3:
+        for (int t = 0; t < 10; ++t)
+            if (triples[t][0] == idx[0] && triples[t][1] == idx[1] && triples[t][2] == idx[2])
+                return 10 + t;
+        break;
+    case 4:
+        for (int q = 0; q < 15; ++q)
+            if (std::equal(idx, idx + 4, quads[q]))
+                return 20 + q;
+        break;
+    }
+    return -1;
+}
+
+// Moments being summed, in double: m, m (d - c), m (d - c)(d - c)^T, the
+// third and (for the bounds of omega and mass) the fourth, in that order;
+// `n` (10, 20 or 35) says up to which.
 struct Sums {
-    double m[20] = {};
-    void add(double w, double dx, double dy, double dz)
+    double m[35] = {};
+    void add(double w, double dx, double dy, double dz, int n = 20)
     {
         const double d[3] = { dx, dy, dz };
         m[0] += w;
@@ -677,12 +704,14 @@ struct Sums {
             m[1 + i] += w * d[i];
         for (int p = 0; p < 6; ++p)
             m[4 + p] += w * d[pairs[p][0]] * d[pairs[p][1]];
-        for (int t = 0; t < 10; ++t)
+        for (int t = 0; t < 10 && n > 10; ++t)
             m[10 + t] += w * d[triples[t][0]] * d[triples[t][1]] * d[triples[t][2]];
+        for (int q = 0; q < 15 && n > 20; ++q)
+            m[20 + q] += w * d[quads[q][0]] * d[quads[q][1]] * d[quads[q][2]] * d[quads[q][3]];
     }
     // Moments about another centre (d: that centre less this one), by the
     // parallel-axis rule: with e = x - that centre, x - this = e + d.
-    // `n`: 20, or 10 for sums without the third moments.
+    // `from` as m, up to n.
     void add_shifted(const float* from, double dx, double dy, double dz, int n = 20)
     {
         const double d[3] = { dx, dy, dz };
@@ -696,11 +725,28 @@ struct Sums {
             const int i = pairs[p][0], j = pairs[p][1];
             m[4 + p] += S(i, j) + l[i] * d[j] + d[i] * l[j] + m0 * d[i] * d[j];
         }
-        for (int t = 0; t < 10 && n == 20; ++t) {
+        for (int t = 0; t < 10 && n > 10; ++t) {
             const int i = triples[t][0], j = triples[t][1], k = triples[t][2];
             m[10 + t] += from[10 + t] + d[i] * S(j, k) + d[j] * S(i, k) + d[k] * S(i, j)
                          + d[i] * d[j] * l[k] + d[i] * d[k] * l[j] + d[j] * d[k] * l[i]
                          + m0 * d[i] * d[j] * d[k];
+        }
+        // The fourth: the product of (e_t + d_t) over the four indices,
+        // expanded over the subsets of them that take e.
+        for (int q = 0; q < 15 && n > 20; ++q) {
+            double s = 0;
+            for (int mask = 0; mask < 16; ++mask) {
+                int idx[4], k = 0;
+                double dd = 1;
+                for (int b = 0; b < 4; ++b) {
+                    if (mask & (1 << b))
+                        idx[k++] = quads[q][b];
+                    else
+                        dd *= d[quads[q][b]];
+                }
+                s += dd * from[moment_at(idx, k)];
+            }
+            m[20 + q] += s;
         }
     }
     void store(float* to, int n = 20) const
@@ -811,18 +857,18 @@ LobeTree::LobeTree(const Environment& env) : env_(&env), channels_(env.channels(
     // pages are first touched by the threads that fill them).
     nodes_.reset(new Node[total]);
     radiance_.reset(new Moments[total * std::size_t(channels_)]);
-    std::unique_ptr<float[]> radius(new float[total]);
+    std::unique_ptr<Scratch[]> scratch(new Scratch[total]);
     std::copy(top.begin(), top.end(), nodes_.get());
     parallel_for(0, int64_t(tasks.size()), [&](int64_t b, int64_t e) {
         for (int64_t k = b; k < e; ++k) {
             const Task& t    = tasks[std::size_t(k)];
             std::size_t next = t.first, texel = t.texel_first;
-            build(t.image, t.root, t.x0, t.y0, t.x1, t.y1, next, texel, radius.get());
+            build(t.image, t.root, t.x0, t.y0, t.x1, t.y1, next, texel, scratch.get());
         }
     });
     for (std::size_t id = top.size(); id-- > 0;)
         if (top[id].first >= 0) // above the subtrees (the rest are their roots)
-            finish(int(id), nullptr, 0, radius.get());
+            finish(int(id), nullptr, 0, scratch.get());
     for (int root : roots) {
         const Node& nd = nodes_[std::size_t(root)];
         if (nd.count > 0) {
@@ -857,7 +903,7 @@ int LobeTree::leaf_texels(const Node& nd, float* out) const
 // when at most leaf_side square, else split_rect's parts, allocated side by side from
 // `next` on.
 void LobeTree::build(int image, int id, int x0, int y0, int x1, int y1, std::size_t& next,
-                     std::size_t& texel, float* radius)
+                     std::size_t& texel, Scratch* scratch)
 {
     Node& nd = nodes_[std::size_t(id)];
     if (is_leaf(x0, y0, x1, y1)) {
@@ -873,7 +919,7 @@ void LobeTree::build(int image, int id, int x0, int y0, int x1, int y1, std::siz
             }
         thread_local std::vector<float> texels;
         texels.resize(leaf_side * leaf_side * std::size_t(5 + channels_));
-        finish(id, texels.data(), leaf_texels(nd, texels.data()), radius);
+        finish(id, texels.data(), leaf_texels(nd, texels.data()), scratch);
         return;
     }
     int rects[4][4];
@@ -884,13 +930,13 @@ void LobeTree::build(int image, int id, int x0, int y0, int x1, int y1, std::siz
     nd.x0 = nd.y0 = 0, nd.w = nd.h = nd.image = 0;
     for (int k = 0; k < n; ++k)
         build(image, first + k, rects[k][0], rects[k][1], rects[k][2], rects[k][3], next, texel,
-              radius);
-    finish(id, nullptr, 0, radius);
+              scratch);
+    finish(id, nullptr, 0, scratch);
 }
 
 // Node id's centre, cone and moments: of a leaf from its texels (n of them,
 // as leaf_texels writes them), else from its children's.
-void LobeTree::finish(int id, const float* texels, int n, float* radius)
+void LobeTree::finish(int id, const float* texels, int n, Scratch* scratch)
 {
     const int nc         = channels_;
     const std::size_t ts = 5 + std::size_t(nc);
@@ -939,8 +985,8 @@ void LobeTree::finish(int id, const float* texels, int n, float* radius)
                          dz = double(t[2]) - o.z;
             for (int c = 0; c < nc; ++c)
                 sums[std::size_t(c)].add(t[5 + c], dx, dy, dz);
-            om.add(t[3], dx, dy, dz);
-            ms.add(t[4], dx, dy, dz);
+            om.add(t[3], dx, dy, dz, 35);
+            ms.add(t[4], dx, dy, dz, 35);
             min_cos = std::min(min_cos, double(dot(o, { t[0], t[1], t[2] })));
         }
         rad = std::acos(std::clamp(min_cos, -1.0, 1.0));
@@ -956,10 +1002,15 @@ void LobeTree::finish(int id, const float* texels, int n, float* radius)
                 sums[std::size_t(ch)].add_shifted(
                     radiance_[std::size_t(child) * std::size_t(nc) + std::size_t(ch)].m, dx, dy,
                     dz);
-            om.add_shifted(c.omega.m, dx, dy, dz);
-            ms.add_shifted(c.mass, dx, dy, dz, 10);
+            float om4[35], ms4[35]; // the child's, up to the fourth
+            std::copy_n(c.omega.m, 20, om4), std::copy_n(c.omega4, 15, om4 + 20);
+            std::copy_n(c.mass, 10, ms4),
+                std::copy_n(scratch[std::size_t(child)].mass3, 10, ms4 + 10);
+            std::copy_n(c.mass4, 15, ms4 + 20);
+            om.add_shifted(om4, dx, dy, dz, 35);
+            ms.add_shifted(ms4, dx, dy, dz, 35);
             rad = std::max(rad, std::acos(std::clamp(double(dot(o, c.centre)), -1.0, 1.0))
-                                    + radius[std::size_t(child)]);
+                                    + scratch[std::size_t(child)].radius);
         }
     }
     for (int c = 0; c < nc; ++c)
@@ -967,11 +1018,15 @@ void LobeTree::finish(int id, const float* texels, int n, float* radius)
             radiance_[std::size_t(id) * std::size_t(nc) + std::size_t(c)].m);
     om.store(nd.omega.m);
     ms.store(nd.mass, 10);
-    rad                     = std::min(M_PI, rad + 1e-5); // a margin for the float directions
-    radius[std::size_t(id)] = float(rad);
-    nd.cos_r                = float(std::cos(rad));
-    nd.sin_r                = float(std::sin(rad));
-    nodes_[std::size_t(id)] = nd;
+    for (int i = 0; i < 15; ++i)
+        nd.omega4[i] = float(om.m[20 + i]), nd.mass4[i] = float(ms.m[20 + i]);
+    for (int i = 0; i < 10; ++i)
+        scratch[std::size_t(id)].mass3[i] = float(ms.m[10 + i]);
+    rad = std::min(M_PI, rad + 1e-5); // a margin for the float directions
+    scratch[std::size_t(id)].radius = float(rad);
+    nd.cos_r                        = float(std::cos(rad));
+    nd.sin_r                        = float(std::sin(rad));
+    nodes_[std::size_t(id)]         = nd;
 }
 
 template <class Weight>
@@ -989,6 +1044,18 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         xx * rx,     3 * xx * ry, 3 * xx * rz, 3 * rx * yy, 6 * rx * ry * rz,
         3 * rx * zz, yy * ry,     3 * yy * rz, 3 * ry * zz, zz * rz
     };
+    // And the fourth degree's: a node's sum of m (c - c0)^4 is the sum of
+    // its fourth moments times these (the multinomial coefficients times
+    // r's monomials).
+    double mono4[15];
+    for (int q = 0; q < 15; ++q) {
+        int count[3] = {};
+        double p     = 1;
+        for (int b = 0; b < 4; ++b)
+            ++count[quads[q][b]], p *= (quads[q][b] == 0 ? rx : quads[q][b] == 1 ? ry : rz);
+        static constexpr double factorial[5] = { 1, 1, 2, 6, 24 };
+        mono4[q] = 24 / (factorial[count[0]] * factorial[count[1]] * factorial[count[2]]) * p;
+    }
     // The cubic Taylor polynomial T of the weight about a node's centre
     // integrated over the node: sum of mom[i] * q[i], q[i] the monomial
     // times T's coefficient of its degree (k: w's derivatives over the
@@ -1027,11 +1094,10 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
     };
     const double inv_mass  = mass_total_ > 0 ? 1 / mass_total_ : 0;
     const double inv_omega = omega_total_ > 0 ? 1 / omega_total_ : 0;
-    // The remainder w - T is w''''(x) (c - c0)^4 / 24 for some x between c
-    // and c0: >= 0, growing away from c0, so at most its value at the
-    // extreme cosines, and at most max w'''' (c - c0)^4 / 24: over the node,
-    // at most the smaller of that value times the node's sum of m and
-    // max w'''' / 24 * (its widest |c - c0|)^2 * its sum of m (c - c0)^2.
+    // The remainder w - T is >= 0, grows away from c0, and is at most
+    // K (c - c0)^4 (GgxWeight::remainder_factor): over the node, at most
+    // the smaller of its value at the extreme cosines times the node's sum
+    // of m and K times its sum of m (c - c0)^4 (by its fourth moments).
     // Up to four nodes at once (a split's children): one node's bounds are
     // a chain of dependent roots and divisions, and four of them side by
     // side in loops of fixed length run in parallel. ok[l] false: an empty
@@ -1054,9 +1120,11 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         // (For every lane, used or not: the weight is finite on [-1, 1].)
         for (int l = 0; l < 4; ++l)
             w.taylor_and_remainder(ca[l], cmin[l], cmax[l], wd[l], &gap[l], &K[l], &top[l]);
-        auto along = [&](const float* mm) { // the sum of m (c - c0)^2
-            return mm[4] * mono[4] + mm[5] * mono[5] + mm[6] * mono[6] + mm[7] * mono[7]
-                   + mm[8] * mono[8] + mm[9] * mono[9];
+        auto fourth = [&](const float* m4) { // the sum of m (c - c0)^4
+            double s = 0;
+            for (int q = 0; q < 15; ++q)
+                s += m4[q] * mono4[q];
+            return std::max(0.0, s);
         };
         for (int l = 0; l < n; ++l) {
             ok[l] = nd[l]->count > 0 && cmax[l] > 0;
@@ -1070,8 +1138,6 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
                 x.e_den        = float(top[l] * nd[l]->omega.m[0]);
                 continue;
             }
-            const double far = std::max(cmax[l] - ca[l], ca[l] - cmin[l]);
-            const double k4  = K[l] * far * far;
             x.k[0] = wd[l][0], x.k[1] = wd[l][1], x.k[2] = wd[l][2] / 2, x.k[3] = wd[l][3] / 6;
             double q[20];
             taylor_weights(x.k, q);
@@ -1079,9 +1145,9 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
             const double den = integrate(m, q);
             const float* ms  = nd[l]->mass;
             x.den            = float(den);
-            x.e_den          = float(std::min(gap[l] * m[0], k4 * along(m)));
+            x.e_den          = float(std::min(gap[l] * m[0], K[l] * fourth(nd[l]->omega4)));
             x.mass           = float(den * ms[0] / m[0]); // at the node's mean radiance
-            x.e_sum          = float(std::min(gap[l] * ms[0], k4 * along(ms)));
+            x.e_sum          = float(std::min(gap[l] * ms[0], K[l] * fourth(nd[l]->mass4)));
         }
         lobe_visits += std::size_t(n);
     };
@@ -1191,6 +1257,14 @@ void LobeTree::ggx(Vec3 r, double alpha, double tolerance, double* out) const
     lobe(r, GgxWeight(alpha), tolerance, out, &wsum);
     for (int c = 0; c < channels_; ++c)
         out[c] = wsum > 0 ? out[c] / wsum : 0;
+}
+
+void LobeTree::irradiance(Vec3 n, double tolerance, double* out) const
+{
+    double wsum;
+    lobe(n, GgxWeight(1.0), tolerance, out, &wsum); // sum of L omega max(0, c) / pi
+    for (int c = 0; c < channels_; ++c)
+        out[c] *= M_PI;
 }
 
 // ---- Lobes from SH, shading -------------------------------------------------

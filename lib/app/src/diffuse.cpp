@@ -107,6 +107,9 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         throw usage_error("--ggx takes a roughness from 0.03 to 1");
     if (phong && ggx)
         throw usage_error("--phong and --ggx are two specular lobes; choose one");
+    if (phong && job.method == IrradianceMethod::tree)
+        throw usage_error("--method tree is for irradiance and GGX; --phong takes --method sh "
+                          "or exact");
     if ((phong || ggx) && job.irradiance && job.shade.empty())
         throw usage_error("--irradiance is for the diffuse map; the specular lobes are "
                           "normalised radiance");
@@ -153,7 +156,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         ggx_brute
         || (job.method == IrradianceMethod::exact && !job.mips && (!ggx || !job.shade.empty()));
     std::unique_ptr<ExactIrradiance> exact;
-    std::unique_ptr<LobeTree> tree;
+    std::shared_ptr<const LobeTree> tree;
     if (!job.sh_in.empty()) {
         sh    = parse_sh(read_text_file(job.sh_in), job.sh_in);
         proto = Image(0, 0, sh.channels);
@@ -175,8 +178,16 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
             rep.texels += env->image_width(i) * env->image_height(i);
         if (need_exact)
             exact = std::make_unique<ExactIrradiance>(*env);
-        if ((ggx || job.mips) && !ggx_brute)
-            tree = std::make_unique<LobeTree>(*env);
+        const bool tree_irradiance =
+            job.method == IrradianceMethod::tree && !job.mips && (!ggx || !job.shade.empty());
+        if (((ggx || job.mips) && !ggx_brute) || tree_irradiance) {
+            if (job.tree_cache && *job.tree_cache)
+                tree = *job.tree_cache;
+            else
+                tree = std::make_shared<const LobeTree>(*env);
+            if (job.tree_cache)
+                *job.tree_cache = tree;
+        }
         // SH for --sh-out, and for the diffuse or Phong map of --method sh
         // (not for a GGX map or chain alone).
         if (!job.sh_out.empty() || !job.more_sh_out.empty()
@@ -226,7 +237,10 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
             (*sh_diffuse)(n, out);
             return;
         }
-        exact->irradiance(n, out);
+        if (job.method == IrradianceMethod::tree)
+            tree->irradiance(n, job.tolerance, out);
+        else
+            exact->irradiance(n, out);
         for (int c = 0; c < nc; ++c)
             out[c] *= diffuse_scale;
     };
@@ -520,7 +534,9 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
     sky.progress   = step(0.05, 0.1);
     convert_environment(input, at + "skybox.ktx2", sky, &env);
     // The specular chain.
+    std::shared_ptr<const LobeTree> tree; // made once, for every map
     IrradianceJob spec = job;
+    spec.tree_cache    = &tree;
     spec.convention    = conv;
     spec.mips          = true;
     spec.out_layout    = Layout::vstrip;
@@ -538,10 +554,12 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
         even.progress          = step(0.5, 0.85);
         diffuse_convolve(input, at + "specular.ktx2", even, &env);
     }
-    // The irradiance: a small exact cube and its SH in every form.
+    // The irradiance: a small cube from the chain's tree (within 1e-3 of
+    // the exact integral) and its SH in every form.
     IrradianceJob diffuse      = spec;
     diffuse.mips               = false;
-    diffuse.method             = IrradianceMethod::exact;
+    diffuse.method             = IrradianceMethod::tree;
+    diffuse.tolerance          = 1e-3;
     diffuse.out_layout         = Layout::vstrip;
     diffuse.face_size          = 32;
     diffuse.min_size           = 1;

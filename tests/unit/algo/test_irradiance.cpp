@@ -587,6 +587,34 @@ TEST(LobeTree, WithinItsToleranceOfTheTexelByTexelSum)
         }
 }
 
+TEST(LobeTree, IrradianceWithinItsToleranceOfTheExactSum)
+{
+    // The cosine through the tree (--method tree) against ExactIrradiance
+    // on an HDR sky with a sun: each channel within tolerance of the
+    // channels' summed irradiance (the bound is on the radiance's
+    // magnitude), tolerance 0 the exact sum itself (to float storage).
+    // Fails if the nodes the horizon crosses are kept whole (a sun low on
+    // a direction's horizon) or if a node's sums are not exact.
+    Environment env = latlong_env(hdr_sky(256, 128));
+    ExactIrradiance exact(env);
+    LobeTree tree(env);
+    for (double tol : { 0.0, 1e-3, 1e-2 }) {
+        double worst = 0;
+        for (int k = 0; k < 60; ++k) {
+            const Vec3 n = test_direction(k);
+            double want[3], got[3];
+            exact.irradiance(n, want);
+            tree.irradiance(n, tol, got);
+            const double total = want[0] + want[1] + want[2];
+            for (int c = 0; c < 3; ++c)
+                worst = std::max(worst, std::abs(got[c] - want[c]) / total);
+        }
+        EXPECT_LE(worst, tol + 1e-6) << "tolerance " << tol;
+        if (tol == 0)
+            EXPECT_LE(worst, 1e-6);
+    }
+}
+
 TEST(LobeTree, CostIsSetByTheLobeNotByTheInput)
 {
     // The nodes and texels looked at per direction, on the same sky at

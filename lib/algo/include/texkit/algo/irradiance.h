@@ -239,16 +239,18 @@ private:
 // image's quadtree, down to blocks of at most 8x8) holds per node its
 // moments about its centre up to the third, of L omega per channel and of
 // omega (each node is the input's own area average at that scale, with its
-// exact solid angle and spread), its mass (omega * sum |L|) with its moments
-// up to the second, and a cone bounding its texels' directions. Over a node
+// exact solid angle and spread), its mass (omega * sum |L|), the fourth
+// moments of omega and of the mass, and a cone bounding its texels'
+// directions. Over a node
 // wholly above the horizon GGX's weight w(c), c = r.l, is replaced by its
 // cubic Taylor polynomial about the node's centre c0, which those moments
 // integrate exactly. Every derivative of w is positive, so the remainder is
 // >= 0, grows away from c0, and is at most K (c - c0)^4 with K = w''''(c0) /
 // 24 + (w''''(cmax) - w''''(c0)) / 120 (w'''' convex: under its chord above
 // c0); over the node at most the smaller of its value at the cone's extreme
-// cosines times the node's sum of m, and K (the widest |c - c0|)^2 times the
-// node's sum of m (c - c0)^2 (of omega, and of the mass for the radiance). A
+// cosines times the node's sum of m, and K times the node's sum of
+// m (c - c0)^4, from its fourth moments (of omega, and of the mass for the
+// radiance). A
 // node the horizon crosses is left out, at most w(its largest cosine) times
 // its mass. Nodes are split, largest bound first, until the bounds are
 // within `tolerance` of the weight sum and of the radiance sum (or of 1e-3
@@ -263,6 +265,10 @@ public:
     int channels() const { return channels_; }
     // ExactIrradiance::ggx within `tolerance`, as above.
     void ggx(Vec3 r, double alpha, double tolerance, double* out) const;
+    // ExactIrradiance::irradiance within `tolerance` (the cosine is GGX at
+    // alpha 1 over pi: every node wholly above the horizon is exact, and
+    // only the nodes the horizon crosses are bounded and split).
+    void irradiance(Vec3 n, double tolerance, double* out) const;
     // Nodes and texels the last call on this thread looked at (for the
     // cost figures in the documentation).
     static std::size_t last_visits();
@@ -287,12 +293,19 @@ private:
         std::size_t texel_at; // geometry_[4 * texel_at] on, row by row
         Moments omega;        // of omega
         float mass[10];       // of omega * sum |L|, up to the second moments
+        float omega4[15];     // the fourth moments of omega and of the mass (xxxx
+        float mass4[15];      // xxxy ... zzzz), for the bounds
+    };
+    // What building a node needs of its children besides the nodes.
+    struct Scratch {
+        float radius;    // the cone's half angle
+        float mass3[10]; // the mass's third moments
     };
     template <class Weight>
     void lobe(Vec3 r, const Weight& w, double tolerance, double* sum, double* wsum) const;
     void build(int image, int id, int x0, int y0, int x1, int y1, std::size_t& next,
-               std::size_t& texel, float* radius);
-    void finish(int id, const float* texels, int n, float* radius);
+               std::size_t& texel, Scratch* scratch);
+    void finish(int id, const float* texels, int n, Scratch* scratch);
     // A leaf's texels with a solid angle, each direction (3), omega, mass and
     // L omega per channel; returns how many.
     int leaf_texels(const Node& nd, float* out) const;

@@ -2,6 +2,7 @@
 // irradiance or prefiltered specular map, a MIP chain, or a shaded image out.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -14,10 +15,11 @@
 
 namespace texkit::env {
 
-enum class IrradianceMethod { sh, exact };
+enum class IrradianceMethod { sh, exact, tree };
 inline constexpr Named<IrradianceMethod> irradiance_method_names[] = {
     { "sh", IrradianceMethod::sh },
     { "exact", IrradianceMethod::exact },
+    { "tree", IrradianceMethod::tree },
 };
 
 // diffuse-convolve's job.
@@ -46,9 +48,14 @@ struct IrradianceJob {
     int min_size = 1;     // --mips: the smallest level (its shorter side)
     // --mips: which roughness each level holds (texkit/algo/roughness.h).
     RoughnessMapping roughness_mapping = RoughnessMapping::linear;
-    // GGX (--ggx, --mips) unless method is exact: within this relative
-    // bound of the texel-by-texel integral (LobeTree).
+    // GGX (--ggx, --mips) unless method is exact, and irradiance with
+    // method tree: within this relative bound of the texel-by-texel
+    // integral (LobeTree).
     double tolerance = 1e-2;
+    // The tree of the input's texels, when one is made, is kept here and
+    // used again by the next job with the same cache (--bundle's runs on
+    // one environment).
+    std::shared_ptr<const LobeTree>* tree_cache = nullptr;
     std::string shade;    // a normal image (or "sphere") to shade
     int shade_size = 256; // the sphere's size
     double kd = 1, ks = 1;
