@@ -44,3 +44,7 @@ echo "sh on 4096x2048: $(ratio "$sh_s" "$read_s")x the time of reading it (goal 
 measure exactbig "$T" --method exact --width 64 "$BIG" -o "$BENCH_TMP/xb.exr"
 row "diffuse-convolve --method exact --width 64 (4096x2048 in)"; xb_s=$SECONDS_MEDIAN
 echo "exact on 4096x2048 to 64x32: $(ratio "$xb_s" "$read_s")x the time of reading it (goal <= 2)"
+measure treebig "$T" --method tree --width 64 "$BIG" -o "$BENCH_TMP/tb.exr"
+row "diffuse-convolve --method tree --width 64 (4096x2048 in)"; tb_s=$SECONDS_MEDIAN
+echo "tree on 4096x2048 to 64x32: $(ratio "$tb_s" "$read_s")x the time of reading it;" \
+    "vs exact: $(relerr "$BENCH_TMP/tb.exr" "$BENCH_TMP/xb.exr")"

@@ -24,7 +24,8 @@ int main(int argc, char** argv)
                    "sh (spherical harmonics up to --order; default), exact (every "
                    "input texel, no approximation; for --ggx and --mips, which are "
                    "otherwise within --tolerance of it) or tree (irradiance within "
-                   "--tolerance of exact, from the tree GGX uses: faster on large inputs)")
+                   "--tolerance of exact, from the tree GGX uses; --bundle's, one tree for "
+                   "both)")
         ->type_name("M")
         ->capture_default_str();
     app.add_option("--order", job.order, "SH order (default 2: nine coefficients)")
