@@ -679,7 +679,7 @@ int moment_at(const int* idx, int n)
     case 2: return 4 + pair_at[idx[0]][idx[1]];
     case 3:
         for (int t = 0; t < 10; ++t)
-            if (triples[t][0] == idx[0] && triples[t][1] == idx[1] && triples[t][2] == idx[2])
+            if (std::equal(idx, idx + 3, triples[t]))
                 return 10 + t;
         break;
     case 4:
@@ -689,6 +689,37 @@ int moment_at(const int* idx, int n)
         break;
     }
     return -1;
+}
+
+// The parallel-axis rule for a fourth moment: the product of (e_t + d_t)
+// over its four indices, expanded over the 16 subsets of them that take e:
+// per term the moment of that subset and the indices that take d. Made
+// once (the tree's build runs it for every child of every node).
+struct ShiftTerm {
+    int at;   // in a Sums' m
+    int n_d;  // how many of d's components multiply it
+    int d[4]; // which
+};
+using ShiftTable = std::array<std::array<ShiftTerm, 16>, 15>;
+const ShiftTable& fourth_shift_terms()
+{
+    static const ShiftTable table = [] {
+        ShiftTable t {};
+        for (int q = 0; q < 15; ++q)
+            for (int mask = 0; mask < 16; ++mask) {
+                int idx[4], k = 0;
+                ShiftTerm& term = t[std::size_t(q)][std::size_t(mask)];
+                for (int b = 0; b < 4; ++b) {
+                    if (mask & (1 << b))
+                        idx[k++] = quads[q][b];
+                    else
+                        term.d[term.n_d++] = quads[q][b];
+                }
+                term.at = moment_at(idx, k);
+            }
+        return t;
+    }();
+    return table;
 }
 
 // Moments being summed, in double: m, m (d - c), m (d - c)(d - c)^T, the
@@ -731,20 +762,16 @@ struct Sums {
                          + d[i] * d[j] * l[k] + d[i] * d[k] * l[j] + d[j] * d[k] * l[i]
                          + m0 * d[i] * d[j] * d[k];
         }
-        // The fourth: the product of (e_t + d_t) over the four indices,
-        // expanded over the subsets of them that take e.
-        for (int q = 0; q < 15 && n > 20; ++q) {
+        if (n <= 20)
+            return;
+        const ShiftTable& terms = fourth_shift_terms();
+        for (int q = 0; q < 15; ++q) {
             double s = 0;
-            for (int mask = 0; mask < 16; ++mask) {
-                int idx[4], k = 0;
+            for (const ShiftTerm& t : terms[std::size_t(q)]) {
                 double dd = 1;
-                for (int b = 0; b < 4; ++b) {
-                    if (mask & (1 << b))
-                        idx[k++] = quads[q][b];
-                    else
-                        dd *= d[quads[q][b]];
-                }
-                s += dd * from[moment_at(idx, k)];
+                for (int b = 0; b < t.n_d; ++b)
+                    dd *= d[t.d[b]];
+                s += dd * from[t.at];
             }
             m[20 + q] += s;
         }
@@ -879,6 +906,23 @@ LobeTree::LobeTree(const Environment& env) : env_(&env), channels_(env.channels(
     }
 }
 
+namespace {
+
+// A texel's L omega per channel (into lw) and its mass, omega sum |L|, in
+// float as the tree keeps them.
+float texel_terms(float omega, const float* v, int nc, float* lw)
+{
+    double mass = 0;
+    for (int c = 0; c < nc; ++c) {
+        const double x = double(omega) * v[c];
+        lw[c]          = float(x);
+        mass += std::abs(x);
+    }
+    return float(mass);
+}
+
+} // namespace
+
 int LobeTree::leaf_texels(const Node& nd, float* out) const
 {
     const int nc = channels_;
@@ -888,20 +932,16 @@ int LobeTree::leaf_texels(const Node& nd, float* out) const
         if (g[3] == 0)
             continue;
         const float* v = env_->value(nd.image, nd.x0 + k % nd.w, nd.y0 + k / nd.w);
-        double mass    = 0;
-        for (int c = 0; c < nc; ++c)
-            mass += std::abs(double(g[3]) * v[c]);
-        float* o = out + std::size_t(n++) * std::size_t(5 + nc);
-        o[0] = g[0], o[1] = g[1], o[2] = g[2], o[3] = g[3], o[4] = float(mass);
-        for (int c = 0; c < nc; ++c)
-            o[5 + c] = float(double(g[3]) * v[c]);
+        float* o       = out + std::size_t(n++) * std::size_t(5 + nc);
+        o[0] = g[0], o[1] = g[1], o[2] = g[2], o[3] = g[3];
+        o[4] = texel_terms(g[3], v, nc, o + 5);
     }
     return n;
 }
 
 // Node `id` (allocated): texels [x0, x1) x [y0, y1) of the image, a leaf
-// when at most leaf_side square, else split_rect's parts, allocated side by side from
-// `next` on.
+// when at most leaf_side square, else split_rect's parts, allocated side
+// by side from `next` on.
 void LobeTree::build(int image, int id, int x0, int y0, int x1, int y1, std::size_t& next,
                      std::size_t& texel, Scratch* scratch)
 {
@@ -1221,16 +1261,14 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
                 const double c = rx * g[0] + ry * g[1] + rz * g[2];
                 if (c <= 0)
                     continue;
-                const float* v  = env_->value(nd.image, nd.x0 + x, nd.y0 + y);
+                float lw[max_channels];
+                const float m =
+                    texel_terms(g[3], env_->value(nd.image, nd.x0 + x, nd.y0 + y), nc, lw);
                 const double wv = w(c);
-                double m        = 0;
-                for (int ch = 0; ch < nc; ++ch) {
-                    const double lw = double(g[3]) * v[ch];
-                    sum[ch] += wv * float(lw);
-                    m += std::abs(lw);
-                }
+                for (int ch = 0; ch < nc; ++ch)
+                    sum[ch] += wv * lw[ch];
                 den += wv * g[3];
-                mass += wv * float(m);
+                mass += wv * m;
             }
     }
     // The radiance over the nodes kept (those the horizon crosses add 0).

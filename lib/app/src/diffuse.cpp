@@ -173,9 +173,8 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         } else {
             rep.input_layout = env->layout();
         }
-        proto = env->proto();
-        for (int i = 0; i < env->images(); ++i)
-            rep.texels += env->image_width(i) * env->image_height(i);
+        proto      = env->proto();
+        rep.texels = int(env->texels());
         if (need_exact)
             exact = std::make_unique<ExactIrradiance>(*env);
         const bool tree_irradiance =
@@ -558,13 +557,11 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
     // 1e-3 of that above 2048x1024 texels (where the exact sum's horizon
     // costs more than the tree's search: 0.8 against 1.4 s at 1024x512,
     // 6-7 against 3.5-3.8 s at 4096x2048), and its SH in every form.
-    int64_t texels = 0;
-    for (int i = 0; i < env.images(); ++i)
-        texels += int64_t(env.image_width(i)) * env.image_height(i);
     IrradianceJob diffuse = spec;
     diffuse.mips          = false;
-    diffuse.method    = texels > 2048 * 1024 ? IrradianceMethod::tree : IrradianceMethod::exact;
-    diffuse.tolerance = 1e-3;
+    diffuse.method =
+        env.texels() > 2048 * 1024 ? IrradianceMethod::tree : IrradianceMethod::exact;
+    diffuse.tolerance          = 1e-3;
     diffuse.out_layout         = Layout::vstrip;
     diffuse.face_size          = 32;
     diffuse.min_size           = 1;

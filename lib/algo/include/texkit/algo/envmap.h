@@ -318,6 +318,14 @@ public:
         const float* value;
     };
     int images() const { return int(padded_.size()); }
+    // The texels of all its images.
+    int64_t texels() const
+    {
+        int64_t n = 0;
+        for (int i = 0; i < images(); ++i)
+            n += int64_t(image_width(i)) * image_height(i);
+        return n;
+    }
     int image_width(int i) const { return padded_[std::size_t(i)].width - 2 * border; }
     int image_height(int i) const { return padded_[std::size_t(i)].height - 2 * border; }
     Texel texel(int i, int x, int y) const;
