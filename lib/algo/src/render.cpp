@@ -12,6 +12,26 @@ namespace texkit::tf {
 
 // ------------------------------------------------------------------ render
 
+long filter_footprint(const Texture& tex, const RenderOptions& o, Footprint f, float* v)
+{
+    const Image& b         = tex.base();
+    const bool area_filter = o.filter == FilterKind::box || o.filter == FilterKind::sat
+                             || o.filter == FilterKind::exact;
+    f = bound_footprint(f, b.width, b.height, tex.wrap(), area_filter);
+    switch (o.filter) {
+    case FilterKind::point: return tex.point(f, v);
+    case FilterKind::bilinear: return tex.bilinear(f, v);
+    case FilterKind::box: return tex.box(f, v);
+    case FilterKind::mip_nearest: return tex.mip_nearest(f, o.lod, v);
+    case FilterKind::trilinear: return tex.trilinear(f, o.lod, v);
+    case FilterKind::sat: return tex.sat(f, v);
+    case FilterKind::aniso: return tex.aniso(f, o.max_aniso, v);
+    case FilterKind::ewa: return tex.ewa(f, o.max_aniso, v);
+    case FilterKind::exact: return tex.exact(f, v);
+    }
+    return 0;
+}
+
 Image render(const Texture& tex, const Warp& warp, int width, int height,
              const RenderOptions& o, RenderStats* stats)
 {
@@ -37,8 +57,6 @@ Image render(const Texture& tex, const Warp& warp, int width, int height,
     while (std::gcd(stride, units) != 1)
         stride += 2;
     std::vector<uint64_t> unit_reads(units, 0);
-    const bool area_filter = o.filter == FilterKind::box || o.filter == FilterKind::sat
-                             || o.filter == FilterKind::exact;
     auto t0 = std::chrono::steady_clock::now();
     parallel_for(
         0, units,
@@ -56,18 +74,7 @@ Image render(const Texture& tex, const Warp& warp, int width, int height,
                         std::fill(px, px + out.channels, 0.0f);
                         continue;
                     }
-                    f = bound_footprint(f, b.width, b.height, tex.wrap(), area_filter);
-                    switch (o.filter) {
-                    case FilterKind::point: reads += tex.point(f, v); break;
-                    case FilterKind::bilinear: reads += tex.bilinear(f, v); break;
-                    case FilterKind::box: reads += tex.box(f, v); break;
-                    case FilterKind::mip_nearest: reads += tex.mip_nearest(f, o.lod, v); break;
-                    case FilterKind::trilinear: reads += tex.trilinear(f, o.lod, v); break;
-                    case FilterKind::sat: reads += tex.sat(f, v); break;
-                    case FilterKind::aniso: reads += tex.aniso(f, o.max_aniso, v); break;
-                    case FilterKind::ewa: reads += tex.ewa(f, o.max_aniso, v); break;
-                    case FilterKind::exact: reads += tex.exact(f, v); break;
-                    }
+                    reads += filter_footprint(tex, o, f, v);
                     float cov = float(f.coverage);
                     for (int c = 0; c < C; ++c)
                         px[c] = v[c] * cov;

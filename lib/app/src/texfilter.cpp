@@ -78,6 +78,41 @@ AreaTable read_sat(const std::string& path, const Image& base, const ReadOptions
 
 } // namespace
 
+Texture make_texture(const std::string& path, Image base, const ReadOptions& read, Wrap2D wrap,
+                     const std::vector<FilterKind>& filters, const AreaTable* sat)
+{
+    bool pyramid = false, tables = false, area = false;
+    for (FilterKind f : filters) {
+        pyramid = pyramid || needs_pyramid(f);
+        tables  = tables || f == FilterKind::box || f == FilterKind::exact;
+        area    = area || (f == FilterKind::sat && !sat);
+    }
+    // The tables: double per texel and channel (row sums, area table).
+    const uint64_t table_bytes =
+        uint64_t(base.width + 1) * uint64_t(base.height + 1) * base.channels * sizeof(double);
+    if ((tables || area)
+        && table_bytes * ((tables ? 1 : 0) + (area ? 1 : 0)) > read.limits.max_memory)
+        throw Error(path, "is too large for the box, sat and exact filters' tables under "
+                          "--max-memory");
+    std::vector<Image> levels;
+    if (pyramid)
+        levels = file_levels(path, base, read);
+    if (pyramid && levels.empty()) {
+        PyramidOptions po;
+        po.filter = Filter::box;
+        po.wrap   = wrap;
+        levels    = build_pyramid(std::move(base), po);
+    } else if (levels.empty()) {
+        levels.push_back(std::move(base));
+    } else {
+        levels.insert(levels.begin(), std::move(base));
+    }
+    Texture tex(std::move(levels), wrap);
+    for (FilterKind f : filters)
+        tex.prepare(f, sat);
+    return tex;
+}
+
 TexFilterReport texfilter(const std::string& texture, const std::string& output,
                           const TexFilterJob& job)
 {
@@ -116,21 +151,6 @@ TexFilterReport texfilter(const std::string& texture, const std::string& output,
         throw usage_error("a " + std::to_string(width) + "x" + std::to_string(height)
                           + " output is over the limits (--max-memory, 65536 per axis); "
                             "choose a smaller --size or raise --max-memory");
-    const bool pyramid =
-        needs_pyramid(job.render.filter) || (have_reference && needs_pyramid(ref_filter));
-    const bool tables =
-        job.render.filter == FilterKind::box || job.render.filter == FilterKind::exact
-        || (have_reference
-            && (ref_filter == FilterKind::box || ref_filter == FilterKind::exact));
-    const bool area = job.render.filter == FilterKind::sat
-                      || (have_reference && ref_filter == FilterKind::sat);
-    // The tables: double per texel and channel (row sums, area table).
-    const uint64_t table_bytes =
-        uint64_t(base.width + 1) * uint64_t(base.height + 1) * base.channels * sizeof(double);
-    if ((tables || area) && table_bytes * ((tables ? 1 : 0) + (area ? 1 : 0)) > lim.max_memory)
-        throw Error(texture, "is too large for the box, sat and exact filters' tables under "
-                             "--max-memory");
-
     const Wrap2D wrap = job.wrap;
     std::unique_ptr<Warp> warp;
     if (!job.uvmap.empty())
@@ -149,24 +169,11 @@ TexFilterReport texfilter(const std::string& texture, const std::string& output,
     AreaTable from_file;
     if (!job.sat_file.empty())
         from_file = read_sat(job.sat_file, base, job.read);
-    std::vector<Image> levels;
-    if (pyramid)
-        levels = file_levels(texture, base, job.read);
-    if (pyramid && levels.empty()) {
-        PyramidOptions po;
-        po.filter = Filter::box;
-        po.wrap   = wrap;
-        levels    = build_pyramid(std::move(base), po);
-    } else if (levels.empty()) {
-        levels.push_back(std::move(base));
-    } else {
-        levels.insert(levels.begin(), std::move(base));
-    }
-    Texture tex(std::move(levels), wrap);
-    const AreaTable* sat = job.sat_file.empty() ? nullptr : &from_file;
-    tex.prepare(job.render.filter, sat);
+    std::vector<FilterKind> filters { job.render.filter };
     if (have_reference)
-        tex.prepare(ref_filter, sat);
+        filters.push_back(ref_filter);
+    Texture tex = make_texture(texture, std::move(base), job.read, wrap, filters,
+                               job.sat_file.empty() ? nullptr : &from_file);
 
     TexFilterReport report;
     report.width     = width;

@@ -112,6 +112,10 @@ struct RenderStats {
     double reads_per_pixel = 0; // texel or table values read
 };
 
+// One pixel's filtered value (channels() floats into v) over footprint f
+// (moved and sized by bound_footprint first); returns the values read.
+long filter_footprint(const Texture& tex, const RenderOptions& o, Footprint f, float* v);
+
 // The texture through the warp: width x height, the texture's channels plus
 // alpha (coverage) if it has none.
 Image render(const Texture& tex, const Warp& warp, int width, int height,

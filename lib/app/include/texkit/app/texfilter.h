@@ -4,6 +4,7 @@
 
 #include <array>
 #include <string>
+#include <vector>
 
 #include "texkit/algo/texfilter.h"
 #include "texkit/io/io.h"
@@ -32,6 +33,14 @@ struct TexFilterReport {
     Difference diff;
     int width = 0, height = 0;
 };
+// A texture read from `path` (its first level, `base`, already read) made
+// ready for each of `filters`: its MIP levels (the file's own when they are
+// a whole chain, else built with a box filter), the tables the summed
+// filters need (refused over read.limits' memory budget), `sat` (mksat's
+// table) in place of a built one.
+Texture make_texture(const std::string& path, Image base, const ReadOptions& read, Wrap2D wrap,
+                     const std::vector<FilterKind>& filters, const AreaTable* sat = nullptr);
+
 TexFilterReport texfilter(const std::string& texture, const std::string& output,
                           const TexFilterJob& job);
 

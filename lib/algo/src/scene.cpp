@@ -1,0 +1,407 @@
+#include <algorithm>
+#include <array>
+#include <cstdint>
+
+#include "texkit/algo/scene.h"
+#include "texkit/core/error.h"
+
+namespace texkit::scene {
+
+namespace {
+
+constexpr double pi = 3.14159265358979323846;
+constexpr double torus_major = 1.0, torus_minor = 0.4;
+
+// The distance from p to the torus's surface (exact: the torus is the set
+// of points at distance `minor` from its centre circle).
+double torus_distance(V3 p)
+{
+    double q = std::sqrt(p.x * p.x + p.z * p.z) - torus_major;
+    return std::sqrt(q * q + p.y * p.y) - torus_minor;
+}
+
+// Where the ray o + d l enters and leaves the sphere of radius r about the
+// origin (d unit); false when it misses it.
+bool sphere_span(V3 o, V3 d, double r, double& l0, double& l1)
+{
+    // The closest approach first, so that a far origin loses no precision.
+    double b  = -dot(o, d);
+    V3 c      = o + b * d;
+    double h2 = r * r - dot(c, c);
+    if (h2 < 0)
+        return false;
+    double h = std::sqrt(h2);
+    l0       = b - h;
+    l1       = b + h;
+    return l1 > 0;
+}
+
+} // namespace
+
+Object::Object(ObjectKind kind, double plane_aspect) : kind_(kind), aspect_(plane_aspect)
+{
+    if (!(aspect_ > 0) || !std::isfinite(aspect_))
+        aspect_ = 1;
+}
+
+double Object::bounding_radius() const
+{
+    switch (kind_) {
+    case ObjectKind::plane: return 0;
+    case ObjectKind::sphere: return 1;
+    case ObjectKind::torus: return torus_major + torus_minor;
+    case ObjectKind::cube: return std::sqrt(3.0);
+    }
+    return 0;
+}
+
+SurfacePoint Object::at(int face, double s, double t) const
+{
+    SurfacePoint sp;
+    sp.s    = s;
+    sp.t    = t;
+    sp.face = face;
+    switch (kind_) {
+    case ObjectKind::plane:
+        sp.P  = { s - 0.5, 0, -t * aspect_ };
+        sp.Ps = { 1, 0, 0 };
+        sp.Pt = { 0, 0, -aspect_ };
+        sp.N  = { 0, 1, 0 };
+        break;
+    case ObjectKind::sphere:
+    case ObjectKind::torus: {
+        // Longitude phi (0 facing +Z), and the angle of the meridian's
+        // circle: the sphere's polar angle from +Y, the tube's angle up
+        // from its outer equator.
+        double phi = 2 * pi * s - pi, sp_ = std::sin(phi), cp = std::cos(phi);
+        if (kind_ == ObjectKind::sphere) {
+            double th = pi * (1 - t), st = std::sin(th), ct = std::cos(th);
+            sp.P  = { st * sp_, ct, st * cp };
+            sp.N  = sp.P;
+            // At the poles Ps vanishes; keep it a tiny vector along the
+            // longitude so the tangent frame stays defined.
+            double sl = std::max(st, 1e-9);
+            sp.Ps     = { 2 * pi * sl * cp, 0, -2 * pi * sl * sp_ };
+            sp.Pt     = { -pi * ct * sp_, pi * st, -pi * ct * cp };
+        } else {
+            double th = 2 * pi * t, st = std::sin(th), ct = std::cos(th);
+            double ring = torus_major + torus_minor * ct;
+            sp.P        = { ring * sp_, torus_minor * st, ring * cp };
+            sp.N        = { ct * sp_, st, ct * cp };
+            sp.Ps       = { 2 * pi * ring * cp, 0, -2 * pi * ring * sp_ };
+            sp.Pt = { -2 * pi * torus_minor * st * sp_, 2 * pi * torus_minor * ct,
+                      -2 * pi * torus_minor * st * cp };
+        }
+        break;
+    }
+    case ObjectKind::cube: {
+        double a = 2 * s - 1, b = 2 * t - 1;
+        switch (face) {
+        case 0: sp.P = { 1, b, -a }; sp.Ps = { 0, 0, -2 }; sp.Pt = { 0, 2, 0 }; break;
+        case 1: sp.P = { -1, b, a }; sp.Ps = { 0, 0, 2 }; sp.Pt = { 0, 2, 0 }; break;
+        case 2: sp.P = { a, 1, -b }; sp.Ps = { 2, 0, 0 }; sp.Pt = { 0, 0, -2 }; break;
+        case 3: sp.P = { a, -1, b }; sp.Ps = { 2, 0, 0 }; sp.Pt = { 0, 0, 2 }; break;
+        case 4: sp.P = { a, b, 1 }; sp.Ps = { 2, 0, 0 }; sp.Pt = { 0, 2, 0 }; break;
+        default: sp.P = { -a, b, -1 }; sp.Ps = { -2, 0, 0 }; sp.Pt = { 0, 2, 0 }; break;
+        }
+        sp.N = normalize(cross(sp.Ps, sp.Pt));
+        break;
+    }
+    }
+    return sp;
+}
+
+bool Object::intersect(V3 o, V3 d, double& l, SurfacePoint& hit) const
+{
+    const double eps = 1e-9;
+    d                = normalize(d);
+    switch (kind_) {
+    case ObjectKind::plane: {
+        if (d.y == 0)
+            return false;
+        l = -o.y / d.y;
+        if (!(l > eps) || !std::isfinite(l))
+            return false;
+        V3 p = o + l * d;
+        hit  = at(0, p.x + 0.5, -p.z / aspect_);
+        return true;
+    }
+    case ObjectKind::sphere: {
+        double l0, l1;
+        if (!sphere_span(o, d, 1, l0, l1))
+            return false;
+        l    = l0 > eps ? l0 : l1;
+        V3 p = normalize(o + l * d);
+        double phi = (p.x == 0 && p.z == 0) ? 0 : std::atan2(p.x, p.z);
+        hit = at(0, (phi + pi) / (2 * pi), 1 - std::acos(std::clamp(p.y, -1.0, 1.0)) / pi);
+        return true;
+    }
+    case ObjectKind::torus: {
+        double l0, l1;
+        if (!sphere_span(o, d, torus_major + torus_minor, l0, l1))
+            return false;
+        // Sphere tracing: the distance to the surface is exact, so a step of
+        // that length never passes through it.
+        l = std::max(l0, 0.0);
+        for (int k = 0; k < 2000 && l <= l1; ++k) {
+            double dist = torus_distance(o + l * d);
+            if (dist < 1e-12 || (k == 1999 && dist < 1e-7)) {
+                V3 p      = o + l * d;
+                double rr = std::sqrt(p.x * p.x + p.z * p.z);
+                double phi = (p.x == 0 && p.z == 0) ? 0 : std::atan2(p.x, p.z);
+                double th  = std::atan2(p.y, rr - torus_major);
+                if (th < 0)
+                    th += 2 * pi;
+                hit = at(0, (phi + pi) / (2 * pi), th / (2 * pi));
+                return l > eps;
+            }
+            l += dist;
+        }
+        return false;
+    }
+    case ObjectKind::cube: {
+        double o3[3] = { o.x, o.y, o.z }, d3[3] = { d.x, d.y, d.z };
+        double enter = -1e300, leave = 1e300;
+        int enter_axis = 0, leave_axis = 0;
+        for (int a = 0; a < 3; ++a) {
+            if (d3[a] == 0) {
+                if (std::fabs(o3[a]) > 1)
+                    return false;
+                continue;
+            }
+            double la = (-1 - o3[a]) / d3[a], lb = (1 - o3[a]) / d3[a];
+            int fa = 2 * a + 1, fb = 2 * a; // the -1 face, the +1 face
+            if (la > lb) {
+                std::swap(la, lb);
+                std::swap(fa, fb);
+            }
+            if (la > enter) {
+                enter      = la;
+                enter_axis = fa;
+            }
+            if (lb < leave) {
+                leave      = lb;
+                leave_axis = fb;
+            }
+        }
+        if (enter > leave || leave <= eps)
+            return false;
+        int face = enter > eps ? enter_axis : leave_axis;
+        l        = enter > eps ? enter : leave;
+        V3 p     = o + l * d;
+        double s = 0, t = 0;
+        switch (face) {
+        case 0: s = (1 - p.z) / 2; t = (p.y + 1) / 2; break;
+        case 1: s = (p.z + 1) / 2; t = (p.y + 1) / 2; break;
+        case 2: s = (p.x + 1) / 2; t = (1 - p.z) / 2; break;
+        case 3: s = (p.x + 1) / 2; t = (p.z + 1) / 2; break;
+        case 4: s = (p.x + 1) / 2; t = (p.y + 1) / 2; break;
+        default: s = (1 - p.x) / 2; t = (p.y + 1) / 2; break;
+        }
+        hit = at(face, std::clamp(s, 0.0, 1.0), std::clamp(t, 0.0, 1.0));
+        return true;
+    }
+    }
+    return false;
+}
+
+View::View(const CameraSpec& cam, int width, int height) : ortho_(cam.orthographic)
+{
+    cx_ = width / 2.0;
+    cy_ = height / 2.0;
+    if (ortho_) {
+        if (!(cam.half_size > 0))
+            throw usage_error(option("camera") + ": the orthographic frame must be wider than 0");
+        fwd_   = { 0, 0, -1 };
+        right_ = { 1, 0, 0 };
+        up_    = { 0, 1, 0 };
+        eye_   = cam.target;
+        scale_ = std::min(width, height) / 2.0 / cam.half_size;
+        return;
+    }
+    if (!(cam.fov > 0 && cam.fov < 180))
+        throw usage_error(option("camera")
+                          + ": the field of view must be between 0 and 180 degrees");
+    V3 f = cam.target - cam.eye;
+    if (!(length(f) > 1e-12))
+        throw usage_error(option("camera") + ": the eye is on the target; move one of them");
+    eye_    = cam.eye;
+    fwd_    = normalize(f);
+    V3 up0  = { 0, 1, 0 };
+    if (length(cross(fwd_, up0)) < 1e-9)
+        up0 = { 0, 0, fwd_.y < 0 ? -1.0 : 1.0 };
+    right_  = normalize(cross(fwd_, up0));
+    up_     = cross(right_, fwd_);
+    focal_  = cy_ / std::tan(cam.fov * pi / 360);
+}
+
+void View::ray(double x, double y, V3& origin, V3& dir) const
+{
+    if (ortho_) {
+        // From well in front of any object (they lie within 2 of the
+        // origin), along -Z.
+        origin = eye_ + ((x - cx_) / scale_) * right_ - ((y - cy_) / scale_) * up_ - 10 * fwd_;
+        dir = fwd_;
+        return;
+    }
+    origin = eye_;
+    dir    = normalize(fwd_ + ((x - cx_) / focal_) * right_ - ((y - cy_) / focal_) * up_);
+}
+
+tf::Mat3 View::texture_to_film(V3 q, V3 pu, V3 pv) const
+{
+    tf::Mat3 m;
+    V3 rows[3];
+    V3 rel = q - eye_;
+    if (ortho_) {
+        rows[0] = scale_ * right_;
+        rows[1] = -scale_ * up_;
+        for (int i = 0; i < 2; ++i) {
+            m.m[i][0] = dot(rows[i], pu);
+            m.m[i][1] = dot(rows[i], pv);
+            m.m[i][2] = dot(rows[i], rel) + (i == 0 ? cx_ : cy_);
+        }
+        m.m[2][0] = m.m[2][1] = 0;
+        m.m[2][2]             = 1;
+        return m;
+    }
+    rows[0] = focal_ * right_ + cx_ * fwd_;
+    rows[1] = -focal_ * up_ + cy_ * fwd_;
+    rows[2] = fwd_;
+    for (int i = 0; i < 3; ++i) {
+        m.m[i][0] = dot(rows[i], pu);
+        m.m[i][1] = dot(rows[i], pv);
+        m.m[i][2] = dot(rows[i], rel);
+    }
+    return m;
+}
+
+// ------------------------------------------------------------ solid textures
+
+namespace {
+
+// 0..255 shuffled by a fixed linear congruential generator, twice over so
+// that p[i + 1] needs no wrap.
+const std::array<uint8_t, 512>& permutation()
+{
+    static const std::array<uint8_t, 512> table = [] {
+        std::array<uint8_t, 512> p {};
+        for (int i = 0; i < 256; ++i)
+            p[i] = uint8_t(i);
+        uint64_t state = 0x2545F4914F6CDD1Dull;
+        for (int i = 255; i > 0; --i) {
+            state = state * 6364136223846793005ull + 1442695040888963407ull;
+            int j = int((state >> 33) % uint64_t(i + 1));
+            std::swap(p[i], p[j]);
+        }
+        for (int i = 0; i < 256; ++i)
+            p[256 + i] = p[i];
+        return p;
+    }();
+    return table;
+}
+
+double fade(double t)
+{
+    return t * t * t * (t * (t * 6 - 15) + 10);
+}
+
+double lerp(double t, double a, double b)
+{
+    return a + t * (b - a);
+}
+
+// Perlin's gradient: the dot product with one of the 12 cube edge
+// directions (16 entries, four repeated).
+double grad(int hash, double x, double y, double z)
+{
+    int h    = hash & 15;
+    double u = h < 8 ? x : y;
+    double v = h < 4 ? y : (h == 12 || h == 14 ? x : z);
+    return ((h & 1) ? -u : u) + ((h & 2) ? -v : v);
+}
+
+double smoothstep(double a, double b, double x)
+{
+    double t = std::clamp((x - a) / (b - a), 0.0, 1.0);
+    return t * t * (3 - 2 * t);
+}
+
+} // namespace
+
+double perlin(V3 p)
+{
+    const auto& P = permutation();
+    double fx = std::floor(p.x), fy = std::floor(p.y), fz = std::floor(p.z);
+    int X = int(int64_t(fx) & 255), Y = int(int64_t(fy) & 255), Z = int(int64_t(fz) & 255);
+    double x = p.x - fx, y = p.y - fy, z = p.z - fz;
+    double u = fade(x), v = fade(y), w = fade(z);
+    int A = P[X] + Y, AA = P[A] + Z, AB = P[A + 1] + Z;
+    int B = P[X + 1] + Y, BA = P[B] + Z, BB = P[B + 1] + Z;
+    return lerp(w,
+                lerp(v, lerp(u, grad(P[AA], x, y, z), grad(P[BA], x - 1, y, z)),
+                     lerp(u, grad(P[AB], x, y - 1, z), grad(P[BB], x - 1, y - 1, z))),
+                lerp(v, lerp(u, grad(P[AA + 1], x, y, z - 1), grad(P[BA + 1], x - 1, y, z - 1)),
+                     lerp(u, grad(P[AB + 1], x, y - 1, z - 1),
+                          grad(P[BB + 1], x - 1, y - 1, z - 1))));
+}
+
+double turbulence(V3 p, double footprint, int octaves)
+{
+    // Octave k has wavelength 2^-k: keep it while 2^-k >= 2 footprint,
+    // fading the last one in over one octave.
+    double limit = footprint > 0 ? std::log2(1 / (2 * footprint)) : octaves;
+    double sum = 0, f = 1;
+    for (int k = 0; k < octaves; ++k, f *= 2) {
+        double weight = std::clamp(limit - k, 0.0, 1.0);
+        if (weight <= 0)
+            break;
+        sum += weight * std::fabs(perlin(f * p)) / f;
+    }
+    return sum;
+}
+
+void solid_texture(SolidKind kind, V3 p, double footprint, float rgb[3])
+{
+    auto mix = [&](const double a[3], const double b[3], double t) {
+        for (int c = 0; c < 3; ++c)
+            rgb[c] = float(a[c] + (b[c] - a[c]) * t);
+    };
+    switch (kind) {
+    case SolidKind::none: rgb[0] = rgb[1] = rgb[2] = 1; return;
+    case SolidKind::noise: {
+        // The noise itself has wavelength 1: beyond two footprints per
+        // wavelength it fades to its mean.
+        double keep = std::clamp(std::log2(1 / (2 * std::max(footprint, 1e-30))), 0.0, 1.0);
+        rgb[0] = rgb[1] = rgb[2] = float(0.5 + 0.5 * keep * perlin(p));
+        return;
+    }
+    case SolidKind::turbulence:
+        rgb[0] = rgb[1] = rgb[2] = float(std::min(1.0, turbulence(p, footprint)));
+        return;
+    case SolidKind::marble: {
+        // Perlin's marble: a stripe function of x perturbed by turbulence.
+        static const double vein[3] = { 0.25, 0.26, 0.32 }, stone[3] = { 0.93, 0.92, 0.88 };
+        double x = std::sin(4 * pi * p.x + 8 * turbulence(p, footprint));
+        mix(stone, vein, std::pow(1 - std::fabs(x), 6));
+        return;
+    }
+    case SolidKind::wood: {
+        // Peachey's wood: rings about the +Y axis, wobbled by noise; rings
+        // finer than two footprints blend to their mean shade.
+        static const double light[3] = { 0.80, 0.58, 0.33 }, dark[3] = { 0.45, 0.27, 0.11 };
+        const double rings = 6;
+        double r = std::sqrt(p.x * p.x + p.z * p.z) * rings + 0.6 * perlin({ 2 * p.x, 0.5 * p.y,
+                                                                             2 * p.z });
+        double ring = r - std::floor(r);
+        double band = smoothstep(0.0, 0.15, ring) - smoothstep(0.55, 0.75, ring);
+        double keep = std::clamp(std::log2(1 / (2 * std::max(footprint * rings, 1e-30))), 0.0,
+                                 1.0);
+        double mean = 0.575; // the band's mean over a ring: 0.925 - 0.35
+        mix(dark, light, keep * band + (1 - keep) * mean);
+        return;
+    }
+    }
+}
+
+} // namespace texkit::scene

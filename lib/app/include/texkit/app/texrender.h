@@ -1,0 +1,57 @@
+// texrender's run: the textures and the environment read, the object
+// rendered (and again with a reference filter), the result written.
+#pragma once
+
+#include <string>
+
+#include "texkit/algo/texrender.h"
+#include "texkit/io/io.h"
+
+namespace texkit::scene {
+
+struct TexRenderJob {
+    ReadOptions read;
+    WriteOptions write;
+    int width = 512, height = 512;
+    ObjectKind object = ObjectKind::sphere;
+    bool camera_given = false; // else the object's default view
+    CameraSpec camera;
+    Wrap2D wrap { Wrap::periodic, Wrap::periodic };
+    tf::RenderOptions render; // filter, LOD convention, anisotropy
+    int samples       = 1;
+    double uv_scale_s = 1, uv_scale_t = 1;
+    std::string bump;
+    double bump_scale = 0.05;
+    std::string normal_map;
+    SolidKind solid    = SolidKind::none;
+    double solid_scale = 4;
+    double kd = 1, ks = 0, exponent = 40;
+    std::string env; // "" = none
+    env::Layout env_layout     = env::Layout::automatic;
+    env::Convention convention = env::Convention::openexr;
+    double rotate = 0, exposure = 0;
+    std::string diffuse_map, specular_map;
+    bool light = false;
+    V3 light_dir;
+    std::string reference; // filter name; "" = none
+    std::string compare_file;
+    Progress progress;
+};
+
+struct TexRenderReport {
+    SceneStats result, reference;
+    bool have_reference = false;
+    tf::Difference diff;
+    int width = 0, height = 0;
+};
+
+// The camera texrender uses for an object when none is given: the plane
+// as texfilter's --scene plane sees it (0.1 up, 20 degrees down, 60 degrees
+// wide), the others from in front and a little above, filling the frame.
+CameraSpec default_camera(ObjectKind object, bool orthographic);
+
+// `albedo` "" renders without a colour texture (white, or --solid).
+TexRenderReport texrender(const std::string& albedo, const std::string& output,
+                          const TexRenderJob& job);
+
+} // namespace texkit::scene

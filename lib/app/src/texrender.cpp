@@ -1,0 +1,160 @@
+// texrender's whole run: read the textures and the environment, render,
+// compare, write.
+#include <cmath>
+#include <memory>
+
+#include "texkit/core/error.h"
+#include "texkit/app/envmap.h"
+#include "texkit/app/texfilter.h"
+#include "texkit/app/texrender.h"
+
+namespace texkit::scene {
+
+CameraSpec default_camera(ObjectKind object, bool orthographic)
+{
+    CameraSpec c;
+    const double pi = 3.14159265358979323846;
+    Object obj(object);
+    if (orthographic) {
+        c.orthographic = true;
+        c.half_size    = object == ObjectKind::plane ? 1 : obj.bounding_radius();
+        return c;
+    }
+    if (object == ObjectKind::plane) {
+        // texfilter's --scene plane default: height 0.1, tilt 20, fov 60.
+        double tilt = 20 * pi / 180;
+        c.eye       = { 0, 0.1, 0 };
+        c.target    = { 0, 0.1 - std::sin(tilt), -std::cos(tilt) };
+        c.fov       = 60;
+        return c;
+    }
+    c.fov       = 35;
+    double dist = 1.1 * obj.bounding_radius() / std::sin(c.fov * pi / 360);
+    c.eye       = dist * normalize(V3 { 0, 0.35, 1 });
+    c.target    = { 0, 0, 0 };
+    return c;
+}
+
+namespace {
+
+tf::Texture read_texture(const std::string& path, const ReadOptions& opts, bool data,
+                         Wrap2D wrap, const std::vector<tf::FilterKind>& filters)
+{
+    ReadOptions r = opts;
+    r.data        = data;
+    Image base    = read_image(path, r);
+    return tf::make_texture(path, std::move(base), r, wrap, filters);
+}
+
+std::unique_ptr<env::Environment> read_env(const std::string& path, const TexRenderJob& job,
+                                           const ReadOptions& ro)
+{
+    env::Convention conv = job.convention;
+    auto e               = std::make_unique<env::Environment>(env::read_environment(
+        path, job.env_layout, conv, env::Projection::equirect, ro, nullptr, true));
+    e->rotate_about_up(job.rotate);
+    e->expose(job.exposure);
+    return e;
+}
+
+} // namespace
+
+TexRenderReport texrender(const std::string& albedo, const std::string& output,
+                          const TexRenderJob& job)
+{
+    const Limits& lim = job.read.limits;
+    const bool have_reference = !job.reference.empty();
+    const tf::FilterKind ref_filter =
+        have_reference ? parse_named(tf::filter_kind_names, job.reference, "--reference")
+                       : tf::FilterKind::exact;
+    // The result and the reference, RGBA floats; the comparison sheet
+    // three times as wide: refused before anything is read.
+    const uint64_t image_bytes = uint64_t(job.width) * uint64_t(job.height) * 4 * sizeof(float);
+    const uint64_t budget      = image_bytes * (have_reference ? (job.compare_file.empty() ? 2 : 5) : 1);
+    if (job.width > lim.max_dimension || job.height > lim.max_dimension
+        || budget > lim.max_memory)
+        throw usage_error("a " + std::to_string(job.width) + "x" + std::to_string(job.height)
+                          + " render is over the limits (--max-memory, 65536 per axis); "
+                            "choose a smaller --size or raise --max-memory");
+    if (job.object == ObjectKind::plane && job.camera.orthographic)
+        throw usage_error("--camera orthographic looks along -Z, edge-on to the plane; give "
+                          "the plane a perspective camera");
+
+    std::vector<tf::FilterKind> filters { job.render.filter };
+    if (have_reference)
+        filters.push_back(ref_filter);
+    ReadOptions read = job.read;
+    read.progress    = part(job.progress, 0, 0.05);
+    std::unique_ptr<tf::Texture> colour, bump, normals;
+    if (!albedo.empty())
+        colour = std::make_unique<tf::Texture>(read_texture(albedo, read, false, job.wrap, filters));
+    if (!job.bump.empty())
+        bump = std::make_unique<tf::Texture>(read_texture(job.bump, read, true, job.wrap, filters));
+    if (!job.normal_map.empty())
+        normals = std::make_unique<tf::Texture>(
+            read_texture(job.normal_map, read, true, job.wrap, filters));
+    std::unique_ptr<env::Environment> env, diffuse_map, specular_map;
+    std::unique_ptr<env::ExactIrradiance> irradiance;
+    if (!job.env.empty()) {
+        env = read_env(job.env, job, read);
+        if (!job.diffuse_map.empty())
+            diffuse_map = read_env(job.diffuse_map, job, read);
+        else if (job.kd != 0)
+            irradiance = std::make_unique<env::ExactIrradiance>(*env);
+        if (!job.specular_map.empty())
+            specular_map = read_env(job.specular_map, job, read);
+    }
+
+    Material m;
+    m.albedo      = colour.get();
+    m.uv_scale_s  = job.uv_scale_s;
+    m.uv_scale_t  = job.uv_scale_t;
+    m.bump        = bump.get();
+    m.bump_scale  = job.bump_scale;
+    m.normal_map  = normals.get();
+    m.solid       = job.solid;
+    m.solid_scale = job.solid_scale;
+    m.kd          = job.kd;
+    m.ks          = job.ks;
+    m.exponent    = job.exponent;
+    Lighting l;
+    l.env          = env.get();
+    l.diffuse      = irradiance.get();
+    l.diffuse_map  = diffuse_map.get();
+    l.specular_map = specular_map.get();
+    l.light        = job.light;
+    l.light_dir    = job.light_dir;
+
+    const double aspect = colour ? double(colour->base().height) / colour->base().width : 1;
+    Object object(job.object, aspect);
+    CameraSpec cam = job.camera_given ? job.camera : default_camera(job.object, false);
+    View view(cam, job.width, job.height);
+
+    TexRenderReport report;
+    report.width        = job.width;
+    report.height       = job.height;
+    SceneOptions so;
+    so.filter           = job.render;
+    so.samples          = job.samples;
+    const double result_end = have_reference ? 0.3 : 0.95;
+    so.progress         = part(job.progress, 0.05, result_end);
+    Image result        = render_scene(object, view, m, l, job.width, job.height, so, &report.result);
+    OutputGroup outputs; // --compare and -o: both or neither
+    if (have_reference) {
+        so.filter.filter      = ref_filter;
+        so.progress           = part(job.progress, result_end, 0.95);
+        Image ref             = render_scene(object, view, m, l, job.width, job.height, so,
+                                             &report.reference);
+        report.have_reference = true;
+        report.diff           = tf::difference(result, ref);
+        if (!job.compare_file.empty())
+            write_image(job.compare_file, tf::comparison_sheet(result, ref), job.write);
+    }
+    WriteOptions wo = job.write;
+    wo.progress     = part(job.progress, 0.95, 1);
+    write_image(output, result, wo);
+    outputs.publish();
+    return report;
+}
+
+} // namespace texkit::scene
