@@ -32,8 +32,8 @@ texkit::scene::V3 unit_vector(const std::string& option, const std::string& text
 
 int main(int argc, char** argv)
 {
-    namespace sc = texkit::scene;
-    namespace tf = texkit::tf;
+    namespace sc  = texkit::scene;
+    namespace tf  = texkit::tf;
     namespace env = texkit::env;
     texkit::cli::Tool tool("texrender",
                            "Render one object (plane, sphere, torus, cube) with TEXTURE "
@@ -62,16 +62,14 @@ int main(int argc, char** argv)
     app.add_option("--lod-convention", lod, "MIP level rule of mip-nearest and trilinear")
         ->type_name("C")
         ->capture_default_str();
-    app.add_option("--max-aniso", job.render.max_aniso,
-                   "Largest anisotropy of aniso and ewa")
+    app.add_option("--max-aniso", job.render.max_aniso, "Largest anisotropy of aniso and ewa")
         ->type_name("N")
         ->check(texkit::cli::number_in(1, 256, true))
         ->capture_default_str();
     texkit::cli::add_wrap_options(app, wrap,
                                   "Outside the textures: black, clamp, periodic (default) or "
                                   "mirror");
-    app.add_option("--uv-scale", uv_scale,
-                   "Texture repeats along s and t (one number: both)")
+    app.add_option("--uv-scale", uv_scale, "Texture repeats along s and t (one number: both)")
         ->type_name("S[,T]");
     app.add_option("--bump", job.bump, "Height map for Blinn's bump mapping (first channel)")
         ->type_name("FILE");
@@ -90,6 +88,9 @@ int main(int argc, char** argv)
         ->type_name("F")
         ->check(texkit::cli::number_in(1e-6, 1e6))
         ->capture_default_str();
+    app.add_flag("--no-solid-antialias", job.solid_aliased,
+                 "Every octave of the solid texture whatever the pixel's size (to see "
+                 "the aliasing the band-limiting removes)");
     app.add_option("--kd", job.kd, "Diffuse weight")
         ->type_name("K")
         ->check(texkit::cli::number_in(0, 1000))
@@ -133,7 +134,9 @@ int main(int argc, char** argv)
     app.add_option("--compare", job.compare_file,
                    "Also write result | reference | error heat map side by side")
         ->type_name("FILE");
-    tool.input_optional_when([&] { return !solid.empty(); });
+    // No colour texture: a white object (with --solid its colours), lit.
+    tool.input_optional_when(
+        [&] { return !solid.empty() || !job.env.empty() || !light.empty(); });
     return tool.run(argc, argv, [&] {
         job.read          = tool.read_options(false);
         job.write         = tool.write_options();
@@ -151,8 +154,8 @@ int main(int argc, char** argv)
             job.camera       = sc::default_camera(job.object, true);
             job.camera_given = true;
         } else if (!camera.empty()) {
-            auto c = texkit::cli::parse_numbers("--camera", camera, 7, -1e6, 1e6,
-                                                "EX,EY,EZ,TX,TY,TZ,FOV (or orthographic)");
+            auto c            = texkit::cli::parse_numbers("--camera", camera, 7, -1e6, 1e6,
+                                                           "EX,EY,EZ,TX,TY,TZ,FOV (or orthographic)");
             job.camera.eye    = { c[0], c[1], c[2] };
             job.camera.target = { c[3], c[4], c[5] };
             job.camera.fov    = c[6];
@@ -160,8 +163,8 @@ int main(int argc, char** argv)
         }
         if (!uv_scale.empty()) {
             bool two = uv_scale.find(',') != std::string::npos;
-            auto v   = texkit::cli::parse_numbers("--uv-scale", uv_scale, two ? 2 : 1, 1e-6,
-                                                  1e6, "S[,T]");
+            auto v = texkit::cli::parse_numbers("--uv-scale", uv_scale, two ? 2 : 1, 1e-6, 1e6,
+                                                "S[,T]");
             job.uv_scale_s = v[0];
             job.uv_scale_t = two ? v[1] : v[0];
         }
@@ -184,11 +187,10 @@ int main(int argc, char** argv)
             job.reference = "exact";
         if (!job.reference.empty())
             texkit::parse_named(tf::filter_kind_names, job.reference, "--reference");
-        job.progress = tool.progress();
+        job.progress            = tool.progress();
         const std::string input = tool.common().inputs.empty() ? "" : tool.input();
         tool.note(object + " " + std::to_string(job.width) + "x" + std::to_string(job.height)
-                  + ", filter " + filter
-                  + (job.env.empty() && !job.light ? ", unlit" : "")
+                  + ", filter " + filter + (job.env.empty() && !job.light ? ", unlit" : "")
                   + (job.reference.empty() ? "" : ", reference " + job.reference));
         sc::TexRenderReport r = sc::texrender(input, tool.output(), job);
         if (stats) {

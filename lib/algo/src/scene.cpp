@@ -9,7 +9,7 @@ namespace texkit::scene {
 
 namespace {
 
-constexpr double pi = 3.14159265358979323846;
+constexpr double pi          = 3.14159265358979323846;
 constexpr double torus_major = 1.0, torus_minor = 0.4;
 
 // The distance from p to the torus's surface (exact: the torus is the set
@@ -76,8 +76,8 @@ SurfacePoint Object::at(int face, double s, double t) const
         double phi = 2 * pi * s - pi, sp_ = std::sin(phi), cp = std::cos(phi);
         if (kind_ == ObjectKind::sphere) {
             double th = pi * (1 - t), st = std::sin(th), ct = std::cos(th);
-            sp.P  = { st * sp_, ct, st * cp };
-            sp.N  = sp.P;
+            sp.P = { st * sp_, ct, st * cp };
+            sp.N = sp.P;
             // At the poles Ps vanishes; keep it a tiny vector along the
             // longitude so the tangent frame stays defined.
             double sl = std::max(st, 1e-9);
@@ -89,20 +89,44 @@ SurfacePoint Object::at(int face, double s, double t) const
             sp.P        = { ring * sp_, torus_minor * st, ring * cp };
             sp.N        = { ct * sp_, st, ct * cp };
             sp.Ps       = { 2 * pi * ring * cp, 0, -2 * pi * ring * sp_ };
-            sp.Pt = { -2 * pi * torus_minor * st * sp_, 2 * pi * torus_minor * ct,
-                      -2 * pi * torus_minor * st * cp };
+            sp.Pt       = { -2 * pi * torus_minor * st * sp_, 2 * pi * torus_minor * ct,
+                            -2 * pi * torus_minor * st * cp };
         }
         break;
     }
     case ObjectKind::cube: {
         double a = 2 * s - 1, b = 2 * t - 1;
         switch (face) {
-        case 0: sp.P = { 1, b, -a }; sp.Ps = { 0, 0, -2 }; sp.Pt = { 0, 2, 0 }; break;
-        case 1: sp.P = { -1, b, a }; sp.Ps = { 0, 0, 2 }; sp.Pt = { 0, 2, 0 }; break;
-        case 2: sp.P = { a, 1, -b }; sp.Ps = { 2, 0, 0 }; sp.Pt = { 0, 0, -2 }; break;
-        case 3: sp.P = { a, -1, b }; sp.Ps = { 2, 0, 0 }; sp.Pt = { 0, 0, 2 }; break;
-        case 4: sp.P = { a, b, 1 }; sp.Ps = { 2, 0, 0 }; sp.Pt = { 0, 2, 0 }; break;
-        default: sp.P = { -a, b, -1 }; sp.Ps = { -2, 0, 0 }; sp.Pt = { 0, 2, 0 }; break;
+        case 0:
+            sp.P  = { 1, b, -a };
+            sp.Ps = { 0, 0, -2 };
+            sp.Pt = { 0, 2, 0 };
+            break;
+        case 1:
+            sp.P  = { -1, b, a };
+            sp.Ps = { 0, 0, 2 };
+            sp.Pt = { 0, 2, 0 };
+            break;
+        case 2:
+            sp.P  = { a, 1, -b };
+            sp.Ps = { 2, 0, 0 };
+            sp.Pt = { 0, 0, -2 };
+            break;
+        case 3:
+            sp.P  = { a, -1, b };
+            sp.Ps = { 2, 0, 0 };
+            sp.Pt = { 0, 0, 2 };
+            break;
+        case 4:
+            sp.P  = { a, b, 1 };
+            sp.Ps = { 2, 0, 0 };
+            sp.Pt = { 0, 2, 0 };
+            break;
+        default:
+            sp.P  = { -a, b, -1 };
+            sp.Ps = { -2, 0, 0 };
+            sp.Pt = { 0, 2, 0 };
+            break;
         }
         sp.N = normalize(cross(sp.Ps, sp.Pt));
         break;
@@ -130,8 +154,8 @@ bool Object::intersect(V3 o, V3 d, double& l, SurfacePoint& hit) const
         double l0, l1;
         if (!sphere_span(o, d, 1, l0, l1))
             return false;
-        l    = l0 > eps ? l0 : l1;
-        V3 p = normalize(o + l * d);
+        l          = l0 > eps ? l0 : l1;
+        V3 p       = normalize(o + l * d);
         double phi = (p.x == 0 && p.z == 0) ? 0 : std::atan2(p.x, p.z);
         hit = at(0, (phi + pi) / (2 * pi), 1 - std::acos(std::clamp(p.y, -1.0, 1.0)) / pi);
         return true;
@@ -146,8 +170,8 @@ bool Object::intersect(V3 o, V3 d, double& l, SurfacePoint& hit) const
         for (int k = 0; k < 2000 && l <= l1; ++k) {
             double dist = torus_distance(o + l * d);
             if (dist < 1e-12 || (k == 1999 && dist < 1e-7)) {
-                V3 p      = o + l * d;
-                double rr = std::sqrt(p.x * p.x + p.z * p.z);
+                V3 p       = o + l * d;
+                double rr  = std::sqrt(p.x * p.x + p.z * p.z);
                 double phi = (p.x == 0 && p.z == 0) ? 0 : std::atan2(p.x, p.z);
                 double th  = std::atan2(p.y, rr - torus_major);
                 if (th < 0)
@@ -191,12 +215,30 @@ bool Object::intersect(V3 o, V3 d, double& l, SurfacePoint& hit) const
         V3 p     = o + l * d;
         double s = 0, t = 0;
         switch (face) {
-        case 0: s = (1 - p.z) / 2; t = (p.y + 1) / 2; break;
-        case 1: s = (p.z + 1) / 2; t = (p.y + 1) / 2; break;
-        case 2: s = (p.x + 1) / 2; t = (1 - p.z) / 2; break;
-        case 3: s = (p.x + 1) / 2; t = (p.z + 1) / 2; break;
-        case 4: s = (p.x + 1) / 2; t = (p.y + 1) / 2; break;
-        default: s = (1 - p.x) / 2; t = (p.y + 1) / 2; break;
+        case 0:
+            s = (1 - p.z) / 2;
+            t = (p.y + 1) / 2;
+            break;
+        case 1:
+            s = (p.z + 1) / 2;
+            t = (p.y + 1) / 2;
+            break;
+        case 2:
+            s = (p.x + 1) / 2;
+            t = (1 - p.z) / 2;
+            break;
+        case 3:
+            s = (p.x + 1) / 2;
+            t = (p.z + 1) / 2;
+            break;
+        case 4:
+            s = (p.x + 1) / 2;
+            t = (p.y + 1) / 2;
+            break;
+        default:
+            s = (1 - p.x) / 2;
+            t = (p.y + 1) / 2;
+            break;
         }
         hit = at(face, std::clamp(s, 0.0, 1.0), std::clamp(t, 0.0, 1.0));
         return true;
@@ -211,7 +253,8 @@ View::View(const CameraSpec& cam, int width, int height) : ortho_(cam.orthograph
     cy_ = height / 2.0;
     if (ortho_) {
         if (!(cam.half_size > 0))
-            throw usage_error(option("camera") + ": the orthographic frame must be wider than 0");
+            throw usage_error(option("camera")
+                              + ": the orthographic frame must be wider than 0");
         fwd_   = { 0, 0, -1 };
         right_ = { 1, 0, 0 };
         up_    = { 0, 1, 0 };
@@ -225,14 +268,14 @@ View::View(const CameraSpec& cam, int width, int height) : ortho_(cam.orthograph
     V3 f = cam.target - cam.eye;
     if (!(length(f) > 1e-12))
         throw usage_error(option("camera") + ": the eye is on the target; move one of them");
-    eye_    = cam.eye;
-    fwd_    = normalize(f);
-    V3 up0  = { 0, 1, 0 };
+    eye_   = cam.eye;
+    fwd_   = normalize(f);
+    V3 up0 = { 0, 1, 0 };
     if (length(cross(fwd_, up0)) < 1e-9)
         up0 = { 0, 0, fwd_.y < 0 ? -1.0 : 1.0 };
-    right_  = normalize(cross(fwd_, up0));
-    up_     = cross(right_, fwd_);
-    focal_  = cy_ / std::tan(cam.fov * pi / 360);
+    right_ = normalize(cross(fwd_, up0));
+    up_    = cross(right_, fwd_);
+    focal_ = cy_ / std::tan(cam.fov * pi / 360);
 }
 
 void View::ray(double x, double y, V3& origin, V3& dir) const
@@ -241,7 +284,7 @@ void View::ray(double x, double y, V3& origin, V3& dir) const
         // From well in front of any object (they lie within 2 of the
         // origin), along -Z.
         origin = eye_ + ((x - cx_) / scale_) * right_ - ((y - cy_) / scale_) * up_ - 10 * fwd_;
-        dir = fwd_;
+        dir    = fwd_;
         return;
     }
     origin = eye_;
@@ -391,12 +434,12 @@ void solid_texture(SolidKind kind, V3 p, double footprint, float rgb[3])
         // finer than two footprints blend to their mean shade.
         static const double light[3] = { 0.80, 0.58, 0.33 }, dark[3] = { 0.45, 0.27, 0.11 };
         const double rings = 6;
-        double r = std::sqrt(p.x * p.x + p.z * p.z) * rings + 0.6 * perlin({ 2 * p.x, 0.5 * p.y,
-                                                                             2 * p.z });
+        double r           = std::sqrt(p.x * p.x + p.z * p.z) * rings
+                   + 0.6 * perlin({ 2 * p.x, 0.5 * p.y, 2 * p.z });
         double ring = r - std::floor(r);
         double band = smoothstep(0.0, 0.15, ring) - smoothstep(0.55, 0.75, ring);
-        double keep = std::clamp(std::log2(1 / (2 * std::max(footprint * rings, 1e-30))), 0.0,
-                                 1.0);
+        double keep =
+            std::clamp(std::log2(1 / (2 * std::max(footprint * rings, 1e-30))), 0.0, 1.0);
         double mean = 0.575; // the band's mean over a ring: 0.925 - 0.35
         mix(dark, light, keep * band + (1 - keep) * mean);
         return;

@@ -13,8 +13,6 @@ namespace texkit::scene {
 
 namespace {
 
-constexpr double pi = 3.14159265358979323846;
-
 env::Vec3 to_env(V3 d)
 {
     return { float(d.x), float(d.y), float(d.z) };
@@ -23,7 +21,7 @@ env::Vec3 to_env(V3 d)
 // The colour channels of a value with `channels` channels (alpha left out):
 // the first three, or grey from the first.
 struct ColourChannels {
-    int c[3] = { 0, 0, 0 };
+    int c[3]         = { 0, 0, 0 };
     ColourChannels() = default;
     ColourChannels(int channels, int alpha)
     {
@@ -79,9 +77,6 @@ public:
         if (l.specular_map)
             specular_ch_ = ColourChannels(l.specular_map->channels(),
                                           l.specular_map->proto().alpha_channel);
-        if (l.diffuse)
-            irradiance_ch_ = ColourChannels(l.diffuse->channels(),
-                                            l.env ? l.env->proto().alpha_channel : -1);
         if (obj.kind() == ObjectKind::plane)
             plane_warp_ = std::make_unique<tf::PerspectiveWarp>(
                 film_map(obj.at(0, 0.5, 0), albedo_grid_));
@@ -92,7 +87,7 @@ public:
     long pixel(int x, int y, float* px) const
     {
         double sum[3] = { 0, 0, 0 }, cover = 0;
-        long reads    = 0;
+        long reads = 0;
         for (int j = 0; j < n_; ++j)
             for (int i = 0; i < n_; ++i) {
                 double rgb[3], cov;
@@ -116,7 +111,7 @@ private:
     const SceneOptions& o_;
     int n_;
     Grid albedo_grid_, bump_grid_, normal_grid_;
-    ColourChannels albedo_ch_, normal_ch_, env_ch_, diffuse_ch_, specular_ch_, irradiance_ch_;
+    ColourChannels albedo_ch_, normal_ch_, env_ch_, diffuse_ch_, specular_ch_;
     std::unique_ptr<tf::PerspectiveWarp> plane_warp_; // the plane's (one for all pixels)
 
     // Film position of sub-pixel coordinates (n_ sub-pixels per pixel).
@@ -127,7 +122,7 @@ private:
     tf::Mat3 film_map(const SurfacePoint& sp, const Grid& g) const
     {
         V3 pu = (1 / (g.su * g.W)) * sp.Ps, pv = (-1 / (g.st * g.H)) * sp.Pt;
-        V3 q  = sp.P - g.u(sp.s) * pu - g.v(sp.t) * pv;
+        V3 q       = sp.P - g.u(sp.s) * pu - g.v(sp.t) * pv;
         tf::Mat3 m = view_.texture_to_film(q, pu, pv);
         for (int k = 0; k < 3; ++k) {
             m.m[0][k] *= n_;
@@ -227,12 +222,12 @@ private:
     void cone(const V3 d[4], double* rgb) const
     {
         double extent = std::max(length(d[0] - d[2]), length(d[1] - d[3]));
-        int m = int(std::clamp(std::ceil(extent * l_.env->texels_per_radian()), 1.0, 16.0));
+        int m  = int(std::clamp(std::ceil(extent * l_.env->texels_per_radian()), 1.0, 16.0));
         rgb[0] = rgb[1] = rgb[2] = 0;
         for (int j = 0; j < m; ++j)
             for (int i = 0; i < m; ++i) {
                 double a = (i + 0.5) / m, b = (j + 0.5) / m;
-                V3 dir   = (1 - a) * (1 - b) * d[0] + a * (1 - b) * d[1] + a * b * d[2]
+                V3 dir = (1 - a) * (1 - b) * d[0] + a * (1 - b) * d[1] + a * b * d[2]
                          + (1 - a) * b * d[3];
                 double v[3];
                 env_rgb(*l_.env, env_ch_, dir, v);
@@ -318,8 +313,8 @@ private:
             std::copy(bg, bg + 3, rgb);
             return 0;
         }
-        coverage   = std::min(fa.coverage, 1.0);
-        long reads = 0;
+        coverage       = std::min(fa.coverage, 1.0);
+        long reads     = 0;
         double base[3] = { 1, 1, 1 };
         if (m_.albedo)
             reads += lookup(*m_.albedo, albedo_ch_, fa, base);
@@ -327,11 +322,14 @@ private:
             // The pixel's size on the surface: the square root of its area
             // there (texel area |pu x pv| times texels per pixel |det J|).
             const Grid& g = albedo_grid_;
-            double texel  = length(cross((1 / (g.su * g.W)) * sp.Ps, (1 / (g.st * g.H)) * sp.Pt));
-            double jac    = std::fabs(fa.dudx * fa.dvdy - fa.dudy * fa.dvdx);
-            double size   = std::sqrt(texel * jac) * n_; // per pixel, not per sub-pixel
+            double texel =
+                length(cross((1 / (g.su * g.W)) * sp.Ps, (1 / (g.st * g.H)) * sp.Pt));
+            double jac  = std::fabs(fa.dudx * fa.dvdy - fa.dudy * fa.dvdx);
+            double size = std::sqrt(texel * jac) * n_; // per pixel, not per sub-pixel
             if (fa.unbounded || !std::isfinite(size))
                 size = 1e30;
+            if (!m_.solid_antialias)
+                size = 0;
             float s3[3];
             solid_texture(m_.solid, m_.solid_scale * sp.P, m_.solid_scale * size, s3);
             for (int c = 0; c < 3; ++c)
@@ -347,21 +345,16 @@ private:
             V3 r = reflect(d, n);
             if (l_.light) {
                 double diffuse = m_.kd * std::max(0.0, dot(n, l_.light_dir));
-                double spec    = m_.ks * std::pow(std::max(0.0, dot(r, l_.light_dir)), m_.exponent);
+                double spec =
+                    m_.ks * std::pow(std::max(0.0, dot(r, l_.light_dir)), m_.exponent);
                 for (int c = 0; c < 3; ++c)
                     out[c] += diffuse * base[c] + spec;
             }
             if (l_.env) {
                 double D[3] = { 0, 0, 0 }, S[3] = { 0, 0, 0 };
                 if (m_.kd != 0) {
-                    if (l_.diffuse_map) {
+                    if (l_.diffuse_map)
                         env_rgb(*l_.diffuse_map, diffuse_ch_, n, D);
-                    } else if (l_.diffuse) {
-                        double e[max_channels];
-                        l_.diffuse->irradiance(to_env(n), e);
-                        for (int c = 0; c < 3; ++c)
-                            D[c] = e[irradiance_ch_.c[c]] / pi;
-                    }
                 }
                 if (m_.ks != 0) {
                     if (l_.specular_map)

@@ -4,6 +4,8 @@
 #include <memory>
 
 #include "texkit/core/error.h"
+#include "texkit/core/limits.h"
+#include "texkit/algo/irradiance.h"
 #include "texkit/app/envmap.h"
 #include "texkit/app/texfilter.h"
 #include "texkit/app/texrender.h"
@@ -50,11 +52,33 @@ std::unique_ptr<env::Environment> read_env(const std::string& path, const TexRen
                                            const ReadOptions& ro)
 {
     env::Convention conv = job.convention;
-    auto e               = std::make_unique<env::Environment>(env::read_environment(
-        path, job.env_layout, conv, env::Projection::equirect, ro, nullptr, true));
+    auto e               = std::make_unique<env::Environment>(
+        env::read_environment(path, job.env_layout, conv, env::Projection::equirect, ro,
+                                            nullptr, true));
     e->rotate_about_up(job.rotate);
     e->expose(job.exposure);
     return e;
+}
+
+// The exact irradiance over pi (diffuse-convolve --method exact's map) on
+// a 128x64 lat-long, looked up bilinearly: within about 1e-4 of the exact
+// value (the irradiance has no detail finer than the cosine lobe), at a
+// few hundredths of the cost of summing the environment per pixel.
+std::unique_ptr<env::Environment> irradiance_map(const env::Environment& e)
+{
+    const double pi = 3.14159265358979323846;
+    env::ExactIrradiance exact(e);
+    std::vector<Image> map =
+        env::evaluate_map(e.proto(), env::Layout::latlong, env::Convention::openexr, 128, 64,
+                          {}, [&](env::Vec3 d, float* px) {
+                              double v[max_channels];
+                              exact.irradiance(d, v);
+                              for (int c = 0; c < e.channels(); ++c)
+                                  px[c] = float(v[c] / pi);
+                          });
+    return std::make_unique<env::Environment>(std::move(map), env::Layout::latlong,
+                                              env::Convention::openexr,
+                                              env::Projection::equirect, "irradiance");
 }
 
 } // namespace
@@ -62,7 +86,7 @@ std::unique_ptr<env::Environment> read_env(const std::string& path, const TexRen
 TexRenderReport texrender(const std::string& albedo, const std::string& output,
                           const TexRenderJob& job)
 {
-    const Limits& lim = job.read.limits;
+    const Limits& lim         = job.read.limits;
     const bool have_reference = !job.reference.empty();
     const tf::FilterKind ref_filter =
         have_reference ? parse_named(tf::filter_kind_names, job.reference, "--reference")
@@ -70,7 +94,8 @@ TexRenderReport texrender(const std::string& albedo, const std::string& output,
     // The result and the reference, RGBA floats; the comparison sheet
     // three times as wide: refused before anything is read.
     const uint64_t image_bytes = uint64_t(job.width) * uint64_t(job.height) * 4 * sizeof(float);
-    const uint64_t budget      = image_bytes * (have_reference ? (job.compare_file.empty() ? 2 : 5) : 1);
+    const uint64_t budget =
+        image_bytes * (have_reference ? (job.compare_file.empty() ? 2 : 5) : 1);
     if (job.width > lim.max_dimension || job.height > lim.max_dimension
         || budget > lim.max_memory)
         throw usage_error("a " + std::to_string(job.width) + "x" + std::to_string(job.height)
@@ -87,39 +112,40 @@ TexRenderReport texrender(const std::string& albedo, const std::string& output,
     read.progress    = part(job.progress, 0, 0.05);
     std::unique_ptr<tf::Texture> colour, bump, normals;
     if (!albedo.empty())
-        colour = std::make_unique<tf::Texture>(read_texture(albedo, read, false, job.wrap, filters));
+        colour =
+            std::make_unique<tf::Texture>(read_texture(albedo, read, false, job.wrap, filters));
     if (!job.bump.empty())
-        bump = std::make_unique<tf::Texture>(read_texture(job.bump, read, true, job.wrap, filters));
+        bump = std::make_unique<tf::Texture>(
+            read_texture(job.bump, read, true, job.wrap, filters));
     if (!job.normal_map.empty())
         normals = std::make_unique<tf::Texture>(
             read_texture(job.normal_map, read, true, job.wrap, filters));
     std::unique_ptr<env::Environment> env, diffuse_map, specular_map;
-    std::unique_ptr<env::ExactIrradiance> irradiance;
     if (!job.env.empty()) {
         env = read_env(job.env, job, read);
         if (!job.diffuse_map.empty())
             diffuse_map = read_env(job.diffuse_map, job, read);
         else if (job.kd != 0)
-            irradiance = std::make_unique<env::ExactIrradiance>(*env);
+            diffuse_map = irradiance_map(*env);
         if (!job.specular_map.empty())
             specular_map = read_env(job.specular_map, job, read);
     }
 
     Material m;
-    m.albedo      = colour.get();
-    m.uv_scale_s  = job.uv_scale_s;
-    m.uv_scale_t  = job.uv_scale_t;
-    m.bump        = bump.get();
-    m.bump_scale  = job.bump_scale;
-    m.normal_map  = normals.get();
-    m.solid       = job.solid;
-    m.solid_scale = job.solid_scale;
-    m.kd          = job.kd;
-    m.ks          = job.ks;
-    m.exponent    = job.exponent;
+    m.albedo          = colour.get();
+    m.uv_scale_s      = job.uv_scale_s;
+    m.uv_scale_t      = job.uv_scale_t;
+    m.bump            = bump.get();
+    m.bump_scale      = job.bump_scale;
+    m.normal_map      = normals.get();
+    m.solid           = job.solid;
+    m.solid_scale     = job.solid_scale;
+    m.solid_antialias = !job.solid_aliased;
+    m.kd              = job.kd;
+    m.ks              = job.ks;
+    m.exponent        = job.exponent;
     Lighting l;
     l.env          = env.get();
-    l.diffuse      = irradiance.get();
     l.diffuse_map  = diffuse_map.get();
     l.specular_map = specular_map.get();
     l.light        = job.light;
@@ -131,20 +157,20 @@ TexRenderReport texrender(const std::string& albedo, const std::string& output,
     View view(cam, job.width, job.height);
 
     TexRenderReport report;
-    report.width        = job.width;
-    report.height       = job.height;
+    report.width  = job.width;
+    report.height = job.height;
     SceneOptions so;
-    so.filter           = job.render;
-    so.samples          = job.samples;
+    so.filter               = job.render;
+    so.samples              = job.samples;
     const double result_end = have_reference ? 0.3 : 0.95;
-    so.progress         = part(job.progress, 0.05, result_end);
-    Image result        = render_scene(object, view, m, l, job.width, job.height, so, &report.result);
+    so.progress             = part(job.progress, 0.05, result_end);
+    Image result = render_scene(object, view, m, l, job.width, job.height, so, &report.result);
     OutputGroup outputs; // --compare and -o: both or neither
     if (have_reference) {
-        so.filter.filter      = ref_filter;
-        so.progress           = part(job.progress, result_end, 0.95);
-        Image ref             = render_scene(object, view, m, l, job.width, job.height, so,
-                                             &report.reference);
+        so.filter.filter = ref_filter;
+        so.progress      = part(job.progress, result_end, 0.95);
+        Image ref =
+            render_scene(object, view, m, l, job.width, job.height, so, &report.reference);
         report.have_reference = true;
         report.diff           = tf::difference(result, ref);
         if (!job.compare_file.empty())

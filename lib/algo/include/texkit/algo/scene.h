@@ -136,7 +136,8 @@ private:
 };
 
 // Perlin's improved gradient noise (2002: quintic fade, his 12 edge
-// gradients; a fixed permutation of 0..255 made by a seeded shuffle): in [-1, 1], 0 at every lattice point, C2 continuous.
+// gradients; a fixed permutation of 0..255 made by a seeded shuffle): in [-1, 1], 0 at every
+// lattice point, C2 continuous.
 double perlin(V3 p);
 // Sum over octaves k of |perlin(2^k p)| / 2^k, band-limited: octaves whose
 // wavelength is below two `footprint`s (world units at p, frequency 1 in

@@ -14,8 +14,8 @@
 //   solid textures (Perlin 1985, Peachey 1985) at the 3D hit point,
 //     band-limited by the pixel's size on the surface;
 //   environment mapping (Blinn & Newell 1976, Miller & Hoffman 1984):
-//     I = kd albedo D(N') + ks S(R), D the irradiance over pi (exact, or a
-//     diffuse map looked up), S a specular map looked up, or the mirror
+//     I = kd albedo D(N') + ks S(R), D an irradiance map (E/pi) looked up,
+//     S a specular map looked up, or the mirror
 //     reflection averaged over the cone of the reflected rays through the
 //     pixel's four corners; misses see the environment through the same
 //     cone;
@@ -25,29 +25,28 @@
 #pragma once
 
 #include "texkit/algo/envmap.h"
-#include "texkit/algo/irradiance.h"
 #include "texkit/algo/scene.h"
 #include "texkit/algo/texfilter.h"
 
 namespace texkit::scene {
 
 struct Material {
-    const tf::Texture* albedo = nullptr; // none: white
-    double uv_scale_s = 1, uv_scale_t = 1;  // texture repeats along s and t
+    const tf::Texture* albedo = nullptr;     // none: white
+    double uv_scale_s = 1, uv_scale_t = 1;   // texture repeats along s and t
     const tf::Texture* bump       = nullptr; // height in its first channel
     double bump_scale             = 0.05;    // object units per unit of height
     const tf::Texture* normal_map = nullptr;
     SolidKind solid               = SolidKind::none;
-    double solid_scale            = 1; // solid texture frequency per object unit
+    double solid_scale            = 1;    // solid texture frequency per object unit
+    bool solid_antialias          = true; // band-limited by the pixel's size
     double kd = 1, ks = 0, exponent = 40;
 };
 
 struct Lighting {
     const env::Environment* env          = nullptr; // background and reflections
-    const env::ExactIrradiance* diffuse  = nullptr; // D(N) = E(N)/pi, exact
-    const env::Environment* diffuse_map  = nullptr; // or looked up (E/pi)
+    const env::Environment* diffuse_map  = nullptr; // D(N): E(N)/pi looked up
     const env::Environment* specular_map = nullptr; // S(R) looked up
-    bool light = false;
+    bool light                           = false;
     V3 light_dir; // towards the light, unit
 };
 

@@ -25,6 +25,7 @@ struct TexRenderJob {
     std::string normal_map;
     SolidKind solid    = SolidKind::none;
     double solid_scale = 4;
+    bool solid_aliased = false; // no band-limiting
     double kd = 1, ks = 0, exponent = 40;
     std::string env; // "" = none
     env::Layout env_layout     = env::Layout::automatic;
