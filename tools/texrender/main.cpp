@@ -79,8 +79,8 @@ int main(int argc, char** argv)
         ->check(texkit::cli::number_in(-1e3, 1e3))
         ->capture_default_str();
     app.add_option("--normal-map", job.normal_map,
-                   "Tangent-space normal map (bump2normal's: rgb = n/2+1/2, green towards "
-                   "+t)")
+                   "Tangent-space normal map as bump2normal writes it (green towards +t; "
+                   "8/16-bit: rgb = n/2+1/2, float or snorm: n)")
         ->type_name("FILE");
     app.add_option("--solid", solid, "Solid texture: marble, wood, noise or turbulence")
         ->type_name("NAME");

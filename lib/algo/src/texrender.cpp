@@ -203,7 +203,10 @@ private:
             lookup(*m_.normal_map, normal_ch_, f, c);
             V3 T = normalize(sp.Ps);
             V3 B = normalize(cross(sp.N, T));
-            n    = normalize((2 * c[0] - 1) * T + (2 * c[1] - 1) * B + (2 * c[2] - 1) * sp.N);
+            if (!m_.normals_signed)
+                for (double& v : c)
+                    v = 2 * v - 1;
+            n = normalize(c[0] * T + c[1] * B + c[2] * sp.N);
         }
         return n;
     }

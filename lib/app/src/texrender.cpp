@@ -52,9 +52,19 @@ std::unique_ptr<env::Environment> read_env(const std::string& path, const TexRen
                                            const ReadOptions& ro)
 {
     env::Convention conv = job.convention;
-    auto e               = std::make_unique<env::Environment>(
-        env::read_environment(path, job.env_layout, conv, env::Projection::equirect, ro,
-                                            nullptr, true));
+    std::unique_ptr<env::Environment> e;
+    try {
+        e = std::make_unique<env::Environment>(env::read_environment(path, job.env_layout, conv,
+                                                                     env::Projection::equirect,
+                                                                     ro, nullptr, true));
+    } catch (const Error& err) {
+        // The environment tools' messages name their --input-layout; here
+        // the layout is --env-layout's.
+        std::string text = err.what();
+        for (std::size_t at; (at = text.find("--input-layout")) != std::string::npos;)
+            text.replace(at, 14, "--env-layout");
+        throw Error(err.file(), text, err.kind());
+    }
     e->rotate_about_up(job.rotate);
     e->expose(job.exposure);
     return e;
@@ -91,16 +101,6 @@ TexRenderReport texrender(const std::string& albedo, const std::string& output,
     const tf::FilterKind ref_filter =
         have_reference ? parse_named(tf::filter_kind_names, job.reference, "--reference")
                        : tf::FilterKind::exact;
-    // The result and the reference, RGBA floats; the comparison sheet
-    // three times as wide: refused before anything is read.
-    const uint64_t image_bytes = uint64_t(job.width) * uint64_t(job.height) * 4 * sizeof(float);
-    const uint64_t budget =
-        image_bytes * (have_reference ? (job.compare_file.empty() ? 2 : 5) : 1);
-    if (job.width > lim.max_dimension || job.height > lim.max_dimension
-        || budget > lim.max_memory)
-        throw usage_error("a " + std::to_string(job.width) + "x" + std::to_string(job.height)
-                          + " render is over the limits (--max-memory, 65536 per axis); "
-                            "choose a smaller --size or raise --max-memory");
     if (job.object == ObjectKind::plane && job.camera.orthographic)
         throw usage_error("--camera orthographic looks along -Z, edge-on to the plane; give "
                           "the plane a perspective camera");
@@ -131,19 +131,34 @@ TexRenderReport texrender(const std::string& albedo, const std::string& output,
             specular_map = read_env(job.specular_map, job, read);
     }
 
+    // The result and the reference, RGBA floats; the comparison sheet three
+    // times as wide: refused before rendering (after the inputs, whose own
+    // budget comes first).
+    const uint64_t image_bytes = uint64_t(job.width) * uint64_t(job.height) * 4 * sizeof(float);
+    const uint64_t budget =
+        image_bytes * (have_reference ? (job.compare_file.empty() ? 2 : 5) : 1);
+    if (job.width > lim.max_dimension || job.height > lim.max_dimension
+        || budget > lim.max_memory)
+        throw usage_error("a " + std::to_string(job.width) + "x" + std::to_string(job.height)
+                          + " render is over the limits (--max-memory, 65536 per axis); "
+                            "choose a smaller --size or raise --max-memory");
     Material m;
-    m.albedo          = colour.get();
-    m.uv_scale_s      = job.uv_scale_s;
-    m.uv_scale_t      = job.uv_scale_t;
-    m.bump            = bump.get();
-    m.bump_scale      = job.bump_scale;
-    m.normal_map      = normals.get();
-    m.solid           = job.solid;
-    m.solid_scale     = job.solid_scale;
-    m.solid_antialias = !job.solid_aliased;
-    m.kd              = job.kd;
-    m.ks              = job.ks;
-    m.exponent        = job.exponent;
+    m.albedo     = colour.get();
+    m.uv_scale_s = job.uv_scale_s;
+    m.uv_scale_t = job.uv_scale_t;
+    m.bump       = bump.get();
+    m.bump_scale = job.bump_scale;
+    m.normal_map = normals.get();
+    // bump2normal's encodings: 8- and 16-bit unorm maps hold n/2 + 1/2;
+    // float and snorm ones n itself.
+    const DataFormat nf = normals ? normals->base().source_format : DataFormat::unknown;
+    m.normals_signed    = normals && nf != DataFormat::uint8 && nf != DataFormat::uint16;
+    m.solid             = job.solid;
+    m.solid_scale       = job.solid_scale;
+    m.solid_antialias   = !job.solid_aliased;
+    m.kd                = job.kd;
+    m.ks                = job.ks;
+    m.exponent          = job.exponent;
     Lighting l;
     l.env          = env.get();
     l.diffuse_map  = diffuse_map.get();

@@ -31,11 +31,11 @@ TEST(SceneObject, DerivativesAreThoseOfThePositionAndNormalPointsOut)
     for (ObjectKind k : all_objects) {
         Object obj(k, 0.75);
         for (int i = 0; i < 200; ++i) {
-            int face        = k == ObjectKind::cube ? i % 6 : 0;
+            int face = k == ObjectKind::cube ? i % 6 : 0;
             double s = u(rng), t = u(rng), h = 1e-6;
-            SurfacePoint p  = obj.at(face, s, t);
-            V3 ds           = (1 / (2 * h)) * (obj.at(face, s + h, t).P - obj.at(face, s - h, t).P);
-            V3 dt           = (1 / (2 * h)) * (obj.at(face, s, t + h).P - obj.at(face, s, t - h).P);
+            SurfacePoint p = obj.at(face, s, t);
+            V3 ds = (1 / (2 * h)) * (obj.at(face, s + h, t).P - obj.at(face, s - h, t).P);
+            V3 dt = (1 / (2 * h)) * (obj.at(face, s, t + h).P - obj.at(face, s, t - h).P);
             expect_near(p.Ps, ds, 1e-6 * (1 + length(ds)), "Ps");
             expect_near(p.Pt, dt, 1e-6 * (1 + length(dt)), "Pt");
             EXPECT_NEAR(length(p.N), 1, 1e-12);
@@ -121,13 +121,13 @@ TEST(SceneView, FilmMapSendsEachPointWhereItsRayPasses)
                 view.ray(x, y, o, d);
                 EXPECT_NEAR(length(d), 1, 1e-12);
                 // Where the ray meets the texture plane, in texels.
-                V3 n     = cross(pu, pv);
-                double l = dot(q - o, n) / dot(d, n);
-                V3 r     = o + l * d - q;
+                V3 n       = cross(pu, pv);
+                double l   = dot(q - o, n) / dot(d, n);
+                V3 r       = o + l * d - q;
                 double g00 = dot(pu, pu), g01 = dot(pu, pv), g11 = dot(pv, pv);
-                double det = g00 * g11 - g01 * g01;
-                double a   = (g11 * dot(r, pu) - g01 * dot(r, pv)) / det;
-                double b   = (g00 * dot(r, pv) - g01 * dot(r, pu)) / det;
+                double det         = g00 * g11 - g01 * g01;
+                double a           = (g11 * dot(r, pu) - g01 * dot(r, pv)) / det;
+                double b           = (g00 * dot(r, pv) - g01 * dot(r, pu)) / det;
                 texkit::tf::Vec2 f = m.apply({ a, b });
                 EXPECT_NEAR(f.x, x, 1e-7);
                 EXPECT_NEAR(f.y, y, 1e-7);
@@ -169,7 +169,8 @@ TEST(Perlin, GradientIsContinuousAcrossCellFaces)
         double fll = perlin(p - V3 { 2 * h, 0, 0 }), frr = perlin(p + V3 { 2 * h, 0, 0 });
         double left = (f0 - fl) / h, right = (fr - f0) / h;
         EXPECT_NEAR(left, right, 1e-3);
-        double second_left = (f0 - 2 * fl + fll) / (h * h), second_right = (frr - 2 * fr + f0) / (h * h);
+        double second_left  = (f0 - 2 * fl + fll) / (h * h),
+               second_right = (frr - 2 * fr + f0) / (h * h);
         EXPECT_NEAR(second_left, second_right, 0.05);
     }
 }

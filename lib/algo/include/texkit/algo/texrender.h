@@ -9,8 +9,8 @@
 //   bump mapping (Blinn 1978): N' = N + (Bs (N x Pt) - Bt (N x Ps)) / |N|
 //     with N = Ps x Pt and Bs, Bt the height's central differences over the
 //     footprint's extent (each height filtered like the colour);
-//   normal maps: bump2normal's tangent-space normals (rgb = n/2 + 1/2,
-//     green towards +t) in the frame (Ps, N x Ps, N);
+//   normal maps: bump2normal's tangent-space normals (green towards +t; rgb
+//     = n/2 + 1/2, or n itself in a float map) in the frame (Ps, N x Ps, N);
 //   solid textures (Perlin 1985, Peachey 1985) at the 3D hit point,
 //     band-limited by the pixel's size on the surface;
 //   environment mapping (Blinn & Newell 1976, Miller & Hoffman 1984):
@@ -36,6 +36,7 @@ struct Material {
     const tf::Texture* bump       = nullptr; // height in its first channel
     double bump_scale             = 0.05;    // object units per unit of height
     const tf::Texture* normal_map = nullptr;
+    bool normals_signed           = false; // n as stored (float maps), else 2c - 1
     SolidKind solid               = SolidKind::none;
     double solid_scale            = 1;    // solid texture frequency per object unit
     bool solid_antialias          = true; // band-limited by the pixel's size
