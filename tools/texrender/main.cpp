@@ -82,6 +82,10 @@ int main(int argc, char** argv)
                    "Tangent-space normal map as bump2normal writes it (green towards +t; "
                    "8/16-bit: rgb = n/2+1/2, float or snorm: n)")
         ->type_name("FILE");
+    app.add_option("--opacity", job.opacity,
+                   "Transparency map (Gardner): its alpha, else its first channel; 0 shows "
+                   "what is behind the surface")
+        ->type_name("FILE");
     app.add_option("--solid", solid, "Solid texture: marble, wood, noise or turbulence")
         ->type_name("NAME");
     app.add_option("--solid-scale", job.solid_scale, "Solid texture frequency per object unit")

@@ -165,10 +165,12 @@ bool Object::intersect(V3 o, V3 d, double& l, SurfacePoint& hit) const
         if (!sphere_span(o, d, torus_major + torus_minor, l0, l1))
             return false;
         // Sphere tracing: the distance to the surface is exact, so a step of
-        // that length never passes through it.
+        // that length never passes through it (inside, |distance|: a ray
+        // that starts inside the tube, behind a transparent hit, finds its
+        // way out).
         l = std::max(l0, 0.0);
         for (int k = 0; k < 2000 && l <= l1; ++k) {
-            double dist = torus_distance(o + l * d);
+            double dist = std::fabs(torus_distance(o + l * d));
             if (dist < 1e-12 || (k == 1999 && dist < 1e-7)) {
                 V3 p       = o + l * d;
                 double rr  = std::sqrt(p.x * p.x + p.z * p.z);

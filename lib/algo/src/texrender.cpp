@@ -62,8 +62,14 @@ public:
              const SceneOptions& o)
         : obj_(obj), view_(view), m_(m), l_(l), o_(o), n_(std::max(1, o.samples)),
           albedo_grid_(grid_of(m.albedo, m)), bump_grid_(grid_of(m.bump, m)),
-          normal_grid_(grid_of(m.normal_map, m))
+          normal_grid_(grid_of(m.normal_map, m)), opacity_grid_(grid_of(m.opacity, m))
     {
+        if (m.opacity) { // its alpha, else its first channel
+            int a       = m.opacity->base().alpha_channel;
+            opacity_ch_ = ColourChannels(m.opacity->channels(), -1);
+            if (a >= 0)
+                opacity_ch_.c[0] = a;
+        }
         if (m.albedo)
             albedo_ch_ = ColourChannels(m.albedo->channels(), m.albedo->base().alpha_channel);
         if (m.normal_map)
@@ -110,8 +116,8 @@ private:
     const Lighting& l_;
     const SceneOptions& o_;
     int n_;
-    Grid albedo_grid_, bump_grid_, normal_grid_;
-    ColourChannels albedo_ch_, normal_ch_, env_ch_, diffuse_ch_, specular_ch_;
+    Grid albedo_grid_, bump_grid_, normal_grid_, opacity_grid_;
+    ColourChannels albedo_ch_, normal_ch_, env_ch_, diffuse_ch_, specular_ch_, opacity_ch_;
     std::unique_ptr<tf::PerspectiveWarp> plane_warp_; // the plane's (one for all pixels)
 
     // Film position of sub-pixel coordinates (n_ sub-pixels per pixel).
@@ -292,11 +298,24 @@ private:
     {
         V3 o, d;
         view_.ray(film(X + 0.5), film(Y + 0.5), o, d);
+        double bg[3];
+        background(X, Y, bg);
+        return trace(o, d, X, Y, 0, bg, rgb, coverage);
+    }
+
+    // The colour along the ray o + d l through sub-pixel (X, Y): the
+    // surface it meets shaded, over what lies behind it where the opacity
+    // map lets that through (up to four surfaces deep), over the
+    // background (the environment, else black: then rgb is premultiplied
+    // by coverage).
+    long trace(V3 o, V3 d, int X, int Y, int depth, const double* bg, double* rgb,
+               double& coverage) const
+    {
         SurfacePoint sp;
         tf::Footprint fa;
         bool hit = false;
         coverage = 0;
-        if (plane_warp_) {
+        if (plane_warp_ && depth == 0) {
             fa  = plane_warp_->footprint(X, Y);
             hit = fa.coverage > 0;
             if (hit) {
@@ -304,19 +323,44 @@ private:
                 if (!view_.orthographic())
                     d = normalize(sp.P - o);
             }
-        } else {
+        } else if (!plane_warp_) {
             double l;
             hit = obj_.intersect(o, d, l, sp);
             if (hit)
                 fa = footprint(sp, albedo_grid_, X, Y);
         }
-        double bg[3];
-        background(X, Y, bg);
+        const double empty[3] = { 0, 0, 0 };
+        const double* under   = l_.env ? bg : empty;
         if (!hit) {
-            std::copy(bg, bg + 3, rgb);
+            std::copy(under, under + 3, rgb);
             return 0;
         }
-        coverage       = std::min(fa.coverage, 1.0);
+        const double cov = std::min(fa.coverage, 1.0);
+        double out[3];
+        long reads = shade(sp, fa, d, X, Y, out);
+        // Gardner's transparency: the opacity map's value at the footprint.
+        double alpha = 1;
+        if (m_.opacity) {
+            double a[3];
+            lookup(*m_.opacity, opacity_ch_, footprint(sp, opacity_grid_, X, Y), a);
+            alpha = std::clamp(a[0], 0.0, 1.0);
+        }
+        double behind[3] = { under[0], under[1], under[2] }, behind_cov = 0;
+        if (alpha < 1 && depth < 3)
+            reads += trace(sp.P + 1e-7 * d, d, X, Y, depth + 1, bg, behind, behind_cov);
+        for (int c = 0; c < 3; ++c) {
+            double surface = alpha * out[c] + (1 - alpha) * behind[c];
+            rgb[c]         = cov * surface + (1 - cov) * under[c];
+        }
+        coverage = cov * (alpha + (1 - alpha) * behind_cov);
+        return reads;
+    }
+
+    // The surface's colour at sp (seen along d; fa the colour texture's
+    // footprint) into out[3].
+    long shade(const SurfacePoint& sp, const tf::Footprint& fa, V3 d, int X, int Y,
+               double* out) const
+    {
         long reads     = 0;
         double base[3] = { 1, 1, 1 };
         if (m_.albedo)
@@ -338,7 +382,7 @@ private:
             for (int c = 0; c < 3; ++c)
                 base[c] *= s3[c];
         }
-        double out[3] = { 0, 0, 0 };
+        out[0] = out[1] = out[2] = 0;
         if (!l_.env && !l_.light) {
             std::copy(base, base + 3, out); // unlit: the texture as it is
         } else {
@@ -369,8 +413,6 @@ private:
                     out[c] += m_.kd * base[c] * D[c] + m_.ks * S[c];
             }
         }
-        for (int c = 0; c < 3; ++c)
-            rgb[c] = out[c] * coverage + (l_.env ? bg[c] * (1 - coverage) : 0);
         return reads;
     }
 };

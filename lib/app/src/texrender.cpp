@@ -110,7 +110,7 @@ TexRenderReport texrender(const std::string& albedo, const std::string& output,
         filters.push_back(ref_filter);
     ReadOptions read = job.read;
     read.progress    = part(job.progress, 0, 0.05);
-    std::unique_ptr<tf::Texture> colour, bump, normals;
+    std::unique_ptr<tf::Texture> colour, bump, normals, opacity;
     if (!albedo.empty())
         colour =
             std::make_unique<tf::Texture>(read_texture(albedo, read, false, job.wrap, filters));
@@ -120,6 +120,9 @@ TexRenderReport texrender(const std::string& albedo, const std::string& output,
     if (!job.normal_map.empty())
         normals = std::make_unique<tf::Texture>(
             read_texture(job.normal_map, read, true, job.wrap, filters));
+    if (!job.opacity.empty())
+        opacity = std::make_unique<tf::Texture>(
+            read_texture(job.opacity, read, true, job.wrap, filters));
     std::unique_ptr<env::Environment> env, diffuse_map, specular_map;
     if (!job.env.empty()) {
         env = read_env(job.env, job, read);
@@ -149,6 +152,7 @@ TexRenderReport texrender(const std::string& albedo, const std::string& output,
     m.bump       = bump.get();
     m.bump_scale = job.bump_scale;
     m.normal_map = normals.get();
+    m.opacity    = opacity.get();
     // bump2normal's encodings: 8- and 16-bit unorm maps hold n/2 + 1/2;
     // float and snorm ones n itself.
     const DataFormat nf = normals ? normals->base().source_format : DataFormat::unknown;

@@ -19,7 +19,10 @@
 //     reflection averaged over the cone of the reflected rays through the
 //     pixel's four corners; misses see the environment through the same
 //     cone;
-//   a distant light: kd albedo max(0, N'.L) + ks max(0, R.L)^exponent.
+//   a distant light: kd albedo max(0, N'.L) + ks max(0, R.L)^exponent;
+//   transparency (Gardner 1985): an opacity map's value a at the footprint,
+//     the surface a over what the ray meets behind it (1 - a), up to four
+//     surfaces deep.
 // Without light or environment the object shows its texture unlit, so that
 // a plane renders exactly as texfilter's --scene plane does.
 #pragma once
@@ -36,7 +39,8 @@ struct Material {
     const tf::Texture* bump       = nullptr; // height in its first channel
     double bump_scale             = 0.05;    // object units per unit of height
     const tf::Texture* normal_map = nullptr;
-    bool normals_signed           = false; // n as stored (float maps), else 2c - 1
+    bool normals_signed           = false;   // n as stored (float maps), else 2c - 1
+    const tf::Texture* opacity    = nullptr; // its alpha, else its first channel
     SolidKind solid               = SolidKind::none;
     double solid_scale            = 1;    // solid texture frequency per object unit
     bool solid_antialias          = true; // band-limited by the pixel's size

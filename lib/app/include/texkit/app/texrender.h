@@ -23,6 +23,7 @@ struct TexRenderJob {
     std::string bump;
     double bump_scale = 0.05;
     std::string normal_map;
+    std::string opacity;
     SolidKind solid    = SolidKind::none;
     double solid_scale = 4;
     bool solid_aliased = false; // no band-limiting
