@@ -35,18 +35,19 @@ int main(int argc, char** argv)
     namespace sc  = texkit::scene;
     namespace tf  = texkit::tf;
     namespace env = texkit::env;
-    texkit::cli::Tool tool("texrender",
-                           "Render one object (plane, sphere, torus, cube) with TEXTURE "
-                           "filtered per pixel by any of texfilter's filters, bump or normal "
-                           "mapped, with solid textures and environment lighting; measure the "
-                           "filter against a reference on the object itself.");
+    texkit::cli::Tool
+        tool("texrender",
+             "Render one object (plane, sphere, torus, cube, Newell's teapot) with TEXTURE "
+             "filtered per pixel by any of texfilter's filters, bump or normal "
+             "mapped, with solid textures and environment lighting; measure the "
+             "filter against a reference on the object itself.");
     CLI::App& app = tool.app();
     sc::TexRenderJob job;
     std::string object = "sphere", camera, size, filter = "ewa", lod = "williams", uv_scale,
                 solid, env_layout = "auto", convention = "openexr", light, reference;
     texkit::cli::WrapOptions wrap;
     bool stats = false;
-    app.add_option("--object", object, "plane, sphere, torus or cube")
+    app.add_option("--object", object, "plane, sphere, torus, cube or teapot")
         ->type_name("NAME")
         ->capture_default_str();
     app.add_option("--camera", camera,
@@ -73,8 +74,12 @@ int main(int argc, char** argv)
         ->type_name("S[,T]");
     app.add_option("--bump", job.bump, "Height map for Blinn's bump mapping (first channel)")
         ->type_name("FILE");
+    app.add_option("--displace", job.displace,
+                   "Height map for Cook's displacement mapping (first channel): the surface "
+                   "moved along its normal before visibility, silhouettes and all")
+        ->type_name("FILE");
     app.add_option("--bump-scale", job.bump_scale,
-                   "Height of a texel value of 1, in object units")
+                   "Height of a texel value of 1 for --bump and --displace, in object units")
         ->type_name("K")
         ->check(texkit::cli::number_in(-1e3, 1e3))
         ->capture_default_str();
@@ -175,6 +180,9 @@ int main(int argc, char** argv)
         job.wrap = wrap.resolve(texkit::Wrap::periodic);
         if (!job.bump.empty() && !job.normal_map.empty())
             throw texkit::usage_error("give --bump or --normal-map, not both");
+        if (!job.displace.empty() && job.object == sc::ObjectKind::plane)
+            throw texkit::usage_error("--displace needs a closed object: the plane is "
+                                      "infinite (use --bump on it)");
         if (!light.empty()) {
             job.light     = true;
             job.light_dir = unit_vector("--light", light);

@@ -4,6 +4,7 @@
 
 #include "texkit/algo/scene.h"
 #include "texkit/core/error.h"
+#include "teapot_data.h"
 
 namespace texkit::scene {
 
@@ -38,25 +39,73 @@ bool sphere_span(V3 o, V3 d, double r, double& l0, double& l1)
 
 } // namespace
 
-Object::Object(ObjectKind kind, double plane_aspect) : kind_(kind), aspect_(plane_aspect)
+Object::Object(ObjectKind kind, double plane_aspect, Displacement displacement)
+    : kind_(kind), aspect_(plane_aspect), disp_(std::move(displacement))
 {
     if (!(aspect_ > 0) || !std::isfinite(aspect_))
         aspect_ = 1;
+    if (disp_.height && kind_ == ObjectKind::plane)
+        throw usage_error("--displace needs a closed object: the plane is infinite (use "
+                          "--bump on it)");
+    disp_.resolution = std::clamp(disp_.resolution, 4, 2048);
+    if (kind_ == ObjectKind::teapot) {
+        flip_.assign(std::size_t(teapot::patch_count), false);
+        build_mesh();
+        orient_patches();
+    }
+    if (kind_ == ObjectKind::teapot || disp_.height)
+        build_mesh();
+}
+
+Object::~Object()                 = default;
+Object::Object(Object&&) noexcept = default;
+
+int Object::faces() const
+{
+    return kind_ == ObjectKind::cube     ? 6
+           : kind_ == ObjectKind::teapot ? teapot::patch_count
+                                         : 1;
+}
+
+SurfacePoint Object::at(int face, double s, double t) const
+{
+    if (!disp_.height)
+        return surface(face, s, t);
+    // The displaced surface P + k h N, its derivatives by central
+    // differences (the height is only piecewise smooth).
+    auto moved = [&](double a, double b) {
+        SurfacePoint q = surface(face, a, b);
+        return q.P + disp_.scale * disp_.height(face, a, b) * q.N;
+    };
+    SurfacePoint sp = surface(face, s, t);
+    const double h  = 1e-5;
+    sp.P            = moved(s, t);
+    sp.Ps           = (0.5 / h) * (moved(s + h, t) - moved(s - h, t));
+    sp.Pt           = (0.5 / h) * (moved(s, t + h) - moved(s, t - h));
+    V3 n            = cross(sp.Ps, sp.Pt);
+    if (length(n) > 1e-12 * (1 + dot(sp.Ps, sp.Ps) + dot(sp.Pt, sp.Pt)))
+        sp.N = normalize(n);
+    return sp;
 }
 
 double Object::bounding_radius() const
 {
+    if (mesh_)
+        return radius_;
     switch (kind_) {
     case ObjectKind::plane: return 0;
     case ObjectKind::sphere: return 1;
     case ObjectKind::torus: return torus_major + torus_minor;
     case ObjectKind::cube: return std::sqrt(3.0);
+    case ObjectKind::teapot: return radius_;
     }
     return 0;
 }
 
-SurfacePoint Object::at(int face, double s, double t) const
+SurfacePoint Object::surface(int face, double s, double t) const
 {
+    if (kind_ == ObjectKind::teapot)
+        return patch(face, s, t);
     SurfacePoint sp;
     sp.s    = s;
     sp.t    = t;
@@ -131,6 +180,7 @@ SurfacePoint Object::at(int face, double s, double t) const
         sp.N = normalize(cross(sp.Ps, sp.Pt));
         break;
     }
+    case ObjectKind::teapot: break; // (patch() above)
     }
     return sp;
 }
@@ -139,6 +189,8 @@ bool Object::intersect(V3 o, V3 d, double& l, SurfacePoint& hit) const
 {
     const double eps = 1e-9;
     d                = normalize(d);
+    if (mesh_)
+        return intersect_mesh(o, d, l, hit);
     switch (kind_) {
     case ObjectKind::plane: {
         if (d.y == 0)
@@ -245,8 +297,294 @@ bool Object::intersect(V3 o, V3 d, double& l, SurfacePoint& hit) const
         hit = at(face, std::clamp(s, 0.0, 1.0), std::clamp(t, 0.0, 1.0));
         return true;
     }
+    case ObjectKind::teapot: break; // (the mesh, above)
     }
     return false;
+}
+
+// ------------------------------------------------------------------ meshes
+
+// Triangles over a grid of (s, t) per face, with a bounding-volume
+// hierarchy (median splits of the centroids along the longest axis; leaves
+// of up to four triangles).
+struct Mesh {
+    std::vector<V3> P;
+    std::vector<double> s, t;
+    std::vector<int> tri;  // 3 vertex indices per triangle
+    std::vector<int> face; // per triangle
+    struct Node {
+        V3 lo, hi;
+        int first = 0, count = 0; // leaf: order[first, first + count)
+        int right = 0;            // inner: the second child (the first follows)
+    };
+    std::vector<Node> nodes;
+    std::vector<int> order;
+
+    int build(int first, int count)
+    {
+        int id = int(nodes.size());
+        nodes.push_back({});
+        Node nd;
+        nd.lo = { 1e300, 1e300, 1e300 };
+        nd.hi = { -1e300, -1e300, -1e300 };
+        for (int k = first; k < first + count; ++k)
+            for (int c = 0; c < 3; ++c) {
+                V3 p  = P[std::size_t(tri[3 * std::size_t(order[k]) + c])];
+                nd.lo = { std::min(nd.lo.x, p.x), std::min(nd.lo.y, p.y),
+                          std::min(nd.lo.z, p.z) };
+                nd.hi = { std::max(nd.hi.x, p.x), std::max(nd.hi.y, p.y),
+                          std::max(nd.hi.z, p.z) };
+            }
+        if (count <= 4) {
+            nd.first  = first;
+            nd.count  = count;
+            nodes[id] = nd;
+            return id;
+        }
+        V3 ext   = nd.hi - nd.lo;
+        int axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : ext.y >= ext.z ? 1 : 2;
+        auto key = [&](int k) {
+            double c = 0;
+            for (int v = 0; v < 3; ++v) {
+                V3 p = P[std::size_t(tri[3 * std::size_t(k) + v])];
+                c += axis == 0 ? p.x : axis == 1 ? p.y : p.z;
+            }
+            return c;
+        };
+        int half = count / 2;
+        std::nth_element(order.begin() + first, order.begin() + first + half,
+                         order.begin() + first + count, [&](int a, int b) {
+                             double ka = key(a), kb = key(b);
+                             return ka < kb || (ka == kb && a < b);
+                         });
+        build(first, half);
+        nd.right  = build(first + half, count - half);
+        nodes[id] = nd;
+        return id;
+    }
+
+    // The nearest triangle along o + d l, l > lmin: its barycentrics b1, b2.
+    bool intersect(V3 o, V3 d, double lmin, double& l, int& hit, double& b1, double& b2) const
+    {
+        const double inv[3] = { 1 / d.x, 1 / d.y, 1 / d.z };
+        const double org[3] = { o.x, o.y, o.z };
+        l                   = 1e300;
+        hit                 = -1;
+        int stack[128], top = 0;
+        stack[top++] = 0;
+        while (top > 0) {
+            const Node& nd     = nodes[std::size_t(stack[--top])];
+            const double lo[3] = { nd.lo.x, nd.lo.y, nd.lo.z },
+                         hi[3] = { nd.hi.x, nd.hi.y, nd.hi.z };
+            double t0 = lmin, t1 = l;
+            for (int a = 0; a < 3 && t0 <= t1; ++a) {
+                double ta = (lo[a] - org[a]) * inv[a], tb = (hi[a] - org[a]) * inv[a];
+                if (ta > tb)
+                    std::swap(ta, tb);
+                if (!(ta <= tb)) { // NaN: the ray lies in the slab's plane
+                    ta = -1e300;
+                    tb = 1e300;
+                }
+                t0 = std::max(t0, ta);
+                t1 = std::min(t1, tb * (1 + 1e-12));
+            }
+            if (t0 > t1)
+                continue;
+            if (nd.count == 0) {
+                stack[top++] = nd.right;
+                stack[top++] = int(&nd - nodes.data()) + 1;
+                continue;
+            }
+            for (int k = nd.first; k < nd.first + nd.count; ++k) {
+                // Moller and Trumbore.
+                std::size_t tr = std::size_t(order[std::size_t(k)]);
+                V3 a = P[std::size_t(tri[3 * tr])], b = P[std::size_t(tri[3 * tr + 1])],
+                   c  = P[std::size_t(tri[3 * tr + 2])];
+                V3 e1 = b - a, e2 = c - a, pv = cross(d, e2);
+                double det = dot(e1, pv);
+                if (std::fabs(det) < 1e-300)
+                    continue;
+                double id = 1 / det;
+                V3 tv     = o - a;
+                double u  = dot(tv, pv) * id;
+                if (u < 0 || u > 1)
+                    continue;
+                V3 qv    = cross(tv, e1);
+                double v = dot(d, qv) * id;
+                if (v < 0 || u + v > 1)
+                    continue;
+                double lt = dot(e2, qv) * id;
+                if (lt > lmin && lt < l) {
+                    l   = lt;
+                    hit = int(tr);
+                    b1  = u;
+                    b2  = v;
+                }
+            }
+        }
+        return hit >= 0;
+    }
+};
+
+void Object::build_mesh()
+{
+    mesh_       = std::make_unique<Mesh>();
+    Mesh& m     = *mesh_;
+    const int n = disp_.height ? disp_.resolution : 16;
+    for (int f = 0; f < faces(); ++f) {
+        int base = int(m.P.size());
+        for (int j = 0; j <= n; ++j)
+            for (int i = 0; i <= n; ++i) {
+                double s = double(i) / n, t = double(j) / n;
+                m.P.push_back(at(f, s, t).P);
+                m.s.push_back(s);
+                m.t.push_back(t);
+            }
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i) {
+                int v00 = base + j * (n + 1) + i, v10 = v00 + 1, v01 = v00 + n + 1,
+                    v11 = v01 + 1;
+                m.tri.insert(m.tri.end(), { v00, v10, v11, v00, v11, v01 });
+                m.face.push_back(f);
+                m.face.push_back(f);
+            }
+    }
+    m.order.resize(m.face.size());
+    for (std::size_t k = 0; k < m.order.size(); ++k)
+        m.order[k] = int(k);
+    m.nodes.reserve(m.order.size());
+    m.build(0, int(m.order.size()));
+    radius_ = 0;
+    for (const V3& p : m.P)
+        radius_ = std::max(radius_, length(p));
+}
+
+void Object::orient_patches()
+{
+    // A patch faces out where a ray from outside along its normal reaches
+    // it unobstructed: tried from both sides at a few of its points.
+    for (int f = 0; f < teapot::patch_count; ++f) {
+        const double probes[4][2] = { { 0.5, 0.5 }, { 0.3, 0.6 }, { 0.7, 0.4 }, { 0.5, 0.8 } };
+        for (const auto& uv : probes) {
+            SurfacePoint p = surface(f, uv[0], uv[1]);
+            int verdict    = 0;
+            for (int side : { 1, -1 }) {
+                V3 o = p.P + (side * 5.0) * p.N;
+                double l, b1, b2;
+                int hit;
+                if (mesh_->intersect(o, p.P - o, 1e-9, l, hit, b1, b2)
+                    && mesh_->face[std::size_t(hit)] == f && std::fabs(l - 5) < 1e-2) {
+                    verdict = side;
+                    break;
+                }
+            }
+            if (verdict != 0) {
+                flip_[std::size_t(f)] = verdict < 0;
+                break;
+            }
+        }
+    }
+}
+
+bool Object::intersect_mesh(V3 o, V3 d, double& l, SurfacePoint& hit) const
+{
+    const Mesh& m = *mesh_;
+    double b1, b2;
+    int tr;
+    if (!m.intersect(o, d, 1e-9, l, tr, b1, b2))
+        return false;
+    auto vertex = [&](int c) { return std::size_t(m.tri[3 * std::size_t(tr) + c]); };
+    double w0   = 1 - b1 - b2;
+    double s    = w0 * m.s[vertex(0)] + b1 * m.s[vertex(1)] + b2 * m.s[vertex(2)];
+    double t    = w0 * m.t[vertex(0)] + b1 * m.t[vertex(1)] + b2 * m.t[vertex(2)];
+    int face    = m.face[std::size_t(tr)];
+    if (kind_ == ObjectKind::teapot && !disp_.height) {
+        // Newton's method on P(s, t) = o + l d, from the triangle's hit.
+        double ls = l, ss = s, ts = t;
+        bool ok = false;
+        for (int it = 0; it < 8; ++it) {
+            SurfacePoint q = surface(face, ss, ts);
+            V3 F           = q.P - (o + ls * d);
+            if (length(F) < 1e-12) {
+                ok = true;
+                break;
+            }
+            // [Ps Pt -d] (ds dt dl) = -F, by Cramer's rule.
+            V3 a = q.Ps, b = q.Pt, c = -d;
+            double det = dot(a, cross(b, c));
+            if (!(std::fabs(det) > 1e-300))
+                break;
+            V3 r = -F;
+            ss += dot(r, cross(b, c)) / det;
+            ts += dot(a, cross(r, c)) / det;
+            ls += dot(a, cross(b, r)) / det;
+        }
+        if (ok && ss >= -1e-9 && ss <= 1 + 1e-9 && ts >= -1e-9 && ts <= 1 + 1e-9
+            && std::fabs(ls - l) < 1e-2) {
+            s = std::clamp(ss, 0.0, 1.0);
+            t = std::clamp(ts, 0.0, 1.0);
+            l = ls;
+        }
+    }
+    hit = at(face, s, t);
+    return true;
+}
+
+SurfacePoint Object::patch(int face, double s, double t) const
+{
+    // Bernstein polynomials of degree 3 and their derivatives.
+    auto basis = [](double x, double b[4], double db[4]) {
+        double y = 1 - x;
+        b[0]     = y * y * y;
+        b[1]     = 3 * x * y * y;
+        b[2]     = 3 * x * x * y;
+        b[3]     = x * x * x;
+        db[0]    = -3 * y * y;
+        db[1]    = 3 * y * y - 6 * x * y;
+        db[2]    = 6 * x * y - 3 * x * x;
+        db[3]    = 3 * x * x;
+    };
+    const bool flip = flip_[std::size_t(face)];
+    double u        = flip ? 1 - s : s, bu[4], dbu[4], bv[4], dbv[4];
+    basis(u, bu, dbu);
+    basis(t, bv, dbv);
+    SurfacePoint sp;
+    sp.s    = s;
+    sp.t    = t;
+    sp.face = face;
+    V3 Pu;
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) {
+            const double* c = teapot::points[teapot::patches[face][i * 4 + j] - 1];
+            // Newell's z-up data to +Y up, half size, centred in height.
+            V3 q  = { 0.5 * c[0], 0.5 * (c[2] - 1.575), -0.5 * c[1] };
+            sp.P  = sp.P + (bv[i] * bu[j]) * q;
+            Pu    = Pu + (bv[i] * dbu[j]) * q;
+            sp.Pt = sp.Pt + (dbv[i] * bu[j]) * q;
+        }
+    sp.Ps = flip ? -Pu : Pu;
+    V3 n  = cross(sp.Ps, sp.Pt);
+    if (length(n) < 1e-9) {
+        // A degenerate edge (the lid's knob and the bottom meet in a point):
+        // the normal of the surface just inside.
+        double t2 = t < 0.5 ? t + 1e-4 : t - 1e-4;
+        return [&] {
+            SurfacePoint in = patch(face, s, t2);
+            sp.N            = in.N;
+            return sp;
+        }();
+    }
+    sp.N = normalize(n);
+    return sp;
+}
+
+V3 blinn_normal(const SurfacePoint& sp, double Bs, double Bt)
+{
+    V3 N     = cross(sp.Ps, sp.Pt);
+    double L = length(N);
+    if (!(L > 0))
+        return sp.N;
+    return normalize(N + (1 / L) * (Bs * cross(N, sp.Pt) - Bt * cross(N, sp.Ps)));
 }
 
 View::View(const CameraSpec& cam, int width, int height) : ortho_(cam.orthographic)

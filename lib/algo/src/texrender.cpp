@@ -199,10 +199,7 @@ private:
             // Per unit of s and t: du/ds = su W, dv/dt = -st H.
             double Bs = m_.bump_scale * hu * bump_grid_.su * bump_grid_.W;
             double Bt = -m_.bump_scale * hv * bump_grid_.st * bump_grid_.H;
-            V3 N      = cross(sp.Ps, sp.Pt);
-            double L  = length(N);
-            if (L > 0)
-                n = normalize(N + (1 / L) * (Bs * cross(N, sp.Pt) - Bt * cross(N, sp.Ps)));
+            n         = blinn_normal(sp, Bs, Bt);
         } else if (m_.normal_map) {
             tf::Footprint f = footprint(sp, normal_grid_, X, Y);
             double c[3];

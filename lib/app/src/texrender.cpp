@@ -1,5 +1,6 @@
 // texrender's whole run: read the textures and the environment, render,
 // compare, write.
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -110,7 +111,7 @@ TexRenderReport texrender(const std::string& albedo, const std::string& output,
         filters.push_back(ref_filter);
     ReadOptions read = job.read;
     read.progress    = part(job.progress, 0, 0.05);
-    std::unique_ptr<tf::Texture> colour, bump, normals, opacity;
+    std::unique_ptr<tf::Texture> colour, bump, normals, opacity, displace;
     if (!albedo.empty())
         colour =
             std::make_unique<tf::Texture>(read_texture(albedo, read, false, job.wrap, filters));
@@ -123,6 +124,9 @@ TexRenderReport texrender(const std::string& albedo, const std::string& output,
     if (!job.opacity.empty())
         opacity = std::make_unique<tf::Texture>(
             read_texture(job.opacity, read, true, job.wrap, filters));
+    if (!job.displace.empty())
+        displace = std::make_unique<tf::Texture>(
+            read_texture(job.displace, read, true, job.wrap, { tf::FilterKind::bilinear }));
     std::unique_ptr<env::Environment> env, diffuse_map, specular_map;
     if (!job.env.empty()) {
         env = read_env(job.env, job, read);
@@ -171,7 +175,28 @@ TexRenderReport texrender(const std::string& albedo, const std::string& output,
     l.light_dir    = job.light_dir;
 
     const double aspect = colour ? double(colour->base().height) / colour->base().width : 1;
-    Object object(job.object, aspect);
+    Displacement disp;
+    if (displace) {
+        // Heights bilinear in the map, on the colour texture's (s, t) grid;
+        // the tessellation as fine as the map (at most 512 cells across a
+        // face, fewer a face on the cube and the teapot's 32 patches).
+        const tf::Texture* h = displace.get();
+        const Image& hb      = h->base();
+        const double su = job.uv_scale_s, st = job.uv_scale_t;
+        disp.height = [h, su, st](int, double s, double t) {
+            tf::Footprint f;
+            f.centre = { s * su * h->base().width, (1 - t * st) * h->base().height };
+            float v[max_channels];
+            h->bilinear(f, v);
+            return double(v[0]);
+        };
+        disp.scale      = job.bump_scale;
+        const int cap   = job.object == ObjectKind::cube     ? 256
+                          : job.object == ObjectKind::teapot ? 128
+                                                             : 512;
+        disp.resolution = std::clamp(std::max(hb.width, hb.height), 64, cap);
+    }
+    Object object(job.object, aspect, disp);
     CameraSpec cam = job.camera_given ? job.camera : default_camera(job.object, false);
     View view(cam, job.width, job.height);
 

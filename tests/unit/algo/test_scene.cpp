@@ -7,13 +7,16 @@
 #include <gtest/gtest.h>
 
 #include "texkit/algo/scene.h"
+#include "texkit/core/error.h"
 
 using namespace texkit::scene;
 
 namespace {
 
-const ObjectKind all_objects[] = { ObjectKind::plane, ObjectKind::sphere, ObjectKind::torus,
-                                   ObjectKind::cube };
+const ObjectKind all_objects[]    = { ObjectKind::plane, ObjectKind::sphere, ObjectKind::torus,
+                                      ObjectKind::cube, ObjectKind::teapot };
+const ObjectKind closed_objects[] = { ObjectKind::sphere, ObjectKind::torus, ObjectKind::cube,
+                                      ObjectKind::teapot };
 
 void expect_near(V3 a, V3 b, double tol, const char* what)
 {
@@ -41,9 +44,10 @@ TEST(SceneObject, DerivativesAreThoseOfThePositionAndNormalPointsOut)
             EXPECT_NEAR(length(p.N), 1, 1e-12);
             // Ps x Pt along the outward normal (Blinn's formula's orientation).
             EXPECT_GT(dot(cross(p.Ps, p.Pt), p.N), 0) << int(k);
-            // Outward: away from the centre (the torus: its tube's centre).
+            // Outward: away from the centre (the torus: its tube's centre;
+            // the teapot: below, from outside).
             V3 centre = k == ObjectKind::torus ? normalize(V3 { p.P.x, 0, p.P.z }) : V3 {};
-            if (k != ObjectKind::plane)
+            if (k != ObjectKind::plane && k != ObjectKind::teapot)
                 EXPECT_GT(dot(p.N, p.P - centre), 0) << int(k);
         }
     }
@@ -57,7 +61,7 @@ TEST(SceneObject, ARayAimedAtASurfacePointHitsItThere)
         Object obj(k, 1.25);
         int hits = 0;
         for (int i = 0; i < 300; ++i) {
-            int face       = k == ObjectKind::cube ? i % 6 : 0;
+            int face       = i % obj.faces();
             SurfacePoint p = obj.at(face, u(rng), u(rng));
             // From outside along the normal, a little off it.
             V3 o = p.P + 3.0 * normalize(p.N + V3 { 0.2, -0.1, 0.15 });
@@ -69,12 +73,115 @@ TEST(SceneObject, ARayAimedAtASurfacePointHitsItThere)
                 continue; // something else of the object is in front (torus)
             ++hits;
             EXPECT_NEAR(l, length(p.P - o), 1e-6);
-            EXPECT_EQ(q.face, p.face);
+            if (q.face != p.face)
+                continue; // a teapot patch edge, shared by two patches
             EXPECT_NEAR(q.s, p.s, 1e-7);
             EXPECT_NEAR(q.t, p.t, 1e-7);
             expect_near(q.N, p.N, 1e-6, "normal");
         }
-        EXPECT_GT(hits, 200) << int(k);
+        EXPECT_GT(hits, k == ObjectKind::teapot ? 150 : 200) << int(k);
+    }
+}
+
+TEST(SceneObject, NormalsFaceRaysFromOutside)
+{
+    // Rays from far away towards the object: wherever one first meets the
+    // surface, it meets its outer side (N against the ray), on the ray. For
+    // the teapot this checks each patch's orientation, found by the library
+    // itself; Newell's teapot is not closed (the spout's mouth, the gap
+    // under the lid's rim), so a few rays see an inside there.
+    std::mt19937 rng(13);
+    std::normal_distribution<double> g;
+    for (ObjectKind k : closed_objects) {
+        Object obj(k);
+        int hits = 0, inside = 0, off = 0;
+        for (int i = 0; i < 4000; ++i) {
+            V3 o = 10.0 * normalize(V3 { g(rng), g(rng), g(rng) });
+            V3 a = 0.6 * V3 { g(rng), g(rng), g(rng) };
+            double l;
+            SurfacePoint p;
+            if (!obj.intersect(o, a - o, l, p))
+                continue;
+            ++hits;
+            inside += dot(p.N, normalize(a - o)) > 0;
+            double miss = length(o + l * normalize(a - o) - p.P);
+            off += miss > 1e-7;
+            EXPECT_LT(miss, 5e-3)
+                << int(k); // (the teapot: the tessellation where Newton fails)
+        }
+        EXPECT_GT(hits, 1000) << int(k);
+        const double allowed = k == ObjectKind::teapot ? 0.02 : 0;
+        EXPECT_LE(inside, allowed * hits) << int(k) << ": " << inside << " of " << hits;
+        EXPECT_LE(off, allowed * hits) << int(k) << ": " << off << " of " << hits;
+    }
+}
+
+TEST(SceneObject, ConstantDisplacementGrowsTheSphere)
+{
+    // Every point moved 0.2 along its normal: a sphere of radius 1.2, its
+    // normals radial, seen as such through the tessellation.
+    Displacement d;
+    d.height     = [](int, double, double) { return 0.5; };
+    d.scale      = 0.4;
+    d.resolution = 128;
+    Object obj(ObjectKind::sphere, 1, d);
+    EXPECT_NEAR(obj.bounding_radius(), 1.2, 1e-9);
+    std::mt19937 rng(17);
+    std::uniform_real_distribution<double> u(-1.1, 1.1);
+    for (int i = 0; i < 500; ++i) {
+        V3 o { u(rng), u(rng), 5 };
+        double l;
+        SurfacePoint p;
+        bool hit  = obj.intersect(o, { 0, 0, -1 }, l, p);
+        double r2 = o.x * o.x + o.y * o.y;
+        if (std::fabs(std::sqrt(r2) - 1.2) < 0.01)
+            continue; // the silhouette, where the tessellation's chords show
+        EXPECT_EQ(hit, r2 < 1.44) << o.x << "," << o.y;
+        if (!hit)
+            continue;
+        EXPECT_NEAR(length(p.P), 1.2, 1e-9);
+        // The mesh's chord: a 1/128 turn sags R theta^2 / 8, about 4e-4,
+        // along the normal; along the ray, over its cosine with the normal.
+        double cosine = std::sqrt(1.44 - r2) / 1.2;
+        EXPECT_NEAR(l, 5 - std::sqrt(1.44 - r2), 6e-4 / cosine);
+        expect_near(p.N, normalize(p.P), 1e-6, "radial normal");
+    }
+    d.height = [](int, double, double) { return 1.0; };
+    EXPECT_THROW(Object(ObjectKind::plane, 1, d), texkit::Error);
+}
+
+TEST(SceneObject, BlinnsBumpConvergesToDisplacementAsTheHeightShrinks)
+{
+    // A smooth height e f(s, t) on the sphere: Blinn's normal and the
+    // displaced surface's true normal differ by O(e^2) (his formula drops
+    // B dN/ds, which on a sphere only lengthens N, and terms in Bs Bt).
+    auto f  = [](double s, double t) { return std::sin(2 * M_PI * s) * std::sin(M_PI * t); };
+    auto fs = [](double s, double t) {
+        return 2 * M_PI * std::cos(2 * M_PI * s) * std::sin(M_PI * t);
+    };
+    auto ft = [](double s, double t) {
+        return M_PI * std::sin(2 * M_PI * s) * std::cos(M_PI * t);
+    };
+    double previous = 0;
+    for (double e : { 0.02, 0.01, 0.005 }) {
+        Displacement d;
+        d.height     = [&](int, double s, double t) { return f(s, t); };
+        d.scale      = e;
+        d.resolution = 8; // (the tessellation plays no part here)
+        Object displaced(ObjectKind::sphere, 1, d), plain(ObjectKind::sphere);
+        double worst = 0;
+        for (double s = 0.05; s < 1; s += 0.1)
+            for (double t = 0.15; t < 0.9; t += 0.1) {
+                V3 bump  = blinn_normal(plain.at(0, s, t), e * fs(s, t), e * ft(s, t));
+                V3 truth = displaced.at(0, s, t).N;
+                worst    = std::max(worst, length(bump - truth));
+            }
+        if (previous > 0) {
+            EXPECT_GT(previous / worst, 3.5) << "e " << e; // halving e quarters it
+            EXPECT_LT(previous / worst, 4.5) << "e " << e;
+        }
+        EXPECT_LT(worst, 20 * e * e);
+        previous = worst;
     }
 }
 

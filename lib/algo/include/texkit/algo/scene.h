@@ -8,7 +8,10 @@
 #pragma once
 
 #include <cmath>
+#include <functional>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "texkit/core/names.h"
 #include "texkit/algo/warp.h"
@@ -69,12 +72,17 @@ inline V3 reflect(V3 d, V3 n)
 //           the outer equator, 1/4 at its top).
 //   cube:   [-1, 1]^3, each face carrying the whole texture, upright (t up)
 //           seen from outside, the top face with t towards -Z.
-enum class ObjectKind { plane, sphere, torus, cube };
+//   teapot: Newell's 32 bicubic Bezier patches, each carrying the whole
+//           texture over its own (s, t) (as Catmull mapped his patches);
+//           half size, upright (+Y), spout towards +X, centred in height.
+//           Hit through a tessellation (16 x 16 cells a patch) refined by
+//           Newton's method on the patch itself, so the hit, its normal
+//           and its derivatives are the exact surface's.
+enum class ObjectKind { plane, sphere, torus, cube, teapot };
 inline constexpr Named<ObjectKind> object_kind_names[] = {
-    { "plane", ObjectKind::plane },
-    { "sphere", ObjectKind::sphere },
-    { "torus", ObjectKind::torus },
-    { "cube", ObjectKind::cube },
+    { "plane", ObjectKind::plane },   { "sphere", ObjectKind::sphere },
+    { "torus", ObjectKind::torus },   { "cube", ObjectKind::cube },
+    { "teapot", ObjectKind::teapot },
 };
 
 // A point of the surface: where, its outward unit normal, the derivatives
@@ -85,10 +93,28 @@ struct SurfacePoint {
     int face = 0;
 };
 
+// Cook's displacement mapping: every point moved along its normal by
+// scale x height(face, s, t) before visibility, so silhouettes change. The
+// displaced surface is tessellated (resolution x resolution cells a face)
+// for visibility; the hit's position, normal and derivatives are then the
+// displaced surface's own at the hit's (s, t) (derivatives by central
+// differences of the displaced position).
+struct Displacement {
+    std::function<double(int face, double s, double t)> height; // empty: none
+    double scale   = 0;
+    int resolution = 256;
+};
+
+struct Mesh; // the tessellation and its bounding-volume hierarchy
+
 class Object {
 public:
-    explicit Object(ObjectKind kind, double plane_aspect = 1);
+    // Throws a usage Error for a displaced plane (it is infinite).
+    explicit Object(ObjectKind kind, double plane_aspect = 1, Displacement displacement = {});
+    ~Object();
+    Object(Object&&) noexcept;
     ObjectKind kind() const { return kind_; }
+    int faces() const; // parameter domains: 6 for the cube, 32 for the teapot
     // The nearest hit of the ray o + d l (l > 1e-9, d of any length) with
     // its distance l; false when it misses.
     bool intersect(V3 o, V3 d, double& l, SurfacePoint& hit) const;
@@ -100,7 +126,21 @@ public:
 private:
     ObjectKind kind_;
     double aspect_;
+    Displacement disp_;
+    std::unique_ptr<Mesh> mesh_; // teapot or displaced objects
+    std::vector<bool> flip_;     // teapot patches whose s runs backwards
+    double radius_ = 0;
+    SurfacePoint surface(int face, double s, double t) const; // undisplaced
+    SurfacePoint patch(int face, double s, double t) const;   // teapot
+    void build_mesh();
+    void orient_patches(); // flip_: each patch's Ps x Pt pointing out
+    bool intersect_mesh(V3 o, V3 d, double& l, SurfacePoint& hit) const;
 };
+
+// Blinn's perturbed normal (1978) for a height B over the surface at sp
+// with derivatives Bs = dB/ds, Bt = dB/dt: N' = N + (Bs (N x Pt) - Bt (N x
+// Ps)) / |N|, N = Ps x Pt, normalised (sp.N where Ps x Pt vanishes).
+V3 blinn_normal(const SurfacePoint& sp, double Bs, double Bt);
 
 // A pinhole camera at `eye` looking at `target` (up: +Y, or +Z looking
 // straight down or up) with a vertical field of view in degrees; or an

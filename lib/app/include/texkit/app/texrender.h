@@ -21,9 +21,10 @@ struct TexRenderJob {
     int samples       = 1;
     double uv_scale_s = 1, uv_scale_t = 1;
     std::string bump;
-    double bump_scale = 0.05;
+    double bump_scale = 0.05; // --bump's and --displace's height of 1
     std::string normal_map;
     std::string opacity;
+    std::string displace; // Cook's displacement: a height map
     SolidKind solid    = SolidKind::none;
     double solid_scale = 4;
     bool solid_aliased = false; // no band-limiting
