@@ -93,7 +93,7 @@ test_a_mirror_sphere_is_the_environments_mirror_ball() {
 
 test_white_furnace_stays_white() {
     oiiotool --pattern constant:color=1,1,1 128x64 3 -d float -o white.exr
-    for o in sphere torus cube; do
+    for o in sphere torus cube teapot; do
         run "$T" --object $o --env white.exr --kd 1 --ks 0 --size 64x64 --samples 2 -o f.exr
         assert_rc 0 "$o"
         assertTrue "$o in a white furnace: $(minmax f.exr)" \
@@ -156,6 +156,46 @@ test_a_normal_map_from_bump2normal_shades_as_the_bump() {
         "awk 'BEGIN { exit !($e < $g / 10 && $e8 < $g / 10) }'"
 }
 
+test_displacement_moves_the_silhouette() {
+    # Every point 0.2 out along its normal: a sphere of radius 1.2, whose
+    # disc, seen from 10 away with a 20-degree lens, has the radius
+    # f tan(asin(R / 10)) pixels, f = 64 / tan(10 degrees).
+    oiiotool --pattern constant:color=1 64x32 1 -d float -o one.exr
+    for R in 1 1.2; do
+        if [ "$R" = 1 ]; then extra=""; else extra="--displace one.exr --bump-scale 0.2"; fi
+        run "$T" --solid noise --camera 0,0,10,0,0,0,20 --size 128x128 --samples 4 $extra -o d.exr
+        assert_rc 0 "radius $R"
+        mean=$(oiiotool d.exr --printstats 2>&1 | sed -n 's/^ *Stats Avg: *//p' | awk '{ print $4 }')
+        want=$(awk -v R=$R 'BEGIN { pi = atan2(0, -1); f = 64 / (sin(pi / 18) / cos(pi / 18));
+            a = atan2(R / 10, sqrt(1 - R * R / 100)); r = f * sin(a) / cos(a);
+            print pi * r * r / (128 * 128) }')
+        assertTrue "radius $R: coverage $mean, the disc's $want" \
+            "awk 'BEGIN { e = $mean / $want - 1; exit !(e < 0.01 && e > -0.01) }'"
+    done
+    refused_untouched texrender "$T" --solid noise --object plane --displace one.exr -o o.exr
+}
+
+test_opacity_shows_what_is_behind() {
+    # Opacity 1/2 everywhere on an unlit white sphere: the front half over
+    # the back half inside, alpha 1/2 + 1/2 x 1/2; 0 shows the environment.
+    oiiotool --pattern constant:color=0.5 16x16 1 -d float -o half.exr
+    run "$T" --solid noise --opacity half.exr --object sphere --camera orthographic --size 64x64 \
+        -o o.exr
+    assert_rc 0 "opacity 1/2"
+    assertEquals "alpha at the centre" "0.750000" "$(pixel o.exr 32 32 | awk '{ print $4 }')"
+    oiiotool --pattern constant:color=0 16x16 1 -d float -o clear.exr
+    detailed_latlong env.exr
+    for o in teapot sphere; do
+        run "$T" --opacity clear.exr --object $o --camera 0,0,4,0,0,0,35 --env env.exr --ks 0.5 \
+            --size 64x64 -o "clear-$o.exr"
+        assert_rc 0 "clear $o"
+    done
+    idiff -q -fail 1e-6 clear-teapot.exr clear-sphere.exr >/dev/null 2>&1
+    assertTrue "a clear teapot and a clear sphere are the same background" $?
+    oiiotool clear-teapot.exr --printstats 2>&1 | grep -q 'Stats Max: [0-9.]* [0-9.]* [0-9.]* 1.000000'
+    assertTrue "the background is there" $?
+}
+
 test_band_limited_solid_texture_beats_point_sampling_on_a_receding_plane() {
     # The reference: 8 x 8 samples a pixel. One sample band-limited by the
     # pixel's size against one sample of every octave.
@@ -214,7 +254,7 @@ test_same_bytes_for_any_thread_count() {
 
 test_refusals_are_clean() {
     oiiotool --pattern constant:color=0.5,0.5,0.5 8x8 3 -d float -o k.exr
-    refused_untouched texrender "$T" k.exr --object teapot -o o.exr
+    refused_untouched texrender "$T" k.exr --object dodecahedron -o o.exr
     refused_untouched texrender "$T" k.exr --bump k.exr --normal-map k.exr -o o.exr
     refused_untouched texrender "$T" k.exr --diffuse-map k.exr -o o.exr
     refused_untouched texrender "$T" k.exr --rotate 90 -o o.exr
