@@ -5,7 +5,7 @@ set -eu
 # --bench adds the peer tools the benchmarks in bench/ run side by side;
 # --fuzz the clang and libFuzzer that scripts/fuzz.sh builds with;
 # --format the clang-format that scripts/format.sh checks the style with.
-BENCH_PACKAGES="openexr ffmpeg libfilament-tools"
+BENCH_PACKAGES="openexr ffmpeg libfilament-tools povray"
 FUZZ_PACKAGES="clang libclang-rt-14-dev"
 FORMAT_PACKAGES="clang-format"
 PACKAGES="
