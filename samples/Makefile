@@ -13,6 +13,7 @@ LATLONG2CUBE := $(TEXKIT_RUN) $(TEXKIT_BIN)/latlong2cube
 CUBE2LATLONG := $(TEXKIT_RUN) $(TEXKIT_BIN)/cube2latlong
 DIFFUSE := $(TEXKIT_RUN) $(TEXKIT_BIN)/diffuse-convolve
 TEXFILTER := $(TEXKIT_RUN) $(TEXKIT_BIN)/texfilter
+TEXRENDER := $(TEXKIT_RUN) $(TEXKIT_BIN)/texrender
 
 # A failed step leaves no target behind.
 .DELETE_ON_ERROR:
@@ -24,7 +25,8 @@ PREVIEWS := $(OUT)/bricks-pyramid.png $(OUT)/bumps-normal.png $(OUT)/sky-cross.p
             $(OUT)/sky-ball.png
 FILTERS  := $(OUT)/horizon-ewa-vs-exact.png $(OUT)/horizon-filters.png
 
-all: $(TEXTURES) $(TABLES) $(ENVMAPS) $(PREVIEWS) $(FILTERS) $(OUT)/contact-sheet.png
+all: $(TEXTURES) $(TABLES) $(ENVMAPS) $(PREVIEWS) $(FILTERS) $(OUT)/contact-sheet.png \
+     $(OUT)/texrender-sheet.png
 
 $(OUT):
 	mkdir -p $@
@@ -106,6 +108,40 @@ HORIZON_SIX := point bilinear trilinear aniso ewa exact
 $(OUT)/horizon-filters.png: $(HORIZON_SIX:%=$(OUT)/horizon-%.exr)
 	oiiotool $^ --mosaic 3x2 --ch R,G,B -d uint8 -o $@
 
+# texrender: the techniques on objects, 192x192 each. The checkerboard
+# plane to the horizon with five filters; a bump-mapped teapot beside its
+# displaced twin (the silhouette shows which is which); marble and wood
+# teapots (solid textures); a mirror ball and a rough ball in the sky, the
+# rough one from its irradiance and GGX maps; a transparency-mapped cloud
+# over the sky.
+RENDER := --size 192x192
+$(OUT)/plane-%.exr: $(OUT)/checker.exr
+	$(TEXRENDER) $(RENDER) --object plane --filter $* $< -o $@
+$(OUT)/teapot-bump.exr: $(OUT)/bumps.exr
+	$(TEXRENDER) $(RENDER) --object teapot --bump $< --bump-scale 0.04 --light 1,2,3 --ks 0.3 -o $@
+$(OUT)/teapot-displaced.exr: $(OUT)/bumps.exr
+	$(TEXRENDER) $(RENDER) --object teapot --displace $< --bump-scale 0.04 --light 1,2,3 --ks 0.3 -o $@
+$(OUT)/teapot-%.exr: | $(OUT)
+	$(TEXRENDER) $(RENDER) --object teapot --solid $* --light 1,2,3 --ks 0.2 -o $@
+$(OUT)/ball-mirror.exr: $(OUT)/sky-src.exr
+	$(TEXRENDER) $(RENDER) --env $< --kd 0 --ks 1 -o $@
+$(OUT)/sky-ggx30.exr: $(OUT)/sky-src.exr
+	$(DIFFUSE) --ggx 0.3 --width 128 $< -o $@
+$(OUT)/ball-rough.exr: $(OUT)/sky-src.exr $(OUT)/sky-diffuse.exr $(OUT)/sky-ggx30.exr
+	$(TEXRENDER) $(RENDER) --env $< --diffuse-map $(OUT)/sky-diffuse.exr \
+	  --specular-map $(OUT)/sky-ggx30.exr --kd 0.6 --ks 0.4 -o $@
+$(OUT)/cloud.exr: | $(OUT)
+	oiiotool --pattern noise:type=uniform:min=0:max=1:seed=3 128x64 1 --blur:wrap=periodic 9x9 \
+	  --subc 0.45 --mulc 4 --clamp:min=0:max=1 -d float -o $@
+$(OUT)/ball-cloud.exr: $(OUT)/sky-src.exr $(OUT)/cloud.exr
+	$(TEXRENDER) $(RENDER) --env $< --opacity $(OUT)/cloud.exr --kd 1 -o $@
+PLANES  := point mip-nearest sat ewa exact
+RENDERS := $(PLANES:%=$(OUT)/plane-%.exr) $(OUT)/teapot-bump.exr $(OUT)/teapot-displaced.exr \
+           $(OUT)/teapot-marble.exr $(OUT)/teapot-wood.exr $(OUT)/ball-mirror.exr \
+           $(OUT)/ball-rough.exr $(OUT)/ball-cloud.exr
+$(OUT)/texrender-sheet.png: $(RENDERS)
+	oiiotool $(foreach f,$^,$(f) --ch R$(,)G$(,)B) --mosaic:pad=4 4x3 -d uint8 -o $@
+
 # One picture of what the pipeline made, for the README (docs/); the
 # Williams pyramid has one channel, the rest RGB.
 , := ,
@@ -119,11 +155,13 @@ $(OUT)/contact-sheet.png: $(SHEET)
 # machines (samples/parallel.sh): every target of a level needs only
 # targets of earlier levels.
 LEVEL1 := $(OUT)/bricks.png $(OUT)/photo-src.exr $(OUT)/bumps.exr $(OUT)/sky-src.exr \
-          $(OUT)/checker.exr
+          $(OUT)/checker.exr $(OUT)/cloud.exr $(OUT)/teapot-marble.exr $(OUT)/teapot-wood.exr
 LEVEL2 := $(TEXTURES) $(TABLES) $(PREVIEWS) $(OUT)/sky-cube.exr $(OUT)/sky-diffuse.exr \
-          $(OUT)/sky-ggx.exr $(OUT)/horizon-ewa-vs-exact.png $(HORIZON_SIX:%=$(OUT)/horizon-%.exr)
-LEVEL3 := $(OUT)/sky-latlong.exr $(OUT)/horizon-filters.png
-LEVEL4 := $(OUT)/contact-sheet.png
+          $(OUT)/sky-ggx.exr $(OUT)/horizon-ewa-vs-exact.png $(HORIZON_SIX:%=$(OUT)/horizon-%.exr) \
+          $(PLANES:%=$(OUT)/plane-%.exr) $(OUT)/teapot-bump.exr $(OUT)/teapot-displaced.exr \
+          $(OUT)/ball-mirror.exr $(OUT)/sky-ggx30.exr $(OUT)/ball-cloud.exr
+LEVEL3 := $(OUT)/sky-latlong.exr $(OUT)/horizon-filters.png $(OUT)/ball-rough.exr
+LEVEL4 := $(OUT)/contact-sheet.png $(OUT)/texrender-sheet.png
 print-%:
 	@echo $($*)
 

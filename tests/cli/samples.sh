@@ -10,7 +10,8 @@ test_samples_build_and_are_up_to_date_after() {
     assert_rc 0 "make samples: $(tail -5 "$CAP/err")"
     for f in bricks.tx photo.exr bricks-pyramid.png bumps-normal.tx bumps-normal.png bricks.sat.exr \
              sky-cube.exr sky-diffuse.exr sky-ball.png horizon-ewa-vs-exact.png \
-             horizon-filters.png contact-sheet.png; do
+             horizon-filters.png contact-sheet.png texrender-sheet.png teapot-displaced.exr \
+             ball-rough.exr; do
         assertTrue "samples made $f" "[ -s out/$f ]"
     done
     run make -q TEXKIT_BIN="$TEXKIT_BIN" OUT=out
@@ -31,7 +32,8 @@ test_launcher_variable_gives_the_same_bytes() {
     assertTrue "the launcher ran texkit" "grep -q mkmip launched.log"
     # texkit's outputs (oiiotool stamps the generated sources with the clock).
     for f in bricks.tx photo.exr bumps-normal.tx bumps-normal.png bricks.sat.exr \
-             bricks-pyramid.png sky-cube.exr sky-ggx.exr horizon-ewa.exr horizon-exact.exr; do
+             bricks-pyramid.png sky-cube.exr sky-ggx.exr horizon-ewa.exr horizon-exact.exr \
+             plane-ewa.exr teapot-displaced.exr ball-rough.exr ball-cloud.exr; do
         assertTrue "farm/$f equals plain/$f" "cmp -s plain/$f farm/$f"
     done
 }

@@ -91,6 +91,25 @@ test_a_mirror_sphere_is_the_environments_mirror_ball() {
     assertTrue "a turned environment differs: RMS $e" "awk 'BEGIN { exit !($e > 0.03) }'"
 }
 
+test_a_ball_lit_by_maps_is_diffuse_convolves_shaded_ball() {
+    # diffuse-convolve --shade sphere computes I = kd D(N) + ks S(R) on an
+    # orthographic sphere from its own maps; texrender's orthographic ball
+    # makes the same maps on the fly (exact irradiance, GGX within 1%).
+    detailed_latlong env.exr
+    run "$TEXKIT_BIN/diffuse-convolve" --shade sphere --shade-size 96 --ggx 0.3 --kd 0.6 --ks 0.4 \
+        -d float env.exr -o dc.exr
+    assert_rc 0 "diffuse-convolve --shade"
+    run "$T" --env env.exr --camera orthographic --kd 0.6 --ks 0.4 --roughness 0.3 --size 96x96 \
+        -o tr.exr
+    assert_rc 0 "texrender --roughness"
+    run "$T" --solid noise --camera orthographic --size 96x96 -o mask.exr
+    oiiotool mask.exr --ch A,A,A --chnames R,G,B -o mask3.exr
+    oiiotool dc.exr --ch R,G,B mask3.exr --mul -o a.exr
+    oiiotool tr.exr --ch R,G,B mask3.exr --mul -o b.exr
+    e=$(rms a.exr b.exr)
+    assertTrue "texrender's ball vs diffuse-convolve's: RMS $e" "awk 'BEGIN { exit !($e < 0.004) }'"
+}
+
 test_white_furnace_stays_white() {
     oiiotool --pattern constant:color=1,1,1 128x64 3 -d float -o white.exr
     for o in sphere torus cube teapot; do
@@ -99,9 +118,12 @@ test_white_furnace_stays_white() {
         assertTrue "$o in a white furnace: $(minmax f.exr)" \
             "minmax f.exr | awk -F'|' '{ exit !(\$1 > 0.998 && \$2 < 1.002) }'"
     done
-    # A mirror in it too, kd + ks = 1.
+    # A mirror in it too, and a GGX lobe, kd + ks = 1.
     run "$T" --object torus --env white.exr --kd 0.5 --ks 0.5 --size 64x64 -o f.exr
     assertTrue "half diffuse, half mirror: $(minmax f.exr)" \
+        "minmax f.exr | awk -F'|' '{ exit !(\$1 > 0.998 && \$2 < 1.002) }'"
+    run "$T" --object teapot --env white.exr --kd 0.5 --ks 0.5 --roughness 0.4 --size 64x64 -o f.exr
+    assertTrue "half diffuse, half GGX: $(minmax f.exr)" \
         "minmax f.exr | awk -F'|' '{ exit !(\$1 > 0.998 && \$2 < 1.002) }'"
 }
 

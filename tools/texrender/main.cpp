@@ -130,6 +130,11 @@ int main(int argc, char** argv)
                    "S(R) from a prefiltered map (diffuse-convolve --ggx or --phong) instead "
                    "of the mirror reflection")
         ->type_name("FILE");
+    app.add_option("--roughness", job.roughness,
+                   "S(R) from a GGX prefiltered map of this roughness (alpha = r^2, Karis's "
+                   "split sum) made from --env, instead of the mirror reflection")
+        ->type_name("R")
+        ->check(texkit::cli::number_in(0, 1));
     app.add_option("--samples", job.samples, "Samples per pixel along each axis (N x N)")
         ->type_name("N")
         ->check(texkit::cli::number_in(1, 64, true))
@@ -190,8 +195,13 @@ int main(int argc, char** argv)
         if ((!job.diffuse_map.empty() || !job.specular_map.empty()) && job.env.empty())
             throw texkit::usage_error("--diffuse-map and --specular-map light with --env's "
                                       "environment; give --env too");
-        if ((app.count("--rotate") || app.count("--exposure")) && job.env.empty())
-            throw texkit::usage_error("--rotate and --exposure act on --env's environment");
+        if (job.roughness > 0 && !job.specular_map.empty())
+            throw texkit::usage_error("--roughness makes the specular map; give it or "
+                                      "--specular-map, not both");
+        if ((app.count("--rotate") || app.count("--exposure") || app.count("--roughness"))
+            && job.env.empty())
+            throw texkit::usage_error(
+                "--rotate, --exposure and --roughness act on --env's environment");
         job.env_layout = texkit::parse_named(env::layout_names, env_layout, "--env-layout");
         job.convention = texkit::parse_named(env::convention_names, convention, "--convention");
         job.reference  = reference;

@@ -763,10 +763,14 @@ void solid_texture(SolidKind kind, V3 p, double footprint, float rgb[3])
         rgb[0] = rgb[1] = rgb[2] = float(std::min(1.0, turbulence(p, footprint)));
         return;
     case SolidKind::marble: {
-        // Perlin's marble: a stripe function of x perturbed by turbulence.
+        // Perlin's marble: a stripe function of x perturbed by turbulence
+        // (veins 2 units apart); veins finer than two footprints blend to
+        // their mean, 0.1657 of a vein (the mean of (1 - |sin|)^3).
         static const double vein[3] = { 0.25, 0.26, 0.32 }, stone[3] = { 0.93, 0.92, 0.88 };
-        double x = std::sin(4 * pi * p.x + 8 * turbulence(p, footprint));
-        mix(stone, vein, std::pow(1 - std::fabs(x), 6));
+        double x    = std::sin(pi * p.x + 3 * turbulence(p, footprint));
+        double keep = std::clamp(std::log2(1 / (4 * std::max(footprint, 1e-30))), 0.0, 1.0);
+        double v    = std::pow(1 - std::fabs(x), 3);
+        mix(stone, vein, keep * v + (1 - keep) * 0.1657);
         return;
     }
     case SolidKind::wood: {

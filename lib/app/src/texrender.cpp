@@ -92,6 +92,28 @@ std::unique_ptr<env::Environment> irradiance_map(const env::Environment& e)
                                               env::Projection::equirect, "irradiance");
 }
 
+// Karis's split-sum GGX prefilter at `roughness` (alpha = roughness^2) on a
+// lat-long fine enough for the lobe (about 4 texels across its width, 64
+// to 512 wide), from the GGX tree within 1% (diffuse-convolve --ggx's
+// default tolerance), looked up bilinearly.
+std::unique_ptr<env::Environment> ggx_map(const env::Environment& e, double roughness)
+{
+    const double alpha = roughness * roughness;
+    const int w        = int(std::clamp(8 * 3.14159265358979323846 / alpha, 64.0, 512.0)) & ~1;
+    env::LobeTree tree(e);
+    std::vector<Image> map =
+        env::evaluate_map(e.proto(), env::Layout::latlong, env::Convention::openexr, w, w / 2,
+                          {}, [&](env::Vec3 d, float* px) {
+                              double v[max_channels];
+                              tree.ggx(d, alpha, 0.01, v);
+                              for (int c = 0; c < e.channels(); ++c)
+                                  px[c] = float(v[c]);
+                          });
+    return std::make_unique<env::Environment>(std::move(map), env::Layout::latlong,
+                                              env::Convention::openexr,
+                                              env::Projection::equirect, "ggx");
+}
+
 } // namespace
 
 TexRenderReport texrender(const std::string& albedo, const std::string& output,
@@ -136,6 +158,8 @@ TexRenderReport texrender(const std::string& albedo, const std::string& output,
             diffuse_map = irradiance_map(*env);
         if (!job.specular_map.empty())
             specular_map = read_env(job.specular_map, job, read);
+        else if (job.roughness > 0 && job.ks != 0)
+            specular_map = ggx_map(*env, job.roughness);
     }
 
     // The result and the reference, RGBA floats; the comparison sheet three

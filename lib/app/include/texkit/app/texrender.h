@@ -34,7 +34,8 @@ struct TexRenderJob {
     env::Convention convention = env::Convention::openexr;
     double rotate = 0, exposure = 0;
     std::string diffuse_map, specular_map;
-    bool light = false;
+    double roughness = 0; // > 0: S from a GGX map of this roughness, made here
+    bool light       = false;
     V3 light_dir;
     std::string reference; // filter name; "" = none
     std::string compare_file;
