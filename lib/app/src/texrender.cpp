@@ -72,9 +72,9 @@ std::unique_ptr<env::Environment> read_env(const std::string& path, const TexRen
 }
 
 // The exact irradiance over pi (diffuse-convolve --method exact's map) on
-// a 128x64 lat-long, looked up bilinearly: within about 1e-4 of the exact
-// value (the irradiance has no detail finer than the cosine lobe), at a
-// few hundredths of the cost of summing the environment per pixel.
+// a 128x64 lat-long, looked up bilinearly: on OpenEXR's Kerner map 3e-4
+// from the exact value on average, 2.3% at most (where the sun crosses
+// N's horizon), at a few hundredths of the cost of the sum per pixel.
 std::unique_ptr<env::Environment> irradiance_map(const env::Environment& e)
 {
     const double pi = 3.14159265358979323846;
