@@ -55,6 +55,14 @@ test_camera_numbers_are_checked() {
     run "$T" k.exr --object plane --camera orthographic -o o.exr
     assert_clean_failure 2 texrender
     assert_stderr_contains "edge-on"
+    run "$T" k.exr --object plane --camera 0,0,0,0,0,-1,60 -o o.exr
+    assert_clean_failure 2 texrender
+    assert_stderr_contains "edge-on"
+    # An environment whose layout the file does not tell: the message
+    # names texrender's option.
+    run "$T" k.exr --env k.exr -o o.exr
+    assert_clean_failure 1 texrender
+    assert_stderr_contains "--env-layout"
 }
 
 test_a_mirror_sphere_is_the_environments_mirror_ball() {

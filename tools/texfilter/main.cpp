@@ -6,19 +6,8 @@
 
 #include <texkit/app/cli.h>
 #include <texkit/core/error.h>
+#include <texkit/app/measure.h>
 #include <texkit/app/texfilter.h>
-
-namespace {
-
-std::string per_pixel(const texkit::tf::RenderStats& s, int pixels)
-{
-    char buf[96];
-    std::snprintf(buf, sizeof buf, "%.3g us/pixel, %.1f reads/pixel", s.seconds * 1e6 / pixels,
-                  s.reads_per_pixel);
-    return buf;
-}
-
-} // namespace
 
 int main(int argc, char** argv)
 {
@@ -28,10 +17,9 @@ int main(int argc, char** argv)
                            "of the classic texture filters, and measure it against the "
                            "exact area-weighted reference.");
     CLI::App& app = tool.app();
-    std::string quad, size, filter = "ewa", scene = "plane", camera, lod = "williams",
-                            reference;
+    std::string quad, size, filter = "ewa", scene = "plane", camera, lod = "williams";
+    tf::MeasureOptions measure;
     texkit::cli::WrapOptions wrap;
-    bool stats = false;
     tf::TexFilterJob job;
     app.add_option("--filter", filter, texkit::choices(tf::filter_kind_names))
         ->type_name("NAME")
@@ -74,15 +62,7 @@ int main(int argc, char** argv)
                    "For --filter sat: mksat's float table of this texture instead of "
                    "building one")
         ->type_name("FILE");
-    app.add_option("--reference", reference,
-                   "The filter --stats and --compare measure against (default exact)")
-        ->type_name("NAME");
-    app.add_flag("--stats", stats,
-                 "Print time and texel reads per pixel of both, and RMSE/PSNR against "
-                 "the reference");
-    app.add_option("--compare", job.compare_file,
-                   "Also write result | reference | error heat map side by side")
-        ->type_name("FILE");
+    tf::add_measure_options(app, measure);
     return tool.run(argc, argv, [&] {
         job.read          = tool.read_options(false);
         job.write         = tool.write_options();
@@ -115,14 +95,11 @@ int main(int argc, char** argv)
         }
         job.wrap = wrap.resolve(job.have_quad ? texkit::Wrap::black : texkit::Wrap::periodic);
         if (!job.sat_file.empty() && job.render.filter != tf::FilterKind::sat
-            && reference != "sat")
+            && measure.reference != "sat")
             throw texkit::usage_error("--sat is for --filter sat");
-        job.reference = reference;
-        if ((stats || !job.compare_file.empty()) && reference.empty())
-            job.reference = "exact";
-        if (!reference.empty())
-            texkit::parse_named(tf::filter_kind_names, reference, "--reference");
-        job.progress = tool.progress();
+        job.reference    = measure.resolved();
+        job.compare_file = measure.compare;
+        job.progress     = tool.progress();
         tool.note("filter " + filter + " (LOD " + lod + ", max anisotropy "
                   + std::to_string(job.render.max_aniso) + "), warp "
                   + (job.have_quad ? "--quad " + quad
@@ -133,15 +110,10 @@ int main(int argc, char** argv)
                   + texkit::name_of(texkit::wrap_names, job.wrap.t)
                   + (job.reference.empty() ? "" : ", reference " + job.reference));
         tf::TexFilterReport r = tf::texfilter(tool.input(), tool.output(), job);
-        if (stats) {
-            int pixels = r.width * r.height;
-            tool.print(filter + ": " + std::to_string(r.width) + "x" + std::to_string(r.height)
-                       + ", " + per_pixel(r.result, pixels));
-            tool.print(job.reference + " (reference): " + per_pixel(r.reference, pixels));
-            char buf[128];
-            std::snprintf(buf, sizeof buf, "%s vs %s: RMSE %.6f, PSNR %.2f dB", filter.c_str(),
-                          job.reference.c_str(), r.diff.rmse, r.diff.psnr);
-            tool.print(buf);
-        }
+        if (measure.stats)
+            for (const std::string& line :
+                 tf::measure_report(filter, job.reference, r.result, r.reference, r.diff,
+                                    r.width, r.height))
+                tool.print(line);
     });
 }

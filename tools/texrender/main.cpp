@@ -6,18 +6,11 @@
 
 #include <texkit/app/cli.h>
 #include <texkit/app/envmap_options.h>
+#include <texkit/app/measure.h>
 #include <texkit/app/texrender.h>
 #include <texkit/core/error.h>
 
 namespace {
-
-std::string per_pixel(const texkit::scene::SceneStats& s, int pixels)
-{
-    char buf[96];
-    std::snprintf(buf, sizeof buf, "%.3g us/pixel, %.1f reads/pixel", s.seconds * 1e6 / pixels,
-                  s.reads_per_pixel);
-    return buf;
-}
 
 texkit::scene::V3 unit_vector(const std::string& option, const std::string& text)
 {
@@ -44,9 +37,9 @@ int main(int argc, char** argv)
     CLI::App& app = tool.app();
     sc::TexRenderJob job;
     std::string object = "sphere", camera, size, filter = "ewa", lod = "williams", uv_scale,
-                solid, env_layout = "auto", convention = "openexr", light, reference;
+                solid, env_layout = "auto", convention = "openexr", light;
+    tf::MeasureOptions measure;
     texkit::cli::WrapOptions wrap;
-    bool stats = false;
     app.add_option("--object", object, "plane, sphere, torus, cube or teapot")
         ->type_name("NAME")
         ->capture_default_str();
@@ -139,15 +132,7 @@ int main(int argc, char** argv)
         ->type_name("N")
         ->check(texkit::cli::number_in(1, 64, true))
         ->capture_default_str();
-    app.add_option("--reference", reference,
-                   "The filter --stats and --compare measure against (default exact)")
-        ->type_name("NAME");
-    app.add_flag("--stats", stats,
-                 "Print time and texel reads per pixel, and RMSE/PSNR against the "
-                 "reference");
-    app.add_option("--compare", job.compare_file,
-                   "Also write result | reference | error heat map side by side")
-        ->type_name("FILE");
+    tf::add_measure_options(app, measure);
     // No colour texture: a white object (with --solid its colours), lit.
     tool.input_optional_when(
         [&] { return !solid.empty() || !job.env.empty() || !light.empty(); });
@@ -204,26 +189,18 @@ int main(int argc, char** argv)
                 "--rotate, --exposure and --roughness act on --env's environment");
         job.env_layout = texkit::parse_named(env::layout_names, env_layout, "--env-layout");
         job.convention = texkit::parse_named(env::convention_names, convention, "--convention");
-        job.reference  = reference;
-        if ((stats || !job.compare_file.empty()) && reference.empty())
-            job.reference = "exact";
-        if (!job.reference.empty())
-            texkit::parse_named(tf::filter_kind_names, job.reference, "--reference");
+        job.reference  = measure.resolved();
+        job.compare_file        = measure.compare;
         job.progress            = tool.progress();
         const std::string input = tool.common().inputs.empty() ? "" : tool.input();
         tool.note(object + " " + std::to_string(job.width) + "x" + std::to_string(job.height)
                   + ", filter " + filter + (job.env.empty() && !job.light ? ", unlit" : "")
                   + (job.reference.empty() ? "" : ", reference " + job.reference));
         sc::TexRenderReport r = sc::texrender(input, tool.output(), job);
-        if (stats) {
-            int pixels = r.width * r.height;
-            tool.print(filter + ": " + std::to_string(r.width) + "x" + std::to_string(r.height)
-                       + ", " + per_pixel(r.result, pixels));
-            tool.print(job.reference + " (reference): " + per_pixel(r.reference, pixels));
-            char buf[128];
-            std::snprintf(buf, sizeof buf, "%s vs %s: RMSE %.6f, PSNR %.2f dB", filter.c_str(),
-                          job.reference.c_str(), r.diff.rmse, r.diff.psnr);
-            tool.print(buf);
-        }
+        if (measure.stats)
+            for (const std::string& line :
+                 tf::measure_report(filter, job.reference, r.result, r.reference, r.diff,
+                                    r.width, r.height))
+                tool.print(line);
     });
 }

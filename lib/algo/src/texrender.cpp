@@ -418,7 +418,7 @@ private:
 
 Image render_scene(const Object& object, const View& view, const Material& material,
                    const Lighting& lighting, int width, int height, const SceneOptions& opts,
-                   SceneStats* stats)
+                   tf::RenderStats* stats)
 {
     Image out = image_for_writing(width, height, 4);
     if (material.albedo) {

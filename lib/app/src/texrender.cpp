@@ -61,9 +61,10 @@ std::unique_ptr<env::Environment> read_env(const std::string& path, const TexRen
     } catch (const Error& err) {
         // The environment tools' messages name their --input-layout; here
         // the layout is --env-layout's.
-        std::string text = err.what();
-        for (std::size_t at; (at = text.find("--input-layout")) != std::string::npos;)
-            text.replace(at, 14, "--env-layout");
+        std::string text         = err.what();
+        const std::string theirs = option("input-layout"), ours = option("env-layout");
+        for (std::size_t at; (at = text.find(theirs)) != std::string::npos;)
+            text.replace(at, theirs.size(), ours);
         throw Error(err.file(), text, err.kind());
     }
     e->rotate_about_up(job.rotate);
@@ -124,6 +125,10 @@ TexRenderReport texrender(const std::string& albedo, const std::string& output,
     const tf::FilterKind ref_filter =
         have_reference ? parse_named(tf::filter_kind_names, job.reference, "--reference")
                        : tf::FilterKind::exact;
+    if (job.object == ObjectKind::plane && job.camera_given && !job.camera.orthographic
+        && !(std::fabs(job.camera.eye.y) > 1e-9))
+        throw usage_error("--camera: the eye is in the plane (y = 0) and sees it edge-on; "
+                          "raise it");
     if (job.object == ObjectKind::plane && job.camera.orthographic)
         throw usage_error("--camera orthographic looks along -Z, edge-on to the plane; give "
                           "the plane a perspective camera");

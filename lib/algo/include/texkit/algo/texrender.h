@@ -61,16 +61,11 @@ struct SceneOptions {
     Progress progress;
 };
 
-struct SceneStats {
-    double seconds         = 0;
-    double reads_per_pixel = 0; // the colour texture's filter
-};
-
 // RGBA: colour, and the object's coverage as alpha (premultiplied over
 // black); with an environment the background is composited in and alpha
 // is 1.
 Image render_scene(const Object& object, const View& view, const Material& material,
                    const Lighting& lighting, int width, int height, const SceneOptions& opts,
-                   SceneStats* stats = nullptr);
+                   tf::RenderStats* stats = nullptr);
 
 } // namespace texkit::scene

@@ -43,7 +43,7 @@ struct TexRenderJob {
 };
 
 struct TexRenderReport {
-    SceneStats result, reference;
+    tf::RenderStats result, reference;
     bool have_reference = false;
     tf::Difference diff;
     int width = 0, height = 0;
