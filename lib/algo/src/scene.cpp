@@ -714,6 +714,11 @@ double smoothstep(double a, double b, double x)
 
 double perlin(V3 p)
 {
+    // Beyond 2^50 a double keeps no fraction of a lattice cell (and NaN is
+    // no point at all): the noise is 0 there.
+    const double far = 1125899906842624.0;
+    if (!(std::fabs(p.x) < far && std::fabs(p.y) < far && std::fabs(p.z) < far))
+        return 0;
     const auto& P = permutation();
     double fx = std::floor(p.x), fy = std::floor(p.y), fz = std::floor(p.z);
     int X = int(int64_t(fx) & 255), Y = int(int64_t(fy) & 255), Z = int(int64_t(fz) & 255);

@@ -34,8 +34,8 @@ std::vector<std::string> measure_report(const std::string& filter, const std::st
     const double pixels = double(width) * height;
     auto per_pixel      = [&](const RenderStats& s) {
         char buf[96];
-        std::snprintf(buf, sizeof buf, "%.3g us/pixel, %.1f reads/pixel", s.seconds * 1e6 / pixels,
-                      s.reads_per_pixel);
+        std::snprintf(buf, sizeof buf, "%.3g us/pixel, %.1f reads/pixel",
+                           s.seconds * 1e6 / pixels, s.reads_per_pixel);
         return std::string(buf);
     };
     char buf[128];
