@@ -228,7 +228,8 @@ private:
     void cone(const V3 d[4], double* rgb) const
     {
         double extent = std::max(length(d[0] - d[2]), length(d[1] - d[3]));
-        int m  = int(std::clamp(std::ceil(extent * l_.env->texels_per_radian()), 1.0, 16.0));
+        double want   = std::ceil(extent * l_.env->texels_per_radian());
+        int m         = want > 1 ? int(std::min(want, 16.0)) : 1; // (NaN: 1)
         rgb[0] = rgb[1] = rgb[2] = 0;
         for (int j = 0; j < m; ++j)
             for (int i = 0; i < m; ++i) {
