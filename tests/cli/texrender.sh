@@ -236,8 +236,9 @@ test_band_limited_solid_texture_beats_point_sampling_on_a_receding_plane() {
     run "$T" $args --no-solid-antialias -o aliased.exr
     a=$(rms limited.exr ref.exr)
     b=$(rms aliased.exr ref.exr)
-    assertTrue "band-limited RMS $a below 0.7 x point-sampled $b" \
-        "awk 'BEGIN { exit !($a < 0.7 * $b) }'"
+    # (Measured 0.0178 against 0.160: 35.0 dB against 15.9 dB.)
+    assertTrue "band-limited RMS $a at least 10 dB below point-sampled $b" \
+        "awk 'BEGIN { exit !($a < 0.316 * $b) }'"
 }
 
 test_filters_on_a_sphere_rank_against_exact() {

@@ -223,26 +223,41 @@ private:
     }
 
     // The environment averaged over the quadrilateral of directions d[4]
-    // (corners in order round the pixel), m x m directions in it, m from
-    // its angular size and the map's density.
+    // (corners in order round the pixel) by solid angle: m x m points of
+    // the bilinear patch between the corners (m from its angular size and
+    // the map's density), each weighted by the solid angle it stands for,
+    // |(d_a x d_b) . d| / |d|^3 for the patch point d(a, b). An equal weight
+    // would overweight the directions where the patch, normalised onto
+    // the sphere, is squeezed (a mirror ball's rim).
     void cone(const V3 d[4], double* rgb) const
     {
         double extent = std::max(length(d[0] - d[2]), length(d[1] - d[3]));
         double want   = std::ceil(extent * l_.env->texels_per_radian());
         int m         = want > 1 ? int(std::min(want, 16.0)) : 1; // (NaN: 1)
-        rgb[0] = rgb[1] = rgb[2] = 0;
+        double sum[3] = { 0, 0, 0 }, wsum = 0;
         for (int j = 0; j < m; ++j)
             for (int i = 0; i < m; ++i) {
                 double a = (i + 0.5) / m, b = (j + 0.5) / m;
                 V3 dir = (1 - a) * (1 - b) * d[0] + a * (1 - b) * d[1] + a * b * d[2]
                          + (1 - a) * b * d[3];
+                V3 da      = (1 - b) * (d[1] - d[0]) + b * (d[2] - d[3]);
+                V3 db      = (1 - a) * (d[3] - d[0]) + a * (d[2] - d[1]);
+                double len = length(dir);
+                double w = m == 1 ? 1 : std::fabs(dot(cross(da, db), dir)) / (len * len * len);
+                if (!(w > 0) || !std::isfinite(w))
+                    continue;
                 double v[3];
                 env_rgb(*l_.env, env_ch_, dir, v);
                 for (int c = 0; c < 3; ++c)
-                    rgb[c] += v[c];
+                    sum[c] += w * v[c];
+                wsum += w;
             }
+        if (!(wsum > 0)) { // a degenerate cone: its first corner alone
+            env_rgb(*l_.env, env_ch_, d[0], rgb);
+            return;
+        }
         for (int c = 0; c < 3; ++c)
-            rgb[c] /= double(m) * m;
+            rgb[c] = sum[c] / wsum;
     }
 
     // The rays through sub-pixel (X, Y)'s corners.

@@ -16,9 +16,9 @@
 //   environment mapping (Blinn & Newell 1976, Miller & Hoffman 1984):
 //     I = kd albedo D(N') + ks S(R), D an irradiance map (E/pi) looked up,
 //     S a specular map looked up, or the mirror
-//     reflection averaged over the cone of the reflected rays through the
-//     pixel's four corners; misses see the environment through the same
-//     cone;
+//     reflection averaged by solid angle over the cone of the reflected
+//     rays through the pixel's four corners; misses see the environment
+//     through the cone of their own corner rays;
 //   a distant light: kd albedo max(0, N'.L) + ks max(0, R.L)^exponent;
 //   transparency (Gardner 1985): an opacity map's value a at the footprint,
 //     the surface a over what the ray meets behind it (1 - a), up to four
