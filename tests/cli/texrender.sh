@@ -37,6 +37,10 @@ test_a_plane_renders_exactly_as_texfilters_scene_plane() {
         idiff -q -fail 1e-6 -failpercent 0 r.exr t.exr >/dev/null 2>&1
         assertTrue "$f: texrender's plane is texfilter's ($(idiff r.exr t.exr 2>&1 | grep -i 'max error'))" $?
     done
+    # --albedo is the same as the input.
+    run "$T" --albedo c.exr --object plane --filter exact --size 160x120 -o r.exr
+    idiff -q -fail 1e-6 -failpercent 0 r.exr t.exr >/dev/null 2>&1
+    assertTrue "--albedo" $?
     # The same camera given by hand.
     run "$T" c.exr --object plane --camera 0,0.1,0,0,-0.2420201433,-0.9396926208,60 \
         --size 160x120 -o r.exr
@@ -293,6 +297,7 @@ test_refusals_are_clean() {
     refused_untouched texrender "$T" k.exr --size 60000x60000 -o o.exr
     refused_untouched texrender "$T" k.exr --light 0,0,0 -o o.exr
     refused_untouched texrender "$T" -o o.exr
+    refused_untouched texrender "$T" k.exr --albedo k.exr -o o.exr
     snapshot
     run "$T" k.exr --env missing.exr -o o.exr
     assert_clean_failure 1 texrender

@@ -39,7 +39,10 @@ int main(int argc, char** argv)
     std::string object = "sphere", camera, size, filter = "ewa", lod = "williams", uv_scale,
                 solid, env_layout = "auto", convention = "openexr", light;
     tf::MeasureOptions measure;
+    std::string albedo;
     texkit::cli::WrapOptions wrap;
+    app.add_option("--albedo", albedo, "The colour texture (the same as giving it as INPUT)")
+        ->type_name("FILE");
     app.add_option("--object", object, "plane, sphere, torus, cube or teapot")
         ->type_name("NAME")
         ->capture_default_str();
@@ -134,8 +137,9 @@ int main(int argc, char** argv)
         ->capture_default_str();
     tf::add_measure_options(app, measure);
     // No colour texture: a white object (with --solid its colours), lit.
-    tool.input_optional_when(
-        [&] { return !solid.empty() || !job.env.empty() || !light.empty(); });
+    tool.input_optional_when([&] {
+        return !albedo.empty() || !solid.empty() || !job.env.empty() || !light.empty();
+    });
     return tool.run(argc, argv, [&] {
         job.read          = tool.read_options(false);
         job.write         = tool.write_options();
@@ -190,9 +194,13 @@ int main(int argc, char** argv)
         job.env_layout = texkit::parse_named(env::layout_names, env_layout, "--env-layout");
         job.convention = texkit::parse_named(env::convention_names, convention, "--convention");
         job.reference  = measure.resolved();
-        job.compare_file        = measure.compare;
-        job.progress            = tool.progress();
-        const std::string input = tool.common().inputs.empty() ? "" : tool.input();
+        job.compare_file = measure.compare;
+        job.progress     = tool.progress();
+        if (!albedo.empty() && !tool.common().inputs.empty())
+            throw texkit::usage_error("give the colour texture once: as INPUT or --albedo");
+        const std::string input = !albedo.empty()                ? albedo
+                                  : tool.common().inputs.empty() ? ""
+                                                                 : tool.input();
         tool.note(object + " " + std::to_string(job.width) + "x" + std::to_string(job.height)
                   + ", filter " + filter + (job.env.empty() && !job.light ? ", unlit" : "")
                   + (job.reference.empty() ? "" : ", reference " + job.reference));
