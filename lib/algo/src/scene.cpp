@@ -432,22 +432,52 @@ void Object::build_mesh()
     Mesh& m     = *mesh_;
     const int n = disp_.height ? disp_.resolution : 16;
     for (int f = 0; f < faces(); ++f) {
-        int base = int(m.P.size());
+        int base      = int(m.P.size());
+        double lifted = 0; // the face's largest |displacement|
         for (int j = 0; j <= n; ++j)
             for (int i = 0; i <= n; ++i) {
                 double s = double(i) / n, t = double(j) / n;
                 m.P.push_back(at(f, s, t).P);
                 m.s.push_back(s);
                 m.t.push_back(t);
+                if (disp_.height)
+                    lifted = std::max(lifted, std::fabs(disp_.scale * disp_.height(f, s, t)));
             }
+        auto quad = [&](int v00, int v10, int v11, int v01) {
+            m.tri.insert(m.tri.end(), { v00, v10, v11, v00, v11, v01 });
+            m.face.push_back(f);
+            m.face.push_back(f);
+        };
         for (int j = 0; j < n; ++j)
             for (int i = 0; i < n; ++i) {
-                int v00 = base + j * (n + 1) + i, v10 = v00 + 1, v01 = v00 + n + 1,
-                    v11 = v01 + 1;
-                m.tri.insert(m.tri.end(), { v00, v10, v11, v00, v11, v01 });
-                m.face.push_back(f);
-                m.face.push_back(f);
+                int v00 = base + j * (n + 1) + i, v01 = v00 + n + 1;
+                quad(v00, v00 + 1, v01 + 1, v01);
             }
+        if (!(lifted > 0))
+            continue;
+        // A displaced face's edges need not meet its neighbours' (each face
+        // or patch reads the map at its own (s, t)): a skirt hangs from
+        // every edge towards the inside, twice the largest displacement
+        // deep, so that a ray through the crack meets the skirt, which is
+        // shaded as the edge above it, instead of seeing an inside.
+        auto edge  = [&](int i, int j) { return base + j * (n + 1) + i; };
+        auto skirt = [&](int top) {
+            SurfacePoint q = surface(f, m.s[std::size_t(top)], m.t[std::size_t(top)]);
+            m.P.push_back(m.P[std::size_t(top)] - (2 * lifted) * q.N);
+            m.s.push_back(m.s[std::size_t(top)]);
+            m.t.push_back(m.t[std::size_t(top)]);
+            return int(m.P.size()) - 1;
+        };
+        for (int k = 0; k < n; ++k) {
+            const int tops[4][2] = { { edge(k, 0), edge(k + 1, 0) },
+                                     { edge(n, k), edge(n, k + 1) },
+                                     { edge(k + 1, n), edge(k, n) },
+                                     { edge(0, k + 1), edge(0, k) } };
+            for (const auto& e : tops) {
+                int a = skirt(e[0]), b = skirt(e[1]);
+                quad(e[0], e[1], b, a);
+            }
+        }
     }
     m.order.resize(m.face.size());
     for (std::size_t k = 0; k < m.order.size(); ++k)

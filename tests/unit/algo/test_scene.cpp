@@ -150,6 +150,31 @@ TEST(SceneObject, ConstantDisplacementGrowsTheSphere)
     EXPECT_THROW(Object(ObjectKind::plane, 1, d), texkit::Error);
 }
 
+TEST(SceneObject, DisplacedFacesThatDoNotMeetLetNoRayThrough)
+{
+    // Each cube face lifted by its own height: the faces' edges part, and
+    // the skirts hung from them must stop every ray aimed into the cube
+    // (without them, rays along the edges pass into the inside).
+    Displacement d;
+    d.height     = [](int face, double, double) { return 0.05 * face; };
+    d.scale      = 1;
+    d.resolution = 8;
+    Object obj(ObjectKind::cube, 1, d);
+    std::mt19937 rng(19);
+    std::normal_distribution<double> g;
+    std::uniform_real_distribution<double> u(-0.98, 0.98);
+    int inside = 0;
+    for (int i = 0; i < 4000; ++i) {
+        V3 o = 10.0 * normalize(V3 { g(rng), g(rng), g(rng) });
+        V3 a { u(rng), u(rng), u(rng) }; // a point inside the undisplaced cube
+        double l;
+        SurfacePoint p;
+        ASSERT_TRUE(obj.intersect(o, a - o, l, p));
+        inside += l > length(a - o); // met beyond the point: it went in
+    }
+    EXPECT_EQ(inside, 0);
+}
+
 TEST(SceneObject, BlinnsBumpConvergesToDisplacementAsTheHeightShrinks)
 {
     // A smooth height e f(s, t) on the sphere: Blinn's normal and the
