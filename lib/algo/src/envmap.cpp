@@ -227,7 +227,8 @@ std::string layout_size_problem(Layout l, int w, int h)
            + sz(n * cl.cols, n * cl.rows) + ")";
 }
 
-Layout detect_layout(const Image& header, Layout forced, const std::string& file)
+Layout detect_layout(const Image& header, Layout forced, const std::string& file,
+                     const std::string& layout_option)
 {
     const int w = header.width, h = header.height;
     if (forced != Layout::automatic) {
@@ -245,7 +246,7 @@ Layout detect_layout(const Image& header, Layout forced, const std::string& file
             throw Error(file, "the envmap attribute says "
                                   + std::string(name_of(layout_names, l)) + " but the image is "
                                   + std::to_string(w) + "x" + std::to_string(h) + ": " + p
-                                  + "; use " + option("input-layout") + " to say what it is");
+                                  + "; use " + option(layout_option) + " to say what it is");
         return l;
     }
     for (Layout l : { Layout::latlong, Layout::vstrip, Layout::hstrip, Layout::grid3x2,
@@ -255,7 +256,7 @@ Layout detect_layout(const Image& header, Layout forced, const std::string& file
     if (w == h)
         throw Error(file, "a square image could be an angular map or a mirror ball; "
                           "say which with "
-                              + option("input-layout") + " angular or " + option("input-layout")
+                              + option(layout_option) + " angular or " + option(layout_option)
                               + " mirrorball");
     std::string sizes;
     for (Layout l : { Layout::latlong, Layout::vstrip, Layout::hstrip, Layout::grid3x2,

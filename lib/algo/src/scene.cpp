@@ -597,12 +597,8 @@ SurfacePoint Object::patch(int face, double s, double t) const
     if (length(n) < 1e-9) {
         // A degenerate edge (the lid's knob and the bottom meet in a point):
         // the normal of the surface just inside.
-        double t2 = t < 0.5 ? t + 1e-4 : t - 1e-4;
-        return [&] {
-            SurfacePoint in = patch(face, s, t2);
-            sp.N            = in.N;
-            return sp;
-        }();
+        sp.N = patch(face, s, t < 0.5 ? t + 1e-4 : t - 1e-4).N;
+        return sp;
     }
     sp.N = normalize(n);
     return sp;

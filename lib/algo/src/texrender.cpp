@@ -268,16 +268,6 @@ private:
             view_.ray(film(X + cx[k]), film(Y + cy[k]), o[k], d[k]);
     }
 
-    void background(int X, int Y, double* rgb) const
-    {
-        rgb[0] = rgb[1] = rgb[2] = 0;
-        if (!l_.env)
-            return;
-        V3 o[4], d[4];
-        corner_rays(X, Y, o, d);
-        cone(d, rgb);
-    }
-
     // The mirror reflection over the pixel's reflected cone: each corner
     // ray meets the tangent plane, takes the surface's normal there (the
     // bump's tilt kept) and is reflected.
@@ -307,12 +297,32 @@ private:
         cone(rc, rgb);
     }
 
+    // What lies behind everything along sub-pixel (X, Y): the environment
+    // through the cone of its corner rays, else black. Worked out only if
+    // a ray reaches it (a miss, a partly covered pixel, a transparent
+    // surface), once per sub-pixel.
+    struct Background {
+        const Renderer& r;
+        int X, Y;
+        bool known    = false;
+        double rgb[3] = { 0, 0, 0 };
+        const double* get()
+        {
+            if (!known && r.l_.env) {
+                V3 o[4], d[4];
+                r.corner_rays(X, Y, o, d);
+                r.cone(d, rgb);
+            }
+            known = true;
+            return rgb;
+        }
+    };
+
     long sample(int X, int Y, double* rgb, double& coverage) const
     {
         V3 o, d;
         view_.ray(film(X + 0.5), film(Y + 0.5), o, d);
-        double bg[3];
-        background(X, Y, bg);
+        Background bg { *this, X, Y };
         return trace(o, d, X, Y, 0, bg, rgb, coverage);
     }
 
@@ -321,7 +331,7 @@ private:
     // map lets that through (up to four surfaces deep), over the
     // background (the environment, else black: then rgb is premultiplied
     // by coverage).
-    long trace(V3 o, V3 d, int X, int Y, int depth, const double* bg, double* rgb,
+    long trace(V3 o, V3 d, int X, int Y, int depth, Background& bg, double* rgb,
                double& coverage) const
     {
         SurfacePoint sp;
@@ -342,9 +352,8 @@ private:
             if (hit)
                 fa = footprint(sp, albedo_grid_, X, Y);
         }
-        const double empty[3] = { 0, 0, 0 };
-        const double* under   = l_.env ? bg : empty;
         if (!hit) {
+            const double* under = bg.get();
             std::copy(under, under + 3, rgb);
             return 0;
         }
@@ -358,9 +367,12 @@ private:
             lookup(*m_.opacity, opacity_ch_, footprint(sp, opacity_grid_, X, Y), a);
             alpha = std::clamp(a[0], 0.0, 1.0);
         }
-        double behind[3] = { under[0], under[1], under[2] }, behind_cov = 0;
+        double behind[3] = { 0, 0, 0 }, behind_cov = 0;
         if (alpha < 1 && depth < 3)
             reads += trace(sp.P + 1e-7 * d, d, X, Y, depth + 1, bg, behind, behind_cov);
+        else if (alpha < 1)
+            std::copy(bg.get(), bg.get() + 3, behind);
+        const double* under = cov < 1 ? bg.get() : behind; // (unused when covered)
         for (int c = 0; c < 3; ++c) {
             double surface = alpha * out[c] + (1 - alpha) * behind[c];
             rgb[c]         = cov * surface + (1 - cov) * under[c];

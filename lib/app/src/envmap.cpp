@@ -41,15 +41,15 @@ std::string face_file(const std::string& pattern, int f, FaceNames names)
 
 Environment read_environment(const std::string& input, Layout forced, Convention& conv,
                              Projection proj, const ReadOptions& read, Layout* detected,
-                             bool conv_from_file, FaceNames names)
+                             bool conv_from_file, FaceNames names,
+                             const std::string& layout_option)
 {
     std::vector<Image> images;
     Layout layout;
     if (has_face_pattern(input)) {
         if (forced != Layout::automatic && forced != Layout::faces)
-            throw usage_error("'" + input
-                              + "' names six face files ('%'), but --input-layout is "
-                              + name_of(layout_names, forced));
+            throw usage_error("'" + input + "' names six face files ('%'), but "
+                              + option(layout_option) + " is " + name_of(layout_names, forced));
         if (names == FaceNames::automatic) { // the first naming whose six files exist
             names = FaceNames::signed_axes;
             for (FaceNames n : { FaceNames::signed_axes, FaceNames::short_axes,
@@ -83,9 +83,10 @@ Environment read_environment(const std::string& input, Layout forced, Convention
         layout = Layout::faces;
     } else {
         if (forced == Layout::faces)
-            throw usage_error("--input-layout faces needs a name with '%' for +X, -X, ... ");
+            throw usage_error(option(layout_option)
+                              + " faces needs a name with '%' for +X, -X, ... ");
         images.push_back(read_image(input, read));
-        layout = detect_layout(images[0], forced, input);
+        layout = detect_layout(images[0], forced, input, layout_option);
     }
     if (detected)
         *detected = layout;

@@ -53,66 +53,59 @@ std::unique_ptr<env::Environment> read_env(const std::string& path, const TexRen
                                            const ReadOptions& ro)
 {
     env::Convention conv = job.convention;
-    std::unique_ptr<env::Environment> e;
-    try {
-        e = std::make_unique<env::Environment>(env::read_environment(path, job.env_layout, conv,
-                                                                     env::Projection::equirect,
-                                                                     ro, nullptr, true));
-    } catch (const Error& err) {
-        // The environment tools' messages name their --input-layout; here
-        // the layout is --env-layout's.
-        std::string text         = err.what();
-        const std::string theirs = option("input-layout"), ours = option("env-layout");
-        for (std::size_t at; (at = text.find(theirs)) != std::string::npos;)
-            text.replace(at, theirs.size(), ours);
-        throw Error(err.file(), text, err.kind());
-    }
+    auto e               = std::make_unique<env::Environment>(
+        env::read_environment(path, job.env_layout, conv, env::Projection::equirect, ro,
+                                            nullptr, true, env::FaceNames::automatic, "env-layout"));
     e->rotate_about_up(job.rotate);
     e->expose(job.exposure);
     return e;
 }
 
-// The exact irradiance over pi (diffuse-convolve --method exact's map) on
-// a 128x64 lat-long, looked up bilinearly: on OpenEXR's Kerner map 3e-4
-// from the exact value on average, 2.3% at most (where the sun crosses
-// N's horizon), at a few hundredths of the cost of the sum per pixel.
-std::unique_ptr<env::Environment> irradiance_map(const env::Environment& e)
+// A lat-long environment of w x w/2 texels, each f(direction, its channels
+// as doubles), looked up bilinearly like any other environment.
+template <class F>
+std::unique_ptr<env::Environment> made_latlong(const env::Environment& e, int w,
+                                               const std::string& name, F f)
 {
-    const double pi = 3.14159265358979323846;
-    env::ExactIrradiance exact(e);
-    std::vector<Image> map =
-        env::evaluate_map(e.proto(), env::Layout::latlong, env::Convention::openexr, 128, 64,
-                          {}, [&](env::Vec3 d, float* px) {
-                              double v[max_channels];
-                              exact.irradiance(d, v);
-                              for (int c = 0; c < e.channels(); ++c)
-                                  px[c] = float(v[c] / pi);
-                          });
-    return std::make_unique<env::Environment>(std::move(map), env::Layout::latlong,
-                                              env::Convention::openexr,
-                                              env::Projection::equirect, "irradiance");
-}
-
-// Karis's split-sum GGX prefilter at `roughness` (alpha = roughness^2) on a
-// lat-long fine enough for the lobe (about 4 texels across its width, 64
-// to 512 wide), from the GGX tree within 1% (diffuse-convolve --ggx's
-// default tolerance), looked up bilinearly.
-std::unique_ptr<env::Environment> ggx_map(const env::Environment& e, double roughness)
-{
-    const double alpha = roughness * roughness;
-    const int w        = int(std::clamp(8 * 3.14159265358979323846 / alpha, 64.0, 512.0)) & ~1;
-    env::LobeTree tree(e);
     std::vector<Image> map =
         env::evaluate_map(e.proto(), env::Layout::latlong, env::Convention::openexr, w, w / 2,
                           {}, [&](env::Vec3 d, float* px) {
                               double v[max_channels];
-                              tree.ggx(d, alpha, 0.01, v);
+                              f(d, v);
                               for (int c = 0; c < e.channels(); ++c)
                                   px[c] = float(v[c]);
                           });
     return std::make_unique<env::Environment>(std::move(map), env::Layout::latlong,
                                               env::Convention::openexr,
-                                              env::Projection::equirect, "ggx");
+                                              env::Projection::equirect, name);
+}
+
+// The exact irradiance over pi (diffuse-convolve --method exact's map) on
+// a 128x64 lat-long: on OpenEXR's Kerner map 3e-4 from the exact value on
+// average, 2.3% at most (where the sun crosses N's horizon), at a few
+// hundredths of the cost of the sum per pixel.
+std::unique_ptr<env::Environment> irradiance_map(const env::Environment& e)
+{
+    const double pi = 3.14159265358979323846;
+    env::ExactIrradiance exact(e);
+    return made_latlong(e, 128, "irradiance", [&](env::Vec3 d, double* v) {
+        exact.irradiance(d, v);
+        for (int c = 0; c < e.channels(); ++c)
+            v[c] /= pi;
+    });
+}
+
+// Karis's split-sum GGX prefilter at `roughness` (alpha = roughness^2) on a
+// lat-long fine enough for the lobe (about 4 texels across its width, 64
+// to 512 wide), from the GGX tree within 1% (diffuse-convolve --ggx's
+// default tolerance).
+std::unique_ptr<env::Environment> ggx_map(const env::Environment& e, double roughness)
+{
+    const double alpha = roughness * roughness;
+    const int w        = int(std::clamp(8 * 3.14159265358979323846 / alpha, 64.0, 512.0)) & ~1;
+    env::LobeTree tree(e);
+    return made_latlong(e, w, "ggx",
+                        [&](env::Vec3 d, double* v) { tree.ggx(d, alpha, 0.01, v); });
 }
 
 } // namespace

@@ -381,7 +381,10 @@ template <class Body> void with_channels(int nc, Body&& body)
 // Picks the layout of an input: the forced one, else the EXR envmap
 // attribute, else the aspect ratio. Throws an Error naming the sizes that
 // would work when the image fits no layout.
-Layout detect_layout(const Image& header, Layout forced, const std::string& file);
+// `layout_option` is the option the messages tell the user to give (the
+// tools' --input-layout; texrender's --env-layout).
+Layout detect_layout(const Image& header, Layout forced, const std::string& file,
+                     const std::string& layout_option = "input-layout");
 
 // What a layout needs the image size to be; "" when w x h fits.
 std::string layout_size_problem(Layout l, int w, int h);

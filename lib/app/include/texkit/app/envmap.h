@@ -27,11 +27,13 @@ std::string face_file(const std::string& pattern, int f, FaceNames names);
 // `conv_from_file`, a cube file's texkit:convention attribute (texkit writes
 // it) replaces `conv`, and the caller's frame becomes the file's.
 // Six face files are named by `names` (automatic: the first naming whose
-// six files all exist).
+// six files all exist). `layout_option` is the option the messages name
+// (texrender's is --env-layout).
 Environment read_environment(const std::string& input, Layout forced, Convention& conv,
                              Projection proj, const ReadOptions& read,
                              Layout* detected = nullptr, bool conv_from_file = false,
-                             FaceNames names = FaceNames::automatic);
+                             FaceNames names                  = FaceNames::automatic,
+                             const std::string& layout_option = "input-layout");
 
 // Sets img's EXR envmap attribute for a `format` file of this layout: 0 for
 // an equirect lat-long, 1 for OpenEXR's own vstrip, else none; and, for a
