@@ -655,6 +655,7 @@ void ExactIrradiance::ggx(Vec3 r, double alpha, double* out) const
 namespace {
 
 thread_local std::size_t lobe_visits = 0;
+thread_local std::size_t lobe_texels = 0; // of them texels
 
 // The second, third and fourth moments' components: xx xy xz yy yz zz,
 // xxx xxy xxz xyy xyz xzz yyy yyz yzz zzz, and xxxx xxxy ... zzzz.
@@ -788,6 +789,11 @@ struct Sums {
 std::size_t LobeTree::last_visits()
 {
     return lobe_visits;
+}
+
+std::size_t LobeTree::last_texels()
+{
+    return lobe_texels;
 }
 
 namespace {
@@ -1060,6 +1066,7 @@ void LobeTree::finish(int id, const float* texels, int n, Scratch* scratch)
     ms.store(nd.mass, 10);
     for (int i = 0; i < 15; ++i)
         nd.omega4[i] = float(om.m[20 + i]), nd.mass4[i] = float(ms.m[20 + i]);
+    nd.omega4[15] = nd.mass4[15] = 0;
     for (int i = 0; i < 10; ++i)
         scratch[std::size_t(id)].mass3[i] = float(ms.m[10 + i]);
     rad = std::min(M_PI, rad + 1e-5); // a margin for the float directions
@@ -1074,7 +1081,7 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
 {
     const int nc    = channels_;
     const double rx = r.x, ry = r.y, rz = r.z;
-    lobe_visits = 0;
+    lobe_visits = lobe_texels = 0;
     // The monomials of r that turn a node's moments into the sums of
     // m (c - c0)^p, c - c0 = r . (d - centre), in Moments' order.
     const double xx = rx * rx, yy = ry * ry, zz = rz * rz;
@@ -1097,32 +1104,39 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         mono4[q] = 24 / (factorial[count[0]] * factorial[count[1]] * factorial[count[2]]) * p;
     }
     // The cubic Taylor polynomial T of the weight about a node's centre
-    // integrated over the node: sum of mom[i] * q[i], q[i] the monomial
+    // integrated over the node: the sum of mom[i] * q[i], q[i] the monomial
     // times T's coefficient of its degree (k: w's derivatives over the
-    // factorials).
-    auto taylor_weights = [&](const double(&k)[4], double(&q)[20]) {
-        q[0] = k[0];
-        for (int i = 1; i < 4; ++i)
-            q[i] = k[1] * mono[i];
-        for (int i = 4; i < 10; ++i)
-            q[i] = k[2] * mono[i];
-        for (int i = 10; i < 20; ++i)
-            q[i] = k[3] * mono[i];
+    // factorials), in floats four at a time (the moments are floats; each
+    // product's rounding, 6e-8 of it, is far below the bounds).
+    typedef float v4f __attribute__((vector_size(16)));
+    auto load = [](const float* p) {
+        v4f v;
+        __builtin_memcpy(&v, p, 16);
+        return v;
     };
-    // The sum of mom[i] q[i] in pairs (SSE2's two doubles a step).
-    auto integrate = [](const float* mom, const double(&q)[20]) {
-        typedef double v2d __attribute__((vector_size(16)));
-        typedef float v2f __attribute__((vector_size(8), aligned(4)));
-        v2d s0 = {}, s1 = {};
-        for (int i = 0; i < 20; i += 4) {
-            v2f a, b;
-            v2d qa, qb;
-            __builtin_memcpy(&a, mom + i, 8), __builtin_memcpy(&b, mom + i + 2, 8);
-            __builtin_memcpy(&qa, q + i, 16), __builtin_memcpy(&qb, q + i + 2, 16);
-            s0 += __builtin_convertvector(a, v2d) * qa;
-            s1 += __builtin_convertvector(b, v2d) * qb;
-        }
-        return (s0[0] + s1[0]) + (s0[1] + s1[1]);
+    v4f monof[5], mono4f[4];
+    for (int i = 0; i < 20; ++i)
+        monof[i / 4][i % 4] = float(mono[i]);
+    for (int q = 0; q < 16; ++q)
+        mono4f[q / 4][q % 4] = q < 15 ? float(mono4[q]) : 0.0f;
+    struct Weights {
+        v4f q[5];
+    };
+    auto taylor_weights = [&](const double(&k)[4]) {
+        const float k0 = float(k[0]), k1 = float(k[1]), k2 = float(k[2]), k3 = float(k[3]);
+        Weights w;
+        w.q[0] = v4f { k0, k1, k1, k1 } * monof[0];
+        w.q[1] = k2 * monof[1];
+        w.q[2] = v4f { k2, k2, k3, k3 } * monof[2];
+        w.q[3] = k3 * monof[3];
+        w.q[4] = k3 * monof[4];
+        return w;
+    };
+    auto integrate = [&](const float* mom, const Weights& w) {
+        const v4f s = (load(mom) * w.q[0] + load(mom + 4) * w.q[1])
+                      + (load(mom + 8) * w.q[2] + load(mom + 12) * w.q[3])
+                      + load(mom + 16) * w.q[4];
+        return (double(s[0]) + double(s[1])) + (double(s[2]) + double(s[3]));
     };
     // A node under consideration: its approximations of the weight and
     // mass sums and the bounds of their errors, and T's coefficients (the
@@ -1161,10 +1175,9 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         for (int l = 0; l < 4; ++l)
             w.taylor_and_remainder(ca[l], cmin[l], cmax[l], wd[l], &gap[l], &K[l], &top[l]);
         auto fourth = [&](const float* m4) { // the sum of m (c - c0)^4
-            double s = 0;
-            for (int q = 0; q < 15; ++q)
-                s += m4[q] * mono4[q];
-            return std::max(0.0, s);
+            const v4f s = (load(m4) * mono4f[0] + load(m4 + 4) * mono4f[1])
+                          + (load(m4 + 8) * mono4f[2] + load(m4 + 12) * mono4f[3]);
+            return std::max(0.0, (double(s[0]) + double(s[1])) + (double(s[2]) + double(s[3])));
         };
         for (int l = 0; l < n; ++l) {
             ok[l] = nd[l]->count > 0 && cmax[l] > 0;
@@ -1179,8 +1192,7 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
                 continue;
             }
             x.k[0] = wd[l][0], x.k[1] = wd[l][1], x.k[2] = wd[l][2] / 2, x.k[3] = wd[l][3] / 6;
-            double q[20];
-            taylor_weights(x.k, q);
+            const Weights q  = taylor_weights(x.k);
             const float* m   = nd[l]->omega.m;
             const double den = integrate(m, q);
             const float* ms  = nd[l]->mass;
@@ -1257,7 +1269,7 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
             for (int x = 0; x < nd.w; ++x, g += 4) {
                 if (g[3] == 0)
                     continue;
-                ++lobe_visits;
+                ++lobe_visits, ++lobe_texels;
                 const double c = rx * g[0] + ry * g[1] + rz * g[2];
                 if (c <= 0)
                     continue;
@@ -1280,8 +1292,7 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         const Open& o = records[std::size_t(at)];
         if (o.den == 0)
             continue;
-        double q[20];
-        taylor_weights(o.k, q);
+        const Weights q   = taylor_weights(o.k);
         const Moments* rm = &radiance_[std::size_t(o.node) * std::size_t(nc)];
         for (int c = 0; c < nc; ++c)
             sum[c] += integrate(rm[c].m, q);

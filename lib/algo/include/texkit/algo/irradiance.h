@@ -271,6 +271,7 @@ public:
     // Nodes and texels the last call on this thread looked at (for the
     // cost figures in the documentation).
     static std::size_t last_visits();
+    static std::size_t last_texels(); // of those, texels
 
 private:
     // Sums over a node's texels about its centre c: of m, of m (d - c), of
@@ -292,8 +293,8 @@ private:
         std::size_t texel_at; // geometry_[4 * texel_at] on, row by row
         Moments omega;        // of omega
         float mass[10];       // of omega * sum |L|, up to the second moments
-        float omega4[15];     // the fourth moments of omega and of the mass (xxxx
-        float mass4[15];      // xxxy ... zzzz), for the bounds
+        float omega4[16];     // the fourth moments of omega and of the mass (xxxx
+        float mass4[16];      // xxxy ... zzzz; the 16th 0: four loads of four), for the bounds
     };
     // What building a node needs of its children besides the nodes.
     struct Scratch {
