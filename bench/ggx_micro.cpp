@@ -1,7 +1,8 @@
 // The GGX tree's search alone: nodes and texels looked at, time per output
 // direction at a few roughnesses on a lat-long EXR, and the error against
 // the texel-by-texel integral (ExactIrradiance::ggx) on some of them.
-//   build/bin/texkit_bench_ggx INPUT.exr [TOLERANCE]
+//   build/bin/texkit_bench_ggx INPUT.exr [TOLERANCE [CHECKS]]
+// (CHECKS directions compared, 84 unless given; 0 for profiling the search.)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -19,10 +20,11 @@ using namespace texkit::env;
 int main(int argc, char** argv)
 {
     if (argc < 2) {
-        std::fprintf(stderr, "usage: texkit_bench_ggx INPUT.exr [TOLERANCE]\n");
+        std::fprintf(stderr, "usage: texkit_bench_ggx INPUT.exr [TOLERANCE [CHECKS]]\n");
         return 2;
     }
     const double tolerance = argc > 2 ? std::atof(argv[2]) : 0.01;
+    const int checks       = argc > 3 ? std::atoi(argv[3]) : 84;
     std::vector<Image> images;
     images.push_back(read_image(argv[1]));
     Environment env(std::move(images), Layout::latlong, Convention::openexr,
@@ -49,13 +51,14 @@ int main(int argc, char** argv)
         auto t = std::chrono::steady_clock::now();
         for (std::size_t i = 0; i < dirs.size(); ++i) {
             tree.ggx(dirs[i], alpha, tolerance, &got[3 * i]);
-            visits += double(LobeTree::last_visits()), texels += double(LobeTree::last_texels());
+            visits += double(LobeTree::last_visits()),
+                texels += double(LobeTree::last_texels());
         }
         const double sec =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
         double mean = 0, worst = 0, want[3];
         int checked = 0;
-        for (std::size_t i = 0; i < dirs.size(); i += 97, ++checked) {
+        for (std::size_t i = 0; checked < checks && i < dirs.size(); i += 97, ++checked) {
             exact.ggx(dirs[i], alpha, want);
             for (int c = 0; c < 3; ++c) {
                 const double e = std::abs(got[3 * i + c] - want[c]) / std::abs(want[c]);
@@ -65,7 +68,7 @@ int main(int argc, char** argv)
         const double n = double(dirs.size());
         std::printf("roughness %.3f: %.0f visits (%.0f texels), %.2f us per output, error mean "
                     "%.4f%% max %.4f%%\n",
-                    roughness, visits / n, texels / n, 1e6 * sec / n, 100 * mean / checked,
-                    100 * worst);
+                    roughness, visits / n, texels / n, 1e6 * sec / n,
+                    100 * mean / std::max(checked, 1), 100 * worst);
     }
 }

@@ -1119,6 +1119,8 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         monof[i / 4][i % 4] = float(mono[i]);
     for (int q = 0; q < 16; ++q)
         mono4f[q / 4][q % 4] = q < 15 ? float(mono4[q]) : 0.0f;
+    typedef double v2d __attribute__((vector_size(16)));
+    const double half_a2 = (w.A + w.B) / 2;
     struct Weights {
         v4f q[5];
     };
@@ -1263,25 +1265,50 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
             consider(ids, nd.children);
             continue;
         }
-        // A leaf: its texels one by one, as leaf_texels gives them.
-        const float* g = &geometry_[4 * nd.texel_at];
-        for (int y = 0; y < nd.h; ++y)
-            for (int x = 0; x < nd.w; ++x, g += 4) {
-                if (g[3] == 0)
-                    continue;
-                ++lobe_visits, ++lobe_texels;
-                const double c = rx * g[0] + ry * g[1] + rz * g[2];
-                if (c <= 0)
-                    continue;
-                float lw[max_channels];
-                const float m =
-                    texel_terms(g[3], env_->value(nd.image, nd.x0 + x, nd.y0 + y), nc, lw);
-                const double wv = w(c);
-                for (int ch = 0; ch < nc; ++ch)
-                    sum[ch] += wv * lw[ch];
-                den += wv * g[3];
-                mass += wv * m;
+        // A leaf: its texels one by one, four side by side in floats (the
+        // directions and solid angles are floats; w from q = ((1 - c) +
+        // alpha^2 (1 + c)) / 2, exact near the peak where A + B c cancels).
+        const float* g                         = &geometry_[4 * nd.texel_at];
+        const int n                            = nd.w * nd.h;
+        static const float zeros[max_channels] = {};
+        v4f acc[max_channels + 2] = {}; // per channel, then the weight and the mass
+        for (int k0 = 0; k0 < n; k0 += 4) {
+            v4f cx, cy, cz, om;
+            const float* v[4];
+            for (int j = 0; j < 4; ++j) {
+                const int k   = k0 + j;
+                const bool in = k < n && g[4 * k + 3] != 0;
+                lobe_visits += in, lobe_texels += in;
+                const float* t = in ? g + 4 * k : zeros;
+                cx[j] = t[0], cy[j] = t[1], cz[j] = t[2], om[j] = t[3];
+                v[j] = in ? env_->value(nd.image, nd.x0 + k % nd.w, nd.y0 + k / nd.w) : zeros;
             }
+            v4f wo;
+            for (int p = 0; p < 4; p += 2) { // c in double: 1 - c is w's scale near the peak
+                const v2d x = { cx[p], cx[p + 1] }, y = { cy[p], cy[p + 1] },
+                          z = { cz[p], cz[p + 1] };
+                const v2d c = rx * x + ry * y + rz * z;
+                const v2d q = 0.5 * (1.0 - c) + half_a2 * (1.0 + c);
+                const v2d u = c > 0.0 ? w.k * c / (q * q) : 0.0 * c;
+                wo[p] = float(u[0]), wo[p + 1] = float(u[1]);
+            }
+            wo *= om;
+            v4f absum = {};
+            for (int ch = 0; ch < nc; ++ch) {
+                v4f x;
+                for (int j = 0; j < 4; ++j)
+                    x[j] = v[j][ch];
+                acc[ch] += wo * x;
+                absum += x < 0.0f ? -x : x;
+            }
+            acc[nc] += wo, acc[nc + 1] += wo * absum;
+        }
+        auto total = [](v4f x) {
+            return (double(x[0]) + double(x[1])) + (double(x[2]) + double(x[3]));
+        };
+        for (int ch = 0; ch < nc; ++ch)
+            sum[ch] += total(acc[ch]);
+        den += total(acc[nc]), mass += total(acc[nc + 1]);
     }
     // The radiance over the nodes kept (those the horizon crosses add 0).
     for (int b = 0; b <= top; ++b) {
