@@ -388,6 +388,29 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
     gv_        = texel_grid(edges, h);
     if (layout == Layout::latlong) {
         density_ = gu_.span / (2 * M_PI);
+        // texel()'s geometry: the footprint [k - 0.5, k + 0.5] on the
+        // texel grid, clipped to [0, 1].
+        auto span = [](const TexelGrid& g, int k, double& lo, double& hi) {
+            lo = std::max(0.0, (k - 0.5 + g.offset) / g.span);
+            hi = std::min(1.0, (k + 0.5 + g.offset) / g.span);
+        };
+        rows_.resize(std::size_t(h)), columns_.resize(std::size_t(w));
+        for (int y = 0; y < h; ++y) {
+            LatlongRow& r = rows_[std::size_t(y)];
+            double v0, v1;
+            span(gv_, y, v0, v1);
+            latlong_row(proj_, gv_.param(float(y)), r.sl, r.cl);
+            r.band = proj_ == Projection::cylindrical
+                         ? 2 * (v1 - v0)
+                         : std::sin(M_PI * (0.5 - v0)) - std::sin(M_PI * (0.5 - v1));
+        }
+        for (int x = 0; x < w; ++x) {
+            LatlongColumn& c = columns_[std::size_t(x)];
+            double u0, u1;
+            span(gu_, x, u0, u1);
+            latlong_column(gu_.param(float(x)), c.s, c.c);
+            c.du = u1 - u0;
+        }
         // Across a pole the neighbour of column x is column x + w/2, rows
         // mirrored: about the pole row itself when centres lie on the
         // edges, about the map's edge otherwise. Likewise the wrap: with
@@ -594,11 +617,10 @@ Environment::Texel Environment::texel_unrotated(int i, int x, int y, double u0, 
         return t;
     }
     if (layout_ == Layout::latlong) {
-        t.dir       = normalize(latlong_direction(proj_, gu_.param(x), gv_.param(y)));
-        double band = proj_ == Projection::cylindrical
-                          ? 2 * (v1 - v0)
-                          : std::sin(M_PI * (0.5 - v0)) - std::sin(M_PI * (0.5 - v1));
-        t.omega     = 2 * M_PI * (u1 - u0) * band;
+        const LatlongRow& r    = rows_[std::size_t(y)];
+        const LatlongColumn& c = columns_[std::size_t(x)];
+        t.dir                  = normalize(Vec3 { c.s * r.cl, r.sl, c.c * r.cl });
+        t.omega                = 2 * M_PI * c.du * r.band;
         return t;
     }
     float a = 2 * gu_.param(x) - 1, b = 1 - 2 * gv_.param(y);

@@ -194,10 +194,10 @@ double face_solid_angle(double a0, double b0, double a1, double b1);
 
 // ---- Lat-long maps --------------------------------------------------------
 
-inline Vec3 latlong_direction(Projection p, float u, float v)
+// A lat-long row's sine and cosine of latitude (v), and a column's of
+// longitude (u): latlong_direction's factors, for tables of them.
+inline void latlong_row(Projection p, float v, float& sl, float& cl)
 {
-    float lon = float(M_PI) * (1 - 2 * u);
-    float sl, cl;
     if (p == Projection::equirect) {
         float lat = float(M_PI) * (0.5f - v);
         sl        = std::sin(lat);
@@ -206,7 +206,19 @@ inline Vec3 latlong_direction(Projection p, float u, float v)
         sl = 1 - 2 * v;
         cl = std::sqrt(std::max(0.0f, 1 - sl * sl));
     }
-    return { std::sin(lon) * cl, sl, std::cos(lon) * cl };
+}
+inline void latlong_column(float u, float& s, float& c)
+{
+    float lon = float(M_PI) * (1 - 2 * u);
+    s         = std::sin(lon);
+    c         = std::cos(lon);
+}
+inline Vec3 latlong_direction(Projection p, float u, float v)
+{
+    float sl, cl, s, c;
+    latlong_row(p, v, sl, cl);
+    latlong_column(u, s, c);
+    return { s * cl, sl, c * cl };
 }
 
 inline void direction_to_latlong(Projection p, Vec3 d, float& u, float& v)
@@ -363,6 +375,18 @@ private:
     float rot_cos_ = 1, rot_sin_ = 0; // rotate_about_up
     Image proto_;
     std::vector<Image> padded_; // six faces, or one lat-long/probe image
+    // A lat-long's texel geometry by row and by column (texel(): a texel's
+    // direction and solid angle without trigonometry; the same values).
+    struct LatlongRow {
+        float sl, cl;
+        double band; // the row's share of the sphere's height, as texel() weighs it
+    };
+    struct LatlongColumn {
+        float s, c;
+        double du; // the column's share of the turn
+    };
+    std::vector<LatlongRow> rows_;
+    std::vector<LatlongColumn> columns_;
 };
 
 // Calls body(std::integral_constant<int, NC>()) with NC the channel count
