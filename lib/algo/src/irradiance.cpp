@@ -723,23 +723,33 @@ const ShiftTable& fourth_shift_terms()
     return table;
 }
 
+// The 35 monomials of d = (dx, dy, dz) up to the fourth degree, in Sums'
+// order (1, d, the pairs, the triples, the quads): made once per texel for
+// all of its sums.
+void monomials(double dx, double dy, double dz, double (&mono)[35])
+{
+    const double d[3] = { dx, dy, dz };
+    mono[0]           = 1;
+    for (int i = 0; i < 3; ++i)
+        mono[1 + i] = d[i];
+    for (int p = 0; p < 6; ++p)
+        mono[4 + p] = d[pairs[p][0]] * d[pairs[p][1]];
+    for (int t = 0; t < 10; ++t)
+        mono[10 + t] = d[triples[t][0]] * d[triples[t][1]] * d[triples[t][2]];
+    for (int q = 0; q < 15; ++q)
+        mono[20 + q] = d[quads[q][0]] * d[quads[q][1]] * d[quads[q][2]] * d[quads[q][3]];
+}
+
 // Moments being summed, in double: m, m (d - c), m (d - c)(d - c)^T, the
 // third and (for the bounds of omega and mass) the fourth, in that order;
 // `n` (10, 20 or 35) says up to which.
 struct Sums {
     double m[35] = {};
-    void add(double w, double dx, double dy, double dz, int n = 20)
+    // w times a texel's monomials (as monomials() gives them), up to n.
+    void add(double w, const double (&mono)[35], int n)
     {
-        const double d[3] = { dx, dy, dz };
-        m[0] += w;
-        for (int i = 0; i < 3; ++i)
-            m[1 + i] += w * d[i];
-        for (int p = 0; p < 6; ++p)
-            m[4 + p] += w * d[pairs[p][0]] * d[pairs[p][1]];
-        for (int t = 0; t < 10 && n > 10; ++t)
-            m[10 + t] += w * d[triples[t][0]] * d[triples[t][1]] * d[triples[t][2]];
-        for (int q = 0; q < 15 && n > 20; ++q)
-            m[20 + q] += w * d[quads[q][0]] * d[quads[q][1]] * d[quads[q][2]] * d[quads[q][3]];
+        for (int i = 0; i < n; ++i)
+            m[i] += w * mono[i];
     }
     // Moments about another centre (d: that centre less this one), by the
     // parallel-axis rule: with e = x - that centre, x - this = e + d.
@@ -1029,10 +1039,12 @@ void LobeTree::finish(int id, const float* texels, int n, Scratch* scratch)
             const float* t  = texels + std::size_t(k) * ts;
             const double dx = double(t[0]) - o.x, dy = double(t[1]) - o.y,
                          dz = double(t[2]) - o.z;
+            double mono[35]; // the texel's monomials of d - centre, once for every sum
+            monomials(dx, dy, dz, mono);
             for (int c = 0; c < nc; ++c)
-                sums[std::size_t(c)].add(t[5 + c], dx, dy, dz);
-            om.add(t[3], dx, dy, dz, 35);
-            ms.add(t[4], dx, dy, dz, 35);
+                sums[std::size_t(c)].add(t[5 + c], mono, 20);
+            om.add(t[3], mono, 35);
+            ms.add(t[4], mono, 35);
             min_cos = std::min(min_cos, double(dot(o, { t[0], t[1], t[2] })));
         }
         rad = std::acos(std::clamp(min_cos, -1.0, 1.0));
