@@ -326,6 +326,14 @@ Image padded_copy(const Image& img, int x0, int y0, int w, int h, bool rot = fal
     return p;
 }
 
+// Texel k's footprint [k - 0.5, k + 0.5] on a texel grid, clipped to
+// [0, 1].
+void footprint(const TexelGrid& g, int k, double& lo, double& hi)
+{
+    lo = std::max(0.0, (k - 0.5 + g.offset) / g.span);
+    hi = std::min(1.0, (k + 0.5 + g.offset) / g.span);
+}
+
 } // namespace
 
 Environment::Environment(std::vector<Image> images, Layout layout, Convention conv,
@@ -388,17 +396,12 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
     gv_        = texel_grid(edges, h);
     if (layout == Layout::latlong) {
         density_ = gu_.span / (2 * M_PI);
-        // texel()'s geometry: the footprint [k - 0.5, k + 0.5] on the
-        // texel grid, clipped to [0, 1].
-        auto span = [](const TexelGrid& g, int k, double& lo, double& hi) {
-            lo = std::max(0.0, (k - 0.5 + g.offset) / g.span);
-            hi = std::min(1.0, (k + 0.5 + g.offset) / g.span);
-        };
+        // texel()'s geometry, by row and by column.
         rows_.resize(std::size_t(h)), columns_.resize(std::size_t(w));
         for (int y = 0; y < h; ++y) {
             LatlongRow& r = rows_[std::size_t(y)];
             double v0, v1;
-            span(gv_, y, v0, v1);
+            footprint(gv_, y, v0, v1);
             latlong_row(proj_, gv_.param(float(y)), r.sl, r.cl);
             r.band = proj_ == Projection::cylindrical
                          ? 2 * (v1 - v0)
@@ -407,7 +410,7 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
         for (int x = 0; x < w; ++x) {
             LatlongColumn& c = columns_[std::size_t(x)];
             double u0, u1;
-            span(gu_, x, u0, u1);
+            footprint(gu_, x, u0, u1);
             latlong_column(gu_.param(float(x)), c.s, c.c);
             c.du = u1 - u0;
         }
@@ -592,15 +595,12 @@ Environment::Texel Environment::texel(int i, int x, int y) const
 {
     const Image& p = padded_[std::size_t(i)];
     Texel t;
-    t.value = p.at(x + B, y + B);
-    // The footprint [x - 0.5, x + 0.5] on the texel grid, clipped to [0, 1].
-    auto span = [](const TexelGrid& g, int k, double& lo, double& hi) {
-        lo = std::max(0.0, (k - 0.5 + g.offset) / g.span);
-        hi = std::min(1.0, (k + 0.5 + g.offset) / g.span);
-    };
-    double u0, u1, v0, v1;
-    span(gu_, x, u0, u1);
-    span(gv_, y, v0, v1);
+    t.value   = p.at(x + B, y + B);
+    double u0 = 0, u1 = 0, v0 = 0, v1 = 0; // (a lat-long's are in its tables)
+    if (layout_ != Layout::latlong) {
+        footprint(gu_, x, u0, u1);
+        footprint(gv_, y, v0, v1);
+    }
     t = texel_unrotated(i, x, y, u0, u1, v0, v1, t);
     if (rotated_) // R d
         t.dir = { rot_cos_ * t.dir.x + rot_sin_ * t.dir.z, t.dir.y,
