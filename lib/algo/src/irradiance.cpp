@@ -1277,9 +1277,10 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
             consider(ids, nd.children);
             continue;
         }
-        // A leaf: its texels one by one, four side by side in floats (the
-        // directions and solid angles are floats; w from q = ((1 - c) +
-        // alpha^2 (1 + c)) / 2, exact near the peak where A + B c cancels).
+        // A leaf: its texels one by one, four side by side: c and w in
+        // double pairs (near a narrow lobe's peak 1 - c sets w's scale, and
+        // q = ((1 - c) + alpha^2 (1 + c)) / 2 does not cancel where A + B c
+        // would), the products and sums in floats.
         const float* g                         = &geometry_[4 * nd.texel_at];
         const int n                            = nd.w * nd.h;
         static const float zeros[max_channels] = {};
