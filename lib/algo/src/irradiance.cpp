@@ -1126,6 +1126,9 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         __builtin_memcpy(&v, p, 16);
         return v;
     };
+    auto total = [](v4f x) { // the four lanes' sum, in double
+        return (double(x[0]) + double(x[1])) + (double(x[2]) + double(x[3]));
+    };
     v4f monof[5], mono4f[4];
     for (int i = 0; i < 20; ++i)
         monof[i / 4][i % 4] = float(mono[i]);
@@ -1150,7 +1153,7 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         const v4f s = (load(mom) * w.q[0] + load(mom + 4) * w.q[1])
                       + (load(mom + 8) * w.q[2] + load(mom + 12) * w.q[3])
                       + load(mom + 16) * w.q[4];
-        return (double(s[0]) + double(s[1])) + (double(s[2]) + double(s[3]));
+        return total(s);
     };
     // A node under consideration: its approximations of the weight and
     // mass sums and the bounds of their errors, and T's coefficients (the
@@ -1191,7 +1194,7 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         auto fourth = [&](const float* m4) { // the sum of m (c - c0)^4
             const v4f s = (load(m4) * mono4f[0] + load(m4 + 4) * mono4f[1])
                           + (load(m4 + 8) * mono4f[2] + load(m4 + 12) * mono4f[3]);
-            return std::max(0.0, (double(s[0]) + double(s[1])) + (double(s[2]) + double(s[3])));
+            return std::max(0.0, total(s));
         };
         for (int l = 0; l < n; ++l) {
             ok[l] = nd[l]->count > 0 && cmax[l] > 0;
@@ -1316,9 +1319,6 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
             }
             acc[nc] += wo, acc[nc + 1] += wo * absum;
         }
-        auto total = [](v4f x) {
-            return (double(x[0]) + double(x[1])) + (double(x[2]) + double(x[3]));
-        };
         for (int ch = 0; ch < nc; ++ch)
             sum[ch] += total(acc[ch]);
         den += total(acc[nc]), mass += total(acc[nc + 1]);

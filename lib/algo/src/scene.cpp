@@ -437,11 +437,13 @@ void Object::build_mesh()
         for (int j = 0; j <= n; ++j)
             for (int i = 0; i <= n; ++i) {
                 double s = double(i) / n, t = double(j) / n;
-                m.P.push_back(at(f, s, t).P);
+                // at()'s point without its derivatives: P + k h N.
+                const SurfacePoint q = surface(f, s, t);
+                const double lift    = disp_.height ? disp_.scale * disp_.height(f, s, t) : 0;
+                m.P.push_back(disp_.height ? q.P + lift * q.N : q.P);
                 m.s.push_back(s);
                 m.t.push_back(t);
-                if (disp_.height)
-                    lifted = std::max(lifted, std::fabs(disp_.scale * disp_.height(f, s, t)));
+                lifted = std::max(lifted, std::fabs(lift));
             }
         auto quad = [&](int v00, int v10, int v11, int v01) {
             m.tri.insert(m.tri.end(), { v00, v10, v11, v00, v11, v01 });
