@@ -82,6 +82,45 @@ test_corrupt_inputs_exit_1() {
     done
 }
 
+# DDS and KTX2 files that crashed, overflowed or hung OpenImageIO's reader,
+# and headers that claim what the file does not hold (tests/data/gpu,
+# made by its make_hostile.py): each is exit 1 naming the file, or, for
+# the valid premultiplied ones with alpha 0, no crash; inputs untouched.
+test_hostile_gpu_files_are_refused_or_read() {
+    cp "$TEXKIT_SOURCE"/tests/data/gpu/*.dds "$TEXKIT_SOURCE"/tests/data/gpu/*.ktx2 .
+    sums=$(cksum ./*.dds ./*.ktx2)
+    snapshot
+    for f in alpha-64bit.dds luminance-zero-mask.dds rg8-zero-mask.dds cube-2g-levels.dds \
+        mask-past-texel.dds dxt1-cut-short.dds dx10-cut-short.dds ktx2-level-past-end.ktx2 \
+        ktx2-2g-levels.ktx2 ktx2-wrong-length.ktx2; do
+        run "$T" "$f" -o out.exr
+        assert_clean_failure 1 "$TOOL"
+        assert_stderr_contains "$TOOL: $f: "
+    done
+    for f in dxt2-alpha0.dds dxt4-alpha0.dds; do
+        run "$T" "$f" -o out.exr
+        assertTrue "$f: exit 0 or 1, was $RC ($(stderr_text))" "[ $RC -le 1 ]"
+        rm -f out.exr
+    done
+    assertEquals "inputs untouched" "$sums" "$(cksum ./*.dds ./*.ktx2)"
+}
+
+# Standard output or a /dev/fd/N output that is an input (1>>in.exr,
+# 7<>in.exr) is refused by the descriptor's identity, as named files are.
+test_stream_output_onto_an_input_is_refused() {
+    valid_input in.exr
+    before=$(cksum <in.exr)
+    snapshot
+    "$T" in.exr -o - 2>"$CAP/err" 1>>in.exr </dev/null
+    RC=$?
+    assert_rc 2 "$TOOL -o - 1>>in.exr"
+    assert_stderr_contains "is the input"
+    "$T" in.exr -o /dev/fd/7 >"$CAP/out" 2>"$CAP/err" 7<>in.exr </dev/null
+    RC=$?
+    assert_clean_failure 2 "$TOOL"
+    assertEquals "input untouched" "$before" "$(cksum <in.exr)"
+}
+
 test_failure_writes_nothing_to_stdout() {
     snapshot
     run "$T" missing.exr -o -

@@ -6,6 +6,17 @@ T="$TEXKIT_BIN/mkmip"
 
 mip_levels() { iinfo -v "$1" | sed -n 's/^ *MIP-map levels: //p'; }
 
+# A run whose stream output fails (/dev/full) leaves the level files that
+# were there before as they were: all or nothing.
+test_failed_stream_keeps_existing_level_files() {
+    make_color_png c.png 64 64
+    for i in 0 1 2 3 4 5 6; do echo "old $i" >"l$i.png"; done
+    sums=$(cksum l*.png)
+    run "$T" c.png -o /dev/full --levels 'l#.png'
+    assert_rc 1 mkmip
+    assertEquals "old level files kept" "$sums" "$(cksum l*.png)"
+}
+
 test_level_sizes_floor_to_1x1() {
     make_color_exr in.exr 1000 1000
     run "$T" in.exr -o out.exr

@@ -179,6 +179,18 @@ void structure(const std::vector<unsigned char>& bytes)
         bytes.size());
 }
 
+// DDS and KTX2 through texkit's own reader (header checks, then every
+// decoder on level 0).
+void read_gpu(const std::vector<unsigned char>& bytes)
+{
+    if (bytes.size() < 4 || (bytes[0] != 'D' && bytes[0] != 0xAB))
+        return;
+    texkit::ReadOptions o;
+    o.limits = small_limits();
+    o.data   = true;
+    texkit::read_image_from_memory(bytes, "fuzz.dds", o);
+}
+
 } // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size)
@@ -189,7 +201,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size)
     std::size_t n          = size - 1;
     std::vector<unsigned char> bytes(d, d + n);
     try {
-        switch (data[0] % 8) {
+        switch (data[0] % 9) {
         case 0: read_exr(bytes); break;
         case 1: precheck(bytes); break;
         case 2: layouts(d, n); break;
@@ -200,6 +212,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size)
         case 5: numbers(std::string(bytes.begin(), bytes.end())); break;
         case 6: read_png(bytes); break;
         case 7: structure(bytes); break;
+        case 8: read_gpu(bytes); break;
         }
     } catch (const texkit::Error&) {
         // A clear refusal is the expected answer to most inputs.

@@ -1,5 +1,7 @@
 #include "texkit/algo/bc_encode.h"
 
+#include "bc7_tables.h"
+
 #include "texkit/algo/gpu_format.h"
 
 #include <algorithm>
@@ -378,9 +380,7 @@ namespace texkit {
 
 namespace {
 
-constexpr int bc7_weights4[16] = {
-    0, 4, 9, 13, 17, 21, 26, 30, 34, 38, 43, 47, 51, 55, 60, 64
-};
+constexpr const auto& bc7_weights4 = bc7::weights4;
 
 struct Bc7Ends {
     int e[2][4]; // 8-bit endpoint values as decoded: (7-bit << 1) | p
@@ -631,21 +631,9 @@ float encode_bc7_mode6(const float rgba[64], int refinements, uint8_t out[16])
 // BC7 mode 1: two subsets (the partitions of the BC7 specification, bit i
 // set when texel i is in the second), each an RGB line of 6-bit ends with a
 // p-bit shared by its two ends, 3-bit indices.
-constexpr uint16_t bc7_partitions2[64] = {
-    0xCCCC, 0x8888, 0xEEEE, 0xECC8, 0xC880, 0xFEEC, 0xFEC8, 0xEC80, 0xC800, 0xFFEC, 0xFE80,
-    0xE800, 0xFFE8, 0xFF00, 0xFFF0, 0xF000, 0xF710, 0x008E, 0x7100, 0x08CE, 0x008C, 0x7310,
-    0x3100, 0x8CCE, 0x088C, 0x3110, 0x6666, 0x366C, 0x17E8, 0x0FF0, 0x718E, 0x399C, 0xAAAA,
-    0xF0F0, 0x5A5A, 0x33CC, 0x3C3C, 0x55AA, 0x9696, 0xA55A, 0x73CE, 0x13C8, 0x324C, 0x3BDC,
-    0x6996, 0xC33C, 0x9966, 0x0660, 0x0272, 0x04E4, 0x4E40, 0x2720, 0xC936, 0x936C, 0x39C6,
-    0x639C, 0x9336, 0x9CC6, 0x817E, 0xE718, 0xCCF0, 0x0FCC, 0x7744, 0xEE22
-};
-// The second subset's anchor texel (its index is stored a bit short).
-constexpr uint8_t bc7_anchors2[64] = { 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15,
-                                       15, 15, 15, 15, 2,  8,  2,  2,  8,  8,  15, 2,  8,
-                                       2,  2,  8,  8,  2,  2,  15, 15, 6,  8,  2,  8,  15,
-                                       15, 2,  8,  2,  2,  2,  15, 15, 6,  6,  2,  6,  8,
-                                       15, 15, 2,  2,  15, 15, 15, 15, 15, 2,  2,  15 };
-constexpr int bc7_weights3[8]      = { 0, 9, 18, 27, 37, 46, 55, 64 };
+constexpr const auto& bc7_partitions2 = bc7::partitions2;
+constexpr const auto& bc7_anchors2    = bc7::anchors2;
+constexpr const auto& bc7_weights3    = bc7::weights3;
 
 int expand7(int v)
 {
@@ -819,58 +807,6 @@ void encode_bc7_block(const float rgba[64], int refinements, uint8_t out[16])
     uint8_t two[16];
     if (encode_bc7_mode1(rgba, refinements, refinements >= 4 ? 4 : 1, two) < err)
         std::memcpy(out, two, 16);
-}
-
-bool decode_bc7_mode6(const uint8_t block[16], uint8_t rgba[64]); // below
-
-bool decode_bc7_block(const uint8_t block[16], uint8_t rgba[64])
-{
-    if ((block[0] & 0x7F) == 0x40)
-        return decode_bc7_mode6(block, rgba);
-    if ((block[0] & 3) != 2)
-        return false; // texkit writes modes 6 and 1
-    int at         = 2;
-    const int part = int(get_bits(block, at, 6));
-    int q[2][2][3];
-    for (int c = 0; c < 3; ++c)
-        for (int sub = 0; sub < 2; ++sub)
-            for (int end = 0; end < 2; ++end)
-                q[sub][end][c] = int(get_bits(block, at, 6));
-    int p[2];
-    p[0] = int(get_bits(block, at, 1));
-    p[1] = int(get_bits(block, at, 1));
-    for (int i = 0; i < 16; ++i) {
-        const int sub = (bc7_partitions2[part] >> i) & 1;
-        const int k   = int(get_bits(block, at, i == 0 || i == bc7_anchors2[part] ? 2 : 3));
-        for (int c = 0; c < 3; ++c) {
-            int e0 = expand7(q[sub][0][c] << 1 | p[sub]),
-                e1 = expand7(q[sub][1][c] << 1 | p[sub]);
-            rgba[4 * i + c] =
-                uint8_t(((64 - bc7_weights3[k]) * e0 + bc7_weights3[k] * e1 + 32) >> 6);
-        }
-        rgba[4 * i + 3] = 255;
-    }
-    return true;
-}
-
-bool decode_bc7_mode6(const uint8_t block[16], uint8_t rgba[64])
-{
-    int at = 7, e[2][4];
-    for (int c = 0; c < 4; ++c)
-        for (int end = 0; end < 2; ++end)
-            e[end][c] = int(get_bits(block, at, 7)) << 1;
-    for (int end = 0; end < 2; ++end) {
-        int p = int(get_bits(block, at, 1));
-        for (int c = 0; c < 4; ++c)
-            e[end][c] |= p;
-    }
-    for (int i = 0; i < 16; ++i) {
-        int k = int(get_bits(block, at, i == 0 ? 3 : 4));
-        for (int c = 0; c < 4; ++c)
-            rgba[4 * i + c] = uint8_t(
-                ((64 - bc7_weights4[k]) * e[0][c] + bc7_weights4[k] * e[1][c] + 32) >> 6);
-    }
-    return true;
 }
 
 } // namespace texkit

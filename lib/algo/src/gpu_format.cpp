@@ -397,8 +397,7 @@ void decode_bc_block(const GpuFormat& f, const uint8_t* block, float rgba[64])
         break;
     case GpuCodec::bc7: {
         uint8_t px[64];
-        if (!decode_bc7_block(block, px))
-            throw Error("", "texkit decodes BC7 blocks of modes 6 and 1 only");
+        decode_bc7_block(block, px); // the reserved mode decodes as zeros
         for (int i = 0; i < 64; ++i)
             rgba[i] = px[i] / 255.0f;
         break;

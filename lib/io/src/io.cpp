@@ -16,6 +16,7 @@
 
 #include "exr_header.h"
 #include "exr_io.h"
+#include "gpu_read.h"
 #include "output_file.h"
 #include "png_io.h"
 #include "plugin.h"
@@ -290,7 +291,7 @@ void RowReader::Impl::open()
             throw Error(path, std::string(what)
                                   + " is not an image format "
                                     "texkit recognises (EXR, PNG, TIFF, JPEG, "
-                                    "HDR, DPX, GIF, PSD, BMP, PNM)");
+                                    "HDR, DPX, GIF, PSD, BMP, PNM, DDS, KTX2)");
         head.assign(memory.begin(),
                     memory.begin() + std::min<std::size_t>(memory.size(), 1 << 20));
         file_size = memory.size();
@@ -325,9 +326,12 @@ void RowReader::Impl::open()
             foreign = plugin::oiio(path).open(path, mem, format);
         }
     } else {
-        // PNG through libpng directly; the rest through OpenImageIO's module.
+        // PNG through libpng, DDS and KTX2 by texkit itself; the rest
+        // through OpenImageIO's module.
         foreign = format == "png" ? detail::open_png(path, mem)
-                                  : plugin::oiio(path).open(path, mem, format);
+                  : format == "dds" || format == "ktx2"
+                      ? detail::open_gpu_file(path, mem, format, opts.limits)
+                      : plugin::oiio(path).open(path, mem, format);
         info    = foreign->header();
         if (info.format_name == "null")
             throw Error(path, "is not an image (OpenImageIO's 'null' reader took it "

@@ -112,8 +112,9 @@ struct Output {
     FileId folder;    // the target's folder
     std::string base; // the target's name in it
     bool exists = false;
-    FileId id;        // the file it replaces, if it exists
-    std::string name; // as the user gave it
+    FileId id;                   // the file it replaces, if it exists
+    std::string name;            // as the user gave it
+    bool regular_stream = false; // a stream that is a regular file (1>>file)
 };
 
 std::mutex g_mutex;
@@ -154,6 +155,8 @@ struct detail::OutputFile::State {
         fd = dirfd = -1;
     }
     void publish();
+    void stage();
+    void place();
     void copy_to_stream();
 };
 
@@ -211,6 +214,37 @@ void detail::OutputFile::State::copy_to_stream()
         throw Error(target, "cannot write: " + errno_text());
 }
 
+// A file's finished bytes under a temporary name in the target's folder
+// (a named temporary already is; an unnamed one is linked there), ready to
+// be renamed over the target.
+void detail::OutputFile::State::stage()
+{
+    if (!named.empty())
+        return;
+    char proc[48];
+    std::snprintf(proc, sizeof proc, "/proc/self/fd/%d", fd);
+    for (int attempt = 0;; ++attempt) {
+        std::string t = temp_name();
+        slot          = register_temp(dirname_of(target) + "/" + t);
+        if (linkat(AT_FDCWD, proc, dirfd, t.c_str(), AT_SYMLINK_FOLLOW) == 0) {
+            named = t;
+            return;
+        }
+        unregister_temp(slot);
+        if (errno != EEXIST || attempt > 100)
+            throw Error(target, "cannot put the finished output in place: " + errno_text());
+    }
+}
+
+void detail::OutputFile::State::place()
+{
+    if (renameat(dirfd, named.c_str(), dirfd, base.c_str()) != 0)
+        throw Error(target, "cannot move the finished output into place: " + errno_text());
+    named.clear();
+    unregister_temp(slot);
+    close_all();
+}
+
 void detail::OutputFile::State::publish()
 {
     if (stream) {
@@ -218,40 +252,8 @@ void detail::OutputFile::State::publish()
         close_all();
         return;
     }
-    if (!named.empty()) {
-        if (renameat(dirfd, named.c_str(), dirfd, base.c_str()) != 0)
-            throw Error(target, "cannot move the finished output into place: " + errno_text());
-        named.clear();
-        unregister_temp(slot);
-        close_all();
-        return;
-    }
-    // An unnamed file gets its name by linkat, which will not replace a
-    // file: then it is linked under a temporary name and renamed over it.
-    char proc[48];
-    std::snprintf(proc, sizeof proc, "/proc/self/fd/%d", fd);
-    if (linkat(AT_FDCWD, proc, dirfd, base.c_str(), AT_SYMLINK_FOLLOW) == 0) {
-        close_all();
-        return;
-    }
-    if (errno != EEXIST)
-        throw Error(target, "cannot put the finished output in place: " + errno_text());
-    for (int attempt = 0;; ++attempt) {
-        std::string t = temp_name();
-        slot          = register_temp(dirname_of(target) + "/" + t);
-        if (linkat(AT_FDCWD, proc, dirfd, t.c_str(), AT_SYMLINK_FOLLOW) == 0) {
-            named = t;
-            break;
-        }
-        unregister_temp(slot);
-        if (errno != EEXIST || attempt > 100)
-            throw Error(target, "cannot put the finished output in place: " + errno_text());
-    }
-    if (renameat(dirfd, named.c_str(), dirfd, base.c_str()) != 0)
-        throw Error(target, "cannot move the finished output into place: " + errno_text());
-    named.clear();
-    unregister_temp(slot);
-    close_all();
+    stage();
+    place();
 }
 
 detail::OutputFile::OutputFile(const std::string& target) : s_(std::make_unique<State>())
@@ -287,17 +289,25 @@ detail::OutputFile::OutputFile(const std::string& target) : s_(std::make_unique<
         out.exists = exists;
         if (exists)
             out.id = { st.st_dev, st.st_ino };
-    } else if (exists && !s.stdout_fd) {
-        out.exists = true;
-        out.id     = { st.st_dev, st.st_ino };
+    } else {
+        // A stream may still be a file the run reads (1<>in.exr, or
+        // /dev/fd/7 opened on it): known by its descriptor's identity.
+        struct stat fs;
+        const bool known = s.stdout_fd ? fstat(1, &fs) == 0 : (exists && (fs = st, true));
+        if (known) {
+            out.exists         = true;
+            out.id             = { fs.st_dev, fs.st_ino };
+            out.regular_stream = S_ISREG(fs.st_mode);
+        }
     }
     {
         std::lock_guard<std::mutex> lock(g_mutex);
         if (g_depth > 0) {
             for (const Input& in : g_inputs)
-                if (out.exists && !s.stream && in.id == out.id)
-                    throw usage_error("output '" + target + "' is the input '" + in.name
-                                      + "'; it would destroy it");
+                if (out.exists && (!s.stream || out.regular_stream) && in.id == out.id)
+                    throw usage_error(
+                        (s.stdout_fd ? "standard output" : "output '" + target + "'")
+                        + " is the input '" + in.name + "'; it would destroy it");
             for (const Output& o : g_outputs) {
                 bool same = s.stream ? (o.name == target && !s.stdout_fd)
                                      : (o.folder == out.folder && o.base == out.base)
@@ -369,7 +379,7 @@ void note_input_file(const std::string& path)
     if (g_depth == 0)
         return;
     for (const Output& o : g_outputs)
-        if (o.exists && o.id == id)
+        if (o.exists && o.id == id && (o.regular_stream || o.folder.ino != 0))
             throw usage_error("output '" + o.name + "' is the input '" + path
                               + "'; it would destroy it");
     g_inputs.push_back({ id, path });
@@ -406,28 +416,79 @@ void OutputGroup::publish()
         g_outputs.clear();
         published_ = true;
     }
-    // In the order they were finished; if one fails, the ones already in
-    // place are removed again (their folders may have been renamed since:
-    // that is why each removal goes through its folder's descriptor).
-    std::vector<std::pair<int, std::string>> placed;
+    // Streams first: they are the outputs that can fail on the way out
+    // (/dev/full, a closed pipe), and while they are written no file has
+    // been touched yet.
+    for (auto& s : ready)
+        if (s->stream)
+            s->publish();
+    // Then every file at once, all or nothing: each new file is staged
+    // beside its target, each file it replaces is kept under a second
+    // temporary name, and only then are the new ones renamed over their
+    // targets. If one rename fails, the ones done are undone: the kept files
+    // go back (or the new ones are removed where nothing was there), so a
+    // failed run leaves every path as it was.
+    struct Placing {
+        detail::OutputFile::State* s;
+        int dir;
+        std::string backup; // the replaced file's kept name ("" if none)
+        int backup_slot = -1;
+        bool placed     = false;
+    };
+    std::vector<Placing> files;
+    auto undo = [&] {
+        for (auto& p : files) {
+            if (p.placed) {
+                if (!p.backup.empty())
+                    renameat(p.dir, p.backup.c_str(), p.dir, p.s->base.c_str());
+                else
+                    unlinkat(p.dir, p.s->base.c_str(), 0);
+            } else if (!p.backup.empty()) {
+                unlinkat(p.dir, p.backup.c_str(), 0);
+            }
+            unregister_temp(p.backup_slot);
+            close(p.dir);
+        }
+        files.clear();
+    };
     try {
         for (auto& s : ready) {
-            bool file        = !s->stream;
-            int dir          = file ? dup(s->dirfd) : -1;
-            std::string base = s->base;
-            s->publish();
-            if (file)
-                placed.emplace_back(dir, base);
+            if (s->stream)
+                continue;
+            files.push_back({ s.get(), dup(s->dirfd), "" });
+            s->stage();
+        }
+        for (auto& p : files) {
+            for (int attempt = 0;; ++attempt) {
+                std::string t = temp_name();
+                p.backup_slot = register_temp(dirname_of(p.s->target) + "/" + t);
+                if (linkat(p.dir, p.s->base.c_str(), p.dir, t.c_str(), 0) == 0) {
+                    p.backup = t;
+                    break;
+                }
+                unregister_temp(p.backup_slot);
+                if (errno == ENOENT)
+                    break; // nothing there to keep
+                if (errno != EEXIST || attempt > 100)
+                    throw Error(p.s->target,
+                                "cannot keep the file it replaces until the run is done: "
+                                    + errno_text());
+            }
+        }
+        for (auto& p : files) {
+            p.s->place();
+            p.placed = true;
         }
     } catch (...) {
-        for (auto& p : placed) {
-            unlinkat(p.first, p.second.c_str(), 0);
-            close(p.first);
-        }
+        undo();
         throw;
     }
-    for (auto& p : placed)
-        close(p.first);
+    for (auto& p : files) {
+        if (!p.backup.empty())
+            unlinkat(p.dir, p.backup.c_str(), 0);
+        unregister_temp(p.backup_slot);
+        close(p.dir);
+    }
 }
 
 void remove_temporary_outputs() noexcept

@@ -24,6 +24,10 @@ std::string sniff_format(const std::vector<unsigned char>& d)
         return "dpx";
     if (starts("GIF8", 4))
         return "gif";
+    if (starts("DDS ", 4))
+        return "dds";
+    if (starts("\xABKTX 20\xBB\r\n\x1A\n", 12))
+        return "ktx2";
     if (starts("8BPS", 4))
         return "psd";
     if (starts("BM", 2))

@@ -15,6 +15,7 @@
 #include "gpu_container.h"
 #include "texkit/core/parallel.h"
 #include "texkit/io/gpu.h"
+#include "texkit/io/io.h"
 #include "test_util.h"
 
 using namespace texkit;
@@ -368,6 +369,51 @@ TEST(Dds, OpenImageIODecodesRandomBc6hBlocksOfEveryModeAsTexkitDoes)
                     << name << " mode " << (i / std::size_t(t.width) / 4 + 1) << " texel " << i
                     << " channel " << c;
     }
+}
+
+TEST(Dds, OpenImageIODecodesRandomBc7BlocksOfEveryModeAsTexkitDoes)
+{
+    // Random bits under each of BC7's eight mode prefixes (rotations, index
+    // selection, p-bits, two and three subsets): OpenImageIO's decoder
+    // (bcdec) and texkit's give the same texels, to the code value.
+    TempDir dir;
+    uint64_t state     = 0x2545F4914F6CDD1Dull;
+    const GpuFormat& f = gpu_format("bc7");
+    detail::GpuTexture t;
+    t.format = &f;
+    t.width = 4 * 32, t.height = 4 * 8; // 32 blocks of each mode
+    std::vector<uint8_t> blocks(std::size_t(32 * 8) * 16);
+    for (int b = 0; b < 32 * 8; ++b) {
+        uint8_t* block = &blocks[std::size_t(b) * 16];
+        for (int k = 0; k < 16; ++k) {
+            state ^= state << 13, state ^= state >> 7, state ^= state << 17;
+            block[k] = uint8_t(state >> 24);
+        }
+        const int mode = b / 32;
+        block[0]       = uint8_t(((block[0] << (mode + 1)) | (1 << mode)) & 0xFF);
+    }
+    t.levels               = { { blocks } };
+    const std::string path = dir.file("bc7.dds");
+    const auto bytes       = detail::dds_bytes(t);
+    std::ofstream(path, std::ios::binary)
+        .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    auto in = OIIO::ImageInput::open(path);
+    ASSERT_TRUE(in) << OIIO::geterror();
+    std::vector<uint8_t> oiio(std::size_t(t.width) * t.height * 4);
+    ASSERT_EQ(in->spec().nchannels, 4);
+    ASSERT_TRUE(in->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, oiio.data()));
+    const auto mine = decode_level(f, blocks, t.width, t.height);
+    for (std::size_t i = 0; i < mine.size(); ++i)
+        ASSERT_EQ(int(oiio[i]), int(std::lround(mine[i] * 255.0f)))
+            << "mode " << (i / 4 / std::size_t(t.width) / 4) << " texel " << i / 4
+            << " channel " << i % 4;
+    // And texkit's own DDS reader gives the same texels.
+    ReadOptions ro;
+    ro.data         = true;
+    const Image img = read_image(path, ro);
+    ASSERT_EQ(img.channels, 4);
+    for (std::size_t i = 0; i < mine.size(); ++i)
+        ASSERT_EQ(img.pixels[i], mine[i]) << "texel " << i / 4;
 }
 
 TEST(Ktx2, HeaderLevelIndexAndDfdFieldByField)

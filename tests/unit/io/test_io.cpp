@@ -3,6 +3,9 @@
 #include <fstream>
 
 #include <dirent.h>
+#include <fcntl.h>
+#include <iterator>
+#include <unistd.h>
 #include <sys/stat.h>
 
 #include <Imath/half.h>
@@ -18,6 +21,7 @@
 #include "texkit/core/error.h"
 #include "texkit/io/color.h"
 #include "texkit/io/io.h"
+#include "texkit/io/outputs.h"
 #include "texkit/algo/pyramid.h"
 
 using namespace texkit;
@@ -509,4 +513,67 @@ TEST(Png, TruncatedAndHugeFilesAreRefused)
     texkit::ReadOptions o;
     o.limits.max_memory = 4096; // 64 x 64 x 3 floats is 48 KiB
     EXPECT_THROW(texkit::read_image(f, o), texkit::Error);
+}
+
+namespace {
+
+std::string slurp(const std::string& path)
+{
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+} // namespace
+
+TEST(OutputGroup, AFailedPublishLeavesEveryPathAsItWas)
+{
+    // Three outputs over three existing files; the last target becomes a
+    // folder before the group publishes, so its rename fails after the
+    // first two are in place: those two must come back as they were.
+    texkit_test::TempDir dir;
+    const std::string a = dir.file("a.txt"), b = dir.file("b.txt"), c = dir.file("c.txt");
+    texkit::write_text(a, "old a");
+    texkit::write_text(b, "old b");
+    {
+        texkit::OutputGroup group;
+        texkit::write_text(a, "new a");
+        texkit::write_text(b, "new b");
+        texkit::write_text(c, "new c");
+        ASSERT_EQ(0, mkdir(c.c_str(), 0755));
+        ASSERT_EQ(0, close(open((c + "/inside").c_str(), O_CREAT | O_WRONLY, 0644)));
+        EXPECT_THROW(group.publish(), texkit::Error);
+    }
+    EXPECT_EQ("old a", slurp(a));
+    EXPECT_EQ("old b", slurp(b));
+    struct stat st;
+    ASSERT_EQ(0, stat(c.c_str(), &st));
+    EXPECT_TRUE(S_ISDIR(st.st_mode));
+    // Nothing else is left in the folder: no staged or kept temporaries.
+    int entries = 0;
+    for (DIR* d = opendir(dir.path().c_str()); d;) {
+        dirent* e = readdir(d);
+        if (!e) {
+            closedir(d);
+            break;
+        }
+        if (std::string(e->d_name) != "." && std::string(e->d_name) != "..")
+            ++entries;
+    }
+    EXPECT_EQ(3, entries);
+}
+
+TEST(OutputGroup, StreamsAreWrittenBeforeAnyFileReplacesAnother)
+{
+    // A stream that fails (/dev/full) fails the group before any file is
+    // touched: the existing file keeps its bytes.
+    texkit_test::TempDir dir;
+    const std::string a = dir.file("a.txt");
+    texkit::write_text(a, "old a");
+    {
+        texkit::OutputGroup group;
+        texkit::write_text(a, "new a");
+        texkit::write_text("/dev/full", "stream");
+        EXPECT_THROW(group.publish(), texkit::Error);
+    }
+    EXPECT_EQ("old a", slurp(a));
 }

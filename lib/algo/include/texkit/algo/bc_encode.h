@@ -33,8 +33,9 @@ void bc4_palette(int r0, int r1, float pal[8]);
 // p-bit, 3-bit indices. The block takes whichever decodes closer.
 // 16 texels of RGBA code values (0 to 255); `out` gets the 16-byte block.
 void encode_bc7_block(const float rgba[64], int refinements, uint8_t out[16]);
-// Decodes a BC7 block of mode 6 or 1 (those texkit writes) to 16 RGBA code
-// values (0 to 255); false for any other mode.
+// Decodes a BC7 block of any of its eight modes to 16 RGBA code values (0
+// to 255); false (and zeros, as the specification decodes it) for the
+// reserved mode byte 0.
 bool decode_bc7_block(const uint8_t block[16], uint8_t rgba[64]);
 
 // BC6H. Mode 11 (one region, RGB ends of 10 bits, 4-bit indices) first:

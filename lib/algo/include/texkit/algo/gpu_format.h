@@ -85,9 +85,8 @@ void unpack_texels(const GpuFormat& f, const uint8_t* in, std::size_t n, float* 
 
 // Decodes one block of BC1, BC3, BC4 or BC5 to 16 texels, RGBA floats in
 // [0, 1] (BC4: R, G = B = 0; BC5: R, G, B = 0; alpha 1 but BC3's), the
-// values the D3D and Vulkan specifications give; BC7 blocks of modes 6 and
-// 1 and BC6H blocks of mode 11 (those texkit writes; BC6H's floats as they
-// are). Throws Error for others.
+// values the D3D and Vulkan specifications give; BC7 and BC6H blocks of
+// every mode (BC6H's floats as they are). Throws Error for other codecs.
 void decode_bc_block(const GpuFormat& f, const uint8_t* block, float rgba[64]);
 
 // IEEE half from float and back, rounding to nearest even.
