@@ -17,6 +17,27 @@ test_failed_stream_keeps_existing_level_files() {
     assertEquals "old level files kept" "$sums" "$(cksum l*.png)"
 }
 
+# GPU outputs keep the documented bound (7 x --max-memory + 64 MiB) too:
+# the encoded levels are written in place one by one, never held as a
+# chain or copied into a whole file. A one-channel 2048^2 float map into
+# rgba32f (four times the texels' bytes) under a 16M budget.
+test_gpu_output_peak_memory_within_the_bound() {
+    [ -x /usr/bin/time ] || fail "/usr/bin/time missing: run scripts/install-deps.sh"
+    if grep -q __asan_init "$T"; then
+        startSkipping
+        return 0
+    fi
+    oiiotool --pattern noise 2048x2048 1 -d float -o g1.exr
+    for e in ktx2 dds; do
+        /usr/bin/time -f %M -o peak "$T" g1.exr -o "g1.$e" --gpu-format rgba32f \
+            --max-memory 16M 2>err
+        assertEquals "g1.$e: $(cat err)" 0 $?
+        peak=$(tail -n 1 peak)
+        assertTrue "$e: peak ${peak} KiB within 7 x 16 MiB + 64 MiB" \
+            "[ $peak -le $(((7 * 16 + 64) * 1024)) ]"
+    done
+}
+
 test_level_sizes_floor_to_1x1() {
     make_color_exr in.exr 1000 1000
     run "$T" in.exr -o out.exr

@@ -182,7 +182,8 @@ int main(int argc, char** argv)
                       + std::to_string(size));
             texkit::WriteOptions wo = tool.write_options();
             wo.progress             = tool.progress();
-            env::write_dfg_table(tool.output(), model, size, wo);
+            env::write_dfg_table(tool.output(), model, size, wo,
+                                 tool.read_options(true).limits);
             return;
         }
         job.method  = texkit::parse_named(env::irradiance_method_names, method, "--method");

@@ -121,7 +121,8 @@ bool decode_bc7_block(const uint8_t block[16], uint8_t rgba[64])
         const int* e1 = e[2 * subset[t] + 1];
         int px[4];
         // Mode 4's selector gives colour the 3-bit set and alpha the 2-bit one.
-        const int ci = selector ? idx2[t] : idx[t], cb = selector ? m.index2_bits : m.index_bits;
+        const int ci = selector ? idx2[t] : idx[t],
+                  cb = selector ? m.index2_bits : m.index_bits;
         const int ai = m.index2_bits && !selector ? idx2[t] : idx[t];
         const int ab = m.index2_bits && !selector ? m.index2_bits : m.index_bits;
         for (int c = 0; c < 3; ++c)

@@ -265,7 +265,8 @@ double windowed_irradiance_min(const ShCoefficients& sh, int channel, double cut
 double auto_sh_window(const ShCoefficients& sh)
 {
     if (sh.order != 2)
-        throw Error("--sh-window auto", "needs --order 2 (cmgen's search is for three bands)");
+        throw Error("", option("sh-window") + " auto needs " + option("order")
+                            + " 2 (cmgen's search is for three bands)");
     // As cmgen's windowSH with cutoff 0: per colour channel, a bisection
     // between 3 and 13 bands (16 steps at most, to 0.1 of a band) for the
     // widest cutoff whose windowed irradiance is nowhere negative; the

@@ -45,8 +45,10 @@ Object::Object(ObjectKind kind, double plane_aspect, Displacement displacement)
     if (!(aspect_ > 0) || !std::isfinite(aspect_))
         aspect_ = 1;
     if (disp_.height && kind_ == ObjectKind::plane)
-        throw usage_error("--displace needs a closed object: the plane is infinite (use "
-                          "--bump on it)");
+        throw usage_error(option("displace")
+                          + " needs a closed object: the plane is infinite "
+                            "(use "
+                          + option("bump") + " on it)");
     disp_.resolution = std::clamp(disp_.resolution, 4, 2048);
     if (kind_ == ObjectKind::teapot) {
         flip_.assign(std::size_t(teapot::patch_count), false);

@@ -331,8 +331,10 @@ void Tool::validate()
     parse_named(gpu_quality_names, c.quality, "--quality");
     if (!c.gpu_format.empty()) {
         gpu_format(c.gpu_format);
-        if (!c.output.empty() && (c.output != "-" || !c.format.empty())
-            && !is_gpu_container(c.output, c.format))
+        if (c.output == "-" && c.format.empty())
+            throw usage_error("--gpu-format with -o - needs --format ktx2 or --format dds "
+                              "(standard output is EXR otherwise)");
+        if (!c.output.empty() && !is_gpu_container(c.output, c.format))
             throw usage_error("--gpu-format is for .ktx2 and .dds outputs (or --format "
                               "ktx2|dds); '"
                               + c.output + "' is " + output_format_name(c.output, c.format));

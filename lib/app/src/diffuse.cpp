@@ -97,6 +97,10 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         throw usage_error("--sh-out - and -o - cannot both be standard output");
     if (job.order < 0 || job.order > 16)
         throw usage_error("--order must be 0 to 16");
+    if (job.sh_window_auto && job.order != 2)
+        throw usage_error("--sh-window auto needs --order 2 (cmgen's search is for three "
+                          "bands); give a cutoff (--sh-window N) for order "
+                          + std::to_string(job.order));
     if (job.sh_form != ShForm::texkit && (job.sh_out.empty() || job.order != 2))
         throw usage_error("--sh-format " + std::string(name_of(sh_form_names, job.sh_form))
                           + " is a form of --sh-out's nine coefficients (--order 2)");
@@ -577,15 +581,23 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
     WriteOptions wo = job.write;
     wo.gpu_format.clear(); // rg16f, whatever the maps' format
     wo.progress = step(0.95, 1);
-    write_dfg_table(at + "dfg.ktx2", dfg, 128, wo);
+    write_dfg_table(at + "dfg.ktx2", dfg, 128, wo, job.read.limits);
     outputs.publish();
     cleanup.armed = false;
 }
 
-void write_dfg_table(const std::string& output, DfgModel model, int size, WriteOptions write)
+void write_dfg_table(const std::string& output, DfgModel model, int size, WriteOptions write,
+                     const Limits& limits)
 {
     if (size < 1 || size > 4096)
         throw usage_error("--dfg takes a --size from 1 to 4096");
+    // The table (three float channels), checked before it is computed.
+    const uint64_t bytes = uint64_t(size) * uint64_t(size) * 3 * sizeof(float);
+    if (bytes > limits.max_memory)
+        throw usage_error("--dfg --size " + std::to_string(size) + " needs "
+                          + byte_size_text(bytes) + " for its table, over the memory budget of "
+                          + byte_size_text(limits.max_memory)
+                          + "; choose a smaller --size or raise --max-memory");
     const std::string format = output_format_name(output, write.format);
     const bool gpu           = is_gpu_container(output, write.format);
     if (gpu && write.gpu_format.empty())

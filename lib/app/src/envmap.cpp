@@ -95,7 +95,7 @@ Environment read_environment(const std::string& input, Layout forced, Convention
         try {
             conv = parse_named(convention_names, recorded->second, "convention");
         } catch (const Error&) {
-            throw Error(input, "its texkit:convention '" + recorded->second
+            throw Error(input, "its texkit:convention '" + printable(recorded->second)
                                    + "' is neither openexr nor gl; give --convention");
         }
     }
@@ -171,9 +171,9 @@ void check_output_budget(uint64_t texels, int channels, const Limits& limits)
     if (bytes > limits.max_memory)
         throw usage_error("the output (" + std::to_string(texels) + " texels of "
                           + std::to_string(channels) + " channels) needs "
-                          + std::to_string(bytes >> 20) + " MiB, over the memory budget of "
-                          + std::to_string(limits.max_memory >> 20)
-                          + " MiB; choose a smaller size or raise --max-memory");
+                          + byte_size_text(bytes) + ", over the memory budget of "
+                          + byte_size_text(limits.max_memory)
+                          + "; choose a smaller size or raise --max-memory");
 }
 
 Layout output_layout(const std::string& output, Layout requested)

@@ -192,6 +192,10 @@ void make_mip_texture(const std::string& input, const std::string& output,
     ro.data        = asked.normal_map;
     RowReader reader(input, ro);
     const Image& hdr = reader.header();
+    if (is_gpu_container(output, asked.write.format) && (hdr.channels < 1 || hdr.channels > 4))
+        throw Error(input, "has " + std::to_string(hdr.channels)
+                               + " channels; a GPU format holds 1 to 4 (write .exr or .tif, "
+                                 "or select channels first)");
     // A lat-long map (OpenEXR's envmap attribute) becomes an environment
     // texture, as maketx --envlatl makes one.
     MipTextureOptions opts = asked;

@@ -126,6 +126,18 @@ TexRenderReport texrender(const std::string& albedo, const std::string& output,
         throw usage_error("--camera orthographic looks along -Z, edge-on to the plane; give "
                           "the plane a perspective camera");
 
+    // The result and the reference, RGBA floats; the comparison sheet three
+    // times as wide: refused from the command line alone, before any input
+    // is read or any map made.
+    const uint64_t image_bytes = uint64_t(job.width) * uint64_t(job.height) * 4 * sizeof(float);
+    const uint64_t budget =
+        image_bytes * (have_reference ? (job.compare_file.empty() ? 2 : 5) : 1);
+    if (job.width > lim.max_dimension || job.height > lim.max_dimension
+        || budget > lim.max_memory)
+        throw usage_error("a " + std::to_string(job.width) + "x" + std::to_string(job.height)
+                          + " render is over the limits (--max-memory, 65536 per axis); "
+                            "choose a smaller --size or raise --max-memory");
+
     std::vector<tf::FilterKind> filters { job.render.filter };
     if (have_reference)
         filters.push_back(ref_filter);
@@ -160,17 +172,6 @@ TexRenderReport texrender(const std::string& albedo, const std::string& output,
             specular_map = ggx_map(*env, job.roughness);
     }
 
-    // The result and the reference, RGBA floats; the comparison sheet three
-    // times as wide: refused before rendering (after the inputs, whose own
-    // budget comes first).
-    const uint64_t image_bytes = uint64_t(job.width) * uint64_t(job.height) * 4 * sizeof(float);
-    const uint64_t budget =
-        image_bytes * (have_reference ? (job.compare_file.empty() ? 2 : 5) : 1);
-    if (job.width > lim.max_dimension || job.height > lim.max_dimension
-        || budget > lim.max_memory)
-        throw usage_error("a " + std::to_string(job.width) + "x" + std::to_string(job.height)
-                          + " render is over the limits (--max-memory, 65536 per axis); "
-                            "choose a smaller --size or raise --max-memory");
     Material m;
     m.albedo     = colour.get();
     m.uv_scale_s = job.uv_scale_s;

@@ -7,6 +7,9 @@
 #include <cstring>
 #include <thread>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <astcenc.h>
 #include <squish.h>
 
@@ -354,24 +357,50 @@ void write_gpu_texture(const std::string& path,
     for (const auto& [key, value] : top.metadata.strings)
         if (key.rfind("texkit:", 0) == 0)
             t.keys.push_back({ key, value });
+    // Every level's place is known from the sizes: each face of each level
+    // is encoded and written there, then dropped, so neither the encoded
+    // chain nor the whole file is ever held.
+    const bool ktx2                      = container_of(path, opts.format) == "ktx2";
+    const detail::ContainerLayout layout = ktx2 ? detail::ktx2_layout(t, int(levels.size()))
+                                                : detail::dds_layout(t, int(levels.size()));
+    detail::OutputFile file(path);
+    int fd = ::open(file.path().c_str(), O_WRONLY | O_CLOEXEC);
+    if (fd < 0)
+        throw Error(path, std::string("cannot write: ") + std::strerror(errno));
+    auto put = [&](const uint8_t* p, std::size_t n, uint64_t at) {
+        while (n > 0) {
+            ssize_t w = ::pwrite(fd, p, n, off_t(at));
+            if (w < 0 && errno == EINTR)
+                continue;
+            if (w <= 0) {
+                const int e = errno;
+                ::close(fd);
+                throw Error(path, std::string("cannot write: ") + std::strerror(e));
+            }
+            p += w, n -= std::size_t(w), at += uint64_t(w);
+        }
+    };
+    put(layout.header.data(), layout.header.size(), 0);
     const double total = double(levels.size());
     for (std::size_t l = 0; l < levels.size(); ++l) {
-        std::vector<std::vector<uint8_t>> faces;
-        for (const Image* face : levels[l])
-            faces.push_back(encode_gpu_level(*face, f, opts.gpu_quality));
-        t.levels.push_back(std::move(faces));
+        for (std::size_t i = 0; i < levels[l].size(); ++i) {
+            std::vector<uint8_t> blocks;
+            try {
+                blocks = encode_gpu_level(*levels[l][i], f, opts.gpu_quality);
+            } catch (...) {
+                ::close(fd);
+                throw;
+            }
+            put(blocks.data(), blocks.size(), layout.offsets[l][i]);
+        }
         report(opts.progress, 0.95 * double(l + 1) / total);
     }
-    const bool ktx2            = container_of(path, opts.format) == "ktx2";
-    std::vector<uint8_t> bytes = ktx2 ? detail::ktx2_bytes(t) : detail::dds_bytes(t);
-    detail::OutputFile file(path);
-    FILE* out = std::fopen(file.path().c_str(), "wb");
-    if (!out)
-        throw Error(path, std::string("cannot write: ") + std::strerror(errno));
-    bool ok = std::fwrite(bytes.data(), 1, bytes.size(), out) == bytes.size();
-    ok      = std::fclose(out) == 0 && ok;
-    if (!ok)
-        throw Error(path, std::string("cannot write: ") + std::strerror(errno));
+    // KTX2's alignment padding lies between levels, written as holes: the
+    // file is as long as its last level's end.
+    const bool sized = ::ftruncate(fd, off_t(layout.size)) == 0;
+    const int e      = errno;
+    if (::close(fd) != 0 || !sized)
+        throw Error(path, std::string("cannot write: ") + std::strerror(sized ? errno : e));
     file.commit();
     report(opts.progress, 1.0);
     if (opts.notes) {

@@ -38,7 +38,6 @@ struct Bytes {
         while (v.size() % align)
             v.push_back(0);
     }
-    void append(const std::vector<uint8_t>& b) { v.insert(v.end(), b.begin(), b.end()); }
 };
 
 // Khronos Data Format Specification 1.3 values.
@@ -161,10 +160,10 @@ std::vector<uint32_t> ktx2_dfd(const GpuFormat& f)
     return d;
 }
 
-std::vector<uint8_t> ktx2_bytes(const GpuTexture& t)
+ContainerLayout ktx2_layout(const GpuTexture& t, int levels)
 {
     const GpuFormat& f   = *t.format;
-    const uint32_t count = uint32_t(t.levels.size());
+    const uint32_t count = uint32_t(levels);
     Bytes b;
     static const uint8_t id[12] = { 0xAB, 'K',  'T',  'X',  ' ',  '2',
                                     '0',  0xBB, '\r', '\n', 0x1A, '\n' };
@@ -201,22 +200,29 @@ std::vector<uint8_t> ktx2_bytes(const GpuTexture& t)
     b.put_u32(index_at + 8, keys.empty() ? 0 : uint32_t(kvd_at));
     b.put_u32(index_at + 12, uint32_t(kvd_len));
     // sgdByteOffset, sgdByteLength stay 0.
-    const std::size_t align = std::size_t(lcm4(uint64_t(f.block_bytes)));
+    const uint64_t align = lcm4(uint64_t(f.block_bytes));
+    ContainerLayout out;
+    out.offsets.assign(count, std::vector<uint64_t>(std::size_t(t.faces)));
+    uint64_t at = b.v.size();
     for (uint32_t l = count; l-- > 0;) { // smallest level first
-        b.pad_to(align);
-        const std::size_t at = b.v.size();
-        for (const auto& face : t.levels[l])
-            b.append(face);
-        const uint64_t len      = b.v.size() - at;
+        at = (at + align - 1) / align * align;
+        const uint64_t face =
+            gpu_level_bytes(f, std::max(1, t.width >> l), std::max(1, t.height >> l));
+        for (int i = 0; i < t.faces; ++i)
+            out.offsets[l][std::size_t(i)] = at + uint64_t(i) * face;
+        const uint64_t len      = face * uint64_t(t.faces);
         const std::size_t entry = index_at + 32 + 24 * std::size_t(l);
         b.put_u64(entry, at);
         b.put_u64(entry + 8, len);
         b.put_u64(entry + 16, len); // uncompressedByteLength
+        at += len;
     }
-    return std::move(b.v);
+    out.header = std::move(b.v);
+    out.size   = at;
+    return out;
 }
 
-std::vector<uint8_t> dds_bytes(const GpuTexture& t)
+ContainerLayout dds_layout(const GpuTexture& t, int level_count)
 {
     const GpuFormat& f = *t.format;
     if (f.dxgi_format == 0)
@@ -248,7 +254,7 @@ std::vector<uint8_t> dds_bytes(const GpuTexture& t)
     const bool rgba_masks = mask_flags != 0;
     const bool dx10       = fourcc == 0 && !rgba_masks;
     const bool compressed = f.codec != GpuCodec::raw;
-    const uint32_t levels = uint32_t(t.levels.size());
+    const uint32_t levels = uint32_t(level_count);
     Bytes b;
     b.u32(0x20534444u); // "DDS "
     b.u32(124);
@@ -258,7 +264,7 @@ std::vector<uint8_t> dds_bytes(const GpuTexture& t)
     b.u32(flags);
     b.u32(uint32_t(t.height));
     b.u32(uint32_t(t.width));
-    b.u32(compressed ? uint32_t(t.levels[0][0].size())
+    b.u32(compressed ? uint32_t(gpu_level_bytes(f, t.width, t.height))
                      : uint32_t(t.width) * uint32_t(f.block_bytes));
     b.u32(0); // depth
     b.u32(levels);
@@ -295,10 +301,43 @@ std::vector<uint8_t> dds_bytes(const GpuTexture& t)
         b.u32(1);                        // array size
         b.u32(0);                        // alpha mode unknown
     }
+    ContainerLayout out;
+    out.offsets.assign(levels, std::vector<uint64_t>(std::size_t(t.faces)));
+    uint64_t at = b.v.size();
     for (int face = 0; face < t.faces; ++face)
-        for (uint32_t l = 0; l < levels; ++l)
-            b.append(t.levels[l][std::size_t(face)]);
-    return std::move(b.v);
+        for (uint32_t l = 0; l < levels; ++l) {
+            out.offsets[l][std::size_t(face)] = at;
+            at += gpu_level_bytes(f, std::max(1, t.width >> l), std::max(1, t.height >> l));
+        }
+    out.header = std::move(b.v);
+    out.size   = at;
+    return out;
+}
+
+namespace {
+
+// The whole file from a layout and the levels held in memory.
+std::vector<uint8_t> whole_file(const ContainerLayout& c, const GpuTexture& t)
+{
+    std::vector<uint8_t> v(std::size_t(c.size), 0);
+    std::copy(c.header.begin(), c.header.end(), v.begin());
+    for (std::size_t l = 0; l < t.levels.size(); ++l)
+        for (std::size_t i = 0; i < t.levels[l].size(); ++i)
+            std::copy(t.levels[l][i].begin(), t.levels[l][i].end(),
+                      v.begin() + std::ptrdiff_t(c.offsets[l][i]));
+    return v;
+}
+
+} // namespace
+
+std::vector<uint8_t> ktx2_bytes(const GpuTexture& t)
+{
+    return whole_file(ktx2_layout(t, int(t.levels.size())), t);
+}
+
+std::vector<uint8_t> dds_bytes(const GpuTexture& t)
+{
+    return whole_file(dds_layout(t, int(t.levels.size())), t);
 }
 
 } // namespace texkit::detail

@@ -20,6 +20,19 @@ struct GpuTexture {
     std::vector<std::pair<std::string, std::string>> keys;
 };
 
+// Where each level's faces go in a container: the header (everything
+// before the first level), levels[l][face]'s offset, and the file's size.
+// Made from the sizes alone (t.levels may be empty), so a writer can put
+// each level in place as it is encoded, never holding the whole file.
+struct ContainerLayout {
+    std::vector<uint8_t> header;
+    std::vector<std::vector<uint64_t>> offsets;
+    uint64_t size = 0;
+};
+// `levels`: how many MIP levels t has (t.levels may be empty).
+ContainerLayout ktx2_layout(const GpuTexture& t, int levels);
+ContainerLayout dds_layout(const GpuTexture& t, int levels);
+
 // KTX 2.0: header, level index, data format descriptor, key/values, then
 // the levels, smallest first, each aligned to lcm(block bytes, 4).
 std::vector<uint8_t> ktx2_bytes(const GpuTexture& t);

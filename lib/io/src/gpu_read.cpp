@@ -29,9 +29,9 @@ uint64_t u64_at(const std::vector<unsigned char>& b, std::size_t at)
 
 // How a level's bytes become texels, beyond the formats texkit writes.
 enum class Decode {
-    table,      // a GpuFormat of gpu_formats(): its blocks or packed texels
-    bc2,        // DXT2/DXT3: BC1 colour (four colours) and 4-bit alpha
-    masks,      // DDS bit masks: 8 to 32 bits a texel
+    table, // a GpuFormat of gpu_formats(): its blocks or packed texels
+    bc2,   // DXT2/DXT3: BC1 colour (four colours) and 4-bit alpha
+    masks, // DDS bit masks: 8 to 32 bits a texel
 };
 
 // One channel of a masked DDS texel: its mask, shift and largest value.
@@ -77,8 +77,8 @@ void check_size(const std::string& path, const Layout& l, const Limits& limits,
                               + std::to_string(l.width) + "x" + std::to_string(l.height)
                               + ": the file is damaged");
     if (l.width > limits.max_dimension || l.height > limits.max_dimension)
-        throw Error(path, "image is " + std::to_string(l.width) + "x"
-                              + std::to_string(l.height) + ", larger than the limit of "
+        throw Error(path, "image is " + std::to_string(l.width) + "x" + std::to_string(l.height)
+                              + ", larger than the limit of "
                               + std::to_string(limits.max_dimension) + " texels per side");
     if (l.levels < 1 || l.levels > max_levels(l.width, l.height))
         throw Error(path, std::string("its ") + container + " header claims "
@@ -135,8 +135,8 @@ void use_masks(Layout& l, const std::string& path, uint32_t flags, uint32_t bits
                                 "masked layouts, BC1-BC7 and the DX10 formats it writes)");
     const uint64_t within = bits == 32 ? 0xFFFFFFFFull : (1ull << bits) - 1;
     const int used[4]     = { alpha_only ? 0 : 1,
-                              (flags & 0x40) ? 1 : 0, // RGB: G and B too
-                              (flags & 0x40) ? 1 : 0, (flags & 0x1) || alpha_only ? 1 : 0 };
+                          (flags & 0x40) ? 1 : 0, // RGB: G and B too
+                          (flags & 0x40) ? 1 : 0, (flags & 0x1) || alpha_only ? 1 : 0 };
     // Luminance with a green mask is luminance-alpha in some writers' eyes,
     // R8G8 in others': take G as given when it is set.
     for (int c = 0; c < 4; ++c) {
@@ -144,8 +144,8 @@ void use_masks(Layout& l, const std::string& path, uint32_t flags, uint32_t bits
         if (!used[c] && !(c == 1 && (flags & 0x20000) && mask))
             continue;
         if (mask == 0)
-            throw Error(path, std::string("its DDS pixel format has a zero ")
-                                  + "RGBA"[c] + " mask: the file is damaged");
+            throw Error(path, std::string("its DDS pixel format has a zero ") + "RGBA"[c]
+                                  + " mask: the file is damaged");
         if (mask & ~within)
             throw Error(path, std::string("its DDS ") + "RGBA"[c]
                                   + " mask reaches past the texel's " + std::to_string(bits)
@@ -175,14 +175,14 @@ Layout parse_dds(const std::vector<unsigned char>& b, const std::string& path,
         throw Error(path, "its DDS header is cut short or damaged (" + std::to_string(b.size())
                               + " bytes)");
     Layout l;
-    const uint32_t flags = u32_at(b, 8);
-    l.height             = int(std::min<uint32_t>(u32_at(b, 12), 1u << 30));
-    l.width              = int(std::min<uint32_t>(u32_at(b, 16), 1u << 30));
-    const uint32_t pitch = u32_at(b, 20);
-    const uint32_t depth = u32_at(b, 24);
-    const uint32_t mips  = u32_at(b, 28);
-    l.levels             = int(std::min<uint32_t>(std::max<uint32_t>(mips, 1), 1u << 30));
-    l.claimed_levels     = mips;
+    const uint32_t flags    = u32_at(b, 8);
+    l.height                = int(std::min<uint32_t>(u32_at(b, 12), 1u << 30));
+    l.width                 = int(std::min<uint32_t>(u32_at(b, 16), 1u << 30));
+    const uint32_t pitch    = u32_at(b, 20);
+    const uint32_t depth    = u32_at(b, 24);
+    const uint32_t mips     = u32_at(b, 28);
+    l.levels                = int(std::min<uint32_t>(std::max<uint32_t>(mips, 1), 1u << 30));
+    l.claimed_levels        = mips;
     const uint32_t pf_flags = u32_at(b, 80), fourcc = u32_at(b, 84), bits = u32_at(b, 88);
     const uint32_t masks[4] = { u32_at(b, 92), u32_at(b, 96), u32_at(b, 100), u32_at(b, 104) };
     const uint32_t caps2    = u32_at(b, 112);
@@ -197,7 +197,10 @@ Layout parse_dds(const std::vector<unsigned char>& b, const std::string& path,
     std::size_t data = 128;
     if (pf_flags & 0x4) { // FourCC
         switch (fourcc) {
-        case 0x31545844u: use_table(l, gpu_format("bc1")); l.what = "DDS DXT1"; break;
+        case 0x31545844u:
+            use_table(l, gpu_format("bc1"));
+            l.what = "DDS DXT1";
+            break;
         case 0x32545844u:
         case 0x33545844u:
             l.decode        = Decode::bc2;
@@ -213,13 +216,31 @@ Layout parse_dds(const std::vector<unsigned char>& b, const std::string& path,
             l.what          = l.premultiplied ? "DDS DXT4" : "DDS DXT5";
             break;
         case 0x31495441u:
-        case 0x55344342u: use_table(l, gpu_format("bc4")); l.what = "DDS BC4"; break;
+        case 0x55344342u:
+            use_table(l, gpu_format("bc4"));
+            l.what = "DDS BC4";
+            break;
         case 0x32495441u:
-        case 0x55354342u: use_table(l, gpu_format("bc5")); l.what = "DDS BC5"; break;
-        case 113: use_table(l, gpu_format("rgba16f")); l.what = "DDS A16B16G16R16F"; break;
-        case 116: use_table(l, gpu_format("rgba32f")); l.what = "DDS A32B32G32R32F"; break;
-        case 111: use_table(l, gpu_format("r16f")); l.what = "DDS R16F"; break;
-        case 112: use_table(l, gpu_format("rg16f")); l.what = "DDS G16R16F"; break;
+        case 0x55354342u:
+            use_table(l, gpu_format("bc5"));
+            l.what = "DDS BC5";
+            break;
+        case 113:
+            use_table(l, gpu_format("rgba16f"));
+            l.what = "DDS A16B16G16R16F";
+            break;
+        case 116:
+            use_table(l, gpu_format("rgba32f"));
+            l.what = "DDS A32B32G32R32F";
+            break;
+        case 111:
+            use_table(l, gpu_format("r16f"));
+            l.what = "DDS R16F";
+            break;
+        case 112:
+            use_table(l, gpu_format("rg16f"));
+            l.what = "DDS G16R16F";
+            break;
         case 0x30315844u: { // "DX10"
             if (b.size() < 148)
                 throw Error(path, "its DDS DX10 header is cut short: the file is damaged");
@@ -272,9 +293,10 @@ Layout parse_dds(const std::vector<unsigned char>& b, const std::string& path,
     // Uncompressed layouts' pitch, where given, is one tight row.
     if (l.block_w == 1 && (flags & 0x8) && pitch != 0
         && uint64_t(pitch) != uint64_t(l.width) * uint64_t(l.block_bytes))
-        throw Error(path, "its DDS pitch of " + std::to_string(pitch) + " bytes is not a row of "
-                              + std::to_string(l.width) + " texels of "
-                              + std::to_string(l.block_bytes) + " bytes: the file is damaged");
+        throw Error(path, "its DDS pitch of " + std::to_string(pitch)
+                              + " bytes is not a row of " + std::to_string(l.width)
+                              + " texels of " + std::to_string(l.block_bytes)
+                              + " bytes: the file is damaged");
     uint64_t chain = 0;
     for (int lv = 0; lv < l.levels; ++lv)
         chain += level_bytes(l, lv);
@@ -282,9 +304,9 @@ Layout parse_dds(const std::vector<unsigned char>& b, const std::string& path,
     if (need > b.size() - data)
         throw Error(path, "is cut short: its " + l.what + " header claims "
                               + std::to_string(l.faces) + " face(s) of "
-                              + std::to_string(l.levels) + " level(s), "
-                              + std::to_string(need) + " bytes, but "
-                              + std::to_string(b.size() - data) + " follow the header");
+                              + std::to_string(l.levels) + " level(s), " + std::to_string(need)
+                              + " bytes, but " + std::to_string(b.size() - data)
+                              + " follow the header");
     for (int f = 0; f < l.faces; ++f)
         l.level0.push_back(data + uint64_t(f) * chain);
     return l;
@@ -298,13 +320,13 @@ Layout parse_ktx2(const std::vector<unsigned char>& b, const std::string& path,
         throw Error(path, "its KTX2 header is cut short (" + std::to_string(b.size())
                               + " bytes): the file is damaged");
     Layout l;
-    const uint32_t vk = u32_at(b, 12);
-    l.width           = int(std::min<uint32_t>(u32_at(b, 20), 1u << 30));
-    l.height          = int(std::min<uint32_t>(u32_at(b, 24), 1u << 30));
+    const uint32_t vk    = u32_at(b, 12);
+    l.width              = int(std::min<uint32_t>(u32_at(b, 20), 1u << 30));
+    l.height             = int(std::min<uint32_t>(u32_at(b, 24), 1u << 30));
     const uint32_t depth = u32_at(b, 28), layers = u32_at(b, 32), faces = u32_at(b, 36);
     const uint32_t levels = u32_at(b, 40), scheme = u32_at(b, 44);
-    l.levels              = int(std::min<uint32_t>(std::max<uint32_t>(levels, 1), 1u << 30));
-    l.claimed_levels      = levels;
+    l.levels         = int(std::min<uint32_t>(std::max<uint32_t>(levels, 1), 1u << 30));
+    l.claimed_levels = levels;
     if (depth > 0)
         throw Error(path, "is a KTX2 volume texture; texkit reads 2D textures and cube maps");
     if (layers > 1)
@@ -331,9 +353,8 @@ Layout parse_ktx2(const std::vector<unsigned char>& b, const std::string& path,
     const uint64_t index_end = 80 + 24 * uint64_t(l.levels);
     if (index_end > b.size())
         throw Error(path, "its KTX2 level index is cut short: the file is damaged");
-    const uint64_t lv0_at = u64_at(b, 80), lv0_len = u64_at(b, 88),
-                   lv0_raw = u64_at(b, 96);
-    const uint64_t expect   = level_bytes(l, 0) * uint64_t(l.faces);
+    const uint64_t lv0_at = u64_at(b, 80), lv0_len = u64_at(b, 88), lv0_raw = u64_at(b, 96);
+    const uint64_t expect = level_bytes(l, 0) * uint64_t(l.faces);
     if (lv0_len != expect || lv0_raw != expect)
         throw Error(path, "its KTX2 level 0 holds " + std::to_string(lv0_len) + " bytes where "
                               + std::to_string(l.width) + "x" + std::to_string(l.height) + " "
@@ -360,7 +381,7 @@ Layout parse_ktx2(const std::vector<unsigned char>& b, const std::string& path,
             const uint64_t n = u32_at(b, std::size_t(p));
             if (n > end - p - 4)
                 break;
-            const char* kv = reinterpret_cast<const char*>(b.data() + p + 4);
+            const char* kv            = reinterpret_cast<const char*>(b.data() + p + 4);
             const std::size_t key_len = strnlen(kv, std::size_t(n));
             if (key_len < n) {
                 std::string key(kv, key_len);
@@ -384,11 +405,11 @@ public:
     {
         std::string colorspace;
         std::map<std::string, std::string> attributes;
-        layout_ = format == "dds" ? parse_dds(bytes_, path, limits)
-                                  : parse_ktx2(bytes_, path, limits, colorspace, attributes);
-        const Layout& l = layout_;
-        header_.width   = l.width;
-        header_.height  = l.height * l.faces;
+        layout_             = format == "dds" ? parse_dds(bytes_, path, limits)
+                                              : parse_ktx2(bytes_, path, limits, colorspace, attributes);
+        const Layout& l     = layout_;
+        header_.width       = l.width;
+        header_.height      = l.height * l.faces;
         header_.format_name = format;
         header_.attributes  = attributes;
         if (l.faces == 6)
@@ -398,17 +419,18 @@ public:
             channels = l.table->components;
             if (l.table->codec == GpuCodec::bc1 && bc1_has_transparency())
                 channels = 4;
-            header_.format = !l.table->hdr                       ? DataFormat::uint8
+            header_.format = !l.table->hdr                        ? DataFormat::uint8
                              : l.table->raw == RawLayout::float32 ? DataFormat::float32
                                                                   : DataFormat::half;
             // Formats without an sRGB twin hold data or linear values.
             if (colorspace.empty()) {
                 bool twin = false;
                 for (const GpuFormat& g : gpu_formats())
-                    twin = twin || (g.srgb && g.codec == l.table->codec && g.raw == l.table->raw
-                                    && g.components == l.table->components);
+                    twin = twin
+                           || (g.srgb && g.codec == l.table->codec && g.raw == l.table->raw
+                               && g.components == l.table->components);
                 const bool legacy = format == "dds" && u32_at(bytes_, 84) != 0x30315844u;
-                colorspace        = l.table->srgb ? "sRGB"
+                colorspace        = l.table->srgb                         ? "sRGB"
                                     : header_.format != DataFormat::uint8 ? "linear"
                                     : twin && legacy                      ? ""
                                                                           : "linear";
@@ -428,9 +450,9 @@ public:
         } else {
             header_.format = DataFormat::uint8;
         }
-        header_.channels      = channels;
-        header_.colorspace    = colorspace;
-        header_.alpha_channel = channels == 4 || l_alpha_ ? channels - 1 : -1;
+        header_.channels            = channels;
+        header_.colorspace          = colorspace;
+        header_.alpha_channel       = channels == 4 || l_alpha_ ? channels - 1 : -1;
         static const char* names4[] = { "R", "G", "B", "A" };
         for (int c = 0; c < channels; ++c)
             header_.channel_names.push_back(l_alpha_ && c == 1 ? "A"
@@ -449,8 +471,9 @@ public:
         std::vector<float> face(std::size_t(l.width) * std::size_t(l.height) * 4);
         for (int f = 0; f < l.faces; ++f) {
             decode_face(bytes_.data() + l.level0[std::size_t(f)], face.data());
-            float* out = dst + std::size_t(f) * std::size_t(l.width) * std::size_t(l.height)
-                                   * std::size_t(C);
+            float* out = dst
+                         + std::size_t(f) * std::size_t(l.width) * std::size_t(l.height)
+                               * std::size_t(C);
             for (std::size_t i = 0; i < std::size_t(l.width) * std::size_t(l.height); ++i) {
                 const float* p = &face[4 * i];
                 if (l_alpha_) {
@@ -474,8 +497,8 @@ private:
     // Any BC1 block in three-colour mode that uses index 3 (transparent).
     bool bc1_has_transparency() const
     {
-        const Layout& l   = layout_;
-        const uint64_t n  = level_bytes(l, 0) / 8;
+        const Layout& l  = layout_;
+        const uint64_t n = level_bytes(l, 0) / 8;
         for (int f = 0; f < l.faces; ++f) {
             const unsigned char* b = bytes_.data() + l.level0[std::size_t(f)];
             for (uint64_t i = 0; i < n; ++i, b += 8) {
@@ -492,7 +515,7 @@ private:
     // One face's level 0 as RGBA floats, row by row.
     void decode_face(const unsigned char* src, float* rgba) const
     {
-        const Layout& l = layout_;
+        const Layout& l     = layout_;
         const std::size_t W = std::size_t(l.width), H = std::size_t(l.height);
         if (l.decode == Decode::masks) {
             for (std::size_t i = 0; i < W * H; ++i, src += l.mask_bytes) {
@@ -543,7 +566,8 @@ private:
                     }
                 for (int y = 0; y < 4; ++y)
                     for (int x = 0; x < 4; ++x) {
-                        const std::size_t X = 4 * bx + std::size_t(x), Y = 4 * by + std::size_t(y);
+                        const std::size_t X = 4 * bx + std::size_t(x),
+                                          Y = 4 * by + std::size_t(y);
                         if (X < W && Y < H)
                             std::memcpy(&rgba[4 * (Y * W + X)], &px[4 * (4 * y + x)],
                                         4 * sizeof(float));
@@ -563,8 +587,8 @@ private:
 
     void decode_astc(const unsigned char* src, float* rgba) const
     {
-        const Layout& l    = layout_;
-        const GpuFormat& f = *l.table;
+        const Layout& l         = layout_;
+        const GpuFormat& f      = *l.table;
         astcenc_profile profile = f.hdr    ? ASTCENC_PRF_HDR
                                   : f.srgb ? ASTCENC_PRF_LDR_SRGB
                                            : ASTCENC_PRF_LDR;
@@ -576,8 +600,10 @@ private:
             || astcenc_context_alloc(&config, 1, &ctx) != ASTCENC_SUCCESS)
             throw Error(path_, "astcenc cannot decode " + f.name);
         void* slice = rgba;
-        astcenc_image img { unsigned(l.width), unsigned(l.height), 1, ASTCENC_TYPE_F32, &slice };
-        const astcenc_swizzle swz { ASTCENC_SWZ_R, ASTCENC_SWZ_G, ASTCENC_SWZ_B, ASTCENC_SWZ_A };
+        astcenc_image img { unsigned(l.width), unsigned(l.height), 1, ASTCENC_TYPE_F32,
+                            &slice };
+        const astcenc_swizzle swz { ASTCENC_SWZ_R, ASTCENC_SWZ_G, ASTCENC_SWZ_B,
+                                    ASTCENC_SWZ_A };
         astcenc_error err =
             astcenc_decompress_image(ctx, src, std::size_t(level_bytes(l, 0)), &img, &swz, 0);
         astcenc_context_free(ctx);

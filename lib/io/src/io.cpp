@@ -56,7 +56,7 @@ std::vector<unsigned char> read_all(int fd, const std::string& name, uint64_t ma
         data.insert(data.end(), buf, buf + n);
         if (data.size() > max_bytes)
             throw Error(name, std::string(what) + " is larger than the memory budget ("
-                                  + std::to_string(max_bytes >> 20) + " MiB); raise "
+                                  + byte_size_text(max_bytes) + "); raise "
                                   + option("max-memory"));
     }
     return data;
@@ -134,13 +134,11 @@ void check_limits(const codec::Header& spec, const Limits& lim, const std::strin
     uint64_t bytes =
         uint64_t(spec.width) * uint64_t(spec.height) * uint64_t(spec.channels) * 4u;
     if (bytes > lim.max_memory)
-        throw Error(file, "image is " + std::to_string(spec.width) + "x"
-                              + std::to_string(spec.height) + "x"
-                              + std::to_string(spec.channels) + " and needs "
-                              + std::to_string(bytes >> 20)
-                              + " MiB as float, over the memory budget of "
-                              + std::to_string(lim.max_memory >> 20) + " MiB; raise "
-                              + option("max-memory"));
+        throw Error(file,
+                    "image is " + std::to_string(spec.width) + "x" + std::to_string(spec.height)
+                        + "x" + std::to_string(spec.channels) + " and needs "
+                        + byte_size_text(bytes) + " as float, over the memory budget of "
+                        + byte_size_text(lim.max_memory) + "; raise " + option("max-memory"));
 }
 
 // No codec packs more than about 1000 texels into a byte of file (deflate's
@@ -380,7 +378,7 @@ void RowReader::Impl::open()
                 is_integer(h.source_format) ? "taken for integer data" : "taken for float data";
         }
         h.colorspace = tag;
-        colour_note  = "colour space " + tag + " (" + origin + ")";
+        colour_note  = "colour space " + printable(tag) + " (" + origin + ")";
     }
     h.source_colorspace = h.colorspace;
     note(opts.notes, "reading " + path + ": " + size_text(h.width, h.height, h) + ", "

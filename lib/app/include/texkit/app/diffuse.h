@@ -101,6 +101,7 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
 // EXR (R, G; float unless --data-format), PNG (16-bit RGB, B = 0: PNG has
 // no two-channel colour), KTX2/DDS (rg16f unless --gpu-format) or any
 // other image file.
-void write_dfg_table(const std::string& output, DfgModel model, int size, WriteOptions write);
+void write_dfg_table(const std::string& output, DfgModel model, int size, WriteOptions write,
+                     const Limits& limits);
 
 } // namespace texkit::env
