@@ -390,10 +390,12 @@ test_sh_in_filament_form_is_cmgens() {
     refused_untouched diffuse-convolve "$T" --sh-in raw.txt --sh-window 4 -o x.exr
     refused_untouched diffuse-convolve "$T" patch.exr --sh-out x.txt --sh-window bogus -o x.exr
     assert_stderr_contains "no, auto or a cutoff"
-    snapshot
-    run "$T" patch.exr --order 3 --sh-out x.txt --sh-window auto -o x.exr
-    assert_clean_failure 1 diffuse-convolve
-    assert_stderr_contains "needs --order 2"
+    # A command-line problem: exit 2 before the input is read.
+    for order in 0 3 16; do
+        refused_untouched diffuse-convolve "$T" patch.exr --order $order --sh-out x.txt \
+            --sh-window auto -o x.exr
+        assert_stderr_contains "needs --order 2"
+    done
     command -v cmgen >/dev/null || startSkipping
     # The same numbers as cmgen --sh-shader (without its ringing window),
     # to cmgen's own resampling error, on the sky with a patch.
@@ -474,6 +476,39 @@ test_bundle_is_the_whole_set_and_a_white_furnace() {
     assertEquals "the folder stays, empty" "" "$(ls keep)"
     refused_untouched diffuse-convolve "$T" --bundle b2 --ggx 0.5 white.exr
     refused_untouched diffuse-convolve "$T" --bundle b2 white.exr -o x.exr
+    # --format other than KTX2 is a usage error, not DDS or EXR bytes in
+    # .ktx2 names (or a range_check from inside).
+    for f in exr tif dds; do
+        refused_untouched diffuse-convolve "$T" --bundle b2 --format $f white.exr
+    done
+}
+
+# Re-running into a bundle's folder leaves this run's files only; a folder
+# holding anything else is refused before any work, untouched; a run
+# stopped by SIGTERM leaves no folder, hidden or not; a name that is not
+# UTF-8 still gives a UTF-8 ibl.gltf.
+test_bundle_folder_is_replaced_whole_or_left_alone() {
+    oiiotool --pattern constant:color=1,1,1 64x32 3 -d half -o white.exr
+    run "$T" --bundle b --size 16 --min-size 4 white.exr
+    assert_rc 0 "--bundle with its glTF light"
+    run "$T" --bundle b --size 8 --min-size 4 --no-gltf white.exr
+    assert_rc 0 "--bundle again, without it"
+    assertEquals "this run's files only" \
+        "dfg.ktx2 irradiance.ktx2 sh.txt sh_filament.txt sh_threejs.json skybox.ktx2 specular.ktx2" \
+        "$(ls b | tr '\n' ' ' | sed 's/ $//')"
+    echo mine >b/notes.txt
+    refused_untouched diffuse-convolve "$T" --bundle b --size 8 white.exr
+    assertEquals "the folder's own file kept" "mine" "$(cat b/notes.txt)"
+    "$T" --bundle killed --size 256 white.exr 2>/dev/null &
+    pid=$!
+    sleep 0.3
+    kill -TERM $pid
+    wait $pid
+    assertEquals "nothing left by SIGTERM" "" "$(ls -A | grep -E '^killed$|^\.texkit-')"
+    cp white.exr "$(printf 'bad\377.exr')"
+    run "$T" --bundle u --size 8 --min-size 4 "$(printf 'bad\377.exr')"
+    assert_rc 0 "--bundle from a name that is not UTF-8"
+    assertTrue "ibl.gltf is UTF-8" "iconv -f UTF-8 -t UTF-8 u/ibl.gltf >/dev/null"
 }
 
 test_bundle_gltf_light_is_what_babylon_loads() {

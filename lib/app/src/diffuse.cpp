@@ -1,5 +1,6 @@
 #include "texkit/app/diffuse.h"
 
+#include <cctype>
 #include <cerrno>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -16,6 +17,7 @@
 #include "texkit/core/limits.h"
 #include "texkit/core/error.h"
 #include "texkit/io/gpu.h"
+#include "texkit/io/outputs.h"
 #include "texkit/core/parallel.h"
 #include "texkit/texkit.h"
 
@@ -468,9 +470,9 @@ void write_gltf_light(const std::string& at, const std::vector<std::vector<Image
         levels += "]";
     }
     std::string coefficients = format_sh(sh, ShForm::gltf);
-    coefficients.pop_back(); // its newline
-    std::string quoted;      // the input's name as a JSON string
-    for (char c : name)
+    coefficients.pop_back();       // its newline
+    std::string quoted;            // the input's name as a JSON string
+    for (char c : printable(name)) // glTF is UTF-8: bytes that are not become \xNN
         if (c == '"' || c == '\\')
             quoted += std::string("\\") + c;
         else if (static_cast<unsigned char>(c) >= 0x20)
@@ -492,6 +494,31 @@ void write_gltf_light(const std::string& at, const std::vector<std::vector<Image
 
 } // namespace
 
+namespace {
+
+// The names a bundle writes: an earlier bundle's folder holds these only.
+bool bundle_file(const std::string& n)
+{
+    static const char* fixed[] = { "skybox.ktx2",     "specular.ktx2", "irradiance.ktx2",
+                                   "dfg.ktx2",        "sh.txt",        "sh_filament.txt",
+                                   "sh_threejs.json", "ibl.gltf" };
+    for (const char* f : fixed)
+        if (n == f)
+            return true;
+    // specular_K_px.png ... (the glTF light's faces)
+    std::size_t k = 9;
+    if (n.rfind("specular_", 0) != 0 || n.size() < 17)
+        return false;
+    while (k < n.size() && std::isdigit(static_cast<unsigned char>(n[k])))
+        ++k;
+    const std::string rest = n.substr(k);
+    return k > 9
+           && (rest == "_px.png" || rest == "_nx.png" || rest == "_py.png" || rest == "_ny.png"
+               || rest == "_pz.png" || rest == "_nz.png");
+}
+
+} // namespace
+
 void write_bundle(const std::string& input, const std::string& dir, const IrradianceJob& job,
                   DfgModel dfg, bool gltf)
 {
@@ -502,21 +529,15 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
     if (gltf && (job.face_size < 1 || (job.face_size & (job.face_size - 1)) != 0))
         throw usage_error("--bundle's glTF light (EXT_lights_image_based) takes faces of a "
                           "power of two: --size 128, 256, 512 ... (or --no-gltf)");
-    // The folder first: the outputs are made in it (and it stays, empty,
-    // only if it was there before).
-    const bool made = mkdir(dir.c_str(), 0777) == 0;
-    if (!made && errno != EEXIST)
-        throw Error(dir, std::string("cannot make the folder: ") + std::strerror(errno));
-    struct RemoveIfFailed {
-        const std::string& dir;
-        bool armed;
-        ~RemoveIfFailed()
-        {
-            if (armed)
-                rmdir(dir.c_str()); // only if empty: nothing of a failed run is in it
-        }
-    } cleanup { dir, made };
-    const std::string at = dir + "/";
+    if (!job.write.format.empty() && job.write.format != "ktx2")
+        throw usage_error("--bundle writes KTX2 cube maps and tables (skybox.ktx2 ...); "
+                          "--format "
+                          + job.write.format + " is not what it writes");
+    // The folder is made whole under a hidden name and moved into place at
+    // the end; a folder of an earlier bundle is replaced, any other refused
+    // now, before any work.
+    FolderOutput folder(dir, bundle_file);
+    const std::string at = folder.path();
     OutputGroup outputs; // every file or none
     const auto step = [&](double a, double b) { return part(job.progress, a, b); };
     // The input, read once for the three maps (turned and exposed once).
@@ -583,7 +604,7 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
     wo.progress = step(0.95, 1);
     write_dfg_table(at + "dfg.ktx2", dfg, 128, wo, job.read.limits);
     outputs.publish();
-    cleanup.armed = false;
+    folder.commit();
 }
 
 void write_dfg_table(const std::string& output, DfgModel model, int size, WriteOptions write,

@@ -8,7 +8,11 @@
 #include <random>
 #include <vector>
 
+#include <algorithm>
+
+#include <dirent.h>
 #include <fcntl.h>
+#include <stdio.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -31,6 +35,7 @@ constexpr int max_temps = 64;
 constexpr int max_path  = 4096;
 char g_temp_paths[max_temps][max_path];
 std::atomic<bool> g_temp_used[max_temps];
+std::atomic<bool> g_temp_is_dir[max_temps]; // a hidden output folder: rmdir, after the files
 
 int register_temp(const std::string& path)
 {
@@ -494,8 +499,103 @@ void OutputGroup::publish()
 void remove_temporary_outputs() noexcept
 {
     for (int i = 0; i < max_temps; ++i)
-        if (g_temp_used[i].load())
+        if (g_temp_used[i].load() && !g_temp_is_dir[i].load())
             unlink(g_temp_paths[i]);
+    for (int i = 0; i < max_temps; ++i)
+        if (g_temp_used[i].load() && g_temp_is_dir[i].load())
+            rmdir(g_temp_paths[i]);
+}
+
+namespace {
+
+// The names in a folder (no "." or ".."); false if it cannot be read.
+bool folder_entries(const std::string& dir, std::vector<std::string>& names)
+{
+    DIR* d = opendir(dir.c_str());
+    if (!d)
+        return false;
+    while (dirent* e = readdir(d)) {
+        std::string n = e->d_name;
+        if (n != "." && n != "..")
+            names.push_back(n);
+    }
+    closedir(d);
+    std::sort(names.begin(), names.end());
+    return true;
+}
+
+} // namespace
+
+FolderOutput::FolderOutput(const std::string& target,
+                           bool (*replaceable)(const std::string& name))
+{
+    target_ = target;
+    while (target_.size() > 1 && target_.back() == '/')
+        target_.pop_back();
+    struct stat st;
+    if (lstat(target_.c_str(), &st) == 0) {
+        if (!S_ISDIR(st.st_mode))
+            throw usage_error("'" + target + "' exists and is not a folder");
+        std::vector<std::string> names;
+        if (!folder_entries(target_, names))
+            throw Error(target, "cannot read the folder: " + errno_text());
+        for (const std::string& n : names)
+            if (!replaceable(n))
+                throw usage_error("'" + target + "' holds '" + printable(n)
+                                  + "', which this run does not write; name a new or empty "
+                                    "folder (the folder is replaced whole)");
+        replace_ = true;
+    }
+    const std::string parent = dirname_of(target_);
+    for (int attempt = 0;; ++attempt) {
+        hidden_ = parent + "/" + temp_name();
+        slot_   = register_temp(hidden_);
+        if (slot_ >= 0)
+            g_temp_is_dir[slot_].store(true);
+        if (mkdir(hidden_.c_str(), 0777) == 0)
+            break;
+        const int e = errno;
+        if (slot_ >= 0) {
+            g_temp_is_dir[slot_].store(false);
+            unregister_temp(slot_);
+        }
+        if (e != EEXIST || attempt > 100)
+            throw Error(target,
+                        "cannot make the folder in " + parent + ": " + std::strerror(e));
+    }
+    path_ = hidden_ + "/";
+}
+
+FolderOutput::~FolderOutput()
+{
+    if (hidden_.empty())
+        return;
+    std::vector<std::string> names; // a failed run's outputs were never placed: none
+    folder_entries(hidden_, names);
+    for (const std::string& n : names)
+        unlink((hidden_ + "/" + n).c_str());
+    rmdir(hidden_.c_str());
+    if (slot_ >= 0) {
+        g_temp_is_dir[slot_].store(false);
+        unregister_temp(slot_);
+    }
+}
+
+void FolderOutput::commit()
+{
+    // Into place atomically: renamed to a new name, or exchanged with the
+    // folder it replaces, whose old files are then removed.
+    const unsigned flags = replace_ ? RENAME_EXCHANGE : RENAME_NOREPLACE;
+    if (renameat2(AT_FDCWD, hidden_.c_str(), AT_FDCWD, target_.c_str(), flags) != 0)
+        throw Error(target_, "cannot move the finished folder into place: " + errno_text());
+    // hidden_ now names the old folder (or nothing): the destructor removes it.
+    if (!replace_) {
+        if (slot_ >= 0) {
+            g_temp_is_dir[slot_].store(false);
+            unregister_temp(slot_);
+        }
+        hidden_.clear();
+    }
 }
 
 } // namespace texkit

@@ -27,6 +27,31 @@ private:
     bool published_ = false;
 };
 
+// A folder of outputs (diffuse-convolve --bundle) made whole or not at
+// all: the files are written into a new folder under a hidden name beside
+// `target` (".texkit-XXXXXXXXXX"; a signal removes it with the files in
+// progress), which commit() moves to `target`. An existing `target` is
+// replaced only when every entry in it passes `replaceable` (what an
+// earlier run of the same kind wrote); otherwise, or when `target` is not a
+// folder, the constructor throws a usage Error before any work. Afterwards
+// the folder holds this run's files only. Destroyed uncommitted, the hidden
+// folder is removed and `target` is as it was.
+class FolderOutput {
+public:
+    FolderOutput(const std::string& target, bool (*replaceable)(const std::string& name));
+    ~FolderOutput();
+    FolderOutput(const FolderOutput&)            = delete;
+    FolderOutput& operator=(const FolderOutput&) = delete;
+    // Where the outputs go now: the hidden folder, with a trailing '/'.
+    const std::string& path() const { return path_; }
+    void commit();
+
+private:
+    std::string target_, hidden_, path_;
+    bool replace_ = false;
+    int slot_     = -1;
+};
+
 // Records a file that is read other than as an image (a text file, a colour
 // config), so that no output of the open group replaces it (a usage Error
 // if one already does).
