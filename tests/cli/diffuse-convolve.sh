@@ -483,6 +483,26 @@ test_bundle_is_the_whole_set_and_a_white_furnace() {
     done
 }
 
+# Huge finite radiance: up to 1e30 the GGX tree keeps a constant map
+# constant (white-furnace); beyond, the tree's float moments would
+# overflow (3e38 gave 0 everywhere): refused naming the file and the way
+# out, while --method exact still gives the constant.
+test_huge_radiance_through_the_ggx_tree() {
+    oiiotool --pattern constant:color=1e30,1e30,1e30 64x32 3 -d float -o e30.exr
+    run "$T" e30.exr --ggx 0.5 --width 16 -o g30.exr
+    assert_rc 0 "1e30 through the tree"
+    avg=$(oiiotool g30.exr --printstats | sed -n 's/^ *Stats Avg: \([^ ]*\) .*/\1/p')
+    assertTrue "constant 1e30 stays 1e30: $avg" "near $avg 1e30 1e27"
+    oiiotool --pattern constant:color=3e38,3e38,3e38 64x32 3 -d float -o e38.exr
+    snapshot
+    run "$T" e38.exr --ggx 0.5 --width 16 -o g38.exr
+    assert_clean_failure 1 diffuse-convolve
+    assert_stderr_contains "diffuse-convolve: e38.exr: holds a value of 3e+38"
+    assert_stderr_contains "--method exact"
+    run "$T" e38.exr --ggx 0.5 --width 16 --method exact -o g38.exr
+    assert_rc 0 "--method exact"
+}
+
 # Re-running into a bundle's folder leaves this run's files only; a folder
 # holding anything else is refused before any work, untouched; a run
 # stopped by SIGTERM leaves no folder, hidden or not; a name that is not

@@ -338,7 +338,7 @@ void footprint(const TexelGrid& g, int k, double& lo, double& hi)
 
 Environment::Environment(std::vector<Image> images, Layout layout, Convention conv,
                          Projection proj, const std::string& file)
-    : layout_(layout), proj_(proj), frame_(&cube_frame(conv))
+    : layout_(layout), proj_(proj), frame_(&cube_frame(conv)), file_(file)
 {
     if (images.empty())
         throw Error(file, "no image");

@@ -852,6 +852,28 @@ std::size_t count_nodes(int x0, int y0, int x1, int y1)
 
 LobeTree::LobeTree(const Environment& env) : env_(&env), channels_(env.channels())
 {
+    // The moments are floats, and the search multiplies them by the
+    // weight's Taylor coefficients: radiance near float's range (3.4e38)
+    // would overflow them (a constant 3e38 map gave 0 everywhere).
+    constexpr float max_radiance = 1e30f;
+    for (int i = 0; i < env.images(); ++i)
+        for (int y = 0; y < env.image_height(i); ++y)
+            for (int x = 0; x < env.image_width(i); ++x) {
+                const float* v = env.value(i, x, y);
+                for (int c = 0; c < channels_; ++c)
+                    if (!(std::fabs(v[c]) <= max_radiance)) {
+                        char value[32];
+                        std::snprintf(value, sizeof value, "%g", double(v[c]));
+                        throw Error(
+                            env.file(),
+                            "holds a value of " + std::string(value)
+                                + ", beyond the 1e30 the GGX tree's float moments hold "
+                                  "(the tree serves --mips, --method tree, --bundle and "
+                                  "texrender --roughness); scale it down with "
+                                + option("exposure") + " or use " + option("method")
+                                + " exact");
+                    }
+            }
     // Each image's quadtree. The nodes above subtrees of at most 2^16
     // texels come first (children side by side, as everywhere); then each
     // subtree's nodes but its root, in a stretch of their own, built in

@@ -296,9 +296,10 @@ public:
     // Texels per radian near the densest part of the input (for choosing
     // supersampling rates).
     double texels_per_radian() const { return density_; }
-    const Image& proto() const { return proto_; } // names, colour space
-    int face_size() const { return size_; }       // cube inputs
-    int width() const { return size_; }           // lat-long and probe inputs
+    const Image& proto() const { return proto_; }     // names, colour space
+    const std::string& file() const { return file_; } // the input, for messages
+    int face_size() const { return size_; }           // cube inputs
+    int width() const { return size_; }               // lat-long and probe inputs
 
     // Turns the environment about the up axis (+Y) by `degrees`,
     // counter-clockwise seen from above: what was in direction d is then in
@@ -369,7 +370,8 @@ private:
     int channels_ = 0, size_ = 0; // size_: face size, or lat-long/probe width
     int height_ = 0;
     TexelGrid gu_ { 0.5f, 1 }, gv_ { 0.5f, 1 };
-    double density_     = 1;
+    double density_ = 1;
+    std::string file_;       // for messages
     double probe_scale_ = 1; // probes: 4 pi / the sum of the disc's solid angles
     bool rotated_       = false;
     float rot_cos_ = 1, rot_sin_ = 0; // rotate_about_up
