@@ -25,6 +25,24 @@ oneTimeSetUp() {
         || { echo "tests/node has no ktx-parse: run scripts/install-deps.sh" >&2; exit 1; }
 }
 
+# texkit reads back what it writes, with its own reader: an rgba8 texture
+# through KTX2 and DDS gives the same EXR as the PNG it was made from, and
+# texrender takes a BC7 DDS as its texture.
+test_texkit_reads_back_its_ktx2_and_dds() {
+    oiiotool --pattern noise 32x32 4 -d uint8 -o in.png
+    "$B/mkmip" in.png --nomipmap -d float --colorspace linear -o direct.exr
+    for e in ktx2 dds; do
+        run "$B/mkmip" in.png -o "t.$e" --gpu-format rgba8 --colorspace linear
+        assert_rc 0 "mkmip -o t.$e"
+        run "$B/mkmip" "t.$e" --nomipmap -d float -o "back_$e.exr"
+        assert_rc 0 "mkmip t.$e"
+        assertTrue "t.$e level 0 reads back exactly" "idiff -q -fail 1e-6 direct.exr back_$e.exr"
+    done
+    run "$B/mkmip" in.png -o tex.dds --gpu-format bc7
+    run "$B/texrender" tex.dds --object sphere --size 32x32 -o sphere.exr
+    assert_rc 0 "texrender tex.dds"
+}
+
 test_mkmip_writes_the_whole_chain_both_ways() {
     make_color_png in.png 64 32
     run "$B/mkmip" in.png -o t.ktx2 -v
