@@ -215,7 +215,12 @@ test_bad_option_values_are_usage_errors() {
 test_memory_budget_refuses_large_input() {
     valid_input in.exr
     snapshot
-    run "$T" in.exr -o out.exr --max-memory 1K
+    # (texrender's own render is checked first, from the command line: a
+    # 1x1 render fits the budget, so the input is what is refused.)
+    extra=""
+    [ "$TOOL" = texrender ] && extra="--size 1x1"
+    # shellcheck disable=SC2086
+    run "$T" in.exr -o out.exr --max-memory 1K $extra
     assert_clean_failure 1 "$TOOL"
     assert_stderr_contains "max-memory"
 }
