@@ -380,8 +380,6 @@ namespace texkit {
 
 namespace {
 
-constexpr const auto& bc7_weights4 = bc7::weights4;
-
 struct Bc7Ends {
     int e[2][4]; // 8-bit endpoint values as decoded: (7-bit << 1) | p
 };
@@ -506,7 +504,7 @@ template <int C> float bc7_assign(const float* px, const Bc7Ends& ends, uint8_t*
     for (int k = 0; k < 16; ++k)
         for (int c = 0; c < C; ++c)
             pal[k][c] = float(
-                ((64 - bc7_weights4[k]) * ends.e[0][c] + bc7_weights4[k] * ends.e[1][c] + 32)
+                ((64 - bc7::weights4[k]) * ends.e[0][c] + bc7::weights4[k] * ends.e[1][c] + 32)
                 >> 6);
     return nearest_on_line(pal, px, 4, nullptr, 16, idx);
 }
@@ -577,7 +575,7 @@ float encode_bc7_mode6(const float rgba[64], int refinements, uint8_t out[16])
     float best_err = bc7_quantise(rgba, ends[0], ends[1], opaque, best, best_idx);
     std::memcpy(idx, best_idx, 16);
     for (int it = 0; it < (refinements + 1) / 2 && best_err > 0; ++it) {
-        if (!refit_ends(rgba, 4, nullptr, 16, bc7_weights4, idx, ends))
+        if (!refit_ends(rgba, 4, nullptr, 16, bc7::weights4, idx, ends))
             break;
         Bc7Ends e;
         float err = bc7_quantise(rgba, ends[0], ends[1], opaque, e, idx);
@@ -628,12 +626,8 @@ float encode_bc7_mode6(const float rgba[64], int refinements, uint8_t out[16])
     return best_err;
 }
 
-// BC7 mode 1: two subsets (the partitions of the BC7 specification, bit i
-// set when texel i is in the second), each an RGB line of 6-bit ends with a
-// p-bit shared by its two ends, 3-bit indices.
-constexpr const auto& bc7_partitions2 = bc7::partitions2;
-constexpr const auto& bc7_anchors2    = bc7::anchors2;
-constexpr const auto& bc7_weights3    = bc7::weights3;
+// BC7 mode 1: two subsets (bc7::partitions2), each an RGB line of 6-bit
+// ends with a p-bit shared by its two ends, 3-bit indices.
 
 int expand7(int v)
 {
@@ -660,8 +654,8 @@ float subset_assign(const float* px, Bc7Subset& s, const int q[2][3], int p, uin
             e[end][c] = expand7(q[end][c] << 1 | p);
     for (int k = 0; k < 8; ++k)
         for (int c = 0; c < 3; ++c)
-            pal[k][c] =
-                float(((64 - bc7_weights3[k]) * e[0][c] + bc7_weights3[k] * e[1][c] + 32) >> 6);
+            pal[k][c] = float(
+                ((64 - bc7::weights3[k]) * e[0][c] + bc7::weights3[k] * e[1][c] + 32) >> 6);
     return nearest_on_line(pal, px, 4, s.texel, s.n, idx);
 }
 
@@ -691,7 +685,7 @@ void fit_subset(const float* px, Bc7Subset& s, int refinements)
             }
         }
         if (!improved || it == refinements
-            || !refit_ends(px, 4, s.texel, s.n, bc7_weights3, s.idx, ends))
+            || !refit_ends(px, 4, s.texel, s.n, bc7::weights3, s.idx, ends))
             break;
     }
 }
@@ -743,7 +737,7 @@ float encode_bc7_mode1(const float rgba[64], int refinements, int tries, uint8_t
 {
     std::pair<float, int> est[64];
     for (int p = 0; p < 64; ++p)
-        est[p] = { partition_estimate(rgba, 4, bc7_partitions2[p]), p };
+        est[p] = { partition_estimate(rgba, 4, bc7::partitions2[p]), p };
     std::partial_sort(est, est + tries, est + 64);
     float best_err = 1e30f;
     int best_part  = 0;
@@ -752,7 +746,7 @@ float encode_bc7_mode1(const float rgba[64], int refinements, int tries, uint8_t
         const int part = est[t].second;
         Bc7Subset s[2];
         for (int i = 0; i < 16; ++i) {
-            Bc7Subset& sub     = s[(bc7_partitions2[part] >> i) & 1];
+            Bc7Subset& sub     = s[(bc7::partitions2[part] >> i) & 1];
             sub.texel[sub.n++] = i;
         }
         float err = 0;
@@ -769,7 +763,7 @@ float encode_bc7_mode1(const float rgba[64], int refinements, int tries, uint8_t
     uint8_t idx[16];
     for (int sub = 0; sub < 2; ++sub) {
         Bc7Subset& s     = best[sub];
-        const int anchor = sub == 0 ? 0 : bc7_anchors2[best_part];
+        const int anchor = sub == 0 ? 0 : bc7::anchors2[best_part];
         const bool flip  = s.idx[anchor] & 4;
         if (flip)
             for (int c = 0; c < 3; ++c)
@@ -788,7 +782,7 @@ float encode_bc7_mode1(const float rgba[64], int refinements, int tries, uint8_t
     put_bits(out, at, uint32_t(best[0].p), 1);
     put_bits(out, at, uint32_t(best[1].p), 1);
     for (int i = 0; i < 16; ++i)
-        put_bits(out, at, idx[i], i == 0 || i == bc7_anchors2[best_part] ? 2 : 3);
+        put_bits(out, at, idx[i], i == 0 || i == bc7::anchors2[best_part] ? 2 : 3);
     return best_err;
 }
 
@@ -1071,10 +1065,10 @@ struct Bc6hRegions {
         }
         count = 2, part = partition, n[0] = 0;
         for (int i = 0; i < 16; ++i) {
-            const int r      = (bc7_partitions2[partition] >> i) & 1;
+            const int r      = (bc7::partitions2[partition] >> i) & 1;
             texel[r][n[r]++] = i;
         }
-        anchor[1] = bc7_anchors2[partition];
+        anchor[1] = bc7::anchors2[partition];
     }
 };
 
@@ -1124,7 +1118,7 @@ float bc6h_assign(const Bc6hModeSpec& m, const Bc6hRegions& rg, const float* u, 
     constexpr float none = std::numeric_limits<float>::infinity();
     if (!bc6h_fits(m, is_signed, q))
         return none;
-    const int* weights = rg.count == 2 ? bc7_weights3 : bc7_weights4;
+    const int* weights = rg.count == 2 ? bc7::weights3 : bc7::weights4;
     const int top      = rg.count == 2 ? 4 : 8;
     float total        = 0;
     bool swapped       = false;
@@ -1212,7 +1206,7 @@ bool bc6h_try(const Bc6hModeSpec& m, const Bc6hRegions& rg, const float* u, bool
 void bc6h_refine(const Bc6hModeSpec& m, const Bc6hRegions& rg, const float* u, bool is_signed,
                  int refinements, Bc6hFit& best)
 {
-    const int* weights = rg.count == 2 ? bc7_weights3 : bc7_weights4;
+    const int* weights = rg.count == 2 ? bc7::weights3 : bc7::weights4;
     for (int it = 0; it < refinements && best.err > 0; ++it) {
         float ends[4][3];
         bool ok = true;
@@ -1285,7 +1279,7 @@ void encode_bc6h_block(const float rgb[48], bool is_signed, int refinements, uin
     if (best.err > 48 * 16.0f * 16.0f) {
         std::pair<float, int> est[32];
         for (int p = 0; p < 32; ++p)
-            est[p] = { partition_estimate(u, 3, bc7_partitions2[p]), p };
+            est[p] = { partition_estimate(u, 3, bc7::partitions2[p]), p };
         const int tries = refinements >= 4 ? 4 : 1;
         std::partial_sort(est, est + tries, est + 32);
         Bc6hFit two;
@@ -1342,9 +1336,9 @@ bool decode_bc6h_block(const uint8_t block[16], bool is_signed, float rgb[48])
         }
     }
     const int bits     = m.regions == 2 ? 3 : 4;
-    const int* weights = m.regions == 2 ? bc7_weights3 : bc7_weights4;
+    const int* weights = m.regions == 2 ? bc7::weights3 : bc7::weights4;
     for (int i = 0; i < 16; ++i) {
-        const int r = m.regions == 2 ? (bc7_partitions2[rg.part] >> i) & 1 : 0;
+        const int r = m.regions == 2 ? (bc7::partitions2[rg.part] >> i) & 1 : 0;
         const int k =
             int(get_bits(block, at, i == rg.anchor[0] || i == rg.anchor[1] ? bits - 1 : bits));
         for (int c = 0; c < 3; ++c) {

@@ -364,19 +364,26 @@ void write_gpu_texture(const std::string& path,
     const detail::ContainerLayout layout = ktx2 ? detail::ktx2_layout(t, int(levels.size()))
                                                 : detail::dds_layout(t, int(levels.size()));
     detail::OutputFile file(path);
-    int fd = ::open(file.path().c_str(), O_WRONLY | O_CLOEXEC);
-    if (fd < 0)
+    struct Fd { // closed on every way out
+        int fd;
+        ~Fd()
+        {
+            if (fd >= 0)
+                ::close(fd);
+        }
+    } out { ::open(file.path().c_str(), O_WRONLY | O_CLOEXEC) };
+    const auto fail = [&] {
         throw Error(path, std::string("cannot write: ") + std::strerror(errno));
+    };
+    if (out.fd < 0)
+        fail();
     auto put = [&](const uint8_t* p, std::size_t n, uint64_t at) {
         while (n > 0) {
-            ssize_t w = ::pwrite(fd, p, n, off_t(at));
+            ssize_t w = ::pwrite(out.fd, p, n, off_t(at));
             if (w < 0 && errno == EINTR)
                 continue;
-            if (w <= 0) {
-                const int e = errno;
-                ::close(fd);
-                throw Error(path, std::string("cannot write: ") + std::strerror(e));
-            }
+            if (w <= 0)
+                fail();
             p += w, n -= std::size_t(w), at += uint64_t(w);
         }
     };
@@ -384,23 +391,20 @@ void write_gpu_texture(const std::string& path,
     const double total = double(levels.size());
     for (std::size_t l = 0; l < levels.size(); ++l) {
         for (std::size_t i = 0; i < levels[l].size(); ++i) {
-            std::vector<uint8_t> blocks;
-            try {
-                blocks = encode_gpu_level(*levels[l][i], f, opts.gpu_quality);
-            } catch (...) {
-                ::close(fd);
-                throw;
-            }
+            const std::vector<uint8_t> blocks =
+                encode_gpu_level(*levels[l][i], f, opts.gpu_quality);
             put(blocks.data(), blocks.size(), layout.offsets[l][i]);
         }
         report(opts.progress, 0.95 * double(l + 1) / total);
     }
     // KTX2's alignment padding lies between levels, written as holes: the
     // file is as long as its last level's end.
-    const bool sized = ::ftruncate(fd, off_t(layout.size)) == 0;
-    const int e      = errno;
-    if (::close(fd) != 0 || !sized)
-        throw Error(path, std::string("cannot write: ") + std::strerror(sized ? errno : e));
+    if (::ftruncate(out.fd, off_t(layout.size)) != 0)
+        fail();
+    const int fd = out.fd;
+    out.fd       = -1;
+    if (::close(fd) != 0)
+        fail();
     file.commit();
     report(opts.progress, 1.0);
     if (opts.notes) {

@@ -397,11 +397,27 @@ Layout parse_ktx2(const std::vector<unsigned char>& b, const std::string& path,
     return l;
 }
 
+bool has_srgb_twin(const GpuFormat& f)
+{
+    for (const GpuFormat& g : gpu_formats())
+        if (g.srgb && g.codec == f.codec && g.raw == f.raw && g.components == f.components)
+            return true;
+    return false;
+}
+
+// BC1's three-colour mode (c0 <= c1) makes index 3 transparent black.
+bool bc1_transparent(const unsigned char* b, int t)
+{
+    return (b[0] | b[1] << 8) <= (b[2] | b[3] << 8) && (b[4 + t / 4] >> (2 * (t % 4)) & 3) == 3;
+}
+
 class GpuFileReader : public codec::Reader {
 public:
-    GpuFileReader(std::vector<unsigned char> bytes, const std::string& path,
-                  const std::string& format, const Limits& limits)
-        : bytes_(std::move(bytes)), path_(path)
+    // `bytes`: the file, held by the caller (`owned` empty) or moved into
+    // `owned` (then bytes points at it).
+    GpuFileReader(std::vector<unsigned char> owned, const std::vector<unsigned char>* bytes,
+                  const std::string& path, const std::string& format, const Limits& limits)
+        : owned_(std::move(owned)), bytes_(bytes ? *bytes : owned_), path_(path)
     {
         std::string colorspace;
         std::map<std::string, std::string> attributes;
@@ -422,18 +438,14 @@ public:
             header_.format = !l.table->hdr                        ? DataFormat::uint8
                              : l.table->raw == RawLayout::float32 ? DataFormat::float32
                                                                   : DataFormat::half;
-            // Formats without an sRGB twin hold data or linear values.
+            // DDS: a DX10 format says sRGB or not; a legacy FourCC cannot
+            // (DXT1, DXT5: untagged, the 8-bit default); formats with no sRGB
+            // twin (BC4, BC5, the floats) hold data or linear values.
             if (colorspace.empty()) {
-                bool twin = false;
-                for (const GpuFormat& g : gpu_formats())
-                    twin = twin
-                           || (g.srgb && g.codec == l.table->codec && g.raw == l.table->raw
-                               && g.components == l.table->components);
-                const bool legacy = format == "dds" && u32_at(bytes_, 84) != 0x30315844u;
-                colorspace        = l.table->srgb                         ? "sRGB"
-                                    : header_.format != DataFormat::uint8 ? "linear"
-                                    : twin && legacy                      ? ""
-                                                                          : "linear";
+                const bool legacy = u32_at(bytes_, 84) != 0x30315844u;
+                colorspace        = l.table->srgb                       ? "sRGB"
+                                    : legacy && has_srgb_twin(*l.table) ? ""
+                                                                        : "linear";
             }
         } else if (l.decode == Decode::masks) {
             channels = 0;
@@ -455,11 +467,7 @@ public:
         header_.alpha_channel       = channels == 4 || l_alpha_ ? channels - 1 : -1;
         static const char* names4[] = { "R", "G", "B", "A" };
         for (int c = 0; c < channels; ++c)
-            header_.channel_names.push_back(l_alpha_ && c == 1 ? "A"
-                                            : channels == 1    ? "Y"
-                                                               : names4[c]);
-        if (channels == 1)
-            header_.channel_names[0] = "R";
+            header_.channel_names.push_back(l_alpha_ && c == 1 ? "A" : names4[c]);
     }
 
     const codec::Header& header() const override { return header_; }
@@ -488,7 +496,8 @@ public:
     }
 
 private:
-    std::vector<unsigned char> bytes_;
+    std::vector<unsigned char> owned_;
+    const std::vector<unsigned char>& bytes_;
     std::string path_;
     Layout layout_;
     codec::Header header_;
@@ -501,13 +510,10 @@ private:
         const uint64_t n = level_bytes(l, 0) / 8;
         for (int f = 0; f < l.faces; ++f) {
             const unsigned char* b = bytes_.data() + l.level0[std::size_t(f)];
-            for (uint64_t i = 0; i < n; ++i, b += 8) {
-                if ((b[0] | b[1] << 8) > (b[2] | b[3] << 8))
-                    continue;
+            for (uint64_t i = 0; i < n; ++i, b += 8)
                 for (int t = 0; t < 16; ++t)
-                    if ((b[4 + t / 4] >> (2 * (t % 4)) & 3) == 3)
+                    if (bc1_transparent(b, t))
                         return true;
-            }
         }
         return false;
     }
@@ -543,6 +549,7 @@ private:
             return;
         }
         const std::size_t bw = (W + 3) / 4, bh = (H + 3) / 4;
+        const GpuFormat& bc3 = gpu_format("bc3"); // BC2's colour half, below
         float px[64];
         for (std::size_t by = 0; by < bh; ++by)
             for (std::size_t bx = 0; bx < bw; ++bx, src += l.block_bytes) {
@@ -550,13 +557,14 @@ private:
                     // BC2's colour half is read as BC3's (four colours always).
                     uint8_t as_bc3[16] = { 255, 255 };
                     std::memcpy(as_bc3 + 8, src + 8, 8);
-                    decode_bc_block(gpu_format("bc3"), as_bc3, px);
+                    decode_bc_block(bc3, as_bc3, px);
                     for (int t = 0; t < 16; ++t)
                         px[4 * t + 3] = float(src[t / 2] >> (4 * (t % 2)) & 15) / 15.0f;
                 } else {
                     decode_bc_block(*f, src, px);
-                    if (f->codec == GpuCodec::bc1)
-                        bc1_alpha(src, px);
+                    for (int t = 0; f->codec == GpuCodec::bc1 && t < 16; ++t)
+                        if (bc1_transparent(src, t))
+                            px[4 * t + 3] = 0.0f;
                 }
                 if (l.premultiplied)
                     for (int t = 0; t < 16; ++t) {
@@ -573,16 +581,6 @@ private:
                                         4 * sizeof(float));
                     }
             }
-    }
-
-    // BC1's three-colour mode makes index 3 transparent black.
-    static void bc1_alpha(const unsigned char* b, float* px)
-    {
-        if ((b[0] | b[1] << 8) > (b[2] | b[3] << 8))
-            return;
-        for (int t = 0; t < 16; ++t)
-            if ((b[4 + t / 4] >> (2 * (t % 4)) & 3) == 3)
-                px[4 * t + 3] = 0.0f;
     }
 
     void decode_astc(const unsigned char* src, float* rgba) const
@@ -619,9 +617,7 @@ std::unique_ptr<codec::Reader> open_gpu_file(const std::string& path,
                                              const std::string& format, const Limits& limits)
 {
     std::vector<unsigned char> bytes;
-    if (memory) {
-        bytes = *memory;
-    } else {
+    if (!memory) {
         struct stat st;
         if (stat(path.c_str(), &st) != 0)
             throw Error(path, std::strerror(errno));
@@ -635,7 +631,7 @@ std::unique_ptr<codec::Reader> open_gpu_file(const std::string& path,
         if (std::fread(bytes.data(), 1, bytes.size(), f.get()) != bytes.size())
             throw Error(path, "cannot read: " + std::string(std::strerror(errno)));
     }
-    return std::make_unique<GpuFileReader>(std::move(bytes), path, format, limits);
+    return std::make_unique<GpuFileReader>(std::move(bytes), memory, path, format, limits);
 }
 
 } // namespace texkit::detail

@@ -21,7 +21,8 @@
 namespace texkit::detail {
 
 // `format`: "dds" or "ktx2" (sniff_format's names). `memory`: the whole
-// file, or null to read `path`. Throws Error naming `path`.
+// file (it must outlive the reader: it is read in place, not copied), or
+// null to read `path`. Throws Error naming `path`.
 std::unique_ptr<codec::Reader> open_gpu_file(const std::string& path,
                                              const std::vector<unsigned char>* memory,
                                              const std::string& format, const Limits& limits);

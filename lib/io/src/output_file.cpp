@@ -1,18 +1,16 @@
 #include "output_file.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
-#include <cstdio>
+#include <cstdio> // renameat2
 #include <cstring>
 #include <mutex>
 #include <random>
 #include <vector>
 
-#include <algorithm>
-
 #include <dirent.h>
 #include <fcntl.h>
-#include <stdio.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>

@@ -32,44 +32,6 @@ private:
 // knows its parameters, not the command line, so it writes option("fixnan")
 // and the CLI shows "--fixnan" (cli::Tool::print). Elsewhere the marker
 // reads "{opt:fixnan}".
-// A string from a file, safe to print: control bytes, DEL and bytes that
-// are not UTF-8 become \xNN, so an attribute cannot drive the terminal.
-inline std::string printable(const std::string& s)
-{
-    static const char hex[] = "0123456789abcdef";
-    std::string out;
-    for (std::size_t i = 0; i < s.size(); ++i) {
-        const unsigned char c = static_cast<unsigned char>(s[i]);
-        std::size_t n         = c < 0x80         ? 0
-                                : (c >> 5) == 6  ? 1
-                                : (c >> 4) == 14 ? 2
-                                : (c >> 3) == 30 ? 3
-                                                 : 4;
-        bool ok               = n < 4 && i + n < s.size() + (n == 0 ? 1 : 0);
-        for (std::size_t k = 1; ok && k <= n; ++k)
-            ok = i + k < s.size() && (static_cast<unsigned char>(s[i + k]) >> 6) == 2;
-        if (c >= 0x20 && c != 0x7f && ok && (n == 0 || c >= 0xC2)) {
-            out.append(s, i, n + 1);
-            i += n;
-            continue;
-        }
-        out += "\\x";
-        out += hex[c >> 4];
-        out += hex[c & 15];
-    }
-    return out;
-}
-
-// A size in bytes for messages: whole bytes under 1 MiB, else MiB to a
-// tenth, so that a need and a budget never print as the same number.
-inline std::string byte_size_text(uint64_t bytes)
-{
-    if (bytes < (1u << 20))
-        return std::to_string(bytes) + " bytes";
-    const uint64_t tenths = (bytes * 10 + (1u << 19)) >> 20;
-    return std::to_string(tenths / 10) + "." + std::to_string(tenths % 10) + " MiB";
-}
-
 inline std::string option(const std::string& name)
 {
     return "{opt:" + name + "}";
@@ -92,6 +54,44 @@ inline std::string spell_options(std::string text, const std::string& prefix = "
 inline Error usage_error(const std::string& message)
 {
     return Error("", message, Error::Kind::usage);
+}
+
+// A string from a file, safe to print: control bytes, DEL and bytes that
+// are not UTF-8 become \xNN, so an attribute cannot drive the terminal.
+inline std::string printable(const std::string& s)
+{
+    static const char hex[] = "0123456789abcdef";
+    std::string out;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+        const unsigned char c = static_cast<unsigned char>(s[i]);
+        std::size_t n         = c < 0x80         ? 0
+                                : (c >> 5) == 6  ? 1
+                                : (c >> 4) == 14 ? 2
+                                : (c >> 3) == 30 ? 3
+                                                 : 4;
+        bool ok               = n < 4; // a lead byte, then n continuation bytes
+        for (std::size_t k = 1; ok && k <= n; ++k)
+            ok = i + k < s.size() && (static_cast<unsigned char>(s[i + k]) >> 6) == 2;
+        if (c >= 0x20 && c != 0x7f && ok && (n == 0 || c >= 0xC2)) {
+            out.append(s, i, n + 1);
+            i += n;
+            continue;
+        }
+        out += "\\x";
+        out += hex[c >> 4];
+        out += hex[c & 15];
+    }
+    return out;
+}
+
+// A size in bytes for messages: whole bytes under 1 MiB (where whole MiB
+// printed a need and a budget both as 0), else MiB to a tenth.
+inline std::string byte_size_text(uint64_t bytes)
+{
+    if (bytes < (1u << 20))
+        return std::to_string(bytes) + " bytes";
+    const uint64_t tenths = (bytes * 10 + (1u << 19)) >> 20;
+    return std::to_string(tenths / 10) + "." + std::to_string(tenths % 10) + " MiB";
 }
 
 } // namespace texkit
