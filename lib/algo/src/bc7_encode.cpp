@@ -34,7 +34,6 @@ int bc7_value(float v, int p)
     return q << 1 | p;
 }
 
-
 // Each texel's nearest of the 16 colours between the ends; C = 3 leaves
 // alpha out (opaque blocks, whose alpha ends are both 255).
 template <int C> float bc7_assign(const float* px, const Bc7Ends& ends, uint8_t* idx)
@@ -75,7 +74,6 @@ float bc7_quantise(const float* px, const float e0[4], const float e1[4], bool o
         }
     return best;
 }
-
 
 } // namespace
 
@@ -214,7 +212,6 @@ void fit_subset(const float* px, Bc7Subset& s, int refinements)
             break;
     }
 }
-
 
 // BC7 mode 1 for an opaque block, trying the `tries` partitions with the
 // lowest estimates; returns its squared error (alpha is 255 exactly).
