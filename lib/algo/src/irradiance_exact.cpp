@@ -262,5 +262,4 @@ void ExactIrradiance::ggx(Vec3 r, double alpha, double* out) const
         out[c] = wsum > 0 ? out[c] / wsum : 0;
 }
 
-
 } // namespace texkit::env

@@ -745,5 +745,4 @@ void LobeTree::irradiance(Vec3 n, double tolerance, double* out) const
         out[c] *= M_PI;
 }
 
-
 } // namespace texkit::env
