@@ -382,8 +382,9 @@ test_killed_mid_run_leaves_nothing() {
     snapshot
     "$T" big.exr -o out.exr 2>"$CAP/err" &
     pid=$!
-    if wait_writing $pid; then
-        kill -KILL $pid
+    # (kill fails when the run ends between the check and the signal: then
+    # it finished, as below.)
+    if wait_writing $pid && kill -KILL $pid 2>/dev/null; then
         wait $pid
         assertEquals "killed" 137 $?
     else
