@@ -39,8 +39,8 @@ inline std::string size_text(int width, int height, const Image& img)
 // "wrote PATH: W x H, C channels (R,G,B), FORMAT TYPE[, N MIP levels]":
 // the note on each output.
 inline void note_written(const Notes& notes, const std::string& path, int width, int height,
-                  const Image& img, const std::string& fmt, DataFormat df, std::size_t levels,
-                  const char* kind = "")
+                         const Image& img, const std::string& fmt, DataFormat df,
+                         std::size_t levels, const char* kind = "")
 {
     if (!notes)
         return;
@@ -50,7 +50,6 @@ inline void note_written(const Notes& notes, const std::string& path, int width,
         t += ", " + std::to_string(levels) + " MIP levels";
     note(notes, t);
 }
-
 
 // Runs f, turning library and system exceptions into an Error about `file`.
 template <class F> auto guarded(const std::string& file, const char* doing, F f)

@@ -37,7 +37,6 @@ using detail::size_text;
 
 namespace {
 
-
 // A whole stream (stdin, a pipe, a FIFO, a device) into memory, bounded by
 // the memory budget.
 std::vector<unsigned char> read_all(int fd, const std::string& name, uint64_t max_bytes)
