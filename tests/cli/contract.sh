@@ -74,8 +74,13 @@ test_corrupt_inputs_exit_1() {
     mkdir folder.exr
     make_png_bomb bomb.png
     make_hdr_bomb bomb.hdr
+    # A 140-byte PSD whose header claims 56 channels of 4x4 (896 bytes of
+    # texels) over 100 bytes: OpenImageIO reads it as black.
+    { printf '8BPS\000\001\000\000\000\000\000\000\000\070\000\000\000\004'
+      printf '\000\000\000\004\000\010\000\003'
+      head -c 114 /dev/zero; } >short56.psd
     snapshot
-    for f in text.png empty.exr truncated.exr folder.exr bomb.png bomb.hdr; do
+    for f in text.png empty.exr truncated.exr folder.exr bomb.png bomb.hdr short56.psd; do
         run "$T" "$f" -o out.exr
         assert_clean_failure 1 "$TOOL"
         assert_stderr_contains "$TOOL: $f: "
@@ -237,6 +242,21 @@ test_nan_input_is_refused_by_default() {
     assert_stderr_contains "(3, 2)"
     run "$T" nan.exr -o out.exr --fixnan black
     assert_rc 0 "$TOOL --fixnan black"
+}
+
+# Finite input at the ends of a float's range (+-3.4e38) gives finite
+# output (sums saturate at the largest float, a half's at 65504) or a
+# refusal that names the file; never NaN or Inf.
+test_huge_finite_input_gives_finite_output_or_a_clear_refusal() {
+    make_huge_exr huge.exr $(valid_size)
+    snapshot
+    run "$T" huge.exr -o out.exr
+    if [ "$RC" -eq 0 ]; then
+        assertEquals "NaN/Inf values from finite input" 0 "$(nonfinite_count out.exr)"
+    else
+        assert_clean_failure 1 "$TOOL"
+        assert_stderr_contains "$TOOL: huge.exr: "
+    fi
 }
 
 test_progress_bar_under_a_terminal_only() {

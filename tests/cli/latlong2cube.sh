@@ -198,4 +198,28 @@ test_a_latlong_becomes_a_light_probe() {
     done
 }
 
+# Sums of texels near the largest float are kept in doubles: a constant
+# 3.4e38 stays 3.4e38 (it became Inf, then the largest float, through a
+# probe's float sums), and +-3.4e38 side by side stays finite.
+test_texels_near_the_largest_float_stay_what_they_are() {
+    oiiotool --pattern constant:color=3.4e38,3.4e38,3.4e38 64x32 3 -d float -o max.exr
+    make_huge_exr spike.exr 64 32
+    for p in mirrorball angular vstrip; do
+        for f in area bilinear lanczos3; do
+            run "$L2C" max.exr --layout $p --filter $f --size 5 -o max_$p.exr
+            assert_rc 0 "$p $f"
+            range=$(oiiotool --stats max_$p.exr | sed -n 's/^ *Stats \(Min\|Max\): *\([^ ]*\).*/\2/p' |
+                tr '\n' ' ')
+            assertTrue "$p $f: a constant 3.4e38 stays within 1e-5 of itself ($range)" \
+                "echo $range | awk '{ for (i = 1; i <= NF; ++i) if (\$i / 3.4e38 - 1 > 1e-5 || 1 - \$i / 3.4e38 > 1e-5) exit 1 }'"
+            run "$L2C" spike.exr --layout $p --filter $f --size 5 -o spike_$p.exr
+            assert_rc 0 "$p $f: +-3.4e38"
+            assertEquals "$p $f: NaN/Inf from +-3.4e38" 0 "$(nonfinite_count spike_$p.exr)"
+        done
+    done
+    "$L2C" max.exr --size 4 -o cube.exr
+    run "$C2L" cube.exr --width 16 -o back.exr
+    assertEquals "the cube back to a lat-long: NaN/Inf" 0 "$(nonfinite_count back.exr)"
+}
+
 run_shunit2

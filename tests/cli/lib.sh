@@ -103,6 +103,21 @@ rms() {
         --diff 2>&1 | sed -n 's/^ *RMS error = *//p'
 }
 
+# nonfinite_count FILE: how many NaN and Inf values the image holds (by
+# OpenImageIO's statistics, independent of texkit's reader, which refuses
+# them).
+nonfinite_count() {
+    oiiotool --stats "$1" 2>&1 | sed -n 's/^ *Stats \(NanCount\|InfCount\): *//p' |
+        tr ' ' '\n' | awk '{ n += $1 } END { print n + 0 }'
+}
+
+# make_huge_exr FILE W H: finite texels at the ends of a float's range,
+# +-3.4e38 in alternating columns.
+make_huge_exr() {
+    oiiotool --pattern constant:color=3.4e38,3.4e38,3.4e38 "$2x$3" 3 -d float \
+        --pattern checker:width=1:height=$3:color1=1,1,1:color2=-1,-1,-1 "$2x$3" 3 --mul \
+        -d float -o "$1"
+}
 
 # refused_untouched TOOL CMD...: the run is a usage error (exit 2) that
 # leaves every file in WORK byte for byte as it was, and adds none.

@@ -398,4 +398,23 @@ test_tile_takes_two_sizes_and_help_says_so_plainly() {
     assertTrue "32x16 tiles" "iinfo -v out.exr | grep -q 'tile size: 32 x 16'"
 }
 
+# A value past a half's range, stored as half, saturates to 65504 in every
+# level (it was Inf), as nvcompress and texconv store it.
+test_half_output_saturates_at_65504() {
+    oiiotool --pattern constant:color=1e5,2,-1e6 16x16 3 -d float -o big.exr
+    run "$T" big.exr -d half -o big_half.exr
+    assert_rc 0 "-d half"
+    assertEquals "NaN/Inf values" 0 "$(nonfinite_count big_half.exr)"
+    for l in 0 4; do
+        oiiotool big_half.exr --selectmip $l -o level.exr
+        px=$(oiiotool --dumpdata level.exr | sed -n 2p)
+        assertContains "level $l: 65504, 2, -65504 ($px)" "$px" "65504.0"
+        assertContains "level $l: -65504 ($px)" "$px" "-65504.0"
+    done
+    run "$T" big.exr --gpu-format rgba16f -o big.ktx2
+    assert_rc 0 "rgba16f"
+    run "$T" big.ktx2 -o back.exr
+    assertEquals "rgba16f: NaN/Inf values" 0 "$(nonfinite_count back.exr)"
+}
+
 run_shunit2

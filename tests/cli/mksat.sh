@@ -66,4 +66,20 @@ test_stdin_and_stdout() {
     assert_rc 0 "stdin/stdout table equals the file's"
 }
 
+# Sums past the largest float are refused with the table type that holds
+# them (a float table stored Inf, and box sums from it NaN); a double
+# table of the same input verifies exactly.
+test_sums_past_the_float_range_are_refused_naming_double() {
+    make_huge_exr big.exr 64 64
+    snapshot
+    run "$TEXKIT_BIN/mksat" big.exr -o sat.exr
+    assert_clean_failure 1 mksat
+    assert_stderr_contains "mksat: big.exr: the summed-area table"
+    assert_stderr_contains "sums pass the largest float"
+    assert_stderr_contains "--type double"
+    run "$TEXKIT_BIN/mksat" big.exr --type double -o sat.tif --verify
+    assert_rc 0 "--type double"
+    assert_stderr_contains "worst relative box-sum error 0 over"
+}
+
 run_shunit2

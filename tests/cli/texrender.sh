@@ -307,4 +307,23 @@ test_refusals_are_clean() {
     assert_stderr_contains "texrender: missing.exr: "
 }
 
+# An --exposure that takes the environment past the largest float is
+# refused naming the file and the figures (it rendered 492 NaN pixels); an
+# environment at the end of a float's range renders finite.
+test_exposure_past_the_float_range_is_refused_and_huge_lights_stay_finite() {
+    oiiotool --pattern constant:color=1e30,1e30,1e30 64x32 3 -d float -o e30.exr
+    make_color_exr c.exr 32 32
+    snapshot
+    run "$T" c.exr --env e30.exr --exposure 64 --size 32x32 -o out.exr
+    assert_clean_failure 1 texrender
+    assert_stderr_contains "texrender: e30.exr: --exposure 64 scales its largest texel, 1e+30, to 1.84467e+49"
+    make_huge_exr huge.exr 64 32
+    for opts in "--ks 0.5" "--ks 0.5 --kd 0.5" "--filter exact"; do
+        # shellcheck disable=SC2086
+        run "$T" c.exr --env huge.exr $opts --size 32x32 -o out.exr
+        assert_rc 0 "$opts"
+        assertEquals "$opts: NaN/Inf values" 0 "$(nonfinite_count out.exr)"
+    done
+}
+
 run_shunit2

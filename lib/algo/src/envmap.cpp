@@ -7,6 +7,7 @@
 
 #include "texkit/core/limits.h"
 #include "texkit/core/error.h"
+#include "texkit/core/finite.h"
 #include "texkit/core/parallel.h"
 
 namespace texkit::env {
@@ -474,6 +475,20 @@ void Environment::expose(double ev)
     const float scale = float(std::exp2(ev));
     if (scale == 1)
         return;
+    // Refused rather than saturated: a scale that overflows is a typo.
+    float largest = 0;
+    for (const Image& img : padded_)
+        for (float v : img.pixels)
+            largest = std::max(largest, std::fabs(v));
+    if (double(largest) * double(scale) > std::numeric_limits<float>::max()) {
+        char what[160];
+        std::snprintf(what, sizeof what,
+                      "%s %g scales its largest texel, %g, to %g, beyond the largest float "
+                      "(%g)",
+                      option("exposure").c_str(), ev, double(largest), double(largest) * double(scale),
+                      double(std::numeric_limits<float>::max()));
+        throw Error(file_, what);
+    }
     for (Image& img : padded_)
         for (float& v : img.pixels)
             v *= scale;
@@ -806,10 +821,11 @@ Image render_probe(const Environment& env, Convention conv, Layout probe, int si
     parallel_for(
         0, size,
         [&](int64_t y0, int64_t y1) {
-            float acc[max_channels], s[max_channels];
+            double acc[max_channels];
+            float s[max_channels];
             for (int64_t y = y0; y < y1; ++y)
                 for (int x = 0; x < size; ++x) {
-                    std::fill_n(acc, nc, 0.0f);
+                    std::fill_n(acc, nc, 0.0);
                     double wsum = 0;
                     for (int j = 0; j < n; ++j)
                         for (int i = 0; i < n; ++i) {
@@ -821,7 +837,7 @@ Image render_probe(const Environment& env, Convention conv, Layout probe, int si
                             const float w = float(probe_dw_da(probe, r));
                             env.sample(probe_direction(cf, probe, a, b), s);
                             for (int c = 0; c < nc; ++c)
-                                acc[c] += w * s[c];
+                                acc[c] += double(w) * s[c];
                             wsum += w;
                         }
                     float* o = out.at(x, int(y));
@@ -830,11 +846,12 @@ Image render_probe(const Environment& env, Convention conv, Layout probe, int si
                         const float a = 2 * g.param(float(x)) - 1,
                                     b = 1 - 2 * g.param(float(y));
                         const float k = 0.9999f / std::max(1e-6f, std::sqrt(a * a + b * b));
-                        env.sample(probe_direction(cf, probe, k * a, k * b), acc);
+                        env.sample(probe_direction(cf, probe, k * a, k * b), s);
+                        std::copy_n(s, nc, acc);
                         wsum = 1;
                     }
                     for (int c = 0; c < nc; ++c)
-                        o[c] = float(acc[c] / wsum);
+                        o[c] = saturated(acc[c] / wsum);
                 }
         },
         1, progress);
@@ -870,7 +887,8 @@ Image render_latlong(const Environment& env, Convention conv, Projection proj, i
         parallel_for(
             0, h,
             [&](int64_t y0, int64_t y1) {
-                float acc[max_channels], s[max_channels];
+                double acc[max_channels];
+                float s[max_channels];
                 std::vector<float> sl(n), cl(n), wt(n);
                 for (int64_t y = y0; y < y1; ++y) {
                     for (int j = 0; j < n; ++j) {
@@ -888,7 +906,7 @@ Image render_latlong(const Environment& env, Convention conv, Projection proj, i
                     }
                     float* row = out.row(int(y));
                     for (int x = 0; x < w; ++x) {
-                        std::fill_n(acc, nc, 0.0f);
+                        std::fill_n(acc, nc, 0.0);
                         float wsum = 0;
                         for (int j = 0; j < n; ++j) {
                             for (int i = 0; i < n; ++i) {
@@ -897,17 +915,18 @@ Image render_latlong(const Environment& env, Convention conv, Projection proj, i
                                                        clon[k] * cl[j] },
                                                      s);
                                 for (int c = 0; c < (NC > 0 ? NC : nc); ++c)
-                                    acc[c] += wt[j] * s[c];
+                                    acc[c] += double(wt[j]) * s[c];
                                 wsum += wt[j];
                             }
                         }
-                        float inv = wsum > 0 ? 1 / wsum : 0;
+                        double inv = wsum > 0 ? 1.0 / wsum : 0;
                         if (wsum == 0) { // a pole row with one sample: take it
-                            env.sample({ 0, sl[0], 0 }, acc);
+                            env.sample({ 0, sl[0], 0 }, s);
+                            std::copy_n(s, nc, acc);
                             inv = 1;
                         }
                         for (int c = 0; c < nc; ++c)
-                            row[std::size_t(x) * nc + c] = acc[c] * inv;
+                            row[std::size_t(x) * nc + c] = saturated(acc[c] * inv);
                     }
                 }
             },
@@ -943,12 +962,13 @@ std::vector<Image> render_cube(const Environment& env, Convention conv, int n, i
         parallel_for(
             0, int64_t(6) * n,
             [&](int64_t r0, int64_t r1) {
-                float acc[max_channels], s[max_channels];
+                double acc[max_channels];
+                float s[max_channels];
                 for (int64_t r = r0; r < r1; ++r) {
                     int f = int(r / n), y = int(r % n);
                     float* row = faces[std::size_t(f)].row(y);
                     for (int x = 0; x < n; ++x) {
-                        std::fill_n(acc, nc, 0.0f);
+                        std::fill_n(acc, nc, 0.0);
                         float wsum = 0;
                         for (int j = 0; j < m; ++j) {
                             float t = pos[std::size_t(y) * m + j], b = 2 * t - 1;
@@ -958,13 +978,13 @@ std::vector<Image> render_cube(const Environment& env, Convention conv, int n, i
                                 float wt = 1 / (q * std::sqrt(q));
                                 env.sample_fixed<NC>(face_direction(cf, f, sx, t), s);
                                 for (int c = 0; c < (NC > 0 ? NC : nc); ++c)
-                                    acc[c] += wt * s[c];
+                                    acc[c] += double(wt) * s[c];
                                 wsum += wt;
                             }
                         }
-                        float inv = 1 / wsum;
+                        const double inv = 1.0 / wsum;
                         for (int c = 0; c < nc; ++c)
-                            row[std::size_t(x) * nc + c] = acc[c] * inv;
+                            row[std::size_t(x) * nc + c] = saturated(acc[c] * inv);
                     }
                 }
             },

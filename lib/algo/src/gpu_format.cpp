@@ -265,8 +265,8 @@ uint16_t float_to_half(float v)
     uint32_t abs  = x & 0x7fffffffu;
     if (abs >= 0x7f800000u) // Inf or NaN
         return uint16_t(sign | 0x7c00u | (abs > 0x7f800000u ? 0x200u : 0u));
-    if (abs >= 0x477ff000u) // rounds to beyond 65504
-        return uint16_t(sign | 0x7c00u);
+    if (abs >= 0x477ff000u) // rounds to beyond 65504: the largest finite half
+        return uint16_t(sign | 0x7bffu);
     if (abs < 0x38800000u) { // subnormal half (or zero): units of 2^-24
         float a;
         std::memcpy(&a, &abs, 4);

@@ -177,9 +177,21 @@ SummedAreaTable build_sat(const Image& img, const SatOptions& o)
         for (int c = 0; c < nsrc; ++c)
             off[c] = double(float(mean[c])); // exactly what is stored
     }
-    if (o.type == SatType::float32)
+    if (o.type == SatType::float32) {
         build<double>(img, s.channels, 1.0, off, s.f32);
-    else
+        // Sums past a float's range would store Inf, and box sums from
+        // them NaN: refused, with the table type that holds them.
+        const auto inf = std::find_if(s.f32.begin(), s.f32.end(),
+                                      [](float v) { return std::isinf(v); });
+        if (inf != s.f32.end()) {
+            const std::size_t i = std::size_t(inf - s.f32.begin()) / s.channels;
+            throw Error("", // the caller names the input
+                        "the summed-area table's sums pass the largest float (3.4e38) at "
+                        "texel ("
+                            + std::to_string(i % s.width) + ", " + std::to_string(i / s.width)
+                            + "); use " + option("type") + " double (a .tif output)");
+        }
+    } else
         build<double>(img, s.channels, 1.0, off, s.f64);
     s.offset = off;
     if (o.squared) // squares are of offset values; their offset is 0

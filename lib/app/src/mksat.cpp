@@ -33,7 +33,14 @@ SatCheck make_sat(const std::string& input, const std::string& output, const Sat
                         + (o.offset_mean ? ", each channel's mean subtracted first" : "")
                         + (o.squared ? ", with the tables of squares" : "")
                         + (o.type == SatType::uint32 ? " (exact)" : ""));
-    SummedAreaTable s = build_sat(img, o);
+    SummedAreaTable s;
+    try {
+        s = build_sat(img, o);
+    } catch (const Error& e) {
+        if (!e.file().empty() || e.kind() != Error::Kind::runtime)
+            throw;
+        throw Error(input, e.what());
+    }
     report(job.progress, 0.5);
     Image proto;
     proto.width                          = s.width;

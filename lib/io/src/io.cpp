@@ -2,6 +2,7 @@
 // level by level.
 #include "texkit/io/io.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cctype>
 #include <cerrno>
@@ -10,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 #include <ctime>
+#include <limits>
 #include <memory>
 
 #include <fcntl.h>
@@ -151,6 +153,29 @@ const CompressionRule compression_rules[] = {
 
 } // namespace
 
+const Image& detail::storable(const Image& img, DataFormat df, const std::string& path,
+                              Image& tmp)
+{
+    if (is_integer(df)) // converted with clamping
+        return img;
+    const float big = df == DataFormat::half ? 65504.0f : std::numeric_limits<float>::max();
+    std::size_t nan = 0, over = 0;
+    for (float v : img.pixels) {
+        nan += std::isnan(v);
+        over += std::fabs(v) > big;
+    }
+    if (nan > 0)
+        throw Error(path, std::to_string(nan) + " computed value" + (nan == 1 ? " is" : "s are")
+                              + " not a number (from finite input: a texkit defect; please "
+                              + "report the command); nothing written");
+    if (over == 0)
+        return img;
+    tmp = img;
+    for (float& v : tmp.pixels)
+        v = std::clamp(v, -big, big);
+    return tmp;
+}
+
 std::string source_date()
 {
     const char* env = std::getenv("SOURCE_DATE_EPOCH");
@@ -230,8 +255,9 @@ void write_exr(const std::string& target, const std::string& path,
     detail::ExrWriter w(path, sizes, *levels[0], df, opts,
                         exr_attributes(*levels[0], target_cs, opts), false);
     for (std::size_t l = 0; l < levels.size(); ++l) {
-        Image tmp;
-        w.write_band(int(l), 0, encoded(*levels[l], target_cs, tmp));
+        Image tmp, in_range;
+        w.write_band(int(l), 0,
+                     detail::storable(encoded(*levels[l], target_cs, tmp), df, target, in_range));
     }
     w.finish({});
 }
@@ -248,10 +274,11 @@ void write_levels(const std::string& target, const std::string& file_path,
     }
     DataFormat df         = resolve_data_format(target, *levels[0], opts);
     std::string target_cs = stored_colorspace(opts, df);
-    std::vector<Image> converted(levels.size());
+    std::vector<Image> converted(levels.size()), in_range(levels.size());
     std::vector<const Image*> stored;
     for (std::size_t li = 0; li < levels.size(); ++li)
-        stored.push_back(&encoded(*levels[li], target_cs, converted[li]));
+        stored.push_back(&detail::storable(encoded(*levels[li], target_cs, converted[li]), df,
+                                           target, in_range[li]));
     bool data = levels[0]->colorspace == "data";
     plugin::oiio(target).write(target, file_path, stored, fmt, df, opts,
                                data ? std::string() : target_cs, source_date());
@@ -262,10 +289,12 @@ void write_levels(const std::string& target, const std::string& file_path,
 void write_gpu_levels(const std::string& path, const std::vector<const Image*>& levels,
                       const WriteOptions& opts)
 {
-    std::vector<Image> converted(levels.size()); // only where not linear already
+    // Only where not linear or within a float's range already.
+    std::vector<Image> converted(levels.size()), in_range(levels.size());
     std::vector<std::vector<const Image*>> linear(levels.size());
     for (std::size_t l = 0; l < levels.size(); ++l)
-        linear[l].push_back(&encoded(*levels[l], "linear", converted[l]));
+        linear[l].push_back(&detail::storable(encoded(*levels[l], "linear", converted[l]),
+                                              DataFormat::float32, path, in_range[l]));
     guarded(path, "write", [&] {
         write_gpu_texture(path, linear, opts);
         return 0;
@@ -419,8 +448,10 @@ void TextureWriter::write_band(int level, int y0, const Image& band)
     Impl& m = *impl_;
     guarded(m.path, "write", [&] {
         if (m.exr) {
-            Image tmp;
-            m.exr->write_band(level, y0, encoded(band, m.target_cs, tmp));
+            Image tmp, in_range;
+            m.exr->write_band(level, y0,
+                              detail::storable(encoded(band, m.target_cs, tmp), m.df, m.path,
+                                               in_range));
         } else { // converted by write_mipmap at the end
             Image& l = m.levels.at(std::size_t(level));
             std::copy(band.pixels.begin(), band.pixels.end(), l.row(y0));

@@ -51,6 +51,12 @@ inline void note_written(const Notes& notes, const std::string& path, int width,
     note(notes, t);
 }
 
+// `img` as the stored type `df` holds it: a value beyond the type's finite
+// range (a sum that outgrew a float, a half's 65504) saturates to its
+// largest; NaN, which finite inputs never give, is refused before anything
+// is written. Itself when nothing needs changing, else a copy in `tmp`.
+const Image& storable(const Image& img, DataFormat df, const std::string& path, Image& tmp);
+
 // Runs f, turning library and system exceptions into an Error about `file`.
 template <class F> auto guarded(const std::string& file, const char* doing, F f)
 {

@@ -69,7 +69,7 @@ void check_structure(const std::string& format, const std::string& path,
                      const std::vector<unsigned char>* memory, uint64_t size,
                      const Limits& limits)
 {
-    if (format != "jpeg" && format != "tiff")
+    if (format != "jpeg" && format != "tiff" && format != "psd")
         return;
     std::unique_ptr<FILE, int (*)(FILE*)> file(nullptr, &std::fclose);
     if (!memory) {
@@ -87,6 +87,11 @@ void check_structure(const std::string& format, const std::string& path,
         return fseeko(file.get(), off_t(at), SEEK_SET) == 0
                && std::fread(out, 1, n, file.get()) == n;
     };
+    if (format == "psd") {
+        if (std::string problem = detail::psd_image_data_problem(read, size); !problem.empty())
+            throw Error(path, problem);
+        return;
+    }
     if (format == "tiff") {
         int n = detail::tiff_directories(read, size);
         if (n < 0)

@@ -106,4 +106,65 @@ int tiff_directories(const std::function<bool(uint64_t, unsigned char*, std::siz
     return n;
 }
 
+std::string psd_image_data_problem(
+    const std::function<bool(uint64_t, unsigned char*, std::size_t)>& read, uint64_t size)
+{
+    unsigned char h[26];
+    if (size < 26 || !read(0, h, 26))
+        return "is shorter than a PSD header (26 bytes)";
+    auto be = [](const unsigned char* b, int bytes) {
+        uint64_t v = 0;
+        for (int i = 0; i < bytes; ++i)
+            v = v << 8 | b[i];
+        return v;
+    };
+    const bool psb         = be(h + 4, 2) == 2;
+    const uint64_t nc      = be(h + 12, 2), height = be(h + 14, 4), width = be(h + 18, 4),
+                   depth   = be(h + 22, 2);
+    if (nc < 1 || nc > 56 || height < 1 || width < 1 || !(depth == 1 || depth == 8 || depth == 16 || depth == 32))
+        return "has a PSD header of " + std::to_string(nc) + " channels, " + std::to_string(width)
+               + "x" + std::to_string(height) + " at " + std::to_string(depth)
+               + " bits, which no PSD holds";
+    // Three sections, each a length and its bytes, then the composite image.
+    uint64_t at = 26;
+    for (int section = 0; section < 3; ++section) {
+        const int len_bytes = section == 2 && psb ? 8 : 4;
+        unsigned char b[8];
+        if (at + len_bytes > size || !read(at, b, std::size_t(len_bytes)))
+            return "ends inside its PSD sections: the file is truncated";
+        const uint64_t len = be(b, len_bytes);
+        if (len > size)
+            return "has a PSD section longer than the file: it is damaged";
+        at += len_bytes + len;
+    }
+    unsigned char b[2];
+    if (at + 2 > size || !read(at, b, 2))
+        return "ends before its PSD image data: the file is truncated";
+    at += 2;
+    const uint64_t compression = be(b, 2), rows = nc * height;
+    const uint64_t row_bytes   = (width * depth + 7) / 8;
+    uint64_t need              = 0;
+    if (compression == 0) {
+        need = rows * row_bytes;
+    } else if (compression == 1) { // PackBits: a byte count per row, then the rows
+        const int count_bytes = psb ? 4 : 2;
+        need                  = rows * count_bytes;
+        if (at + need > size)
+            return "ends inside its PSD row table: the file is truncated";
+        std::vector<unsigned char> table(static_cast<std::size_t>(need));
+        if (!read(at, table.data(), table.size()))
+            return "ends inside its PSD row table: the file is truncated";
+        for (uint64_t r = 0; r < rows; ++r)
+            need += be(&table[std::size_t(r) * count_bytes], count_bytes);
+    } else {
+        return ""; // zip: its reader checks its own stream
+    }
+    if (at + need > size)
+        return "holds " + std::to_string(size - at) + " bytes of PSD image data where its header ("
+               + std::to_string(nc) + " channels of " + std::to_string(width) + "x"
+               + std::to_string(height) + ") needs " + std::to_string(need)
+               + ": the file is truncated";
+    return "";
+}
+
 } // namespace texkit::detail

@@ -29,4 +29,10 @@ int jpeg_scans(const std::vector<unsigned char>& file);
 int tiff_directories(const std::function<bool(uint64_t, unsigned char*, std::size_t)>& read,
                      uint64_t size);
 
+// What is wrong with a PSD's structure ("" if nothing): its header's
+// channels and size against the composite image data the file holds (raw
+// or PackBits; OpenImageIO reads a short file as black texels).
+std::string psd_image_data_problem(
+    const std::function<bool(uint64_t, unsigned char*, std::size_t)>& read, uint64_t size);
+
 } // namespace texkit::detail

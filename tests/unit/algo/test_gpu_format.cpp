@@ -1,6 +1,7 @@
 // GPU formats: the table's sizes, the packed encodings against their
 // specifications' worked values, and the BC decoders on hand-made blocks.
 #include <cmath>
+#include <limits>
 #include <cstring>
 
 #include <gtest/gtest.h>
@@ -54,7 +55,10 @@ TEST(GpuFormat, HalfFloatsRoundToNearestEven)
     EXPECT_EQ(float_to_half(1.0f), 0x3C00);
     EXPECT_EQ(float_to_half(-2.0f), 0xC000);
     EXPECT_EQ(float_to_half(65504.0f), 0x7BFF);
-    EXPECT_EQ(float_to_half(65520.0f), 0x7C00); // rounds past the largest: infinity
+    // Past the largest half a finite value saturates (never Inf); Inf stays.
+    EXPECT_EQ(float_to_half(65520.0f), 0x7BFF);
+    EXPECT_EQ(float_to_half(-3e38f), 0xFBFF);
+    EXPECT_EQ(float_to_half(std::numeric_limits<float>::infinity()), 0x7C00);
     EXPECT_EQ(float_to_half(std::ldexp(1.0f, -24)), 0x0001);
     EXPECT_EQ(float_to_half(std::ldexp(1.0f, -26)), 0x0000);
     // 1 + 2^-11 lies halfway between 1 and 1 + 2^-10: to the even one.
