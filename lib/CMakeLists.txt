@@ -42,8 +42,12 @@ add_library(texkit-oiio MODULE ${CMAKE_CURRENT_SOURCE_DIR}/io/oiio/oiio_backend.
 target_include_directories(texkit-oiio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/core/include
                            ${CMAKE_CURRENT_SOURCE_DIR}/io/include ${CMAKE_CURRENT_SOURCE_DIR}/io/src)
 target_compile_options(texkit-oiio PRIVATE -Wall -Wextra)
+# OpenColorIO itself only to ask whether a colour space is data (isdata),
+# which OIIO's ColorConfig does not say.
+find_library(OCIO_LIBRARY OpenColorIO REQUIRED)
+target_include_directories(texkit-oiio PRIVATE ${OCIO_INCLUDE_DIR})
 target_link_libraries(texkit-oiio PRIVATE OpenImageIO::OpenImageIO
-                      OpenImageIO::OpenImageIO_Util)
+                      OpenImageIO::OpenImageIO_Util ${OCIO_LIBRARY})
 # It must need nothing from the tools: every symbol resolved at link time.
 target_link_options(texkit-oiio PRIVATE -Wl,--no-undefined)
 set_target_properties(texkit-oiio PROPERTIES

@@ -43,6 +43,93 @@ test_texkit_reads_back_its_ktx2_and_dds() {
     assert_rc 0 "texrender tex.dds"
 }
 
+# byte_mean FILE STRIDE CHANNEL: the mean of every STRIDE-th byte from
+# CHANNEL on (a level of 8-bit texels), in code values.
+byte_mean() {
+    od -An -v -tu1 "$1" | awk -v s="$2" -v c="$3" \
+        '{ for (i = 1; i <= NF; ++i) { if (k % s == c) { t += $i; n++ } k++ } } END { printf "%.3f", t / n }'
+}
+# close_to A B TOL: |A - B| <= TOL.
+close_to() {
+    awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN { d = a - b; exit !(d <= t && -d <= t) }'
+}
+
+# Data maps are stored as they are (README, "Colour and data"): an untagged
+# one-channel map (roughness) through BC4 and r8, KTX2 and DDS, and an ORM
+# map with --data, with an OCIO data space or with a linear --gpu-format,
+# keep the box-filtered code values at every level (within 0.5/255): the
+# roughness's level-0 mean fell from 15 to 1.7 (of 255) as sRGB -> linear.
+# KTX2 says linear transfer and unspecified primaries for them.
+test_data_maps_are_stored_as_they_are() {
+    oiiotool --pattern noise:type=uniform:min=0:max=0.12 64x64 1 -d uint8 -o rough.png
+    m0=$(oiiotool --stats rough.png | sed -n 's/^ *Stats Avg: *\([^ ]*\).*/\1/p')
+    run "$B/mkmip" rough.png -o rough.ktx2 --gpu-format r8
+    assert_rc 0 "roughness to r8"
+    for l in 0 2 4 6; do
+        ktx2 rough.ktx2 $l 0 level.bin || return
+        m=$(byte_mean level.bin 1 0)
+        assertTrue "r8 level $l mean $m, the codes' $m0" "close_to $m $m0 0.5"
+    done
+    ktx2_is transferFunction 1
+    ktx2_is colorPrimaries 0
+    run "$B/mkmip" rough.png -o rough.dds
+    assert_rc 0 "roughness to DDS"
+    for l in 0 3 6; do
+        oiiotool rough.dds --selectmip $l --ch 0 -d uint8 -o level.png
+        m=$(oiiotool --stats level.png | sed -n 's/^ *Stats Avg: *\([^ ]*\).*/\1/p')
+        assertTrue "BC4 DDS level $l mean $m (by OpenImageIO), the codes' $m0" "close_to $m $m0 0.5"
+    done
+    run "$B/mkmip" rough.png -o rough_bc4.ktx2 -v
+    assert_stderr_contains "format bc4"
+    "$B/mkmip" rough_bc4.ktx2 --nomipmap -d uint8 -o back.tif
+    m=$(oiiotool --stats back.tif | sed -n 's/^ *Stats Avg: *\([^ ]*\).*/\1/p')
+    assertTrue "BC4 KTX2 level 0 mean $m, the codes' $m0" "close_to $m $m0 0.5"
+
+    oiiotool --pattern noise 64x64 3 --mulc 0.3,0.5,0.9 --addc 0.6,0.3,0.05 -d uint8 -o orm.png
+    oiiotool --stats orm.png | sed -n 's/^ *Stats Avg: *//p' >codes
+    printf 'ocio_profile_version: 1\nroles:\n  default: Linear\n  scene_linear: Linear\n' >c.ocio
+    printf 'colorspaces:\n  - !<ColorSpace>\n    name: Linear\n    isdata: false\n' >>c.ocio
+    printf '  - !<ColorSpace>\n    name: Non-Color\n    isdata: true\n' >>c.ocio
+    for opts in "--data" "" "--colorconfig c.ocio --colorspace Non-Color"; do
+        # shellcheck disable=SC2086
+        run "$B/mkmip" orm.png -o orm.ktx2 $opts --gpu-format rgba8
+        assert_rc 0 "ORM $opts"
+        for l in 0 3 6; do
+            ktx2 orm.ktx2 $l 0 level.bin || return
+            for c in 0 1 2; do
+                m=$(byte_mean level.bin 4 $c)
+                want=$(awk -v c=$((c + 1)) '{ print $c }' codes)
+                assertTrue "ORM $opts level $l channel $c mean $m, the codes' $want" \
+                    "close_to $m $want 0.5"
+            done
+        done
+        ktx2_is colorPrimaries 0
+    done
+    for opts in "--data" "--gpu-format bc7" "--colorconfig c.ocio --colorspace Non-Color" \
+        "--colorspace linear"; do
+        # shellcheck disable=SC2086
+        run "$B/mkmip" orm.png -o orm7.ktx2 $opts -v
+        assert_rc 0 "ORM $opts to BC7"
+        assert_stderr_contains "KTX2 bc7,"
+        ktx2 orm7.ktx2 || return
+        ktx2_is transferFunction 1
+        "$B/mkmip" orm7.ktx2 --nomipmap -d uint8 --data -o back.tif
+        oiiotool --stats back.tif | sed -n 's/^ *Stats Avg: *//p' >got
+        for c in 1 2 3; do
+            assertTrue "BC7 $opts channel $c: $(cat got) against $(cat codes)" \
+                "close_to $(awk -v c=$c '{ print $c }' got) $(awk -v c=$c '{ print $c }' codes) 0.5"
+        done
+    done
+    # Colour stays colour: the same map untagged is sRGB BC7, and a
+    # one-channel map tagged sRGB keeps its sRGB code values in BC4.
+    run "$B/mkmip" orm.png -o c.ktx2 -v
+    assert_stderr_contains "KTX2 bc7-srgb,"
+    ktx2 c.ktx2 || return
+    ktx2_is colorPrimaries 1
+    run "$B/mkmip" rough.png --colorspace sRGB -o s.ktx2 --gpu-format r8 -v
+    assert_stderr_contains "stored as they are"
+}
+
 test_mkmip_writes_the_whole_chain_both_ways() {
     make_color_png in.png 64 32
     run "$B/mkmip" in.png -o t.ktx2 -v

@@ -485,7 +485,8 @@ void Environment::expose(double ev)
         std::snprintf(what, sizeof what,
                       "%s %g scales its largest texel, %g, to %g, beyond the largest float "
                       "(%g)",
-                      option("exposure").c_str(), ev, double(largest), double(largest) * double(scale),
+                      option("exposure").c_str(), ev, double(largest),
+                      double(largest) * double(scale),
                       double(std::numeric_limits<float>::max()));
         throw Error(file_, what);
     }

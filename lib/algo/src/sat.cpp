@@ -181,8 +181,8 @@ SummedAreaTable build_sat(const Image& img, const SatOptions& o)
         build<double>(img, s.channels, 1.0, off, s.f32);
         // Sums past a float's range would store Inf, and box sums from
         // them NaN: refused, with the table type that holds them.
-        const auto inf = std::find_if(s.f32.begin(), s.f32.end(),
-                                      [](float v) { return std::isinf(v); });
+        const auto inf =
+            std::find_if(s.f32.begin(), s.f32.end(), [](float v) { return std::isinf(v); });
         if (inf != s.f32.end()) {
             const std::size_t i = std::size_t(inf - s.f32.begin()) / s.channels;
             throw Error("", // the caller names the input

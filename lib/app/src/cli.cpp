@@ -236,6 +236,11 @@ Tool::Tool(std::string name, std::string description, int inputs)
                  "(sRGB, linear, or an OCIO name)")
         ->type_name("NAME")
         ->group(g);
+    a.add_flag("--data", common_.data,
+               "The input's values are data (roughness, metalness, occlusion, masks, "
+               "heights): read, filtered and stored as they are, never colour-converted; "
+               "linear GPU formats")
+        ->group(g);
     a.add_option("--colorconfig", common_.colorconfig,
                  "OpenColorIO config file (default: $OCIO, else built-in)")
         ->type_name("FILE")
@@ -350,7 +355,7 @@ ReadOptions Tool::read_options(bool data_image) const
 {
     ReadOptions r;
     r.limits     = limits_;
-    r.data       = data_image;
+    r.data       = data_image || common_.data;
     r.colorspace = common_.colorspace;
     r.fixnan     = parse_named(fixnan_names, common_.fixnan, "--fixnan");
     r.notes      = notes();

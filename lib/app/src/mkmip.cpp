@@ -189,7 +189,20 @@ void make_mip_texture(const std::string& input, const std::string& output,
 {
     check_options(output, asked);
     ReadOptions ro = asked.read;
-    ro.data        = asked.normal_map;
+    ro.data        = ro.data || asked.normal_map;
+    // An 8-bit GPU format without -srgb stores the input's values as they
+    // are, as data (nvcompress's and texconv's rule; README, "Colour and
+    // data"): read, filtered and stored unconverted.
+    if (!ro.data && !asked.write.gpu_format.empty()
+        && is_gpu_container(output, asked.write.format)) {
+        const GpuFormat& f = gpu_format(asked.write.gpu_format);
+        if (!f.hdr && !f.srgb) {
+            ro.data = true;
+            note(asked.notes, option("gpu-format") + " " + f.name
+                                  + " has no sRGB curve: the input's values are stored as "
+                                    "they are, as data (the -srgb formats store sRGB colour)");
+        }
+    }
     RowReader reader(input, ro);
     const Image& hdr = reader.header();
     if (is_gpu_container(output, asked.write.format) && (hdr.channels < 1 || hdr.channels > 4))
@@ -271,7 +284,7 @@ void make_mip_texture(const std::string& input, const std::string& output,
     const NormalEncoding in_enc = normal_encoding(opts, hdr.source_format);
     const NormalEncoding enc    = output_normal_encoding(in_enc, gpu);
     Image proto                 = like(hdr, 0, 0);
-    if (!opts.normal_map)
+    if (hdr.colorspace != "data")
         proto.colorspace = "linear"; // what read_band delivers
     Image out_proto = opts.normal_map
                           ? normal_level(like(proto, 1, 1), enc, opts.variance_alpha)

@@ -1,16 +1,20 @@
 // libtexkit-oiio.so: every format but OpenEXR, and OpenColorIO, through
 // OpenImageIO (see lib/io/src/plugin.h for why this is a separate module).
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <mutex>
 
+#include <OpenColorIO/OpenColorIO.h>
 #include <OpenImageIO/color.h>
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include "plugin.h"
 #include "texkit/core/error.h"
+
+namespace OCIO = OCIO_NAMESPACE;
 
 namespace texkit::plugin {
 
@@ -285,6 +289,30 @@ public:
         return cfg.getColorSpaceNameByRole(name) != nullptr;
     }
 
+    bool is_data_colorspace(const std::string& config, const std::string& name) override
+    {
+        // OIIO's ColorConfig does not say; OpenColorIO's own config does.
+        std::call_once(ocio_once_, [&] {
+            try {
+                const char* env = std::getenv("OCIO");
+                if (!config.empty())
+                    ocio_ = OCIO::Config::CreateFromFile(config.c_str());
+                else if (env && *env)
+                    ocio_ = OCIO::Config::CreateFromEnv();
+            } catch (const OCIO::Exception&) {
+                ocio_.reset(); // has_colorspace reports the config's problem
+            }
+        });
+        if (!ocio_)
+            return false;
+        try {
+            OCIO::ConstColorSpaceRcPtr cs = ocio_->getColorSpace(name.c_str());
+            return cs && cs->isData();
+        } catch (const OCIO::Exception&) {
+            return false;
+        }
+    }
+
     void convert(const std::string& config, const std::string& from, const std::string& to,
                  float* pixels, int width, int height, int channels, int ncolour) override
     {
@@ -300,6 +328,8 @@ public:
 private:
     std::unique_ptr<OIIO::ColorConfig> config_;
     std::once_flag once_;
+    OCIO::ConstConfigRcPtr ocio_;
+    std::once_flag ocio_once_;
 
     OIIO::ColorConfig& colour_config(const std::string& path)
     {

@@ -1,5 +1,7 @@
 #include "texkit/io/color.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <memory>
 #include <mutex>
@@ -103,6 +105,8 @@ bool known_colorspace(const std::string& name)
     std::string c = canonical(name);
     if (c == "linear" || c == "sRGB" || c == "data")
         return true;
+    if (is_data_colorspace(c))
+        return true;
     return plugin::oiio("colour space " + c).has_colorspace(g_config_path, c);
 }
 
@@ -121,16 +125,42 @@ void convert_colorspace(Image& img, const std::string& to_name)
         decode_srgb(img);
     } else if (from == "linear" && to == "sRGB") {
         for_colour_values(img, linear_to_srgb);
-    } else {
-        int nc      = img.channels;
-        int ncolour = (nc >= 3) ? 3 : 1;
-        if (img.alpha_channel >= 0 && img.alpha_channel < ncolour)
-            ncolour = 1;
+    } else if (img.channels >= 3 && !(img.alpha_channel >= 0 && img.alpha_channel < 3)) {
         plugin::oiio("colour space " + from)
-            .convert(g_config_path, from, to, img.pixels.data(), img.width, img.height, nc,
-                     ncolour);
+            .convert(g_config_path, from, to, img.pixels.data(), img.width, img.height,
+                     img.channels, 3);
+    } else {
+        // Grey (with or without alpha): OCIO transforms take RGB, so each
+        // row goes through as grey RGB and comes back as its luminance
+        // (Rec. 709 weights; equal channels for a per-channel transform).
+        const int nc = img.channels;
+        auto& oiio   = plugin::oiio("colour space " + from);
+        std::vector<float> rgb(std::size_t(img.width) * 3);
+        for (int y = 0; y < img.height; ++y) {
+            float* row = img.row(y);
+            for (int x = 0; x < img.width; ++x)
+                std::fill_n(&rgb[std::size_t(x) * 3], 3, row[std::size_t(x) * nc]);
+            oiio.convert(g_config_path, from, to, rgb.data(), img.width, 1, 3, 3);
+            for (int x = 0; x < img.width; ++x) {
+                const float* c           = &rgb[std::size_t(x) * 3];
+                row[std::size_t(x) * nc] = 0.2126f * c[0] + 0.7152f * c[1] + 0.0722f * c[2];
+            }
+        }
     }
     img.colorspace = to;
+}
+
+bool is_data_colorspace(const std::string& name)
+{
+    std::string n;
+    for (char c : name)
+        n += char(std::tolower(static_cast<unsigned char>(c)));
+    if (n == "data" || n == "raw" || n == "non-color" || n == "noncolor" || n == "non_color"
+        || n == "utility - raw")
+        return true;
+    if (canonical(name) == "linear" || canonical(name) == "sRGB" || name.empty())
+        return false;
+    return plugin::oiio("colour space " + name).is_data_colorspace(g_config_path, name);
 }
 
 std::size_t fix_nonfinite(Image& img, FixNan policy, const std::string& file, int first_row)

@@ -18,6 +18,7 @@
 #include "output_file.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
+#include "texkit/io/color.h"
 #include "texkit/io/io.h"
 #include "texkit/texkit.h"
 
@@ -42,6 +43,19 @@ bool outside_unit_range(const Image& img)
         if (v < 0.0f || v > 1.0f)
             return true;
     return false;
+}
+
+// Whether 8-bit colour goes to the GPU with the sRGB curve: unless the
+// encoding the tool stores is linear (io's rule for outputs: sRGB for
+// integer sources). The GPU decodes only sRGB, so colour in another
+// encoding (an OCIO space such as Gamma 2.2) is converted to sRGB.
+bool stored_as_srgb(const Image& level0, const WriteOptions& opts)
+{
+    if (level0.colorspace == "data")
+        return false;
+    if (opts.colorspace.empty())
+        return is_integer(level0.source_format);
+    return !same_colorspace(opts.colorspace, "linear");
 }
 
 bool has_alpha_below_one(const Image& img)
@@ -271,12 +285,16 @@ const GpuFormat& choose_gpu_format(const Image& level0, const WriteOptions& opts
         name   = "bc4";
         reason = "one channel (height, roughness, mask) in BC4";
     } else if (data) {
-        name   = level0.channels == 2 ? "bc5" : "rgba8";
-        reason = "data in [0, 1], stored linear";
-    } else {
+        name   = level0.channels == 2 ? "bc5" : "bc7";
+        reason = level0.channels == 2 ? "data in [0, 1]: two channels in BC5"
+                                      : "data in [0, 1]: linear BC7 (rgba8 stores it exactly)";
+    } else if (stored_as_srgb(level0, opts)) {
         name   = "bc7-srgb";
         reason = has_alpha_below_one(level0) ? "colour with alpha: sRGB BC7"
                                              : "colour: sRGB BC7 (bc1-srgb is half the size)";
+    } else {
+        name   = "bc7";
+        reason = "linear colour: linear BC7";
     }
     if (why)
         *why = std::string(name) + " (" + reason + ")";
@@ -345,8 +363,15 @@ void write_gpu_texture(const std::string& path,
     std::string why;
     const GpuFormat& f = choose_gpu_format(top, opts, &why);
     check_gpu_container(path, opts, f);
+    // An 8-bit format without -srgb stores the code values as they are
+    // (nvcompress's and texconv's rule): sRGB colour is re-encoded to its
+    // own codes, not stored as linear light (bc4 and bc5 have no sRGB form).
+    const bool recode = !f.hdr && !f.srgb && stored_as_srgb(top, opts);
+    if (recode)
+        why += "; colour stored as sRGB code values, as they are";
     detail::GpuTexture t;
     t.format = &f;
+    t.data   = top.colorspace == "data" || opts.normal_map;
     t.width  = top.width;
     t.height = top.height;
     t.faces  = int(levels[0].size());
@@ -391,8 +416,13 @@ void write_gpu_texture(const std::string& path,
     const double total = double(levels.size());
     for (std::size_t l = 0; l < levels.size(); ++l) {
         for (std::size_t i = 0; i < levels[l].size(); ++i) {
+            Image srgb;
+            if (recode) {
+                srgb = *levels[l][i];
+                convert_colorspace(srgb, "sRGB");
+            }
             const std::vector<uint8_t> blocks =
-                encode_gpu_level(*levels[l][i], f, opts.gpu_quality);
+                encode_gpu_level(recode ? srgb : *levels[l][i], f, opts.gpu_quality);
             put(blocks.data(), blocks.size(), layout.offsets[l][i]);
         }
         report(opts.progress, 0.95 * double(l + 1) / total);

@@ -43,7 +43,8 @@ struct Bytes {
 // Khronos Data Format Specification 1.3 values.
 constexpr uint32_t model_rgbsda = 1, model_bc1a = 128, model_bc3 = 130, model_bc4 = 131,
                    model_bc5 = 132, model_bc6h = 133, model_bc7 = 134, model_astc = 162;
-constexpr uint32_t primaries_bt709 = 1, transfer_linear = 1, transfer_srgb = 2;
+constexpr uint32_t primaries_unspecified = 0, primaries_bt709 = 1, transfer_linear = 1,
+                   transfer_srgb = 2;
 constexpr uint32_t flag_linear = 0x10, flag_exponent = 0x20, flag_signed = 0x40,
                    flag_float    = 0x80;
 constexpr uint32_t channel_alpha = 15;
@@ -137,7 +138,7 @@ uint64_t lcm4(uint64_t n)
 
 } // namespace
 
-std::vector<uint32_t> ktx2_dfd(const GpuFormat& f)
+std::vector<uint32_t> ktx2_dfd(const GpuFormat& f, bool data)
 {
     uint32_t model                 = 0;
     const std::vector<Sample> smps = dfd_samples(f, model);
@@ -146,7 +147,7 @@ std::vector<uint32_t> ktx2_dfd(const GpuFormat& f)
     d.push_back(4 + block_size);       // dfdTotalSize
     d.push_back(0);                    // vendor Khronos, descriptor type basic
     d.push_back(2 | block_size << 16); // version 2 (KDFS 1.3), block size
-    d.push_back(model | primaries_bt709 << 8
+    d.push_back(model | (data ? primaries_unspecified : primaries_bt709) << 8
                 | (f.srgb ? transfer_srgb : transfer_linear) << 16); // flags: straight alpha
     d.push_back(uint32_t(f.block_w - 1) | uint32_t(f.block_h - 1) << 8);
     d.push_back(uint32_t(f.block_bytes)); // bytesPlane0
@@ -180,7 +181,7 @@ ContainerLayout ktx2_layout(const GpuTexture& t, int levels)
     const std::size_t index_at = b.v.size();
     b.v.resize(index_at + 32 + 24 * std::size_t(count)); // index and level index, filled below
     const std::size_t dfd_at = b.v.size();
-    for (uint32_t w : ktx2_dfd(f))
+    for (uint32_t w : ktx2_dfd(f, t.data))
         b.u32(w);
     const std::size_t dfd_len = b.v.size() - dfd_at;
     const std::size_t kvd_at  = b.v.size();

@@ -257,7 +257,8 @@ void write_exr(const std::string& target, const std::string& path,
     for (std::size_t l = 0; l < levels.size(); ++l) {
         Image tmp, in_range;
         w.write_band(int(l), 0,
-                     detail::storable(encoded(*levels[l], target_cs, tmp), df, target, in_range));
+                     detail::storable(encoded(*levels[l], target_cs, tmp), df, target,
+                                      in_range));
     }
     w.finish({});
 }

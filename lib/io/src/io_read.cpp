@@ -328,13 +328,26 @@ void RowReader::Impl::open()
         } else if (!known_colorspace(tag)) {
             throw usage_error("unknown colour space '" + tag + "'");
         }
-        if (tag.empty()) {
+        const bool untagged = tag.empty();
+        if (untagged) {
             tag = is_integer(h.source_format) ? "sRGB" : "linear";
             origin =
                 is_integer(h.source_format) ? "taken for integer data" : "taken for float data";
         }
-        h.colorspace = tag;
-        colour_note  = "colour space " + printable(tag) + " (" + origin + ")";
+        if (is_data_colorspace(tag)) {
+            h.colorspace = "data";
+            colour_note  = "data values (colour space " + printable(tag) + ", " + origin
+                          + "; no colour conversion)";
+        } else if (untagged && is_integer(h.source_format) && h.channels == 1) {
+            // A roughness, height or mask map: what one integer channel
+            // with no colour tag almost always is.
+            h.colorspace = "data";
+            colour_note  = "data values (one channel, no colour tag: no colour conversion; "
+                          + option("colorspace") + " sRGB reads it as colour)";
+        } else {
+            h.colorspace = tag;
+            colour_note  = "colour space " + printable(tag) + " (" + origin + ")";
+        }
     }
     h.source_colorspace = h.colorspace;
     note(opts.notes, "reading " + path + ": " + size_text(h.width, h.height, h) + ", "
@@ -359,7 +372,7 @@ void RowReader::Impl::read_exr(int y0, int y1, float* dst)
 void RowReader::Impl::finish_band(Image& band, int first_row)
 {
     fix_nonfinite(band, opts.fixnan, path, first_row);
-    if (!opts.data)
+    if (header.colorspace != "data")
         convert_colorspace(band, "linear");
 }
 

@@ -47,6 +47,8 @@ public:
     // OpenColorIO through OIIO's ColorConfig (`config`: "" = $OCIO or
     // built-in).
     virtual bool has_colorspace(const std::string& config, const std::string& name) = 0;
+    // True if the config marks the colour space as data (OCIO's isdata).
+    virtual bool is_data_colorspace(const std::string& config, const std::string& name) = 0;
     // Converts the first `ncolour` channels of every pixel in place.
     virtual void convert(const std::string& config, const std::string& from,
                          const std::string& to, float* pixels, int width, int height,

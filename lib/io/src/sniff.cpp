@@ -118,13 +118,14 @@ std::string psd_image_data_problem(
             v = v << 8 | b[i];
         return v;
     };
-    const bool psb         = be(h + 4, 2) == 2;
-    const uint64_t nc      = be(h + 12, 2), height = be(h + 14, 4), width = be(h + 18, 4),
-                   depth   = be(h + 22, 2);
-    if (nc < 1 || nc > 56 || height < 1 || width < 1 || !(depth == 1 || depth == 8 || depth == 16 || depth == 32))
-        return "has a PSD header of " + std::to_string(nc) + " channels, " + std::to_string(width)
-               + "x" + std::to_string(height) + " at " + std::to_string(depth)
-               + " bits, which no PSD holds";
+    const bool psb    = be(h + 4, 2) == 2;
+    const uint64_t nc = be(h + 12, 2), height = be(h + 14, 4), width = be(h + 18, 4),
+                   depth = be(h + 22, 2);
+    if (nc < 1 || nc > 56 || height < 1 || width < 1
+        || !(depth == 1 || depth == 8 || depth == 16 || depth == 32))
+        return "has a PSD header of " + std::to_string(nc) + " channels, "
+               + std::to_string(width) + "x" + std::to_string(height) + " at "
+               + std::to_string(depth) + " bits, which no PSD holds";
     // Three sections, each a length and its bytes, then the composite image.
     uint64_t at = 26;
     for (int section = 0; section < 3; ++section) {
@@ -142,8 +143,8 @@ std::string psd_image_data_problem(
         return "ends before its PSD image data: the file is truncated";
     at += 2;
     const uint64_t compression = be(b, 2), rows = nc * height;
-    const uint64_t row_bytes   = (width * depth + 7) / 8;
-    uint64_t need              = 0;
+    const uint64_t row_bytes = (width * depth + 7) / 8;
+    uint64_t need            = 0;
     if (compression == 0) {
         need = rows * row_bytes;
     } else if (compression == 1) { // PackBits: a byte count per row, then the rows
@@ -160,10 +161,10 @@ std::string psd_image_data_problem(
         return ""; // zip: its reader checks its own stream
     }
     if (at + need > size)
-        return "holds " + std::to_string(size - at) + " bytes of PSD image data where its header ("
-               + std::to_string(nc) + " channels of " + std::to_string(width) + "x"
-               + std::to_string(height) + ") needs " + std::to_string(need)
-               + ": the file is truncated";
+        return "holds " + std::to_string(size - at)
+               + " bytes of PSD image data where its header (" + std::to_string(nc)
+               + " channels of " + std::to_string(width) + "x" + std::to_string(height)
+               + ") needs " + std::to_string(need) + ": the file is truncated";
     return "";
 }
 

@@ -1,6 +1,7 @@
 #include <cstdio>
 #include <cmath>
 #include <fstream>
+#include <limits>
 
 #include <dirent.h>
 #include <fcntl.h>
@@ -217,12 +218,40 @@ TEST(IO, RowReaderBandsConcatenateToTheWholeImage)
     }
 }
 
+// Finite in, finite out: a float write saturates values past the stored
+// type's range (a half's 65504) and refuses NaN before writing anything.
+TEST(IO, WritesSaturateToTheTypeAndRefuseNaN)
+{
+    TempDir dir;
+    Image img(2, 1, 1);
+    img.pixels = { 1e6f, -std::numeric_limits<float>::infinity() };
+    WriteOptions half;
+    half.data_format = DataFormat::half;
+    write_image(dir.file("h.exr"), img, half);
+    Image back = read_image(dir.file("h.exr"));
+    EXPECT_EQ(back.pixels[0], 65504.0f);
+    EXPECT_EQ(back.pixels[1], -65504.0f);
+    write_image(dir.file("f.exr"), img, {});
+    back = read_image(dir.file("f.exr"));
+    EXPECT_EQ(back.pixels[0], 1e6f);
+    EXPECT_EQ(back.pixels[1], -std::numeric_limits<float>::max());
+    img.pixels[0] = std::nanf("");
+    EXPECT_THROW(write_image(dir.file("n.exr"), img, {}), Error);
+    EXPECT_FALSE(std::ifstream(dir.file("n.exr")).good()) << "nothing written";
+}
+
 TEST(IO, NaNInALaterBandIsReportedWhereItIs)
 {
     TempDir dir;
     Image img                           = texkit_test::random_image(8, 40, 1, 2);
     img.pixels[std::size_t(33) * 8 + 5] = std::nanf("");
-    write_image(dir.file("n.exr"), img, {});
+    { // by OpenImageIO: texkit writes no NaN
+        OIIO::ImageSpec spec(8, 40, 1, OIIO::TypeFloat);
+        auto out = OIIO::ImageOutput::create(dir.file("n.exr"));
+        ASSERT_TRUE(out && out->open(dir.file("n.exr"), spec));
+        ASSERT_TRUE(out->write_image(OIIO::TypeFloat, img.pixels.data()));
+        out->close();
+    }
     RowReader r(dir.file("n.exr"), {});
     r.read_band(16);
     r.read_band(16);

@@ -39,6 +39,7 @@ struct CommonOptions {
     std::string quality = "normal";
     std::string colorspace;
     std::string colorconfig;
+    bool data          = false; // --data: the values are data, never colour-converted
     std::string fixnan = "error";
     std::string max_memory;
     bool progress     = false;

@@ -20,6 +20,10 @@ void set_color_config(const std::string& path);
 // True if `name` is a colour space texkit can convert from/to.
 bool known_colorspace(const std::string& name);
 
+// True if `name` says the values are data, never colour-converted: "data",
+// "raw", "Non-Color" (any case), or an OCIO colour space with isdata.
+bool is_data_colorspace(const std::string& name);
+
 // True if the names denote the same encoding ("Linear" and "linear" do).
 bool same_colorspace(const std::string& a, const std::string& b);
 
