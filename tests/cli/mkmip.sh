@@ -417,4 +417,94 @@ test_half_output_saturates_at_65504() {
     assertEquals "rgba16f: NaN/Inf values" 0 "$(nonfinite_count back.exr)"
 }
 
+# level_alpha_stats FILE LEVEL REF: "N COVERAGE MAXDEV" of a level: its
+# texels, the share with alpha > REF, and the largest |G - 0.6| where
+# alpha > 0.01 (tests/data/alpha/leaf.png's colour is G = 0.6 wherever it
+# has any alpha).
+level_alpha_stats() {
+    oiiotool "$1" --selectmip "$2" -o level.exr
+    oiiotool --dumpdata level.exr | awk -v r="$3" 'NR > 1 { n++; a = $NF + 0; if (a > r) k++;
+        if (a > 0.01) { d = $(NF - 2) - 0.6; if (d < 0) d = -d; if (d > m) m = d } }
+        END { printf "%d %.4f %.5f", n, k / n, m }'
+}
+
+# Straight alpha: colour is filtered weighted by alpha, so the partly
+# covered texels of lower levels keep the colour (G 0.6; plain filtering
+# gave 0.31 to 0.55: dark fringes), and opaque RGBA is filtered exactly as
+# RGB is.
+test_colour_is_filtered_weighted_by_alpha() {
+    cp "$TEXKIT_SOURCE/tests/data/alpha/leaf.png" .
+    run "$T" leaf.png -o leaf.exr -v
+    assert_rc 0 "leaf.png"
+    assert_stderr_contains "colour weighted by alpha"
+    for l in 1 2 3; do
+        set -- $(level_alpha_stats leaf.exr $l 0.5)
+        assertTrue "level $l: |G - 0.6| at most $3 where alpha > 0.01" \
+            "awk 'BEGIN { exit !($3 < 0.002) }'"
+    done
+    oiiotool --pattern noise 64x64 3 -d uint8 -o rgb.png
+    oiiotool rgb.png --pattern constant:color=1 64x64 1 --chappend --chnames R,G,B,A \
+        -d uint8 -o rgba.png
+    "$T" rgb.png -o rgb.exr
+    "$T" rgba.png -o rgba.exr
+    for l in 0 1 3 6; do
+        oiiotool rgb.exr --selectmip $l -o a.exr
+        oiiotool rgba.exr --selectmip $l --ch R,G,B -o b.exr
+        assertTrue "opaque RGBA level $l equals RGB" "idiff -q -fail 0 a.exr b.exr"
+    done
+}
+
+# --alpha-coverage REF keeps the share of texels an alpha test at REF
+# passes within 1% (or one texel) of level 0's at every level; without it
+# the foliage thins out (0.20 at level 0, 0.03 at level 3).
+test_alpha_coverage_is_kept_down_the_chain() {
+    cp "$TEXKIT_SOURCE/tests/data/alpha/leaf.png" .
+    run "$T" leaf.png -o plain.exr
+    run "$T" leaf.png -o kept.exr --alpha-coverage 0.5 -v
+    assert_rc 0 "--alpha-coverage 0.5"
+    assert_stderr_contains "alpha-test coverage at 0.500 kept"
+    set -- $(level_alpha_stats plain.exr 0 0.5)
+    c0=$2
+    set -- $(level_alpha_stats plain.exr 3 0.5)
+    assertTrue "without it, level 3 drifts ($2 against $c0)" \
+        "awk 'BEGIN { d = $2 - $c0; exit !(d > 0.05 || d < -0.05) }'"
+    for l in 1 2 3 4 5 6; do
+        set -- $(level_alpha_stats kept.exr $l 0.5)
+        assertTrue "level $l ($1 texels): coverage $2 against level 0's $c0" \
+            "awk 'BEGIN { d = $2 - $c0; if (d < 0) d = -d; t = 1 / $1; if (t < 0.01) t = 0.01; exit !(d <= t + 1e-9) }'"
+    done
+    # The colour stays the alpha-weighted mean, and level 0 is untouched.
+    set -- $(level_alpha_stats kept.exr 2 0.5)
+    assertTrue "level 2 colour |G - 0.6| $3" "awk 'BEGIN { exit !($3 < 0.002) }'"
+    oiiotool plain.exr --selectmip 0 -o p0.exr
+    oiiotool kept.exr --selectmip 0 -o k0.exr
+    assertTrue "level 0 unchanged" "idiff -q -fail 0 p0.exr k0.exr"
+    refused_untouched mkmip "$T" leaf.png -o x.exr --alpha-coverage 1
+    oiiotool --pattern noise 8x8 3 -d uint8 -o rgb.png
+    snapshot
+    run "$T" rgb.png -o x.exr --alpha-coverage 0.5
+    assert_clean_failure 1 mkmip
+    assert_stderr_contains "no alpha channel"
+}
+
+# --premultiplied stores colour times alpha, and KTX2 says so.
+test_premultiplied_output() {
+    cp "$TEXKIT_SOURCE/tests/data/alpha/leaf.png" .
+    # In linear light (--linear), where premultiplying is defined.
+    run "$T" leaf.png -o pre.exr --premultiplied --nomipmap --linear -d float
+    assert_rc 0 "--premultiplied"
+    "$T" leaf.png -o straight.exr --nomipmap --linear -d float
+    oiiotool straight.exr --ch R,G,B straight.exr --ch A,A,A --mul -o want_rgb.exr
+    oiiotool pre.exr --ch R,G,B -o got_rgb.exr
+    assertTrue "colour times alpha" "idiff -q -fail 1e-6 got_rgb.exr want_rgb.exr"
+    if [ -d "$TEXKIT_SOURCE/tests/node/node_modules/ktx-parse" ]; then
+        "$T" leaf.png -o pre.ktx2 --premultiplied
+        "$T" leaf.png -o straight.ktx2
+        assertEquals "DFD flags, premultiplied" "flags 1" \
+            "$(node "$TEXKIT_SOURCE/tests/node/ktx2-info.mjs" pre.ktx2 | grep '^flags ')"
+        assertEquals "DFD flags, straight" "flags 0" \
+            "$(node "$TEXKIT_SOURCE/tests/node/ktx2-info.mjs" straight.ktx2 | grep '^flags ')"
+    fi
+}
+
 run_shunit2

@@ -50,6 +50,17 @@ int main(int argc, char** argv)
                  "The input is a lat-long environment map (the default when its envmap "
                  "attribute says so): write a \"LatLong Environment\" texture wrapped "
                  "periodic in s, clamp in t");
+    app.add_option("--alpha-coverage", o.alpha_coverage,
+                   "Keep the share of texels an alpha test at REF passes the same in "
+                   "every level (alpha scaled per level, as texconv -keepcoverage): "
+                   "foliage that does not thin out with distance; REF between 0 and 1, "
+                   "e.g. 0.5")
+        ->type_name("REF")
+        ->check(texkit::cli::number_in(0, 1));
+    app.add_flag("--premultiplied", o.premultiplied,
+                 "Store colour premultiplied by alpha (default: straight alpha, as PNG "
+                 "and most engines' GPU textures hold it; colour is filtered weighted "
+                 "by alpha either way)");
     app.add_option("--normal-encoding", o.normal_encoding,
                    "With --normal-map: unorm (n*0.5+0.5) or snorm (n); default "
                    "unorm for integer files, snorm for float")
@@ -69,6 +80,13 @@ int main(int argc, char** argv)
         o.williams = layout == "williams";
         if (o.variance_alpha && !o.normal_map)
             throw texkit::usage_error("--variance-alpha needs --normal-map");
+        if (app.count("--alpha-coverage") && !(o.alpha_coverage > 0 && o.alpha_coverage < 1))
+            throw texkit::usage_error("--alpha-coverage: the alpha test's reference, "
+                                      "between 0 and 1 (not either), e.g. 0.5");
+        if (o.normal_map && (app.count("--alpha-coverage") || o.premultiplied))
+            throw texkit::usage_error(
+                "--alpha-coverage and --premultiplied are for colour with alpha, not "
+                "--normal-map");
         if (!tile.empty()) {
             if (tile.size() != 2)
                 throw texkit::usage_error("--tile takes two sizes, W H (1 to 4096 each)");

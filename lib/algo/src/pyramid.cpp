@@ -1,6 +1,7 @@
 #include "texkit/algo/pyramid.h"
 
 #include <algorithm>
+#include <functional>
 #include <cmath>
 
 #include "texkit/core/error.h"
@@ -252,14 +253,118 @@ std::vector<Image> build_pyramid(Image level0, const PyramidOptions& opts)
     double total = 0, done = 0;
     for (auto& s : sizes)
         total += double(s.first) * s.second;
+    const bool weighted = opts.alpha_weighted && levels[0].alpha_channel >= 0;
     for (std::size_t l = 1; l < sizes.size(); ++l) {
-        levels.push_back(
-            resample(levels[l - 1], sizes[l].first, sizes[l].second, opts.filter, opts.wrap));
+        if (weighted) {
+            Image w = levels[l - 1];
+            weight_by_alpha(w);
+            levels.push_back(
+                resample(w, sizes[l].first, sizes[l].second, opts.filter, opts.wrap));
+            unweight_by_alpha(levels.back());
+        } else {
+            levels.push_back(resample(levels[l - 1], sizes[l].first, sizes[l].second,
+                                      opts.filter, opts.wrap));
+        }
         done += double(sizes[l - 1].first) * sizes[l - 1].second;
         report(opts.progress, done / total);
     }
     report(opts.progress, 1.0);
     return levels;
+}
+
+namespace {
+constexpr float alpha_floor = 1.0f / 65536; // e of weight_by_alpha
+}
+
+void weight_by_alpha(Image& img)
+{
+    const int a = img.alpha_channel, nc = img.channels;
+    if (a < 0)
+        return;
+    parallel_for(
+        0, int64_t(img.pixel_count()),
+        [&](int64_t b, int64_t e) {
+            for (int64_t i = b; i < e; ++i) {
+                float* p      = &img.pixels[std::size_t(i) * std::size_t(nc)];
+                const float w = alpha_floor + (1 - alpha_floor) * p[a];
+                for (int c = 0; c < nc; ++c)
+                    if (c != a)
+                        p[c] *= w;
+                p[a] = w;
+            }
+        },
+        16384);
+}
+
+void unweight_by_alpha(Image& img)
+{
+    const int a = img.alpha_channel, nc = img.channels;
+    if (a < 0)
+        return;
+    parallel_for(
+        0, int64_t(img.pixel_count()),
+        [&](int64_t b, int64_t e) {
+            for (int64_t i = b; i < e; ++i) {
+                float* p = &img.pixels[std::size_t(i) * std::size_t(nc)];
+                // Negative lobes can take W below e near an isolated texel.
+                const float w = std::max(p[a], alpha_floor);
+                for (int c = 0; c < nc; ++c)
+                    if (c != a)
+                        p[c] /= w;
+                p[a] = (p[a] - alpha_floor) / (1 - alpha_floor);
+            }
+        },
+        16384);
+}
+
+double alpha_coverage(const Image& img, double ref)
+{
+    const int a = img.alpha_channel;
+    if (a < 0 || img.pixel_count() == 0)
+        return 0;
+    std::size_t above = 0;
+    for (std::size_t i = 0; i < img.pixel_count(); ++i)
+        above += img.pixels[i * std::size_t(img.channels) + std::size_t(a)] > ref;
+    return double(above) / double(img.pixel_count());
+}
+
+void keep_alpha_coverage(Image& img, double ref, double target)
+{
+    const int a         = img.alpha_channel;
+    const std::size_t n = img.pixel_count();
+    if (a < 0 || n == 0 || !(ref > 0 && ref < 1))
+        return;
+    std::vector<float> alpha(n);
+    for (std::size_t i = 0; i < n; ++i)
+        alpha[i] = img.pixels[i * std::size_t(img.channels) + std::size_t(a)];
+    std::sort(alpha.begin(), alpha.end(), std::greater<float>());
+    // The scale puts ref between two distinct alphas: the cut after the
+    // first `k` texels (largest first), k as near the target's count as
+    // the ties among equal alphas allow.
+    const double want = target * double(n);
+    std::size_t best  = 0; // texels above ref at the best cut
+    for (std::size_t k = 0; k <= n;) {
+        if (std::fabs(double(k) - want) < std::fabs(double(best) - want)
+            && (k == 0 || alpha[k - 1] > 0))
+            best = k;
+        if (k == n)
+            break;
+        std::size_t e = k + 1; // past the run of alphas equal to alpha[k]
+        while (e < n && alpha[e] == alpha[k])
+            ++e;
+        k = e;
+    }
+    double scale;
+    if (best == 0)
+        scale = alpha[0] > 0 ? ref / double(alpha[0]) * (1 - 1e-6) : 1;
+    else if (best == n || alpha[best] <= 0)
+        scale = std::max(1.0, ref / double(alpha[best - 1]) * (1 + 1e-6));
+    else
+        scale = 2 * ref / (double(alpha[best - 1]) + double(alpha[best]));
+    for (std::size_t i = 0; i < n; ++i) {
+        float& v = img.pixels[i * std::size_t(img.channels) + std::size_t(a)];
+        v        = float(std::clamp(double(v) * scale, 0.0, 1.0));
+    }
 }
 
 void decode_normals(Image& img, NormalEncoding enc)

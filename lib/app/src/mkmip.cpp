@@ -83,6 +83,38 @@ void set_texture_metadata(Image& proto, const MipTextureOptions& opts)
                                           + "," + name_of(wrap_names, opts.pyramid.wrap.t);
 }
 
+// Colour times alpha, for --premultiplied.
+void premultiply(Image& img)
+{
+    const int a = img.alpha_channel;
+    if (a < 0)
+        return;
+    for (std::size_t i = 0; i < img.pixel_count(); ++i) {
+        float* p = &img.pixels[i * std::size_t(img.channels)];
+        for (int c = 0; c < img.channels; ++c)
+            if (c != a)
+                p[c] *= p[a];
+    }
+}
+
+// What a level becomes on its way out: lower levels' alpha scaled to
+// level 0's coverage (`coverage0`), colour premultiplied if asked.
+// Returns `level` itself when nothing changes, else a copy in `tmp`.
+const Image& output_level(const Image& level, int index, const MipTextureOptions& opts,
+                          double coverage0, Image& tmp)
+{
+    const bool cover = opts.alpha_coverage > 0 && index > 0 && level.alpha_channel >= 0;
+    const bool pre   = opts.premultiplied && level.alpha_channel >= 0;
+    if (!cover && !pre)
+        return level;
+    tmp = level;
+    if (cover)
+        keep_alpha_coverage(tmp, opts.alpha_coverage, coverage0);
+    if (pre)
+        premultiply(tmp);
+    return tmp;
+}
+
 // All levels in memory: for --levels and --layout williams, which need them.
 void make_in_memory(RowReader& reader, const std::string& output, const MipTextureOptions& opts,
                     WriteOptions wo)
@@ -95,7 +127,14 @@ void make_in_memory(RowReader& reader, const std::string& output, const MipTextu
                                                   output_normal_encoding(enc, gpu_output(opts, output)),
                                                   opts.variance_alpha, opts.pyramid);
     } else {
-        levels = build_pyramid(std::move(src), opts.pyramid);
+        levels                 = build_pyramid(std::move(src), opts.pyramid);
+        const double coverage0 = alpha_coverage(levels[0], opts.alpha_coverage);
+        for (std::size_t l = 0; l < levels.size(); ++l) {
+            Image tmp;
+            const Image& out = output_level(levels[l], int(l), opts, coverage0, tmp);
+            if (&out == &tmp)
+                levels[l] = std::move(tmp);
+        }
     }
     OutputGroup outputs; // the level files and the texture: all or none
     if (!opts.levels_pattern.empty()) {
@@ -233,16 +272,30 @@ void make_mip_texture(const std::string& input, const std::string& output,
         opts.envlatl = true;
     if (opts.envlatl && opts.normal_map)
         throw usage_error("--envlatl is for environment maps, not --normal-map");
+    // Straight alpha (every format but EXR): colour filtered weighted by
+    // alpha, so transparent texels do not darken partly covered ones.
+    const bool colour_alpha =
+        hdr.alpha_channel >= 0 && !opts.normal_map && hdr.colorspace != "data";
+    auto assoc                  = hdr.source_attributes.find("texkit:alpha");
+    const bool straight         = assoc == hdr.source_attributes.end();
+    opts.pyramid.alpha_weighted = colour_alpha && straight;
+    if ((opts.alpha_coverage > 0 || opts.premultiplied) && hdr.alpha_channel < 0)
+        throw Error(input,
+                    "has no alpha channel for "
+                        + option(opts.premultiplied ? "premultiplied" : "alpha-coverage"));
+    if (opts.premultiplied && !straight)
+        opts.premultiplied = false; // EXR colour is premultiplied already
     if (opts.envlatl && !opts.wrap_given)
         opts.pyramid.wrap = { Wrap::periodic, Wrap::clamp };
     if (opts.normal_map && hdr.channels < 3)
         throw Error(input, "a normal map needs 3 channels (x, y, z); this image has "
                                + std::to_string(hdr.channels));
 
-    WriteOptions wo = opts.write;
-    wo.colorspace   = opts.linear ? "linear" : hdr.source_colorspace;
-    wo.normal_map   = opts.normal_map;
-    const bool gpu  = gpu_output(opts, output);
+    WriteOptions wo        = opts.write;
+    wo.premultiplied_alpha = opts.premultiplied || (hdr.alpha_channel >= 0 && !straight);
+    wo.colorspace          = opts.linear ? "linear" : hdr.source_colorspace;
+    wo.normal_map          = opts.normal_map;
+    const bool gpu         = gpu_output(opts, output);
     if (wo.data_format == DataFormat::unknown)
         wo.data_format = hdr.source_format;
     if (wo.tile_width <= 0) {
@@ -264,6 +317,13 @@ void make_mip_texture(const std::string& input, const std::string& output,
                  + " tiles";
         if (opts.envlatl)
             t += ", a LatLong Environment texture";
+        if (opts.pyramid.alpha_weighted)
+            t += ", colour weighted by alpha";
+        if (opts.alpha_coverage > 0)
+            t += ", alpha-test coverage at " + std::to_string(opts.alpha_coverage).substr(0, 5)
+                 + " kept";
+        if (opts.premultiplied)
+            t += ", stored premultiplied";
         if (opts.normal_map)
             t += std::string(", unit normals (")
                  + (output_normal_encoding(normal_encoding(opts, hdr.source_format), gpu)
@@ -305,6 +365,7 @@ void make_mip_texture(const std::string& input, const std::string& output,
                                               sizes[1].second, opts.pyramid.filter,
                                               opts.pyramid.wrap);
     std::vector<double> sums(out_proto.channels, 0.0);
+    double covered = 0; // level 0's texels above --alpha-coverage
     // Writes a band of raw level data (normal maps: renormalised first).
     auto write = [&](int level, int y0, const Image& raw) {
         if (opts.normal_map) {
@@ -313,9 +374,14 @@ void make_mip_texture(const std::string& input, const std::string& output,
                 add_channel_sums(out, sums);
             writer.write_band(level, y0, out);
         } else {
+            if (level == 0 && opts.alpha_coverage > 0)
+                covered += alpha_coverage(raw, opts.alpha_coverage) * double(raw.pixel_count());
+            Image tmp;
+            const Image& out =
+                output_level(raw, level, opts, covered / double(hdr.pixel_count()), tmp);
             if (level == 0)
-                add_channel_sums(raw, sums);
-            writer.write_band(level, y0, raw);
+                add_channel_sums(out, sums);
+            writer.write_band(level, y0, out);
         }
     };
     BandPrefetcher bands(reader, band, hdr.height);
@@ -324,14 +390,20 @@ void make_mip_texture(const std::string& input, const std::string& output,
         if (opts.normal_map)
             decode_normals(raw, in_enc);
         write(0, y0, raw);
-        if (next)
+        if (next) {
+            if (opts.pyramid.alpha_weighted)
+                weight_by_alpha(raw);
             next->add_rows(y0, raw);
+        }
         report(opts.pyramid.progress, 0.75 * (y0 + raw.height) / hdr.height);
     }
     if (next) {
-        PyramidOptions po       = opts.pyramid;
-        po.progress             = {};
-        std::vector<Image> rest = build_pyramid(next->finish(), po);
+        PyramidOptions po = opts.pyramid;
+        po.progress       = {};
+        Image level1      = next->finish();
+        if (opts.pyramid.alpha_weighted)
+            unweight_by_alpha(level1);
+        std::vector<Image> rest = build_pyramid(std::move(level1), po);
         next.reset();
         for (std::size_t l = 0; l < rest.size(); ++l) {
             write(int(l) + 1, 0, rest[l]);

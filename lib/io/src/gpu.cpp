@@ -370,13 +370,14 @@ void write_gpu_texture(const std::string& path,
     if (recode)
         why += "; colour stored as sRGB code values, as they are";
     detail::GpuTexture t;
-    t.format = &f;
-    t.data   = top.colorspace == "data" || opts.normal_map;
-    t.width  = top.width;
-    t.height = top.height;
-    t.faces  = int(levels[0].size());
-    t.keys   = { { "KTXorientation", "rd" },
-                 { "KTXwriter", std::string("texkit ") + version() } };
+    t.format        = &f;
+    t.data          = top.colorspace == "data" || opts.normal_map;
+    t.premultiplied = opts.premultiplied_alpha && top.alpha_channel >= 0;
+    t.width         = top.width;
+    t.height        = top.height;
+    t.faces         = int(levels[0].size());
+    t.keys          = { { "KTXorientation", "rd" },
+                        { "KTXwriter", std::string("texkit ") + version() } };
     // texkit's own attributes of the top level (texkit:roughness, ...) as
     // KTX2 key/values (DDS has none).
     for (const auto& [key, value] : top.metadata.strings)

@@ -138,7 +138,7 @@ uint64_t lcm4(uint64_t n)
 
 } // namespace
 
-std::vector<uint32_t> ktx2_dfd(const GpuFormat& f, bool data)
+std::vector<uint32_t> ktx2_dfd(const GpuFormat& f, bool data, bool premultiplied)
 {
     uint32_t model                 = 0;
     const std::vector<Sample> smps = dfd_samples(f, model);
@@ -148,7 +148,8 @@ std::vector<uint32_t> ktx2_dfd(const GpuFormat& f, bool data)
     d.push_back(0);                    // vendor Khronos, descriptor type basic
     d.push_back(2 | block_size << 16); // version 2 (KDFS 1.3), block size
     d.push_back(model | (data ? primaries_unspecified : primaries_bt709) << 8
-                | (f.srgb ? transfer_srgb : transfer_linear) << 16); // flags: straight alpha
+                | (f.srgb ? transfer_srgb : transfer_linear) << 16
+                | uint32_t(premultiplied) << 24); // flags: bit 0, premultiplied alpha
     d.push_back(uint32_t(f.block_w - 1) | uint32_t(f.block_h - 1) << 8);
     d.push_back(uint32_t(f.block_bytes)); // bytesPlane0
     d.push_back(0);
@@ -181,7 +182,7 @@ ContainerLayout ktx2_layout(const GpuTexture& t, int levels)
     const std::size_t index_at = b.v.size();
     b.v.resize(index_at + 32 + 24 * std::size_t(count)); // index and level index, filled below
     const std::size_t dfd_at = b.v.size();
-    for (uint32_t w : ktx2_dfd(f, t.data))
+    for (uint32_t w : ktx2_dfd(f, t.data, t.premultiplied))
         b.u32(w);
     const std::size_t dfd_len = b.v.size() - dfd_at;
     const std::size_t kvd_at  = b.v.size();

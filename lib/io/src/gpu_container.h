@@ -16,7 +16,8 @@ struct GpuTexture {
     int faces = 1; // 1, or 6 for a cube map
     // Data (heights, normals, roughness): KTX2's DFD says no colour
     // primaries (KHR_DF_PRIMARIES_UNSPECIFIED) instead of BT.709.
-    bool data = false;
+    bool data          = false;
+    bool premultiplied = false; // the DFD's KHR_DF_FLAG_ALPHA_PREMULTIPLIED
     // levels[l][face]: each level's blocks, level 0 the largest.
     std::vector<std::vector<std::vector<uint8_t>>> levels;
     // KTX2 key/value data (sorted here by key); DDS has no place for it.
@@ -40,7 +41,8 @@ ContainerLayout dds_layout(const GpuTexture& t, int levels);
 // the levels, smallest first, each aligned to lcm(block bytes, 4).
 std::vector<uint8_t> ktx2_bytes(const GpuTexture& t);
 // The KTX2 data format descriptor of a format (dfdTotalSize first).
-std::vector<uint32_t> ktx2_dfd(const GpuFormat& f, bool data = false);
+std::vector<uint32_t> ktx2_dfd(const GpuFormat& f, bool data = false,
+                               bool premultiplied = false);
 // DDS: "DDS ", the 124-byte header, the DX10 header unless the legacy one
 // names the format (DXT1, DXT5, ATI1, ATI2, 32-bit RGBA masks); then each
 // face's levels, largest first. Throws Error for a format DDS cannot hold.

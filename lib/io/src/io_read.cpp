@@ -313,6 +313,10 @@ void RowReader::Impl::open()
     }
     h.alpha_channel     = info.alpha_channel;
     h.source_attributes = info.attributes;
+    // OpenEXR's colour is premultiplied by its alpha (the format's rule);
+    // PNG, TGA, GPU files and what OIIO reads unassociated are straight.
+    if (format == "openexr" && h.alpha_channel >= 0)
+        h.source_attributes["texkit:alpha"] = "premultiplied";
 
     // Colour tag: the option, else the file's, else by storage type.
     if (opts.data) {

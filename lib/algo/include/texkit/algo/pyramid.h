@@ -86,11 +86,32 @@ std::vector<std::pair<int, int>> mip_sizes(int width, int height);
 struct PyramidOptions {
     Filter filter = Filter::box;
     Wrap2D wrap; // border handling of the wider filters
+    // Straight (unassociated) alpha: colour is filtered weighted by alpha
+    // (as premultiplied colour is), so transparent texels do not darken
+    // the partly covered ones; see weight_by_alpha.
+    bool alpha_weighted = false;
     Progress progress;
 };
 
 // Every level of the pyramid, level 0 (the input, moved in) first.
 std::vector<Image> build_pyramid(Image level0, const PyramidOptions& opts);
+
+// Alpha-weighted filtering of straight colour, as two steps around any
+// linear filter: weight_by_alpha turns each texel into (c w, w) with
+// w = e + (1 - e) a (e = 2^-16, so fully transparent texels keep a
+// colour of their own, weighted by e); unweight_by_alpha turns the filtered
+// (C, W) back into (C / W, (W - e) / (1 - e)). An opaque texel (a = 1) is
+// unchanged exactly both ways. No-ops without an alpha channel.
+void weight_by_alpha(Image& img);
+void unweight_by_alpha(Image& img);
+
+// The share of texels whose alpha is above `ref` (alpha testing's
+// coverage); 0 without an alpha channel.
+double alpha_coverage(const Image& img, double ref);
+// Scales the level's alpha (clamped to [0, 1]) so that its coverage at
+// `ref` is `target` as nearly as its texels allow (within one texel, ties
+// apart), as texconv -keepcoverage and nvtt do for alpha-tested MIPs.
+void keep_alpha_coverage(Image& img, double ref, double target);
 
 // How a normal map stores its unit vectors.
 enum class NormalEncoding {

@@ -29,7 +29,12 @@ struct MipTextureOptions {
     bool envlatl    = false;
     bool wrap_given = false; // pyramid.wrap was asked for, not a default
     bool nomipmap   = false; // level 0 alone (maketx --nomipmap)
-    Notes notes;             // what is made: levels, filter, wrap, kind
+    // > 0: keep each level's alpha-test coverage at this reference equal to
+    // level 0's (keep_alpha_coverage).
+    double alpha_coverage = 0;
+    // Store colour premultiplied by alpha (else straight, as read).
+    bool premultiplied = false;
+    Notes notes; // what is made: levels, filter, wrap, kind
 };
 
 // Reads `input`, builds every level, writes `output` (atomically; "-" for

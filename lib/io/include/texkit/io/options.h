@@ -69,6 +69,9 @@ struct WriteOptions {
     std::string gpu_format;
     GpuQuality gpu_quality = GpuQuality::normal;
     bool normal_map        = false;
+    // The colour is premultiplied by alpha: KTX2's DFD says so
+    // (KHR_DF_FLAG_ALPHA_PREMULTIPLIED).
+    bool premultiplied_alpha = false;
     Progress progress; // the fraction written (EXR as its chunks go; others at the end)
     Notes notes;       // one line on each file written: name, size, format
 };
