@@ -49,6 +49,15 @@ test_unknown_option_is_a_usage_error() {
     snapshot
     run "$T" --no-such-option in.exr -o out.exr
     assert_clean_failure 2 "$TOOL"
+    assert_stderr_contains "$TOOL: unknown option --no-such-option"
+    # An unknown option with a value is named, with the nearest real one
+    # (it was "input: At Most 1 required but received 2").
+    run "$T" in.exr --fix-nan box3 -o out.exr
+    assert_clean_failure 2 "$TOOL"
+    assert_stderr_contains "unknown option --fix-nan (did you mean --fixnan?)"
+    run "$T" in.exr --colorconvert sRGB linear -o out.exr
+    assert_clean_failure 2 "$TOOL"
+    assert_stderr_contains "unknown option --colorconvert"
 }
 
 test_missing_output_is_a_usage_error() {

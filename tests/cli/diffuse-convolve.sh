@@ -5,6 +5,17 @@
 . "$(dirname "$0")/lib.sh"
 T="$TEXKIT_BIN/diffuse-convolve"
 
+# The Node checks (three.js, Babylon.js, ktx-parse, gltf-validator) need
+# tests/node's packages: say what to run rather than fail on empty output.
+oneTimeSetUp() {
+    for p in three @babylonjs/core ktx-parse gltf-validator; do
+        [ -d "$TEXKIT_SOURCE/tests/node/node_modules/$p" ] || {
+            echo "tests/node has no $p: run scripts/install-deps.sh (npm ci in tests/node)" >&2
+            exit 1
+        }
+    done
+}
+
 # avg FILE ROW: the mean of one row's first channel.
 row_mean() {
     oiiotool "$1" --ch 0 --crop "$(iinfo "$1" | sed -n 's/.*: *\([0-9]*\) x.*/\1/p')x1+0+$2" \
@@ -695,6 +706,17 @@ test_verbose_names_the_method_really_used() {
     assert_stderr_contains "irradiance by SH of order 2"
     run "$T" -v --method exact ll.exr -o e.exr
     assert_stderr_contains "irradiance (exact integral)"
+}
+
+# -v: one line per file written, text files too, in the order things
+# happen ("input layout" came after "wrote").
+test_verbose_names_every_file_in_order() {
+    make_latlong ll.exr 64
+    run "$T" ll.exr -o d.exr --sh-out sh.txt --width 32 -v
+    assert_rc 0 "-v"
+    order=$(stderr_text | sed -n 's/^diffuse-convolve: \(reading\|input layout\|wrote d.exr\|wrote sh.txt\).*/\1/p' |
+        tr '\n' ,)
+    assertEquals "order of -v lines" "reading,input layout,wrote d.exr,wrote sh.txt," "$order"
 }
 
 run_shunit2

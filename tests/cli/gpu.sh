@@ -311,4 +311,20 @@ test_what_a_container_or_format_cannot_hold_is_a_usage_error() {
     refused_untouched mkmip "$B/mkmip" in.png --quality great -o w.ktx2
 }
 
+# One BC6H rule in every tool, over every face: signed only for negatives
+# past 1/256 of the largest value (an HDRI's -0.004 of ringing was signed
+# in mkmip, unsigned in latlong2cube, by whichever face came first).
+test_bc6h_signed_only_for_negatives_that_matter() {
+    oiiotool --pattern fill:top=4,3,2:bottom=0.2,0.1,0.05 64x32 3 -d float -o sky.exr
+    oiiotool --pattern constant:color=-0.004,-0.002,-0.003 8x4 3 sky.exr --paste +40+14 -o tiny.exr
+    oiiotool --pattern constant:color=-0.5,-0.5,-0.5 8x4 3 sky.exr --paste +40+14 -o neg.exr
+    for tool in mkmip latlong2cube; do
+        run "$B/$tool" tiny.exr -o t.ktx2 -v
+        assert_rc 0 "$tool tiny negatives"
+        assert_stderr_contains "KTX2 bc6h,"
+        run "$B/$tool" neg.exr -o n.ktx2 -v
+        assert_stderr_contains "KTX2 bc6h-signed,"
+    done
+}
+
 run_shunit2

@@ -222,4 +222,16 @@ test_texels_near_the_largest_float_stay_what_they_are() {
     assertEquals "the cube back to a lat-long: NaN/Inf" 0 "$(nonfinite_count back.exr)"
 }
 
+# -v says things in the order they happen: what is resampled, then what
+# is written (the "input layout" line came after "wrote").
+test_verbose_lines_come_in_order() {
+    make_latlong ll.exr 64
+    run "$L2C" ll.exr -o c.exr -v
+    order=$(stderr_text | sed -n 's/^latlong2cube: \(reading\|input layout\|wrote\).*/\1/p' | tr '\n' ,)
+    assertEquals "order of -v lines" "reading,input layout,wrote," "$order"
+    run "$C2L" c.exr -o back.exr -v
+    order=$(stderr_text | sed -n 's/^cube2latlong: \(reading\|input layout\|wrote\).*/\1/p' | tr '\n' ,)
+    assertEquals "cube2latlong's order" "reading,input layout,wrote," "$order"
+}
+
 run_shunit2

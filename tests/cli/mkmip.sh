@@ -322,7 +322,22 @@ test_normal_map_of_one_channel_is_refused() {
     snapshot
     run "$T" --normal-map one.exr -o n.exr
     assert_clean_failure 1 mkmip
-    assert_stderr_contains "3 channels"
+    assert_stderr_contains "needs x and y"
+}
+
+# Two-channel normal maps (bump2normal --two-channel, BC5-style) are taken
+# with z rebuilt: every level as from the three-channel map of the same
+# heights (it was "a normal map needs 3 channels").
+test_two_channel_normal_maps_get_z_rebuilt() {
+    oiiotool --pattern noise 32x32 1 -d float -o h.exr
+    "$TEXKIT_BIN/bump2normal" h.exr --two-channel -o - | "$T" --normal-map - -o two.exr
+    assertEquals "two-channel pipe" 0 "$?"
+    "$TEXKIT_BIN/bump2normal" h.exr -o - | "$T" --normal-map - -o three.exr
+    for l in 0 1 3 5; do
+        oiiotool two.exr --selectmip $l -o a.exr
+        oiiotool three.exr --selectmip $l -o b.exr
+        assertTrue "level $l" "idiff -q -fail 2e-3 a.exr b.exr"
+    done
 }
 
 test_levels_pattern_naming_the_input_is_refused() {
@@ -505,6 +520,51 @@ test_premultiplied_output() {
         assertEquals "DFD flags, straight" "flags 0" \
             "$(node "$TEXKIT_SOURCE/tests/node/ktx2-info.mjs" straight.ktx2 | grep '^flags ')"
     fi
+}
+
+# --linear from 8-bit colour keeps floats (half; TIFF stores them as
+# float): uint8 linear light banded the darks (distinct codes 188 -> 123);
+# -d uint8 still stores uint8.
+test_linear_from_8_bit_keeps_half_floats() {
+    oiiotool --pattern fill:left=0,0,0:right=1,1,1 256x4 3 -d uint8 -o ramp.png
+    run "$T" --linear ramp.png -o lin.tx -v
+    assert_rc 0 "--linear"
+    assertTrue "floats, not uint8: $(iinfo lin.tx)" "iinfo lin.tx | grep -q -e half -e float"
+    assert_stderr_contains "--linear: half floats"
+    run "$T" --linear ramp.png -d uint8 -o lin8.tx
+    assertTrue "-d uint8 kept" "iinfo lin8.tx | grep -q uint8"
+}
+
+# A normal map with --variance-alpha keeps its variance in a GPU file:
+# BC7 by default (BC5 dropped alpha silently); BC5 asked for is refused.
+test_variance_alpha_goes_to_a_format_with_alpha() {
+    oiiotool --pattern noise 32x32 1 -d float -o h.exr
+    "$TEXKIT_BIN/bump2normal" h.exr -o n.exr
+    run "$T" --normal-map --variance-alpha n.exr -o n.ktx2 -v
+    assert_rc 0 "--variance-alpha to KTX2"
+    assert_stderr_contains "KTX2 bc7,"
+    refused_untouched mkmip "$T" --normal-map --variance-alpha n.exr -o m.ktx2 --gpu-format bc5
+    assert_stderr_contains "no alpha for --variance-alpha"
+}
+
+# --resize pow2|mult4|WxH resamples level 0 with the MIP filter first; a
+# block format on a size that is not a multiple of 4 says so with -v.
+test_resize_to_block_friendly_sizes() {
+    oiiotool --pattern noise 161x161 3 -d uint8 -o odd.png
+    run "$T" odd.png -o odd.ktx2 -v
+    assert_stderr_contains "161x161 is not a multiple of the 4x4 block"
+    for r in mult4:164 pow2:256 100x60:100; do
+        run "$T" odd.png --resize "${r%%:*}" -o r.exr -v
+        assert_rc 0 "--resize ${r%%:*}"
+        assertTrue "--resize ${r%%:*}: $(iinfo r.exr)" "iinfo r.exr | grep -q ': *${r##*:} x'"
+    done
+    # A constant stays constant through the resize (the filter's weights).
+    oiiotool --pattern constant:color=0.25,0.5,0.75 161x161 3 -d float -o c.exr
+    "$T" c.exr --resize pow2 --filter lanczos3 -o c256.exr
+    assertEquals "constant through lanczos3 resize" \
+        "0.250000 0.500000 0.750000" \
+        "$(oiiotool --stats c256.exr | sed -n 's/^ *Stats Min: *\([^ ]*\) \([^ ]*\) \([^ ]*\).*/\1 \2 \3/p')"
+    refused_untouched mkmip "$T" odd.png --resize 0x5 -o r.exr
 }
 
 run_shunit2

@@ -5,10 +5,13 @@
 // shows that texel at, (x, y, z)_three = (z, y, -x)_texkit (equirectUv).
 //   node threejs-irradiance.mjs PROBE.json W H   ->  "x y r g b" lines
 import { readFileSync } from 'node:fs';
-import { LightProbe, Vector3 } from 'three';
+import { LightProbe, SphericalHarmonics3, Vector3 } from 'three';
 
 const [file, w, h] = process.argv.slice(2);
-const probe = new LightProbe().fromJSON(JSON.parse(readFileSync(file, 'utf8')));
+// As diffuse-convolve(1) documents it: works with three.js with or without
+// LightProbe.fromJSON (gone from current releases).
+const json = JSON.parse(readFileSync(file, 'utf8'));
+const probe = new LightProbe(new SphericalHarmonics3().fromArray(json.sh), json.intensity);
 const W = Number(w), H = Number(h), out = new Vector3(), lines = [];
 for (let y = 0; y < H; y++) {
   for (let x = 0; x < W; x++) {

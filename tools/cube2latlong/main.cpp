@@ -36,6 +36,6 @@ int main(int argc, char** argv)
         job.read       = tool.read_options(false);
         job.write      = tool.write_options();
         job.progress   = tool.progress();
-        tool.note(env::describe(env::convert_environment(tool.input(), tool.output(), job)));
+        env::convert_environment(tool.input(), tool.output(), job);
     });
 }

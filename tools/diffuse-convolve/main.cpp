@@ -271,10 +271,6 @@ int main(int argc, char** argv)
         static const std::string none;
         env::IrradianceReport r =
             env::diffuse_convolve(job.sh_in.empty() ? tool.input() : none, tool.output(), job);
-        if (job.sh_in.empty())
-            tool.note(std::string("input layout ")
-                      + texkit::name_of(env::layout_names, r.input_layout) + ", "
-                      + std::to_string(r.texels) + " texels");
         if (r.sh_window > 0) {
             char text[64];
             std::snprintf(text, sizeof text, "SH ringing window: cutoff %.2f bands (auto)",

@@ -61,6 +61,11 @@ int main(int argc, char** argv)
                  "Store colour premultiplied by alpha (default: straight alpha, as PNG "
                  "and most engines' GPU textures hold it; colour is filtered weighted "
                  "by alpha either way)");
+    app.add_option("--resize", o.resize,
+                   "Resample level 0 first, with --filter: pow2 (each side up to a power of "
+                   "two), mult4 (up to a multiple of 4, as block formats and "
+                   "KHR_texture_basisu want) or WxH")
+        ->type_name("SIZE");
     app.add_option("--normal-encoding", o.normal_encoding,
                    "With --normal-map: unorm (n*0.5+0.5) or snorm (n); default "
                    "unorm for integer files, snorm for float")

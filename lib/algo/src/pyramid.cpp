@@ -369,15 +369,43 @@ void keep_alpha_coverage(Image& img, double ref, double target)
 
 void decode_normals(Image& img, NormalEncoding enc)
 {
-    if (img.channels < 3)
-        throw Error("", "a normal map needs 3 channels (x, y, z); this image has "
-                            + std::to_string(img.channels));
+    if (img.channels < 2)
+        throw Error("", "a normal map needs x and y (2 channels, z rebuilt) or x, y, z; this "
+                        "image has 1");
+    const float k = enc == NormalEncoding::unorm ? 2.0f : 1.0f, o = k - 1;
+    if (img.channels
+        == 2) { // BC5-style x and y: z = sqrt(1 - x^2 - y^2), as a shader rebuilds it
+        Image xyz         = like(img, img.width, img.height);
+        xyz.channels      = 3;
+        xyz.alpha_channel = -1;
+        xyz.channel_names = { "R", "G", "B" };
+        xyz.pixels.resize(img.pixel_count() * 3);
+        for (std::size_t p = 0; p < img.pixel_count(); ++p) {
+            const float x = img.pixels[2 * p] * k - o, y = img.pixels[2 * p + 1] * k - o;
+            xyz.pixels[3 * p]     = x;
+            xyz.pixels[3 * p + 1] = y;
+            xyz.pixels[3 * p + 2] = std::sqrt(std::max(0.0f, 1 - x * x - y * y));
+        }
+        img = std::move(xyz);
+        return;
+    }
     if (enc != NormalEncoding::unorm)
         return;
     const int nc = img.channels;
     for (std::size_t p = 0; p < img.pixel_count(); ++p)
         for (int c = 0; c < 3; ++c)
             img.pixels[p * nc + c] = img.pixels[p * nc + c] * 2.0f - 1.0f;
+}
+
+Image normal_proto(const Image& header)
+{
+    Image p = like(header, 0, 0);
+    if (p.channels == 2) {
+        p.channels      = 3;
+        p.alpha_channel = -1;
+        p.channel_names = { "R", "G", "B" };
+    }
+    return p;
 }
 
 Image normal_level(const Image& r, NormalEncoding enc, bool variance_alpha)

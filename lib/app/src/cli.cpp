@@ -3,6 +3,7 @@
 #include "texkit/io/gpu.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <csignal>
@@ -398,6 +399,71 @@ Progress Tool::progress()
     };
 }
 
+namespace {
+
+// Edit distance of two short strings (option names).
+std::size_t edit_distance(const std::string& a, const std::string& b)
+{
+    std::vector<std::size_t> row(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j)
+        row[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+        std::size_t diag = row[0];
+        row[0]           = i;
+        for (std::size_t j = 1; j <= b.size(); ++j) {
+            const std::size_t up = row[j];
+            row[j] = std::min({ row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] != b[j - 1]) });
+            diag   = up;
+        }
+    }
+    return row[b.size()];
+}
+
+// Lower case without '-' and '_': "--fix-nan" and "--fixnan" compare equal.
+std::string folded(const std::string& s)
+{
+    std::string f;
+    for (char c : s)
+        if (c != '-' && c != '_')
+            f += char(std::tolower(static_cast<unsigned char>(c)));
+    return f;
+}
+
+} // namespace
+
+// The first long option on the command line this tool does not have, as a
+// usage error naming it and the nearest one it has. CLI11 would take an
+// unknown option's value for a second input ("At Most 1 required").
+void Tool::check_option_names(int argc, char** argv) const
+{
+    std::vector<std::string> names;
+    for (const CLI::Option* o : app_->get_options())
+        for (const std::string& n : o->get_lnames())
+            names.push_back(n);
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "--")
+            return; // the rest are inputs
+        if (a.size() < 3 || a.compare(0, 2, "--") != 0)
+            continue;
+        const std::string name = a.substr(2, a.find('=') - 2);
+        if (std::find(names.begin(), names.end(), name) != names.end())
+            continue;
+        std::string best;
+        std::size_t best_d = 4; // suggest only what is this close
+        for (const std::string& n : names) {
+            const std::size_t d =
+                folded(n) == folded(name) ? 0 : edit_distance(folded(n), folded(name));
+            if (d < best_d) {
+                best_d = d;
+                best   = n;
+            }
+        }
+        throw usage_error("unknown option --" + printable(name)
+                          + (best.empty() ? "" : " (did you mean --" + best + "?)"));
+    }
+}
+
 int Tool::run(int argc, char** argv, const std::function<void()>& body)
 {
     install_signal_handlers();
@@ -416,7 +482,12 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body)
         return code;
     };
     try {
+        check_option_names(argc, argv);
         app_->parse(argc, argv);
+    } catch (const Error& e) {
+        print(e.what());
+        print("try '" + name_ + " --help' for more information");
+        return usage;
     } catch (const CLI::CallForHelp&) {
         std::cout << app_->help();
         return finished(success);

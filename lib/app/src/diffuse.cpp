@@ -181,6 +181,9 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         }
         proto      = env->proto();
         rep.texels = int(env->texels());
+        note(job.read.notes, std::string("input layout ")
+                                 + name_of(layout_names, rep.input_layout) + ", "
+                                 + std::to_string(rep.texels) + " texels");
         if (need_exact)
             exact = std::make_unique<ExactIrradiance>(*env);
         const bool tree_irradiance =
@@ -425,9 +428,9 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
     report(job.progress, 1.0);
     rep.sh = sh;
     if (!job.sh_out.empty())
-        write_text(job.sh_out, format_sh(sh, job.sh_form));
+        write_text(job.sh_out, format_sh(sh, job.sh_form), job.write.notes);
     for (const auto& [path, form] : job.more_sh_out)
-        write_text(path, format_sh(sh, form));
+        write_text(path, format_sh(sh, form), job.write.notes);
     outputs.publish(); // both outputs or neither
     return rep;
 }
@@ -489,7 +492,8 @@ void write_gltf_light(const std::string& at, const std::vector<std::vector<Image
                    + ",\n    \"specularImages\": [" + levels + "]\n  }]}},\n"
                    + "  \"images\": [\n    " + images + "\n  ],\n" + "  \"scene\": 0,\n"
                    + "  \"scenes\": [{\"extensions\": {\"EXT_lights_image_based\": "
-                     "{\"light\": 0}}}]\n}\n");
+                     "{\"light\": 0}}}]\n}\n",
+               write.notes);
 }
 
 } // namespace

@@ -194,6 +194,18 @@ Layout output_layout(const std::string& output, Layout requested)
     return l;
 }
 
+namespace {
+
+// "input layout vstrip, 1024x512 output, 2x2 samples per texel"
+std::string describe(const EnvReport& r)
+{
+    return std::string("input layout ") + name_of(layout_names, r.input_layout) + ", "
+           + std::to_string(r.out_width) + "x" + std::to_string(r.out_height) + " output, "
+           + std::to_string(r.samples) + "x" + std::to_string(r.samples) + " samples per texel";
+}
+
+} // namespace
+
 EnvReport convert_environment(const std::string& input, const std::string& output,
                               const EnvJob& asked, const Environment* shared)
 {
@@ -252,6 +264,7 @@ EnvReport convert_environment(const std::string& input, const std::string& outpu
         rep.out_width  = n * (out_layout == Layout::faces ? 1 : cl.cols);
         rep.out_height = n * (out_layout == Layout::faces ? 1 : cl.rows);
     }
+    note(job.write.notes, describe(rep)); // before the "wrote" lines
     write_environment(output, std::move(images), out_layout, out_conv, job.out_projection,
                       job.write, job.out_face_names);
     return rep;

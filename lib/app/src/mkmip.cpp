@@ -1,12 +1,14 @@
 #include "texkit/app/mkmip.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <condition_variable>
 #include <deque>
 #include <exception>
 #include <mutex>
 #include <thread>
 
+#include "texkit/app/envmap.h"
 #include "texkit/io/color.h"
 #include "texkit/io/gpu.h"
 #include "texkit/core/error.h"
@@ -83,6 +85,29 @@ void set_texture_metadata(Image& proto, const MipTextureOptions& opts)
                                           + "," + name_of(wrap_names, opts.pyramid.wrap.t);
 }
 
+// --resize: pow2 (each side up to a power of two), mult4 (up to a multiple
+// of 4, as block formats and KHR_texture_basisu want) or WxH.
+std::pair<int, int> resize_target(const std::string& spec, int w, int h)
+{
+    auto up_pow2 = [](int n) {
+        int p = 1;
+        while (p < n)
+            p *= 2;
+        return p;
+    };
+    if (spec == "pow2")
+        return { up_pow2(w), up_pow2(h) };
+    if (spec == "mult4")
+        return { (w + 3) / 4 * 4, (h + 3) / 4 * 4 };
+    int rw = 0, rh = 0;
+    char x = 0, extra = 0;
+    if (std::sscanf(spec.c_str(), "%d%c%d%c", &rw, &x, &rh, &extra) == 3 && x == 'x' && rw >= 1
+        && rh >= 1 && rw <= 65536 && rh <= 65536)
+        return { rw, rh };
+    throw usage_error("--resize '" + printable(spec)
+                      + "': pow2, mult4 or WxH (1 to 65536 each), e.g. 1024x1024");
+}
+
 // Colour times alpha, for --premultiplied.
 void premultiply(Image& img)
 {
@@ -115,11 +140,24 @@ const Image& output_level(const Image& level, int index, const MipTextureOptions
     return tmp;
 }
 
-// All levels in memory: for --levels and --layout williams, which need them.
+// All levels in memory: for --levels, --layout williams and --resize, which
+// need them.
 void make_in_memory(RowReader& reader, const std::string& output, const MipTextureOptions& opts,
                     WriteOptions wo)
 {
     Image src = reader.read_band(reader.header().height);
+    if (opts.resize_width > 0
+        && (opts.resize_width != src.width || opts.resize_height != src.height)) {
+        // Level 0 resampled with the MIP filter (alpha-weighted as the
+        // levels are); normals are renormalised with every level.
+        const bool weighted = opts.pyramid.alpha_weighted && src.alpha_channel >= 0;
+        if (weighted)
+            weight_by_alpha(src);
+        src = resample(src, opts.resize_width, opts.resize_height, opts.pyramid.filter,
+                       opts.pyramid.wrap);
+        if (weighted)
+            unweight_by_alpha(src);
+    }
     std::vector<Image> levels;
     if (opts.normal_map) {
         NormalEncoding enc = normal_encoding(opts, src.source_format);
@@ -287,17 +325,33 @@ void make_mip_texture(const std::string& input, const std::string& output,
         opts.premultiplied = false; // EXR colour is premultiplied already
     if (opts.envlatl && !opts.wrap_given)
         opts.pyramid.wrap = { Wrap::periodic, Wrap::clamp };
-    if (opts.normal_map && hdr.channels < 3)
-        throw Error(input, "a normal map needs 3 channels (x, y, z); this image has "
-                               + std::to_string(hdr.channels));
+    if (opts.variance_alpha && gpu_output(opts, output) && !opts.write.gpu_format.empty()
+        && gpu_format(opts.write.gpu_format).components < 4)
+        throw usage_error("--gpu-format " + opts.write.gpu_format
+                          + " has no alpha for --variance-alpha's variance; use bc7, bc3 or "
+                            "rgba8");
+    if (opts.normal_map && hdr.channels < 2)
+        throw Error(input, "a normal map needs x and y (2 channels, z rebuilt) or x, y, z; "
+                           "this image has 1");
 
     WriteOptions wo        = opts.write;
     wo.premultiplied_alpha = opts.premultiplied || (hdr.alpha_channel >= 0 && !straight);
     wo.colorspace          = opts.linear ? "linear" : hdr.source_colorspace;
     wo.normal_map          = opts.normal_map;
     const bool gpu         = gpu_output(opts, output);
-    if (wo.data_format == DataFormat::unknown)
+    if (wo.data_format == DataFormat::unknown) {
         wo.data_format = hdr.source_format;
+        // Linear light in 8 bits bands the darks (distinct codes 188 -> 123,
+        // a sixth of the texels under 8/255): --linear from 8-bit colour
+        // keeps half floats unless -d says otherwise.
+        const std::string fmt = output_format_name(output, wo.format);
+        if (opts.linear && hdr.colorspace != "data" && hdr.source_format == DataFormat::uint8
+            && (fmt == "openexr" || fmt == "tiff")) {
+            wo.data_format = DataFormat::half;
+            note(opts.notes, "--linear: half floats (8-bit linear light bands the darks; "
+                             "-d uint8 stores it anyway)");
+        }
+    }
     if (wo.tile_width <= 0) {
         wo.tile_width  = 64;
         wo.tile_height = 64;
@@ -333,7 +387,16 @@ void make_mip_texture(const std::string& input, const std::string& output,
                  + ")" + (opts.variance_alpha ? ", Toksvig variance in alpha" : "");
         note(opts.notes, "making " + t);
     }
-    if (opts.williams || !opts.levels_pattern.empty()) {
+    if (!opts.resize.empty()) {
+        const auto [w, h]  = resize_target(opts.resize, hdr.width, hdr.height);
+        opts.resize_width  = w;
+        opts.resize_height = h;
+        env::check_output_budget(uint64_t(w) * uint64_t(h), hdr.channels, ro.limits);
+        note(opts.notes, "resizing " + std::to_string(hdr.width) + "x"
+                             + std::to_string(hdr.height) + " to " + std::to_string(w) + "x"
+                             + std::to_string(h) + " (" + opts.resize + ")");
+    }
+    if (opts.williams || !opts.levels_pattern.empty() || opts.resize_width > 0) {
         make_in_memory(reader, output, opts, wo);
         return;
     }
@@ -343,7 +406,7 @@ void make_mip_texture(const std::string& input, const std::string& output,
     // small enough to keep.
     const NormalEncoding in_enc = normal_encoding(opts, hdr.source_format);
     const NormalEncoding enc    = output_normal_encoding(in_enc, gpu);
-    Image proto                 = like(hdr, 0, 0);
+    Image proto                 = opts.normal_map ? normal_proto(hdr) : like(hdr, 0, 0);
     if (hdr.colorspace != "data")
         proto.colorspace = "linear"; // what read_band delivers
     Image out_proto = opts.normal_map

@@ -37,11 +37,27 @@ std::string container_of(const std::string& path, const std::string& format)
     }
 }
 
-bool outside_unit_range(const Image& img)
+using Faces = std::vector<const Image*>; // level 0: one image, or a cube's six
+
+bool outside_unit_range(const Faces& faces)
 {
-    for (float v : img.pixels)
-        if (v < 0.0f || v > 1.0f)
-            return true;
+    for (const Image* img : faces)
+        for (float v : img->pixels)
+            if (v < 0.0f || v > 1.0f)
+                return true;
+    return false;
+}
+
+bool has_alpha_below_one(const Faces& faces)
+{
+    for (const Image* img : faces) {
+        if (img->alpha_channel < 0)
+            continue;
+        for (std::size_t i = 0; i < img->pixel_count(); ++i)
+            if (img->pixels[i * std::size_t(img->channels) + std::size_t(img->alpha_channel)]
+                < 1.0f)
+                return true;
+    }
     return false;
 }
 
@@ -58,14 +74,16 @@ bool stored_as_srgb(const Image& level0, const WriteOptions& opts)
     return !same_colorspace(opts.colorspace, "linear");
 }
 
-bool has_alpha_below_one(const Image& img)
+// The most negative colour value and the largest colour magnitude.
+void colour_range(const Faces& faces, float& most_negative, float& largest)
 {
-    if (img.alpha_channel < 0)
-        return false;
-    for (std::size_t i = 0; i < img.pixel_count(); ++i)
-        if (img.pixels[i * std::size_t(img.channels) + std::size_t(img.alpha_channel)] < 1.0f)
-            return true;
-    return false;
+    most_negative = 0, largest = 0;
+    for (const Image* img : faces)
+        for (std::size_t i = 0; i < img->pixels.size(); ++i)
+            if (int(i % std::size_t(img->channels)) != img->alpha_channel) {
+                most_negative = std::min(most_negative, img->pixels[i]);
+                largest       = std::max(largest, std::fabs(img->pixels[i]));
+            }
 }
 
 // A block's 16 texels as RGBA8 with a mask of those inside the level
@@ -241,13 +259,24 @@ bool is_gpu_container(const std::string& path, const std::string& format)
 const GpuFormat& choose_gpu_format(const Image& level0, const WriteOptions& opts,
                                    std::string* why)
 {
-    const bool data = level0.colorspace == "data";
+    return choose_gpu_format(Faces { &level0 }, opts, why);
+}
+
+const GpuFormat& choose_gpu_format(const std::vector<const Image*>& faces,
+                                   const WriteOptions& opts, std::string* why)
+{
+    const Image& level0 = *faces.at(0);
+    const bool data     = level0.colorspace == "data";
     if (!opts.gpu_format.empty()) {
         const GpuFormat& f = gpu_format(opts.gpu_format);
         if (opts.normal_map && (f.hdr || f.srgb || f.components == 1))
             throw usage_error(option("gpu-format") + " " + f.name
                               + " cannot hold a normal map's x and y in [0, 1]; use bc5, rg8, "
                                 "rgba8, bc1, bc3 or astc-WxH");
+        if (opts.normal_map && level0.alpha_channel >= 0 && f.components < 4)
+            throw usage_error(option("gpu-format") + " " + f.name
+                              + " has no alpha for the normal map's variance; use bc7, bc3 "
+                                "or rgba8");
         if (data && f.srgb)
             throw usage_error(option("gpu-format") + " " + f.name
                               + " would store data (heights, normals, tables) with the sRGB "
@@ -261,22 +290,30 @@ const GpuFormat& choose_gpu_format(const Image& level0, const WriteOptions& opts
     const bool float_source = level0.source_format == DataFormat::half
                               || level0.source_format == DataFormat::float32
                               || level0.source_format == DataFormat::float64;
-    const bool hdr = (float_source && !data) || outside_unit_range(level0);
-    const char* name;
-    std::string reason;
-    if (opts.normal_map) {
+    const bool hdr = (float_source && !data) || outside_unit_range(faces);
+    std::string name, reason;
+    if (opts.normal_map && level0.alpha_channel >= 0) {
+        name   = "bc7";
+        reason = "a normal map with a variance in alpha: BC7 (BC5 has no alpha)";
+    } else if (opts.normal_map) {
         name   = "bc5";
         reason = "a normal map: x and y in BC5, z rebuilt by the shader";
-    } else if (hdr && !data && level0.channels >= 3 && !has_alpha_below_one(level0)) {
-        name   = "bc6h";
-        reason = "float (HDR) colour in BC6H";
-        for (std::size_t i = 0; i < level0.pixels.size(); ++i)
-            if (level0.pixels[i] < 0.0f
-                && int(i % std::size_t(level0.channels)) != level0.alpha_channel) {
-                name   = "bc6h-signed";
-                reason = "float (HDR) colour with negative values in signed BC6H";
-                break;
-            }
+    } else if (hdr && !data && level0.channels >= 3 && !has_alpha_below_one(faces)) {
+        // Signed BC6H gives up a bit of every value for the negatives:
+        // only for negatives that matter, past 1/256 of the largest value
+        // (an HDRI's -0.004 of filter ringing clamps to 0 unseen).
+        float most_negative, largest;
+        colour_range(faces, most_negative, largest);
+        if (most_negative < -largest / 256) {
+            name   = "bc6h-signed";
+            reason = "float (HDR) colour with negative values in signed BC6H";
+        } else {
+            name   = "bc6h";
+            reason = most_negative < 0 ? "float (HDR) colour in BC6H; negatives down to "
+                                             + std::to_string(most_negative)
+                                             + ", under 1/256 of the largest value, clamp to 0"
+                                       : "float (HDR) colour in BC6H";
+        }
     } else if (hdr) {
         name   = level0.channels == 1 ? "r16f" : level0.channels == 2 ? "rg16f" : "rgba16f";
         reason = data ? "data outside [0, 1] kept as half floats"
@@ -290,14 +327,14 @@ const GpuFormat& choose_gpu_format(const Image& level0, const WriteOptions& opts
                                       : "data in [0, 1]: linear BC7 (rgba8 stores it exactly)";
     } else if (stored_as_srgb(level0, opts)) {
         name   = "bc7-srgb";
-        reason = has_alpha_below_one(level0) ? "colour with alpha: sRGB BC7"
-                                             : "colour: sRGB BC7 (bc1-srgb is half the size)";
+        reason = has_alpha_below_one(faces) ? "colour with alpha: sRGB BC7"
+                                            : "colour: sRGB BC7 (bc1-srgb is half the size)";
     } else {
         name   = "bc7";
         reason = "linear colour: linear BC7";
     }
     if (why)
-        *why = std::string(name) + " (" + reason + ")";
+        *why = name + " (" + reason + ")";
     return gpu_format(name);
 }
 
@@ -361,7 +398,7 @@ void write_gpu_texture(const std::string& path,
         throw Error(path, "nothing to write");
     const Image& top = *levels[0][0];
     std::string why;
-    const GpuFormat& f = choose_gpu_format(top, opts, &why);
+    const GpuFormat& f = choose_gpu_format(levels[0], opts, &why);
     check_gpu_container(path, opts, f);
     // An 8-bit format without -srgb stores the code values as they are
     // (nvcompress's and texconv's rule): sRGB colour is re-encoded to its
@@ -369,6 +406,12 @@ void write_gpu_texture(const std::string& path,
     const bool recode = !f.hdr && !f.srgb && stored_as_srgb(top, opts);
     if (recode)
         why += "; colour stored as sRGB code values, as they are";
+    if (f.block_w > 1 && (top.width % f.block_w != 0 || top.height % f.block_h != 0))
+        why += "; " + std::to_string(top.width) + "x" + std::to_string(top.height)
+               + " is not a multiple of the " + std::to_string(f.block_w) + "x"
+               + std::to_string(f.block_h)
+               + " block (KHR_texture_basisu and some runtimes need one: mkmip --resize "
+                 "mult4 or pow2)";
     detail::GpuTexture t;
     t.format        = &f;
     t.data          = top.colorspace == "data" || opts.normal_map;

@@ -368,7 +368,7 @@ void write_table(const std::string& path, const Image& proto, DataFormat type, c
     note_written(opts.notes, path, proto.width, proto.height, proto, fmt, type, 1, " table");
 }
 
-void write_text(const std::string& path, const std::string& text)
+void write_text(const std::string& path, const std::string& text, const Notes& notes)
 {
     guarded(path, "write", [&] {
         detail::OutputFile file(path);
@@ -382,6 +382,7 @@ void write_text(const std::string& path, const std::string& text)
         file.commit();
         return 0;
     });
+    note(notes, "wrote " + path + ": " + std::to_string(text.size()) + " bytes of text");
 }
 
 void write_image(const std::string& path, const Image& img, const WriteOptions& opts)

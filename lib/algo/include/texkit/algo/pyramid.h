@@ -135,7 +135,11 @@ inline std::vector<Image> build_normal_pyramid(Image level0, NormalEncoding enc,
 }
 
 // Decodes normals stored with `enc` to vectors in [-1, 1] (channels 0-2).
+// A two-channel map (x and y, as BC5 and bump2normal --two-channel store
+// them) becomes three, z = sqrt(1 - x^2 - y^2) rebuilt as a shader would.
 void decode_normals(Image& img, NormalEncoding enc);
+// The header of the decoded normals: a two-channel map's gains z.
+Image normal_proto(const Image& header);
 // One output level of a normal-map pyramid from its unnormalised mean
 // vectors: renormalised, re-encoded, with Toksvig alpha if asked.
 Image normal_level(const Image& raw, NormalEncoding enc, bool variance_alpha);

@@ -60,6 +60,7 @@ public:
     // Parses argv and runs body; returns the process exit code. Errors thrown
     // by body (texkit::Error, std::exception) become messages here.
     int run(int argc, char** argv, const std::function<void()>& body);
+    void check_option_names(int argc, char** argv) const;
 
     // Options translated for the library (valid inside body).
     ReadOptions read_options(bool data_image) const;

@@ -95,12 +95,4 @@ inline void parse_shared_options(const SharedOptions& o, EnvJob& job)
     set_face_names(o.face_names, job.in_face_names, job.out_face_names);
 }
 
-// "input layout vstrip, 1024x512 output, 2x2 samples per texel"
-inline std::string describe(const EnvReport& r)
-{
-    return std::string("input layout ") + name_of(layout_names, r.input_layout) + ", "
-           + std::to_string(r.out_width) + "x" + std::to_string(r.out_height) + " output, "
-           + std::to_string(r.samples) + "x" + std::to_string(r.samples) + " samples per texel";
-}
-
 } // namespace texkit::env

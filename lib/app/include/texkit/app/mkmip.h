@@ -34,6 +34,10 @@ struct MipTextureOptions {
     double alpha_coverage = 0;
     // Store colour premultiplied by alpha (else straight, as read).
     bool premultiplied = false;
+    // Level 0 resampled first: "pow2", "mult4" or "WxH" ("" = as read);
+    // the size it means, set from the input's.
+    std::string resize;
+    int resize_width = 0, resize_height = 0;
     Notes notes; // what is made: levels, filter, wrap, kind
 };
 

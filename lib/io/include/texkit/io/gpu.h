@@ -31,6 +31,9 @@ bool is_gpu_container(const std::string& path, const std::string& format);
 // line saying which and why, for -v.
 const GpuFormat& choose_gpu_format(const Image& level0, const WriteOptions& opts,
                                    std::string* why = nullptr);
+// The same for a cube map's six level-0 faces (one rule for all of them).
+const GpuFormat& choose_gpu_format(const std::vector<const Image*>& level0,
+                                   const WriteOptions& opts, std::string* why = nullptr);
 
 // Throws a usage Error unless the container of `path` can hold `f` with
 // `faces` faces (DDS holds no ASTC).

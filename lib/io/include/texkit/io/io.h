@@ -110,7 +110,7 @@ void write_table(const std::string& path, const Image& proto, DataFormat type, c
                  const WriteOptions& opts);
 
 // Writes a text file atomically ("-": standard output).
-void write_text(const std::string& path, const std::string& text);
+void write_text(const std::string& path, const std::string& text, const Notes& notes = {});
 
 // Writes one image.
 void write_image(const std::string& path, const Image& img, const WriteOptions& opts = {});
