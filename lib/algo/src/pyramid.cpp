@@ -273,10 +273,11 @@ std::vector<Image> build_pyramid(Image level0, const PyramidOptions& opts)
 }
 
 namespace {
-constexpr float alpha_floor = 1.0f / 65536; // e of weight_by_alpha
-}
 
-void weight_by_alpha(Image& img)
+constexpr float alpha_floor = 1.0f / 65536; // e of weight_by_alpha
+
+// fn(texel, alpha index) on every texel of an image with alpha, in parallel.
+template <class Fn> void for_texels_with_alpha(Image& img, Fn fn)
 {
     const int a = img.alpha_channel, nc = img.channels;
     if (a < 0)
@@ -284,37 +285,44 @@ void weight_by_alpha(Image& img)
     parallel_for(
         0, int64_t(img.pixel_count()),
         [&](int64_t b, int64_t e) {
-            for (int64_t i = b; i < e; ++i) {
-                float* p      = &img.pixels[std::size_t(i) * std::size_t(nc)];
-                const float w = alpha_floor + (1 - alpha_floor) * p[a];
-                for (int c = 0; c < nc; ++c)
-                    if (c != a)
-                        p[c] *= w;
-                p[a] = w;
-            }
+            for (int64_t i = b; i < e; ++i)
+                fn(&img.pixels[std::size_t(i) * std::size_t(nc)], a, nc);
         },
         16384);
+}
+
+} // namespace
+
+void weight_by_alpha(Image& img)
+{
+    for_texels_with_alpha(img, [](float* p, int a, int nc) {
+        const float w = alpha_floor + (1 - alpha_floor) * p[a];
+        for (int c = 0; c < nc; ++c)
+            if (c != a)
+                p[c] *= w;
+        p[a] = w;
+    });
 }
 
 void unweight_by_alpha(Image& img)
 {
-    const int a = img.alpha_channel, nc = img.channels;
-    if (a < 0)
-        return;
-    parallel_for(
-        0, int64_t(img.pixel_count()),
-        [&](int64_t b, int64_t e) {
-            for (int64_t i = b; i < e; ++i) {
-                float* p = &img.pixels[std::size_t(i) * std::size_t(nc)];
-                // Negative lobes can take W below e near an isolated texel.
-                const float w = std::max(p[a], alpha_floor);
-                for (int c = 0; c < nc; ++c)
-                    if (c != a)
-                        p[c] /= w;
-                p[a] = (p[a] - alpha_floor) / (1 - alpha_floor);
-            }
-        },
-        16384);
+    for_texels_with_alpha(img, [](float* p, int a, int nc) {
+        // Negative lobes can take W below e near an isolated texel.
+        const float w = std::max(p[a], alpha_floor);
+        for (int c = 0; c < nc; ++c)
+            if (c != a)
+                p[c] /= w;
+        p[a] = (p[a] - alpha_floor) / (1 - alpha_floor);
+    });
+}
+
+void premultiply_alpha(Image& img)
+{
+    for_texels_with_alpha(img, [](float* p, int a, int nc) {
+        for (int c = 0; c < nc; ++c)
+            if (c != a)
+                p[c] *= p[a];
+    });
 }
 
 double alpha_coverage(const Image& img, double ref)

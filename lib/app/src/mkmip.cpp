@@ -108,20 +108,6 @@ std::pair<int, int> resize_target(const std::string& spec, int w, int h)
                       + "': pow2, mult4 or WxH (1 to 65536 each), e.g. 1024x1024");
 }
 
-// Colour times alpha, for --premultiplied.
-void premultiply(Image& img)
-{
-    const int a = img.alpha_channel;
-    if (a < 0)
-        return;
-    for (std::size_t i = 0; i < img.pixel_count(); ++i) {
-        float* p = &img.pixels[i * std::size_t(img.channels)];
-        for (int c = 0; c < img.channels; ++c)
-            if (c != a)
-                p[c] *= p[a];
-    }
-}
-
 // What a level becomes on its way out: lower levels' alpha scaled to
 // level 0's coverage (`coverage0`), colour premultiplied if asked.
 // Returns `level` itself when nothing changes, else a copy in `tmp`.
@@ -136,7 +122,7 @@ const Image& output_level(const Image& level, int index, const MipTextureOptions
     if (cover)
         keep_alpha_coverage(tmp, opts.alpha_coverage, coverage0);
     if (pre)
-        premultiply(tmp);
+        premultiply_alpha(tmp);
     return tmp;
 }
 

@@ -104,6 +104,8 @@ std::vector<Image> build_pyramid(Image level0, const PyramidOptions& opts);
 // unchanged exactly both ways. No-ops without an alpha channel.
 void weight_by_alpha(Image& img);
 void unweight_by_alpha(Image& img);
+// Colour times alpha (straight to premultiplied); no-op without alpha.
+void premultiply_alpha(Image& img);
 
 // The share of texels whose alpha is above `ref` (alpha testing's
 // coverage); 0 without an alpha channel.
