@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include "texkit/core/limits.h"
 #include "texkit/core/error.h"
@@ -649,6 +650,22 @@ Environment::Texel Environment::texel_unrotated(int i, int x, int y, double u0, 
 
 namespace {
 
+// The area filters' texel: texel(acc) sums weighted samples into acc and
+// returns the weights' sum. In floats (as fast as before) unless a sum
+// overflows, which only texels near the largest float do: then false, and
+// the caller sums again in doubles.
+template <class Texel> bool finite_texel(Texel& texel, int nc, float* out)
+{
+    float acc[max_channels];
+    const float inv = 1 / texel(acc);
+    for (int c = 0; c < nc; ++c) {
+        out[c] = acc[c] * inv;
+        if (!std::isfinite(acc[c]))
+            return false;
+    }
+    return true;
+}
+
 // Renders `images` (each w x h, texel centres at gx.param(x), gy.param(y))
 // with a kernel filter (not area): dir(i, u, v) is the direction at grid
 // parameters (u, v) of image i. With m == 1 the kernel interpolates the
@@ -888,7 +905,6 @@ Image render_latlong(const Environment& env, Convention conv, Projection proj, i
         parallel_for(
             0, h,
             [&](int64_t y0, int64_t y1) {
-                double acc[max_channels];
                 float s[max_channels];
                 std::vector<float> sl(n), cl(n), wt(n);
                 for (int64_t y = y0; y < y1; ++y) {
@@ -907,27 +923,36 @@ Image render_latlong(const Environment& env, Convention conv, Projection proj, i
                     }
                     float* row = out.row(int(y));
                     for (int x = 0; x < w; ++x) {
-                        std::fill_n(acc, nc, 0.0);
-                        float wsum = 0;
-                        for (int j = 0; j < n; ++j) {
-                            for (int i = 0; i < n; ++i) {
-                                std::size_t k = std::size_t(x) * n + i;
-                                env.sample_fixed<NC>({ slon[k] * cl[j], sl[j],
-                                                       clon[k] * cl[j] },
-                                                     s);
-                                for (int c = 0; c < (NC > 0 ? NC : nc); ++c)
-                                    acc[c] += double(wt[j]) * s[c];
-                                wsum += wt[j];
+                        // Float sums (fast), in doubles again if they overflow.
+                        auto texel = [&](auto* acc) {
+                            using Acc = std::remove_pointer_t<decltype(acc)>;
+                            std::fill_n(acc, nc, Acc(0));
+                            float wsum = 0;
+                            for (int j = 0; j < n; ++j) {
+                                for (int i = 0; i < n; ++i) {
+                                    std::size_t k = std::size_t(x) * n + i;
+                                    env.sample_fixed<NC>({ slon[k] * cl[j], sl[j],
+                                                           clon[k] * cl[j] },
+                                                         s);
+                                    for (int c = 0; c < (NC > 0 ? NC : nc); ++c)
+                                        acc[c] += Acc(wt[j]) * s[c];
+                                    wsum += wt[j];
+                                }
                             }
+                            if (wsum == 0) { // a pole row with one sample: take it
+                                env.sample({ 0, sl[0], 0 }, s);
+                                std::copy_n(s, nc, acc);
+                                wsum = 1;
+                            }
+                            return wsum;
+                        };
+                        float* o = row + std::size_t(x) * nc;
+                        if (!finite_texel(texel, nc, o)) {
+                            double acc[max_channels];
+                            const double inv = 1.0 / texel(acc);
+                            for (int c = 0; c < nc; ++c)
+                                o[c] = saturated(acc[c] * inv);
                         }
-                        double inv = wsum > 0 ? 1.0 / wsum : 0;
-                        if (wsum == 0) { // a pole row with one sample: take it
-                            env.sample({ 0, sl[0], 0 }, s);
-                            std::copy_n(s, nc, acc);
-                            inv = 1;
-                        }
-                        for (int c = 0; c < nc; ++c)
-                            row[std::size_t(x) * nc + c] = saturated(acc[c] * inv);
                     }
                 }
             },
@@ -963,29 +988,37 @@ std::vector<Image> render_cube(const Environment& env, Convention conv, int n, i
         parallel_for(
             0, int64_t(6) * n,
             [&](int64_t r0, int64_t r1) {
-                double acc[max_channels];
                 float s[max_channels];
                 for (int64_t r = r0; r < r1; ++r) {
                     int f = int(r / n), y = int(r % n);
                     float* row = faces[std::size_t(f)].row(y);
                     for (int x = 0; x < n; ++x) {
-                        std::fill_n(acc, nc, 0.0);
-                        float wsum = 0;
-                        for (int j = 0; j < m; ++j) {
-                            float t = pos[std::size_t(y) * m + j], b = 2 * t - 1;
-                            for (int i = 0; i < m; ++i) {
-                                float sx = pos[std::size_t(x) * m + i], a = 2 * sx - 1;
-                                float q  = 1 + a * a + b * b;
-                                float wt = 1 / (q * std::sqrt(q));
-                                env.sample_fixed<NC>(face_direction(cf, f, sx, t), s);
-                                for (int c = 0; c < (NC > 0 ? NC : nc); ++c)
-                                    acc[c] += double(wt) * s[c];
-                                wsum += wt;
+                        // Float sums (fast), in doubles again if they overflow.
+                        auto texel = [&](auto* acc) {
+                            using Acc = std::remove_pointer_t<decltype(acc)>;
+                            std::fill_n(acc, nc, Acc(0));
+                            float wsum = 0;
+                            for (int j = 0; j < m; ++j) {
+                                float t = pos[std::size_t(y) * m + j], b = 2 * t - 1;
+                                for (int i = 0; i < m; ++i) {
+                                    float sx = pos[std::size_t(x) * m + i], a = 2 * sx - 1;
+                                    float q  = 1 + a * a + b * b;
+                                    float wt = 1 / (q * std::sqrt(q));
+                                    env.sample_fixed<NC>(face_direction(cf, f, sx, t), s);
+                                    for (int c = 0; c < (NC > 0 ? NC : nc); ++c)
+                                        acc[c] += Acc(wt) * s[c];
+                                    wsum += wt;
+                                }
                             }
+                            return wsum;
+                        };
+                        float* o = row + std::size_t(x) * nc;
+                        if (!finite_texel(texel, nc, o)) {
+                            double acc[max_channels];
+                            const double inv = 1.0 / texel(acc);
+                            for (int c = 0; c < nc; ++c)
+                                o[c] = saturated(acc[c] * inv);
                         }
-                        const double inv = 1.0 / wsum;
-                        for (int c = 0; c < nc; ++c)
-                            row[std::size_t(x) * nc + c] = saturated(acc[c] * inv);
                     }
                 }
             },
