@@ -567,4 +567,34 @@ test_resize_to_block_friendly_sizes() {
     refused_untouched mkmip "$T" odd.png --resize 0x5 -o r.exr
 }
 
+# maketx's detections: an all-1 alpha is dropped, grey RGB becomes one
+# channel, one colour becomes one tile; the texels stay what they were.
+test_opaque_monochrome_and_constant_detection() {
+    oiiotool --pattern noise 64x64 3 -d uint8 -o rgb.png
+    oiiotool rgb.png --pattern constant:color=1 64x64 1 --chappend --chnames R,G,B,A \
+        -d uint8 -o rgba.png
+    run "$T" rgba.png --opaque-detect -o o.tx
+    assert_rc 0 "--opaque-detect"
+    assertTrue "3 channels: $(iinfo o.tx)" "iinfo o.tx | grep -q '3 channel'"
+    "$T" rgb.png -o rgb.tx
+    assertTrue "the RGB texels" "idiff -q -fail 0 o.tx rgb.tx"
+    oiiotool rgba.png --ch R,G,B,A=0.5 -d uint8 -o half_alpha.png
+    "$T" half_alpha.png --opaque-detect -o h.tx
+    assertTrue "alpha below 1 kept" "iinfo h.tx | grep -q '4 channel'"
+    oiiotool --pattern noise:mono=1 64x64 3 -d uint8 -o grey.png
+    run "$T" grey.png --monochrome-detect -o g.tx
+    assertTrue "1 channel: $(iinfo g.tx)" "iinfo g.tx | grep -q '1 channel'"
+    "$T" grey.png -o g3.tx
+    oiiotool g3.tx --ch R -o g3r.tif
+    oiiotool g.tx -o g1.tif
+    assertTrue "the grey texels" "idiff -q -fail 0 g1.tif g3r.tif"
+    run "$T" rgb.png --monochrome-detect -o c.tx
+    assertTrue "colour kept" "iinfo c.tx | grep -q '3 channel'"
+    oiiotool --pattern constant:color=0.2,0.4,0.6 256x256 3 -d uint8 -o k.png
+    run "$T" k.png --constant-color-detect -o k.tx
+    assertTrue "one 64x64 tile: $(iinfo k.tx)" "iinfo k.tx | grep -q '64 x *64'"
+    assertEquals "the colour" "51 102 153" \
+        "$(oiiotool --dumpdata k.tx | sed -n '2s/.*: \([0-9]*\) \([0-9]*\) \([0-9]*\) .*/\1 \2 \3/p')"
+}
+
 run_shunit2

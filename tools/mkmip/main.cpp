@@ -66,6 +66,12 @@ int main(int argc, char** argv)
                    "two), mult4 (up to a multiple of 4, as block formats and "
                    "KHR_texture_basisu want) or WxH")
         ->type_name("SIZE");
+    app.add_flag("--opaque-detect", o.opaque_detect,
+                 "Store no alpha when it is 1 everywhere (as maketx)");
+    app.add_flag("--monochrome-detect", o.monochrome_detect,
+                 "Store one channel when R = G = B everywhere (as maketx)");
+    app.add_flag("--constant-color-detect", o.constant_color_detect,
+                 "Store a one-colour image as one tile (as maketx)");
     app.add_option("--normal-encoding", o.normal_encoding,
                    "With --normal-map: unorm (n*0.5+0.5) or snorm (n); default "
                    "unorm for integer files, snorm for float")

@@ -126,12 +126,93 @@ const Image& output_level(const Image& level, int index, const MipTextureOptions
     return tmp;
 }
 
-// All levels in memory: for --levels, --layout williams and --resize, which
-// need them.
+// The image with only the channels `keep`, in that order (alpha kept as
+// alpha).
+Image keep_channels(const Image& img, const std::vector<int>& keep)
+{
+    Image out         = like(img, img.width, img.height);
+    out.channels      = int(keep.size());
+    out.alpha_channel = -1;
+    out.channel_names.clear();
+    for (std::size_t k = 0; k < keep.size(); ++k) {
+        out.channel_names.push_back(img.channel_names[std::size_t(keep[k])]);
+        if (keep[k] == img.alpha_channel)
+            out.alpha_channel = int(k);
+    }
+    out.pixels.resize(img.pixel_count() * keep.size());
+    for (std::size_t i = 0; i < img.pixel_count(); ++i)
+        for (std::size_t k = 0; k < keep.size(); ++k)
+            out.pixels[i * keep.size() + k] =
+                img.pixels[i * std::size_t(img.channels) + std::size_t(keep[k])];
+    return out;
+}
+
+// maketx's detections: an alpha that is 1 everywhere is dropped
+// (--opaque-detect), R = G = B everywhere keeps one channel
+// (--monochrome-detect), one colour everywhere becomes a texture of one
+// tile (--constant-color-detect).
+void apply_detections(Image& src, const MipTextureOptions& opts, const WriteOptions& wo)
+{
+    const std::size_t n = src.pixel_count(), nc = std::size_t(src.channels);
+    if (opts.opaque_detect && src.alpha_channel >= 0) {
+        bool opaque = true;
+        for (std::size_t i = 0; i < n && opaque; ++i)
+            opaque = src.pixels[i * nc + std::size_t(src.alpha_channel)] == 1.0f;
+        if (opaque) {
+            std::vector<int> keep;
+            for (int c = 0; c < src.channels; ++c)
+                if (c != src.alpha_channel)
+                    keep.push_back(c);
+            src = keep_channels(src, keep);
+            note(opts.notes, "--opaque-detect: alpha is 1 everywhere; stored without it");
+        }
+    }
+    const std::size_t nc2 = std::size_t(src.channels);
+    if (opts.monochrome_detect && src.channels >= 3 && src.alpha_channel != 0
+        && src.alpha_channel != 1 && src.alpha_channel != 2) {
+        bool grey = true;
+        for (std::size_t i = 0; i < n && grey; ++i) {
+            const float* p = &src.pixels[i * nc2];
+            grey           = p[0] == p[1] && p[1] == p[2];
+        }
+        if (grey) {
+            std::vector<int> keep { 0 };
+            for (int c = 3; c < src.channels; ++c)
+                keep.push_back(c);
+            src = keep_channels(src, keep);
+            if (src.channel_names[0] == "R")
+                src.channel_names[0] = "Y";
+            note(opts.notes,
+                 "--monochrome-detect: R = G = B everywhere; stored as one channel");
+        }
+    }
+    if (opts.constant_color_detect && n > 0) {
+        const std::size_t nc3 = std::size_t(src.channels);
+        bool constant         = true;
+        for (std::size_t i = 1; i < n && constant; ++i)
+            constant = std::equal(&src.pixels[i * nc3], &src.pixels[i * nc3] + nc3,
+                                  src.pixels.begin());
+        const int w = std::min(src.width, std::max(1, wo.tile_width)),
+                  h = std::min(src.height, std::max(1, wo.tile_height));
+        if (constant && (w < src.width || h < src.height)) {
+            Image small = like(src, w, h);
+            for (std::size_t i = 0; i < small.pixel_count(); ++i)
+                std::copy_n(src.pixels.begin(), nc3, &small.pixels[i * nc3]);
+            note(opts.notes, "--constant-color-detect: one colour everywhere; stored as "
+                                 + std::to_string(w) + "x" + std::to_string(h));
+            src = std::move(small);
+        }
+    }
+}
+
+// All levels in memory: for --levels, --layout williams, --resize and the
+// detections, which need them.
 void make_in_memory(RowReader& reader, const std::string& output, const MipTextureOptions& opts,
                     WriteOptions wo)
 {
     Image src = reader.read_band(reader.header().height);
+    if (!opts.normal_map)
+        apply_detections(src, opts, wo);
     if (opts.resize_width > 0
         && (opts.resize_width != src.width || opts.resize_height != src.height)) {
         // Level 0 resampled with the MIP filter (alpha-weighted as the
@@ -382,7 +463,8 @@ void make_mip_texture(const std::string& input, const std::string& output,
                              + std::to_string(hdr.height) + " to " + std::to_string(w) + "x"
                              + std::to_string(h) + " (" + opts.resize + ")");
     }
-    if (opts.williams || !opts.levels_pattern.empty() || opts.resize_width > 0) {
+    if (opts.williams || !opts.levels_pattern.empty() || opts.resize_width > 0
+        || opts.opaque_detect || opts.monochrome_detect || opts.constant_color_detect) {
         make_in_memory(reader, output, opts, wo);
         return;
     }

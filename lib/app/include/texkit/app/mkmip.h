@@ -38,6 +38,8 @@ struct MipTextureOptions {
     // the size it means, set from the input's.
     std::string resize;
     int resize_width = 0, resize_height = 0;
+    // maketx's detections (make_mip_texture's apply_detections).
+    bool opaque_detect = false, monochrome_detect = false, constant_color_detect = false;
     Notes notes; // what is made: levels, filter, wrap, kind
 };
 
