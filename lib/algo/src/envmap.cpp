@@ -651,19 +651,24 @@ Environment::Texel Environment::texel_unrotated(int i, int x, int y, double u0, 
 namespace {
 
 // The area filters' texel: texel(acc) sums weighted samples into acc and
-// returns the weights' sum. In floats (as fast as before) unless a sum
-// overflows, which only texels near the largest float do: then false, and
-// the caller sums again in doubles.
-template <class Texel> bool finite_texel(Texel& texel, int nc, float* out)
+// returns the weights' sum. Summed in floats (the fast path) and, only
+// when a sum overflows (texels near the largest float), again in doubles,
+// the result saturated to a float.
+template <class Texel> void area_texel(Texel& texel, int nc, float* out)
 {
     float acc[max_channels];
     const float inv = 1 / texel(acc);
+    bool finite     = true;
     for (int c = 0; c < nc; ++c) {
         out[c] = acc[c] * inv;
-        if (!std::isfinite(acc[c]))
-            return false;
+        finite = finite && std::isfinite(acc[c]);
     }
-    return true;
+    if (finite)
+        return;
+    double wide[max_channels];
+    const double winv = 1.0 / texel(wide);
+    for (int c = 0; c < nc; ++c)
+        out[c] = saturated(wide[c] * winv);
 }
 
 // Renders `images` (each w x h, texel centres at gx.param(x), gy.param(y))
@@ -946,13 +951,7 @@ Image render_latlong(const Environment& env, Convention conv, Projection proj, i
                             }
                             return wsum;
                         };
-                        float* o = row + std::size_t(x) * nc;
-                        if (!finite_texel(texel, nc, o)) {
-                            double acc[max_channels];
-                            const double inv = 1.0 / texel(acc);
-                            for (int c = 0; c < nc; ++c)
-                                o[c] = saturated(acc[c] * inv);
-                        }
+                        area_texel(texel, nc, row + std::size_t(x) * nc);
                     }
                 }
             },
@@ -1012,13 +1011,7 @@ std::vector<Image> render_cube(const Environment& env, Convention conv, int n, i
                             }
                             return wsum;
                         };
-                        float* o = row + std::size_t(x) * nc;
-                        if (!finite_texel(texel, nc, o)) {
-                            double acc[max_channels];
-                            const double inv = 1.0 / texel(acc);
-                            for (int c = 0; c < nc; ++c)
-                                o[c] = saturated(acc[c] * inv);
-                        }
+                        area_texel(texel, nc, row + std::size_t(x) * nc);
                     }
                 }
             },
