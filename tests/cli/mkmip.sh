@@ -597,4 +597,25 @@ test_opaque_monochrome_and_constant_detection() {
         "$(oiiotool --dumpdata k.tx | sed -n '2s/.*: \([0-9]*\) \([0-9]*\) \([0-9]*\) .*/\1 \2 \3/p')"
 }
 
+test_clamp_bounds_colour_and_keeps_the_rest() {
+    # Red from -0.01 to 100, green 0.5, blue 0.2 to 2: --clamp lifts the
+    # negatives to 0 (BC6H needs no sign then), --clamp-max 50 caps the
+    # sun; green is untouched.
+    oiiotool --pattern fill:top=-0.01,0.5,2:bottom=100,0.5,0.2 64x32 3 -d float -o neg.exr
+    run "$T" neg.exr -o n.ktx2 -v
+    assert_stderr_contains "negatives down to -0.01"
+    run "$T" neg.exr --clamp --clamp-max 50 --nomipmap -d float -o c.exr
+    assert_rc 0 "--clamp --clamp-max"
+    assertEquals "min" "0.000000 0.500000 0.200000" \
+        "$(oiiotool --stats c.exr | sed -n 's/^ *Stats Min: *\([-0-9. ]*[0-9]\).*/\1/p')"
+    assertEquals "max" "50.000000 0.500000 2.000000" \
+        "$(oiiotool --stats c.exr | sed -n 's/^ *Stats Max: *\([-0-9. ]*[0-9]\).*/\1/p')"
+    oiiotool neg.exr --clamp:min=0,0,0:max=50,50,50 -o want.exr
+    assertTrue "as oiiotool --clamp" "idiff -q -fail 0 c.exr want.exr"
+    run "$T" neg.exr --clamp -o c.ktx2 -v
+    assert_stderr_contains "format bc6h (float"
+    run "$T" neg.exr --clamp-max 0 -o x.exr
+    assert_rc 2 "--clamp-max 0"
+}
+
 run_shunit2

@@ -251,6 +251,16 @@ Tool::Tool(std::string name, std::string description, int inputs)
                  "(3x3 mean of finite neighbours)")
         ->type_name("POLICY")
         ->group(g);
+    a.add_flag("--clamp", common_.clamp,
+               "Colour below 0 read as 0 (HDRIs' small negatives; the GPU format then "
+               "needs no sign)")
+        ->group(g);
+    a.add_option("--clamp-max", common_.clamp_max,
+                 "Colour above V read as V (a sun's spike, before filtering or "
+                 "convolution), e.g. 64")
+        ->type_name("V")
+        ->check(number_in(1e-30, 3.4e38))
+        ->group(g);
     a.add_option("--max-memory", common_.max_memory,
                  "Memory budget for one image, e.g. 512M, 8G (default 8G)")
         ->type_name("SIZE")
@@ -355,11 +365,13 @@ void Tool::validate()
 ReadOptions Tool::read_options(bool data_image) const
 {
     ReadOptions r;
-    r.limits     = limits_;
-    r.data       = data_image || common_.data;
-    r.colorspace = common_.colorspace;
-    r.fixnan     = parse_named(fixnan_names, common_.fixnan, "--fixnan");
-    r.notes      = notes();
+    r.limits         = limits_;
+    r.data           = data_image || common_.data;
+    r.colorspace     = common_.colorspace;
+    r.fixnan         = parse_named(fixnan_names, common_.fixnan, "--fixnan");
+    r.clamp_negative = common_.clamp;
+    r.clamp_max      = common_.clamp_max;
+    r.notes          = notes();
     return r;
 }
 

@@ -2,6 +2,7 @@
 // (EXR, PNG, DDS, KTX2) or OpenImageIO's module, limits before any pixel.
 #include "texkit/io/io.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cctype>
 #include <cerrno>
@@ -10,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 #include <ctime>
+#include <limits>
 #include <memory>
 
 #include <fcntl.h>
@@ -376,8 +378,18 @@ void RowReader::Impl::read_exr(int y0, int y1, float* dst)
 void RowReader::Impl::finish_band(Image& band, int first_row)
 {
     fix_nonfinite(band, opts.fixnan, path, first_row);
-    if (header.colorspace != "data")
-        convert_colorspace(band, "linear");
+    if (header.colorspace == "data")
+        return;
+    convert_colorspace(band, "linear");
+    if (opts.clamp_negative || opts.clamp_max > 0) {
+        const float lo = opts.clamp_negative ? 0.0f : -std::numeric_limits<float>::max();
+        const float hi =
+            opts.clamp_max > 0 ? float(opts.clamp_max) : std::numeric_limits<float>::max();
+        const int nc = band.channels;
+        for (std::size_t i = 0; i < band.pixels.size(); ++i)
+            if (int(i % std::size_t(nc)) != band.alpha_channel)
+                band.pixels[i] = std::clamp(band.pixels[i], lo, hi);
+    }
 }
 
 void RowReader::Impl::read_whole()

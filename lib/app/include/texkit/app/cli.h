@@ -41,6 +41,8 @@ struct CommonOptions {
     std::string colorconfig;
     bool data          = false; // --data: the values are data, never colour-converted
     std::string fixnan = "error";
+    bool clamp         = false; // --clamp: negative colour to 0
+    double clamp_max   = 0;     // --clamp-max V: colour above V to V (0 = none)
     std::string max_memory;
     bool progress     = false;
     bool no_progress  = false;

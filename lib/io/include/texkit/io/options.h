@@ -48,6 +48,11 @@ struct ReadOptions {
     bool data = false;
     std::string colorspace; // overrides the file's colour tag ("" = trust file)
     FixNan fixnan = FixNan::error;
+    // Colour (never data, never alpha) clamped in linear light as read:
+    // negatives to 0 (`clamp_negative`), values above `clamp_max` to it
+    // (0 = no bound), as cmgen --clamp tames HDRIs' negatives and suns.
+    bool clamp_negative = false;
+    double clamp_max    = 0;
     Progress progress; // read_image: the fraction of rows read
     Notes notes;       // one line on what the file holds, once its header is read
 };
