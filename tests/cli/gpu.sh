@@ -327,4 +327,14 @@ test_bc6h_signed_only_for_negatives_that_matter() {
     done
 }
 
+test_premultiplied_exr_to_ktx2_says_so_unless_unpremult() {
+    oiiotool --pattern fill:left=0,0,0,0:right=0.3,0.3,0.3,1 64x64 4 -d float -o p.exr
+    run "$B/mkmip" p.exr -o p.ktx2 --gpu-format rgba16f
+    ktx2 p.ktx2 || return
+    ktx2_is flags 1
+    run "$B/mkmip" p.exr --unpremult -o s.ktx2 --gpu-format rgba16f
+    ktx2 s.ktx2 || return
+    ktx2_is flags 0
+}
+
 run_shunit2

@@ -618,4 +618,51 @@ test_clamp_bounds_colour_and_keeps_the_rest() {
     assert_rc 2 "--clamp-max 0"
 }
 
+test_colorconvert_matches_oiiotool_and_refuses_what_it_cannot_store() {
+    # An OCIO config with ACEScg as a matrix from linear Rec.709 (and sRGB,
+    # which oiiotool needs there; texkit's own is IEC 61966-2-1's curve).
+    {
+        printf 'ocio_profile_version: 2\nroles:\n  default: linear\n  scene_linear: linear\n'
+        printf 'colorspaces:\n  - !<ColorSpace>\n    name: linear\n'
+        printf '  - !<ColorSpace>\n    name: sRGB\n    from_scene_reference: '
+        printf '!<ExponentWithLinearTransform> {gamma: 2.4, offset: 0.055, direction: inverse}\n'
+        printf '  - !<ColorSpace>\n    name: ACEScg\n    from_scene_reference: '
+        printf '!<MatrixTransform> {matrix: [0.6131, 0.3395, 0.0474, 0, 0.0702, 0.9164, '
+        printf '0.0134, 0, 0.0206, 0.1096, 0.8698, 0, 0, 0, 0, 1]}\n'
+    } >aces.ocio
+    oiiotool --pattern fill:topleft=0.1,0.2,0.9:topright=1,0.5,0:bottomleft=0,0,0:bottomright=0.6,0.6,0.6 \
+        64x64 3 -d uint8 -o c.png
+    run "$T" c.png --colorconfig aces.ocio --colorconvert sRGB ACEScg -o a.exr
+    assert_rc 0 "--colorconvert sRGB ACEScg"
+    assertTrue "tagged ACEScg" "iinfo -v a.exr | grep -q 'oiio:ColorSpace: \"ACEScg\"'"
+    assertTrue "half floats" "iinfo a.exr | grep -q half"
+    oiiotool --colorconfig aces.ocio c.png --colorconvert sRGB ACEScg -d half -o want.exr
+    assertTrue "level 0 as oiiotool's, within a half's step" \
+        "idiff -q -fail 2.5e-4 -warn 2.5e-4 a.exr want.exr"
+    run "$T" c.png --colorconfig aces.ocio --colorconvert sRGB ACEScg -o a.ktx2
+    assert_rc 2 "ACEScg in a GPU texture"
+    assert_stderr_contains "holds sRGB or linear colour"
+    run "$T" c.png --colorconfig aces.ocio --colorconvert sRGB NoSuch -o x.exr
+    assert_rc 2 "an unknown OUT"
+    run "$T" c.png --colorconvert sRGB -o x.exr
+    assert_rc 2 "one colour space"
+    assertTrue "nothing written" "[ ! -e x.exr ]"
+}
+
+test_unpremult_stores_straight_colour() {
+    # Premultiplied EXR: colour 0.3 * alpha, alpha from 0 to 1.
+    oiiotool --pattern fill:left=0,0,0,0:right=0.3,0.3,0.3,1 64x64 4 -d float -o p.exr
+    run "$T" p.exr --unpremult --nomipmap -d float -o s.exr
+    assert_rc 0 "--unpremult"
+    oiiotool p.exr --unpremult -o want.exr
+    assertTrue "colour / alpha, as oiiotool --unpremult" \
+        "idiff -q -fail 1e-6 -warn 1e-6 s.exr want.exr"
+    run "$T" p.exr --unpremult --premultiplied -o x.exr
+    assert_rc 2 "both"
+    make_color_png rgb.png 8 8
+    run "$T" rgb.png --unpremult -o x.exr
+    assert_rc 1 "no alpha"
+    assert_stderr_contains "has no alpha channel for --unpremult"
+}
+
 run_shunit2

@@ -61,6 +61,16 @@ int main(int argc, char** argv)
                  "Store colour premultiplied by alpha (default: straight alpha, as PNG "
                  "and most engines' GPU textures hold it; colour is filtered weighted "
                  "by alpha either way)");
+    app.add_flag("--unpremult", o.unpremult,
+                 "Store straight colour from a premultiplied input (EXR): colour divided by "
+                 "alpha after filtering (colour conversions of premultiplied colour always "
+                 "go through straight colour, as maketx --unpremult)");
+    std::vector<std::string> colorconvert;
+    app.add_option("--colorconvert", colorconvert,
+                   "Convert colour from IN to OUT and store OUT (as maketx; OCIO names from "
+                   "--colorconfig, e.g. sRGB ACEScg)")
+        ->type_name("IN OUT")
+        ->expected(1, 2);
     app.add_option("--resize", o.resize,
                    "Resample level 0 first, with --filter: pow2 (each side up to a power of "
                    "two), mult4 (up to a multiple of 4, as block formats and "
@@ -98,6 +108,19 @@ int main(int argc, char** argv)
             throw texkit::usage_error(
                 "--alpha-coverage and --premultiplied are for colour with alpha, not "
                 "--normal-map");
+        if (!colorconvert.empty()) {
+            if (colorconvert.size() != 2)
+                throw texkit::usage_error("--colorconvert takes two colour spaces, IN OUT "
+                                          "(e.g. sRGB ACEScg)");
+            if (!o.read.colorspace.empty())
+                throw texkit::usage_error("--colorconvert IN OUT names the input's colour "
+                                          "space; give no --colorspace");
+            o.read.colorspace   = colorconvert[0];
+            o.output_colorspace = colorconvert[1];
+        }
+        if (o.unpremult && o.premultiplied)
+            throw texkit::usage_error("--unpremult stores straight colour, --premultiplied "
+                                      "premultiplied: give one");
         if (!tile.empty()) {
             if (tile.size() != 2)
                 throw texkit::usage_error("--tile takes two sizes, W H (1 to 4096 each)");

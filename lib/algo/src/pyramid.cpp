@@ -325,6 +325,15 @@ void premultiply_alpha(Image& img)
     });
 }
 
+void unpremultiply_alpha(Image& img)
+{
+    for_texels_with_alpha(img, [](float* p, int a, int nc) {
+        for (int c = 0; c < nc; ++c)
+            if (c != a)
+                p[c] = p[a] > 0 ? p[c] / p[a] : 0.0f;
+    });
+}
+
 double alpha_coverage(const Image& img, double ref)
 {
     const int a = img.alpha_channel;

@@ -71,6 +71,25 @@ void check_options(const std::string& output, const MipTextureOptions& opts)
                           + "' (use unorm or snorm)");
     if (!opts.levels_pattern.empty())
         output_format_name(level_file_name(opts.levels_pattern, 0), "");
+    if (const std::string& out = opts.output_colorspace; !out.empty()) {
+        if (opts.linear || opts.normal_map || opts.read.data)
+            throw usage_error(option("colorconvert") + " converts colour; it takes no "
+                              + option(opts.linear       ? "linear"
+                                       : opts.normal_map ? "normal-map"
+                                                         : "data"));
+        if (is_data_colorspace(out))
+            throw usage_error(option("colorconvert") + ": '" + printable(out)
+                              + "' is a data space (" + option("data")
+                              + " stores values unconverted)");
+        if (!known_colorspace(out))
+            throw usage_error(option("colorconvert") + ": unknown colour space '"
+                              + printable(out) + "' (sRGB, linear, or a name in "
+                              + option("colorconfig") + "'s config)");
+        if (gpu && !same_colorspace(out, "sRGB") && !same_colorspace(out, "linear"))
+            throw usage_error("a GPU texture holds sRGB or linear colour, not '"
+                              + printable(out) + "': " + option("colorconvert")
+                              + " IN sRGB|linear, or write .exr or .tx for " + printable(out));
+    }
     if (opts.nomipmap && (opts.williams || !opts.levels_pattern.empty()))
         throw usage_error("--nomipmap writes level 0 alone; it takes no --layout williams or "
                           "--levels");
@@ -116,9 +135,12 @@ const Image& output_level(const Image& level, int index, const MipTextureOptions
 {
     const bool cover = opts.alpha_coverage > 0 && index > 0 && level.alpha_channel >= 0;
     const bool pre   = opts.premultiplied && level.alpha_channel >= 0;
-    if (!cover && !pre)
+    const bool unpre = opts.unpremult && level.alpha_channel >= 0;
+    if (!cover && !pre && !unpre)
         return level;
     tmp = level;
+    if (unpre) // first: coverage scales the alpha of straight colour
+        unpremultiply_alpha(tmp);
     if (cover)
         keep_alpha_coverage(tmp, opts.alpha_coverage, coverage0);
     if (pre)
@@ -390,6 +412,13 @@ void make_mip_texture(const std::string& input, const std::string& output,
                         + option(opts.premultiplied ? "premultiplied" : "alpha-coverage"));
     if (opts.premultiplied && !straight)
         opts.premultiplied = false; // EXR colour is premultiplied already
+    if (opts.unpremult && hdr.alpha_channel < 0)
+        throw Error(input, "has no alpha channel for " + option("unpremult"));
+    if (opts.unpremult && straight) {
+        note(opts.notes, option("unpremult") + ": " + input
+                             + "'s colour is straight already (only EXR's is premultiplied)");
+        opts.unpremult = false;
+    }
     if (opts.envlatl && !opts.wrap_given)
         opts.pyramid.wrap = { Wrap::periodic, Wrap::clamp };
     if (opts.variance_alpha && gpu_output(opts, output) && !opts.write.gpu_format.empty()
@@ -401,11 +430,14 @@ void make_mip_texture(const std::string& input, const std::string& output,
         throw Error(input, "a normal map needs x and y (2 channels, z rebuilt) or x, y, z; "
                            "this image has 1");
 
-    WriteOptions wo        = opts.write;
-    wo.premultiplied_alpha = opts.premultiplied || (hdr.alpha_channel >= 0 && !straight);
-    wo.colorspace          = opts.linear ? "linear" : hdr.source_colorspace;
-    wo.normal_map          = opts.normal_map;
-    const bool gpu         = gpu_output(opts, output);
+    WriteOptions wo = opts.write;
+    wo.premultiplied_alpha =
+        opts.premultiplied || (hdr.alpha_channel >= 0 && !straight && !opts.unpremult);
+    wo.colorspace  = !opts.output_colorspace.empty() ? opts.output_colorspace
+                     : opts.linear                   ? "linear"
+                                                     : hdr.source_colorspace;
+    wo.normal_map  = opts.normal_map;
+    const bool gpu = gpu_output(opts, output);
     if (wo.data_format == DataFormat::unknown) {
         wo.data_format = hdr.source_format;
         // Linear light in 8 bits bands the darks (distinct codes 188 -> 123,
@@ -417,6 +449,14 @@ void make_mip_texture(const std::string& input, const std::string& output,
             wo.data_format = DataFormat::half;
             note(opts.notes, "--linear: half floats (8-bit linear light bands the darks; "
                              "-d uint8 stores it anyway)");
+        }
+        // Another encoding than the input's: half holds any of them.
+        if (!opts.output_colorspace.empty() && is_integer(hdr.source_format)
+            && !same_colorspace(opts.output_colorspace, "sRGB")
+            && (fmt == "openexr" || fmt == "tiff")) {
+            wo.data_format = DataFormat::half;
+            note(opts.notes, option("colorconvert") + " to " + opts.output_colorspace
+                                 + ": half floats (-d uint8 or uint16 stores the integers)");
         }
     }
     if (wo.tile_width <= 0) {
@@ -445,6 +485,10 @@ void make_mip_texture(const std::string& input, const std::string& output,
                  + " kept";
         if (opts.premultiplied)
             t += ", stored premultiplied";
+        if (opts.unpremult)
+            t += ", stored straight (un-premultiplied)";
+        if (!opts.output_colorspace.empty())
+            t += ", colour " + hdr.source_colorspace + " to " + opts.output_colorspace;
         if (opts.normal_map)
             t += std::string(", unit normals (")
                  + (output_normal_encoding(normal_encoding(opts, hdr.source_format), gpu)

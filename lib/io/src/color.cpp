@@ -115,12 +115,37 @@ bool same_colorspace(const std::string& a, const std::string& b)
     return canonical(a) == canonical(b);
 }
 
-void convert_colorspace(Image& img, const std::string& to_name)
+namespace {
+
+// Colour divided (`divide`) or multiplied by alpha where alpha is not 0.
+void scale_by_alpha(Image& img, bool divide)
+{
+    const std::size_t nc = std::size_t(img.channels), a = std::size_t(img.alpha_channel);
+    for (std::size_t i = 0; i < img.pixel_count(); ++i) {
+        float* p          = &img.pixels[i * nc];
+        const float alpha = p[a];
+        if (alpha == 0.0f)
+            continue;
+        for (std::size_t c = 0; c < nc; ++c)
+            if (c != a)
+                p[c] = divide ? p[c] / alpha : p[c] * alpha;
+    }
+}
+
+} // namespace
+
+void convert_colorspace(Image& img, const std::string& to_name, bool premultiplied)
 {
     std::string from = canonical(img.colorspace);
     std::string to   = canonical(to_name);
     if (from == to || from == "data" || to == "data" || to.empty())
         return;
+    if (premultiplied && img.alpha_channel >= 0) {
+        scale_by_alpha(img, true);
+        convert_colorspace(img, to, false);
+        scale_by_alpha(img, false);
+        return;
+    }
     if (from == "sRGB" && to == "linear") {
         decode_srgb(img);
     } else if (from == "linear" && to == "sRGB") {

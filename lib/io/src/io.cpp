@@ -124,12 +124,13 @@ std::string stored_colorspace(const WriteOptions& opts, DataFormat df)
 }
 
 // `img` in the encoding `cs`: itself, or a converted copy in `tmp`.
-const Image& encoded(const Image& img, const std::string& cs, Image& tmp)
+const Image& encoded(const Image& img, const std::string& cs, Image& tmp,
+                     const WriteOptions& opts)
 {
     if (img.colorspace == "data" || same_colorspace(img.colorspace, cs))
         return img;
     tmp = img;
-    convert_colorspace(tmp, cs);
+    convert_colorspace(tmp, cs, opts.premultiplied_alpha);
     return tmp;
 }
 
@@ -257,7 +258,7 @@ void write_exr(const std::string& target, const std::string& path,
     for (std::size_t l = 0; l < levels.size(); ++l) {
         Image tmp, in_range;
         w.write_band(int(l), 0,
-                     detail::storable(encoded(*levels[l], target_cs, tmp), df, target,
+                     detail::storable(encoded(*levels[l], target_cs, tmp, opts), df, target,
                                       in_range));
     }
     w.finish({});
@@ -278,8 +279,8 @@ void write_levels(const std::string& target, const std::string& file_path,
     std::vector<Image> converted(levels.size()), in_range(levels.size());
     std::vector<const Image*> stored;
     for (std::size_t li = 0; li < levels.size(); ++li)
-        stored.push_back(&detail::storable(encoded(*levels[li], target_cs, converted[li]), df,
-                                           target, in_range[li]));
+        stored.push_back(&detail::storable(encoded(*levels[li], target_cs, converted[li], opts),
+                                           df, target, in_range[li]));
     bool data = levels[0]->colorspace == "data";
     plugin::oiio(target).write(target, file_path, stored, fmt, df, opts,
                                data ? std::string() : target_cs, source_date());
@@ -294,7 +295,7 @@ void write_gpu_levels(const std::string& path, const std::vector<const Image*>& 
     std::vector<Image> converted(levels.size()), in_range(levels.size());
     std::vector<std::vector<const Image*>> linear(levels.size());
     for (std::size_t l = 0; l < levels.size(); ++l)
-        linear[l].push_back(&detail::storable(encoded(*levels[l], "linear", converted[l]),
+        linear[l].push_back(&detail::storable(encoded(*levels[l], "linear", converted[l], opts),
                                               DataFormat::float32, path, in_range[l]));
     guarded(path, "write", [&] {
         write_gpu_texture(path, linear, opts);
@@ -452,8 +453,8 @@ void TextureWriter::write_band(int level, int y0, const Image& band)
         if (m.exr) {
             Image tmp, in_range;
             m.exr->write_band(level, y0,
-                              detail::storable(encoded(band, m.target_cs, tmp), m.df, m.path,
-                                               in_range));
+                              detail::storable(encoded(band, m.target_cs, tmp, m.opts), m.df,
+                                               m.path, in_range));
         } else { // converted by write_mipmap at the end
             Image& l = m.levels.at(std::size_t(level));
             std::copy(band.pixels.begin(), band.pixels.end(), l.row(y0));
@@ -472,7 +473,7 @@ void TextureWriter::finish(const std::vector<double>& average)
     for (std::size_t c = 0; c < average.size(); ++c)
         avg.pixels[c] = float(average[c]);
     Image tmp;
-    const Image& a = encoded(avg, m.target_cs, tmp);
+    const Image& a = encoded(avg, m.target_cs, tmp, m.opts);
     std::vector<double> stored_avg(a.pixels.begin(), a.pixels.end());
     guarded(m.path, "write", [&] {
         if (m.exr) {

@@ -380,7 +380,7 @@ void RowReader::Impl::finish_band(Image& band, int first_row)
     fix_nonfinite(band, opts.fixnan, path, first_row);
     if (header.colorspace == "data")
         return;
-    convert_colorspace(band, "linear");
+    convert_colorspace(band, "linear", header.source_attributes.count("texkit:alpha") > 0);
     if (opts.clamp_negative || opts.clamp_max > 0) {
         const float lo = opts.clamp_negative ? 0.0f : -std::numeric_limits<float>::max();
         const float hi =

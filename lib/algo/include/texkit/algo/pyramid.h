@@ -106,6 +106,9 @@ void weight_by_alpha(Image& img);
 void unweight_by_alpha(Image& img);
 // Colour times alpha (straight to premultiplied); no-op without alpha.
 void premultiply_alpha(Image& img);
+// Colour divided by alpha (premultiplied to straight); colour 0 where alpha
+// is 0 (nothing is left to divide); no-op without alpha.
+void unpremultiply_alpha(Image& img);
 
 // The share of texels whose alpha is above `ref` (alpha testing's
 // coverage); 0 without an alpha channel.

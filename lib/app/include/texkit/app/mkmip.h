@@ -34,6 +34,12 @@ struct MipTextureOptions {
     double alpha_coverage = 0;
     // Store colour premultiplied by alpha (else straight, as read).
     bool premultiplied = false;
+    // Store straight colour from a premultiplied input (EXR): divided by
+    // alpha after filtering.
+    bool unpremult = false;
+    // --colorconvert's OUT: the colour space stored ("" = the input's); its
+    // IN is read.colorspace.
+    std::string output_colorspace;
     // Level 0 resampled first: "pow2", "mult4" or "WxH" ("" = as read);
     // the size it means, set from the input's.
     std::string resize;

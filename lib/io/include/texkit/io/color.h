@@ -28,8 +28,12 @@ bool is_data_colorspace(const std::string& name);
 bool same_colorspace(const std::string& a, const std::string& b);
 
 // Converts img's pixels from img.colorspace to `to` and sets img.colorspace.
-// A no-op when they are the same, or when either is "data".
-void convert_colorspace(Image& img, const std::string& to);
+// A no-op when they are the same, or when either is "data". With
+// `premultiplied` (colour times alpha, as EXR holds it) the conversion is
+// of the straight colour: divided by alpha before, multiplied after (as
+// maketx --unpremult; a curve of premultiplied colour is wrong at every
+// partly covered texel). Texels of alpha 0 are converted as they are.
+void convert_colorspace(Image& img, const std::string& to, bool premultiplied = false);
 
 float srgb_to_linear(float v);
 float linear_to_srgb(float v);
