@@ -337,4 +337,15 @@ test_premultiplied_exr_to_ktx2_says_so_unless_unpremult() {
     ktx2_is flags 0
 }
 
+test_grey_colour_in_one_channel_says_rrr1() {
+    oiiotool --pattern noise:mono=1 64x64 3 -d uint8 -o grey.png
+    run "$B/mkmip" grey.png --monochrome-detect -o g.ktx2
+    ktx2 g.ktx2 || return
+    ktx2_is KTXswizzle rrr1
+    oiiotool --pattern noise 64x64 1 -d uint8 -o rough.png
+    run "$B/mkmip" rough.png -o r.ktx2
+    ktx2 r.ktx2 || return
+    ktx2_is KTXswizzle ""
+}
+
 run_shunit2

@@ -665,4 +665,50 @@ test_unpremult_stores_straight_colour() {
     assert_stderr_contains "has no alpha channel for --unpremult"
 }
 
+test_pack_builds_an_orm_channel_by_channel() {
+    oiiotool --pattern noise:type=uniform:min=0:max=1 64x64 1 -d uint8 -o ao.png
+    oiiotool --pattern noise:type=uniform:min=0:max=1:seed=3 64x64 1 -d uint8 -o rough.png
+    oiiotool --pattern noise:type=uniform:min=0:max=1:seed=5 64x64 3 -d uint8 -o rgb.png
+    run "$T" --pack ao.png rough.png rgb.png:b --levels 'orm#.tif' -o orm.tx
+    assert_rc 0 "--pack"
+    "$T" ao.png --levels 'ao#.tif' -o ao.tx
+    "$T" rough.png --levels 'rough#.tif' -o rough.tx
+    oiiotool rgb.png --ch B -o b.png
+    "$T" b.png --data --levels 'b#.tif' -o b.tx
+    for l in 0 3 6; do
+        for c in R:ao G:rough B:b; do
+            oiiotool "orm$l.tif" --ch "${c%%:*}" -o ch.tif
+            assertTrue "level $l channel $c" "idiff -q -fail 0 ch.tif ${c#*:}$l.tif"
+        done
+    done
+    run "$T" --pack ao.png rough.png 1 -o k.tx
+    oiiotool --stats k.tx | sed -n 's/^ *Stats M[axin]*: *[0-9.]* [0-9.]* \([0-9.]*\).*/\1/p' >mm
+    assertEquals "a constant channel: blue's min and max" "255 255 " "$(awk '{ printf "%.0f ", $1 }' mm)"
+    oiiotool --pattern constant:color=0.5 32x32 1 -d uint8 -o small.png
+    run "$T" --pack ao.png small.png -o x.tx
+    assert_rc 1 "sizes differ"
+    assert_stderr_contains "must be the same size"
+    run "$T" --pack ao.png rough.png:g -o x.tx
+    assert_rc 1 "no green"
+    run "$T" ao.png --pack ao.png rough.png -o x.tx
+    assert_rc 2 "both an input and --pack"
+    assertTrue "nothing written" "[ ! -e x.tx ]"
+}
+
+test_swizzle_selects_and_sets_channels() {
+    make_color_png c.png 32 16
+    run "$T" c.png --swizzle bgr1 --nomipmap -o s.tif
+    assert_rc 0 "--swizzle bgr1"
+    oiiotool c.png --ch B,G,R,A=1.0 -o want.tif
+    assertTrue "as oiiotool --ch B,G,R,A=1" "idiff -q -fail 0 s.tif want.tif"
+    run "$T" c.png --swizzle rrr1 --nomipmap -o r.tif
+    oiiotool c.png --ch R,R,R,A=1.0 -o want.tif
+    assertTrue "rrr1" "idiff -q -fail 0 r.tif want.tif"
+    run "$T" c.png --swizzle rgba -o x.tif
+    assert_rc 1 "no alpha to take"
+    assert_stderr_contains "asks for its a channel"
+    run "$T" c.png --swizzle rq -o x.tif
+    assert_rc 2 "q"
+}
+
 run_shunit2

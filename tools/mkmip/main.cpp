@@ -71,6 +71,16 @@ int main(int argc, char** argv)
                    "--colorconfig, e.g. sRGB ACEScg)")
         ->type_name("IN OUT")
         ->expected(1, 2);
+    app.add_option("--swizzle", o.swizzle,
+                   "Channels to store, one letter each: r g b a (or x y z w) for the "
+                   "input's, 0 or 1 for a constant; e.g. rgb1 (opaque), rrr1 (grey), gggr")
+        ->type_name("SPEC");
+    app.add_option("--pack", o.pack,
+                   "Instead of an input: one channel from each of 2 to 4 files into R, G, B "
+                   "(and A), read as data; FILE (its first channel), FILE:r|g|b|a, or a "
+                   "number for a constant; e.g. an ORM: --pack ao.png rough.png metal.png")
+        ->type_name("SOURCE...")
+        ->expected(1, 4);
     app.add_option("--resize", o.resize,
                    "Resample level 0 first, with --filter: pow2 (each side up to a power of "
                    "two), mult4 (up to a multiple of 4, as block formats and "
@@ -87,6 +97,7 @@ int main(int argc, char** argv)
                    "unorm for integer files, snorm for float")
         ->type_name("ENC");
 
+    tool.input_optional_when([&] { return !o.pack.empty(); });
     return tool.run(argc, argv, [&] {
         o.read           = tool.read_options(false);
         o.write          = tool.write_options();
@@ -129,6 +140,12 @@ int main(int argc, char** argv)
             o.write.tile_width  = tile[0];
             o.write.tile_height = tile[1];
         }
-        texkit::make_mip_texture(tool.input(), tool.output(), o);
+        if (!o.pack.empty() && !tool.common().inputs.empty())
+            throw texkit::usage_error("--pack takes the place of the input; give one or the "
+                                      "other");
+        if (!o.pack.empty() && o.normal_map)
+            throw texkit::usage_error("--pack packs data channels, not a --normal-map");
+        texkit::make_mip_texture(o.pack.empty() ? tool.input() : std::string(), tool.output(),
+                                 o);
     });
 }

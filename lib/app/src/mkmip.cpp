@@ -2,11 +2,17 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <cctype>
 #include <condition_variable>
 #include <deque>
 #include <exception>
 #include <mutex>
+#include <optional>
 #include <thread>
+
+#include <sys/stat.h>
 
 #include "texkit/app/envmap.h"
 #include "texkit/io/color.h"
@@ -148,24 +154,164 @@ const Image& output_level(const Image& level, int index, const MipTextureOptions
     return tmp;
 }
 
-// The image with only the channels `keep`, in that order (alpha kept as
-// alpha).
-Image keep_channels(const Image& img, const std::vector<int>& keep)
+// Where an output channel comes from: an input channel (>= 0), or the
+// constant 0 (zero) or 1 (one).
+constexpr int zero = -1, one = -2;
+
+// The image of the channels `from`, in that order; a channel taken from
+// the input's alpha stays alpha, and so does a fourth one. `pixels`: false
+// for a header (no texels).
+Image select_channels(const Image& img, const std::vector<int>& from, bool pixels = true)
 {
-    Image out         = like(img, img.width, img.height);
-    out.channels      = int(keep.size());
+    Image out         = like(img, 0, 0); // the header; texels below
+    out.width         = img.width;
+    out.height        = img.height;
+    out.channels      = int(from.size());
     out.alpha_channel = -1;
     out.channel_names.clear();
-    for (std::size_t k = 0; k < keep.size(); ++k) {
-        out.channel_names.push_back(img.channel_names[std::size_t(keep[k])]);
-        if (keep[k] == img.alpha_channel)
+    const auto names = default_channel_names(out.channels);
+    for (std::size_t k = 0; k < from.size(); ++k) {
+        const bool alpha =
+            (from[k] >= 0 && from[k] == img.alpha_channel) || (k == 3 && from.size() == 4);
+        if (alpha && out.alpha_channel < 0)
             out.alpha_channel = int(k);
+        out.channel_names.push_back(from[k] >= 0 && from.size() == std::size_t(img.channels)
+                                            && from[k] == int(k)
+                                        ? img.channel_names[k]
+                                    : alpha ? std::string("A")
+                                            : names[k]);
     }
-    out.pixels.resize(img.pixel_count() * keep.size());
+    if (!pixels)
+        return out;
+    const std::size_t nc = std::size_t(img.channels), n = from.size();
+    out.pixels.resize(img.pixel_count() * n);
     for (std::size_t i = 0; i < img.pixel_count(); ++i)
-        for (std::size_t k = 0; k < keep.size(); ++k)
-            out.pixels[i * keep.size() + k] =
-                img.pixels[i * std::size_t(img.channels) + std::size_t(keep[k])];
+        for (std::size_t k = 0; k < n; ++k)
+            out.pixels[i * n + k] = from[k] >= 0     ? img.pixels[i * nc + std::size_t(from[k])]
+                                    : from[k] == one ? 1.0f
+                                                     : 0.0f;
+    return out;
+}
+
+Image keep_channels(const Image& img, const std::vector<int>& keep)
+{
+    return select_channels(img, keep);
+}
+
+bool file_exists(const std::string& path)
+{
+    struct stat st;
+    return ::stat(path.c_str(), &st) == 0;
+}
+
+// --swizzle SPEC: one letter per output channel, r g b a (or x y z w) for
+// the input's first to fourth channel, 0 or 1 for a constant.
+std::vector<int> parse_swizzle(const std::string& spec, const Image& hdr,
+                               const std::string& input)
+{
+    if (spec.empty() || spec.size() > 4)
+        throw usage_error(option("swizzle") + " '" + printable(spec)
+                          + "': 1 to 4 letters of r, g, b, a (or x, y, z, w), 0 and 1, "
+                            "e.g. rgb1, rrr1, gggr");
+    std::vector<int> from;
+    for (char c : spec) {
+        const char* letters = "rgbaxyzw";
+        const char* at      = std::strchr(letters, std::tolower(static_cast<unsigned char>(c)));
+        if (c == '0' || c == '1') {
+            from.push_back(c == '0' ? zero : one);
+        } else if (c != 0 && at) {
+            const int ch = int(at - letters) % 4;
+            if (ch >= hdr.channels)
+                throw Error(input, "has " + std::to_string(hdr.channels) + " channel"
+                                       + (hdr.channels == 1 ? "" : "s") + "; "
+                                       + option("swizzle") + " " + spec + " asks for its "
+                                       + "rgba"[ch] + " channel");
+            from.push_back(ch);
+        } else {
+            throw usage_error(option("swizzle") + " '" + printable(spec) + "': '"
+                              + printable(std::string(1, c))
+                              + "' is not one of r, g, b, a, x, y, z, w, 0, 1");
+        }
+    }
+    return from;
+}
+
+// --pack: one channel from each file (its first, or FILE:r|g|b|a), or a
+// constant for a number, into R, G, B (and A): an ORM from three maps.
+// Read as data: the values as stored.
+Image pack_channels(const std::vector<std::string>& sources, ReadOptions ro,
+                    const MipTextureOptions& opts)
+{
+    if (sources.size() < 2 || sources.size() > 4)
+        throw usage_error(option("pack") + " takes 2 to 4 sources, one per channel");
+    ro.data = true;
+    struct Source {
+        Image img;
+        int channel   = 0;
+        float value   = 0;
+        bool constant = false;
+        std::string name;
+    };
+    std::vector<Source> in(sources.size());
+    const Image* first = nullptr;
+    for (std::size_t k = 0; k < sources.size(); ++k) {
+        Source& src     = in[k];
+        std::string arg = sources[k];
+        char* end       = nullptr;
+        const double v  = std::strtod(arg.c_str(), &end);
+        if (!arg.empty() && *end == 0 && v >= -65504 && v <= 65504 && !file_exists(arg)) {
+            src.constant = true, src.value = float(v);
+            continue;
+        }
+        const auto colon = arg.rfind(':');
+        if (colon != std::string::npos && colon + 2 == arg.size() && !file_exists(arg)) {
+            const char* at = std::strchr("rgba", arg[colon + 1]);
+            if (!at || arg[colon + 1] == 0)
+                throw usage_error(option("pack") + " '" + printable(arg)
+                                  + "': the channel after ':' is r, g, b or a");
+            src.channel = int(at - "rgba");
+            arg.resize(colon);
+        }
+        src.name = arg;
+        src.img  = read_image(arg, ro);
+        if (src.channel >= src.img.channels)
+            throw Error(arg, "has " + std::to_string(src.img.channels) + " channel"
+                                 + (src.img.channels == 1 ? "" : "s") + "; " + option("pack")
+                                 + " asks for its " + "rgba"[src.channel] + " channel");
+        if (first && (src.img.width != first->width || src.img.height != first->height))
+            throw Error(arg, "is " + std::to_string(src.img.width) + "x"
+                                 + std::to_string(src.img.height) + ", "
+                                 + in[std::size_t(first - &in[0].img)].name + " "
+                                 + std::to_string(first->width) + "x"
+                                 + std::to_string(first->height)
+                                 + ": packed channels must be the same size");
+        if (!first)
+            first = &src.img;
+    }
+    if (!first)
+        throw usage_error(option("pack") + " needs at least one file");
+    Image out(first->width, first->height, int(in.size()));
+    if (out.channels == 2) { // two data channels (roughness, metalness), no alpha
+        out.alpha_channel = -1;
+        out.channel_names = { "R", "G" };
+    }
+    out.colorspace = out.source_colorspace = "data";
+    out.source_format                      = first->source_format;
+    out.source_attributes                  = first->source_attributes;
+    out.source_attributes.erase("texkit:alpha");
+    const std::size_t n = in.size();
+    for (std::size_t k = 0; k < n; ++k) {
+        const Source& src = in[k];
+        if (!src.constant && src.img.source_format != out.source_format)
+            out.source_format = DataFormat::float32; // mixed: keep every value
+        const std::size_t nc = std::size_t(src.img.channels);
+        for (std::size_t i = 0; i < out.pixel_count(); ++i)
+            out.pixels[i * n + k] =
+                src.constant ? src.value : src.img.pixels[i * nc + std::size_t(src.channel)];
+    }
+    note(opts.notes, option("pack") + ": " + std::to_string(n) + " channels, "
+                         + std::to_string(out.width) + "x" + std::to_string(out.height)
+                         + ", as data");
     return out;
 }
 
@@ -229,10 +375,11 @@ void apply_detections(Image& src, const MipTextureOptions& opts, const WriteOpti
 
 // All levels in memory: for --levels, --layout williams, --resize and the
 // detections, which need them.
-void make_in_memory(RowReader& reader, const std::string& output, const MipTextureOptions& opts,
+void make_in_memory(Image src, const std::string& output, const MipTextureOptions& opts,
                     WriteOptions wo)
 {
-    Image src = reader.read_band(reader.header().height);
+    if (!opts.swizzle_from.empty())
+        src = select_channels(src, opts.swizzle_from);
     if (!opts.normal_map)
         apply_detections(src, opts, wo);
     if (opts.resize_width > 0
@@ -369,8 +516,24 @@ void make_mip_texture(const std::string& input, const std::string& output,
                                     "they are, as data (the -srgb formats store sRGB colour)");
         }
     }
-    RowReader reader(input, ro);
-    const Image& hdr = reader.header();
+    // The input: a file read in bands, or --pack's channels; `hdr` is what
+    // it holds (after --swizzle), without texels.
+    std::optional<RowReader> reader;
+    Image packed, hdr;
+    if (!asked.pack.empty()) {
+        packed     = pack_channels(asked.pack, ro, asked);
+        hdr        = like(packed, 0, 0); // the header: no texels
+        hdr.width  = packed.width;
+        hdr.height = packed.height;
+    } else {
+        reader.emplace(input, ro);
+        hdr = reader->header();
+    }
+    std::vector<int> swizzle_from;
+    if (!asked.swizzle.empty()) {
+        swizzle_from = parse_swizzle(asked.swizzle, hdr, input);
+        hdr          = select_channels(hdr, swizzle_from, false);
+    }
     if (is_gpu_container(output, asked.write.format) && (hdr.channels < 1 || hdr.channels > 4))
         throw Error(input, "has " + std::to_string(hdr.channels)
                                + " channels; a GPU format holds 1 to 4 (write .exr or .tif, "
@@ -378,6 +541,7 @@ void make_mip_texture(const std::string& input, const std::string& output,
     // A lat-long map (OpenEXR's envmap attribute) becomes an environment
     // texture, as maketx --envlatl makes one.
     MipTextureOptions opts = asked;
+    opts.swizzle_from      = swizzle_from;
     // The input's own wrap (bump2normal --wrap periodic writes it) is the
     // default when none is asked for.
     auto wm = hdr.source_attributes.find("wrapmodes");
@@ -508,8 +672,10 @@ void make_mip_texture(const std::string& input, const std::string& output,
                              + std::to_string(h) + " (" + opts.resize + ")");
     }
     if (opts.williams || !opts.levels_pattern.empty() || opts.resize_width > 0
-        || opts.opaque_detect || opts.monochrome_detect || opts.constant_color_detect) {
-        make_in_memory(reader, output, opts, wo);
+        || opts.opaque_detect || opts.monochrome_detect || opts.constant_color_detect
+        || !opts.pack.empty() || !opts.swizzle.empty()) {
+        make_in_memory(reader ? reader->read_band(hdr.height) : std::move(packed), output, opts,
+                       wo);
         return;
     }
 
@@ -559,7 +725,7 @@ void make_mip_texture(const std::string& input, const std::string& output,
             writer.write_band(level, y0, out);
         }
     };
-    BandPrefetcher bands(reader, band, hdr.height);
+    BandPrefetcher bands(*reader, band, hdr.height);
     for (int y0 = 0; y0 < hdr.height; y0 += band) {
         Image raw = bands.next();
         if (opts.normal_map)

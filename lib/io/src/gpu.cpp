@@ -421,6 +421,12 @@ void write_gpu_texture(const std::string& path,
     t.faces         = int(levels[0].size());
     t.keys          = { { "KTXorientation", "rd" },
                         { "KTXwriter", std::string("texkit ") + version() } };
+    // Grey colour in one channel (and alpha in a second) is shown as grey:
+    // KTX2's KTXswizzle says how (data channels are what they hold).
+    if (!t.data && top.channels == 1)
+        t.keys.push_back({ "KTXswizzle", "rrr1" });
+    if (!t.data && top.channels == 2 && top.alpha_channel == 1)
+        t.keys.push_back({ "KTXswizzle", "rrrg" });
     // texkit's own attributes of the top level (texkit:roughness, ...) as
     // KTX2 key/values (DDS has none).
     for (const auto& [key, value] : top.metadata.strings)

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "texkit/io/io.h"
 #include "texkit/algo/pyramid.h"
@@ -46,6 +47,13 @@ struct MipTextureOptions {
     int resize_width = 0, resize_height = 0;
     // maketx's detections (make_mip_texture's apply_detections).
     bool opaque_detect = false, monochrome_detect = false, constant_color_detect = false;
+    // --swizzle: a letter per output channel (r g b a, x y z w, 0, 1);
+    // swizzle_from is what make_mip_texture makes of it.
+    std::string swizzle;
+    std::vector<int> swizzle_from;
+    // --pack: 2 to 4 sources (FILE, FILE:r|g|b|a, or a number), one per
+    // channel, read as data, instead of the input.
+    std::vector<std::string> pack;
     Notes notes; // what is made: levels, filter, wrap, kind
 };
 
