@@ -711,4 +711,31 @@ test_swizzle_selects_and_sets_channels() {
     assert_rc 2 "q"
 }
 
+test_hash_names_equal_textures_alike() {
+    make_color_png c.png 64 32
+    oiiotool c.png -o c.tga
+    sha() { iinfo -v "$1" | sed -n 's/^ *oiio:SHA-1: "\([0-9A-F]*\)"$/\1/p'; }
+    run "$T" c.png --hash -o a.tx
+    assert_rc 0 "--hash"
+    a=$(sha a.tx)
+    assertEquals "OIIO reads a 40-digit SHA-1: $(iinfo -v a.tx)" 40 "${#a}"
+    "$T" c.tga --hash -o b.tx
+    "$T" --hash --threads 1 c.png --levels 'l#.tif' -o c.tx
+    run_stdin c.png "$T" - --hash -o d.tx
+    assertEquals "same texels from TGA" "$a" "$(sha b.tx)"
+    assertEquals "one thread, in memory" "$a" "$(sha c.tx)"
+    assertEquals "from a pipe" "$a" "$(sha d.tx)"
+    "$T" c.png --hash --filter lanczos3 -o e.tx
+    assertNotEquals "another filter" "$a" "$(sha e.tx)"
+    "$T" c.png --hash --wrap periodic -o f.tx
+    assertNotEquals "another wrap" "$a" "$(sha f.tx)"
+    "$T" c.png --hash -o e.exr
+    e=$(sha e.exr)
+    assertEquals "EXR too" 40 "${#e}"
+    "$T" c.png -o n.tx
+    assertEquals "none unless asked" "" "$(sha n.tx)"
+    run "$T" c.png --hash -o x.ktx2
+    assert_rc 2 "a GPU file"
+}
+
 run_shunit2

@@ -61,6 +61,10 @@ int main(int argc, char** argv)
                  "Store colour premultiplied by alpha (default: straight alpha, as PNG "
                  "and most engines' GPU textures hold it; colour is filtered weighted "
                  "by alpha either way)");
+    bool hash = false;
+    app.add_flag("--hash", hash,
+                 "Store a SHA-1 of the texels and of how they are read as oiio:SHA-1 (as "
+                 "maketx), by which renderers share identical textures");
     app.add_flag("--unpremult", o.unpremult,
                  "Store straight colour from a premultiplied input (EXR): colour divided by "
                  "alpha after filtering (colour conversions of premultiplied colour always "
@@ -99,10 +103,11 @@ int main(int argc, char** argv)
 
     tool.input_optional_when([&] { return !o.pack.empty(); });
     return tool.run(argc, argv, [&] {
-        o.read           = tool.read_options(false);
-        o.write          = tool.write_options();
-        o.pyramid.filter = texkit::parse_named(texkit::filter_names, filter, "--filter");
-        o.pyramid.wrap   = wrap.resolve(texkit::Wrap::clamp);
+        o.read               = tool.read_options(false);
+        o.write              = tool.write_options();
+        o.write.content_hash = hash;
+        o.pyramid.filter     = texkit::parse_named(texkit::filter_names, filter, "--filter");
+        o.pyramid.wrap       = wrap.resolve(texkit::Wrap::clamp);
         o.wrap_given = app.count("--wrap") + app.count("--swrap") + app.count("--twrap") > 0;
         o.pyramid.progress = tool.progress();
         o.notes            = tool.notes();

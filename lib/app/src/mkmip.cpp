@@ -77,6 +77,12 @@ void check_options(const std::string& output, const MipTextureOptions& opts)
                           + "' (use unorm or snorm)");
     if (!opts.levels_pattern.empty())
         output_format_name(level_file_name(opts.levels_pattern, 0), "");
+    if (opts.write.content_hash && (opts.williams || (fmt != "openexr" && fmt != "tiff")))
+        throw usage_error(option("hash")
+                          + " (oiio:SHA-1) is for .exr and .tx/.tif MIP "
+                            "textures, which OIIO's TextureSystem reads; '"
+                          + output + "' is "
+                          + (opts.williams ? std::string("--layout williams") : fmt));
     if (const std::string& out = opts.output_colorspace; !out.empty()) {
         if (opts.linear || opts.normal_map || opts.read.data)
             throw usage_error(option("colorconvert") + " converts colour; it takes no "

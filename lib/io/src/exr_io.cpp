@@ -599,6 +599,8 @@ ExrWriter::ExrWriter(const std::string& path, const std::vector<std::pair<int, i
     if (reserve_average)
         h.insert("oiio:AverageColor",
                  Imf::StringAttribute(average_color_text(std::vector<double>(channels_, 0.0))));
+    if (reserve_average && opts.content_hash)
+        h.insert("oiio:SHA-1", Imf::StringAttribute(std::string(40, '0')));
     const bool direct = h.compression() == Imf::NO_COMPRESSION
                         || h.compression() == Imf::ZIP_COMPRESSION
                         || h.compression() == Imf::ZIPS_COMPRESSION;
@@ -703,7 +705,7 @@ void ExrWriter::write_raw_band(int level, int y0, int width, int rows, const voi
     }
 }
 
-void ExrWriter::finish(const std::vector<double>& average)
+void ExrWriter::finish(const std::vector<double>& average, const std::string& sha1)
 {
     if (direct_ && direct_->ctx) {
         exr_result_t r = exr_finish(&direct_->ctx);
@@ -721,11 +723,17 @@ void ExrWriter::finish(const std::vector<double>& average)
     f.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()));
     head.resize(std::size_t(f.gcount()));
     f.clear();
-    std::size_t at = 0, size = 0;
-    if (!find_string_attribute(head, "oiio:AverageColor", at, size) || size != text.size())
-        throw std::runtime_error("internal: reserved average colour not found in the header");
-    f.seekp(std::streamoff(at));
-    f.write(text.data(), std::streamsize(size));
+    auto patch = [&](const char* name, const std::string& value) {
+        std::size_t at = 0, size = 0;
+        if (!find_string_attribute(head, name, at, size) || size != value.size())
+            throw std::runtime_error(std::string("internal: reserved ") + name
+                                     + " not found in the header");
+        f.seekp(std::streamoff(at));
+        f.write(value.data(), std::streamsize(size));
+    };
+    patch("oiio:AverageColor", text);
+    if (!sha1.empty())
+        patch("oiio:SHA-1", sha1);
     f.flush();
     if (!f)
         throw std::runtime_error("cannot write the average colour");

@@ -85,8 +85,9 @@ public:
     void write_band(int level, int y0, const Image& band);
     // The same from values already of the file's pixel type (uint32, float).
     void write_raw_band(int level, int y0, int width, int rows, const void* data);
-    // Closes the file; fills the reserved average colour.
-    void finish(const std::vector<double>& average);
+    // Closes the file; fills the reserved average colour and, when the
+    // options asked for one (content_hash), the SHA-1.
+    void finish(const std::vector<double>& average, const std::string& sha1 = "");
 
 private:
     std::string path_;

@@ -2,6 +2,8 @@
 // level by level.
 #include "texkit/io/io.h"
 
+#include "texkit/core/sha1.h"
+
 #include <algorithm>
 #include <atomic>
 #include <cctype>
@@ -404,13 +406,21 @@ struct TextureWriter::Impl {
     std::unique_ptr<detail::ExrWriter> exr;
     // Other formats: collected, written by finish().
     std::vector<Image> levels;
+    Sha1 hash; // with opts.content_hash: the description, then every band
 };
 
 TextureWriter::TextureWriter(const std::string& path,
                              const std::vector<std::pair<int, int>>& sizes, const Image& proto,
-                             const WriteOptions& opts)
+                             const WriteOptions& asked)
     : impl_(std::make_unique<Impl>())
 {
+    // OIIO drops oiio:SHA-1 from files whose Software does not start with
+    // "OpenImageIO" or "maketx" (check_texture_metadata_sanity: a texture
+    // edited elsewhere would keep a stale hash), so a hashed texture says
+    // it is maketx-compatible.
+    WriteOptions opts = asked;
+    if (opts.content_hash)
+        opts.software = "maketx-compatible " + opts.software;
     Impl& m     = *impl_;
     m.path      = path;
     m.opts      = opts;
@@ -423,6 +433,26 @@ TextureWriter::TextureWriter(const std::string& path,
         throw usage_error("a MIP-mapped texture must be EXR, TIFF, KTX2 or DDS; '" + path
                           + "' is " + m.fmt);
     check_compression(path, opts);
+    if (opts.content_hash) {
+        if (m.fmt != "openexr" && m.fmt != "tiff")
+            throw usage_error("a content hash (oiio:SHA-1) is for EXR and TIFF textures, "
+                              "which OIIO's TextureSystem reads; '"
+                              + path + "' is " + m.fmt);
+        // What the texels mean, then the texels: equal hashes, equal
+        // textures.
+        std::string what = std::string("texkit texture 1;") + name_of(data_format_names, m.df)
+                           + ";" + (m.proto.colorspace == "data" ? "data" : m.target_cs) + ";"
+                           + std::to_string(proto.channels) + ";"
+                           + std::to_string(proto.alpha_channel) + ";"
+                           + std::to_string(opts.premultiplied_alpha) + ";";
+        for (const auto& n : proto.channel_names)
+            what += n + ",";
+        for (const auto& [w, h] : sizes)
+            what += std::to_string(w) + "x" + std::to_string(h) + ",";
+        for (const auto& [key, value] : proto.metadata.strings)
+            what += ";" + key + "=" + value;
+        m.hash.update(what.data(), what.size());
+    }
     guarded(path, "write", [&] {
         if (m.fmt == "openexr") {
             m.file = std::make_unique<detail::OutputFile>(path);
@@ -449,6 +479,8 @@ int TextureWriter::band_height() const
 void TextureWriter::write_band(int level, int y0, const Image& band)
 {
     Impl& m = *impl_;
+    if (m.opts.content_hash) // bands come in order: level by level, top down
+        m.hash.update(band.pixels.data(), band.pixels.size() * sizeof(float));
     guarded(m.path, "write", [&] {
         if (m.exr) {
             Image tmp, in_range;
@@ -475,9 +507,10 @@ void TextureWriter::finish(const std::vector<double>& average)
     Image tmp;
     const Image& a = encoded(avg, m.target_cs, tmp, m.opts);
     std::vector<double> stored_avg(a.pixels.begin(), a.pixels.end());
+    const std::string sha1 = m.opts.content_hash ? m.hash.hex_digest() : std::string();
     guarded(m.path, "write", [&] {
         if (m.exr) {
-            m.exr->finish(stored_avg);
+            m.exr->finish(stored_avg, sha1);
             m.exr.reset();
             m.file->commit();
             note_written(m.opts.notes, m.path, m.sizes[0].first, m.sizes[0].second, m.proto,
@@ -490,6 +523,11 @@ void TextureWriter::finish(const std::vector<double>& average)
             // TIFF has no place for other attributes; OIIO reads this one
             // back from the description, as maketx writes it.
             l.metadata.strings["ImageDescription"] = "oiio:AverageColor=" + text;
+            if (!sha1.empty()) { // first, where OIIO's reader looks for it
+                l.metadata.strings["oiio:SHA-1"] = sha1;
+                l.metadata.strings["ImageDescription"] =
+                    "oiio:SHA-1=" + sha1 + " " + l.metadata.strings["ImageDescription"];
+            }
         }
         WriteOptions o = m.opts;
         o.colorspace   = m.target_cs;

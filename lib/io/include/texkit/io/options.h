@@ -77,6 +77,10 @@ struct WriteOptions {
     // The colour is premultiplied by alpha: KTX2's DFD says so
     // (KHR_DF_FLAG_ALPHA_PREMULTIPLIED).
     bool premultiplied_alpha = false;
+    // MIP textures (TextureWriter) in EXR or TIFF: store "oiio:SHA-1", a
+    // hash of the texels and of what says how they are read, as maketx
+    // does, so that renderers share identical textures.
+    bool content_hash = false;
     Progress progress; // the fraction written (EXR as its chunks go; others at the end)
     Notes notes;       // one line on each file written: name, size, format
 };
