@@ -738,4 +738,34 @@ test_hash_names_equal_textures_alike() {
     assert_rc 2 "a GPU file"
 }
 
+test_udim_sets_convert_every_tile_or_none() {
+    for t in 1001 1002 1011; do
+        oiiotool --pattern noise:seed=$t 64x32 3 -d uint8 -o "a.$t.png"
+    done
+    run "$T" 'a.<UDIM>.png' -o 'a.<UDIM>.tx' -v
+    assert_rc 0 "a UDIM set"
+    assert_stderr_contains "3 tiles, 1001 to 1011"
+    for t in 1001 1002 1011; do
+        "$T" "a.$t.png" -o one.tx
+        assertTrue "tile $t as converted alone" "idiff -q -fail 0 a.$t.tx one.tx"
+    done
+    run "$T" 'a.%(UDIM)d.png' --levels 'l.%(UDIM)d.#.exr' -o 'b._MAPID_.exr'
+    assert_rc 0 "Houdini's and RenderMan's spellings"
+    assertTrue "tile 1011, level 2" "[ -f b.1011.exr ] && [ -f l.1011.2.exr ]"
+    # A damaged tile: nothing of the set is written, the old tiles stay.
+    cp a.1002.tx old.tx
+    head -c 300 a.1002.png >a.1003.png
+    run "$T" 'a.<UDIM>.png' -o 'a.<UDIM>.tx' --filter lanczos3
+    assert_rc 1 "a damaged tile"
+    assert_stderr_contains "a.1003.png"
+    assertTrue "the old tile 1002 kept" "cmp -s a.1002.tx old.tx"
+    assertTrue "no tile 1003" "[ ! -e a.1003.tx ]"
+    rm a.1003.png
+    run "$T" 'a.<UDIM>.png' -o one.tx
+    assert_rc 2 "one output for a set"
+    run "$T" 'none.<UDIM>.png' -o 'none.<UDIM>.tx'
+    assert_rc 1 "no tiles"
+    assert_stderr_contains "no UDIM tile matches"
+}
+
 run_shunit2

@@ -150,7 +150,7 @@ int main(int argc, char** argv)
                                       "other");
         if (!o.pack.empty() && o.normal_map)
             throw texkit::usage_error("--pack packs data channels, not a --normal-map");
-        texkit::make_mip_texture(o.pack.empty() ? tool.input() : std::string(), tool.output(),
-                                 o);
+        texkit::make_mip_texture_set(o.pack.empty() ? tool.input() : std::string(),
+                                     tool.output(), o);
     });
 }

@@ -6,7 +6,10 @@
 namespace texkit {
 
 namespace {
-uint32_t rotl(uint32_t x, int n) { return (x << n) | (x >> (32 - n)); }
+uint32_t rotl(uint32_t x, int n)
+{
+    return (x << n) | (x >> (32 - n));
+}
 } // namespace
 
 void Sha1::block(const uint8_t* p)
@@ -57,7 +60,7 @@ void Sha1::update(const void* data, std::size_t size)
 std::string Sha1::hex_digest()
 {
     const uint64_t bits = bytes_ * 8;
-    const uint8_t one   = 0x80, zero = 0;
+    const uint8_t one = 0x80, zero = 0;
     update(&one, 1);
     while (used_ != 56)
         update(&zero, 1);

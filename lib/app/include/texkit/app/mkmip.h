@@ -62,6 +62,13 @@ struct MipTextureOptions {
 void make_mip_texture(const std::string& input, const std::string& output,
                       const MipTextureOptions& opts);
 
+// The same for every tile of a UDIM set when `input` holds a UDIM token
+// (<UDIM>, %(UDIM)d or _MAPID_; `output` and a --levels pattern then name
+// each tile's files with one too); else make_mip_texture.
+void make_mip_texture_set(const std::string& input, const std::string& output,
+                          const MipTextureOptions& opts);
+bool is_udim_pattern(const std::string& name);
+
 // PATTERN with every '#' replaced by `level` (no printf formatting).
 std::string level_file_name(const std::string& pattern, int level);
 
