@@ -160,4 +160,15 @@ test_the_wrap_travels_through_the_pipe() {
     assertTrue "--wrap overrides it" "iinfo -v c.tx | grep -q 'wrapmodes: \"clamp,clamp\"'"
 }
 
+test_normal_convention_is_the_name_and_convention_its_alias() {
+    oiiotool --pattern fill:top=0:bottom=1 64x64 1 -d float -o ramp.exr
+    run "$T" ramp.exr -o a.exr --scale 10 --normal-convention dx
+    assert_rc 0 "--normal-convention dx"
+    "$T" ramp.exr -o b.exr --scale 10 --convention directx
+    assertTrue "the same normals" "idiff -q -fail 0 a.exr b.exr"
+    run "$T" ramp.exr -o c.exr --normal-convention sideways
+    assert_rc 2 "an unknown convention"
+    assert_stderr_contains "--normal-convention"
+}
+
 run_shunit2

@@ -55,9 +55,9 @@ test_unknown_option_is_a_usage_error() {
     run "$T" in.exr --fix-nan box3 -o out.exr
     assert_clean_failure 2 "$TOOL"
     assert_stderr_contains "unknown option --fix-nan (did you mean --fixnan?)"
-    run "$T" in.exr --colorconvert sRGB linear -o out.exr
+    run "$T" in.exr --filtr box -o out.exr
     assert_clean_failure 2 "$TOOL"
-    assert_stderr_contains "unknown option --colorconvert"
+    assert_stderr_contains "unknown option --filtr"
 }
 
 test_missing_output_is_a_usage_error() {

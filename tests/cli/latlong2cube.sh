@@ -234,4 +234,17 @@ test_verbose_lines_come_in_order() {
     assertEquals "cube2latlong's order" "reading,input layout,wrote," "$order"
 }
 
+test_size_takes_n_or_nxn_and_wants_a_square() {
+    make_latlong in.exr 64
+    run "$L2C" in.exr --size 16 -o a.exr
+    assert_rc 0 "--size 16"
+    run "$L2C" in.exr --size 16x16 -o b.exr
+    assert_rc 0 "--size 16x16"
+    assertTrue "the same cube" "idiff -q -fail 0 a.exr b.exr"
+    run "$L2C" in.exr --size 16x8 -o c.exr
+    assert_rc 2 "not square"
+    assert_stderr_contains "square"
+    assertTrue "nothing written" "[ ! -e c.exr ]"
+}
+
 run_shunit2

@@ -172,7 +172,7 @@ test_bad_arguments_exit_2() {
     checker c.exr 16 4
     snapshot
     for args in "--quad 1,2,3,4,5,6" "--quad 1,2,3,4,5,6,7,x" "--quad 0,0,1,1,2,2,3,3" \
-        "--size 12" "--size 0x5" "--filter nope" "--lod-convention gl" "--wrap sideways" \
+        "--size 12x" "--size 0x5" "--filter nope" "--lod-convention gl" "--wrap sideways" \
         "--camera 1,2" "--camera 0.1,-60,30" "--quad $NEAR --camera 1,2,3" \
         "--filter ewa --sat c.exr" "--reference nope --stats" "--scene cube"; do
         # shellcheck disable=SC2086
@@ -244,6 +244,13 @@ test_quad_with_a_trailing_comma_is_refused() {
     snapshot
     run "$T" c.png --quad 0,0,32,0,0,32,32,32, -o o.exr
     assert_clean_failure 2 texfilter
+}
+
+test_size_n_is_n_by_n() {
+    checker c.exr 64 8
+    run "$T" c.exr --quad $NEAR --size 40 -o o.exr
+    assert_rc 0 "--size 40"
+    assertTrue "40x40 ($(iinfo o.exr))" "iinfo o.exr | grep -q '40 x *40,'"
 }
 
 run_shunit2

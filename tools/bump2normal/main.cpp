@@ -32,9 +32,10 @@ int main(int argc, char** argv)
     texkit::cli::WrapOptions wrap;
     texkit::cli::add_wrap_options(
         app, wrap, "Borders: clamp (default), periodic (tileable maps) or mirror");
-    app.add_option("--convention", convention,
-                   "opengl (+green faces the top of the image; glTF, Blender) or "
-                   "directx (green flipped)")
+    app.add_option("--normal-convention,--convention", convention,
+                   "opengl or gl (+green faces the top of the image; glTF, Blender) or "
+                   "directx or dx (green flipped); --convention is the old name (the other "
+                   "tools' --convention is the cube face frame)")
         ->type_name("NAME")
         ->capture_default_str();
     app.add_option("--encoding", job.encoding,
@@ -54,14 +55,14 @@ int main(int argc, char** argv)
     return tool.run(argc, argv, [&] {
         job.normal.channel =
             texkit::parse_named(texkit::height_channel_names, channel, "--channel");
-        job.normal.kernel = texkit::parse_named(texkit::kernel_names, kernel, "--kernel");
-        job.normal.wrap   = wrap.resolve(texkit::Wrap::clamp);
-        job.normal.convention =
-            texkit::parse_named(texkit::normal_convention_names, convention, "--convention");
-        job.read     = tool.read_options(true);
-        job.write    = tool.write_options();
-        job.progress = tool.progress();
-        job.notes    = tool.notes();
+        job.normal.kernel     = texkit::parse_named(texkit::kernel_names, kernel, "--kernel");
+        job.normal.wrap       = wrap.resolve(texkit::Wrap::clamp);
+        job.normal.convention = texkit::parse_named(texkit::normal_convention_names, convention,
+                                                    "--normal-convention");
+        job.read              = tool.read_options(true);
+        job.write             = tool.write_options();
+        job.progress          = tool.progress();
+        job.notes             = tool.notes();
         if (check) {
             auto r = texkit::check_normal_map_file(tool.input(), job.read, job.encoding,
                                                    job.normal.wrap);
@@ -74,7 +75,7 @@ int main(int argc, char** argv)
                         r.texels, r.mean_abs_slope, r.mean_abs_curl, rel, relf);
             if (relf < 0.5 * rel)
                 std::printf("verdict green-flipped (the map follows the other "
-                            "convention than --convention %s)\n",
+                            "convention than --normal-convention %s)\n",
                             convention.c_str());
             else if (rel < 0.05)
                 std::printf("verdict integrable\n");

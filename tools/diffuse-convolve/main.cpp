@@ -105,11 +105,12 @@ int main(int argc, char** argv)
         ->type_name("W")
         ->check(texkit::cli::number_in(2, 65536, true))
         ->capture_default_str();
-    app.add_option("--size", job.face_size,
-                   "Cube output face size (--dfg: the table's, default 128)")
-        ->type_name("N")
-        ->check(texkit::cli::number_in(1, 32768, true))
-        ->capture_default_str();
+    std::string size;
+    app.add_option("--size", size,
+                   "Cube output face size N, 1 to 32768 (default "
+                       + std::to_string(job.face_size)
+                       + "; --dfg: the table's, default 128); NxN too, as other tools' WxH")
+        ->type_name("N");
     app.add_option("--sh-out", job.sh_out,
                    "Also write the radiance SH coefficients L_lm, one 'l m R G B' line "
                    "each ('-': standard output)")
@@ -160,6 +161,8 @@ int main(int argc, char** argv)
                 throw texkit::usage_error(std::string(why) + other + for_what);
     };
     return tool.run(argc, argv, [&] {
+        if (!size.empty())
+            job.face_size = texkit::cli::parse_square_size("--size", size, 32768);
         if (!bundle.empty()) {
             if (!tool.output().empty())
                 throw texkit::usage_error("--bundle writes into its folder; it takes no -o");

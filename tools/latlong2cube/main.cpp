@@ -24,11 +24,11 @@ int main(int argc, char** argv)
                    "Input layout: auto, latlong, or any cube or probe layout")
         ->type_name("L")
         ->capture_default_str();
-    app.add_option("--size", job.face_size,
-                   "Face size N (default: input width / 4); a probe's N x N (default: input "
-                   "width / 2)")
-        ->type_name("N")
-        ->check(texkit::cli::number_in(1, 32768, true));
+    std::string size;
+    app.add_option("--size", size,
+                   "Face size N, 1 to 32768 (default: input width / 4); a probe's N x N "
+                   "(default: input width / 2); NxN too, as other tools' WxH")
+        ->type_name("N");
     env::add_shared_options(app, shared, job,
                             "Input lat-long projection: equirect or cylindrical (equal-area)");
     return tool.run(argc, argv, [&] {
@@ -41,6 +41,8 @@ int main(int argc, char** argv)
             throw texkit::usage_error("--layout must be a cube layout (vstrip, hstrip, "
                                       "3x2, hcross, vcross, faces) or a probe (mirrorball, "
                                       "angular)");
+        if (!size.empty())
+            job.face_size = texkit::cli::parse_square_size("--size", size, 32768);
         job.read     = tool.read_options(false);
         job.write    = tool.write_options();
         job.progress = tool.progress();

@@ -42,7 +42,8 @@ int main(int argc, char** argv)
                    "Per-pixel texture coordinates (u,v in [0,1], v up) from a render's "
                    "UV pass; the output has its size")
         ->type_name("FILE");
-    app.add_option("--size", size, "Output size (default: the texture's)")->type_name("WxH");
+    app.add_option("--size", size, "Output size, WxH or N for N x N (default: the texture's)")
+        ->type_name("WxH");
     texkit::cli::add_wrap_options(app, wrap,
                                   "Outside the texture: black, clamp, periodic (the plane "
                                   "tiles to the horizon) or mirror; default black for "

@@ -52,7 +52,8 @@ int main(int argc, char** argv)
                    "frame); default: the object from the front and a little above (the "
                    "plane: texfilter's --scene plane view)")
         ->type_name("CAM");
-    app.add_option("--size", size, "Image size (default 512x512)")->type_name("WxH");
+    app.add_option("--size", size, "Image size, WxH or N for N x N (default 512x512)")
+        ->type_name("WxH");
     app.add_option("--filter", filter, texkit::choices(tf::filter_kind_names))
         ->type_name("NAME")
         ->capture_default_str();

@@ -130,10 +130,22 @@ std::pair<int, int> parse_dimensions(const std::string& option, const std::strin
                                      int max)
 {
     auto x = text.find('x');
-    if (x == std::string::npos)
-        throw usage_error(option + " takes WxH, e.g. 256x256; got '" + text + "'");
+    if (x == std::string::npos) { // N: N x N, as the cube tools' --size
+        const int n = int(parse_number(option, text, 1, max, true));
+        return { n, n };
+    }
     return { int(parse_number(option, text.substr(0, x), 1, max, true)),
              int(parse_number(option, text.substr(x + 1), 1, max, true)) };
+}
+
+int parse_square_size(const std::string& option, const std::string& text, int max)
+{
+    const auto [w, h] = parse_dimensions(option, text, max);
+    if (w != h)
+        throw usage_error(option + " " + text
+                          + ": a cube face, a probe and a DFG table are "
+                            "square; give N (or NxN)");
+    return w;
 }
 
 std::string number_text(double v)
@@ -567,7 +579,9 @@ Wrap2D WrapOptions::resolve(Wrap fallback) const
 
 void add_wrap_options(CLI::App& app, WrapOptions& w, const std::string& help)
 {
-    app.add_option("--wrap", w.both, help)->type_name("MODE")->capture_default_str();
+    app.add_option("--wrap", w.both, help + " (repeat: periodic, as OIIO names it)")
+        ->type_name("MODE")
+        ->capture_default_str();
     app.add_option("--swrap", w.s, "Wrap mode along s (x), overrides --wrap")
         ->type_name("MODE");
     app.add_option("--twrap", w.t, "Wrap mode along t (y), overrides --wrap")

@@ -112,9 +112,12 @@ double parse_number(const std::string& option, const std::string& text, double l
 std::vector<double> parse_numbers(const std::string& option, const std::string& text,
                                   std::size_t count, double lo, double hi,
                                   const std::string& form);
-// "WxH", each a whole number from 1 to `max`.
+// "WxH", each a whole number from 1 to `max`, or "N" for N x N: --size in
+// every tool.
 std::pair<int, int> parse_dimensions(const std::string& option, const std::string& text,
                                      int max = 65536);
+// The same for what must be square (cube faces): "N" or "NxN".
+int parse_square_size(const std::string& option, const std::string& text, int max);
 // A number as a person writes it ("%g": 0.5, 1e+06), for messages.
 std::string number_text(double v);
 // "8G", "512M", "64K", "1000" (bytes) -> bytes, 1 byte to 2^60; throws a
