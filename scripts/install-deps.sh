@@ -5,7 +5,7 @@ set -eu
 # --bench adds the peer tools the benchmarks in bench/ run side by side;
 # --fuzz the clang and libFuzzer that scripts/fuzz.sh builds with;
 # --format the clang-format that scripts/format.sh checks the style with.
-BENCH_PACKAGES="openexr ffmpeg libfilament-tools povray"
+BENCH_PACKAGES="openexr ffmpeg povray"
 FUZZ_PACKAGES="clang libclang-rt-14-dev"
 FORMAT_PACKAGES="clang-format"
 PACKAGES="
@@ -18,6 +18,8 @@ PACKAGES="
   libcli11-dev
   libgtest-dev shunit2 parallel imagemagick time libnvtt-bin
   groff-base
+  libegl-mesa0 libgl1-mesa-dri libegl-dev libgles-dev
+  libfilament-tools
 "
 for opt in "$@"; do
   case $opt in

@@ -28,6 +28,24 @@ gtest_discover_tests(texkit_unit_tests
   PROPERTIES LABELS unit ENVIRONMENT "LC_ALL=C"
   DISCOVERY_TIMEOUT 60)
 
+# A real GPU driver's cube-map lookup (Mesa's llvmpipe through EGL,
+# surfaceless): tests/gl/cube_sample.cpp, when EGL and GLES 3 are there
+# (scripts/install-deps.sh installs them); the test says so when not. A
+# test peer, not texkit: never built with the sanitizers.
+find_path(EGL_INCLUDE EGL/egl.h)
+find_path(GLES3_INCLUDE GLES3/gl3.h)
+find_library(EGL_LIBRARY EGL)
+find_library(GLES_LIBRARY GLESv2)
+set(CUBE_SAMPLE "")
+if(EGL_INCLUDE AND GLES3_INCLUDE AND EGL_LIBRARY AND GLES_LIBRARY)
+  add_executable(texkit_cube_sample gl/cube_sample.cpp)
+  target_include_directories(texkit_cube_sample PRIVATE ${EGL_INCLUDE} ${GLES3_INCLUDE})
+  target_link_libraries(texkit_cube_sample PRIVATE ${EGL_LIBRARY} ${GLES_LIBRARY})
+  target_compile_options(texkit_cube_sample PRIVATE -fno-sanitize=all)
+  target_link_options(texkit_cube_sample PRIVATE -fno-sanitize=all)
+  set(CUBE_SAMPLE $<TARGET_FILE:texkit_cube_sample>)
+endif()
+
 # CLI tests (label: cli): the shared contract for every tool, then each
 # tool's own script. Tool paths come from CMake, never from PATH.
 find_program(SHUNIT2 shunit2 REQUIRED)
@@ -36,7 +54,8 @@ set(CLI_ENV
   "LC_ALL=C"
   "TEXKIT_BIN=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
   "TEXKIT_SOURCE=${PROJECT_SOURCE_DIR}"
-  "SHUNIT2=${SHUNIT2}")
+  "SHUNIT2=${SHUNIT2}"
+  "TEXKIT_CUBE_SAMPLE=${CUBE_SAMPLE}")
 foreach(tool IN LISTS TEXKIT_TOOLS)
   add_test(NAME cli.contract.${tool} COMMAND sh ${CLI_DIR}/contract.sh ${tool})
   set_tests_properties(cli.contract.${tool} PROPERTIES LABELS cli ENVIRONMENT "${CLI_ENV}")

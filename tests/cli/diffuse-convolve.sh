@@ -422,20 +422,24 @@ test_sh_in_filament_form_is_cmgens() {
     worst=$(largest_difference tk.txt cm.txt)
     assertTrue "windowed at 4, within 0.01 of cmgen's: $worst" "near $worst 0 0.01"
     # cmgen's default window, its own choice of cutoff: a sun on black as a
-    # gl cross both read texel for texel (no resampling: unwindowed, the
-    # nine agree to 1e-4), where the search picks about 3.3 bands.
+    # cross both read texel for texel (no resampling: unwindowed, the nine
+    # agree to 1e-4), where the search picks about 3.3 bands. cmgen takes
+    # a cross's faces as seen from inside (it mirrors only what it writes):
+    # texkit's threejs frame; read as gl, L11 changes sign.
     oiiotool --pattern constant:color=1000,1000,1000 2x2 3 --pattern constant:color=0,0,0 256x128 3 \
         --paste +100+30 -d float -o sun.exr
-    "$TEXKIT_BIN/latlong2cube" sun.exr --layout hcross --convention gl --size 64 -o sunx.exr
+    "$TEXKIT_BIN/latlong2cube" sun.exr --layout hcross --convention threejs --size 64 -o sunx.exr
     oiiotool sunx.exr --ch R,G,B -d float --compression none -o sunx_raw.exr
-    run "$T" sunx_raw.exr --convention gl --sh-out tk.txt --sh-format filament --sh-window auto \
+    run "$T" sunx_raw.exr --convention threejs --sh-out tk.txt --sh-format filament \
+        --sh-window auto \
         -o e.exr -v
     assert_rc 0 "--sh-window auto"
     assertContains "says its cutoff" "$(stderr_text)" "cutoff 3."
     cmgen --sh=3 --sh-shader sunx_raw.exr 2>&1 | tr '\r' '\n' | grep 'pre-scaled base' >cm.txt
     worst=$(largest_difference tk.txt cm.txt)
     assertTrue "auto: within 1e-4 of cmgen's default: $worst" "near $worst 0 1e-4"
-    "$T" sunx_raw.exr --convention gl --sh-out tk4.txt --sh-format filament --sh-window 4 -o e.exr
+    "$T" sunx_raw.exr --convention threejs --sh-out tk4.txt --sh-format filament --sh-window 4 \
+        -o e.exr
     worst=$(largest_difference tk4.txt cm.txt)
     assertFalse "and a cutoff of 4 is not it: $worst" "near $worst 0 1e-3"
 }

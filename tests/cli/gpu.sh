@@ -251,19 +251,32 @@ test_float_normals_down_a_pipe_become_unit_unorm_normals() {
 
 test_cube_faces_are_the_gpus_in_order_and_frame() {
     # A lat-long whose texels are their own directions, made by the test;
-    # every face texel must be the direction OpenGL's table gives it.
+    # every face texel must be the direction OpenGL's table gives it, so
+    # that texture(cube, d) returns the radiance from d (or, for three.js,
+    # from (-x, y, z), which its flipEnvMap asks for).
     node "$NODE_DIR/cube-directions.mjs" latlong dir.pfm 256
-    for conv in gl openexr; do
+    for conv in gl openexr threejs; do
         run "$B/latlong2cube" dir.pfm --colorspace linear --convention "$conv" --size 16 \
             --gpu-format rgba32f -o "c_$conv.ktx2"
         assert_rc 0 "latlong2cube --convention $conv"
+        ktx2 "c_$conv.ktx2" || return
+        frame=gl
+        [ "$conv" = threejs ] && frame=threejs
+        ktx2_is texkit:convention $frame
         for f in 0 1 2 3 4 5; do
             ktx2 "c_$conv.ktx2" 0 $f face.bin || return
-            e=$(node "$NODE_DIR/cube-directions.mjs" check face.bin $f 16)
-            # A swapped or flipped face is off by about 1.
+            e=$(node "$NODE_DIR/cube-directions.mjs" check face.bin $f 16 $frame)
+            # A swapped, flipped or mirrored face is off by about 1.
             assertTrue "$conv face $f: largest error $e" "awk 'BEGIN { exit !($e < 0.02) }'"
         done
     done
+    # three.js's own lookup is what the threejs frame is for.
+    grep -q 'textureCube( envMap, vec3( flipEnvMap \* reflectVec.x, reflectVec.yz ) )' \
+        "$NODE_DIR/node_modules/three/src/renderers/shaders/ShaderChunk/envmap_fragment.glsl.js"
+    assertTrue "three.js looks cubes up at (flipEnvMap x, y, z)" $?
+    grep -q 'flipEnvMap.value = ( envMap.isCubeTexture && envMap.isRenderTargetTexture === false ) ? - 1 : 1' \
+        "$NODE_DIR/node_modules/three/src/renderers/webgl/WebGLMaterials.js"
+    assertTrue "three.js sets flipEnvMap -1 for a loaded cube texture" $?
     # A DDS cube reads back (OpenImageIO gives a gl vstrip; texkit takes
     # its frame from the file): the lat-long's own directions again.
     run "$B/latlong2cube" dir.pfm --colorspace linear --size 32 --gpu-format rgba8 -o c8.dds
@@ -346,6 +359,85 @@ test_grey_colour_in_one_channel_says_rrr1() {
     run "$B/mkmip" rough.png -o r.ktx2
     ktx2 r.ktx2 || return
     ktx2_is KTXswizzle ""
+}
+
+# cube_sample FORMAT N KTX2|DDS: the driver's textureLod(cube, d) at the
+# directions in dirs.bin, into out.bin.
+cube_sample() {
+    if [ -z "${TEXKIT_CUBE_SAMPLE:-}" ]; then
+        fail "no EGL/GLES 3 to build tests/gl/cube_sample.cpp: run scripts/install-deps.sh"
+        return 1
+    fi
+    case $3 in
+    *.ktx2)
+        for f in 0 1 2 3 4 5; do ktx2 "$3" 0 $f "f$f.bin" || return 1; done ;;
+    *.dds) # DX10 header (148 bytes), then each face's level 0 (one level)
+        size=$(( ($(wc -c <"$3") - 148) / 6 ))
+        for f in 0 1 2 3 4 5; do
+            tail -c +$((149 + f * size)) "$3" | head -c "$size" >"f$f.bin"
+        done ;;
+    esac
+    "$TEXKIT_CUBE_SAMPLE" "$1" "$2" f0.bin f1.bin f2.bin f3.bin f4.bin f5.bin dirs.bin out.bin \
+        2>"$CAP/gl"
+    rc=$?
+    if [ $rc = 77 ]; then
+        echo "gpu.sh: SKIPPED the driver's cube lookups: $(cat "$CAP/gl")" >&2
+        return 77
+    fi
+    [ $rc = 0 ] || { fail "cube_sample $1 $3: $(cat "$CAP/gl")"; return 1; }
+}
+
+test_cubes_sampled_by_a_real_driver_return_their_frames_directions() {
+    # Mesa's llvmpipe samples each cube at 2000 directions d; what it
+    # returns must be the direction lat-long's value at d (gl: texkit's
+    # frame, right-handed +Y up) or at (-x, y, z) (threejs). Mirrored
+    # would be off by about 1; 64^2 faces sampled nearest are within 0.01,
+    # BC6H within 0.04.
+    node "$NODE_DIR/cube-directions.mjs" latlong dir.pfm 512
+    node "$NODE_DIR/cube-directions.mjs" dirs dirs.bin 2000
+    for case in "gl rgba32f ktx2 0.01" "gl rgba16f ktx2 0.01" "gl bc6h ktx2 0.04" \
+        "gl rgba32f dds 0.01" "threejs rgba32f ktx2 0.01" "threejs bc6h dds 0.04"; do
+        set -- $case
+        run "$B/latlong2cube" dir.pfm --colorspace linear --convention "$1" --size 64 \
+            --gpu-format "$2" -o "c.$3"
+        assert_rc 0 "latlong2cube $case"
+        cube_sample "$2" 64 "c.$3"
+        rc=$?
+        [ $rc = 77 ] && return
+        [ $rc = 0 ] || continue
+        e=$(node "$NODE_DIR/cube-directions.mjs" compare out.bin dirs.bin "$1")
+        assertTrue "$case: the driver's lookups off by up to $e" \
+            "awk 'BEGIN { exit !($e < $4) }'"
+    done
+    # The GGX chain's level 0 (the radiance) in both frames.
+    for conv in gl threejs; do
+        run "$B/diffuse-convolve" dir.pfm --colorspace linear --mips --layout vstrip --size 64 \
+            --convention $conv --gpu-format rgba32f -o g.ktx2
+        assert_rc 0 "diffuse-convolve --mips $conv"
+        cube_sample rgba32f 64 g.ktx2 || continue
+        e=$(node "$NODE_DIR/cube-directions.mjs" compare out.bin dirs.bin $conv)
+        assertTrue "GGX chain $conv, level 0: off by up to $e" "awk 'BEGIN { exit !($e < 0.01) }'"
+    done
+}
+
+test_cube_faces_are_cmgens() {
+    # Filament's cmgen mirrors its faces by default: the gl frame; with
+    # --no-mirror, three.js's.
+    have cmgen || { fail "cmgen missing: run scripts/install-deps.sh"; return; }
+    node "$NODE_DIR/cube-directions.mjs" latlong dir.pfm 256
+    oiiotool dir.pfm -d float -o dir.exr
+    cmgen --format=exr --size=32 --extract=m dir.exr >/dev/null 2>&1
+    cmgen --format=exr --size=32 --no-mirror --extract=n dir.exr >/dev/null 2>&1
+    "$B/latlong2cube" dir.exr --size 32 --convention gl --layout faces --face-names px -o 'g_%.exr'
+    "$B/latlong2cube" dir.exr --size 32 --convention threejs --layout faces --face-names px \
+        -o 't_%.exr'
+    for f in px nx py ny pz nz; do
+        assertTrue "gl $f is cmgen's" "idiff -q -fail 0.02 -warn 0.02 m/dir/$f.exr g_$f.exr"
+        assertTrue "threejs $f is cmgen --no-mirror's" \
+            "idiff -q -fail 0.02 -warn 0.02 n/dir/$f.exr t_$f.exr"
+        assertFalse "gl $f is not cmgen --no-mirror's" \
+            "idiff -q -fail 0.02 -warn 0.02 n/dir/$f.exr g_$f.exr"
+    done
 }
 
 run_shunit2

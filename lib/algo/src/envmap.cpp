@@ -50,14 +50,26 @@ const FaceFrame openexr_faces[6] = {
     { px, pz, ny }, { nx, nz, ny }, { py, px, nz },
     { ny, px, pz }, { pz, nx, ny }, { nz, px, ny },
 };
-// The OpenGL cube-map table (major axis, sc, tc) with gl's x = -texkit's x.
+// The OpenGL cube-map table (major axis, sc, tc; the GL and Vulkan specs'
+// "cube map face selection"): s grows along sc, t along tc.
 const FaceFrame gl_faces[6] = {
+    { px, nz, ny }, { nx, pz, ny }, { py, px, pz },
+    { ny, px, nz }, { pz, px, ny }, { nz, nx, ny },
+};
+// The same with x = -texkit's x (three.js's flipEnvMap).
+const FaceFrame threejs_faces[6] = {
     { nx, nz, ny }, { px, pz, ny }, { py, nx, pz },
     { ny, nx, nz }, { pz, nx, ny }, { nz, px, ny },
 };
 
 const CubeFrame openexr_frame = make_frame(openexr_faces, nz, px, py, true);
-const CubeFrame gl_frame      = make_frame(gl_faces, pz, nx, py, false);
+const CubeFrame threejs_frame = make_frame(threejs_faces, pz, nx, py, false);
+CubeFrame mirrored(CubeFrame cf)
+{
+    cf.mirrored = true;
+    return cf;
+}
+const CubeFrame gl_frame = mirrored(make_frame(gl_faces, pz, nx, py, false));
 
 } // namespace
 
@@ -74,7 +86,21 @@ bool is_probe(Layout l)
 
 const CubeFrame& cube_frame(Convention c)
 {
-    return c == Convention::gl ? gl_frame : openexr_frame;
+    return c == Convention::gl        ? gl_frame
+           : c == Convention::threejs ? threejs_frame
+                                      : openexr_frame;
+}
+
+const char* frame_statement(Convention c)
+{
+    switch (c) {
+    case Convention::gl:
+        return "texture(cube, d) is the radiance from d, right-handed +Y up (OpenEXR, glTF)";
+    case Convention::threejs:
+        return "texture(cube, d) is the radiance from (-x, y, z), right-handed +Y up: "
+               "three.js's flipEnvMap lookup";
+    default: return "OpenEXR's cube faces (ImfEnvmap.h)";
+    }
 }
 
 double face_solid_angle(double a0, double b0, double a1, double b1)
@@ -160,7 +186,8 @@ CubeLayout cube_layout(Layout l, Convention c)
     const CubeFrame& cf = cube_frame(c);
     auto role           = [&](Vec3 v) { return cf.face_of_axis[axis_index(v)]; };
     int front = role(cf.front), back = role(-1.0f * cf.front);
-    int right = role(cf.right), left = role(-1.0f * cf.right);
+    const Vec3 cross_right = cf.mirrored ? -1.0f * cf.right : cf.right;
+    int right = role(cross_right), left = role(-1.0f * cross_right);
     int up = role(cf.up), down = role(-1.0f * cf.up);
     switch (l) {
     case Layout::hstrip:

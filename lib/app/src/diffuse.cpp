@@ -343,6 +343,8 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                 list += text;
             }
             gpu_levels[0][0].metadata.strings["texkit:roughness"] = list;
+            tag_envmap(gpu_levels[0][0], Layout::vstrip, out_conv, Projection::equirect,
+                       "ktx2"); // texkit:convention and texkit:frame
             if (job.keep_only) {
                 *job.keep_levels = std::move(gpu_levels);
             } else {

@@ -90,14 +90,19 @@ Environment read_environment(const std::string& input, Layout forced, Convention
     }
     if (detected)
         *detected = layout;
-    auto recorded = images[0].source_attributes.find("texkit:convention");
-    if (conv_from_file && is_cube(layout) && recorded != images[0].source_attributes.end()) {
+    const auto& attrs = images[0].source_attributes;
+    auto recorded     = attrs.find("texkit:convention");
+    if (conv_from_file && is_cube(layout) && recorded != attrs.end()) {
         try {
             conv = parse_named(convention_names, recorded->second, "convention");
         } catch (const Error&) {
             throw Error(input, "its texkit:convention '" + printable(recorded->second)
-                                   + "' is neither openexr nor gl; give --convention");
+                                   + "' is not openexr, gl or threejs; give --convention");
         }
+        // texkit wrote gl faces x-mirrored before it said which frame
+        // (texkit:frame): those are what threejs names now.
+        if (conv == Convention::gl && !attrs.count("texkit:frame"))
+            conv = Convention::threejs;
     }
     return Environment(std::move(images), layout, conv, proj, input);
 }
@@ -116,8 +121,11 @@ void tag_envmap(Image& img, Layout layout, Convention conv, Projection proj,
 {
     img.metadata.ints.erase("envmap");
     img.metadata.strings.erase("texkit:convention");
-    if (is_cube(layout))
+    img.metadata.strings.erase("texkit:frame");
+    if (is_cube(layout)) {
         img.metadata.strings["texkit:convention"] = name_of(convention_names, conv);
+        img.metadata.strings["texkit:frame"]      = frame_statement(conv);
+    }
     int tag = envmap_tag(layout, conv, proj);
     if (format == "openexr" && tag >= 0)
         img.metadata.ints["envmap"] = tag;
@@ -126,9 +134,11 @@ void tag_envmap(Image& img, Layout layout, Convention conv, Projection proj,
 Convention output_convention(const std::string& output, Layout layout,
                              const WriteOptions& write, Convention conv)
 {
+    // A GPU cube map's faces are in the GPU's table: gl (sampled with world
+    // directions), or three.js's mirror of it when asked.
     if (layout != Layout::latlong && layout != Layout::faces
         && is_gpu_container(output, write.format))
-        return Convention::gl; // a GPU cube map's faces are in the GPU's frame
+        return conv == Convention::threejs ? conv : Convention::gl;
     return conv;
 }
 
@@ -138,8 +148,9 @@ void write_environment(const std::string& output, std::vector<Image> images, Lay
 {
     const std::string format = output_format_name(output, write.format);
     if (is_cube(layout) && layout != Layout::faces && is_gpu_container(output, write.format)) {
-        if (conv != Convention::gl || images.size() != 6)
-            throw Error(output, "internal: a GPU cube map needs six faces in the gl frame");
+        if (conv == Convention::openexr || images.size() != 6)
+            throw Error(output, "internal: a GPU cube map needs six faces in the GPU's table");
+        tag_envmap(images[0], layout, conv, proj, format); // its KTX2 keys
         write_gpu_texture(output, { std::move(images) }, write);
         return;
     }

@@ -428,8 +428,12 @@ public:
         header_.height      = l.height * l.faces;
         header_.format_name = format;
         header_.attributes  = attributes;
-        if (l.faces == 6)
+        // A cube map is sampled with world directions (texkit's gl) unless
+        // texkit said otherwise (texkit:convention threejs).
+        if (l.faces == 6 && !header_.attributes.count("texkit:convention")) {
             header_.attributes["texkit:convention"] = "gl";
+            header_.attributes["texkit:frame"]      = "a GPU cube map";
+        }
         int channels = 4;
         if (l.decode == Decode::table) {
             channels = l.table->components;

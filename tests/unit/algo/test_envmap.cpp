@@ -17,7 +17,7 @@ using texkit_test::random_directions;
 
 namespace {
 
-const Convention conventions[] = { Convention::openexr, Convention::gl };
+const Convention conventions[] = { Convention::openexr, Convention::gl, Convention::threejs };
 const Layout cube_layouts[] = { Layout::vstrip, Layout::hstrip, Layout::grid3x2, Layout::hcross,
                                 Layout::vcross };
 
@@ -58,30 +58,33 @@ Image direction_latlong(Convention conv, Projection proj, int w, int h)
 TEST(Envmap, GlFacesFollowTheOpenGlTable)
 {
     // OpenGL: major axis +X: sc = -rz, tc = -ry; +Y: sc = rx, tc = rz;
-    // +Z: sc = rx, tc = -ry, in gl's frame, where x is texkit's -x.
-    const CubeFrame& cf = cube_frame(Convention::gl);
-    for (Vec3 t : random_directions(5000)) {
-        Vec3 g { -t.x, t.y, t.z }; // the same direction in gl's frame
-        float ax = std::fabs(g.x), ay = std::fabs(g.y), az = std::fabs(g.z);
-        int face;
-        float sc, tc, ma;
-        if (ax >= ay && ax >= az) {
-            face = g.x > 0 ? 0 : 1, ma = ax;
-            sc = g.x > 0 ? -g.z : g.z, tc = -g.y;
-        } else if (ay >= az) {
-            face = g.y > 0 ? 2 : 3, ma = ay;
-            sc = g.x, tc = g.y > 0 ? g.z : -g.z;
-        } else {
-            face = g.z > 0 ? 4 : 5, ma = az;
-            sc = g.z > 0 ? g.x : -g.x, tc = -g.y;
+    // +Z: sc = rx, tc = -ry; gl applies it to texkit's own directions
+    // (texture(cube, d) returns the radiance from d), threejs to the
+    // direction with x negated (three.js's flipEnvMap).
+    for (Convention c : { Convention::gl, Convention::threejs })
+        for (Vec3 t : random_directions(5000)) {
+            const CubeFrame& cf = cube_frame(c);
+            Vec3 g { c == Convention::threejs ? -t.x : t.x, t.y, t.z }; // what is looked up
+            float ax = std::fabs(g.x), ay = std::fabs(g.y), az = std::fabs(g.z);
+            int face;
+            float sc, tc, ma;
+            if (ax >= ay && ax >= az) {
+                face = g.x > 0 ? 0 : 1, ma = ax;
+                sc = g.x > 0 ? -g.z : g.z, tc = -g.y;
+            } else if (ay >= az) {
+                face = g.y > 0 ? 2 : 3, ma = ay;
+                sc = g.x, tc = g.y > 0 ? g.z : -g.z;
+            } else {
+                face = g.z > 0 ? 4 : 5, ma = az;
+                sc = g.z > 0 ? g.x : -g.x, tc = -g.y;
+            }
+            int f;
+            float s, tt;
+            direction_to_face(cf, t, f, s, tt);
+            ASSERT_EQ(f, face);
+            EXPECT_NEAR(s, (sc / ma + 1) / 2, 1e-5);
+            EXPECT_NEAR(tt, (tc / ma + 1) / 2, 1e-5);
         }
-        int f;
-        float s, tt;
-        direction_to_face(cf, t, f, s, tt);
-        ASSERT_EQ(f, face);
-        EXPECT_NEAR(s, (sc / ma + 1) / 2, 1e-5);
-        EXPECT_NEAR(tt, (tc / ma + 1) / 2, 1e-5);
-    }
 }
 
 TEST(Envmap, RoundTripsForEveryConventionAndProbe)

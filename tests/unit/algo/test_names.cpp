@@ -12,7 +12,7 @@ using namespace texkit;
 TEST(Names, ChoicesListEveryValueOnceWithoutAliases)
 {
     EXPECT_EQ(choices(wrap_names), "black, clamp, periodic or mirror");
-    EXPECT_EQ(choices(env::convention_names), "openexr or gl");
+    EXPECT_EQ(choices(env::convention_names), "openexr, gl or threejs");
     EXPECT_EQ(choices(env::projection_names), "equirect or cylindrical");
 }
 
@@ -20,7 +20,11 @@ TEST(Names, AliasesParseToTheirValueAndNameBackToTheFirstName)
 {
     EXPECT_EQ(parse_named(wrap_names, "repeat", "wrap mode"), Wrap::periodic);
     EXPECT_STREQ(name_of(wrap_names, Wrap::periodic), "periodic");
-    EXPECT_EQ(parse_named(env::convention_names, "cmft", "convention"), env::Convention::gl);
+    EXPECT_EQ(parse_named(env::convention_names, "vulkan", "convention"), env::Convention::gl);
+    EXPECT_EQ(parse_named(env::convention_names, "filament", "convention"),
+              env::Convention::gl);
+    EXPECT_EQ(parse_named(env::convention_names, "three.js", "convention"),
+              env::Convention::threejs);
     EXPECT_STREQ(name_of(env::convention_names, env::Convention::gl), "gl");
     // Every value of a table names itself back.
     for (const auto& n : env::layout_names)

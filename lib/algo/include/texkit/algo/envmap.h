@@ -67,19 +67,32 @@ inline Vec3 normalize(Vec3 a)
 }
 
 // Which frame and face orientation a cube map (and a probe) is in. Lat-long
-// maps are the same image in both: centre forward, +Y up.
+// maps are the same image in every one: centre forward, +Y up.
 //   openexr: OpenEXR's (right-handed, the faces of ImfEnvmap.h; crosses are
 //            centred on -Z with +X to its right, like Debevec's probes).
-//   gl:      the y-up, +Z-forward frame of cmft, glTF, Blender's y-up
-//            exports and most HDRI sites, with OpenGL/Direct3D cube-map face
-//            orientation (left-handed labels: +X is to the right of +Z).
-//            A gl direction (x, y, z) is texkit's (-x, y, z).
-enum class Convention { openexr, gl };
+//   gl:      the OpenGL/Vulkan/Direct3D cube-map face table (major axis,
+//            sc, tc) applied to texkit's own directions: texture(cube, d)
+//            returns the radiance arriving from d of texkit's frame
+//            (right-handed, +Y up, as OpenEXR and glTF), what an
+//            application sampling with world-space directions expects, and
+//            what Filament's cmgen writes by default (its --mirror). Each
+//            face, seen from inside, is a mirror image (cube maps are
+//            left-handed); crosses are the mirror image of the sky.
+//   threejs: the same table in the frame x-mirrored: texture(cube, d)
+//            returns the radiance from (-x, y, z), which is what three.js
+//            looks up (its flipEnvMap multiplies the direction by
+//            diag(-1, 1, 1) for every cube texture it loads), and cmgen
+//            --no-mirror; each face seen from inside is the sky as it is.
+//            texkit's gl before its frame was fixed.
+enum class Convention { openexr, gl, threejs };
 inline constexpr Named<Convention> convention_names[] = {
     { "openexr", Convention::openexr }, { "gl", Convention::gl },
-    { "exr", Convention::openexr },     { "opengl", Convention::gl },
-    { "cmft", Convention::gl },
+    { "threejs", Convention::threejs }, { "exr", Convention::openexr },
+    { "opengl", Convention::gl },       { "vulkan", Convention::gl },
+    { "filament", Convention::gl },     { "three.js", Convention::threejs },
 };
+// What texture(cube, d) returns in a cube of `c` (the texkit:frame key).
+const char* frame_statement(Convention c);
 
 // How an environment is laid out in an image (or six images).
 enum class Layout {
@@ -134,6 +147,9 @@ struct CubeFrame {
     Vec3 front, right, up;
     // Texel centres on the edges (OpenEXR) or inside their areas (gl).
     bool centres_on_edges;
+    // The faces are mirror images seen from inside (gl): a cross puts the
+    // +X face right of +Z, where the probes' view has -X.
+    bool mirrored = false;
 };
 
 // Where texel centres sit along an axis of n texels: texel i's centre is

@@ -20,8 +20,10 @@ struct SharedOptions {
 inline void add_convention_option(CLI::App& app, std::string& convention)
 {
     app.add_option("--convention", convention,
-                   "Cube face frame: openexr or gl (y-up, +Z forward, OpenGL faces); "
-                   "a cube input texkit wrote says its own (texkit:convention)")
+                   "Cube face frame: openexr, gl (the GPU's face table: texture(cube, d) "
+                   "returns the radiance from d; Vulkan, OpenGL, Filament) or threejs "
+                   "(three.js's lookup, x mirrored); GPU cubes are gl unless threejs; a "
+                   "cube input texkit wrote says its own (texkit:convention)")
         ->type_name("C")
         ->capture_default_str();
 }
