@@ -29,21 +29,21 @@ gtest_discover_tests(texkit_unit_tests
   DISCOVERY_TIMEOUT 60)
 
 # A real GPU driver's cube-map lookup (Mesa's llvmpipe through EGL,
-# surfaceless): tests/gl/cube_sample.cpp, when EGL and GLES 3 are there
+# surfaceless): tests/gl/gl_sample.cpp, when EGL and GLES 3 are there
 # (scripts/install-deps.sh installs them); the test says so when not. A
 # test peer, not texkit: never built with the sanitizers.
 find_path(EGL_INCLUDE EGL/egl.h)
 find_path(GLES3_INCLUDE GLES3/gl3.h)
 find_library(EGL_LIBRARY EGL)
 find_library(GLES_LIBRARY GLESv2)
-set(CUBE_SAMPLE "")
+set(GL_SAMPLE "")
 if(EGL_INCLUDE AND GLES3_INCLUDE AND EGL_LIBRARY AND GLES_LIBRARY)
-  add_executable(texkit_cube_sample gl/cube_sample.cpp)
-  target_include_directories(texkit_cube_sample PRIVATE ${EGL_INCLUDE} ${GLES3_INCLUDE})
-  target_link_libraries(texkit_cube_sample PRIVATE ${EGL_LIBRARY} ${GLES_LIBRARY})
-  target_compile_options(texkit_cube_sample PRIVATE -fno-sanitize=all)
-  target_link_options(texkit_cube_sample PRIVATE -fno-sanitize=all)
-  set(CUBE_SAMPLE $<TARGET_FILE:texkit_cube_sample>)
+  add_executable(texkit_gl_sample gl/gl_sample.cpp)
+  target_include_directories(texkit_gl_sample PRIVATE ${EGL_INCLUDE} ${GLES3_INCLUDE})
+  target_link_libraries(texkit_gl_sample PRIVATE ${EGL_LIBRARY} ${GLES_LIBRARY})
+  target_compile_options(texkit_gl_sample PRIVATE -fno-sanitize=all)
+  target_link_options(texkit_gl_sample PRIVATE -fno-sanitize=all)
+  set(GL_SAMPLE $<TARGET_FILE:texkit_gl_sample>)
 endif()
 
 # CLI tests (label: cli): the shared contract for every tool, then each
@@ -55,7 +55,7 @@ set(CLI_ENV
   "TEXKIT_BIN=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
   "TEXKIT_SOURCE=${PROJECT_SOURCE_DIR}"
   "SHUNIT2=${SHUNIT2}"
-  "TEXKIT_CUBE_SAMPLE=${CUBE_SAMPLE}")
+  "TEXKIT_GL_SAMPLE=${GL_SAMPLE}")
 foreach(tool IN LISTS TEXKIT_TOOLS)
   add_test(NAME cli.contract.${tool} COMMAND sh ${CLI_DIR}/contract.sh ${tool})
   set_tests_properties(cli.contract.${tool} PROPERTIES LABELS cli ENVIRONMENT "${CLI_ENV}")

@@ -361,13 +361,25 @@ test_grey_colour_in_one_channel_says_rrr1() {
     ktx2_is KTXswizzle ""
 }
 
-# cube_sample FORMAT N KTX2|DDS: the driver's textureLod(cube, d) at the
-# directions in dirs.bin, into out.bin.
-cube_sample() {
-    if [ -z "${TEXKIT_CUBE_SAMPLE:-}" ]; then
-        fail "no EGL/GLES 3 to build tests/gl/cube_sample.cpp: run scripts/install-deps.sh"
+# gl_sample ARGS...: tests/gl/gl_sample.cpp on Mesa's driver; 77 when
+# the driver (or the format's extension) is not there, said on stderr.
+gl_sample() {
+    if [ -z "${TEXKIT_GL_SAMPLE:-}" ]; then
+        fail "no EGL/GLES 3 to build tests/gl/gl_sample.cpp: run scripts/install-deps.sh"
         return 1
     fi
+    "$TEXKIT_GL_SAMPLE" "$@" 2>"$CAP/gl"
+    rc=$?
+    if [ $rc = 77 ]; then
+        echo "gpu.sh: SKIPPED on the driver ($*): $(cat "$CAP/gl")" >&2
+        return 77
+    fi
+    [ $rc = 0 ] || { fail "gl_sample $*: $(cat "$CAP/gl")"; return 1; }
+}
+
+# cube_sample VKFORMAT N KTX2|DDS: the driver's textureLod(cube, d) at the
+# directions in dirs.bin, into out.bin.
+cube_sample() {
     case $3 in
     *.ktx2)
         for f in 0 1 2 3 4 5; do ktx2 "$3" 0 $f "f$f.bin" || return 1; done ;;
@@ -377,14 +389,7 @@ cube_sample() {
             tail -c +$((149 + f * size)) "$3" | head -c "$size" >"f$f.bin"
         done ;;
     esac
-    "$TEXKIT_CUBE_SAMPLE" "$1" "$2" f0.bin f1.bin f2.bin f3.bin f4.bin f5.bin dirs.bin out.bin \
-        2>"$CAP/gl"
-    rc=$?
-    if [ $rc = 77 ]; then
-        echo "gpu.sh: SKIPPED the driver's cube lookups: $(cat "$CAP/gl")" >&2
-        return 77
-    fi
-    [ $rc = 0 ] || { fail "cube_sample $1 $3: $(cat "$CAP/gl")"; return 1; }
+    gl_sample cube "$1" "$2" f0.bin f1.bin f2.bin f3.bin f4.bin f5.bin dirs.bin out.bin
 }
 
 test_cubes_sampled_by_a_real_driver_return_their_frames_directions() {
@@ -395,13 +400,13 @@ test_cubes_sampled_by_a_real_driver_return_their_frames_directions() {
     # BC6H within 0.04.
     node "$NODE_DIR/cube-directions.mjs" latlong dir.pfm 512
     node "$NODE_DIR/cube-directions.mjs" dirs dirs.bin 2000
-    for case in "gl rgba32f ktx2 0.01" "gl rgba16f ktx2 0.01" "gl bc6h ktx2 0.04" \
-        "gl rgba32f dds 0.01" "threejs rgba32f ktx2 0.01" "threejs bc6h dds 0.04"; do
+    for case in "gl rgba32f ktx2 0.01 109" "gl rgba16f ktx2 0.01 97" "gl bc6h ktx2 0.04 143" \
+        "gl rgba32f dds 0.01 109" "threejs rgba32f ktx2 0.01 109" "threejs bc6h dds 0.04 143"; do
         set -- $case
         run "$B/latlong2cube" dir.pfm --colorspace linear --convention "$1" --size 64 \
             --gpu-format "$2" -o "c.$3"
         assert_rc 0 "latlong2cube $case"
-        cube_sample "$2" 64 "c.$3"
+        cube_sample "$5" 64 "c.$3"
         rc=$?
         [ $rc = 77 ] && return
         [ $rc = 0 ] || continue
@@ -414,9 +419,71 @@ test_cubes_sampled_by_a_real_driver_return_their_frames_directions() {
         run "$B/diffuse-convolve" dir.pfm --colorspace linear --mips --layout vstrip --size 64 \
             --convention $conv --gpu-format rgba32f -o g.ktx2
         assert_rc 0 "diffuse-convolve --mips $conv"
-        cube_sample rgba32f 64 g.ktx2 || continue
+        cube_sample 109 64 g.ktx2 || continue
         e=$(node "$NODE_DIR/cube-directions.mjs" compare out.bin dirs.bin $conv)
         assertTrue "GGX chain $conv, level 0: off by up to $e" "awk 'BEGIN { exit !($e < 0.01) }'"
+    done
+}
+
+test_every_2d_format_decodes_on_a_real_driver_as_texkit_claims() {
+    # Each format's every level, uploaded to Mesa's llvmpipe and read back
+    # texel by texel: level 0 is texkit's own decoding of the file (to
+    # 1.15/255: BC1's and BC4's interpolations round differently between
+    # decoders; sRGB decoded by the driver), and every level is the
+    # source's box-filtered level to the format's own error.
+    oiiotool --pattern fill:topleft=0.9,0.1,0.2:topright=0.1,0.8,0.3:bottomleft=0.2,0.3,0.9:bottomright=0.8,0.7,0.1 \
+        64x32 3 --pattern noise:type=uniform:min=0:max=0.1 64x32 3 --add -d uint8 -o in.png
+    "$B/mkmip" in.png --data --levels 'src#.exr' -d float -o src.exr
+    "$B/mkmip" in.png --linear --levels 'srcs#.exr' -d float -o srcs.exr
+    for case in "rgba8 0.004" "rgba8-srgb 0.004" "rg8 0.004" "r8 0.004" "rgba16f 0.004" \
+        "rgba32f 0.004" "r11g11b10f 0.02" "rgb9e5 0.01" "bc1 0.08" "bc1-srgb 0.08" \
+        "bc3 0.08" "bc3-srgb 0.08" "bc4 0.03" "bc5 0.03" "bc7 0.03" "bc7-srgb 0.03" \
+        "bc6h 0.03" "astc-4x4 0.03" "astc-6x6-srgb 0.06" "astc-8x8 0.08"; do
+        set -- $case
+        srgb=
+        case $1 in *srgb) srgb=s ;; esac
+        data=--data
+        [ -n "$srgb" ] && data=
+        # shellcheck disable=SC2086
+        run "$B/mkmip" in.png $data --gpu-format "$1" -o t.ktx2
+        assert_rc 0 "mkmip --gpu-format $1"
+        ktx2 t.ktx2 || return
+        vk=$(sed -n 's/^vkFormat //p' "$CAP/ktx2")
+        n=$(sed -n 's/^levels //p' "$CAP/ktx2")
+        files=""
+        l=0
+        while [ $l -lt "$n" ]; do
+            ktx2 t.ktx2 $l 0 "l$l.bin" || return
+            files="$files l$l.bin"
+            l=$((l + 1))
+        done
+        # shellcheck disable=SC2086
+        gl_sample 2d "$vk" 64 32 "$n" $files got
+        rc=$?
+        [ $rc = 77 ] && continue
+        [ $rc = 0 ] || continue
+        # The channels the format holds, the rest as the driver fills them.
+        ch="R,G,B"
+        case $1 in r8|bc4) ch="0,G=0.0,B=0.0" ;; rg8|bc5) ch="0,1,B=0.0" ;; esac
+        "$B/mkmip" t.ktx2 --nomipmap --linear -d float -o dec.exr
+        oiiotool dec.exr --ch "$ch" --chnames R,G,B -o dec3.exr
+        node "$NODE_DIR/cube-directions.mjs" pfm got0.bin 64 32 got0.pfm
+        # In linear light one sRGB code near white is 2.3 linear codes.
+        tol=0.0045
+        [ -n "$srgb" ] && tol=0.0105
+        assertTrue "$1 level 0: the driver decodes what texkit does ($(idiff got0.pfm dec3.exr | grep -i 'max error'))" \
+            "idiff -q -fail $tol -warn $tol got0.pfm dec3.exr"
+        l=0
+        while [ $l -lt "$n" ]; do
+            w=$((64 >> l)); h=$((32 >> l)); [ $h -lt 1 ] && h=1
+            node "$NODE_DIR/cube-directions.mjs" pfm "got$l.bin" $w $h "got$l.pfm"
+            oiiotool "src$srgb$l.exr" --ch "$ch" --chnames R,G,B -o ref.exr
+            e=$(idiff got$l.pfm ref.exr | sed -n 's/^ *Mean error = *//p')
+            e=${e:-0} # idiff prints no errors for equal images
+            assertTrue "$1 level $l ($w x $h): mean error $e against the source's level" \
+                "awk 'BEGIN { exit !($e < $2) }'"
+            l=$((l + 1))
+        done
     done
 }
 

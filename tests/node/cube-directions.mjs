@@ -14,6 +14,9 @@
 //   node cube-directions.mjs dirs FILE M
 //     writes M directions spread over the sphere (a fixed sequence), as
 //     float32 x, y, z, for tests/gl/cube_sample.c.
+//   node cube-directions.mjs pfm RAW W H OUT.pfm
+//     the first three channels of RAW (float32 RGBA, rows from the top,
+//     as tests/gl/gl_sample.cpp writes them) as a PFM, for idiff.
 //   node cube-directions.mjs compare OUT DIRS [threejs]
 //     compares what the driver sampled at each direction (OUT, float32
 //     RGBA) with the direction lat-long's value there (d * 0.5 + 0.5; x
@@ -42,6 +45,15 @@ if (mode === 'latlong') {
     out.set([r * Math.cos(phi), y, r * Math.sin(phi)], i * 3);
   }
   writeFileSync(file, Buffer.from(out.buffer));
+} else if (mode === 'pfm') {
+  const w = Number(a), h = Number(process.argv[5]);
+  const b = readFileSync(file), px = new Float32Array(b.buffer, b.byteOffset, b.byteLength / 4);
+  const out = new Float32Array(w * h * 3);
+  for (let y = 0; y < h; ++y) // PFM rows go bottom to top
+    for (let x = 0; x < w; ++x)
+      for (let k = 0; k < 3; ++k) out[((h - 1 - y) * w + x) * 3 + k] = px[(y * w + x) * 4 + k];
+  writeFileSync(process.argv[6], Buffer.concat([Buffer.from(`PF\n${w} ${h}\n-1.0\n`, 'ascii'),
+                                                Buffer.from(out.buffer)]));
 } else if (mode === 'compare') {
   const flip = process.argv[5] === 'threejs' ? -1 : 1;
   const read = (f) => { const b = readFileSync(f); return new Float32Array(b.buffer, b.byteOffset, b.byteLength / 4); };
