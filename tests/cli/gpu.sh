@@ -304,6 +304,27 @@ test_astc_equals_the_astcenc_command() {
         tail -c +17 ref.astc >ref.bin # after the 16-byte .astc header
         assertTrue "astc $size: same blocks as astcenc -cs -medium" "cmp -s mine.bin ref.bin"
     done
+    # ASTC HDR, which neither Mesa driver decodes: astcenc -dh decodes the
+    # blocks (given an .astc header) to what texkit's reader does, and
+    # near the source.
+    oiiotool --pattern fill:topleft=0.1,0.5,4:topright=8,0.2,0.05:bottomleft=0.02,2,1:bottomright=30,30,30 \
+        40x24 3 -d half -o h.exr
+    run "$B/mkmip" h.exr --gpu-format astc-4x4-hdr --nomipmap -o h.ktx2
+    assert_rc 0 "astc-4x4-hdr"
+    ktx2 h.ktx2 0 0 blocks.bin || return
+    # magic, block 4x4x1, size 40x24x1 (24-bit little-endian each)
+    printf '\023\253\241\134\004\004\001\050\000\000\030\000\000\001\000\000' >h.astc
+    cat blocks.bin >>h.astc
+    astcenc -dh h.astc ref.exr -silent >/dev/null
+    "$B/mkmip" h.ktx2 --nomipmap -d float -o dec.exr
+    oiiotool ref.exr --ch R,G,B -o ref3.exr
+    oiiotool dec.exr --ch R,G,B -o dec3.exr
+    assertTrue "astc-4x4-hdr: texkit decodes what astcenc -dh does" \
+        "idiff -q -fail 0 ref3.exr dec3.exr"
+    e=$(idiff h.exr dec3.exr | sed -n 's/^ *Mean error = *//p')
+    # (the map's mean is 8.8: measured 0.082, under 1%; PSNR 47.6 dB)
+    assertTrue "astc-4x4-hdr near the source: mean error ${e:-0}" \
+        "awk 'BEGIN { exit !(${e:-0} < 0.15) }'"
 }
 
 test_what_a_container_or_format_cannot_hold_is_a_usage_error() {
