@@ -8,7 +8,7 @@ HERE=$(cd "$(dirname "$0")" && pwd)
 LOGS=${BENCH_LOGS:-bench-logs}
 mkdir -p "$LOGS"
 summary=""
-for b in mkmip bump2normal mksat envmap diffuse ibl texfilter texrender gpu; do
+for b in mkmip udim bump2normal mksat envmap diffuse ibl texfilter texrender gpu; do
     echo "== $b" >&2
     sh "$HERE/$b.sh" | tee "$LOGS/$b.txt" >&2
     summary="$summary$(grep -i 'goal' "$LOGS/$b.txt" | sed "s/^/$b: /")
