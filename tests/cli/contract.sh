@@ -415,7 +415,10 @@ test_killed_mid_run_leaves_nothing() {
     # it finished, as below.)
     if wait_writing $pid && kill -KILL $pid 2>/dev/null; then
         wait $pid
-        assertEquals "killed" 137 $?
+        rc=$?
+        # kill succeeds on a run that has just exited and is not yet
+        # reaped: then it finished (0), and its output is checked below.
+        [ $rc = 0 ] || assertEquals "killed" 137 $rc
     else
         wait $pid  # done before we could catch it writing
     fi
