@@ -201,11 +201,6 @@ Image select_channels(const Image& img, const std::vector<int>& from, bool pixel
     return out;
 }
 
-Image keep_channels(const Image& img, const std::vector<int>& keep)
-{
-    return select_channels(img, keep);
-}
-
 bool file_exists(const std::string& path)
 {
     struct stat st;
@@ -339,7 +334,7 @@ void apply_detections(Image& src, const MipTextureOptions& opts, const WriteOpti
             for (int c = 0; c < src.channels; ++c)
                 if (c != src.alpha_channel)
                     keep.push_back(c);
-            src = keep_channels(src, keep);
+            src = select_channels(src, keep);
             note(opts.notes, "--opaque-detect: alpha is 1 everywhere; stored without it");
         }
     }
@@ -355,7 +350,7 @@ void apply_detections(Image& src, const MipTextureOptions& opts, const WriteOpti
             std::vector<int> keep { 0 };
             for (int c = 3; c < src.channels; ++c)
                 keep.push_back(c);
-            src = keep_channels(src, keep);
+            src = select_channels(src, keep);
             if (src.channel_names[0] == "R")
                 src.channel_names[0] = "Y";
             note(opts.notes,
