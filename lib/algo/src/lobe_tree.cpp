@@ -564,7 +564,7 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
     // node, or one wholly below the horizon.
     auto evaluate = [&](const int* ids, int n, Open* o, bool* ok) {
         const Node* nd[4];
-        double ca[4], cmax[4], cmin[4], wd[4][4], gap[4], K[4], top[4];
+        double ca[4], cmax[4], cmin[4], wd[4][4], gap[4], K[4], top[4], bottom[4];
         for (int l = 0; l < 4; ++l) {
             nd[l] = &nodes_[std::size_t(ids[std::min(l, n - 1)])];
             ca[l] =
@@ -579,7 +579,8 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         }
         // (For every lane, used or not: the weight is finite on [-1, 1].)
         for (int l = 0; l < 4; ++l)
-            w.taylor_and_remainder(ca[l], cmin[l], cmax[l], wd[l], &gap[l], &K[l], &top[l]);
+            w.taylor_and_remainder(ca[l], cmin[l], cmax[l], wd[l], &gap[l], &K[l], &top[l],
+                                   &bottom[l]);
         auto fourth = [&](const float* m4) { // the sum of m (c - c0)^4
             const v4f s = (load(m4) * mono4f[0] + load(m4 + 4) * mono4f[1])
                           + (load(m4 + 8) * mono4f[2] + load(m4 + 12) * mono4f[3]);
@@ -602,10 +603,21 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
             const float* m   = nd[l]->omega.m;
             const double den = integrate(m, q);
             const float* ms  = nd[l]->mass;
-            x.den            = float(den);
-            x.e_den          = float(std::min(gap[l] * m[0], K[l] * fourth(nd[l]->omega4)));
-            x.mass           = float(den * ms[0] / m[0]); // at the node's mean radiance
-            x.e_sum          = float(std::min(gap[l] * ms[0], K[l] * fourth(nd[l]->mass4)));
+            // T's integral in floats near a lobe far narrower than the node
+            // (huge coefficients, moments about the centre in floats) can
+            // fall outside what any integral of w can be, [w(cmin), w(cmax)]
+            // times the node's omega, with bounds that round to 0: such a
+            // node is left out and split as one the horizon crosses.
+            if (!(den >= bottom[l] * m[0] * (1 - 1e-3) && den <= top[l] * m[0] * (1 + 1e-3))) {
+                x.den = x.mass = 0;
+                x.e_sum        = float(top[l] * nd[l]->mass[0]);
+                x.e_den        = float(top[l] * m[0]);
+                continue;
+            }
+            x.den   = float(den);
+            x.e_den = float(std::min(gap[l] * m[0], K[l] * fourth(nd[l]->omega4)));
+            x.mass  = float(den * ms[0] / m[0]); // at the node's mean radiance
+            x.e_sum = float(std::min(gap[l] * ms[0], K[l] * fourth(nd[l]->mass4)));
         }
         lobe_visits += std::size_t(n);
     };

@@ -635,3 +635,31 @@ TEST(LobeTree, CostIsSetByTheLobeNotByTheInput)
         EXPECT_LT(vl / 20, 0.01 * 524288) << rough;
     }
 }
+
+TEST(LobeTree, NarrowLobesStayWithinTheMapsRange)
+{
+    // A lobe about a texel wide (roughness 0.03-0.08 on a 1024x512 map, as
+    // three.js's and cmgen's sharpest levels) is a normalised average, so
+    // every direction's value lies within the map's range. Fails if a
+    // node's cubic in floats, far off for such a lobe, is kept with a
+    // bound that rounded to 0 (texels then came out 0, or negative sums).
+    Image sky   = hdr_sky(1024, 512);
+    float lo[3] = { 1e30f, 1e30f, 1e30f }, hi[3] = {};
+    for (int y = 0; y < sky.height; ++y)
+        for (int x = 0; x < sky.width; ++x)
+            for (int c = 0; c < 3; ++c)
+                lo[c] = std::min(lo[c], sky.at(x, y)[c]),
+                hi[c] = std::max(hi[c], sky.at(x, y)[c]);
+    Environment env = latlong_env(sky);
+    LobeTree tree(env);
+    for (double rough : { 0.03, 0.0539, 0.0762 }) {
+        int outside = 0;
+        for (int k = 0; k < 20000; ++k) {
+            double g[3];
+            tree.ggx(test_direction(k), rough * rough, 1e-2, g);
+            for (int c = 0; c < 3; ++c)
+                outside += !(g[c] >= lo[c] * 0.98 && g[c] <= hi[c]);
+        }
+        EXPECT_EQ(outside, 0) << "roughness " << rough;
+    }
+}

@@ -200,10 +200,10 @@ struct GgxWeight { // (public for its tests)
     // What the tree needs at a node, with three divisions: the derivatives
     // at c0 (as derivatives()), the larger remainder at cmin and cmax (0 <
     // cmin <= c0 <= cmax), remainder_factor(c0, cmax) and the polynomial
-    // k c / q^2 at cmax (w(cmax) for cmax > 0). Without branches, and
+    // k c / q^2 at cmax (w(cmax) for cmax > 0) and at cmin. Without branches, and
     // finite for any c0, cmin, cmax in [-1, 1] (q >= alpha^2 there).
     void taylor_and_remainder(double c0, double cmin, double cmax, double (&d)[4], double* gap,
-                              double* K, double* at_max) const
+                              double* K, double* at_max, double* at_min = nullptr) const
     {
         const double i0 = 1 / (A + B * c0), i1 = 1 / (A + B * cmin), i2 = 1 / (A + B * cmax);
         derivatives(c0, i0, d);
@@ -214,6 +214,8 @@ struct GgxWeight { // (public for its tests)
         *gap    = std::max(0.0, std::max(rest(cmin, i1), rest(cmax, i2)));
         *K      = chord_factor(fourth(c0, i0), fourth(cmax, i2));
         *at_max = k * cmax * i2 * i2;
+        if (at_min)
+            *at_min = k * cmin * i1 * i1;
     }
 
 private:
