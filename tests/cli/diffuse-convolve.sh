@@ -522,6 +522,41 @@ test_huge_radiance_through_the_ggx_tree() {
 # holding anything else is refused before any work, untouched; a run
 # stopped by SIGTERM leaves no folder, hidden or not; a name that is not
 # UTF-8 still gives a UTF-8 ibl.gltf.
+test_bundle_for_threejs_is_the_atlas_and_the_light_probe() {
+    # three.js's set: the PMREM atlas (--layout cubeuv's, byte for byte:
+    # one run, the same environment read once) and the LightProbe JSON of
+    # --sh-format threejs; a white environment stays white in every tile
+    # (the texels between tiles are 0).
+    oiiotool --pattern constant:color=5,3,1 4x4 3 --pattern constant:color=0.1,0.2,0.3 64x32 3 \
+        --paste +10+9 -d float -o sky.exr
+    run "$T" sky.exr --bundle b --bundle-for threejs --size 16
+    assert_rc 0 "--bundle-for threejs"
+    assertEquals "the set" "pmrem.ktx2 sh_threejs.json" "$(ls b | tr '\n' ' ' | sed 's/ $//')"
+    run "$T" sky.exr --layout cubeuv --size 16 -o a.ktx2
+    assert_rc 0 "--layout cubeuv"
+    assertTrue "the atlas is --layout cubeuv's" "cmp -s a.ktx2 b/pmrem.ktx2"
+    run "$T" sky.exr --irradiance --width 16 -o e.exr --sh-out p.json --sh-format threejs
+    assertTrue "the LightProbe is --sh-format threejs's" "cmp -s p.json b/sh_threejs.json"
+    oiiotool --pattern constant:color=0.5,0.5,0.5 64x32 3 -d float -o white.exr
+    run "$T" white.exr --layout cubeuv --size 16 --gpu-format rgba32f -o w.ktx2
+    assert_rc 0 "--layout cubeuv of white"
+    node "$TEXKIT_SOURCE/tests/node/ktx2-info.mjs" w.ktx2 0 0 w.bin >info 2>&1
+    assertEquals "three.js's atlas size" "width 336 height 64" \
+        "$(sed -n 's/^width //p; s/^height //p' info | sed 'N; s/\n/ height /; s/^/width /')"
+    # 7 tiles (the top, 16^2, and three.js's six rougher ones) of 6 faces x
+    # 16^2 texels hold 0.5, all others 0.
+    counts=$(node -e "const b = require('fs').readFileSync('w.bin');
+        const f = new Float32Array(b.buffer, b.byteOffset, b.length / 4); let half = 0, zero = 0;
+        for (let i = 0; i < f.length; i += 4)
+            Math.abs(f[i] - 0.5) < 5e-5 ? ++half : f[i] === 0 ? ++zero : 0;
+        console.log(half, zero, f.length / 4)")
+    assertEquals "white tiles and empty texels" "$((7 * 6 * 256)) $((336 * 64 - 7 * 6 * 256)) $((336 * 64))" "$counts"
+    refused_untouched diffuse-convolve "$T" sky.exr --bundle c --bundle-for threejs --min-size 4
+    refused_untouched diffuse-convolve "$T" sky.exr --bundle c --bundle-for threejs --gpu-format bc6h
+    refused_untouched diffuse-convolve "$T" sky.exr --bundle-for threejs -o x.exr
+    refused_untouched diffuse-convolve "$T" sky.exr --bundle c --bundle-for unity
+}
+
 test_bundle_folder_is_replaced_whole_or_left_alone() {
     oiiotool --pattern constant:color=1,1,1 64x32 3 -d half -o white.exr
     run "$T" --bundle b --size 16 --min-size 4 white.exr

@@ -528,4 +528,69 @@ test_cube_faces_are_cmgens() {
     done
 }
 
+test_threejs_atlas_is_texkits_ggx_through_threejs_loader_and_shader() {
+    # diffuse-convolve --layout cubeuv, loaded by three.js's KTX2Loader (in
+    # node) and looked up by three.js's own textureCubeUV (its shader chunk
+    # and CUBEUV_* defines, from npm's three) on Mesa's driver, against
+    # texkit's GGX lat-long at the same roughness, on the direction-
+    # coloured map (smooth, so every difference is the atlas's): at r = 0
+    # the map itself in texkit's frame (mirrored in x would be off by about
+    # 1), at each level's roughness and between levels within 1% (a tile at
+    # the wrong offset or roughness is off by 3-10%), r = 1 (three.js's
+    # irradiance lookup, times pi) E/pi.
+    node "$NODE_DIR/cube-directions.mjs" latlong dir.pfm 256
+    run "$B/diffuse-convolve" dir.pfm --colorspace linear --layout cubeuv --size 64 -o pm.ktx2
+    assert_rc 0 "--layout cubeuv"
+    ktx2 pm.ktx2 || return
+    ktx2_is vkFormat 97
+    ktx2_is width 336
+    ktx2_is height 256
+    mkdir -p js
+    node "$NODE_DIR/threejs-cubeuv.mjs" load pm.ktx2 js >size 2>"$CAP/js" \
+        || { fail "three.js's KTX2Loader: $(cat "$CAP/js")"; return; }
+    assertEquals "the size three.js reads" "336 256" "$(cat size)"
+    for r in 0 0.06 0.1078 0.13 0.1524 0.18 0.21 0.25 0.305 0.35 0.4 0.5333 0.6 0.8 0.9 1; do
+        node "$NODE_DIR/threejs-cubeuv.mjs" queries 64 32 $r q.bin
+        gl_sample cubeuv 336 256 js/atlas.bin js/cubeuv.glsl q.bin out.bin
+        rc=$?
+        [ $rc = 77 ] && return
+        [ $rc = 0 ] || return
+        if [ $r = 0 ]; then
+            run "$B/cube2latlong" dir.pfm --colorspace linear --width 64 --gpu-format rgba32f \
+                -o ref.ktx2
+        else
+            run "$B/diffuse-convolve" dir.pfm --colorspace linear --ggx $r --width 64 \
+                --tolerance 1e-3 --gpu-format rgba32f -o ref.ktx2
+        fi
+        assert_rc 0 "the reference at roughness $r"
+        set -- $(node "$NODE_DIR/threejs-cubeuv.mjs" compare out.bin ref.ktx2)
+        assertTrue "roughness $r: three.js's lookup off by up to $4 (RMS $1)" \
+            "awk 'BEGIN { exit !($4 < 0.01) }'"
+    done
+    # The atlas's own texels on a sky with a bright patch (sharp, so a tile
+    # at the wrong roughness is off by far more than 1%): three.js's lookup
+    # at each tile's texel centres and the roughness the file claims for
+    # it is that texel alone, which must be texkit's GGX there (diffuse-
+    # convolve --shade with the directions as normals and views).
+    oiiotool --pattern constant:color=40,24,8 4x4 3 --pattern constant:color=0.1,0.2,0.3 128x64 3 \
+        --paste +40+20 -d float -o sky.exr
+    run "$B/diffuse-convolve" sky.exr --layout cubeuv --size 64 -o sky.ktx2
+    assert_rc 0 "--layout cubeuv of the sky"
+    node "$NODE_DIR/threejs-cubeuv.mjs" load sky.ktx2 js >size 2>"$CAP/js" \
+        || { fail "three.js's KTX2Loader: $(cat "$CAP/js")"; return; }
+    for m in 5 4 3 2 1 0 -1 -2; do
+        r=$(node "$NODE_DIR/threejs-cubeuv.mjs" centres sky.ktx2 $m q.bin n.pfm)
+        gl_sample cubeuv 336 256 js/atlas.bin js/cubeuv.glsl q.bin out.bin || return
+        run "$B/diffuse-convolve" sky.exr --shade n.pfm --view n.pfm --kd 0 --ks 1 --ggx "$r" \
+            --tolerance 1e-3 --gpu-format rgba32f -o ref.ktx2
+        assert_rc 0 "GGX at roughness $r"
+        set -- $(node "$NODE_DIR/threejs-cubeuv.mjs" compare out.bin ref.ktx2)
+        assertTrue "mip $m (roughness $r): three.js reads its texels off by up to $4" \
+            "awk 'BEGIN { exit !($4 < 0.01) }'"
+    done
+    refused_untouched diffuse-convolve "$B/diffuse-convolve" dir.pfm --layout cubeuv --size 48 -o x.ktx2
+    refused_untouched diffuse-convolve "$B/diffuse-convolve" dir.pfm --layout cubeuv --min-size 4 -o x.ktx2
+    refused_untouched diffuse-convolve "$B/diffuse-convolve" dir.pfm --layout cubeuv -o x.png
+}
+
 run_shunit2

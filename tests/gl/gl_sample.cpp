@@ -8,6 +8,11 @@
 //       texelFetch(tex, p, L): OUT<L>.bin, rows top (the file's first) down
 //   gl_sample cube VKFORMAT N FACE0 .. FACE5 DIRS OUT
 //       textureLod(cube, d, 0.0) at each direction of DIRS (float32 x y z)
+//   gl_sample cubeuv W H ATLAS GLSL QUERIES OUT
+//       three.js's textureCubeUV(envMap, d, r) (GLSL: its defines and
+//       shader chunk) at each query of QUERIES (float32 x y z r) on the W x H
+//       half-float RGBA atlas ATLAS (linear filtering, clamped, one level:
+//       as three.js's PMREM render target)
 //
 // VKFORMAT is the KTX2's vkFormat; the driver decodes compressed blocks
 // itself. Exit 77 when there is no GLES 3 context or no extension for the
@@ -219,6 +224,57 @@ void set_2d(GLuint prog, void*)
     glUniform1i(glGetUniformLocation(prog, "tex"), 0);
     glUniform1i(glGetUniformLocation(prog, "level"), level_uniform);
 }
+void set_cube_uv(GLuint prog, void*)
+{
+    glUniform1i(glGetUniformLocation(prog, "envMap"), 0);
+    glUniform1i(glGetUniformLocation(prog, "queries"), 1);
+}
+
+// The cubeuv mode (argv as in the usage above).
+int cube_uv(char** argv)
+{
+    const int w = std::atoi(argv[2]), h = std::atoi(argv[3]);
+    GLuint tex;
+    glGenTextures(1, &tex);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, tex);
+    const GlFormat half = { GL_RGBA16F, GL_RGBA, GL_HALF_FLOAT, nullptr, 1, 1, 8 };
+    upload(GL_TEXTURE_2D, 0, half, w, h, argv[4]);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
+    const std::vector<unsigned char> glsl = slurp(argv[5]);
+    std::vector<unsigned char> q          = slurp(argv[6]);
+    const int m = int(q.size() / 16), qw = std::min(m, 1024), qh = (m + qw - 1) / qw;
+    q.resize(std::size_t(qw) * qh * 16, 0);
+    GLuint qtex; // the queries, qw to a row
+    glGenTextures(1, &qtex);
+    glActiveTexture(GL_TEXTURE1);
+    glBindTexture(GL_TEXTURE_2D, qtex);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, qw, qh, 0, GL_RGBA, GL_FLOAT, q.data());
+    nearest(GL_TEXTURE_2D, 1);
+    glActiveTexture(GL_TEXTURE0);
+    // three.js's GLSL 3 prefix maps texture2D to texture.
+    const std::string fs = std::string("#version 300 es\n"
+                                       "precision highp float;\n"
+                                       "precision highp int;\n"
+                                       "#define texture2D texture\n"
+                                       "uniform sampler2D envMap;\n"
+                                       "uniform highp sampler2D queries;\n"
+                                       "out vec4 colour;\n")
+                           + std::string(glsl.begin(), glsl.end())
+                           + "\nvoid main() {\n"
+                             "  vec4 q = texelFetch(queries, ivec2(gl_FragCoord.xy), 0);\n"
+                             "  colour = textureCubeUV(envMap, q.xyz, q.w);\n"
+                             "}\n";
+    std::vector<float> got = draw(fs.c_str(), qw, qh, set_cube_uv, nullptr);
+    got.resize(std::size_t(m) * 4); // rows from the bottom: query order
+    spit(argv[7], got);
+    return 0;
+}
+
 void set_cube(GLuint prog, void*)
 {
     glUniform1i(glGetUniformLocation(prog, "cube"), 0);
@@ -232,9 +288,14 @@ int main(int argc, char** argv)
     if (argc < 3)
         die(2,
             "usage: gl_sample 2d VKFORMAT W H LEVELS LEVEL0.. OUT | cube VKFORMAT N FACE0..5 "
-            "DIRS OUT");
+            "DIRS OUT | cubeuv W H ATLAS GLSL QUERIES OUT");
     const std::string mode = argv[1];
     context();
+    if (mode == "cubeuv") {
+        if (argc != 8)
+            die(2, "cubeuv: W H ATLAS GLSL QUERIES OUT");
+        return cube_uv(argv);
+    }
     const GlFormat f = gl_format(unsigned(std::atol(argv[2])));
     if (f.extension && !has_extension(f.extension))
         die(77, std::string("the driver has no ") + f.extension);

@@ -90,7 +90,9 @@ int main(int argc, char** argv)
         ->capture_default_str();
     app.add_option("--layout", layout,
                    "Output layout: latlong (default) or vstrip, hstrip, 3x2, hcross, "
-                   "vcross; an output name with % writes six face files")
+                   "vcross; an output name with % writes six face files; cubeuv: the whole "
+                   "GGX chain as three.js's PMREM atlas (envMap with CubeUVReflectionMapping; "
+                   "--size its top face, default 256)")
         ->type_name("L")
         ->capture_default_str();
     app.add_option("--input-layout", input_layout,
@@ -147,6 +149,13 @@ int main(int argc, char** argv)
                    "glTF EXT_lights_image_based light")
         ->type_name("DIR")
         ->each([](const std::string&) { bundling = true; });
+    std::string bundle_for = "gltf";
+    app.add_option("--bundle-for", bundle_for,
+                   "--bundle's consumer: gltf (KTX2 cubes in the GPU's frame and the glTF "
+                   "light: Vulkan, OpenGL, Babylon.js) or threejs (pmrem.ktx2, three.js's "
+                   "PMREM atlas for envMap and background, and sh_threejs.json)")
+        ->type_name("C")
+        ->capture_default_str();
     bool no_gltf = false;
     app.add_flag("--no-gltf", no_gltf,
                  "--bundle without its glTF light (ibl.gltf and its PNGs; with a "
@@ -170,6 +179,14 @@ int main(int argc, char** argv)
                    { "--ggx", "--phong", "--mips", "--shade", "--sh-out", "--sh-in", "--width",
                      "--layout", "--irradiance", "--method", "--sh-format" });
         }
+        const auto consumer =
+            texkit::parse_named(env::bundle_for_names, bundle_for, "--bundle-for");
+        if (app.count("--bundle-for") > 0 && bundle.empty())
+            throw texkit::usage_error("--bundle-for says whose files --bundle writes");
+        if (consumer == env::BundleFor::threejs)
+            refuse("--bundle-for threejs has three.js's levels and no glTF light; ",
+                   " does not apply",
+                   { "--roughness-mapping", "--min-size", "--no-gltf", "--dfg" });
         if (no_gltf && bundle.empty())
             throw texkit::usage_error("--no-gltf leaves the glTF light out of --bundle");
         if (!dfg.empty() && bundle.empty()) {
@@ -203,7 +220,18 @@ int main(int argc, char** argv)
             }
         job.roughness_mapping = texkit::parse_named(env::roughness_mapping_names,
                                                     roughness_mapping, "--roughness-mapping");
-        job.out_layout        = texkit::parse_named(env::layout_names, layout, "--layout");
+        if (layout == "cubeuv") {
+            refuse("--layout cubeuv has three.js's levels; ", " does not apply",
+                   { "--roughness-mapping", "--min-size", "--ggx", "--phong", "--shade",
+                     "--irradiance" });
+            job.cube_uv           = true;
+            job.mips              = true;
+            job.roughness_mapping = env::RoughnessMapping::threejs;
+            if (app.count("--size") == 0)
+                job.face_size = 256;
+            layout = "vstrip"; // its faces' frame and sizes are a cube's
+        }
+        job.out_layout = texkit::parse_named(env::layout_names, layout, "--layout");
         // An output name with % is six faces, as in latlong2cube.
         if (app.count("--layout") == 0 && tool.output().find('%') != std::string::npos)
             job.out_layout = env::Layout::faces;
@@ -247,7 +275,7 @@ int main(int argc, char** argv)
                                    : texkit::parse_named(env::dfg_model_names, dfg, "--dfg");
             tool.note("writing the " + std::to_string(job.face_size) + "^2 bundle into "
                       + bundle);
-            env::write_bundle(tool.input(), bundle, job, model, !no_gltf);
+            env::write_bundle(tool.input(), bundle, job, model, !no_gltf, consumer);
             return;
         }
         // What is computed, and how.
@@ -256,7 +284,8 @@ int main(int argc, char** argv)
                                         : "within " + texkit::cli::number_text(job.tolerance)
                                               + " of the exact integral";
         std::string what =
-            job.mips ? "a GGX MIP chain (each level " + ggx_how + ")"
+            job.cube_uv ? "three.js's PMREM atlas (each level " + ggx_how + ")"
+            : job.mips  ? "a GGX MIP chain (each level " + ggx_how + ")"
             : job.ggx >= 0
                 ? "GGX at roughness " + texkit::cli::number_text(job.ggx) + " (" + ggx_how + ")"
             : job.phong > 0 ? "Phong lobe of exponent " + texkit::cli::number_text(job.phong)

@@ -26,6 +26,21 @@ double threejs_roughness_to_mip(double r)
 
 } // namespace
 
+double threejs_mip_roughness(double m)
+{
+    // roughnessToMip decreases from +inf (r -> 0) to -2 (r = 1), with a
+    // step down from 4.07 to 4 at r = 0.21: bisect, keeping the end that
+    // reads back at or below m (r = 0.21 for m = 4).
+    if (m <= -2)
+        return 1;
+    double lo = 1e-6, hi = 1;
+    for (int it = 0; it < 60; ++it) {
+        const double mid                              = 0.5 * (lo + hi);
+        (threejs_roughness_to_mip(mid) > m ? lo : hi) = mid;
+    }
+    return hi;
+}
+
 double level_roughness(RoughnessMapping mapping, int k, int n, int face_size)
 {
     if (k <= 0)
@@ -36,19 +51,7 @@ double level_roughness(RoughnessMapping mapping, int k, int n, int face_size)
     case RoughnessMapping::linear: return t;
     case RoughnessMapping::filament: return 1 - std::sqrt(1 - t);
     case RoughnessMapping::unreal: return std::min(1.0, std::exp2((1 - m) / 1.2));
-    case RoughnessMapping::threejs: {
-        // roughnessToMip decreases from +inf (r -> 0) to -2 (r = 1), with a
-        // step down from 4.07 to 4 at r = 0.21: bisect, keeping the end
-        // that reads back at or below m (r = 0.21 for m = 4).
-        if (m <= -2)
-            return 1;
-        double lo = 1e-6, hi = 1;
-        for (int it = 0; it < 60; ++it) {
-            const double mid                              = 0.5 * (lo + hi);
-            (threejs_roughness_to_mip(mid) > m ? lo : hi) = mid;
-        }
-        return hi;
-    }
+    case RoughnessMapping::threejs: return threejs_mip_roughness(m);
     }
     return t;
 }

@@ -11,6 +11,7 @@
 #include <functional>
 #include <memory>
 
+#include "texkit/algo/cube_uv.h"
 #include "texkit/algo/pyramid.h"
 #include "texkit/algo/rgbd.h"
 #include "texkit/app/envmap.h"
@@ -133,12 +134,19 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                           + name_of(roughness_mapping_names, job.roughness_mapping)
                           + " is set by cube face sizes: use --layout vstrip (a cube map "
                             "in .ktx2/.dds)");
+    if (job.cube_uv && (job.face_size < 16 || (job.face_size & (job.face_size - 1)) != 0))
+        throw usage_error("--layout cubeuv takes a top face of a power of two, 16 or more: "
+                          "--size 256 (three.js's PMREM of a 1024x512 lat-long), 512 ...");
     if (job.mips && out_layout != Layout::latlong && out_layout != Layout::vstrip)
         throw usage_error("--mips writes a lat-long or a vstrip MIP chain");
     const bool gpu = is_gpu_container(output, job.write.format);
     if (job.mips) {
         std::string fmt = output_format_name(output, job.write.format);
-        if (fmt != "openexr" && fmt != "tiff" && !gpu)
+        if (job.cube_uv && fmt != "openexr" && fmt != "tiff" && fmt != "hdr" && !gpu)
+            throw usage_error("--layout cubeuv writes one float image: .ktx2 (rgba16f, what "
+                              "three.js's KTX2Loader reads), .exr, .hdr or .tif; '"
+                              + output + "' is " + fmt);
+        if (!job.cube_uv && fmt != "openexr" && fmt != "tiff" && !gpu)
             throw usage_error("--mips writes a MIP-mapped texture: .exr, .tx, .tif, .ktx2 or "
                               ".dds (or --format exr|tif|ktx2|dds); '"
                               + output + "' is " + fmt);
@@ -147,7 +155,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         throw usage_error("--ggx and --mips need an environment image, not --sh-in");
     const int w = out_layout == Layout::latlong ? job.width : job.face_size;
     const int h = out_layout == Layout::latlong ? job.width / 2 : job.face_size;
-    if (w < 1 || h < 1)
+    if (w < 1 || h < 1 || (job.cube_uv && job.face_size > 8192))
         throw usage_error("the output size must be at least 2x1 (lat-long) or 1 (faces)");
 
     ShCoefficients sh;
@@ -218,6 +226,10 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                     "needs 1 to " + std::to_string(max_channels) + " channels");
     if (!job.shade.empty() && job.shade == "sphere")
         check_output_budget(uint64_t(job.shade_size) * job.shade_size, nc, job.read.limits);
+    else if (job.cube_uv)
+        check_output_budget(uint64_t(cube_uv_width(int(std::log2(w))))
+                                * cube_uv_height(int(std::log2(w))),
+                            nc, job.read.limits);
     else if (job.shade.empty())
         check_output_budget(out_layout == Layout::latlong ? uint64_t(w) * h
                                                           : 6 * uint64_t(w) * w,
@@ -281,7 +293,22 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         };
     };
 
-    if (job.mips) {
+    if (job.cube_uv) {
+        // three.js's atlas: every tile at its own roughness, GGX as the
+        // chains' levels.
+        const GgxAt at = [&](Vec3 r, double roughness, double* out) {
+            if (ggx_brute)
+                exact->ggx(r, roughness * roughness, out);
+            else
+                tree->ggx(r, roughness * roughness, job.tolerance, out);
+        };
+        Image atlas = render_cube_uv(*env, int(std::log2(w)), at, part(job.progress, 0.1, 0.9));
+        WriteOptions wo = job.write;
+        if (gpu && wo.gpu_format.empty())
+            wo.gpu_format = "rgba16f"; // what KTX2Loader and three.js's filtering take
+        wo.progress = part(job.progress, 0.9, 1);
+        write_image(output, atlas, wo);
+    } else if (job.mips) {
         // Level 0 the environment itself (area-filtered), level k its GGX
         // prefilter at the roughness the consumer's mapping gives it.
         std::vector<Image> levels;
@@ -507,7 +534,7 @@ bool bundle_file(const std::string& n)
 {
     static const char* fixed[] = { "skybox.ktx2",     "specular.ktx2", "irradiance.ktx2",
                                    "dfg.ktx2",        "sh.txt",        "sh_filament.txt",
-                                   "sh_threejs.json", "ibl.gltf" };
+                                   "sh_threejs.json", "ibl.gltf",      "pmrem.ktx2" };
     for (const char* f : fixed)
         if (n == f)
             return true;
@@ -526,8 +553,15 @@ bool bundle_file(const std::string& n)
 } // namespace
 
 void write_bundle(const std::string& input, const std::string& dir, const IrradianceJob& job,
-                  DfgModel dfg, bool gltf)
+                  DfgModel dfg, bool gltf, BundleFor consumer)
 {
+    const bool threejs = consumer == BundleFor::threejs;
+    if (threejs && !job.write.gpu_format.empty() && job.write.gpu_format != "rgba16f"
+        && job.write.gpu_format != "rgba32f")
+        throw usage_error("--bundle-for threejs writes the atlas KTX2Loader reads: "
+                          "--gpu-format rgba16f (default) or rgba32f, not "
+                          + job.write.gpu_format);
+    gltf = gltf && !threejs;
     if (dir.empty() || dir == "-")
         throw usage_error("--bundle takes a folder");
     if (job.order != 2)
@@ -554,6 +588,22 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
                                        nullptr, !job.convention_given, job.in_face_names);
     env.rotate_about_up(job.rotate);
     env.expose(job.exposure);
+    if (threejs) { // one atlas for envMap and background, and the LightProbe
+        IrradianceJob atlas     = job;
+        atlas.cube_uv           = true;
+        atlas.mips              = true;
+        atlas.roughness_mapping = RoughnessMapping::threejs;
+        atlas.out_layout        = Layout::vstrip;
+        atlas.convention        = conv;
+        atlas.min_size          = 1;
+        atlas.sh_out            = at + "sh_threejs.json";
+        atlas.sh_form           = ShForm::threejs;
+        atlas.progress          = step(0.05, 1);
+        diffuse_convolve(input, at + "pmrem.ktx2", atlas, &env);
+        outputs.publish();
+        folder.commit();
+        return;
+    }
     // The skybox: the environment as a cube map.
     EnvJob sky;
     sky.read       = job.read;

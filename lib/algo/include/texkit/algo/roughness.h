@@ -40,6 +40,10 @@ inline constexpr Named<RoughnessMapping> roughness_mapping_names[] = {
 // Level k of the n prefiltered levels, its face `face_size` texels wide.
 double level_roughness(RoughnessMapping mapping, int k, int n, int face_size);
 
+// The roughness three.js's roughnessToMip maps to m (1 for m <= -2;
+// 0.21 for m = 4, the lower end of its step).
+double threejs_mip_roughness(double m);
+
 // What the consumer's shader computes for a perceptual roughness r, as
 // published: linear and filament, the level (fractional) of a chain of n;
 // threejs, log2 of the face size it reads; unreal, the mip index (0 the

@@ -45,7 +45,10 @@ struct IrradianceJob {
     double phong = 0;     // > 0: the normalised Phong lobe of this exponent
     double ggx   = -1;    // >= 0: the GGX prefilter of this roughness
     bool mips    = false; // a MIP chain of GGX levels
-    int min_size = 1;     // --mips: the smallest level (its shorter side)
+    // --layout cubeuv: the chain as three.js's PMREM atlas, one 2D image
+    // (texkit/algo/cube_uv.h), its top face face_size.
+    bool cube_uv = false;
+    int min_size = 1; // --mips: the smallest level (its shorter side)
     // --mips: which roughness each level holds (texkit/algo/roughness.h).
     RoughnessMapping roughness_mapping = RoughnessMapping::linear;
     // GGX (--ggx, --mips) unless method is exact, and irradiance with
@@ -84,6 +87,15 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                                   const IrradianceJob& job,
                                   const Environment* shared = nullptr);
 
+// Whose files --bundle writes: gltf, KTX2 cube maps in the GPU's frame and
+// a glTF EXT_lights_image_based light (Vulkan, OpenGL, Babylon.js, glTF
+// viewers); threejs, three.js's PMREM atlas and its LightProbe.
+enum class BundleFor { gltf, threejs };
+inline constexpr Named<BundleFor> bundle_for_names[] = {
+    { "gltf", BundleFor::gltf },
+    { "threejs", BundleFor::threejs },
+};
+
 // --bundle: a real-time renderer's whole set from one environment, into
 // the folder `dir` (made if missing): skybox.ktx2 (the environment as a
 // cube, faces job.face_size), specular.ktx2 (the GGX chain, --mips with
@@ -93,9 +105,11 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
 // and ibl.gltf, a glTF EXT_lights_image_based light: the chain at the
 // spec's even roughnesses (linear; made again if job's mapping is another)
 // as RGBD PNGs specular_<level>_<face>.png, and the coefficients (unless
-// !gltf). All of them or none.
+// !gltf). All of them or none. For BundleFor::threejs instead: pmrem.ktx2
+// (--layout cubeuv, rgba16f, its top face job.face_size) and
+// sh_threejs.json.
 void write_bundle(const std::string& input, const std::string& dir, const IrradianceJob& job,
-                  DfgModel dfg, bool gltf = true);
+                  DfgModel dfg, bool gltf = true, BundleFor consumer = BundleFor::gltf);
 
 // --dfg: the split-sum's DFG table (texkit/algo/dfg.h), size x size, to
 // EXR (R, G; float unless --data-format), PNG (16-bit RGB, B = 0: PNG has
