@@ -10,13 +10,14 @@
 //     three's source) and three's cube_uv_reflection_fragment chunk, for
 //     tests/gl/gl_sample.cpp to run on a real driver. Prints "W H".
 //   node threejs-cubeuv.mjs queries W H R OUT.bin
-//     the directions of a W x H texkit lat-long's texels (OpenEXR's frame,
-//     centres on the edges: three.js's world frame is the same, right-
-//     handed +Y up) with roughness R, as float32 x y z r.
+//     the directions three.js shows the texels of a W x H texkit lat-long
+//     at (OpenEXR's frame, centres on the edges; three.js's equirectUv
+//     puts texkit's direction (x, y, z) at (z, y, -x)), with roughness R,
+//     as float32 x y z r.
 //   node threejs-cubeuv.mjs centres FILE.ktx2 M QUERIES.bin NORMALS.pfm
 //     queries at the atlas's own texels of three.js's mip M, at the
-//     roughness FILE says that tile holds (printed), and their directions
-//     as normals for diffuse-convolve --shade (below).
+//     roughness FILE says that tile holds (printed), and the directions
+//     of texkit's frame they show as normals for diffuse-convolve --shade.
 //   node threejs-cubeuv.mjs compare GOT.bin REF.ktx2
 //     what the driver returned (float32 RGBA per query) against texkit's
 //     GGX lat-long (REF, rgba32f): prints the relative RMS error over the
@@ -72,8 +73,8 @@ if (mode === 'load') {
   for (let y = 0; y < h; ++y)
     for (let x = 0; x < w; ++x) {
       const lon = Math.PI * (1 - 2 * x / (w - 1)), lat = Math.PI * (0.5 - y / (h - 1));
-      q.set([Math.sin(lon) * Math.cos(lat), Math.sin(lat), Math.cos(lon) * Math.cos(lat), r],
-            (y * w + x) * 4);
+      const d = [Math.sin(lon) * Math.cos(lat), Math.sin(lat), Math.cos(lon) * Math.cos(lat)];
+      q.set([d[2], d[1], -d[0], r], (y * w + x) * 4);
     }
   writeFileSync(out, Buffer.from(q.buffer));
 } else if (mode === 'centres') {
@@ -97,7 +98,8 @@ if (mode === 'load') {
         const a = 2 * (i - 0.5) / (S - 2) - 1, b = 2 * (j - 0.5) / (S - 2) - 1;
         const d = [[1, b, a], [-a, 1, -b], [-a, b, 1], [-1, b, -a], [-a, -1, b], [a, b, -1]][face];
         const l = Math.hypot(...d);
-        q.push(d[0] / l, d[1] / l, d[2] / l, r), n.push(d[0] / l, d[1] / l, d[2] / l);
+        // three.js's (x, y, z) shows texkit's (-z, y, x).
+        q.push(d[0] / l, d[1] / l, d[2] / l, r), n.push(-d[2] / l, d[1] / l, d[0] / l);
       }
   writeFileSync(outQ, Buffer.from(new Float32Array(q).buffer));
   writeFileSync(outN, Buffer.concat([Buffer.from(`PF\n${n.length / 3} 1\n-1.0\n`, 'ascii'),

@@ -22,7 +22,10 @@ int cube_uv_width(int lod_max)
     return 3 * std::max(1 << lod_max, min_tile * (extra_tiles + 1));
 }
 
-int cube_uv_height(int lod_max) { return 4 << lod_max; }
+int cube_uv_height(int lod_max)
+{
+    return 4 << lod_max;
+}
 
 std::vector<CubeUvTile> cube_uv_tiles(int lod_max)
 {
@@ -54,8 +57,8 @@ Image render_cube_uv(const Environment& env, int lod_max, const GgxAt& ggx,
                      const Progress& progress)
 {
     const std::vector<CubeUvTile> tiles = cube_uv_tiles(lod_max);
-    Image out  = like(env.proto(), cube_uv_width(lod_max), cube_uv_height(lod_max));
-    const int nc = env.channels();
+    Image out         = like(env.proto(), cube_uv_width(lod_max), cube_uv_height(lod_max));
+    const int nc      = env.channels();
     out.alpha_channel = -1; // every channel is filtered alike
     // One task per atlas row of a tile (three faces side by side).
     struct Row {
@@ -79,11 +82,12 @@ Image render_cube_uv(const Environment& env, int lod_max, const GgxAt& ggx,
                 float* row       = out.row(tile.y0 + y);
                 for (int x = 0; x < 3 * S; ++x) {
                     const int face = (x / S) + 3 * (y / S);
-                    const float u = (float(x % S) - 0.5f) * step,
+                    const float u  = (float(x % S) - 0.5f) * step,
                                 vv = (float(y % S) - 0.5f) * step;
                     float* px      = row + std::size_t(tile.x0 + x) * nc;
                     if (tile.roughness > 0) {
-                        ggx(normalize(cube_uv_direction(face, u, vv)), tile.roughness, v);
+                        ggx(normalize(from_threejs(cube_uv_direction(face, u, vv))),
+                            tile.roughness, v);
                         for (int c = 0; c < nc; ++c)
                             px[c] = float(v[c]);
                         continue;
@@ -94,12 +98,13 @@ Image render_cube_uv(const Environment& env, int lod_max, const GgxAt& ggx,
                     double wsum = 0;
                     for (int j = 0; j < m; ++j)
                         for (int i = 0; i < m; ++i) {
-                            const float su = u + (float(i) + 0.5f) / float(m) * step - 0.5f * step,
+                            const float su = u + (float(i) + 0.5f) / float(m) * step
+                                             - 0.5f * step,
                                         sv = vv + (float(j) + 0.5f) / float(m) * step
                                              - 0.5f * step;
                             const float a = 2 * su - 1, b = 2 * sv - 1, q = 1 + a * a + b * b;
                             const double w = 1 / (q * std::sqrt(q));
-                            env.sample(cube_uv_direction(face, su, sv), s);
+                            env.sample(from_threejs(cube_uv_direction(face, su, sv)), s);
                             for (int c = 0; c < nc; ++c)
                                 acc[c] += w * s[c];
                             wsum += w;
@@ -111,8 +116,8 @@ Image render_cube_uv(const Environment& env, int lod_max, const GgxAt& ggx,
         },
         1, progress);
     out.metadata.strings["texkit:frame"] =
-        "three.js cubeUV (PMREM): textureCubeUV(envMap, d, r) is GGX at roughness r of the "
-        "radiance about d, right-handed +Y up (OpenEXR, glTF)";
+        "three.js cubeUV (PMREM): textureCubeUV(envMap, d, r) is GGX at roughness r about "
+        "(-z, y, x) of the documented frame, as three.js shows a lat-long (its centre at +X)";
     std::string list;
     for (const CubeUvTile& t : tiles) {
         char text[24];

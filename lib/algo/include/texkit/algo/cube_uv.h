@@ -13,9 +13,13 @@
 //   - in a face of S texels the lookup reads (u, v) in [0, 1] at texel
 //     position 1 + u (S - 2): texel i holds the direction of u = (i - 0.5) /
 //     (S - 2), its border texels a little past the face edge;
-//   - getUV's face planes (three.js's frame, right-handed +Y up, the same
-//     as texkit's documented one and glTF's): +X (z, y), +Y (-x, -z),
+//   - getUV's face planes, in three.js's world frame: +X (z, y), +Y (-x, -z),
 //     +Z (-x, y), -X (-z, y), -Y (-x, z), -Z (x, y).
+// The atlas shows the environment as three.js shows a lat-long of it
+// (PMREMGenerator.fromEquirectangular, equirectUv: the lat-long's centre at
+// +X), as --sh-format threejs's LightProbe does: three.js's direction
+// (x, y, z) holds texkit's (-z, y, x), the environment turned 90 degrees
+// about +Y (--rotate 90).
 // Level m holds GGX at the roughness roughnessToMip maps to m
 // (threejs_mip_roughness), the top level the environment itself (r = 0,
 // which is what three.js reads below that level's roughness).
@@ -41,10 +45,16 @@ int cube_uv_height(int lod_max);
 // The direction (not unit) three.js's getUV maps to (u, v) of face f (0-5:
 // +X +Y +Z -X -Y -Z).
 Vec3 cube_uv_direction(int face, float u, float v);
+// texkit's direction three.js's direction d shows (see above).
+inline Vec3 from_threejs(Vec3 d)
+{
+    return { -d.z, d.y, d.x };
+}
 
 // The atlas of `env` (lod_max >= 4): the top tile its area average over each
-// texel, the others ggx(unit direction, roughness, out[channels]). Texels
-// outside the tiles are 0. The same for any thread count.
+// texel, the others ggx(unit direction in texkit's frame, roughness,
+// out[channels]). Texels outside the tiles are 0. The same for any thread
+// count.
 using GgxAt = std::function<void(Vec3, double, double*)>;
 Image render_cube_uv(const Environment& env, int lod_max, const GgxAt& ggx,
                      const Progress& progress = {});
