@@ -557,6 +557,66 @@ test_bundle_for_threejs_is_the_atlas_and_the_light_probe() {
     refused_untouched diffuse-convolve "$T" sky.exr --bundle c --bundle-for unity
 }
 
+test_bundle_for_filament_is_what_cmgen_deploys() {
+    # cmgen --format=ktx --deploy's set, beside cmgen's own on the
+    # direction-coloured map: the same names (the folder's), the same KTX 1
+    # structure as an independent reader (tests/node/ktx1-info.mjs) reads
+    # it, texels within cmgen's sampling (level 0 to 0.03; the GGX level to
+    # 0.08: cmgen sums 1024 samples a texel; a mirrored face is off by up to
+    # 2), and the "sh" key and sh.txt within 0.01 of cmgen's (its window on
+    # by default, as cmgen's).
+    have cmgen || { fail "cmgen missing: run scripts/install-deps.sh"; return; }
+    node "$TEXKIT_SOURCE/tests/node/cube-directions.mjs" latlong dir.pfm 256
+    oiiotool dir.pfm -d float --compression none -o dir.exr
+    run "$T" dir.exr --bundle dk --bundle-for filament --size 32
+    assert_rc 0 "--bundle-for filament"
+    cmgen --format=ktx --size=32 --deploy=dc dir.exr >/dev/null 2>&1
+    assertEquals "cmgen's names" "dk_ibl.ktx dk_skybox.ktx sh.txt" "$(ls dk | tr '\n' ' ' | sed 's/ $//')"
+    for f in ibl skybox; do
+        node "$TEXKIT_SOURCE/tests/node/ktx1-info.mjs" dk/dk_$f.ktx >tk.txt 2>&1 \
+            || { fail "dk_$f.ktx: $(cat tk.txt)"; return; }
+        node "$TEXKIT_SOURCE/tests/node/ktx1-info.mjs" dc/dc_$f.ktx >cm.txt
+        for k in glFormat glInternalFormat width height depth arrayElements faces levels imageSizes; do
+            assertEquals "$f: $k" "$(grep "^$k " cm.txt)" "$(grep "^$k " tk.txt)"
+        done
+    done
+    levels=$(sed -n 's/^levels //p' tk.txt)
+    for f in ibl skybox; do
+        l=0
+        [ $f = skybox ] && levels=1
+        while [ $l -lt "${levels:-0}" ]; do
+            tol=0.03
+            [ $l -gt 0 ] && tol=0.08
+            for face in 0 1 2 3 4 5; do
+                node "$TEXKIT_SOURCE/tests/node/ktx1-info.mjs" dk/dk_$f.ktx $l $face a.bin >/dev/null
+                node "$TEXKIT_SOURCE/tests/node/ktx1-info.mjs" dc/dc_$f.ktx $l $face b.bin >/dev/null
+                e=$(node -e "const r = (f) => { const b = require('fs').readFileSync(f);
+                    return new Float32Array(b.buffer, b.byteOffset, b.length / 4); };
+                    const a = r('a.bin'), b = r('b.bin'); let m = 0;
+                    for (let i = 0; i < a.length; i += 4)
+                        for (let k = 0; k < 3; ++k) m = Math.max(m, Math.abs(a[i + k] - b[i + k]));
+                    console.log(m)")
+                assertTrue "$f level $l face $face: off cmgen's by $e" "awk 'BEGIN { exit !($e < $tol) }'"
+            done
+            l=$((l + 1))
+        done
+    done
+    # The SH: the key of the chain and sh.txt, against cmgen's.
+    node "$TEXKIT_SOURCE/tests/node/ktx1-info.mjs" dk/dk_ibl.ktx | sed -n 's/^sh //p' >tk.sh
+    node "$TEXKIT_SOURCE/tests/node/ktx1-info.mjs" dc/dc_ibl.ktx | sed -n 's/^sh //p' >cm.sh
+    worst=$(node -e "const f = (p) => JSON.parse(require('fs').readFileSync(p, 'utf8'))
+            .trim().split(/\s+/).map(Number);
+        const a = f('tk.sh'), b = f('cm.sh');
+        console.log(a.length === 27 && b.length === 27
+            ? Math.max(...a.map((v, i) => Math.abs(v - b[i]))) : 'count ' + a.length)")
+    assertTrue "the sh key within 0.01 of cmgen's: $worst" "awk 'BEGIN { exit !($worst < 0.01) }'"
+    worst=$(paste dk/sh.txt dc/sh.txt | tr -d '(),;' | awk '{ for (i = 1; i <= 3; ++i) {
+        d = $i - $(i + 8); if (d < 0) d = -d; if (d > m) m = d } } END { print m + 0 }')
+    assertTrue "sh.txt within 0.01 of cmgen's: $worst" "awk 'BEGIN { exit !($worst < 0.01) }'"
+    refused_untouched diffuse-convolve "$T" dir.exr --bundle dq --bundle-for filament --no-gltf
+    refused_untouched diffuse-convolve "$T" dir.exr --bundle dq --bundle-for filament --gpu-format astc-6x6-hdr
+}
+
 test_bundle_folder_is_replaced_whole_or_left_alone() {
     oiiotool --pattern constant:color=1,1,1 64x32 3 -d half -o white.exr
     run "$T" --bundle b --size 16 --min-size 4 white.exr

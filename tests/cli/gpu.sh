@@ -234,6 +234,51 @@ test_every_tool_writes_ktx2_and_dds() {
     assertTrue "stdout holds the file's bytes" "cmp -s '$(stdout_file)' h.ktx2"
 }
 
+test_ktx1_holds_the_same_levels_as_ktx2() {
+    # KTX 1 (.ktx) as an independent reader (tests/node/ktx1-info.mjs,
+    # from the specification) reads it: every level's blocks byte for byte
+    # the KTX2's (the same encoder), the OpenGL enums of the format, the
+    # whole chain; a cube's faces in order. texkit does not read KTX 1: a
+    # clear exit 1. ASTC HDR has no OpenGL name in KTX 1: a usage error.
+    make_color_png h.png 32 32
+    make_latlong ll.exr 64
+    for case in "bc7 0x8e8c" "rgba16f 0x881a" "bc1-srgb 0x8c4c" "astc-6x6 0x93b4"; do
+        set -- $case
+        run "$B/mkmip" h.png --gpu-format "$1" -o t.ktx2
+        run "$B/mkmip" h.png --gpu-format "$1" -o t.ktx
+        assert_rc 0 "mkmip -o t.ktx ($1)"
+        node "$NODE_DIR/ktx1-info.mjs" t.ktx >info 2>&1 || { fail "t.ktx ($1): $(cat info)"; continue; }
+        assertEquals "$1: its OpenGL name" "glInternalFormat $2" "$(grep '^glInternalFormat ' info)"
+        assertEquals "$1: the whole chain" "levels 6" "$(grep '^levels ' info)"
+        for l in 0 1 2 3 4 5; do
+            node "$NODE_DIR/ktx1-info.mjs" t.ktx $l 0 k1.bin raw >/dev/null
+            ktx2 t.ktx2 $l 0 k2.bin || continue
+            assertTrue "$1 level $l: the KTX2's blocks" "cmp -s k1.bin k2.bin"
+        done
+    done
+    run "$B/latlong2cube" ll.exr --size 16 --gpu-format r11g11b10f -o c.ktx
+    assert_rc 0 "latlong2cube -o c.ktx"
+    node "$NODE_DIR/ktx1-info.mjs" c.ktx >info 2>&1 || fail "c.ktx: $(cat info)"
+    assertEquals "six faces" "faces 6" "$(grep '^faces ' info)"
+    run "$B/latlong2cube" ll.exr --size 16 --gpu-format rgba32f -o c.ktx2
+    for face in 0 1 2 3 4 5; do
+        node "$NODE_DIR/ktx1-info.mjs" c.ktx 0 $face a.bin >/dev/null
+        ktx2 c.ktx2 0 $face b.bin
+        e=$(node -e "const r = (f) => { const b = require('fs').readFileSync(f);
+            return new Float32Array(b.buffer, b.byteOffset, b.length / 4); };
+            const a = r('a.bin'), b = r('b.bin'); let m = 0;
+            for (let i = 0; i < a.length; i += 4)
+                for (let k = 0; k < 3; ++k) m = Math.max(m, Math.abs(a[i + k] - b[i + k]) / Math.max(1e-3, b[i + k]));
+            console.log(m)")
+        assertTrue "face $face: the rgba32f face to r11g11b10f's step ($e)" "awk 'BEGIN { exit !($e < 0.032) }'"
+    done
+    snapshot
+    run "$B/mkmip" c.ktx -o x.exr
+    assert_clean_failure 1 mkmip
+    assert_stderr_contains "is KTX 1, which texkit writes"
+    refused_untouched mkmip "$B/mkmip" h.png --gpu-format astc-4x4-hdr -o x.ktx
+}
+
 test_float_normals_down_a_pipe_become_unit_unorm_normals() {
     # bump2normal's float output is snorm (n); GPU formats hold n * 0.5 + 0.5.
     make_color_png h.png 64 32

@@ -152,8 +152,10 @@ int main(int argc, char** argv)
     std::string bundle_for = "gltf";
     app.add_option("--bundle-for", bundle_for,
                    "--bundle's consumer: gltf (KTX2 cubes in the GPU's frame and the glTF "
-                   "light: Vulkan, OpenGL, Babylon.js) or threejs (pmrem.ktx2, three.js's "
-                   "PMREM atlas for envMap and background, and sh_threejs.json)")
+                   "light: Vulkan, OpenGL, Babylon.js), threejs (pmrem.ktx2, three.js's "
+                   "PMREM atlas for envMap and background, and sh_threejs.json) or filament "
+                   "(what cmgen --format=ktx --deploy writes: NAME_ibl.ktx, NAME_skybox.ktx, "
+                   "sh.txt)")
         ->type_name("C")
         ->capture_default_str();
     bool no_gltf = false;
@@ -187,6 +189,10 @@ int main(int argc, char** argv)
             refuse("--bundle-for threejs has three.js's levels and no glTF light; ",
                    " does not apply",
                    { "--roughness-mapping", "--min-size", "--no-gltf", "--dfg" });
+        if (consumer == env::BundleFor::filament)
+            refuse("--bundle-for filament writes cmgen's KTX files and sh.txt, no glTF light "
+                   "or DFG table; ",
+                   " does not apply", { "--no-gltf", "--dfg" });
         if (no_gltf && bundle.empty())
             throw texkit::usage_error("--no-gltf leaves the glTF light out of --bundle");
         if (!dfg.empty() && bundle.empty()) {
@@ -270,6 +276,13 @@ int main(int argc, char** argv)
                 job.face_size = 256;
             if (app.count("--min-size") == 0)
                 job.min_size = 16;
+            // Filament's: its levels and cmgen's ringing window.
+            if (consumer == env::BundleFor::filament) {
+                if (app.count("--roughness-mapping") == 0)
+                    job.roughness_mapping = env::RoughnessMapping::filament;
+                if (app.count("--sh-window") == 0)
+                    job.sh_window_auto = true;
+            }
             const auto model = dfg.empty()
                                    ? env::DfgModel::filament
                                    : texkit::parse_named(env::dfg_model_names, dfg, "--dfg");

@@ -284,6 +284,37 @@ double auto_sh_window(const ShCoefficients& sh)
     return cutoff;
 }
 
+namespace {
+
+// Filament's pre-scaled base: K_lm of the R&H basis times A_l / pi (1, 2/3,
+// 1/4 for l = 0, 1, 2), for coefficient i (l m order).
+double filament_prescale(int i)
+{
+    static const double k[9] = { 0.282094791773878, 0.488602511902920, 0.488602511902920,
+                                 0.488602511902920, 1.092548430592079, 1.092548430592079,
+                                 0.315391565252520, 1.092548430592079, 0.546274215296040 };
+    static const double a[9] = { 1, 2.0 / 3, 2.0 / 3, 2.0 / 3, 0.25, 0.25, 0.25, 0.25, 0.25 };
+    return k[i] * a[i];
+}
+
+} // namespace
+
+std::string filament_sh_key(const ShCoefficients& sh)
+{
+    if (sh.order != 2 || sh.channels < 3)
+        throw Error("filament", "takes the nine coefficients of --order 2 of an RGB "
+                                "environment");
+    std::string s;
+    char buf[96];
+    for (int i = 0; i < 9; ++i) {
+        const double f  = filament_prescale(i);
+        const double* c = &sh.c[std::size_t(i) * std::size_t(sh.channels)];
+        std::snprintf(buf, sizeof buf, "%.9g %.9g %.9g\n", f * c[0], f * c[1], f * c[2]);
+        s += buf;
+    }
+    return s;
+}
+
 std::string format_sh(const ShCoefficients& sh, ShForm form)
 {
     if (form == ShForm::texkit)
@@ -298,17 +329,10 @@ std::string format_sh(const ShCoefficients& sh, ShForm form)
     std::string s;
     char buf[160];
     if (form == ShForm::filament) {
-        // K_lm of the R&H basis times A_l / pi: 1, 2/3, 1/4 for l = 0, 1, 2.
-        static const double k[9] = { 0.282094791773878, 0.488602511902920, 0.488602511902920,
-                                     0.488602511902920, 1.092548430592079, 1.092548430592079,
-                                     0.315391565252520, 1.092548430592079, 0.546274215296040 };
-        static const double a[9] = {
-            1, 2.0 / 3, 2.0 / 3, 2.0 / 3, 0.25, 0.25, 0.25, 0.25, 0.25
-        };
         static const char* names[9] = { "L00",  "L1-1", "L10", "L11", "L2-2",
                                         "L2-1", "L20",  "L21", "L22" };
         for (int i = 0; i < 9; ++i) {
-            const double f = k[i] * a[i];
+            const double f = filament_prescale(i);
             std::snprintf(buf, sizeof buf,
                           "(%18.15f, %18.15f, %18.15f); // %s, irradiance, pre-scaled base\n",
                           f * c(i, 0), f * c(i, 1), f * c(i, 2), names[i]);

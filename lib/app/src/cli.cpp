@@ -220,7 +220,7 @@ Tool::Tool(std::string name, std::string description, int inputs)
         ->check(number_in(0, max_threads, true))
         ->group(g);
     a.add_option("--format", common_.format,
-                 "Output file format (exr, tif, tx, png, jpg, hdr, ktx2, dds, ...), "
+                 "Output file format (exr, tif, tx, png, jpg, hdr, ktx2, ktx, dds, ...), "
                  "default from the extension")
         ->type_name("FMT")
         ->group(g);

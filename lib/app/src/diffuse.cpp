@@ -370,6 +370,8 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                 list += text;
             }
             gpu_levels[0][0].metadata.strings["texkit:roughness"] = list;
+            if (job.filament_sh_key && !sh.c.empty())
+                gpu_levels[0][0].metadata.strings["ktx:sh"] = filament_sh_key(sh);
             tag_envmap(gpu_levels[0][0], Layout::vstrip, out_conv, Projection::equirect,
                        "ktx2"); // texkit:convention and texkit:frame
             if (job.keep_only) {
@@ -538,6 +540,13 @@ bool bundle_file(const std::string& n)
     for (const char* f : fixed)
         if (n == f)
             return true;
+    // cmgen's names, after the folder's: N_skybox.ktx, N_ibl.ktx.
+    auto ends = [&](const std::string& tail) {
+        return n.size() > tail.size()
+               && n.compare(n.size() - tail.size(), tail.size(), tail) == 0;
+    };
+    if (ends("_skybox.ktx") || ends("_ibl.ktx"))
+        return true;
     // specular_K_px.png ... (the glTF light's faces)
     std::size_t k = 9;
     if (n.rfind("specular_", 0) != 0 || n.size() < 17)
@@ -569,7 +578,8 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
     if (gltf && (job.face_size < 1 || (job.face_size & (job.face_size - 1)) != 0))
         throw usage_error("--bundle's glTF light (EXT_lights_image_based) takes faces of a "
                           "power of two: --size 128, 256, 512 ... (or --no-gltf)");
-    if (!job.write.format.empty() && job.write.format != "ktx2")
+    if (!job.write.format.empty() && job.write.format != "ktx2"
+        && consumer != BundleFor::filament)
         throw usage_error("--bundle writes KTX2 cube maps and tables (skybox.ktx2 ...); "
                           "--format "
                           + job.write.format + " is not what it writes");
@@ -588,6 +598,37 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
                                        nullptr, !job.convention_given, job.in_face_names);
     env.rotate_about_up(job.rotate);
     env.expose(job.exposure);
+    if (consumer == BundleFor::filament) {
+        // cmgen --format=ktx --deploy=DIR: DIR's base name, its files.
+        std::string name = dir;
+        while (name.size() > 1 && name.back() == '/')
+            name.pop_back();
+        name            = base_name(name);
+        WriteOptions wo = job.write;
+        if (wo.gpu_format.empty())
+            wo.gpu_format = "r11g11b10f"; // cmgen's only KTX format
+        EnvJob sky;
+        sky.read       = job.read;
+        sky.write      = wo;
+        sky.out_layout = Layout::vstrip;
+        sky.convention = conv;
+        sky.face_size  = job.face_size;
+        sky.progress   = step(0.05, 0.1);
+        convert_environment(input, at + name + "_skybox.ktx", sky, &env);
+        IrradianceJob spec   = job;
+        spec.write           = wo;
+        spec.convention      = conv;
+        spec.mips            = true;
+        spec.out_layout      = Layout::vstrip;
+        spec.sh_out          = at + "sh.txt";
+        spec.sh_form         = ShForm::filament;
+        spec.filament_sh_key = true;
+        spec.progress        = step(0.1, 1);
+        diffuse_convolve(input, at + name + "_ibl.ktx", spec, &env);
+        outputs.publish();
+        folder.commit();
+        return;
+    }
     if (threejs) { // one atlas for envMap and background, and the LightProbe
         IrradianceJob atlas     = job;
         atlas.cube_uv           = true;

@@ -26,12 +26,13 @@ namespace texkit {
 
 namespace {
 
-// "ktx2" or "dds" for a GPU output, else "" (output_format_name's table).
+// "ktx2", "ktx" (KTX 1) or "dds" for a GPU output, else ""
+// (output_format_name's table).
 std::string container_of(const std::string& path, const std::string& format)
 {
     try {
         std::string f = output_format_name(path, format);
-        return f == "ktx2" || f == "dds" ? f : "";
+        return f == "ktx2" || f == "ktx" || f == "dds" ? f : "";
     } catch (const Error&) {
         return ""; // no extension: not a GPU container (the write says why)
     }
@@ -340,9 +341,14 @@ const GpuFormat& choose_gpu_format(const std::vector<const Image*>& faces,
 
 void check_gpu_container(const std::string& path, const WriteOptions& opts, const GpuFormat& f)
 {
-    if (container_of(path, opts.format) == "dds" && f.dxgi_format == 0)
+    const std::string c = container_of(path, opts.format);
+    if (c == "dds" && f.dxgi_format == 0)
         throw usage_error("DDS cannot hold " + f.name
                           + " (no DDS reader takes ASTC); write a .ktx2 for it");
+    uint32_t gl[5];
+    if (c == "ktx" && !detail::ktx1_gl_format(f, gl))
+        throw usage_error("KTX 1 (.ktx) has no OpenGL name for " + f.name
+                          + "; write a .ktx2 for it");
 }
 
 std::vector<uint8_t> encode_gpu_level(const Image& level, const GpuFormat& f, GpuQuality q)
@@ -413,14 +419,21 @@ void write_gpu_texture(const std::string& path,
                + " block (KHR_texture_basisu and some runtimes need one: mkmip --resize "
                  "mult4 or pow2)";
     detail::GpuTexture t;
-    t.format        = &f;
-    t.data          = top.colorspace == "data" || opts.normal_map;
-    t.premultiplied = opts.premultiplied_alpha && top.alpha_channel >= 0;
-    t.width         = top.width;
-    t.height        = top.height;
-    t.faces         = int(levels[0].size());
-    t.keys          = { { "KTXorientation", "rd" },
-                        { "KTXwriter", std::string("texkit ") + version() } };
+    t.format                    = &f;
+    t.data                      = top.colorspace == "data" || opts.normal_map;
+    t.premultiplied             = opts.premultiplied_alpha && top.alpha_channel >= 0;
+    t.width                     = top.width;
+    t.height                    = top.height;
+    t.faces                     = int(levels[0].size());
+    const std::string container = container_of(path, opts.format);
+    const bool ktx1             = container == "ktx";
+    // KTX 1 writes its orientation as "S=r,T=d" and has no KTXwriter.
+    t.keys = ktx1 ? std::vector<std::pair<std::string, std::string>> { { "KTXorientation",
+                                                                         "S=r,T=d" } }
+                  : std::vector<std::pair<std::string, std::string>> {
+                        { "KTXorientation", "rd" },
+                        { "KTXwriter", std::string("texkit ") + version() }
+                    };
     // Grey colour in one channel (and alpha in a second) is shown as grey:
     // KTX2's KTXswizzle says how (data channels are what they hold).
     if (!t.data && top.channels == 1)
@@ -429,15 +442,19 @@ void write_gpu_texture(const std::string& path,
         t.keys.push_back({ "KTXswizzle", "rrrg" });
     // texkit's own attributes of the top level (texkit:roughness, ...) as
     // KTX2 key/values (DDS has none).
+    // A consumer's own keys (Filament's "sh") come as "ktx:KEY".
     for (const auto& [key, value] : top.metadata.strings)
         if (key.rfind("texkit:", 0) == 0)
             t.keys.push_back({ key, value });
+        else if (key.rfind("ktx:", 0) == 0 && key.size() > 4)
+            t.keys.push_back({ key.substr(4), value });
     // Every level's place is known from the sizes: each face of each level
     // is encoded and written there, then dropped, so neither the encoded
     // chain nor the whole file is ever held.
-    const bool ktx2                      = container_of(path, opts.format) == "ktx2";
-    const detail::ContainerLayout layout = ktx2 ? detail::ktx2_layout(t, int(levels.size()))
-                                                : detail::dds_layout(t, int(levels.size()));
+    const bool ktx2                      = container == "ktx2";
+    const detail::ContainerLayout layout = ktx2   ? detail::ktx2_layout(t, int(levels.size()))
+                                           : ktx1 ? detail::ktx1_layout(t, int(levels.size()))
+                                                  : detail::dds_layout(t, int(levels.size()));
     detail::OutputFile file(path);
     struct Fd { // closed on every way out
         int fd;
@@ -463,6 +480,8 @@ void write_gpu_texture(const std::string& path,
         }
     };
     put(layout.header.data(), layout.header.size(), 0);
+    for (const auto& [at, bytes] : layout.between)
+        put(bytes.data(), bytes.size(), at);
     const double total = double(levels.size());
     for (std::size_t l = 0; l < levels.size(); ++l) {
         for (std::size_t i = 0; i < levels[l].size(); ++i) {
@@ -490,8 +509,10 @@ void write_gpu_texture(const std::string& path,
     if (opts.notes) {
         std::string n = "wrote " + path + ": " + std::to_string(t.width) + "x"
                         + std::to_string(t.height) + (t.faces == 6 ? " cube map" : "") + ", "
-                        + (ktx2 ? "KTX2 " : "DDS ") + f.name + ", "
-                        + std::to_string(levels.size()) + " MIP level"
+                        + (ktx2   ? "KTX2 "
+                           : ktx1 ? "KTX 1 "
+                                  : "DDS ")
+                        + f.name + ", " + std::to_string(levels.size()) + " MIP level"
                         + (levels.size() == 1 ? "" : "s") + "; format " + why;
         note(opts.notes, n);
     }

@@ -316,6 +316,108 @@ ContainerLayout dds_layout(const GpuTexture& t, int level_count)
     return out;
 }
 
+bool ktx1_gl_format(const GpuFormat& f, uint32_t (&gl)[5])
+{
+    // OpenGL's enums (glcorearb.h, and the S3TC, RGTC, BPTC and ASTC
+    // extensions): type, type size, format, internal format, base format.
+    constexpr uint32_t ubyte = 0x1401, half = 0x140B, float32 = 0x1406, r11g11b10 = 0x8C3B,
+                       e5b9g9r9 = 0x8C3E, red = 0x1903, rg = 0x8227, rgb = 0x1907,
+                       rgba = 0x1908, srgb_alpha = 0x8C42;
+    struct Row {
+        uint32_t vk, type, size, format, internal, base;
+    };
+    static const Row rows[] = {
+        { 37, ubyte, 1, rgba, 0x8058, rgba },       // RGBA8
+        { 43, ubyte, 1, rgba, 0x8C43, srgb_alpha }, // SRGB8_ALPHA8
+        { 16, ubyte, 1, rg, 0x822B, rg },           // RG8
+        { 9, ubyte, 1, red, 0x8229, red },          // R8
+        { 97, half, 2, rgba, 0x881A, rgba },        // RGBA16F
+        { 83, half, 2, rg, 0x822F, rg },            // RG16F
+        { 76, half, 2, red, 0x822D, red },          // R16F
+        { 109, float32, 4, rgba, 0x8814, rgba },    // RGBA32F
+        { 122, r11g11b10, 4, rgb, 0x8C3A, rgb },    // R11F_G11F_B10F
+        { 123, e5b9g9r9, 4, rgb, 0x8C3D, rgb },     // RGB9_E5
+        { 131, 0, 1, 0, 0x83F0, rgb },              // COMPRESSED_RGB_S3TC_DXT1
+        { 132, 0, 1, 0, 0x8C4C, rgb },              // COMPRESSED_SRGB_S3TC_DXT1
+        { 137, 0, 1, 0, 0x83F3, rgba },             // COMPRESSED_RGBA_S3TC_DXT5
+        { 138, 0, 1, 0, 0x8C4F, rgba },             // ..._SRGB_ALPHA_S3TC_DXT5
+        { 139, 0, 1, 0, 0x8DBB, red },              // COMPRESSED_RED_RGTC1
+        { 141, 0, 1, 0, 0x8DBD, rg },               // COMPRESSED_RG_RGTC2
+        { 143, 0, 1, 0, 0x8E8F, rgb },              // ..._RGB_BPTC_UNSIGNED_FLOAT
+        { 144, 0, 1, 0, 0x8E8E, rgb },              // ..._RGB_BPTC_SIGNED_FLOAT
+        { 145, 0, 1, 0, 0x8E8C, rgba },             // COMPRESSED_RGBA_BPTC_UNORM
+        { 146, 0, 1, 0, 0x8E8D, rgba },             // ..._SRGB_ALPHA_BPTC_UNORM
+    };
+    for (const Row& r : rows)
+        if (r.vk == f.vk_format) {
+            gl[0] = r.type, gl[1] = r.size, gl[2] = r.format, gl[3] = r.internal,
+            gl[4] = r.base;
+            return true;
+        }
+    if (f.codec == GpuCodec::astc && f.vk_format >= 157 && f.vk_format < 185) {
+        // COMPRESSED_RGBA_ASTC_WxH 0x93B0 + i, the SRGB8_ALPHA8 ones 0x93D0 + i.
+        const uint32_t i = (f.vk_format - 157) / 2;
+        gl[0] = 0, gl[1] = 1, gl[2] = 0, gl[3] = (f.srgb ? 0x93D0 : 0x93B0) + i, gl[4] = rgba;
+        return true;
+    }
+    return false;
+}
+
+ContainerLayout ktx1_layout(const GpuTexture& t, int level_count)
+{
+    const GpuFormat& f = *t.format;
+    uint32_t gl[5];
+    if (!ktx1_gl_format(f, gl))
+        throw usage_error("KTX 1 (.ktx) has no OpenGL name for " + f.name + "; write a .ktx2");
+    Bytes b;
+    static const uint8_t id[12] = { 0xAB, 'K',  'T',  'X',  ' ',  '1',
+                                    '1',  0xBB, '\r', '\n', 0x1A, '\n' };
+    b.v.assign(id, id + 12);
+    b.u32(0x04030201); // endianness: little-endian, as written
+    for (uint32_t v : gl)
+        b.u32(v);
+    b.u32(uint32_t(t.width));
+    b.u32(uint32_t(t.height));
+    b.u32(0); // pixelDepth: 2D
+    b.u32(0); // numberOfArrayElements: not an array
+    b.u32(uint32_t(t.faces));
+    b.u32(uint32_t(level_count));
+    const std::size_t kvd_at = b.v.size();
+    b.u32(0); // bytesOfKeyValueData, filled below
+    auto keys = t.keys;
+    std::sort(keys.begin(), keys.end());
+    for (const auto& kv : keys) {
+        b.u32(uint32_t(kv.first.size() + 1 + kv.second.size() + 1));
+        b.v.insert(b.v.end(), kv.first.begin(), kv.first.end());
+        b.u8(0);
+        b.v.insert(b.v.end(), kv.second.begin(), kv.second.end());
+        b.u8(0);
+        b.pad_to(4);
+    }
+    b.put_u32(kvd_at, uint32_t(b.v.size() - kvd_at - 4));
+    ContainerLayout out;
+    out.offsets.assign(std::size_t(level_count), std::vector<uint64_t>(std::size_t(t.faces)));
+    uint64_t at = b.v.size();
+    for (int l = 0; l < level_count; ++l) {
+        // imageSize: one face's bytes for a cube that is not an array,
+        // the level's otherwise; each face padded to 4 (cubePadding), the
+        // level too (mipPadding).
+        const uint64_t face =
+            gpu_level_bytes(f, std::max(1, t.width >> l), std::max(1, t.height >> l));
+        Bytes size;
+        size.u32(uint32_t(face));
+        out.between.push_back({ at, size.v });
+        at += 4;
+        for (int i = 0; i < t.faces; ++i) {
+            out.offsets[std::size_t(l)][std::size_t(i)] = at;
+            at += (face + 3) / 4 * 4;
+        }
+    }
+    out.header = std::move(b.v);
+    out.size   = at;
+    return out;
+}
+
 namespace {
 
 // The whole file from a layout and the levels held in memory.
@@ -323,6 +425,8 @@ std::vector<uint8_t> whole_file(const ContainerLayout& c, const GpuTexture& t)
 {
     std::vector<uint8_t> v(std::size_t(c.size), 0);
     std::copy(c.header.begin(), c.header.end(), v.begin());
+    for (const auto& [at, bytes] : c.between)
+        std::copy(bytes.begin(), bytes.end(), v.begin() + std::ptrdiff_t(at));
     for (std::size_t l = 0; l < t.levels.size(); ++l)
         for (std::size_t i = 0; i < t.levels[l].size(); ++i)
             std::copy(t.levels[l][i].begin(), t.levels[l][i].end(),
@@ -340,6 +444,11 @@ std::vector<uint8_t> ktx2_bytes(const GpuTexture& t)
 std::vector<uint8_t> dds_bytes(const GpuTexture& t)
 {
     return whole_file(dds_layout(t, int(t.levels.size())), t);
+}
+
+std::vector<uint8_t> ktx1_bytes(const GpuTexture& t)
+{
+    return whole_file(ktx1_layout(t, int(t.levels.size())), t);
 }
 
 } // namespace texkit::detail

@@ -32,10 +32,20 @@ struct ContainerLayout {
     std::vector<uint8_t> header;
     std::vector<std::vector<uint64_t>> offsets;
     uint64_t size = 0;
+    // Bytes between the levels (KTX 1's imageSize words), at their offsets.
+    std::vector<std::pair<uint64_t, std::vector<uint8_t>>> between;
 };
 // `levels`: how many MIP levels t has (t.levels may be empty).
 ContainerLayout ktx2_layout(const GpuTexture& t, int levels);
 ContainerLayout dds_layout(const GpuTexture& t, int levels);
+// KTX 1.1 (Filament's loaders, cmgen --format=ktx): the GL enums of the
+// format (a usage Error for one it has none of), key/values, then per
+// level its imageSize and faces, largest first.
+ContainerLayout ktx1_layout(const GpuTexture& t, int levels);
+// The GL enums KTX 1 names a format by: glType, glTypeSize, glFormat
+// (0, 1, 0 for compressed formats), glInternalFormat, glBaseInternalFormat;
+// false when KTX 1 has no name for it here.
+bool ktx1_gl_format(const GpuFormat& f, uint32_t (&gl)[5]);
 
 // KTX 2.0: header, level index, data format descriptor, key/values, then
 // the levels, smallest first, each aligned to lcm(block bytes, 4).
@@ -47,5 +57,6 @@ std::vector<uint32_t> ktx2_dfd(const GpuFormat& f, bool data = false,
 // names the format (DXT1, DXT5, ATI1, ATI2, 32-bit RGBA masks); then each
 // face's levels, largest first. Throws Error for a format DDS cannot hold.
 std::vector<uint8_t> dds_bytes(const GpuTexture& t);
+std::vector<uint8_t> ktx1_bytes(const GpuTexture& t);
 
 } // namespace texkit::detail

@@ -63,12 +63,14 @@ std::string output_format_name(const std::string& path, const std::string& forma
         { "jpeg", "jpeg" },   { "hdr", "hdr" },         { "rgbe", "hdr" },  { "tga", "targa" },
         { "targa", "targa" }, { "bmp", "bmp" },         { "ppm", "pnm" },   { "pgm", "pnm" },
         { "pnm", "pnm" },     { "dpx", "dpx" },         { "ktx2", "ktx2" }, { "dds", "dds" },
+        { "ktx", "ktx" },
     };
     for (auto& t : table)
         if (key == t.first)
             return t.second;
     throw usage_error("unknown output format '" + key
-                      + "' (use exr, tif, tx, png, jpg, hdr, tga, bmp, ppm, dpx, ktx2 or dds)");
+                      + "' (use exr, tif, tx, png, jpg, hdr, tga, bmp, ppm, dpx, ktx2, ktx or "
+                        "dds)");
 }
 
 DataFormat resolve_data_format(const std::string& path, const Image& img,
@@ -429,8 +431,9 @@ TextureWriter::TextureWriter(const std::string& path,
     m.fmt       = output_format_name(path, opts.format);
     m.df        = resolve_data_format(path, proto, opts);
     m.target_cs = stored_colorspace(opts, m.df);
-    if (m.fmt != "openexr" && m.fmt != "tiff" && m.fmt != "ktx2" && m.fmt != "dds")
-        throw usage_error("a MIP-mapped texture must be EXR, TIFF, KTX2 or DDS; '" + path
+    if (m.fmt != "openexr" && m.fmt != "tiff" && m.fmt != "ktx2" && m.fmt != "ktx"
+        && m.fmt != "dds")
+        throw usage_error("a MIP-mapped texture must be EXR, TIFF, KTX2, KTX or DDS; '" + path
                           + "' is " + m.fmt);
     check_compression(path, opts);
     if (opts.content_hash) {

@@ -284,6 +284,9 @@ void RowReader::Impl::open()
     } else {
         // PNG through libpng, DDS and KTX2 by texkit itself; the rest
         // through OpenImageIO's module.
+        if (format == "ktx")
+            throw Error(path, "is KTX 1, which texkit writes for Filament's loaders but does "
+                              "not read; give the image it was made from, or a .ktx2");
         foreign = format == "png" ? detail::open_png(path, mem)
                   : format == "dds" || format == "ktx2"
                       ? detail::open_gpu_file(path, mem, format, opts.limits)

@@ -28,6 +28,8 @@ std::string sniff_format(const std::vector<unsigned char>& d)
         return "dds";
     if (starts("\xABKTX 20\xBB\r\n\x1A\n", 12))
         return "ktx2";
+    if (starts("\xABKTX 11\xBB\r\n\x1A\n", 12))
+        return "ktx";
     if (starts("8BPS", 4))
         return "psd";
     if (starts("BM", 2))

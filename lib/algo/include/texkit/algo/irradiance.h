@@ -102,6 +102,9 @@ inline constexpr Named<ShForm> sh_form_names[] = {
     { "gltf", ShForm::gltf },
 };
 std::string format_sh(const ShCoefficients& sh, ShForm form);
+// The filament form's numbers as the "sh" key/value of cmgen's KTX files
+// (KtxBundle::getSphericalHarmonics): nine "r g b" lines.
+std::string filament_sh_key(const ShCoefficients& sh);
 ShCoefficients parse_sh(const std::string& text, const std::string& file);
 
 // The exact convolution: E(n) = sum over the input texels of

@@ -74,6 +74,9 @@ struct IrradianceJob {
     // written.
     std::vector<std::vector<Image>>* keep_levels = nullptr;
     bool keep_only                               = false;
+    // --mips to a GPU cube map: the SH (of sh_out's projection) also as
+    // cmgen's "sh" key/value, as Filament's loader reads it.
+    bool filament_sh_key = false;
 };
 struct IrradianceReport {
     Layout input_layout = Layout::automatic;
@@ -89,11 +92,13 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
 
 // Whose files --bundle writes: gltf, KTX2 cube maps in the GPU's frame and
 // a glTF EXT_lights_image_based light (Vulkan, OpenGL, Babylon.js, glTF
-// viewers); threejs, three.js's PMREM atlas and its LightProbe.
-enum class BundleFor { gltf, threejs };
+// viewers); threejs, three.js's PMREM atlas and its LightProbe; filament,
+// what cmgen --format=ktx --deploy writes.
+enum class BundleFor { gltf, threejs, filament };
 inline constexpr Named<BundleFor> bundle_for_names[] = {
     { "gltf", BundleFor::gltf },
     { "threejs", BundleFor::threejs },
+    { "filament", BundleFor::filament },
 };
 
 // --bundle: a real-time renderer's whole set from one environment, into
@@ -107,7 +112,10 @@ inline constexpr Named<BundleFor> bundle_for_names[] = {
 // as RGBD PNGs specular_<level>_<face>.png, and the coefficients (unless
 // !gltf). All of them or none. For BundleFor::threejs instead: pmrem.ktx2
 // (--layout cubeuv, rgba16f, its top face job.face_size) and
-// sh_threejs.json.
+// sh_threejs.json; for BundleFor::filament, cmgen --format=ktx --deploy's
+// names for the folder's base name N: N_skybox.ktx and N_ibl.ktx (KTX 1,
+// r11g11b10f unless --gpu-format, the chain with the SH in its "sh" key)
+// and sh.txt (the filament form).
 void write_bundle(const std::string& input, const std::string& dir, const IrradianceJob& job,
                   DfgModel dfg, bool gltf = true, BundleFor consumer = BundleFor::gltf);
 
