@@ -551,6 +551,12 @@ test_bundle_for_threejs_is_the_atlas_and_the_light_probe() {
             Math.abs(f[i] - 0.5) < 5e-5 ? ++half : f[i] === 0 ? ++zero : 0;
         console.log(half, zero, f.length / 4)")
     assertEquals "white tiles and empty texels" "$((7 * 6 * 256)) $((336 * 64 - 7 * 6 * 256)) $((336 * 64))" "$counts"
+    # The atlas is not an environment map (a 3:4 image, like a cross).
+    run "$T" sky.exr --layout cubeuv --size 128 -o a.exr
+    snapshot
+    run "$TEXKIT_BIN/cube2latlong" a.exr -o back.exr
+    assert_clean_failure 1 cube2latlong
+    assert_stderr_contains "three.js's prefiltered atlas"
     refused_untouched diffuse-convolve "$T" sky.exr --bundle c --bundle-for threejs --min-size 4
     refused_untouched diffuse-convolve "$T" sky.exr --bundle c --bundle-for threejs --gpu-format bc6h
     refused_untouched diffuse-convolve "$T" sky.exr --bundle-for threejs -o x.exr

@@ -259,6 +259,26 @@ float bc6h_target(float v, bool is_signed)
     return (negative ? -mag : mag) * 32.0f / 31.0f;
 }
 
+// What an encoding's error is measured in. In the interpolation's domain
+// (about 1024 per octave, each sign apart) a signed block whose texels mix
+// signs counts a near-zero value's sign as a jump of many octaves: fits
+// there kept -0.002 against +0.002 and gave up 2.8 for 29.8. Such blocks
+// are measured in linear light under asinh instead, g(v) = (1024 / ln 2)
+// asinh(v / s), s a quarter of the block's largest magnitude: octaves far
+// above s, linear below it, continuous through 0 (on Blender's forest
+// HDRI - 0.5, s of 1/256 to 1 of the peak gave mixed blocks 17.0 to 21.7 dB
+// against their own peak).
+struct Bc6hMetric {
+    bool linear = false; // false: the interpolation's domain (target = u)
+    float s     = 1;
+    // Linear: the block's range per channel in the interpolation's domain,
+    // which fitted ends are kept within (an end past it gives palette
+    // entries past every texel: -0.4 came back as -7.7).
+    float lo[3] = {}, hi[3] = {};
+    const float* target; // the texels in the metric's domain
+    float of_value(float v) const { return 1477.3197f * std::asinh(v / s); } // 1024/ln 2
+};
+
 // A block's ends as a mode stores them before its transform: region 0's
 // w, x and region 1's y, z, each channel at the mode's base bits.
 struct Bc6hEnds {
@@ -327,9 +347,10 @@ void bc6h_clamp(const Bc6hModeSpec& m, Bc6hEnds& q)
 // swapping their region's ends (the weights are symmetric: the error is the
 // same). Returns the squared error, or infinity when the mode cannot store
 // the ends (or, swapped, their deltas).
-float bc6h_assign(const Bc6hModeSpec& m, const Bc6hRegions& rg, const float* u, bool is_signed,
-                  Bc6hEnds& q, uint8_t idx[16])
+float bc6h_assign(const Bc6hModeSpec& m, const Bc6hRegions& rg, const Bc6hMetric& metric,
+                  bool is_signed, Bc6hEnds& q, uint8_t idx[16])
 {
+    const float* u       = metric.target;
     constexpr float none = std::numeric_limits<float>::infinity();
     if (!bc6h_fits(m, is_signed, q))
         return none;
@@ -348,7 +369,26 @@ float bc6h_assign(const Bc6hModeSpec& m, const Bc6hRegions& rg, const float* u, 
                 for (int c = 0; c < 3; ++c)
                     pal[k][c] =
                         float(((64 - weights[k]) * un[0][c] + weights[k] * un[1][c] + 32) >> 6);
-            return nearest_on_line(pal, u, 3, rg.texel[r], rg.n[r], idx);
+            if (!metric.linear)
+                return nearest_on_line(pal, u, 3, rg.texel[r], rg.n[r], idx);
+            // Off a line in linear light: every entry, decoded.
+            for (int k = 0; k < N; ++k)
+                for (int c = 0; c < 3; ++c)
+                    pal[k][c] =
+                        metric.of_value(half_to_float(bc6h_finish(int(pal[k][c]), is_signed)));
+            float err = 0;
+            for (int j = 0; j < rg.n[r]; ++j) {
+                const float* p = u + 3 * rg.texel[r][j];
+                float e_best   = std::numeric_limits<float>::infinity();
+                for (int k = 0; k < N; ++k) {
+                    const float a = p[0] - pal[k][0], b = p[1] - pal[k][1],
+                                d = p[2] - pal[k][2], e = a * a + b * b + d * d;
+                    if (e < e_best)
+                        e_best = e, idx[rg.texel[r][j]] = uint8_t(k);
+                }
+                err += e_best;
+            }
+            return err;
         };
         if (rg.count == 2) {
             float pal[8][3];
@@ -401,15 +441,27 @@ struct Bc6hFit {
 
 // Quantises float ends (in the interpolation's domain) for the mode and
 // keeps them in `best` when they decode closer.
-bool bc6h_try(const Bc6hModeSpec& m, const Bc6hRegions& rg, const float* u, bool is_signed,
-              const float (&ends)[4][3], Bc6hFit& best)
+bool bc6h_try(const Bc6hModeSpec& m, const Bc6hRegions& rg, const Bc6hMetric& metric,
+              bool is_signed, const float (&ends)[4][3], Bc6hFit& best)
 {
     Bc6hFit f;
     for (int end = 0; end < 2 * rg.count; ++end)
-        for (int c = 0; c < 3; ++c)
-            f.q.e[end][c] = bc6h_quantize(ends[end][c], m.base, is_signed);
+        for (int c = 0; c < 3; ++c) {
+            if (!metric.linear) {
+                f.q.e[end][c] = bc6h_quantize(ends[end][c], m.base, is_signed);
+                continue;
+            }
+            // Within the range, rounded inwards where rounding leaves it.
+            int& e = f.q.e[end][c];
+            e      = bc6h_quantize(std::clamp(ends[end][c], metric.lo[c], metric.hi[c]), m.base,
+                                   is_signed);
+            if (float(bc6h_unquantize(e, m.base, true)) > metric.hi[c])
+                --e;
+            else if (float(bc6h_unquantize(e, m.base, true)) < metric.lo[c])
+                ++e;
+        }
     bc6h_clamp(m, f.q);
-    f.err = bc6h_assign(m, rg, u, is_signed, f.q, f.idx);
+    f.err = bc6h_assign(m, rg, metric, is_signed, f.q, f.idx);
     if (f.err >= best.err)
         return false;
     best = f;
@@ -418,8 +470,8 @@ bool bc6h_try(const Bc6hModeSpec& m, const Bc6hRegions& rg, const float* u, bool
 
 // Least-squares refits of the ends to the best indices, then steps of one
 // in each stored channel, while they lower the error.
-void bc6h_refine(const Bc6hModeSpec& m, const Bc6hRegions& rg, const float* u, bool is_signed,
-                 int refinements, Bc6hFit& best)
+void bc6h_refine(const Bc6hModeSpec& m, const Bc6hRegions& rg, const float* u,
+                 const Bc6hMetric& metric, bool is_signed, int refinements, Bc6hFit& best)
 {
     const int* weights = rg.count == 2 ? bc7::weights3 : bc7::weights4;
     for (int it = 0; it < refinements && best.err > 0; ++it) {
@@ -430,7 +482,7 @@ void bc6h_refine(const Bc6hModeSpec& m, const Bc6hRegions& rg, const float* u, b
             ok = refit_ends(u, 3, rg.texel[r], rg.n[r], weights, best.idx, two);
             std::memcpy(ends[2 * r], two, sizeof two);
         }
-        if (!ok || !bc6h_try(m, rg, u, is_signed, ends, best))
+        if (!ok || !bc6h_try(m, rg, metric, is_signed, ends, best))
             break;
     }
     for (int pass = 0; pass < (refinements + 1) / 2 && best.err > 0; ++pass) {
@@ -441,7 +493,7 @@ void bc6h_refine(const Bc6hModeSpec& m, const Bc6hRegions& rg, const float* u, b
                     Bc6hFit f;
                     f.q = best.q;
                     f.q.e[end][c] += step;
-                    f.err = bc6h_assign(m, rg, u, is_signed, f.q, f.idx);
+                    f.err = bc6h_assign(m, rg, metric, is_signed, f.q, f.idx);
                     if (f.err < best.err)
                         best = f, better = true;
                 }
@@ -475,40 +527,81 @@ void encode_bc6h_block(const float rgb[48], bool is_signed, int refinements, uin
 {
     const auto& modes = bc6h_modes();
     float u[48];
-    for (int i = 0; i < 48; ++i)
+    bool pos = false, neg = false;
+    float peak = 0;
+    for (int i = 0; i < 48; ++i) {
         u[i] = bc6h_target(rgb[i], is_signed);
+        pos |= u[i] > 0, neg |= u[i] < 0;
+        if (std::isfinite(rgb[i]))
+            peak = std::max(peak, std::min(std::abs(rgb[i]), 65504.0f));
+    }
+    // The metric, and for a mixed-sign block the texels in it.
+    Bc6hMetric metric;
+    metric.target = u;
+    float g[48];
+    const bool mixed = is_signed && pos && neg;
+    if (mixed) {
+        metric.linear = true;
+        metric.s      = std::max(peak / 4, 6.1e-5f);
+        for (int c = 0; c < 3; ++c) {
+            metric.lo[c] = metric.hi[c] = u[c];
+            for (int i = 1; i < 16; ++i)
+                metric.lo[c] = std::min(metric.lo[c], u[3 * i + c]),
+                metric.hi[c] = std::max(metric.hi[c], u[3 * i + c]);
+        }
+        for (int i = 0; i < 48; ++i) // the half float the texel is stored as
+            g[i] = metric.of_value(half_to_float(float_to_half(
+                std::clamp(std::isfinite(rgb[i]) ? rgb[i] : 0.0f, -65504.0f, 65504.0f))));
+        metric.target = g;
+    }
+    // Ends from lines in the metric's domain, as the interpolation's values.
+    auto lines = [&](const Bc6hRegions& rg, float(&ends)[4][3], bool in_metric) {
+        if (!in_metric) {
+            bc6h_lines(rg, u, ends);
+            return;
+        }
+        bc6h_lines(rg, g, ends);
+        for (auto& end : ends)
+            for (float& c : end)
+                c = bc6h_target(metric.s * std::sinh(c / 1477.3197f), true);
+    };
     // One region, 10-bit ends, 4-bit indices.
     const Bc6hRegions one;
     const Bc6hModeSpec& m11 = modes[bc6h_mode11].spec;
     float ends[4][3];
-    bc6h_lines(one, u, ends);
     Bc6hFit best;
-    bc6h_try(m11, one, u, is_signed, ends, best);
-    bc6h_refine(m11, one, u, is_signed, refinements, best);
+    for (int domain = 0; domain < (mixed ? 2 : 1); ++domain) {
+        lines(one, ends, domain == 1);
+        bc6h_try(m11, one, metric, is_signed, ends, best);
+    }
+    bc6h_refine(m11, one, u, metric, is_signed, refinements, best);
     const Bc6hMode* best_mode = &modes[bc6h_mode11];
     Bc6hRegions best_regions  = one;
     // Two regions (modes 1-10, 3-bit indices) where one line leaves more
-    // than a quarter of a 10-bit step per texel channel: the partitions whose
-    // regions lie closest to their own lines, each in every mode, the best
-    // refined.
-    if (best.err > 48 * 16.0f * 16.0f) {
+    // than a quarter of a 10-bit step per texel channel (always for a
+    // mixed-sign block): the partitions whose regions lie closest to their
+    // own lines, each in every mode, the best refined.
+    if (mixed || best.err > 48 * 16.0f * 16.0f) {
         std::pair<float, int> est[32];
         for (int p = 0; p < 32; ++p)
-            est[p] = { partition_estimate(u, 3, bc7::partitions2[p]), p };
+            est[p] = { partition_estimate(metric.target, 3, bc7::partitions2[p]), p };
         const int tries = refinements >= 4 ? 4 : 1;
         std::partial_sort(est, est + tries, est + 32);
         Bc6hFit two;
         int two_mode = 0, two_part = 0;
         for (int t = 0; t < tries; ++t) {
             const Bc6hRegions rg(est[t].second);
-            bc6h_lines(rg, u, ends);
-            for (int mi = 0; mi < 10; ++mi)
-                if (bc6h_try(modes[std::size_t(mi)].spec, rg, u, is_signed, ends, two))
-                    two_mode = mi, two_part = est[t].second;
+            for (int domain = 0; domain < (mixed ? 2 : 1); ++domain) {
+                lines(rg, ends, domain == 1);
+                for (int mi = 0; mi < 10; ++mi)
+                    if (bc6h_try(modes[std::size_t(mi)].spec, rg, metric, is_signed, ends, two))
+                        two_mode = mi, two_part = est[t].second;
+            }
         }
         const Bc6hRegions rg(two_part);
         if (two.err < best.err) {
-            bc6h_refine(modes[std::size_t(two_mode)].spec, rg, u, is_signed, refinements, two);
+            bc6h_refine(modes[std::size_t(two_mode)].spec, rg, u, metric, is_signed,
+                        refinements, two);
             if (two.err < best.err)
                 best = two, best_mode = &modes[std::size_t(two_mode)], best_regions = rg;
         }

@@ -267,6 +267,13 @@ Layout detect_layout(const Image& header, Layout forced, const std::string& file
                                   + ", but " + p);
         return forced;
     }
+    // three.js's atlas (diffuse-convolve --layout cubeuv) is 3:4 like a
+    // vertical cross, but holds a roughness chain in three.js's layout.
+    auto frame = header.source_attributes.find("texkit:frame");
+    if (frame != header.source_attributes.end()
+        && frame->second.rfind("three.js cubeUV", 0) == 0)
+        throw Error(file, "is three.js's prefiltered atlas (diffuse-convolve --layout cubeuv), "
+                          "not an environment map; give the environment it was made from");
     auto env = header.metadata.ints.find("envmap");
     if (env != header.metadata.ints.end()) {
         Layout l      = env->second == 0 ? Layout::latlong : Layout::vstrip;

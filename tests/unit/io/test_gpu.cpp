@@ -328,6 +328,60 @@ TEST(GpuEncode, Bc6hTwoRegionsWhereOneLineCannotHoldTheBlock)
     }
 }
 
+TEST(GpuEncode, Bc6hSignedBlocksThatMixSignsStayWithinTheirRange)
+{
+    // An HDR texture with photographic range (0.01 to 50), less 0.5: most
+    // blocks mix signs. BC6H interpolates signed ends as integers, so a
+    // mixed block's palette steps through octaves of both signs; an
+    // encoder that fits there alone kept -0.002 against +0.002 and gave
+    // back -226 for -0.38 (15.6 times a block's largest magnitude on this
+    // texture). Held: no texel off by more than its block's largest
+    // magnitude (0.64 now), and the mixed blocks' error against that
+    // magnitude at least 18 dB on average (21.1 now; 8.1 before).
+    const int w = 64, h = 64;
+    Image img(w, h, 3);
+    uint32_t state = 7;
+    auto rnd       = [&] {
+        state = state * 1103515245u + 12345u;
+        return float(state >> 8) / float(1 << 24);
+    };
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const float base = 3 * std::sin(0.3f * float(x)) * std::cos(0.23f * float(y))
+                               + 1.5f * (rnd() - 0.5f);
+            for (int c = 0; c < 3; ++c)
+                img.at(x, y)[c] =
+                    std::exp(base + 0.6f * (rnd() - 0.5f) + 0.2f * float(c)) - 0.5f;
+        }
+    const GpuFormat& f = gpu_format("bc6h-signed");
+    const std::vector<float> px =
+        decode_level(f, encode_gpu_level(img, f, GpuQuality::normal), w, h);
+    double rel_sum = 0, worst = 0;
+    int mixed = 0;
+    for (int by = 0; by < h; by += 4)
+        for (int bx = 0; bx < w; bx += 4) {
+            bool pos = false, neg = false;
+            double peak = 0, se = 0, off = 0;
+            for (int y = by; y < by + 4; ++y)
+                for (int x = bx; x < bx + 4; ++x)
+                    for (int c = 0; c < 3; ++c) {
+                        const double v = img.at(x, y)[c],
+                                     d = px[(std::size_t(y) * w + x) * 4 + c] - v;
+                        pos |= v > 0, neg |= v < 0;
+                        peak = std::max(peak, std::abs(v));
+                        se += d * d, off = std::max(off, std::abs(d));
+                    }
+            if (!(pos && neg))
+                continue;
+            ++mixed;
+            rel_sum += se / 48 / (peak * peak);
+            worst = std::max(worst, off / peak);
+        }
+    ASSERT_GT(mixed, 100);
+    EXPECT_LE(worst, 1.0) << "a texel off by this many times its block's largest magnitude";
+    EXPECT_GE(-10 * std::log10(rel_sum / mixed), 18.0) << mixed << " mixed-sign blocks";
+}
+
 TEST(Dds, OpenImageIODecodesRandomBc6hBlocksOfEveryModeAsTexkitDoes)
 {
     // Random bits under each of BC6H's fourteen mode headers: OpenImageIO's
