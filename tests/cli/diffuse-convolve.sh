@@ -556,7 +556,7 @@ test_bundle_for_threejs_is_the_atlas_and_the_light_probe() {
     snapshot
     run "$TEXKIT_BIN/cube2latlong" a.exr -o back.exr
     assert_clean_failure 1 cube2latlong
-    assert_stderr_contains "three.js's prefiltered atlas"
+    assert_stderr_contains "is three.js"
     refused_untouched diffuse-convolve "$T" sky.exr --bundle c --bundle-for threejs --min-size 4
     refused_untouched diffuse-convolve "$T" sky.exr --bundle c --bundle-for threejs --gpu-format bc6h
     refused_untouched diffuse-convolve "$T" sky.exr --bundle-for threejs -o x.exr
