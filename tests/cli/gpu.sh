@@ -493,7 +493,8 @@ test_cubes_sampled_by_a_real_driver_return_their_frames_directions() {
 
 test_every_2d_format_decodes_on_a_real_driver_as_texkit_claims() {
     # Each format's every level, uploaded to Mesa's llvmpipe and read back
-    # texel by texel: level 0 is texkit's own decoding of the file (to
+    # texel by texel, from the KTX2 and (every format but ASTC) the DDS,
+    # which must decode alike: level 0 is texkit's own decoding of the file (to
     # 1.15/255: BC1's and BC4's interpolations round differently between
     # decoders; sRGB decoded by the driver), and every level is the
     # source's box-filtered level to the format's own error.
@@ -528,6 +529,35 @@ test_every_2d_format_decodes_on_a_real_driver_as_texkit_claims() {
         rc=$?
         [ $rc = 77 ] && continue
         [ $rc = 0 ] || continue
+        # The same texture as DDS (every format DDS holds): its levels to the
+        # driver, which must return what it returned for the KTX2.
+        case $1 in
+        astc*) ;;
+        *)
+            # shellcheck disable=SC2086
+            run "$B/mkmip" in.png $data --gpu-format "$1" -o t.dds
+            assert_rc 0 "mkmip --gpu-format $1 -o t.dds"
+            at=128
+            [ "$(head -c 88 t.dds | tail -c 4)" = DX10 ] && at=148
+            dds_files=""
+            l=0
+            for size in $(sed -n 's/^levelBytes //p' "$CAP/ktx2" | tr , ' '); do
+                tail -c +$((at + 1)) t.dds | head -c "$size" >"d$l.bin"
+                dds_files="$dds_files d$l.bin"
+                at=$((at + size))
+                l=$((l + 1))
+            done
+            assertEquals "$1: the DDS holds its levels and nothing else" "$at" "$(wc -c <t.dds)"
+            # shellcheck disable=SC2086
+            gl_sample 2d "$vk" 64 32 "$n" $dds_files gotd || continue
+            l=0
+            while [ $l -lt "$n" ]; do
+                assertTrue "$1 level $l: the driver decodes the DDS as the KTX2" \
+                    "cmp -s gotd$l.bin got$l.bin"
+                l=$((l + 1))
+            done
+            ;;
+        esac
         # The channels the format holds, the rest as the driver fills them.
         ch="R,G,B"
         case $1 in r8|bc4) ch="0,G=0.0,B=0.0" ;; rg8|bc5) ch="0,1,B=0.0" ;; esac
