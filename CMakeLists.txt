@@ -42,6 +42,8 @@ find_package(Threads REQUIRED)
 find_package(PNG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
+# KTX2 zstd supercompression (--zstd), written and read.
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 # GPU block encoders: BC1/BC3/BC4/BC5 (libsquish), ASTC (Arm's astcenc).
 # (Debian's libsquish.pc has an empty prefix: find the files themselves.)
 find_path(SQUISH_INCLUDE_DIR squish.h REQUIRED)

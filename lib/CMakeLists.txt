@@ -26,7 +26,7 @@ target_link_libraries(texkit_algo PUBLIC texkit_core PRIVATE CGAL::CGAL)
 
 texkit_layer(io)
 target_link_libraries(texkit_io PUBLIC texkit_core texkit_algo ${CMAKE_DL_LIBS}
-  PRIVATE OpenEXR::OpenEXR OpenEXR::OpenEXRCore PNG::PNG PkgConfig::DEFLATE
+  PRIVATE OpenEXR::OpenEXR OpenEXR::OpenEXRCore PNG::PNG PkgConfig::DEFLATE PkgConfig::ZSTD
   ${SQUISH_LIBRARY} astcenc::astcenc)
 target_include_directories(texkit_io PRIVATE ${SQUISH_INCLUDE_DIR})
 

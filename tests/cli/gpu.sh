@@ -279,6 +279,55 @@ test_ktx1_holds_the_same_levels_as_ktx2() {
     refused_untouched mkmip "$B/mkmip" h.png --gpu-format astc-4x4-hdr -o x.ktx
 }
 
+test_zstd_levels_are_the_plain_levels_through_threejs() {
+    # --zstd (KTX2 supercompression 2): every level, decompressed by
+    # three.js's ZSTDDecoder (tests/node/ktx2-zstd.mjs), is the plain
+    # file's level byte for byte; KTX2Loader loads the raw formats to the
+    # same mipmaps; texkit reads it back to the same texels; the same bytes
+    # for any --threads; smaller than the plain file; a damaged level is a
+    # clean exit 1, --zstd on another container a usage error.
+    make_color_png h.png 64 64
+    make_latlong ll.exr 64
+    for case in "mkmip h.png --gpu-format bc7" "mkmip h.png --gpu-format rgba16f" \
+        "mkmip h.png --gpu-format astc-6x6" "latlong2cube ll.exr --size 16" \
+        "diffuse-convolve ll.exr --layout cubeuv --size 16"; do
+        # shellcheck disable=SC2086
+        set -- $case
+        tool=$1
+        shift
+        run "$B/$tool" "$@" -o plain.ktx2
+        assert_rc 0 "$case"
+        run "$B/$tool" "$@" --zstd -o z.ktx2
+        assert_rc 0 "$case --zstd"
+        out=$(node "$NODE_DIR/ktx2-zstd.mjs" z.ktx2 plain.ktx2 2>&1)
+        assertTrue "$case: $out" "[ $? = 0 ]"
+        case $* in *rgba16f* | *cubeuv*)
+            assertContains "$case: KTX2Loader loads it" "$out" "KTX2Loader too" ;;
+        esac
+        assertTrue "$case: smaller ($(wc -c <z.ktx2) of $(wc -c <plain.ktx2) bytes)" \
+            "[ $(wc -c <z.ktx2) -lt $(wc -c <plain.ktx2) ]"
+        run "$B/$tool" "$@" --zstd=3 --threads 1 -o z1.ktx2
+        run "$B/$tool" "$@" --zstd=3 --threads 2 -o z2.ktx2
+        assertTrue "$case: the same bytes for any --threads" "cmp -s z1.ktx2 z2.ktx2"
+    done
+    run "$B/mkmip" h.png --gpu-format bc7 --zstd -o z.ktx2
+    "$B/mkmip" z.ktx2 --nomipmap -d float -o back_z.exr
+    run "$B/mkmip" h.png --gpu-format bc7 -o plain.ktx2
+    "$B/mkmip" plain.ktx2 --nomipmap -d float -o back_p.exr
+    assertTrue "texkit reads it back as the plain file" "idiff -q back_z.exr back_p.exr"
+    # Level 0 is the last, largest blob: a byte changed near its end.
+    size=$(wc -c <z.ktx2)
+    cp z.ktx2 bad.ktx2
+    printf '\377\377\377\377' | dd of=bad.ktx2 bs=1 seek=$((size - 8)) conv=notrunc 2>/dev/null
+    snapshot
+    run "$B/mkmip" bad.ktx2 -o x.exr
+    assert_clean_failure 1 mkmip
+    assert_stderr_contains "does not decompress"
+    refused_untouched mkmip "$B/mkmip" h.png --zstd -o x.dds
+    refused_untouched mkmip "$B/mkmip" h.png --zstd=23 -o x.ktx2
+    refused_untouched mkmip "$B/mkmip" h.png --zstd -o x.exr
+}
+
 test_float_normals_down_a_pipe_become_unit_unorm_normals() {
     # bump2normal's float output is snorm (n); GPU formats hold n * 0.5 + 0.5.
     make_color_png h.png 64 32

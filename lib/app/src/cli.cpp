@@ -244,6 +244,10 @@ Tool::Tool(std::string name, std::string description, int inputs)
                  "GPU block encoders' effort: fast, normal or best (default normal)")
         ->type_name("LEVEL")
         ->group(g);
+    a.add_flag("--zstd{18}", common_.zstd,
+               "A .ktx2 output's levels compressed with Zstandard (supercompression 2), "
+               "--zstd=LEVEL 1 to 22 (default 18, as ktx create)")
+        ->group(g);
     a.add_option("--colorspace", common_.colorspace,
                  "Colour space of the input, overriding its tag "
                  "(sRGB, linear, or an OCIO name)")
@@ -357,6 +361,15 @@ void Tool::validate()
     if (!c.format.empty())
         output_format_name("", c.format);
     parse_named(gpu_quality_names, c.quality, "--quality");
+    if (c.zstd != 0) {
+        if (c.zstd < 1 || c.zstd > 22)
+            throw usage_error("--zstd takes a level from 1 to 22 (--zstd=19)");
+        if (c.output == "-"
+                ? c.format != "ktx2"
+                : !c.output.empty() && output_format_name(c.output, c.format) != "ktx2")
+            throw usage_error("--zstd is KTX2's supercompression; '" + c.output
+                              + "' is not a .ktx2 (or --format ktx2)");
+    }
     if (!c.gpu_format.empty()) {
         gpu_format(c.gpu_format);
         if (c.output == "-" && c.format.empty())
@@ -394,6 +407,7 @@ WriteOptions Tool::write_options() const
     w.compression = common_.compression;
     w.gpu_format  = common_.gpu_format;
     w.gpu_quality = parse_named(gpu_quality_names, common_.quality, "--quality");
+    w.zstd_level  = common_.zstd;
     if (!common_.data_format.empty())
         w.data_format = parse_named(data_format_names, common_.data_format, "--data-format");
     w.software = software_;

@@ -17,6 +17,8 @@
 #include "texkit/algo/bc_encode.h"
 #include "output_file.h"
 #include "texkit/core/error.h"
+#include <zstd.h>
+
 #include "texkit/core/parallel.h"
 #include "texkit/io/color.h"
 #include "texkit/io/io.h"
@@ -451,7 +453,41 @@ void write_gpu_texture(const std::string& path,
     // Every level's place is known from the sizes: each face of each level
     // is encoded and written there, then dropped, so neither the encoded
     // chain nor the whole file is ever held.
-    const bool ktx2                      = container == "ktx2";
+    const bool ktx2 = container == "ktx2";
+    if (opts.zstd_level > 0 && !ktx2)
+        throw usage_error("--zstd is KTX2's supercompression; '" + path + "' is not a .ktx2");
+    // One face of one level in the format's blocks.
+    auto encode_face = [&](std::size_t l, std::size_t i) {
+        Image srgb;
+        if (recode) {
+            srgb = *levels[l][i];
+            convert_colorspace(srgb, "sRGB");
+        }
+        return encode_gpu_level(recode ? srgb : *levels[l][i], f, opts.gpu_quality);
+    };
+    // Zstandard: each level's faces encoded and compressed together first,
+    // for the level index (the compressed levels alone are held).
+    std::vector<std::vector<uint8_t>> packed;
+    const double total = double(levels.size());
+    if (opts.zstd_level > 0) {
+        for (std::size_t l = 0; l < levels.size(); ++l) {
+            std::vector<uint8_t> raw;
+            for (std::size_t i = 0; i < levels[l].size(); ++i) {
+                const std::vector<uint8_t> blocks = encode_face(l, i);
+                raw.insert(raw.end(), blocks.begin(), blocks.end());
+            }
+            std::vector<uint8_t> z(ZSTD_compressBound(raw.size()));
+            const std::size_t n =
+                ZSTD_compress(z.data(), z.size(), raw.data(), raw.size(), opts.zstd_level);
+            if (ZSTD_isError(n))
+                throw Error(path, std::string("cannot compress level ") + std::to_string(l)
+                                      + ": " + ZSTD_getErrorName(n));
+            z.resize(n);
+            t.zstd_lengths.push_back(n);
+            packed.push_back(std::move(z));
+            report(opts.progress, 0.95 * double(l + 1) / total);
+        }
+    }
     const detail::ContainerLayout layout = ktx2   ? detail::ktx2_layout(t, int(levels.size()))
                                            : ktx1 ? detail::ktx1_layout(t, int(levels.size()))
                                                   : detail::dds_layout(t, int(levels.size()));
@@ -482,16 +518,13 @@ void write_gpu_texture(const std::string& path,
     put(layout.header.data(), layout.header.size(), 0);
     for (const auto& [at, bytes] : layout.between)
         put(bytes.data(), bytes.size(), at);
-    const double total = double(levels.size());
     for (std::size_t l = 0; l < levels.size(); ++l) {
+        if (!packed.empty()) {
+            put(packed[l].data(), packed[l].size(), layout.offsets[l][0]);
+            continue;
+        }
         for (std::size_t i = 0; i < levels[l].size(); ++i) {
-            Image srgb;
-            if (recode) {
-                srgb = *levels[l][i];
-                convert_colorspace(srgb, "sRGB");
-            }
-            const std::vector<uint8_t> blocks =
-                encode_gpu_level(recode ? srgb : *levels[l][i], f, opts.gpu_quality);
+            const std::vector<uint8_t> blocks = encode_face(l, i);
             put(blocks.data(), blocks.size(), layout.offsets[l][i]);
         }
         report(opts.progress, 0.95 * double(l + 1) / total);
@@ -514,6 +547,16 @@ void write_gpu_texture(const std::string& path,
                                   : "DDS ")
                         + f.name + ", " + std::to_string(levels.size()) + " MIP level"
                         + (levels.size() == 1 ? "" : "s") + "; format " + why;
+        if (!packed.empty()) {
+            uint64_t raw = 0, z = 0;
+            for (std::size_t l = 0; l < levels.size(); ++l) {
+                raw += gpu_level_bytes(f, levels[l][0]->width, levels[l][0]->height)
+                       * levels[l].size();
+                z += t.zstd_lengths[l];
+            }
+            n += "; zstd level " + std::to_string(opts.zstd_level) + ": " + std::to_string(z)
+                 + " of " + std::to_string(raw) + " bytes";
+        }
         note(opts.notes, n);
     }
 }

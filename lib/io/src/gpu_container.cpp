@@ -178,11 +178,15 @@ ContainerLayout ktx2_layout(const GpuTexture& t, int levels)
     b.u32(0); // layerCount: not an array
     b.u32(uint32_t(t.faces));
     b.u32(count);
-    b.u32(0); // no supercompression
+    const bool zstd = !t.zstd_lengths.empty();
+    b.u32(zstd ? 2 : 0); // supercompressionScheme: Zstandard or none
     const std::size_t index_at = b.v.size();
     b.v.resize(index_at + 32 + 24 * std::size_t(count)); // index and level index, filled below
-    const std::size_t dfd_at = b.v.size();
-    for (uint32_t w : ktx2_dfd(f, t.data, t.premultiplied))
+    const std::size_t dfd_at  = b.v.size();
+    std::vector<uint32_t> dfd = ktx2_dfd(f, t.data, t.premultiplied);
+    if (zstd) // a supercompressed texture's bytesPlane0 is 0
+        dfd[5] &= ~0xFFu;
+    for (uint32_t w : dfd)
         b.u32(w);
     const std::size_t dfd_len = b.v.size() - dfd_at;
     const std::size_t kvd_at  = b.v.size();
@@ -202,7 +206,7 @@ ContainerLayout ktx2_layout(const GpuTexture& t, int levels)
     b.put_u32(index_at + 8, keys.empty() ? 0 : uint32_t(kvd_at));
     b.put_u32(index_at + 12, uint32_t(kvd_len));
     // sgdByteOffset, sgdByteLength stay 0.
-    const uint64_t align = lcm4(uint64_t(f.block_bytes));
+    const uint64_t align = zstd ? 1 : lcm4(uint64_t(f.block_bytes));
     ContainerLayout out;
     out.offsets.assign(count, std::vector<uint64_t>(std::size_t(t.faces)));
     uint64_t at = b.v.size();
@@ -212,11 +216,12 @@ ContainerLayout ktx2_layout(const GpuTexture& t, int levels)
             gpu_level_bytes(f, std::max(1, t.width >> l), std::max(1, t.height >> l));
         for (int i = 0; i < t.faces; ++i)
             out.offsets[l][std::size_t(i)] = at + uint64_t(i) * face;
-        const uint64_t len      = face * uint64_t(t.faces);
+        const uint64_t raw      = face * uint64_t(t.faces);
+        const uint64_t len      = zstd ? t.zstd_lengths[l] : raw;
         const std::size_t entry = index_at + 32 + 24 * std::size_t(l);
         b.put_u64(entry, at);
         b.put_u64(entry + 8, len);
-        b.put_u64(entry + 16, len); // uncompressedByteLength
+        b.put_u64(entry + 16, raw); // uncompressedByteLength
         at += len;
     }
     out.header = std::move(b.v);

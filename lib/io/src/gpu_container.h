@@ -22,6 +22,9 @@ struct GpuTexture {
     std::vector<std::vector<std::vector<uint8_t>>> levels;
     // KTX2 key/value data (sorted here by key); DDS has no place for it.
     std::vector<std::pair<std::string, std::string>> keys;
+    // KTX2 Zstandard supercompression: each level's compressed length (its
+    // faces compressed together, as the specification has it); empty: none.
+    std::vector<uint64_t> zstd_lengths;
 };
 
 // Where each level's faces go in a container: the header (everything
@@ -48,7 +51,9 @@ ContainerLayout ktx1_layout(const GpuTexture& t, int levels);
 bool ktx1_gl_format(const GpuFormat& f, uint32_t (&gl)[5]);
 
 // KTX 2.0: header, level index, data format descriptor, key/values, then
-// the levels, smallest first, each aligned to lcm(block bytes, 4).
+// the levels, smallest first, each aligned to lcm(block bytes, 4); with
+// zstd_lengths, scheme 2, bytesPlane0 0 and the levels unaligned, each
+// level's faces one blob at offsets[l][0].
 std::vector<uint8_t> ktx2_bytes(const GpuTexture& t);
 // The KTX2 data format descriptor of a format (dfdTotalSize first).
 std::vector<uint32_t> ktx2_dfd(const GpuFormat& f, bool data = false,

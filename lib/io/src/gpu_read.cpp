@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include <astcenc.h>
+#include <zstd.h>
 #include <sys/stat.h>
 
 #include "texkit/algo/gpu_format.h"
@@ -51,7 +52,9 @@ struct Layout {
     uint32_t claimed_levels = 1; // as the header says (levels is clamped)
     int block_w = 1, block_h = 1, block_bytes = 0;
     std::vector<uint64_t> level0; // each face's level 0, its first byte
-    std::string what;             // "DDS BC7", for messages
+    // A supercompressed KTX2's level 0, decompressed: level0 is then into it.
+    std::vector<unsigned char> unpacked;
+    std::string what; // "DDS BC7", for messages
 };
 
 uint64_t level_bytes(const Layout& l, int level)
@@ -336,9 +339,9 @@ Layout parse_ktx2(const std::vector<unsigned char>& b, const std::string& path,
         throw Error(path, "its KTX2 header claims " + std::to_string(faces)
                               + " faces (1 or 6 are possible): the file is damaged");
     l.faces = int(faces);
-    if (scheme != 0)
+    if (scheme != 0 && scheme != 2)
         throw Error(path, "is a supercompressed KTX2 (scheme " + std::to_string(scheme)
-                              + "); texkit reads uncompressed KTX2 levels");
+                              + "); texkit reads uncompressed and Zstandard (2) KTX2 levels");
     if (vk == 0)
         throw Error(path, "is a KTX2 of VK_FORMAT_UNDEFINED (Basis Universal); texkit "
                           "does not read it");
@@ -355,16 +358,37 @@ Layout parse_ktx2(const std::vector<unsigned char>& b, const std::string& path,
         throw Error(path, "its KTX2 level index is cut short: the file is damaged");
     const uint64_t lv0_at = u64_at(b, 80), lv0_len = u64_at(b, 88), lv0_raw = u64_at(b, 96);
     const uint64_t expect = level_bytes(l, 0) * uint64_t(l.faces);
-    if (lv0_len != expect || lv0_raw != expect)
+    if (scheme == 2) { // Zstandard: level 0 decompressed to exactly its size
+        if (lv0_raw != expect)
+            throw Error(path, "its KTX2 level 0 claims " + std::to_string(lv0_raw)
+                                  + " bytes uncompressed where " + std::to_string(l.width) + "x"
+                                  + std::to_string(l.height) + " " + f->name + " needs "
+                                  + std::to_string(expect) + ": the file is damaged");
+        if (lv0_at > b.size() || lv0_len > b.size() - lv0_at)
+            throw Error(path, "is cut short: its KTX2 level 0 lies past the file's "
+                                  + std::to_string(b.size()) + " bytes");
+        l.unpacked.resize(std::size_t(expect));
+        const std::size_t got = ZSTD_decompress(l.unpacked.data(), l.unpacked.size(),
+                                                b.data() + lv0_at, std::size_t(lv0_len));
+        if (ZSTD_isError(got) || got != expect)
+            throw Error(path,
+                        std::string("its KTX2 level 0 does not decompress (Zstandard: ")
+                            + (ZSTD_isError(got) ? ZSTD_getErrorName(got) : "a wrong size")
+                            + "): the file is damaged");
+        for (int face = 0; face < l.faces; ++face)
+            l.level0.push_back(uint64_t(face) * level_bytes(l, 0));
+    } else if (lv0_len != expect || lv0_raw != expect)
         throw Error(path, "its KTX2 level 0 holds " + std::to_string(lv0_len) + " bytes where "
                               + std::to_string(l.width) + "x" + std::to_string(l.height) + " "
                               + f->name + " needs " + std::to_string(expect)
                               + ": the file is damaged");
-    if (lv0_at > b.size() || lv0_len > b.size() - lv0_at)
-        throw Error(path, "is cut short: its KTX2 level 0 lies past the file's "
-                              + std::to_string(b.size()) + " bytes");
-    for (int face = 0; face < l.faces; ++face)
-        l.level0.push_back(lv0_at + uint64_t(face) * level_bytes(l, 0));
+    if (scheme == 0) {
+        if (lv0_at > b.size() || lv0_len > b.size() - lv0_at)
+            throw Error(path, "is cut short: its KTX2 level 0 lies past the file's "
+                                  + std::to_string(b.size()) + " bytes");
+        for (int face = 0; face < l.faces; ++face)
+            l.level0.push_back(lv0_at + uint64_t(face) * level_bytes(l, 0));
+    }
     // The colour transfer from the data format descriptor, when there is one.
     colorspace            = f->srgb ? "sRGB" : "linear";
     const uint64_t dfd_at = u32_at(b, 48), dfd_len = u32_at(b, 52);
@@ -482,7 +506,7 @@ public:
         const int C     = header_.channels;
         std::vector<float> face(std::size_t(l.width) * std::size_t(l.height) * 4);
         for (int f = 0; f < l.faces; ++f) {
-            decode_face(bytes_.data() + l.level0[std::size_t(f)], face.data());
+            decode_face(level_base() + l.level0[std::size_t(f)], face.data());
             float* out = dst
                          + std::size_t(f) * std::size_t(l.width) * std::size_t(l.height)
                                * std::size_t(C);
@@ -502,6 +526,11 @@ public:
 private:
     std::vector<unsigned char> owned_;
     const std::vector<unsigned char>& bytes_;
+    // Where level0's offsets point: the file, or its decompressed level 0.
+    const unsigned char* level_base() const
+    {
+        return layout_.unpacked.empty() ? bytes_.data() : layout_.unpacked.data();
+    }
     std::string path_;
     Layout layout_;
     codec::Header header_;
@@ -513,7 +542,7 @@ private:
         const Layout& l  = layout_;
         const uint64_t n = level_bytes(l, 0) / 8;
         for (int f = 0; f < l.faces; ++f) {
-            const unsigned char* b = bytes_.data() + l.level0[std::size_t(f)];
+            const unsigned char* b = level_base() + l.level0[std::size_t(f)];
             for (uint64_t i = 0; i < n; ++i, b += 8)
                 for (int t = 0; t < 16; ++t)
                     if (bc1_transparent(b, t))

@@ -5,9 +5,10 @@
 // encoding is the last step: uncompressed formats are packed in
 // texkit/algo, BC1/BC3/BC4/BC5 encoded by libsquish and ASTC by Arm's
 // libastcenc, block by block on texkit's thread pool, so the bytes do not
-// depend on --threads. KTX2 is Khronos KTX 2.0 (no supercompression; the
-// data format descriptor as Khronos's dfdutils writes it, KTXorientation
-// "rd", KTXwriter naming texkit without a date); DDS has the DX10 header
+// depend on --threads. KTX2 is Khronos KTX 2.0 (Zstandard per level with
+// --zstd, else no supercompression; the data format descriptor as Khronos's
+// dfdutils writes it, KTXorientation "rd", KTXwriter naming texkit without
+// a date); KTX 1.1 for .ktx (Filament's loaders); DDS has the DX10 header
 // for formats the legacy header cannot name. Cube faces are in the GPU's
 // order and frame: +X, -X, +Y, -Y, +Z, -Z, the gl convention.
 #pragma once

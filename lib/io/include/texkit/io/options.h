@@ -73,6 +73,7 @@ struct WriteOptions {
     // whether the image is a normal map (x, y, z in [0, 1]: BC5 by default).
     std::string gpu_format;
     GpuQuality gpu_quality = GpuQuality::normal;
+    int zstd_level         = 0; // > 0: KTX2 levels Zstandard-compressed at this level
     bool normal_map        = false;
     // The colour is premultiplied by alpha: KTX2's DFD says so
     // (KHR_DF_FLAG_ALPHA_PREMULTIPLIED).
