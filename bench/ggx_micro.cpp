@@ -10,8 +10,8 @@
 #include <cstdlib>
 #include <vector>
 
-#include <texkit/algo/envmap.h>
-#include <texkit/algo/irradiance.h>
+#include <texkit/algo/env/envmap.h>
+#include <texkit/algo/ibl/irradiance.h>
 #include <texkit/io/io.h>
 
 using namespace texkit;

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include <texkit/core/parallel.h>
-#include <texkit/algo/sat.h>
+#include <texkit/algo/mip/sat.h>
 
 namespace {
 

@@ -4,13 +4,14 @@
 #   algo  the algorithms: pyramid, sat, normal maps, environments, irradiance,
 #         texture filters (CGAL for the exact one); Images in, Images out
 #   io    files: EXR through OpenEXR (libdeflate for ZIP chunks), PNG through
-#         libpng, KTX2 and DDS (GPU blocks by libsquish and astcenc, the
-#         formats' packing in algo), the rest and OpenColorIO through
+#         libpng, KTX2, KTX 1 and DDS (GPU blocks by texkit's encoders,
+#         libsquish and astcenc, the formats' packing in algo), the rest
+#         and OpenColorIO through
 #         OpenImageIO's module
 #   app   the command line and one run per tool: options -> read -> algorithm
 #         -> write
 function(texkit_layer name)
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/src/*.cpp)
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/src/*.cpp)
   add_library(texkit_${name} STATIC ${sources})
   target_include_directories(texkit_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/${name}/include
                              PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/${name}/src)
@@ -21,11 +22,39 @@ texkit_layer(core)
 target_compile_definitions(texkit_core PRIVATE TEXKIT_VERSION="${PROJECT_VERSION}")
 target_link_libraries(texkit_core PUBLIC Threads::Threads)
 
-texkit_layer(algo)
-target_link_libraries(texkit_algo PUBLIC texkit_core PRIVATE CGAL::CGAL)
+# The algorithms, one static library per family (lib/README.md), each
+# linking only the families it may use, so that the linker keeps their
+# dependencies one way as it keeps the layers': core <- {mip, bump, env, gpu},
+# mip <- filter, env <- ibl, {filter, env} <- render.
+# texkit_algo is all of them.
+function(texkit_family name)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/algo/src/${name}/*.cpp)
+  add_library(texkit_${name} STATIC ${sources})
+  target_include_directories(texkit_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/algo/include
+                             PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/algo/src/${name})
+  target_compile_options(texkit_${name} PRIVATE -Wall -Wextra)
+  target_link_libraries(texkit_${name} PUBLIC texkit_core ${ARGN})
+  # Every symbol of the family resolved by itself and the families it
+  # names (a program of the whole archive links, or the build fails).
+  add_executable(texkit_${name}_links ${CMAKE_CURRENT_SOURCE_DIR}/algo/links.cpp)
+  target_link_libraries(texkit_${name}_links PRIVATE
+    -Wl,--whole-archive texkit_${name} -Wl,--no-whole-archive)
+  set_target_properties(texkit_${name}_links PROPERTIES RUNTIME_OUTPUT_DIRECTORY
+                        ${CMAKE_BINARY_DIR}/links)
+endfunction()
+texkit_family(mip)
+texkit_family(bump)
+texkit_family(filter texkit_mip CGAL::CGAL)
+texkit_family(env)
+texkit_family(ibl texkit_env)
+texkit_family(gpu)
+texkit_family(render texkit_filter texkit_env)
+add_library(texkit_algo INTERFACE)
+target_link_libraries(texkit_algo INTERFACE texkit_mip texkit_bump texkit_filter texkit_env
+                      texkit_ibl texkit_gpu texkit_render)
 
 texkit_layer(io)
-target_link_libraries(texkit_io PUBLIC texkit_core texkit_algo ${CMAKE_DL_LIBS}
+target_link_libraries(texkit_io PUBLIC texkit_core texkit_gpu ${CMAKE_DL_LIBS}
   PRIVATE OpenEXR::OpenEXR OpenEXR::OpenEXRCore PNG::PNG PkgConfig::DEFLATE PkgConfig::ZSTD
   ${SQUISH_LIBRARY} astcenc::astcenc)
 target_include_directories(texkit_io PRIVATE ${SQUISH_INCLUDE_DIR})

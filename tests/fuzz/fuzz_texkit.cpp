@@ -11,14 +11,14 @@
 #include "exr_io.h"
 #include "sniff.h"
 #include "texkit/app/cli.h"
-#include "texkit/algo/envmap.h"
+#include "texkit/algo/env/envmap.h"
 #include "texkit/core/error.h"
 #include "texkit/core/image.h"
 #include "texkit/io/io.h"
-#include "texkit/algo/irradiance.h"
-#include "texkit/algo/pyramid.h"
+#include "texkit/algo/ibl/irradiance.h"
+#include "texkit/algo/mip/pyramid.h"
 #include "texkit/app/mkmip.h"
-#include "texkit/algo/texfilter.h"
+#include "texkit/algo/filter/texfilter.h"
 #include "texkit/core/wrap.h"
 
 namespace {

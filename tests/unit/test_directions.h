@@ -6,7 +6,7 @@
 #include <random>
 #include <vector>
 
-#include "texkit/algo/envmap.h"
+#include "texkit/algo/env/envmap.h"
 
 namespace texkit_test {
 

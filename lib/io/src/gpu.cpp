@@ -14,7 +14,7 @@
 #include <squish.h>
 
 #include "gpu_container.h"
-#include "texkit/algo/bc_encode.h"
+#include "texkit/algo/gpu/bc_encode.h"
 #include "output_file.h"
 #include "texkit/core/error.h"
 #include <zstd.h>
@@ -124,7 +124,7 @@ float bc1_error(const uint8_t* block, const float* rgb)
     return e;
 }
 
-// BC1/BC3/BC4/BC5. texkit's own encoders (texkit/algo/bc_encode.h) for
+// BC1/BC3/BC4/BC5. texkit's own encoders (texkit/algo/gpu/bc_encode.h) for
 // fast and normal; best adds libsquish's iterative cluster fit for the
 // colour blocks and keeps whichever decodes closer.
 void encode_bc(const LargeVector<float>& t, int w, int h, const GpuFormat& f, GpuQuality q,

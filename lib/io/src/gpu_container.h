@@ -6,7 +6,7 @@
 #include <utility>
 #include <vector>
 
-#include "texkit/algo/gpu_format.h"
+#include "texkit/algo/gpu/gpu_format.h"
 
 namespace texkit::detail {
 

@@ -10,7 +10,7 @@
 #include <zstd.h>
 #include <sys/stat.h>
 
-#include "texkit/algo/gpu_format.h"
+#include "texkit/algo/gpu/gpu_format.h"
 #include "texkit/core/error.h"
 
 namespace texkit::detail {

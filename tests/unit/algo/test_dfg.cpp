@@ -7,7 +7,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include "texkit/algo/dfg.h"
+#include "texkit/algo/ibl/dfg.h"
 
 using namespace texkit;
 using namespace texkit::env;

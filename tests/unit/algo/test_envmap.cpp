@@ -7,7 +7,7 @@
 
 #include "test_directions.h"
 #include "test_util.h"
-#include "texkit/algo/envmap.h"
+#include "texkit/algo/env/envmap.h"
 #include "texkit/core/error.h"
 
 using namespace texkit;

@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "texkit/algo/gpu_format.h"
+#include "texkit/algo/gpu/gpu_format.h"
 #include "test_util.h"
 
 using namespace texkit;

@@ -9,7 +9,7 @@
 
 #include "test_util.h"
 #include "texkit/core/error.h"
-#include "texkit/algo/irradiance.h"
+#include "texkit/algo/ibl/irradiance.h"
 
 using namespace texkit;
 using namespace texkit::env;

@@ -2,7 +2,7 @@
 // messages (core/error.h).
 #include <gtest/gtest.h>
 
-#include "texkit/algo/envmap.h"
+#include "texkit/algo/env/envmap.h"
 #include "texkit/core/error.h"
 #include "texkit/core/names.h"
 #include "texkit/core/wrap.h"

@@ -4,7 +4,7 @@
 
 #include "test_util.h"
 #include "texkit/core/error.h"
-#include "texkit/algo/normalmap.h"
+#include "texkit/algo/bump/normalmap.h"
 
 using namespace texkit;
 

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "test_util.h"
-#include "texkit/algo/pyramid.h"
+#include "texkit/algo/mip/pyramid.h"
 
 using namespace texkit;
 using texkit_test::constant_image;

@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "texkit/algo/rgbd.h"
+#include "texkit/algo/ibl/rgbd.h"
 
 using namespace texkit;
 

@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "texkit/algo/roughness.h"
+#include "texkit/algo/ibl/roughness.h"
 
 using namespace texkit::env;
 

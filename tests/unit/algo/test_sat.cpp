@@ -6,7 +6,7 @@
 #include "test_util.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
-#include "texkit/algo/sat.h"
+#include "texkit/algo/mip/sat.h"
 
 using namespace texkit;
 

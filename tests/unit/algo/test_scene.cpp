@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "texkit/algo/scene.h"
+#include "texkit/algo/render/scene.h"
 #include "texkit/core/error.h"
 
 using namespace texkit::scene;

@@ -6,9 +6,9 @@
 #include "test_util.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
-#include "texkit/algo/pyramid.h"
-#include "texkit/algo/sat.h"
-#include "texkit/algo/texfilter.h"
+#include "texkit/algo/mip/pyramid.h"
+#include "texkit/algo/mip/sat.h"
+#include "texkit/algo/filter/texfilter.h"
 
 using namespace texkit;
 using namespace texkit::tf;

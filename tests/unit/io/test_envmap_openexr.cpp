@@ -10,7 +10,7 @@
 
 #include "test_directions.h"
 #include "test_util.h"
-#include "texkit/algo/envmap.h"
+#include "texkit/algo/env/envmap.h"
 
 using namespace texkit;
 using namespace texkit::env;

@@ -23,7 +23,7 @@
 #include "texkit/io/color.h"
 #include "texkit/io/io.h"
 #include "texkit/io/outputs.h"
-#include "texkit/algo/pyramid.h"
+#include "texkit/algo/mip/pyramid.h"
 
 using namespace texkit;
 using texkit_test::TempDir;

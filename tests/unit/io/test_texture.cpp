@@ -8,7 +8,7 @@
 
 #include "test_util.h"
 #include "texkit/io/io.h"
-#include "texkit/algo/pyramid.h"
+#include "texkit/algo/mip/pyramid.h"
 #include "texkit/app/mkmip.h"
 
 using namespace texkit;

@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "texkit/algo/normalmap.h"
+#include "texkit/algo/bump/normalmap.h"
 #include "texkit/io/io.h"
 
 namespace texkit {

@@ -7,9 +7,9 @@
 #include <utility>
 #include <vector>
 
-#include "texkit/algo/dfg.h"
-#include "texkit/algo/irradiance.h"
-#include "texkit/algo/roughness.h"
+#include "texkit/algo/ibl/dfg.h"
+#include "texkit/algo/ibl/irradiance.h"
+#include "texkit/algo/ibl/roughness.h"
 #include "texkit/app/envmap.h"
 #include "texkit/io/io.h"
 
@@ -46,10 +46,10 @@ struct IrradianceJob {
     double ggx   = -1;    // >= 0: the GGX prefilter of this roughness
     bool mips    = false; // a MIP chain of GGX levels
     // --layout cubeuv: the chain as three.js's PMREM atlas, one 2D image
-    // (texkit/algo/cube_uv.h), its top face face_size.
+    // (texkit/algo/ibl/cube_uv.h), its top face face_size.
     bool cube_uv = false;
     int min_size = 1; // --mips: the smallest level (its shorter side)
-    // --mips: which roughness each level holds (texkit/algo/roughness.h).
+    // --mips: which roughness each level holds (texkit/algo/ibl/roughness.h).
     RoughnessMapping roughness_mapping = RoughnessMapping::linear;
     // GGX (--ggx, --mips) unless method is exact, and irradiance with
     // method tree: within this relative bound of the texel-by-texel
@@ -119,7 +119,7 @@ inline constexpr Named<BundleFor> bundle_for_names[] = {
 void write_bundle(const std::string& input, const std::string& dir, const IrradianceJob& job,
                   DfgModel dfg, bool gltf = true, BundleFor consumer = BundleFor::gltf);
 
-// --dfg: the split-sum's DFG table (texkit/algo/dfg.h), size x size, to
+// --dfg: the split-sum's DFG table (texkit/algo/ibl/dfg.h), size x size, to
 // EXR (R, G; float unless --data-format), PNG (16-bit RGB, B = 0: PNG has
 // no two-channel colour), KTX2/DDS (rg16f unless --gpu-format) or any
 // other image file.

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "texkit/algo/envmap.h"
+#include "texkit/algo/env/envmap.h"
 #include "texkit/io/io.h"
 
 namespace texkit::env {

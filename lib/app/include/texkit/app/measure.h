@@ -7,7 +7,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "texkit/algo/texfilter.h"
+#include "texkit/algo/filter/texfilter.h"
 
 namespace texkit::tf {
 

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "texkit/io/io.h"
-#include "texkit/algo/pyramid.h"
+#include "texkit/algo/mip/pyramid.h"
 
 namespace texkit {
 

@@ -4,7 +4,7 @@
 #include <optional>
 #include <string>
 
-#include "texkit/algo/sat.h"
+#include "texkit/algo/mip/sat.h"
 #include "texkit/io/io.h"
 
 namespace texkit {

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "texkit/algo/texfilter.h"
+#include "texkit/algo/filter/texfilter.h"
 #include "texkit/io/io.h"
 
 namespace texkit::tf {

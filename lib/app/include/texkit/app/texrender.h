@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "texkit/algo/texrender.h"
+#include "texkit/algo/render/texrender.h"
 #include "texkit/io/io.h"
 
 namespace texkit::scene {

@@ -1,9 +1,10 @@
 // Textures for GPUs: KTX2 and DDS files holding a 2D texture or a cube map
-// with its MIP levels in a GPU format (texkit/algo/gpu_format.h).
+// with its MIP levels in a GPU format (texkit/algo/gpu/gpu_format.h).
 //
 // texkit's float levels are the input (the MIP filter ran in linear light);
 // encoding is the last step: uncompressed formats are packed in
-// texkit/algo, BC1/BC3/BC4/BC5 encoded by libsquish and ASTC by Arm's
+// texkit/algo, BC1-BC7 by texkit's own encoders (texkit/algo/gpu; libsquish's
+// cluster fit as well for BC1/BC3 at --quality best) and ASTC by Arm's
 // libastcenc, block by block on texkit's thread pool, so the bytes do not
 // depend on --threads. KTX2 is Khronos KTX 2.0 (Zstandard per level with
 // --zstd, else no supercompression; the data format descriptor as Khronos's
@@ -17,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "texkit/algo/gpu_format.h"
+#include "texkit/algo/gpu/gpu_format.h"
 #include "texkit/core/image.h"
 #include "texkit/core/names.h"
 #include "texkit/io/options.h"

@@ -1,0 +1,375 @@
+// BC1 and BC4 block encoding (BC3 and BC5 are made of them): see
+// texkit/algo/gpu/bc_encode.h for the method.
+#include "texkit/algo/gpu/bc_encode.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+namespace texkit {
+
+namespace {
+
+int expand5(int v)
+{
+    return (v << 3) | (v >> 2);
+}
+int expand6(int v)
+{
+    return (v << 2) | (v >> 4);
+}
+
+// For every 8-bit value, the (high, low) pair of 5- or 6-bit endpoints whose
+// 2/3 : 1/3 mix is nearest to it: constant blocks then use index 2.
+struct SingleColour {
+    uint8_t hi[256], lo[256];
+    explicit SingleColour(int bits)
+    {
+        const int n = 1 << bits;
+        for (int v = 0; v < 256; ++v) {
+            double best = 1e9;
+            for (int a = 0; a < n; ++a)
+                for (int b = 0; b < n; ++b) {
+                    double ea = bits == 5 ? expand5(a) : expand6(a);
+                    double eb = bits == 5 ? expand5(b) : expand6(b);
+                    double e  = std::abs((2 * ea + eb) / 3 - v);
+                    // Ties go to the pair with the smaller endpoint spread
+                    // (a == b when it is exact).
+                    if (e < best - 1e-9
+                        || (e < best + 1e-9 && std::abs(a - b) < std::abs(hi[v] - lo[v]))) {
+                        best  = e;
+                        hi[v] = uint8_t(a);
+                        lo[v] = uint8_t(b);
+                    }
+                }
+        }
+    }
+};
+
+const SingleColour& single5()
+{
+    static const SingleColour t(5);
+    return t;
+}
+const SingleColour& single6()
+{
+    static const SingleColour t(6);
+    return t;
+}
+
+struct Vec {
+    float r, g, b;
+};
+Vec operator-(Vec a, Vec b)
+{
+    return { a.r - b.r, a.g - b.g, a.b - b.b };
+}
+Vec operator+(Vec a, Vec b)
+{
+    return { a.r + b.r, a.g + b.g, a.b + b.b };
+}
+Vec operator*(float s, Vec a)
+{
+    return { s * a.r, s * a.g, s * a.b };
+}
+float dot(Vec a, Vec b)
+{
+    return a.r * b.r + a.g * b.g + a.b * b.b;
+}
+
+uint16_t pack565(Vec c)
+{
+    auto q = [](float v, int max) {
+        return std::clamp(int(std::lround(v * max / 255.0f)), 0, max);
+    };
+    return uint16_t(q(c.r, 31) << 11 | q(c.g, 63) << 5 | q(c.b, 31));
+}
+Vec unpack565(uint16_t c)
+{
+    return { float(expand5(c >> 11)), float(expand6((c >> 5) & 63)), float(expand5(c & 31)) };
+}
+
+// The four-colour block for endpoints c0, c1: each texel's nearest colour;
+// returns the squared error, fills the indices (palette order 0, 1, 2, 3).
+float assign4(const Vec* px, uint16_t c0, uint16_t c1, uint8_t* idx)
+{
+    Vec p[4];
+    p[0] = unpack565(c0);
+    p[1] = unpack565(c1);
+    p[2] = (1.0f / 3.0f) * (2.0f * p[0] + p[1]);
+    p[3] = (1.0f / 3.0f) * (p[0] + 2.0f * p[1]);
+    // The four colours lie evenly on the segment p0 -> p1, so the nearest
+    // is the one nearest the texel's projection on it.
+    static const uint8_t at_step[4] = { 0, 2, 3, 1 }; // palette index of step 0..3
+    const Vec d                     = p[1] - p[0];
+    const float dd                  = dot(d, d);
+    const float s                   = dd > 0 ? 3.0f / dd : 0.0f;
+    float total                     = 0;
+    for (int i = 0; i < 16; ++i) {
+        int step = std::clamp(int(dot(px[i] - p[0], d) * s + 0.5f), 0, 3);
+        idx[i]   = at_step[step];
+        Vec e    = px[i] - p[idx[i]];
+        total += dot(e, e);
+    }
+    return total;
+}
+
+void write_bc1(uint16_t c0, uint16_t c1, const uint8_t* idx, uint8_t* out)
+{
+    // Four-colour mode needs c0 > c1: swap the ends (and 0<->1, 2<->3).
+    uint8_t map[4] = { 0, 1, 2, 3 };
+    if (c0 < c1) {
+        std::swap(c0, c1);
+        map[0] = 1, map[1] = 0, map[2] = 3, map[3] = 2;
+    } else if (c0 == c1) {
+        map[1] = map[2] = map[3] = 0; // one colour: every index reads c0
+    }
+    out[0] = uint8_t(c0), out[1] = uint8_t(c0 >> 8);
+    out[2] = uint8_t(c1), out[3] = uint8_t(c1 >> 8);
+    uint32_t bits = 0;
+    for (int i = 0; i < 16; ++i)
+        bits |= uint32_t(map[idx[i]]) << (2 * i);
+    for (int k = 0; k < 4; ++k)
+        out[4 + k] = uint8_t(bits >> (8 * k));
+}
+
+} // namespace
+
+void bc4_palette(int r0, int r1, float pal[8])
+{
+    pal[0] = float(r0), pal[1] = float(r1);
+    if (r0 > r1) {
+        for (int i = 1; i < 7; ++i)
+            pal[i + 1] = (float(7 - i) * r0 + float(i) * r1) / 7.0f;
+    } else {
+        for (int i = 1; i < 5; ++i)
+            pal[i + 1] = (float(5 - i) * r0 + float(i) * r1) / 5.0f;
+        pal[6] = 0.0f;
+        pal[7] = 255.0f;
+    }
+}
+
+namespace {
+
+float bc4_assign(const float* v, int r0, int r1, uint8_t* idx)
+{
+    float pal[8];
+    bc4_palette(r0, r1, pal);
+    // The interpolated values are evenly spaced from r1 to r0: the nearest
+    // is found by rounding; the six-value mode also weighs its 0 and 255.
+    const bool eight  = r0 > r1;
+    const int steps   = eight ? 7 : 5;
+    const float span  = float(r0 - r1);
+    const float scale = span != 0 ? steps / span : 0.0f;
+    float total       = 0;
+    for (int i = 0; i < 16; ++i) {
+        int step = std::clamp(int((v[i] - r1) * scale + 0.5f), 0, steps);
+        int k    = span == 0 ? 0 : step == steps ? 0 : step == 0 ? 1 : (eight ? 8 : 6) - step;
+        float e  = (v[i] - pal[k]) * (v[i] - pal[k]);
+        if (!eight)
+            for (int f = 6; f < 8; ++f) {
+                float ef = (v[i] - pal[f]) * (v[i] - pal[f]);
+                if (ef < e)
+                    e = ef, k = f;
+            }
+        idx[i] = uint8_t(k);
+        total += e;
+    }
+    return total;
+}
+
+// The weight of end r0 in palette entry k.
+float bc4_weight(int r0, int r1, int k)
+{
+    if (k == 0)
+        return 1;
+    if (k == 1)
+        return 0;
+    if (r0 > r1)
+        return float(8 - k) / 7.0f;
+    return k >= 6 ? -1 : float(6 - k) / 5.0f; // -1: the fixed 0 or 255
+}
+
+} // namespace
+
+void encode_bc1_block(const float rgb[48], int refinements, uint8_t out[8])
+{
+    Vec px[16];
+    Vec lo { 255, 255, 255 }, hi { 0, 0, 0 }, mean { 0, 0, 0 };
+    for (int i = 0; i < 16; ++i) {
+        px[i] = { rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2] };
+        lo    = { std::min(lo.r, px[i].r), std::min(lo.g, px[i].g), std::min(lo.b, px[i].b) };
+        hi    = { std::max(hi.r, px[i].r), std::max(hi.g, px[i].g), std::max(hi.b, px[i].b) };
+        mean  = mean + (1.0f / 16.0f) * px[i];
+    }
+    uint8_t idx[16], best_idx[16];
+    if (hi.r - lo.r < 0.5f && hi.g - lo.g < 0.5f && hi.b - lo.b < 0.5f) {
+        // One colour: the best pair for each channel, every texel index 2.
+        int r       = std::clamp(int(std::lround(mean.r)), 0, 255);
+        int g       = std::clamp(int(std::lround(mean.g)), 0, 255);
+        int b       = std::clamp(int(std::lround(mean.b)), 0, 255);
+        uint16_t c0 = uint16_t(single5().hi[r] << 11 | single6().hi[g] << 5 | single5().hi[b]);
+        uint16_t c1 = uint16_t(single5().lo[r] << 11 | single6().lo[g] << 5 | single5().lo[b]);
+        std::fill_n(idx, 16, uint8_t(c0 == c1 ? 0 : 2));
+        write_bc1(c0, c1, idx, out);
+        return;
+    }
+    // Principal axis of the colours (power iteration on the covariance).
+    float cov[6] = {};
+    for (int i = 0; i < 16; ++i) {
+        Vec d = px[i] - mean;
+        cov[0] += d.r * d.r, cov[1] += d.r * d.g, cov[2] += d.r * d.b;
+        cov[3] += d.g * d.g, cov[4] += d.g * d.b, cov[5] += d.b * d.b;
+    }
+    Vec axis = hi - lo;
+    for (int it = 0; it < 8; ++it) {
+        Vec n   = { cov[0] * axis.r + cov[1] * axis.g + cov[2] * axis.b,
+                    cov[1] * axis.r + cov[3] * axis.g + cov[4] * axis.b,
+                    cov[2] * axis.r + cov[4] * axis.g + cov[5] * axis.b };
+        float m = std::max({ std::abs(n.r), std::abs(n.g), std::abs(n.b) });
+        if (m <= 0)
+            break;
+        axis = (1.0f / m) * n;
+    }
+    float l2 = dot(axis, axis);
+    if (l2 <= 0)
+        axis = { 1, 1, 1 }, l2 = 3;
+    float tmin = 1e30f, tmax = -1e30f;
+    for (int i = 0; i < 16; ++i) {
+        float t = dot(px[i] - mean, axis) / l2;
+        tmin    = std::min(tmin, t);
+        tmax    = std::max(tmax, t);
+    }
+    Vec e0 = mean + tmax * axis, e1 = mean + tmin * axis;
+    uint16_t best0 = pack565(e0), best1 = pack565(e1);
+    float best_err = assign4(px, best0, best1, best_idx);
+    std::memcpy(idx, best_idx, 16);
+    // Refit the ends to the texels' choices by least squares, re-choose.
+    static const float w0[4] = { 1.0f, 0.0f, 2.0f / 3.0f, 1.0f / 3.0f };
+    for (int it = 0; it < refinements; ++it) {
+        float aa = 0, ab = 0, bb = 0;
+        Vec ac { 0, 0, 0 }, bc { 0, 0, 0 };
+        for (int i = 0; i < 16; ++i) {
+            float a = w0[idx[i]], b = 1 - a;
+            aa += a * a, ab += a * b, bb += b * b;
+            ac = ac + a * px[i];
+            bc = bc + b * px[i];
+        }
+        float det = aa * bb - ab * ab;
+        if (std::abs(det) < 1e-6f)
+            break;
+        e0          = (1 / det) * (bb * ac - ab * bc);
+        e1          = (1 / det) * (aa * bc - ab * ac);
+        uint16_t c0 = pack565(e0), c1 = pack565(e1);
+        float err = assign4(px, c0, c1, idx);
+        if (err < best_err) {
+            best_err = err, best0 = c0, best1 = c1;
+            std::memcpy(best_idx, idx, 16);
+        } else {
+            break;
+        }
+    }
+    // Rounding the ends to 5:6:5 loses most where gradients are smooth:
+    // step each end's channels by one unit while that lowers the error.
+    for (int pass = 0; pass < refinements; ++pass) {
+        bool better = false;
+        for (int end = 0; end < 2; ++end)
+            for (int ch = 0; ch < 3; ++ch)
+                for (int step : { -1, 1 }) {
+                    uint16_t c[2]   = { best0, best1 };
+                    const int shift = ch == 0 ? 11 : ch == 1 ? 5 : 0;
+                    const int max   = ch == 1 ? 63 : 31;
+                    const int v     = (c[end] >> shift & max) + step;
+                    if (v < 0 || v > max)
+                        continue;
+                    c[end]    = uint16_t((c[end] & ~(max << shift)) | v << shift);
+                    float err = assign4(px, c[0], c[1], idx);
+                    if (err < best_err) {
+                        best_err = err, best0 = c[0], best1 = c[1];
+                        std::memcpy(best_idx, idx, 16);
+                        better = true;
+                    }
+                }
+        if (!better)
+            break;
+    }
+    write_bc1(best0, best1, best_idx, out);
+}
+
+void encode_bc4_block(const float values[16], int refinements, uint8_t out[8])
+{
+    float lo = 255, hi = 0;
+    for (int i = 0; i < 16; ++i)
+        lo = std::min(lo, values[i]), hi = std::max(hi, values[i]);
+    int r_lo = std::clamp(int(std::lround(lo)), 0, 255);
+    int r_hi = std::clamp(int(std::lround(hi)), 0, 255);
+    uint8_t idx[16], best_idx[16];
+    int best0 = r_hi, best1 = r_lo;
+    float best_err = 1e30f;
+    auto consider  = [&](int r0, int r1) {
+        float e = bc4_assign(values, r0, r1, idx);
+        if (e < best_err) {
+            best_err = e, best0 = r0, best1 = r1;
+            std::memcpy(best_idx, idx, 16);
+        }
+        return e;
+    };
+    // Eight values over the range (r0 > r1); one value is exact at index 0.
+    consider(r_hi, r_lo);
+    for (int mode = 0; mode < 2; ++mode) {
+        // mode 0: eight values; mode 1: six values between the inner texels,
+        // 0 and 255 for the others.
+        int r0 = best0, r1 = best1;
+        if (mode == 1 && lo > 0.5f && hi < 254.5f)
+            break; // the six-value mode pays only when 0 or 255 is wanted
+        if (mode == 1) {
+            float in_lo = 255, in_hi = 0;
+            for (int i = 0; i < 16; ++i)
+                if (values[i] > 0.5f && values[i] < 254.5f)
+                    in_lo = std::min(in_lo, values[i]), in_hi = std::max(in_hi, values[i]);
+            if (in_lo > in_hi)
+                continue;
+            r0 = std::clamp(int(std::lround(in_lo)), 0, 255);
+            r1 = std::clamp(int(std::lround(in_hi)), 0, 255);
+            consider(r0, r1);
+        }
+        for (int it = 0; it < std::min(refinements, 2); ++it) {
+            bc4_assign(values, r0, r1, idx);
+            float aa = 0, ab = 0, bb = 0, av = 0, bv = 0;
+            for (int i = 0; i < 16; ++i) {
+                float a = bc4_weight(r0, r1, idx[i]);
+                if (a < 0)
+                    continue; // a fixed end
+                float b = 1 - a;
+                aa += a * a, ab += a * b, bb += b * b, av += a * values[i], bv += b * values[i];
+            }
+            float det = aa * bb - ab * ab;
+            if (std::abs(det) < 1e-6f)
+                break;
+            int n0 = std::clamp(int(std::lround((bb * av - ab * bv) / det)), 0, 255);
+            int n1 = std::clamp(int(std::lround((aa * bv - ab * av) / det)), 0, 255);
+            if (mode == 0 && n0 <= n1) // keep the eight-value order
+                std::swap(n0, n1);
+            if (mode == 0 && n0 == n1)
+                n0 = std::min(255, n0 + 1), n1 = n0 - 1;
+            if (mode == 1 && n0 > n1)
+                std::swap(n0, n1);
+            if (n0 == r0 && n1 == r1)
+                break;
+            r0 = n0, r1 = n1;
+            consider(r0, r1);
+        }
+    }
+    out[0] = uint8_t(best0), out[1] = uint8_t(best1);
+    uint64_t bits = 0;
+    for (int i = 0; i < 16; ++i)
+        bits |= uint64_t(best_idx[i]) << (3 * i);
+    for (int k = 0; k < 6; ++k)
+        out[2 + k] = uint8_t(bits >> (8 * k));
+}
+
+} // namespace texkit
