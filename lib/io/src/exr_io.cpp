@@ -30,6 +30,7 @@
 #include <openexr.h>
 
 #include "exr_chunk.h"
+#include "texkit/core/check.h"
 #include "exr_header.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
@@ -460,15 +461,15 @@ void ExrWriter::Direct::open(const Imf::Header& h, const std::vector<std::string
         else if (auto* e = dynamic_cast<const Imf::EnvmapAttribute*>(&a))
             check(exr_attr_set_envmap(ctx, part, n, exr_envmap_t(e->value())));
         else
-            throw std::logic_error(std::string("internal: no core writer for attribute ") + n);
+            TEXKIT_CHECK(false, std::string("no core writer for attribute ") + n);
     }
     check(exr_write_header(ctx));
     if (tile_w > 0) {
         int nx = 0, ny = 0;
         check(exr_get_tile_levels(ctx, part, &nx, &ny));
-        if (nx != int(levels.size()))
-            throw std::logic_error("internal: " + std::to_string(levels.size())
-                                   + " levels given, the file needs " + std::to_string(nx));
+        TEXKIT_CHECK(nx == int(levels.size()), std::to_string(levels.size())
+                                                   + " levels given, the file needs "
+                                                   + std::to_string(nx));
     }
 }
 
@@ -535,9 +536,8 @@ void ExrWriter::Direct::write_scanlines(int y0, int width, int rows, std::size_t
 {
     const int height = levels[0].second;
     // Every caller writes whole images; bands would have to be whole chunks.
-    if (y0 % lines != 0 || (rows % lines != 0 && y0 + rows != height))
-        throw std::logic_error("internal: scanline bands must be whole chunks of "
-                               + std::to_string(lines) + " rows");
+    TEXKIT_CHECK(y0 % lines == 0 && (rows % lines == 0 || y0 + rows == height),
+                 "scanline bands must be whole chunks of " + std::to_string(lines) + " rows");
     const std::size_t stride = pixel * std::size_t(width);
     const int count          = (rows + lines - 1) / lines;
     for (int c0 = 0; c0 < count; c0 += int(chunk_group)) {
@@ -616,8 +616,7 @@ ExrWriter::ExrWriter(const std::string& path, const std::vector<std::pair<int, i
         direct_->texels_total = 0;
         for (auto& l : levels)
             direct_->texels_total += double(l.first) * l.second;
-        if (levels.size() > 1 && direct_->tile_w == 0)
-            throw std::logic_error("MIP levels need a tiled file");
+        TEXKIT_CHECK(levels.size() == 1 || direct_->tile_w > 0, "MIP levels need a tiled file");
         direct_->open(h, names_, pt);
     } else if (opts.tile_width > 0) {
         int tw = opts.tile_width, th = opts.tile_height > 0 ? opts.tile_height : tw;
@@ -627,13 +626,11 @@ ExrWriter::ExrWriter(const std::string& path, const std::vector<std::pair<int, i
                                  Imf::ROUND_DOWN));
         tiled_ =
             std::make_unique<Imf::TiledOutputFile>(path.c_str(), h, Imf::globalThreadCount());
-        if (tiled_->numLevels() != int(levels.size()))
-            throw std::logic_error("internal: " + std::to_string(levels.size())
-                                   + " levels given, the file needs "
-                                   + std::to_string(tiled_->numLevels()));
+        TEXKIT_CHECK(tiled_->numLevels() == int(levels.size()),
+                     std::to_string(levels.size()) + " levels given, the file needs "
+                         + std::to_string(tiled_->numLevels()));
     } else {
-        if (levels.size() > 1)
-            throw std::logic_error("MIP levels need a tiled file");
+        TEXKIT_CHECK(levels.size() == 1, "MIP levels need a tiled file");
         scan_ = std::make_unique<Imf::OutputFile>(path.c_str(), h, Imf::globalThreadCount());
     }
 }
@@ -726,8 +723,7 @@ void ExrWriter::finish(const std::vector<double>& average, const std::string& sh
     auto patch = [&](const char* name, const std::string& value) {
         std::size_t at = 0, size = 0;
         if (!find_string_attribute(head, name, at, size) || size != value.size())
-            throw std::runtime_error(std::string("internal: reserved ") + name
-                                     + " not found in the header");
+            TEXKIT_CHECK(false, std::string("reserved ") + name + " not found in the header");
         f.seekp(std::streamoff(at));
         f.write(value.data(), std::streamsize(size));
     };
