@@ -9,8 +9,8 @@
 #include <cstring>
 #include <vector>
 
-#include <texkit/core/parallel.h>
 #include <texkit/algo/mip/sat.h>
+#include <texkit/core/parallel.h>
 
 namespace {
 

@@ -7,19 +7,20 @@
 #include <string>
 #include <vector>
 
+#include "texkit/algo/env/envmap.h"
+#include "texkit/algo/filter/texfilter.h"
+#include "texkit/algo/ibl/irradiance.h"
+#include "texkit/algo/mip/pyramid.h"
+#include "texkit/app/cli.h"
+#include "texkit/app/mkmip.h"
+#include "texkit/core/error.h"
+#include "texkit/core/image.h"
+#include "texkit/core/wrap.h"
+#include "texkit/io/io.h"
+
 #include "exr_header.h"
 #include "exr_io.h"
 #include "sniff.h"
-#include "texkit/app/cli.h"
-#include "texkit/algo/env/envmap.h"
-#include "texkit/core/error.h"
-#include "texkit/core/image.h"
-#include "texkit/io/io.h"
-#include "texkit/algo/ibl/irradiance.h"
-#include "texkit/algo/mip/pyramid.h"
-#include "texkit/app/mkmip.h"
-#include "texkit/algo/filter/texfilter.h"
-#include "texkit/core/wrap.h"
 
 namespace {
 

@@ -17,16 +17,20 @@
 // VKFORMAT is the KTX2's vkFormat; the driver decodes compressed blocks
 // itself. Exit 77 when there is no GLES 3 context or no extension for the
 // format (the tests then say so).
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+// gl2ext.h needs gl3.h's types first.
+// clang-format off
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <GLES3/gl3.h>
 #include <GLES2/gl2ext.h>
-#include <cstdio>
-#include <cstdlib>
-#include <cstring>
-#include <algorithm>
-#include <string>
-#include <vector>
+// clang-format on
 
 namespace {
 

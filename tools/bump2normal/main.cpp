@@ -2,9 +2,9 @@
 #include <cstdio>
 #include <utility>
 
+#include <texkit/app/bump2normal.h>
 #include <texkit/app/cli.h>
 #include <texkit/core/error.h>
-#include <texkit/app/bump2normal.h>
 
 int main(int argc, char** argv)
 {

@@ -1,12 +1,12 @@
 // diffuse-convolve: irradiance environment maps (Miller & Hoffman 1984),
 // exact or by spherical harmonics (Ramamoorthi & Hanrahan 2001).
 #include <cstdio>
-#include <unistd.h>
 
 #include <texkit/app/cli.h>
-#include <texkit/core/error.h>
 #include <texkit/app/diffuse.h>
 #include <texkit/app/envmap_options.h>
+#include <texkit/core/error.h>
+#include <unistd.h>
 
 int main(int argc, char** argv)
 {

@@ -1,7 +1,7 @@
 // mkmip: MIP-map pyramids (Williams 1983) as tiled multi-level EXR/TIFF.
 #include <texkit/app/cli.h>
-#include <texkit/core/error.h>
 #include <texkit/app/mkmip.h>
+#include <texkit/core/error.h>
 
 int main(int argc, char** argv)
 {

@@ -5,9 +5,9 @@
 #include <sstream>
 
 #include <texkit/app/cli.h>
-#include <texkit/core/error.h>
 #include <texkit/app/measure.h>
 #include <texkit/app/texfilter.h>
+#include <texkit/core/error.h>
 
 int main(int argc, char** argv)
 {

@@ -1,7 +1,5 @@
 #include "texkit/app/cli.h"
 
-#include "texkit/io/gpu.h"
-
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -12,16 +10,16 @@
 #include <iostream>
 #include <sstream>
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <OpenColorIO/OpenColorABI.h> // version macros only
 #include <OpenEXR/OpenEXRConfig.h>
 #include <OpenImageIO/oiioversion.h> // the version macros only: no linking
+#include <fcntl.h>
+#include <unistd.h>
 
-#include "texkit/io/color.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
+#include "texkit/io/color.h"
+#include "texkit/io/gpu.h"
 #include "texkit/texkit.h"
 
 namespace texkit::cli {

@@ -1,10 +1,9 @@
-#include "texkit/app/envmap.h"
-
 #include <algorithm>
 #include <memory>
 
 #include <unistd.h>
 
+#include "texkit/app/envmap.h"
 #include "texkit/core/error.h"
 #include "texkit/io/gpu.h"
 

@@ -1,6 +1,7 @@
+#include "texkit/app/measure.h"
+
 #include <cstdio>
 
-#include "texkit/app/measure.h"
 #include "texkit/core/names.h"
 
 namespace texkit::tf {

@@ -11,8 +11,9 @@
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
-#include "plugin.h"
 #include "texkit/core/error.h"
+
+#include "plugin.h"
 
 namespace OCIO = OCIO_NAMESPACE;
 

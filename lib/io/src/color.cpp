@@ -9,6 +9,7 @@
 
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
+
 #include "plugin.h"
 
 namespace texkit {

@@ -14,11 +14,12 @@
 #include <string>
 #include <vector>
 
+#include <OpenEXR/ImfForward.h>
+
 #include "texkit/core/image.h"
-#include "codec.h"
 #include "texkit/io/options.h"
 
-#include <OpenEXR/ImfForward.h>
+#include "codec.h"
 
 namespace texkit::detail {
 

@@ -7,22 +7,21 @@
 #include <cstring>
 #include <thread>
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <astcenc.h>
+#include <fcntl.h>
 #include <squish.h>
-
-#include "gpu_container.h"
-#include "texkit/algo/gpu/bc_encode.h"
-#include "output_file.h"
-#include "texkit/core/error.h"
+#include <unistd.h>
 #include <zstd.h>
 
+#include "texkit/algo/gpu/bc_encode.h"
+#include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
 #include "texkit/io/color.h"
 #include "texkit/io/io.h"
 #include "texkit/texkit.h"
+
+#include "gpu_container.h"
+#include "output_file.h"
 
 namespace texkit {
 

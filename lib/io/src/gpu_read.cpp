@@ -7,8 +7,8 @@
 #include <cstring>
 
 #include <astcenc.h>
-#include <zstd.h>
 #include <sys/stat.h>
+#include <zstd.h>
 
 #include "texkit/algo/gpu/gpu_format.h"
 #include "texkit/core/error.h"

@@ -15,8 +15,9 @@
 #include <string>
 #include <vector>
 
-#include "codec.h"
 #include "texkit/io/options.h"
+
+#include "codec.h"
 
 namespace texkit::detail {
 

@@ -2,15 +2,13 @@
 // level by level.
 #include "texkit/io/io.h"
 
-#include "texkit/core/sha1.h"
-
 #include <algorithm>
 #include <atomic>
 #include <cctype>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cmath>
 #include <cstring>
 #include <ctime>
 #include <limits>
@@ -20,18 +18,20 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "texkit/core/error.h"
+#include "texkit/core/limits.h"
+#include "texkit/core/sha1.h"
+#include "texkit/io/color.h"
+#include "texkit/io/gpu.h"
+
 #include "exr_header.h"
 #include "exr_io.h"
 #include "gpu_read.h"
 #include "io_common.h"
 #include "output_file.h"
-#include "png_io.h"
 #include "plugin.h"
+#include "png_io.h"
 #include "sniff.h"
-#include "texkit/core/limits.h"
-#include "texkit/core/error.h"
-#include "texkit/io/color.h"
-#include "texkit/io/gpu.h"
 
 namespace texkit {
 

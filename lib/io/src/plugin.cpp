@@ -1,8 +1,9 @@
 #include "plugin.h"
 
+#include <mutex>
+
 #include <dlfcn.h>
 #include <limits.h>
-#include <mutex>
 #include <unistd.h>
 
 #include "texkit/core/error.h"

@@ -18,9 +18,10 @@
 #include <string>
 #include <vector>
 
-#include "codec.h"
 #include "texkit/core/image.h"
 #include "texkit/io/options.h"
+
+#include "codec.h"
 
 namespace texkit::plugin {
 

@@ -2,10 +2,10 @@
 // importance sampling of D over Hammersley points (as Filament's cmgen
 // does it, in double, with 64 times its samples), and a plain midpoint
 // sum over the light direction's own angles.
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <cstdint>
+
+#include <gtest/gtest.h>
 
 #include "texkit/algo/ibl/dfg.h"
 

@@ -5,10 +5,11 @@
 
 #include <gtest/gtest.h>
 
-#include "test_directions.h"
-#include "test_util.h"
 #include "texkit/algo/env/envmap.h"
 #include "texkit/core/error.h"
+
+#include "test_directions.h"
+#include "test_util.h"
 
 using namespace texkit;
 using namespace texkit::env;

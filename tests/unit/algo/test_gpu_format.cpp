@@ -1,12 +1,13 @@
 // GPU formats: the table's sizes, the packed encodings against their
 // specifications' worked values, and the BC decoders on hand-made blocks.
 #include <cmath>
-#include <limits>
 #include <cstring>
+#include <limits>
 
 #include <gtest/gtest.h>
 
 #include "texkit/algo/gpu/gpu_format.h"
+
 #include "test_util.h"
 
 using namespace texkit;

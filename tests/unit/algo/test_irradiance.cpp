@@ -7,9 +7,10 @@
 
 #include <gtest/gtest.h>
 
-#include "test_util.h"
-#include "texkit/core/error.h"
 #include "texkit/algo/ibl/irradiance.h"
+#include "texkit/core/error.h"
+
+#include "test_util.h"
 
 using namespace texkit;
 using namespace texkit::env;

@@ -2,8 +2,9 @@
 
 #include <gtest/gtest.h>
 
-#include "test_util.h"
 #include "texkit/algo/mip/pyramid.h"
+
+#include "test_util.h"
 
 using namespace texkit;
 using texkit_test::constant_image;

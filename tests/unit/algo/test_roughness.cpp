@@ -1,9 +1,9 @@
 // Each consumer's roughness for a level, against values worked from its
 // published formula by hand, and back through the consumer's own
 // roughness-to-level function (consumer_level, each shader's formula).
-#include <gtest/gtest.h>
-
 #include <cmath>
+
+#include <gtest/gtest.h>
 
 #include "texkit/algo/ibl/roughness.h"
 

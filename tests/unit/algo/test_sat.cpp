@@ -3,10 +3,11 @@
 
 #include <gtest/gtest.h>
 
-#include "test_util.h"
+#include "texkit/algo/mip/sat.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
-#include "texkit/algo/mip/sat.h"
+
+#include "test_util.h"
 
 using namespace texkit;
 

@@ -1,7 +1,7 @@
 // SHA-1 against FIPS 180's examples; byte-by-byte and whole updates agree.
-#include <gtest/gtest.h>
-
 #include <string>
+
+#include <gtest/gtest.h>
 
 #include "texkit/core/sha1.h"
 

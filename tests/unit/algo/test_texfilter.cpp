@@ -3,12 +3,13 @@
 
 #include <gtest/gtest.h>
 
-#include "test_util.h"
-#include "texkit/core/error.h"
-#include "texkit/core/parallel.h"
+#include "texkit/algo/filter/texfilter.h"
 #include "texkit/algo/mip/pyramid.h"
 #include "texkit/algo/mip/sat.h"
-#include "texkit/algo/filter/texfilter.h"
+#include "texkit/core/error.h"
+#include "texkit/core/parallel.h"
+
+#include "test_util.h"
 
 using namespace texkit;
 using namespace texkit::tf;

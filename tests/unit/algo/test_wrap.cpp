@@ -1,9 +1,10 @@
 #include <gtest/gtest.h>
 
-#include "test_util.h"
 #include "texkit/core/error.h"
 #include "texkit/core/sample.h"
 #include "texkit/core/wrap.h"
+
+#include "test_util.h"
 
 using namespace texkit;
 

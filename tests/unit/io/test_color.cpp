@@ -2,9 +2,10 @@
 
 #include <gtest/gtest.h>
 
-#include "test_util.h"
-#include "texkit/io/color.h"
 #include "texkit/core/error.h"
+#include "texkit/io/color.h"
+
+#include "test_util.h"
 
 using namespace texkit;
 

@@ -4,13 +4,13 @@
 #include <cmath>
 #include <random>
 
+#include <OpenEXR/ImfEnvmap.h>
 #include <gtest/gtest.h>
 
-#include <OpenEXR/ImfEnvmap.h>
+#include "texkit/algo/env/envmap.h"
 
 #include "test_directions.h"
 #include "test_util.h"
-#include "texkit/algo/env/envmap.h"
 
 using namespace texkit;
 using namespace texkit::env;

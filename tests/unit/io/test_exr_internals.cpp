@@ -8,11 +8,12 @@
 #include <gtest/gtest.h>
 #include <zlib.h>
 
+#include "texkit/core/error.h"
+#include "texkit/io/io.h"
+
 #include "exr_chunk.h"
 #include "exr_header.h"
 #include "test_util.h"
-#include "texkit/core/error.h"
-#include "texkit/io/io.h"
 
 using namespace texkit;
 using namespace texkit::detail;

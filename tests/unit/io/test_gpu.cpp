@@ -9,13 +9,14 @@
 #include <iterator>
 
 #include <OpenImageIO/imageio.h>
-#include <squish.h>
 #include <gtest/gtest.h>
+#include <squish.h>
 
-#include "gpu_container.h"
 #include "texkit/core/parallel.h"
 #include "texkit/io/gpu.h"
 #include "texkit/io/io.h"
+
+#include "gpu_container.h"
 #include "test_util.h"
 
 using namespace texkit;

@@ -10,9 +10,10 @@
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
-#include "test_util.h"
 #include "texkit/core/error.h"
 #include "texkit/io/io.h"
+
+#include "test_util.h"
 
 using namespace texkit;
 using texkit_test::TempDir;

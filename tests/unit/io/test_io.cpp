@@ -1,29 +1,29 @@
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <limits>
 
-#include <dirent.h>
-#include <fcntl.h>
-#include <iterator>
-#include <unistd.h>
-#include <sys/stat.h>
-
 #include <Imath/half.h>
-#include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfEnvmapAttribute.h>
+#include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfTiledInputFile.h>
 #include <OpenImageIO/imageio.h>
+#include <dirent.h>
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
-#include "test_util.h"
+#include "texkit/algo/mip/pyramid.h"
 #include "texkit/core/error.h"
 #include "texkit/io/color.h"
 #include "texkit/io/io.h"
 #include "texkit/io/outputs.h"
-#include "texkit/algo/mip/pyramid.h"
+
+#include "test_util.h"
 
 using namespace texkit;
 using texkit_test::TempDir;

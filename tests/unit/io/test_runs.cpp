@@ -7,13 +7,14 @@
 
 #include <gtest/gtest.h>
 
-#include "test_util.h"
 #include "texkit/app/bump2normal.h"
 #include "texkit/app/diffuse.h"
 #include "texkit/app/envmap.h"
 #include "texkit/app/mksat.h"
 #include "texkit/app/texfilter.h"
 #include "texkit/io/io.h"
+
+#include "test_util.h"
 
 using namespace texkit;
 using texkit_test::TempDir;

@@ -1,15 +1,15 @@
 #include <cstdio>
 
-#include <OpenImageIO/imageio.h>
 #include <Imath/ImathVec.h>
+#include <OpenImageIO/imageio.h>
 #include <OpenImageIO/texture.h>
-
 #include <gtest/gtest.h>
 
-#include "test_util.h"
-#include "texkit/io/io.h"
 #include "texkit/algo/mip/pyramid.h"
 #include "texkit/app/mkmip.h"
+#include "texkit/io/io.h"
+
+#include "test_util.h"
 
 using namespace texkit;
 using texkit_test::TempDir;

@@ -1,14 +1,13 @@
-#include "texkit/algo/env/envmap.h"
-
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <limits>
 #include <type_traits>
 
-#include "texkit/core/limits.h"
+#include "texkit/algo/env/envmap.h"
 #include "texkit/core/error.h"
 #include "texkit/core/finite.h"
+#include "texkit/core/limits.h"
 #include "texkit/core/parallel.h"
 
 namespace texkit::env {

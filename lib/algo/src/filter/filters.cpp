@@ -1,5 +1,3 @@
-#include "texkit/algo/filter/texfilter.h"
-
 #include <algorithm>
 #include <cctype>
 #include <chrono>
@@ -7,12 +5,14 @@
 #include <limits>
 #include <numeric>
 
-#include "exact_area.h"
-#include "texkit/core/limits.h"
-#include "texkit/core/error.h"
-#include "texkit/core/parallel.h"
+#include "texkit/algo/filter/texfilter.h"
 #include "texkit/algo/mip/pyramid.h"
+#include "texkit/core/error.h"
+#include "texkit/core/limits.h"
+#include "texkit/core/parallel.h"
 #include "texkit/core/sample.h"
+
+#include "exact_area.h"
 
 namespace texkit::tf {
 

@@ -3,9 +3,9 @@
 #include <cmath>
 #include <numeric>
 
-#include "texkit/core/limits.h"
 #include "texkit/algo/filter/texfilter.h"
 #include "texkit/core/error.h"
+#include "texkit/core/limits.h"
 #include "texkit/core/parallel.h"
 
 namespace texkit::tf {

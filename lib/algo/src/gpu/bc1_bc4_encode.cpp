@@ -1,7 +1,5 @@
 // BC1 and BC4 block encoding (BC3 and BC5 are made of them): see
 // texkit/algo/gpu/bc_encode.h for the method.
-#include "texkit/algo/gpu/bc_encode.h"
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -9,6 +7,8 @@
 #include <cstring>
 #include <limits>
 #include <vector>
+
+#include "texkit/algo/gpu/bc_encode.h"
 
 namespace texkit {
 

@@ -1,10 +1,4 @@
 // BC6H encoding and decoding, every mode: see texkit/algo/gpu/bc_encode.h.
-#include "texkit/algo/gpu/bc_encode.h"
-
-#include "bc7_tables.h"
-#include "bc_line_fit.h"
-#include "texkit/algo/gpu/gpu_format.h"
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -12,6 +6,12 @@
 #include <cstring>
 #include <limits>
 #include <vector>
+
+#include "texkit/algo/gpu/bc_encode.h"
+#include "texkit/algo/gpu/gpu_format.h"
+
+#include "bc7_tables.h"
+#include "bc_line_fit.h"
 
 namespace texkit {
 

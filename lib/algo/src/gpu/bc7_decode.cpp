@@ -6,8 +6,9 @@
 #include <cstring>
 #include <utility>
 
-#include "bc7_tables.h"
 #include "texkit/algo/gpu/bc_encode.h"
+
+#include "bc7_tables.h"
 
 namespace texkit {
 

@@ -1,9 +1,4 @@
 // BC7 encoding in modes 6 and 1: see texkit/algo/gpu/bc_encode.h.
-#include "texkit/algo/gpu/bc_encode.h"
-
-#include "bc7_tables.h"
-#include "bc_line_fit.h"
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -11,6 +6,11 @@
 #include <cstring>
 #include <limits>
 #include <vector>
+
+#include "texkit/algo/gpu/bc_encode.h"
+
+#include "bc7_tables.h"
+#include "bc_line_fit.h"
 
 namespace texkit {
 

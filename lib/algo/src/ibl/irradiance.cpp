@@ -6,16 +6,16 @@
 #include <array>
 #include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <limits>
 #include <memory>
 #include <sstream>
 
-#include "texkit/core/limits.h"
 #include "texkit/core/error.h"
+#include "texkit/core/limits.h"
 #include "texkit/core/parallel.h"
 
 namespace texkit::env {

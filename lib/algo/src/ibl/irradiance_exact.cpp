@@ -1,17 +1,16 @@
 // The exact convolution, texel by texel: see texkit/algo/ibl/irradiance.h.
-#include "texkit/algo/ibl/irradiance.h"
-
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <functional>
 #include <limits>
 #include <memory>
 
-#include "texkit/core/limits.h"
+#include "texkit/algo/ibl/irradiance.h"
 #include "texkit/core/error.h"
+#include "texkit/core/limits.h"
 #include "texkit/core/parallel.h"
 
 namespace texkit::env {

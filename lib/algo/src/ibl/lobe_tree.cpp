@@ -1,18 +1,17 @@
 // The GGX tree of texels (LobeTree): its build and its search; see
 // texkit/algo/ibl/irradiance.h.
-#include "texkit/algo/ibl/irradiance.h"
-
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <functional>
 #include <limits>
 #include <memory>
 
-#include "texkit/core/limits.h"
+#include "texkit/algo/ibl/irradiance.h"
 #include "texkit/core/error.h"
+#include "texkit/core/limits.h"
 #include "texkit/core/parallel.h"
 
 namespace texkit::env {

@@ -1,8 +1,8 @@
 #include "texkit/algo/mip/pyramid.h"
 
 #include <algorithm>
-#include <functional>
 #include <cmath>
+#include <functional>
 
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"

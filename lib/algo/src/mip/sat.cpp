@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "texkit/algo/mip/pyramid.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
-#include "texkit/algo/mip/pyramid.h"
 
 namespace texkit {
 

@@ -1,9 +1,11 @@
+#include "texkit/algo/render/scene.h"
+
 #include <algorithm>
 #include <array>
 #include <cstdint>
 
-#include "texkit/algo/render/scene.h"
 #include "texkit/core/error.h"
+
 #include "teapot_data.h"
 
 namespace texkit::scene {

@@ -1,11 +1,10 @@
 #include "texkit/app/bump2normal.h"
 
-#include "texkit/io/gpu.h"
-
 #include <cmath>
 
 #include "texkit/algo/mip/pyramid.h"
 #include "texkit/core/error.h"
+#include "texkit/io/gpu.h"
 
 namespace texkit {
 

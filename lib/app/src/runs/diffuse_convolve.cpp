@@ -1,9 +1,5 @@
-#include "texkit/app/diffuse.h"
-
 #include <cctype>
 #include <cerrno>
-#include <sys/stat.h>
-#include <unistd.h>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -11,15 +7,19 @@
 #include <functional>
 #include <memory>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include "texkit/algo/ibl/cube_uv.h"
-#include "texkit/algo/mip/pyramid.h"
 #include "texkit/algo/ibl/rgbd.h"
+#include "texkit/algo/mip/pyramid.h"
+#include "texkit/app/diffuse.h"
 #include "texkit/app/envmap.h"
-#include "texkit/core/limits.h"
 #include "texkit/core/error.h"
+#include "texkit/core/limits.h"
+#include "texkit/core/parallel.h"
 #include "texkit/io/gpu.h"
 #include "texkit/io/outputs.h"
-#include "texkit/core/parallel.h"
 #include "texkit/texkit.h"
 
 namespace texkit::env {

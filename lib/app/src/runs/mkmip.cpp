@@ -1,12 +1,12 @@
 #include "texkit/app/mkmip.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
+#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <cctype>
-#include <condition_variable>
 #include <deque>
 #include <exception>
 #include <mutex>
@@ -17,9 +17,9 @@
 #include <sys/stat.h>
 
 #include "texkit/app/envmap.h"
+#include "texkit/core/error.h"
 #include "texkit/io/color.h"
 #include "texkit/io/gpu.h"
-#include "texkit/core/error.h"
 
 namespace texkit {
 

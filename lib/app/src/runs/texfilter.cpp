@@ -1,14 +1,15 @@
 // texfilter's whole run: read, build what the filters need, render, compare,
 // write.
+#include "texkit/algo/filter/texfilter.h"
+
 #include <cmath>
 #include <memory>
 
 #include <sys/stat.h>
 
-#include "texkit/core/error.h"
 #include "texkit/algo/mip/pyramid.h"
-#include "texkit/algo/filter/texfilter.h"
 #include "texkit/app/texfilter.h"
+#include "texkit/core/error.h"
 
 namespace texkit::tf {
 

@@ -1,15 +1,16 @@
 // texrender's whole run: read the textures and the environment, render,
 // compare, write.
+#include "texkit/app/texrender.h"
+
 #include <algorithm>
 #include <cmath>
 #include <memory>
 
-#include "texkit/core/error.h"
-#include "texkit/core/limits.h"
 #include "texkit/algo/ibl/irradiance.h"
 #include "texkit/app/envmap.h"
 #include "texkit/app/texfilter.h"
-#include "texkit/app/texrender.h"
+#include "texkit/core/error.h"
+#include "texkit/core/limits.h"
 
 namespace texkit::scene {
 

@@ -17,9 +17,9 @@
 
 #include <CLI/CLI.hpp>
 
-#include "texkit/io/io.h"
 #include "texkit/core/progress.h"
 #include "texkit/core/wrap.h"
+#include "texkit/io/io.h"
 
 namespace texkit::cli {
 

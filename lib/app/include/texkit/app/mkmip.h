@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "texkit/io/io.h"
 #include "texkit/algo/mip/pyramid.h"
+#include "texkit/io/io.h"
 
 namespace texkit {
 

@@ -12,8 +12,8 @@ namespace texkit {
 class InternalError : public std::logic_error {
 public:
     InternalError(const char* file, int line, const std::string& what)
-        : std::logic_error("internal error at " + base(file) + ":" + std::to_string(line)
-                           + ": " + what + " (a texkit bug: please report it)")
+        : std::logic_error("internal error at " + base(file) + ":" + std::to_string(line) + ": "
+                           + what + " (a texkit bug: please report it)")
     {}
 
 private:
@@ -26,8 +26,8 @@ private:
 
 } // namespace texkit
 
-#define TEXKIT_CHECK(condition, what)                                                       \
-    do {                                                                                    \
-        if (!(condition))                                                                   \
-            throw ::texkit::InternalError(__FILE__, __LINE__, (what));                      \
+#define TEXKIT_CHECK(condition, what)                                                          \
+    do {                                                                                       \
+        if (!(condition))                                                                      \
+            throw ::texkit::InternalError(__FILE__, __LINE__, (what));                         \
     } while (false)

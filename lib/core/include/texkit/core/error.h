@@ -1,8 +1,8 @@
 // The one error mechanism of the texkit library: throw texkit::Error.
 #pragma once
 
-#include <stdexcept>
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 
 namespace texkit {

@@ -5,10 +5,10 @@
 #include <cstdint>
 #include <string>
 
-#include "texkit/core/limits.h"
 #include "texkit/core/image.h"
-#include "texkit/core/progress.h"
+#include "texkit/core/limits.h"
 #include "texkit/core/names.h"
+#include "texkit/core/progress.h"
 
 namespace texkit {
 

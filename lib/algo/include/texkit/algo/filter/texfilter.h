@@ -8,11 +8,11 @@
 #include <string>
 #include <vector>
 
+#include "texkit/algo/filter/area_table.h"
+#include "texkit/algo/filter/warp.h"
 #include "texkit/core/image.h"
 #include "texkit/core/names.h"
 #include "texkit/core/progress.h"
-#include "texkit/algo/filter/area_table.h"
-#include "texkit/algo/filter/warp.h"
 #include "texkit/core/wrap.h"
 
 namespace texkit::tf {

@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "texkit/core/names.h"
 #include "texkit/algo/filter/warp.h"
+#include "texkit/core/names.h"
 
 namespace texkit::scene {
 

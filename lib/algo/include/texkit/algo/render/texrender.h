@@ -28,8 +28,8 @@
 #pragma once
 
 #include "texkit/algo/env/envmap.h"
-#include "texkit/algo/render/scene.h"
 #include "texkit/algo/filter/texfilter.h"
+#include "texkit/algo/render/scene.h"
 
 namespace texkit::scene {
 
