@@ -40,6 +40,21 @@ struct Bytes {
     }
 };
 
+// KTX's key/value data (KTX2's and KTX 1's alike): each pair sorted by
+// key, its byte size, key NUL value NUL, padded to 4.
+void put_keys(Bytes& b, std::vector<std::pair<std::string, std::string>> keys)
+{
+    std::sort(keys.begin(), keys.end());
+    for (const auto& kv : keys) {
+        b.u32(uint32_t(kv.first.size() + 1 + kv.second.size() + 1));
+        b.v.insert(b.v.end(), kv.first.begin(), kv.first.end());
+        b.u8(0);
+        b.v.insert(b.v.end(), kv.second.begin(), kv.second.end());
+        b.u8(0);
+        b.pad_to(4);
+    }
+}
+
 // Khronos Data Format Specification 1.3 values.
 constexpr uint32_t model_rgbsda = 1, model_bc1a = 128, model_bc3 = 130, model_bc4 = 131,
                    model_bc5 = 132, model_bc6h = 133, model_bc7 = 134, model_astc = 162;
@@ -190,20 +205,11 @@ ContainerLayout ktx2_layout(const GpuTexture& t, int levels)
         b.u32(w);
     const std::size_t dfd_len = b.v.size() - dfd_at;
     const std::size_t kvd_at  = b.v.size();
-    auto keys                 = t.keys;
-    std::sort(keys.begin(), keys.end());
-    for (const auto& kv : keys) {
-        b.u32(uint32_t(kv.first.size() + 1 + kv.second.size() + 1));
-        b.v.insert(b.v.end(), kv.first.begin(), kv.first.end());
-        b.u8(0);
-        b.v.insert(b.v.end(), kv.second.begin(), kv.second.end());
-        b.u8(0);
-        b.pad_to(4);
-    }
+    put_keys(b, t.keys);
     const std::size_t kvd_len = b.v.size() - kvd_at;
     b.put_u32(index_at, uint32_t(dfd_at));
     b.put_u32(index_at + 4, uint32_t(dfd_len));
-    b.put_u32(index_at + 8, keys.empty() ? 0 : uint32_t(kvd_at));
+    b.put_u32(index_at + 8, t.keys.empty() ? 0 : uint32_t(kvd_at));
     b.put_u32(index_at + 12, uint32_t(kvd_len));
     // sgdByteOffset, sgdByteLength stay 0.
     const uint64_t align = zstd ? 1 : lcm4(uint64_t(f.block_bytes));
@@ -389,16 +395,7 @@ ContainerLayout ktx1_layout(const GpuTexture& t, int level_count)
     b.u32(uint32_t(level_count));
     const std::size_t kvd_at = b.v.size();
     b.u32(0); // bytesOfKeyValueData, filled below
-    auto keys = t.keys;
-    std::sort(keys.begin(), keys.end());
-    for (const auto& kv : keys) {
-        b.u32(uint32_t(kv.first.size() + 1 + kv.second.size() + 1));
-        b.v.insert(b.v.end(), kv.first.begin(), kv.first.end());
-        b.u8(0);
-        b.v.insert(b.v.end(), kv.second.begin(), kv.second.end());
-        b.u8(0);
-        b.pad_to(4);
-    }
+    put_keys(b, t.keys);
     b.put_u32(kvd_at, uint32_t(b.v.size() - kvd_at - 4));
     ContainerLayout out;
     out.offsets.assign(std::size_t(level_count), std::vector<uint64_t>(std::size_t(t.faces)));
