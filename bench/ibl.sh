@@ -108,3 +108,17 @@ for input in in1k in4k; do
     printf '%-10s %5s %14s %14s %7sx %16s\n' "$input" 256 "$tk_s" "$cm_s" "$(ratio "$cm_s" "$tk_s")" \
         "$SECONDS_MEDIAN"
 done
+
+# Filament's own files: texkit --bundle-for filament beside cmgen
+# --format=ktx --deploy (KTX 1 skybox and chain with the SH in its "sh"
+# key, and sh.txt), both at cmgen's defaults.
+echo
+printf '%-10s %5s %14s %14s %8s\n' "ktx set" face "texkit s" "cmgen s" speed
+for input in in1k in4k; do
+    rm -rf "$D/tk_ktx" "$D/cm_ktx"
+    measure texkit "$T" --bundle "$D/tk_ktx" --bundle-for filament "$D/$input.exr"
+    tk_s=$SECONDS_MEDIAN
+    measure cmgen cmgen --quiet --format=ktx --size=256 --deploy="$D/cm_ktx" "$D/$input.exr"
+    printf '%-10s %5s %14s %14s %7sx\n' "$input" 256 "$tk_s" "$SECONDS_MEDIAN" \
+        "$(ratio "$SECONDS_MEDIAN" "$tk_s")"
+done
