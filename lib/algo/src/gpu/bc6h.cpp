@@ -275,8 +275,10 @@ struct Bc6hMetric {
     // which fitted ends are kept within (an end past it gives palette
     // entries past every texel: -0.4 came back as -7.7).
     float lo[3] = {}, hi[3] = {};
-    const float* target; // the texels in the metric's domain
-    float of_value(float v) const { return 1477.3197f * std::asinh(v / s); } // 1024/ln 2
+    const float* target;                   // the texels in the metric's domain
+    static constexpr float k = 1477.3197f; // 1024 / ln 2: 1024 a doubling far above s
+    float of_value(float v) const { return k * std::asinh(v / s); }
+    float value_of(float g) const { return s * std::sinh(g / k); }
 };
 
 // A block's ends as a mode stores them before its transform: region 0's
@@ -563,7 +565,7 @@ void encode_bc6h_block(const float rgb[48], bool is_signed, int refinements, uin
         bc6h_lines(rg, g, ends);
         for (auto& end : ends)
             for (float& c : end)
-                c = bc6h_target(metric.s * std::sinh(c / 1477.3197f), true);
+                c = bc6h_target(metric.value_of(c), true);
     };
     // One region, 10-bit ends, 4-bit indices.
     const Bc6hRegions one;

@@ -118,13 +118,10 @@ Image render_cube_uv(const Environment& env, int lod_max, const GgxAt& ggx,
     out.metadata.strings["texkit:frame"] =
         "three.js cubeUV (PMREM): textureCubeUV(envMap, d, r) is GGX at roughness r about "
         "(-z, y, x) of the documented frame, as three.js shows a lat-long (its centre at +X)";
-    std::string list;
-    for (const CubeUvTile& t : tiles) {
-        char text[24];
-        std::snprintf(text, sizeof text, "%s%g", list.empty() ? "" : " ", t.roughness);
-        list += text;
-    }
-    out.metadata.strings["texkit:roughness"] = list;
+    std::vector<double> roughness;
+    for (const CubeUvTile& t : tiles)
+        roughness.push_back(t.roughness);
+    out.metadata.strings["texkit:roughness"] = roughness_text(roughness);
     return out;
 }
 

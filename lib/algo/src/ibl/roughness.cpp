@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace texkit::env {
 
@@ -39,6 +40,17 @@ double threejs_mip_roughness(double m)
         (threejs_roughness_to_mip(mid) > m ? lo : hi) = mid;
     }
     return hi;
+}
+
+std::string roughness_text(const std::vector<double>& roughness)
+{
+    std::string list;
+    for (double r : roughness) {
+        char text[24];
+        std::snprintf(text, sizeof text, "%s%g", list.empty() ? "" : " ", r);
+        list += text;
+    }
+    return list;
 }
 
 double level_roughness(RoughnessMapping mapping, int k, int n, int face_size)

@@ -134,9 +134,12 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                           + name_of(roughness_mapping_names, job.roughness_mapping)
                           + " is set by cube face sizes: use --layout vstrip (a cube map "
                             "in .ktx2/.dds)");
-    if (job.cube_uv && (job.face_size < 16 || (job.face_size & (job.face_size - 1)) != 0))
-        throw usage_error("--layout cubeuv takes a top face of a power of two, 16 or more: "
+    if (job.cube_uv
+        && (job.face_size < 16 || job.face_size > 8192
+            || (job.face_size & (job.face_size - 1)) != 0))
+        throw usage_error("--layout cubeuv takes a top face of a power of two from 16 to 8192: "
                           "--size 256 (three.js's PMREM of a 1024x512 lat-long), 512 ...");
+    const int lod_max = job.cube_uv ? int(std::log2(job.face_size)) : 0; // its top level
     if (job.mips && out_layout != Layout::latlong && out_layout != Layout::vstrip)
         throw usage_error("--mips writes a lat-long or a vstrip MIP chain");
     const bool gpu = is_gpu_container(output, job.write.format);
@@ -155,7 +158,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         throw usage_error("--ggx and --mips need an environment image, not --sh-in");
     const int w = out_layout == Layout::latlong ? job.width : job.face_size;
     const int h = out_layout == Layout::latlong ? job.width / 2 : job.face_size;
-    if (w < 1 || h < 1 || (job.cube_uv && job.face_size > 8192))
+    if (w < 1 || h < 1)
         throw usage_error("the output size must be at least 2x1 (lat-long) or 1 (faces)");
 
     ShCoefficients sh;
@@ -227,9 +230,8 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
     if (!job.shade.empty() && job.shade == "sphere")
         check_output_budget(uint64_t(job.shade_size) * job.shade_size, nc, job.read.limits);
     else if (job.cube_uv)
-        check_output_budget(uint64_t(cube_uv_width(int(std::log2(w))))
-                                * cube_uv_height(int(std::log2(w))),
-                            nc, job.read.limits);
+        check_output_budget(uint64_t(cube_uv_width(lod_max)) * cube_uv_height(lod_max), nc,
+                            job.read.limits);
     else if (job.shade.empty())
         check_output_budget(out_layout == Layout::latlong ? uint64_t(w) * h
                                                           : 6 * uint64_t(w) * w,
@@ -275,12 +277,16 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
             for (int c = 0; c < nc; ++c)
                 out[c] *= (job.phong + 1) / (2 * M_PI);
         };
-    // GGX at a roughness, alpha = roughness^2.
-    auto ggx_lobe = [&](double roughness) -> Lobe {
-        const double alpha = roughness * roughness;
+    // GGX at a roughness, alpha = roughness^2: texel by texel or from the
+    // tree.
+    const GgxAt ggx_at = [&](Vec3 r, double roughness, double* out) {
         if (ggx_brute)
-            return [&, alpha](Vec3 r, double* out) { exact->ggx(r, alpha, out); };
-        return [&, alpha](Vec3 r, double* out) { tree->ggx(r, alpha, job.tolerance, out); };
+            exact->ggx(r, roughness * roughness, out);
+        else
+            tree->ggx(r, roughness * roughness, job.tolerance, out);
+    };
+    auto ggx_lobe = [&](double roughness) -> Lobe {
+        return [&, roughness](Vec3 r, double* out) { ggx_at(r, roughness, out); };
     };
     if (ggx && !phong)
         specular = ggx_lobe(job.ggx);
@@ -296,13 +302,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
     if (job.cube_uv) {
         // three.js's atlas: every tile at its own roughness, GGX as the
         // chains' levels.
-        const GgxAt at = [&](Vec3 r, double roughness, double* out) {
-            if (ggx_brute)
-                exact->ggx(r, roughness * roughness, out);
-            else
-                tree->ggx(r, roughness * roughness, job.tolerance, out);
-        };
-        Image atlas = render_cube_uv(*env, int(std::log2(w)), at, part(job.progress, 0.1, 0.9));
+        Image atlas     = render_cube_uv(*env, lod_max, ggx_at, part(job.progress, 0.1, 0.9));
         WriteOptions wo = job.write;
         if (gpu && wo.gpu_format.empty())
             wo.gpu_format = "rgba16f"; // what KTX2Loader and three.js's filtering take
@@ -363,13 +363,9 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         WriteOptions wo = job.write;
         wo.progress     = part(job.progress, 0.9, 1);
         if (!gpu_levels.empty()) { // a cube map, the roughness chain as its MIP levels
-            std::string list;      // KTX2 keeps it as a key ("0 0.293 1")
-            for (float r : roughness) {
-                char text[24];
-                std::snprintf(text, sizeof text, "%s%g", list.empty() ? "" : " ", double(r));
-                list += text;
-            }
-            gpu_levels[0][0].metadata.strings["texkit:roughness"] = list;
+            // KTX2 keeps it as a key ("0 0.293 1")
+            gpu_levels[0][0].metadata.strings["texkit:roughness"] =
+                roughness_text(std::vector<double>(roughness.begin(), roughness.end()));
             if (job.filament_sh_key && !sh.c.empty())
                 gpu_levels[0][0].metadata.strings["ktx:sh"] = filament_sh_key(sh);
             tag_envmap(gpu_levels[0][0], Layout::vstrip, out_conv, Projection::equirect,
@@ -570,7 +566,7 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
         throw usage_error("--bundle-for threejs writes the atlas KTX2Loader reads: "
                           "--gpu-format rgba16f (default) or rgba32f, not "
                           + job.write.gpu_format);
-    gltf = gltf && !threejs;
+    gltf = gltf && consumer == BundleFor::gltf;
     if (dir.empty() || dir == "-")
         throw usage_error("--bundle takes a folder");
     if (job.order != 2)
@@ -598,6 +594,17 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
                                        nullptr, !job.convention_given, job.in_face_names);
     env.rotate_about_up(job.rotate);
     env.expose(job.exposure);
+    // The skybox: the environment as a cube map.
+    auto skybox = [&](const std::string& path, const WriteOptions& write) {
+        EnvJob sky;
+        sky.read       = job.read;
+        sky.write      = write;
+        sky.out_layout = Layout::vstrip;
+        sky.convention = conv;
+        sky.face_size  = job.face_size;
+        sky.progress   = step(0.05, 0.1);
+        convert_environment(input, path, sky, &env);
+    };
     if (consumer == BundleFor::filament) {
         // cmgen --format=ktx --deploy=DIR: DIR's base name, its files.
         std::string name = dir;
@@ -607,14 +614,7 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
         WriteOptions wo = job.write;
         if (wo.gpu_format.empty())
             wo.gpu_format = "r11g11b10f"; // cmgen's only KTX format
-        EnvJob sky;
-        sky.read       = job.read;
-        sky.write      = wo;
-        sky.out_layout = Layout::vstrip;
-        sky.convention = conv;
-        sky.face_size  = job.face_size;
-        sky.progress   = step(0.05, 0.1);
-        convert_environment(input, at + name + "_skybox.ktx", sky, &env);
+        skybox(at + name + "_skybox.ktx", wo);
         IrradianceJob spec   = job;
         spec.write           = wo;
         spec.convention      = conv;
@@ -645,15 +645,7 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
         folder.commit();
         return;
     }
-    // The skybox: the environment as a cube map.
-    EnvJob sky;
-    sky.read       = job.read;
-    sky.write      = job.write;
-    sky.out_layout = Layout::vstrip;
-    sky.convention = conv;
-    sky.face_size  = job.face_size;
-    sky.progress   = step(0.05, 0.1);
-    convert_environment(input, at + "skybox.ktx2", sky, &env);
+    skybox(at + "skybox.ktx2", job.write);
     // The specular chain.
     std::shared_ptr<const LobeTree> tree; // made once, for every map
     IrradianceJob spec = job;

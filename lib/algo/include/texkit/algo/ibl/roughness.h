@@ -25,6 +25,9 @@
 // cube maps.
 #pragma once
 
+#include <string>
+#include <vector>
+
 #include "texkit/core/names.h"
 
 namespace texkit::env {
@@ -43,6 +46,10 @@ double level_roughness(RoughnessMapping mapping, int k, int n, int face_size);
 // The roughness three.js's roughnessToMip maps to m (1 for m <= -2;
 // 0.21 for m = 4, the lower end of its step).
 double threejs_mip_roughness(double m);
+
+// The roughnesses as texkit:roughness holds them: "%g" each, spaced
+// ("0 0.293 1").
+std::string roughness_text(const std::vector<double>& roughness);
 
 // What the consumer's shader computes for a perceptual roughness r, as
 // published: linear and filament, the level (fractional) of a chain of n;
