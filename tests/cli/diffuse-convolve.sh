@@ -664,22 +664,27 @@ test_bundle_gltf_light_is_what_babylon_loads() {
     exr_texels e.exr >tk.txt
     worst=$(worst_relative js.txt tk.txt)
     assertTrue "Babylon.js's irradiance: $worst" "near $(echo "$worst" | cut -d' ' -f1) 0 1e-5"
-    # Level 0: the environment on the gl cube, face by face in the
-    # extension's order, flipped; level 1 the GGX at the spec's even
-    # roughness 0.5 (not Filament's 0.29 of specular.ktx2); to RGBD's step
-    # (1.1 / 255 / the brightest channel's gamma value: 0.8% on this sky).
-    # (The lat-long read as gl places texels as latlong2cube --convention gl
-    # does.)
+    # Level 0: the environment on three.js's cube (the gl cube mirrored in
+    # x: Babylon.js's scene is; gpu.sh samples it as Babylon.js does), face
+    # by face in the extension's order, flipped; level 1 the GGX at the
+    # spec's even roughness 0.5 (not Filament's 0.29 of specular.ktx2); to
+    # RGBD's step (1.1 / 255 / the brightest channel's gamma value: 0.8% on
+    # this sky). The same light whichever --convention the bundle's cubes.
+    # (The lat-long read as gl and threejs place texels alike, as
+    # latlong2cube --convention threejs does.)
     rm -r b
     "$T" --bundle b --size 16 --min-size 4 --roughness-mapping filament --convention gl sky.exr
-    "$TEXKIT_BIN/latlong2cube" sky.exr --convention gl --size 16 --face-names px -o 'sky_%.exr'
-    "$T" sky.exr --ggx 0.5 --layout vstrip --convention gl --size 8 --face-names px -o 'g_%.exr'
+    "$T" --bundle b2 --size 16 --min-size 4 --roughness-mapping filament --convention threejs sky.exr
+    "$TEXKIT_BIN/latlong2cube" sky.exr --convention threejs --size 16 --face-names px -o 'sky_%.exr'
+    "$T" sky.exr --ggx 0.5 --layout vstrip --convention threejs --size 8 --face-names px -o 'g_%.exr'
     for face in px nx py ny pz nz; do
         exr_texels sky_$face.exr >want.txt
         rgbd_texels b/specular_0_$face.png >got.txt
         worst=$(worst_relative got.txt want.txt)
         assertEquals "level 0 $face: every texel" "256" "$(echo "$worst" | cut -d' ' -f2)"
         assertTrue "level 0 $face: $worst" "near $(echo "$worst" | cut -d' ' -f1) 0 0.01"
+        rgbd_texels b2/specular_0_$face.png >got2.txt
+        assertTrue "level 0 $face: the same from threejs cubes" "cmp -s got.txt got2.txt"
         exr_texels g_$face.exr >want.txt
         rgbd_texels b/specular_1_$face.png >got.txt
         worst=$(worst_relative got.txt want.txt)

@@ -540,6 +540,37 @@ test_cubes_sampled_by_a_real_driver_return_their_frames_directions() {
     done
 }
 
+test_gltf_light_is_the_sky_where_babylon_samples_it() {
+    # A bundle's ibl.gltf, read by Babylon.js's glTF loader (tests/node/
+    # babylon-cube.mjs: its upload of each image to its face, its scene
+    # conversion, its shader's cubic lookup and defines), level 0 sampled
+    # by Mesa's llvmpipe where a mirror at the origin reflects each of 2000
+    # glTF directions d: the sky's value at d in Babylon.js's default
+    # (left-handed) scene, as the coefficients are; mirrored (the gl cube)
+    # it would be off by about 1. RGBD's 8 bits on 32^2 faces: within 0.03.
+    node "$NODE_DIR/cube-directions.mjs" latlong dir.pfm 256
+    node "$NODE_DIR/cube-directions.mjs" dirs dirs.bin 2000
+    run "$B/diffuse-convolve" dir.pfm --colorspace linear --bundle b --size 32 --min-size 4
+    assert_rc 0 "--bundle"
+    for hand in left right; do
+        node "$NODE_DIR/babylon-cube.mjs" b/ibl.gltf dirs.bin $hand "$hand-handed" \
+            >"$CAP/js" 2>&1 || { fail "Babylon.js: $(cat "$CAP/js")"; return; }
+        (cd $hand && gl_sample cube 109 32 f0.bin f1.bin f2.bin f3.bin f4.bin f5.bin look.bin o.bin)
+        rc=$?
+        [ $rc = 77 ] && return
+        [ $rc = 0 ] || return
+    done
+    e=$(node "$NODE_DIR/cube-directions.mjs" compare left/o.bin dirs.bin)
+    assertTrue "Babylon.js, left-handed: off by up to $e" "awk 'BEGIN { exit !($e < 0.03) }'"
+    # A right-handed Babylon.js scene keeps glTF's axes and negates z of
+    # every cube lookup (REFLECTIONMAP_OPPOSITEZ): the light comes out half
+    # a turn about +Y from the left-handed scene's (Babylon.js's own
+    # difference, SH and cube alike; see diffuse-convolve(1), BUGS).
+    e=$(node "$NODE_DIR/cube-directions.mjs" compare right/o.bin dirs.bin turned)
+    assertTrue "Babylon.js, right-handed, half a turn: off by up to $e" \
+        "awk 'BEGIN { exit !($e < 0.03) }'"
+}
+
 test_every_2d_format_decodes_on_a_real_driver_as_texkit_claims() {
     # Each format's every level, uploaded to Mesa's llvmpipe and read back
     # texel by texel, from the KTX2 and (every format but ASTC) the DDS,

@@ -5,8 +5,8 @@
 // SphericalPolynomial.FromHarmonics), then the pre-scaled harmonics summed
 // as its PBR shader's computeEnvironmentIrradiance does (SPHERICAL_HARMONICS),
 // for every texel of a W x H lat-long in texkit's openexr frame (texel
-// centres on the edges), looked up in the direction of the OpenGL cube map
-// the extension's images are: (x, y, z)_gl = (-x, y, z)_texkit.
+// centres on the edges), looked up with the normal in the scene Babylon.js's
+// glTF loader makes (left-handed: (x, y, z) there = (-x, y, z)_texkit).
 //   node babylon-irradiance.mjs FILE W H   ->  "x y r g b" lines (E / pi)
 import { readFileSync } from 'node:fs';
 import { SphericalHarmonics, SphericalPolynomial } from '@babylonjs/core/Maths/sphericalPolynomial.js';

@@ -17,10 +17,11 @@
 //   node cube-directions.mjs pfm RAW W H OUT.pfm
 //     the first three channels of RAW (float32 RGBA, rows from the top,
 //     as tests/gl/gl_sample.cpp writes them) as a PFM, for idiff.
-//   node cube-directions.mjs compare OUT DIRS [threejs]
+//   node cube-directions.mjs compare OUT DIRS [threejs|turned]
 //     compares what the driver sampled at each direction (OUT, float32
 //     RGBA) with the direction lat-long's value there (d * 0.5 + 0.5; x
-//     negated for threejs); prints the largest error.
+//     negated for threejs, x and z, half a turn about +Y, for turned);
+//     prints the largest error.
 import { readFileSync, writeFileSync } from 'node:fs';
 
 const [mode, file, a] = process.argv.slice(2);
@@ -55,12 +56,12 @@ if (mode === 'latlong') {
   writeFileSync(process.argv[6], Buffer.concat([Buffer.from(`PF\n${w} ${h}\n-1.0\n`, 'ascii'),
                                                 Buffer.from(out.buffer)]));
 } else if (mode === 'compare') {
-  const flip = process.argv[5] === 'threejs' ? -1 : 1;
+  const [sx, sz] = { threejs: [-1, 1], turned: [-1, -1] }[process.argv[5]] ?? [1, 1];
   const read = (f) => { const b = readFileSync(f); return new Float32Array(b.buffer, b.byteOffset, b.byteLength / 4); };
   const got = read(file), dirs = read(a);
   let worst = 0;
   for (let i = 0; i < dirs.length / 3; ++i) {
-    const d = [flip * dirs[3 * i], dirs[3 * i + 1], dirs[3 * i + 2]];
+    const d = [sx * dirs[3 * i], dirs[3 * i + 1], sz * dirs[3 * i + 2]];
     for (let k = 0; k < 3; ++k) worst = Math.max(worst, Math.abs(got[4 * i + k] - (d[k] * 0.5 + 0.5)));
   }
   console.log(worst.toFixed(4));

@@ -464,13 +464,18 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
 
 namespace {
 
-// A glTF EXT_lights_image_based light in `at`: `chain` ([level][face], gl
-// frame, roughness level / (levels - 1)) as RGBD PNGs, each face flipped
-// top to bottom (the spec's turn to glTF's texture space; Babylon.js
-// uploads them with invertY), and ibl.gltf naming them with the
-// coefficients.
+// A glTF EXT_lights_image_based light in `at`: `chain` ([level][face],
+// roughness level / (levels - 1)) as RGBD PNGs, and ibl.gltf naming them
+// with the coefficients. The light's cube is the one Babylon.js samples
+// (its glTF loader turns the scene left-handed, x mirrored, and looks the
+// cube up with those world directions; Rhodonite looks up (-x, y, z)):
+// texture(cube, (-x, y, z)) = L(x, y, z), three.js's mirror of the gl
+// cube, the axes the coefficients are on. From a gl chain that is +X and
+// -X swapped and every face mirrored left to right; each face is also
+// flipped top to bottom (the spec's turn to glTF's texture space;
+// Babylon.js uploads them with invertY): a gl face turned half round.
 void write_gltf_light(const std::string& at, const std::vector<std::vector<Image>>& chain,
-                      const ShCoefficients& sh, const std::string& name,
+                      Convention chain_conv, const ShCoefficients& sh, const std::string& name,
                       const WriteOptions& write)
 {
     WriteOptions wo = write;
@@ -478,21 +483,28 @@ void write_gltf_light(const std::string& at, const std::vector<std::vector<Image
     wo.compression.clear();
     wo.colorspace.clear();
     wo.gpu_format.clear();
-    wo.data_format = DataFormat::uint8;
-    wo.progress    = {};
+    wo.data_format    = DataFormat::uint8;
+    wo.progress       = {};
+    const bool mirror = chain_conv != Convention::threejs;
     std::string images, levels;
     int index = 0;
     for (std::size_t k = 0; k < chain.size(); ++k) {
         levels += std::string(k ? ", " : "") + "[";
         for (int f = 0; f < 6; ++f) {
-            const Image& face = chain[k][std::size_t(f)];
-            Image flipped     = like(face, face.width, face.height);
-            for (int y = 0; y < face.height; ++y)
-                std::copy_n(face.row(face.height - 1 - y),
-                            std::size_t(face.width) * face.channels, flipped.row(y));
+            const int from       = mirror && f < 2 ? 1 - f : f;
+            const Image& face    = chain[k][std::size_t(from)];
+            const std::size_t nc = std::size_t(face.channels);
+            Image turned         = like(face, face.width, face.height);
+            for (int y = 0; y < face.height; ++y) {
+                const float* src = face.row(face.height - 1 - y);
+                float* dst       = turned.row(y);
+                for (int x = 0; x < face.width; ++x)
+                    std::copy_n(src + std::size_t(mirror ? face.width - 1 - x : x) * nc, nc,
+                                dst + std::size_t(x) * nc);
+            }
             const std::string file = // specular_0_px.png ... (three.js's face names)
                 face_file("specular_" + std::to_string(k) + "_%.png", f, FaceNames::short_axes);
-            write_image(at + file, rgbd_encode(flipped), wo);
+            write_image(at + file, rgbd_encode(turned), wo);
             images += std::string(index ? ",\n    " : "") + "{\"uri\": \"" + file
                       + "\", \"mimeType\": \"image/png\"}";
             levels += std::string(f ? ", " : "") + std::to_string(index++);
@@ -687,7 +699,10 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
     diffuse.keep_levels        = nullptr;
     const IrradianceReport irr = diffuse_convolve(input, at + "irradiance.ktx2", diffuse, &env);
     if (gltf)
-        write_gltf_light(at, chain, irr.sh, base_name(input), job.write);
+        write_gltf_light(at, chain,
+                         output_convention(at + "specular.ktx2", Layout::vstrip, job.write,
+                                           conv),
+                         irr.sh, base_name(input), job.write);
     WriteOptions wo = job.write;
     wo.gpu_format.clear(); // rg16f, whatever the maps' format
     wo.progress = step(0.95, 1);
