@@ -29,11 +29,15 @@ for opt in "$@"; do
   *) echo "install-deps: unknown option $opt (use --bench, --fuzz, --format)" >&2; exit 2 ;;
   esac
 done
-# tests/node: ktx-parse, at the version its package-lock.json pins.
+# tests/node: ktx-parse, three, Babylon.js, the glTF validator, at the
+# versions its package-lock.json pins (again when the lock is newer than
+# what npm installed).
 node_packages() {
-  if [ ! -d "$(dirname "$0")/../tests/node/node_modules/ktx-parse" ]; then
-    echo "install-deps: npm ci in tests/node (ktx-parse)"
-    (cd "$(dirname "$0")/../tests/node" && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
+  node_dir="$(dirname "$0")/../tests/node"
+  if [ ! -f "$node_dir/node_modules/.package-lock.json" ] \
+    || [ "$node_dir/package-lock.json" -nt "$node_dir/node_modules/.package-lock.json" ]; then
+    echo "install-deps: npm ci in tests/node (ktx-parse, three, Babylon.js, gltf-validator)"
+    (cd "$node_dir" && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
   fi
 }
 missing=""
