@@ -65,6 +65,29 @@ test_tiled_zip_texture_metadata() {
     iinfo -v out.tx | grep -q 'wrapmodes: "mirror,black"' || fail "per-axis wrap"
 }
 
+test_default_zip_stores_only_what_does_not_pay_uncompressed() {
+    # ZIP at the default level samples every group of 64 tiles: grain-like
+    # float noise (ZIP saves about 2% there) is stored as it is, smooth
+    # texels compressed as by an explicit level; the texels are the same.
+    oiiotool --pattern noise:type=uniform:min=0.5:max=1:seed=5 512x512 3 -d float -o grain.exr
+    oiiotool --pattern fill:topleft=0.1,0.2,0.3:topright=0.9,0.5,0.1:bottomleft=0.3,0.8,0.2:bottomright=1,1,1 \
+        512x512 3 -d float -o smooth.exr
+    for f in grain smooth; do
+        run "$T" $f.exr -o $f-default.exr
+        assert_rc 0 "mkmip $f"
+        run "$T" $f.exr --compression zip:4 -o $f-zip4.exr
+        assert_rc 0 "mkmip $f zip:4"
+        run idiff -a $f-default.exr $f-zip4.exr
+        assert_rc 0 "$f: the same texels"
+    done
+    set -- $(wc -c <grain-default.exr) $(wc -c <grain-zip4.exr)
+    assertTrue "grain: some tiles stored as they are ($1 against $2 bytes)" "[ $1 -gt $(($2 + 4096)) ]"
+    assertTrue "grain: by less than 3% ($1 against $2 bytes)" "[ $1 -lt $(($2 * 103 / 100)) ]"
+    set -- $(wc -c <smooth-default.exr) $(wc -c <smooth-zip4.exr)
+    assertTrue "smooth: as zip:4 ($2 bytes) but the command line: $1" \
+        "[ $1 -le $2 ] && [ $1 -gt $(($2 - 64)) ]"
+}
+
 test_box_levels_equal_maketx_on_power_of_two() {
     have maketx || startSkipping
     make_color_exr in.exr 256 256

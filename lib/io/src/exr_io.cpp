@@ -70,8 +70,9 @@ private:
     uint64_t pos_ = 0;
 };
 
-// "zip", "zip:6", "dwaa:45", ... -> header compression settings.
-void set_compression(Imf::Header& h, const std::string& spec)
+// "zip", "zip:6", "dwaa:45", ... -> header compression settings; true
+// when the spec names a level.
+bool set_compression(Imf::Header& h, const std::string& spec)
 {
     std::string name = spec.empty() ? "zip" : spec;
     std::string level;
@@ -100,7 +101,7 @@ void set_compression(Imf::Header& h, const std::string& spec)
                     throw usage_error("bad compression level in '" + spec + "'");
                 }
             }
-            return;
+            return !level.empty();
         }
     throw usage_error("unknown EXR compression '" + spec
                       + "' (use none, rle, zips, zip, piz, pxr24, b44, b44a, "
@@ -348,6 +349,7 @@ struct ExrWriter::Direct {
     std::string path, error;
     bool zip      = false;
     int zip_level = -1;
+    bool zip_sampled = false; // ZIP at the default level: see emit
     int tile_w = 0, tile_h = 0; // 0: a scanline file
     int lines = 1;              // scanlines per chunk
     std::vector<std::pair<int, int>> levels;
@@ -473,29 +475,61 @@ void ExrWriter::Direct::open(const Imf::Header& h, const std::vector<std::string
     }
 }
 
+// Groups of at least 64 chunks: enough to share among the threads, few
+// enough that the encoded group stays small (a whole level or image at
+// once would hold a second copy of it).
+constexpr int64_t chunk_group = 64;
+// The default level's sample of a group, and the saving that keeps ZIP.
+constexpr int64_t zip_sample_step = 8;
+constexpr double zip_min_saving   = 0.03;
+
 void ExrWriter::Direct::emit(
     int64_t count, int esize, const std::function<Rect(int64_t)>& rect,
     const std::function<exr_result_t(int64_t, const std::vector<unsigned char>&)>& put)
 {
     chunks.resize(std::size_t(count));
-    parallel_for(0, count, [&](int64_t b, int64_t e) {
-        // One compressor per thread, kept: libdeflate's tables are large.
-        thread_local std::unique_ptr<ZipEncoder> encoder;
-        thread_local std::vector<unsigned char> packed;
-        if (zip && (!encoder || encoder->level() != ZipEncoder::effective_level(zip_level)))
-            encoder = std::make_unique<ZipEncoder>(zip_level);
-        for (int64_t i = b; i < e; ++i) {
+    // Chunks i with i % step == first, packed and (if `compress`) encoded.
+    auto encode = [&](int64_t step, int64_t first, bool compress) {
+        parallel_for(0, (count - first + step - 1) / step, [&](int64_t b, int64_t e) {
+            // One compressor per thread, kept: libdeflate's tables are large.
+            thread_local std::unique_ptr<ZipEncoder> encoder;
+            thread_local std::vector<unsigned char> packed;
+            if (compress
+                && (!encoder || encoder->level() != ZipEncoder::effective_level(zip_level)))
+                encoder = std::make_unique<ZipEncoder>(zip_level);
+            for (int64_t j = b; j < e; ++j) {
+                const int64_t i = first + j * step;
+                const Rect r    = rect(i);
+                auto& out       = chunks[std::size_t(i)];
+                packed.resize(std::size_t(r.width) * std::size_t(r.rows) * order.size()
+                              * std::size_t(esize));
+                pack_chunk(r.src, r.stride, r.width, r.rows, esize, order, packed.data());
+                if (compress)
+                    encoder->encode(packed.data(), packed.size(), out);
+                else
+                    out = packed;
+            }
+        });
+    };
+    if (zip_sampled && count >= 2 * zip_sample_step) {
+        // At the default level a group is compressed only where ZIP pays:
+        // every 8th chunk is, and the others too only when those saved at
+        // least 3%. Float texels whose low bits are grain save about 2%
+        // (a 4K photo: 262.7 against 268.6 MB), at half of mkmip's time;
+        // such chunks are stored as they are, as EXR allows any chunk.
+        encode(zip_sample_step, 0, true);
+        double raw = 0, kept = 0;
+        for (int64_t i = 0; i < count; i += zip_sample_step) {
             const Rect r = rect(i);
-            auto& out    = chunks[std::size_t(i)];
-            packed.resize(std::size_t(r.width) * std::size_t(r.rows) * order.size()
-                          * std::size_t(esize));
-            pack_chunk(r.src, r.stride, r.width, r.rows, esize, order, packed.data());
-            if (zip)
-                encoder->encode(packed.data(), packed.size(), out);
-            else
-                out = packed;
+            raw += double(r.width) * r.rows * double(order.size() * std::size_t(esize));
+            kept += double(chunks[std::size_t(i)].size());
         }
-    });
+        const bool pays = kept <= (1 - zip_min_saving) * raw;
+        for (int64_t first = 1; first < zip_sample_step; ++first)
+            encode(zip_sample_step, first, pays);
+    } else {
+        encode(1, 0, zip);
+    }
     for (int64_t i = 0; i < count; ++i) {
         check(put(i, chunks[std::size_t(i)]));
         const Rect r = rect(i);
@@ -504,10 +538,6 @@ void ExrWriter::Direct::emit(
     report(progress, texels_done / texels_total);
 }
 
-// Groups of at least 64 chunks: enough to share among the threads, few
-// enough that the encoded group stays small (a whole level or image at
-// once would hold a second copy of it).
-constexpr int64_t chunk_group = 64;
 
 void ExrWriter::Direct::write_tiles(int level, int y0, int width, int rows, std::size_t pixel,
                                     int esize, const unsigned char* raw)
@@ -573,7 +603,7 @@ ExrWriter::ExrWriter(const std::string& path, const std::vector<std::pair<int, i
 {
     Imf::setGlobalThreadCount(io_threads());
     Imf::Header h(levels[0].first, levels[0].second);
-    set_compression(h, opts.compression);
+    const bool zip_level_given = set_compression(h, opts.compression);
     Imf::PixelType pt = df == DataFormat::half     ? Imf::HALF
                         : df == DataFormat::uint32 ? Imf::UINT
                                                    : Imf::FLOAT;
@@ -609,6 +639,7 @@ ExrWriter::ExrWriter(const std::string& path, const std::vector<std::pair<int, i
         direct_->path         = path;
         direct_->zip          = h.compression() != Imf::NO_COMPRESSION;
         direct_->zip_level    = h.zipCompressionLevel();
+        direct_->zip_sampled  = direct_->zip && !zip_level_given;
         direct_->tile_w       = std::max(0, opts.tile_width);
         direct_->tile_h       = opts.tile_height > 0 ? opts.tile_height : direct_->tile_w;
         direct_->levels       = levels;
