@@ -16,7 +16,7 @@ PACKAGES="
   libcgal-dev libgmp-dev libmpfr-dev
   libsquish-dev libastcenc-dev astcenc
   libcli11-dev
-  libgtest-dev shunit2 parallel imagemagick time libnvtt-bin
+  libgtest-dev shunit2 parallel imagemagick time libnvtt-bin strace
   groff-base
   libegl-mesa0 libgl1-mesa-dri libegl-dev libgles-dev
   libfilament-tools

@@ -88,6 +88,53 @@ test_default_zip_stores_only_what_does_not_pay_uncompressed() {
         "[ $1 -le $2 ] && [ $1 -gt $(($2 - 64)) ]"
 }
 
+test_tx_holds_what_maketx_writes_without_openimageio() {
+    # texkit writes tiled TIFF itself (lib/io/src/tiff_io.h): OIIO reads
+    # its .tx with the attributes maketx's has (every iinfo line but the
+    # stamps, the average's digits and the alpha's association), and with
+    # the texels OIIO's own writer stores for the same levels (reached
+    # through --compression lzw, which texkit leaves to OIIO), RGB, RGBA
+    # and float alike; the same bytes at any --threads; without loading
+    # OIIO's module (strace: no libOpenImageIO). Straight colour is marked
+    # unassociated (OIIO's writer said associated), so OIIO premultiplies
+    # it on read, as maketx stores it.
+    have maketx || startSkipping
+    oiiotool --pattern fill:topleft=0.9,0.1,0.2:topright=0.1,0.8,0.3:bottomleft=0.2,0.3,0.9:bottomright=0.8,0.7,0.1 \
+        128x64 3 -d uint8 -o rgb.png
+    oiiotool --pattern fill:topleft=0.9,0.1,0.2,1:topright=0.1,0.8,0.3,0.5:bottomleft=0.2,0.3,0.9,0.2:bottomright=0.8,0.7,0.1,0 \
+        64x64 4 -d uint8 -o rgba.png
+    oiiotool --pattern noise:type=uniform:min=0:max=4 64x32 4 -d float -o f.exr
+    for input in rgb.png rgba.png f.exr; do
+        run "$T" $input --wrap black -o tk.tx
+        assert_rc 0 "mkmip $input"
+        maketx $input -o mk.tx >/dev/null 2>&1
+        for f in tk mk; do
+            iinfo -v -a $f.tx | sed 's/^[a-z]*\.tx/X/' |
+                grep -vE 'Software|DateTime|fovcot|oiio:SHA-1|oiio:AverageColor|UnassociatedAlpha' >$f.info
+        done
+        assertEquals "$input: as OIIO reads maketx's" "$(cat mk.info)" "$(cat tk.info)"
+        run "$T" $input --wrap black --compression lzw -o oiio.tif
+        assert_rc 0 "mkmip $input, OIIO's writer"
+        for f in tk.tx oiio.tif; do
+            oiiotool -a --iconfig oiio:UnassociatedAlpha 1 $f -d float -o $f.exr
+        done
+        run idiff -a -fail 0 -warn 0 tk.tx.exr oiio.tif.exr
+        assert_rc 0 "$input: the texels of OIIO's writer: $(grep -m1 Max "$CAP/out")"
+        run "$T" $input --wrap black --threads 1 -o tk1.tx
+        run "$T" $input --wrap black --threads 2 -o tk2.tx
+        assertTrue "$input: the same bytes on one thread as on two (but the name)" \
+            "sed 's/-o tk1\.tx/-o tk2.tx/g' tk1.tx | cmp -s - tk2.tx"
+    done
+    "$T" rgba.png -o s.tx
+    assertTrue "straight alpha says so" "iinfo -v s.tx | grep -q 'tiff:UnassociatedAlpha: 1'"
+    "$T" rgba.png --premultiplied -o p.tx
+    assertFalse "premultiplied is associated" "iinfo -v p.tx | grep -q UnassociatedAlpha"
+    if command -v strace >/dev/null 2>&1; then
+        strace -f -e trace=openat -o trace "$T" rgb.png -o s.tx
+        assertFalse "no OpenImageIO loaded" "grep -q libOpenImageIO trace"
+    fi
+}
+
 test_box_levels_equal_maketx_on_power_of_two() {
     have maketx || startSkipping
     make_color_exr in.exr 256 256

@@ -347,9 +347,9 @@ void ExrReader::read_rows_as(int y0, int y1, const std::vector<std::string>& nam
 struct ExrWriter::Direct {
     exr_context_t ctx = nullptr;
     std::string path, error;
-    bool zip      = false;
-    int zip_level = -1;
-    bool zip_sampled = false; // ZIP at the default level: see emit
+    bool zip         = false;
+    int zip_level    = -1;
+    bool zip_sampled = false;   // ZIP at the default level: see emit
     int tile_w = 0, tile_h = 0; // 0: a scanline file
     int lines = 1;              // scanlines per chunk
     std::vector<std::pair<int, int>> levels;
@@ -538,7 +538,6 @@ void ExrWriter::Direct::emit(
     report(progress, texels_done / texels_total);
 }
 
-
 void ExrWriter::Direct::write_tiles(int level, int y0, int width, int rows, std::size_t pixel,
                                     int esize, const unsigned char* raw)
 {
@@ -604,10 +603,10 @@ ExrWriter::ExrWriter(const std::string& path, const std::vector<std::pair<int, i
     Imf::setGlobalThreadCount(io_threads());
     Imf::Header h(levels[0].first, levels[0].second);
     const bool zip_level_given = set_compression(h, opts.compression);
-    Imf::PixelType pt = df == DataFormat::half     ? Imf::HALF
-                        : df == DataFormat::uint32 ? Imf::UINT
-                                                   : Imf::FLOAT;
-    pixel_type_       = int(pt);
+    Imf::PixelType pt          = df == DataFormat::half     ? Imf::HALF
+                                 : df == DataFormat::uint32 ? Imf::UINT
+                                                            : Imf::FLOAT;
+    pixel_type_                = int(pt);
     for (const auto& n : names_)
         h.channels().insert(n, Imf::Channel(pt));
     for (auto& kv : attributes)

@@ -32,6 +32,7 @@
 #include "plugin.h"
 #include "png_io.h"
 #include "sniff.h"
+#include "tiff_io.h"
 
 namespace texkit {
 
@@ -286,6 +287,10 @@ void write_levels(const std::string& target, const std::string& file_path,
         stored.push_back(&detail::storable(encoded(*levels[li], target_cs, converted[li], opts),
                                            df, target, in_range[li]));
     bool data = levels[0]->colorspace == "data";
+    if (fmt == "tiff"
+        && detail::write_tiff_direct(target, file_path, stored, df, opts,
+                                     data ? std::string() : target_cs, source_date()))
+        return;
     plugin::oiio(target).write(target, file_path, stored, fmt, df, opts,
                                data ? std::string() : target_cs, source_date());
 }
