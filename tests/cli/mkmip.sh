@@ -506,8 +506,8 @@ test_half_output_saturates_at_65504() {
 # texels, the share with alpha > REF, and the largest |G - 0.6| where
 # alpha > 0.01 (tests/data/alpha/leaf.png's colour is G = 0.6 wherever it
 # has any alpha).
-level_alpha_stats() {
-    oiiotool "$1" --selectmip "$2" -o level.exr
+level_alpha_stats() { # FILE LEVEL REF: a .tx keeps its straight colour
+    oiiotool --iconfig oiio:UnassociatedAlpha 1 "$1" --selectmip "$2" -o level.exr
     oiiotool --dumpdata level.exr | awk -v r="$3" 'NR > 1 { n++; a = $NF + 0; if (a > r) k++;
         if (a > 0.01) { d = $(NF - 2) - 0.6; if (d < 0) d = -d; if (d > m) m = d } }
         END { printf "%d %.4f %.5f", n, k / n, m }'
@@ -516,14 +516,14 @@ level_alpha_stats() {
 # Straight alpha: colour is filtered weighted by alpha, so the partly
 # covered texels of lower levels keep the colour (G 0.6; plain filtering
 # gave 0.31 to 0.55: dark fringes), and opaque RGBA is filtered exactly as
-# RGB is.
+# RGB is. (A float .tx keeps the straight colour, as unassociated alpha.)
 test_colour_is_filtered_weighted_by_alpha() {
     cp "$TEXKIT_SOURCE/tests/data/alpha/leaf.png" .
-    run "$T" leaf.png -o leaf.exr -v
+    run "$T" leaf.png -d half -o leaf.tx -v
     assert_rc 0 "leaf.png"
     assert_stderr_contains "colour weighted by alpha"
     for l in 1 2 3; do
-        set -- $(level_alpha_stats leaf.exr $l 0.5)
+        set -- $(level_alpha_stats leaf.tx $l 0.5)
         assertTrue "level $l: |G - 0.6| at most $3 where alpha > 0.01" \
             "awk 'BEGIN { exit !($3 < 0.002) }'"
     done
@@ -544,25 +544,25 @@ test_colour_is_filtered_weighted_by_alpha() {
 # the foliage thins out (0.20 at level 0, 0.03 at level 3).
 test_alpha_coverage_is_kept_down_the_chain() {
     cp "$TEXKIT_SOURCE/tests/data/alpha/leaf.png" .
-    run "$T" leaf.png -o plain.exr
-    run "$T" leaf.png -o kept.exr --alpha-coverage 0.5 -v
+    run "$T" leaf.png -d half -o plain.tx
+    run "$T" leaf.png -d half -o kept.tx --alpha-coverage 0.5 -v
     assert_rc 0 "--alpha-coverage 0.5"
     assert_stderr_contains "alpha-test coverage at 0.500 kept"
-    set -- $(level_alpha_stats plain.exr 0 0.5)
+    set -- $(level_alpha_stats plain.tx 0 0.5)
     c0=$2
-    set -- $(level_alpha_stats plain.exr 3 0.5)
+    set -- $(level_alpha_stats plain.tx 3 0.5)
     assertTrue "without it, level 3 drifts ($2 against $c0)" \
         "awk 'BEGIN { d = $2 - $c0; exit !(d > 0.05 || d < -0.05) }'"
     for l in 1 2 3 4 5 6; do
-        set -- $(level_alpha_stats kept.exr $l 0.5)
+        set -- $(level_alpha_stats kept.tx $l 0.5)
         assertTrue "level $l ($1 texels): coverage $2 against level 0's $c0" \
             "awk 'BEGIN { d = $2 - $c0; if (d < 0) d = -d; t = 1 / $1; if (t < 0.01) t = 0.01; exit !(d <= t + 1e-9) }'"
     done
     # The colour stays the alpha-weighted mean, and level 0 is untouched.
-    set -- $(level_alpha_stats kept.exr 2 0.5)
+    set -- $(level_alpha_stats kept.tx 2 0.5)
     assertTrue "level 2 colour |G - 0.6| $3" "awk 'BEGIN { exit !($3 < 0.002) }'"
-    oiiotool plain.exr --selectmip 0 -o p0.exr
-    oiiotool kept.exr --selectmip 0 -o k0.exr
+    oiiotool plain.tx --selectmip 0 -o p0.exr
+    oiiotool kept.tx --selectmip 0 -o k0.exr
     assertTrue "level 0 unchanged" "idiff -q -fail 0 p0.exr k0.exr"
     refused_untouched mkmip "$T" leaf.png -o x.exr --alpha-coverage 1
     oiiotool --pattern noise 8x8 3 -d uint8 -o rgb.png
@@ -576,12 +576,19 @@ test_alpha_coverage_is_kept_down_the_chain() {
 test_premultiplied_output() {
     cp "$TEXKIT_SOURCE/tests/data/alpha/leaf.png" .
     # In linear light (--linear), where premultiplying is defined.
-    run "$T" leaf.png -o pre.exr --premultiplied --nomipmap --linear -d float
+    run "$T" leaf.png -o pre.tx --premultiplied --nomipmap --linear -d float
     assert_rc 0 "--premultiplied"
-    "$T" leaf.png -o straight.exr --nomipmap --linear -d float
-    oiiotool straight.exr --ch R,G,B straight.exr --ch A,A,A --mul -o want_rgb.exr
-    oiiotool pre.exr --ch R,G,B -o got_rgb.exr
+    "$T" leaf.png -o straight.tx --nomipmap --linear -d float
+    oiiotool --iconfig oiio:UnassociatedAlpha 1 straight.tx --ch R,G,B straight.tx --ch A,A,A \
+        --mul -o want_rgb.exr
+    oiiotool pre.tx --ch R,G,B -o got_rgb.exr
     assertTrue "colour times alpha" "idiff -q -fail 1e-6 got_rgb.exr want_rgb.exr"
+    # An EXR holds premultiplied colour by its rule: so without asking, and
+    # what texkit reads back from it says premultiplied.
+    run "$T" leaf.png -o pre.exr --nomipmap --linear -d float -v
+    assert_stderr_contains "stored premultiplied"
+    oiiotool pre.exr --ch R,G,B -o exr_rgb.exr
+    assertTrue "EXR: colour times alpha" "idiff -q -fail 1e-6 exr_rgb.exr want_rgb.exr"
     if [ -d "$TEXKIT_SOURCE/tests/node/node_modules/ktx-parse" ]; then
         "$T" leaf.png -o pre.ktx2 --premultiplied
         "$T" leaf.png -o straight.ktx2

@@ -579,6 +579,12 @@ void make_mip_texture(const std::string& input, const std::string& output,
                         + option(opts.premultiplied ? "premultiplied" : "alpha-coverage"));
     if (opts.premultiplied && !straight)
         opts.premultiplied = false; // EXR colour is premultiplied already
+    // EXR's colour is premultiplied by the format's rule (OpenEXR, OIIO and
+    // texkit itself read it so): straight colour going to an EXR is stored
+    // premultiplied, as maketx stores it. (TIFF says which it holds.)
+    if (colour_alpha && straight && !opts.premultiplied
+        && output_format_name(output, opts.write.format) == "openexr")
+        opts.premultiplied = true; // -v: "stored premultiplied"
     if (opts.unpremult && hdr.alpha_channel < 0)
         throw Error(input, "has no alpha channel for " + option("unpremult"));
     if (opts.unpremult && straight) {
