@@ -9,8 +9,9 @@
 
 #include <libdeflate.h>
 
-#include "io_common.h"
 #include "texkit/core/parallel.h"
+
+#include "io_common.h"
 
 namespace texkit::detail {
 
@@ -98,8 +99,9 @@ bool covered(const Metadata& md)
                             [&](const auto& p) { return key == p.name; }))
             return false;
     for (const auto& [key, value] : md.floats)
-        if (std::none_of(std::begin(pixar_floats), std::end(pixar_floats),
-                         [&](const auto& p) { return key == p.name && value.size() == p.count; }))
+        if (std::none_of(std::begin(pixar_floats), std::end(pixar_floats), [&](const auto& p) {
+                return key == p.name && value.size() == p.count;
+            }))
             return false;
     return true;
 }
@@ -124,7 +126,7 @@ void pack_tile(const Image& img, int x0, int y0, int tw, int th, int bytes, bool
     for (int y = 0; y < th; ++y) {
         unsigned char* row = out.data() + std::size_t(y) * row_len;
         if (y < h) {
-            const float* src = img.at(x0, y0 + y);
+            const float* src    = img.at(x0, y0 + y);
             const std::size_t n = std::size_t(w) * std::size_t(nc);
             for (std::size_t i = 0; i < n; ++i) {
                 if (bytes == 1) {
@@ -147,7 +149,8 @@ void pack_tile(const Image& img, int x0, int y0, int tw, int th, int bytes, bool
             // less the one a pixel before.
             for (std::size_t i = 0; i < count; ++i)
                 for (int b = 0; b < bytes; ++b)
-                    planes[std::size_t(bytes - 1 - b) * count + i] = row[i * 4 + std::size_t(b)];
+                    planes[std::size_t(bytes - 1 - b) * count + i] =
+                        row[i * 4 + std::size_t(b)];
             for (std::size_t i = row_len - 1; i >= stride; --i)
                 planes[i] = static_cast<unsigned char>(planes[i] - planes[i - stride]);
             std::copy(planes.begin(), planes.end(), row);
@@ -157,7 +160,8 @@ void pack_tile(const Image& img, int x0, int y0, int tw, int th, int bytes, bool
         } else { // each sample less the one a pixel before, mod 2^16
             for (std::size_t i = count - 1; i >= stride; --i) {
                 const uint16_t a = uint16_t(row[2 * i] | row[2 * i + 1] << 8);
-                const uint16_t b = uint16_t(row[2 * (i - stride)] | row[2 * (i - stride) + 1] << 8);
+                const uint16_t b =
+                    uint16_t(row[2 * (i - stride)] | row[2 * (i - stride) + 1] << 8);
                 const uint16_t d = uint16_t(a - b);
                 row[2 * i]       = static_cast<unsigned char>(d);
                 row[2 * i + 1]   = static_cast<unsigned char>(d >> 8);
@@ -207,7 +211,8 @@ public:
     }
     void patch32(uint64_t at, uint32_t v)
     {
-        unsigned char b[4] = { static_cast<unsigned char>(v), static_cast<unsigned char>(v >> 8),
+        unsigned char b[4] = { static_cast<unsigned char>(v),
+                               static_cast<unsigned char>(v >> 8),
                                static_cast<unsigned char>(v >> 16),
                                static_cast<unsigned char>(v >> 24) };
         if (std::fseek(f_, long(at), SEEK_SET) != 0 || std::fwrite(b, 1, 4, f_) != 4
@@ -235,8 +240,8 @@ uint64_t write_directory(File& f, std::vector<Entry> entries)
     std::sort(entries.begin(), entries.end(),
               [](const Entry& a, const Entry& b) { return a.tag < b.tag; });
     f.align();
-    const uint64_t at   = f.offset();
-    uint64_t extra      = at + 2 + 12 * entries.size() + 4;
+    const uint64_t at = f.offset();
+    uint64_t extra    = at + 2 + 12 * entries.size() + 4;
     std::vector<unsigned char> dir, values;
     put16(dir, uint32_t(entries.size()));
     for (const Entry& e : entries) {
@@ -278,7 +283,8 @@ bool write_tiff_direct(const std::string& target, const std::string& file_path,
     if (opts.tile_width <= 0 || levels.empty() || levels[0]->channels < 1
         || (!colorspace.empty() && colorspace != "sRGB" && colorspace != "linear"))
         return false;
-    const int tw = opts.tile_width, th = opts.tile_height > 0 ? opts.tile_height : opts.tile_width;
+    const int tw = opts.tile_width,
+              th = opts.tile_height > 0 ? opts.tile_height : opts.tile_width;
     const int nc = levels[0]->channels;
     // TIFF tiles are multiples of 16 texels; offsets are 32 bits.
     if (tw % 16 || th % 16 || tw > 65535 || th > 65535 || nc > 65535)
@@ -323,8 +329,9 @@ bool write_tiff_direct(const std::string& target, const std::string& file_path,
                         continue;
                     }
                     deflated.resize(libdeflate_zlib_compress_bound(d->c, packed.size()));
-                    const std::size_t n = libdeflate_zlib_compress(
-                        d->c, packed.data(), packed.size(), deflated.data(), deflated.size());
+                    const std::size_t n =
+                        libdeflate_zlib_compress(d->c, packed.data(), packed.size(),
+                                                 deflated.data(), deflated.size());
                     out.assign(deflated.begin(), deflated.begin() + std::ptrdiff_t(n));
                 }
             });
@@ -340,7 +347,8 @@ bool write_tiff_direct(const std::string& target, const std::string& file_path,
             std::vector<Entry> e;
             e.push_back(size_field(256, uint32_t(img->width)));
             e.push_back(size_field(257, uint32_t(img->height)));
-            e.push_back(shorts(258, std::vector<uint32_t>(std::size_t(nc), uint32_t(8 * bytes))));
+            e.push_back(
+                shorts(258, std::vector<uint32_t>(std::size_t(nc), uint32_t(8 * bytes))));
             e.push_back(shorts(259, { zip ? 8u : 1u }));
             e.push_back(shorts(262, { base == 3 ? 2u : 1u }));
             const Metadata& md = levels[li]->metadata;
@@ -371,7 +379,8 @@ bool write_tiff_direct(const std::string& target, const std::string& file_path,
                     extra.push_back(c == img->alpha_channel ? alpha : 0u);
                 e.push_back(shorts(338, extra));
             }
-            e.push_back(shorts(339, std::vector<uint32_t>(std::size_t(nc), is_float ? 3u : 1u)));
+            e.push_back(
+                shorts(339, std::vector<uint32_t>(std::size_t(nc), is_float ? 3u : 1u)));
             for (const auto& p : pixar_strings)
                 if (auto it = md.strings.find(p.name); it != md.strings.end())
                     e.push_back(text(p.tag, it->second));
@@ -379,7 +388,7 @@ bool write_tiff_direct(const std::string& target, const std::string& file_path,
                 if (auto it = md.floats.find(p.name); it != md.floats.end())
                     e.push_back(floats(p.tag, it->second));
             uint64_t exif_link = 0;
-            if (li == 0 && colorspace == "sRGB") // EXIF ColorSpace 1, as OIIO
+            if (li == 0 && colorspace == "sRGB")                // EXIF ColorSpace 1, as OIIO
                 e.push_back({ 34665, ifd, 1, { 0, 0, 0, 0 } }); // patched below
             const uint64_t dir_at = (f.align(), f.offset());
             f.patch32(link, uint32_t(dir_at));
