@@ -39,12 +39,18 @@ measure "maketx one" maketx "$D/t0.png" -o "$D/one.m.tx"
 row "maketx, one file" 1; mk1=$SECONDS_MEDIAN
 measure "mkmip one" "$TEXKIT_BIN/mkmip" "$D/t0.png" -o "$D/one.k.tx"
 row "mkmip, one file" 1; mm1=$SECONDS_MEDIAN
+oiiotool "$D/t0.png" -o "$D/t0.jpg"
+measure "maketx one jpg" maketx "$D/t0.jpg" -o "$D/jpg.m.tx"
+row "maketx, one JPEG" 1; mkj=$SECONDS_MEDIAN
+measure "mkmip one jpg" "$TEXKIT_BIN/mkmip" "$D/t0.jpg" -o "$D/jpg.k.tx"
+row "mkmip, one JPEG" 1; mmj=$SECONDS_MEDIAN
 measure "maketx, make -j2" sh -c "rm -f '$D'/t*.m.tx; make -s -j2 -C '$D' -f maketx.mk"
 row "maketx, make -j2" "$N"; mk_s=$SECONDS_MEDIAN
 measure "mkmip, make -j2" sh -c "rm -f '$D'/t*.k.tx; make -s -j2 -C '$D' -f mkmip.mk"
 row "mkmip, make -j2" "$N"; mm_s=$SECONDS_MEDIAN
 echo
 echo "one file: mkmip $(ratio "$mk1" "$mm1")x faster than maketx (goal >= 8, at most 0.05 s: ${mm1} s)"
+echo "one JPEG: mkmip $(ratio "$mkj" "$mmj")x faster than maketx (${mmj} s)"
 echo "$N files through make -j2: mkmip $(ratio "$mk_s" "$mm_s")x faster than maketx"
 if idiff -q -fail 0.004 "$D/one.m.tx" "$D/one.k.tx" >/dev/null 2>&1; then
     echo "level 0 equals maketx's within 1/255: yes"

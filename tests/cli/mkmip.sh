@@ -135,6 +135,41 @@ test_tx_holds_what_maketx_writes_without_openimageio() {
     fi
 }
 
+test_jpeg_reads_as_openimageio_reads_it_without_it() {
+    # texkit reads grey and colour JPEG through libjpeg itself (lib/io/src/
+    # jpeg_io.h): the texels OIIO decodes, tagged sRGB, from a file or a
+    # pipe, without loading OIIO's module; CMYK still goes through OIIO; a
+    # damaged or cut file is a clean exit 1.
+    oiiotool --pattern fill:topleft=0.9,0.1,0.2:topright=0.1,0.8,0.3:bottomleft=0.2,0.3,0.9:bottomright=0.8,0.7,0.1 \
+        96x64 3 --pattern noise:type=uniform:min=0:max=0.2 96x64 3 --add -d uint8 -o rgb.png
+    oiiotool rgb.png -o rgb.jpg
+    oiiotool rgb.png --chsum:weight=0.3,0.6,0.1 -d uint8 -o grey.jpg
+    /usr/bin/convert rgb.png -colorspace CMYK cmyk.jpg
+    for f in rgb grey cmyk; do
+        run "$T" $f.jpg --nomipmap -d float -v -o $f.exr
+        assert_rc 0 "$f.jpg"
+        assert_stderr_contains "colour space sRGB"
+        oiiotool $f.jpg -d float -o want.exr
+        run idiff -fail 0 -warn 0 want.exr $f.exr
+        assert_rc 0 "$f.jpg: OIIO's texels: $(grep -m1 Max "$CAP/out")"
+    done
+    cat rgb.jpg | "$T" - --nomipmap -d float -o piped.exr
+    assertTrue "from a pipe" "idiff -q -fail 0 rgb.exr piped.exr"
+    if command -v strace >/dev/null 2>&1; then
+        strace -f -e trace=openat -o trace "$T" rgb.jpg -o s.tx
+        assertFalse "no OpenImageIO loaded" "grep -q libOpenImageIO trace"
+    fi
+    head -c $(($(wc -c <rgb.jpg) / 2)) rgb.jpg >cut.jpg
+    cp rgb.jpg bad.jpg # an end marker inside the scan's data
+    printf '\377\331' | dd of=bad.jpg bs=1 seek=3000 conv=notrunc 2>/dev/null
+    snapshot
+    for f in cut.jpg bad.jpg; do
+        run "$T" $f -o out.exr
+        assert_clean_failure 1 mkmip
+        assert_stderr_contains "$f: "
+    done
+}
+
 test_box_levels_equal_maketx_on_power_of_two() {
     have maketx || startSkipping
     make_color_exr in.exr 256 256

@@ -166,6 +166,17 @@ void read_png(const std::vector<unsigned char>& bytes)
     texkit::read_image_from_memory(bytes, "fuzz.png", o);
 }
 
+// JPEG through texkit's own reader (libjpeg, its warnings as errors); a
+// CMYK file asks for OpenImageIO's module, which is an Error here.
+void read_jpeg(const std::vector<unsigned char>& bytes)
+{
+    if (bytes.size() < 3 || bytes[0] != 0xFF || bytes[1] != 0xD8)
+        return;
+    texkit::ReadOptions o;
+    o.limits = small_limits();
+    texkit::read_image_from_memory(bytes, "fuzz.jpg", o);
+}
+
 void structure(const std::vector<unsigned char>& bytes)
 {
     texkit::detail::jpeg_scans(bytes);
@@ -202,7 +213,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size)
     std::size_t n          = size - 1;
     std::vector<unsigned char> bytes(d, d + n);
     try {
-        switch (data[0] % 9) {
+        switch (data[0] % 10) {
         case 0: read_exr(bytes); break;
         case 1: precheck(bytes); break;
         case 2: layouts(d, n); break;
@@ -214,6 +225,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size)
         case 6: read_png(bytes); break;
         case 7: structure(bytes); break;
         case 8: read_gpu(bytes); break;
+        case 9: read_jpeg(bytes); break;
         }
     } catch (const texkit::Error&) {
         // A clear refusal is the expected answer to most inputs.

@@ -26,6 +26,7 @@
 #include "exr_io.h"
 #include "gpu_read.h"
 #include "io_common.h"
+#include "jpeg_io.h"
 #include "output_file.h"
 #include "plugin.h"
 #include "png_io.h"
@@ -282,16 +283,19 @@ void RowReader::Impl::open()
             foreign = plugin::oiio(path).open(path, mem, format);
         }
     } else {
-        // PNG through libpng, DDS and KTX2 by texkit itself; the rest
-        // through OpenImageIO's module.
+        // PNG through libpng, JPEG through libjpeg, DDS and KTX2 by texkit
+        // itself; the rest through OpenImageIO's module.
         if (format == "ktx")
             throw Error(path, "is KTX 1, which texkit writes for Filament's loaders but does "
                               "not read; give the image it was made from, or a .ktx2");
-        foreign = format == "png" ? detail::open_png(path, mem)
-                  : format == "dds" || format == "ktx2"
-                      ? detail::open_gpu_file(path, mem, format, opts.limits)
-                      : plugin::oiio(path).open(path, mem, format);
-        info    = foreign->header();
+        if (format == "jpeg")
+            foreign = detail::open_jpeg(path, mem); // null: OIIO's (CMYK, 12-bit)
+        if (!foreign)
+            foreign = format == "png" ? detail::open_png(path, mem)
+                      : format == "dds" || format == "ktx2"
+                          ? detail::open_gpu_file(path, mem, format, opts.limits)
+                          : plugin::oiio(path).open(path, mem, format);
+        info = foreign->header();
         if (info.format_name == "null")
             throw Error(path, "is not an image (OpenImageIO's 'null' reader took it "
                               "by its name); give a real image file");

@@ -93,14 +93,16 @@ bool covered(const Metadata& md)
 {
     if (!md.ints.empty())
         return false;
-    for (const auto& [key, value] : md.strings)
+    for (const auto& kv : md.strings) {
+        const std::string& key = kv.first;
         if (key != "ImageDescription" && key != "oiio:AverageColor" && key != "oiio:SHA-1"
             && std::none_of(std::begin(pixar_strings), std::end(pixar_strings),
                             [&](const auto& p) { return key == p.name; }))
             return false;
-    for (const auto& [key, value] : md.floats)
+    }
+    for (const auto& kv : md.floats)
         if (std::none_of(std::begin(pixar_floats), std::end(pixar_floats), [&](const auto& p) {
-                return key == p.name && value.size() == p.count;
+                return kv.first == p.name && kv.second.size() == p.count;
             }))
             return false;
     return true;
