@@ -44,6 +44,11 @@ measure "maketx one jpg" maketx "$D/t0.jpg" -o "$D/jpg.m.tx"
 row "maketx, one JPEG" 1; mkj=$SECONDS_MEDIAN
 measure "mkmip one jpg" "$TEXKIT_BIN/mkmip" "$D/t0.jpg" -o "$D/jpg.k.tx"
 row "mkmip, one JPEG" 1; mmj=$SECONDS_MEDIAN
+oiiotool "$D/t0.png" -o "$D/t0.tga"
+measure "maketx one tga" maketx "$D/t0.tga" -o "$D/tga.m.tx"
+row "maketx, one Targa" 1; mkt=$SECONDS_MEDIAN
+measure "mkmip one tga" "$TEXKIT_BIN/mkmip" "$D/t0.tga" -o "$D/tga.k.tx"
+row "mkmip, one Targa" 1; mmt=$SECONDS_MEDIAN
 measure "maketx, make -j2" sh -c "rm -f '$D'/t*.m.tx; make -s -j2 -C '$D' -f maketx.mk"
 row "maketx, make -j2" "$N"; mk_s=$SECONDS_MEDIAN
 measure "mkmip, make -j2" sh -c "rm -f '$D'/t*.k.tx; make -s -j2 -C '$D' -f mkmip.mk"
@@ -51,6 +56,7 @@ row "mkmip, make -j2" "$N"; mm_s=$SECONDS_MEDIAN
 echo
 echo "one file: mkmip $(ratio "$mk1" "$mm1")x faster than maketx (goal >= 8, at most 0.05 s: ${mm1} s)"
 echo "one JPEG: mkmip $(ratio "$mkj" "$mmj")x faster than maketx (${mmj} s)"
+echo "one Targa: mkmip $(ratio "$mkt" "$mmt")x faster than maketx (${mmt} s)"
 echo "$N files through make -j2: mkmip $(ratio "$mk_s" "$mm_s")x faster than maketx"
 if idiff -q -fail 0.004 "$D/one.m.tx" "$D/one.k.tx" >/dev/null 2>&1; then
     echo "level 0 equals maketx's within 1/255: yes"

@@ -4,8 +4,8 @@
 #   algo  the algorithms: pyramid, sat, normal maps, environments, irradiance,
 #         texture filters (CGAL for the exact one); Images in, Images out
 #   io    files: EXR through OpenEXR (libdeflate for ZIP chunks), PNG through
-#         libpng, JPEG through libjpeg, tiled TIFF written by texkit
-#         (libdeflate), KTX2, KTX 1
+#         libpng, JPEG through libjpeg, Targa read and tiled TIFF written
+#         by texkit (libdeflate), KTX2, KTX 1
 #         and DDS (GPU blocks by texkit's encoders,
 #         libsquish and astcenc, the formats' packing in algo), the rest
 #         and OpenColorIO through

@@ -170,6 +170,47 @@ test_jpeg_reads_as_openimageio_reads_it_without_it() {
     done
 }
 
+test_targa_reads_as_openimageio_reads_it_without_it() {
+    # texkit reads 8-bit grey, RGB and RGBA Targa itself, raw or RLE, from
+    # the bottom or the top (lib/io/src/tga_io.h): the texels OIIO decodes
+    # (straight alpha, as stored), without loading OIIO's module; a cut
+    # file is a clean exit 1; what it leaves to OIIO (colour-mapped) reads.
+    [ -x /usr/bin/convert ] || fail "ImageMagick missing: run scripts/install-deps.sh"
+    oiiotool --pattern fill:topleft=0.9,0.1,0.2:topright=0.1,0.8,0.3:bottomleft=0.2,0.3,0.9:bottomright=0.8,0.7,0.1 \
+        96x64 3 --pattern noise:type=uniform:min=0:max=0.2 96x64 3 --add -d uint8 -o rgb.png
+    oiiotool --pattern fill:topleft=0.9,0.1,0.2,1:topright=0.1,0.8,0.3,0.5:bottomleft=0.2,0.3,0.9,0.2:bottomright=0.8,0.7,0.1,0 \
+        64x64 4 -d uint8 -o rgba.png
+    oiiotool rgb.png -o oiio_rgb.tga
+    oiiotool rgba.png -o oiio_rgba.tga
+    oiiotool rgb.png --compression rle -o oiio_rle.tga
+    /usr/bin/convert rgb.png im_rgb.tga
+    /usr/bin/convert rgba.png im_rgba.tga
+    /usr/bin/convert rgb.png -compress RLE im_rle.tga
+    /usr/bin/convert rgb.png -colorspace Gray im_grey.tga
+    /usr/bin/convert rgb.png -colors 16 -type Palette im_palette.tga
+    for f in oiio_rgb oiio_rgba oiio_rle im_rgb im_rgba im_rle im_grey im_palette; do
+        strace -f -e trace=openat -o trace "$T" $f.tga --nomipmap -d float --data -o $f.exr \
+            2>"$CAP/err"
+        assertEquals "$f.tga: $(cat "$CAP/err")" 0 $?
+        oiiotool --iconfig oiio:UnassociatedAlpha 1 $f.tga -d float -o want.exr
+        run idiff -fail 0 -warn 0 want.exr $f.exr
+        assert_rc 0 "$f.tga: OIIO's texels: $(grep -m1 Max "$CAP/out")"
+        if [ $f = im_palette ]; then
+            assertTrue "$f.tga through OIIO" "grep -q libOpenImageIO trace"
+        else
+            assertFalse "$f.tga: no OpenImageIO loaded" "grep -q libOpenImageIO trace"
+        fi
+    done
+    head -c 3000 im_rle.tga >cut_rle.tga
+    head -c 3000 im_rgb.tga >cut_raw.tga
+    snapshot
+    for f in cut_rle.tga cut_raw.tga; do
+        run "$T" $f -o out.exr
+        assert_clean_failure 1 mkmip
+        assert_stderr_contains "$f: not a readable Targa: the file ends early"
+    done
+}
+
 test_box_levels_equal_maketx_on_power_of_two() {
     have maketx || startSkipping
     make_color_exr in.exr 256 256

@@ -21,6 +21,7 @@
 #include "exr_header.h"
 #include "exr_io.h"
 #include "sniff.h"
+#include "tga_io.h"
 
 namespace {
 
@@ -177,6 +178,21 @@ void read_jpeg(const std::vector<unsigned char>& bytes)
     texkit::read_image_from_memory(bytes, "fuzz.jpg", o);
 }
 
+// Targa through texkit's own reader (it has no magic number: the bytes go
+// straight to it), up to a megatexel.
+void read_tga(const std::vector<unsigned char>& bytes)
+{
+    auto reader = texkit::detail::open_tga("fuzz.tga", bytes);
+    if (!reader)
+        return;
+    const auto& h = reader->header();
+    if (std::size_t(h.width) * std::size_t(h.height) > (1u << 20))
+        return;
+    std::vector<float> texels(std::size_t(h.width) * std::size_t(h.height)
+                              * std::size_t(h.channels));
+    reader->read(texels.data());
+}
+
 void structure(const std::vector<unsigned char>& bytes)
 {
     texkit::detail::jpeg_scans(bytes);
@@ -213,7 +229,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size)
     std::size_t n          = size - 1;
     std::vector<unsigned char> bytes(d, d + n);
     try {
-        switch (data[0] % 10) {
+        switch (data[0] % 11) {
         case 0: read_exr(bytes); break;
         case 1: precheck(bytes); break;
         case 2: layouts(d, n); break;
@@ -226,6 +242,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size)
         case 7: structure(bytes); break;
         case 8: read_gpu(bytes); break;
         case 9: read_jpeg(bytes); break;
+        case 10: read_tga(bytes); break;
         }
     } catch (const texkit::Error&) {
         // A clear refusal is the expected answer to most inputs.

@@ -2,7 +2,7 @@
 # smoke.sh FUZZER SOURCE: a short libFuzzer run over seeds for each of the
 # target's entry points (a selector byte, then the data): small EXRs made by
 # oiiotool, an SH text, layout sizes, option words, numbers and patterns, a
-# PNG and JPEGs (texkit's own readers), DDS and KTX2 files (tests/data/gpu), a TIFF and a progressive JPEG (texkit's
+# PNG, JPEGs and Targas (texkit's own readers), DDS and KTX2 files (tests/data/gpu), a TIFF and a progressive JPEG (texkit's
 # structure checks). Fails on any crash, leak, timeout or sanitizer
 # report (libFuzzer exits non-zero and leaves a crash-* file).
 set -eu
@@ -46,6 +46,10 @@ seed jpg 7 "$WORK/small.jpg"
 oiiotool --pattern noise 16x8 1 -d uint8 -o "$WORK/grey.jpg"
 seed read-jpg 9 "$WORK/small.jpg"
 seed read-grey-jpg 9 "$WORK/grey.jpg"
+oiiotool --pattern noise 16x8 4 -d uint8 -o "$WORK/rgba.tga"
+oiiotool --pattern noise 16x8 3 -d uint8 --compression rle -o "$WORK/rle.tga"
+seed read-tga 10 "$WORK/rgba.tga"
+seed read-rle-tga 10 "$WORK/rle.tga"
 # texkit's own DDS and KTX2 reader: the hostile reproductions and files
 # texkit writes.
 for f in "$SOURCE"/tests/data/gpu/*.dds "$SOURCE"/tests/data/gpu/*.ktx2; do

@@ -31,6 +31,7 @@
 #include "plugin.h"
 #include "png_io.h"
 #include "sniff.h"
+#include "tga_io.h"
 
 namespace texkit {
 
@@ -39,6 +40,17 @@ using detail::guarded;
 using detail::size_text;
 
 namespace {
+
+// A Targa has no magic number: its name says (.tga in any case).
+bool is_tga_name(const std::string& path)
+{
+    if (path.size() < 4)
+        return false;
+    std::string ext = path.substr(path.size() - 4);
+    for (char& c : ext)
+        c = char(std::tolower(static_cast<unsigned char>(c)));
+    return ext == ".tga";
+}
 
 // A whole stream (stdin, a pipe, a FIFO, a device) into memory, bounded by
 // the memory budget.
@@ -283,13 +295,25 @@ void RowReader::Impl::open()
             foreign = plugin::oiio(path).open(path, mem, format);
         }
     } else {
-        // PNG through libpng, JPEG through libjpeg, DDS and KTX2 by texkit
-        // itself; the rest through OpenImageIO's module.
+        // PNG through libpng, JPEG through libjpeg, Targa, DDS and KTX2 by
+        // texkit itself; the rest through OpenImageIO's module.
         if (format == "ktx")
             throw Error(path, "is KTX 1, which texkit writes for Filament's loaders but does "
                               "not read; give the image it was made from, or a .ktx2");
         if (format == "jpeg")
             foreign = detail::open_jpeg(path, mem); // null: OIIO's (CMYK, 12-bit)
+        if (format.empty() && !mem && is_tga_name(path) && file_size <= opts.limits.max_memory)
+            if (int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC); fd >= 0) {
+                std::vector<unsigned char> whole;
+                try {
+                    whole = read_all(fd, path, opts.limits.max_memory);
+                } catch (...) {
+                    ::close(fd);
+                    throw;
+                }
+                ::close(fd);
+                foreign = detail::open_tga(path, std::move(whole)); // null: OIIO's
+            }
         if (!foreign)
             foreign = format == "png" ? detail::open_png(path, mem)
                       : format == "dds" || format == "ktx2"
