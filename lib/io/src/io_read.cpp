@@ -77,6 +77,23 @@ std::vector<unsigned char> read_all(int fd, const std::string& name, uint64_t ma
     return data;
 }
 
+// The file at `path` whole (a pipe or FIFO read as a stream), bounded by
+// the memory budget.
+std::vector<unsigned char> read_path(const std::string& path, uint64_t max_bytes)
+{
+    int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0)
+        throw Error(path, errno_text());
+    try {
+        std::vector<unsigned char> bytes = read_all(fd, path, max_bytes);
+        ::close(fd);
+        return bytes;
+    } catch (...) {
+        ::close(fd);
+        throw;
+    }
+}
+
 // The formats whose readers would spend unbounded time on a hostile file:
 // a JPEG of thousands of progressive scans, a TIFF of endless (or looping)
 // directories. Counted here, before the reader opens the file.
@@ -231,16 +248,7 @@ void RowReader::Impl::open()
         if (!S_ISREG(st.st_mode)) {
             // A pipe, FIFO or device (<(cmd), /dev/stdin): read as a stream,
             // exactly as "-" is.
-            int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-            if (fd < 0)
-                throw Error(path, errno_text());
-            try {
-                memory = read_all(fd, path, opts.limits.max_memory);
-            } catch (...) {
-                ::close(fd);
-                throw;
-            }
-            ::close(fd);
+            memory    = read_path(path, opts.limits.max_memory);
             in_memory = true;
         } else if (st.st_size == 0) {
             throw Error(path, "file is empty");
@@ -303,17 +311,8 @@ void RowReader::Impl::open()
         if (format == "jpeg")
             foreign = detail::open_jpeg(path, mem); // null: OIIO's (CMYK, 12-bit)
         if (format.empty() && !mem && is_tga_name(path) && file_size <= opts.limits.max_memory)
-            if (int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC); fd >= 0) {
-                std::vector<unsigned char> whole;
-                try {
-                    whole = read_all(fd, path, opts.limits.max_memory);
-                } catch (...) {
-                    ::close(fd);
-                    throw;
-                }
-                ::close(fd);
-                foreign = detail::open_tga(path, std::move(whole)); // null: OIIO's
-            }
+            foreign =
+                detail::open_tga(path, read_path(path, opts.limits.max_memory)); // null: OIIO's
         if (!foreign)
             foreign = format == "png" ? detail::open_png(path, mem)
                       : format == "dds" || format == "ktx2"
