@@ -106,12 +106,9 @@ public:
         h_.height          = int(s_->cinfo.image_height);
         h_.channels        = channels;
         h_.format          = DataFormat::uint8;
-        if (channels == 1)
-            h_.channel_names = { "Y" };
-        else
-            h_.channel_names = { "R", "G", "B" };
-        h_.colorspace  = "sRGB";
-        h_.format_name = "jpeg";
+        h_.channel_names   = default_channel_names(channels); // Y, or R,G,B
+        h_.colorspace      = "sRGB";
+        h_.format_name     = "jpeg";
     }
     const codec::Header& header() const override { return h_; }
 

@@ -25,18 +25,14 @@ public:
         : path_(path), file_(std::move(file)), data_(data), bytes_(bytes), rle_(rle),
           top_down_(top_down)
     {
-        const int channels             = bytes;
-        h_.width                       = le16(&file_[12]);
-        h_.height                      = le16(&file_[14]);
-        h_.channels                    = channels;
-        h_.format                      = DataFormat::uint8;
-        static const char* names[4][4] = {
-            { "Y" }, { "Y", "A" }, { "R", "G", "B" }, { "R", "G", "B", "A" }
-        };
-        for (int c = 0; c < channels; ++c)
-            h_.channel_names.push_back(names[channels - 1][c]);
-        h_.alpha_channel = channels == 4 ? 3 : -1;
-        h_.format_name   = "targa";
+        const int channels = bytes;
+        h_.width           = le16(&file_[12]);
+        h_.height          = le16(&file_[14]);
+        h_.channels        = channels;
+        h_.format          = DataFormat::uint8;
+        h_.channel_names   = default_channel_names(channels);
+        h_.alpha_channel   = channels == 4 ? 3 : -1;
+        h_.format_name     = "targa";
     }
     const codec::Header& header() const override { return h_; }
 

@@ -1,7 +1,6 @@
 #include "tiff_io.h"
 
 #include <algorithm>
-#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -11,6 +10,7 @@
 
 #include "texkit/core/parallel.h"
 
+#include "bytes.h"
 #include "io_common.h"
 
 namespace texkit::detail {
@@ -23,32 +23,21 @@ enum Type : uint16_t { ascii = 2, short_ = 3, long_ = 4, float_ = 11, ifd = 13 }
 struct Entry {
     uint16_t tag, type;
     uint32_t count;
-    std::vector<unsigned char> value; // little-endian, count values
+    Bytes value; // count values
 };
-
-void put16(std::vector<unsigned char>& b, uint32_t v)
-{
-    b.push_back(static_cast<unsigned char>(v));
-    b.push_back(static_cast<unsigned char>(v >> 8));
-}
-void put32(std::vector<unsigned char>& b, uint32_t v)
-{
-    for (int k = 0; k < 4; ++k)
-        b.push_back(static_cast<unsigned char>(v >> (8 * k)));
-}
 
 Entry shorts(uint16_t tag, const std::vector<uint32_t>& v)
 {
     Entry e { tag, short_, uint32_t(v.size()), {} };
     for (uint32_t x : v)
-        put16(e.value, x);
+        e.value.u16(x);
     return e;
 }
-Entry longs(uint16_t tag, const std::vector<uint32_t>& v)
+Entry longs(uint16_t tag, const std::vector<uint32_t>& v, Type type = long_)
 {
-    Entry e { tag, long_, uint32_t(v.size()), {} };
+    Entry e { tag, type, uint32_t(v.size()), {} };
     for (uint32_t x : v)
-        put32(e.value, x);
+        e.value.u32(x);
     return e;
 }
 // A size: SHORT when it fits, as libtiff writes it.
@@ -59,8 +48,8 @@ Entry size_field(uint16_t tag, uint32_t v)
 Entry text(uint16_t tag, const std::string& s)
 {
     Entry e { tag, ascii, uint32_t(s.size() + 1), {} };
-    e.value.assign(s.begin(), s.end());
-    e.value.push_back(0);
+    e.value.v.assign(s.begin(), s.end());
+    e.value.u8(0);
     return e;
 }
 Entry floats(uint16_t tag, const std::vector<float>& v)
@@ -69,7 +58,7 @@ Entry floats(uint16_t tag, const std::vector<float>& v)
     for (float f : v) {
         uint32_t u;
         std::memcpy(&u, &f, 4);
-        put32(e.value, u);
+        e.value.u32(u);
     }
     return e;
 }
@@ -236,36 +225,37 @@ private:
 };
 
 // Writes a directory (entries sorted by tag) and its out-of-line values;
-// returns where the next directory's offset goes.
-uint64_t write_directory(File& f, std::vector<Entry> entries)
+// returns where it starts and where the next directory's offset goes.
+struct Directory {
+    uint64_t at, next;
+};
+Directory write_directory(File& f, std::vector<Entry> entries)
 {
     std::sort(entries.begin(), entries.end(),
               [](const Entry& a, const Entry& b) { return a.tag < b.tag; });
     f.align();
     const uint64_t at = f.offset();
     uint64_t extra    = at + 2 + 12 * entries.size() + 4;
-    std::vector<unsigned char> dir, values;
-    put16(dir, uint32_t(entries.size()));
+    Bytes dir, values;
+    dir.u16(uint32_t(entries.size()));
     for (const Entry& e : entries) {
-        put16(dir, e.tag);
-        put16(dir, e.type);
-        put32(dir, e.count);
-        if (e.value.size() <= 4) {
-            std::vector<unsigned char> v = e.value;
-            v.resize(4, 0);
-            dir.insert(dir.end(), v.begin(), v.end());
+        dir.u16(e.tag);
+        dir.u16(e.type);
+        dir.u32(e.count);
+        if (e.value.v.size() <= 4) {
+            dir.v.insert(dir.v.end(), e.value.v.begin(), e.value.v.end());
+            dir.v.resize(dir.v.size() + 4 - e.value.v.size(), 0);
         } else {
-            put32(dir, uint32_t(extra + values.size()));
-            values.insert(values.end(), e.value.begin(), e.value.end());
-            if (values.size() % 2)
-                values.push_back(0);
+            dir.u32(uint32_t(extra + values.v.size()));
+            values.v.insert(values.v.end(), e.value.v.begin(), e.value.v.end());
+            values.pad_to(2);
         }
     }
-    const uint64_t next = at + dir.size();
-    put32(dir, 0);
-    f.write(dir.data(), dir.size());
-    f.write(values.data(), values.size());
-    return next;
+    const uint64_t next = at + dir.v.size();
+    dir.u32(0);
+    f.write(dir.v.data(), dir.v.size());
+    f.write(values.v.data(), values.v.size());
+    return { at, next };
 }
 
 } // namespace
@@ -389,24 +379,13 @@ bool write_tiff_direct(const std::string& target, const std::string& file_path,
             for (const auto& p : pixar_floats)
                 if (auto it = md.floats.find(p.name); it != md.floats.end())
                     e.push_back(floats(p.tag, it->second));
-            uint64_t exif_link = 0;
-            if (li == 0 && colorspace == "sRGB")                // EXIF ColorSpace 1, as OIIO
-                e.push_back({ 34665, ifd, 1, { 0, 0, 0, 0 } }); // patched below
-            const uint64_t dir_at = (f.align(), f.offset());
-            f.patch32(link, uint32_t(dir_at));
-            link = write_directory(f, e);
-            if (li == 0 && colorspace == "sRGB") {
-                // The EXIF entry's value, in the directory just written.
-                std::size_t k = 0;
-                std::sort(e.begin(), e.end(),
-                          [](const Entry& a, const Entry& b) { return a.tag < b.tag; });
-                while (e[k].tag != 34665)
-                    ++k;
-                exif_link = dir_at + 2 + 12 * k + 8;
-                f.align();
-                f.patch32(exif_link, uint32_t(f.offset()));
-                write_directory(f, { shorts(40961, { 1 }) });
+            if (li == 0 && colorspace == "sRGB") { // EXIF ColorSpace 1, as OIIO
+                const Directory exif = write_directory(f, { shorts(40961, { 1 }) });
+                e.push_back(longs(34665, { uint32_t(exif.at) }, ifd));
             }
+            const Directory dir = write_directory(f, e);
+            f.patch32(link, uint32_t(dir.at));
+            link = dir.next;
         }
         f.close();
         return 0;
