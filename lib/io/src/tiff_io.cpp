@@ -77,11 +77,13 @@ constexpr struct {
                      { "worldtocamera", 33306, 16 } };
 
 // Metadata this writer stores as OIIO's does (the averages and the hash
-// are in the description, as maketx writes them).
+// are in the description, as maketx writes them; EXR's envmap, which a
+// lat-long's textureformat says in TIFF, OIIO's writer leaves out too).
 bool covered(const Metadata& md)
 {
-    if (!md.ints.empty())
-        return false;
+    for (const auto& kv : md.ints)
+        if (kv.first != "envmap")
+            return false;
     for (const auto& kv : md.strings) {
         const std::string& key = kv.first;
         if (key != "ImageDescription" && key != "oiio:AverageColor" && key != "oiio:SHA-1"
