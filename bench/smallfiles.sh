@@ -49,6 +49,11 @@ measure "maketx one tga" maketx "$D/t0.tga" -o "$D/tga.m.tx"
 row "maketx, one Targa" 1; mkt=$SECONDS_MEDIAN
 measure "mkmip one tga" "$TEXKIT_BIN/mkmip" "$D/t0.tga" -o "$D/tga.k.tx"
 row "mkmip, one Targa" 1; mmt=$SECONDS_MEDIAN
+oiiotool "$D/t0.png" -o "$D/t0.tif"
+measure "maketx one tif" maketx "$D/t0.tif" -o "$D/tif.m.tx"
+row "maketx, one TIFF" 1; mkf=$SECONDS_MEDIAN
+measure "mkmip one tif" "$TEXKIT_BIN/mkmip" "$D/t0.tif" -o "$D/tif.k.tx"
+row "mkmip, one TIFF" 1; mmf=$SECONDS_MEDIAN
 measure "maketx, make -j2" sh -c "rm -f '$D'/t*.m.tx; make -s -j2 -C '$D' -f maketx.mk"
 row "maketx, make -j2" "$N"; mk_s=$SECONDS_MEDIAN
 measure "mkmip, make -j2" sh -c "rm -f '$D'/t*.k.tx; make -s -j2 -C '$D' -f mkmip.mk"
@@ -57,6 +62,7 @@ echo
 echo "one file: mkmip $(ratio "$mk1" "$mm1")x faster than maketx (goal >= 8, at most 0.05 s: ${mm1} s)"
 echo "one JPEG: mkmip $(ratio "$mkj" "$mmj")x faster than maketx (${mmj} s)"
 echo "one Targa: mkmip $(ratio "$mkt" "$mmt")x faster than maketx (${mmt} s)"
+echo "one TIFF: mkmip $(ratio "$mkf" "$mmf")x faster than maketx (${mmf} s)"
 echo "$N files through make -j2: mkmip $(ratio "$mk_s" "$mm_s")x faster than maketx"
 if idiff -q -fail 0.004 "$D/one.m.tx" "$D/one.k.tx" >/dev/null 2>&1; then
     echo "level 0 equals maketx's within 1/255: yes"

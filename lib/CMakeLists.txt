@@ -4,8 +4,8 @@
 #   algo  the algorithms: pyramid, sat, normal maps, environments, irradiance,
 #         texture filters (CGAL for the exact one); Images in, Images out
 #   io    files: EXR through OpenEXR (libdeflate for ZIP chunks), PNG through
-#         libpng, JPEG through libjpeg, Targa read and tiled TIFF written
-#         by texkit (libdeflate), KTX2, KTX 1
+#         libpng, JPEG through libjpeg, TIFF read through libtiff, Targa
+#         read and tiled TIFF written by texkit (libdeflate), KTX2, KTX 1
 #         and DDS (GPU blocks by texkit's encoders,
 #         libsquish and astcenc, the formats' packing in algo), the rest
 #         and OpenColorIO through
@@ -57,7 +57,7 @@ target_link_libraries(texkit_algo INTERFACE texkit_mip texkit_bump texkit_filter
 
 texkit_layer(io)
 target_link_libraries(texkit_io PUBLIC texkit_core texkit_gpu ${CMAKE_DL_LIBS}
-  PRIVATE OpenEXR::OpenEXR OpenEXR::OpenEXRCore PNG::PNG JPEG::JPEG PkgConfig::DEFLATE PkgConfig::ZSTD
+  PRIVATE OpenEXR::OpenEXR OpenEXR::OpenEXRCore PNG::PNG JPEG::JPEG TIFF::TIFF PkgConfig::DEFLATE PkgConfig::ZSTD
   ${SQUISH_LIBRARY} astcenc::astcenc)
 target_include_directories(texkit_io PRIVATE ${SQUISH_INCLUDE_DIR})
 

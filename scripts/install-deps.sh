@@ -11,7 +11,7 @@ FORMAT_PACKAGES="clang-format"
 PACKAGES="
   cmake g++ make pkg-config git ca-certificates
   libopenimageio-dev openimageio-tools
-  libopenexr-dev libimath-dev openexr libpng-dev libjpeg-dev libdeflate-dev libzstd-dev
+  libopenexr-dev libimath-dev openexr libpng-dev libjpeg-dev libtiff-dev libdeflate-dev libzstd-dev
   libopencolorio-dev
   libcgal-dev libgmp-dev libmpfr-dev
   libsquish-dev libastcenc-dev astcenc

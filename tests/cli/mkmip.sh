@@ -120,6 +120,12 @@ test_tx_holds_what_maketx_writes_without_openimageio() {
         done
         run idiff -a -fail 0 -warn 0 tk.tx.exr oiio.tif.exr
         assert_rc 0 "$input: the texels of OIIO's writer: $(grep -m1 Max "$CAP/out")"
+        # OIIO's TextureSystem (testtex: a warped plane, every level) sees
+        # maketx's file: within one 8-bit step.
+        testtex tk.tx --res 96 96 -d float -o tt_tk.exr >/dev/null 2>&1
+        testtex mk.tx --res 96 96 -d float -o tt_mk.exr >/dev/null 2>&1
+        run idiff -fail 0.0045 tt_tk.exr tt_mk.exr
+        assert_rc 0 "$input: TextureSystem lookups of maketx's: $(grep -m1 Max "$CAP/out")"
         run "$T" $input --wrap black --threads 1 -o tk1.tx
         run "$T" $input --wrap black --threads 2 -o tk2.tx
         assertTrue "$input: the same bytes on one thread as on two (but the name)" \
@@ -208,6 +214,83 @@ test_targa_reads_as_openimageio_reads_it_without_it() {
         run "$T" $f -o out.exr
         assert_clean_failure 1 mkmip
         assert_stderr_contains "$f: not a readable Targa: the file ends early"
+    done
+}
+
+test_tiff_reads_as_openimageio_reads_it_without_it() {
+    # texkit reads grey and RGB TIFF (with or without one alpha, 8/16-bit or
+    # half/float, strips or tiles, any compression but old JPEG) through
+    # libtiff itself (lib/io/src/tiff_read.h): the texels OIIO decodes, its
+    # colour tag (EXIF ColorSpace: sRGB), from a file or a pipe, without
+    # loading OIIO's module; what it leaves to OIIO (palette, separate
+    # planes) reads; a cut or damaged file is a clean exit 1.
+    [ -x /usr/bin/convert ] || fail "ImageMagick missing: run scripts/install-deps.sh"
+    oiiotool --pattern fill:topleft=0.9,0.1,0.2:topright=0.1,0.8,0.3:bottomleft=0.2,0.3,0.9:bottomright=0.8,0.7,0.1 \
+        96x64 3 --pattern noise:type=uniform:min=0:max=0.2 96x64 3 --add -d uint8 -o rgb.png
+    oiiotool --pattern fill:topleft=0.9,0.1,0.2,1:topright=0.1,0.8,0.3,0.5:bottomleft=0.2,0.3,0.9,0.2:bottomright=0.8,0.7,0.1,0 \
+        64x64 4 -d uint8 -o rgba.png
+    oiiotool rgb.png -o o_rgb8.tif
+    oiiotool rgba.png -o o_rgba8.tif
+    oiiotool rgb.png -d uint16 --tile 16 16 -o o_tiled16.tif
+    oiiotool rgb.png -d half -o o_half.tif
+    oiiotool rgb.png -d float --compression lzw -o o_float.tif
+    oiiotool rgb.png --ch R -o o_grey.tif
+    oiiotool rgba.png --ch R,A -o o_greya.tif
+    oiiotool rgba.png --planarconfig separate -o o_planar.tif
+    /usr/bin/convert rgba.png im_rgba.tif
+    /usr/bin/convert rgb.png -compress LZW -endian MSB im_lzw_msb.tif
+    /usr/bin/convert rgb.png -compress RLE im_packbits.tif
+    /usr/bin/convert rgb.png -compress JPEG im_jpeg.tif
+    /usr/bin/convert rgb.png -depth 16 -define quantum:format=floating-point im_half.tif
+    /usr/bin/convert rgb.png -colors 16 -type Palette im_palette.tif
+    for f in o_rgb8 o_rgba8 o_tiled16 o_half o_float o_grey o_greya o_planar \
+        im_rgba im_lzw_msb im_packbits im_jpeg im_half im_palette; do
+        strace -f -e trace=openat -o trace "$T" $f.tif --nomipmap -d float --data -o $f.exr \
+            2>"$CAP/err"
+        assertEquals "$f.tif: $(cat "$CAP/err")" 0 $?
+        oiiotool --iconfig oiio:UnassociatedAlpha 1 $f.tif -d float -o want.exr
+        run idiff -fail 0 -warn 0 want.exr $f.exr
+        assert_rc 0 "$f.tif: OIIO's texels: $(grep -m1 Max "$CAP/out")"
+        case $f in
+        o_planar | im_palette) assertTrue "$f.tif through OIIO" "grep -q libOpenImageIO trace" ;;
+        *) assertFalse "$f.tif: no OpenImageIO loaded" "grep -q libOpenImageIO trace" ;;
+        esac
+    done
+    run "$T" o_rgb8.tif -v -o c.exr
+    assert_stderr_contains "colour space sRGB (from the file)"
+    run "$T" im_lzw_msb.tif -v -o c.exr
+    assert_stderr_contains "colour space sRGB (taken for integer data)"
+    cat o_tiled16.tif | "$T" - --nomipmap -d float --data -o piped.exr
+    assertTrue "from a pipe" "idiff -q -fail 0 o_tiled16.exr piped.exr"
+    oiiotool rgb.png -d uint16 --tile 16 16 --compression zip -o z.tif
+    head -c $(($(wc -c <z.tif) / 2)) z.tif >cut.tif
+    cp z.tif bad.tif # a tile's deflate stream overwritten
+    head -c 2000 /dev/zero | tr '\0' 'x' | dd of=bad.tif bs=1 seek=1000 conv=notrunc 2>/dev/null
+    snapshot
+    for f in cut.tif bad.tif; do
+        run "$T" $f -o out.exr
+        assert_clean_failure 1 mkmip
+        assert_stderr_contains "$f: "
+    done
+}
+
+test_associated_alpha_tiff_is_premultiplied_colour() {
+    # A TIFF whose alpha is associated (ExtraSamples 1, as maketx's .tx of
+    # an RGBA PNG) holds premultiplied colour: it reads as such, through
+    # texkit's reader and through OIIO's (separate planes), so its level 0
+    # is the PNG's own within 8-bit rounding (it was premultiplied a
+    # second time: 0.25 off).
+    have maketx || startSkipping
+    oiiotool --pattern fill:topleft=0.9,0.1,0.2,1:topright=0.1,0.8,0.3,0.5:bottomleft=0.2,0.3,0.9,0.2:bottomright=0.8,0.7,0.1,0 \
+        96x64 4 -d uint8 -o rgba.png
+    maketx rgba.png -o mk.tx >/dev/null 2>&1
+    oiiotool mk.tx --planarconfig separate -o planar.tif
+    "$T" rgba.png --nomipmap -d float -o want.exr
+    for f in mk.tx planar.tif; do
+        run "$T" $f --nomipmap -d float -o got.exr
+        assert_rc 0 "mkmip $f"
+        run idiff -fail 0.0045 want.exr got.exr
+        assert_rc 0 "$f: the PNG's colour: $(grep -m1 Max "$CAP/out")"
     done
 }
 

@@ -22,6 +22,7 @@
 #include "exr_io.h"
 #include "sniff.h"
 #include "tga_io.h"
+#include "tiff_read.h"
 
 namespace {
 
@@ -193,6 +194,35 @@ void read_tga(const std::vector<unsigned char>& bytes)
     reader->read(texels.data());
 }
 
+// TIFF through texkit's own reader (libtiff, allocations bounded by the
+// limits; the directory-chain check first, as for a file), up to a
+// megatexel; a TIFF left to OpenImageIO is passed over.
+void read_tiff(const std::vector<unsigned char>& bytes)
+{
+    if (bytes.size() < 8 || (bytes[0] != 'I' && bytes[0] != 'M'))
+        return;
+    const int dirs = texkit::detail::tiff_directories(
+        [&](uint64_t at, unsigned char* out, std::size_t n) {
+            if (at > bytes.size() || n > bytes.size() - at)
+                return false;
+            std::copy(bytes.begin() + std::ptrdiff_t(at),
+                      bytes.begin() + std::ptrdiff_t(at + n), out);
+            return true;
+        },
+        bytes.size());
+    if (dirs < 0 || dirs > texkit::detail::max_tiff_directories)
+        return;
+    auto reader = texkit::detail::open_tiff("fuzz.tif", &bytes, small_limits());
+    if (!reader)
+        return;
+    const auto& h = reader->header();
+    if (std::size_t(h.width) * std::size_t(h.height) > (1u << 20))
+        return;
+    std::vector<float> texels(std::size_t(h.width) * std::size_t(h.height)
+                              * std::size_t(h.channels));
+    reader->read(texels.data());
+}
+
 void structure(const std::vector<unsigned char>& bytes)
 {
     texkit::detail::jpeg_scans(bytes);
@@ -229,7 +259,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size)
     std::size_t n          = size - 1;
     std::vector<unsigned char> bytes(d, d + n);
     try {
-        switch (data[0] % 11) {
+        switch (data[0] % 12) {
         case 0: read_exr(bytes); break;
         case 1: precheck(bytes); break;
         case 2: layouts(d, n); break;
@@ -243,6 +273,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size)
         case 8: read_gpu(bytes); break;
         case 9: read_jpeg(bytes); break;
         case 10: read_tga(bytes); break;
+        case 11: read_tiff(bytes); break;
         }
     } catch (const texkit::Error&) {
         // A clear refusal is the expected answer to most inputs.

@@ -50,6 +50,11 @@ oiiotool --pattern noise 16x8 4 -d uint8 -o "$WORK/rgba.tga"
 oiiotool --pattern noise 16x8 3 -d uint8 --compression rle -o "$WORK/rle.tga"
 seed read-tga 10 "$WORK/rgba.tga"
 seed read-rle-tga 10 "$WORK/rle.tga"
+oiiotool --pattern noise 16x8 4 -d uint16 --tile 16 16 -o "$WORK/tiled.tif"
+oiiotool --pattern noise 16x8 1 -d float --compression lzw -o "$WORK/grey.tif"
+seed read-tif 11 "$WORK/small.tif"
+seed read-tiled-tif 11 "$WORK/tiled.tif"
+seed read-grey-tif 11 "$WORK/grey.tif"
 # texkit's own DDS and KTX2 reader: the hostile reproductions and files
 # texkit writes.
 for f in "$SOURCE"/tests/data/gpu/*.dds "$SOURCE"/tests/data/gpu/*.ktx2; do

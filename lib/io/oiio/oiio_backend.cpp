@@ -129,6 +129,11 @@ public:
                 h_.attributes[name] = p.get_string();
         }
         h_.format_name = in_->format_name();
+        // A TIFF's alpha without ExtraSamples' "unassociated" is associated:
+        // premultiplied colour (as texkit's own TIFF reader says it).
+        if (h_.format_name == "tiff" && h_.alpha_channel >= 0
+            && !spec.get_int_attribute("tiff:UnassociatedAlpha"))
+            h_.attributes["texkit:alpha"] = "premultiplied";
         // OpenImageIO hands a DDS cube map over as a vertical strip of its
         // six faces in the GPU's order and frame: texkit's gl vstrip.
         if (h_.format_name == "dds" && spec.find_attribute("dds:CubeMapSides"))

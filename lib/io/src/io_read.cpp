@@ -32,6 +32,7 @@
 #include "png_io.h"
 #include "sniff.h"
 #include "tga_io.h"
+#include "tiff_read.h"
 
 namespace texkit {
 
@@ -303,13 +304,16 @@ void RowReader::Impl::open()
             foreign = plugin::oiio(path).open(path, mem, format);
         }
     } else {
-        // PNG through libpng, JPEG through libjpeg, Targa, DDS and KTX2 by
-        // texkit itself; the rest through OpenImageIO's module.
+        // PNG through libpng, JPEG through libjpeg, TIFF through libtiff,
+        // Targa, DDS and KTX2 by texkit itself; the rest through
+        // OpenImageIO's module.
         if (format == "ktx")
             throw Error(path, "is KTX 1, which texkit writes for Filament's loaders but does "
                               "not read; give the image it was made from, or a .ktx2");
         if (format == "jpeg")
             foreign = detail::open_jpeg(path, mem); // null: OIIO's (CMYK, 12-bit)
+        if (format == "tiff")
+            foreign = detail::open_tiff(path, mem, opts.limits); // null: OIIO's
         if (format.empty() && !mem && is_tga_name(path) && file_size <= opts.limits.max_memory)
             foreign =
                 detail::open_tga(path, read_path(path, opts.limits.max_memory)); // null: OIIO's
