@@ -46,11 +46,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 # KTX2 zstd supercompression (--zstd), written and read.
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
-# GPU block encoders besides texkit's own: libsquish's cluster fit (BC1/BC3
-# at --quality best), ASTC (Arm's astcenc).
-# (Debian's libsquish.pc has an empty prefix: find the files themselves.)
-find_path(SQUISH_INCLUDE_DIR squish.h REQUIRED)
-find_library(SQUISH_LIBRARY squish REQUIRED)
+# The GPU block encoder besides texkit's own: ASTC (Arm's astcenc).
 find_package(astcenc CONFIG REQUIRED)
 
 # Debian's OpenImageIO config lists include folders of optional packages

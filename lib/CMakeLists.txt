@@ -7,7 +7,7 @@
 #         libpng, JPEG through libjpeg, TIFF read through libtiff, Targa
 #         read and tiled TIFF written by texkit (libdeflate), KTX2, KTX 1
 #         and DDS (GPU blocks by texkit's encoders,
-#         libsquish and astcenc, the formats' packing in algo), the rest
+#         and astcenc, the formats' packing in algo), the rest
 #         and OpenColorIO through
 #         OpenImageIO's module
 #   app   the command line and one run per tool: options -> read -> algorithm
@@ -58,8 +58,7 @@ target_link_libraries(texkit_algo INTERFACE texkit_mip texkit_bump texkit_filter
 texkit_layer(io)
 target_link_libraries(texkit_io PUBLIC texkit_core texkit_gpu ${CMAKE_DL_LIBS}
   PRIVATE OpenEXR::OpenEXR OpenEXR::OpenEXRCore PNG::PNG JPEG::JPEG TIFF::TIFF PkgConfig::DEFLATE PkgConfig::ZSTD
-  ${SQUISH_LIBRARY} astcenc::astcenc)
-target_include_directories(texkit_io PRIVATE ${SQUISH_INCLUDE_DIR})
+  astcenc::astcenc)
 
 texkit_layer(app)
 # Version macros only (oiioversion.h, OpenColorABI.h) for --version: nothing

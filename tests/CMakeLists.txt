@@ -20,7 +20,11 @@ target_include_directories(texkit_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                            ${PROJECT_SOURCE_DIR}/lib/io/src)
 # zlib: an independent decoder for texkit's ZIP chunks.
 find_package(ZLIB REQUIRED)
-# libsquish: the peer texkit's BC1 encoder is held against.
+# libsquish: the peer texkit's BC1 encoder is held against (Debian's
+# libsquish.pc has an empty prefix: find the files themselves).
+find_path(SQUISH_INCLUDE_DIR squish.h REQUIRED)
+find_library(SQUISH_LIBRARY squish REQUIRED)
+target_include_directories(texkit_unit_tests PRIVATE ${SQUISH_INCLUDE_DIR})
 target_link_libraries(texkit_unit_tests PRIVATE texkit_app OpenEXR::OpenEXR
   OpenImageIO::OpenImageIO ZLIB::ZLIB ${SQUISH_LIBRARY} GTest::gtest GTest::gtest_main)
 add_dependencies(texkit_unit_tests texkit-oiio)

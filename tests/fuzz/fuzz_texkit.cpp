@@ -179,11 +179,9 @@ void read_jpeg(const std::vector<unsigned char>& bytes)
     texkit::read_image_from_memory(bytes, "fuzz.jpg", o);
 }
 
-// Targa through texkit's own reader (it has no magic number: the bytes go
-// straight to it), up to a megatexel.
-void read_tga(const std::vector<unsigned char>& bytes)
+// A codec reader's texels, for images up to a megatexel (null: nothing).
+void read_small(texkit::codec::Reader* reader)
 {
-    auto reader = texkit::detail::open_tga("fuzz.tga", bytes);
     if (!reader)
         return;
     const auto& h = reader->header();
@@ -192,6 +190,27 @@ void read_tga(const std::vector<unsigned char>& bytes)
     std::vector<float> texels(std::size_t(h.width) * std::size_t(h.height)
                               * std::size_t(h.channels));
     reader->read(texels.data());
+}
+
+// TIFF's directory chain walked in memory, as for a file.
+int tiff_directories_in(const std::vector<unsigned char>& bytes)
+{
+    return texkit::detail::tiff_directories(
+        [&](uint64_t at, unsigned char* out, std::size_t n) {
+            if (at > bytes.size() || n > bytes.size() - at)
+                return false;
+            std::copy(bytes.begin() + std::ptrdiff_t(at),
+                      bytes.begin() + std::ptrdiff_t(at + n), out);
+            return true;
+        },
+        bytes.size());
+}
+
+// Targa through texkit's own reader (it has no magic number: the bytes go
+// straight to it), up to a megatexel.
+void read_tga(const std::vector<unsigned char>& bytes)
+{
+    read_small(texkit::detail::open_tga("fuzz.tga", bytes).get());
 }
 
 // TIFF through texkit's own reader (libtiff, allocations bounded by the
@@ -201,40 +220,16 @@ void read_tiff(const std::vector<unsigned char>& bytes)
 {
     if (bytes.size() < 8 || (bytes[0] != 'I' && bytes[0] != 'M'))
         return;
-    const int dirs = texkit::detail::tiff_directories(
-        [&](uint64_t at, unsigned char* out, std::size_t n) {
-            if (at > bytes.size() || n > bytes.size() - at)
-                return false;
-            std::copy(bytes.begin() + std::ptrdiff_t(at),
-                      bytes.begin() + std::ptrdiff_t(at + n), out);
-            return true;
-        },
-        bytes.size());
+    const int dirs = tiff_directories_in(bytes);
     if (dirs < 0 || dirs > texkit::detail::max_tiff_directories)
         return;
-    auto reader = texkit::detail::open_tiff("fuzz.tif", &bytes, small_limits());
-    if (!reader)
-        return;
-    const auto& h = reader->header();
-    if (std::size_t(h.width) * std::size_t(h.height) > (1u << 20))
-        return;
-    std::vector<float> texels(std::size_t(h.width) * std::size_t(h.height)
-                              * std::size_t(h.channels));
-    reader->read(texels.data());
+    read_small(texkit::detail::open_tiff("fuzz.tif", &bytes, small_limits()).get());
 }
 
 void structure(const std::vector<unsigned char>& bytes)
 {
     texkit::detail::jpeg_scans(bytes);
-    texkit::detail::tiff_directories(
-        [&](uint64_t at, unsigned char* out, std::size_t n) {
-            if (at > bytes.size() || n > bytes.size() - at)
-                return false;
-            std::copy(bytes.begin() + std::ptrdiff_t(at),
-                      bytes.begin() + std::ptrdiff_t(at + n), out);
-            return true;
-        },
-        bytes.size());
+    tiff_directories_in(bytes);
 }
 
 // DDS and KTX2 through texkit's own reader (header checks, then every

@@ -9,7 +9,6 @@
 
 #include <astcenc.h>
 #include <fcntl.h>
-#include <squish.h>
 #include <unistd.h>
 #include <zstd.h>
 
@@ -88,44 +87,23 @@ void colour_range(const Faces& faces, float& most_negative, float& largest)
             }
 }
 
-// A block's 16 texels as RGBA8 with a mask of those inside the level
-// (libsquish leaves the others out of its fit).
-int gather_rgba8(const LargeVector<float>& t, int w, int h, int bx, int by, uint8_t* rgba)
+// A block's 16 texels as RGBA8 (past the level's edge: its last texels).
+void gather_rgba8(const LargeVector<float>& t, int w, int h, int bx, int by, uint8_t* rgba)
 {
-    int mask = 0;
     for (int y = 0; y < 4; ++y)
         for (int x = 0; x < 4; ++x) {
             int i  = 4 * y + x;
             int sx = std::min(4 * bx + x, w - 1), sy = std::min(4 * by + y, h - 1);
-            if (4 * bx + x < w && 4 * by + y < h)
-                mask |= 1 << i;
             const float* p = &t[(std::size_t(sy) * std::size_t(w) + std::size_t(sx)) * 4];
             for (int k = 0; k < 4; ++k) {
                 float v         = std::isnan(p[k]) ? 0.0f : std::clamp(p[k], 0.0f, 1.0f);
                 rgba[4 * i + k] = uint8_t(std::nearbyint(v * 255.0f));
             }
         }
-    return mask;
 }
 
-// Squared error of a BC1 colour block against 16 RGB texels (0 to 255).
-float bc1_error(const uint8_t* block, const float* rgb)
-{
-    float px[64];
-    static const GpuFormat& bc1 = gpu_format("bc1"); // not a name search per block
-    decode_bc_block(bc1, block, px);
-    float e = 0;
-    for (int k = 0; k < 16; ++k)
-        for (int c = 0; c < 3; ++c) {
-            float d = px[4 * k + c] * 255.0f - rgb[3 * k + c];
-            e += d * d;
-        }
-    return e;
-}
-
-// BC1/BC3/BC4/BC5. texkit's own encoders (texkit/algo/gpu/bc_encode.h) for
-// fast and normal; best adds libsquish's iterative cluster fit for the
-// colour blocks and keeps whichever decodes closer.
+// BC1/BC3/BC4/BC5 by texkit's own encoders (texkit/algo/gpu/bc_encode.h);
+// best takes the cluster fit for the colour blocks.
 void encode_bc(const LargeVector<float>& t, int w, int h, const GpuFormat& f, GpuQuality q,
                uint8_t* out)
 {
@@ -138,7 +116,7 @@ void encode_bc(const LargeVector<float>& t, int w, int h, const GpuFormat& f, Gp
             float px[64], rgb[48], chan[16];
             for (int64_t i = b; i < e; ++i) {
                 const int bx = int(i % bw), by = int(i / bw);
-                const int mask = gather_rgba8(t, w, h, bx, by, rgba8);
+                gather_rgba8(t, w, h, bx, by, rgba8);
                 for (int k = 0; k < 64; ++k)
                     px[k] = float(rgba8[k]);
                 uint8_t* dst = out + i * f.block_bytes;
@@ -175,21 +153,10 @@ void encode_bc(const LargeVector<float>& t, int w, int h, const GpuFormat& f, Gp
                 for (int k = 0; k < 16; ++k)
                     for (int c = 0; c < 3; ++c)
                         rgb[3 * k + c] = px[4 * k + c];
-                encode_bc1_block(rgb, refinements, colour);
-                if (q != GpuQuality::best)
-                    continue;
-                // libsquish's iterative cluster fit (opaque: alpha 255, so
-                // its BC1 never makes a texel transparent black).
-                for (int k = 3; k < 64; k += 4)
-                    rgba8[k] = 255;
-                uint8_t other[8];
-                squish::CompressMasked(rgba8, mask, other,
-                                       squish::kDxt1 | squish::kColourIterativeClusterFit);
-                if (f.codec == GpuCodec::bc3
-                    && (other[0] | other[1] << 8) <= (other[2] | other[3] << 8))
-                    continue; // a three-colour block, which BC3 cannot hold
-                if (bc1_error(other, rgb) < bc1_error(colour, rgb))
-                    std::memcpy(colour, other, 8);
+                if (q == GpuQuality::best)
+                    encode_bc1_block_best(rgb, f.codec == GpuCodec::bc1, colour);
+                else
+                    encode_bc1_block(rgb, refinements, colour);
             }
         },
         16);

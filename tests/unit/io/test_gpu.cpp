@@ -185,6 +185,94 @@ TEST(GpuEncode, PhotoLikeTexturesStayAbovePsnrFloors)
     EXPECT_GE(p_mine, p_squish - 0.1);
 }
 
+// BC1 as two common decoders decode it, from their rules: rgbcx (D3D10:
+// ends by bit replication, thirds and half truncated) and OpenImageIO's
+// bcdec (ends rounded, v * 255 / 31 or 63, thirds and half rounded).
+// Squared error over a block's 16 texels (RGB code values 0 to 255).
+double bc1_block_error(const uint8_t* b, const float* rgb, bool rounded)
+{
+    const int c[2] = { b[0] | b[1] << 8, b[2] | b[3] << 8 };
+    int pal[4][3];
+    for (int ch = 0; ch < 3; ++ch) {
+        const int shift = ch == 0 ? 11 : ch == 1 ? 5 : 0, max = ch == 1 ? 63 : 31;
+        int e[2];
+        for (int i = 0; i < 2; ++i) {
+            const int q = c[i] >> shift & max;
+            e[i]        = rounded ? (q * 255 + max / 2) / max
+                                  : (ch == 1 ? (q << 2 | q >> 4) : (q << 3 | q >> 2));
+        }
+        const int r = rounded ? 1 : 0;
+        pal[0][ch] = e[0], pal[1][ch] = e[1];
+        if (c[0] > c[1]) {
+            pal[2][ch] = (2 * e[0] + e[1] + r) / 3;
+            pal[3][ch] = (e[0] + 2 * e[1] + r) / 3;
+        } else {
+            pal[2][ch] = (e[0] + e[1] + r) / 2;
+            pal[3][ch] = 0;
+        }
+    }
+    const uint32_t idx =
+        uint32_t(b[4]) | uint32_t(b[5]) << 8 | uint32_t(b[6]) << 16 | uint32_t(b[7]) << 24;
+    double se = 0;
+    for (int t = 0; t < 16; ++t)
+        for (int ch = 0; ch < 3; ++ch) {
+            const double d = pal[(idx >> (2 * t)) & 3][ch] - rgb[3 * t + ch];
+            se += d * d;
+        }
+    return se;
+}
+
+TEST(GpuEncode, Bc1BestIsNoWorseUnderEitherDecoder)
+{
+    // --quality best judges every block by both decoders' errors and starts
+    // from the normal encoding, so no block is worse than normal's on their
+    // sum, and neither decoder sees a worse texture; it gains on both.
+    const Image img      = photo_like(256, 192);
+    const GpuFormat& bc1 = gpu_format("bc1");
+    const auto texels    = gpu_texels(img, bc1);
+    const auto best      = encode_gpu_level(img, bc1, GpuQuality::best);
+    const auto normal    = encode_gpu_level(img, bc1, GpuQuality::normal);
+    const int bw = blocks_across(bc1, img.width), bh = blocks_down(bc1, img.height);
+    double se_best[2] = {}, se_normal[2] = {};
+    int worse = 0, three = 0;
+    for (int by = 0; by < bh; ++by)
+        for (int bx = 0; bx < bw; ++bx) {
+            float rgb[48];
+            for (int t = 0; t < 16; ++t)
+                for (int k = 0; k < 3; ++k)
+                    rgb[3 * t + k] = std::nearbyint(
+                        std::clamp(
+                            texels[((std::size_t(4 * by + t / 4) * img.width) + 4 * bx + t % 4)
+                                       * 4
+                                   + k],
+                            0.0f, 1.0f)
+                        * 255.0f);
+            const uint8_t* b = &best[std::size_t(by * bw + bx) * 8];
+            const uint8_t* n = &normal[std::size_t(by * bw + bx) * 8];
+            double sb = 0, sn = 0;
+            for (int d = 0; d < 2; ++d) {
+                const double eb = bc1_block_error(b, rgb, d == 1),
+                             en = bc1_block_error(n, rgb, d == 1);
+                se_best[d] += eb, se_normal[d] += en, sb += eb, sn += en;
+            }
+            worse += sb > sn + 1e-6;
+            three += (b[0] | b[1] << 8) <= (b[2] | b[3] << 8);
+            // Never the three-colour mode's black (transparent with alpha).
+            if ((b[0] | b[1] << 8) <= (b[2] | b[3] << 8))
+                for (int t = 0; t < 16; ++t)
+                    EXPECT_NE((b[4 + t / 4] >> (2 * (t % 4))) & 3, 3) << bx << "," << by;
+        }
+    EXPECT_EQ(worse, 0);
+    EXPECT_GT(three, 0) << "the three-colour mode is used where it fits";
+    for (int d = 0; d < 2; ++d) {
+        const double gain = 10 * std::log10(se_normal[d] / se_best[d]);
+        EXPECT_GT(gain, 0.05) << (d ? "bcdec" : "rgbcx") << ": " << gain << " dB";
+    }
+    // Whole-image PSNR under texkit's own decoder too (what the tests use).
+    EXPECT_GE(psnr(decode_level(bc1, best, img.width, img.height), texels, 3),
+              psnr(decode_level(bc1, normal, img.width, img.height), texels, 3));
+}
+
 TEST(GpuEncode, OpaqueBc7KeepsAlphaAtOneExactly)
 {
     // Mode 6 shares a p-bit between an end's colour and alpha: an opaque

@@ -300,6 +300,295 @@ void encode_bc1_block(const float rgb[48], int refinements, uint8_t out[8])
     write_bc1(best0, best1, best_idx, out);
 }
 
+namespace {
+
+// ---- BC1 at best: cluster fit, judged as decoders decode ---------------------
+
+// Decoders differ in BC1's arithmetic. rgbcx's (the D3D10 rule) expands
+// the ends by bit replication and truncates (2a + b) / 3 and (a + b) / 2;
+// OpenImageIO's (bcdec) expands them rounded, v * 255 / 31 (or 63), and
+// rounds (2a + b + 1) / 3 and (a + b + 1) / 2. Measured on every pair of
+// ends: they part on a fifth of the interpolated colours and an eighth of
+// the ends. A block is judged by the sum of both decoders' squared
+// errors: for colours p and q, (v - p)^2 + (v - q)^2 is twice
+// (v - (p + q) / 2)^2 + ((p - q) / 2)^2.
+struct Palette {
+    Vec mean[4];
+    float spread[4]; // ((p - q) / 2)^2 over the channels
+    int n;
+};
+
+Palette palette_of(uint16_t c0, uint16_t c1)
+{
+    Palette pal {};
+    pal.n = c0 > c1 ? 4 : 3;
+    float m[4][3], s[4] = {};
+    for (int ch = 0; ch < 3; ++ch) {
+        const int shift = ch == 0 ? 11 : ch == 1 ? 5 : 0, max = ch == 1 ? 63 : 31;
+        const int q0 = c0 >> shift & max, q1 = c1 >> shift & max;
+        const int a1 = ch == 1 ? expand6(q0) : expand5(q0),
+                  b1 = ch == 1 ? expand6(q1) : expand5(q1);
+        const int a2 = ch == 1 ? (q0 * 259 + 33) >> 6 : (q0 * 527 + 23) >> 6;
+        const int b2 = ch == 1 ? (q1 * 259 + 33) >> 6 : (q1 * 527 + 23) >> 6;
+        int p[4], q[4];
+        p[0] = a1, p[1] = b1, q[0] = a2, q[1] = b2;
+        if (pal.n == 4) {
+            p[2] = (2 * a1 + b1) / 3, p[3] = (a1 + 2 * b1) / 3;
+            q[2] = (2 * a2 + b2 + 1) / 3, q[3] = (a2 + 2 * b2 + 1) / 3;
+        } else {
+            p[2] = (a1 + b1) / 2, q[2] = (a2 + b2 + 1) / 2;
+        }
+        for (int k = 0; k < pal.n; ++k) {
+            m[k][ch] = 0.5f * float(p[k] + q[k]);
+            s[k] += 0.25f * float((p[k] - q[k]) * (p[k] - q[k]));
+        }
+    }
+    for (int k = 0; k < pal.n; ++k)
+        pal.mean[k] = { m[k][0], m[k][1], m[k][2] }, pal.spread[k] = s[k];
+    return pal;
+}
+
+// Half the sum of both decoders' squared errors for the block stored as
+// (c0, c1), each texel taking its best colour (never the three-colour
+// mode's black, which is transparent where alpha is read); fills the
+// indices.
+float judge(const Vec* px, uint16_t c0, uint16_t c1, uint8_t* idx)
+{
+    const Palette pal = palette_of(c0, c1);
+    float total       = 0;
+    for (int i = 0; i < 16; ++i) {
+        float best = std::numeric_limits<float>::max();
+        for (int k = 0; k < pal.n; ++k) {
+            const Vec d   = px[i] - pal.mean[k];
+            const float e = dot(d, d) + pal.spread[k];
+            if (e < best)
+                best = e, idx[i] = uint8_t(k);
+        }
+        total += best;
+    }
+    return total;
+}
+
+struct Bc1Block {
+    uint16_t c0 = 0, c1 = 0;
+    uint8_t idx[16] = {};
+    float error     = std::numeric_limits<float>::max();
+};
+
+// Takes the ends (any order) in the given mode, if they judge better.
+void consider(const Vec* px, uint16_t a, uint16_t b, bool four, Bc1Block& best)
+{
+    uint16_t c0 = four ? std::max(a, b) : std::min(a, b);
+    uint16_t c1 = four ? std::min(a, b) : std::max(a, b);
+    if (four && c0 == c1) // equal ends read as three colours: c0 alone
+        four = false;
+    uint8_t idx[16];
+    const float e = judge(px, c0, c1, idx);
+    if (e < best.error) {
+        best.c0 = c0, best.c1 = c1, best.error = e;
+        std::memcpy(best.idx, idx, 16);
+    }
+}
+
+// The ways of cutting 16 texels ordered along an axis into `n` runs (n = 4:
+// weights 1, 2/3, 1/3, 0 of the first end; n = 3: 1, 1/2, 0), with the
+// least-squares sums that depend on the runs' lengths alone.
+struct Cut {
+    uint8_t a, b, c;    // run k ends before texel a, b, c (c = 16 for three)
+    float A, B, C, inv; // sum of w^2, (1-w)^2, w(1-w); 1 / (AB - C^2)
+};
+std::vector<Cut> make_cuts(int runs)
+{
+    std::vector<Cut> cuts;
+    for (int a = 0; a <= 16; ++a)
+        for (int b = a; b <= 16; ++b)
+            for (int c = runs == 4 ? b : 16; c <= 16; ++c) {
+                const float n0 = float(a), n1 = float(b - a), n2 = float(c - b),
+                            n3 = float(16 - c);
+                Cut k { uint8_t(a), uint8_t(b), uint8_t(c), 0, 0, 0, 0 };
+                if (runs == 4) {
+                    k.A = n0 + (4 * n1 + n2) / 9;
+                    k.B = n3 + (4 * n2 + n1) / 9;
+                    k.C = 2 * (n1 + n2) / 9;
+                } else {
+                    k.A = n0 + n1 / 4, k.B = n2 + n1 / 4, k.C = n1 / 4;
+                }
+                const float det = k.A * k.B - k.C * k.C;
+                if (det < 1e-3f)
+                    continue; // every texel on one end: no line to fit
+                k.inv = 1 / det;
+                cuts.push_back(k);
+            }
+    return cuts;
+}
+const std::vector<Cut>& cuts(int runs)
+{
+    static const std::vector<Cut> four = make_cuts(4), three = make_cuts(3);
+    return runs == 4 ? four : three;
+}
+
+// Cluster fit: the texels ordered along `axis`, every cut into runs scored
+// by the least-squares error of its unrounded ends (the total less
+// (B|X|^2 - 2C X.Y + A|Y|^2) / det, X and Y the texels' weighted sums);
+// the `keep` best rounded to 5:6:5 and judged. Returns the new axis (the
+// best cut's ends).
+Vec cluster_fit(const Vec* px, Vec axis, int runs, Bc1Block& best)
+{
+    int order[16];
+    float t[16];
+    for (int i = 0; i < 16; ++i)
+        order[i] = i, t[i] = dot(px[i], axis);
+    std::stable_sort(order, order + 16, [&](int x, int y) { return t[x] < t[y]; });
+    // Sorted high to low: the first run is the first end's.
+    Vec prefix[17];
+    prefix[0] = { 0, 0, 0 };
+    for (int i = 0; i < 16; ++i)
+        prefix[i + 1] = prefix[i] + px[order[15 - i]];
+    const Vec total    = prefix[16];
+    constexpr int keep = 6;
+    float score[keep];
+    const Cut* kept[keep] = {};
+    std::fill_n(score, keep, -1.0f);
+    for (const Cut& k : cuts(runs)) {
+        const Vec X   = runs == 4 ? (1.0f / 3.0f) * (prefix[k.a] + prefix[k.b] + prefix[k.c])
+                                  : 0.5f * (prefix[k.a] + prefix[k.b]);
+        const Vec Y   = total - X;
+        const float s = (k.B * dot(X, X) - 2 * k.C * dot(X, Y) + k.A * dot(Y, Y)) * k.inv;
+        if (s <= score[keep - 1])
+            continue;
+        int j = keep - 1;
+        for (; j > 0 && score[j - 1] < s; --j)
+            score[j] = score[j - 1], kept[j] = kept[j - 1];
+        score[j] = s, kept[j] = &k;
+    }
+    Vec next = axis;
+    for (int j = 0; j < keep && kept[j]; ++j) {
+        const Cut& k = *kept[j];
+        const Vec X  = runs == 4 ? (1.0f / 3.0f) * (prefix[k.a] + prefix[k.b] + prefix[k.c])
+                                 : 0.5f * (prefix[k.a] + prefix[k.b]);
+        const Vec Y  = total - X;
+        const Vec e0 = k.inv * (k.B * X - k.C * Y), e1 = k.inv * (k.A * Y - k.C * X);
+        if (j == 0)
+            next = e0 - e1;
+        consider(px, pack565(e0), pack565(e1), runs == 4, best);
+    }
+    return next;
+}
+
+// Refits the ends to the texels' choices by least squares while that
+// judges better.
+void refit(const Vec* px, Bc1Block& best)
+{
+    const bool four = best.c0 > best.c1;
+    for (int it = 0; it < 4; ++it) {
+        float aa = 0, ab = 0, bb = 0;
+        Vec ac { 0, 0, 0 }, bc { 0, 0, 0 };
+        for (int i = 0; i < 16; ++i) {
+            const int k   = best.idx[i];
+            const float a = k == 0   ? 1.0f
+                            : k == 1 ? 0.0f
+                            : four   ? (k == 2 ? 2.0f : 1.0f) / 3.0f
+                                     : 0.5f;
+            const float b = 1 - a;
+            aa += a * a, ab += a * b, bb += b * b;
+            ac = ac + a * px[i];
+            bc = bc + b * px[i];
+        }
+        const float det = aa * bb - ab * ab;
+        if (std::abs(det) < 1e-6f)
+            return;
+        const float before = best.error;
+        consider(px, pack565((1 / det) * (bb * ac - ab * bc)),
+                 pack565((1 / det) * (aa * bc - ab * ac)), four, best);
+        if (!(best.error < before))
+            return;
+    }
+}
+
+// Steps the ends' channels by one 5:6:5 unit, one end or both (together or
+// apart), while that judges better.
+void polish(const Vec* px, Bc1Block& best)
+{
+    const bool four              = best.c0 > best.c1;
+    static const int moves[8][2] = { { -1, 0 },  { 1, 0 }, { 0, -1 }, { 0, 1 },
+                                     { -1, -1 }, { 1, 1 }, { -1, 1 }, { 1, -1 } };
+    for (int pass = 0; pass < 8; ++pass) {
+        const float before = best.error;
+        for (int ch = 0; ch < 3; ++ch)
+            for (const auto& m : moves) {
+                uint16_t c[2]   = { best.c0, best.c1 };
+                const int shift = ch == 0 ? 11 : ch == 1 ? 5 : 0;
+                const int max   = ch == 1 ? 63 : 31;
+                bool inside     = true;
+                for (int end = 0; end < 2; ++end) {
+                    const int v = (c[end] >> shift & max) + m[end];
+                    inside      = inside && v >= 0 && v <= max;
+                    c[end]      = uint16_t((c[end] & ~(max << shift)) | (v & max) << shift);
+                }
+                if (inside)
+                    consider(px, c[0], c[1], four, best);
+            }
+        if (!(best.error < before))
+            break;
+    }
+}
+
+} // namespace
+
+void encode_bc1_block_best(const float rgb[48], bool three_colour, uint8_t out[8])
+{
+    // texkit's normal encoding first: constant blocks end there.
+    uint8_t normal[8];
+    encode_bc1_block(rgb, 4, normal);
+    Vec px[16], mean { 0, 0, 0 };
+    for (int i = 0; i < 16; ++i) {
+        px[i] = { rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2] };
+        mean  = mean + (1.0f / 16.0f) * px[i];
+    }
+    Bc1Block best;
+    const uint16_t n0 = uint16_t(normal[0] | normal[1] << 8),
+                   n1 = uint16_t(normal[2] | normal[3] << 8);
+    consider(px, n0, n1, true, best);
+    if (n0 != n1) {
+        // Principal axis (power iteration), then cluster fits along it and
+        // along the ends each fit finds.
+        float cov[6] = {};
+        for (int i = 0; i < 16; ++i) {
+            const Vec d = px[i] - mean;
+            cov[0] += d.r * d.r, cov[1] += d.r * d.g, cov[2] += d.r * d.b;
+            cov[3] += d.g * d.g, cov[4] += d.g * d.b, cov[5] += d.b * d.b;
+        }
+        Vec axis = unpack565(n0) - unpack565(n1);
+        if (dot(axis, axis) <= 0)
+            axis = { 1, 1, 1 };
+        for (int it = 0; it < 8; ++it) {
+            const Vec n   = { cov[0] * axis.r + cov[1] * axis.g + cov[2] * axis.b,
+                              cov[1] * axis.r + cov[3] * axis.g + cov[4] * axis.b,
+                              cov[2] * axis.r + cov[4] * axis.g + cov[5] * axis.b };
+            const float m = std::max({ std::abs(n.r), std::abs(n.g), std::abs(n.b) });
+            if (m <= 0)
+                break;
+            axis = (1.0f / m) * n;
+        }
+        for (int runs : { 4, 3 }) {
+            if (runs == 3 && !three_colour)
+                break;
+            Vec a = axis;
+            for (int it = 0; it < 2; ++it)
+                a = cluster_fit(px, a, runs, best);
+        }
+        refit(px, best);
+        polish(px, best);
+    }
+    out[0] = uint8_t(best.c0), out[1] = uint8_t(best.c0 >> 8);
+    out[2] = uint8_t(best.c1), out[3] = uint8_t(best.c1 >> 8);
+    uint32_t bits = 0;
+    for (int i = 0; i < 16; ++i)
+        bits |= uint32_t(best.idx[i]) << (2 * i);
+    for (int k = 0; k < 4; ++k)
+        out[4 + k] = uint8_t(bits >> (8 * k));
+}
+
 void encode_bc4_block(const float values[16], int refinements, uint8_t out[8])
 {
     float lo = 255, hi = 0;

@@ -4,10 +4,11 @@
 // BC1: the colours' principal axis gives the first endpoints; then, for
 // `refinements` rounds, each texel takes the nearest of the four colours
 // and the endpoints are refitted to those choices by least squares (the
-// step libsquish's cluster fit searches for exhaustively, at about a tenth
-// of its cost). Constant blocks use the best 5:6:5 pair for each 8-bit
+// step a cluster fit searches for exhaustively, at about a tenth of its
+// cost). Constant blocks use the best 5:6:5 pair for each 8-bit
 // value, so they decode within a fraction of a code value. Only the
-// four-colour mode is written: BC3's colour half is always read that way.
+// four-colour mode is written here (BC3's colour half is always read that
+// way); encode_bc1_block_best also tries BC1's three-colour mode.
 // BC4: the range's two ends, then least-squares refits; both of BC4's
 // modes are tried (six values and the two ends 0 and 1, or eight values).
 #pragma once
@@ -19,6 +20,13 @@ namespace texkit {
 // 16 texels, row by row, RGB (or one value) as 8-bit code values in
 // floats (0 to 255); `out` gets the 8-byte block.
 void encode_bc1_block(const float rgb[48], int refinements, uint8_t out[8]);
+// BC1 at --quality best: cluster fits (every cut of the texels ordered
+// along the principal axis into four runs, or three with `three_colour`,
+// the best few rounded to 5:6:5), then one-unit steps of the ends; every
+// candidate judged by the sum of both common decoders' errors (the thirds
+// truncated, as rgbcx and D3D10, and rounded, as OpenImageIO and D3D9).
+// `three_colour`: false for BC3's colour half, always read as four.
+void encode_bc1_block_best(const float rgb[48], bool three_colour, uint8_t out[8]);
 void encode_bc4_block(const float values[16], int refinements, uint8_t out[8]);
 // A BC4 block's eight values for ends r0, r1 (code values 0 to 255), as
 // the decoder makes them: r0 > r1 gives six between; else four and 0, 255.
