@@ -158,6 +158,7 @@ struct detail::OutputFile::State {
         fd = dirfd = -1;
     }
     void publish();
+    bool link_new();
     void stage();
     void place();
     void copy_to_stream();
@@ -217,6 +218,22 @@ void detail::OutputFile::State::copy_to_stream()
         throw Error(target, "cannot write: " + errno_text());
 }
 
+// A new target (nothing at its name): the unnamed file linked straight to
+// it, as linkat never replaces a name, so no moment of the run leaves a
+// temporary name behind, even for a SIGKILL. False when the name exists
+// (or the file has a name already): then stage() and place().
+bool detail::OutputFile::State::link_new()
+{
+    if (!named.empty())
+        return false;
+    char proc[48];
+    std::snprintf(proc, sizeof proc, "/proc/self/fd/%d", fd);
+    if (linkat(AT_FDCWD, proc, dirfd, base.c_str(), AT_SYMLINK_FOLLOW) != 0)
+        return false;
+    close_all();
+    return true;
+}
+
 // A file's finished bytes under a temporary name in the target's folder
 // (a named temporary already is; an unnamed one is linked there), ready to
 // be renamed over the target.
@@ -255,6 +272,8 @@ void detail::OutputFile::State::publish()
         close_all();
         return;
     }
+    if (link_new())
+        return;
     stage();
     place();
 }
@@ -459,9 +478,14 @@ void OutputGroup::publish()
             if (s->stream)
                 continue;
             files.push_back({ s.get(), dup(s->dirfd), "" });
-            s->stage();
+            if (s->link_new())
+                files.back().placed = true; // a new name: in place already
+            else
+                s->stage();
         }
         for (auto& p : files) {
+            if (p.placed)
+                continue;
             for (int attempt = 0;; ++attempt) {
                 std::string t = temp_name();
                 p.backup_slot = register_temp(dirname_of(p.s->target) + "/" + t);
@@ -479,6 +503,8 @@ void OutputGroup::publish()
             }
         }
         for (auto& p : files) {
+            if (p.placed)
+                continue;
             p.s->place();
             p.placed = true;
         }
