@@ -262,6 +262,9 @@ test_tiff_reads_as_openimageio_reads_it_without_it() {
     assert_stderr_contains "colour space sRGB (taken for integer data)"
     cat o_tiled16.tif | "$T" - --nomipmap -d float --data -o piped.exr
     assertTrue "from a pipe" "idiff -q -fail 0 o_tiled16.exr piped.exr"
+    # Rows of tiles are decoded on every thread: the same texels on one.
+    "$T" o_tiled16.tif --threads 1 --nomipmap -d float --data -o one.exr
+    assertTrue "one thread" "idiff -q -fail 0 o_tiled16.exr one.exr"
     oiiotool rgb.png -d uint16 --tile 16 16 --compression zip -o z.tif
     head -c $(($(wc -c <z.tif) / 2)) z.tif >cut.tif
     cp z.tif bad.tif # a tile's deflate stream overwritten

@@ -5,11 +5,13 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <memory>
 
 #include <tiffio.h>
 
 #include "texkit/algo/gpu/gpu_format.h"
 #include "texkit/core/error.h"
+#include "texkit/core/parallel.h"
 
 namespace texkit::detail {
 
@@ -95,37 +97,54 @@ struct Options {
     Options()                          = default;
 };
 
-class TiffReader : public codec::Reader {
-public:
-    TiffReader(const std::string& path, const std::vector<unsigned char>* memory,
-               const Limits& limits)
-        : path_(path), limits_(limits)
+// One libtiff handle on the file with its own messages: a handle is not
+// shared between threads, so each decoding thread opens its own.
+struct Handle {
+    Messages messages;
+    Memory memory {};
+    TIFF* tif = nullptr;
+
+    Handle(const std::string& path, const std::vector<unsigned char>* bytes,
+           const Limits& limits)
     {
         Options opts;
         // libtiff sizes its strip and tile buffers from the file's claims.
         TIFFOpenOptionsSetMaxSingleMemAlloc(opts.o,
                                             tmsize_t(std::min<uint64_t>(limits.max_memory,
                                                                         uint64_t(INT64_MAX))));
-        TIFFOpenOptionsSetErrorHandlerExtR(opts.o, tiff_error, &messages_);
-        TIFFOpenOptionsSetWarningHandlerExtR(opts.o, tiff_warning, &messages_);
-        if (memory) {
-            memory_.bytes = memory;
-            tif_          = TIFFClientOpenExt("stdin", "r", &memory_, memory_read, memory_write,
-                                              memory_seek, memory_close, memory_size, memory_map,
-                                              memory_unmap, opts.o);
+        TIFFOpenOptionsSetErrorHandlerExtR(opts.o, tiff_error, &messages);
+        TIFFOpenOptionsSetWarningHandlerExtR(opts.o, tiff_warning, &messages);
+        if (bytes) {
+            memory.bytes = bytes;
+            tif =
+                TIFFClientOpenExt("stdin", "r", &memory, memory_read, memory_write, memory_seek,
+                                  memory_close, memory_size, memory_map, memory_unmap, opts.o);
         } else {
-            tif_ = TIFFOpenExt(path.c_str(), "r", opts.o);
+            tif = TIFFOpenExt(path.c_str(), "r", opts.o);
         }
-        if (!tif_)
-            throw Error(path, "not a readable TIFF: " + message("libtiff cannot open it"));
+        if (!tif)
+            throw Error(path,
+                        "not a readable TIFF: "
+                            + (messages.error.empty() ? std::string("libtiff cannot open it")
+                                                      : messages.error));
     }
-    ~TiffReader() override
+    ~Handle()
     {
-        if (tif_)
-            TIFFClose(tif_);
+        if (tif)
+            TIFFClose(tif);
     }
-    TiffReader(const TiffReader&)            = delete;
-    TiffReader& operator=(const TiffReader&) = delete;
+    Handle(const Handle&)            = delete;
+    Handle& operator=(const Handle&) = delete;
+};
+
+class TiffReader : public codec::Reader {
+public:
+    TiffReader(const std::string& path, const std::vector<unsigned char>* memory,
+               const Limits& limits)
+        : path_(path), memory_(memory), limits_(limits),
+          main_(std::make_unique<Handle>(path, memory, limits)), tif_(main_->tif),
+          messages_(main_->messages)
+    {}
 
     // False when OIIO's reader should take the file.
     bool covered()
@@ -203,13 +222,16 @@ public:
 
     const codec::Header& header() const override { return h_; }
 
-    // The caller has checked the size against the limits.
+    // The caller has checked the size against the limits. Rows of tiles
+    // (or strips) are decoded on texkit's threads, each with its own
+    // handle; the first damaged one (in file order) is the error.
     void read(float* dst) override
     {
         const std::size_t pixel = std::size_t(h_.channels) * std::size_t(bytes_);
         const std::size_t width = std::size_t(h_.width);
-        if (TIFFIsTiled(tif_)) {
-            uint32_t tw = 0, th = 0;
+        const bool tiled        = TIFFIsTiled(tif_);
+        uint32_t tw = uint32_t(h_.width), th = uint32_t(h_.height);
+        if (tiled) {
             TIFFGetField(tif_, TIFFTAG_TILEWIDTH, &tw);
             TIFFGetField(tif_, TIFFTAG_TILELENGTH, &th);
             const uint64_t tile = TIFFTileSize64(tif_);
@@ -217,50 +239,63 @@ public:
                 || tile > limits_.max_memory)
                 throw Error(path_, "not a readable TIFF: tiles of " + std::to_string(tw) + "x"
                                        + std::to_string(th) + " texels");
-            std::vector<unsigned char> buf(static_cast<std::size_t>(tile));
-            for (uint32_t y0 = 0; y0 < uint32_t(h_.height); y0 += th)
-                for (uint32_t x0 = 0; x0 < uint32_t(h_.width); x0 += tw) {
-                    const uint32_t t = TIFFComputeTile(tif_, x0, y0, 0, 0);
-                    if (TIFFReadEncodedTile(tif_, t, buf.data(), tmsize_t(tile))
-                        != tmsize_t(tile))
-                        fail();
-                    const uint32_t w = std::min(tw, uint32_t(h_.width) - x0);
-                    const uint32_t h = std::min(th, uint32_t(h_.height) - y0);
-                    for (uint32_t y = 0; y < h; ++y)
-                        convert(buf.data() + std::size_t(y) * tw * pixel, std::size_t(w),
-                                dst + ((y0 + y) * width + x0) * std::size_t(h_.channels));
-                }
         } else {
-            uint32_t rows = uint32_t(h_.height);
-            TIFFGetFieldDefaulted(tif_, TIFFTAG_ROWSPERSTRIP, &rows);
-            rows                 = std::clamp<uint32_t>(rows, 1, uint32_t(h_.height));
-            const uint64_t strip = uint64_t(rows) * width * pixel;
-            if (TIFFScanlineSize64(tif_) != width * pixel || strip > limits_.max_memory)
+            TIFFGetFieldDefaulted(tif_, TIFFTAG_ROWSPERSTRIP, &th);
+            th = std::clamp<uint32_t>(th, 1, uint32_t(h_.height));
+            if (TIFFScanlineSize64(tif_) != width * pixel
+                || uint64_t(th) * width * pixel > limits_.max_memory)
                 throw Error(path_,
-                            "not a readable TIFF: strips of " + std::to_string(rows) + " rows");
-            std::vector<unsigned char> buf(static_cast<std::size_t>(strip));
-            for (uint32_t y0 = 0; y0 < uint32_t(h_.height); y0 += rows) {
-                const uint32_t n    = std::min(rows, uint32_t(h_.height) - y0);
-                const tmsize_t want = tmsize_t(uint64_t(n) * width * pixel);
-                const uint32_t s    = TIFFComputeStrip(tif_, y0, 0);
-                if (TIFFReadEncodedStrip(tif_, s, buf.data(), want) != want)
-                    fail();
-                convert(buf.data(), std::size_t(n) * width,
-                        dst + std::size_t(y0) * width * std::size_t(h_.channels));
-            }
+                            "not a readable TIFF: strips of " + std::to_string(th) + " rows");
         }
-        if (!messages_.error.empty())
-            fail();
+        const int64_t bands = (int64_t(h_.height) + th - 1) / th;
+        std::vector<std::string> failed(static_cast<std::size_t>(bands));
+        parallel_for(
+            0, bands,
+            [&](int64_t b, int64_t e) {
+                Handle own(path_, memory_, limits_);
+                std::vector<unsigned char> buf(std::size_t(tw) * th * pixel);
+                for (int64_t band = b; band < e; ++band) {
+                    const uint32_t y0 = uint32_t(band) * th;
+                    const uint32_t h  = std::min(th, uint32_t(h_.height) - y0);
+                    bool ok           = true;
+                    for (uint32_t x0 = 0; ok && x0 < uint32_t(h_.width); x0 += tw) {
+                        const uint32_t w = std::min(tw, uint32_t(h_.width) - x0);
+                        if (tiled) {
+                            const tmsize_t want = tmsize_t(buf.size());
+                            ok                  = TIFFReadEncodedTile(own.tif,
+                                                                      TIFFComputeTile(own.tif, x0, y0, 0, 0),
+                                                                      buf.data(), want)
+                                 == want;
+                        } else {
+                            const tmsize_t want = tmsize_t(uint64_t(h) * width * pixel);
+                            ok = TIFFReadEncodedStrip(own.tif, TIFFComputeStrip(own.tif, y0, 0),
+                                                      buf.data(), want)
+                                 == want;
+                        }
+                        ok = ok && own.messages.error.empty();
+                        for (uint32_t y = 0; ok && y < h; ++y)
+                            convert(buf.data() + std::size_t(y) * (tiled ? tw : width) * pixel,
+                                    std::size_t(w),
+                                    dst + ((y0 + y) * width + x0) * std::size_t(h_.channels));
+                    }
+                    if (!ok) {
+                        failed[std::size_t(band)] = own.messages.error.empty()
+                                                        ? std::string("the file ends early")
+                                                        : own.messages.error;
+                        return;
+                    }
+                }
+            },
+            std::max<int64_t>(1, (bands + threads() - 1) / threads()));
+        for (const std::string& f : failed)
+            if (!f.empty())
+                throw Error(path_, "cannot read every texel: " + f);
     }
 
 private:
     std::string message(const char* fallback) const
     {
         return messages_.error.empty() ? std::string(fallback) : messages_.error;
-    }
-    [[noreturn]] void fail() const
-    {
-        throw Error(path_, "cannot read every texel: " + message("the file ends early"));
     }
 
     // `n` pixels of native-order samples (libtiff swaps a big-endian
@@ -292,10 +327,11 @@ private:
     }
 
     std::string path_;
+    const std::vector<unsigned char>* memory_;
     Limits limits_;
-    Messages messages_;
-    Memory memory_ {};
-    TIFF* tif_ = nullptr;
+    std::unique_ptr<Handle> main_; // the header's
+    TIFF* tif_;
+    Messages& messages_;
     int bytes_ = 1;
     codec::Header h_;
 };

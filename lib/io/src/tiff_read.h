@@ -3,7 +3,8 @@
 // whose loading costs ~0.33 s per process. The first directory only (a
 // .tx's level 0). Grey and RGB, with or without one alpha, 8/16-bit
 // unsigned or 16/32-bit float samples, interleaved, in strips or tiles,
-// every compression libtiff decodes (but old-style JPEG). Values, channel
+// every compression libtiff decodes (but old-style JPEG), rows of tiles or
+// strips decoded on every thread (a libtiff handle each). Values, channel
 // names (Y or R,G,B, then A), alpha, the wrap modes and the sRGB tag (an
 // EXIF ColorSpace other than "uncalibrated") are what the module gave; the
 // alpha's kind is kept: associated alpha says premultiplied.

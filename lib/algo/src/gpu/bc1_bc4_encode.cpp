@@ -351,12 +351,12 @@ Palette palette_of(uint16_t c0, uint16_t c1)
 // Half the sum of both decoders' squared errors for the block stored as
 // (c0, c1), each texel taking its best colour (never the three-colour
 // mode's black, which is transparent where alpha is read); fills the
-// indices.
-float judge(const Vec* px, uint16_t c0, uint16_t c1, uint8_t* idx)
+// indices. Stops as soon as the sum reaches `limit` (the block to beat).
+float judge(const Vec* px, uint16_t c0, uint16_t c1, uint8_t* idx, float limit)
 {
     const Palette pal = palette_of(c0, c1);
     float total       = 0;
-    for (int i = 0; i < 16; ++i) {
+    for (int i = 0; i < 16 && total < limit; ++i) {
         float best = std::numeric_limits<float>::max();
         for (int k = 0; k < pal.n; ++k) {
             const Vec d   = px[i] - pal.mean[k];
@@ -383,7 +383,7 @@ void consider(const Vec* px, uint16_t a, uint16_t b, bool four, Bc1Block& best)
     if (four && c0 == c1) // equal ends read as three colours: c0 alone
         four = false;
     uint8_t idx[16];
-    const float e = judge(px, c0, c1, idx);
+    const float e = judge(px, c0, c1, idx, best.error);
     if (e < best.error) {
         best.c0 = c0, best.c1 = c1, best.error = e;
         std::memcpy(best.idx, idx, 16);

@@ -3,9 +3,8 @@
 //
 // texkit's float levels are the input (the MIP filter ran in linear light);
 // encoding is the last step: uncompressed formats are packed in
-// texkit/algo, BC1-BC7 by texkit's own encoders (texkit/algo/gpu; libsquish's
-// cluster fit as well for BC1/BC3 at --quality best) and ASTC by Arm's
-// libastcenc, block by block on texkit's thread pool, so the bytes do not
+// texkit/algo, BC1-BC7 by texkit's own encoders (texkit/algo/gpu) and ASTC
+// by Arm's libastcenc, block by block on texkit's thread pool, so the bytes do not
 // depend on --threads. KTX2 is Khronos KTX 2.0 (Zstandard per level with
 // --zstd, else no supercompression; the data format descriptor as Khronos's
 // dfdutils writes it, KTXorientation "rd", KTXwriter naming texkit without

@@ -5,9 +5,9 @@
 // stores: sRGB formats want sRGB-encoded colour (alpha stays linear), the
 // rest linear values or plain data. gpu_texels() makes those from an Image.
 // Uncompressed formats are packed here; BC1-BC7 are encoded by texkit's
-// own encoders (bc_encode.h; libsquish as well for BC1/BC3 at --quality
-// best, in the I/O layer's gpu.cpp) and ASTC by libastcenc there, and the
-// BC formats decoded here for tests and quality figures.
+// own encoders (bc_encode.h, run block by block in the I/O layer's
+// gpu.cpp) and ASTC by libastcenc there, and the BC formats decoded here
+// for tests and quality figures.
 #pragma once
 
 #include <cstddef>
