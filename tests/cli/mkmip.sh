@@ -141,6 +141,23 @@ test_tx_holds_what_maketx_writes_without_openimageio() {
     fi
 }
 
+# reads_as_oiio FILE THROUGH_OIIO: mkmip reads FILE (as data, to NAME.exr)
+# to the texels OIIO decodes (alpha as stored), loading OIIO's module only
+# when THROUGH_OIIO is yes.
+reads_as_oiio() {
+    strace -f -e trace=openat -o trace "$T" "$1" --nomipmap -d float --data -o "${1%.*}.exr" \
+        2>"$CAP/err"
+    assertEquals "$1: $(cat "$CAP/err")" 0 $?
+    oiiotool --iconfig oiio:UnassociatedAlpha 1 "$1" -d float -o want.exr
+    run idiff -fail 0 -warn 0 want.exr "${1%.*}.exr"
+    assert_rc 0 "$1: OIIO's texels: $(grep -m1 Max "$CAP/out")"
+    if [ "$2" = yes ]; then
+        assertTrue "$1 through OIIO" "grep -q libOpenImageIO trace"
+    else
+        assertFalse "$1: no OpenImageIO loaded" "grep -q libOpenImageIO trace"
+    fi
+}
+
 test_jpeg_reads_as_openimageio_reads_it_without_it() {
     # texkit reads grey and colour JPEG through libjpeg itself (lib/io/src/
     # jpeg_io.h): the texels OIIO decodes, tagged sRGB, from a file or a
@@ -194,18 +211,9 @@ test_targa_reads_as_openimageio_reads_it_without_it() {
     /usr/bin/convert rgb.png -compress RLE im_rle.tga
     /usr/bin/convert rgb.png -colorspace Gray im_grey.tga
     /usr/bin/convert rgb.png -colors 16 -type Palette im_palette.tga
-    for f in oiio_rgb oiio_rgba oiio_rle im_rgb im_rgba im_rle im_grey im_palette; do
-        strace -f -e trace=openat -o trace "$T" $f.tga --nomipmap -d float --data -o $f.exr \
-            2>"$CAP/err"
-        assertEquals "$f.tga: $(cat "$CAP/err")" 0 $?
-        oiiotool --iconfig oiio:UnassociatedAlpha 1 $f.tga -d float -o want.exr
-        run idiff -fail 0 -warn 0 want.exr $f.exr
-        assert_rc 0 "$f.tga: OIIO's texels: $(grep -m1 Max "$CAP/out")"
-        if [ $f = im_palette ]; then
-            assertTrue "$f.tga through OIIO" "grep -q libOpenImageIO trace"
-        else
-            assertFalse "$f.tga: no OpenImageIO loaded" "grep -q libOpenImageIO trace"
-        fi
+        for f in oiio_rgb oiio_rgba oiio_rle im_rgb im_rgba im_rle im_grey im_palette; do
+        [ $f = im_palette ] && through=yes || through=no
+        reads_as_oiio $f.tga $through
     done
     head -c 3000 im_rle.tga >cut_rle.tga
     head -c 3000 im_rgb.tga >cut_raw.tga
@@ -245,16 +253,8 @@ test_tiff_reads_as_openimageio_reads_it_without_it() {
     /usr/bin/convert rgb.png -colors 16 -type Palette im_palette.tif
     for f in o_rgb8 o_rgba8 o_tiled16 o_half o_float o_grey o_greya o_planar \
         im_rgba im_lzw_msb im_packbits im_jpeg im_half im_palette; do
-        strace -f -e trace=openat -o trace "$T" $f.tif --nomipmap -d float --data -o $f.exr \
-            2>"$CAP/err"
-        assertEquals "$f.tif: $(cat "$CAP/err")" 0 $?
-        oiiotool --iconfig oiio:UnassociatedAlpha 1 $f.tif -d float -o want.exr
-        run idiff -fail 0 -warn 0 want.exr $f.exr
-        assert_rc 0 "$f.tif: OIIO's texels: $(grep -m1 Max "$CAP/out")"
-        case $f in
-        o_planar | im_palette) assertTrue "$f.tif through OIIO" "grep -q libOpenImageIO trace" ;;
-        *) assertFalse "$f.tif: no OpenImageIO loaded" "grep -q libOpenImageIO trace" ;;
-        esac
+                case $f in o_planar | im_palette) through=yes ;; *) through=no ;; esac
+        reads_as_oiio $f.tif $through
     done
     run "$T" o_rgb8.tif -v -o c.exr
     assert_stderr_contains "colour space sRGB (from the file)"

@@ -226,9 +226,7 @@ bool detail::OutputFile::State::link_new()
 {
     if (!named.empty())
         return false;
-    char proc[48];
-    std::snprintf(proc, sizeof proc, "/proc/self/fd/%d", fd);
-    if (linkat(AT_FDCWD, proc, dirfd, base.c_str(), AT_SYMLINK_FOLLOW) != 0)
+    if (linkat(AT_FDCWD, path.c_str(), dirfd, base.c_str(), AT_SYMLINK_FOLLOW) != 0)
         return false;
     close_all();
     return true;
@@ -241,12 +239,10 @@ void detail::OutputFile::State::stage()
 {
     if (!named.empty())
         return;
-    char proc[48];
-    std::snprintf(proc, sizeof proc, "/proc/self/fd/%d", fd);
     for (int attempt = 0;; ++attempt) {
         std::string t = temp_name();
         slot          = register_temp(dirname_of(target) + "/" + t);
-        if (linkat(AT_FDCWD, proc, dirfd, t.c_str(), AT_SYMLINK_FOLLOW) == 0) {
+        if (linkat(AT_FDCWD, path.c_str(), dirfd, t.c_str(), AT_SYMLINK_FOLLOW) == 0) {
             named = t;
             return;
         }

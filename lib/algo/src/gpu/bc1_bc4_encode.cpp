@@ -93,6 +93,54 @@ Vec unpack565(uint16_t c)
     return { float(expand5(c >> 11)), float(expand6((c >> 5) & 63)), float(expand5(c & 31)) };
 }
 
+// The principal axis of the texels about their mean: power iteration on
+// their covariance from `start` (scaled to a largest component of 1).
+Vec principal_axis(const Vec* px, Vec mean, Vec start)
+{
+    float cov[6] = {};
+    for (int i = 0; i < 16; ++i) {
+        const Vec d = px[i] - mean;
+        cov[0] += d.r * d.r, cov[1] += d.r * d.g, cov[2] += d.r * d.b;
+        cov[3] += d.g * d.g, cov[4] += d.g * d.b, cov[5] += d.b * d.b;
+    }
+    Vec axis = start;
+    for (int it = 0; it < 8; ++it) {
+        const Vec n   = { cov[0] * axis.r + cov[1] * axis.g + cov[2] * axis.b,
+                          cov[1] * axis.r + cov[3] * axis.g + cov[4] * axis.b,
+                          cov[2] * axis.r + cov[4] * axis.g + cov[5] * axis.b };
+        const float m = std::max({ std::abs(n.r), std::abs(n.g), std::abs(n.b) });
+        if (m <= 0)
+            break;
+        axis = (1.0f / m) * n;
+    }
+    return axis;
+}
+
+// The first end's weight in each palette entry: four colours, or three.
+const float four_weights[4]  = { 1.0f, 0.0f, 2.0f / 3.0f, 1.0f / 3.0f };
+const float three_weights[4] = { 1.0f, 0.0f, 0.5f, 0.0f };
+
+// The ends that fit the texels' choices `idx` best by least squares (each
+// texel weight[idx] of e0 and the rest of e1); false when they do not pin
+// both ends down.
+bool fit_ends(const Vec* px, const uint8_t* idx, const float weight[4], Vec& e0, Vec& e1)
+{
+    float aa = 0, ab = 0, bb = 0;
+    Vec ac { 0, 0, 0 }, bc { 0, 0, 0 };
+    for (int i = 0; i < 16; ++i) {
+        const float a = weight[idx[i]], b = 1 - a;
+        aa += a * a, ab += a * b, bb += b * b;
+        ac = ac + a * px[i];
+        bc = bc + b * px[i];
+    }
+    const float det = aa * bb - ab * ab;
+    if (std::abs(det) < 1e-6f)
+        return false;
+    e0 = (1 / det) * (bb * ac - ab * bc);
+    e1 = (1 / det) * (aa * bc - ab * ac);
+    return true;
+}
+
 // The four-colour block for endpoints c0, c1: each texel's nearest colour;
 // returns the squared error, fills the indices (palette order 0, 1, 2, 3).
 float assign4(const Vec* px, uint16_t c0, uint16_t c1, uint8_t* idx)
@@ -218,23 +266,7 @@ void encode_bc1_block(const float rgb[48], int refinements, uint8_t out[8])
         write_bc1(c0, c1, idx, out);
         return;
     }
-    // Principal axis of the colours (power iteration on the covariance).
-    float cov[6] = {};
-    for (int i = 0; i < 16; ++i) {
-        Vec d = px[i] - mean;
-        cov[0] += d.r * d.r, cov[1] += d.r * d.g, cov[2] += d.r * d.b;
-        cov[3] += d.g * d.g, cov[4] += d.g * d.b, cov[5] += d.b * d.b;
-    }
-    Vec axis = hi - lo;
-    for (int it = 0; it < 8; ++it) {
-        Vec n   = { cov[0] * axis.r + cov[1] * axis.g + cov[2] * axis.b,
-                    cov[1] * axis.r + cov[3] * axis.g + cov[4] * axis.b,
-                    cov[2] * axis.r + cov[4] * axis.g + cov[5] * axis.b };
-        float m = std::max({ std::abs(n.r), std::abs(n.g), std::abs(n.b) });
-        if (m <= 0)
-            break;
-        axis = (1.0f / m) * n;
-    }
+    Vec axis = principal_axis(px, mean, hi - lo);
     float l2 = dot(axis, axis);
     if (l2 <= 0)
         axis = { 1, 1, 1 }, l2 = 3;
@@ -249,21 +281,9 @@ void encode_bc1_block(const float rgb[48], int refinements, uint8_t out[8])
     float best_err = assign4(px, best0, best1, best_idx);
     std::memcpy(idx, best_idx, 16);
     // Refit the ends to the texels' choices by least squares, re-choose.
-    static const float w0[4] = { 1.0f, 0.0f, 2.0f / 3.0f, 1.0f / 3.0f };
     for (int it = 0; it < refinements; ++it) {
-        float aa = 0, ab = 0, bb = 0;
-        Vec ac { 0, 0, 0 }, bc { 0, 0, 0 };
-        for (int i = 0; i < 16; ++i) {
-            float a = w0[idx[i]], b = 1 - a;
-            aa += a * a, ab += a * b, bb += b * b;
-            ac = ac + a * px[i];
-            bc = bc + b * px[i];
-        }
-        float det = aa * bb - ab * ab;
-        if (std::abs(det) < 1e-6f)
+        if (!fit_ends(px, idx, four_weights, e0, e1))
             break;
-        e0          = (1 / det) * (bb * ac - ab * bc);
-        e1          = (1 / det) * (aa * bc - ab * ac);
         uint16_t c0 = pack565(e0), c1 = pack565(e1);
         float err = assign4(px, c0, c1, idx);
         if (err < best_err) {
@@ -481,25 +501,11 @@ void refit(const Vec* px, Bc1Block& best)
 {
     const bool four = best.c0 > best.c1;
     for (int it = 0; it < 4; ++it) {
-        float aa = 0, ab = 0, bb = 0;
-        Vec ac { 0, 0, 0 }, bc { 0, 0, 0 };
-        for (int i = 0; i < 16; ++i) {
-            const int k   = best.idx[i];
-            const float a = k == 0   ? 1.0f
-                            : k == 1 ? 0.0f
-                            : four   ? (k == 2 ? 2.0f : 1.0f) / 3.0f
-                                     : 0.5f;
-            const float b = 1 - a;
-            aa += a * a, ab += a * b, bb += b * b;
-            ac = ac + a * px[i];
-            bc = bc + b * px[i];
-        }
-        const float det = aa * bb - ab * ab;
-        if (std::abs(det) < 1e-6f)
+        Vec e0, e1;
+        if (!fit_ends(px, best.idx, four ? four_weights : three_weights, e0, e1))
             return;
         const float before = best.error;
-        consider(px, pack565((1 / det) * (bb * ac - ab * bc)),
-                 pack565((1 / det) * (aa * bc - ab * ac)), four, best);
+        consider(px, pack565(e0), pack565(e1), four, best);
         if (!(best.error < before))
             return;
     }
@@ -550,26 +556,12 @@ void encode_bc1_block_best(const float rgb[48], bool three_colour, uint8_t out[8
                    n1 = uint16_t(normal[2] | normal[3] << 8);
     consider(px, n0, n1, true, best);
     if (n0 != n1) {
-        // Principal axis (power iteration), then cluster fits along it and
-        // along the ends each fit finds.
-        float cov[6] = {};
-        for (int i = 0; i < 16; ++i) {
-            const Vec d = px[i] - mean;
-            cov[0] += d.r * d.r, cov[1] += d.r * d.g, cov[2] += d.r * d.b;
-            cov[3] += d.g * d.g, cov[4] += d.g * d.b, cov[5] += d.b * d.b;
-        }
-        Vec axis = unpack565(n0) - unpack565(n1);
-        if (dot(axis, axis) <= 0)
-            axis = { 1, 1, 1 };
-        for (int it = 0; it < 8; ++it) {
-            const Vec n   = { cov[0] * axis.r + cov[1] * axis.g + cov[2] * axis.b,
-                              cov[1] * axis.r + cov[3] * axis.g + cov[4] * axis.b,
-                              cov[2] * axis.r + cov[4] * axis.g + cov[5] * axis.b };
-            const float m = std::max({ std::abs(n.r), std::abs(n.g), std::abs(n.b) });
-            if (m <= 0)
-                break;
-            axis = (1.0f / m) * n;
-        }
+        // The principal axis, then cluster fits along it and along the ends
+        // each fit finds.
+        Vec start = unpack565(n0) - unpack565(n1);
+        if (dot(start, start) <= 0)
+            start = { 1, 1, 1 };
+        const Vec axis = principal_axis(px, mean, start);
         for (int runs : { 4, 3 }) {
             if (runs == 3 && !three_colour)
                 break;
