@@ -13,6 +13,7 @@
 #include "texkit/core/error.h"
 #include "texkit/core/limits.h"
 #include "texkit/core/parallel.h"
+#include "texkit/core/simd.h"
 
 namespace texkit::env {
 
@@ -508,39 +509,33 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
     // times T's coefficient of its degree (k: w's derivatives over the
     // factorials), in floats four at a time (the moments are floats; each
     // product's rounding, 6e-8 of it, is far below the bounds).
-    typedef float v4f __attribute__((vector_size(16)));
-    auto load = [](const float* p) {
-        v4f v;
-        __builtin_memcpy(&v, p, 16);
-        return v;
-    };
-    auto total = [](v4f x) { // the four lanes' sum, in double
-        return (double(x[0]) + double(x[1])) + (double(x[2]) + double(x[3]));
-    };
-    v4f monof[5], mono4f[4];
+    using simd::f4;
+    using simd::load4;
+    using simd::total;
+    f4 monof[5], mono4f[4];
     for (int i = 0; i < 20; ++i)
         monof[i / 4][i % 4] = float(mono[i]);
     for (int q = 0; q < 16; ++q)
         mono4f[q / 4][q % 4] = q < 15 ? float(mono4[q]) : 0.0f;
-    typedef double v2d __attribute__((vector_size(16)));
+    using simd::d2;
     const double half_a2 = (w.A + w.B) / 2;
     struct Weights {
-        v4f q[5];
+        f4 q[5];
     };
     auto taylor_weights = [&](const double(&k)[4]) {
         const float k0 = float(k[0]), k1 = float(k[1]), k2 = float(k[2]), k3 = float(k[3]);
         Weights w;
-        w.q[0] = v4f { k0, k1, k1, k1 } * monof[0];
+        w.q[0] = f4 { k0, k1, k1, k1 } * monof[0];
         w.q[1] = k2 * monof[1];
-        w.q[2] = v4f { k2, k2, k3, k3 } * monof[2];
+        w.q[2] = f4 { k2, k2, k3, k3 } * monof[2];
         w.q[3] = k3 * monof[3];
         w.q[4] = k3 * monof[4];
         return w;
     };
     auto integrate = [&](const float* mom, const Weights& w) {
-        const v4f s = (load(mom) * w.q[0] + load(mom + 4) * w.q[1])
-                      + (load(mom + 8) * w.q[2] + load(mom + 12) * w.q[3])
-                      + load(mom + 16) * w.q[4];
+        const f4 s = (load4(mom) * w.q[0] + load4(mom + 4) * w.q[1])
+                     + (load4(mom + 8) * w.q[2] + load4(mom + 12) * w.q[3])
+                     + load4(mom + 16) * w.q[4];
         return total(s);
     };
     // A node under consideration: its approximations of the weight and
@@ -581,8 +576,8 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
             w.taylor_and_remainder(ca[l], cmin[l], cmax[l], wd[l], &gap[l], &K[l], &top[l],
                                    &bottom[l]);
         auto fourth = [&](const float* m4) { // the sum of m (c - c0)^4
-            const v4f s = (load(m4) * mono4f[0] + load(m4 + 4) * mono4f[1])
-                          + (load(m4 + 8) * mono4f[2] + load(m4 + 12) * mono4f[3]);
+            const f4 s = (load4(m4) * mono4f[0] + load4(m4 + 4) * mono4f[1])
+                         + (load4(m4 + 8) * mono4f[2] + load4(m4 + 12) * mono4f[3]);
             return std::max(0.0, total(s));
         };
         for (int l = 0; l < n; ++l) {
@@ -687,9 +682,9 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         const float* g                         = &geometry_[4 * nd.texel_at];
         const int n                            = nd.w * nd.h;
         static const float zeros[max_channels] = {};
-        v4f acc[max_channels + 2] = {}; // per channel, then the weight and the mass
+        f4 acc[max_channels + 2] = {}; // per channel, then the weight and the mass
         for (int k0 = 0; k0 < n; k0 += 4) {
-            v4f cx, cy, cz, om;
+            f4 cx, cy, cz, om;
             const float* v[4];
             for (int j = 0; j < 4; ++j) {
                 const int k   = k0 + j;
@@ -699,19 +694,19 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
                 cx[j] = t[0], cy[j] = t[1], cz[j] = t[2], om[j] = t[3];
                 v[j] = in ? env_->value(nd.image, nd.x0 + k % nd.w, nd.y0 + k / nd.w) : zeros;
             }
-            v4f wo;
+            f4 wo;
             for (int p = 0; p < 4; p += 2) { // c in double: 1 - c is w's scale near the peak
-                const v2d x = { cx[p], cx[p + 1] }, y = { cy[p], cy[p + 1] },
-                          z = { cz[p], cz[p + 1] };
-                const v2d c = rx * x + ry * y + rz * z;
-                const v2d q = 0.5 * (1.0 - c) + half_a2 * (1.0 + c);
-                const v2d u = c > 0.0 ? w.k * c / (q * q) : 0.0 * c;
+                const d2 x = { cx[p], cx[p + 1] }, y = { cy[p], cy[p + 1] },
+                         z = { cz[p], cz[p + 1] };
+                const d2 c = rx * x + ry * y + rz * z;
+                const d2 q = 0.5 * (1.0 - c) + half_a2 * (1.0 + c);
+                const d2 u = c > 0.0 ? w.k * c / (q * q) : 0.0 * c;
                 wo[p] = float(u[0]), wo[p + 1] = float(u[1]);
             }
             wo *= om;
-            v4f absum = {};
+            f4 absum = {};
             for (int ch = 0; ch < nc; ++ch) {
-                v4f x;
+                f4 x;
                 for (int j = 0; j < 4; ++j)
                     x[j] = v[j][ch];
                 acc[ch] += wo * x;

@@ -18,8 +18,9 @@
 // alpha = roughness^2 in all three. Each value is a tensor Gauss-Legendre
 // quadrature over the half vector h, in the GGX sampling variables
 // (u, phi) that make D(h) n.h dh uniform, phi cut exactly where n.l
-// reaches 0, panels halving towards the cut: no noise, within 2e-5 of
-// the same quadrature refined threefold.
+// reaches 0, panels halving towards the cut: no noise; at 128^2 and 256^2
+// within 1.3e-5 of the same integral done with 20-point rules on panels
+// four times finer.
 #pragma once
 
 #include <array>
