@@ -82,6 +82,39 @@ for in in photo sky backdrop; do
     row bc7 "$in" "$tk_s" "$tk_db" "astcenc -cl 4x4 -medium" "$a_s" "$a_db"
 done
 
+# BC7 --quality best (all eight modes) beside normal, level 0 alone, on the
+# backdrop, the photo and an alpha-heavy foliage texture (UFO:AI's chestnut
+# leaves, Debian's ufoai-data; RGB and alpha PSNR against mkmip's own
+# uncompressed rgba8 texels, which hold the PNG's colour under clear
+# texels as mkmip stores it). The encoders outside Debian, measured once
+# on this machine kind (#35): Basis Universal's bc7e level 4 on the
+# backdrop 50.03 dB in 2.94 s (one thread), bc7enc_rdo 49.31 dB in 0.62 s.
+LEAVES_PK3=$(data_file ufoai-data /usr/share/games/ufoai/base/0models.pk3)
+python3 -c 'import sys, zipfile; open(sys.argv[3], "wb").write(zipfile.ZipFile(sys.argv[1]).read(sys.argv[2]))' \
+    "$LEAVES_PK3" models/objects/vegi/chestnut/leaves1.png "$T/leaves.png"
+"$M" "$T/leaves.png" --colorspace linear --gpu-format rgba8 --nomipmap -o "$T/leaves_rgba8.dds"
+level0 "$T/leaves_rgba8.dds" "$T/leaves_ref.exr"
+echo
+printf '%-9s %-13s %26s %26s %8s %8s\n' "bc7 best" input "normal s / dB" "best s / dB" time "dB gain"
+for job in "backdrop $T/backdrop.png R,G,B" "photo $T/photo.png R,G,B" \
+    "leaves-rgb $T/leaves_ref.exr R,G,B" "leaves-alpha $T/leaves_ref.exr A"; do
+    set -- $job
+    in=$1 ref=$2 ch=$3
+    src=$T/${in%%-*}.png
+    for q in normal best; do
+        measure "mkmip bc7 $q" "$M" "$src" --colorspace linear --gpu-format bc7 --quality "$q" \
+            --nomipmap -o "$T/tk.dds"
+        eval "${q}_s=\$SECONDS_MEDIAN"
+        level0 "$T/tk.dds" "$T/tk.exr"
+        eval "${q}_db=\$(psnr \"\$ref\" \"\$T/tk.exr\" \"\$ch\")"
+    done
+    printf '%-9s %-13s %12s / %-11s %12s / %-11s %7sx %+8.2f\n' bc7 "$in" "$normal_s" "$normal_db" \
+        "$best_s" "$best_db" "$(ratio "$best_s" "$normal_s")" \
+        "$(awk -v a="$best_db" -v b="$normal_db" 'BEGIN { print a - b }')"
+done
+echo "bc7 best on the backdrop: goal >= 50.03 dB (bc7e level 4) in < 2.94 s"
+echo
+
 # BC6H against ASTC 4x4 HDR (astcenc -ch -medium), level 0 alone, on two
 # of Blender's HDRIs as float EXR (uncompressed: astcenc's EXR reader takes
 # no ZIP); PSNR on x/(1+x), texel by texel.

@@ -273,6 +273,77 @@ TEST(GpuEncode, Bc1BestIsNoWorseUnderEitherDecoder)
               psnr(decode_level(bc1, normal, img.width, img.height), texels, 3));
 }
 
+// Blocks that call for each of BC7's modes: a photo's smooth colour
+// (modes 6, 1, 3), three flat or shaded regions (0, 2), colour with an
+// alpha of its own (4, 5) and leaf edges, opaque against clear (7).
+Image bc7_mode_mix(int w, int h)
+{
+    Image img      = photo_like(w, h);
+    uint64_t state = 0x9E3779B97F4A7C15ull;
+    auto next      = [&] {
+        state ^= state << 13, state ^= state >> 7, state ^= state << 17;
+        return float(state >> 40) / float(1 << 24);
+    };
+    for (int by = 0; by < h / 4; ++by)
+        for (int bx = 0; bx < w / 4; ++bx) {
+            const int kind = (bx + 3 * by) % 5;
+            float colour[3][4];
+            for (auto& c : colour)
+                for (float& v : c)
+                    v = next();
+            for (int t = 0; t < 16; ++t) {
+                const int x = t % 4, y = t / 4;
+                float* p = img.at(4 * bx + x, 4 * by + y);
+                if (kind == 0) // photo, opaque
+                    p[3] = 1;
+                if (kind == 1 || kind == 2) { // three regions, flat or shaded
+                    const int r = x < 2 ? 0 : y < 2 ? 1 : 2;
+                    for (int c = 0; c < 3; ++c)
+                        p[c] = colour[r][c] + (kind == 2 ? 0.05f * float(x + y) : 0.0f);
+                    p[3] = 1;
+                }
+                if (kind == 3) // alpha varying on its own
+                    p[3] = 0.5f + 0.4f * std::sin(float(3 * x + y) + colour[0][3] * 6);
+                if (kind == 4) { // a leaf's edge: opaque green against clear black
+                    const bool leaf = x + y + int(colour[0][3] * 3) < 4;
+                    p[0]            = leaf ? 0.1f + 0.1f * colour[1][0] : 0.0f;
+                    p[1]            = leaf ? 0.5f + 0.2f * float(x) / 3 : 0.0f;
+                    p[2]            = leaf ? 0.1f : 0.0f;
+                    p[3]            = leaf ? 1.0f : 0.0f;
+                }
+            }
+        }
+    return img;
+}
+
+TEST(GpuEncode, Bc7BestServesEveryModeAndBeatsNormal)
+{
+    // --quality best tries all eight modes and keeps a block only where
+    // texkit's decoder (checked against OpenImageIO's on random blocks of
+    // every mode below) gives it back closer: a mode whose packing were
+    // wrong would never win. Every mode must win somewhere here, and the
+    // whole texture come back closer than at normal effort (measured:
+    // RGBA 34.25 dB against 33.06).
+    const Image img    = bc7_mode_mix(128, 80);
+    const GpuFormat& f = gpu_format("bc7");
+    const auto normal  = encode_gpu_level(img, f, GpuQuality::normal);
+    const auto best    = encode_gpu_level(img, f, GpuQuality::best);
+    int used[9]        = {};
+    for (std::size_t b = 0; b < best.size(); b += 16) {
+        int mode = 0;
+        while (mode < 8 && !(best[b] >> mode & 1))
+            ++mode;
+        ++used[mode];
+    }
+    for (int mode = 0; mode < 8; ++mode)
+        EXPECT_GT(used[mode], 0) << "mode " << mode;
+    EXPECT_EQ(used[8], 0);
+    const auto texels = gpu_texels(img, f);
+    const double pn   = psnr(decode_level(f, normal, img.width, img.height), texels, 4);
+    const double pb   = psnr(decode_level(f, best, img.width, img.height), texels, 4);
+    EXPECT_GT(pb, pn + 0.8);
+}
+
 TEST(GpuEncode, OpaqueBc7KeepsAlphaAtOneExactly)
 {
     // Mode 6 shares a p-bit between an end's colour and alpha: an opaque

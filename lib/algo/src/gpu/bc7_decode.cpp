@@ -14,21 +14,6 @@ namespace texkit {
 
 namespace {
 
-struct Bc7Mode {
-    int subsets, partition_bits, rotation_bits, selector_bits;
-    int colour_bits, alpha_bits;
-    int end_pbits;    // one p-bit per end
-    int shared_pbits; // one p-bit per subset
-    int index_bits, index2_bits;
-};
-
-constexpr Bc7Mode bc7_modes[8] = {
-    { 3, 4, 0, 0, 4, 0, 1, 0, 3, 0 }, { 2, 6, 0, 0, 6, 0, 0, 1, 3, 0 },
-    { 3, 6, 0, 0, 5, 0, 0, 0, 2, 0 }, { 2, 6, 0, 0, 7, 0, 1, 0, 2, 0 },
-    { 1, 0, 2, 1, 5, 6, 0, 0, 2, 3 }, { 1, 0, 2, 0, 7, 8, 0, 0, 2, 2 },
-    { 1, 0, 0, 0, 7, 7, 1, 0, 4, 0 }, { 2, 6, 0, 0, 5, 5, 1, 0, 2, 0 },
-};
-
 struct BitReader {
     const uint8_t* in;
     int at = 0;
@@ -64,7 +49,7 @@ bool decode_bc7_block(const uint8_t block[16], uint8_t rgba[64])
         std::memset(rgba, 0, 64);
         return false;
     }
-    const Bc7Mode& m = bc7_modes[mode];
+    const bc7::Mode& m = bc7::modes[mode];
     BitReader r { block, mode + 1 };
     const int part     = r.get(m.partition_bits);
     const int rotation = r.get(m.rotation_bits);

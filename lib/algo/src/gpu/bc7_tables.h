@@ -46,6 +46,21 @@ inline constexpr uint8_t anchors3b[64] = { 15, 8,  8,  3,  15, 15, 3,  8,  15, 1
                                            6,  10, 15, 15, 10, 8,  15, 3,  15, 10, 10, 8,  9,
                                            10, 6,  15, 8,  15, 3,  6,  6,  8,  15, 3,  15, 15,
                                            15, 15, 15, 15, 15, 15, 15, 15, 3,  15, 15, 8 };
+// The eight modes' fields, in the order a block stores them.
+struct Mode {
+    int subsets, partition_bits, rotation_bits, selector_bits;
+    int colour_bits, alpha_bits;
+    int end_pbits;    // one p-bit per end
+    int shared_pbits; // one p-bit per subset
+    int index_bits, index2_bits;
+};
+inline constexpr Mode modes[8] = {
+    { 3, 4, 0, 0, 4, 0, 1, 0, 3, 0 }, { 2, 6, 0, 0, 6, 0, 0, 1, 3, 0 },
+    { 3, 6, 0, 0, 5, 0, 0, 0, 2, 0 }, { 2, 6, 0, 0, 7, 0, 1, 0, 2, 0 },
+    { 1, 0, 2, 1, 5, 6, 0, 0, 2, 3 }, { 1, 0, 2, 0, 7, 8, 0, 0, 2, 2 },
+    { 1, 0, 0, 0, 7, 7, 1, 0, 4, 0 }, { 2, 6, 0, 0, 5, 5, 1, 0, 2, 0 },
+};
+
 // Interpolation weights (of 64) for 2-, 3- and 4-bit indices.
 inline constexpr int weights2[4]  = { 0, 21, 43, 64 };
 inline constexpr int weights3[8]  = { 0, 9, 18, 27, 37, 46, 55, 64 };

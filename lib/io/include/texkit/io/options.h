@@ -24,8 +24,8 @@ inline constexpr Named<FixNan> fixnan_names[] = {
 };
 
 // How hard a GPU block encoder works: each encoder's effort levels
-// (libsquish's range / cluster / iterative cluster fit; astcenc's fast,
-// medium and thorough presets).
+// (texkit's BC encoders: how many end points and partitions they try;
+// astcenc's fast, medium and thorough presets).
 enum class GpuQuality { fast, normal, best };
 inline constexpr Named<GpuQuality> gpu_quality_names[] = {
     { "fast", GpuQuality::fast },

@@ -32,14 +32,21 @@ void encode_bc4_block(const float values[16], int refinements, uint8_t out[8]);
 // the decoder makes them: r0 > r1 gives six between; else four and 0, 255.
 void bc4_palette(int r0, int r1, float pal[8]);
 
-// BC7 in two of its modes. Mode 6: one subset, RGBA ends of 7 bits and a
-// p-bit each, 4-bit indices (the principal axis of the RGBA texels, then
-// least-squares refits and steps of the ends as for BC1, each end's p-bit
-// chosen by the error; opaque blocks keep both p-bits 1, since a p-bit is
-// shared with alpha and 0 would make it 254). Mode 1, for opaque blocks that one line does not
-// fit: two subsets on one of the format's 64 partitions (the ones whose
-// subsets lie closest to their own lines), RGB ends of 6 bits and a shared
-// p-bit, 3-bit indices. The block takes whichever decodes closer.
+// BC7. Mode 6: one subset, RGBA ends of 7 bits and a p-bit each, 4-bit
+// indices (the principal axis of the RGBA texels, then least-squares
+// refits and steps of the ends as for BC1, each end's p-bit chosen by the
+// error; opaque blocks keep both p-bits 1, since a p-bit is shared with
+// alpha and 0 would make it 254). Mode 1, for opaque blocks that one line
+// does not fit: two subsets on one of the format's 64 partitions (the ones
+// whose subsets lie closest to their own lines), RGB ends of 6 bits and a
+// shared p-bit, 3-bit indices. At refinements >= 8 (--quality best) every
+// mode that can serve the block as well: for opaque blocks modes 3 (two
+// subsets of 7-bit ends), 0 and 2 (three subsets) on their four closest
+// partitions each, and mode 5 with one colour channel rotated into the
+// scalar's place; for blocks with alpha mode 7 (two RGBA subsets) and
+// modes 4 and 5 (colour and alpha lines apart, every rotation and mode 4's
+// index selection). Each subset's line is fitted by the same steps; the
+// block takes whichever decodes closer (by texkit's decoder).
 // 16 texels of RGBA code values (0 to 255); `out` gets the 16-byte block.
 void encode_bc7_block(const float rgba[64], int refinements, uint8_t out[16]);
 // Decodes a BC7 block of any of its eight modes to 16 RGBA code values (0
