@@ -322,26 +322,36 @@ TEST(GpuEncode, Bc7BestServesEveryModeAndBeatsNormal)
     // texkit's decoder (checked against OpenImageIO's on random blocks of
     // every mode below) gives it back closer: a mode whose packing were
     // wrong would never win. Every mode must win somewhere here, and the
-    // whole texture come back closer than at normal effort (measured:
-    // RGBA 34.25 dB against 33.06).
+    // whole texture come back closer than at normal effort; normal, with
+    // modes 5 and 7 beside mode 6 for blocks with alpha (7 wins here),
+    // closer than fast's mode 6 alone (measured: RGBA 34.26, 33.59 and 33.04 dB).
     const Image img    = bc7_mode_mix(128, 80);
     const GpuFormat& f = gpu_format("bc7");
-    const auto normal  = encode_gpu_level(img, f, GpuQuality::normal);
-    const auto best    = encode_gpu_level(img, f, GpuQuality::best);
-    int used[9]        = {};
-    for (std::size_t b = 0; b < best.size(); b += 16) {
-        int mode = 0;
-        while (mode < 8 && !(best[b] >> mode & 1))
-            ++mode;
-        ++used[mode];
-    }
+    auto modes_of      = [](const std::vector<uint8_t>& blocks) {
+        std::array<int, 9> used {};
+        for (std::size_t b = 0; b < blocks.size(); b += 16) {
+            int mode = 0;
+            while (mode < 8 && !(blocks[b] >> mode & 1))
+                ++mode;
+            ++used[std::size_t(mode)];
+        }
+        return used;
+    };
+    const auto fast   = encode_gpu_level(img, f, GpuQuality::fast);
+    const auto normal = encode_gpu_level(img, f, GpuQuality::normal);
+    const auto best   = encode_gpu_level(img, f, GpuQuality::best);
+    const auto used   = modes_of(best);
     for (int mode = 0; mode < 8; ++mode)
-        EXPECT_GT(used[mode], 0) << "mode " << mode;
+        EXPECT_GT(used[std::size_t(mode)], 0) << "mode " << mode;
     EXPECT_EQ(used[8], 0);
+    EXPECT_GT(modes_of(normal)[7], 0);
     const auto texels = gpu_texels(img, f);
-    const double pn   = psnr(decode_level(f, normal, img.width, img.height), texels, 4);
-    const double pb   = psnr(decode_level(f, best, img.width, img.height), texels, 4);
-    EXPECT_GT(pb, pn + 0.8);
+    auto rgba_psnr    = [&](const std::vector<uint8_t>& blocks) {
+        return psnr(decode_level(f, blocks, img.width, img.height), texels, 4);
+    };
+    const double pf = rgba_psnr(fast), pn = rgba_psnr(normal), pb = rgba_psnr(best);
+    EXPECT_GT(pb, pn + 0.4);
+    EXPECT_GT(pn, pf + 0.3);
 }
 
 TEST(GpuEncode, OpaqueBc7KeepsAlphaAtOneExactly)

@@ -762,6 +762,29 @@ void encode_bc7_best(const float rgba[64], int refinements, bool opaque, uint8_t
     }
 }
 
+// Normal effort for a block with alpha that mode 6's one RGBA line does
+// not fit: mode 5 (colour and alpha lines apart) and mode 7 (two RGBA
+// subsets) on its two closest partitions; returns the block's error.
+float encode_bc7_alpha(const float rgba[64], int refinements, uint8_t out[16], float err)
+{
+    uint8_t block[16];
+    auto consider = [&](const Bc7Fields& f) {
+        pack_bc7(f, block);
+        const float e = decoded_error(rgba, block, false);
+        if (e < err)
+            err = e, std::memcpy(out, block, 16);
+    };
+    Bc7Fields f;
+    if (encode_separate(rgba, 5, 0, 0, refinements, true, f) < err)
+        consider(f);
+    const TexelMoments<4> tm4(rgba);
+    std::pair<float, int> two[64];
+    estimate_partitions(tm4, 2, two);
+    if (encode_partitioned<4>(rgba, two, 7, refinements, 2, false, err, f) < err)
+        consider(f);
+    return err;
+}
+
 } // namespace
 
 void encode_bc7_block(const float rgba[64], int refinements, uint8_t out[16])
@@ -778,6 +801,9 @@ void encode_bc7_block(const float rgba[64], int refinements, uint8_t out[16])
         if (e1 < err)
             err = e1, std::memcpy(out, two, 16);
     }
+    // With alpha, where mode 6's one RGBA line leaves as much.
+    if (!opaque && refinements >= 4 && err > 16 * 2.0f)
+        err = encode_bc7_alpha(rgba, refinements, out, err);
     if (refinements >= 8 && err > 0)
         encode_bc7_best(rgba, refinements, opaque, out, err);
 }

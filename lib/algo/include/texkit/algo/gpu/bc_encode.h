@@ -39,7 +39,9 @@ void bc4_palette(int r0, int r1, float pal[8]);
 // alpha and 0 would make it 254). Mode 1, for opaque blocks that one line
 // does not fit: two subsets on one of the format's 64 partitions (the ones
 // whose subsets lie closest to their own lines), RGB ends of 6 bits and a
-// shared p-bit, 3-bit indices. At refinements >= 8 (--quality best) every
+// shared p-bit, 3-bit indices. For blocks with alpha that one line does
+// not fit (refinements >= 4): mode 5 (colour and alpha lines apart) and
+// mode 7 (two RGBA subsets). At refinements >= 8 (--quality best) every
 // mode that can serve the block as well: for opaque blocks modes 3 (two
 // subsets of 7-bit ends), 0 and 2 (three subsets) on their four closest
 // partitions each, and mode 5 with one colour channel rotated into the
