@@ -709,6 +709,17 @@ float decoded_error(const float rgba[64], const uint8_t block[16], bool opaque)
     return err;
 }
 
+// Packs f and keeps it in `out` where it decodes closer than `err`.
+void keep_if_closer(const float rgba[64], const Bc7Fields& f, bool opaque, uint8_t out[16],
+                    float& err)
+{
+    uint8_t block[16];
+    pack_bc7(f, block);
+    const float e = decoded_error(rgba, block, opaque);
+    if (e < err)
+        err = e, std::memcpy(out, block, 16);
+}
+
 // --quality best: every mode that can serve the block, the closest kept
 // (six partitions a partitioned mode, every rotation, mode 4's index
 // selection; for alpha the closest of modes 4 and 5's unpolished fits
@@ -716,13 +727,7 @@ float decoded_error(const float rgba[64], const uint8_t block[16], bool opaque)
 void encode_bc7_best(const float rgba[64], int refinements, bool opaque, uint8_t out[16],
                      float err)
 {
-    uint8_t block[16];
-    auto consider = [&](const Bc7Fields& f) {
-        pack_bc7(f, block);
-        const float e = decoded_error(rgba, block, opaque);
-        if (e < err)
-            err = e, std::memcpy(out, block, 16);
-    };
+    auto consider = [&](const Bc7Fields& f) { keep_if_closer(rgba, f, opaque, out, err); };
     Bc7Fields f;
     if (opaque) {
         const TexelMoments<3> tm3(rgba);
@@ -767,13 +772,7 @@ void encode_bc7_best(const float rgba[64], int refinements, bool opaque, uint8_t
 // subsets) on its two closest partitions; returns the block's error.
 float encode_bc7_alpha(const float rgba[64], int refinements, uint8_t out[16], float err)
 {
-    uint8_t block[16];
-    auto consider = [&](const Bc7Fields& f) {
-        pack_bc7(f, block);
-        const float e = decoded_error(rgba, block, false);
-        if (e < err)
-            err = e, std::memcpy(out, block, 16);
-    };
+    auto consider = [&](const Bc7Fields& f) { keep_if_closer(rgba, f, false, out, err); };
     Bc7Fields f;
     if (encode_separate(rgba, 5, 0, 0, refinements, true, f) < err)
         consider(f);
