@@ -724,8 +724,8 @@ void keep_if_closer(const float rgba[64], const Bc7Fields& f, bool opaque, uint8
 // (six partitions a partitioned mode, every rotation, mode 4's index
 // selection; for alpha the closest of modes 4 and 5's unpolished fits
 // polished).
-void encode_bc7_best(const float rgba[64], int refinements, bool opaque, uint8_t out[16],
-                     float err)
+void encode_bc7_best(const float rgba[64], int refinements, bool opaque,
+                     const std::pair<float, int> (&rgba_two)[64], uint8_t out[16], float err)
 {
     auto consider = [&](const Bc7Fields& f) { keep_if_closer(rgba, f, opaque, out, err); };
     Bc7Fields f;
@@ -743,10 +743,7 @@ void encode_bc7_best(const float rgba[64], int refinements, bool opaque, uint8_t
             if (encode_separate(rgba, 5, rotation, 0, refinements, true, f) < err)
                 consider(f);
     } else {
-        const TexelMoments<4> tm4(rgba);
-        std::pair<float, int> two[64];
-        estimate_partitions(tm4, 2, two);
-        if (encode_partitioned<4>(rgba, two, 7, refinements, 6, false, err, f) < err)
+        if (encode_partitioned<4>(rgba, rgba_two, 7, refinements, 6, false, err, f) < err)
             consider(f);
         int best_mode = -1, best_rotation = 0, best_selector = 0;
         float best_sep = err;
@@ -770,16 +767,14 @@ void encode_bc7_best(const float rgba[64], int refinements, bool opaque, uint8_t
 // Normal effort for a block with alpha that mode 6's one RGBA line does
 // not fit: mode 5 (colour and alpha lines apart) and mode 7 (two RGBA
 // subsets) on its two closest partitions; returns the block's error.
-float encode_bc7_alpha(const float rgba[64], int refinements, uint8_t out[16], float err)
+float encode_bc7_alpha(const float rgba[64], int refinements,
+                       const std::pair<float, int> (&rgba_two)[64], uint8_t out[16], float err)
 {
     auto consider = [&](const Bc7Fields& f) { keep_if_closer(rgba, f, false, out, err); };
     Bc7Fields f;
     if (encode_separate(rgba, 5, 0, 0, refinements, true, f) < err)
         consider(f);
-    const TexelMoments<4> tm4(rgba);
-    std::pair<float, int> two[64];
-    estimate_partitions(tm4, 2, two);
-    if (encode_partitioned<4>(rgba, two, 7, refinements, 2, false, err, f) < err)
+    if (encode_partitioned<4>(rgba, rgba_two, 7, refinements, 2, false, err, f) < err)
         consider(f);
     return err;
 }
@@ -800,11 +795,17 @@ void encode_bc7_block(const float rgba[64], int refinements, uint8_t out[16])
         if (e1 < err)
             err = e1, std::memcpy(out, two, 16);
     }
-    // With alpha, where mode 6's one RGBA line leaves as much.
-    if (!opaque && refinements >= 4 && err > 16 * 2.0f)
-        err = encode_bc7_alpha(rgba, refinements, out, err);
+    // With alpha, where mode 6's one RGBA line leaves as much; both passes
+    // rank mode 7's partitions by the same estimates, made once.
+    const bool alpha_pass = !opaque && refinements >= 4 && err > 16 * 2.0f;
+    const bool best_pass  = refinements >= 8 && err > 0;
+    std::pair<float, int> rgba_two[64];
+    if (!opaque && (alpha_pass || best_pass))
+        estimate_partitions(TexelMoments<4>(rgba), 2, rgba_two);
+    if (alpha_pass)
+        err = encode_bc7_alpha(rgba, refinements, rgba_two, out, err);
     if (refinements >= 8 && err > 0)
-        encode_bc7_best(rgba, refinements, opaque, out, err);
+        encode_bc7_best(rgba, refinements, opaque, rgba_two, out, err);
 }
 
 } // namespace texkit

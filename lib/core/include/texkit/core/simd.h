@@ -21,11 +21,6 @@ inline f4 load4(const float* p)
     return v;
 }
 
-inline void store4(float* p, f4 v)
-{
-    __builtin_memcpy(p, &v, 16);
-}
-
 inline f4 sqrt4(f4 x)
 {
 #if defined(__SSE__)
