@@ -16,9 +16,9 @@ texkit::scene::V3 unit_vector(const std::string& option, const std::string& text
 {
     auto v = texkit::cli::parse_numbers(option, text, 3, -1e6, 1e6, "X,Y,Z");
     texkit::scene::V3 d { v[0], v[1], v[2] };
-    if (!(texkit::scene::length(d) > 0))
+    if (!(texkit::length(d) > 0))
         throw texkit::usage_error(option + " needs a nonzero direction");
-    return texkit::scene::normalize(d);
+    return texkit::normalize(d);
 }
 
 } // namespace

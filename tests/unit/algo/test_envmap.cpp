@@ -203,13 +203,13 @@ TEST(Envmap, SamplingIsSeamlessAcrossEdgesCornersAndPoles)
     for (float a : { -1.0f, 1.0f })
         for (float b : { -1.0f, 1.0f })
             for (float e : { 1.0f, 0.999f }) {
-                dirs.push_back(normalize({ a, b, e })); // corners
-                dirs.push_back(normalize({ a * e, b, 0.3f }));
+                dirs.push_back(normalize(Vec3 { a, b, e })); // corners
+                dirs.push_back(normalize(Vec3 { a * e, b, 0.3f }));
             }
     dirs.push_back({ 0, 1, 0 });
     dirs.push_back({ 0, -1, 0 });
-    dirs.push_back(normalize({ 1e-4f, 0.2f, -1 })); // the wrap column
-    dirs.push_back(normalize({ -1e-4f, 0.2f, -1 }));
+    dirs.push_back(normalize(Vec3 { 1e-4f, 0.2f, -1 })); // the wrap column
+    dirs.push_back(normalize(Vec3 { -1e-4f, 0.2f, -1 }));
     for (Convention c : conventions) {
         for (Layout l : cube_layouts) {
             const int n = 32;

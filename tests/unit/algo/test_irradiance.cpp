@@ -100,8 +100,8 @@ TEST(Irradiance, WhiteFurnaceForBothMethodsAndLayouts)
         for (const Environment* env : { &ll, &cb }) {
             ExactIrradiance exact(*env);
             ShCoefficients sh = project_sh(*env, 2);
-            for (Vec3 n : { Vec3 { 0, 1, 0 }, Vec3 { 0, -1, 0 }, normalize({ 1, 2, 3 }),
-                            normalize({ -0.3f, 0.1f, -1 }) }) {
+            for (Vec3 n : { Vec3 { 0, 1, 0 }, Vec3 { 0, -1, 0 }, normalize(Vec3 { 1, 2, 3 }),
+                            normalize(Vec3 { -0.3f, 0.1f, -1 }) }) {
                 double e[3];
                 exact.irradiance(n, e);
                 EXPECT_NEAR(e[0] / M_PI, 0.7, 0.7e-4);
@@ -234,7 +234,8 @@ TEST(Irradiance, SameSceneAsCubeAndLatLongGivesTheSameIrradiance)
     ExactIrradiance a(ll), b(cb);
     double worst = 0;
     for (int k = 0; k < 100; ++k) {
-        Vec3 n = normalize({ std::sin(1.3f * k), std::cos(0.7f * k), std::sin(0.37f * k + 1) });
+        Vec3 n =
+            normalize(Vec3 { std::sin(1.3f * k), std::cos(0.7f * k), std::sin(0.37f * k + 1) });
         double ea[3], eb[3];
         a.irradiance(n, ea);
         b.irradiance(n, eb);
@@ -257,7 +258,8 @@ TEST(Irradiance, ShOrderTwoIsCloseToExactOnASmoothMap)
     ShCoefficients sh = project_sh(env, 2);
     double worst      = 0;
     for (int k = 0; k < 100; ++k) {
-        Vec3 n = normalize({ std::sin(1.3f * k), std::cos(0.7f * k), std::sin(0.37f * k + 1) });
+        Vec3 n =
+            normalize(Vec3 { std::sin(1.3f * k), std::cos(0.7f * k), std::sin(0.37f * k + 1) });
         double e, y[9], v = 0;
         exact.irradiance(n, &e);
         sh_basis(2, n, y);
@@ -300,7 +302,7 @@ TEST(Irradiance, AutoShWindowIsTheWidestWithoutNegativeIrradiance)
         std::normal_distribution<float> g;
         double lowest = 1e300;
         for (int k = 0; k < 40000; ++k) {
-            const Vec3 d = normalize({ g(rng), g(rng), g(rng) });
+            const Vec3 d = normalize(Vec3 { g(rng), g(rng), g(rng) });
             double y[9], e = 0;
             sh_basis(2, d, y);
             for (int i = 0; i < 9; ++i)
@@ -314,7 +316,7 @@ TEST(Irradiance, AutoShWindowIsTheWidestWithoutNegativeIrradiance)
     sun.channels = 1;
     sun.c.resize(9);
     double y[9];
-    sh_basis(2, normalize({ 0.3f, 0.8f, -0.5f }), y);
+    sh_basis(2, normalize(Vec3 { 0.3f, 0.8f, -0.5f }), y);
     for (int i = 0; i < 9; ++i)
         sun.c[std::size_t(i)] = 100 * y[i];
     ASSERT_LT(smallest(sun, 1e9), 0);
@@ -374,7 +376,8 @@ TEST(Irradiance, PhongLobeConstantsAndExponentOneIsTheDiffuseMap)
     Environment env = latlong_env(img);
     ExactIrradiance exact(env);
     for (int k = 0; k < 40; ++k) {
-        Vec3 n = normalize({ std::sin(1.3f * k), std::cos(0.7f * k), std::sin(0.37f * k + 1) });
+        Vec3 n =
+            normalize(Vec3 { std::sin(1.3f * k), std::cos(0.7f * k), std::sin(0.37f * k + 1) });
         double d[3], p[3];
         exact.irradiance(n, d);
         exact.phong(n, 1, p);
@@ -407,7 +410,7 @@ TEST(Irradiance, PhongWhiteFurnace)
     Environment env = latlong_env(constant_latlong(512, 256, 2));
     ExactIrradiance exact(env);
     for (double e : { 4.0, 50.0 })
-        for (Vec3 r : { Vec3 { 0, 1, 0 }, normalize({ 1, 0.2f, -0.5f }) }) {
+        for (Vec3 r : { Vec3 { 0, 1, 0 }, normalize(Vec3 { 1, 0.2f, -0.5f }) }) {
             double s[3];
             exact.phong(r, e, s);
             EXPECT_NEAR(s[0] * (e + 1) / (2 * M_PI), 2, 2e-3) << e;
@@ -423,7 +426,8 @@ TEST(Irradiance, GgxIsANormalisedAverageThatSharpensToTheMap)
     ExactIrradiance exact(env);
     const double alpha = 0.3 * 0.3, a2 = alpha * alpha;
     for (int k = 0; k < 20; ++k) {
-        Vec3 r = normalize({ std::sin(1.3f * k), std::cos(0.7f * k), std::sin(0.37f * k + 1) });
+        Vec3 r =
+            normalize(Vec3 { std::sin(1.3f * k), std::cos(0.7f * k), std::sin(0.37f * k + 1) });
         double num = 0, den = 0;
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x) {
@@ -449,7 +453,7 @@ TEST(Irradiance, GgxIsANormalisedAverageThatSharpensToTheMap)
     ExactIrradiance sharp(senv);
     for (int k = 0; k < 20; ++k) {
         Vec3 r = normalize(
-            { std::sin(1.3f * k), 0.5f * std::cos(0.7f * k), std::sin(0.37f * k + 1) });
+            Vec3 { std::sin(1.3f * k), 0.5f * std::cos(0.7f * k), std::sin(0.37f * k + 1) });
         double g;
         float direct;
         sharp.ggx(r, 0.05 * 0.05, &g);
@@ -479,7 +483,7 @@ Image hdr_sky(int w, int h)
 
 Vec3 test_direction(int k)
 {
-    return normalize({ std::sin(1.3f * k), std::cos(0.7f * k), std::sin(0.37f * k + 1) });
+    return normalize(Vec3 { std::sin(1.3f * k), std::cos(0.7f * k), std::sin(0.37f * k + 1) });
 }
 
 } // namespace

@@ -8,6 +8,7 @@
 #include "texkit/core/error.h"
 #include "texkit/core/finite.h"
 #include "texkit/core/limits.h"
+#include "texkit/core/math.h"
 #include "texkit/core/parallel.h"
 
 namespace texkit::env {
@@ -42,7 +43,7 @@ double probe_dw_da(Layout l, double r)
 {
     if (l == Layout::mirrorball)
         return 4;
-    return r > 0 ? M_PI * std::sin(M_PI * r) / r : M_PI * M_PI;
+    return r > 0 ? pi * std::sin(pi * r) / r : pi * pi;
 }
 
 // Solid angle of probe texel (x, y) of a w x h probe, its centre's dw/dA
@@ -141,7 +142,7 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
     gu_        = texel_grid(edges, w);
     gv_        = texel_grid(edges, h);
     if (layout == Layout::latlong) {
-        density_ = gu_.span / (2 * M_PI);
+        density_ = gu_.span / (2 * pi);
         // texel()'s geometry, by row and by column.
         rows_.resize(std::size_t(h)), columns_.resize(std::size_t(w));
         for (int y = 0; y < h; ++y) {
@@ -151,7 +152,7 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
             latlong_row(proj_, gv_.param(float(y)), r.sl, r.cl);
             r.band = proj_ == Projection::cylindrical
                          ? 2 * (v1 - v0)
-                         : std::sin(M_PI * (0.5 - v0)) - std::sin(M_PI * (0.5 - v1));
+                         : std::sin(pi * (0.5 - v0)) - std::sin(pi * (0.5 - v1));
         }
         for (int x = 0; x < w; ++x) {
             LatlongColumn& c = columns_[std::size_t(x)];
@@ -179,12 +180,12 @@ Environment::Environment(std::vector<Image> images, Layout layout, Convention co
                 std::copy_n(p.at(col(k - 1 + e) + B, y), nc, p.at(w - 1 + k + B, y));
             }
     } else { // probes: clamp
-        density_   = layout == Layout::angular ? w / (2 * M_PI) : w / 4.0;
+        density_   = layout == Layout::angular ? w / (2 * pi) : w / 4.0;
         double sum = 0;
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x)
                 sum += probe_texel_solid_angle(layout, gu_, gv_, w, h, x, y);
-        probe_scale_ = sum > 0 ? 4 * M_PI / sum : 1;
+        probe_scale_ = sum > 0 ? 4 * pi / sum : 1;
         for (int k = 1; k <= B; ++k)
             for (int x = 0; x < w; ++x) {
                 std::copy_n(img.at(x, 0), nc, p.at(x + B, B - k));
@@ -209,8 +210,8 @@ void Environment::rotate_about_up(double degrees)
         rot_cos_    = c[q];
         rot_sin_    = s[q];
     } else {
-        rot_cos_ = float(std::cos(2 * M_PI * turns));
-        rot_sin_ = float(std::sin(2 * M_PI * turns));
+        rot_cos_ = float(std::cos(2 * pi * turns));
+        rot_sin_ = float(std::sin(2 * pi * turns));
     }
     rotated_ = !(rot_cos_ == 1 && rot_sin_ == 0);
 }
@@ -301,7 +302,7 @@ float kernel_weight(Resampling r, float x)
             return 1;
         if (a >= 3)
             return 0;
-        const double px = M_PI * a;
+        const double px = pi * a;
         return float(3 * std::sin(px) * std::sin(px / 3) / (px * px));
     }
     }
@@ -381,7 +382,7 @@ Environment::Texel Environment::texel_unrotated(int i, int x, int y, double u0, 
         const LatlongRow& r    = rows_[std::size_t(y)];
         const LatlongColumn& c = columns_[std::size_t(x)];
         t.dir                  = normalize(Vec3 { c.s * r.cl, r.sl, c.c * r.cl });
-        t.omega                = 2 * M_PI * c.du * r.band;
+        t.omega                = 2 * pi * c.du * r.band;
         return t;
     }
     float a = 2 * gu_.param(x) - 1, b = 1 - 2 * gv_.param(y);
@@ -549,8 +550,7 @@ int auto_samples(const Environment& env, double out_texels_per_radian)
 // Output densities: a lat-long's at its equator, a face's at its centre.
 int latlong_samples(const Environment& env, Convention conv, int w)
 {
-    return auto_samples(env,
-                        texel_grid(cube_frame(conv).centres_on_edges, w).span / (2 * M_PI));
+    return auto_samples(env, texel_grid(cube_frame(conv).centres_on_edges, w).span / (2 * pi));
 }
 
 int cube_samples(const Environment& env, Convention conv, int n)
@@ -560,7 +560,7 @@ int cube_samples(const Environment& env, Convention conv, int n)
 
 int probe_samples(const Environment& env, Layout probe, int size)
 {
-    return auto_samples(env, probe == Layout::angular ? size / (2 * M_PI) : size / 4.0);
+    return auto_samples(env, probe == Layout::angular ? size / (2 * pi) : size / 4.0);
 }
 
 Image render_probe(const Environment& env, Convention conv, Layout probe, int size, int samples,
@@ -645,7 +645,7 @@ Image render_latlong(const Environment& env, Convention conv, Projection proj, i
     // shared by all rows.
     std::vector<float> slon(std::size_t(w) * n), clon(std::size_t(w) * n);
     for (int i = 0; i < w * n; ++i) {
-        float lon = float(M_PI) * (1 - 2 * gu.param(i / n - 0.5f + (i % n + 0.5f) / n));
+        float lon = float(pi) * (1 - 2 * gu.param(i / n - 0.5f + (i % n + 0.5f) / n));
         slon[i]   = std::sin(lon);
         clon[i]   = std::cos(lon);
     }
@@ -660,7 +660,7 @@ Image render_latlong(const Environment& env, Convention conv, Projection proj, i
                     for (int j = 0; j < n; ++j) {
                         float v = gv.param(float(y) - 0.5f + (j + 0.5f) / n);
                         if (proj == Projection::equirect) {
-                            float lat = float(M_PI) * (0.5f - v);
+                            float lat = float(pi) * (0.5f - v);
                             sl[j]     = std::sin(lat);
                             cl[j]     = std::cos(lat);    // < 0 past a pole: the far side
                             wt[j]     = std::fabs(cl[j]); // solid angle per sub-sample

@@ -10,6 +10,7 @@
 #include "texkit/core/error.h"
 #include "texkit/core/finite.h"
 #include "texkit/core/limits.h"
+#include "texkit/core/math.h"
 #include "texkit/core/parallel.h"
 
 namespace texkit::env {
@@ -118,8 +119,8 @@ double latlong_texel_solid_angle(Projection p, const TexelGrid& gu, const TexelG
     double v0 = std::max(0.0, (y - 0.5 + gv.offset) / gv.span);
     double v1 = std::min(1.0, (y + 0.5 + gv.offset) / gv.span);
     if (p == Projection::cylindrical)
-        return 2 * M_PI * du * 2 * (v1 - v0);
-    return 2 * M_PI * du * (std::sin(M_PI * (0.5 - v0)) - std::sin(M_PI * (0.5 - v1)));
+        return 2 * pi * du * 2 * (v1 - v0);
+    return 2 * pi * du * (std::sin(pi * (0.5 - v0)) - std::sin(pi * (0.5 - v1)));
 }
 
 Vec3 probe_direction(const CubeFrame& cf, Layout probe, float a, float b)
@@ -136,7 +137,7 @@ Vec3 probe_direction(const CubeFrame& cf, Layout probe, float a, float b)
     float r = std::sqrt(r2);
     if (r == 0)
         return back;
-    float theta = float(M_PI) * std::min(r, 1.0f);
+    float theta = float(pi) * std::min(r, 1.0f);
     float k     = std::sin(theta) / r;
     return std::cos(theta) * back + (k * a) * cf.right + (k * b) * cf.up;
 }
@@ -166,7 +167,7 @@ void direction_to_probe(const CubeFrame& cf, Layout probe, Vec3 d, float& a, flo
         b = 0;
         return;
     }
-    float r = theta / float(M_PI);
+    float r = theta / float(pi);
     a       = r * x / l;
     b       = r * y / l;
 }

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "texkit/core/error.h"
+#include "texkit/core/math.h"
 
 namespace texkit::tf {
 
@@ -214,7 +215,6 @@ Mat3 plane_scene(const Camera& cam, int tw, int th, int ow, int oh)
                           + ": the field of view must be between 0 and 180 degrees");
     if (!(cam.tilt > -90 && cam.tilt < 90))
         throw usage_error(option("camera") + ": the tilt must be between -90 and 90 degrees");
-    const double pi = 3.14159265358979323846;
     if (!(cam.tilt + cam.fov / 2 > 0))
         throw usage_error(option("camera")
                           + ": the camera looks above the horizon and sees no "

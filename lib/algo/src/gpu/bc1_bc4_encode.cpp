@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "texkit/algo/gpu/bc_encode.h"
+#include "texkit/core/math.h"
 
 namespace texkit {
 
@@ -61,32 +62,14 @@ const SingleColour& single6()
     return t;
 }
 
-struct Vec {
-    float r, g, b;
-};
-Vec operator-(Vec a, Vec b)
-{
-    return { a.r - b.r, a.g - b.g, a.b - b.b };
-}
-Vec operator+(Vec a, Vec b)
-{
-    return { a.r + b.r, a.g + b.g, a.b + b.b };
-}
-Vec operator*(float s, Vec a)
-{
-    return { s * a.r, s * a.g, s * a.b };
-}
-float dot(Vec a, Vec b)
-{
-    return a.r * b.r + a.g * b.g + a.b * b.b;
-}
+using Vec = Vec3f; // 8-bit-scale colours (x, y, z: red, green, blue)
 
 uint16_t pack565(Vec c)
 {
     auto q = [](float v, int max) {
         return std::clamp(int(std::lround(v * max / 255.0f)), 0, max);
     };
-    return uint16_t(q(c.r, 31) << 11 | q(c.g, 63) << 5 | q(c.b, 31));
+    return uint16_t(q(c.x, 31) << 11 | q(c.y, 63) << 5 | q(c.z, 31));
 }
 Vec unpack565(uint16_t c)
 {
@@ -100,15 +83,15 @@ Vec principal_axis(const Vec* px, Vec mean, Vec start)
     float cov[6] = {};
     for (int i = 0; i < 16; ++i) {
         const Vec d = px[i] - mean;
-        cov[0] += d.r * d.r, cov[1] += d.r * d.g, cov[2] += d.r * d.b;
-        cov[3] += d.g * d.g, cov[4] += d.g * d.b, cov[5] += d.b * d.b;
+        cov[0] += d.x * d.x, cov[1] += d.x * d.y, cov[2] += d.x * d.z;
+        cov[3] += d.y * d.y, cov[4] += d.y * d.z, cov[5] += d.z * d.z;
     }
     Vec axis = start;
     for (int it = 0; it < 8; ++it) {
-        const Vec n   = { cov[0] * axis.r + cov[1] * axis.g + cov[2] * axis.b,
-                          cov[1] * axis.r + cov[3] * axis.g + cov[4] * axis.b,
-                          cov[2] * axis.r + cov[4] * axis.g + cov[5] * axis.b };
-        const float m = std::max({ std::abs(n.r), std::abs(n.g), std::abs(n.b) });
+        const Vec n   = { cov[0] * axis.x + cov[1] * axis.y + cov[2] * axis.z,
+                          cov[1] * axis.x + cov[3] * axis.y + cov[4] * axis.z,
+                          cov[2] * axis.x + cov[4] * axis.y + cov[5] * axis.z };
+        const float m = std::max({ std::abs(n.x), std::abs(n.y), std::abs(n.z) });
         if (m <= 0)
             break;
         axis = (1.0f / m) * n;
@@ -250,16 +233,16 @@ void encode_bc1_block(const float rgb[48], int refinements, uint8_t out[8])
     Vec lo { 255, 255, 255 }, hi { 0, 0, 0 }, mean { 0, 0, 0 };
     for (int i = 0; i < 16; ++i) {
         px[i] = { rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2] };
-        lo    = { std::min(lo.r, px[i].r), std::min(lo.g, px[i].g), std::min(lo.b, px[i].b) };
-        hi    = { std::max(hi.r, px[i].r), std::max(hi.g, px[i].g), std::max(hi.b, px[i].b) };
+        lo    = { std::min(lo.x, px[i].x), std::min(lo.y, px[i].y), std::min(lo.z, px[i].z) };
+        hi    = { std::max(hi.x, px[i].x), std::max(hi.y, px[i].y), std::max(hi.z, px[i].z) };
         mean  = mean + (1.0f / 16.0f) * px[i];
     }
     uint8_t idx[16], best_idx[16];
-    if (hi.r - lo.r < 0.5f && hi.g - lo.g < 0.5f && hi.b - lo.b < 0.5f) {
+    if (hi.x - lo.x < 0.5f && hi.y - lo.y < 0.5f && hi.z - lo.z < 0.5f) {
         // One colour: the best pair for each channel, every texel index 2.
-        int r       = std::clamp(int(std::lround(mean.r)), 0, 255);
-        int g       = std::clamp(int(std::lround(mean.g)), 0, 255);
-        int b       = std::clamp(int(std::lround(mean.b)), 0, 255);
+        int r       = std::clamp(int(std::lround(mean.x)), 0, 255);
+        int g       = std::clamp(int(std::lround(mean.y)), 0, 255);
+        int b       = std::clamp(int(std::lround(mean.z)), 0, 255);
         uint16_t c0 = uint16_t(single5().hi[r] << 11 | single6().hi[g] << 5 | single5().hi[b]);
         uint16_t c1 = uint16_t(single5().lo[r] << 11 | single6().lo[g] << 5 | single5().lo[b]);
         std::fill_n(idx, 16, uint8_t(c0 == c1 ? 0 : 2));

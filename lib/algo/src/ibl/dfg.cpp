@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "texkit/algo/ibl/irradiance.h"
+#include "texkit/core/math.h"
 #include "texkit/core/parallel.h"
 #include "texkit/core/simd.h"
 
@@ -105,9 +106,9 @@ template <DfgModel M> std::array<double, 2> integrate(double nov, double alpha)
     // n.l > 0 for every phi while theta_h < (pi/2 - theta_v)/2, for none
     // past (pi/2 + theta_v)/2; between, for cos(phi) > c*. In tau, u =
     // sin^2 tau and tan theta_h = alpha tan tau: smooth where u is not.
-    const double tau_full = std::atan(std::tan((M_PI / 2 - theta_v) / 2) / alpha);
+    const double tau_full = std::atan(std::tan((pi / 2 - theta_v) / 2) / alpha);
     const double tau_none =
-        std::atan(std::tan(std::min((M_PI / 2 + theta_v) / 2, M_PI / 2 - 1e-12)) / alpha);
+        std::atan(std::tan(std::min((pi / 2 + theta_v) / 2, pi / 2 - 1e-12)) / alpha);
     // The sharpest turn near n.l = 0: Schlick-Smith's G1 rises over n.l ~ k,
     // the height-correlated V n.l over n.l ~ n.v.
     const double feature = M == DfgModel::karis ? std::min(nov, alpha / 2) : nov;
@@ -117,20 +118,20 @@ template <DfgModel M> std::array<double, 2> integrate(double nov, double alpha)
         const double tn  = alpha * std::tan(tau); // tan theta_h
         const double noh = 1 / std::sqrt(1 + tn * tn), sin_h = tn * noh;
         // phi in [0, phi_max], twice (v lies in the xz plane).
-        double phi_max = M_PI;
+        double phi_max = pi;
         if (sin_v * sin_h > 0) {
             const double c = nov * (1 - 2 * noh * noh) / (2 * sin_v * sin_h * noh);
             if (c >= 1)
                 return;
-            phi_max = c <= -1 ? M_PI : std::acos(c);
+            phi_max = c <= -1 ? pi : std::acos(c);
         } else if (2 * noh * noh - 1 <= 0) {
             return;
         }
         // n.l = A cos(phi) + B: near phi_max it moves A sin(phi_max) per
         // radian; panels halve towards a cut down to the feature's width.
-        double breaks[32] = { 0, M_PI };
+        double breaks[32] = { 0, pi };
         int n             = 2;
-        if (phi_max < M_PI) {
+        if (phi_max < pi) {
             const double slope = 2 * sin_v * sin_h * noh * std::max(std::sin(phi_max), 1e-3);
             n = graded_breaks(0, phi_max, 4 * feature / std::max(slope, 1e-12), breaks);
         }
@@ -140,14 +141,14 @@ template <DfgModel M> std::array<double, 2> integrate(double nov, double alpha)
             const double a = breaks[p], h = (breaks[p + 1] - a) / 2;
             alignas(16) float x[8], w[8];
             for (int i = 0; i < 8; ++i) {
-                x[i] = float(a + h * (q.x[i] + 1) - M_PI / 2);
+                x[i] = float(a + h * (q.x[i] + 1) - pi / 2);
                 w[i] = float(h * q.w[i]);
             }
             add_nodes<M>(t, ring, x, w, pa, pb);
         }
         // (1 / 2 pi) * 2 * the integral over [0, phi_max].
-        sum_a += wt * pa / (M_PI * noh);
-        sum_b += wt * pb / (M_PI * noh);
+        sum_a += wt * pa / (pi * noh);
+        sum_b += wt * pb / (pi * noh);
     };
     // [0, tau_full]: phi's whole range, panels halving towards tau_full.
     double breaks[32];
@@ -169,8 +170,8 @@ template <DfgModel M> std::array<double, 2> integrate(double nov, double alpha)
         for (int p = 0; p < panels; ++p)
             for (int i = 0; i < 8; ++i) {
                 const double s = (2 * p + 1 + q.x[i]) * h;
-                at_tau(tau_full + w * (1 - std::cos(M_PI * s)) / 2,
-                       h * q.w[i] * w * M_PI / 2 * std::sin(M_PI * s));
+                at_tau(tau_full + w * (1 - std::cos(pi * s)) / 2,
+                       h * q.w[i] * w * pi / 2 * std::sin(pi * s));
             }
     }
     return { sum_a, sum_b };

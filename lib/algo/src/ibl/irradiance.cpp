@@ -16,6 +16,7 @@
 
 #include "texkit/core/error.h"
 #include "texkit/core/limits.h"
+#include "texkit/core/math.h"
 #include "texkit/core/parallel.h"
 
 namespace texkit::env {
@@ -35,7 +36,7 @@ void sh_basis(int order, Vec3 d, double* out)
                 double ratio = 1;
                 for (int f = l - m + 1; f <= l + m; ++f)
                     ratio /= f;
-                k[std::size_t(l * (l + 1) + m)] = std::sqrt((2 * l + 1) / (4 * M_PI) * ratio);
+                k[std::size_t(l * (l + 1) + m)] = std::sqrt((2 * l + 1) / (4 * pi) * ratio);
             }
         return k;
     }();
@@ -70,9 +71,9 @@ void sh_basis(int order, Vec3 d, double* out)
 double sh_lambert(int l)
 {
     if (l == 0)
-        return M_PI;
+        return pi;
     if (l == 1)
-        return 2 * M_PI / 3;
+        return 2 * pi / 3;
     if (l % 2)
         return 0;
     // 2 pi (-1)^(l/2 - 1) / ((l + 2)(l - 1)) * l! / (2^l ((l/2)!)^2)
@@ -80,14 +81,14 @@ double sh_lambert(int l)
     for (int k = 1; k <= l / 2; ++k)
         binom *= double(l / 2 + k) / k / 4;
     double sign = (l / 2 - 1) % 2 ? -1 : 1;
-    return 2 * M_PI * sign / ((l + 2) * (l - 1)) * binom;
+    return 2 * pi * sign / ((l + 2) * (l - 1)) * binom;
 }
 
 Quadrature gauss_legendre(int n)
 {
     Quadrature q;
     for (int i = 0; i < n; ++i) {
-        double z = std::cos(M_PI * (i + 0.75) / (n + 0.5)), pp = 0;
+        double z = std::cos(pi * (i + 0.75) / (n + 0.5)), pp = 0;
         for (int it = 0; it < 100; ++it) {
             double p1 = 1, p2 = 0;
             for (int j = 1; j <= n; ++j) {
@@ -197,7 +198,7 @@ double sh_window_factor(int l, double cutoff)
         return 1;
     if (l >= cutoff)
         return 0;
-    const double x = M_PI * l / cutoff;
+    const double x = pi * l / cutoff;
     return std::pow(std::sin(x) / x, 4);
 }
 
@@ -237,7 +238,7 @@ double windowed_irradiance_min(const ShCoefficients& sh, int channel, double cut
     };
     constexpr int n = 4096;
     double best = std::numeric_limits<double>::infinity(), bt = 0, bp = 0;
-    const double gold = M_PI * (3 - std::sqrt(5.0));
+    const double gold = pi * (3 - std::sqrt(5.0));
     for (int k = 0; k < n; ++k) {
         const double z = 1 - (2 * k + 1.0) / n, theta = std::acos(z), phi = gold * k;
         const double v = f(theta, phi);

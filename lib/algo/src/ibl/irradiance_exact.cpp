@@ -11,6 +11,7 @@
 #include "texkit/algo/ibl/irradiance.h"
 #include "texkit/core/error.h"
 #include "texkit/core/limits.h"
+#include "texkit/core/math.h"
 #include "texkit/core/parallel.h"
 
 namespace texkit::env {
@@ -103,7 +104,7 @@ ExactIrradiance::ExactIrradiance(const Environment& env) : channels_(env.channel
                 }
             if (blk.empty)
                 continue;
-            blk.centre    = normalize({ float(cs[0]), float(cs[1]), float(cs[2]) });
+            blk.centre    = normalize(Vec3 { float(cs[0]), float(cs[1]), float(cs[2]) });
             float min_cos = 1;
             for (std::size_t i = blk.begin; i < blk.end; ++i)
                 if (omegas_[i] != 0)
@@ -134,7 +135,7 @@ ExactIrradiance::ExactIrradiance(const Environment& env) : channels_(env.channel
         }
         if (blk.empty)
             continue;
-        blk.centre = normalize({ float(cs[0]), float(cs[1]), float(cs[2]) });
+        blk.centre = normalize(Vec3 { float(cs[0]), float(cs[1]), float(cs[2]) });
         double rad = 0;
         for (int k = blk.first; k < blk.first + blk.children; ++k) {
             const Block& child = blocks_[std::size_t(k)];
@@ -143,8 +144,8 @@ ExactIrradiance::ExactIrradiance(const Environment& env) : channels_(env.channel
                                                          -1.0, 1.0))
                                         + child.radius + 1e-6);
         }
-        blk.radius     = float(std::min(M_PI, rad));
-        blk.sin_radius = rad >= M_PI / 2 ? 2.0f : float(std::sin(rad)) + 1e-5f;
+        blk.radius     = float(std::min(pi, rad));
+        blk.sin_radius = rad >= pi / 2 ? 2.0f : float(std::sin(rad)) + 1e-5f;
     }
 }
 
@@ -216,7 +217,7 @@ void ExactIrradiance::lobe_sum(Vec3 r, Weight weight, double* sum, double* wsum)
         if (blk.sin_radius < 1) {
             double a   = std::acos(std::max(-1.0f, std::min(1.0f, dot(r, blk.centre))));
             double rad = blk.radius;
-            if (a - rad > M_PI / 2 || weight(std::cos(std::max(0.0, a - rad))) < negligible)
+            if (a - rad > pi / 2 || weight(std::cos(std::max(0.0, a - rad))) < negligible)
                 continue;
         }
         if (blk.first >= 0) {
@@ -254,7 +255,7 @@ void ExactIrradiance::ggx(Vec3 r, double alpha, double* out) const
         r,
         [a2](double c) {
             double nh2 = 0.5 * (1 + c), q = nh2 * (a2 - 1) + 1;
-            return c * a2 / (M_PI * q * q);
+            return c * a2 / (pi * q * q);
         },
         out, &wsum);
     for (int c = 0; c < channels_; ++c)

@@ -12,6 +12,7 @@
 #include "texkit/algo/ibl/irradiance.h"
 #include "texkit/core/error.h"
 #include "texkit/core/limits.h"
+#include "texkit/core/math.h"
 #include "texkit/core/parallel.h"
 #include "texkit/core/simd.h"
 
@@ -470,7 +471,7 @@ void LobeTree::finish(int id, const float* texels, int n, Scratch* scratch)
     nd.omega4[15] = nd.mass4[15] = 0;
     for (int i = 0; i < 10; ++i)
         scratch[std::size_t(id)].mass3[i] = float(ms.m[10 + i]);
-    rad = std::min(M_PI, rad + 1e-5); // a margin for the float directions
+    rad = std::min(pi, rad + 1e-5); // a margin for the float directions
     scratch[std::size_t(id)].radius = float(rad);
     nd.cos_r                        = float(std::cos(rad));
     nd.sin_r                        = float(std::sin(rad));
@@ -748,7 +749,7 @@ void LobeTree::irradiance(Vec3 n, double tolerance, double* out) const
     double wsum;
     lobe(n, GgxWeight(1.0), tolerance, out, &wsum); // sum of L omega max(0, c) / pi
     for (int c = 0; c < channels_; ++c)
-        out[c] *= M_PI;
+        out[c] *= pi;
 }
 
 } // namespace texkit::env

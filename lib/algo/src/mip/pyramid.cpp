@@ -5,13 +5,12 @@
 #include <functional>
 
 #include "texkit/core/error.h"
+#include "texkit/core/math.h"
 #include "texkit/core/parallel.h"
 
 namespace texkit {
 
 namespace {
-
-const double pi = 3.14159265358979323846;
 
 double sinc(double x)
 {

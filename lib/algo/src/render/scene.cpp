@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include "texkit/core/error.h"
+#include "texkit/core/math.h"
 
 #include "teapot_data.h"
 
@@ -12,7 +13,6 @@ namespace texkit::scene {
 
 namespace {
 
-constexpr double pi          = 3.14159265358979323846;
 constexpr double torus_major = 1.0, torus_minor = 0.4;
 
 // The distance from p to the torus's surface (exact: the torus is the set

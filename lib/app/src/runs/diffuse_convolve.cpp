@@ -17,6 +17,7 @@
 #include "texkit/app/envmap.h"
 #include "texkit/core/error.h"
 #include "texkit/core/limits.h"
+#include "texkit/core/math.h"
 #include "texkit/core/parallel.h"
 #include "texkit/io/gpu.h"
 #include "texkit/io/outputs.h"
@@ -244,7 +245,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
     // SH for the sh method (and --sh-in); GGX is always exact.
     const bool use_sh = job.method == IrradianceMethod::sh || !job.sh_in.empty();
     std::unique_ptr<ShMap> sh_diffuse, sh_phong_map;
-    const double diffuse_scale = job.irradiance ? 1.0 : 1 / M_PI;
+    const double diffuse_scale = job.irradiance ? 1.0 : 1 / pi;
     if (use_sh && !sh.c.empty()) { // (a GGX map or chain alone has none)
         std::vector<double> kd(std::size_t(sh.order) + 1), kp(kd.size());
         for (int l = 0; l <= sh.order; ++l) {
@@ -275,7 +276,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
             }
             exact->phong(r, job.phong, out);
             for (int c = 0; c < nc; ++c)
-                out[c] *= (job.phong + 1) / (2 * M_PI);
+                out[c] *= (job.phong + 1) / (2 * pi);
         };
     // GGX at a roughness, alpha = roughness^2: texel by texel or from the
     // tree.

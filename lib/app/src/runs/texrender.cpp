@@ -11,13 +11,13 @@
 #include "texkit/app/texfilter.h"
 #include "texkit/core/error.h"
 #include "texkit/core/limits.h"
+#include "texkit/core/math.h"
 
 namespace texkit::scene {
 
 CameraSpec default_camera(ObjectKind object, bool orthographic)
 {
     CameraSpec c;
-    const double pi = 3.14159265358979323846;
     Object obj(object);
     if (orthographic) {
         c.orthographic = true;
@@ -87,7 +87,6 @@ std::unique_ptr<env::Environment> made_latlong(const env::Environment& e, int w,
 // hundredths of the cost of the sum per pixel.
 std::unique_ptr<env::Environment> irradiance_map(const env::Environment& e)
 {
-    const double pi = 3.14159265358979323846;
     env::ExactIrradiance exact(e);
     return made_latlong(e, 128, "irradiance", [&](env::Vec3 d, double* v) {
         exact.irradiance(d, v);
@@ -103,7 +102,7 @@ std::unique_ptr<env::Environment> irradiance_map(const env::Environment& e)
 std::unique_ptr<env::Environment> ggx_map(const env::Environment& e, double roughness)
 {
     const double alpha = roughness * roughness;
-    const int w        = int(std::clamp(8 * 3.14159265358979323846 / alpha, 64.0, 512.0)) & ~1;
+    const int w        = int(std::clamp(8 * pi / alpha, 64.0, 512.0)) & ~1;
     env::LobeTree tree(e);
     return made_latlong(e, w, "ggx",
                         [&](env::Vec3 d, double* v) { tree.ggx(d, alpha, 0.01, v); });

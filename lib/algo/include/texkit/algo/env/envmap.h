@@ -31,40 +31,14 @@
 #include <vector>
 
 #include "texkit/core/image.h"
+#include "texkit/core/math.h"
 #include "texkit/core/names.h"
 #include "texkit/core/parallel.h"
 #include "texkit/core/progress.h"
 
 namespace texkit::env {
 
-struct Vec3 {
-    float x = 0, y = 0, z = 0;
-};
-inline Vec3 operator+(Vec3 a, Vec3 b)
-{
-    return { a.x + b.x, a.y + b.y, a.z + b.z };
-}
-inline Vec3 operator-(Vec3 a, Vec3 b)
-{
-    return { a.x - b.x, a.y - b.y, a.z - b.z };
-}
-inline Vec3 operator*(float s, Vec3 a)
-{
-    return { s * a.x, s * a.y, s * a.z };
-}
-inline float dot(Vec3 a, Vec3 b)
-{
-    return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-inline float length(Vec3 a)
-{
-    return std::sqrt(dot(a, a));
-}
-inline Vec3 normalize(Vec3 a)
-{
-    float l = length(a);
-    return l > 0 ? (1.0f / l) * a : Vec3 { 0, 0, 1 };
-}
+using Vec3 = Vec3f; // directions and radiance samples
 
 // Which frame and face orientation a cube map (and a probe) is in. Lat-long
 // maps are the same image in every one: centre forward, +Y up.
@@ -215,7 +189,7 @@ double face_solid_angle(double a0, double b0, double a1, double b1);
 inline void latlong_row(Projection p, float v, float& sl, float& cl)
 {
     if (p == Projection::equirect) {
-        float lat = float(M_PI) * (0.5f - v);
+        float lat = float(pi) * (0.5f - v);
         sl        = std::sin(lat);
         cl        = std::cos(lat);
     } else {
@@ -225,7 +199,7 @@ inline void latlong_row(Projection p, float v, float& sl, float& cl)
 }
 inline void latlong_column(float u, float& s, float& c)
 {
-    float lon = float(M_PI) * (1 - 2 * u);
+    float lon = float(pi) * (1 - 2 * u);
     s         = std::sin(lon);
     c         = std::cos(lon);
 }
@@ -240,10 +214,10 @@ inline Vec3 latlong_direction(Projection p, float u, float v)
 inline void direction_to_latlong(Projection p, Vec3 d, float& u, float& v)
 {
     float lon = (d.x == 0 && d.z == 0) ? 0.0f : std::atan2(d.x, d.z);
-    u         = 0.5f - lon * float(0.5 / M_PI);
+    u         = 0.5f - lon * float(0.5 / pi);
     float h   = std::sqrt(d.x * d.x + d.z * d.z);
     if (p == Projection::equirect)
-        v = 0.5f - std::atan2(d.y, h) * float(1 / M_PI);
+        v = 0.5f - std::atan2(d.y, h) * float(1 / pi);
     else
         v = 0.5f - 0.5f * (d.y / std::sqrt(h * h + d.y * d.y + 1e-30f));
 }

@@ -23,13 +23,12 @@
 #include <vector>
 
 #include "texkit/core/image.h"
+#include "texkit/core/math.h"
 #include "texkit/core/wrap.h"
 
 namespace texkit::tf {
 
-struct Vec2 {
-    double x = 0, y = 0;
-};
+using Vec2 = Vec2d; // texel and pixel positions
 
 // A 3x3 projective matrix acting on column vectors (x, y, 1).
 struct Mat3 {

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "texkit/algo/env/envmap.h"
+#include "texkit/core/math.h"
 
 namespace texkit::env {
 
@@ -176,7 +177,7 @@ private:
 struct GgxWeight { // (public for its tests)
     double k, A, B;
     explicit GgxWeight(double alpha)
-        : k(alpha * alpha / M_PI), A((alpha * alpha + 1) / 2), B((alpha * alpha - 1) / 2)
+        : k(alpha * alpha / pi), A((alpha * alpha + 1) / 2), B((alpha * alpha - 1) / 2)
     {}
     double operator()(double c) const
     {

@@ -18,47 +18,7 @@
 
 namespace texkit::scene {
 
-struct V3 {
-    double x = 0, y = 0, z = 0;
-};
-inline V3 operator+(V3 a, V3 b)
-{
-    return { a.x + b.x, a.y + b.y, a.z + b.z };
-}
-inline V3 operator-(V3 a, V3 b)
-{
-    return { a.x - b.x, a.y - b.y, a.z - b.z };
-}
-inline V3 operator-(V3 a)
-{
-    return { -a.x, -a.y, -a.z };
-}
-inline V3 operator*(double s, V3 a)
-{
-    return { s * a.x, s * a.y, s * a.z };
-}
-inline double dot(V3 a, V3 b)
-{
-    return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-inline V3 cross(V3 a, V3 b)
-{
-    return { a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x };
-}
-inline double length(V3 a)
-{
-    return std::sqrt(dot(a, a));
-}
-inline V3 normalize(V3 a)
-{
-    double l = length(a);
-    return l > 0 ? (1 / l) * a : V3 { 0, 0, 1 };
-}
-// The mirror direction of d (towards the surface) about the unit normal n.
-inline V3 reflect(V3 d, V3 n)
-{
-    return d - 2 * dot(d, n) * n;
-}
+using V3 = Vec3d; // points, normals and ray directions
 
 // The objects, each centred on the origin:
 //   plane:  the ground y = 0, infinite; s = x + 1/2, t = -z / aspect (one
