@@ -2,8 +2,6 @@
 
 #include <algorithm>
 
-#include <sys/mman.h>
-
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
 
@@ -35,26 +33,6 @@ Image::Image(int w, int h, int c)
                                                              : c == 4 ? 3
                                                                       : -1)
 {}
-
-void* allocate_large(std::size_t bytes)
-{
-    // From 1 MiB up, whole 2 MiB huge pages: first touch of 4 KiB pages
-    // costs ~10 us each on the machines measured (a 3 MiB cube face took
-    // 8 ms to fill), a huge page about the same for 512 times the bytes.
-    const std::size_t huge = std::size_t(2) << 20;
-    void* p                = nullptr;
-    if (bytes >= huge / 2) {
-        std::size_t rounded = (bytes + huge - 1) / huge * huge;
-        if (posix_memalign(&p, huge, rounded) != 0)
-            throw std::bad_alloc();
-        madvise(p, rounded, MADV_HUGEPAGE); // a hint: failure is harmless
-        return p;
-    }
-    p = std::malloc(bytes ? bytes : 1);
-    if (!p)
-        throw std::bad_alloc();
-    return p;
-}
 
 Image image_for_writing(int width, int height, int channels)
 {

@@ -2,11 +2,15 @@
 //
 // Four layers (lib/<layer>/), one CMake target each, each using only the
 // ones before it:
-//   core/  Image, Error, the thread pool, progress and notes, wrap and
-//          sampling, enum name tables, the channel cap. No files.
-//   algo/  the algorithms (pyramid, sat, normal maps, environments,
-//          irradiance, texture filters): Images and plain parameter structs
-//          in, Images out. No files, no command line.
+//   core/  Image, Error and TEXKIT_CHECK, the thread pool, progress and
+//          notes, wrap and sampling, enum name tables, the channel cap, the
+//          arithmetic (math.h: pi and the vector template; simd.h), and
+//          memory: large buffers in transparent huge pages (allocate_large,
+//          huge_pages.cpp, which also routes the program's operator new for
+//          blocks of 8 MiB up). No file I/O.
+//   algo/  the algorithms, one family a folder (mip, bump, filter, env,
+//          ibl, gpu, render; lib/README.md): Images and plain parameter
+//          structs in, Images out. No files, no command line.
 //   io/    files: read_image / RowReader, write_image / TextureWriter,
 //          atomic all-or-nothing outputs, colour spaces (OCIO).
 //   app/   the shared command line and one run per tool: options -> read ->

@@ -23,7 +23,8 @@ namespace texkit {
 // threads, which then also share the page faults), and buffers of 1 MiB and
 // more are whole transparent huge pages, which makes first touch of a
 // large image about 500 times cheaper in page faults.
-// Memory for large buffers: whole huge pages from 1 MiB up, not zeroed.
+// Memory for large buffers, not zeroed: from 1 MiB up, whole transparent
+// huge pages (huge_pages.cpp, which says why); freed by std::free.
 void* allocate_large(std::size_t bytes);
 
 template <class T> struct PixelAllocator {
