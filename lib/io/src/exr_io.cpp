@@ -346,7 +346,7 @@ void ExrReader::read_rows_as(int y0, int y1, const std::vector<std::string>& nam
 // for the C++ library, attribute by attribute.
 struct ExrWriter::Direct {
     exr_context_t ctx = nullptr;
-    std::string path, error;
+    std::string target, path, error; // target: the name errors give
     bool zip         = false;
     int zip_level    = -1;
     bool zip_sampled = false;   // ZIP at the default level: see emit
@@ -363,12 +363,13 @@ struct ExrWriter::Direct {
         if (ctx)
             exr_finish(&ctx);
     }
-    // Messages without a file name: the caller names the file the user
-    // asked for (`path` is a temporary name beside it).
+    // OpenEXR's core library failing: a full disk, a lost file system.
     void check(exr_result_t r) const
     {
         if (r != EXR_ERR_SUCCESS)
-            throw std::runtime_error(error.empty() ? exr_get_default_error_message(r) : error);
+            throw Error(target,
+                        std::string("cannot write: ")
+                            + (error.empty() ? exr_get_default_error_message(r) : error));
     }
     static void on_error(exr_const_context_t c, exr_result_t, const char* msg)
     {
@@ -593,11 +594,12 @@ void ExrWriter::Direct::write(int level, int y0, int width, int rows, int channe
         write_scanlines(y0, width, rows, pixel, esize, raw);
 }
 
-ExrWriter::ExrWriter(const std::string& path, const std::vector<std::pair<int, int>>& levels,
-                     const Image& proto, DataFormat df, const WriteOptions& opts,
+ExrWriter::ExrWriter(const std::string& target, const std::string& path,
+                     const std::vector<std::pair<int, int>>& levels, const Image& proto,
+                     DataFormat df, const WriteOptions& opts,
                      const std::vector<std::pair<std::string, std::string>>& attributes,
                      bool reserve_average)
-    : path_(path), channels_(proto.channels), names_(proto.channel_names),
+    : target_(target), path_(path), channels_(proto.channels), names_(proto.channel_names),
       reserve_average_(reserve_average)
 {
     Imf::setGlobalThreadCount(io_threads());
@@ -635,6 +637,7 @@ ExrWriter::ExrWriter(const std::string& path, const std::vector<std::pair<int, i
                         || h.compression() == Imf::ZIPS_COMPRESSION;
     if (direct) {
         direct_               = std::make_unique<Direct>();
+        direct_->target       = target;
         direct_->path         = path;
         direct_->zip          = h.compression() != Imf::NO_COMPRESSION;
         direct_->zip_level    = h.zipCompressionLevel();
@@ -762,7 +765,7 @@ void ExrWriter::finish(const std::vector<double>& average, const std::string& sh
         patch("oiio:SHA-1", sha1);
     f.flush();
     if (!f)
-        throw std::runtime_error("cannot write the average colour");
+        throw Error(target_, "cannot write the average colour into the header");
 }
 
 } // namespace texkit::detail

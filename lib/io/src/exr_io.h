@@ -71,13 +71,14 @@ std::vector<Image> read_exr_lower_levels(const std::string& path, const Image& l
 // level by level, each level in bands of whole tile rows, top to bottom.
 class ExrWriter {
 public:
-    // `path`: the file to create (errors leave naming it to the caller,
-    // who knows the name the user gave). `levels`: the
+    // `path`: the file to create; `target`: the name the user gave, which
+    // errors name (path is a temporary name beside it). `levels`: the
     // size of each level (one entry: a plain image). `attributes`: header
     // strings. With `reserve_average`, an "oiio:AverageColor" string of
     // fixed width is reserved in the header and filled in by finish().
-    ExrWriter(const std::string& path, const std::vector<std::pair<int, int>>& levels,
-              const Image& proto, DataFormat df, const WriteOptions& opts,
+    ExrWriter(const std::string& target, const std::string& path,
+              const std::vector<std::pair<int, int>>& levels, const Image& proto, DataFormat df,
+              const WriteOptions& opts,
               const std::vector<std::pair<std::string, std::string>>& attributes,
               bool reserve_average);
     ~ExrWriter();
@@ -91,7 +92,7 @@ public:
     void finish(const std::vector<double>& average, const std::string& sha1 = "");
 
 private:
-    std::string path_;
+    std::string target_, path_;
     std::unique_ptr<Imf::TiledOutputFile> tiled_;
     std::unique_ptr<Imf::OutputFile> scan_;
     // Tiled files with no or ZIP compression: chunks encoded by texkit

@@ -258,7 +258,7 @@ void write_exr(const std::string& target, const std::string& path,
     std::vector<std::pair<int, int>> sizes;
     for (const Image* img : levels)
         sizes.emplace_back(img->width, img->height);
-    detail::ExrWriter w(path, sizes, *levels[0], df, opts,
+    detail::ExrWriter w(target, path, sizes, *levels[0], df, opts,
                         exr_attributes(*levels[0], target_cs, opts), false);
     for (std::size_t l = 0; l < levels.size(); ++l) {
         Image tmp, in_range;
@@ -363,8 +363,8 @@ void write_table(const std::string& path, const Image& proto, DataFormat type, c
     guarded(path, "write", [&] {
         detail::OutputFile file(path);
         if (fmt == "openexr") {
-            detail::ExrWriter w(file.path(), { { proto.width, proto.height } }, meta, type,
-                                opts, exr_attributes(meta, "data", opts), false);
+            detail::ExrWriter w(path, file.path(), { { proto.width, proto.height } }, meta,
+                                type, opts, exr_attributes(meta, "data", opts), false);
             w.write_raw_band(0, 0, proto.width, proto.height, data);
             w.finish({});
         } else {
@@ -465,7 +465,8 @@ TextureWriter::TextureWriter(const std::string& path,
         if (m.fmt == "openexr") {
             m.file = std::make_unique<detail::OutputFile>(path);
             m.exr =
-                std::make_unique<detail::ExrWriter>(m.file->path(), sizes, m.proto, m.df, opts,
+                std::make_unique<detail::ExrWriter>(path, m.file->path(), sizes, m.proto, m.df,
+                                                    opts,
                                                     exr_attributes(m.proto, m.target_cs, opts),
                                                     true);
         } else {
