@@ -478,14 +478,27 @@ void LobeTree::finish(int id, const float* texels, int n, Scratch* scratch)
     nodes_[std::size_t(id)]         = nd;
 }
 
-template <class Weight>
-void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, double* wsum) const
+// ---- The search for one lobe -------------------------------------------------
+
+namespace {
+
+using simd::d2;
+using simd::f4;
+using simd::load4;
+using simd::total;
+
+// The monomials of a lobe's axis r that turn a node's moments into sums:
+// `first` the sums of m (c - c0)^p, p <= 3, c - c0 = r . (d - centre), in
+// Moments' order; `fourth` the sum of m (c - c0)^4 from the fourth
+// moments (the multinomial coefficients times r's monomials). In floats,
+// four at a time, as the moments are.
+struct AxisMonomials {
+    f4 first[5];
+    f4 fourth[4];
+};
+
+AxisMonomials axis_monomials(double rx, double ry, double rz)
 {
-    const int nc    = channels_;
-    const double rx = r.x, ry = r.y, rz = r.z;
-    lobe_visits = lobe_texels = 0;
-    // The monomials of r that turn a node's moments into the sums of
-    // m (c - c0)^p, c - c0 = r . (d - centre), in Moments' order.
     const double xx = rx * rx, yy = ry * ry, zz = rz * rz;
     const double mono[20] = {
         1,           rx,          ry,          rz,          xx,
@@ -493,9 +506,6 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         xx * rx,     3 * xx * ry, 3 * xx * rz, 3 * rx * yy, 6 * rx * ry * rz,
         3 * rx * zz, yy * ry,     3 * yy * rz, 3 * ry * zz, zz * rz
     };
-    // And the fourth degree's: a node's sum of m (c - c0)^4 is the sum of
-    // its fourth moments times these (the multinomial coefficients times
-    // r's monomials).
     double mono4[15];
     for (int q = 0; q < 15; ++q) {
         int count[3] = {};
@@ -505,235 +515,306 @@ void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, doub
         static constexpr double factorial[5] = { 1, 1, 2, 6, 24 };
         mono4[q] = 24 / (factorial[count[0]] * factorial[count[1]] * factorial[count[2]]) * p;
     }
-    // The cubic Taylor polynomial T of the weight about a node's centre
-    // integrated over the node: the sum of mom[i] * q[i], q[i] the monomial
-    // times T's coefficient of its degree (k: w's derivatives over the
-    // factorials), in floats four at a time (the moments are floats; each
-    // product's rounding, 6e-8 of it, is far below the bounds).
-    using simd::f4;
-    using simd::load4;
-    using simd::total;
-    f4 monof[5], mono4f[4];
+    AxisMonomials a;
     for (int i = 0; i < 20; ++i)
-        monof[i / 4][i % 4] = float(mono[i]);
+        a.first[i / 4][i % 4] = float(mono[i]);
     for (int q = 0; q < 16; ++q)
-        mono4f[q / 4][q % 4] = q < 15 ? float(mono4[q]) : 0.0f;
-    using simd::d2;
-    const double half_a2 = (w.A + w.B) / 2;
-    struct Weights {
-        f4 q[5];
-    };
-    auto taylor_weights = [&](const double(&k)[4]) {
-        const float k0 = float(k[0]), k1 = float(k[1]), k2 = float(k[2]), k3 = float(k[3]);
-        Weights w;
-        w.q[0] = f4 { k0, k1, k1, k1 } * monof[0];
-        w.q[1] = k2 * monof[1];
-        w.q[2] = f4 { k2, k2, k3, k3 } * monof[2];
-        w.q[3] = k3 * monof[3];
-        w.q[4] = k3 * monof[4];
-        return w;
-    };
-    auto integrate = [&](const float* mom, const Weights& w) {
-        const f4 s = (load4(mom) * w.q[0] + load4(mom + 4) * w.q[1])
-                     + (load4(mom + 8) * w.q[2] + load4(mom + 12) * w.q[3])
-                     + load4(mom + 16) * w.q[4];
-        return total(s);
-    };
-    // A node under consideration: its approximations of the weight and
-    // mass sums and the bounds of their errors, and T's coefficients (the
-    // radiance is summed only over the nodes kept, at the end).
-    struct Open {
-        int node;
-        float den, mass, e_den, e_sum;
-        double k[4];
-    };
-    const double inv_mass  = mass_total_ > 0 ? 1 / mass_total_ : 0;
-    const double inv_omega = omega_total_ > 0 ? 1 / omega_total_ : 0;
-    // The remainder w - T is >= 0, grows away from c0, and is at most
-    // K (c - c0)^4 (GgxWeight::remainder_factor): over the node, at most
-    // the smaller of its value at the extreme cosines times the node's sum
-    // of m and K times its sum of m (c - c0)^4 (by its fourth moments).
-    // Up to four nodes at once (a split's children): one node's bounds are
-    // a chain of dependent roots and divisions, and four of them side by
-    // side in loops of fixed length run in parallel. ok[l] false: an empty
-    // node, or one wholly below the horizon.
-    auto evaluate = [&](const int* ids, int n, Open* o, bool* ok) {
-        const Node* nd[4];
-        double ca[4], cmax[4], cmin[4], wd[4][4], gap[4], K[4], top[4], bottom[4];
-        for (int l = 0; l < 4; ++l) {
-            nd[l] = &nodes_[std::size_t(ids[std::min(l, n - 1)])];
-            ca[l] =
-                std::clamp(rx * nd[l]->centre.x + ry * nd[l]->centre.y + rz * nd[l]->centre.z,
-                           -1.0, 1.0);
+        a.fourth[q / 4][q % 4] = q < 15 ? float(mono4[q]) : 0.0f;
+    return a;
+}
+
+// The cubic Taylor polynomial T of the weight about a node's centre
+// integrated over the node is the sum of mom[i] * q[i], q[i] the monomial
+// times T's coefficient of its degree (k: w's derivatives over the
+// factorials); in floats (each product's rounding, 6e-8 of it, is far
+// below the bounds).
+struct TaylorWeights {
+    f4 q[5];
+};
+
+TaylorWeights taylor_weights(const double (&k)[4], const AxisMonomials& a)
+{
+    const float k0 = float(k[0]), k1 = float(k[1]), k2 = float(k[2]), k3 = float(k[3]);
+    TaylorWeights w;
+    w.q[0] = f4 { k0, k1, k1, k1 } * a.first[0];
+    w.q[1] = k2 * a.first[1];
+    w.q[2] = f4 { k2, k2, k3, k3 } * a.first[2];
+    w.q[3] = k3 * a.first[3];
+    w.q[4] = k3 * a.first[4];
+    return w;
+}
+
+double integrate(const float* mom, const TaylorWeights& w)
+{
+    const f4 s = (load4(mom) * w.q[0] + load4(mom + 4) * w.q[1])
+                 + (load4(mom + 8) * w.q[2] + load4(mom + 12) * w.q[3])
+                 + load4(mom + 16) * w.q[4];
+    return total(s);
+}
+
+// A node's sum of m (c - c0)^4 from its fourth moments m4.
+double fourth_power_sum(const float* m4, const AxisMonomials& a)
+{
+    const f4 s = (load4(m4) * a.fourth[0] + load4(m4 + 4) * a.fourth[1])
+                 + (load4(m4 + 8) * a.fourth[2] + load4(m4 + 12) * a.fourth[3]);
+    return std::max(0.0, total(s));
+}
+
+// A node under consideration: its approximations of the weight and mass
+// sums and the bounds of their errors, and T's coefficients (the radiance
+// is summed only over the nodes kept, at the end).
+struct OpenNode {
+    int node;
+    float den, mass, e_den, e_sum;
+    double k[4];
+};
+
+// The nodes that may be split, by the binary exponent of their bounds'
+// share of the sphere's totals, each bucket a stack: the next split is
+// within a factor of two of the largest bound (a heap's exact order cost
+// more than the splits it saved).
+constexpr int n_buckets = 128;
+
+int share_bucket(float share)
+{
+    uint32_t bits; // share >= 0: its binary exponent, as frexp's, from its bits
+    std::memcpy(&bits, &share, 4);
+    return std::clamp(int(bits >> 23) - 126 + 120, 0, n_buckets - 1);
+}
+
+// A search's lists, kept per thread so that their memory is reused.
+struct SearchLists {
+    std::vector<int> open[n_buckets];
+    std::vector<OpenNode> records; // every node looked at
+    std::vector<int> kept;         // those kept whole, and at the end all
+};
+
+SearchLists& search_lists()
+{
+    thread_local SearchLists lists;
+    return lists;
+}
+
+} // namespace
+
+// One lobe's sum over the tree: the roots evaluated, then the node with
+// the largest bound split until the bounds are within the tolerance.
+template <class Weight> class LobeTree::Search {
+public:
+    Search(const LobeTree& tree, Vec3 r, const Weight& w)
+        : t_(tree), w_(w), rx_(r.x), ry_(r.y), rz_(r.z), axis_(axis_monomials(rx_, ry_, rz_)),
+          half_a2_((w.A + w.B) / 2), inv_mass_(tree.mass_total_ > 0 ? 1 / tree.mass_total_ : 0),
+          inv_omega_(tree.omega_total_ > 0 ? 1 / tree.omega_total_ : 0), lists_(search_lists())
+    {}
+    [[gnu::always_inline]] void run(double tolerance, double* sum, double* wsum);
+
+private:
+    // All inlined into lobe(), the object a local there: its sums then stay
+    // in registers (2-4% of a GGX map's time when they did not).
+    [[gnu::always_inline]] void evaluate(const int* ids, int n, OpenNode* o, bool* ok) const;
+    [[gnu::always_inline]] void consider(const int* ids, int n);
+    [[gnu::always_inline]] void add_leaf(const Node& nd, double* sum);
+
+    const LobeTree& t_;
+    const Weight& w_;
+    const double rx_, ry_, rz_;
+    const AxisMonomials axis_;
+    const double half_a2_, inv_mass_, inv_omega_;
+    SearchLists& lists_;
+    int top_    = -1; // no bucket above this is occupied
+    double den_ = 0, mass_ = 0, err_sum_ = 0, err_den_ = 0;
+};
+
+// The remainder w - T is >= 0, grows away from c0, and is at most
+// K (c - c0)^4 (GgxWeight::remainder_factor): over the node, at most the
+// smaller of its value at the extreme cosines times the node's sum of m
+// and K times its sum of m (c - c0)^4 (by its fourth moments). Up to four
+// nodes at once (a split's children): one node's bounds are a chain of
+// dependent roots and divisions, and four of them side by side in loops of
+// fixed length run in parallel. ok[l] false: an empty node, or one wholly
+// below the horizon.
+template <class Weight>
+inline void LobeTree::Search<Weight>::evaluate(const int* ids, int n, OpenNode* o,
+                                               bool* ok) const
+{
+    const Node* nd[4];
+    double ca[4], cmax[4], cmin[4], wd[4][4], gap[4], K[4], top[4], bottom[4];
+    for (int l = 0; l < 4; ++l) {
+        nd[l] = &t_.nodes_[std::size_t(ids[std::min(l, n - 1)])];
+        ca[l] =
+            std::clamp(rx_ * nd[l]->centre.x + ry_ * nd[l]->centre.y + rz_ * nd[l]->centre.z,
+                       -1.0, 1.0);
+    }
+    for (int l = 0; l < 4; ++l) {
+        const double cr = nd[l]->cos_r, sr = nd[l]->sin_r;
+        const double sa = std::sqrt(1 - ca[l] * ca[l]);
+        cmax[l]         = ca[l] >= cr ? 1.0 : ca[l] * cr + sa * sr;
+        cmin[l]         = ca[l] <= -cr ? -1.0 : ca[l] * cr - sa * sr;
+    }
+    // (For every lane, used or not: the weight is finite on [-1, 1].)
+    for (int l = 0; l < 4; ++l)
+        w_.taylor_and_remainder(ca[l], cmin[l], cmax[l], wd[l], &gap[l], &K[l], &top[l],
+                                &bottom[l]);
+    for (int l = 0; l < n; ++l) {
+        ok[l] = nd[l]->count > 0 && cmax[l] > 0;
+        if (!ok[l])
+            continue;
+        OpenNode& x = o[l];
+        x.node      = ids[l];
+        if (cmin[l] <= 0) { // the horizon crosses it: left out, at most this much
+            x.den = x.mass = 0;
+            x.e_sum        = float(top[l] * nd[l]->mass[0]);
+            x.e_den        = float(top[l] * nd[l]->omega.m[0]);
+            continue;
         }
-        for (int l = 0; l < 4; ++l) {
-            const double cr = nd[l]->cos_r, sr = nd[l]->sin_r;
-            const double sa = std::sqrt(1 - ca[l] * ca[l]);
-            cmax[l]         = ca[l] >= cr ? 1.0 : ca[l] * cr + sa * sr;
-            cmin[l]         = ca[l] <= -cr ? -1.0 : ca[l] * cr - sa * sr;
+        x.k[0] = wd[l][0], x.k[1] = wd[l][1], x.k[2] = wd[l][2] / 2, x.k[3] = wd[l][3] / 6;
+        const TaylorWeights q = taylor_weights(x.k, axis_);
+        const float* m        = nd[l]->omega.m;
+        const double den      = integrate(m, q);
+        const float* ms       = nd[l]->mass;
+        // T's integral in floats near a lobe far narrower than the node
+        // (huge coefficients, moments about the centre in floats) can fall
+        // outside what any integral of w can be, [w(cmin), w(cmax)] times
+        // the node's omega, with bounds that round to 0: such a node is left
+        // out and split as one the horizon crosses.
+        if (!(den >= bottom[l] * m[0] * (1 - 1e-3) && den <= top[l] * m[0] * (1 + 1e-3))) {
+            x.den = x.mass = 0;
+            x.e_sum        = float(top[l] * nd[l]->mass[0]);
+            x.e_den        = float(top[l] * m[0]);
+            continue;
         }
-        // (For every lane, used or not: the weight is finite on [-1, 1].)
-        for (int l = 0; l < 4; ++l)
-            w.taylor_and_remainder(ca[l], cmin[l], cmax[l], wd[l], &gap[l], &K[l], &top[l],
-                                   &bottom[l]);
-        auto fourth = [&](const float* m4) { // the sum of m (c - c0)^4
-            const f4 s = (load4(m4) * mono4f[0] + load4(m4 + 4) * mono4f[1])
-                         + (load4(m4 + 8) * mono4f[2] + load4(m4 + 12) * mono4f[3]);
-            return std::max(0.0, total(s));
-        };
-        for (int l = 0; l < n; ++l) {
-            ok[l] = nd[l]->count > 0 && cmax[l] > 0;
-            if (!ok[l])
-                continue;
-            Open& x = o[l];
-            x.node  = ids[l];
-            if (cmin[l] <= 0) { // the horizon crosses it: left out, at most this much
-                x.den = x.mass = 0;
-                x.e_sum        = float(top[l] * nd[l]->mass[0]);
-                x.e_den        = float(top[l] * nd[l]->omega.m[0]);
-                continue;
-            }
-            x.k[0] = wd[l][0], x.k[1] = wd[l][1], x.k[2] = wd[l][2] / 2, x.k[3] = wd[l][3] / 6;
-            const Weights q  = taylor_weights(x.k);
-            const float* m   = nd[l]->omega.m;
-            const double den = integrate(m, q);
-            const float* ms  = nd[l]->mass;
-            // T's integral in floats near a lobe far narrower than the node
-            // (huge coefficients, moments about the centre in floats) can
-            // fall outside what any integral of w can be, [w(cmin), w(cmax)]
-            // times the node's omega, with bounds that round to 0: such a
-            // node is left out and split as one the horizon crosses.
-            if (!(den >= bottom[l] * m[0] * (1 - 1e-3) && den <= top[l] * m[0] * (1 + 1e-3))) {
-                x.den = x.mass = 0;
-                x.e_sum        = float(top[l] * nd[l]->mass[0]);
-                x.e_den        = float(top[l] * m[0]);
-                continue;
-            }
-            x.den   = float(den);
-            x.e_den = float(std::min(gap[l] * m[0], K[l] * fourth(nd[l]->omega4)));
-            x.mass  = float(den * ms[0] / m[0]); // at the node's mean radiance
-            x.e_sum = float(std::min(gap[l] * ms[0], K[l] * fourth(nd[l]->mass4)));
+        x.den   = float(den);
+        x.e_den = float(std::min(gap[l] * m[0], K[l] * fourth_power_sum(nd[l]->omega4, axis_)));
+        x.mass  = float(den * ms[0] / m[0]); // at the node's mean radiance
+        x.e_sum = float(std::min(gap[l] * ms[0], K[l] * fourth_power_sum(nd[l]->mass4, axis_)));
+    }
+    lobe_visits += std::size_t(n);
+}
+
+// Up to four nodes (the roots, or a split's children) evaluated and filed.
+template <class Weight> inline void LobeTree::Search<Weight>::consider(const int* ids, int n)
+{
+    OpenNode o[4];
+    bool ok[4];
+    evaluate(ids, n, o, ok);
+    for (int l = 0; l < n; ++l) {
+        if (!ok[l])
+            continue;
+        den_ += o[l].den, mass_ += o[l].mass, err_sum_ += o[l].e_sum, err_den_ += o[l].e_den;
+        const float share = float(o[l].e_sum * inv_mass_ + o[l].e_den * inv_omega_);
+        lists_.records.push_back(o[l]);
+        if (share > 0) {
+            const Node& nd = t_.nodes_[std::size_t(o[l].node)];
+            if (nd.first >= 0) // likely to be split: its children's memory
+                __builtin_prefetch(&t_.nodes_[std::size_t(nd.first)]);
+            const int b = share_bucket(share);
+            lists_.open[b].push_back(int(lists_.records.size()) - 1);
+            top_ = std::max(top_, b);
+        } else {
+            lists_.kept.push_back(int(lists_.records.size()) - 1); // exact as it is
         }
-        lobe_visits += std::size_t(n);
-    };
-    // The nodes that may be split, by the binary exponent of their bounds'
-    // share of the sphere's totals, each bucket a stack: the next split is
-    // within a factor of two of the largest bound (a heap's exact order
-    // cost more than the splits it saved).
-    constexpr int n_buckets = 128;
-    thread_local std::vector<int> open[n_buckets];
-    int top     = -1; // no bucket above this is occupied
-    auto bucket = [](float share) {
-        uint32_t bits; // share >= 0: its binary exponent, as frexp's, from its bits
-        std::memcpy(&bits, &share, 4);
-        return std::clamp(int(bits >> 23) - 126 + 120, 0, n_buckets - 1);
-    };
-    thread_local std::vector<Open> records; // every node looked at
-    thread_local std::vector<int> kept;     // those kept whole, and at the end all
-    records.clear(), kept.clear();
+    }
+}
+
+// A leaf split: its texels one by one, four side by side: c and w in double
+// pairs (near a narrow lobe's peak 1 - c sets w's scale, and
+// q = ((1 - c) + alpha^2 (1 + c)) / 2 does not cancel where A + B c would),
+// the products and sums in floats.
+template <class Weight>
+inline void LobeTree::Search<Weight>::add_leaf(const Node& nd, double* sum)
+{
+    const int nc                           = t_.channels_;
+    const float* g                         = &t_.geometry_[4 * nd.texel_at];
+    const int n                            = nd.w * nd.h;
+    static const float zeros[max_channels] = {};
+    f4 acc[max_channels + 2]               = {}; // per channel, then the weight and the mass
+    for (int k0 = 0; k0 < n; k0 += 4) {
+        f4 cx, cy, cz, om;
+        const float* v[4];
+        for (int j = 0; j < 4; ++j) {
+            const int k   = k0 + j;
+            const bool in = k < n && g[4 * k + 3] != 0;
+            lobe_visits += in, lobe_texels += in;
+            const float* t = in ? g + 4 * k : zeros;
+            cx[j] = t[0], cy[j] = t[1], cz[j] = t[2], om[j] = t[3];
+            v[j] = in ? t_.env_->value(nd.image, nd.x0 + k % nd.w, nd.y0 + k / nd.w) : zeros;
+        }
+        f4 wo;
+        for (int p = 0; p < 4; p += 2) { // c in double: 1 - c is w's scale near the peak
+            const d2 x = { cx[p], cx[p + 1] }, y = { cy[p], cy[p + 1] },
+                     z = { cz[p], cz[p + 1] };
+            const d2 c = rx_ * x + ry_ * y + rz_ * z;
+            const d2 q = 0.5 * (1.0 - c) + half_a2_ * (1.0 + c);
+            const d2 u = c > 0.0 ? w_.k * c / (q * q) : 0.0 * c;
+            wo[p] = float(u[0]), wo[p + 1] = float(u[1]);
+        }
+        wo *= om;
+        f4 absum = {};
+        for (int ch = 0; ch < nc; ++ch) {
+            f4 x;
+            for (int j = 0; j < 4; ++j)
+                x[j] = v[j][ch];
+            acc[ch] += wo * x;
+            absum += x < 0.0f ? -x : x;
+        }
+        acc[nc] += wo, acc[nc + 1] += wo * absum;
+    }
+    for (int ch = 0; ch < nc; ++ch)
+        sum[ch] += total(acc[ch]);
+    den_ += total(acc[nc]), mass_ += total(acc[nc + 1]);
+}
+
+template <class Weight>
+inline void LobeTree::Search<Weight>::run(double tolerance, double* sum, double* wsum)
+{
+    const int nc = t_.channels_;
+    lobe_visits = lobe_texels = 0;
+    lists_.records.clear(), lists_.kept.clear();
     std::fill_n(sum, nc, 0.0);
-    double den = 0, mass = 0, err_sum = 0, err_den = 0;
-    // Up to four nodes (the roots, or a split's children) evaluated and
-    // filed.
-    auto consider = [&](const int* ids, int n) {
-        Open o[4];
-        bool ok[4];
-        evaluate(ids, n, o, ok);
-        for (int l = 0; l < n; ++l) {
-            if (!ok[l])
-                continue;
-            den += o[l].den, mass += o[l].mass, err_sum += o[l].e_sum, err_den += o[l].e_den;
-            const float share = float(o[l].e_sum * inv_mass + o[l].e_den * inv_omega);
-            records.push_back(o[l]);
-            if (share > 0) {
-                const Node& nd = nodes_[std::size_t(o[l].node)];
-                if (nd.first >= 0) // likely to be split: its children's memory
-                    __builtin_prefetch(&nodes_[std::size_t(nd.first)]);
-                const int b = bucket(share);
-                open[b].push_back(int(records.size()) - 1);
-                top = std::max(top, b);
-            } else {
-                kept.push_back(int(records.size()) - 1); // exact as it is
-            }
-        }
-    };
-    for (std::size_t i = 0; i < roots_.size(); i += 4)
-        consider(&roots_[i], int(std::min<std::size_t>(4, roots_.size() - i)));
-    const double mean = omega_total_ > 0 ? mass_total_ / omega_total_ : 0;
+    const std::vector<int>& roots = t_.roots_;
+    for (std::size_t i = 0; i < roots.size(); i += 4)
+        consider(&roots[i], int(std::min<std::size_t>(4, roots.size() - i)));
+    const double mean = t_.omega_total_ > 0 ? t_.mass_total_ / t_.omega_total_ : 0;
+    auto& open        = lists_.open;
     for (;;) {
-        while (top >= 0 && open[top].empty())
-            --top;
-        if (top < 0
-            || (err_sum <= tolerance * std::max(mass, 1e-3 * mean * den)
-                && err_den <= tolerance * den))
+        while (top_ >= 0 && open[top_].empty())
+            --top_;
+        if (top_ < 0
+            || (err_sum_ <= tolerance * std::max(mass_, 1e-3 * mean * den_)
+                && err_den_ <= tolerance * den_))
             break;
-        const Open o = records[std::size_t(open[top].back())];
-        open[top].pop_back();
-        den -= o.den, mass -= o.mass, err_sum -= o.e_sum, err_den -= o.e_den;
-        const Node& nd = nodes_[std::size_t(o.node)];
+        const OpenNode o = lists_.records[std::size_t(open[top_].back())];
+        open[top_].pop_back();
+        den_ -= o.den, mass_ -= o.mass, err_sum_ -= o.e_sum, err_den_ -= o.e_den;
+        const Node& nd = t_.nodes_[std::size_t(o.node)];
         if (nd.first >= 0) {
             const int ids[4] = { nd.first, nd.first + 1, nd.first + 2, nd.first + 3 };
             consider(ids, nd.children);
-            continue;
+        } else {
+            add_leaf(nd, sum);
         }
-        // A leaf: its texels one by one, four side by side: c and w in
-        // double pairs (near a narrow lobe's peak 1 - c sets w's scale, and
-        // q = ((1 - c) + alpha^2 (1 + c)) / 2 does not cancel where A + B c
-        // would), the products and sums in floats.
-        const float* g                         = &geometry_[4 * nd.texel_at];
-        const int n                            = nd.w * nd.h;
-        static const float zeros[max_channels] = {};
-        f4 acc[max_channels + 2] = {}; // per channel, then the weight and the mass
-        for (int k0 = 0; k0 < n; k0 += 4) {
-            f4 cx, cy, cz, om;
-            const float* v[4];
-            for (int j = 0; j < 4; ++j) {
-                const int k   = k0 + j;
-                const bool in = k < n && g[4 * k + 3] != 0;
-                lobe_visits += in, lobe_texels += in;
-                const float* t = in ? g + 4 * k : zeros;
-                cx[j] = t[0], cy[j] = t[1], cz[j] = t[2], om[j] = t[3];
-                v[j] = in ? env_->value(nd.image, nd.x0 + k % nd.w, nd.y0 + k / nd.w) : zeros;
-            }
-            f4 wo;
-            for (int p = 0; p < 4; p += 2) { // c in double: 1 - c is w's scale near the peak
-                const d2 x = { cx[p], cx[p + 1] }, y = { cy[p], cy[p + 1] },
-                         z = { cz[p], cz[p + 1] };
-                const d2 c = rx * x + ry * y + rz * z;
-                const d2 q = 0.5 * (1.0 - c) + half_a2 * (1.0 + c);
-                const d2 u = c > 0.0 ? w.k * c / (q * q) : 0.0 * c;
-                wo[p] = float(u[0]), wo[p + 1] = float(u[1]);
-            }
-            wo *= om;
-            f4 absum = {};
-            for (int ch = 0; ch < nc; ++ch) {
-                f4 x;
-                for (int j = 0; j < 4; ++j)
-                    x[j] = v[j][ch];
-                acc[ch] += wo * x;
-                absum += x < 0.0f ? -x : x;
-            }
-            acc[nc] += wo, acc[nc + 1] += wo * absum;
-        }
-        for (int ch = 0; ch < nc; ++ch)
-            sum[ch] += total(acc[ch]);
-        den += total(acc[nc]), mass += total(acc[nc + 1]);
     }
     // The radiance over the nodes kept (those the horizon crosses add 0).
-    for (int b = 0; b <= top; ++b) {
-        kept.insert(kept.end(), open[b].begin(), open[b].end());
+    for (int b = 0; b <= top_; ++b) {
+        lists_.kept.insert(lists_.kept.end(), open[b].begin(), open[b].end());
         open[b].clear();
     }
-    for (int at : kept) {
-        const Open& o = records[std::size_t(at)];
+    for (int at : lists_.kept) {
+        const OpenNode& o = lists_.records[std::size_t(at)];
         if (o.den == 0)
             continue;
-        const Weights q   = taylor_weights(o.k);
-        const Moments* rm = &radiance_[std::size_t(o.node) * std::size_t(nc)];
+        const TaylorWeights q = taylor_weights(o.k, axis_);
+        const Moments* rm     = &t_.radiance_[std::size_t(o.node) * std::size_t(nc)];
         for (int c = 0; c < nc; ++c)
             sum[c] += integrate(rm[c].m, q);
     }
-    *wsum = den;
+    *wsum = den_;
+}
+
+template <class Weight>
+void LobeTree::lobe(Vec3 r, const Weight& w, double tolerance, double* sum, double* wsum) const
+{
+    Search<Weight>(*this, r, w).run(tolerance, sum, wsum);
 }
 
 void LobeTree::ggx(Vec3 r, double alpha, double tolerance, double* out) const

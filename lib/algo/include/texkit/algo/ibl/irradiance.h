@@ -309,6 +309,7 @@ private:
         float radius;    // the cone's half angle
         float mass3[10]; // the mass's third moments
     };
+    template <class Weight> class Search; // one lobe's sum (lobe_tree.cpp)
     template <class Weight>
     void lobe(Vec3 r, const Weight& w, double tolerance, double* sum, double* wsum) const;
     void build(int image, int id, int x0, int y0, int x1, int y1, std::size_t& next,
