@@ -209,6 +209,18 @@ test_displacement_moves_the_silhouette() {
     refused_untouched texrender "$T" --solid noise --object plane --displace one.exr -o o.exr
 }
 
+test_every_refusal_comes_before_any_file_is_read() {
+    # None of these files exists: a refusal that came after reading would
+    # say so and exit 1; the job's own check exits 2 first.
+    for args in "--bump no1.exr --normal-map no2.exr" "--object plane --displace no1.exr" \
+        "--specular-map no1.exr" "--env no1.exr --roughness 0.3 --specular-map no2.exr" \
+        "--rotate 30" "--exposure 1" "--object plane --camera orthographic" \
+        "--env no1.exr --size 40000x40000"; do
+        # shellcheck disable=SC2086
+        refused_untouched texrender "$T" no0.exr $args -o o.exr
+    done
+}
+
 test_opacity_shows_what_is_behind() {
     # Opacity 1/2 everywhere on an unlit white sphere: the front half over
     # the back half inside, alpha 1/2 + 1/2 x 1/2; 0 shows the environment.

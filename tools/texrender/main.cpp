@@ -173,25 +173,10 @@ int main(int argc, char** argv)
             job.uv_scale_t = two ? v[1] : v[0];
         }
         job.wrap = wrap.resolve(texkit::Wrap::periodic);
-        if (!job.bump.empty() && !job.normal_map.empty())
-            throw texkit::usage_error("give --bump or --normal-map, not both");
-        if (!job.displace.empty() && job.object == sc::ObjectKind::plane)
-            throw texkit::usage_error("--displace needs a closed object: the plane is "
-                                      "infinite (use --bump on it)");
         if (!light.empty()) {
             job.light     = true;
             job.light_dir = unit_vector("--light", light);
         }
-        if ((!job.diffuse_map.empty() || !job.specular_map.empty()) && job.env.empty())
-            throw texkit::usage_error("--diffuse-map and --specular-map light with --env's "
-                                      "environment; give --env too");
-        if (job.roughness > 0 && !job.specular_map.empty())
-            throw texkit::usage_error("--roughness makes the specular map; give it or "
-                                      "--specular-map, not both");
-        if ((app.count("--rotate") || app.count("--exposure") || app.count("--roughness"))
-            && job.env.empty())
-            throw texkit::usage_error(
-                "--rotate, --exposure and --roughness act on --env's environment");
         job.env_layout = texkit::parse_named(env::layout_names, env_layout, "--env-layout");
         job.convention = texkit::parse_named(env::convention_names, convention, "--convention");
         job.reference  = measure.resolved();

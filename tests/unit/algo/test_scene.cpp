@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "texkit/algo/render/scene.h"
+#include "texkit/core/check.h"
 #include "texkit/core/error.h"
 
 using namespace texkit::scene;
@@ -146,8 +147,10 @@ TEST(SceneObject, ConstantDisplacementGrowsTheSphere)
         EXPECT_NEAR(l, 5 - std::sqrt(1.44 - r2), 6e-4 / cosine);
         expect_near(p.N, normalize(p.P), 1e-6, "radial normal");
     }
+    // A displaced plane never reaches the object (texrender's check refuses
+    // it with a usage message); the object still holds to it.
     d.height = [](int, double, double) { return 1.0; };
-    EXPECT_THROW(Object(ObjectKind::plane, 1, d), texkit::Error);
+    EXPECT_THROW(Object(ObjectKind::plane, 1, d), texkit::InternalError);
 }
 
 TEST(SceneObject, DisplacedFacesThatDoNotMeetLetNoRayThrough)

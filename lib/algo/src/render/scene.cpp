@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdint>
 
+#include "texkit/core/check.h"
 #include "texkit/core/error.h"
 #include "texkit/core/math.h"
 
@@ -46,11 +47,9 @@ Object::Object(ObjectKind kind, double plane_aspect, Displacement displacement)
 {
     if (!(aspect_ > 0) || !std::isfinite(aspect_))
         aspect_ = 1;
-    if (disp_.height && kind_ == ObjectKind::plane)
-        throw usage_error(option("displace")
-                          + " needs a closed object: the plane is infinite "
-                            "(use "
-                          + option("bump") + " on it)");
+    // (texrender's check refuses it with a message first.)
+    TEXKIT_CHECK(!(disp_.height && kind_ == ObjectKind::plane),
+                 "a displaced plane (the plane is infinite)");
     disp_.resolution = std::clamp(disp_.resolution, 4, 2048);
     if (kind_ == ObjectKind::teapot) {
         flip_.assign(std::size_t(teapot::patch_count), false);

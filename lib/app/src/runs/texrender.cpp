@@ -110,14 +110,23 @@ std::unique_ptr<env::Environment> ggx_map(const env::Environment& e, double roug
 
 } // namespace
 
-TexRenderReport texrender(const std::string& albedo, const std::string& output,
-                          const TexRenderJob& job)
+void check(const TexRenderJob& job)
 {
-    const Limits& lim         = job.read.limits;
-    const bool have_reference = !job.reference.empty();
-    const tf::FilterKind ref_filter =
-        have_reference ? parse_named(tf::filter_kind_names, job.reference, "--reference")
-                       : tf::FilterKind::exact;
+    if (!job.bump.empty() && !job.normal_map.empty())
+        throw usage_error("give --bump or --normal-map, not both");
+    if (!job.displace.empty() && job.object == ObjectKind::plane)
+        throw usage_error("--displace needs a closed object: the plane is infinite (use --bump "
+                          "on it)");
+    if ((!job.diffuse_map.empty() || !job.specular_map.empty()) && job.env.empty())
+        throw usage_error("--diffuse-map and --specular-map light with --env's environment; "
+                          "give --env too");
+    if (job.roughness > 0 && !job.specular_map.empty())
+        throw usage_error("--roughness makes the specular map; give it or --specular-map, not "
+                          "both");
+    if ((job.rotate != 0 || job.exposure != 0 || job.roughness > 0) && job.env.empty())
+        throw usage_error("--rotate, --exposure and --roughness act on --env's environment");
+    if (!job.reference.empty())
+        parse_named(tf::filter_kind_names, job.reference, "--reference");
     if (job.object == ObjectKind::plane && job.camera_given && !job.camera.orthographic
         && !(std::fabs(job.camera.eye.y) > 1e-9))
         throw usage_error("--camera: the eye is in the plane (y = 0) and sees it edge-on; "
@@ -125,18 +134,27 @@ TexRenderReport texrender(const std::string& albedo, const std::string& output,
     if (job.object == ObjectKind::plane && job.camera.orthographic)
         throw usage_error("--camera orthographic looks along -Z, edge-on to the plane; give "
                           "the plane a perspective camera");
-
     // The result and the reference, RGBA floats; the comparison sheet three
-    // times as wide: refused from the command line alone, before any input
-    // is read or any map made.
+    // times as wide.
+    const Limits& lim          = job.read.limits;
     const uint64_t image_bytes = uint64_t(job.width) * uint64_t(job.height) * 4 * sizeof(float);
     const uint64_t budget =
-        image_bytes * (have_reference ? (job.compare_file.empty() ? 2 : 5) : 1);
+        image_bytes * (job.reference.empty() ? 1 : (job.compare_file.empty() ? 2 : 5));
     if (job.width > lim.max_dimension || job.height > lim.max_dimension
         || budget > lim.max_memory)
         throw usage_error("a " + std::to_string(job.width) + "x" + std::to_string(job.height)
                           + " render is over the limits (--max-memory, 65536 per axis); "
                             "choose a smaller --size or raise --max-memory");
+}
+
+TexRenderReport texrender(const std::string& albedo, const std::string& output,
+                          const TexRenderJob& job)
+{
+    check(job);
+    const bool have_reference = !job.reference.empty();
+    const tf::FilterKind ref_filter =
+        have_reference ? parse_named(tf::filter_kind_names, job.reference, "--reference")
+                       : tf::FilterKind::exact;
 
     std::vector<tf::FilterKind> filters { job.render.filter };
     if (have_reference)

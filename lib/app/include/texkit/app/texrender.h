@@ -54,7 +54,14 @@ struct TexRenderReport {
 // wide), the others from in front and a little above, filling the frame.
 CameraSpec default_camera(ObjectKind object, bool orthographic);
 
-// `albedo` "" renders without a colour texture (white, or --solid).
+// Every refusal the job alone can cause (options that cannot work
+// together, a camera that sees the plane edge-on, a render over the
+// limits): a usage Error, before any file is read or any map made.
+void check(const TexRenderJob& job);
+
+// `albedo` "" renders without a colour texture (white, or --solid). The
+// job is checked first; then each file is read, the maps made, the object
+// rendered (and again with the reference filter), and the outputs written.
 TexRenderReport texrender(const std::string& albedo, const std::string& output,
                           const TexRenderJob& job);
 
