@@ -14,6 +14,8 @@
 #         -> write
 function(texkit_layer name)
   file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/src/*.cpp)
+  # (io's OpenImageIO backend is a module of its own, below.)
+  list(FILTER sources EXCLUDE REGEX "/io/src/oiio/backend\\.cpp$")
   add_library(texkit_${name} STATIC ${sources})
   target_include_directories(texkit_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/${name}/include
                              PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/${name}/src)
@@ -68,7 +70,7 @@ target_link_libraries(texkit_app PUBLIC texkit_algo texkit_io CLI11::CLI11
   PRIVATE OpenEXR::OpenEXR)
 
 # lib/texkit/libtexkit-oiio.so beside bin/, in the build and install trees.
-add_library(texkit-oiio MODULE ${CMAKE_CURRENT_SOURCE_DIR}/io/oiio/oiio_backend.cpp)
+add_library(texkit-oiio MODULE ${CMAKE_CURRENT_SOURCE_DIR}/io/src/oiio/backend.cpp)
 target_include_directories(texkit-oiio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/core/include
                            ${CMAKE_CURRENT_SOURCE_DIR}/io/include ${CMAKE_CURRENT_SOURCE_DIR}/io/src)
 target_compile_options(texkit-oiio PRIVATE -Wall -Wextra)

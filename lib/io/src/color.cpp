@@ -10,7 +10,7 @@
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
 
-#include "plugin.h"
+#include "oiio/plugin.h"
 
 namespace texkit {
 

@@ -24,15 +24,15 @@
 #include "texkit/io/color.h"
 #include "texkit/io/gpu.h"
 
-#include "exr_header.h"
-#include "exr_io.h"
-#include "gpu_read.h"
+#include "exr/exr_header.h"
+#include "exr/exr_io.h"
+#include "gpu/gpu_read.h"
 #include "io_common.h"
+#include "oiio/plugin.h"
 #include "output_file.h"
-#include "plugin.h"
-#include "png_io.h"
+#include "png/png_io.h"
 #include "sniff.h"
-#include "tiff_io.h"
+#include "tiff/tiff_io.h"
 
 namespace texkit {
 

@@ -22,17 +22,17 @@
 #include "texkit/io/gpu.h"
 #include "texkit/io/io.h"
 
-#include "exr_header.h"
-#include "exr_io.h"
-#include "gpu_read.h"
+#include "exr/exr_header.h"
+#include "exr/exr_io.h"
+#include "gpu/gpu_read.h"
 #include "io_common.h"
-#include "jpeg_io.h"
+#include "jpeg/jpeg_io.h"
+#include "oiio/plugin.h"
 #include "output_file.h"
-#include "plugin.h"
-#include "png_io.h"
+#include "png/png_io.h"
 #include "sniff.h"
-#include "tga_io.h"
-#include "tiff_read.h"
+#include "targa/tga_io.h"
+#include "tiff/tiff_read.h"
 
 namespace texkit {
 

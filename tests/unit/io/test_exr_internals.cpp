@@ -11,8 +11,8 @@
 #include "texkit/core/error.h"
 #include "texkit/io/io.h"
 
-#include "exr_chunk.h"
-#include "exr_header.h"
+#include "exr/exr_chunk.h"
+#include "exr/exr_header.h"
 #include "test_util.h"
 
 using namespace texkit;

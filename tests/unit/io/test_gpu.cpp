@@ -16,7 +16,7 @@
 #include "texkit/io/gpu.h"
 #include "texkit/io/io.h"
 
-#include "gpu_container.h"
+#include "gpu/gpu_container.h"
 #include "test_util.h"
 
 using namespace texkit;

@@ -1,4 +1,4 @@
-#include "exr_chunk.h"
+#include "exr/exr_chunk.h"
 
 #include <cstring>
 #include <new>

@@ -13,7 +13,7 @@
 
 #include "texkit/core/error.h"
 
-#include "plugin.h"
+#include "oiio/plugin.h"
 
 namespace OCIO = OCIO_NAMESPACE;
 

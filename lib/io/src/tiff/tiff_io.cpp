@@ -1,4 +1,4 @@
-#include "tiff_io.h"
+#include "tiff/tiff_io.h"
 
 #include <algorithm>
 #include <cstdint>

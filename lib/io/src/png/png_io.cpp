@@ -1,4 +1,4 @@
-#include "png_io.h"
+#include "png/png_io.h"
 
 #include <csetjmp>
 #include <cstdio>

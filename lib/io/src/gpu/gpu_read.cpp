@@ -1,4 +1,4 @@
-#include "gpu_read.h"
+#include "gpu/gpu_read.h"
 
 #include <algorithm>
 #include <cerrno>

@@ -1,4 +1,4 @@
-#include "exr_io.h"
+#include "exr/exr_io.h"
 
 #include <algorithm>
 #include <cctype>
@@ -32,8 +32,8 @@
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
 
-#include "exr_chunk.h"
-#include "exr_header.h"
+#include "exr/exr_chunk.h"
+#include "exr/exr_header.h"
 
 namespace texkit::detail {
 

@@ -1,4 +1,4 @@
-#include "tga_io.h"
+#include "targa/tga_io.h"
 
 #include <algorithm>
 #include <cstdint>

@@ -1,4 +1,4 @@
-#include "exr_header.h"
+#include "exr/exr_header.h"
 
 #include "texkit/core/error.h"
 

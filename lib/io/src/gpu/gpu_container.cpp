@@ -1,4 +1,4 @@
-#include "gpu_container.h"
+#include "gpu/gpu_container.h"
 
 #include <algorithm>
 #include <cstring>

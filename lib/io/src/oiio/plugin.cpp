@@ -1,4 +1,4 @@
-#include "plugin.h"
+#include "oiio/plugin.h"
 
 #include <mutex>
 

@@ -1,4 +1,4 @@
-#include "jpeg_io.h"
+#include "jpeg/jpeg_io.h"
 
 #include <csetjmp>
 #include <cstdio>

@@ -19,7 +19,7 @@
 #include "texkit/io/io.h"
 #include "texkit/texkit.h"
 
-#include "gpu_container.h"
+#include "gpu/gpu_container.h"
 #include "output_file.h"
 
 namespace texkit {

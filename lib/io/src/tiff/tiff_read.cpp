@@ -1,4 +1,4 @@
-#include "tiff_read.h"
+#include "tiff/tiff_read.h"
 
 #include <algorithm>
 #include <cstdarg>
