@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "texkit/algo/ibl/cube_uv.h"
+#include "texkit/algo/ibl/lighting.h"
 #include "texkit/algo/ibl/rgbd.h"
 #include "texkit/algo/mip/pyramid.h"
 #include "texkit/app/diffuse.h"
@@ -174,7 +175,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         ggx_brute
         || (job.method == IrradianceMethod::exact && !job.mips && (!ggx || !job.shade.empty()));
     std::unique_ptr<ExactIrradiance> exact;
-    std::shared_ptr<const LobeTree> tree;
+    std::unique_ptr<const LobeTree> tree;
     if (!job.sh_in.empty()) {
         sh    = parse_sh(read_text_file(job.sh_in), job.sh_in);
         proto = Image(0, 0, sh.channels);
@@ -200,17 +201,11 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
             exact = std::make_unique<ExactIrradiance>(*env);
         const bool tree_irradiance =
             job.method == IrradianceMethod::tree && !job.mips && (!ggx || !job.shade.empty());
-        if (((ggx || job.mips) && !ggx_brute) || tree_irradiance) {
-            if (job.tree_cache && *job.tree_cache)
-                tree = *job.tree_cache;
-            else
-                tree = std::make_shared<const LobeTree>(*env);
-            if (job.tree_cache)
-                *job.tree_cache = tree;
-        }
+        if (((ggx || job.mips) && !ggx_brute) || tree_irradiance)
+            tree = std::make_unique<const LobeTree>(*env);
         // SH for --sh-out, and for the diffuse or Phong map of --method sh
         // (not for a GGX map or chain alone).
-        if (!job.sh_out.empty() || !job.more_sh_out.empty()
+        if (!job.sh_out.empty()
             || (job.method == IrradianceMethod::sh && !job.mips
                 && (!ggx || !job.shade.empty())))
             sh = project_sh(*env, job.order);
@@ -321,38 +316,18 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                && std::min(sizes.back().first, sizes.back().second) < job.min_size)
             sizes.pop_back();
         const int n_levels = int(sizes.size());
-        std::vector<float> roughness;
+        GgxChainSpec chain;
+        chain.layout            = out_layout;
+        chain.convention        = out_conv;
+        chain.level0_convention = job.convention;
+        chain.sizes             = sizes;
+        chain.ggx_texel_cost    = ggx_brute ? rep.texels / 2.0 : 1000;
         for (int k = 0; k < n_levels; ++k)
-            roughness.push_back(float(level_roughness(job.roughness_mapping, k, n_levels,
-                                                      sizes[std::size_t(k)].first)));
-        // Each level's share of the bar: its texels times what each costs
-        // (level 0: ~16 samples; GGX: about a thousand nodes of the tree,
-        // or half the input's texels summed one by one).
-        std::vector<double> cost(std::size_t(n_levels) + 1, 0);
-        for (int k = 0; k < n_levels; ++k) {
-            double t = double(sizes[std::size_t(k)].first) * sizes[std::size_t(k)].second;
-            cost[std::size_t(k) + 1] = cost[std::size_t(k)]
-                                       + t
-                                             * (k == 0      ? 16
-                                                : ggx_brute ? rep.texels / 2.0
-                                                            : 1000);
-        }
-        for (int k = 0; k < n_levels; ++k) {
-            int sw = sizes[std::size_t(k)].first, sh_ = sizes[std::size_t(k)].second;
-            const Progress level_progress =
-                part(job.progress, 0.1 + 0.8 * cost[std::size_t(k)] / cost.back(),
-                     0.1 + 0.8 * cost[std::size_t(k) + 1] / cost.back());
-            std::vector<Image> faces;
-            if (k == 0) {
-                if (out_layout == Layout::latlong)
-                    faces.push_back(render_latlong(*env, job.convention, Projection::equirect,
-                                                   sw, sh_, 0, level_progress));
-                else
-                    faces = render_cube(*env, out_conv, sw, 0, level_progress);
-            } else {
-                faces = evaluate_map(proto, out_layout, out_conv, sw, sh_, level_progress,
-                                     to_floats(ggx_lobe(roughness[std::size_t(k)])));
-            }
+            chain.roughness.push_back(float(level_roughness(job.roughness_mapping, k, n_levels,
+                                                            sizes[std::size_t(k)].first)));
+        const std::vector<float>& roughness = chain.roughness;
+        for (auto& faces :
+             ggx_chain(*env, proto, chain, ggx_at, part(job.progress, 0.1, 0.9))) {
             if (gpu && out_layout != Layout::latlong) {
                 gpu_levels.push_back(std::move(faces));
                 continue;
@@ -371,14 +346,8 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
                 gpu_levels[0][0].metadata.strings["ktx:sh"] = filament_sh_key(sh);
             tag_envmap(gpu_levels[0][0], Layout::vstrip, out_conv, Projection::equirect,
                        "ktx2"); // texkit:convention and texkit:frame
-            if (job.keep_only) {
-                *job.keep_levels = std::move(gpu_levels);
-            } else {
-                if (job.keep_levels)
-                    *job.keep_levels = gpu_levels;
-                write_gpu_texture(output, gpu_levels, wo);
-            }
-        } else if (!job.keep_only) {
+            write_gpu_texture(output, gpu_levels, wo);
+        } else {
             write_roughness_chain(output, std::move(levels), out_layout, roughness, job);
         }
     } else if (!job.shade.empty()) {
@@ -457,8 +426,6 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
     rep.sh = sh;
     if (!job.sh_out.empty())
         write_text(job.sh_out, format_sh(sh, job.sh_form), job.write.notes);
-    for (const auto& [path, form] : job.more_sh_out)
-        write_text(path, format_sh(sh, form), job.write.notes);
     outputs.publish(); // both outputs or neither
     return rep;
 }
@@ -658,52 +625,45 @@ void write_bundle(const std::string& input, const std::string& dir, const Irradi
         folder.commit();
         return;
     }
+    // The set, made once from one tree, then one writer a product.
+    const Convention out_conv =
+        output_convention(at + "specular.ktx2", Layout::vstrip, job.write, conv);
+    check_output_budget(6 * uint64_t(job.face_size) * job.face_size, env.channels(),
+                        job.read.limits);
     skybox(at + "skybox.ktx2", job.write);
-    // The specular chain.
-    std::shared_ptr<const LobeTree> tree; // made once, for every map
-    IrradianceJob spec = job;
-    spec.tree_cache    = &tree;
-    spec.convention    = conv;
-    spec.mips          = true;
-    spec.out_layout    = Layout::vstrip;
-    spec.progress      = step(0.1, 0.85);
-    std::vector<std::vector<Image>> chain; // for the glTF light, at even roughnesses
-    const bool again = gltf && spec.roughness_mapping != RoughnessMapping::linear;
-    spec.keep_levels = gltf ? &chain : nullptr;
-    if (again)
-        spec.progress = step(0.1, 0.5);
-    diffuse_convolve(input, at + "specular.ktx2", spec, &env);
-    if (again) {
-        IrradianceJob even     = spec;
-        even.roughness_mapping = RoughnessMapping::linear;
-        even.keep_only         = true;
-        even.progress          = step(0.5, 0.85);
-        diffuse_convolve(input, at + "specular.ktx2", even, &env);
-    }
-    // The irradiance: a small cube, exact, or from the chain's tree within
-    // 1e-3 of that above 2048x1024 texels (where the exact sum's horizon
-    // costs more than the tree's search: 0.8 against 1.4 s at 1024x512,
-    // 6-7 against 3.5-3.8 s at 4096x2048), and its SH in every form.
-    IrradianceJob diffuse = spec;
-    diffuse.mips          = false;
-    diffuse.method =
-        env.texels() > 2048 * 1024 ? IrradianceMethod::tree : IrradianceMethod::exact;
-    diffuse.tolerance          = 1e-3;
-    diffuse.out_layout         = Layout::vstrip;
-    diffuse.face_size          = 32;
-    diffuse.min_size           = 1;
-    diffuse.roughness_mapping  = RoughnessMapping::linear;
-    diffuse.more_sh_out        = { { at + "sh.txt", ShForm::texkit },
-                                   { at + "sh_filament.txt", ShForm::filament },
-                                   { at + "sh_threejs.json", ShForm::threejs } };
-    diffuse.progress           = step(0.85, 0.95);
-    diffuse.keep_levels        = nullptr;
-    const IrradianceReport irr = diffuse_convolve(input, at + "irradiance.ktx2", diffuse, &env);
+    LightingSpec ls;
+    ls.convention = out_conv;
+    ls.sizes      = mip_sizes(job.face_size, job.face_size);
+    while (ls.sizes.size() > 1 && ls.sizes.back().first < job.min_size)
+        ls.sizes.pop_back();
+    ls.mapping        = job.roughness_mapping;
+    ls.tolerance      = job.tolerance;
+    ls.linear_chain   = gltf;
+    ls.sh_order       = job.order;
+    ls.sh_window      = job.sh_window;
+    ls.sh_window_auto = job.sh_window_auto;
+    LightingSet set   = make_lighting_set(env, ls, step(0.1, 0.95));
+    // The chains' first face says what they are: the roughness of each
+    // level (KTX2 keeps it as a key, "0 0.293 1"), the frame.
+    auto tagged = [&](std::vector<std::vector<Image>> chain, const std::vector<float>& r) {
+        chain[0][0].metadata.strings["texkit:roughness"] =
+            roughness_text(std::vector<double>(r.begin(), r.end()));
+        tag_envmap(chain[0][0], Layout::vstrip, out_conv, Projection::equirect, "ktx2");
+        return chain;
+    };
+    WriteOptions maps = job.write;
+    maps.progress     = step(0.95, 0.97);
+    write_gpu_texture(at + "specular.ktx2", tagged(std::move(set.specular), set.roughness),
+                      maps);
+    write_environment(at + "irradiance.ktx2", std::move(set.irradiance), Layout::vstrip,
+                      out_conv, Projection::equirect, maps, job.out_face_names);
+    for (const auto& [name, form] : { std::pair { "sh.txt", ShForm::texkit },
+                                      std::pair { "sh_filament.txt", ShForm::filament },
+                                      std::pair { "sh_threejs.json", ShForm::threejs } })
+        write_text(at + name, format_sh(set.sh, form), job.write.notes);
     if (gltf)
-        write_gltf_light(at, chain,
-                         output_convention(at + "specular.ktx2", Layout::vstrip, job.write,
-                                           conv),
-                         irr.sh, base_name(input), job.write);
+        write_gltf_light(at, set.specular_linear, out_conv, set.sh, base_name(input),
+                         job.write);
     WriteOptions wo = job.write;
     wo.gpu_format.clear(); // rg16f, whatever the maps' format
     wo.progress = step(0.95, 1);

@@ -39,12 +39,10 @@ struct IrradianceJob {
     ShForm sh_form      = ShForm::texkit; // ... in this consumer's form
     double sh_window    = 0;              // > 0: cmgen's ringing window at this cutoff (bands)
     bool sh_window_auto = false;          // cmgen's own choice of the cutoff (auto_sh_window)
-    // More coefficient files, each in its form (--bundle).
-    std::vector<std::pair<std::string, ShForm>> more_sh_out;
-    std::string sh_in;    // render from these coefficients instead of an input
-    double phong = 0;     // > 0: the normalised Phong lobe of this exponent
-    double ggx   = -1;    // >= 0: the GGX prefilter of this roughness
-    bool mips    = false; // a MIP chain of GGX levels
+    std::string sh_in;                    // render from these coefficients instead of an input
+    double phong = 0;                     // > 0: the normalised Phong lobe of this exponent
+    double ggx   = -1;                    // >= 0: the GGX prefilter of this roughness
+    bool mips    = false;                 // a MIP chain of GGX levels
     // --layout cubeuv: the chain as three.js's PMREM atlas, one 2D image
     // (texkit/algo/ibl/cube_uv.h), its top face face_size.
     bool cube_uv = false;
@@ -55,10 +53,6 @@ struct IrradianceJob {
     // method tree: within this relative bound of the texel-by-texel
     // integral (LobeTree).
     double tolerance = 1e-2;
-    // The tree of the input's texels, when one is made, is kept here and
-    // used again by the next job with the same cache (--bundle's runs on
-    // one environment).
-    std::shared_ptr<const LobeTree>* tree_cache = nullptr;
     std::string shade;    // a normal image (or "sphere") to shade
     int shade_size = 256; // the sphere's size
     double kd = 1, ks = 1;
@@ -69,11 +63,6 @@ struct IrradianceJob {
     Vec3 view { 0, 0, 1 };  // towards the viewer, for --shade
     std::string view_image; // or per pixel, from an image the normals' size
     Progress progress;      // the whole run: reading, convolving, writing
-    // --mips to a GPU cube map (--bundle): the chain's faces [level][face],
-    // in the gl frame, are also kept here; with keep_only, nothing is
-    // written.
-    std::vector<std::vector<Image>>* keep_levels = nullptr;
-    bool keep_only                               = false;
     // --mips to a GPU cube map: the SH (of sh_out's projection) also as
     // cmgen's "sh" key/value, as Filament's loader reads it.
     bool filament_sh_key = false;
@@ -105,7 +94,8 @@ inline constexpr Named<BundleFor> bundle_for_names[] = {
 // the folder `dir` (made if missing): skybox.ktx2 (the environment as a
 // cube, faces job.face_size), specular.ktx2 (the GGX chain, --mips with
 // job's mapping, down to job.min_size), irradiance.ktx2 (E/pi, exact, 32^2
-// faces), dfg.ktx2 (the DFG table of `dfg`, 128^2), and the nine
+// faces; the chains and the irradiance are ibl's make_lighting_set, from
+// one tree), dfg.ktx2 (the DFG table of `dfg`, 128^2), and the nine
 // coefficients as sh.txt (texkit's), sh_filament.txt and sh_threejs.json;
 // and ibl.gltf, a glTF EXT_lights_image_based light: the chain at the
 // spec's even roughnesses (linear; made again if job's mapping is another)
