@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "texkit/algo/gpu/bc_encode.h"
-#include "texkit/algo/gpu/gpu_format.h"
+#include "texkit/core/math.h"
 
 #include "bc7_tables.h"
 #include "bc_line_fit.h"

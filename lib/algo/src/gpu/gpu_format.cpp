@@ -257,47 +257,6 @@ LargeVector<float> gpu_texels(const Image& img, const GpuFormat& f, int y0, int 
     return out;
 }
 
-uint16_t float_to_half(float v)
-{
-    uint32_t x;
-    std::memcpy(&x, &v, 4);
-    uint32_t sign = (x >> 16) & 0x8000u;
-    uint32_t abs  = x & 0x7fffffffu;
-    if (abs >= 0x7f800000u) // Inf or NaN
-        return uint16_t(sign | 0x7c00u | (abs > 0x7f800000u ? 0x200u : 0u));
-    if (abs >= 0x477ff000u) // rounds to beyond 65504: the largest finite half
-        return uint16_t(sign | 0x7bffu);
-    if (abs < 0x38800000u) { // subnormal half (or zero): units of 2^-24
-        float a;
-        std::memcpy(&a, &abs, 4);
-        return uint16_t(sign | uint32_t(std::nearbyint(std::ldexp(a, 24))));
-    }
-    // Normal: drop 13 mantissa bits, rounding to nearest even.
-    uint32_t h    = ((abs - 0x38000000u) >> 13);
-    uint32_t rest = abs & 0x1fffu;
-    if (rest > 0x1000u || (rest == 0x1000u && (h & 1u)))
-        ++h;
-    return uint16_t(sign | h);
-}
-
-float half_to_float(uint16_t h)
-{
-    uint32_t sign = uint32_t(h & 0x8000u) << 16;
-    uint32_t e = (h >> 10) & 31u, m = h & 1023u;
-    float v;
-    if (e == 0)
-        v = std::ldexp(float(m), -24);
-    else if (e == 31)
-        v = m ? NAN : INFINITY;
-    else
-        v = std::ldexp(float(m | 1024u), int(e) - 25);
-    uint32_t x;
-    std::memcpy(&x, &v, 4);
-    x |= sign;
-    std::memcpy(&v, &x, 4);
-    return v;
-}
-
 void pack_texels(const GpuFormat& f, const float* rgba, std::size_t n, uint8_t* out)
 {
     const int c = f.components;

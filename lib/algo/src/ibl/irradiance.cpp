@@ -84,30 +84,6 @@ double sh_lambert(int l)
     return 2 * pi * sign / ((l + 2) * (l - 1)) * binom;
 }
 
-Quadrature gauss_legendre(int n)
-{
-    Quadrature q;
-    for (int i = 0; i < n; ++i) {
-        double z = std::cos(pi * (i + 0.75) / (n + 0.5)), pp = 0;
-        for (int it = 0; it < 100; ++it) {
-            double p1 = 1, p2 = 0;
-            for (int j = 1; j <= n; ++j) {
-                double p3 = p2;
-                p2        = p1;
-                p1        = ((2 * j - 1) * z * p2 - (j - 1) * p3) / j;
-            }
-            pp        = n * (z * p1 - p2) / (z * z - 1);
-            double dz = p1 / pp;
-            z -= dz;
-            if (std::fabs(dz) < 1e-15)
-                break;
-        }
-        q.x.push_back(z);
-        q.w.push_back(2 / ((1 - z * z) * pp * pp));
-    }
-    return q;
-}
-
 double legendre(int l, double t)
 {
     double p0 = 1, p1 = t;

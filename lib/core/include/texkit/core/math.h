@@ -1,10 +1,13 @@
 #pragma once
-// One pi and one vector template for the whole library. The environment
-// code works in float (Vec3f: its directions come from texel centres and
-// are sampled many times a texel), the renderer and the warps in double
-// (Vec3d, Vec2d: ray hits and homographies lose too much in float); both
-// are the same template, with the same operations in the same order.
+// One pi, one vector template, the quadrature and the half floats for the
+// whole library. The environment code works in float (Vec3f: its
+// directions come from texel centres and are sampled many times a texel),
+// the renderer and the warps in double (Vec3d, Vec2d: ray hits and
+// homographies lose too much in float); both are the same template, with
+// the same operations in the same order.
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 namespace texkit {
 
@@ -68,5 +71,17 @@ template <class T> Vector3<T> reflect(Vector3<T> d, Vector3<T> n)
 {
     return d - T(2) * dot(d, n) * n;
 }
+
+// Gauss-Legendre nodes and weights on [-1, 1] (Newton on P_n), exact for
+// polynomials of degree < 2n.
+struct Quadrature {
+    std::vector<double> x, w;
+};
+Quadrature gauss_legendre(int n);
+
+// IEEE half from float and back, rounding to nearest even (beyond 65504:
+// the largest finite half; NaN stays a quiet NaN).
+uint16_t float_to_half(float v);
+float half_to_float(uint16_t h);
 
 } // namespace texkit

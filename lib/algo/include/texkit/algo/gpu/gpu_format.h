@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "texkit/core/image.h"
+#include "texkit/core/math.h"
 
 namespace texkit {
 
@@ -90,8 +91,6 @@ void unpack_texels(const GpuFormat& f, const uint8_t* in, std::size_t n, float* 
 // every mode (BC6H's floats as they are). Throws Error for other codecs.
 void decode_bc_block(const GpuFormat& f, const uint8_t* block, float rgba[64]);
 
-// IEEE half from float and back, rounding to nearest even.
-uint16_t float_to_half(float v);
-float half_to_float(uint16_t h);
+// (IEEE half floats, float_to_half and half_to_float: texkit/core/math.h.)
 
 } // namespace texkit

@@ -40,12 +40,7 @@ double sh_lambert(int l);
 // quadrature. sh_phong(l, 1) = sh_lambert(l) / pi.
 double sh_phong(int l, double exponent);
 
-// Gauss-Legendre nodes and weights on [-1, 1] (Newton on P_n), exact for
-// polynomials of degree < 2n.
-struct Quadrature {
-    std::vector<double> x, w;
-};
-Quadrature gauss_legendre(int n);
+// (Gauss-Legendre quadrature, gauss_legendre: texkit/core/math.h.)
 // The Legendre polynomial P_l(t), by the three-term recurrence.
 double legendre(int l, double t);
 
