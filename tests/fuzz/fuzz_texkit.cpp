@@ -18,11 +18,11 @@
 #include "texkit/core/wrap.h"
 #include "texkit/io/io.h"
 
-#include "exr_header.h"
-#include "exr_io.h"
+#include "exr/exr_header.h"
+#include "exr/exr_io.h"
 #include "sniff.h"
-#include "tga_io.h"
-#include "tiff_read.h"
+#include "targa/tga_io.h"
+#include "tiff/tiff_read.h"
 
 namespace {
 
