@@ -52,9 +52,19 @@ void* allocate_large(std::size_t bytes)
 } // namespace texkit
 
 // The program's operator new: blocks of 8 MiB and more through
-// allocate_large. (Left out under AddressSanitizer, whose own operator new
-// checks more.)
-#if !defined(__SANITIZE_ADDRESS__)
+// allocate_large. Left out under AddressSanitizer, whose own operator new
+// checks more (and whose nothrow new, which libFuzzer uses, would be freed
+// here): GCC says so by __SANITIZE_ADDRESS__, clang by __has_feature. (This
+// file is always linked now, for allocate_large: before, under clang's
+// ASan nothing pulled it out of the archive.)
+#if defined(__SANITIZE_ADDRESS__)
+#define TEXKIT_ADDRESS_SANITIZER 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define TEXKIT_ADDRESS_SANITIZER 1
+#endif
+#endif
+#if !defined(TEXKIT_ADDRESS_SANITIZER)
 
 namespace {
 
