@@ -49,9 +49,8 @@ std::vector<std::vector<Image>> ggx_chain(const Environment& env, const Image& p
     return levels;
 }
 
-Image lighting_proto(const Environment& env)
+Image lighting_proto(Image proto)
 {
-    Image proto         = env.proto();
     proto.alpha_channel = -1; // every channel is convolved alike
     if (proto.channel_names.size() != std::size_t(proto.channels))
         proto.channel_names = default_channel_names(proto.channels);
@@ -62,7 +61,7 @@ LightingSet make_lighting_set(const Environment& env, const LightingSpec& spec,
                               const Progress& progress)
 {
     LightingSet set;
-    const Image proto = lighting_proto(env);
+    const Image proto = lighting_proto(env.proto());
     const int nc      = proto.channels;
     const auto tree   = std::make_unique<const LobeTree>(env);
     const GgxAt ggx   = [&](Vec3 r, double roughness, double* out) {

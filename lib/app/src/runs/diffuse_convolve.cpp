@@ -232,9 +232,7 @@ IrradianceReport diffuse_convolve(const std::string& input, const std::string& o
         check_output_budget(out_layout == Layout::latlong ? uint64_t(w) * h
                                                           : 6 * uint64_t(w) * w,
                             nc, job.read.limits);
-    proto.alpha_channel = -1; // every channel is convolved alike
-    if (proto.channel_names.size() != std::size_t(nc))
-        proto.channel_names = default_channel_names(nc);
+    proto = lighting_proto(std::move(proto));
 
     // The lobes, each a function of a unit direction.
     // SH for the sh method (and --sh-in); GGX is always exact.

@@ -38,10 +38,10 @@ std::vector<std::vector<Image>> ggx_chain(const Environment& env, const Image& p
                                           const GgxChainSpec& spec, const GgxAt& ggx,
                                           const Progress& progress = {});
 
-// The proto a map of `env` is made on: its channels, every one convolved
-// alike (no alpha), named R, G, B ... when the environment's names do not
-// fit.
-Image lighting_proto(const Environment& env);
+// The proto a convolved map is made on, from the environment's (or the
+// SH's): its channels, every one convolved alike (no alpha), named R, G,
+// B ... when the names do not fit.
+Image lighting_proto(Image proto);
 
 // A real-time renderer's set from one environment.
 struct LightingSpec {
