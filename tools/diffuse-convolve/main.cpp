@@ -271,21 +271,15 @@ int main(int argc, char** argv)
         job.write    = tool.write_options();
         job.progress = tool.progress();
         if (!bundle.empty()) {
-            // cmgen --deploy's sizes unless told: 256^2 faces, levels to 16^2.
-            if (app.count("--size") == 0)
-                job.face_size = 256;
-            if (app.count("--min-size") == 0)
-                job.min_size = 16;
-            // Filament's: its levels and cmgen's ringing window.
-            if (consumer == env::BundleFor::filament) {
-                if (app.count("--roughness-mapping") == 0)
-                    job.roughness_mapping = env::RoughnessMapping::filament;
-                if (app.count("--sh-window") == 0)
-                    job.sh_window_auto = true;
-            }
-            const auto model = dfg.empty()
-                                   ? env::DfgModel::filament
-                                   : texkit::parse_named(env::dfg_model_names, dfg, "--dfg");
+            env::BundleGiven given;
+            given.size              = app.count("--size") > 0;
+            given.min_size          = app.count("--min-size") > 0;
+            given.roughness_mapping = app.count("--roughness-mapping") > 0;
+            given.sh_window         = app.count("--sh-window") > 0;
+            job                     = env::bundle_defaults(job, consumer, given);
+            const auto model        = dfg.empty()
+                                          ? env::DfgModel::filament
+                                          : texkit::parse_named(env::dfg_model_names, dfg, "--dfg");
             tool.note("writing the " + std::to_string(job.face_size) + "^2 bundle into "
                       + bundle);
             env::write_bundle(tool.input(), bundle, job, model, !no_gltf, consumer);

@@ -16,6 +16,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "texkit/core/check.h"
 #include "texkit/core/error.h"
 #include "texkit/core/limits.h"
 #include "texkit/io/color.h"
@@ -498,13 +499,17 @@ void RowReader::read_uint32(uint32_t* dst)
     });
 }
 
-std::vector<Image> read_lower_levels(const std::string& path, const Image& level0,
-                                     const Limits& limits)
+std::vector<Image> RowReader::read_lower_levels(const Image& level0)
 {
-    if (!detail::is_exr_file(path))
+    Impl& m = *impl_;
+    TEXKIT_CHECK(m.next_row == m.header.height, "read_lower_levels before all of level 0");
+    if (!m.exr)
         return {};
-    return guarded(path, "read",
-                   [&] { return detail::read_exr_lower_levels(path, level0, limits); });
+    return guarded(m.path, "read", [&] {
+        auto levels = m.exr->lower_levels(level0, m.path, m.opts.limits);
+        m.exr.reset(); // it reads nothing more
+        return levels;
+    });
 }
 
 RowReader::RowReader(std::vector<unsigned char> bytes, const std::string& name,

@@ -3,6 +3,7 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <memory>
 
 #include <Imath/half.h>
 #include <OpenEXR/ImfEnvmapAttribute.h>
@@ -605,4 +606,57 @@ TEST(OutputGroup, StreamsAreWrittenBeforeAnyFileReplacesAnother)
         EXPECT_THROW(group.publish(), texkit::Error);
     }
     EXPECT_EQ("old a", slurp(a));
+}
+
+TEST(RowReader, ReadsEveryLevelOfAMipTextureInOneOpenFromAFileOrFromMemory)
+{
+    TempDir dir;
+    const int W = 37, H = 20, C = 3;
+    const auto sizes = mip_sizes(W, H);
+    Image proto(1, 1, C);
+    proto.channel_names = { "R", "G", "B" };
+    proto.alpha_channel = -1;
+    proto.colorspace    = "linear";
+    std::vector<Image> levels;
+    WriteOptions o;
+    o.data_format = DataFormat::float32;
+    o.tile_width = o.tile_height = 16;
+    const std::string file       = dir.file("mip.exr");
+    {
+        TextureWriter w(file, sizes, like(proto, 0, 0), o);
+        for (std::size_t l = 0; l < sizes.size(); ++l) {
+            levels.push_back(
+                texkit_test::random_image(sizes[l].first, sizes[l].second, C, uint32_t(l + 9)));
+            w.write_band(int(l), 0, levels.back());
+        }
+        w.finish(std::vector<double>(C, 0.0));
+    }
+    std::ifstream in(file, std::ios::binary);
+    std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)),
+                                     std::istreambuf_iterator<char>());
+    ReadOptions r;
+    r.data = true;
+    for (bool memory : { false, true }) {
+        SCOPED_TRACE(memory ? "memory" : "file");
+        auto reader  = memory ? std::make_unique<RowReader>(bytes, "-", r)
+                              : std::make_unique<RowReader>(file, r);
+        Image level0 = reader->read_band(H);
+        EXPECT_EQ(level0.pixels, levels[0].pixels);
+        std::vector<Image> lower = reader->read_lower_levels(level0);
+        ASSERT_EQ(lower.size() + 1, levels.size());
+        for (std::size_t l = 0; l < lower.size(); ++l) {
+            EXPECT_EQ(lower[l].width, sizes[l + 1].first);
+            EXPECT_EQ(lower[l].height, sizes[l + 1].second);
+            EXPECT_EQ(lower[l].channel_names, proto.channel_names);
+            EXPECT_EQ(lower[l].pixels, levels[l + 1].pixels) << "level " << l + 1;
+        }
+    }
+    // One level, or not an EXR: nothing below level 0.
+    write_image(dir.file("flat.exr"), levels[0], {});
+    write_image(dir.file("flat.png"), levels[0], {});
+    for (const char* name : { "flat.exr", "flat.png" }) {
+        RowReader reader(dir.file(name), r);
+        Image level0 = reader.read_band(H);
+        EXPECT_TRUE(reader.read_lower_levels(level0).empty()) << name;
+    }
 }

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "texkit/algo/mip/pyramid.h"
 #include "texkit/app/bump2normal.h"
 #include "texkit/app/diffuse.h"
 #include "texkit/app/envmap.h"
@@ -130,4 +131,61 @@ TEST(Runs, AConstantTextureStaysConstantThroughEveryFilter)
         ASSERT_EQ(out.channels, 4) << f.name;
         EXPECT_LT(worst(out, 0.5f), 1e-3) << f.name;
     }
+}
+
+TEST(Runs, TexturesTakeTheFilesOwnMipLevelsWhenAPyramidFilterNeedsThem)
+{
+    // Level 0 random, the levels below constant 0.25: a box pyramid of
+    // level 0 would not be constant, so the lower levels say whose they are.
+    TempDir dir;
+    const auto sizes = mip_sizes(32, 16);
+    Image proto(1, 1, 3);
+    proto.channel_names = { "R", "G", "B" };
+    proto.alpha_channel = -1;
+    proto.colorspace    = "linear";
+    WriteOptions o;
+    o.data_format = DataFormat::float32;
+    o.tile_width = o.tile_height = 16;
+    const std::string file       = dir.file("t.exr");
+    {
+        TextureWriter w(file, sizes, like(proto, 0, 0), o);
+        w.write_band(0, 0, texkit_test::random_image(32, 16, 3, 4));
+        for (std::size_t l = 1; l < sizes.size(); ++l)
+            w.write_band(int(l), 0,
+                         texkit_test::constant_image(sizes[l].first, sizes[l].second, 3,
+                                                     0.25f));
+        w.finish({ 0, 0, 0 });
+    }
+    const Wrap2D wrap { Wrap::periodic, Wrap::periodic };
+    auto levels = tf::read_texture_levels(file, {}, { tf::FilterKind::trilinear });
+    ASSERT_EQ(levels.size(), sizes.size());
+    tf::Texture tex =
+        tf::make_texture(file, std::move(levels), {}, wrap, { tf::FilterKind::trilinear });
+    EXPECT_EQ(worst(tex.levels()[1], 0.25f), 0);
+    // A filter without a pyramid reads level 0 alone.
+    EXPECT_EQ(tf::read_texture_levels(file, {}, { tf::FilterKind::bilinear }).size(), 1u);
+}
+
+TEST(Runs, BundleDefaultsAreCmgenDeploysUnlessGiven)
+{
+    const env::IrradianceJob given_none =
+        env::bundle_defaults({}, env::BundleFor::gltf, env::BundleGiven {});
+    EXPECT_EQ(given_none.face_size, 256);
+    EXPECT_EQ(given_none.min_size, 16);
+    EXPECT_EQ(given_none.roughness_mapping, env::RoughnessMapping::linear);
+    EXPECT_FALSE(given_none.sh_window_auto);
+    const env::IrradianceJob filament =
+        env::bundle_defaults({}, env::BundleFor::filament, env::BundleGiven {});
+    EXPECT_EQ(filament.roughness_mapping, env::RoughnessMapping::filament);
+    EXPECT_TRUE(filament.sh_window_auto);
+    env::IrradianceJob mine;
+    mine.face_size = 64;
+    mine.min_size  = 4;
+    env::BundleGiven given;
+    given.size = given.min_size = given.roughness_mapping = given.sh_window = true;
+    const env::IrradianceJob kept = env::bundle_defaults(mine, env::BundleFor::filament, given);
+    EXPECT_EQ(kept.face_size, 64);
+    EXPECT_EQ(kept.min_size, 4);
+    EXPECT_EQ(kept.roughness_mapping, env::RoughnessMapping::linear);
+    EXPECT_FALSE(kept.sh_window_auto);
 }

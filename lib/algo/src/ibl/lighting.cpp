@@ -2,6 +2,7 @@
 // texkit/algo/ibl/lighting.h.
 #include "texkit/algo/ibl/lighting.h"
 
+#include <algorithm>
 #include <memory>
 
 #include "texkit/core/limits.h"
@@ -111,6 +112,45 @@ LightingSet make_lighting_set(const Environment& env, const LightingSpec& spec,
         window_sh(set.sh, spec.sh_window);
     }
     return set;
+}
+
+namespace {
+
+// A lat-long environment of w x w/2 texels, each f(direction, its channels
+// as doubles).
+template <class F>
+Environment made_latlong(const Environment& e, int w, const std::string& name, F f)
+{
+    std::vector<Image> map = evaluate_map(e.proto(), Layout::latlong, Convention::openexr, w,
+                                          w / 2, {}, [&](Vec3 d, float* px) {
+                                              double v[max_channels];
+                                              f(d, v);
+                                              for (int c = 0; c < e.channels(); ++c)
+                                                  px[c] = float(v[c]);
+                                          });
+    return Environment(std::move(map), Layout::latlong, Convention::openexr,
+                       Projection::equirect, name);
+}
+
+} // namespace
+
+Environment irradiance_latlong(const Environment& env, int width)
+{
+    ExactIrradiance exact(env);
+    return made_latlong(env, width, "irradiance", [&](Vec3 d, double* v) {
+        exact.irradiance(d, v);
+        for (int c = 0; c < env.channels(); ++c)
+            v[c] /= pi;
+    });
+}
+
+Environment ggx_latlong(const Environment& env, double roughness, double tolerance)
+{
+    const double alpha = roughness * roughness;
+    const int w        = int(std::clamp(8 * pi / alpha, 64.0, 512.0)) & ~1;
+    LobeTree tree(env);
+    return made_latlong(env, w, "ggx",
+                        [&](Vec3 d, double* v) { tree.ggx(d, alpha, tolerance, v); });
 }
 
 } // namespace texkit::env

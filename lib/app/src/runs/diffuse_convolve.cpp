@@ -535,6 +535,21 @@ bool bundle_file(const std::string& n)
 
 } // namespace
 
+IrradianceJob bundle_defaults(IrradianceJob job, BundleFor consumer, const BundleGiven& given)
+{
+    if (!given.size)
+        job.face_size = 256;
+    if (!given.min_size)
+        job.min_size = 16;
+    if (consumer == BundleFor::filament) {
+        if (!given.roughness_mapping)
+            job.roughness_mapping = RoughnessMapping::filament;
+        if (!given.sh_window)
+            job.sh_window_auto = true;
+    }
+    return job;
+}
+
 void write_bundle(const std::string& input, const std::string& dir, const IrradianceJob& job,
                   DfgModel dfg, bool gltf, BundleFor consumer)
 {

@@ -2,10 +2,10 @@
 // write.
 #include "texkit/algo/filter/texfilter.h"
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <memory>
-
-#include <sys/stat.h>
 
 #include "texkit/algo/mip/pyramid.h"
 #include "texkit/app/texfilter.h"
@@ -15,14 +15,6 @@ namespace texkit::tf {
 
 namespace {
 
-// Only a regular file can be opened a second time (for its MIP levels or
-// its table's exact values); a stream ("-", a FIFO) is read once.
-bool reopenable(const std::string& path)
-{
-    struct stat st;
-    return path != "-" && stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
-}
-
 bool needs_pyramid(FilterKind f)
 {
     return f == FilterKind::mip_nearest || f == FilterKind::trilinear || f == FilterKind::aniso
@@ -31,25 +23,22 @@ bool needs_pyramid(FilterKind f)
 
 // The lower levels of a MIP-mapped EXR (mkmip's output), used as they are
 // when they are a whole chain of texkit's level sizes and level 0 needed no
-// conversion on reading; otherwise empty, and the pyramid is built.
-std::vector<Image> file_levels(const std::string& path, const Image& base,
-                               const ReadOptions& read)
+// conversion on reading; otherwise none, and the pyramid is built.
+bool usable_levels(const std::string& path, const std::vector<Image>& levels)
 {
-    if (!reopenable(path) || base.colorspace != base.source_colorspace)
-        return {}; // (not an EXR: no lower levels either)
-    std::vector<Image> lower = read_lower_levels(path, base, read.limits);
-    auto sizes               = mip_sizes(base.width, base.height);
-    if (lower.size() + 1 != sizes.size())
-        return {};
-    for (std::size_t l = 0; l < lower.size(); ++l)
-        if (lower[l].width != sizes[l + 1].first || lower[l].height != sizes[l + 1].second)
-            return {};
-    for (const Image& img : lower)
-        for (float v : img.pixels)
+    const Image& base = levels[0];
+    auto sizes        = mip_sizes(base.width, base.height);
+    if (levels.size() != sizes.size() || base.colorspace != base.source_colorspace)
+        return false;
+    for (std::size_t l = 1; l < levels.size(); ++l)
+        if (levels[l].width != sizes[l].first || levels[l].height != sizes[l].second)
+            return false;
+    for (std::size_t l = 1; l < levels.size(); ++l)
+        for (float v : levels[l].pixels)
             if (!std::isfinite(v))
                 throw Error(path, "a MIP level holds NaN or Inf values; rebuild it with "
                                   "mkmip --fixnan");
-    return lower;
+    return true;
 }
 
 // mksat's table of `base`, read once: float tables as images (with the
@@ -79,7 +68,21 @@ AreaTable read_sat(const std::string& path, const Image& base, const ReadOptions
 
 } // namespace
 
-Texture make_texture(const std::string& path, Image base, const ReadOptions& read, Wrap2D wrap,
+std::vector<Image> read_texture_levels(const std::string& path, const ReadOptions& read,
+                                       const std::vector<FilterKind>& filters)
+{
+    RowReader reader(path, read);
+    std::vector<Image> levels;
+    levels.push_back(reader.read_band(reader.header().height));
+    if (std::any_of(filters.begin(), filters.end(), needs_pyramid)) {
+        std::vector<Image> lower = reader.read_lower_levels(levels[0]);
+        std::move(lower.begin(), lower.end(), std::back_inserter(levels));
+    }
+    return levels;
+}
+
+Texture make_texture(const std::string& path, std::vector<Image> levels,
+                     const ReadOptions& read, Wrap2D wrap,
                      const std::vector<FilterKind>& filters, const AreaTable* sat)
 {
     bool pyramid = false, tables = false, area = false;
@@ -89,24 +92,20 @@ Texture make_texture(const std::string& path, Image base, const ReadOptions& rea
         area    = area || (f == FilterKind::sat && !sat);
     }
     // The tables: double per texel and channel (row sums, area table).
+    const Image& base = levels[0];
     const uint64_t table_bytes =
         uint64_t(base.width + 1) * uint64_t(base.height + 1) * base.channels * sizeof(double);
     if ((tables || area)
         && table_bytes * ((tables ? 1 : 0) + (area ? 1 : 0)) > read.limits.max_memory)
         throw Error(path, "is too large for the box, sat and exact filters' tables under "
                           "--max-memory");
-    std::vector<Image> levels;
-    if (pyramid)
-        levels = file_levels(path, base, read);
-    if (pyramid && levels.empty()) {
+    if (!pyramid || !usable_levels(path, levels))
+        levels.resize(1);
+    if (pyramid && levels.size() == 1) {
         PyramidOptions po;
         po.filter = Filter::box;
         po.wrap   = wrap;
-        levels    = build_pyramid(std::move(base), po);
-    } else if (levels.empty()) {
-        levels.push_back(std::move(base));
-    } else {
-        levels.insert(levels.begin(), std::move(base));
+        levels    = build_pyramid(std::move(levels[0]), po);
     }
     Texture tex(std::move(levels), wrap);
     for (FilterKind f : filters)
@@ -121,10 +120,14 @@ TexFilterReport texfilter(const std::string& texture, const std::string& output,
     const double result_end = have_reference ? 0.3 : 0.9; // the reference is mostly exact: slow
     ReadOptions read        = job.read;
     read.progress           = part(job.progress, 0, 0.05);
-    Image base              = read_image(texture, read);
     const FilterKind ref_filter =
         have_reference ? parse_named(filter_kind_names, job.reference, "--reference")
                        : FilterKind::exact;
+    std::vector<FilterKind> filters { job.render.filter };
+    if (have_reference)
+        filters.push_back(ref_filter);
+    std::vector<Image> levels = read_texture_levels(texture, read, filters);
+    const Image& base         = levels[0];
 
     Image uv;
     if (!job.uvmap.empty()) {
@@ -170,10 +173,7 @@ TexFilterReport texfilter(const std::string& texture, const std::string& output,
     AreaTable from_file;
     if (!job.sat_file.empty())
         from_file = read_sat(job.sat_file, base, job.read);
-    std::vector<FilterKind> filters { job.render.filter };
-    if (have_reference)
-        filters.push_back(ref_filter);
-    Texture tex = make_texture(texture, std::move(base), job.read, wrap, filters,
+    Texture tex = make_texture(texture, std::move(levels), job.read, wrap, filters,
                                job.sat_file.empty() ? nullptr : &from_file);
 
     TexFilterReport report;

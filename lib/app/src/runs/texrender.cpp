@@ -6,7 +6,7 @@
 #include <cmath>
 #include <memory>
 
-#include "texkit/algo/ibl/irradiance.h"
+#include "texkit/algo/ibl/lighting.h"
 #include "texkit/app/envmap.h"
 #include "texkit/app/texfilter.h"
 #include "texkit/core/error.h"
@@ -46,8 +46,7 @@ tf::Texture read_texture(const std::string& path, const ReadOptions& opts, bool 
 {
     ReadOptions r = opts;
     r.data        = data;
-    Image base    = read_image(path, r);
-    return tf::make_texture(path, std::move(base), r, wrap, filters);
+    return tf::make_texture(path, tf::read_texture_levels(path, r, filters), r, wrap, filters);
 }
 
 std::unique_ptr<env::Environment> read_env(const std::string& path, const TexRenderJob& job,
@@ -60,52 +59,6 @@ std::unique_ptr<env::Environment> read_env(const std::string& path, const TexRen
     e->rotate_about_up(job.rotate);
     e->expose(job.exposure);
     return e;
-}
-
-// A lat-long environment of w x w/2 texels, each f(direction, its channels
-// as doubles), looked up bilinearly like any other environment.
-template <class F>
-std::unique_ptr<env::Environment> made_latlong(const env::Environment& e, int w,
-                                               const std::string& name, F f)
-{
-    std::vector<Image> map =
-        env::evaluate_map(e.proto(), env::Layout::latlong, env::Convention::openexr, w, w / 2,
-                          {}, [&](env::Vec3 d, float* px) {
-                              double v[max_channels];
-                              f(d, v);
-                              for (int c = 0; c < e.channels(); ++c)
-                                  px[c] = float(v[c]);
-                          });
-    return std::make_unique<env::Environment>(std::move(map), env::Layout::latlong,
-                                              env::Convention::openexr,
-                                              env::Projection::equirect, name);
-}
-
-// The exact irradiance over pi (diffuse-convolve --method exact's map) on
-// a 128x64 lat-long: on OpenEXR's Kerner map 3e-4 from the exact value on
-// average, 2.3% at most (where the sun crosses N's horizon), at a few
-// hundredths of the cost of the sum per pixel.
-std::unique_ptr<env::Environment> irradiance_map(const env::Environment& e)
-{
-    env::ExactIrradiance exact(e);
-    return made_latlong(e, 128, "irradiance", [&](env::Vec3 d, double* v) {
-        exact.irradiance(d, v);
-        for (int c = 0; c < e.channels(); ++c)
-            v[c] /= pi;
-    });
-}
-
-// Karis's split-sum GGX prefilter at `roughness` (alpha = roughness^2) on a
-// lat-long fine enough for the lobe (about 4 texels across its width, 64
-// to 512 wide), from the GGX tree within 1% (diffuse-convolve --ggx's
-// default tolerance).
-std::unique_ptr<env::Environment> ggx_map(const env::Environment& e, double roughness)
-{
-    const double alpha = roughness * roughness;
-    const int w        = int(std::clamp(8 * pi / alpha, 64.0, 512.0)) & ~1;
-    env::LobeTree tree(e);
-    return made_latlong(e, w, "ggx",
-                        [&](env::Vec3 d, double* v) { tree.ggx(d, alpha, 0.01, v); });
 }
 
 } // namespace
@@ -183,11 +136,12 @@ TexRenderReport texrender(const std::string& albedo, const std::string& output,
         if (!job.diffuse_map.empty())
             diffuse_map = read_env(job.diffuse_map, job, read);
         else if (job.kd != 0)
-            diffuse_map = irradiance_map(*env);
+            diffuse_map = std::make_unique<env::Environment>(env::irradiance_latlong(*env));
         if (!job.specular_map.empty())
             specular_map = read_env(job.specular_map, job, read);
         else if (job.roughness > 0 && job.ks != 0)
-            specular_map = ggx_map(*env, job.roughness);
+            specular_map =
+                std::make_unique<env::Environment>(env::ggx_latlong(*env, job.roughness));
     }
 
     Material m;

@@ -21,6 +21,7 @@
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfIntAttribute.h>
 #include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfStdIO.h>
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfTestFile.h>
 #include <OpenEXR/ImfThreading.h>
@@ -131,12 +132,13 @@ std::string average_color_text(const std::vector<double>& v)
 ExrReader::ExrReader(const std::string& path, const std::vector<unsigned char>* memory)
 {
     Imf::setGlobalThreadCount(io_threads());
-    if (memory) {
+    // The reader owns the stream, so that the levels below level 0 are read
+    // from the same open file (lower_levels).
+    if (memory)
         stream_ = std::make_unique<MemoryIStream>(*memory);
-        file_   = std::make_unique<Imf::InputFile>(*stream_, Imf::globalThreadCount());
-    } else {
-        file_ = std::make_unique<Imf::InputFile>(path.c_str(), Imf::globalThreadCount());
-    }
+    else
+        stream_ = std::make_unique<Imf::StdIFStream>(path.c_str());
+    file_ = std::make_unique<Imf::InputFile>(*stream_, Imf::globalThreadCount());
 }
 
 ExrReader::~ExrReader() = default;
@@ -235,17 +237,20 @@ bool is_exr_file(const std::string& path)
     return Imf::isOpenExrFile(path.c_str());
 }
 
-std::vector<Image> read_exr_lower_levels(const std::string& path, const Image& level0,
-                                         const Limits& limits)
+std::vector<Image> ExrReader::lower_levels(const Image& level0, const std::string& path,
+                                           const Limits& limits)
 {
     std::vector<Image> levels;
+    const Imf::Header& h = file_->header();
+    if (!h.hasTileDescription() || h.tileDescription().mode != Imf::MIPMAP_LEVELS)
+        return levels;
     try {
-        bool tiled = false;
-        if (!Imf::isOpenExrFile(path.c_str(), tiled) || !tiled)
-            return levels;
-        Imf::setGlobalThreadCount(io_threads());
-        Imf::TiledInputFile file(path.c_str(), Imf::globalThreadCount());
-        if (file.levelMode() != Imf::MIPMAP_LEVELS || file.numLevels() < 2)
+        // Level 0 is read: the stream passes from the scanline view to the
+        // tiled one, which sees every level.
+        file_.reset();
+        stream_->seekg(0);
+        Imf::TiledInputFile file(*stream_, Imf::globalThreadCount());
+        if (file.numLevels() < 2)
             return levels;
         uint64_t bytes = 0;
         for (int l = 1; l < file.numLevels(); ++l)

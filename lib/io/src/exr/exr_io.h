@@ -23,7 +23,8 @@
 
 namespace texkit::detail {
 
-// Reads the rows of level 0 of a scanline or tiled EXR, top to bottom.
+// Reads the rows of level 0 of a scanline or tiled EXR, top to bottom, and
+// then, if asked, the lower levels of a MIP-mapped one.
 class ExrReader {
 public:
     // `memory`: the file's bytes (stdin), or null to open `path`. The caller
@@ -50,6 +51,12 @@ public:
     // values over 2^24).
     void read_rows(int y0, int y1, const std::vector<std::string>& channel_names, int width,
                    uint32_t* dst);
+    // After level 0: the levels below it of a MIPMAP tiled file (mkmip's
+    // output), each like `level0` (channels by name, in its order) at the
+    // level's size; empty for one level or RIPMAP levels. Reads no more
+    // rows afterwards. Throws Error naming `path`.
+    std::vector<Image> lower_levels(const Image& level0, const std::string& path,
+                                    const Limits& limits);
 
 private:
     void read_rows_as(int y0, int y1, const std::vector<std::string>& channel_names, int width,
@@ -60,12 +67,6 @@ private:
 
 // Whether the file is an OpenEXR file (by its magic number).
 bool is_exr_file(const std::string& path);
-
-// The levels below level 0 of a MIPMAP tiled EXR (mkmip's output), each
-// like `level0` (channels by name, in its order) at the level's size; empty
-// when the file has one level or RIPMAP levels. Throws Error.
-std::vector<Image> read_exr_lower_levels(const std::string& path, const Image& level0,
-                                         const Limits& limits);
 
 // Writes an EXR: one level (tiled or scanline) or a MIPMAP tiled file,
 // level by level, each level in bands of whole tile rows, top to bottom.

@@ -90,6 +90,16 @@ inline constexpr Named<BundleFor> bundle_for_names[] = {
     { "filament", BundleFor::filament },
 };
 
+// Which of --bundle's settings the user gave (bundle_defaults fills the
+// others).
+struct BundleGiven {
+    bool size = false, min_size = false, roughness_mapping = false, sh_window = false;
+};
+// `job` with --bundle's defaults where `given` says the user gave none:
+// cmgen --deploy's sizes (256^2 faces, levels down to 16^2) and, for
+// Filament, its roughness levels and cmgen's own ringing window.
+IrradianceJob bundle_defaults(IrradianceJob job, BundleFor consumer, const BundleGiven& given);
+
 // --bundle: a real-time renderer's whole set from one environment, into
 // the folder `dir` (made if missing): skybox.ktx2 (the environment as a
 // cube, faces job.face_size), specular.ktx2 (the GGX chain, --mips with

@@ -33,12 +33,19 @@ struct TexFilterReport {
     Difference diff;
     int width = 0, height = 0;
 };
-// A texture read from `path` (its first level, `base`, already read) made
-// ready for each of `filters`: its MIP levels (the file's own when they are
-// a whole chain, else built with a box filter), the tables the summed
-// filters need (refused over read.limits' memory budget), `sat` (mksat's
-// table) in place of a built one.
-Texture make_texture(const std::string& path, Image base, const ReadOptions& read, Wrap2D wrap,
+// A texture file's level 0 and, when one of `filters` samples a pyramid
+// and the file is a MIP-mapped EXR (mkmip's output), its lower levels, in
+// one open (stdin too).
+std::vector<Image> read_texture_levels(const std::string& path, const ReadOptions& read,
+                                       const std::vector<FilterKind>& filters);
+
+// The texture of `levels` (read_texture_levels) made ready for each of
+// `filters`: the file's MIP levels when they are a whole chain of texkit's
+// sizes read with no conversion, else a pyramid built with a box filter;
+// the tables the summed filters need (refused over read.limits' memory
+// budget), `sat` (mksat's table) in place of a built one.
+Texture make_texture(const std::string& path, std::vector<Image> levels,
+                     const ReadOptions& read, Wrap2D wrap,
                      const std::vector<FilterKind>& filters, const AreaTable* sat = nullptr);
 
 TexFilterReport texfilter(const std::string& texture, const std::string& output,

@@ -61,18 +61,17 @@ public:
     // would round values over 2^24). Only EXR stores them: throws Error for
     // any other file.
     void read_uint32(uint32_t* dst);
+    // Once all of level 0 is read: the levels below it of a MIP-mapped EXR
+    // (mkmip's output) from the same open file (stdin too), each like
+    // `level0` (channels by name, in its order) at the level's size, as
+    // stored: no colour conversion, clamp or NaN repair. Empty when the
+    // file is not an EXR, has one level or RIPMAP levels. Throws Error.
+    std::vector<Image> read_lower_levels(const Image& level0);
 
 private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };
-
-// The levels below level 0 of a MIP-mapped EXR (mkmip's output), each
-// like `level0` (channels by name, in its order) at the level's size; empty
-// when the file is not an EXR, has one level or RIPMAP levels. Opens the
-// file again: a regular file only. Throws Error.
-std::vector<Image> read_lower_levels(const std::string& path, const Image& level0,
-                                     const Limits& limits);
 
 // Writes a MIP-mapped texture level by level, each level in bands of rows,
 // top to bottom (EXR streams them to the file as they come; TIFF collects

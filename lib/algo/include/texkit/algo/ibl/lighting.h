@@ -1,8 +1,8 @@
 // The prefiltered lighting a real-time renderer reads, as values: a GGX
 // roughness chain (diffuse-convolve --mips, a bundle's specular map) and a
 // bundle's whole set (the chain, the glTF light's chain, the irradiance
-// cube and the SH), made from one tree of texels. Writing them is the
-// caller's (diffuse-convolve's runs).
+// cube and the SH), made from one tree of texels; and texrender's maps.
+// Writing them is the caller's (diffuse-convolve's runs).
 #pragma once
 
 #include <utility>
@@ -71,5 +71,17 @@ struct LightingSet {
 // at 1024x512, 6-7 against 3.5-3.8 s at 4096x2048).
 LightingSet make_lighting_set(const Environment& env, const LightingSpec& spec,
                               const Progress& progress = {});
+
+// An offline renderer's lighting (texrender's), as lat-long environments
+// looked up bilinearly like any other:
+// - the exact irradiance over pi (diffuse-convolve --method exact's map),
+//   `width` x `width`/2: at 128 wide on OpenEXR's Kerner map 3e-4 from the
+//   exact value on average, 2.3% at most (where the sun crosses N's
+//   horizon), at a few hundredths of the cost of the sum per pixel;
+// - Karis's split-sum GGX prefilter at `roughness` (alpha = roughness^2)
+//   from the GGX tree within `tolerance`, on a lat-long fine enough for the
+//   lobe (about 4 texels across its width, 64 to 512 wide).
+Environment irradiance_latlong(const Environment& env, int width = 128);
+Environment ggx_latlong(const Environment& env, double roughness, double tolerance = 0.01);
 
 } // namespace texkit::env
