@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "texkit/app/cli.h"
 #include "texkit/app/envmap.h"
 
 namespace texkit::env {
