@@ -179,6 +179,11 @@ template <DfgModel M> std::array<double, 2> integrate(double nov, double alpha)
 
 } // namespace
 
+// Each value is a tensor Gauss-Legendre quadrature over the half vector
+// h, in the GGX sampling variables (u, phi) that make D(h) n.h dh uniform,
+// phi cut exactly where n.l reaches 0, panels halving towards the cut
+// (graded_breaks): at 128^2 and 256^2 within 1.3e-5 of the same integral
+// done with 20-point rules on panels four times finer.
 std::array<double, 2> dfg_terms(DfgModel model, double nov, double alpha)
 {
     nov   = std::clamp(nov, 1e-9, 1.0);

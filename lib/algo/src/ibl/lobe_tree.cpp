@@ -597,6 +597,26 @@ SearchLists& search_lists()
 
 } // namespace
 
+// Why the search's sums are within its bound. The tree of the input's
+// texels (each image's quadtree, down to blocks of at most 8x8) holds per
+// node its moments about its centre up to the third, of L omega per
+// channel and of omega (each node is the input's own area average at that
+// scale, with its exact solid angle and spread), its mass (omega * sum
+// |L|), the fourth moments of omega and of the mass, and a cone bounding
+// its texels' directions. Over a node wholly above the horizon GGX's
+// weight w(c), c = r.l, is replaced by its cubic Taylor polynomial about
+// the node's centre c0, which those moments integrate exactly. Every
+// derivative of w is positive, so the remainder is >= 0, grows away from
+// c0, and is at most K (c - c0)^4 with K = w(c0) / 24 + (w(cmax) -
+// w(c0)) / 120 (w convex: under its chord above c0;
+// GgxWeight::remainder_factor); over the node at most the smaller of its
+// value at the cone's extreme cosines times the node's sum of m, and K
+// times the node's sum of m (c - c0)^4, from its fourth moments (of omega,
+// and of the mass for the radiance). A node whose cubic, integrated in
+// floats, falls outside [w(cmin), w(cmax)] times its solid angle (a lobe
+// far narrower than the node) is treated as one the horizon crosses: left
+// out, at most w(its largest cosine) times its mass.
+//
 // One lobe's sum over the tree: the roots evaluated, then the node with
 // the largest bound split until the bounds are within the tolerance.
 template <class Weight> class LobeTree::Search {

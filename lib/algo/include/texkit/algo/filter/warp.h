@@ -108,10 +108,9 @@ Mat3 plane_scene(const Camera& cam, int tex_width, int tex_height, int out_width
 // Per-pixel texture coordinates from a render's UV pass: the channels named
 // u and v (else the first two that are not alpha), in [0, 1] (v = 0 at the
 // texture's bottom row, as renderers store them); a pixel whose alpha (if
-// any) is 0 sees nothing. Derivatives
-// are central differences with the neighbours (one-sided at borders); the
-// pre-image polygon joins the uv of the pixel's four corners, each the mean
-// of the pixels around that corner.
+// any) is 0 sees nothing. Derivatives are central differences with the
+// neighbours (one-sided at borders); the pre-image polygon joins the uv of
+// the pixel's four corners, each the mean of the pixels around that corner.
 class UVMapWarp : public Warp {
 public:
     UVMapWarp(const Image& uv, int tex_width, int tex_height);

@@ -15,12 +15,9 @@
 //                          D V n.l times (Fc, 1), for f0-mixing with the
 //                          multiple-scattering energy compensation.
 //
-// alpha = roughness^2 in all three. Each value is a tensor Gauss-Legendre
-// quadrature over the half vector h, in the GGX sampling variables
-// (u, phi) that make D(h) n.h dh uniform, phi cut exactly where n.l
-// reaches 0, panels halving towards the cut: no noise; at 128^2 and 256^2
-// within 1.3e-5 of the same integral done with 20-point rules on panels
-// four times finer.
+// alpha = roughness^2 in all three. No sampling noise: at 128^2 and 256^2
+// within 1.3e-5 of the same integral done with finer rules (dfg.cpp says
+// how it is computed).
 #pragma once
 
 #include <array>
