@@ -6,7 +6,7 @@
 
 #include <texkit/app/cli.h>
 #include <texkit/app/measure.h>
-#include <texkit/app/texfilter.h>
+#include <texkit/app/texfilter_run.h>
 #include <texkit/core/error.h>
 
 int main(int argc, char** argv)

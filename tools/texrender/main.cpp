@@ -7,7 +7,7 @@
 #include <texkit/app/cli.h>
 #include <texkit/app/envmap_options.h>
 #include <texkit/app/measure.h>
-#include <texkit/app/texrender.h>
+#include <texkit/app/texrender_run.h>
 #include <texkit/core/error.h>
 
 namespace {

@@ -1,9 +1,10 @@
+#include "texkit/app/env_files.h"
+
 #include <algorithm>
 #include <memory>
 
 #include <unistd.h>
 
-#include "texkit/app/envmap.h"
 #include "texkit/core/error.h"
 #include "texkit/io/gpu.h"
 

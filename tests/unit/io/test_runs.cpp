@@ -10,9 +10,9 @@
 #include "texkit/algo/mip/pyramid.h"
 #include "texkit/app/bump2normal.h"
 #include "texkit/app/diffuse.h"
-#include "texkit/app/envmap.h"
+#include "texkit/app/env_files.h"
 #include "texkit/app/mksat.h"
-#include "texkit/app/texfilter.h"
+#include "texkit/app/texfilter_run.h"
 #include "texkit/io/io.h"
 
 #include "test_util.h"

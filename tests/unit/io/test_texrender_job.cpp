@@ -1,4 +1,4 @@
-// app/texrender.h: every refusal the job alone causes is a usage Error
+// app/texrender_run.h: every refusal the job alone causes is a usage Error
 // from check(), before anything is read (the files named here do not
 // exist), and the default cameras frame their objects.
 #include <cmath>
@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "texkit/app/texrender.h"
+#include "texkit/app/texrender_run.h"
 #include "texkit/core/error.h"
 #include "texkit/core/math.h"
 

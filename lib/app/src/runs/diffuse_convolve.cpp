@@ -15,7 +15,7 @@
 #include "texkit/algo/ibl/rgbd.h"
 #include "texkit/algo/mip/pyramid.h"
 #include "texkit/app/diffuse.h"
-#include "texkit/app/envmap.h"
+#include "texkit/app/env_files.h"
 #include "texkit/core/error.h"
 #include "texkit/core/limits.h"
 #include "texkit/core/math.h"

@@ -16,7 +16,7 @@
 #include <dirent.h>
 #include <sys/stat.h>
 
-#include "texkit/app/envmap.h"
+#include "texkit/app/env_files.h"
 #include "texkit/core/error.h"
 #include "texkit/io/color.h"
 #include "texkit/io/gpu.h"

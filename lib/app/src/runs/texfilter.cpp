@@ -8,7 +8,7 @@
 #include <memory>
 
 #include "texkit/algo/mip/pyramid.h"
-#include "texkit/app/texfilter.h"
+#include "texkit/app/texfilter_run.h"
 #include "texkit/core/error.h"
 
 namespace texkit::tf {

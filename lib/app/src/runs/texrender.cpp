@@ -1,14 +1,13 @@
 // texrender's whole run: read the textures and the environment, render,
 // compare, write.
-#include "texkit/app/texrender.h"
-
 #include <algorithm>
 #include <cmath>
 #include <memory>
 
 #include "texkit/algo/ibl/lighting.h"
-#include "texkit/app/envmap.h"
-#include "texkit/app/texfilter.h"
+#include "texkit/app/env_files.h"
+#include "texkit/app/texfilter_run.h"
+#include "texkit/app/texrender_run.h"
 #include "texkit/core/error.h"
 #include "texkit/core/limits.h"
 #include "texkit/core/math.h"

@@ -10,7 +10,7 @@
 #include "texkit/algo/ibl/dfg.h"
 #include "texkit/algo/ibl/irradiance.h"
 #include "texkit/algo/ibl/roughness.h"
-#include "texkit/app/envmap.h"
+#include "texkit/app/env_files.h"
 #include "texkit/io/io.h"
 
 namespace texkit::env {

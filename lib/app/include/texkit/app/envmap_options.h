@@ -6,7 +6,7 @@
 #include <CLI/CLI.hpp>
 
 #include "texkit/app/cli.h"
-#include "texkit/app/envmap.h"
+#include "texkit/app/env_files.h"
 
 namespace texkit::env {
 
