@@ -485,6 +485,11 @@ int TextureWriter::band_height() const
     return impl_->exr ? std::max(1, impl_->exr->tile_height()) : 1;
 }
 
+int TextureWriter::band_rows(int level) const
+{
+    return impl_->exr ? impl_->exr->group_rows(level) : 64;
+}
+
 void TextureWriter::write_band(int level, int y0, const Image& band)
 {
     Impl& m = *impl_;

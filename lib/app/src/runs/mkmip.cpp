@@ -747,18 +747,41 @@ void make_mip_texture(const std::string& input, const std::string& output,
         }
         report(opts.pyramid.progress, 0.75 * (y0 + raw.height) / hdr.height);
     }
-    if (next) {
-        PyramidOptions po = opts.pyramid;
-        po.progress       = {};
-        Image level1      = next->finish();
-        if (opts.pyramid.alpha_weighted)
-            unweight_by_alpha(level1);
-        std::vector<Image> rest = build_pyramid(std::move(level1), po);
-        next.reset();
-        for (std::size_t l = 0; l < rest.size(); ++l) {
-            write(int(l) + 1, 0, rest[l]);
-            rest[l] = Image();
+    // Level 1 and below the same way: each level, held whole only because
+    // it can be written once the level above is, passes in bands to the
+    // writer and to the next level's resampler (the same texels as
+    // build_pyramid's). At most two levels are held: for a 32768^2 RGB
+    // float input 3.2 GB (level 1) and 0.8 GB (level 2).
+    Image level = next ? next->finish() : Image();
+    next.reset();
+    if (opts.pyramid.alpha_weighted)
+        unweight_by_alpha(level);
+    for (std::size_t l = 1; l < sizes.size(); ++l) {
+        std::unique_ptr<RowResampler> below;
+        if (l + 1 < sizes.size())
+            below = std::make_unique<RowResampler>(proto, level.width, level.height,
+                                                   sizes[l + 1].first, sizes[l + 1].second,
+                                                   opts.pyramid.filter, opts.pyramid.wrap);
+        // --alpha-coverage scales a level's alpha by the whole level: it is
+        // written whole.
+        const bool whole = opts.alpha_coverage > 0;
+        if (whole)
+            write(int(l), 0, level);
+        const int rows = writer.band_rows(int(l));
+        for (int y0 = 0; y0 < level.height; y0 += rows) {
+            Image raw = like(level, level.width, std::min(rows, level.height - y0));
+            std::copy(level.row(y0), level.row(y0) + raw.value_count(), raw.pixels.begin());
+            if (!whole)
+                write(int(l), y0, raw);
+            if (below) {
+                if (opts.pyramid.alpha_weighted)
+                    weight_by_alpha(raw);
+                below->add_rows(y0, raw);
+            }
         }
+        level = below ? below->finish() : Image();
+        if (below && opts.pyramid.alpha_weighted)
+            unweight_by_alpha(level);
     }
     for (double& s : sums)
         s /= double(hdr.pixel_count());

@@ -682,6 +682,15 @@ int ExrWriter::tile_height() const
     return tiled_ ? int(tiled_->tileYSize()) : 0;
 }
 
+int ExrWriter::group_rows(int level) const
+{
+    if (!direct_ || direct_->tile_w == 0)
+        return std::max(1, tile_height());
+    const int64_t ntx =
+        (direct_->levels[std::size_t(level)].first + direct_->tile_w - 1) / direct_->tile_w;
+    return direct_->tile_h * int(std::max<int64_t>(1, (chunk_group + ntx - 1) / ntx));
+}
+
 void ExrWriter::write_band(int level, int y0, const Image& band)
 {
     // OpenEXR writes only from buffers of the file's own pixel type.

@@ -84,6 +84,9 @@ public:
               bool reserve_average);
     ~ExrWriter();
     int tile_height() const; // 0 for scanline files
+    // Rows per band of `level` that give the file one whole-level write
+    // gives: the writer decides per group of chunks whether ZIP pays.
+    int group_rows(int level) const;
     // Rows [y0, y0 + band.height) of `level`; pixel values as they are stored.
     void write_band(int level, int y0, const Image& band);
     // The same from values already of the file's pixel type (uint32, float).

@@ -88,6 +88,10 @@ public:
 
     // Bands must be a multiple of this many rows (but a level's last band).
     int band_height() const;
+    // Rows per band of `level` (a multiple of band_height()) that make the
+    // file a whole-level write makes: EXR's encoder decides per group of
+    // chunks whether ZIP pays, so other bands may store chunks otherwise.
+    int band_rows(int level) const;
     // Rows [y0, y0 + band.height) of `level`, in the proto's colour space;
     // converted here to the stored encoding and data type.
     void write_band(int level, int y0, const Image& band);
