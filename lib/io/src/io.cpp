@@ -27,6 +27,7 @@
 #include "exr/exr_header.h"
 #include "exr/exr_io.h"
 #include "gpu/gpu_read.h"
+#include "gpu/gpu_write.h"
 #include "io_common.h"
 #include "oiio/plugin.h"
 #include "output_file.h"
@@ -411,6 +412,9 @@ struct TextureWriter::Impl {
     // EXR: streamed.
     std::unique_ptr<detail::OutputFile> file;
     std::unique_ptr<detail::ExrWriter> exr;
+    // KTX2, KTX 1 and DDS in a format asked for by name (but ASTC, which
+    // astcenc encodes whole): streamed too.
+    std::unique_ptr<detail::GpuTextureFile> gpu;
     // Other formats: collected, written by finish().
     std::vector<Image> levels;
     Sha1 hash; // with opts.content_hash: the description, then every band
@@ -469,6 +473,13 @@ TextureWriter::TextureWriter(const std::string& path,
                                                     opts,
                                                     exr_attributes(m.proto, m.target_cs, opts),
                                                     true);
+        } else if (is_gpu_container(path, opts.format) && !opts.gpu_format.empty()
+                   && gpu_format(opts.gpu_format).codec != GpuCodec::astc) {
+            // The format is named: nothing in the texels chooses it.
+            Image tmp;
+            const Image top = encoded(m.proto, "linear", tmp, opts);
+            m.gpu = std::make_unique<detail::GpuTextureFile>(path, std::vector { &top }, sizes,
+                                                             opts);
         } else {
             for (auto& s : sizes)
                 m.levels.push_back(like_for_writing(proto, s.first,
@@ -482,6 +493,8 @@ TextureWriter::~TextureWriter() = default;
 
 int TextureWriter::band_height() const
 {
+    if (impl_->gpu)
+        return impl_->gpu->format().block_h;
     return impl_->exr ? std::max(1, impl_->exr->tile_height()) : 1;
 }
 
@@ -501,6 +514,11 @@ void TextureWriter::write_band(int level, int y0, const Image& band)
             m.exr->write_band(level, y0,
                               detail::storable(encoded(band, m.target_cs, tmp, m.opts), m.df,
                                                m.path, in_range));
+        } else if (m.gpu) { // as write_gpu_levels converts a level
+            Image converted, in_range;
+            m.gpu->write_band(level, 0, y0,
+                              detail::storable(encoded(band, "linear", converted, m.opts),
+                                               DataFormat::float32, m.path, in_range));
         } else { // converted by write_mipmap at the end
             Image& l = m.levels.at(std::size_t(level));
             std::copy(band.pixels.begin(), band.pixels.end(), l.row(y0));
@@ -529,6 +547,11 @@ void TextureWriter::finish(const std::vector<double>& average)
             m.file->commit();
             note_written(m.opts.notes, m.path, m.sizes[0].first, m.sizes[0].second, m.proto,
                          m.fmt, m.df, m.sizes.size());
+            return 0;
+        }
+        if (m.gpu) {
+            m.gpu->finish();
+            m.gpu.reset();
             return 0;
         }
         std::string text = detail::average_color_text(stored_avg);

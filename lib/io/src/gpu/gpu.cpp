@@ -13,6 +13,7 @@
 #include <zstd.h>
 
 #include "texkit/algo/gpu/bc_encode.h"
+#include "texkit/core/check.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
 #include "texkit/io/color.h"
@@ -20,6 +21,7 @@
 #include "texkit/texkit.h"
 
 #include "gpu/gpu_container.h"
+#include "gpu/gpu_write.h"
 #include "output_file.h"
 
 namespace texkit {
@@ -364,167 +366,201 @@ void write_gpu_texture(const std::string& path, const std::vector<std::vector<Im
     write_gpu_texture(path, ptrs, opts);
 }
 
+namespace detail {
+
+GpuTextureFile::GpuTextureFile(const std::string& path,
+                               const std::vector<const Image*>& top_faces,
+                               const std::vector<std::pair<int, int>>& sizes,
+                               const WriteOptions& opts)
+    : path_(path), opts_(opts), sizes_(sizes)
+{
+    if (sizes.empty() || top_faces.empty())
+        throw Error(path, "nothing to write");
+    const Image& top   = *top_faces[0];
+    const GpuFormat& f = choose_gpu_format(top_faces, opts, &why_);
+    check_gpu_container(path, opts, f);
+    // An 8-bit format without -srgb stores the code values as they are
+    // (nvcompress's and texconv's rule): sRGB colour is re-encoded to its
+    // own codes, not stored as linear light (bc4 and bc5 have no sRGB form).
+    recode_ = !f.hdr && !f.srgb && stored_as_srgb(top, opts);
+    if (recode_)
+        why_ += "; colour stored as sRGB code values, as they are";
+    const int w = sizes[0].first, h = sizes[0].second;
+    if (f.block_w > 1 && (w % f.block_w != 0 || h % f.block_h != 0))
+        why_ += "; " + std::to_string(w) + "x" + std::to_string(h)
+                + " is not a multiple of the " + std::to_string(f.block_w) + "x"
+                + std::to_string(f.block_h)
+                + " block (KHR_texture_basisu and some runtimes need one: mkmip --resize "
+                  "mult4 or pow2)";
+    t_.format                   = &f;
+    t_.data                     = top.colorspace == "data" || opts.normal_map;
+    t_.premultiplied            = opts.premultiplied_alpha && top.alpha_channel >= 0;
+    t_.width                    = w;
+    t_.height                   = h;
+    t_.faces                    = int(top_faces.size());
+    const std::string container = container_of(path, opts.format);
+    ktx1_                       = container == "ktx";
+    ktx2_                       = container == "ktx2";
+    // KTX 1 writes its orientation as "S=r,T=d" and has no KTXwriter.
+    t_.keys = ktx1_ ? std::vector<std::pair<std::string, std::string>> { { "KTXorientation",
+                                                                           "S=r,T=d" } }
+                    : std::vector<std::pair<std::string, std::string>> {
+                          { "KTXorientation", "rd" },
+                          { "KTXwriter", std::string("texkit ") + version() }
+                      };
+    // Grey colour in one channel (and alpha in a second) is shown as grey:
+    // KTX2's KTXswizzle says how (data channels are what they hold).
+    if (!t_.data && top.channels == 1)
+        t_.keys.push_back({ "KTXswizzle", "rrr1" });
+    if (!t_.data && top.channels == 2 && top.alpha_channel == 1)
+        t_.keys.push_back({ "KTXswizzle", "rrrg" });
+    // texkit's own attributes of the top level (texkit:roughness, ...) as
+    // KTX2 key/values (DDS has none).
+    // A consumer's own keys (Filament's "sh") come as "ktx:KEY".
+    for (const auto& [key, value] : top.metadata.strings)
+        if (key.rfind("texkit:", 0) == 0)
+            t_.keys.push_back({ key, value });
+        else if (key.rfind("ktx:", 0) == 0 && key.size() > 4)
+            t_.keys.push_back({ key.substr(4), value });
+    if (opts.zstd_level > 0 && !ktx2_)
+        throw usage_error("--zstd is KTX2's supercompression; '" + path + "' is not a .ktx2");
+    file_ = std::make_unique<OutputFile>(path);
+    // Without Zstandard every level's place is known now.
+    if (opts.zstd_level == 0)
+        open_file();
+}
+
+GpuTextureFile::~GpuTextureFile()
+{
+    if (fd_ >= 0)
+        ::close(fd_);
+}
+
+void GpuTextureFile::open_file()
+{
+    const int n = int(sizes_.size());
+    layout_     = ktx2_ ? ktx2_layout(t_, n) : ktx1_ ? ktx1_layout(t_, n) : dds_layout(t_, n);
+    fd_         = ::open(file_->path().c_str(), O_WRONLY | O_CLOEXEC);
+    if (fd_ < 0)
+        throw Error(path_, std::string("cannot write: ") + std::strerror(errno));
+    put(layout_.header.data(), layout_.header.size(), 0);
+    for (const auto& [at, bytes] : layout_.between)
+        put(bytes.data(), bytes.size(), at);
+}
+
+void GpuTextureFile::put(const uint8_t* p, std::size_t n, uint64_t at)
+{
+    while (n > 0) {
+        ssize_t w = ::pwrite(fd_, p, n, off_t(at));
+        if (w < 0 && errno == EINTR)
+            continue;
+        if (w <= 0)
+            throw Error(path_, std::string("cannot write: ") + std::strerror(errno));
+        p += w, n -= std::size_t(w), at += uint64_t(w);
+    }
+}
+
+void GpuTextureFile::write_band(int level, int face, int y0, const Image& band)
+{
+    const GpuFormat& f = *t_.format;
+    TEXKIT_CHECK(level >= level_ && level < int(sizes_.size()) && y0 % f.block_h == 0
+                     && (f.codec != GpuCodec::astc || band.height == sizes_[level].second),
+                 "GPU bands in order, whole blocks (ASTC: whole faces)");
+    while (level_ < level)
+        end_level();
+    Image srgb;
+    if (recode_) {
+        srgb = band;
+        convert_colorspace(srgb, "sRGB");
+    }
+    const std::vector<uint8_t> blocks =
+        encode_gpu_level(recode_ ? srgb : band, f, opts_.gpu_quality);
+    if (opts_.zstd_level > 0) // a level's faces one after another, each top down
+        gathered_.insert(gathered_.end(), blocks.begin(), blocks.end());
+    else
+        put(blocks.data(), blocks.size(),
+            layout_.offsets[std::size_t(level)][std::size_t(face)]
+                + uint64_t(y0 / f.block_h) * uint64_t(blocks_across(f, band.width))
+                      * uint64_t(f.block_bytes));
+    if (face == t_.faces - 1 && y0 + band.height == sizes_[level].second)
+        report(opts_.progress, 0.95 * double(level + 1) / double(sizes_.size()));
+}
+
+void GpuTextureFile::end_level()
+{
+    if (opts_.zstd_level > 0) {
+        std::vector<uint8_t> z(ZSTD_compressBound(gathered_.size()));
+        const std::size_t n = ZSTD_compress(z.data(), z.size(), gathered_.data(),
+                                            gathered_.size(), opts_.zstd_level);
+        if (ZSTD_isError(n))
+            throw Error(path_, std::string("cannot compress level ") + std::to_string(level_)
+                                   + ": " + ZSTD_getErrorName(n));
+        z.resize(n);
+        t_.zstd_lengths.push_back(n);
+        packed_.push_back(std::move(z));
+        gathered_.clear();
+    }
+    ++level_;
+}
+
+void GpuTextureFile::finish()
+{
+    while (level_ < int(sizes_.size()))
+        end_level();
+    if (opts_.zstd_level > 0) { // the level index needs every level's length
+        open_file();
+        for (std::size_t l = 0; l < packed_.size(); ++l)
+            put(packed_[l].data(), packed_[l].size(), layout_.offsets[l][0]);
+    }
+    // KTX2's alignment padding lies between levels, written as holes: the
+    // file is as long as its last level's end.
+    if (::ftruncate(fd_, off_t(layout_.size)) != 0)
+        throw Error(path_, std::string("cannot write: ") + std::strerror(errno));
+    const int fd = fd_;
+    fd_          = -1;
+    if (::close(fd) != 0)
+        throw Error(path_, std::string("cannot write: ") + std::strerror(errno));
+    file_->commit();
+    report(opts_.progress, 1.0);
+    if (opts_.notes) {
+        const GpuFormat& f = *t_.format;
+        std::string n      = "wrote " + path_ + ": " + std::to_string(t_.width) + "x"
+                        + std::to_string(t_.height) + (t_.faces == 6 ? " cube map" : "") + ", "
+                        + (ktx2_   ? "KTX2 "
+                           : ktx1_ ? "KTX 1 "
+                                   : "DDS ")
+                        + f.name + ", " + std::to_string(sizes_.size()) + " MIP level"
+                        + (sizes_.size() == 1 ? "" : "s") + "; format " + why_;
+        if (!packed_.empty()) {
+            uint64_t raw = 0, z = 0;
+            for (std::size_t l = 0; l < sizes_.size(); ++l) {
+                raw +=
+                    gpu_level_bytes(f, sizes_[l].first, sizes_[l].second) * uint64_t(t_.faces);
+                z += t_.zstd_lengths[l];
+            }
+            n += "; zstd level " + std::to_string(opts_.zstd_level) + ": " + std::to_string(z)
+                 + " of " + std::to_string(raw) + " bytes";
+        }
+        note(opts_.notes, n);
+    }
+}
+
+} // namespace detail
+
 void write_gpu_texture(const std::string& path,
                        const std::vector<std::vector<const Image*>>& levels,
                        const WriteOptions& opts)
 {
     if (levels.empty() || levels[0].empty())
         throw Error(path, "nothing to write");
-    const Image& top = *levels[0][0];
-    std::string why;
-    const GpuFormat& f = choose_gpu_format(levels[0], opts, &why);
-    check_gpu_container(path, opts, f);
-    // An 8-bit format without -srgb stores the code values as they are
-    // (nvcompress's and texconv's rule): sRGB colour is re-encoded to its
-    // own codes, not stored as linear light (bc4 and bc5 have no sRGB form).
-    const bool recode = !f.hdr && !f.srgb && stored_as_srgb(top, opts);
-    if (recode)
-        why += "; colour stored as sRGB code values, as they are";
-    if (f.block_w > 1 && (top.width % f.block_w != 0 || top.height % f.block_h != 0))
-        why += "; " + std::to_string(top.width) + "x" + std::to_string(top.height)
-               + " is not a multiple of the " + std::to_string(f.block_w) + "x"
-               + std::to_string(f.block_h)
-               + " block (KHR_texture_basisu and some runtimes need one: mkmip --resize "
-                 "mult4 or pow2)";
-    detail::GpuTexture t;
-    t.format                    = &f;
-    t.data                      = top.colorspace == "data" || opts.normal_map;
-    t.premultiplied             = opts.premultiplied_alpha && top.alpha_channel >= 0;
-    t.width                     = top.width;
-    t.height                    = top.height;
-    t.faces                     = int(levels[0].size());
-    const std::string container = container_of(path, opts.format);
-    const bool ktx1             = container == "ktx";
-    // KTX 1 writes its orientation as "S=r,T=d" and has no KTXwriter.
-    t.keys = ktx1 ? std::vector<std::pair<std::string, std::string>> { { "KTXorientation",
-                                                                         "S=r,T=d" } }
-                  : std::vector<std::pair<std::string, std::string>> {
-                        { "KTXorientation", "rd" },
-                        { "KTXwriter", std::string("texkit ") + version() }
-                    };
-    // Grey colour in one channel (and alpha in a second) is shown as grey:
-    // KTX2's KTXswizzle says how (data channels are what they hold).
-    if (!t.data && top.channels == 1)
-        t.keys.push_back({ "KTXswizzle", "rrr1" });
-    if (!t.data && top.channels == 2 && top.alpha_channel == 1)
-        t.keys.push_back({ "KTXswizzle", "rrrg" });
-    // texkit's own attributes of the top level (texkit:roughness, ...) as
-    // KTX2 key/values (DDS has none).
-    // A consumer's own keys (Filament's "sh") come as "ktx:KEY".
-    for (const auto& [key, value] : top.metadata.strings)
-        if (key.rfind("texkit:", 0) == 0)
-            t.keys.push_back({ key, value });
-        else if (key.rfind("ktx:", 0) == 0 && key.size() > 4)
-            t.keys.push_back({ key.substr(4), value });
-    // Every level's place is known from the sizes: each face of each level
-    // is encoded and written there, then dropped, so neither the encoded
-    // chain nor the whole file is ever held.
-    const bool ktx2 = container == "ktx2";
-    if (opts.zstd_level > 0 && !ktx2)
-        throw usage_error("--zstd is KTX2's supercompression; '" + path + "' is not a .ktx2");
-    // One face of one level in the format's blocks.
-    auto encode_face = [&](std::size_t l, std::size_t i) {
-        Image srgb;
-        if (recode) {
-            srgb = *levels[l][i];
-            convert_colorspace(srgb, "sRGB");
-        }
-        return encode_gpu_level(recode ? srgb : *levels[l][i], f, opts.gpu_quality);
-    };
-    // Zstandard: each level's faces encoded and compressed together first,
-    // for the level index (the compressed levels alone are held).
-    std::vector<std::vector<uint8_t>> packed;
-    const double total = double(levels.size());
-    if (opts.zstd_level > 0) {
-        for (std::size_t l = 0; l < levels.size(); ++l) {
-            std::vector<uint8_t> raw;
-            for (std::size_t i = 0; i < levels[l].size(); ++i) {
-                const std::vector<uint8_t> blocks = encode_face(l, i);
-                raw.insert(raw.end(), blocks.begin(), blocks.end());
-            }
-            std::vector<uint8_t> z(ZSTD_compressBound(raw.size()));
-            const std::size_t n =
-                ZSTD_compress(z.data(), z.size(), raw.data(), raw.size(), opts.zstd_level);
-            if (ZSTD_isError(n))
-                throw Error(path, std::string("cannot compress level ") + std::to_string(l)
-                                      + ": " + ZSTD_getErrorName(n));
-            z.resize(n);
-            t.zstd_lengths.push_back(n);
-            packed.push_back(std::move(z));
-            report(opts.progress, 0.95 * double(l + 1) / total);
-        }
-    }
-    const detail::ContainerLayout layout = ktx2   ? detail::ktx2_layout(t, int(levels.size()))
-                                           : ktx1 ? detail::ktx1_layout(t, int(levels.size()))
-                                                  : detail::dds_layout(t, int(levels.size()));
-    detail::OutputFile file(path);
-    struct Fd { // closed on every way out
-        int fd;
-        ~Fd()
-        {
-            if (fd >= 0)
-                ::close(fd);
-        }
-    } out { ::open(file.path().c_str(), O_WRONLY | O_CLOEXEC) };
-    const auto fail = [&] {
-        throw Error(path, std::string("cannot write: ") + std::strerror(errno));
-    };
-    if (out.fd < 0)
-        fail();
-    auto put = [&](const uint8_t* p, std::size_t n, uint64_t at) {
-        while (n > 0) {
-            ssize_t w = ::pwrite(out.fd, p, n, off_t(at));
-            if (w < 0 && errno == EINTR)
-                continue;
-            if (w <= 0)
-                fail();
-            p += w, n -= std::size_t(w), at += uint64_t(w);
-        }
-    };
-    put(layout.header.data(), layout.header.size(), 0);
-    for (const auto& [at, bytes] : layout.between)
-        put(bytes.data(), bytes.size(), at);
-    for (std::size_t l = 0; l < levels.size(); ++l) {
-        if (!packed.empty()) {
-            put(packed[l].data(), packed[l].size(), layout.offsets[l][0]);
-            continue;
-        }
-        for (std::size_t i = 0; i < levels[l].size(); ++i) {
-            const std::vector<uint8_t> blocks = encode_face(l, i);
-            put(blocks.data(), blocks.size(), layout.offsets[l][i]);
-        }
-        report(opts.progress, 0.95 * double(l + 1) / total);
-    }
-    // KTX2's alignment padding lies between levels, written as holes: the
-    // file is as long as its last level's end.
-    if (::ftruncate(out.fd, off_t(layout.size)) != 0)
-        fail();
-    const int fd = out.fd;
-    out.fd       = -1;
-    if (::close(fd) != 0)
-        fail();
-    file.commit();
-    report(opts.progress, 1.0);
-    if (opts.notes) {
-        std::string n = "wrote " + path + ": " + std::to_string(t.width) + "x"
-                        + std::to_string(t.height) + (t.faces == 6 ? " cube map" : "") + ", "
-                        + (ktx2   ? "KTX2 "
-                           : ktx1 ? "KTX 1 "
-                                  : "DDS ")
-                        + f.name + ", " + std::to_string(levels.size()) + " MIP level"
-                        + (levels.size() == 1 ? "" : "s") + "; format " + why;
-        if (!packed.empty()) {
-            uint64_t raw = 0, z = 0;
-            for (std::size_t l = 0; l < levels.size(); ++l) {
-                raw += gpu_level_bytes(f, levels[l][0]->width, levels[l][0]->height)
-                       * levels[l].size();
-                z += t.zstd_lengths[l];
-            }
-            n += "; zstd level " + std::to_string(opts.zstd_level) + ": " + std::to_string(z)
-                 + " of " + std::to_string(raw) + " bytes";
-        }
-        note(opts.notes, n);
-    }
+    std::vector<std::pair<int, int>> sizes;
+    for (const auto& level : levels)
+        sizes.push_back({ level[0]->width, level[0]->height });
+    detail::GpuTextureFile file(path, levels[0], sizes, opts);
+    for (std::size_t l = 0; l < levels.size(); ++l)
+        for (std::size_t i = 0; i < levels[l].size(); ++i)
+            file.write_band(int(l), int(i), 0, *levels[l][i]);
+    file.finish();
 }
 
 } // namespace texkit
