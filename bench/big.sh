@@ -3,7 +3,8 @@
 # maketx: the inputs are made in bands by texkit_bench_big (OpenEXR's
 # Kerner lat-long resampled up with film grain, half RGB, tiled zip), so
 # making them needs a few MB; mkmip's peak and time per texel are the
-# figures (goal: at most 4 GiB at 32K, time per texel within 1.5x of 8K's).
+# figures, to EXR and to BC7 KTX2 (goal: at most 4 GiB at 32K, time per
+# texel within 1.5x of 8K's).
 #   sh bench/big.sh               (BIG=16384 for a shorter run; RUNS=1 default)
 #   MAKETX_BIG=1 sh bench/big.sh  also runs maketx on the big input, under a
 #                                 20 GiB address-space limit (it holds the
@@ -32,6 +33,11 @@ for size in 8192 "$BIG"; do
     measure "mkmip $size" "$TEXKIT_BIN/mkmip" --max-memory 16G "$in" -o "$BENCH_TMP/out.exr"
     row "mkmip ${size}^2" "$size"
     eval "t_$size=$SECONDS_MEDIAN kb_$size=$KB_MEDIAN"
+    measure "mkmip bc7 $size" "$TEXKIT_BIN/mkmip" --max-memory 16G --gpu-format bc7 "$in" \
+        -o "$BENCH_TMP/out.ktx2"
+    row "mkmip --gpu-format bc7 ${size}^2" "$size"
+    eval "g_$size=$SECONDS_MEDIAN gkb_$size=$KB_MEDIAN"
+    rm -f "$BENCH_TMP/out.ktx2"
     if [ "$size" = 8192 ] || [ "${MAKETX_BIG:-0}" = 1 ]; then
         (ulimit -v 20971520 && measure "maketx $size" maketx "$in" -o "$BENCH_TMP/maketx.exr" \
             && row "maketx ${size}^2" "$size") 2>/dev/null \
@@ -41,6 +47,7 @@ for size in 8192 "$BIG"; do
     rm -f "$BENCH_TMP/out.exr"
     [ "$size" = 8192 ] && rm -f "$in"
 done
-eval "t_big=\$t_$BIG kb_big=\$kb_$BIG"
+eval "t_big=\$t_$BIG kb_big=\$kb_$BIG g_big=\$g_$BIG gkb_big=\$gkb_$BIG"
 echo
 echo "mkmip ${BIG}^2: peak $((kb_big / 1024)) MiB (goal <= 4096), time per texel $(awk -v a="$t_big" -v b="$t_8192" -v s="$BIG" 'BEGIN { printf "%.2f", (a / (s * s)) / (b / (8192 * 8192)) }')x the 8K run's (goal <= 1.5)"
+echo "mkmip --gpu-format bc7 ${BIG}^2: peak $((gkb_big / 1024)) MiB (goal <= 4096), time per texel $(awk -v a="$g_big" -v b="$g_8192" -v s="$BIG" 'BEGIN { printf "%.2f", (a / (s * s)) / (b / (8192 * 8192)) }')x the 8K run's (goal <= 1.5)"
