@@ -348,35 +348,98 @@ void write_mipmap(const std::string& path, const std::vector<Image>& levels,
     write_any(path, ptrs, opts);
 }
 
-void write_table(const std::string& path, const Image& proto, DataFormat type, const void* data,
-                 const WriteOptions& opts)
+struct TableWriter::Impl {
+    std::string path, fmt;
+    Image proto; // sizes only, no pixels
+    DataFormat type;
+    WriteOptions opts;
+    std::unique_ptr<detail::OutputFile> file;
+    std::unique_ptr<detail::ExrWriter> exr;
+    std::vector<unsigned char> gathered; // TIFF: every row, for OIIO's writer
+    std::size_t row_bytes = 0;
+};
+
+TableWriter::TableWriter(const std::string& path, const Image& proto, DataFormat type,
+                         const WriteOptions& opts)
+    : impl_(std::make_unique<Impl>())
 {
-    std::string fmt = output_format_name(path, opts.format);
-    if (fmt != "openexr" && fmt != "tiff")
-        throw usage_error("a table must be written as .exr or .tif; '" + path + "' is " + fmt);
-    if (fmt == "openexr" && type == DataFormat::float64)
+    Impl& m = *impl_;
+    m.path  = path;
+    m.fmt   = output_format_name(path, opts.format);
+    m.type  = type;
+    m.opts  = opts;
+    if (m.fmt != "openexr" && m.fmt != "tiff")
+        throw usage_error("a table must be written as .exr or .tif; '" + path + "' is "
+                          + m.fmt);
+    if (m.fmt == "openexr" && type == DataFormat::float64)
         throw usage_error("EXR has no double type; write a .tif for " + option("type")
                           + " double");
     check_compression(path, opts);
-    Image meta  = like(proto, 0, 0);
-    meta.width  = proto.width; // sizes only; no pixels
-    meta.height = proto.height;
+    m.proto        = like(proto, 0, 0);
+    m.proto.width  = proto.width; // sizes only; no pixels
+    m.proto.height = proto.height;
+    m.row_bytes    = std::size_t(proto.width) * std::size_t(proto.channels)
+                  * std::size_t(type == DataFormat::float64 ? 8 : 4);
     guarded(path, "write", [&] {
-        detail::OutputFile file(path);
-        if (fmt == "openexr") {
-            detail::ExrWriter w(path, file.path(), { { proto.width, proto.height } }, meta,
-                                type, opts, exr_attributes(meta, "data", opts), false);
-            w.write_raw_band(0, 0, proto.width, proto.height, data);
-            w.finish({});
-        } else {
-            plugin::oiio(path).write_tiff_table(path, file.path(), proto, type, data, opts,
-                                                source_date());
-        }
-        file.commit();
+        m.file = std::make_unique<detail::OutputFile>(path);
+        if (m.fmt == "openexr")
+            m.exr = std::make_unique<detail::ExrWriter>(path, m.file->path(),
+                                                        std::vector<std::pair<int, int>> {
+                                                            { proto.width, proto.height } },
+                                                        m.proto, type, opts,
+                                                        exr_attributes(m.proto, "data", opts),
+                                                        false);
+        else
+            m.gathered.resize(m.row_bytes * std::size_t(proto.height));
         return 0;
     });
-    report(opts.progress, 1.0);
-    note_written(opts.notes, path, proto.width, proto.height, proto, fmt, type, 1, " table");
+}
+
+TableWriter::~TableWriter() = default;
+
+int TableWriter::band_rows() const
+{
+    return impl_->exr ? impl_->exr->group_rows(0) : impl_->proto.height;
+}
+
+void TableWriter::write_band(int y0, int rows, const void* data)
+{
+    Impl& m = *impl_;
+    guarded(m.path, "write", [&] {
+        if (m.exr)
+            m.exr->write_raw_band(0, y0, m.proto.width, rows, data);
+        else
+            std::memcpy(m.gathered.data() + std::size_t(y0) * m.row_bytes, data,
+                        std::size_t(rows) * m.row_bytes);
+        return 0;
+    });
+}
+
+void TableWriter::finish()
+{
+    Impl& m = *impl_;
+    guarded(m.path, "write", [&] {
+        if (m.exr) {
+            m.exr->finish({});
+            m.exr.reset();
+        } else {
+            plugin::oiio(m.path).write_tiff_table(m.path, m.file->path(), m.proto, m.type,
+                                                  m.gathered.data(), m.opts, source_date());
+        }
+        m.file->commit();
+        return 0;
+    });
+    report(m.opts.progress, 1.0);
+    note_written(m.opts.notes, m.path, m.proto.width, m.proto.height, m.proto, m.fmt, m.type, 1,
+                 " table");
+}
+
+void write_table(const std::string& path, const Image& proto, DataFormat type, const void* data,
+                 const WriteOptions& opts)
+{
+    TableWriter w(path, proto, type, opts);
+    w.write_band(0, proto.height, data);
+    w.finish();
 }
 
 void write_text(const std::string& path, const std::string& text, const Notes& notes)

@@ -1,8 +1,11 @@
 #include <array>
 #include <cmath>
+#include <cstring>
+#include <vector>
 
 #include <gtest/gtest.h>
 
+#include "texkit/algo/mip/pyramid.h"
 #include "texkit/algo/mip/sat.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
@@ -140,4 +143,53 @@ TEST(Sat, Uint32NeedsIntegerInput)
     o.type = SatType::uint32;
     EXPECT_THROW(build_sat(img, o), Error);
     EXPECT_THROW(parse_named(sat_type_names, "int64", "--type"), Error);
+}
+
+TEST(SatBuilder, BandsOfAnyHeightGiveBuildSatsTableByteForByte)
+{
+    // 600 columns: three chunks of columns, the last partial.
+    const Image f   = texkit_test::random_image(600, 37, 3, 21);
+    const Image u8  = codes(600, 37, 1, DataFormat::uint8, 22);
+    const Image u16 = codes(600, 37, 4, DataFormat::uint16, 23);
+    struct Case {
+        const Image* img;
+        SatType type;
+        bool offset, squared;
+    };
+    const Case cases[] = {
+        { &f, SatType::float32, true, false },   { &f, SatType::float32, false, true },
+        { &f, SatType::float64, false, false },  { &u8, SatType::uint32, false, true },
+        { &u16, SatType::uint32, false, false }, { &u16, SatType::float32, true, true },
+    };
+    for (const Case& k : cases) {
+        SatOptions o;
+        o.type                      = k.type;
+        o.offset_mean               = k.offset;
+        o.squared                   = k.squared;
+        const SummedAreaTable whole = build_sat(*k.img, o);
+        const void* want =
+            k.type == SatType::uint32    ? static_cast<const void*>(whole.u32.data())
+            : k.type == SatType::float32 ? static_cast<const void*>(whole.f32.data())
+                                         : static_cast<const void*>(whole.f64.data());
+        const std::size_t value = k.type == SatType::float64 ? 8 : 4;
+        const std::size_t row   = std::size_t(k.img->width) * whole.channels * value;
+        for (int band : { 1, 5, 16, 37 }) {
+            SatBuilder b(*k.img, o, k.offset ? channel_means(*k.img) : std::vector<double>());
+            EXPECT_EQ(b.offset(), whole.offset);
+            EXPECT_EQ(b.channel_names(), whole.channel_names);
+            std::vector<unsigned char> got;
+            for (int y0 = 0; y0 < k.img->height; y0 += band) {
+                const int rows = std::min(band, k.img->height - y0);
+                Image part     = like(*k.img, k.img->width, rows);
+                std::copy(k.img->row(y0), k.img->row(y0) + part.value_count(),
+                          part.pixels.begin());
+                std::vector<unsigned char> out(std::size_t(rows) * row);
+                b.add_rows(part, out.data());
+                got.insert(got.end(), out.begin(), out.end());
+            }
+            ASSERT_EQ(got.size(), row * k.img->height);
+            EXPECT_EQ(std::memcmp(got.data(), want, got.size()), 0)
+                << name_of(sat_type_names, k.type) << " in bands of " << band;
+        }
+    }
 }

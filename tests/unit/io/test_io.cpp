@@ -660,3 +660,56 @@ TEST(RowReader, ReadsEveryLevelOfAMipTextureInOneOpenFromAFileOrFromMemory)
         EXPECT_TRUE(reader.read_lower_levels(level0).empty()) << name;
     }
 }
+
+TEST(TableWriter, BandsMakeWriteTablesFile)
+{
+    // 2100 rows: three of the EXR writer's groups of 64 ZIP chunks, so each
+    // group decides alone whether ZIP pays (random floats: it does not;
+    // the smooth uint32 ramp: it does).
+    TempDir a, b;
+    const int W = 300, H = 2100, C = 2;
+    Image proto(1, 1, C);
+    proto.width = W, proto.height = H;
+    proto.pixels.clear();
+    proto.channel_names = { "R", "G" };
+    proto.alpha_channel = -1;
+    proto.colorspace    = "data";
+    std::vector<float> f(std::size_t(W) * H * C);
+    std::vector<uint32_t> u(f.size());
+    std::vector<double> d(f.size());
+    const Image noise = texkit_test::random_image(W, H, C, 31);
+    for (std::size_t i = 0; i < f.size(); ++i) {
+        f[i] = noise.pixels[i];
+        u[i] = uint32_t(i * 7);
+        d[i] = double(noise.pixels[i]) / 3;
+    }
+    struct Case {
+        const char* name;
+        DataFormat type;
+        const void* data;
+        std::size_t value;
+    };
+    const Case cases[] = { { "f.exr", DataFormat::float32, f.data(), 4 },
+                           { "u.exr", DataFormat::uint32, u.data(), 4 },
+                           { "d.tif", DataFormat::float64, d.data(), 8 } };
+    for (const Case& k : cases) {
+        write_table(a.file(k.name), proto, k.type, k.data, {});
+        TableWriter w(b.file(k.name), proto, k.type, {});
+        const int rows = w.band_rows();
+        EXPECT_GE(rows, 1);
+        const std::size_t row_bytes = std::size_t(W) * C * k.value;
+        for (int y0 = 0; y0 < H; y0 += rows)
+            w.write_band(y0, std::min(rows, H - y0),
+                         static_cast<const unsigned char*>(k.data)
+                             + std::size_t(y0) * row_bytes);
+        w.finish();
+        std::ifstream fa(a.file(k.name), std::ios::binary),
+            fb(b.file(k.name), std::ios::binary);
+        const std::string sa((std::istreambuf_iterator<char>(fa)),
+                             std::istreambuf_iterator<char>());
+        const std::string sb((std::istreambuf_iterator<char>(fb)),
+                             std::istreambuf_iterator<char>());
+        EXPECT_GT(sa.size(), 1000u);
+        EXPECT_TRUE(sa == sb) << k.name;
+    }
+}

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "texkit/algo/mip/pyramid.h"
+#include "texkit/core/check.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
 
@@ -39,13 +40,16 @@ template <class Acc, int NC> struct Values {
     }
 };
 
+// Rows of the table for the input rows of `band`: pass 1 sums each row
+// per chunk of columns; pass 2 runs each chunk down the band carrying its
+// column sums (`col`, kept from band to band); a row's running sum starts
+// from the chunks to its left. The same arithmetic for one band or many.
 template <class Acc, class Out, int NC>
-void build_nc(const Image& img, int nout, const Values<Acc, NC>& values, LargeVector<Out>& out)
+void sum_band(const Image& band, int nout, const Values<Acc, NC>& values, std::vector<Acc>& col,
+              Out* out)
 {
-    const int w = img.width, h = img.height;
+    const int w = band.width, h = band.height;
     const int nchunks = (w + chunk_width - 1) / chunk_width;
-    out.resize(std::size_t(w) * h * nout);
-    // Pass 1: each row's total per chunk.
     std::vector<Acc> totals(std::size_t(h) * nchunks * nout, Acc(0));
     parallel_for(
         0, h,
@@ -56,22 +60,19 @@ void build_nc(const Image& img, int nout, const Values<Acc, NC>& values, LargeVe
                     Acc* t = &totals[(std::size_t(y) * nchunks + k) * nout];
                     int xe = std::min(w, (k + 1) * chunk_width);
                     for (int x = k * chunk_width; x < xe; ++x) {
-                        values(img.at(x, int(y)), v.data());
+                        values(band.at(x, int(y)), v.data());
                         for (int c = 0; c < nout; ++c)
                             t[c] += v[c];
                     }
                 }
         },
         8);
-    // Pass 2: each chunk of columns runs down the image carrying its column
-    // sums; a row's running sum starts from the chunks to its left.
     parallel_for(
         0, nchunks,
         [&](int64_t k0, int64_t k1) {
             std::vector<Acc> v(nout), run(nout);
             for (int64_t k = k0; k < k1; ++k) {
                 int xb = int(k) * chunk_width, xe = std::min(w, xb + chunk_width);
-                std::vector<Acc> col(std::size_t(xe - xb) * nout, Acc(0));
                 for (int y = 0; y < h; ++y) {
                     std::fill(run.begin(), run.end(), Acc(0));
                     const Acc* t = &totals[std::size_t(y) * nchunks * nout];
@@ -79,9 +80,9 @@ void build_nc(const Image& img, int nout, const Values<Acc, NC>& values, LargeVe
                         for (int c = 0; c < nout; ++c)
                             run[c] += t[std::size_t(kk) * nout + c];
                     Out* o  = &out[(std::size_t(y) * w + xb) * nout];
-                    Acc* cs = col.data();
+                    Acc* cs = &col[std::size_t(xb) * nout];
                     for (int x = xb; x < xe; ++x, o += nout, cs += nout) {
-                        values(img.at(x, y), v.data());
+                        values(band.at(x, y), v.data());
                         for (int c = 0; c < nout; ++c) {
                             run[c] += v[c];
                             cs[c] += run[c];
@@ -95,27 +96,27 @@ void build_nc(const Image& img, int nout, const Values<Acc, NC>& values, LargeVe
 }
 
 template <class Acc, class Out>
-void build(const Image& img, int nout, double scale, const std::vector<double>& off,
-           LargeVector<Out>& out)
+void sum_band_any(const Image& band, int nout, double scale, const std::vector<double>& off,
+                  std::vector<Acc>& col, Out* out)
 {
-    const bool sq = nout == 2 * img.channels;
-    switch (img.channels) {
+    const bool sq = nout == 2 * band.channels;
+    switch (band.channels) {
     case 1:
-        build_nc<Acc, Out, 1>(img, nout, Values<Acc, 1> { 1, sq, float(scale), off.data() },
-                              out);
+        sum_band<Acc, Out, 1>(band, nout, Values<Acc, 1> { 1, sq, float(scale), off.data() },
+                              col, out);
         break;
     case 3:
-        build_nc<Acc, Out, 3>(img, nout, Values<Acc, 3> { 3, sq, float(scale), off.data() },
-                              out);
+        sum_band<Acc, Out, 3>(band, nout, Values<Acc, 3> { 3, sq, float(scale), off.data() },
+                              col, out);
         break;
     case 4:
-        build_nc<Acc, Out, 4>(img, nout, Values<Acc, 4> { 4, sq, float(scale), off.data() },
-                              out);
+        sum_band<Acc, Out, 4>(band, nout, Values<Acc, 4> { 4, sq, float(scale), off.data() },
+                              col, out);
         break;
     default:
-        build_nc<Acc, Out, 0>(img, nout,
-                              Values<Acc, 0> { img.channels, sq, float(scale), off.data() },
-                              out);
+        sum_band<Acc, Out, 0>(band, nout,
+                              Values<Acc, 0> { band.channels, sq, float(scale), off.data() },
+                              col, out);
     }
 }
 
@@ -142,30 +143,25 @@ double SummedAreaTable::box_sum(int x0, int y0, int x1, int y1, int c) const
     return S(x1, y1) - S(x0 - 1, y1) - S(x1, y0 - 1) + S(x0 - 1, y0 - 1) + area * offset[c];
 }
 
-SummedAreaTable build_sat(const Image& img, const SatOptions& o)
+SatBuilder::SatBuilder(const Image& proto, const SatOptions& o, const std::vector<double>& mean)
+    : type_(o.type), nsrc_(proto.channels),
+      nout_(o.squared ? 2 * proto.channels : proto.channels),
+      off_(std::size_t(proto.channels), 0.0), names_(proto.channel_names)
 {
-    SummedAreaTable s;
-    s.width         = img.width;
-    s.height        = img.height;
-    s.type          = o.type;
-    int nsrc        = img.channels;
-    s.channels      = o.squared ? 2 * nsrc : nsrc;
-    s.channel_names = img.channel_names;
     if (o.squared)
-        for (int c = 0; c < nsrc; ++c)
-            s.channel_names.push_back("sq." + img.channel_names[c]);
-    std::vector<double> off(nsrc, 0.0);
+        for (int c = 0; c < nsrc_; ++c)
+            names_.push_back("sq." + proto.channel_names[std::size_t(c)]);
     if (o.type == SatType::uint32) {
-        if (!is_integer(img.source_format) || img.source_format == DataFormat::uint32)
+        if (!is_integer(proto.source_format) || proto.source_format == DataFormat::uint32)
             throw usage_error(option("type")
                               + " uint32 sums 8-bit or 16-bit code values; "
                                 "this input is "
-                              + std::string(name_of(data_format_names, img.source_format))
+                              + std::string(name_of(data_format_names, proto.source_format))
                               + " (use " + option("type") + " float)");
-        double scale = img.source_format == DataFormat::uint16 ? 65535.0 : 255.0;
-        build<uint32_t>(img, s.channels, scale, off, s.u32);
-        s.offset.assign(s.channels, 0.0);
-        return s;
+        scale_ = proto.source_format == DataFormat::uint16 ? 65535.0 : 255.0;
+        offset_.assign(std::size_t(nout_), 0.0);
+        col32_.assign(std::size_t(proto.width) * std::size_t(nout_), 0u);
+        return;
     }
     if (o.offset_mean) {
         if (o.type == SatType::float64)
@@ -173,29 +169,65 @@ SummedAreaTable build_sat(const Image& img, const SatOptions& o)
                               + " double tables are written without an offset "
                                 "(use "
                               + option("offset") + " none)");
-        std::vector<double> mean = channel_means(img); // fixed order
-        for (int c = 0; c < nsrc; ++c)
-            off[c] = double(float(mean[c])); // exactly what is stored
+        TEXKIT_CHECK(mean.size() == std::size_t(nsrc_), "a mean per channel");
+        for (int c = 0; c < nsrc_; ++c)
+            off_[std::size_t(c)] =
+                double(float(mean[std::size_t(c)])); // exactly what is stored
     }
-    if (o.type == SatType::float32) {
-        build<double>(img, s.channels, 1.0, off, s.f32);
+    offset_ = off_;
+    offset_.resize(std::size_t(nout_), 0.0); // squares are of offset values; their offset is 0
+    col_.assign(std::size_t(proto.width) * std::size_t(nout_), 0.0);
+}
+
+void SatBuilder::add_rows(const Image& band, void* out)
+{
+    if (type_ == SatType::uint32) {
+        sum_band_any<uint32_t>(band, nout_, scale_, off_, col32_, static_cast<uint32_t*>(out));
+    } else if (type_ == SatType::float32) {
+        float* f = static_cast<float*>(out);
+        sum_band_any<double>(band, nout_, 1.0, off_, col_, f);
         // Sums past a float's range would store Inf, and box sums from
         // them NaN: refused, with the table type that holds them.
-        const auto inf =
-            std::find_if(s.f32.begin(), s.f32.end(), [](float v) { return std::isinf(v); });
-        if (inf != s.f32.end()) {
-            const std::size_t i = std::size_t(inf - s.f32.begin()) / s.channels;
+        const std::size_t n = band.pixel_count() * std::size_t(nout_);
+        const float* inf    = std::find_if(f, f + n, [](float v) { return std::isinf(v); });
+        if (inf != f + n) {
+            const std::size_t i = std::size_t(inf - f) / std::size_t(nout_);
             throw Error("", // the caller names the input
                         "the summed-area table's sums pass the largest float (3.4e38) at "
                         "texel ("
-                            + std::to_string(i % s.width) + ", " + std::to_string(i / s.width)
+                            + std::to_string(i % std::size_t(band.width)) + ", "
+                            + std::to_string(rows_done_ + i / std::size_t(band.width))
                             + "); use " + option("type") + " double (a .tif output)");
         }
-    } else
-        build<double>(img, s.channels, 1.0, off, s.f64);
-    s.offset = off;
-    if (o.squared) // squares are of offset values; their offset is 0
-        s.offset.resize(s.channels, 0.0);
+    } else {
+        sum_band_any<double>(band, nout_, 1.0, off_, col_, static_cast<double*>(out));
+    }
+    rows_done_ += band.height;
+}
+
+SummedAreaTable build_sat(const Image& img, const SatOptions& o)
+{
+    SatBuilder b(img, o,
+                 o.offset_mean && o.type != SatType::uint32 ? channel_means(img)
+                                                            : std::vector<double>());
+    SummedAreaTable s;
+    s.width             = img.width;
+    s.height            = img.height;
+    s.type              = o.type;
+    s.channels          = b.channels();
+    s.channel_names     = b.channel_names();
+    s.offset            = b.offset();
+    const std::size_t n = img.pixel_count() * std::size_t(s.channels);
+    if (o.type == SatType::uint32) {
+        s.u32.resize(n);
+        b.add_rows(img, s.u32.data());
+    } else if (o.type == SatType::float32) {
+        s.f32.resize(n);
+        b.add_rows(img, s.f32.data());
+    } else {
+        s.f64.resize(n);
+        b.add_rows(img, s.f64.data());
+    }
     return s;
 }
 

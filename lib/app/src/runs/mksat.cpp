@@ -1,22 +1,50 @@
 #include "texkit/app/mksat.h"
 
+#include <sys/stat.h>
+
+#include "texkit/algo/mip/pyramid.h"
 #include "texkit/core/error.h"
 
 namespace texkit {
+
+namespace {
+
+// A regular file can be read twice (the means, then the table); a stream
+// ("-", a pipe) is read once, whole.
+bool rereadable(const std::string& path)
+{
+    struct stat st;
+    return path != "-" && stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
+}
+
+// The summing's own errors (sums past a float) name the input.
+template <class F> void naming_input(const std::string& input, F f)
+{
+    try {
+        f();
+    } catch (const Error& e) {
+        if (!e.file().empty() || e.kind() != Error::Kind::runtime)
+            throw;
+        throw Error(input, e.what());
+    }
+}
+
+} // namespace
 
 SatCheck make_sat(const std::string& input, const std::string& output, const SatJob& job)
 {
     std::string fmt = output_format_name(output, job.write.format);
     if (fmt != "openexr" && fmt != "tiff")
         throw usage_error("a summed-area table must be written as .exr or .tif");
-    ReadOptions ro = job.read;
-    ro.data        = true;
-    ro.progress    = part(job.progress, 0, 0.45);
-    Image img      = read_image(input, ro);
+    ReadOptions ro  = job.read;
+    ro.data         = true;
+    ro.progress     = {};
+    auto reader     = std::make_unique<RowReader>(input, ro);
+    const Image hdr = reader->header();
 
     SatOptions o;
     bool integer_input =
-        img.source_format == DataFormat::uint8 || img.source_format == DataFormat::uint16;
+        hdr.source_format == DataFormat::uint8 || hdr.source_format == DataFormat::uint16;
     o.type        = job.type.value_or(integer_input ? SatType::uint32 : SatType::float32);
     o.offset_mean = job.offset_mean.value_or(o.type == SatType::float32);
     o.squared     = job.squared;
@@ -28,42 +56,86 @@ SatCheck make_sat(const std::string& input, const std::string& output, const Sat
         throw usage_error("a mean-offset table stores its offsets in the "
                           "texkit:sat_offset attribute, which only EXR carries; "
                           "write an .exr, or use --offset none");
-
     note(job.notes, std::string("summing into a ") + name_of(sat_type_names, o.type) + " table"
                         + (o.offset_mean ? ", each channel's mean subtracted first" : "")
                         + (o.squared ? ", with the tables of squares" : "")
                         + (o.type == SatType::uint32 ? " (exact)" : ""));
-    SummedAreaTable s;
-    try {
-        s = build_sat(img, o);
-    } catch (const Error& e) {
-        if (!e.file().empty() || e.kind() != Error::Kind::runtime)
-            throw;
-        throw Error(input, e.what());
+
+    // The input in bands, read once, or twice for the means of a file (a
+    // stream, or --verify, which samples boxes of the whole image, reads
+    // it whole): the table never needs the image held.
+    const bool whole = job.verify_boxes > 0 || (o.offset_mean && !rereadable(input));
+    Image img;
+    if (whole)
+        img = reader->read_band(hdr.height);
+    std::vector<double> mean;
+    if (o.offset_mean && whole) {
+        mean = channel_means(img);
+    } else if (o.offset_mean) {
+        mean.assign(std::size_t(hdr.channels), 0.0);
+        for (int y = 0; y < hdr.height;) {
+            const Image band = reader->read_band(256);
+            add_channel_sums(band, mean);
+            y += band.height;
+            report(job.progress, 0.2 * y / hdr.height);
+        }
+        for (double& m : mean)
+            m /= double(hdr.pixel_count());
+        reader = std::make_unique<RowReader>(input, ro);
     }
-    report(job.progress, 0.5);
+    std::unique_ptr<SatBuilder> builder;
+    naming_input(input, [&] { builder = std::make_unique<SatBuilder>(hdr, o, mean); });
+
     Image proto;
-    proto.width                          = s.width;
-    proto.height                         = s.height;
-    proto.channels                       = s.channels;
-    proto.channel_names                  = s.channel_names;
+    proto.width                          = hdr.width;
+    proto.height                         = hdr.height;
+    proto.channels                       = builder->channels();
+    proto.channel_names                  = builder->channel_names();
     proto.colorspace                     = "data";
     proto.metadata.strings["texkit:sat"] = "inclusive";
     if (o.offset_mean)
         proto.metadata.floats["texkit:sat_offset"] =
-            std::vector<float>(s.offset.begin(), s.offset.begin() + img.channels);
-    WriteOptions wo  = job.write;
-    DataFormat df    = o.type == SatType::uint32    ? DataFormat::uint32
-                       : o.type == SatType::float32 ? DataFormat::float32
-                                                    : DataFormat::float64;
-    const void* data = o.type == SatType::uint32    ? static_cast<const void*>(s.u32.data())
-                       : o.type == SatType::float32 ? static_cast<const void*>(s.f32.data())
-                                                    : static_cast<const void*>(s.f64.data());
+            std::vector<float>(builder->offset().begin(),
+                               builder->offset().begin() + hdr.channels);
+    WriteOptions wo               = job.write;
+    wo.progress                   = {};
+    DataFormat df                 = o.type == SatType::uint32    ? DataFormat::uint32
+                                    : o.type == SatType::float32 ? DataFormat::float32
+                                                                 : DataFormat::float64;
+    const std::size_t value_bytes = df == DataFormat::float64 ? 8 : 4;
+    TableWriter writer(output, proto, df, wo);
+    const int rows = whole ? hdr.height : std::max(writer.band_rows(), 64);
+    std::vector<unsigned char> table;
     SatCheck check;
-    if (job.verify_boxes > 0)
-        check = verify_sat(s, img, job.verify_boxes);
-    wo.progress = part(job.progress, 0.55, 1);
-    write_table(output, proto, df, data, wo);
+    for (int y0 = 0; y0 < hdr.height;) {
+        Image band = whole ? std::move(img) : reader->read_band(rows);
+        table.resize(band.pixel_count() * std::size_t(builder->channels()) * value_bytes);
+        naming_input(input, [&] { builder->add_rows(band, table.data()); });
+        if (job.verify_boxes > 0) {
+            SummedAreaTable s;
+            s.width             = hdr.width;
+            s.height            = hdr.height;
+            s.channels          = builder->channels();
+            s.type              = o.type;
+            s.offset            = builder->offset();
+            s.channel_names     = builder->channel_names();
+            const std::size_t n = table.size() / value_bytes;
+            if (o.type == SatType::uint32)
+                s.u32.assign(reinterpret_cast<const uint32_t*>(table.data()),
+                             reinterpret_cast<const uint32_t*>(table.data()) + n);
+            else if (o.type == SatType::float32)
+                s.f32.assign(reinterpret_cast<const float*>(table.data()),
+                             reinterpret_cast<const float*>(table.data()) + n);
+            else
+                s.f64.assign(reinterpret_cast<const double*>(table.data()),
+                             reinterpret_cast<const double*>(table.data()) + n);
+            check = verify_sat(s, band, job.verify_boxes);
+        }
+        writer.write_band(y0, band.height, table.data());
+        y0 += band.height;
+        report(job.progress, 0.2 + 0.8 * y0 / hdr.height);
+    }
+    writer.finish();
     return check;
 }
 

@@ -684,8 +684,10 @@ int ExrWriter::tile_height() const
 
 int ExrWriter::group_rows(int level) const
 {
-    if (!direct_ || direct_->tile_w == 0)
+    if (!direct_) // OpenEXR's writer: any whole tile rows
         return std::max(1, tile_height());
+    if (direct_->tile_w == 0)
+        return direct_->lines * int(chunk_group);
     const int64_t ntx =
         (direct_->levels[std::size_t(level)].first + direct_->tile_w - 1) / direct_->tile_w;
     return direct_->tile_h * int(std::max<int64_t>(1, (chunk_group + ntx - 1) / ntx));

@@ -112,6 +112,29 @@ private:
 void write_table(const std::string& path, const Image& proto, DataFormat type, const void* data,
                  const WriteOptions& opts);
 
+// The same table given in bands of rows, top to bottom: an EXR's rows
+// stream to the file as they come (a TIFF's are gathered and written at
+// finish()). The file is write_table's.
+class TableWriter {
+public:
+    // `proto`: the table's size, channels, names and metadata (no pixels).
+    TableWriter(const std::string& path, const Image& proto, DataFormat type,
+                const WriteOptions& opts);
+    ~TableWriter();
+    TableWriter(const TableWriter&)            = delete;
+    TableWriter& operator=(const TableWriter&) = delete;
+    // Rows per band (the last may be fewer) that make write_table's file.
+    int band_rows() const;
+    // Rows [y0, y0 + rows) as values of `type`, interleaved.
+    void write_band(int y0, int rows, const void* data);
+    // The table is complete: it appears, atomically.
+    void finish();
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
 // Writes a text file atomically ("-": standard output).
 void write_text(const std::string& path, const std::string& text, const Notes& notes = {});
 

@@ -59,6 +59,36 @@ struct SummedAreaTable {
 // normalised to [0, 1], float inputs as they are).
 SummedAreaTable build_sat(const Image& img, const SatOptions& opts);
 
+// build_sat's table band by band, top to bottom, for an input too large
+// to hold (mksat on a 32K texture): the same values, holding one row of
+// column sums. `mean`: the input's channel means (channel_means, or the
+// same sums band by band) when opts.offset_mean; else empty.
+class SatBuilder {
+public:
+    // `proto`: the input's channels, names and source format. Throws a
+    // usage Error for options build_sat refuses.
+    SatBuilder(const Image& proto, const SatOptions& opts, const std::vector<double>& mean);
+    int channels() const { return nout_; } // doubled with squares
+    SatType type() const { return type_; }
+    const std::vector<double>& offset() const { return offset_; } // per table channel
+    const std::vector<std::string>& channel_names() const { return names_; }
+    // The table's rows for the next band of input rows, written to `out`:
+    // band.width * band.height * channels() values of type() (uint32_t,
+    // float or double), interleaved. Throws Error (naming no file) when a
+    // float sum passes the largest float.
+    void add_rows(const Image& band, void* out);
+
+private:
+    SatType type_;
+    int nsrc_, nout_;
+    double scale_  = 1;
+    int rows_done_ = 0;
+    std::vector<double> off_, offset_;
+    std::vector<std::string> names_;
+    std::vector<uint32_t> col32_; // the column sums so far
+    std::vector<double> col_;
+};
+
 struct SatCheck {
     double worst_relative = 0; // |table - reference| / |reference|
     int boxes             = 0;
