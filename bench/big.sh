@@ -3,8 +3,9 @@
 # maketx: the inputs are made in bands by texkit_bench_big (OpenEXR's
 # Kerner lat-long resampled up with film grain, half RGB, tiled zip), so
 # making them needs a few MB; mkmip's peak and time per texel are the
-# figures, to EXR and to BC7 KTX2 (goal: at most 4 GiB at 32K, time per
-# texel within 1.5x of 8K's).
+# figures, to EXR and to BC7 KTX2, and mksat's for its table (goal: at
+# most 4 GiB at 32K, time per texel within 1.5x of 8K's; the float table
+# of a 32K input is a 7.8 GB file: mind the disk).
 #   sh bench/big.sh               (BIG=16384 for a shorter run; RUNS=1 default)
 #   MAKETX_BIG=1 sh bench/big.sh  also runs maketx on the big input, under a
 #                                 20 GiB address-space limit (it holds the
@@ -38,6 +39,10 @@ for size in 8192 "$BIG"; do
     row "mkmip --gpu-format bc7 ${size}^2" "$size"
     eval "g_$size=$SECONDS_MEDIAN gkb_$size=$KB_MEDIAN"
     rm -f "$BENCH_TMP/out.ktx2"
+    measure "mksat $size" "$TEXKIT_BIN/mksat" --max-memory 16G "$in" -o "$BENCH_TMP/sat.exr"
+    row "mksat ${size}^2" "$size"
+    eval "s_$size=$SECONDS_MEDIAN skb_$size=$KB_MEDIAN"
+    rm -f "$BENCH_TMP/sat.exr"
     if [ "$size" = 8192 ] || [ "${MAKETX_BIG:-0}" = 1 ]; then
         (ulimit -v 20971520 && measure "maketx $size" maketx "$in" -o "$BENCH_TMP/maketx.exr" \
             && row "maketx ${size}^2" "$size") 2>/dev/null \
@@ -47,7 +52,8 @@ for size in 8192 "$BIG"; do
     rm -f "$BENCH_TMP/out.exr"
     [ "$size" = 8192 ] && rm -f "$in"
 done
-eval "t_big=\$t_$BIG kb_big=\$kb_$BIG g_big=\$g_$BIG gkb_big=\$gkb_$BIG"
+eval "t_big=\$t_$BIG kb_big=\$kb_$BIG g_big=\$g_$BIG gkb_big=\$gkb_$BIG s_big=\$s_$BIG skb_big=\$skb_$BIG"
 echo
 echo "mkmip ${BIG}^2: peak $((kb_big / 1024)) MiB (goal <= 4096), time per texel $(awk -v a="$t_big" -v b="$t_8192" -v s="$BIG" 'BEGIN { printf "%.2f", (a / (s * s)) / (b / (8192 * 8192)) }')x the 8K run's (goal <= 1.5)"
 echo "mkmip --gpu-format bc7 ${BIG}^2: peak $((gkb_big / 1024)) MiB (goal <= 4096), time per texel $(awk -v a="$g_big" -v b="$g_8192" -v s="$BIG" 'BEGIN { printf "%.2f", (a / (s * s)) / (b / (8192 * 8192)) }')x the 8K run's (goal <= 1.5)"
+echo "mksat ${BIG}^2: peak $((skb_big / 1024)) MiB (goal <= 4096), time per texel $(awk -v a="$s_big" -v b="$s_8192" -v s="$BIG" 'BEGIN { printf "%.2f", (a / (s * s)) / (b / (8192 * 8192)) }')x the 8K run's (goal <= 1.5)"
