@@ -355,7 +355,7 @@ struct TableWriter::Impl {
     WriteOptions opts;
     std::unique_ptr<detail::OutputFile> file;
     std::unique_ptr<detail::ExrWriter> exr;
-    std::vector<unsigned char> gathered; // TIFF: every row, for OIIO's writer
+    std::vector<unsigned char> gathered; // TIFF in bands: every row, for OIIO's writer
     std::size_t row_bytes = 0;
 };
 
@@ -389,8 +389,6 @@ TableWriter::TableWriter(const std::string& path, const Image& proto, DataFormat
                                                         m.proto, type, opts,
                                                         exr_attributes(m.proto, "data", opts),
                                                         false);
-        else
-            m.gathered.resize(m.row_bytes * std::size_t(proto.height));
         return 0;
     });
 }
@@ -406,11 +404,22 @@ void TableWriter::write_band(int y0, int rows, const void* data)
 {
     Impl& m = *impl_;
     guarded(m.path, "write", [&] {
-        if (m.exr)
+        if (m.exr) {
             m.exr->write_raw_band(0, y0, m.proto.width, rows, data);
-        else
+            return 0;
+        }
+        // TIFF through OIIO, all rows at once: a whole table as given
+        // (band_rows() asks for it), bands gathered first.
+        const bool whole = y0 == 0 && rows == m.proto.height;
+        if (!whole) {
+            m.gathered.resize(m.row_bytes * std::size_t(m.proto.height));
             std::memcpy(m.gathered.data() + std::size_t(y0) * m.row_bytes, data,
                         std::size_t(rows) * m.row_bytes);
+        }
+        if (y0 + rows == m.proto.height)
+            plugin::oiio(m.path).write_tiff_table(m.path, m.file->path(), m.proto, m.type,
+                                                  whole ? data : m.gathered.data(), m.opts,
+                                                  source_date());
         return 0;
     });
 }
@@ -422,9 +431,6 @@ void TableWriter::finish()
         if (m.exr) {
             m.exr->finish({});
             m.exr.reset();
-        } else {
-            plugin::oiio(m.path).write_tiff_table(m.path, m.file->path(), m.proto, m.type,
-                                                  m.gathered.data(), m.opts, source_date());
         }
         m.file->commit();
         return 0;

@@ -63,77 +63,70 @@ SatCheck make_sat(const std::string& input, const std::string& output, const Sat
 
     // The input in bands, read once, or twice for the means of a file (a
     // stream, or --verify, which samples boxes of the whole image, reads
-    // it whole): the table never needs the image held.
+    // it whole and builds the whole table): the table never needs the
+    // image held.
     const bool whole = job.verify_boxes > 0 || (o.offset_mean && !rereadable(input));
     Image img;
-    if (whole)
-        img = reader->read_band(hdr.height);
-    std::vector<double> mean;
-    if (o.offset_mean && whole) {
-        mean = channel_means(img);
-    } else if (o.offset_mean) {
-        mean.assign(std::size_t(hdr.channels), 0.0);
-        for (int y = 0; y < hdr.height;) {
-            const Image band = reader->read_band(256);
-            add_channel_sums(band, mean);
-            y += band.height;
-            report(job.progress, 0.2 * y / hdr.height);
-        }
-        for (double& m : mean)
-            m /= double(hdr.pixel_count());
-        reader = std::make_unique<RowReader>(input, ro);
-    }
+    SummedAreaTable held; // the whole table, when the image is held
     std::unique_ptr<SatBuilder> builder;
-    naming_input(input, [&] { builder = std::make_unique<SatBuilder>(hdr, o, mean); });
+    if (whole) {
+        img = reader->read_band(hdr.height);
+        naming_input(input, [&] { held = build_sat(img, o); });
+    } else {
+        std::vector<double> mean;
+        if (o.offset_mean) {
+            mean.assign(std::size_t(hdr.channels), 0.0);
+            for (int y = 0; y < hdr.height;) {
+                const Image band = reader->read_band(256);
+                add_channel_sums(band, mean);
+                y += band.height;
+                report(job.progress, 0.2 * y / hdr.height);
+            }
+            for (double& m : mean)
+                m /= double(hdr.pixel_count());
+            reader = std::make_unique<RowReader>(input, ro);
+        }
+        naming_input(input, [&] { builder = std::make_unique<SatBuilder>(hdr, o, mean); });
+    }
+    const std::vector<double>& offset = whole ? held.offset : builder->offset();
 
     Image proto;
-    proto.width                          = hdr.width;
-    proto.height                         = hdr.height;
-    proto.channels                       = builder->channels();
-    proto.channel_names                  = builder->channel_names();
-    proto.colorspace                     = "data";
+    proto.width         = hdr.width;
+    proto.height        = hdr.height;
+    proto.channels      = whole ? held.channels : builder->channels();
+    proto.channel_names = whole ? held.channel_names : builder->channel_names();
+    proto.colorspace    = "data";
     proto.metadata.strings["texkit:sat"] = "inclusive";
     if (o.offset_mean)
         proto.metadata.floats["texkit:sat_offset"] =
-            std::vector<float>(builder->offset().begin(),
-                               builder->offset().begin() + hdr.channels);
-    WriteOptions wo               = job.write;
-    wo.progress                   = {};
-    DataFormat df                 = o.type == SatType::uint32    ? DataFormat::uint32
-                                    : o.type == SatType::float32 ? DataFormat::float32
-                                                                 : DataFormat::float64;
-    const std::size_t value_bytes = df == DataFormat::float64 ? 8 : 4;
+            std::vector<float>(offset.begin(), offset.begin() + hdr.channels);
+    WriteOptions wo = job.write;
+    wo.progress     = {};
+    DataFormat df   = o.type == SatType::uint32    ? DataFormat::uint32
+                      : o.type == SatType::float32 ? DataFormat::float32
+                                                   : DataFormat::float64;
     TableWriter writer(output, proto, df, wo);
-    const int rows = whole ? hdr.height : std::max(writer.band_rows(), 64);
-    std::vector<unsigned char> table;
     SatCheck check;
-    for (int y0 = 0; y0 < hdr.height;) {
-        Image band = whole ? std::move(img) : reader->read_band(rows);
-        table.resize(band.pixel_count() * std::size_t(builder->channels()) * value_bytes);
-        naming_input(input, [&] { builder->add_rows(band, table.data()); });
-        if (job.verify_boxes > 0) {
-            SummedAreaTable s;
-            s.width             = hdr.width;
-            s.height            = hdr.height;
-            s.channels          = builder->channels();
-            s.type              = o.type;
-            s.offset            = builder->offset();
-            s.channel_names     = builder->channel_names();
-            const std::size_t n = table.size() / value_bytes;
-            if (o.type == SatType::uint32)
-                s.u32.assign(reinterpret_cast<const uint32_t*>(table.data()),
-                             reinterpret_cast<const uint32_t*>(table.data()) + n);
-            else if (o.type == SatType::float32)
-                s.f32.assign(reinterpret_cast<const float*>(table.data()),
-                             reinterpret_cast<const float*>(table.data()) + n);
-            else
-                s.f64.assign(reinterpret_cast<const double*>(table.data()),
-                             reinterpret_cast<const double*>(table.data()) + n);
-            check = verify_sat(s, band, job.verify_boxes);
+    if (whole) {
+        if (job.verify_boxes > 0)
+            check = verify_sat(held, img, job.verify_boxes);
+        writer.write_band(0, hdr.height,
+                          o.type == SatType::uint32 ? static_cast<const void*>(held.u32.data())
+                          : o.type == SatType::float32
+                              ? static_cast<const void*>(held.f32.data())
+                              : static_cast<const void*>(held.f64.data()));
+    } else {
+        const std::size_t value_bytes = df == DataFormat::float64 ? 8 : 4;
+        const int rows                = std::max(writer.band_rows(), 64);
+        std::vector<unsigned char> table;
+        for (int y0 = 0; y0 < hdr.height;) {
+            const Image band = reader->read_band(rows);
+            table.resize(band.pixel_count() * std::size_t(builder->channels()) * value_bytes);
+            naming_input(input, [&] { builder->add_rows(band, table.data()); });
+            writer.write_band(y0, band.height, table.data());
+            y0 += band.height;
+            report(job.progress, 0.2 + 0.8 * y0 / hdr.height);
         }
-        writer.write_band(y0, band.height, table.data());
-        y0 += band.height;
-        report(job.progress, 0.2 + 0.8 * y0 / hdr.height);
     }
     writer.finish();
     return check;

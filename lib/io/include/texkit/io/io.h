@@ -113,8 +113,9 @@ void write_table(const std::string& path, const Image& proto, DataFormat type, c
                  const WriteOptions& opts);
 
 // The same table given in bands of rows, top to bottom: an EXR's rows
-// stream to the file as they come (a TIFF's are gathered and written at
-// finish()). The file is write_table's.
+// stream to the file as they come (a TIFF is written with its last band,
+// bands other than one whole table gathered first). The file is
+// write_table's.
 class TableWriter {
 public:
     // `proto`: the table's size, channels, names and metadata (no pixels).
