@@ -16,7 +16,7 @@ int main(int argc, char** argv)
     bool check = false;
     app.add_option("--channel", channel,
                    "Height source: " + texkit::choices(texkit::height_channel_names)
-                       + " (auto: the only channel, else luminance)")
+                       + " (auto: the only channel, the first of two, else luminance)")
         ->type_name("CH");
     app.add_option("--scale", job.normal.scale,
                    "Height units per texel: a height of 1.0 rises S texels")

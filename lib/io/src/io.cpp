@@ -18,6 +18,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "texkit/core/check.h"
 #include "texkit/core/error.h"
 #include "texkit/core/limits.h"
 #include "texkit/core/sha1.h"
@@ -446,6 +447,119 @@ void write_table(const std::string& path, const Image& proto, DataFormat type, c
     TableWriter w(path, proto, type, opts);
     w.write_band(0, proto.height, data);
     w.finish();
+}
+
+struct ImageWriter::Impl {
+    std::string path, fmt, target_cs;
+    Image proto; // sizes only, no pixels
+    WriteOptions opts;
+    DataFormat df = DataFormat::float32;
+    std::unique_ptr<detail::OutputFile> file;
+    std::unique_ptr<detail::ExrWriter> exr; // EXR: streamed
+    Image pending;                          // EXR: rows short of a whole group of chunks
+    Image gathered;                         // other formats: every row, for write_image()
+    int next_row = 0;                       // rows given so far
+};
+
+ImageWriter::ImageWriter(const std::string& path, const Image& proto, const WriteOptions& opts)
+    : impl_(std::make_unique<Impl>())
+{
+    Impl& m        = *impl_;
+    m.path         = path;
+    m.opts         = opts;
+    m.fmt          = output_format_name(path, opts.format);
+    m.proto        = like(proto, 0, 0);
+    m.proto.width  = proto.width;
+    m.proto.height = proto.height;
+    check_compression(path, opts);
+    if (m.fmt != "openexr" || is_gpu_container(path, opts.format)) {
+        m.gathered = like_for_writing(proto, proto.width, proto.height);
+        return;
+    }
+    // As write_exr() opens a one-level file.
+    m.df        = resolve_data_format(path, m.proto, opts);
+    m.target_cs = stored_colorspace(opts, m.df);
+    guarded(path, "write", [&] {
+        m.file = std::make_unique<detail::OutputFile>(path);
+        m.exr  = std::make_unique<detail::ExrWriter>(path, m.file->path(),
+                                                    std::vector<std::pair<int, int>> {
+                                                         { proto.width, proto.height } },
+                                                    m.proto, m.df, opts,
+                                                    exr_attributes(m.proto, m.target_cs, opts),
+                                                    false);
+        return 0;
+    });
+    m.pending = like(m.proto, proto.width, 0);
+}
+
+ImageWriter::~ImageWriter() = default;
+
+void ImageWriter::write_rows(const Image& band)
+{
+    Impl& m = *impl_;
+    TEXKIT_CHECK(band.width == m.proto.width && band.channels == m.proto.channels
+                     && band.height <= m.proto.height - m.next_row,
+                 "ImageWriter: more rows than the image has");
+    m.next_row += band.height;
+    if (!m.exr) {
+        std::copy(band.pixels.begin(), band.pixels.end(),
+                  m.gathered.row(m.next_row - band.height));
+        return;
+    }
+    // Whole groups of chunks (the ZIP-pays decision is per group, so other
+    // bands would store the file otherwise), the rest kept for the next.
+    const Image* rows = &band;
+    if (m.pending.height > 0) {
+        m.pending.pixels.insert(m.pending.pixels.end(), band.pixels.begin(), band.pixels.end());
+        m.pending.height += band.height;
+        rows = &m.pending;
+    }
+    const int group = m.exr->group_rows(0);
+    const int first = m.next_row - rows->height;
+    const int n = m.next_row == m.proto.height ? rows->height : rows->height / group * group;
+    guarded(m.path, "write", [&] {
+        Image part, tmp, in_range;
+        const Image* out = rows;
+        if (n < rows->height) {
+            part = like_for_writing(*rows, rows->width, n);
+            std::copy(rows->pixels.begin(),
+                      rows->pixels.begin() + std::ptrdiff_t(part.value_count()),
+                      part.pixels.begin());
+            out = &part;
+        }
+        if (n > 0)
+            m.exr->write_band(0, first,
+                              detail::storable(encoded(*out, m.target_cs, tmp, m.opts), m.df,
+                                               m.path, in_range));
+        return 0;
+    });
+    Image rest = like_for_writing(*rows, rows->width, rows->height - n);
+    std::copy(rows->pixels.begin()
+                  + std::ptrdiff_t(std::size_t(n) * rows->width * rows->channels),
+              rows->pixels.end(), rest.pixels.begin());
+    m.pending = std::move(rest);
+}
+
+void ImageWriter::finish()
+{
+    Impl& m = *impl_;
+    TEXKIT_CHECK(m.next_row == m.proto.height, "ImageWriter: finish before every row");
+    if (!m.exr) {
+        write_image(m.path, m.gathered, m.opts);
+        m.gathered = Image();
+        return;
+    }
+    guarded(m.path, "write", [&] {
+        m.exr->finish({});
+        m.exr.reset();
+        m.file->commit();
+        return 0;
+    });
+    // As write_any() ends.
+    report(m.opts.progress, 1.0);
+    if (m.opts.notes)
+        note_written(m.opts.notes, m.path, m.proto.width, m.proto.height, m.proto, m.fmt, m.df,
+                     1);
 }
 
 void write_text(const std::string& path, const std::string& text, const Notes& notes)

@@ -482,6 +482,26 @@ Image RowReader::read_band(int rows)
     });
 }
 
+Image RowReader::read_rows(int y0, int rows)
+{
+    Impl& m = *impl_;
+    TEXKIT_CHECK(y0 >= 0 && rows >= 0 && rows <= m.header.height - y0,
+                 "RowReader::read_rows outside the image");
+    return guarded(m.path, "read", [&] {
+        Image band = like_for_writing(m.header, m.header.width, rows);
+        if (m.exr && m.opts.fixnan != FixNan::box3) {
+            m.exr->read_rows(y0, y0 + rows, m.header.channel_names, m.header.width,
+                             band.pixels.data());
+            m.finish_band(band, y0);
+            return band;
+        }
+        if (!m.whole_read)
+            m.read_whole();
+        std::copy(m.whole.row(y0), m.whole.row(y0) + band.value_count(), band.pixels.begin());
+        return band;
+    });
+}
+
 const std::map<std::string, std::vector<float>>& RowReader::texkit_floats() const
 {
     return impl_->texkit_floats;

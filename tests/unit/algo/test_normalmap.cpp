@@ -154,3 +154,57 @@ TEST(NormalMap, HeightChannelSelection)
     EXPECT_EQ(parse_named(kernel_names, "5x5", "kernel"), Kernel::k5x5);
     EXPECT_THROW(parse_named(kernel_names, "laplace", "kernel"), Error);
 }
+
+TEST(NormalMap, StreamInBandsEqualsTheWholeImage)
+{
+    // Every band height, from one row, down maps smaller than the kernel:
+    // the rows held around a band (and a periodic wrap's first and last
+    // rows) must give the whole-image texels exactly.
+    const Wrap wraps[]                = { Wrap::clamp, Wrap::periodic, Wrap::mirror };
+    const std::pair<int, int> sizes[] = { { 1, 1 }, { 5, 3 }, { 7, 1 }, { 3, 20 }, { 17, 13 } };
+    for (auto [w, h] : sizes) {
+        Image img = texkit_test::random_image(w, h, 3, uint32_t(w * 31 + h));
+        for (Kernel k : all_kernels)
+            for (Wrap wt : wraps)
+                for (int kind = 0; kind < 3; ++kind) {
+                    HeightToNormal o;
+                    o.kernel  = k;
+                    o.wrap    = { Wrap::mirror, wt };
+                    o.scale   = 3;
+                    o.channel = kind == 2 ? HeightChannel::r : HeightChannel::luminance;
+                    NormalMapOutput out { NormalMapOutput::Kind(kind), kind == 0, false };
+                    Image src = img;
+                    if (kind == 2) { // the gradient takes one channel
+                        src = extract_height(img, HeightChannel::g);
+                    }
+                    const Image whole = kind == 0   ? height_to_normals(src, o, true)
+                                        : kind == 1 ? bump_slopes(src, o)
+                                                    : height_gradient(src, k, o.wrap);
+                    for (int rows : { 1, 2, 4, 7 }) {
+                        SCOPED_TRACE(std::to_string(w) + "x" + std::to_string(h) + " kernel "
+                                     + std::to_string(int(k)) + " wrap "
+                                     + std::to_string(int(wt)) + " kind " + std::to_string(kind)
+                                     + " bands of " + std::to_string(rows));
+                        NormalMapStream s(src, o, out);
+                        if (int t = s.last_rows_needed()) {
+                            Image last(w, t, src.channels);
+                            std::copy(src.row(h - t), src.row(h - t) + last.value_count(),
+                                      last.pixels.begin());
+                            s.give_last_rows(last);
+                        }
+                        std::vector<float> got;
+                        for (int y0 = 0; y0 < h; y0 += rows) {
+                            Image band(w, std::min(rows, h - y0), src.channels);
+                            std::copy(src.row(y0), src.row(y0) + band.value_count(),
+                                      band.pixels.begin());
+                            Image o_band = s.push(band);
+                            EXPECT_EQ(o_band.channels, whole.channels);
+                            got.insert(got.end(), o_band.pixels.begin(), o_band.pixels.end());
+                        }
+                        EXPECT_TRUE(
+                            got.size() == whole.pixels.size()
+                            && std::equal(got.begin(), got.end(), whole.pixels.begin()));
+                    }
+                }
+    }
+}

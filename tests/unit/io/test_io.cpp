@@ -713,3 +713,72 @@ TEST(TableWriter, BandsMakeWriteTablesFile)
         EXPECT_TRUE(sa == sb) << k.name;
     }
 }
+
+TEST(ImageWriter, BandsOfAnyHeightMakeWriteImagesFile)
+{
+    // 2100 rows of noise beside a smooth ramp: more than two of the EXR
+    // writer's groups of ZIP chunks, each deciding alone whether ZIP pays;
+    // bands of 1, 37 and 700 rows cross the groups' edges.
+    TempDir a, b;
+    const int W = 90, H = 2100, C = 3;
+    Image img = texkit_test::random_image(W, H, C, 7);
+    for (int y = H / 2; y < H; ++y)
+        for (int x = 0; x < W; ++x)
+            for (int c = 0; c < C; ++c)
+                img.at(x, y)[c] = float(x + y) / float(W + H);
+    img.colorspace = "data";
+    auto bytes     = [](const std::string& p) {
+        std::ifstream f(p, std::ios::binary);
+        return std::string((std::istreambuf_iterator<char>(f)),
+                               std::istreambuf_iterator<char>());
+    };
+    for (const char* name : { "i.exr", "h.exr", "i.png" }) {
+        WriteOptions o;
+        o.data_format = std::string(name) == "h.exr" ? DataFormat::half : DataFormat::unknown;
+        write_image(a.file(name), img, o);
+        for (int rows : { 1, 37, 700 }) {
+            SCOPED_TRACE(std::string(name) + " in bands of " + std::to_string(rows));
+            std::remove(b.file(name).c_str());
+            ImageWriter w(b.file(name), img, o);
+            for (int y0 = 0; y0 < H; y0 += rows) {
+                const int n = std::min(rows, H - y0);
+                Image band  = like_for_writing(img, W, n);
+                std::copy(img.row(y0), img.row(y0) + band.value_count(), band.pixels.begin());
+                w.write_rows(band);
+            }
+            struct stat st;
+            EXPECT_NE(stat(b.file(name).c_str(), &st), 0) << "the file appears at finish()";
+            w.finish();
+            const std::string sa = bytes(a.file(name));
+            EXPECT_GT(sa.size(), 1000u);
+            EXPECT_TRUE(sa == bytes(b.file(name)));
+        }
+    }
+}
+
+TEST(RowReader, ReadRowsOutOfOrderLeavesTheBandsInPlace)
+{
+    TempDir dir;
+    const int W = 40, H = 300;
+    const Image img = texkit_test::random_image(W, H, 2, 11);
+    write_image(dir.file("r.exr"), img, {});
+    write_image(dir.file("r.png"), img, {});
+    ReadOptions r;
+    r.data = true;
+    for (const char* name : { "r.exr", "r.png" }) {
+        SCOPED_TRACE(name);
+        RowReader whole(dir.file(name), r);
+        const Image all = whole.read_band(H);
+        RowReader reader(dir.file(name), r);
+        const Image last = reader.read_rows(H - 3, 3); // first, as a periodic wrap asks
+        EXPECT_EQ(last.height, 3);
+        EXPECT_TRUE(std::equal(last.pixels.begin(), last.pixels.end(), all.row(H - 3)));
+        for (int y0 = 0; y0 < H; y0 += 64) {
+            const Image band = reader.read_band(64);
+            EXPECT_TRUE(std::equal(band.pixels.begin(), band.pixels.end(), all.row(y0)))
+                << "band at " << y0;
+        }
+        const Image mid = reader.read_rows(100, 5);
+        EXPECT_TRUE(std::equal(mid.pixels.begin(), mid.pixels.end(), all.row(100)));
+    }
+}

@@ -1,8 +1,10 @@
 #include "texkit/algo/bump/normalmap.h"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
+#include "texkit/core/check.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
 
@@ -102,7 +104,7 @@ Image extract_height(const Image& img, HeightChannel ch)
 {
     const int nc = img.channels;
     if (ch == HeightChannel::automatic)
-        ch = nc == 1 ? HeightChannel::r : HeightChannel::luminance;
+        ch = nc <= 2 ? HeightChannel::r : HeightChannel::luminance;
     int single = -1;
     switch (ch) {
     case HeightChannel::r: single = 0; break;
@@ -143,161 +145,223 @@ Image extract_height(const Image& img, HeightChannel ch)
     return h;
 }
 
+NormalMapStream::NormalMapStream(const Image& source, const HeightToNormal& opts,
+                                 NormalMapOutput out)
+    : opts_(opts), out_(out), width_(source.width), height_(source.height)
+{
+    check_wrap(opts.wrap);
+    // The channel is checked now, not at the first band.
+    (void)extract_height(like(source, 0, 0), opts.channel);
+    SeparableKernel k = kernel_taps(opts.kernel);
+    diff_             = k.diff;
+    smooth_           = k.smooth;
+    radius_           = int(std::max(diff_.size(), smooth_.size()) / 2);
+    xi_               = wrapped(width_, radius_, opts.wrap.s);
+    yi_               = wrapped(height_, radius_, opts.wrap.t);
+    tail_rows_        = opts.wrap.t == Wrap::periodic ? std::min(radius_, height_) : 0;
+    switch (out.kind) {
+    case NormalMapOutput::normals:
+        proto_               = Image(0, 0, out.two_channel ? 2 : 3);
+        proto_.channel_names = out.two_channel ? std::vector<std::string> { "R", "G" }
+                                               : std::vector<std::string> { "R", "G", "B" };
+        proto_.source_format = source.source_format;
+        break;
+    case NormalMapOutput::slopes:
+        proto_ = Image(0, 0, 6);
+        // maketx's names: EXR stores channels sorted by name, and these sort
+        // in order.
+        proto_.channel_names = { "b0_h",     "b1_dhds",  "b2_dhdt",
+                                 "b3_dhds2", "b4_dhdt2", "b5_dh2dsdt" };
+        proto_.source_format = DataFormat::float32;
+        break;
+    case NormalMapOutput::gradient:
+        proto_               = Image(0, 0, 2);
+        proto_.channel_names = { "dhdx", "dhdy" };
+        break;
+    }
+    proto_.alpha_channel = -1;
+    proto_.colorspace    = "data";
+}
+
+const Image& NormalMapStream::heights(const Image& band, Image& storage) const
+{
+    if (out_.kind == NormalMapOutput::gradient
+        || (band.channels == 1
+            && (opts_.channel == HeightChannel::automatic
+                || opts_.channel == HeightChannel::r)))
+        return band; // the height channel itself: no copy
+    storage = extract_height(band, opts_.channel);
+    return storage;
+}
+
+void NormalMapStream::give_last_rows(const Image& rows)
+{
+    TEXKIT_CHECK(rows.height == tail_rows_ && rows.width == width_,
+                 "NormalMapStream: give_last_rows takes last_rows_needed() rows");
+    Image storage;
+    const Image& h = heights(rows, storage);
+    tail_.assign(h.pixels.begin(), h.pixels.end());
+}
+
+const float* NormalMapStream::height_row(int y) const
+{
+    const std::size_t w = std::size_t(width_);
+    const int held      = int(window_.size() / w);
+    if (y >= window_first_ && y < window_first_ + held)
+        return &window_[std::size_t(y - window_first_) * w];
+    if (y < int(head_.size() / w))
+        return &head_[std::size_t(y) * w];
+    const int tail_first = height_ - int(tail_.size() / w);
+    TEXKIT_CHECK(y >= tail_first, "NormalMapStream: a height row no longer held");
+    return &tail_[std::size_t(y - tail_first) * w];
+}
+
+Image NormalMapStream::push(const Image& band)
+{
+    TEXKIT_CHECK(band.width == width_ && next_in_ + band.height <= height_
+                     && int(tail_.size()) == tail_rows_ * width_,
+                 "NormalMapStream: bands in order, after give_last_rows()");
+    const std::size_t w = std::size_t(width_);
+    Image storage;
+    const Image& h = heights(band, storage);
+    window_.insert(window_.end(), h.pixels.begin(), h.pixels.end());
+    // A periodic wrap reaches the first rows from the bottom.
+    const std::size_t head_want = std::size_t(tail_rows_) * w;
+    if (head_.size() < head_want)
+        head_.insert(head_.end(), h.pixels.begin(),
+                     h.pixels.begin()
+                         + std::ptrdiff_t(std::min(head_want - head_.size(), h.pixels.size())));
+    next_in_ += band.height;
+    // Row y needs the rows to y + r: all read, or the map's last.
+    const int y0 = next_out_;
+    const int y1 = next_in_ == height_ ? height_ : std::max(y0, next_in_ - radius_);
+    Image result = like_for_writing(proto_, width_, y1 - y0);
+
+    const int n  = 2 * radius_ + 1;
+    const int rd = int(diff_.size() / 2), rs = int(smooth_.size() / 2);
+    const double s = opts_.invert ? -opts_.scale : opts_.scale;
+    // y down the rows: dB/dy_up = -dB/dy_down, so OpenGL's n_y = +s dB/dy_down.
+    const double gy = opts_.convention == NormalConvention::opengl ? 1.0 : -1.0;
+    const double a = out_.unorm ? 0.5 : 1.0, b = out_.unorm ? 0.5 : 0.0;
+    const int nc = proto_.channels;
+    parallel_for(
+        y0, y1,
+        [&](int64_t r0, int64_t r1) {
+            std::vector<double> dx(w), dy(w);
+            std::vector<float> fx(out_.kind == NormalMapOutput::slopes ? w : 0), fy(fx.size());
+            for (int64_t y = r0; y < r1; ++y) {
+                // The gradient of row y straight from the height rows around
+                // it: each row is one task's work.
+                std::fill(dx.begin(), dx.end(), 0.0);
+                std::fill(dy.begin(), dy.end(), 0.0);
+                const int* iy = &yi_[std::size_t(y) * n];
+                for (int j = -radius_; j <= radius_; ++j) {
+                    // Weight of height row y+j: smooth across for dx, diff for dy.
+                    double ws = std::abs(j) <= rs ? smooth_[j + rs] : 0.0;
+                    double wd = std::abs(j) <= rd ? diff_[j + rd] : 0.0;
+                    if (ws == 0.0 && wd == 0.0)
+                        continue;
+                    const float* row = height_row(iy[j + radius_]);
+                    if (ws != 0.0) { // dx += ws * (row convolved with diff along x)
+                        for (std::size_t x = 0; x < w; ++x) {
+                            const int* ix = &xi_[x * n];
+                            double sum    = 0;
+                            for (int k = -rd; k <= rd; ++k)
+                                sum += diff_[k + rd] * row[ix[k + radius_]];
+                            dx[x] += ws * sum;
+                        }
+                    }
+                    if (wd != 0.0) { // dy += wd * (row smoothed along x)
+                        for (std::size_t x = 0; x < w; ++x) {
+                            const int* ix = &xi_[x * n];
+                            double sum    = 0;
+                            for (int k = -rs; k <= rs; ++k)
+                                sum += smooth_[k + rs] * row[ix[k + radius_]];
+                            dy[x] += wd * sum;
+                        }
+                    }
+                }
+                float* o = result.row(int(y - y0));
+                if (out_.kind == NormalMapOutput::gradient) {
+                    for (std::size_t x = 0; x < w; ++x) {
+                        o[2 * x]     = float(dx[x]);
+                        o[2 * x + 1] = float(dy[x]);
+                    }
+                } else if (out_.kind == NormalMapOutput::slopes) {
+                    // The float gradient, as height_gradient() stores it: in
+                    // memory, since GCC 12's SLP vectoriser drops a
+                    // double(float(v)) round trip.
+                    for (std::size_t x = 0; x < w; ++x) {
+                        fx[x] = float(dx[x]);
+                        fy[x] = float(dy[x]);
+                    }
+                    const float* hr = height_row(int(y));
+                    for (std::size_t x = 0; x < w; ++x) {
+                        double ds = s * fx[x], dt = s * fy[x];
+                        float* p = o + 6 * x;
+                        p[0]     = float(s * hr[x]);
+                        p[1]     = float(ds);
+                        p[2]     = float(dt);
+                        p[3]     = float(ds * ds);
+                        p[4]     = float(dt * dt);
+                        p[5]     = float(ds * dt);
+                    }
+                } else {
+                    for (std::size_t x = 0; x < w; ++x) {
+                        double nx = -s * dx[x], ny = gy * s * dy[x];
+                        double inv    = 1.0 / std::sqrt(nx * nx + ny * ny + 1.0);
+                        o[x * nc]     = float(a * nx * inv + b);
+                        o[x * nc + 1] = float(a * ny * inv + b);
+                        if (nc == 3)
+                            o[x * nc + 2] = float(a * inv + b);
+                    }
+                }
+            }
+        },
+        8);
+    next_out_ = y1;
+    // Rows above y1 - r - 1 are not needed again (a mirror reflects within
+    // r rows; a periodic wrap reads the head and tail copies).
+    const int keep_from = std::max(window_first_, y1 - radius_ - 1);
+    window_.erase(window_.begin(),
+                  window_.begin() + std::ptrdiff_t(std::size_t(keep_from - window_first_) * w));
+    window_first_ = keep_from;
+    return result;
+}
+
 namespace {
 
-// The gradient of one output row, straight from the height rows around it:
-// no whole-image intermediates, so each row is one task's work.
-class RowGradient {
-public:
-    RowGradient(const Image& height, Kernel kernel, Wrap2D wrap)
-        : h_(height), k_(kernel_taps(kernel)),
-          r_(int(std::max(k_.diff.size(), k_.smooth.size()) / 2)),
-          xi_(wrapped(height.width, r_, wrap.s)), yi_(wrapped(height.height, r_, wrap.t))
-    {}
-    // dx, dy: width floats each, for row y (dy down the rows).
-    void row(int y, std::vector<double>& dx, std::vector<double>& dy) const
-    {
-        const int w = h_.width, n = 2 * r_ + 1;
-        const int rd = int(k_.diff.size() / 2), rs = int(k_.smooth.size() / 2);
-        std::fill(dx.begin(), dx.end(), 0.0);
-        std::fill(dy.begin(), dy.end(), 0.0);
-        const int* iy = &yi_[std::size_t(y) * n];
-        for (int j = -r_; j <= r_; ++j) {
-            // Weight of height row y+j: smooth across for dx, diff for dy.
-            double ws = std::abs(j) <= rs ? k_.smooth[j + rs] : 0.0;
-            double wd = std::abs(j) <= rd ? k_.diff[j + rd] : 0.0;
-            if (ws == 0.0 && wd == 0.0)
-                continue;
-            const float* row = h_.row(iy[j + r_]);
-            if (ws != 0.0) { // dx += ws * (row convolved with diff along x)
-                for (int x = 0; x < w; ++x) {
-                    const int* ix = &xi_[std::size_t(x) * n];
-                    double s      = 0;
-                    for (int k = -rd; k <= rd; ++k)
-                        s += k_.diff[k + rd] * row[ix[k + r_]];
-                    dx[x] += ws * s;
-                }
-            }
-            if (wd != 0.0) { // dy += wd * (row smoothed along x)
-                for (int x = 0; x < w; ++x) {
-                    const int* ix = &xi_[std::size_t(x) * n];
-                    double s      = 0;
-                    for (int k = -rs; k <= rs; ++k)
-                        s += k_.smooth[k + rs] * row[ix[k + r_]];
-                    dy[x] += wd * s;
-                }
-            }
-        }
-    }
-
-private:
-    const Image& h_;
-    SeparableKernel k_;
-    int r_;
-    std::vector<int> xi_, yi_;
-};
-
-// The height channel itself when the image is a single channel (no copy).
-const Image& height_of(const Image& img, HeightChannel ch, Image& storage)
+Image whole(const Image& img, const HeightToNormal& o, NormalMapOutput out)
 {
-    if (img.channels == 1 && (ch == HeightChannel::automatic || ch == HeightChannel::r))
-        return img;
-    storage = extract_height(img, ch);
-    return storage;
+    NormalMapStream stream(img, o, out);
+    if (stream.last_rows_needed() > 0) {
+        const int t = stream.last_rows_needed();
+        Image last  = like_for_writing(img, img.width, t);
+        std::copy(img.row(img.height - t), img.row(img.height - t) + last.value_count(),
+                  last.pixels.begin());
+        stream.give_last_rows(last);
+    }
+    return stream.push(img);
 }
 
 } // namespace
 
 Image height_gradient(const Image& height, Kernel kernel, Wrap2D wrap)
 {
-    check_wrap(wrap);
-    RowGradient grad(height, kernel, wrap);
-    const int w     = height.width;
-    Image g         = image_for_writing(w, height.height, 2);
-    g.channel_names = { "dhdx", "dhdy" };
-    g.alpha_channel = -1;
-    g.colorspace    = "data";
-    parallel_for(
-        0, height.height,
-        [&](int64_t y0, int64_t y1) {
-            std::vector<double> dx(w), dy(w);
-            for (int64_t y = y0; y < y1; ++y) {
-                grad.row(int(y), dx, dy);
-                float* out = g.row(int(y));
-                for (int x = 0; x < w; ++x) {
-                    out[2 * x]     = float(dx[x]);
-                    out[2 * x + 1] = float(dy[x]);
-                }
-            }
-        },
-        8);
-    return g;
+    HeightToNormal o;
+    o.kernel = kernel;
+    o.wrap   = wrap;
+    return whole(height, o, { NormalMapOutput::gradient });
 }
 
 Image height_to_normals(const Image& img, const HeightToNormal& o, bool unorm, bool two_channel)
 {
-    check_wrap(o.wrap);
-    Image storage;
-    const Image& height = height_of(img, o.channel, storage);
-    RowGradient grad(height, o.kernel, o.wrap);
-    const double s = o.invert ? -o.scale : o.scale;
-    // y down the rows: dB/dy_up = -dB/dy_down, so OpenGL's n_y = +s dB/dy_down.
-    const double gy = o.convention == NormalConvention::opengl ? 1.0 : -1.0;
-    const int nc    = two_channel ? 2 : 3;
-    const double a = unorm ? 0.5 : 1.0, b = unorm ? 0.5 : 0.0;
-    Image n         = image_for_writing(img.width, img.height, nc);
-    n.channel_names = two_channel ? std::vector<std::string> { "R", "G" }
-                                  : std::vector<std::string> { "R", "G", "B" };
-    n.alpha_channel = -1;
-    n.colorspace    = "data";
-    n.source_format = img.source_format;
-    const int w     = img.width;
-    parallel_for(
-        0, img.height,
-        [&](int64_t y0, int64_t y1) {
-            std::vector<double> dx(w), dy(w);
-            for (int64_t y = y0; y < y1; ++y) {
-                grad.row(int(y), dx, dy);
-                float* out = n.row(int(y));
-                for (int x = 0; x < w; ++x) {
-                    double nx = -s * dx[x], ny = gy * s * dy[x];
-                    double inv      = 1.0 / std::sqrt(nx * nx + ny * ny + 1.0);
-                    out[x * nc]     = float(a * nx * inv + b);
-                    out[x * nc + 1] = float(a * ny * inv + b);
-                    if (!two_channel)
-                        out[x * nc + 2] = float(a * inv + b);
-                }
-            }
-        },
-        8);
-    return n;
+    return whole(img, o, { NormalMapOutput::normals, unorm, two_channel });
 }
 
 Image bump_slopes(const Image& img, const HeightToNormal& o)
 {
-    Image storage;
-    const Image& height = height_of(img, o.channel, storage);
-    Image g             = height_gradient(height, o.kernel, o.wrap);
-    const double s      = o.invert ? -o.scale : o.scale;
-    Image out(img.width, img.height, 6);
-    // maketx's names: EXR stores channels sorted by name, and these sort in
-    // order.
-    out.channel_names = { "b0_h", "b1_dhds", "b2_dhdt", "b3_dhds2", "b4_dhdt2", "b5_dh2dsdt" };
-    out.alpha_channel = -1;
-    out.colorspace    = "data";
-    out.source_format = DataFormat::float32;
-    for (std::size_t i = 0; i < out.pixel_count(); ++i) {
-        double h  = s * height.pixels[i];
-        double ds = s * g.pixels[2 * i], dt = s * g.pixels[2 * i + 1];
-        float* p = &out.pixels[6 * i];
-        p[0]     = float(h);
-        p[1]     = float(ds);
-        p[2]     = float(dt);
-        p[3]     = float(ds * ds);
-        p[4]     = float(dt * dt);
-        p[5]     = float(ds * dt);
-    }
-    return out;
+    return whole(img, o, { NormalMapOutput::slopes });
 }
 
 IntegrabilityReport check_integrability(const Image& n, Wrap2D wrap)

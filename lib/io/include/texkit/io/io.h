@@ -61,6 +61,10 @@ public:
     // would round values over 2^24). Only EXR stores them: throws Error for
     // any other file.
     void read_uint32(uint32_t* dst);
+    // Rows [y0, y0 + rows), converted as read_band's, in any order and
+    // without moving read_band's place (a periodic filter wants the last
+    // rows first): an EXR reads just them; other formats are read whole.
+    Image read_rows(int y0, int rows);
     // Once all of level 0 is read: the levels below it of a MIP-mapped EXR
     // (mkmip's output) from the same open file (stdin too), each like
     // `level0` (channels by name, in its order) at the level's size, as
@@ -129,6 +133,28 @@ public:
     // Rows [y0, y0 + rows) as values of `type`, interleaved.
     void write_band(int y0, int rows, const void* data);
     // The table is complete: it appears, atomically.
+    void finish();
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+// Writes one image given in bands of rows, top to bottom, of any height:
+// an EXR streams them to the file (the file write_image() makes); other
+// formats gather them and are written by finish(). The output appears,
+// atomically, at finish().
+class ImageWriter {
+public:
+    // `proto`: the image's size, channels, names, colour space and
+    // metadata (no pixels needed).
+    ImageWriter(const std::string& path, const Image& proto, const WriteOptions& opts);
+    ~ImageWriter();
+    ImageWriter(const ImageWriter&)            = delete;
+    ImageWriter& operator=(const ImageWriter&) = delete;
+    // The next band.height rows.
+    void write_rows(const Image& band);
+    // Every row given: the file appears.
     void finish();
 
 private:

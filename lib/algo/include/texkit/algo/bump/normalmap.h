@@ -11,6 +11,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "texkit/core/image.h"
 #include "texkit/core/names.h"
@@ -50,9 +51,9 @@ inline constexpr Named<HeightChannel> height_channel_names[] = {
     { "average", HeightChannel::average },
 };
 
-// The height as one channel: `automatic` takes the only channel, else
-// Rec.709 luminance of the first three (plain code values, no colour
-// conversion: a height map is data).
+// The height as one channel: `automatic` takes the only channel, the first
+// of two (a grey height with alpha), else Rec.709 luminance of the first three (plain code
+// values, no colour conversion: a height map is data).
 Image extract_height(const Image& img, HeightChannel channel);
 
 // Per-texel gradient (dB/dx, dB/dy) of a one-channel image, y pointing
@@ -78,6 +79,54 @@ Image height_to_normals(const Image& img, const HeightToNormal& opts, bool unorm
 // texel (t down the rows), scaled by opts.scale. With --kernel sobel and
 // clamp wrap the values equal maketx's.
 Image bump_slopes(const Image& img, const HeightToNormal& opts);
+
+// What a height map becomes, texel by texel.
+struct NormalMapOutput {
+    enum Kind {
+        normals,  // height_to_normals()
+        slopes,   // bump_slopes()
+        gradient, // height_gradient() of a one-channel image
+    } kind           = normals;
+    bool unorm       = false; // normals: n*0.5+0.5
+    bool two_channel = false; // normals: x and y only
+};
+
+// The same maps from a height map given in bands of rows, top to bottom,
+// for maps larger than memory: it holds the kernel's rows around each band
+// (and, wrapped periodically along t, the first and last rows), never the
+// whole map. The texels equal the whole-image functions' exactly.
+class NormalMapStream {
+public:
+    // `source`: the height map's size, channels and source format (no
+    // pixels needed). Throws a usage Error for a black wrap or a missing
+    // channel.
+    NormalMapStream(const Image& source, const HeightToNormal& opts, NormalMapOutput out);
+    // Rows at the bottom (as source rows) that give_last_rows() must have
+    // before the first band: a periodic t wrap reaches them from the top.
+    // 0 for clamp and mirror.
+    int last_rows_needed() const { return tail_rows_; }
+    void give_last_rows(const Image& rows);
+    // The next rows of the source; returns the output rows this completes
+    // (perhaps none: the kernel looks below a band), in order. After the
+    // last source row every output row has been returned.
+    Image push(const Image& band);
+    // The output's size, channels, names and colour space (no pixels).
+    const Image& proto() const { return proto_; }
+
+private:
+    const float* height_row(int y) const;
+    const Image& heights(const Image& band, Image& storage) const; // one channel
+    HeightToNormal opts_;
+    NormalMapOutput out_;
+    int width_, height_, radius_, tail_rows_;
+    Image proto_;
+    std::vector<double> diff_, smooth_;
+    std::vector<int> xi_, yi_; // wrapped indices: x + k, y + k for k in [-r, r]
+    // Height rows [window_first_, window_first_ + window rows) as read,
+    // the first rows (for a periodic wrap at the bottom) and the last ones.
+    std::vector<float> window_, head_, tail_;
+    int window_first_ = 0, next_in_ = 0, next_out_ = 0;
+};
 
 // How far a unit normal map (x, y, z in [-1, 1]) is from being the normal
 // map of some height field: the slopes p = -nx/nz, q = -ny/nz (y up) of an
