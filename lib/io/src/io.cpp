@@ -507,37 +507,31 @@ void ImageWriter::write_rows(const Image& band)
         return;
     }
     // Whole groups of chunks (the ZIP-pays decision is per group, so other
-    // bands would store the file otherwise), the rest kept for the next.
-    const Image* rows = &band;
-    if (m.pending.height > 0) {
-        m.pending.pixels.insert(m.pending.pixels.end(), band.pixels.begin(), band.pixels.end());
-        m.pending.height += band.height;
-        rows = &m.pending;
-    }
-    const int group = m.exr->group_rows(0);
-    const int first = m.next_row - rows->height;
-    const int n = m.next_row == m.proto.height ? rows->height : rows->height / group * group;
+    // bands would store the file otherwise); the rest waits for the next.
+    const int group       = m.exr->group_rows(0);
+    const std::size_t row = std::size_t(band.width) * std::size_t(band.channels);
+    Image& p              = m.pending;
+    p.pixels.reserve((std::size_t(group) + std::size_t(band.height)) * row);
+    p.pixels.insert(p.pixels.end(), band.pixels.begin(), band.pixels.end());
+    p.height += band.height;
+    const int n = m.next_row == m.proto.height ? p.height : p.height / group * group;
+    if (n == 0)
+        return;
+    Image rest = like_for_writing(p, p.width, p.height - n);
+    std::copy(p.pixels.begin() + std::ptrdiff_t(std::size_t(n) * row), p.pixels.end(),
+              rest.pixels.begin());
+    p.pixels.resize(std::size_t(n) * row);
+    p.height = n;
     guarded(m.path, "write", [&] {
-        Image part, tmp, in_range;
-        const Image* out = rows;
-        if (n < rows->height) {
-            part = like_for_writing(*rows, rows->width, n);
-            std::copy(rows->pixels.begin(),
-                      rows->pixels.begin() + std::ptrdiff_t(part.value_count()),
-                      part.pixels.begin());
-            out = &part;
-        }
-        if (n > 0)
-            m.exr->write_band(0, first,
-                              detail::storable(encoded(*out, m.target_cs, tmp, m.opts), m.df,
-                                               m.path, in_range));
+        Image tmp, in_range;
+        m.exr->write_band(0, m.next_row - n - rest.height,
+                          detail::storable(encoded(p, m.target_cs, tmp, m.opts), m.df, m.path,
+                                           in_range));
         return 0;
     });
-    Image rest = like_for_writing(*rows, rows->width, rows->height - n);
-    std::copy(rows->pixels.begin()
-                  + std::ptrdiff_t(std::size_t(n) * rows->width * rows->channels),
-              rows->pixels.end(), rest.pixels.begin());
-    m.pending = std::move(rest);
+    std::copy(rest.pixels.begin(), rest.pixels.end(), p.pixels.begin());
+    p.pixels.resize(rest.pixels.size());
+    p.height = rest.height;
 }
 
 void ImageWriter::finish()

@@ -17,12 +17,12 @@ void check_wrap(Wrap2D w)
         throw usage_error("bump2normal wraps by clamp, periodic or mirror, not black");
 }
 
-// Bands of about 16 MiB of source floats (at least 64 rows: OpenEXR
+// Bands of about 4 MiB of source floats (at least 64 rows: OpenEXR
 // decodes a band's chunks on its threads).
 int band_rows_for(const Image& src)
 {
     const std::size_t row = std::size_t(src.width) * std::size_t(src.channels) * sizeof(float);
-    return int(std::clamp<std::size_t>((std::size_t(16) << 20) / std::max<std::size_t>(row, 1),
+    return int(std::clamp<std::size_t>((std::size_t(4) << 20) / std::max<std::size_t>(row, 1),
                                        64, std::size_t(std::max(src.height, 64))));
 }
 
