@@ -31,20 +31,19 @@ for size in 8192 "$BIG"; do
     in="$BENCH_TMP/in$size.exr"
     measure "make $size" "$GEN" "$SRC" "$size" "$in"
     row "make the ${size}^2 input" "$size"
-    # (The budget bounds one float image as the header declares it: 12 GiB.)
-    measure "mkmip $size" "$TEXKIT_BIN/mkmip" --max-memory 16G "$in" -o "$BENCH_TMP/out.exr"
+    measure "mkmip $size" "$TEXKIT_BIN/mkmip" "$in" -o "$BENCH_TMP/out.exr"
     row "mkmip ${size}^2" "$size"
     eval "t_$size=$SECONDS_MEDIAN kb_$size=$KB_MEDIAN"
-    measure "mkmip bc7 $size" "$TEXKIT_BIN/mkmip" --max-memory 16G --gpu-format bc7 "$in" \
+    measure "mkmip bc7 $size" "$TEXKIT_BIN/mkmip" --gpu-format bc7 "$in" \
         -o "$BENCH_TMP/out.ktx2"
     row "mkmip --gpu-format bc7 ${size}^2" "$size"
     eval "g_$size=$SECONDS_MEDIAN gkb_$size=$KB_MEDIAN"
     rm -f "$BENCH_TMP/out.ktx2"
-    measure "mksat $size" "$TEXKIT_BIN/mksat" --max-memory 16G "$in" -o "$BENCH_TMP/sat.exr"
+    measure "mksat $size" "$TEXKIT_BIN/mksat" "$in" -o "$BENCH_TMP/sat.exr"
     row "mksat ${size}^2" "$size"
     eval "s_$size=$SECONDS_MEDIAN skb_$size=$KB_MEDIAN"
     rm -f "$BENCH_TMP/sat.exr"
-    measure "bump2normal $size" "$TEXKIT_BIN/bump2normal" --max-memory 16G --wrap periodic \
+    measure "bump2normal $size" "$TEXKIT_BIN/bump2normal" --wrap periodic \
         --kernel sobel "$in" -o "$BENCH_TMP/n.exr"
     row "bump2normal ${size}^2" "$size"
     eval "n_$size=$SECONDS_MEDIAN nkb_$size=$KB_MEDIAN"

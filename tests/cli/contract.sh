@@ -230,11 +230,36 @@ test_memory_budget_refuses_large_input() {
     valid_input in.exr
     snapshot
     # (texrender's own render is checked first, from the command line: a
-    # 1x1 render fits the budget, so the input is what is refused.)
+    # 1x1 render fits the budget, so the input is what is refused. The
+    # tools that stream hold a row at least: 384 bytes here.)
     extra=""
     [ "$TOOL" = texrender ] && extra="--size 1x1"
     # shellcheck disable=SC2086
-    run "$T" in.exr -o out.exr --max-memory 1K $extra
+    run "$T" in.exr -o out.exr --max-memory 300 $extra
+    assert_clean_failure 1 "$TOOL"
+    assert_stderr_contains "max-memory"
+}
+
+# The tools that stream (mkmip, mksat and bump2normal to an EXR) hold a
+# few bands and the budget bounds those, so an input larger than the
+# budget runs, to the same texels; an output that gathers the image
+# (TIFF, PNG) is refused as before.
+test_streaming_runs_are_budgeted_by_what_they_hold() {
+    case $TOOL in
+    mkmip) held="s.tif" ;;
+    mksat) held="s.tif --offset none" ;;
+    bump2normal) held="s.png" ;;
+    *) startSkipping; return 0 ;;
+    esac
+    make_color_exr big.exr 512 512  # 3 MiB as float
+    "$T" big.exr -o whole.exr 2>"$CAP/err"
+    assertEquals "$TOOL big.exr: $(stderr_text)" 0 $?
+    run "$T" big.exr -o s.exr --max-memory 2M
+    assert_rc 0 "$TOOL -o s.exr --max-memory 2M"
+    assertTrue "the same texels" "idiff -fail 0 -warn 0 whole.exr s.exr >/dev/null"
+    snapshot
+    # shellcheck disable=SC2086
+    run "$T" big.exr -o $held --max-memory 2M
     assert_clean_failure 1 "$TOOL"
     assert_stderr_contains "max-memory"
 }

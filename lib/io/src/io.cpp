@@ -597,6 +597,13 @@ struct TextureWriter::Impl {
     Sha1 hash; // with opts.content_hash: the description, then every band
 };
 
+bool texture_streams(const std::string& path, const WriteOptions& opts)
+{
+    return output_format_name(path, opts.format) == "openexr"
+           || (is_gpu_container(path, opts.format) && !opts.gpu_format.empty()
+               && gpu_format(opts.gpu_format).codec != GpuCodec::astc);
+}
+
 TextureWriter::TextureWriter(const std::string& path,
                              const std::vector<std::pair<int, int>>& sizes, const Image& proto,
                              const WriteOptions& asked)
@@ -650,8 +657,7 @@ TextureWriter::TextureWriter(const std::string& path,
                                                     opts,
                                                     exr_attributes(m.proto, m.target_cs, opts),
                                                     true);
-        } else if (is_gpu_container(path, opts.format) && !opts.gpu_format.empty()
-                   && gpu_format(opts.gpu_format).codec != GpuCodec::astc) {
+        } else if (texture_streams(path, opts)) {
             // The format is named: nothing in the texels chooses it.
             Image tmp;
             const Image top = encoded(m.proto, "linear", tmp, opts);

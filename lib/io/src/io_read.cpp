@@ -41,6 +41,27 @@ using detail::errno_text;
 using detail::guarded;
 using detail::size_text;
 
+int rows_within_budget(const Image& header, int wanted, const Limits& limits)
+{
+    const uint64_t row = uint64_t(header.width) * uint64_t(std::max(1, header.channels)) * 4u;
+    const uint64_t fit =
+        std::max<uint64_t>(1, limits.max_memory / 4 / std::max<uint64_t>(row, 1));
+    return int(std::max<uint64_t>(1, std::min<uint64_t>({ uint64_t(std::max(wanted, 1)), fit,
+                                                          uint64_t(header.height) })));
+}
+
+void check_memory_budget(const std::string& path, uint64_t width, uint64_t height, int channels,
+                         const Limits& limits)
+{
+    const uint64_t bytes = width * height * uint64_t(std::max(1, channels)) * 4u;
+    if (bytes > limits.max_memory)
+        throw Error(path, "image is " + std::to_string(width) + "x" + std::to_string(height)
+                              + "x" + std::to_string(channels) + " and needs "
+                              + byte_size_text(bytes) + " as float, over the memory budget of "
+                              + byte_size_text(limits.max_memory) + "; raise "
+                              + option("max-memory"));
+}
+
 namespace {
 
 // A Targa has no magic number: its name says (.tga in any case).
@@ -151,7 +172,30 @@ void check_structure(const std::string& format, const std::string& path,
                                 "write about ten: the file is damaged or hostile");
 }
 
-void check_limits(const codec::Header& spec, const Limits& lim, const std::string& file)
+// The band of `rows` rows a read is about to allocate, when the caller
+// streams (the whole image was checked at the header otherwise).
+void check_band(const Image& header, int rows, const ReadOptions& opts, const std::string& path)
+{
+    if (!opts.in_bands)
+        return;
+    if (rows == header.height) {
+        check_memory_budget(path, uint64_t(header.width), uint64_t(rows), header.channels,
+                            opts.limits);
+        return;
+    }
+    const uint64_t bytes =
+        uint64_t(header.width) * uint64_t(rows) * uint64_t(header.channels) * 4u;
+    if (bytes > opts.limits.max_memory)
+        throw Error(path, "a band of " + std::to_string(rows) + (rows == 1 ? " row" : " rows")
+                              + " of this " + std::to_string(header.width)
+                              + "-wide image needs " + byte_size_text(bytes)
+                              + " as float, over the memory budget of "
+                              + byte_size_text(opts.limits.max_memory) + "; raise "
+                              + option("max-memory"));
+}
+
+void check_limits(const codec::Header& spec, const Limits& lim, const std::string& file,
+                  bool in_bands)
 {
     if (spec.width < 1 || spec.height < 1 || spec.channels < 1)
         throw Error(file, "invalid image size " + std::to_string(spec.width) + "x"
@@ -170,14 +214,9 @@ void check_limits(const codec::Header& spec, const Limits& lim, const std::strin
         throw Error(file, "image has " + std::to_string(spec.channels)
                               + " channels, more than the limit of "
                               + std::to_string(max_channels));
-    uint64_t bytes =
-        uint64_t(spec.width) * uint64_t(spec.height) * uint64_t(spec.channels) * 4u;
-    if (bytes > lim.max_memory)
-        throw Error(file,
-                    "image is " + std::to_string(spec.width) + "x" + std::to_string(spec.height)
-                        + "x" + std::to_string(spec.channels) + " and needs "
-                        + byte_size_text(bytes) + " as float, over the memory budget of "
-                        + byte_size_text(lim.max_memory) + "; raise " + option("max-memory"));
+    if (!in_bands)
+        check_memory_budget(file, uint64_t(spec.width), uint64_t(spec.height), spec.channels,
+                            lim);
 }
 
 // No codec packs more than about 1000 texels into a byte of file (deflate's
@@ -296,7 +335,7 @@ void RowReader::Impl::open()
         detail::exr_precheck(head, file_size, opts.limits, path);
         exr  = std::make_unique<detail::ExrReader>(path, mem);
         info = exr->header_info();
-        check_limits(info, opts.limits, path);
+        check_limits(info, opts.limits, path, opts.in_bands);
         if (int envmap = exr->envmap(); envmap >= 0)
             header.metadata.ints["envmap"] = envmap;
         texkit_floats = exr->texkit_floats();
@@ -332,7 +371,7 @@ void RowReader::Impl::open()
                                   + ") are not supported");
         if (info.deep)
             throw Error(path, "deep images are not supported");
-        check_limits(info, opts.limits, path);
+        check_limits(info, opts.limits, path, opts.in_bands);
     }
     check_plausible(info, file_size, path);
 
@@ -429,6 +468,7 @@ void RowReader::Impl::finish_band(Image& band, int first_row)
 
 void RowReader::Impl::read_whole()
 {
+    check_band(header, header.height, opts, path);
     whole = like_for_writing(header, header.width, header.height);
     if (exr) {
         read_exr(0, header.height, whole.pixels.data());
@@ -467,6 +507,7 @@ Image RowReader::read_band(int rows)
         m.next_row += rows;
         // box3 looks across band edges: it gets the whole image.
         if (m.exr && m.opts.fixnan != FixNan::box3) {
+            check_band(m.header, rows, m.opts, m.path);
             Image band = like_for_writing(m.header, m.header.width, rows);
             m.read_exr(y0, y0 + rows, band.pixels.data());
             m.finish_band(band, y0);
@@ -488,6 +529,7 @@ Image RowReader::read_rows(int y0, int rows)
     TEXKIT_CHECK(y0 >= 0 && rows >= 0 && rows <= m.header.height - y0,
                  "RowReader::read_rows outside the image");
     return guarded(m.path, "read", [&] {
+        check_band(m.header, rows, m.opts, m.path);
         Image band = like_for_writing(m.header, m.header.width, rows);
         if (m.exr && m.opts.fixnan != FixNan::box3) {
             m.exr->read_rows(y0, y0 + rows, m.header.channel_names, m.header.width,

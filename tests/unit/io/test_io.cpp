@@ -144,6 +144,31 @@ TEST(IO, MemoryBudgetIsChecked)
     EXPECT_NO_THROW(read_image(dir.file("a.exr"), r));
 }
 
+TEST(IO, InBandsTheBudgetBoundsEachBandNotTheImage)
+{
+    TempDir dir;
+    const Image img = texkit_test::random_image(64, 64, 3, 5);
+    write_image(dir.file("a.exr"), img, {});
+    write_image(dir.file("a.png"), img, {});
+    ReadOptions r;
+    r.data              = true;
+    r.in_bands          = true;
+    r.limits.max_memory = 16 * 64 * 3 * 4;  // 16 rows
+    RowReader reader(dir.file("a.exr"), r); // the header alone: no refusal
+    EXPECT_EQ(rows_within_budget(reader.header(), 64, r.limits), 4); // a quarter
+    EXPECT_EQ(rows_within_budget(reader.header(), 2, r.limits), 2);
+    const Image band = reader.read_band(16); // at the budget
+    EXPECT_TRUE(std::equal(band.pixels.begin(), band.pixels.end(), img.row(0)));
+    EXPECT_THROW(reader.read_band(17), Error); // one row past it
+    EXPECT_THROW(reader.read_rows(0, 64), Error);
+    // A whole read (a PNG is read whole) is the image's own check.
+    EXPECT_THROW(read_image(dir.file("a.png"), r), Error);
+    r.limits.max_memory = 64 * 64 * 3 * 4;
+    EXPECT_NO_THROW(read_image(dir.file("a.png"), r));
+    EXPECT_THROW(check_memory_budget("x", 64, 65, 3, r.limits), Error);
+    EXPECT_NO_THROW(check_memory_budget("x", 64, 64, 3, r.limits));
+}
+
 TEST(IO, MissingEmptyAndNonImageFilesGiveErrors)
 {
     TempDir dir;

@@ -44,6 +44,10 @@ void make_normal_map(const std::string& input, const std::string& output,
     ReadOptions ro = job.read;
     ro.data        = true;
     ro.progress    = {}; // the writer reports the rows done
+    // An EXR output streams: the budget bounds the bands read. Other
+    // outputs gather the map, which the image's own check bounds.
+    ro.in_bands = output_format_name(output, job.write.format) == "openexr"
+                  && !is_gpu_container(output, job.write.format);
     RowReader reader(input, ro);
     const Image& src = reader.header();
 
@@ -96,7 +100,8 @@ void make_normal_map(const std::string& input, const std::string& output,
                                           + "," + name_of(wrap_names, job.normal.wrap.t);
     ImageWriter writer(output, proto, wo);
     for (int y = 0; y < src.height;) {
-        const Image band = reader.read_band(band_rows_for(src));
+        const Image band =
+            reader.read_band(rows_within_budget(src, band_rows_for(src), ro.limits));
         y += band.height;
         writer.write_rows(stream.push(band));
         report(job.progress, 0.9 * y / src.height);

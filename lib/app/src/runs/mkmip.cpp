@@ -506,6 +506,10 @@ void make_mip_texture(const std::string& input, const std::string& output,
     check_options(output, asked);
     ReadOptions ro = asked.read;
     ro.data        = ro.data || asked.normal_map;
+    // Level 0 streams through unless a step below holds it: those read it
+    // whole, which checks the budget then; the streaming path checks what
+    // it keeps.
+    ro.in_bands = true;
     // An 8-bit GPU format without -srgb stores the input's values as they
     // are, as data (nvcompress's and texconv's rule; README, "Colour and
     // data"): read, filtered and stored unconverted.
@@ -704,6 +708,14 @@ void make_mip_texture(const std::string& input, const std::string& output,
     auto sizes = mip_sizes(hdr.width, hdr.height);
     if (opts.nomipmap)
         sizes.resize(1);
+    // Held: every level when the writer collects them (TIFF, a GPU format
+    // chosen from the texels), else level 1 while level 0 streams.
+    if (!texture_streams(output, wo))
+        check_memory_budget(input, uint64_t(hdr.width), uint64_t(hdr.height), hdr.channels,
+                            ro.limits);
+    else if (sizes.size() > 1)
+        check_memory_budget(input, uint64_t(sizes[1].first), uint64_t(sizes[1].second),
+                            hdr.channels, ro.limits);
     TextureWriter writer(output, sizes, out_proto, wo);
     const int bh = writer.band_height();
     // Bands of 64 rows (whole tile rows): measured, 64 to 256 rows run

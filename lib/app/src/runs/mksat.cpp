@@ -36,9 +36,13 @@ SatCheck make_sat(const std::string& input, const std::string& output, const Sat
     std::string fmt = output_format_name(output, job.write.format);
     if (fmt != "openexr" && fmt != "tiff")
         throw usage_error("a summed-area table must be written as .exr or .tif");
-    ReadOptions ro  = job.read;
-    ro.data         = true;
-    ro.progress     = {};
+    ReadOptions ro = job.read;
+    ro.data        = true;
+    ro.progress    = {};
+    // An EXR table streams: the budget bounds the bands read (a whole read,
+    // below, checks the image). A TIFF gathers the table: the image's own
+    // check bounds it.
+    ro.in_bands     = fmt == "openexr";
     auto reader     = std::make_unique<RowReader>(input, ro);
     const Image hdr = reader->header();
 
@@ -77,7 +81,7 @@ SatCheck make_sat(const std::string& input, const std::string& output, const Sat
         if (o.offset_mean) {
             mean.assign(std::size_t(hdr.channels), 0.0);
             for (int y = 0; y < hdr.height;) {
-                const Image band = reader->read_band(256);
+                const Image band = reader->read_band(rows_within_budget(hdr, 256, ro.limits));
                 add_channel_sums(band, mean);
                 y += band.height;
                 report(job.progress, 0.2 * y / hdr.height);
@@ -118,13 +122,24 @@ SatCheck make_sat(const std::string& input, const std::string& output, const Sat
     } else {
         const std::size_t value_bytes = df == DataFormat::float64 ? 8 : 4;
         const int rows                = std::max(writer.band_rows(), 64);
+        // The writer's bands (whole groups of chunks) read in bands that
+        // fit the budget.
+        const int read_rows = rows_within_budget(hdr, rows, ro.limits);
+        const std::size_t row_bytes =
+            std::size_t(hdr.width) * std::size_t(builder->channels()) * value_bytes;
         std::vector<unsigned char> table;
         for (int y0 = 0; y0 < hdr.height;) {
-            const Image band = reader->read_band(rows);
-            table.resize(band.pixel_count() * std::size_t(builder->channels()) * value_bytes);
-            naming_input(input, [&] { builder->add_rows(band, table.data()); });
-            writer.write_band(y0, band.height, table.data());
-            y0 += band.height;
+            const int n = std::min(rows, hdr.height - y0);
+            table.resize(std::size_t(n) * row_bytes);
+            for (int y = 0; y < n;) {
+                const Image band = reader->read_band(std::min(read_rows, n - y));
+                naming_input(input, [&] {
+                    builder->add_rows(band, table.data() + std::size_t(y) * row_bytes);
+                });
+                y += band.height;
+            }
+            writer.write_band(y0, n, table.data());
+            y0 += n;
             report(job.progress, 0.2 + 0.8 * y0 / hdr.height);
         }
     }

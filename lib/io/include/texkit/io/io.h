@@ -77,6 +77,22 @@ private:
     std::unique_ptr<Impl> impl_;
 };
 
+// Throws Error naming `path` when a width x height x channels float image
+// is over limits.max_memory (the check every read makes of the image its
+// header declares, unless ReadOptions::in_bands).
+void check_memory_budget(const std::string& path, uint64_t width, uint64_t height, int channels,
+                         const Limits& limits);
+
+// Rows per band for a caller reading `header`'s image in bands: `wanted`,
+// but no more than a quarter of the memory budget holds (at least one row),
+// nor than the image has.
+int rows_within_budget(const Image& header, int wanted, const Limits& limits);
+
+// Whether TextureWriter streams this output to the file as the bands come
+// (EXR; KTX2, KTX and DDS in a GPU format named, but ASTC) or holds every
+// level until finish() (TIFF; a GPU format chosen from the texels).
+bool texture_streams(const std::string& path, const WriteOptions& opts);
+
 // Writes a MIP-mapped texture level by level, each level in bands of rows,
 // top to bottom (EXR streams them to the file as they come; TIFF collects
 // them and writes at the end). The output appears, atomically, at finish().

@@ -55,6 +55,11 @@ struct ReadOptions {
     double clamp_max    = 0;
     Progress progress; // read_image: the fraction of rows read
     Notes notes;       // one line on what the file holds, once its header is read
+    // The caller reads the image in bands and holds no whole copy (a tool
+    // that streams): the memory budget bounds each band read, and a whole
+    // read, not the image as its header declares it. Whatever else the
+    // caller holds it checks itself (check_memory_budget).
+    bool in_bands = false;
 };
 
 struct WriteOptions {
