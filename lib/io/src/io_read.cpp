@@ -51,11 +51,11 @@ int rows_within_budget(const Image& header, int wanted, const Limits& limits)
 }
 
 void check_memory_budget(const std::string& path, uint64_t width, uint64_t height, int channels,
-                         const Limits& limits)
+                         const Limits& limits, const std::string& what)
 {
     const uint64_t bytes = width * height * uint64_t(std::max(1, channels)) * 4u;
     if (bytes > limits.max_memory)
-        throw Error(path, "image is " + std::to_string(width) + "x" + std::to_string(height)
+        throw Error(path, what + " is " + std::to_string(width) + "x" + std::to_string(height)
                               + "x" + std::to_string(channels) + " and needs "
                               + byte_size_text(bytes) + " as float, over the memory budget of "
                               + byte_size_text(limits.max_memory) + "; raise "

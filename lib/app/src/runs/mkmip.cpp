@@ -715,7 +715,8 @@ void make_mip_texture(const std::string& input, const std::string& output,
                             ro.limits);
     else if (sizes.size() > 1)
         check_memory_budget(input, uint64_t(sizes[1].first), uint64_t(sizes[1].second),
-                            hdr.channels, ro.limits);
+                            hdr.channels, ro.limits,
+                            "its level 1 (held while level 0 streams)");
     TextureWriter writer(output, sizes, out_proto, wo);
     const int bh = writer.band_height();
     // Bands of 64 rows (whole tile rows): measured, 64 to 256 rows run

@@ -79,9 +79,10 @@ private:
 
 // Throws Error naming `path` when a width x height x channels float image
 // is over limits.max_memory (the check every read makes of the image its
-// header declares, unless ReadOptions::in_bands).
+// header declares, unless ReadOptions::in_bands); `what` names it in the
+// message ("image", "its level 1").
 void check_memory_budget(const std::string& path, uint64_t width, uint64_t height, int channels,
-                         const Limits& limits);
+                         const Limits& limits, const std::string& what = "image");
 
 // Rows per band for a caller reading `header`'s image in bands: `wanted`,
 // but no more than a quarter of the memory budget holds (at least one row),
