@@ -178,20 +178,11 @@ void check_band(const Image& header, int rows, const ReadOptions& opts, const st
 {
     if (!opts.in_bands)
         return;
-    if (rows == header.height) {
-        check_memory_budget(path, uint64_t(header.width), uint64_t(rows), header.channels,
-                            opts.limits);
-        return;
-    }
-    const uint64_t bytes =
-        uint64_t(header.width) * uint64_t(rows) * uint64_t(header.channels) * 4u;
-    if (bytes > opts.limits.max_memory)
-        throw Error(path, "a band of " + std::to_string(rows) + (rows == 1 ? " row" : " rows")
-                              + " of this " + std::to_string(header.width)
-                              + "-wide image needs " + byte_size_text(bytes)
-                              + " as float, over the memory budget of "
-                              + byte_size_text(opts.limits.max_memory) + "; raise "
-                              + option("max-memory"));
+    check_memory_budget(path, uint64_t(header.width), uint64_t(rows), header.channels,
+                        opts.limits,
+                        rows == header.height
+                            ? "image"
+                            : "a band of " + std::to_string(rows) + " rows of the image");
 }
 
 void check_limits(const codec::Header& spec, const Limits& lim, const std::string& file,
