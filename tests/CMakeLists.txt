@@ -50,6 +50,12 @@ if(EGL_INCLUDE AND GLES3_INCLUDE AND EGL_LIBRARY AND GLES_LIBRARY)
   set(GL_SAMPLE $<TARGET_FILE:texkit_gl_sample>)
 endif()
 
+# A UASTC texture of every mode texkit's encoder writes, for Basis
+# Universal's transcoder to read in the CLI tests (tests/tools/uastc_blocks.cpp).
+add_executable(texkit_uastc_blocks tools/uastc_blocks.cpp)
+target_include_directories(texkit_uastc_blocks PRIVATE ${PROJECT_SOURCE_DIR}/lib/io/src)
+target_link_libraries(texkit_uastc_blocks PRIVATE texkit_io)
+
 # CLI tests (label: cli): the shared contract for every tool, then each
 # tool's own script. Tool paths come from CMake, never from PATH.
 find_program(SHUNIT2 shunit2 REQUIRED)
@@ -59,7 +65,8 @@ set(CLI_ENV
   "TEXKIT_BIN=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
   "TEXKIT_SOURCE=${PROJECT_SOURCE_DIR}"
   "SHUNIT2=${SHUNIT2}"
-  "TEXKIT_GL_SAMPLE=${GL_SAMPLE}")
+  "TEXKIT_GL_SAMPLE=${GL_SAMPLE}"
+  "TEXKIT_UASTC_BLOCKS=$<TARGET_FILE:texkit_uastc_blocks>")
 foreach(tool IN LISTS TEXKIT_TOOLS)
   add_test(NAME cli.contract.${tool} COMMAND sh ${CLI_DIR}/contract.sh ${tool})
   set_tests_properties(cli.contract.${tool} PROPERTIES LABELS cli ENVIRONMENT "${CLI_ENV}")

@@ -279,6 +279,71 @@ test_ktx1_holds_the_same_levels_as_ktx2() {
     refused_untouched mkmip "$B/mkmip" h.png --gpu-format astc-4x4-hdr -o x.ktx
 }
 
+# same_texels A B [LIMIT]: A and B's texels (alpha as stored, not
+# premultiplied) within LIMIT (default 0: the same code values).
+same_texels() {
+    oiiotool --iconfig oiio:UnassociatedAlpha 1 "$1" --iconfig oiio:UnassociatedAlpha 1 "$2" \
+        --fail "${3:-0}" --diff >"$CAP/diff" 2>&1
+}
+# psnr_of SOURCE DECODED: OpenImageIO's RGB PSNR.
+psnr_of() {
+    oiiotool -i:ch=R,G,B "$1" -i:ch=R,G,B "$2" --diff 2>&1 | sed -n 's/^ *Peak SNR = *//p'
+}
+
+test_uastc_is_what_basis_universal_transcodes() {
+    # UASTC (KHR_texture_basisu's payload) through Basis Universal's own
+    # transcoder, the one three.js ships (tests/node/uastc-transcode.mjs):
+    # blocks of all 19 modes (texkit_uastc_blocks) transcode to RGBA32
+    # exactly as texkit decodes them, linear and sRGB; to ASTC 4x4 within
+    # the one code value of the decoders' rounding (astcenc rounds, UASTC
+    # truncates); to BC7 within 3 dB of texkit's decode.
+    [ -n "$TEXKIT_UASTC_BLOCKS" ] || { fail "no texkit_uastc_blocks"; return; }
+    for space in linear srgb; do
+        opt=$([ $space = srgb ] && echo srgb)
+        # shellcheck disable=SC2086
+        assertEquals "modes 19 blocks 1216" "$("$TEXKIT_UASTC_BLOCKS" all.ktx2 $opt)"
+        out=$(node "$NODE_DIR/uastc-transcode.mjs" all.ktx2 all 2>&1)
+        assertEquals "$space: $out" "levels 1 256x76 alpha" "$out"
+        for f in all all-rgba32 all-astc all-bc7; do
+            "$B/mkmip" $f.ktx2 --nomipmap -d uint8 -o $f.tif || fail "texkit cannot read $f.ktx2"
+        done
+        same_texels all.tif all-rgba32.tif
+        assertTrue "$space: RGBA32 is texkit's decode: $(cat "$CAP/diff")" $?
+        same_texels all.tif all-astc.tif 0.0040
+        assertTrue "$space: ASTC within a code value: $(cat "$CAP/diff")" $?
+    done
+    # A photo-like texture (gradient, noise, edges) through mkmip, with its
+    # MIP chain: every level transcodes, level 0 to texkit's texels.
+    oiiotool --pattern fill:topleft=0.1,0.5,0.9:topright=0.9,0.2,0.1:bottomleft=0.2,0.9,0.3:bottomright=0.6,0.1,0.7 128x64 3 \
+        --pattern noise:type=gaussian:mean=0:stddev=0.04 128x64 3 --add \
+        --pattern checker:width=16:height=16:color1=0,0,0:color2=0.2,0.2,0.2 128x64 3 --add \
+        -d uint8 -o photo.png
+    run "$B/mkmip" photo.png --gpu-format uastc-srgb -o p.ktx2
+    assert_rc 0 "mkmip --gpu-format uastc-srgb"
+    out=$(node "$NODE_DIR/uastc-transcode.mjs" p.ktx2 p 2>&1)
+    assertEquals "$out" "levels 8 128x64 opaque" "$out"
+    for f in p p-rgba32 p-bc7; do
+        "$B/mkmip" $f.ktx2 --nomipmap -d uint8 -o $f.tif || fail "texkit cannot read $f.ktx2"
+    done
+    same_texels p.tif p-rgba32.tif
+    assertTrue "RGBA32 is texkit's decode: $(cat "$CAP/diff")" $?
+    # As close as texkit's own BC7 (34.3 against 34.1 dB when written).
+    "$B/mkmip" photo.png --gpu-format bc7-srgb --nomipmap -o own.ktx2
+    "$B/mkmip" own.ktx2 --nomipmap -d uint8 -o own.tif
+    u=$(psnr_of photo.png p.tif) b=$(psnr_of photo.png p-bc7.tif) o=$(psnr_of photo.png own.tif)
+    assertTrue "UASTC $u dB, BC7 $o" "awk -v u=$u -v o=$o 'BEGIN { exit !(u >= o - 0.5) }'"
+    assertTrue "BC7 transcode $b dB within 3 dB of UASTC's $u" \
+        "awk -v u=$u -v b=$b 'BEGIN { exit !(b >= u - 3) }'"
+    ktx2 p.ktx2 || return
+    ktx2_is vkFormat 0
+    ktx2_is transferFunction 2
+    run "$B/mkmip" photo.png --gpu-format uastc --threads 1 -o t1.ktx2
+    run "$B/mkmip" photo.png --gpu-format uastc --threads 2 -o t2.ktx2
+    assertTrue "the same bytes for any --threads" "cmp -s t1.ktx2 t2.ktx2"
+    refused_untouched mkmip "$B/mkmip" photo.png --gpu-format uastc -o x.dds
+    refused_untouched mkmip "$B/mkmip" photo.png --gpu-format uastc -o x.ktx
+}
+
 test_zstd_levels_are_the_plain_levels_through_threejs() {
     # --zstd (KTX2 supercompression 2): every level, decompressed by
     # three.js's ZSTDDecoder (tests/node/ktx2-zstd.mjs), is the plain

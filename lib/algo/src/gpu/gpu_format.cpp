@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "texkit/algo/gpu/bc_encode.h"
+#include "texkit/algo/gpu/uastc.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
 
@@ -43,6 +44,9 @@ std::vector<GpuFormat> make_formats()
         { "bc7-srgb", C::bc7, R::none, 4, 4, 4, 16, true, false, 146, 99, 1 },
         { "bc6h", C::bc6h, R::none, 3, 4, 4, 16, false, true, 143, 95, 1 },
         { "bc6h-signed", C::bc6h, R::none, 3, 4, 4, 16, false, true, 144, 96, 1 },
+        // UASTC: VK_FORMAT_UNDEFINED, its data format descriptor names it.
+        { "uastc", C::uastc, R::none, 4, 4, 4, 16, false, false, 0, 0, 1 },
+        { "uastc-srgb", C::uastc, R::none, 4, 4, 4, 16, true, false, 0, 0, 1 },
     };
     // ASTC: VK_FORMAT_ASTC_WxH_UNORM_BLOCK = 157 + 2i, _SRGB_ = 158 + 2i,
     // _SFLOAT_ = 1000066000 + i. No DDS reader takes ASTC, so none is
@@ -372,9 +376,17 @@ void decode_bc_block(const GpuFormat& f, const uint8_t* block, float rgba[64])
         }
         break;
     }
+    case GpuCodec::uastc: {
+        uint8_t px[64];
+        if (!decode_uastc_block(block, false, px))
+            throw Error("", "a UASTC block of the reserved mode or a partition it lacks");
+        for (int i = 0; i < 64; ++i)
+            rgba[i] = px[i] / 255.0f;
+        break;
+    }
     default:
-        throw Error("",
-                    "texkit decodes BC1, BC3, BC4, BC5, BC6H and BC7 blocks, not " + f.name);
+        throw Error("", "texkit decodes BC1, BC3, BC4, BC5, BC6H, BC7 and UASTC blocks, not "
+                            + f.name);
     }
 }
 

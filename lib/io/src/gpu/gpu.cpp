@@ -13,6 +13,7 @@
 #include <zstd.h>
 
 #include "texkit/algo/gpu/bc_encode.h"
+#include "texkit/algo/gpu/uastc.h"
 #include "texkit/core/check.h"
 #include "texkit/core/error.h"
 #include "texkit/core/parallel.h"
@@ -141,6 +142,10 @@ void encode_bc(const LargeVector<float>& t, int w, int h, const GpuFormat& f, Gp
                 }
                 if (f.codec == GpuCodec::bc7) {
                     encode_bc7_block(px, refinements, dst);
+                    continue;
+                }
+                if (f.codec == GpuCodec::uastc) {
+                    encode_uastc_block(rgba8, int(q), dst);
                     continue;
                 }
                 if (f.codec == GpuCodec::bc4 || f.codec == GpuCodec::bc5) {
@@ -314,7 +319,10 @@ void check_gpu_container(const std::string& path, const WriteOptions& opts, cons
     const std::string c = container_of(path, opts.format);
     if (c == "dds" && f.dxgi_format == 0)
         throw usage_error("DDS cannot hold " + f.name
-                          + " (no DDS reader takes ASTC); write a .ktx2 for it");
+                          + (f.codec == GpuCodec::uastc
+                                 ? " (Basis Universal's transcoders read UASTC from KTX2)"
+                                 : " (no DDS reader takes ASTC)")
+                          + "; write a .ktx2 for it");
     uint32_t gl[5];
     if (c == "ktx" && !detail::ktx1_gl_format(f, gl))
         throw usage_error("KTX 1 (.ktx) has no OpenGL name for " + f.name
@@ -395,6 +403,7 @@ GpuTextureFile::GpuTextureFile(const std::string& path,
     t_.format                   = &f;
     t_.data                     = top.colorspace == "data" || opts.normal_map;
     t_.premultiplied            = opts.premultiplied_alpha && top.alpha_channel >= 0;
+    t_.alpha                    = has_alpha_below_one(top_faces);
     t_.width                    = w;
     t_.height                   = h;
     t_.faces                    = int(top_faces.size());

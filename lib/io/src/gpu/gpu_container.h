@@ -18,6 +18,9 @@ struct GpuTexture {
     // primaries (KHR_DF_PRIMARIES_UNSPECIFIED) instead of BT.709.
     bool data          = false;
     bool premultiplied = false; // the DFD's KHR_DF_FLAG_ALPHA_PREMULTIPLIED
+    // Alpha below 1 somewhere: UASTC's DFD says RGBA (else RGB, and a
+    // transcoder may pick a format without alpha).
+    bool alpha = true;
     // levels[l][face]: each level's blocks, level 0 the largest.
     std::vector<std::vector<std::vector<uint8_t>>> levels;
     // KTX2 key/value data (sorted here by key); DDS has no place for it.
@@ -57,7 +60,7 @@ bool ktx1_gl_format(const GpuFormat& f, uint32_t (&gl)[5]);
 std::vector<uint8_t> ktx2_bytes(const GpuTexture& t);
 // The KTX2 data format descriptor of a format (dfdTotalSize first).
 std::vector<uint32_t> ktx2_dfd(const GpuFormat& f, bool data = false,
-                               bool premultiplied = false);
+                               bool premultiplied = false, bool alpha = true);
 // DDS: "DDS ", the 124-byte header, the DX10 header unless the legacy one
 // names the format (DXT1, DXT5, ATI1, ATI2, 32-bit RGBA masks); then each
 // face's levels, largest first. Throws Error for a format DDS cannot hold.

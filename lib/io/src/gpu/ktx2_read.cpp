@@ -35,10 +35,19 @@ Layout parse_ktx2(const std::vector<unsigned char>& b, const std::string& path,
     if (scheme != 0 && scheme != 2)
         throw Error(path, "is a supercompressed KTX2 (scheme " + std::to_string(scheme)
                               + "); texkit reads uncompressed and Zstandard (2) KTX2 levels");
-    if (vk == 0)
-        throw Error(path, "is a KTX2 of VK_FORMAT_UNDEFINED (Basis Universal); texkit "
-                          "does not read it");
-    const GpuFormat* f = by_vk(vk);
+    // The data format descriptor's colour model and transfer, when it has them.
+    const uint64_t dfd_at = u32_at(b, 48), dfd_len = u32_at(b, 52);
+    const bool has_dfd = dfd_len >= 16 && dfd_at <= b.size() && dfd_len <= b.size() - dfd_at;
+    const uint32_t model_word = has_dfd ? u32_at(b, std::size_t(dfd_at) + 12) : 0;
+    const uint32_t model = model_word & 0xFF, transfer = (model_word >> 16) & 0xFF;
+    const GpuFormat* f = nullptr;
+    if (vk == 0 && model == 166) // KHR_DF_MODEL_UASTC
+        f = &gpu_format(transfer == 2 ? "uastc-srgb" : "uastc");
+    else if (vk == 0)
+        throw Error(path, "is a KTX2 of VK_FORMAT_UNDEFINED in Basis Universal's ETC1S or "
+                          "another model than UASTC; texkit does not read it");
+    else
+        f = by_vk(vk);
     if (!f)
         throw Error(path, "is a KTX2 of VkFormat " + std::to_string(vk)
                               + ", which texkit does not read (it reads the formats it "
@@ -83,13 +92,7 @@ Layout parse_ktx2(const std::vector<unsigned char>& b, const std::string& path,
             l.level0.push_back(lv0_at + uint64_t(face) * level_bytes(l, 0));
     }
     // The colour transfer from the data format descriptor, when there is one.
-    colorspace            = f->srgb ? "sRGB" : "linear";
-    const uint64_t dfd_at = u32_at(b, 48), dfd_len = u32_at(b, 52);
-    if (dfd_len >= 16 && dfd_at <= b.size() && dfd_len <= b.size() - dfd_at) {
-        const uint32_t transfer = (u32_at(b, std::size_t(dfd_at) + 12) >> 16) & 0xFF;
-        if (transfer == 2)
-            colorspace = "sRGB";
-    }
+    colorspace = f->srgb || transfer == 2 ? "sRGB" : "linear";
     // texkit's own keys (texkit:convention, texkit:roughness ...).
     const uint64_t kvd_at = u32_at(b, 56), kvd_len = u32_at(b, 60);
     if (kvd_at <= b.size() && kvd_len <= b.size() - kvd_at) {

@@ -30,7 +30,8 @@ void put_keys(Bytes& b, std::vector<std::pair<std::string, std::string>> keys)
 
 // Khronos Data Format Specification 1.3 values.
 constexpr uint32_t model_rgbsda = 1, model_bc1a = 128, model_bc3 = 130, model_bc4 = 131,
-                   model_bc5 = 132, model_bc6h = 133, model_bc7 = 134, model_astc = 162;
+                   model_bc5 = 132, model_bc6h = 133, model_bc7 = 134, model_astc = 162,
+                   model_uastc           = 166;
 constexpr uint32_t primaries_unspecified = 0, primaries_bt709 = 1, transfer_linear = 1,
                    transfer_srgb = 2;
 constexpr uint32_t flag_linear = 0x10, flag_exponent = 0x20, flag_signed = 0x40,
@@ -42,7 +43,7 @@ struct Sample {
     uint32_t offset, bits, channel, lower, upper;
 };
 
-std::vector<Sample> dfd_samples(const GpuFormat& f, uint32_t& model)
+std::vector<Sample> dfd_samples(const GpuFormat& f, bool alpha, uint32_t& model)
 {
     // A compressed block's sample: its bits, the whole unsigned range.
     auto whole = [](uint32_t offset, uint32_t bits, uint32_t channel) {
@@ -108,6 +109,10 @@ std::vector<Sample> dfd_samples(const GpuFormat& f, uint32_t& model)
         model = model_bc7;
         s.push_back(whole(0, 128, 0));
         break;
+    case GpuCodec::uastc: // KHR_DF_MODEL_UASTC; channel RGB (0) or RGBA (3)
+        model = model_uastc;
+        s.push_back(whole(0, 128, alpha ? 3 : 0));
+        break;
     case GpuCodec::astc:
         model = model_astc;
         if (f.hdr)
@@ -126,10 +131,10 @@ uint64_t lcm4(uint64_t n)
 
 } // namespace
 
-std::vector<uint32_t> ktx2_dfd(const GpuFormat& f, bool data, bool premultiplied)
+std::vector<uint32_t> ktx2_dfd(const GpuFormat& f, bool data, bool premultiplied, bool alpha)
 {
     uint32_t model                 = 0;
-    const std::vector<Sample> smps = dfd_samples(f, model);
+    const std::vector<Sample> smps = dfd_samples(f, alpha, model);
     const uint32_t block_size      = 24 + 16 * uint32_t(smps.size());
     std::vector<uint32_t> d;
     d.push_back(4 + block_size);       // dfdTotalSize
@@ -171,7 +176,7 @@ ContainerLayout ktx2_layout(const GpuTexture& t, int levels)
     const std::size_t index_at = b.v.size();
     b.v.resize(index_at + 32 + 24 * std::size_t(count)); // index and level index, filled below
     const std::size_t dfd_at  = b.v.size();
-    std::vector<uint32_t> dfd = ktx2_dfd(f, t.data, t.premultiplied);
+    std::vector<uint32_t> dfd = ktx2_dfd(f, t.data, t.premultiplied, t.alpha);
     if (zstd) // a supercompressed texture's bytesPlane0 is 0
         dfd[5] &= ~0xFFu;
     for (uint32_t w : dfd)

@@ -21,14 +21,15 @@
 namespace texkit {
 
 enum class GpuCodec {
-    raw,  // one texel per "block", packed by pack_texels
-    bc1,  // 4x4 RGB, 4 bits per texel
-    bc3,  // 4x4 RGBA, 8 bits per texel (BC1 colour + BC4 alpha)
-    bc4,  // 4x4 one channel, 4 bits per texel
-    bc5,  // 4x4 two channels, 8 bits per texel (two BC4 blocks)
-    bc7,  // 4x4 RGBA, 8 bits per texel (texkit writes modes 6 and 1)
-    bc6h, // 4x4 RGB half floats, 8 bits per texel (texkit writes mode 11)
-    astc, // 4x4 to 12x12, 128 bits per block (libastcenc)
+    raw,   // one texel per "block", packed by pack_texels
+    bc1,   // 4x4 RGB, 4 bits per texel
+    bc3,   // 4x4 RGBA, 8 bits per texel (BC1 colour + BC4 alpha)
+    bc4,   // 4x4 one channel, 4 bits per texel
+    bc5,   // 4x4 two channels, 8 bits per texel (two BC4 blocks)
+    bc7,   // 4x4 RGBA, 8 bits per texel (texkit writes modes 6 and 1)
+    bc6h,  // 4x4 RGB half floats, 8 bits per texel (texkit writes mode 11)
+    astc,  // 4x4 to 12x12, 128 bits per block (libastcenc)
+    uastc, // Basis Universal's UASTC 4x4, 128 bits per block (texkit's encoder)
 };
 
 enum class RawLayout {
@@ -88,7 +89,9 @@ void unpack_texels(const GpuFormat& f, const uint8_t* in, std::size_t n, float* 
 // Decodes one block of BC1, BC3, BC4 or BC5 to 16 texels, RGBA floats in
 // [0, 1] (BC4: R, G = B = 0; BC5: R, G, B = 0; alpha 1 but BC3's), the
 // values the D3D and Vulkan specifications give; BC7 and BC6H blocks of
-// every mode (BC6H's floats as they are). Throws Error for other codecs.
+// every mode (BC6H's floats as they are); UASTC blocks as Basis
+// Universal's transcoder unpacks them to RGBA32. Throws Error for other
+// codecs.
 void decode_bc_block(const GpuFormat& f, const uint8_t* block, float rgba[64]);
 
 // (IEEE half floats, float_to_half and half_to_float: texkit/core/math.h.)

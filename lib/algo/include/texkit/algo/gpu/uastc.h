@@ -1,0 +1,35 @@
+// UASTC LDR 4x4, Basis Universal's transcodable block format (Binomial's
+// UASTC texture specification): 128 bits a 4x4 block, one of 19 modes
+// over a subset of ASTC 4x4 (RGB, RGBA and luminance-alpha ends, one to
+// three subsets on the partitions ASTC and BC7 share, dual planes), with
+// hints for the transcoders to BC1 and ETC1/ETC2 EAC. A device's
+// transcoder turns it into ASTC, BC7, ETC2 ... (the `KHR_texture_basisu`
+// payload of a glTF for the web).
+#pragma once
+
+#include <cstdint>
+
+namespace texkit {
+
+// Encodes 16 texels (row by row, RGBA code values 0 to 255). `effort`
+// 0 (fast), 1 (normal) or 2 (best): how many of the modes and partitions
+// that may serve the block are fitted and compared. Every candidate is
+// judged by the error of its texels as decode_uastc_block gives them.
+void encode_uastc_block(const uint8_t rgba[64], int effort, uint8_t out[16]);
+
+// The same in one given mode (0 to 18): false when that mode cannot hold
+// the block's channels (an RGB mode for texels with alpha, a luminance
+// mode for colour, mode 8 for a block of more than one colour); then
+// `out` is untouched. For tests of every mode.
+bool encode_uastc_block_in_mode(const uint8_t rgba[64], int mode, uint8_t out[16]);
+
+// Decodes a block to 16 RGBA code values as the specification does (ASTC
+// interpolation of the unquantised ends, 8-bit result); `srgb`: the ends
+// widened as ASTC's sRGB decode does. False (and zeros) for the reserved
+// mode code or a partition number the format does not have.
+bool decode_uastc_block(const uint8_t block[16], bool srgb, uint8_t rgba[64]);
+
+// The mode a block is in (0 to 18), or -1 for the reserved code.
+int uastc_block_mode(const uint8_t block[16]);
+
+} // namespace texkit
