@@ -570,64 +570,99 @@ struct Group {
 struct Texels {
     float v[16][4];
     float cw[4];
+    // The principal lines already fitted (several modes share a subset
+    // and channels): key texel mask | channel mask << 16, the line's ends.
+    mutable uint32_t line_key[8];
+    mutable float line_ends[8][2][4];
+    mutable int lines = 0;
 };
+
+// The largest eigenvalue of a symmetric C x C matrix (power iteration
+// from the column of its largest diagonal entry, then the Rayleigh
+// quotient), and its vector in `axis`.
+float largest_eigen(const float (&cov)[4][4], int C, float (&axis)[4])
+{
+    int widest = 0;
+    for (int c = 1; c < C; ++c)
+        if (cov[c][c] > cov[widest][widest])
+            widest = c;
+    for (int c = 0; c < C; ++c)
+        axis[c] = cov[widest][c];
+    for (int it = 0; it < 4; ++it) {
+        float n[4] = {}, mx = 0;
+        for (int a = 0; a < C; ++a) {
+            for (int b = 0; b < C; ++b)
+                n[a] += cov[a][b] * axis[b];
+            mx = std::max(mx, std::abs(n[a]));
+        }
+        if (mx <= 0)
+            return 0;
+        for (int c = 0; c < C; ++c)
+            axis[c] = n[c] / mx;
+    }
+    float num = 0, den = 0;
+    for (int a = 0; a < C; ++a) {
+        float row = 0;
+        for (int b = 0; b < C; ++b)
+            row += cov[a][b] * axis[b];
+        num += axis[a] * row, den += axis[a] * axis[a];
+    }
+    return den > 0 ? num / den : 0;
+}
 
 // Fits one group: ends (encoded, per listed channel) and weights (per
 // texel, in `w`), returning its squared error as decoded.
 float fit_group(const Texels& tx, const Group& g, const Mode& m, int rounds, int window,
-                uint8_t ends[4][2], uint8_t* w, int stride)
+                int polish, uint8_t ends[4][2], uint8_t* w, int stride)
 {
     const Tables& t   = tables();
     const int levels  = 1 << m.weight_bits;
     const int* w64    = t.weight64[m.weight_bits];
     const uint8_t* uq = t.unquant[m.range];
     const int nc      = g.nchans;
-    float mean[4] = {}, cov[4][4] = {};
+    uint32_t key      = 0;
     for (int j = 0; j < g.count; ++j)
-        for (int c = 0; c < nc; ++c)
-            mean[c] += tx.v[g.texels[j]][g.chans[c]] / float(g.count);
-    for (int j = 0; j < g.count; ++j) {
-        const float* p = tx.v[g.texels[j]];
-        for (int a = 0; a < nc; ++a)
-            for (int b = 0; b < nc; ++b)
-                cov[a][b] += (p[g.chans[a]] - mean[a]) * (p[g.chans[b]] - mean[b]);
-    }
-    // Power iteration from the covariance's column of the widest channel.
-    int widest = 0;
-    for (int c = 1; c < nc; ++c)
-        if (cov[c][c] > cov[widest][widest])
-            widest = c;
-    float axis[4] = { 1, 1, 1, 1 };
-    if (cov[widest][widest] > 0)
-        for (int k = 0; k < nc; ++k)
-            axis[k] = cov[widest][k];
-    for (int it = 0; it < 8; ++it) {
-        float n[4] = {}, mx = 0;
-        for (int a = 0; a < nc; ++a) {
-            for (int b = 0; b < nc; ++b)
-                n[a] += cov[a][b] * axis[b];
-            mx = std::max(mx, std::abs(n[a]));
-        }
-        if (mx <= 0)
-            break;
-        for (int c = 0; c < nc; ++c)
-            axis[c] = n[c] / mx;
-    }
-    float l2 = 0;
+        key |= 1u << g.texels[j];
     for (int c = 0; c < nc; ++c)
-        l2 += axis[c] * axis[c];
-    float tmin = 0, tmax = 0;
-    if (l2 > 0)
-        for (int j = 0; j < g.count; ++j) {
-            float d = 0;
-            for (int c = 0; c < nc; ++c)
-                d += (tx.v[g.texels[j]][g.chans[c]] - mean[c]) * axis[c];
-            tmin = std::min(tmin, d / l2), tmax = std::max(tmax, d / l2);
-        }
+        key |= 1u << (16 + g.chans[c]);
     float fends[2][4];
-    for (int c = 0; c < nc; ++c) {
-        fends[0][c] = mean[c] + tmin * axis[c];
-        fends[1][c] = mean[c] + tmax * axis[c];
+    int cached = 0;
+    while (cached < tx.lines && tx.line_key[cached] != key)
+        ++cached;
+    if (cached < tx.lines) {
+        std::memcpy(fends, tx.line_ends[cached], sizeof fends);
+    } else {
+        float mean[4] = {}, cov[4][4] = {};
+        for (int j = 0; j < g.count; ++j)
+            for (int c = 0; c < nc; ++c)
+                mean[c] += tx.v[g.texels[j]][g.chans[c]] / float(g.count);
+        for (int j = 0; j < g.count; ++j) {
+            const float* p = tx.v[g.texels[j]];
+            for (int a = 0; a < nc; ++a)
+                for (int b = 0; b < nc; ++b)
+                    cov[a][b] += (p[g.chans[a]] - mean[a]) * (p[g.chans[b]] - mean[b]);
+        }
+        float axis[4] = { 1, 1, 1, 1 };
+        largest_eigen(cov, nc, axis);
+        float l2 = 0;
+        for (int c = 0; c < nc; ++c)
+            l2 += axis[c] * axis[c];
+        float tmin = 0, tmax = 0;
+        if (l2 > 0)
+            for (int j = 0; j < g.count; ++j) {
+                float d = 0;
+                for (int c = 0; c < nc; ++c)
+                    d += (tx.v[g.texels[j]][g.chans[c]] - mean[c]) * axis[c];
+                tmin = std::min(tmin, d / l2), tmax = std::max(tmax, d / l2);
+            }
+        for (int c = 0; c < nc; ++c) {
+            fends[0][c] = mean[c] + tmin * axis[c];
+            fends[1][c] = mean[c] + tmax * axis[c];
+        }
+        if (tx.lines < 8) {
+            tx.line_key[tx.lines] = key;
+            std::memcpy(tx.line_ends[tx.lines++], fends, sizeof fends);
+        }
     }
 
     uint8_t q[4][2], idx[16];
@@ -736,6 +771,40 @@ float fit_group(const Texels& tx, const Group& g, const Mode& m, int rounds, int
             fends[1][c] = (aa * bv[c] - ab * av[c]) / det;
         }
     }
+    // Polish: each channel's ends stepped (by `polish` of the range's
+    // values) by their exact error for the weights as they are, then the
+    // weights again, while it gains (twice at most).
+    for (int pass = 0; polish > 0 && pass < 2 && best > 0; ++pass) {
+        std::memcpy(q, best_q, sizeof q);
+        for (int c = 0; c < nc; ++c) {
+            auto exact = [&](int e0, int e1) {
+                float total = 0;
+                for (int j = 0; j < g.count; ++j) {
+                    const float x = float(interpolate(uq[e0], uq[e1], w64[best_idx[j]], false))
+                                    - tx.v[g.texels[j]][g.chans[c]];
+                    total += x * x;
+                }
+                return total;
+            };
+            const int r0 = t.rank[m.range][q[c][0]], r1 = t.rank[m.range][q[c][1]];
+            const int lv = t.levels[m.range];
+            float cbest  = exact(q[c][0], q[c][1]);
+            for (int k0 = std::max(0, r0 - polish); k0 <= std::min(lv - 1, r0 + polish); ++k0)
+                for (int k1 = std::max(0, r1 - polish); k1 <= std::min(lv - 1, r1 + polish);
+                     ++k1) {
+                    const int e0 = t.sorted[m.range][k0], e1 = t.sorted[m.range][k1];
+                    const float e = exact(e0, e1);
+                    if (e < cbest)
+                        cbest = e, q[c][0] = uint8_t(e0), q[c][1] = uint8_t(e1);
+                }
+        }
+        const float err = assign(q, idx);
+        if (!(err < best))
+            break;
+        best = err;
+        std::memcpy(best_q, q, sizeof q);
+        std::memcpy(best_idx, idx, sizeof idx);
+    }
     // The anchor (the group's first texel) stores its weight a bit short:
     // when it is in the upper half, the ends swap and the weights mirror
     // (ASTC's weights are symmetric, so the texels stay as they are).
@@ -784,7 +853,7 @@ void texels_for(const uint8_t rgba[64], const Mode& m, Texels& tx)
 // (a channel of the mode's order; ignored for one plane); returns the
 // squared error.
 float fit_mode(const Texels& tx, int mode, int partition, int ccs, int rounds, int window,
-               Block& b)
+               int polish, Block& b)
 {
     const Mode& m          = modes[mode];
     b.mode                 = mode;
@@ -804,7 +873,8 @@ float fit_mode(const Texels& tx, int mode, int partition, int ccs, int rounds, i
                 if (m.planes == 1 || (c == plane_chan) == (plane == 1))
                     g.chans[g.nchans++] = c;
             uint8_t ends[4][2];
-            total += fit_group(tx, g, m, rounds, window, ends, b.weights + plane, m.planes);
+            total +=
+                fit_group(tx, g, m, rounds, window, polish, ends, b.weights + plane, m.planes);
             for (int k = 0; k < g.nchans; ++k) {
                 b.ends[(s * m.comps + g.chans[k]) * 2]     = ends[k][0];
                 b.ends[(s * m.comps + g.chans[k]) * 2 + 1] = ends[k][1];
@@ -827,59 +897,47 @@ float block_error(const Block& b, const uint8_t rgba[64])
     return e;
 }
 
-// What n texels of C channels leave off their principal line: the
-// covariance's trace less its largest eigenvalue (power iteration).
-float line_residual(const float (*px)[4], int n, int C)
+// The covariance of the listed subset's texels (C channels).
+int subset_covariance(const Texels& tx, const uint8_t* subset, int s, int C, float (&cov)[4][4])
 {
-    if (n < 2)
-        return 0;
-    float mean[4] = {}, cov[4][4] = {};
-    for (int j = 0; j < n; ++j)
-        for (int c = 0; c < C; ++c)
-            mean[c] += px[j][c] / float(n);
-    for (int j = 0; j < n; ++j)
-        for (int a = 0; a < C; ++a)
-            for (int b = 0; b < C; ++b)
-                cov[a][b] += (px[j][a] - mean[a]) * (px[j][b] - mean[b]);
-    float v[4] = { 1, 1, 1, 1 }, lambda = 0, trace = 0;
-    for (int c = 0; c < C; ++c)
-        trace += cov[c][c];
-    for (int it = 0; it < 4; ++it) {
-        float w[4] = {}, l = 0, vl = 0;
+    float sum[4] = {}, sq[4][4] = {};
+    int n = 0;
+    for (int i = 0; i < 16; ++i) {
+        if (subset && subset[i] != s)
+            continue;
+        ++n;
         for (int a = 0; a < C; ++a) {
-            for (int b = 0; b < C; ++b)
-                w[a] += cov[a][b] * v[b];
-            l += w[a] * w[a], vl += v[a] * v[a];
+            sum[a] += tx.v[i][a];
+            for (int b = a; b < C; ++b)
+                sq[a][b] += tx.v[i][a] * tx.v[i][b];
         }
-        if (l <= 0)
-            break;
-        lambda = std::sqrt(l / vl);
-        for (int c = 0; c < C; ++c)
-            v[c] = w[c] / std::sqrt(l);
     }
-    return trace - lambda;
+    for (int a = 0; a < C; ++a)
+        for (int b = a; b < C; ++b)
+            cov[a][b] = cov[b][a] = n ? sq[a][b] - sum[a] * sum[b] / float(n) : 0.0f;
+    return n;
 }
 
 // The partitions of a mode ordered by the estimate of their error: what
-// each subset leaves off its principal line (RGB; alpha adds its variance).
+// each subset leaves off its principal line (the covariance's trace less
+// its largest eigenvalue).
 int best_partitions(const Texels& tx, int mode, int* out, int want)
 {
     int count              = 0;
     const Partition* parts = mode_partitions(mode, count);
     float score[30];
     const Mode& m = modes[mode];
+    const int C   = m.comps == 2 ? 2 : m.comps;
     for (int p = 0; p < count; ++p) {
         score[p] = 0;
         for (int s = 0; s < m.subsets; ++s) {
-            float px[16][4];
-            int n = 0;
-            for (int i = 0; i < 16; ++i)
-                if (parts[p].subset[i] == s) {
-                    for (int c = 0; c < 4; ++c)
-                        px[n][c] = tx.v[i][c];
-                    ++n;
-                }
-            score[p] += line_residual(px, n, m.comps == 2 ? 2 : m.comps);
+            float cov[4][4], axis[4];
+            if (subset_covariance(tx, parts[p].subset, s, C, cov) < 2)
+                continue;
+            float trace = 0;
+            for (int c = 0; c < C; ++c)
+                trace += cov[c][c];
+            score[p] += trace - largest_eigen(cov, C, axis);
         }
     }
     int order[30];
@@ -891,6 +949,27 @@ int best_partitions(const Texels& tx, int mode, int* out, int want)
     });
     std::copy(order, order + want, out);
     return want;
+}
+
+// The channel a dual-plane mode's second plane is best given: the one the
+// block's principal line explains least (its variance less its share of
+// the line's).
+int likely_ccs(const Texels& tx, int C)
+{
+    float cov[4][4], axis[4];
+    subset_covariance(tx, nullptr, 0, C, cov);
+    const float lambda = largest_eigen(cov, C, axis);
+    float l2           = 0;
+    for (int c = 0; c < C; ++c)
+        l2 += axis[c] * axis[c];
+    int best   = 0;
+    float most = -1;
+    for (int c = 0; c < C; ++c) {
+        const float left = cov[c][c] - (l2 > 0 ? lambda * axis[c] * axis[c] / l2 : 0.0f);
+        if (left > most)
+            most = left, best = c;
+    }
+    return best;
 }
 
 } // namespace
@@ -943,7 +1022,7 @@ bool encode_uastc_block_in_mode(const uint8_t rgba[64], int mode, uint8_t out[16
     for (int k = 0; k < n; ++k)
         for (int ccs = 0; ccs < ccs_count; ++ccs) {
             Block b;
-            fit_mode(tx, mode, parts[k], ccs, 3, 2, b);
+            fit_mode(tx, mode, parts[k], ccs, 3, 2, 2, b);
             const float e = block_error(b, rgba);
             if (e < best_err)
                 best_err = e, best = b;
@@ -960,28 +1039,31 @@ void encode_uastc_block(const uint8_t rgba[64], int effort, uint8_t out[16])
         return;
     }
     // The modes that can hold the block, and how many partitions each tries.
-    static constexpr int opaque_modes[] = { 0, 18, 1, 5, 6, 2, 4, 7, 3 };
+    // (Mode 1, four weights on 8-bit ends, wins too rarely to try but at
+    // best: measured, 0.001 dB on a photo.)
+    static constexpr int opaque_modes[] = { 0, 18, 5, 6, 2, 4, 7, 3, 1 };
     static constexpr int alpha_modes[]  = { 10, 12, 14, 11, 13, 9 };
     static constexpr int grey_modes[]   = { 15, 17, 16 };
     int list[20], n = 0;
     if (a.grey)
         for (int mode : grey_modes)
             list[n++] = mode;
-    if (a.opaque)
-        for (int mode : opaque_modes)
+    for (int mode : opaque_modes)
+        if (a.opaque && (mode != 1 || effort >= 2))
             list[n++] = mode;
-    else
-        for (int mode : alpha_modes)
+    for (int mode : alpha_modes)
+        if (!a.opaque)
             list[n++] = mode;
     // Every candidate (mode, partition, second plane's channel) fitted
     // once; the few closest fitted again with more rounds of refits.
     const int partitions = effort <= 0 ? 1 : effort == 1 ? 1 : 4;
-    const int finalists  = effort <= 0 ? 1 : effort == 1 ? 2 : 4;
+    const int finalists  = effort <= 1 ? 1 : 4;
     const int rounds     = effort <= 0 ? 2 : effort == 1 ? 3 : 4;
     const int window     = effort <= 1 ? 1 : 2;
+    const int polish     = effort <= 0 ? 0 : effort == 1 ? 1 : 2;
     // The squared error under which one line is kept without trying the
-    // partitioned modes (about 4 per channel and texel at normal).
-    const float subset_threshold = effort <= 0 ? 400.0f : effort == 1 ? 200.0f : 50.0f;
+    // partitioned modes (about 6 per channel and texel at normal).
+    const float subset_threshold = effort <= 0 ? 400.0f : effort == 1 ? 300.0f : 50.0f;
     struct Candidate {
         int mode, partition, ccs;
         float err;
@@ -990,23 +1072,35 @@ void encode_uastc_block(const uint8_t rgba[64], int effort, uint8_t out[16])
     int nc = 0;
     Block best;
     float best_err = std::numeric_limits<float>::max();
+    // The texels in each channel order (RGB, RGBA, LA), made once.
+    Texels kinds[3];
+    bool made[3]   = {};
+    auto texels_of = [&](const Mode& m) -> const Texels& {
+        const int kind = m.comps == 2 ? 2 : m.comps - 3;
+        if (!made[kind])
+            texels_for(rgba, m, kinds[kind]), made[kind] = true;
+        return kinds[kind];
+    };
     for (int k = 0; k < n; ++k) {
         const int mode = list[k];
         const Mode& m  = modes[mode];
         // Partitioned modes only for blocks one line serves badly.
         if (m.subsets > 1 && best_err <= subset_threshold)
             continue;
-        Texels tx;
-        texels_for(rgba, m, tx);
+        const Texels& tx = texels_of(m);
         int parts[30], np = 1;
         parts[0] = 0;
         if (m.subsets > 1)
             np = best_partitions(tx, mode, parts, partitions);
-        const int ccs_count = m.planes == 2 && m.comps != 2 ? (a.opaque ? 3 : 4) : 1;
+        // Dual planes: every channel as the second at best, else the one
+        // the block's line explains least.
+        const bool dual     = m.planes == 2 && m.comps != 2;
+        const int first_ccs = dual && effort < 1 ? likely_ccs(tx, m.comps) : 0;
+        const int ccs_end   = !dual ? 1 : effort < 1 ? first_ccs + 1 : m.comps;
         for (int p = 0; p < np; ++p)
-            for (int ccs = 0; ccs < ccs_count; ++ccs) {
+            for (int ccs = first_ccs; ccs < ccs_end; ++ccs) {
                 Block b;
-                const float e = fit_mode(tx, mode, parts[p], ccs, 1, 1, b);
+                const float e = fit_mode(tx, mode, parts[p], ccs, 1, 1, 0, b);
                 cands[nc++]   = { mode, parts[p], ccs, e };
                 if (e < best_err)
                     best_err = e, best = b;
@@ -1015,12 +1109,10 @@ void encode_uastc_block(const uint8_t rgba[64], int effort, uint8_t out[16])
     std::stable_sort(cands, cands + nc,
                      [](const Candidate& x, const Candidate& y) { return x.err < y.err; });
     for (int k = 0; k < std::min(nc, finalists) && best_err > 0; ++k) {
-        const Mode& m = modes[cands[k].mode];
-        Texels tx;
-        texels_for(rgba, m, tx);
+        const Texels& tx = texels_of(modes[cands[k].mode]);
         Block b;
-        const float e =
-            fit_mode(tx, cands[k].mode, cands[k].partition, cands[k].ccs, rounds, window, b);
+        const float e = fit_mode(tx, cands[k].mode, cands[k].partition, cands[k].ccs, rounds,
+                                 window, polish, b);
         if (e < best_err)
             best_err = e, best = b;
     }
