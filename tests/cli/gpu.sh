@@ -337,6 +337,26 @@ test_uastc_is_what_basis_universal_transcodes() {
     ktx2 p.ktx2 || return
     ktx2_is vkFormat 0
     ktx2_is transferFunction 2
+    # A normal map in Basis's normal-map mode: X in R, G and B, Y in alpha
+    # (the DFD says RGBA), as the transcoder gives them; X and Y close to
+    # the source's (this noisy map: 41.5 dB when written; BC5, two
+    # channels of eight steps each, 47.6).
+    oiiotool photo.png --chsum:weight=0.2126,0.7152,0.0722 -d uint8 -o height.png
+    "$B/bump2normal" height.png --scale 2 -o n.png
+    run "$B/mkmip" n.png --normal-map --gpu-format uastc-normal -o n.ktx2
+    assert_rc 0 "mkmip --normal-map --gpu-format uastc-normal"
+    out=$(node "$NODE_DIR/uastc-transcode.mjs" n.ktx2 n 2>&1)
+    assertEquals "$out" "levels 8 128x64 alpha" "$out"
+    "$B/mkmip" n-rgba32.ktx2 --nomipmap -d uint8 -o nb.tif
+    # (Channels renamed: no alpha for OpenImageIO to premultiply.)
+    for ch in R G B A; do
+        oiiotool --iconfig oiio:UnassociatedAlpha 1 nb.tif --ch "V=$ch" -o "$ch.tif"
+    done
+    assertTrue "X in R, G and B alike" "idiff -q -fail 0 R.tif G.tif && idiff -q -fail 0 R.tif B.tif"
+    oiiotool --iconfig oiio:UnassociatedAlpha 1 nb.tif --ch X=R,Y=A -o xy.tif
+    oiiotool n.png --ch X=R,Y=G -o src.tif
+    db=$(oiiotool xy.tif src.tif --diff 2>&1 | sed -n 's/^ *Peak SNR = *//p')
+    assertTrue "X and Y: $db dB, at least 40" "awk -v d=$db 'BEGIN { exit !(d >= 40) }'"
     run "$B/mkmip" photo.png --gpu-format uastc --threads 1 -o t1.ktx2
     run "$B/mkmip" photo.png --gpu-format uastc --threads 2 -o t2.ktx2
     assertTrue "the same bytes for any --threads" "cmp -s t1.ktx2 t2.ktx2"

@@ -47,6 +47,9 @@ std::vector<GpuFormat> make_formats()
         // UASTC: VK_FORMAT_UNDEFINED, its data format descriptor names it.
         { "uastc", C::uastc, R::none, 4, 4, 4, 16, false, false, 0, 0, 1 },
         { "uastc-srgb", C::uastc, R::none, 4, 4, 4, 16, true, false, 0, 0, 1 },
+        // A normal map as Basis Universal's normal-map mode stores it: X in
+        // R, G and B, Y in alpha (a shader reads .r and .a).
+        { "uastc-normal", C::uastc, R::none, 4, 4, 4, 16, false, false, 0, 0, 1 },
     };
     // ASTC: VK_FORMAT_ASTC_WxH_UNORM_BLOCK = 157 + 2i, _SRGB_ = 158 + 2i,
     // _SFLOAT_ = 1000066000 + i. No DDS reader takes ASTC, so none is
@@ -235,13 +238,17 @@ LargeVector<float> gpu_texels(const Image& img, const GpuFormat& f, int y0, int 
     LargeVector<float> out(n * 4); // every value written below
     const int ch          = img.channels;
     const bool grey_alpha = ch == 2 && img.alpha_channel == 1 && f.components >= 3;
+    const bool xy_normal  = f.name == "uastc-normal";
     parallel_for(
         0, int64_t(n),
         [&](int64_t b, int64_t e) {
             for (std::size_t i = std::size_t(b); i < std::size_t(e); ++i) {
                 const float* p = img.pixels.data() + (first + i) * std::size_t(ch);
                 float* o       = out.data() + 4 * i;
-                if (ch == 1 || grey_alpha) {
+                if (xy_normal) {
+                    o[0] = o[1] = o[2] = p[0];
+                    o[3]               = ch >= 2 ? p[1] : 0.5f;
+                } else if (ch == 1 || grey_alpha) {
                     o[0] = p[0];
                     o[1] = f.components >= 3 ? p[0] : 0.0f;
                     o[2] = f.components >= 3 ? p[0] : 0.0f;

@@ -1031,7 +1031,7 @@ bool encode_uastc_block_in_mode(const uint8_t rgba[64], int mode, uint8_t out[16
     return true;
 }
 
-void encode_uastc_block(const uint8_t rgba[64], int effort, uint8_t out[16])
+void encode_uastc_block(const uint8_t rgba[64], int effort, uint8_t out[16], bool normal_map)
 {
     const Analysis a = analyse(rgba);
     if (a.solid) {
@@ -1049,10 +1049,10 @@ void encode_uastc_block(const uint8_t rgba[64], int effort, uint8_t out[16])
         for (int mode : grey_modes)
             list[n++] = mode;
     for (int mode : opaque_modes)
-        if (a.opaque && (mode != 1 || effort >= 2))
+        if (a.opaque && (mode != 1 || effort >= 2) && !normal_map)
             list[n++] = mode;
     for (int mode : alpha_modes)
-        if (!a.opaque)
+        if (!a.opaque && !(normal_map && a.grey))
             list[n++] = mode;
     // Every candidate (mode, partition, second plane's channel) fitted
     // once; the few closest fitted again with more rounds of refits.
@@ -1077,8 +1077,12 @@ void encode_uastc_block(const uint8_t rgba[64], int effort, uint8_t out[16])
     bool made[3]   = {};
     auto texels_of = [&](const Mode& m) -> const Texels& {
         const int kind = m.comps == 2 ? 2 : m.comps - 3;
-        if (!made[kind])
-            texels_for(rgba, m, kinds[kind]), made[kind] = true;
+        if (!made[kind]) {
+            texels_for(rgba, m, kinds[kind]);
+            if (normal_map && m.comps == 2)
+                kinds[kind].cw[0] = 1; // X once, not as R, G and B
+            made[kind] = true;
+        }
         return kinds[kind];
     };
     for (int k = 0; k < n; ++k) {

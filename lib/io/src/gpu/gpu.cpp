@@ -145,7 +145,7 @@ void encode_bc(const LargeVector<float>& t, int w, int h, const GpuFormat& f, Gp
                     continue;
                 }
                 if (f.codec == GpuCodec::uastc) {
-                    encode_uastc_block(rgba8, int(q), dst);
+                    encode_uastc_block(rgba8, int(q), dst, f.name == "uastc-normal");
                     continue;
                 }
                 if (f.codec == GpuCodec::bc4 || f.codec == GpuCodec::bc5) {
@@ -248,8 +248,9 @@ const GpuFormat& choose_gpu_format(const std::vector<const Image*>& faces,
         if (opts.normal_map && (f.hdr || f.srgb || f.components == 1))
             throw usage_error(option("gpu-format") + " " + f.name
                               + " cannot hold a normal map's x and y in [0, 1]; use bc5, rg8, "
-                                "rgba8, bc1, bc3 or astc-WxH");
-        if (opts.normal_map && level0.alpha_channel >= 0 && f.components < 4)
+                                "rgba8, bc1, bc3, astc-WxH or uastc-normal");
+        if (opts.normal_map && level0.alpha_channel >= 0
+            && (f.components < 4 || f.name == "uastc-normal"))
             throw usage_error(option("gpu-format") + " " + f.name
                               + " has no alpha for the normal map's variance; use bc7, bc3 "
                                 "or rgba8");
@@ -403,7 +404,7 @@ GpuTextureFile::GpuTextureFile(const std::string& path,
     t_.format                   = &f;
     t_.data                     = top.colorspace == "data" || opts.normal_map;
     t_.premultiplied            = opts.premultiplied_alpha && top.alpha_channel >= 0;
-    t_.alpha                    = has_alpha_below_one(top_faces);
+    t_.alpha                    = has_alpha_below_one(top_faces) || f.name == "uastc-normal";
     t_.width                    = w;
     t_.height                   = h;
     t_.faces                    = int(top_faces.size());

@@ -72,7 +72,8 @@ uint64_t gpu_level_bytes(const GpuFormat& f, int width, int height);
 // The texels of `img` (linear light, or data) as the format stores them:
 // width*height*4 floats, RGBA. One channel fills R (and G, B for RGB
 // formats: grey); two are R,G for RG formats, grey and alpha for RGBA ones
-// when the second is alpha; a missing alpha is 1. sRGB formats get the
+// when the second is alpha; a missing alpha is 1 (uastc-normal: the first
+// channel, X, in R, G and B, the second, Y, in A). sRGB formats get the
 // sRGB transfer on R, G, B. Throws Error when `img` has over 4 channels.
 LargeVector<float> gpu_texels(const Image& img, const GpuFormat& f);
 // The same for rows [y0, y1) only.

@@ -15,7 +15,10 @@ namespace texkit {
 // 0 (fast), 1 (normal) or 2 (best): how many of the modes and partitions
 // that may serve the block are fitted and compared. Every candidate is
 // judged by the error of its texels as decode_uastc_block gives them.
-void encode_uastc_block(const uint8_t rgba[64], int effort, uint8_t out[16]);
+// `normal_map`: texels of Basis's normal-map mode (X in R, G and B, Y in
+// A): luminance-alpha modes only, X and Y weighted alike.
+void encode_uastc_block(const uint8_t rgba[64], int effort, uint8_t out[16],
+                        bool normal_map = false);
 
 // The same in one given mode (0 to 18): false when that mode cannot hold
 // the block's channels (an RGB mode for texels with alpha, a luminance
