@@ -115,6 +115,34 @@ done
 echo "bc7 best on the backdrop: goal >= 50.03 dB (bc7e level 4) in < 2.94 s"
 echo
 
+# UASTC (Basis Universal's transcodable 4x4, --gpu-format uastc) normal and
+# best, level 0 alone, beside astcenc's ASTC 4x4 -medium (the format UASTC
+# transcodes to without loss; the Debian peer nearest), on the backdrop and
+# Blender's forest HDRI tone-mapped (x/(1+x), sRGB) to an 8-bit 2048x1024,
+# as #34 measured the encoders outside Debian: ktx create --encode uastc
+# 1.26 / 0.75 s at 45.21 / 47.62 dB, basisu -uastc level 2 4.22 / 2.27 s
+# at 45.45 / 48.02 dB (forest / backdrop). PSNR of texkit's own decoding,
+# which equals Basis Universal's RGBA32 transcode (tests/cli/gpu.sh).
+oiiotool "$(data_file blender-data /usr/share/blender/datafiles/studiolights/world/forest.exr)" \
+    --ch R,G,B --resize 2048x1024 --dup --addc 1 --div --tocolorspace sRGB -d uint8 -o "$T/forest8.png"
+for in in forest8 backdrop; do
+    for q in normal best; do
+        measure "mkmip uastc $q" "$M" "$T/$in.png" --colorspace linear --gpu-format uastc \
+            --quality "$q" --nomipmap -o "$T/tk.ktx2"
+        tk_s=$SECONDS_MEDIAN
+        "$M" "$T/tk.ktx2" --nomipmap --colorspace linear -d uint8 -o "$T/tk.tif" >/dev/null 2>&1
+        tk_db=$(psnr "$T/$in.png" "$T/tk.tif" R,G,B)
+        measure "astcenc 4x4" astcenc -cl "$T/$in.png" "$T/a.astc" 4x4 -medium -silent
+        a_s=$SECONDS_MEDIAN
+        astcenc -dl "$T/a.astc" "$T/a.png" -silent >/dev/null
+        a_db=$(psnr "$T/$in.png" "$T/a.png" R,G,B)
+        row "uastc $q" "$in" "$tk_s" "$tk_db" "astcenc -cl 4x4 -medium" "$a_s" "$a_db"
+    done
+done
+echo "uastc normal goal: >= basisu level 2 (45.45 / 48.02 dB) in < ktx create's 1.26 / 0.75 s;"
+echo "uastc best goal: >= basisu level 3 (45.68 dB on the forest)"
+echo
+
 # BC6H against ASTC 4x4 HDR (astcenc -ch -medium), level 0 alone, on two
 # of Blender's HDRIs as float EXR (uncompressed: astcenc's EXR reader takes
 # no ZIP); PSNR on x/(1+x), texel by texel.

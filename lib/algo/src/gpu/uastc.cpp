@@ -610,6 +610,65 @@ float largest_eigen(const float (&cov)[4][4], int C, float (&axis)[4])
     return den > 0 ? num / den : 0;
 }
 
+// Least squares for a group's ends given its texels' weights (idx in the
+// group's order); false when the weights cannot tell the ends apart.
+bool least_squares_ends(const Texels& tx, const Group& g, const int* w64, const uint8_t* idx,
+                        float (&fends)[2][4])
+{
+    float aa = 0, ab = 0, bb = 0, av[4] = {}, bv[4] = {};
+    for (int j = 0; j < g.count; ++j) {
+        const float b = float(w64[idx[j]]) / 64.0f, a = 1 - b;
+        aa += a * a, ab += a * b, bb += b * b;
+        for (int c = 0; c < g.nchans; ++c) {
+            const float p = tx.v[g.texels[j]][g.chans[c]];
+            av[c] += a * p, bv[c] += b * p;
+        }
+    }
+    const float det = aa * bb - ab * ab;
+    if (std::abs(det) < 1e-6f)
+        return false;
+    for (int c = 0; c < g.nchans; ++c) {
+        fends[0][c] = (bb * av[c] - ab * bv[c]) / det;
+        fends[1][c] = (aa * bv[c] - ab * av[c]) / det;
+    }
+    return true;
+}
+
+// Each channel's ends (encoded, in q) stepped through the range's values
+// within `reach` of them, by their exact error for the weights idx; the
+// channels' errors are apart for fixed weights. Returns the group's error.
+float step_ends_exactly(const Texels& tx, const Group& g, const Mode& m, const uint8_t* idx,
+                        int reach, uint8_t (&q)[4][2])
+{
+    const Tables& t   = tables();
+    const int* w64    = t.weight64[m.weight_bits];
+    const uint8_t* uq = t.unquant[m.range];
+    const int lv      = t.levels[m.range];
+    float total       = 0;
+    for (int c = 0; c < g.nchans; ++c) {
+        auto exact = [&](int e0, int e1) {
+            float sum = 0;
+            for (int j = 0; j < g.count; ++j) {
+                const float x = float(interpolate(uq[e0], uq[e1], w64[idx[j]], false))
+                                - tx.v[g.texels[j]][g.chans[c]];
+                sum += x * x;
+            }
+            return sum * tx.cw[g.chans[c]];
+        };
+        const int r0 = t.rank[m.range][q[c][0]], r1 = t.rank[m.range][q[c][1]];
+        float cbest = exact(q[c][0], q[c][1]);
+        for (int k0 = std::max(0, r0 - reach); k0 <= std::min(lv - 1, r0 + reach); ++k0)
+            for (int k1 = std::max(0, r1 - reach); k1 <= std::min(lv - 1, r1 + reach); ++k1) {
+                const int e0 = t.sorted[m.range][k0], e1 = t.sorted[m.range][k1];
+                const float e = exact(e0, e1);
+                if (e < cbest)
+                    cbest = e, q[c][0] = uint8_t(e0), q[c][1] = uint8_t(e1);
+            }
+        total += cbest;
+    }
+    return total;
+}
+
 // Fits one group: ends (encoded, per listed channel) and weights (per
 // texel, in `w`), returning its squared error as decoded.
 float fit_group(const Texels& tx, const Group& g, const Mode& m, int rounds, int window,
@@ -753,51 +812,15 @@ float fit_group(const Texels& tx, const Group& g, const Mode& m, int rounds, int
         }
         if (round + 1 == rounds || best == 0)
             break;
-        // Least squares for the ends given the weights.
-        float aa = 0, ab = 0, bb = 0, av[4] = {}, bv[4] = {};
-        for (int j = 0; j < g.count; ++j) {
-            const float b = float(w64[idx[j]]) / 64.0f, a = 1 - b;
-            aa += a * a, ab += a * b, bb += b * b;
-            for (int c = 0; c < nc; ++c) {
-                const float p = tx.v[g.texels[j]][g.chans[c]];
-                av[c] += a * p, bv[c] += b * p;
-            }
-        }
-        const float det = aa * bb - ab * ab;
-        if (std::abs(det) < 1e-6f)
+        if (!least_squares_ends(tx, g, w64, idx, fends))
             break;
-        for (int c = 0; c < nc; ++c) {
-            fends[0][c] = (bb * av[c] - ab * bv[c]) / det;
-            fends[1][c] = (aa * bv[c] - ab * av[c]) / det;
-        }
     }
     // Polish: each channel's ends stepped (by `polish` of the range's
     // values) by their exact error for the weights as they are, then the
     // weights again, while it gains (twice at most).
     for (int pass = 0; polish > 0 && pass < 2 && best > 0; ++pass) {
         std::memcpy(q, best_q, sizeof q);
-        for (int c = 0; c < nc; ++c) {
-            auto exact = [&](int e0, int e1) {
-                float total = 0;
-                for (int j = 0; j < g.count; ++j) {
-                    const float x = float(interpolate(uq[e0], uq[e1], w64[best_idx[j]], false))
-                                    - tx.v[g.texels[j]][g.chans[c]];
-                    total += x * x;
-                }
-                return total;
-            };
-            const int r0 = t.rank[m.range][q[c][0]], r1 = t.rank[m.range][q[c][1]];
-            const int lv = t.levels[m.range];
-            float cbest  = exact(q[c][0], q[c][1]);
-            for (int k0 = std::max(0, r0 - polish); k0 <= std::min(lv - 1, r0 + polish); ++k0)
-                for (int k1 = std::max(0, r1 - polish); k1 <= std::min(lv - 1, r1 + polish);
-                     ++k1) {
-                    const int e0 = t.sorted[m.range][k0], e1 = t.sorted[m.range][k1];
-                    const float e = exact(e0, e1);
-                    if (e < cbest)
-                        cbest = e, q[c][0] = uint8_t(e0), q[c][1] = uint8_t(e1);
-                }
-        }
+        step_ends_exactly(tx, g, m, best_idx, polish, q);
         const float err = assign(q, idx);
         if (!(err < best))
             break;
@@ -852,35 +875,53 @@ void texels_for(const uint8_t rgba[64], const Mode& m, Texels& tx)
 // Fits the block in mode `mode` on `partition` with second plane `ccs`
 // (a channel of the mode's order; ignored for one plane); returns the
 // squared error.
-float fit_mode(const Texels& tx, int mode, int partition, int ccs, int rounds, int window,
-               int polish, Block& b)
+// The groups of a block in its mode: each subset's texels, each plane's
+// channels (the second plane's: b.ccs; LA's is A). Calls fit(g, s, plane).
+template <typename Fit> float for_each_group(const Block& b, Fit fit)
 {
-    const Mode& m          = modes[mode];
-    b.mode                 = mode;
-    b.partition            = partition;
-    b.ccs                  = m.comps == 2 && m.planes == 2 ? 3 : ccs;
+    const Mode& m          = modes[b.mode];
     int count              = 0;
-    const Partition* parts = mode_partitions(mode, count);
-    const int plane_chan   = m.comps == 2 ? 1 : ccs; // the second plane's channel
+    const Partition* parts = mode_partitions(b.mode, count);
+    const int plane_chan   = m.comps == 2 ? 1 : b.ccs;
     float total            = 0;
     for (int s = 0; s < m.subsets; ++s)
         for (int plane = 0; plane < m.planes; ++plane) {
             Group g;
             for (int i = 0; i < 16; ++i)
-                if (!parts || parts[partition].subset[i] == s)
+                if (!parts || parts[b.partition].subset[i] == s)
                     g.texels[g.count++] = i;
             for (int c = 0; c < m.comps; ++c)
                 if (m.planes == 1 || (c == plane_chan) == (plane == 1))
                     g.chans[g.nchans++] = c;
-            uint8_t ends[4][2];
-            total +=
-                fit_group(tx, g, m, rounds, window, polish, ends, b.weights + plane, m.planes);
-            for (int k = 0; k < g.nchans; ++k) {
-                b.ends[(s * m.comps + g.chans[k]) * 2]     = ends[k][0];
-                b.ends[(s * m.comps + g.chans[k]) * 2 + 1] = ends[k][1];
-            }
+            total += fit(g, s, plane);
         }
     return total;
+}
+
+// Stores a group's ends (per listed channel) in the block.
+void put_ends(Block& b, const Group& g, int s, const uint8_t (&ends)[4][2])
+{
+    const int comps = modes[b.mode].comps;
+    for (int k = 0; k < g.nchans; ++k) {
+        b.ends[(s * comps + g.chans[k]) * 2]     = ends[k][0];
+        b.ends[(s * comps + g.chans[k]) * 2 + 1] = ends[k][1];
+    }
+}
+
+float fit_mode(const Texels& tx, int mode, int partition, int ccs, int rounds, int window,
+               int polish, Block& b)
+{
+    const Mode& m = modes[mode];
+    b.mode        = mode;
+    b.partition   = partition;
+    b.ccs         = m.comps == 2 && m.planes == 2 ? 3 : ccs;
+    return for_each_group(b, [&](const Group& g, int s, int plane) {
+        uint8_t ends[4][2];
+        const float e =
+            fit_group(tx, g, m, rounds, window, polish, ends, b.weights + plane, m.planes);
+        put_ends(b, g, s, ends);
+        return e;
+    });
 }
 
 // The squared error of a block's texels (RGBA, or RGB for opaque
