@@ -360,6 +360,14 @@ test_uastc_is_what_basis_universal_transcodes() {
     run "$B/mkmip" photo.png --gpu-format uastc --threads 1 -o t1.ktx2
     run "$B/mkmip" photo.png --gpu-format uastc --threads 2 -o t2.ktx2
     assertTrue "the same bytes for any --threads" "cmp -s t1.ktx2 t2.ktx2"
+    # A block of the reserved mode code: a clean exit 1 that says where.
+    size=$(wc -c <t1.ktx2)
+    cp t1.ktx2 bad.ktx2
+    printf '\105' | dd of=bad.ktx2 bs=1 seek=$((size - 16)) conv=notrunc 2>/dev/null
+    snapshot
+    run "$B/mkmip" bad.ktx2 --nomipmap -o x.exr
+    assert_clean_failure 1 mkmip
+    assert_stderr_contains "reserved mode"
     refused_untouched mkmip "$B/mkmip" photo.png --gpu-format uastc -o x.dds
     refused_untouched mkmip "$B/mkmip" photo.png --gpu-format uastc -o x.ktx
 }

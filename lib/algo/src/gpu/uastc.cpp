@@ -237,6 +237,15 @@ inline int interpolate(int l, int h, int w64, bool srgb)
     return ((l * (64 - w64) + h * w64 + 32) >> 6) >> 8;
 }
 
+// The bits a group of `left` trits (five at most, in 8 bits) or quints
+// (three, in 7 bits) is packed in: the group's value in base 3 or 5.
+int packed_bits(bool trits, int left)
+{
+    if (trits)
+        return left == 5 ? 8 : left == 4 ? 7 : left == 3 ? 5 : left * 2;
+    return left == 3 ? 7 : left == 2 ? 5 : 3;
+}
+
 // A block's fields between the hints and the bits.
 struct Block {
     int mode            = 0;
@@ -279,13 +288,7 @@ bool unpack(const uint8_t in[16], Block& b)
         const int group = trits ? 5 : 3, base = trits ? 3 : 5;
         for (int g = 0; g * group < values; ++g) {
             const int left = std::min(group, values - g * group);
-            const int bits = trits ? (left == 5   ? 8
-                                      : left == 4 ? 7
-                                      : left == 3 ? 5
-                                                  : left * 2)
-                                   : (left == 3   ? 7
-                                      : left == 2 ? 5
-                                                  : 3);
+            const int bits = packed_bits(trits, left);
             uint32_t v     = get_bits(in, at, bits);
             for (int k = 0; k < left; ++k, v /= uint32_t(base))
                 digits[g * group + k] = int(v % uint32_t(base));
@@ -532,13 +535,7 @@ void pack(const Block& b, uint8_t out[16])
         const int group = trits ? 5 : 3, base = trits ? 3 : 5;
         for (int g = 0; g * group < values; ++g) {
             const int left = std::min(group, values - g * group);
-            const int bits = trits ? (left == 5   ? 8
-                                      : left == 4 ? 7
-                                      : left == 3 ? 5
-                                                  : left * 2)
-                                   : (left == 3   ? 7
-                                      : left == 2 ? 5
-                                                  : 3);
+            const int bits = packed_bits(trits, left);
             uint32_t v     = 0;
             for (int k = left - 1; k >= 0; --k)
                 v = v * uint32_t(base) + uint32_t(b.ends[g * group + k] >> n);

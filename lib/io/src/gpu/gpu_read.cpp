@@ -193,7 +193,13 @@ private:
                     for (int t = 0; t < 16; ++t)
                         px[4 * t + 3] = float(src[t / 2] >> (4 * (t % 2)) & 15) / 15.0f;
                 } else {
-                    decode_bc_block(*f, src, px);
+                    try { // a reserved BC6H mode, a UASTC block of no mode
+                        decode_bc_block(*f, src, px);
+                    } catch (const Error& e) {
+                        throw Error(path_, std::string(e.what()) + " (block "
+                                               + std::to_string(bx) + ", " + std::to_string(by)
+                                               + " of level 0): the file is damaged");
+                    }
                     for (int t = 0; f->codec == GpuCodec::bc1 && t < 16; ++t)
                         if (bc1_transparent(src, t))
                             px[4 * t + 3] = 0.0f;
