@@ -8,7 +8,6 @@
 #include "texkit/algo/gpu/uastc.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -1134,8 +1133,8 @@ void encode_uastc_block(const uint8_t rgba[64], int effort, uint8_t out[16], boo
         parts[0] = 0;
         if (m.subsets > 1)
             np = best_partitions(tx, mode, parts, partitions);
-        // Dual planes: every channel as the second at best, else the one
-        // the block's line explains least.
+        // Dual planes: every channel as the second (fast: only the one
+        // the block's line explains least).
         const bool dual     = m.planes == 2 && m.comps != 2;
         const int first_ccs = dual && effort < 1 ? likely_ccs(tx, m.comps) : 0;
         const int ccs_end   = !dual ? 1 : effort < 1 ? first_ccs + 1 : m.comps;
