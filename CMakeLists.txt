@@ -36,6 +36,7 @@ find_package(OpenEXR CONFIG REQUIRED)
 # directly (texkit uses OCIO through OpenImageIO's module).
 find_path(OCIO_INCLUDE_DIR OpenColorIO/OpenColorIO.h REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3 CONFIG REQUIRED) # the glTF pass's JSON
 # texfilter's exact filter: CGAL's exact polygon intersection (with GMP).
 find_package(CGAL CONFIG REQUIRED)
 find_package(Threads REQUIRED)

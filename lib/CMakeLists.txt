@@ -67,7 +67,7 @@ texkit_layer(app)
 # of OpenImageIO or OpenColorIO is linked.
 target_include_directories(texkit_app PRIVATE ${OCIO_INCLUDE_DIR})
 target_link_libraries(texkit_app PUBLIC texkit_algo texkit_io CLI11::CLI11
-  PRIVATE OpenEXR::OpenEXR)
+  PRIVATE OpenEXR::OpenEXR nlohmann_json::nlohmann_json)
 
 # lib/texkit/libtexkit-oiio.so beside bin/, in the build and install trees.
 add_library(texkit-oiio MODULE ${CMAKE_CURRENT_SOURCE_DIR}/io/src/oiio/backend.cpp)

@@ -15,7 +15,7 @@ PACKAGES="
   libopencolorio-dev
   libcgal-dev libgmp-dev libmpfr-dev
   libsquish-dev libastcenc-dev astcenc
-  libcli11-dev
+  libcli11-dev nlohmann-json3-dev
   libgtest-dev shunit2 parallel imagemagick time libnvtt-bin strace
   groff-base
   libegl-mesa0 libgl1-mesa-dri libegl-dev libgles-dev

@@ -1,7 +1,7 @@
-// Khronos's glTF Validator (npm gltf-validator) on a .gltf and the files it
-// names (read beside it): prints "errors N warnings N infos N" and each
+// Khronos's glTF Validator (npm gltf-validator) on a .gltf or .glb and the
+// files it names (read beside it): prints "errors N warnings N infos N" and each
 // issue as "severity code pointer message".
-//   node gltf-validate.mjs FILE.gltf
+//   node gltf-validate.mjs FILE.gltf|FILE.glb
 import { readFileSync } from 'node:fs';
 import { dirname, resolve } from 'node:path';
 import validator from 'gltf-validator';
@@ -9,7 +9,7 @@ import validator from 'gltf-validator';
 const file = process.argv[2];
 const report = await validator.validateBytes(new Uint8Array(readFileSync(file)), {
   uri: file,
-  format: 'gltf',
+  format: file.endsWith('.glb') ? 'glb' : 'gltf',
   externalResourceFunction: async (uri) =>
     new Uint8Array(readFileSync(resolve(dirname(file), decodeURIComponent(uri)))),
 });

@@ -344,7 +344,7 @@ void Tool::validate()
     if (!c.max_memory.empty())
         limits_.max_memory = parse_size(c.max_memory);
     source_date(); // a bad SOURCE_DATE_EPOCH fails here, before any work
-    if (!c.output.empty() && !c.compression.empty()) {
+    if (!c.output.empty() && !c.compression.empty() && !asset_output_) {
         WriteOptions w;
         w.format      = c.format;
         w.compression = c.compression;
@@ -356,19 +356,21 @@ void Tool::validate()
     parse_named(fixnan_names, c.fixnan, "--fixnan");
     if (!c.data_format.empty())
         parse_named(data_format_names, c.data_format, "--data-format");
-    if (!c.format.empty())
+    if (!c.format.empty() && !asset_output_)
         output_format_name("", c.format);
     parse_named(gpu_quality_names, c.quality, "--quality");
     if (c.zstd != 0) {
         if (c.zstd < 1 || c.zstd > 22)
             throw usage_error("--zstd takes a level from 1 to 22 (--zstd=19)");
-        if (c.output == "-"
-                ? c.format != "ktx2"
-                : !c.output.empty() && output_format_name(c.output, c.format) != "ktx2")
+        const bool ktx2 =
+            c.output == "-"
+                ? c.format == "ktx2"
+                : c.output.empty() || output_format_name(c.output, c.format) == "ktx2";
+        if (!ktx2 && !asset_output_) // (an asset tool has its own rule)
             throw usage_error("--zstd is KTX2's supercompression; '" + c.output
                               + "' is not a .ktx2 (or --format ktx2)");
     }
-    if (!c.gpu_format.empty()) {
+    if (!c.gpu_format.empty() && !asset_output_) {
         gpu_format(c.gpu_format);
         if (c.output == "-" && c.format.empty())
             throw usage_error("--gpu-format with -o - needs --format ktx2 or --format dds "

@@ -117,6 +117,26 @@ std::vector<unsigned char> read_path(const std::string& path, uint64_t max_bytes
     }
 }
 
+} // namespace
+
+std::vector<unsigned char> read_file_bytes(const std::string& path, uint64_t max_bytes)
+{
+    if (path == "-")
+        return read_all(0, path, max_bytes);
+    note_input_file(path);
+    struct stat st;
+    if (stat(path.c_str(), &st) != 0)
+        throw Error(path, errno_text());
+    if (S_ISDIR(st.st_mode))
+        throw Error(path, "is a folder, not a file");
+    if (S_ISREG(st.st_mode) && uint64_t(st.st_size) > max_bytes)
+        throw Error(path, "is larger than the memory budget (" + byte_size_text(max_bytes)
+                              + "); raise " + option("max-memory"));
+    return read_path(path, max_bytes);
+}
+
+namespace {
+
 // The formats whose readers would spend unbounded time on a hostile file:
 // a JPEG of thousands of progressive scans, a TIFF of endless (or looping)
 // directories. Counted here, before the reader opens the file.

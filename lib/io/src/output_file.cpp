@@ -125,19 +125,22 @@ int g_depth = 0;
 std::vector<Input> g_inputs;
 std::vector<Output> g_outputs;
 std::vector<std::unique_ptr<detail::OutputFile::State>> g_pending;
+// The MemoryOutputs alive, by name: their bytes are filled at commit.
+std::vector<std::pair<std::string, std::vector<uint8_t>*>> g_memory;
 
 } // namespace
 
 struct detail::OutputFile::State {
-    std::string target;     // the user's name for it
-    bool stream    = false; // copied to a stream at commit
-    bool stdout_fd = false; // the stream is file descriptor 1
-    int fd         = -1;    // the file being written (unnamed, named or spool)
-    int dirfd      = -1;    // the target's folder
-    std::string base;       // the target's name in that folder
-    std::string named;      // a named temporary's name in the folder ("" if unnamed)
-    int slot = -1;          // its entry in the signal handler's table
-    std::string path;       // /proc/self/fd/N
+    std::string target;                     // the user's name for it
+    bool stream                  = false;   // copied to a stream at commit
+    bool stdout_fd               = false;   // the stream is file descriptor 1
+    std::vector<uint8_t>* memory = nullptr; // a MemoryOutput's bytes, filled at commit
+    int fd                       = -1;      // the file being written (unnamed, named or spool)
+    int dirfd                    = -1;      // the target's folder
+    std::string base;                       // the target's name in that folder
+    std::string named; // a named temporary's name in the folder ("" if unnamed)
+    int slot = -1;     // its entry in the signal handler's table
+    std::string path;  // /proc/self/fd/N
 
     ~State() { discard(); }
 
@@ -278,6 +281,19 @@ detail::OutputFile::OutputFile(const std::string& target) : s_(std::make_unique<
 {
     State& s = *s_;
     s.target = target;
+    {
+        std::lock_guard<std::mutex> lock(g_mutex);
+        for (auto& [name, bytes] : g_memory)
+            if (name == target)
+                s.memory = bytes;
+    }
+    if (s.memory) { // spooled like a stream, never a file
+        s.fd = memfd_create("texkit-memory", MFD_CLOEXEC);
+        if (s.fd < 0)
+            throw Error(target, "cannot make a buffer for the output: " + errno_text());
+        s.path = "/proc/self/fd/" + std::to_string(s.fd);
+        return;
+    }
     struct stat st;
     bool exists = target != "-" && stat(target.c_str(), &st) == 0;
     if (exists && S_ISDIR(st.st_mode))
@@ -378,6 +394,23 @@ const std::string& detail::OutputFile::path() const
 
 void detail::OutputFile::commit()
 {
+    if (s_->memory) {
+        std::unique_ptr<State> s = std::move(s_);
+        struct stat st;
+        if (fstat(s->fd, &st) != 0)
+            throw Error(s->target, "cannot read back the finished output: " + errno_text());
+        s->memory->resize(std::size_t(st.st_size));
+        std::size_t at = 0;
+        while (at < s->memory->size()) {
+            ssize_t n = pread(s->fd, s->memory->data() + at, s->memory->size() - at, off_t(at));
+            if (n < 0 && errno == EINTR)
+                continue;
+            if (n <= 0)
+                throw Error(s->target, "cannot read back the finished output: " + errno_text());
+            at += std::size_t(n);
+        }
+        return; // the State's destructor closes the buffer
+    }
     std::unique_lock<std::mutex> lock(g_mutex);
     if (g_depth > 0) {
         g_pending.push_back(std::move(s_));
@@ -386,6 +419,20 @@ void detail::OutputFile::commit()
     lock.unlock();
     std::unique_ptr<State> s = std::move(s_);
     s->publish();
+}
+
+MemoryOutput::MemoryOutput(std::string name) : name_(std::move(name))
+{
+    std::lock_guard<std::mutex> lock(g_mutex);
+    g_memory.push_back({ name_, &bytes_ });
+}
+
+MemoryOutput::~MemoryOutput()
+{
+    std::lock_guard<std::mutex> lock(g_mutex);
+    g_memory.erase(std::remove_if(g_memory.begin(), g_memory.end(),
+                                  [&](const auto& m) { return m.second == &bytes_; }),
+                   g_memory.end());
 }
 
 void note_input_file(const std::string& path)

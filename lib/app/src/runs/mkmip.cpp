@@ -496,10 +496,10 @@ private:
     std::thread thread_; // last: starts once the rest is ready
 };
 
-} // namespace
-
-void make_mip_texture(const std::string& input, const std::string& output,
-                      const MipTextureOptions& asked)
+// make_mip_texture's body; `bytes`, when given, is the input file's
+// contents (named `input` in messages).
+void make_texture(const std::string& input, std::vector<unsigned char>* bytes,
+                  const std::string& output, const MipTextureOptions& asked)
 {
     check_options(output, asked);
     ReadOptions ro = asked.read;
@@ -531,7 +531,10 @@ void make_mip_texture(const std::string& input, const std::string& output,
         hdr.width  = packed.width;
         hdr.height = packed.height;
     } else {
-        reader.emplace(input, ro);
+        if (bytes)
+            reader.emplace(std::move(*bytes), input, ro);
+        else
+            reader.emplace(input, ro);
         hdr = reader->header();
     }
     std::vector<int> swizzle_from;
@@ -678,9 +681,10 @@ void make_mip_texture(const std::string& input, const std::string& output,
         opts.resize_width  = w;
         opts.resize_height = h;
         env::check_output_budget(uint64_t(w) * uint64_t(h), hdr.channels, ro.limits);
-        note(opts.notes, "resizing " + std::to_string(hdr.width) + "x"
-                             + std::to_string(hdr.height) + " to " + std::to_string(w) + "x"
-                             + std::to_string(h) + " (" + opts.resize + ")");
+        if (w != hdr.width || h != hdr.height)
+            note(opts.notes, "resizing " + std::to_string(hdr.width) + "x"
+                                 + std::to_string(hdr.height) + " to " + std::to_string(w) + "x"
+                                 + std::to_string(h) + " (" + opts.resize + ")");
     }
     if (opts.williams || !opts.levels_pattern.empty() || opts.resize_width > 0
         || opts.opaque_detect || opts.monochrome_detect || opts.constant_color_detect
@@ -798,6 +802,20 @@ void make_mip_texture(const std::string& input, const std::string& output,
         s /= double(hdr.pixel_count());
     writer.finish(sums);
     report(opts.pyramid.progress, 1.0);
+}
+
+} // namespace
+
+void make_mip_texture(const std::string& input, const std::string& output,
+                      const MipTextureOptions& opts)
+{
+    make_texture(input, nullptr, output, opts);
+}
+
+void make_mip_texture_from_memory(std::vector<unsigned char> bytes, const std::string& name,
+                                  const std::string& output, const MipTextureOptions& opts)
+{
+    make_texture(name, &bytes, output, opts);
 }
 
 } // namespace texkit

@@ -76,6 +76,10 @@ public:
     // The input may be left out when pred() is true after parsing.
     void input_optional_when(std::function<bool()> pred) { input_optional_ = std::move(pred); }
 
+    // The output is not an image (gltf2ktx2's glTF): --format, --zstd,
+    // --gpu-format and --compression are then the tool's to check.
+    void output_is_not_an_image() { asset_output_ = true; }
+
     // A progress callback drawing a bar on stderr (empty when disabled).
     Progress progress();
 
@@ -97,6 +101,7 @@ private:
     int progress_drawn_          = -1;
     mutable bool bar_open_       = false; // a bar is drawn and not finished
     const bool* output_optional_ = nullptr;
+    bool asset_output_           = false;
     std::function<bool()> input_optional_;
 
     void validate();

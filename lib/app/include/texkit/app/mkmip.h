@@ -62,6 +62,11 @@ struct MipTextureOptions {
 void make_mip_texture(const std::string& input, const std::string& output,
                       const MipTextureOptions& opts);
 
+// The same from an image file's bytes held in memory (the glTF pass's
+// embedded images); `name` is what messages call it.
+void make_mip_texture_from_memory(std::vector<unsigned char> bytes, const std::string& name,
+                                  const std::string& output, const MipTextureOptions& opts);
+
 // The same for every tile of a UDIM set when `input` holds a UDIM token
 // (<UDIM>, %(UDIM)d or _MAPID_; `output` and a --levels pattern then name
 // each tile's files with one too); else make_mip_texture.

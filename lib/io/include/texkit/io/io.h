@@ -35,6 +35,12 @@ Image read_image(const std::string& path, const ReadOptions& opts = {});
 Image read_image_from_memory(std::vector<unsigned char> bytes, const std::string& name,
                              const ReadOptions& opts = {});
 
+// A whole file's bytes ("-": standard input; a pipe or FIFO read as a
+// stream), at most `max_bytes` (else an Error saying to raise
+// --max-memory); recorded as an input of the open OutputGroup. For files
+// that are not images (a glTF and the buffers it names).
+std::vector<unsigned char> read_file_bytes(const std::string& path, uint64_t max_bytes);
+
 // Reads an image in bands of rows, top to bottom, so that a pipeline need
 // not hold it whole. EXR files are read band by band; other formats are
 // read whole on the first call and handed out in bands.

@@ -3,7 +3,9 @@
 // has how).
 #pragma once
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 namespace texkit {
 
@@ -25,6 +27,27 @@ public:
 
 private:
     bool published_ = false;
+};
+
+// An output kept in memory instead of a file (the glTF pass gathers its
+// KTX2 images so, to put them in the one file it writes): while it lives,
+// any writer given name() as its target (write_text, TextureWriter,
+// make_mip_texture) writes here; bytes() holds the file once the writer
+// has finished it. It is not a file of the run: no group holds it back.
+class MemoryOutput {
+public:
+    // `name`: the target's name, also what messages call it; its extension
+    // picks the format as a file's would ("scene.glb#image3.ktx2").
+    explicit MemoryOutput(std::string name);
+    ~MemoryOutput();
+    MemoryOutput(const MemoryOutput&)            = delete;
+    MemoryOutput& operator=(const MemoryOutput&) = delete;
+    const std::string& name() const { return name_; }
+    const std::vector<uint8_t>& bytes() const { return bytes_; }
+
+private:
+    std::string name_;
+    std::vector<uint8_t> bytes_;
 };
 
 // A folder of outputs (diffuse-convolve --bundle) made whole or not at
