@@ -13,16 +13,6 @@ need nvcompress astcenc oiiotool
 M="$TEXKIT_BIN/mkmip"
 T=$BENCH_TMP
 
-# The two Debian data packages' files, installed or unpacked here.
-data_file() { # PACKAGE PATH
-    if [ -f "$2" ]; then echo "$2"; return; fi
-    if [ ! -d "$T/pkg-$1" ]; then
-        (cd "$T" && apt-get download "$1" >/dev/null 2>&1) \
-            || { echo "bench: cannot get $1 (apt-get download)" >&2; exit 1; }
-        dpkg-deb -x "$T"/"$1"_*.deb "$T/pkg-$1"
-    fi
-    echo "$T/pkg-$1$2"
-}
 KERNER="$ROOT/../shared/data/openexr-images/KernerEnvLatLong.exr"
 [ -f "$KERNER" ] || { echo "bench: $KERNER missing" >&2; exit 1; }
 oiiotool "$KERNER" --ch R,G,B --resize 2048x1024 --tocolorspace sRGB -d uint8 -o "$T/photo.png"

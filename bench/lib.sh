@@ -36,6 +36,19 @@ measure() {
     KB_MEDIAN=$(sort -n -k2,2 "$BENCH_TMP/times" | awk '{a[NR]=$2} END {print a[int((NR+1)/2)]}')
 }
 
+# data_file PACKAGE PATH: a file of a Debian data package (colobot's
+# textures, Blender's HDRIs), installed or unpacked here with apt-get
+# download.
+data_file() {
+    if [ -f "$2" ]; then echo "$2"; return; fi
+    if [ ! -d "$BENCH_TMP/pkg-$1" ]; then
+        (cd "$BENCH_TMP" && apt-get download "$1" >/dev/null 2>&1) \
+            || { echo "bench: cannot get $1 (apt-get download)" >&2; exit 1; }
+        dpkg-deb -x "$BENCH_TMP"/"$1"_*.deb "$BENCH_TMP/pkg-$1"
+    fi
+    echo "$BENCH_TMP/pkg-$1$2"
+}
+
 ratio() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.2f", (b > 0 ? a / b : 0) }'; }
 
 # A 4096x4096-style float RGB EXR with photographic detail: OpenEXR's

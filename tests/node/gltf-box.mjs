@@ -1,10 +1,10 @@
 // A textured box in the shape of the glTF Sample Assets' BoxTextured (24
 // vertices with normals, tangents and UVs, 36 indices), two materials over
 // its two halves, for gltf2ktx2's tests:
-//   node gltf-box.mjs OUT.gltf|OUT.glb BASE NORMAL ORM EMISSIVE [options]
+//   node gltf-box.mjs OUT.gltf|OUT.glb BASE NORMAL ORM EMISSIVE [OCCLUSION] [options]
 // Material 0 samples BASE as base colour, NORMAL as its normal map, ORM as
-// occlusion and as metallic-roughness (one image, two data uses) and
-// EMISSIVE as emissive; material 1 samples BASE again (a second texture of
+// occlusion and as metallic-roughness (one image, two data uses; OCCLUSION
+// instead for occlusion when given) and EMISSIVE as emissive; material 1 samples BASE again (a second texture of
 // the same image, clamped). Options:
 //   --embed      images inside the buffer (a .glb is always so), else files
 //                named relative to OUT
@@ -60,7 +60,7 @@ const accessors = [
 ];
 const mime = (f) => (/\.jpe?g$/i.test(f) ? 'image/jpeg' : 'image/png');
 const images = files.map((f, i) => {
-  const name = ['base', 'normal', 'orm', 'emissive'][i];
+  const name = ['base', 'normal', 'orm', 'emissive', 'occlusion'][i];
   if (dataUris) return { name, uri: `data:${mime(f)};base64,${readFileSync(f).toString('base64')}` };
   if (embed) return { name, mimeType: mime(f), bufferView: add(new Uint8Array(readFileSync(f))) };
   return { name, uri: encodeURI(relative(dirname(resolve(out)), resolve(f))) };
@@ -78,7 +78,7 @@ const gltf = {
   materials: [
     { name: 'front',
       pbrMetallicRoughness: { baseColorTexture: { index: 0 }, metallicRoughnessTexture: { index: 2 } },
-      normalTexture: { index: 1 }, occlusionTexture: { index: 2 },
+      normalTexture: { index: 1 }, occlusionTexture: { index: files.length > 4 ? 5 : 2 },
       emissiveTexture: { index: 3 }, emissiveFactor: [1, 1, 1] },
     flags.has('--conflict')
       ? { name: 'back', occlusionTexture: { index: 4 } }
@@ -88,6 +88,7 @@ const gltf = {
   textures: [
     { sampler: 0, source: 0 }, { sampler: 0, source: 1 }, { sampler: 0, source: 2 },
     { sampler: 0, source: 3 }, { sampler: 1, source: 0 },
+    ...(files.length > 4 ? [{ sampler: 0, source: 4 }] : []),
   ],
   images,
   accessors,

@@ -8,7 +8,9 @@
 // GLTFLoader hands it (a blob: URL of the image's bufferView), transcodes
 // every level, and returns a CompressedTexture with the colour space its
 // DFD says, as KTX2Loader does. Prints one line per material map,
-//   MATERIAL MAP WxH levels N SPACE ktx2|png
+//   MATERIAL MAP WxH levels N SPACE png
+//   MATERIAL MAP WxH levels N SPACE ktx2 vkformat V model M channel C
+//     transfer T primaries P zstd 0|1   (the KTX2's header and DFD)
 // and writes level 0 of each KTX2 texture as OUTDIR/MATERIAL-MAP.ppm (RGB)
 // and OUTDIR/MATERIAL-MAP-alpha.pgm for texkit's tests to compare.
 import { readFileSync, writeFileSync } from 'node:fs';
@@ -29,7 +31,6 @@ const BASIS = new Function('require', '__dirname', '__filename',
 const basis = await BASIS({ wasmBinary: readFileSync(dir + 'basis_transcoder.wasm') });
 basis.initializeBasis();
 
-const level0 = new Map(); // texture -> level 0's RGBA
 const ktx2Loader = {
   load(url, onLoad, onProgress, onError) {
     resolveObjectURL(url).arrayBuffer().then((buffer) => {
@@ -53,7 +54,10 @@ const ktx2Loader = {
       texture.colorSpace = container.dataFormatDescriptor[0].transferFunction === 2
         ? THREE.SRGBColorSpace : THREE.NoColorSpace;
       texture.needsUpdate = true;
-      level0.set(texture.uuid, mipmaps[0]);
+      const dfd = container.dataFormatDescriptor[0];
+      texture.userData.ktx2 = `vkformat ${container.vkFormat} model ${dfd.colorModel} `
+        + `channel ${dfd.samples[0].channelType & 0xF} transfer ${dfd.transferFunction} `
+        + `primaries ${dfd.colorPrimaries} zstd ${container.supercompressionScheme === 2 ? 1 : 0}`;
       onLoad(texture);
     }).catch(onError);
   },
@@ -79,7 +83,8 @@ gltf.scene.traverse((object) => {
     // GLTFLoader clones a texture per use: its mipmaps are the loaded one's.
     const top = texture.mipmaps?.[0] ?? texture.image;
     const ktx2 = texture.userData.mimeType === 'image/ktx2';
-    console.log(`${material.name} ${name} ${top.width}x${top.height} levels ${texture.mipmaps?.length ?? 1} ${texture.colorSpace || 'none'} ${ktx2 ? 'ktx2' : 'png'}`);
+    console.log(`${material.name} ${name} ${top.width}x${top.height} levels ${texture.mipmaps?.length ?? 1} `
+      + `${texture.colorSpace || 'none'} ${ktx2 ? `ktx2 ${texture.userData.ktx2}` : 'png'}`);
     if (!ktx2) continue;
     const { width, height, data: rgba } = top;
     const rgb = Buffer.alloc(width * height * 3), alpha = Buffer.alloc(width * height);

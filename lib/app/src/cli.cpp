@@ -363,10 +363,11 @@ void Tool::validate()
         if (c.zstd < 1 || c.zstd > 22)
             throw usage_error("--zstd takes a level from 1 to 22 (--zstd=19)");
         const bool ktx2 =
-            c.output == "-"
-                ? c.format == "ktx2"
-                : c.output.empty() || output_format_name(c.output, c.format) == "ktx2";
-        if (!ktx2 && !asset_output_) // (an asset tool has its own rule)
+            asset_output_ // (an asset tool has its own rule)
+            || (c.output == "-"
+                    ? c.format == "ktx2"
+                    : c.output.empty() || output_format_name(c.output, c.format) == "ktx2");
+        if (!ktx2)
             throw usage_error("--zstd is KTX2's supercompression; '" + c.output
                               + "' is not a .ktx2 (or --format ktx2)");
     }

@@ -232,6 +232,8 @@ Asset read_asset(const std::string& path, const Limits& limits)
     a.limits                         = limits;
     a.folder                         = path == "-" ? "" : folder_of(path);
     std::vector<unsigned char> bytes = read_file_bytes(path, limits.max_memory);
+    if (bytes.empty())
+        a.fail("is empty; expected a .gltf or a .glb");
     std::vector<uint8_t> bin;
     bool has_bin = false;
     if (bytes.size() >= 4 && le32(bytes.data()) == glb_magic) {
