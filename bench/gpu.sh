@@ -25,9 +25,12 @@ oiiotool "$T/sun_+Z.exr" --ch R,G,B --clamp:min=0:max=1 --tocolorspace sRGB -d u
 oiiotool "$T/photo.png" --chsum:weight=0.2126,0.7152,0.0722 -d uint8 -o "$T/height.png"
 "$TEXKIT_BIN/bump2normal" "$T/height.png" --scale 4 -o "$T/normal.png"
 
-# psnr SOURCE DECODED CHANNELS: OpenImageIO's PSNR over those channels.
+# psnr SOURCE DECODED CHANNELS: OpenImageIO's PSNR over those channels
+# (alpha as stored: a TIFF's alpha under 255, as in a BC7 transcode of an
+# opaque UASTC, is not premultiplied into the colour on reading).
 psnr() {
-    oiiotool -i:ch="$3" "$1" -i:ch="$3" "$2" --diff 2>&1 | sed -n 's/^ *Peak SNR = *//p' | awk '{ printf "%.2f", $1 }'
+    oiiotool --iconfig oiio:UnassociatedAlpha 1 -i:ch="$3" "$1" \
+        --iconfig oiio:UnassociatedAlpha 1 -i:ch="$3" "$2" --diff 2>&1 | sed -n 's/^ *Peak SNR = *//p' | awk '{ printf "%.2f", $1 }'
 }
 # level0 DDS EXR: the DDS's level 0 as OpenImageIO decodes it (an EXR keeps
 # the channels' names and values; a PNG would take two channels as grey
@@ -127,6 +130,15 @@ for in in forest8 backdrop; do
         astcenc -dl "$T/a.astc" "$T/a.png" -silent >/dev/null
         a_db=$(psnr "$T/$in.png" "$T/a.png" R,G,B)
         row "uastc $q" "$in" "$tk_s" "$tk_db" "astcenc -cl 4x4 -medium" "$a_s" "$a_db"
+        # What a desktop GPU gets: Basis Universal's transcode to BC7 (the
+        # transcoder three.js ships, in node), beside the UASTC texels.
+        if [ -d "$ROOT/tests/node/node_modules/three" ]; then
+            node "$ROOT/tests/node/uastc-transcode.mjs" "$T/tk.ktx2" "$T/tx" >/dev/null
+            "$M" "$T/tx-bc7.ktx2" --nomipmap --colorspace linear -d uint8 -o "$T/tx.tif" >/dev/null 2>&1
+            bc7_db=$(psnr "$T/$in.png" "$T/tx.tif" R,G,B)
+            printf '%-9s %-10s BC7 transcode %s dB, %s dB under the UASTC texels (goal: 0.5)\n' \
+                "uastc $q" "$in" "$bc7_db" "$(awk -v a="$tk_db" -v b="$bc7_db" 'BEGIN { printf "%.2f", a - b }')"
+        fi
     done
 done
 echo "uastc normal goal: >= basisu level 2 (45.45 / 48.02 dB) in < ktx create's 1.26 / 0.75 s;"

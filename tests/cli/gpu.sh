@@ -285,9 +285,12 @@ same_texels() {
     oiiotool --iconfig oiio:UnassociatedAlpha 1 "$1" --iconfig oiio:UnassociatedAlpha 1 "$2" \
         --fail "${3:-0}" --diff >"$CAP/diff" 2>&1
 }
-# psnr_of SOURCE DECODED: OpenImageIO's RGB PSNR.
+# psnr_of SOURCE DECODED: OpenImageIO's RGB PSNR (alpha as stored: a
+# TIFF whose alpha is 254, as a BC7 transcode's may be, is not
+# premultiplied on reading).
 psnr_of() {
-    oiiotool -i:ch=R,G,B "$1" -i:ch=R,G,B "$2" --diff 2>&1 | sed -n 's/^ *Peak SNR = *//p'
+    oiiotool --iconfig oiio:UnassociatedAlpha 1 -i:ch=R,G,B "$1" \
+        --iconfig oiio:UnassociatedAlpha 1 -i:ch=R,G,B "$2" --diff 2>&1 | sed -n 's/^ *Peak SNR = *//p'
 }
 
 test_uastc_is_what_basis_universal_transcodes() {
@@ -296,21 +299,25 @@ test_uastc_is_what_basis_universal_transcodes() {
     # blocks of all 19 modes (texkit_uastc_blocks) transcode to RGBA32
     # exactly as texkit decodes them, linear and sRGB; to ASTC 4x4 within
     # the one code value of the decoders' rounding (astcenc rounds, UASTC
-    # truncates); to BC7 within 3 dB of texkit's decode.
+    # truncates); to BC7 exactly as texkit's model of that transcode.
     [ -n "$TEXKIT_UASTC_BLOCKS" ] || { fail "no texkit_uastc_blocks"; return; }
     for space in linear srgb; do
         opt=$([ $space = srgb ] && echo srgb)
         # shellcheck disable=SC2086
-        assertEquals "modes 19 blocks 1216" "$("$TEXKIT_UASTC_BLOCKS" all.ktx2 $opt)"
+        assertEquals "modes 19 blocks 1216" "$("$TEXKIT_UASTC_BLOCKS" all.ktx2 $opt bc7=model.ktx2)"
         out=$(node "$NODE_DIR/uastc-transcode.mjs" all.ktx2 all 2>&1)
         assertEquals "$space: $out" "levels 1 256x76 alpha" "$out"
-        for f in all all-rgba32 all-astc all-bc7; do
+        for f in all all-rgba32 all-astc all-bc7 model; do
             "$B/mkmip" $f.ktx2 --nomipmap -d uint8 -o $f.tif || fail "texkit cannot read $f.ktx2"
         done
         same_texels all.tif all-rgba32.tif
         assertTrue "$space: RGBA32 is texkit's decode: $(cat "$CAP/diff")" $?
         same_texels all.tif all-astc.tif 0.0040
         assertTrue "$space: ASTC within a code value: $(cat "$CAP/diff")" $?
+        # The encoder weighs the BC7 transcode's error by texkit's model of
+        # it (decode_uastc_block_as_bc7): the model is the transcoder.
+        same_texels model.tif all-bc7.tif
+        assertTrue "$space: BC7 is what texkit's model of the transcode says: $(cat "$CAP/diff")" $?
     done
     # A photo-like texture (gradient, noise, edges) through mkmip, with its
     # MIP chain: every level transcodes, level 0 to texkit's texels.
@@ -332,8 +339,11 @@ test_uastc_is_what_basis_universal_transcodes() {
     "$B/mkmip" own.ktx2 --nomipmap -d uint8 -o own.tif
     u=$(psnr_of photo.png p.tif) b=$(psnr_of photo.png p-bc7.tif) o=$(psnr_of photo.png own.tif)
     assertTrue "UASTC $u dB, BC7 $o" "awk -v u=$u -v o=$o 'BEGIN { exit !(u >= o - 0.5) }'"
-    assertTrue "BC7 transcode $b dB within 3 dB of UASTC's $u" \
-        "awk -v u=$u -v b=$b 'BEGIN { exit !(b >= u - 3) }'"
+    # The encoder weighs the BC7 transcode's error: within 0.5 dB of the
+    # UASTC texels (34.28 against 34.31 dB when written; 1.1 dB under
+    # before it did, on the forest photo).
+    assertTrue "BC7 transcode $b dB within 0.5 dB of UASTC's $u" \
+        "awk -v u=$u -v b=$b 'BEGIN { exit !(b >= u - 0.5) }'"
     ktx2 p.ktx2 || return
     ktx2_is vkFormat 0
     ktx2_is transferFunction 2

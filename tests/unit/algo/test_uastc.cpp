@@ -209,6 +209,33 @@ TEST(Uastc, MoreEffortIsNeverWorseOnAverageAndAlwaysTheSameBytes)
     EXPECT_LE(err[2], err[1]);
 }
 
+TEST(Uastc, NormalAndBestKeepTheBc7TranscodeCloseToTheUastcTexels)
+{
+    // The transcode to BC7 requantises the ends to BC7's bits and p-bits:
+    // judged by the UASTC error alone (fast), blocks lose more there;
+    // normal and best weigh that loss too (a photo's smooth blocks lose
+    // most: 1.1 dB of PSNR on the forest at fast's rule, 0.43 at normal).
+    std::mt19937 rng(12);
+    double uastc[3] = {}, bc7[3] = {};
+    for (int trial = 0; trial < 400; ++trial) {
+        uint8_t px[64];
+        photo_block(rng, Kind::rgb, trial % 2 == 1, px);
+        for (int effort = 0; effort < 3; ++effort) {
+            uint8_t block[16], u[64], t[64];
+            encode_uastc_block(px, effort, block);
+            ASSERT_TRUE(decode_uastc_block(block, false, u));
+            ASSERT_TRUE(decode_uastc_block_as_bc7(block, t));
+            uastc[effort] += double(squared_error(px, u));
+            bc7[effort] += double(squared_error(px, t));
+        }
+    }
+    // (Measured when written: fast 7.2% more, normal 3.1%, best 2.7%.)
+    EXPECT_GT(bc7[0], 1.06 * uastc[0]); // what the weighing is for
+    EXPECT_LT(bc7[1], 1.045 * uastc[1]);
+    EXPECT_LT(bc7[2], 1.045 * uastc[2]);
+    EXPECT_LT(bc7[1], bc7[0]);
+}
+
 TEST(Uastc, SrgbDecodingWidensTheEndsAsAstcDoes)
 {
     // ASTC's sRGB decode widens an end v to v * 256 + 128 (linear: v * 257):

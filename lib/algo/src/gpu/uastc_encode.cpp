@@ -399,6 +399,172 @@ float block_error(const Block& b, const uint8_t rgba[64])
     return e;
 }
 
+// The squared error of the block's UASTC texels plus `bc7` times that of
+// the texels its BC7 transcode gives.
+float combined_error(const Block& b, const uint8_t rgba[64], float bc7)
+{
+    uint8_t u[64], v[64];
+    decode(b, false, u);
+    decode_as_bc7(b, v);
+    float eu = 0, ev = 0;
+    for (int k = 0; k < 64; ++k) {
+        const float x = float(u[k]) - float(rgba[k]), y = float(v[k]) - float(rgba[k]);
+        eu += x * x;
+        ev += y * y;
+    }
+    return eu + bc7 * ev;
+}
+
+// The anchor rule (each group's first texel stores its weight a bit
+// short, so in the lower half): a group whose anchor is in the upper half
+// has its ends swapped and its weights mirrored, which changes no texel
+// of the block nor of its BC7 transcode (both weight tables and the p-bit
+// choice are symmetric).
+void keep_anchors_low(Block& b)
+{
+    const Mode& m       = modes[b.mode];
+    const int levels    = 1 << m.weight_bits;
+    int count           = 0;
+    const Partition* ps = mode_partitions(b.mode, count);
+    for (int s = 0; s < m.subsets; ++s)
+        for (int plane = 0; plane < m.planes; ++plane) {
+            const int anchor = ps ? ps[b.partition].anchor[s] : 0;
+            if (b.weights[anchor * m.planes + plane] < levels / 2)
+                continue;
+            for (int i = 0; i < 16; ++i)
+                if ((ps ? ps[b.partition].subset[i] : 0) == s) {
+                    uint8_t& w = b.weights[i * m.planes + plane];
+                    w          = uint8_t(levels - 1 - w);
+                }
+            for (int k = 0; k < m.comps; ++k) {
+                const int c = m.comps == 2 ? (k == 1 ? 3 : 0) : k;
+                if ((m.planes == 2 && c == (m.comps == 2 ? 3 : b.ccs)) == (plane == 1))
+                    std::swap(b.ends[(s * m.comps + k) * 2], b.ends[(s * m.comps + k) * 2 + 1]);
+            }
+        }
+}
+
+// The block made good for its BC7 transcode too, as Basis Universal's
+// encoder weighs it (at half the UASTC error): each end stepped to its
+// range's neighbouring values, then each texel's weights chosen again, by
+// the UASTC error plus `bc7` times the BC7 transcode's (one pass: a second
+// gains 0.03 dB on the forest photo for 15% more time).
+// The BC7 transcode keeps the UASTC weights and requantises the ends to
+// BC7's bits and p-bits, so ends whose channels round alike there cost
+// nothing in either. An end moves one subset's texels only: each trial
+// counts that subset's error.
+void polish_for_bc7(Block& b, const uint8_t rgba[64], float bc7)
+{
+    if (b.mode == solid_mode)
+        return;
+    const Mode& m       = modes[b.mode];
+    const Tables& t     = tables();
+    const int levels    = 1 << m.weight_bits;
+    const int values    = t.levels[m.range];
+    int count           = 0;
+    const Partition* ps = mode_partitions(b.mode, count);
+    int subset[16], wu[32], wb[32];
+    for (int i = 0; i < 16; ++i)
+        subset[i] = ps ? ps[b.partition].subset[i] : 0;
+    for (int v = 0; v < levels; ++v)
+        wu[v] = t.weight64[m.weight_bits][v], wb[v] = bc7_weight(b.mode, v);
+    const int channels = m.comps == 3 ? 3 : 4; // RGBA's that count
+    int end_of[4], plane_of[4];
+    for (int c = 0; c < 4; ++c) {
+        end_of[c]   = m.comps == 2 ? (c == 3) : c;
+        plane_of[c] = m.planes == 2 && c == (m.comps == 2 ? 3 : b.ccs) ? 1 : 0;
+    }
+    // Channel c of subset s: each weight's texel value in UASTC and in the
+    // BC7 transcode (ends lo, hi), and the error of both kinds.
+    auto palettes = [&](const Block& x, int s, int c, int lo, int hi, int(&u)[32],
+                        int(&y)[32]) {
+        const uint8_t* q = &x.ends[(s * m.comps + end_of[c]) * 2];
+        const int ul = t.unquant[m.range][q[0]], uh = t.unquant[m.range][q[1]];
+        for (int v = 0; v < levels; ++v) {
+            u[v] = interpolate(ul, uh, wu[v], false);
+            y[v] = ((64 - wb[v]) * lo + wb[v] * hi + 32) >> 6;
+        }
+    };
+    auto channel_error = [&](const Block& x, int s, int c, int lo, int hi) {
+        int u[32], y[32];
+        palettes(x, s, c, lo, hi, u, y);
+        float e = 0;
+        for (int i = 0; i < 16; ++i)
+            if (subset[i] == s) {
+                const int v   = x.weights[i * m.planes + plane_of[c]];
+                const float d = float(u[v] - rgba[4 * i + c]),
+                            f = float(y[v] - rgba[4 * i + c]);
+                e += d * d + bc7 * f * f;
+            }
+        return e;
+    };
+    int lo[3][4], hi[3][4];
+    float err[3][4] = {};
+    auto refresh    = [&]() {
+        float total = 0;
+        for (int s = 0; s < m.subsets; ++s) {
+            bc7_ends(b, s, lo[s], hi[s]);
+            for (int c = 0; c < channels; ++c)
+                total += err[s][c] = channel_error(b, s, c, lo[s][c], hi[s][c]);
+        }
+        return total;
+    };
+    float best = refresh();
+    // Each end stepped: its channel's error changes, and every channel
+    // whose BC7 end moves with it (a p-bit is shared by an end's channels).
+    for (int e = 0; e < m.subsets * m.comps * 2 && best > 0; ++e)
+        for (int step = -1; step <= 1; step += 2) {
+            const int r = t.rank[m.range][b.ends[e]] + step;
+            if (r < 0 || r >= values)
+                continue;
+            const int s = e / (m.comps * 2), k = e / 2 % m.comps;
+            Block trial   = b;
+            trial.ends[e] = t.sorted[m.range][r];
+            int nl[4], nh[4];
+            bc7_ends(trial, s, nl, nh);
+            float ne[4], delta = 0;
+            for (int c = 0; c < channels; ++c) {
+                ne[c] = err[s][c];
+                if (end_of[c] == k || nl[c] != lo[s][c] || nh[c] != hi[s][c]) {
+                    ne[c] = channel_error(trial, s, c, nl[c], nh[c]);
+                    delta += ne[c] - err[s][c];
+                }
+            }
+            if (delta < 0) {
+                b = trial;
+                best += delta;
+                std::copy(nl, nl + 4, lo[s]);
+                std::copy(nh, nh + 4, hi[s]);
+                std::copy(ne, ne + channels, err[s]);
+            }
+        }
+    // Each texel's weight per plane, by both errors of its plane's channels.
+    int u[3][4][32], y[3][4][32];
+    for (int s = 0; s < m.subsets; ++s)
+        for (int c = 0; c < channels; ++c)
+            palettes(b, s, c, lo[s][c], hi[s][c], u[s][c], y[s][c]);
+    for (int i = 0; i < 16; ++i) {
+        const int s = subset[i];
+        for (int plane = 0; plane < m.planes; ++plane) {
+            float best_w = std::numeric_limits<float>::max();
+            int chosen   = b.weights[i * m.planes + plane];
+            for (int v = 0; v < levels; ++v) {
+                float e = 0;
+                for (int c = 0; c < channels; ++c)
+                    if (plane_of[c] == plane) {
+                        const float d = float(u[s][c][v] - rgba[4 * i + c]);
+                        const float f = float(y[s][c][v] - rgba[4 * i + c]);
+                        e += d * d + bc7 * f * f;
+                    }
+                if (e < best_w)
+                    best_w = e, chosen = v;
+            }
+            b.weights[i * m.planes + plane] = uint8_t(chosen);
+        }
+    }
+    keep_anchors_low(b);
+}
+
 // The covariance of the listed subset's texels (C channels).
 int subset_covariance(const Texels& tx, const uint8_t* subset, int s, int C, float (&cov)[4][4])
 {
@@ -595,13 +761,38 @@ void encode_uastc_block(const uint8_t rgba[64], int effort, uint8_t out[16], boo
     }
     std::stable_sort(cands, cands + nc,
                      [](const Candidate& x, const Candidate& y) { return x.err < y.err; });
-    for (int k = 0; k < std::min(nc, finalists) && best_err > 0; ++k) {
-        const Texels& tx = texels_of(modes[cands[k].mode]);
-        Block b;
-        const float e = fit_mode(tx, cands[k].mode, cands[k].partition, cands[k].ccs, rounds,
-                                 window, polish, b);
-        if (e < best_err)
-            best_err = e, best = b;
+    // The BC7 transcode's error weighs in (polish_for_bc7): at normal the
+    // closest block is polished with it counted alike; at best every
+    // finalist is polished with it at half (as Basis's encoder counts it)
+    // and the one of the least error of both kinds kept. Measured on the
+    // forest photo (bench/gpu.sh): BC7 1.1 dB under the UASTC texels
+    // without, 0.43 (normal) and 0.50 (best) with, for 0.18 and 0.11 dB
+    // of UASTC's own PSNR.
+    if (effort >= 2) {
+        float best_both = std::numeric_limits<float>::max();
+        Block chosen    = best;
+        for (int k = -1; k < std::min(nc, finalists); ++k) {
+            Block b = best; // k = -1: the first pass's closest
+            if (k >= 0)
+                fit_mode(texels_of(modes[cands[k].mode]), cands[k].mode, cands[k].partition,
+                         cands[k].ccs, rounds, window, polish, b);
+            polish_for_bc7(b, rgba, 0.5f);
+            const float both = combined_error(b, rgba, 0.5f);
+            if (both < best_both)
+                best_both = both, chosen = b;
+        }
+        best = chosen;
+    } else {
+        for (int k = 0; k < std::min(nc, finalists) && best_err > 0; ++k) {
+            const Texels& tx = texels_of(modes[cands[k].mode]);
+            Block b;
+            const float e = fit_mode(tx, cands[k].mode, cands[k].partition, cands[k].ccs,
+                                     rounds, window, polish, b);
+            if (e < best_err)
+                best_err = e, best = b;
+        }
+        if (effort == 1)
+            polish_for_bc7(best, rgba, 1.0f);
     }
     pack(best, out);
 }

@@ -268,6 +268,177 @@ void decode(const Block& b, bool srgb, uint8_t rgba[64])
     }
 }
 
+// ------------------------------------------------------ as BC7 decodes it
+
+namespace {
+
+// BC7's weights of 2, 3 and 4 bits.
+constexpr int bc7_w2[4]  = { 0, 21, 43, 64 };
+constexpr int bc7_w3[8]  = { 0, 9, 18, 27, 37, 46, 55, 64 };
+constexpr int bc7_w4[16] = { 0, 4, 9, 13, 17, 21, 26, 30, 34, 38, 43, 47, 51, 55, 60, 64 };
+// The transcoder's BC7 mode 6 index for UASTC weights of 5 and 3 bits.
+constexpr int weights_5_to_4[32] = {
+    0, 0, 1, 1, 2,  2,  3,  3,  4,  4,  5,  5,  6,  6,  6,  7,
+    8, 9, 9, 9, 10, 10, 11, 11, 12, 12, 13, 13, 14, 14, 15, 15
+};
+constexpr int weights_3_to_4[8] = { 0, 2, 4, 6, 9, 11, 13, 15 };
+
+// A BC7 end of `bits` bits (p-bit included) widened to 8 bits.
+int widen(int v, int bits)
+{
+    return v << (8 - bits) | v >> (2 * bits - 8);
+}
+
+// An end x (0 to 1) as the nearest `bits`-bit value whose lowest bit is p
+// (the p-bit), widened to 8 bits: the transcoder's rounding.
+int with_pbit(float x, int bits, int p)
+{
+    const int top = (1 << bits) - 1;
+    int v         = int((x * float(top) - float(p)) / 2.0f + 0.5f) * 2 + p;
+    v             = std::clamp(v, p, top - 1 + p);
+    return widen(v, bits);
+}
+
+// Ends lo[c], hi[c] (8-bit, C channels counted in the choice) to the
+// BC7 ends of `bits` bits with p-bits: one per end, or `shared` by both,
+// each chosen by the squared error of the channels counted. In floats,
+// computed as the transcoder computes them: its choice between two
+// p-bits of equal error in exact arithmetic is its float rounding's.
+void pbit_ends(const float (&lo)[4], const float (&hi)[4], int C, int bits, bool shared,
+               int (&ql)[4], int (&qh)[4])
+{
+    float xl[4], xh[4];
+    for (int c = 0; c < 4; ++c)
+        xl[c] = lo[c] / 255.0f, xh[c] = hi[c] / 255.0f;
+    float best[2] = { 1e9f, 1e9f }, both = 1e9f;
+    for (int p = 0; p < 2; ++p) {
+        int l[4], h[4];
+        float el = 0, eh = 0, e = 0;
+        for (int c = 0; c < 4; ++c) {
+            l[c] = with_pbit(xl[c], bits, p);
+            h[c] = with_pbit(xh[c], bits, p);
+        }
+        for (int c = 0; c < C; ++c) {
+            if (shared) {
+                const float a = float(l[c]) / 255.0f - xl[c], b = float(h[c]) / 255.0f - xh[c];
+                e += a * a + b * b;
+            } else {
+                const float a = float(l[c]) - xl[c] * 255.0f, b = float(h[c]) - xh[c] * 255.0f;
+                el += a * a;
+                eh += b * b;
+            }
+        }
+        if (shared ? e < both : el < best[0]) {
+            both    = e;
+            best[0] = el;
+            std::copy(l, l + 4, ql);
+            if (shared)
+                std::copy(h, h + 4, qh);
+        }
+        if (!shared && eh < best[1]) {
+            best[1] = eh;
+            std::copy(h, h + 4, qh);
+        }
+    }
+}
+
+} // namespace
+
+// The BC7 mode the transcoder makes of a UASTC mode.
+int bc7_target(int mode)
+{
+    switch (mode) {
+    case 1:
+    case 4: return 3;
+    case 2: return 1;
+    case 3:
+    case 7: return 2;
+    case 6:
+    case 11:
+    case 13:
+    case 17: return 5;
+    case 9:
+    case 16: return 7;
+    default: return 6;
+    }
+}
+
+void bc7_ends(const Block& b, int s, int (&ql)[4], int (&qh)[4])
+{
+    const Mode& m   = modes[b.mode];
+    const Tables& t = tables();
+    float lo[4] = { 255, 255, 255, 255 }, hi[4] = { 255, 255, 255, 255 };
+    for (int c = 0; c < 4; ++c) {
+        const int k = m.comps == 2 ? (c == 3) : c;
+        if (m.comps == 3 && c == 3)
+            continue;
+        const uint8_t* e = &b.ends[(s * m.comps + k) * 2];
+        lo[c]            = t.unquant[m.range][e[0]];
+        hi[c]            = t.unquant[m.range][e[1]];
+    }
+    switch (bc7_target(b.mode)) {
+    case 6: pbit_ends(lo, hi, m.comps == 2 ? 4 : m.comps, 8, false, ql, qh); break;
+    case 3: pbit_ends(lo, hi, 3, 8, false, ql, qh); break;
+    case 1: pbit_ends(lo, hi, 3, 7, true, ql, qh); break;
+    case 7: pbit_ends(lo, hi, 4, 6, false, ql, qh); break;
+    case 2:
+        for (int c = 0; c < 4; ++c) {
+            ql[c] = widen((int(lo[c]) * 31 + 127) / 255, 5);
+            qh[c] = widen((int(hi[c]) * 31 + 127) / 255, 5);
+        }
+        break;
+    default: // 5: colour 7 bits, the second plane's channel 8 (BC7's alpha)
+        for (int c = 0; c < 4; ++c) {
+            const bool exact = c == (m.comps == 2 ? 3 : b.ccs);
+            ql[c]            = exact ? int(lo[c]) : widen((int(lo[c]) * 127 + 127) / 255, 7);
+            qh[c]            = exact ? int(hi[c]) : widen((int(hi[c]) * 127 + 127) / 255, 7);
+        }
+    }
+}
+
+int bc7_weight(int mode, int v)
+{
+    const Mode& m = modes[mode];
+    switch (bc7_target(mode)) {
+    case 6:
+        return bc7_w4[m.weight_bits == 4   ? v
+                      : m.weight_bits == 5 ? weights_5_to_4[v]
+                      : m.weight_bits == 3 ? weights_3_to_4[v]
+                                           : v * 5];
+    case 1: return bc7_w3[v];
+    default: return mode == 13 ? v * 64 : bc7_w2[v];
+    }
+}
+
+void decode_as_bc7(const Block& b, uint8_t rgba[64])
+{
+    const Mode& m = modes[b.mode];
+    if (b.mode == solid_mode) { // BC7's best ends for one colour: exact
+        decode(b, false, rgba);
+        return;
+    }
+    int count           = 0;
+    const Partition* ps = mode_partitions(b.mode, count);
+    int lo[3][4], hi[3][4];
+    for (int s = 0; s < m.subsets; ++s)
+        bc7_ends(b, s, lo[s], hi[s]);
+    // An RGB mode's alpha: BC7 modes 1, 2 and 3 have none (255); in mode 6
+    // it is stored as 127 with each end's p-bit: 254 or 255.
+    const bool no_alpha = m.comps == 3 && bc7_target(b.mode) != 6;
+    for (int i = 0; i < 16; ++i) {
+        const int s = ps ? ps[b.partition].subset[i] : 0;
+        for (int c = 0; c < 4; ++c) {
+            if (no_alpha && c == 3) {
+                rgba[4 * i + 3] = 255;
+                continue;
+            }
+            const int second = m.planes == 2 && c == (m.comps == 2 ? 3 : b.ccs);
+            const int w      = bc7_weight(b.mode, b.weights[i * m.planes + second]);
+            rgba[4 * i + c]  = uint8_t(((64 - w) * lo[s][c] + w * hi[s][c] + 32) >> 6);
+        }
+    }
+}
+
 // ---------------------------------------------------------------- encoder
 
 constexpr int etc1_modifiers[8][2] = { { 2, 8 },   { 5, 17 },  { 9, 29 },   { 13, 42 },
@@ -508,6 +679,17 @@ bool decode_uastc_block(const uint8_t block[16], bool srgb, uint8_t rgba[64])
         return false;
     }
     decode(b, srgb, rgba);
+    return true;
+}
+
+bool decode_uastc_block_as_bc7(const uint8_t block[16], uint8_t rgba[64])
+{
+    Block b;
+    if (!unpack(block, b)) {
+        std::memset(rgba, 0, 64);
+        return false;
+    }
+    decode_as_bc7(b, rgba);
     return true;
 }
 

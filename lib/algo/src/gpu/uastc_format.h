@@ -81,6 +81,17 @@ struct Block {
 bool unpack(const uint8_t in[16], Block& b);
 // Its 16 texels, RGBA code values.
 void decode(const Block& b, bool srgb, uint8_t rgba[64]);
+// Its 16 texels as the transcoder to BC7 makes them (Basis Universal's
+// mapping: modes 0, 5, 10, 12, 14, 15, 18 to BC7 mode 6; 1 and 4 to mode
+// 3; 2 to mode 1; 3 and 7 to mode 2; 6, 11, 13, 17 to mode 5; 9 and 16 to
+// mode 7): the weights kept, the ends requantised to the BC7 mode's bits
+// and p-bits, interpolated by BC7's weights.
+void decode_as_bc7(const Block& b, uint8_t rgba[64]);
+// What decode_as_bc7 is made of: subset s's ends as the transcode makes
+// them (8-bit RGBA; LA: L in R, G and B), and the BC7 weight (0 to 64) a
+// UASTC weight v of the mode becomes.
+void bc7_ends(const Block& b, int s, int (&lo)[4], int (&hi)[4]);
+int bc7_weight(int mode, int v);
 // Its 16 bytes, with the transcoders' hints made from its own texels.
 void pack(const Block& b, uint8_t out[16]);
 

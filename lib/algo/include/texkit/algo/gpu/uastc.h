@@ -14,7 +14,9 @@ namespace texkit {
 // Encodes 16 texels (row by row, RGBA code values 0 to 255). `effort`
 // 0 (fast), 1 (normal) or 2 (best): how many of the modes and partitions
 // that may serve the block are fitted and compared. Every candidate is
-// judged by the error of its texels as decode_uastc_block gives them.
+// judged by the error of its texels as decode_uastc_block gives them; at
+// normal and best the chosen block is then polished by that error plus
+// the error of its BC7 transcode (decode_uastc_block_as_bc7).
 // `normal_map`: texels of Basis's normal-map mode (X in R, G and B, Y in
 // A): luminance-alpha modes only, X and Y weighted alike.
 void encode_uastc_block(const uint8_t rgba[64], int effort, uint8_t out[16],
@@ -31,6 +33,13 @@ bool encode_uastc_block_in_mode(const uint8_t rgba[64], int mode, uint8_t out[16
 // widened as ASTC's sRGB decode does. False (and zeros) for the reserved
 // mode code or a partition number the format does not have.
 bool decode_uastc_block(const uint8_t block[16], bool srgb, uint8_t rgba[64]);
+
+// The texels Basis Universal's transcoder to BC7 makes of a block, as a
+// linear BC7 decoder reads them (the transcode keeps the weights and
+// requantises the ends to the BC7 mode's bits and p-bits; the encoder
+// weighs this error too, so that desktop GPUs get close to the UASTC
+// texels). False (and zeros) as decode_uastc_block.
+bool decode_uastc_block_as_bc7(const uint8_t block[16], uint8_t rgba[64]);
 
 // The mode a block is in (0 to 18), or -1 for the reserved code.
 int uastc_block_mode(const uint8_t block[16]);
