@@ -387,13 +387,11 @@ std::string sniff_mime(const std::vector<uint8_t>& b)
 // Every integer "bufferView" member under `j`, renumbered by `map` (absent
 // from it: left; `used` instead collects them when given).
 void visit_buffer_views(Json& j, const std::map<uint64_t, uint64_t>* map,
-                        std::set<uint64_t>* used, const Json* skip)
+                        std::set<uint64_t>* used)
 {
-    if (&j == skip)
-        return;
     if (j.is_array()) {
         for (Json& e : j)
-            visit_buffer_views(e, map, used, skip);
+            visit_buffer_views(e, map, used);
         return;
     }
     if (!j.is_object())
@@ -406,7 +404,7 @@ void visit_buffer_views(Json& j, const std::map<uint64_t, uint64_t>* map,
             if (map && map->count(v))
                 *it = map->at(v);
         } else {
-            visit_buffer_views(*it, map, used, skip);
+            visit_buffer_views(*it, map, used);
         }
     }
 }
@@ -556,8 +554,8 @@ void convert_gltf_textures(const std::string& input, const std::string& output,
     // The JSON of the output: each converted image's KTX2 as a new image
     // (the original kept as the fallback source) or in its place; images
     // with a URI embedded, as a GLB holds them.
-    static Json no_images = Json::array();
-    Json& out_images      = root.contains("images") ? root["images"] : no_images;
+    Json no_images   = Json::array();
+    Json& out_images = root.contains("images") ? root["images"] : no_images;
     std::map<uint64_t, uint64_t> ktx2_image; // source image -> its KTX2's image
     std::vector<std::pair<uint64_t, const std::vector<uint8_t>*>> blobs; // image, bytes
     for (auto& [i, job] : jobs) {
@@ -585,7 +583,9 @@ void convert_gltf_textures(const std::string& input, const std::string& output,
         if (!image.is_object() || !image.contains("uri"))
             continue;
         const std::string iw = "images[" + std::to_string(i) + "]";
-        auto job             = jobs.find(i);
+        if (!image["uri"].is_string())
+            a.fail(iw + ".uri is not a string");
+        auto job = jobs.find(i);
         embedded.push_back(job != jobs.end() ? job->second.source
                                              : uri_bytes(a, image["uri"], iw));
         if (!image.contains("mimeType")) {
@@ -595,8 +595,7 @@ void convert_gltf_textures(const std::string& input, const std::string& output,
         image.erase("uri");
         blobs.push_back({ i, &embedded.back() });
     }
-    for (auto& [i, ktx] : ktx2_image) {
-        (void)ktx;
+    for (const auto& [i, ktx] : ktx2_image) {
         for (std::size_t t = 0; t < textures.size(); ++t) {
             Json& tex = root["textures"][t];
             if (!tex.is_object() || !tex.contains("source") || tex["source"] != i
@@ -604,7 +603,7 @@ void convert_gltf_textures(const std::string& input, const std::string& output,
                 continue;
             if (tex.contains("extensions") && !tex["extensions"].is_object())
                 a.fail("textures[" + std::to_string(t) + "].extensions is not an object");
-            tex["extensions"][basisu_extension] = Json { { "source", ktx2_image[i] } };
+            tex["extensions"][basisu_extension] = Json { { "source", ktx } };
             if (!opts.fallback)
                 tex.erase("source");
         }
@@ -617,7 +616,7 @@ void convert_gltf_textures(const std::string& input, const std::string& output,
 
     // One buffer: the bufferViews still pointed to, then the new images.
     std::set<uint64_t> used;
-    visit_buffer_views(root, nullptr, &used, nullptr);
+    visit_buffer_views(root, nullptr, &used);
     std::string bin;
     auto append = [&](const uint8_t* p, std::size_t n) {
         while (bin.size() % 4)
@@ -639,7 +638,7 @@ void convert_gltf_textures(const std::string& input, const std::string& output,
         renumber[v]        = views.size();
         views.push_back(view);
     }
-    visit_buffer_views(root, &renumber, nullptr, nullptr);
+    visit_buffer_views(root, &renumber, nullptr);
     for (const auto& [i, bytes] : blobs) {
         Json view                   = Json::object();
         view["buffer"]              = 0;
