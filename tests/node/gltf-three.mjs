@@ -15,7 +15,7 @@
 // and OUTDIR/MATERIAL-MAP-alpha.pgm for texkit's tests to compare.
 import { readFileSync, writeFileSync } from 'node:fs';
 import { resolveObjectURL } from 'node:buffer';
-import { createRequire } from 'node:module';
+import { loadBasisTranscoder } from './basis-transcoder.mjs';
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
 import { read } from 'ktx-parse';
@@ -24,12 +24,7 @@ globalThis.self = globalThis; // GLTFLoader takes URL from `self`, as in a worke
 const [inFile, outDir] = process.argv.slice(2);
 const die = (what) => { console.error(`gltf-three: ${inFile}: ${what}`); process.exit(1); };
 
-const require = createRequire(import.meta.url);
-const dir = require.resolve('three/examples/jsm/libs/basis/basis_transcoder.js').replace(/[^/]*$/, '');
-const BASIS = new Function('require', '__dirname', '__filename',
-  readFileSync(dir + 'basis_transcoder.js', 'utf8') + '\nreturn BASIS;')(require, dir, dir + 'basis_transcoder.js');
-const basis = await BASIS({ wasmBinary: readFileSync(dir + 'basis_transcoder.wasm') });
-basis.initializeBasis();
+const basis = await loadBasisTranscoder();
 
 const ktx2Loader = {
   load(url, onLoad, onProgress, onError) {

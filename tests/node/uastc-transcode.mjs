@@ -8,7 +8,7 @@
 // sRGB when IN is) for texkit and OpenImageIO to read. Prints
 // "levels N WxH alpha|opaque"; exits 1 with the reason otherwise.
 import { readFileSync, writeFileSync } from 'node:fs';
-import { createRequire } from 'node:module';
+import { loadBasisTranscoder } from './basis-transcoder.mjs';
 import { read, write, createDefaultContainer } from 'ktx-parse';
 
 const [inFile, prefix] = process.argv.slice(2);
@@ -24,15 +24,7 @@ const channel = dfd.samples[0].channelType & 0xF;
 if (channel !== 0 && channel !== 3) die(`channel ${channel}, not RGB (0) or RGBA (3)`);
 const srgb = dfd.transferFunction === 2;
 
-// The transcoder is an Emscripten script written for a browser's worker
-// (three's package is ESM, so require cannot take it): run as a function
-// giving its BASIS factory, the .wasm bytes handed over.
-const require = createRequire(import.meta.url);
-const dir = require.resolve('three/examples/jsm/libs/basis/basis_transcoder.js').replace(/[^/]*$/, '');
-const BASIS = new Function('require', '__dirname', '__filename',
-  readFileSync(dir + 'basis_transcoder.js', 'utf8') + '\nreturn BASIS;')(require, dir, dir + 'basis_transcoder.js');
-const basis = await BASIS({ wasmBinary: readFileSync(dir + 'basis_transcoder.wasm') });
-basis.initializeBasis();
+const basis = await loadBasisTranscoder();
 const file = new basis.KTX2File(bytes);
 if (!file.isValid()) die('the transcoder does not take it');
 if (!file.isUASTC()) die('the transcoder does not see UASTC');
