@@ -37,7 +37,7 @@ private:
 class MemoryOutput {
 public:
     // `name`: the target's name, also what messages call it; its extension
-    // picks the format as a file's would ("scene.glb#image3.ktx2").
+    // picks the format as a file's would ("scene.glb#images3.ktx2").
     explicit MemoryOutput(std::string name);
     ~MemoryOutput();
     MemoryOutput(const MemoryOutput&)            = delete;
