@@ -58,15 +58,7 @@ void unregister_temp(int& slot)
 
 } // namespace
 
-std::string base_name(const std::string& path)
-{
-    auto slash = path.rfind('/');
-    return slash == std::string::npos ? path : path.substr(slash + 1);
-}
-
-namespace {
-
-std::string dirname_of(const std::string& path)
+std::string folder_name(const std::string& path)
 {
     auto slash = path.rfind('/');
     if (slash == std::string::npos)
@@ -75,6 +67,14 @@ std::string dirname_of(const std::string& path)
         return "/";
     return path.substr(0, slash);
 }
+
+std::string base_name(const std::string& path)
+{
+    auto slash = path.rfind('/');
+    return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+namespace {
 
 // A short random name in a folder: temporary names must fit where the
 // target's name (up to the filesystem's 255 bytes) already does not leave room.
@@ -244,7 +244,7 @@ void detail::OutputFile::State::stage()
         return;
     for (int attempt = 0;; ++attempt) {
         std::string t = temp_name();
-        slot          = register_temp(dirname_of(target) + "/" + t);
+        slot          = register_temp(folder_name(target) + "/" + t);
         if (linkat(AT_FDCWD, path.c_str(), dirfd, t.c_str(), AT_SYMLINK_FOLLOW) == 0) {
             named = t;
             return;
@@ -311,7 +311,7 @@ detail::OutputFile::OutputFile(const std::string& target) : s_(std::make_unique<
     Output out;
     out.name = target;
     if (!s.stream) {
-        std::string dir = dirname_of(target);
+        std::string dir = folder_name(target);
         s.base          = base_name(target);
         struct stat ds;
         if (stat(dir.c_str(), &ds) != 0)
@@ -360,7 +360,7 @@ detail::OutputFile::OutputFile(const std::string& target) : s_(std::make_unique<
         if (s.fd < 0)
             throw Error(target, "cannot make a buffer for the output: " + errno_text());
     } else {
-        std::string dir = dirname_of(target);
+        std::string dir = folder_name(target);
         s.dirfd         = open(dir.c_str(), O_PATH | O_DIRECTORY | O_CLOEXEC);
         if (s.dirfd < 0)
             throw Error(target, "cannot write in folder " + dir + ": " + errno_text());
@@ -531,7 +531,7 @@ void OutputGroup::publish()
                 continue;
             for (int attempt = 0;; ++attempt) {
                 std::string t = temp_name();
-                p.backup_slot = register_temp(dirname_of(p.s->target) + "/" + t);
+                p.backup_slot = register_temp(folder_name(p.s->target) + "/" + t);
                 if (linkat(p.dir, p.s->base.c_str(), p.dir, t.c_str(), 0) == 0) {
                     p.backup = t;
                     break;
@@ -613,7 +613,7 @@ FolderOutput::FolderOutput(const std::string& target,
                                     "folder (the folder is replaced whole)");
         replace_ = true;
     }
-    const std::string parent = dirname_of(target_);
+    const std::string parent = folder_name(target_);
     for (int attempt = 0;; ++attempt) {
         hidden_ = parent + "/" + temp_name();
         slot_   = register_temp(hidden_);

@@ -422,26 +422,19 @@ float combined_error(const Block& b, const uint8_t rgba[64], float bc7)
 // choice are symmetric).
 void keep_anchors_low(Block& b)
 {
-    const Mode& m       = modes[b.mode];
-    const int levels    = 1 << m.weight_bits;
-    int count           = 0;
-    const Partition* ps = mode_partitions(b.mode, count);
-    for (int s = 0; s < m.subsets; ++s)
-        for (int plane = 0; plane < m.planes; ++plane) {
-            const int anchor = ps ? ps[b.partition].anchor[s] : 0;
-            if (b.weights[anchor * m.planes + plane] < levels / 2)
-                continue;
-            for (int i = 0; i < 16; ++i)
-                if ((ps ? ps[b.partition].subset[i] : 0) == s) {
-                    uint8_t& w = b.weights[i * m.planes + plane];
-                    w          = uint8_t(levels - 1 - w);
-                }
-            for (int k = 0; k < m.comps; ++k) {
-                const int c = m.comps == 2 ? (k == 1 ? 3 : 0) : k;
-                if ((m.planes == 2 && c == (m.comps == 2 ? 3 : b.ccs)) == (plane == 1))
-                    std::swap(b.ends[(s * m.comps + k) * 2], b.ends[(s * m.comps + k) * 2 + 1]);
-            }
-        }
+    const Mode& m    = modes[b.mode];
+    const int levels = 1 << m.weight_bits;
+    for_each_group(b, [&](const Group& g, int s, int plane) {
+        uint8_t* w = b.weights + plane;
+        if (w[g.texels[0] * m.planes] < levels / 2)
+            return 0.0f;
+        for (int j = 0; j < g.count; ++j)
+            w[g.texels[j] * m.planes] = uint8_t(levels - 1 - w[g.texels[j] * m.planes]);
+        for (int k = 0; k < g.nchans; ++k)
+            std::swap(b.ends[(s * m.comps + g.chans[k]) * 2],
+                      b.ends[(s * m.comps + g.chans[k]) * 2 + 1]);
+        return 0.0f;
+    });
 }
 
 // The block made good for its BC7 transcode too, as Basis Universal's

@@ -73,12 +73,6 @@ void put32(std::string& s, uint32_t v)
         s += char(uint8_t(v >> (8 * i)));
 }
 
-std::string folder_of(const std::string& path)
-{
-    auto slash = path.rfind('/');
-    return slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
-}
-
 // The asset as read: its JSON and every buffer's bytes.
 struct Asset {
     std::string name;   // the input as given, for messages
@@ -230,7 +224,7 @@ Asset read_asset(const std::string& path, const Limits& limits)
     Asset a;
     a.name                           = path;
     a.limits                         = limits;
-    a.folder                         = path == "-" ? "" : folder_of(path);
+    a.folder                         = path == "-" ? "" : folder_name(path);
     std::vector<unsigned char> bytes = read_file_bytes(path, limits.max_memory);
     if (bytes.empty())
         a.fail("is empty; expected a .gltf or a .glb");
@@ -423,12 +417,11 @@ void add_extension_name(Json& root, const char* list)
 void convert_gltf_textures(const std::string& input, const std::string& output,
                            const GltfTextureOptions& opts)
 {
-    std::string container = opts.container;
-    if (container.empty()) {
-        const bool gltf =
-            output.size() > 5 && output.compare(output.size() - 5, 5, ".gltf") == 0;
-        container = gltf ? "gltf" : "glb";
-    }
+    const bool named_gltf =
+        output.size() > 5 && output.compare(output.size() - 5, 5, ".gltf") == 0;
+    const std::string container = !opts.container.empty() ? opts.container
+                                  : named_gltf            ? "gltf"
+                                                          : "glb";
     if (container == "gltf" && (output == "-" || output.rfind("/dev/", 0) == 0))
         throw usage_error(
             "a .gltf output has a .bin beside it; standard output and devices take "
@@ -657,14 +650,7 @@ void convert_gltf_textures(const std::string& input, const std::string& output,
         root["bufferViews"] = views;
         Json buffer         = Json::object();
         if (container == "gltf") {
-            std::string stem =
-                output.substr(0, output.size()
-                                     - (output.size() > 5
-                                                && output.compare(output.size() - 5, 5, ".gltf")
-                                                       == 0
-                                            ? 5
-                                            : 0));
-            bin_name      = stem + ".bin";
+            bin_name      = output.substr(0, output.size() - (named_gltf ? 5 : 0)) + ".bin";
             buffer["uri"] = base_name(bin_name);
         }
         buffer["byteLength"] = bin.size();

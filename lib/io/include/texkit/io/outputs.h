@@ -87,5 +87,8 @@ void remove_temporary_outputs() noexcept;
 
 // The part of a path after its last '/' (the whole path when it has none).
 std::string base_name(const std::string& path);
+// The folder a path names a file in: the part before its last '/' ("."
+// when it has none, "/" for a file at the root).
+std::string folder_name(const std::string& path);
 
 } // namespace texkit
