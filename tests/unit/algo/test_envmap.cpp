@@ -445,3 +445,46 @@ TEST(Envmap, DetectsLayoutsAndNamesSizesThatWork)
     EXPECT_THROW(detect_layout(header(64, 380), Layout::vstrip, "f"), Error);
     EXPECT_EQ(detect_layout(header(64, 64), Layout::mirrorball, "f"), Layout::mirrorball);
 }
+
+// render_cube's area path keeps a lat-long's positions in tables (one
+// atan2 per column and per row band, shared by the side faces): every
+// texel must be, bit for bit, the solid-angle-weighted float sum of
+// sample() at the sub-sample directions, as the definition reads.
+TEST(Envmap, CubeFromLatlongByTablesIsTheSampledSumExactly)
+{
+    for (Convention c : conventions)
+        for (Projection p : { Projection::equirect, Projection::cylindrical })
+            for (int m : { 1, 3 }) {
+                const int n = 10;
+                Image ll    = texkit_test::random_image(64, 32, 3, 11);
+                Environment env({ ll }, Layout::latlong, c, p, "t");
+                const std::vector<Image> faces = render_cube(env, c, n, m);
+                const CubeFrame& cf            = cube_frame(c);
+                const TexelGrid g              = texel_grid(cf.centres_on_edges, n);
+                int differ                     = 0;
+                for (int f = 0; f < 6; ++f)
+                    for (int y = 0; y < n; ++y)
+                        for (int x = 0; x < n; ++x) {
+                            float acc[3] = {}, wsum = 0, s[3];
+                            for (int j = 0; j < m; ++j) {
+                                const float t =
+                                    g.param(float(y) - 0.5f + (float(j) + 0.5f) / float(m));
+                                for (int i = 0; i < m; ++i) {
+                                    const float u =
+                                        g.param(float(x) - 0.5f + (float(i) + 0.5f) / float(m));
+                                    const float a = 2 * u - 1, b = 2 * t - 1,
+                                                q = 1 + a * a + b * b;
+                                    const float w = 1 / (q * std::sqrt(q));
+                                    env.sample(face_direction(cf, f, u, t), s);
+                                    for (int ch = 0; ch < 3; ++ch)
+                                        acc[ch] += w * s[ch];
+                                    wsum += w;
+                                }
+                            }
+                            const float inv = 1 / wsum;
+                            for (int ch = 0; ch < 3; ++ch)
+                                differ += faces[std::size_t(f)].at(x, y)[ch] != acc[ch] * inv;
+                        }
+                EXPECT_EQ(differ, 0) << name_of(convention_names, c) << " samples " << m;
+            }
+}

@@ -269,6 +269,17 @@ template <int NC> void Environment::sample_fixed(Vec3 d, float* out) const
     bilinear<NC>(padded_[std::size_t(i)], x + 1.5f, y + 1.5f, out);
 }
 
+void Environment::latlong_position(Vec3 d, float& x, float& y) const
+{
+    int i;
+    locate(d, i, x, y);
+}
+
+template <int NC> void Environment::sample_at(float x, float y, float* out) const
+{
+    bilinear<NC>(padded_[0], x + 1.5f, y + 1.5f, out);
+}
+
 void Environment::sample(Vec3 d, float* out) const
 {
     sample_fixed<0>(d, out);
@@ -704,6 +715,82 @@ Image render_latlong(const Environment& env, Convention conv, Projection proj, i
     return out;
 }
 
+namespace {
+
+uint32_t bits(float v)
+{
+    uint32_t u;
+    std::memcpy(&u, &v, sizeof u);
+    return u;
+}
+
+// Where render_cube's samples fall in a plain lat-long (Environment::
+// plain_latlong), kept in tables: on a side face (its down the up axis)
+// a sample's x depends on its column alone, and its y on the column's
+// |(d.x, d.z)|, the same on all four side faces, and on the row's d.y. So
+// x is kept by face and column and y by row for the four faces at once:
+// about one atan2 per four samples there in place of two. A sample is
+// looked up by table only when its direction has its column's and row's
+// components bit for bit (and the column's |(d.x, d.z)| is the first side
+// face's): the same positions as sample() finds, so the same bytes.
+struct LatlongSides {
+    int ref      = -1; // the first side face, whose columns the rows use
+    bool side[6] = {};
+    std::vector<float> x[6];            // by column of sub-samples
+    std::vector<uint32_t> dx[6], dz[6]; // the column's d.x and d.z, as bits
+    std::vector<float> ref_dx, ref_dz;
+
+    // The y of rows j0 ... j0 + m - 1 of sub-samples (m x span, by row)
+    // and each row's d.y (as bits).
+    void rows(const Environment& env, const CubeFrame& cf, const std::vector<float>& pos,
+              std::size_t j0, int m, uint32_t* dy, float* y) const
+    {
+        const std::size_t span = pos.size();
+        for (std::size_t j = 0; j < std::size_t(m); ++j) {
+            const float t = pos[j0 + j];
+            const float h = face_direction(cf, ref, pos[0], t).y;
+            dy[j]         = bits(h);
+            for (std::size_t i = 0; i < span; ++i) {
+                float unused;
+                env.latlong_position({ ref_dx[i], h, ref_dz[i] }, unused, y[j * span + i]);
+            }
+        }
+    }
+};
+
+LatlongSides latlong_sides(const Environment& env, const CubeFrame& cf,
+                           const std::vector<float>& pos)
+{
+    LatlongSides ls;
+    if (!env.plain_latlong())
+        return ls;
+    auto flat = [](float x, float z) { return std::sqrt(x * x + z * z); };
+    for (int f = 0; f < 6; ++f) {
+        const FaceFrame& ff = cf.face[f];
+        if (!(ff.down.x == 0 && ff.down.z == 0 && ff.right.y == 0 && ff.centre.y == 0))
+            continue;
+        if (ls.ref < 0)
+            ls.ref = f;
+        ls.side[f] = true;
+        for (std::size_t i = 0; i < pos.size(); ++i) {
+            const Vec3 d = face_direction(cf, f, pos[i], pos[0]);
+            float x, unused;
+            env.latlong_position(d, x, unused);
+            if (f == ls.ref)
+                ls.ref_dx.push_back(d.x), ls.ref_dz.push_back(d.z);
+            // A column whose |(d.x, d.z)| is not the first face's never
+            // matches: its d.x is stored as a NaN's bits.
+            const bool same = bits(flat(d.x, d.z)) == bits(flat(ls.ref_dx[i], ls.ref_dz[i]));
+            ls.x[f].push_back(x);
+            ls.dx[f].push_back(same ? bits(d.x) : 0x7fc00001u);
+            ls.dz[f].push_back(bits(d.z));
+        }
+    }
+    return ls;
+}
+
+} // namespace
+
 std::vector<Image> render_cube(const Environment& env, Convention conv, int n, int samples,
                                const Progress& progress, Resampling filter)
 {
@@ -722,40 +809,67 @@ std::vector<Image> render_cube(const Environment& env, Convention conv, int n, i
     }
     // Sub-sample positions across each texel's footprint (past the face
     // edge for OpenEXR's edge texels), weighted by solid angle, which on the
-    // face plane is proportional to (1 + a^2 + b^2)^(-3/2).
+    // face plane is proportional to (1 + a^2 + b^2)^(-3/2): the same for
+    // every face, so kept by row of texels for all six.
     std::vector<float> pos(std::size_t(n) * m);
     for (int i = 0; i < n * m; ++i)
         pos[i] = g.param(i / m - 0.5f + (i % m + 0.5f) / m);
+    const std::size_t span = pos.size(); // sub-samples across a face
+    auto weight            = [&](std::size_t i, std::size_t j) {
+        const float a = 2 * pos[i] - 1, b = 2 * pos[j] - 1, q = 1 + a * a + b * b;
+        return 1 / (q * std::sqrt(q));
+    };
+    const LatlongSides sides = latlong_sides(env, cf, pos);
     with_channels(nc, [&](auto fixed) {
         constexpr int NC = decltype(fixed)::value;
         parallel_for(
-            0, int64_t(6) * n,
-            [&](int64_t r0, int64_t r1) {
+            0, n,
+            [&](int64_t y0, int64_t y1) {
+                std::vector<float> wt(std::size_t(m) * span), band_y(std::size_t(m) * span);
+                std::vector<uint32_t> band_dy(static_cast<std::size_t>(m));
                 float s[max_channels];
-                for (int64_t r = r0; r < r1; ++r) {
-                    int f = int(r / n), y = int(r % n);
-                    float* row = faces[std::size_t(f)].row(y);
-                    for (int x = 0; x < n; ++x) {
-                        // Float sums (fast), in doubles again if they overflow.
-                        auto texel = [&](auto* acc) {
-                            using Acc = std::remove_pointer_t<decltype(acc)>;
-                            std::fill_n(acc, nc, Acc(0));
-                            float wsum = 0;
-                            for (int j = 0; j < m; ++j) {
-                                float t = pos[std::size_t(y) * m + j], b = 2 * t - 1;
-                                for (int i = 0; i < m; ++i) {
-                                    float sx = pos[std::size_t(x) * m + i], a = 2 * sx - 1;
-                                    float q  = 1 + a * a + b * b;
-                                    float wt = 1 / (q * std::sqrt(q));
-                                    env.sample_fixed<NC>(face_direction(cf, f, sx, t), s);
-                                    for (int c = 0; c < (NC > 0 ? NC : nc); ++c)
-                                        acc[c] += Acc(wt) * s[c];
-                                    wsum += wt;
+                for (int64_t y = y0; y < y1; ++y) {
+                    const std::size_t j0 = std::size_t(y) * m;
+                    for (std::size_t j = 0; j < std::size_t(m); ++j)
+                        for (std::size_t i = 0; i < span; ++i)
+                            wt[j * span + i] = weight(i, j0 + j);
+                    if (sides.ref >= 0)
+                        sides.rows(env, cf, pos, j0, m, band_dy.data(), band_y.data());
+                    for (int f = 0; f < 6; ++f) {
+                        float* row             = faces[std::size_t(f)].row(int(y));
+                        const bool tabled      = sides.side[f];
+                        const float* col_x     = tabled ? sides.x[f].data() : nullptr;
+                        const uint32_t *col_dx = tabled ? sides.dx[f].data() : nullptr,
+                                       *col_dz = tabled ? sides.dz[f].data() : nullptr;
+                        for (int x = 0; x < n; ++x) {
+                            // Float sums (fast), in doubles again if they overflow.
+                            auto texel = [&](auto* acc) {
+                                using Acc = std::remove_pointer_t<decltype(acc)>;
+                                std::fill_n(acc, nc, Acc(0));
+                                float wsum = 0;
+                                for (std::size_t j = 0; j < std::size_t(m); ++j) {
+                                    const float t = pos[j0 + j];
+                                    for (std::size_t i = std::size_t(x) * m,
+                                                     e = i + std::size_t(m);
+                                         i < e; ++i) {
+                                        const float w = wt[j * span + i];
+                                        const Vec3 d  = face_direction(cf, f, pos[i], t);
+                                        if (tabled && bits(d.x) == col_dx[i]
+                                            && bits(d.z) == col_dz[i]
+                                            && bits(d.y) == band_dy[j])
+                                            env.sample_at<NC>(col_x[i], band_y[j * span + i],
+                                                              s);
+                                        else
+                                            env.sample_fixed<NC>(d, s);
+                                        for (int c = 0; c < (NC > 0 ? NC : nc); ++c)
+                                            acc[c] += Acc(w) * s[c];
+                                        wsum += w;
+                                    }
                                 }
-                            }
-                            return wsum;
-                        };
-                        area_texel(texel, nc, row + std::size_t(x) * nc);
+                                return wsum;
+                            };
+                            area_texel(texel, nc, row + std::size_t(x) * nc);
+                        }
                     }
                 }
             },

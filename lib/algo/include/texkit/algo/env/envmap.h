@@ -304,6 +304,14 @@ public:
     // The same with the channel count fixed at compile time (0: any), for
     // the inner loops.
     template <int NC> void sample_fixed(Vec3 d, float* out) const;
+    // A lat-long not turned: where sample() looks for d then depends on
+    // (d.x, d.z) alone for x and on d.y and |(d.x, d.z)| for y, which lets
+    // render_cube keep those positions in tables by column and row.
+    bool plain_latlong() const { return layout_ == Layout::latlong && !rotated_; }
+    // Where a plain lat-long's sample() looks for d, on its texel grid.
+    void latlong_position(Vec3 d, float& x, float& y) const;
+    // sample_fixed at a position latlong_position gave: the same values.
+    template <int NC> void sample_at(float x, float y, float* out) const;
     // The input's texels around direction d weighted by a kernel
     // (Resampling; area and bilinear: bilinear), clamped to the range of
     // the four texels around d.
