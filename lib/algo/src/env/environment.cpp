@@ -747,12 +747,12 @@ struct LatlongSides {
     {
         const std::size_t span = pos.size();
         for (std::size_t j = 0; j < std::size_t(m); ++j) {
-            const float t = pos[j0 + j];
-            const float h = face_direction(cf, ref, pos[0], t).y;
-            dy[j]         = bits(h);
+            const float t  = pos[j0 + j];
+            const float up = face_direction(cf, ref, pos[0], t).y;
+            dy[j]          = bits(up);
             for (std::size_t i = 0; i < span; ++i) {
                 float unused;
-                env.latlong_position({ ref_dx[i], h, ref_dz[i] }, unused, y[j * span + i]);
+                env.latlong_position({ ref_dx[i], up, ref_dz[i] }, unused, y[j * span + i]);
             }
         }
     }
