@@ -257,15 +257,20 @@ test_damaged_assets_are_refused() {
     { printf '{"asset":{"version":"2.0"},"extras":'; i=0; while [ $i -lt 200 ]; do printf '['; i=$((i + 1)); done
       i=0; while [ $i -lt 200 ]; do printf ']'; i=$((i + 1)); done; printf '}'; } >deep.gltf
     sed 's/"extensionsUsed"/"x"/; s/^{/{"extensionsUsed":["EXT_meshopt_compression"],/' box.gltf >meshopt.gltf
+    # Bytes that would drive a terminal where the JSON parser stops.
+    printf '{"asset":{"version":"2.0"},\377\033[2J}' >escape.gltf
     sums=$(cksum ./*)
     snapshot
     for f in cut.glb header.glb version1.glb longjson.glb longfile.glb shortbin.gltf pastview.gltf \
         badindex.gltf negindex.gltf fracindex.gltf missing.gltf url.gltf base64.gltf v1.gltf noasset.gltf \
-        cut.gltf bomb.gltf text.gltf empty.glb deep.gltf meshopt.gltf; do
+        cut.gltf bomb.gltf text.gltf empty.glb deep.gltf meshopt.gltf escape.gltf; do
         run "$T" "$f" -o out.glb
         assert_clean_failure 1 gltf2ktx2
         assertTrue "$f: names the file: $(stderr_text)" "grep -q '^gltf2ktx2: [a-z0-9./]*$f\\|^gltf2ktx2: [a-z]*\\.\\(png\\|jpg\\)' '$CAP/err'"
     done
+    run "$T" escape.gltf -o out.glb
+    assertFalse "no control or non-UTF-8 byte reaches stderr: $(od -c "$CAP/err" | head -3)" \
+        "LC_ALL=C grep -q '[[:cntrl:]]\|[^[:print:][:space:]]' '$CAP/err'"
     assertEquals "inputs untouched" "$sums" "$(cksum ./*)"
     assertEquals "the GLB itself is fine" 0 "$("$T" box.glb -o ok.glb 2>/dev/null; echo $?)"
     rm -f ok.glb

@@ -137,7 +137,9 @@ Json parse_json(const std::string& name, const unsigned char* p, std::size_t n)
         auto close       = what.find("] ");
         if (close != std::string::npos)
             what = what.substr(close + 2); // nlohmann's "[json.exception...] " tag
-        throw Error(name, "is not valid glTF JSON: " + what);
+        // (nlohmann quotes the bytes it read last: from a hostile file,
+        // escapes that could drive the terminal)
+        throw Error(name, "is not valid glTF JSON: " + printable(what));
     }
 }
 
