@@ -289,7 +289,8 @@ Tool::~Tool() = default;
 
 void Tool::print(const std::string& text) const
 {
-    // One line per message: library errors may carry their own newlines.
+    // One line per message: library errors may carry their own newlines,
+    // and bytes of a damaged file (printable: as \xNN, never raw).
     std::string flat;
     for (char c : spell_options(text))
         if (c == '\n')
@@ -298,7 +299,7 @@ void Tool::print(const std::string& text) const
             flat += c;
     while (flat.size() >= 2 && flat.compare(flat.size() - 2, 2, "; ") == 0)
         flat.resize(flat.size() - 2);
-    std::string line = name_ + ": " + flat + "\n";
+    std::string line = name_ + ": " + printable(flat) + "\n";
     if (bar_open_) { // a message under a half-drawn bar starts a line of its own
         line      = "\n" + line;
         bar_open_ = false;
