@@ -137,9 +137,7 @@ Json parse_json(const std::string& name, const unsigned char* p, std::size_t n)
         auto close       = what.find("] ");
         if (close != std::string::npos)
             what = what.substr(close + 2); // nlohmann's "[json.exception...] " tag
-        // (nlohmann quotes the bytes it read last: from a hostile file,
-        // escapes that could drive the terminal)
-        throw Error(name, "is not valid glTF JSON: " + printable(what));
+        throw Error(name, "is not valid glTF JSON: " + what);
     }
 }
 
