@@ -246,6 +246,11 @@ Tool::Tool(std::string name, std::string description, int inputs)
                "A .ktx2 output's levels compressed with Zstandard (supercompression 2), "
                "--zstd=LEVEL 1 to 22 (default 18, as ktx create)")
         ->group(g);
+    a.add_flag("--rdo{1}", common_.rdo,
+               "UASTC blocks made to repeat their neighbours' bytes so that zstd packs "
+               "them smaller, for a little error: --rdo=LAMBDA 0.1 to 10 (default 1, "
+               "about 1.5 dB for a quarter off a game texture)")
+        ->group(g);
     a.add_option("--colorspace", common_.colorspace,
                  "Colour space of the input, overriding its tag "
                  "(sRGB, linear, or an OCIO name)")
@@ -372,6 +377,14 @@ void Tool::validate()
             throw usage_error("--zstd is KTX2's supercompression; '" + c.output
                               + "' is not a .ktx2 (or --format ktx2)");
     }
+    if (!c.rdo.empty()) {
+        parse_number("--rdo", c.rdo, 0.1, 10, false);
+        if (!asset_output_
+            && (c.gpu_format.empty() || gpu_format(c.gpu_format).codec != GpuCodec::uastc))
+            throw usage_error(
+                "--rdo is for UASTC blocks: add --gpu-format uastc, uastc-srgb or "
+                "uastc-normal (and --zstd, which it makes smaller)");
+    }
     if (!c.gpu_format.empty() && !asset_output_) {
         gpu_format(c.gpu_format);
         if (c.output == "-" && c.format.empty())
@@ -410,6 +423,8 @@ WriteOptions Tool::write_options() const
     w.gpu_format  = common_.gpu_format;
     w.gpu_quality = parse_named(gpu_quality_names, common_.quality, "--quality");
     w.zstd_level  = common_.zstd;
+    if (!common_.rdo.empty())
+        w.uastc_rdo = float(parse_number("--rdo", common_.rdo, 0.1, 10, false));
     if (!common_.data_format.empty())
         w.data_format = parse_named(data_format_names, common_.data_format, "--data-format");
     w.software = software_;

@@ -251,3 +251,116 @@ TEST(Uastc, SrgbDecodingWidensTheEndsAsAstcDoes)
             EXPECT_LE(std::abs(lin[i] - srgb[i]), 1);
     }
 }
+
+namespace {
+
+// The error uastc_rdo_rows weighs: the UASTC texels' and half of their
+// BC7 transcode's, every channel (the normal-map mode: X and Y alone).
+double rdo_error(const uint8_t block[16], const uint8_t px[64], bool normal_map)
+{
+    uint8_t u[64], t[64];
+    EXPECT_TRUE(decode_uastc_block(block, false, u));
+    EXPECT_TRUE(decode_uastc_block_as_bc7(block, t));
+    double e = 0;
+    for (int i = 0; i < 64; ++i) {
+        if (normal_map && (i % 4 == 1 || i % 4 == 2))
+            continue;
+        e += double((u[i] - px[i]) * (u[i] - px[i])) + 0.5 * (t[i] - px[i]) * (t[i] - px[i]);
+    }
+    return e;
+}
+
+} // namespace
+
+TEST(Uastc, RdoRepeatsNeighboursBytesForNoMoreErrorThanTheBitsAreWorth)
+{
+    // Rows of photo blocks in every mode (neighbours alike but for their
+    // grain, as in a photo), through the RDO at its least and most lambda.
+    // Every block stays a valid block; one that changed either is a whole
+    // block it could repeat (8 before on its row, or the three above) or
+    // keeps its mode and repeats at least 3 bytes of one of them at the
+    // same place; and the error it gains is at most what the bits it can
+    // save are worth (16 literal bytes of 13 bits, 0.2 x lambda x 48 of a
+    // block's squared error each: uastc.h).
+    constexpr int across = 24, down = 3, n = across * down;
+    for (int mode = 0; mode < 19; ++mode) {
+        if (mode == 8)
+            continue;
+        const bool normal_map = mode >= 15 && mode <= 17;
+        std::vector<uint8_t> px(64 * n), blocks(16 * n);
+        std::mt19937 rng(100 + mode);
+        bool held = true;
+        for (int b = 0; b < n; ++b) {
+            std::mt19937 like(uint32_t(rng() % 3)); // three kinds of block, mixed
+            photo_block(like, kind_of(mode), b % 5 == 0, &px[64 * b]);
+            std::normal_distribution<float> grain(0, 3);
+            for (int i = 0; i < 64; ++i)
+                if (i % 4 != 3 || kind_of(mode) != Kind::rgb)
+                    px[64 * b + i] = uint8_t(
+                        std::clamp(long(px[64 * b + i]) + std::lround(grain(rng)), 0L, 255L));
+            for (int i = 0; i < 16; ++i)
+                fit_kind(&px[64 * b + 4 * i], kind_of(mode));
+            held = held && encode_uastc_block_in_mode(&px[64 * b], mode, &blocks[16 * b]);
+        }
+        ASSERT_TRUE(held) << "mode " << mode;
+        for (float lambda : { 0.1f, 10.0f }) {
+            std::vector<uint8_t> out = blocks;
+            uastc_rdo_rows(out.data(), px.data(), across, down, lambda, normal_map);
+            int changed = 0;
+            for (int b = 0; b < n; ++b) {
+                const uint8_t *was = &blocks[16 * b], *now = &out[16 * b];
+                const uint8_t* texels = &px[64 * b];
+                if (std::memcmp(was, now, 16) == 0)
+                    continue;
+                ++changed;
+                std::vector<int> earlier;
+                for (int j = b - 1; j >= b - std::min(b % across, 32); --j)
+                    earlier.push_back(j);
+                for (int dx = -1; dx <= 1; ++dx)
+                    if (b >= across && b % across + dx >= 0 && b % across + dx < across)
+                        earlier.push_back(b - across + dx);
+                bool whole = false, run = false;
+                for (std::size_t k = 0; k < earlier.size(); ++k) {
+                    const uint8_t* prev = &out[16 * earlier[k]];
+                    whole               = whole
+                            || ((k < 8 || earlier[k] < b - b % across)
+                                && std::memcmp(prev, now, 16) == 0);
+                    for (int s = 0; s + 3 <= 16; ++s)
+                        run = run
+                              || (std::memcmp(prev + s, now + s, 3) == 0
+                                  && std::memcmp(prev + s, was + s, 3) != 0);
+                }
+                EXPECT_TRUE(whole || (run && uastc_block_mode(now) == mode))
+                    << "mode " << mode << " block " << b;
+                EXPECT_LE(rdo_error(now, texels, normal_map),
+                          rdo_error(was, texels, normal_map) + 0.2 * lambda * 48 * 16 * 13)
+                    << "mode " << mode << " block " << b << " lambda " << lambda;
+            }
+            if (lambda > 1)
+                EXPECT_GT(changed, n / 4) << "mode " << mode; // it does act
+        }
+    }
+}
+
+TEST(Uastc, RdoLeavesRepeatsAndFlatBlocksAsTheyAre)
+{
+    // Blocks that already repeat, and one-colour blocks, gain nothing.
+    std::mt19937 rng(3);
+    uint8_t one[64];
+    photo_block(rng, Kind::rgb, true, one);
+    std::vector<uint8_t> px, blocks;
+    for (int b = 0; b < 16; ++b) {
+        uint8_t flat[64];
+        for (int i = 0; i < 16; ++i)
+            for (int c = 0; c < 4; ++c)
+                flat[4 * i + c] = uint8_t(c == 3 ? 255 : 40 + 10 * b + 20 * c);
+        const uint8_t* texels = b < 8 ? one : flat;
+        uint8_t block[16];
+        encode_uastc_block(texels, 1, block);
+        px.insert(px.end(), texels, texels + 64);
+        blocks.insert(blocks.end(), block, block + 16);
+    }
+    std::vector<uint8_t> out = blocks;
+    uastc_rdo_rows(out.data(), px.data(), 16, 1, 10.0f, false);
+    EXPECT_EQ(out, blocks);
+}

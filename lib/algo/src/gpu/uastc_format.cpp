@@ -606,6 +606,27 @@ void write_hints(const Mode& m, const uint8_t decoded[64], uint8_t out[16], int&
         put_bits(out, at, uint32_t(etc2_hint(decoded)), 8);
 }
 
+int weights_start(int mode)
+{
+    const Mode& m = modes[mode];
+    if (mode == solid_mode)
+        return 128;
+    int at    = m.code_bits + 1 + m.hint1 + 8 + (m.bias ? 5 : 0) + (m.etc2 ? 8 : 0);
+    int count = 0;
+    if (mode_partitions(mode, count))
+        at += mode == 3 ? 4 : 5;
+    if (mode == 6 || mode == 11 || mode == 13)
+        at += 2;
+    const int values = m.comps * 2 * m.subsets;
+    at += values * range_bits[m.range];
+    if (range_trits[m.range] || range_quints[m.range]) {
+        const int group = range_trits[m.range] ? 5 : 3;
+        for (int g = 0; g * group < values; ++g)
+            at += packed_bits(range_trits[m.range] != 0, std::min(group, values - g * group));
+    }
+    return at;
+}
+
 void pack(const Block& b, uint8_t out[16])
 {
     std::memset(out, 0, 16);

@@ -91,8 +91,13 @@ void decode_as_bc7(const Block& b, uint8_t rgba[64]);
 // them (8-bit RGBA; LA: L in R, G and B), and the BC7 weight (0 to 64) a
 // UASTC weight v of the mode becomes.
 void bc7_ends(const Block& b, int s, int (&lo)[4], int (&hi)[4]);
+// The BC7 mode the transcoder makes of a UASTC mode.
+int bc7_target(int mode);
 int bc7_weight(int mode, int v);
 // Its 16 bytes, with the transcoders' hints made from its own texels.
 void pack(const Block& b, uint8_t out[16]);
+// The bit at which a mode's weights begin (they run to the block's end:
+// texel by texel, both planes' for dual plane, anchors a bit short).
+int weights_start(int mode);
 
 } // namespace texkit::uastc

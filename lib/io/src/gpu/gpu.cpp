@@ -108,7 +108,7 @@ void gather_rgba8(const LargeVector<float>& t, int w, int h, int bx, int by, uin
 // BC1/BC3/BC4/BC5 by texkit's own encoders (texkit/algo/gpu/bc_encode.h);
 // best takes the cluster fit for the colour blocks.
 void encode_bc(const LargeVector<float>& t, int w, int h, const GpuFormat& f, GpuQuality q,
-               uint8_t* out)
+               float uastc_rdo, uint8_t* out)
 {
     const int refinements = q == GpuQuality::fast ? 1 : q == GpuQuality::normal ? 4 : 8;
     const int bw = blocks_across(f, w), bh = blocks_down(f, h);
@@ -167,6 +167,24 @@ void encode_bc(const LargeVector<float>& t, int w, int h, const GpuFormat& f, Gp
             }
         },
         16);
+    if (f.codec == GpuCodec::uastc && uastc_rdo > 0) {
+        // Slabs of 4 block rows, each on its own (the same bytes for any
+        // --threads): measured, 0.3% larger than one slab for the level.
+        constexpr int slab = 4;
+        parallel_for(
+            0, (bh + slab - 1) / slab,
+            [&](int64_t s0, int64_t s1) {
+                std::vector<uint8_t> rgba8(std::size_t(bw) * slab * 64);
+                for (int64_t s = s0; s < s1; ++s) {
+                    const int y = int(s) * slab, rows = std::min(slab, bh - y);
+                    for (int i = 0; i < bw * rows; ++i)
+                        gather_rgba8(t, w, h, i % bw, y + i / bw, &rgba8[std::size_t(i) * 64]);
+                    uastc_rdo_rows(out + std::size_t(y) * std::size_t(bw) * 16, rgba8.data(),
+                                   bw, rows, uastc_rdo, f.name == "uastc-normal");
+                }
+            },
+            1);
+    }
 }
 
 void encode_astc(const LargeVector<float>& t, int w, int h, const GpuFormat& f, GpuQuality q,
@@ -330,7 +348,8 @@ void check_gpu_container(const std::string& path, const WriteOptions& opts, cons
                           + "; write a .ktx2 for it");
 }
 
-std::vector<uint8_t> encode_gpu_level(const Image& level, const GpuFormat& f, GpuQuality q)
+std::vector<uint8_t> encode_gpu_level(const Image& level, const GpuFormat& f, GpuQuality q,
+                                      float uastc_rdo)
 {
     const int w = level.width, h = level.height;
     std::vector<uint8_t> out(std::size_t(gpu_level_bytes(f, w, h)));
@@ -357,7 +376,7 @@ std::vector<uint8_t> encode_gpu_level(const Image& level, const GpuFormat& f, Gp
                 },
                 4);
         } else {
-            encode_bc(t, w, y1 - y0, f, q,
+            encode_bc(t, w, y1 - y0, f, q, uastc_rdo,
                       &out[std::size_t(y0 / 4) * std::size_t(blocks_across(f, w))
                            * std::size_t(f.block_bytes)]);
         }
@@ -484,7 +503,7 @@ void GpuTextureFile::write_band(int level, int face, int y0, const Image& band)
         convert_colorspace(srgb, "sRGB");
     }
     const std::vector<uint8_t> blocks =
-        encode_gpu_level(recode_ ? srgb : band, f, opts_.gpu_quality);
+        encode_gpu_level(recode_ ? srgb : band, f, opts_.gpu_quality, opts_.uastc_rdo);
     if (opts_.zstd_level > 0) // a level's faces one after another, each top down
         gathered_.insert(gathered_.end(), blocks.begin(), blocks.end());
     else

@@ -38,6 +38,7 @@ struct CommonOptions {
     std::string gpu_format;
     std::string quality = "normal";
     int zstd            = 0; // --zstd[=LEVEL]: KTX2 zstd supercompression (0 = none)
+    std::string rdo;         // --rdo[=LAMBDA]: UASTC rate-distortion for zstd ("" = none)
     std::string colorspace;
     std::string colorconfig;
     bool data          = false; // --data: the values are data, never colour-converted

@@ -42,7 +42,8 @@ void check_gpu_container(const std::string& path, const WriteOptions& opts, cons
 
 // One level's blocks: the image (linear light or data) converted to the
 // format's encoding and encoded. Same bytes for any thread count.
-std::vector<uint8_t> encode_gpu_level(const Image& level, const GpuFormat& f, GpuQuality q);
+std::vector<uint8_t> encode_gpu_level(const Image& level, const GpuFormat& f, GpuQuality q,
+                                      float uastc_rdo = 0);
 
 // Writes a texture: levels[l][face], one face for a 2D texture, six for a
 // cube map (+X, -X, +Y, -Y, +Z, -Z in the gl frame); every face of a level

@@ -79,6 +79,7 @@ struct WriteOptions {
     std::string gpu_format;
     GpuQuality gpu_quality = GpuQuality::normal;
     int zstd_level         = 0; // > 0: KTX2 levels Zstandard-compressed at this level
+    float uastc_rdo        = 0; // > 0: UASTC rate-distortion for zstd, this lambda
     bool normal_map        = false;
     // The colour is premultiplied by alpha: KTX2's DFD says so
     // (KHR_DF_FLAG_ALPHA_PREMULTIPLIED).

@@ -41,6 +41,20 @@ bool decode_uastc_block(const uint8_t block[16], bool srgb, uint8_t rgba[64]);
 // texels). False (and zeros) as decode_uastc_block.
 bool decode_uastc_block_as_bc7(const uint8_t block[16], uint8_t rgba[64]);
 
+// Rate-distortion for an LZ coder (KTX2's zstd): rewrites `down` rows of
+// `across` encoded blocks (as they lie in the level, top down; `rgba`
+// their source texels, 64 bytes a block), block by block, so that a run
+// of a block's weight bytes, or the whole block, repeats one of the
+// `window` (at most 64) blocks before it on its row or the three above,
+// where the error this adds (UASTC's and its BC7 transcode's, counted
+// more on smooth blocks, up to 10 times) costs less than the bits the
+// repeat saves as zstd would code them (13 a literal byte): at `lambda`
+// 1 a bit is worth 0.2 x 48 of a detailed block's squared error. Ends are
+// then refitted to the new weights. A level's rows may be done in slabs,
+// each on its own.
+void uastc_rdo_rows(uint8_t* blocks, const uint8_t* rgba, int across, int down, float lambda,
+                    bool normal_map, int window = 32);
+
 // The mode a block is in (0 to 18), or -1 for the reserved code.
 int uastc_block_mode(const uint8_t block[16]);
 
