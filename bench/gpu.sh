@@ -145,6 +145,34 @@ echo "uastc normal goal: >= basisu level 2 (45.45 / 48.02 dB) in < ktx create's 
 echo "uastc best goal: >= basisu level 3 (45.68 dB on the forest)"
 echo
 
+# UASTC --rdo (rate-distortion for zstd): the zstd-18 KTX2's size and the
+# PSNR of its UASTC texels at four lambdas, beside the file without, level
+# 0 alone. No peer in Debian; Basis Universal 2.50's basisu -uastc (level
+# 2) -uastc_rdo_l, built from source and measured on this machine kind
+# (its blocks' zstd-18 size): back01 0.5 / 1 / 2 27.5 / 34.0 / 38.1%
+# smaller at 2.91 / 4.60 / 6.48 dB less (7.0-7.5 s), the forest 14.0 /
+# 21.8 / 28.8% at 2.86 / 5.42 / 7.91 dB less (10.4-11.7 s).
+for in in backdrop forest8; do
+    measure "mkmip uastc" "$M" "$T/$in.png" --colorspace linear --gpu-format uastc \
+        --nomipmap --zstd -o "$T/rdo0.ktx2"
+    base_s=$SECONDS_MEDIAN base_b=$(wc -c <"$T/rdo0.ktx2")
+    "$M" "$T/rdo0.ktx2" --nomipmap --colorspace linear -d uint8 -o "$T/rdo.tif" >/dev/null 2>&1
+    base_db=$(psnr "$T/$in.png" "$T/rdo.tif" R,G,B)
+    printf '%-9s %-10s no RDO %9s bytes %s dB in %s s\n' "uastc" "$in" "$base_b" "$base_db" "$base_s"
+    for l in 0.5 1 2 4; do
+        measure "mkmip uastc --rdo=$l" "$M" "$T/$in.png" --colorspace linear --gpu-format uastc \
+            --nomipmap --zstd --rdo="$l" -o "$T/rdo.ktx2"
+        s=$SECONDS_MEDIAN b=$(wc -c <"$T/rdo.ktx2")
+        "$M" "$T/rdo.ktx2" --nomipmap --colorspace linear -d uint8 -o "$T/rdo.tif" >/dev/null 2>&1
+        db=$(psnr "$T/$in.png" "$T/rdo.tif" R,G,B)
+        printf '%-9s %-10s --rdo=%-4s %9s bytes %s dB in %s s: %s%% smaller, %s dB less\n' "uastc" "$in" \
+            "$l" "$b" "$db" "$s" "$(awk -v a="$b" -v z="$base_b" 'BEGIN { printf "%.1f", 100 * (1 - a / z) }')" \
+            "$(awk -v a="$db" -v z="$base_db" 'BEGIN { printf "%.2f", z - a }')"
+    done
+done
+echo "uastc --rdo goal (#34): the default 30% smaller at <= 1.5 dB less"
+echo
+
 # BC6H against ASTC 4x4 HDR (astcenc -ch -medium), level 0 alone, on two
 # of Blender's HDRIs as float EXR (uncompressed: astcenc's EXR reader takes
 # no ZIP); PSNR on x/(1+x), texel by texel.

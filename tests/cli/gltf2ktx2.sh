@@ -121,6 +121,23 @@ test_every_map_loads_in_threejs_as_its_use_needs() {
     assertEquals "not required with a fallback" 'undefined' "$(json box.glb "j.extensionsRequired")"
 }
 
+test_rdo_makes_the_web_glb_smaller_and_loadable() {
+    # --rdo on every image: a smaller GLB that validates and loads in
+    # three.js with the maps' texels still close (the synthetic maps here
+    # are grainy: --rdo=4 to make it act).
+    make_maps
+    make_box box.glb
+    run "$T" box.glb --no-fallback -o plain.glb
+    assert_rc 0 "gltf2ktx2 --no-fallback"
+    run "$T" box.glb --no-fallback --rdo=4 -o rdo.glb
+    assert_rc 0 "gltf2ktx2 --no-fallback --rdo=4"
+    assertTrue "$(wc -c <rdo.glb) bytes, under $(wc -c <plain.glb)" "[ $(wc -c <rdo.glb) -lt $(wc -c <plain.glb) ]"
+    validate rdo.glb
+    three rdo.glb || return
+    at_least "$(psnr base.png three/front-map.ppm)" 30 "base colour"
+    at_least "$(psnr orm.png three/front-aoMap.ppm)" 30 "ORM"
+}
+
 test_normal_rgb_and_no_fallback() {
     make_maps
     make_box box.glb

@@ -382,6 +382,54 @@ test_uastc_is_what_basis_universal_transcodes() {
     refused_untouched mkmip "$B/mkmip" photo.png --gpu-format uastc -o x.ktx
 }
 
+test_uastc_rdo_makes_zstd_smaller_for_a_bounded_error() {
+    # --rdo (UASTC rate-distortion for zstd): on a texture with smooth
+    # runs (a gradient, a checker, a code value of grain), each larger
+    # lambda gives a smaller zstd file and lower PSNR, the default within
+    # a bounded loss (22% smaller at 2.7 dB less when written); the blocks
+    # stay UASTC that Basis Universal's transcoder (three.js's) reads as
+    # texkit does, every level; the same bytes for any --threads; --rdo
+    # for another format, or out of range, is a usage error.
+    oiiotool --pattern fill:topleft=0.1,0.5,0.9:topright=0.9,0.2,0.1:bottomleft=0.2,0.9,0.3:bottomright=0.6,0.1,0.7 256x128 3 \
+        --pattern noise:type=gaussian:mean=0:stddev=0.004 256x128 3 --add \
+        --pattern checker:width=16:height=16:color1=0,0,0:color2=0.2,0.2,0.2 256x128 3 --add \
+        -d uint8 -o smooth.png
+    last_size='' last_db=''
+    for rdo in "" --rdo=0.5 --rdo --rdo=4; do
+        # shellcheck disable=SC2086
+        run "$B/mkmip" smooth.png --gpu-format uastc-srgb --zstd $rdo -o r.ktx2
+        assert_rc 0 "mkmip --gpu-format uastc-srgb --zstd $rdo"
+        "$B/mkmip" r.ktx2 --nomipmap -d uint8 -o r.tif || fail "texkit cannot read it ($rdo)"
+        size=$(wc -c <r.ktx2) db=$(psnr_of smooth.png r.tif)
+        if [ -n "$last_size" ]; then
+            assertTrue "$rdo: $size bytes, smaller than $last_size" "[ $size -lt $last_size ]"
+            assertTrue "$rdo: $db dB, under $last_db" "awk -v a=$db -v b=$last_db 'BEGIN { exit !(a < b) }'"
+        else
+            plain_size=$size plain_db=$db
+        fi
+        last_size=$size last_db=$db
+        if [ "$rdo" = --rdo ]; then
+            assertTrue "--rdo: $size bytes, at least 15% under $plain_size" "[ $((size * 100)) -le $((plain_size * 85)) ]"
+            assertTrue "--rdo: $db dB, at most 3.5 under $plain_db" \
+                "awk -v a=$db -v b=$plain_db 'BEGIN { exit !(a >= b - 3.5) }'"
+            out=$(node "$NODE_DIR/uastc-transcode.mjs" r.ktx2 rt 2>&1)
+            assertEquals "$out" "levels 9 256x128 opaque" "$out"
+            "$B/mkmip" rt-rgba32.ktx2 --nomipmap -d uint8 -o rt.tif
+            same_texels r.tif rt.tif
+            assertTrue "RGBA32 is texkit's decode: $(cat "$CAP/diff")" $?
+        fi
+    done
+    run "$B/mkmip" smooth.png --gpu-format uastc --zstd --rdo=2 --threads 1 -o t1.ktx2
+    run "$B/mkmip" smooth.png --gpu-format uastc --zstd --rdo=2 --threads 2 -o t2.ktx2
+    assertTrue "the same bytes for any --threads" "cmp -s t1.ktx2 t2.ktx2"
+    refused_untouched mkmip "$B/mkmip" smooth.png --gpu-format bc7 --rdo -o x.ktx2
+    assert_stderr_contains "--gpu-format uastc"
+    refused_untouched mkmip "$B/mkmip" smooth.png --rdo -o x.ktx2
+    refused_untouched mkmip "$B/mkmip" smooth.png --gpu-format uastc --rdo=0 -o x.ktx2
+    refused_untouched mkmip "$B/mkmip" smooth.png --gpu-format uastc --rdo=11 -o x.ktx2
+    refused_untouched mkmip "$B/mkmip" smooth.png --gpu-format uastc --rdo=x -o x.ktx2
+}
+
 test_zstd_levels_are_the_plain_levels_through_threejs() {
     # --zstd (KTX2 supercompression 2): every level, decompressed by
     # three.js's ZSTDDecoder (tests/node/ktx2-zstd.mjs), is the plain

@@ -7,10 +7,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <vector>
 
 #include "texkit/algo/gpu/uastc.h"
 
-#include "bc_line_fit.h"
 #include "uastc_format.h"
 
 namespace texkit {
@@ -76,9 +76,14 @@ Layout weight_layout(const Block& b)
     return l;
 }
 
+// The `width` (at most 5) bits at bit `pos` of a block.
 uint32_t bits_at(const uint8_t* block, int pos, int width)
 {
-    return bc::get_bits(block, pos, width);
+    const int byte = pos >> 3;
+    uint32_t v     = block[byte];
+    if (byte < 15)
+        v |= uint32_t(block[byte + 1]) << 8;
+    return v >> (pos & 7) & ((1u << width) - 1);
 }
 
 // The error of the channels weight k governs, for each value v the weight
@@ -129,18 +134,25 @@ void weight_errors(const Block& b, const uint8_t* rgba, const float (&cw)[4], fl
     }
 }
 
-// The same error over the whole block, every channel.
-float block_error(const Block& b, const uint8_t* rgba, const float (&cw)[4], float bc7)
+// The same error over the whole block, every channel, from its texels
+// decoded (`u`) and transcoded to BC7 (`v`).
+float texels_error(const uint8_t* u, const uint8_t* v, const uint8_t* rgba,
+                   const float (&cw)[4], float bc7)
 {
-    uint8_t u[64], v[64];
-    decode(b, false, u);
-    decode_as_bc7(b, v);
     float e = 0;
     for (int k = 0; k < 64; ++k) {
         const float x = float(u[k]) - float(rgba[k]), y = float(v[k]) - float(rgba[k]);
         e += cw[k % 4] * (x * x + bc7 * y * y);
     }
     return e;
+}
+
+float block_error(const Block& b, const uint8_t* rgba, const float (&cw)[4], float bc7)
+{
+    uint8_t u[64], v[64];
+    decode(b, false, u);
+    decode_as_bc7(b, v);
+    return texels_error(u, v, rgba, cw, bc7);
 }
 
 // Least-squares ends for the block's weights as they are (the UASTC
@@ -220,15 +232,19 @@ void uastc_rdo_rows(uint8_t* blocks, const uint8_t* rgba, int across, int down, 
     // Colobot's back01 (2048x512): lambda 1 takes 1.5 dB for 23% less zstd.
     const float per_bit = 0.2f * lambda;
     float e[32][32];
-    for (int b = 0; b < count; ++b) {
+    // Each block's texels as it ends up, decoded and as BC7 (for the whole
+    // block repeats after it), and whether it decodes at all.
+    std::vector<uint8_t> seen(std::size_t(count) * 128);
+    std::vector<char> valid(std::size_t(count), 0);
+    auto improve = [&](int b) {
         uint8_t* cur         = blocks + 16 * std::size_t(b);
         const uint8_t* texel = rgba + 64 * std::size_t(b);
         Block blk;
         if (!unpack(cur, blk) || blk.mode == solid_mode)
-            continue;
+            return;
         const int first_byte = (weights_start(blk.mode) + 7) / 8;
         if (first_byte > 16 - min_match)
-            continue;
+            return;
         const Layout l = weight_layout(blk);
         weight_errors(blk, texel, cw, bc7, e);
         float now[32];
@@ -291,24 +307,22 @@ void uastc_rdo_rows(uint8_t* blocks, const uint8_t* rgba, int across, int down, 
         // A whole earlier block, ends and all (a flat run repeats).
         int whole = -1;
         for (int jj = 0; jj < n; ++jj) {
-            if (jj >= whole_window && jj < on_row)
-                continue;
             const int j = earlier[jj];
-            Block other;
-            const uint8_t* prev = blocks + 16 * std::size_t(j);
-            if (std::memcmp(prev, cur, 16) == 0 || !unpack(prev, other))
+            if ((jj >= whole_window && jj < on_row) || !valid[std::size_t(j)]
+                || std::memcmp(blocks + 16 * std::size_t(j), cur, 16) == 0)
                 continue;
-            const float cost = block_error(other, texel, cw, bc7) * scale
+            const uint8_t* other = &seen[128 * std::size_t(j)];
+            const float cost     = texels_error(other, other + 64, texel, cw, bc7) * scale
                                + per_bit * (length_bits(16) + offset_bits(16 * (b - j)));
             if (cost < best)
                 best = cost, whole = j;
         }
         if (whole >= 0) {
             std::memcpy(cur, blocks + 16 * std::size_t(whole), 16);
-            continue;
+            return;
         }
         if (best_j < 0)
-            continue;
+            return;
         uint8_t copy[16];
         std::memcpy(copy, cur, 16);
         std::memcpy(copy + best_s, blocks + 16 * std::size_t(best_j) + best_s,
@@ -320,6 +334,15 @@ void uastc_rdo_rows(uint8_t* blocks, const uint8_t* rgba, int across, int down, 
         if (block_error(refit, texel, cw, bc7) < block_error(chosen, texel, cw, bc7))
             chosen = refit;
         pack(chosen, cur); // the hints remade for the texels as they now are
+    };
+    for (int b = 0; b < count; ++b) {
+        improve(b);
+        Block done;
+        valid[std::size_t(b)] = unpack(blocks + 16 * std::size_t(b), done);
+        if (valid[std::size_t(b)]) {
+            decode(done, false, &seen[128 * std::size_t(b)]);
+            decode_as_bc7(done, &seen[128 * std::size_t(b) + 64]);
+        }
     }
 }
 
