@@ -440,13 +440,14 @@ void keep_anchors_low(Block& b)
 // The block made good for its BC7 transcode too, as Basis Universal's
 // encoder weighs it (at half the UASTC error): each end stepped to its
 // range's neighbouring values, then each texel's weights chosen again, by
-// the UASTC error plus `bc7` times the BC7 transcode's (one pass: a second
-// gains 0.03 dB on the forest photo for 15% more time).
+// the UASTC error plus `bc7` times the BC7 transcode's; up to `passes`
+// times while that changes the block (a second pass at normal gains 0.03
+// dB on the forest photo for 15% more time).
 // The BC7 transcode keeps the UASTC weights and requantises the ends to
 // BC7's bits and p-bits, so ends whose channels round alike there cost
 // nothing in either. An end moves one subset's texels only: each trial
 // counts that subset's error.
-void polish_for_bc7(Block& b, const uint8_t rgba[64], float bc7)
+void polish_for_bc7(Block& b, const uint8_t rgba[64], float bc7, int passes)
 {
     if (b.mode == solid_mode)
         return;
@@ -502,58 +503,64 @@ void polish_for_bc7(Block& b, const uint8_t rgba[64], float bc7)
         }
         return total;
     };
-    float best = refresh();
-    // Each end stepped: its channel's error changes, and every channel
-    // whose BC7 end moves with it (a p-bit is shared by an end's channels).
-    for (int e = 0; e < m.subsets * m.comps * 2 && best > 0; ++e)
-        for (int step = -1; step <= 1; step += 2) {
-            const int r = t.rank[m.range][b.ends[e]] + step;
-            if (r < 0 || r >= values)
-                continue;
-            const int s = e / (m.comps * 2), k = e / 2 % m.comps;
-            Block trial   = b;
-            trial.ends[e] = t.sorted[m.range][r];
-            int nl[4], nh[4];
-            bc7_ends(trial, s, nl, nh);
-            float ne[4], delta = 0;
-            for (int c = 0; c < channels; ++c) {
-                ne[c] = err[s][c];
-                if (end_of[c] == k || nl[c] != lo[s][c] || nh[c] != hi[s][c]) {
-                    ne[c] = channel_error(trial, s, c, nl[c], nh[c]);
-                    delta += ne[c] - err[s][c];
+    for (int pass = 0; pass < passes; ++pass) {
+        const Block before = b;
+        float best         = refresh();
+        // Each end stepped: its channel's error changes, and every channel
+        // whose BC7 end moves with it (a p-bit is shared by an end's channels).
+        for (int e = 0; e < m.subsets * m.comps * 2 && best > 0; ++e)
+            for (int step = -1; step <= 1; step += 2) {
+                const int r = t.rank[m.range][b.ends[e]] + step;
+                if (r < 0 || r >= values)
+                    continue;
+                const int s = e / (m.comps * 2), k = e / 2 % m.comps;
+                Block trial   = b;
+                trial.ends[e] = t.sorted[m.range][r];
+                int nl[4], nh[4];
+                bc7_ends(trial, s, nl, nh);
+                float ne[4], delta = 0;
+                for (int c = 0; c < channels; ++c) {
+                    ne[c] = err[s][c];
+                    if (end_of[c] == k || nl[c] != lo[s][c] || nh[c] != hi[s][c]) {
+                        ne[c] = channel_error(trial, s, c, nl[c], nh[c]);
+                        delta += ne[c] - err[s][c];
+                    }
+                }
+                if (delta < 0) {
+                    b = trial;
+                    best += delta;
+                    std::copy(nl, nl + 4, lo[s]);
+                    std::copy(nh, nh + 4, hi[s]);
+                    std::copy(ne, ne + channels, err[s]);
                 }
             }
-            if (delta < 0) {
-                b = trial;
-                best += delta;
-                std::copy(nl, nl + 4, lo[s]);
-                std::copy(nh, nh + 4, hi[s]);
-                std::copy(ne, ne + channels, err[s]);
+        // Each texel's weight per plane, by both errors of its plane's channels.
+        int u[3][4][32], y[3][4][32];
+        for (int s = 0; s < m.subsets; ++s)
+            for (int c = 0; c < channels; ++c)
+                palettes(b, s, c, lo[s][c], hi[s][c], u[s][c], y[s][c]);
+        for (int i = 0; i < 16; ++i) {
+            const int s = subset[i];
+            for (int plane = 0; plane < m.planes; ++plane) {
+                float best_w = std::numeric_limits<float>::max();
+                int chosen   = b.weights[i * m.planes + plane];
+                for (int v = 0; v < levels; ++v) {
+                    float e = 0;
+                    for (int c = 0; c < channels; ++c)
+                        if (plane_of[c] == plane) {
+                            const float d = float(u[s][c][v] - rgba[4 * i + c]);
+                            const float f = float(y[s][c][v] - rgba[4 * i + c]);
+                            e += d * d + bc7 * f * f;
+                        }
+                    if (e < best_w)
+                        best_w = e, chosen = v;
+                }
+                b.weights[i * m.planes + plane] = uint8_t(chosen);
             }
         }
-    // Each texel's weight per plane, by both errors of its plane's channels.
-    int u[3][4][32], y[3][4][32];
-    for (int s = 0; s < m.subsets; ++s)
-        for (int c = 0; c < channels; ++c)
-            palettes(b, s, c, lo[s][c], hi[s][c], u[s][c], y[s][c]);
-    for (int i = 0; i < 16; ++i) {
-        const int s = subset[i];
-        for (int plane = 0; plane < m.planes; ++plane) {
-            float best_w = std::numeric_limits<float>::max();
-            int chosen   = b.weights[i * m.planes + plane];
-            for (int v = 0; v < levels; ++v) {
-                float e = 0;
-                for (int c = 0; c < channels; ++c)
-                    if (plane_of[c] == plane) {
-                        const float d = float(u[s][c][v] - rgba[4 * i + c]);
-                        const float f = float(y[s][c][v] - rgba[4 * i + c]);
-                        e += d * d + bc7 * f * f;
-                    }
-                if (e < best_w)
-                    best_w = e, chosen = v;
-            }
-            b.weights[i * m.planes + plane] = uint8_t(chosen);
-        }
+        if (std::memcmp(before.ends, b.ends, sizeof b.ends) == 0
+            && std::memcmp(before.weights, b.weights, sizeof b.weights) == 0)
+            break;
     }
     keep_anchors_low(b);
 }
@@ -698,8 +705,8 @@ void encode_uastc_block(const uint8_t rgba[64], int effort, uint8_t out[16], boo
             list[n++] = mode;
     // Every candidate (mode, partition, second plane's channel) fitted
     // once; the few closest fitted again with more rounds of refits.
-    const int partitions = effort <= 0 ? 1 : effort == 1 ? 1 : 4;
-    const int finalists  = effort <= 1 ? 1 : 4;
+    const int partitions = effort <= 0 ? 1 : effort == 1 ? 1 : 8;
+    const int finalists  = effort <= 1 ? 1 : 8;
     const int rounds     = effort <= 0 ? 2 : effort == 1 ? 3 : 4;
     const int window     = effort <= 1 ? 1 : 2;
     const int polish     = effort <= 0 ? 0 : effort == 1 ? 1 : 2;
@@ -769,7 +776,7 @@ void encode_uastc_block(const uint8_t rgba[64], int effort, uint8_t out[16], boo
             if (k >= 0)
                 fit_mode(texels_of(modes[cands[k].mode]), cands[k].mode, cands[k].partition,
                          cands[k].ccs, rounds, window, polish, b);
-            polish_for_bc7(b, rgba, 0.5f);
+            polish_for_bc7(b, rgba, 0.5f, 3);
             const float both = combined_error(b, rgba, 0.5f);
             if (both < best_both)
                 best_both = both, chosen = b;
@@ -785,7 +792,7 @@ void encode_uastc_block(const uint8_t rgba[64], int effort, uint8_t out[16], boo
                 best_err = e, best = b;
         }
         if (effort == 1)
-            polish_for_bc7(best, rgba, 1.0f);
+            polish_for_bc7(best, rgba, 1.0f, 1);
     }
     pack(best, out);
 }

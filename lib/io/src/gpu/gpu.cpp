@@ -106,7 +106,8 @@ void gather_rgba8(const LargeVector<float>& t, int w, int h, int bx, int by, uin
 }
 
 // BC1/BC3/BC4/BC5 by texkit's own encoders (texkit/algo/gpu/bc_encode.h);
-// best takes the cluster fit for the colour blocks.
+// best takes the cluster fit for the colour blocks. UASTC with
+// `uastc_rdo` > 0: its rate-distortion pass (uastc.h) after.
 void encode_bc(const LargeVector<float>& t, int w, int h, const GpuFormat& f, GpuQuality q,
                float uastc_rdo, uint8_t* out)
 {
@@ -169,7 +170,7 @@ void encode_bc(const LargeVector<float>& t, int w, int h, const GpuFormat& f, Gp
         16);
     if (f.codec == GpuCodec::uastc && uastc_rdo > 0) {
         // Slabs of 4 block rows, each on its own (the same bytes for any
-        // --threads): measured, 0.3% larger than one slab for the level.
+        // --threads): measured on back01, a 1% larger zstd than one slab.
         constexpr int slab = 4;
         parallel_for(
             0, (bh + slab - 1) / slab,
@@ -560,6 +561,11 @@ void GpuTextureFile::finish()
                                    : "DDS ")
                         + f.name + ", " + std::to_string(sizes_.size()) + " MIP level"
                         + (sizes_.size() == 1 ? "" : "s") + "; format " + why_;
+        if (opts_.uastc_rdo > 0 && f.codec == GpuCodec::uastc) {
+            char lambda[32];
+            std::snprintf(lambda, sizeof lambda, "%g", double(opts_.uastc_rdo));
+            n += std::string("; rate-distortion for zstd, lambda ") + lambda;
+        }
         if (!packed_.empty()) {
             uint64_t raw = 0, z = 0;
             for (std::size_t l = 0; l < sizes_.size(); ++l) {
