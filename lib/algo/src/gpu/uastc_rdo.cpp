@@ -1,9 +1,10 @@
-// UASTC rate-distortion for an LZ coder (KTX2's zstd): a block's weight
-// bytes replaced by a run of the same bytes in a block a little before it,
-// when the error this adds costs less than the bits the repeat saves (the
-// idea of bc7enc_rdo's ERT and of Basis's UASTC RDO; texkit's own code).
-// The weights alone change, so every transcoder reads the same ends; the
-// ends are then refitted to the weights when that lowers the error.
+// UASTC rate-distortion for an LZ coder (KTX2's zstd): a run of a block's
+// weight bytes made those of a block a little before it, or the whole
+// block a copy of one, when the error this adds costs less than the bits
+// the repeat saves (the idea of bc7enc_rdo's ERT and of Basis's UASTC
+// RDO; texkit's own code). After a run the ends are refitted to the new
+// weights where that lowers the error, and the transcoders' hints made
+// again for the texels as they now are.
 #include <algorithm>
 #include <cmath>
 #include <cstring>
