@@ -378,7 +378,7 @@ void Tool::validate()
                               + "' is not a .ktx2 (or --format ktx2)");
     }
     if (!c.rdo.empty()) {
-        parse_number("--rdo", c.rdo, 0.1, 10, false);
+        rdo_lambda_ = float(parse_number("--rdo", c.rdo, 0.1, 10, false));
         if (!asset_output_
             && (c.gpu_format.empty() || gpu_format(c.gpu_format).codec != GpuCodec::uastc))
             throw usage_error(
@@ -423,8 +423,7 @@ WriteOptions Tool::write_options() const
     w.gpu_format  = common_.gpu_format;
     w.gpu_quality = parse_named(gpu_quality_names, common_.quality, "--quality");
     w.zstd_level  = common_.zstd;
-    if (!common_.rdo.empty())
-        w.uastc_rdo = float(parse_number("--rdo", common_.rdo, 0.1, 10, false));
+    w.uastc_rdo   = rdo_lambda_;
     if (!common_.data_format.empty())
         w.data_format = parse_named(data_format_names, common_.data_format, "--data-format");
     w.software = software_;

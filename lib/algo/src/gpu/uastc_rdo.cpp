@@ -233,25 +233,30 @@ void uastc_rdo_rows(uint8_t* blocks, const uint8_t* rgba, int across, int down, 
     // Colobot's back01 (2048x512): lambda 1 takes 1.5 dB for 23% less zstd.
     const float per_bit = 0.2f * lambda;
     float e[32][32];
-    // Each block's texels as it ends up, decoded and as BC7 (for the whole
+    // Each block's texels, decoded and as BC7 (its error; then the whole
     // block repeats after it), and whether it decodes at all.
     std::vector<uint8_t> seen(std::size_t(count) * 128);
     std::vector<char> valid(std::size_t(count), 0);
-    auto improve = [&](int b) {
+    auto remember = [&](int b, const Block& blk) {
+        decode(blk, false, &seen[128 * std::size_t(b)]);
+        decode_as_bc7(blk, &seen[128 * std::size_t(b) + 64]);
+    };
+    // Whether block b changed.
+    auto improve = [&](int b, const Block& blk) {
         uint8_t* cur         = blocks + 16 * std::size_t(b);
         const uint8_t* texel = rgba + 64 * std::size_t(b);
-        Block blk;
-        if (!unpack(cur, blk) || blk.mode == solid_mode)
-            return;
+        if (blk.mode == solid_mode)
+            return false;
         const int first_byte = (weights_start(blk.mode) + 7) / 8;
         if (first_byte > 16 - min_match)
-            return;
+            return false;
         const Layout l = weight_layout(blk);
         weight_errors(blk, texel, cw, bc7, e);
         float now[32];
         for (int k = 0; k < l.count; ++k)
             now[k] = e[k][blk.weights[k]];
-        const float err   = block_error(blk, texel, cw, bc7);
+        const float err   = texels_error(&seen[128 * std::size_t(b)],
+                                         &seen[128 * std::size_t(b) + 64], texel, cw, bc7);
         const float scale = smooth_scale(texel) / 48.0f; // per channel value
         float best        = err * scale + per_bit * literal_bits * 16;
         int best_j = -1, best_s = 0, best_e = 0;
@@ -278,8 +283,7 @@ void uastc_rdo_rows(uint8_t* blocks, const uint8_t* rgba, int across, int down, 
             // inside the run from the earlier block.
             auto part = [&](int k, int cut, bool from_prev_below) {
                 const uint32_t below = (1u << (cut - l.pos[k])) - 1;
-                const uint32_t c     = bits_at(cur, l.pos[k], l.width[k]),
-                               p     = bits_at(prev, l.pos[k], l.width[k]);
+                const uint32_t c = blk.weights[k], p = bits_at(prev, l.pos[k], l.width[k]);
                 const uint32_t v =
                     from_prev_below ? (p & below) | (c & ~below) : (c & below) | (p & ~below);
                 return e[k][v & ((1u << l.width[k]) - 1)] - now[k];
@@ -320,10 +324,10 @@ void uastc_rdo_rows(uint8_t* blocks, const uint8_t* rgba, int across, int down, 
         }
         if (whole >= 0) {
             std::memcpy(cur, blocks + 16 * std::size_t(whole), 16);
-            return;
+            return true;
         }
         if (best_j < 0)
-            return;
+            return false;
         uint8_t copy[16];
         std::memcpy(copy, cur, 16);
         std::memcpy(copy + best_s, blocks + 16 * std::size_t(best_j) + best_s,
@@ -335,14 +339,17 @@ void uastc_rdo_rows(uint8_t* blocks, const uint8_t* rgba, int across, int down, 
         if (block_error(refit, texel, cw, bc7) < block_error(chosen, texel, cw, bc7))
             chosen = refit;
         pack(chosen, cur); // the hints remade for the texels as they now are
+        return true;
     };
     for (int b = 0; b < count; ++b) {
-        improve(b);
-        Block done;
-        valid[std::size_t(b)] = unpack(blocks + 16 * std::size_t(b), done);
-        if (valid[std::size_t(b)]) {
-            decode(done, false, &seen[128 * std::size_t(b)]);
-            decode_as_bc7(done, &seen[128 * std::size_t(b) + 64]);
+        Block blk;
+        if (!unpack(blocks + 16 * std::size_t(b), blk))
+            continue; // left as it is, and never repeated
+        valid[std::size_t(b)] = 1;
+        remember(b, blk);
+        if (improve(b, blk)) {
+            unpack(blocks + 16 * std::size_t(b), blk);
+            remember(b, blk);
         }
     }
 }

@@ -103,6 +103,7 @@ private:
     mutable bool bar_open_       = false; // a bar is drawn and not finished
     const bool* output_optional_ = nullptr;
     bool asset_output_           = false;
+    float rdo_lambda_            = 0; // --rdo's, as validate read it
     std::function<bool()> input_optional_;
 
     void validate();
